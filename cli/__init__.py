@@ -1,0 +1,1 @@
+"""The ``sysid`` command line (installed as the import package ``sysid_cli``)."""

@@ -1,0 +1,43 @@
+"""The ``sysid`` Typer application and its entry point."""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from sysid_cli import model_cmds
+
+__all__ = ["app", "main", "run"]
+
+app = typer.Typer(
+    name="sysid",
+    help="Robot system identification from motor current: excite, record/import, fit, export, replay, report.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+model_cmds.register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2."""
+    from sysid.errors import SysidError
+
+    try:
+        app(args=argv, prog_name="sysid", standalone_mode=True)
+    except SysidError as exc:
+        sys.stderr.write(f"sysid: error: {exc}\n")
+        return 2
+    except SystemExit as exc:
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 1
+    return 0
+
+
+def run() -> None:
+    """Console-script entry point."""
+    raise SystemExit(main())
+
+
+if __name__ == "__main__":
+    run()

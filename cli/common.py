@@ -1,0 +1,67 @@
+"""What every command shares: robot options, JSON output, error reporting.
+
+Commands stay thin: parse, call one library function, print. Any
+:class:`sysid.errors.SysidError` becomes one line on stderr and exit code 2 (see
+:func:`sysid_cli.app.main`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+__all__ = ["RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
+
+RobotArg = Annotated[str, typer.Argument(help="Bundled robot name (see `sysid models`) or path to a URDF file.")]
+MotorsOpt = Annotated[
+    Path | None,
+    typer.Option("--motors", help="Motors YAML (gear ratio, torque constant, rotor inertia, current limit, limits)."),
+]
+JointsOpt = Annotated[
+    str | None,
+    typer.Option("--joints", help="Comma-separated identified joints, or 'all'. Default: the robot's default set."),
+]
+LockOpt = Annotated[
+    list[str] | None,
+    typer.Option("--lock", help="Lock a non-identified joint: NAME=DEGREES (repeatable)."),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of text.")]
+
+
+def load_robot_from_cli(robot: str, motors: Path | None, joints: str | None, lock: list[str] | None):
+    """The :class:`sysid.model.RobotSpec` the robot options describe."""
+    from sysid.model import load_robot, parse_joint_list, parse_locks
+
+    return load_robot(robot, motors=motors, joints=parse_joint_list(joints), locked=parse_locks(lock))
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def print_json(obj: Any) -> None:
+    """One JSON object on stdout (non-finite numbers become null)."""
+    sys.stdout.write(json.dumps(_jsonable(obj), indent=2) + "\n")
+
+
+def fail(message: str) -> None:
+    """Report one line on stderr and exit with code 2."""
+    sys.stderr.write(f"sysid: error: {message}\n")
+    raise SystemExit(2)

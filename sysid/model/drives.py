@@ -1,0 +1,145 @@
+"""Per-joint drive data: motor, nominal friction and limits.
+
+A joint of a current-controlled robot is described, beyond its URDF, by the motor that
+drives it (gear ratio N, torque constant K, rotor inertia, current limit), the nominal
+friction of its gearing, and the limits a trajectory must respect. These are the values the
+motors YAML holds; :mod:`sysid.model.motors_yaml` reads them.
+
+Joint torque from motor current is eq. 6 of the EveR6 paper: ``tau = N * K * I``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysid.errors import MotorSpecError
+
+__all__ = ["MotorSpec", "FrictionSpec", "JointLimits"]
+
+
+def _finite_positive(value: float, what: str, where: str) -> None:
+    if not (math.isfinite(value) and value > 0.0):
+        raise MotorSpecError(f"{where}: {what} must be a positive number, got {value!r}; fix the motors file")
+
+
+@dataclass(frozen=True)
+class MotorSpec:
+    """The motor and gear of one joint.
+
+    Attributes:
+        gear_ratio: N, motor turns per joint turn (> 0, e.g. 100 for 100:1).
+        torque_constant: K [N·m/A] of the motor (> 0).
+        rotor_inertia: rotor inertia [kg·m²] on the motor side (>= 0).
+        current_limit: largest allowed current magnitude [A] (> 0, may be inf).
+        joint: name of the joint, used in error messages.
+    """
+
+    gear_ratio: float
+    torque_constant: float
+    rotor_inertia: float = 0.0
+    current_limit: float = math.inf
+    joint: str = "?"
+
+    def __post_init__(self) -> None:
+        where = f"motor of joint {self.joint!r}"
+        _finite_positive(float(self.gear_ratio), "gear_ratio", where)
+        _finite_positive(float(self.torque_constant), "torque_constant [N·m/A]", where)
+        if not (math.isfinite(self.rotor_inertia) and self.rotor_inertia >= 0.0):
+            raise MotorSpecError(
+                f"{where}: rotor_inertia [kg·m²] must be >= 0, got {self.rotor_inertia!r}; fix the motors file"
+            )
+        if not (self.current_limit > 0.0):
+            raise MotorSpecError(
+                f"{where}: current_limit [A] must be > 0, got {self.current_limit!r}; fix the motors file"
+            )
+
+    @property
+    def torque_per_amp(self) -> float:
+        """N·K [N·m/A]: joint-side torque per ampere of motor current (eq. 6)."""
+        return self.gear_ratio * self.torque_constant
+
+    @property
+    def armature(self) -> float:
+        """Rotor inertia reflected to the joint, N²·J_rotor [kg·m²]."""
+        return self.gear_ratio**2 * self.rotor_inertia
+
+    @property
+    def torque_limit(self) -> float:
+        """Joint torque at the current limit, N·K·I_max [N·m] (inf if unlimited)."""
+        return self.torque_per_amp * self.current_limit
+
+    def torque_from_current(self, current: np.ndarray | float) -> np.ndarray:
+        """Joint torque [N·m] from motor current [A], eq. 6 (any shape)."""
+        return np.asarray(current, dtype=float) * self.torque_per_amp
+
+    def current_from_torque(self, torque: np.ndarray | float) -> np.ndarray:
+        """Motor current [A] that gives the joint torque [N·m] (any shape)."""
+        return np.asarray(torque, dtype=float) / self.torque_per_amp
+
+
+@dataclass(frozen=True)
+class FrictionSpec:
+    """Nominal joint friction: ``tau_f = viscous*dq + coulomb*s(dq) + offset``.
+
+    Attributes:
+        viscous: viscous coefficient [N·m·s/rad] (>= 0).
+        coulomb: Coulomb level [N·m] (>= 0).
+        offset: constant torque offset [N·m] (any sign; current-sensor bias).
+    """
+
+    viscous: float = 0.0
+    coulomb: float = 0.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("viscous", "coulomb"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise MotorSpecError(f"friction {name} must be a finite number >= 0, got {value!r}; fix the motors file")
+        if not math.isfinite(self.offset):
+            raise MotorSpecError(f"friction offset must be finite, got {self.offset!r}; fix the motors file")
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits of one joint, SI units.
+
+    Attributes:
+        lower: lowest position [rad].
+        upper: highest position [rad].
+        velocity: largest speed magnitude [rad/s] (> 0, may be inf).
+        acceleration: largest acceleration magnitude [rad/s²] (> 0, may be inf).
+        torque: largest joint torque magnitude [N·m] (> 0, may be inf).
+        joint: name of the joint, used in error messages.
+    """
+
+    lower: float
+    upper: float
+    velocity: float = math.inf
+    acceleration: float = math.inf
+    torque: float = math.inf
+    joint: str = "?"
+
+    def __post_init__(self) -> None:
+        if not (self.lower < self.upper):
+            raise MotorSpecError(
+                f"joint {self.joint!r}: position limits must satisfy lower < upper, "
+                f"got [{self.lower!r}, {self.upper!r}] rad; fix the URDF or the motors file"
+            )
+        for name in ("velocity", "acceleration", "torque"):
+            value = getattr(self, name)
+            if not (value > 0.0):
+                raise MotorSpecError(
+                    f"joint {self.joint!r}: {name} limit must be > 0, got {value!r}; fix the URDF or the motors file"
+                )
+
+    def as_dict(self) -> dict[str, float]:
+        """The limits as a JSON-friendly dict (inf becomes None)."""
+        out = {}
+        for key in ("lower", "upper", "velocity", "acceleration", "torque"):
+            value = float(getattr(self, key))
+            out[key] = value if math.isfinite(value) else None
+        return out
