@@ -17,6 +17,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+# One line per command module; each module's register() adds its commands.
 model_cmds.register(app)
 
 
