@@ -95,8 +95,8 @@ def dh_chain_fk(rows: Sequence[DHRow], q: Sequence[float], base: np.ndarray | No
 
 
 def _origin(transform: np.ndarray) -> str:
-    xyz = " ".join(f"{v:.12g}" for v in transform[:3, 3] + 0.0)
-    rpy = " ".join(f"{v:.12g}" for v in pin.rpy.matrixToRpy(transform[:3, :3]) + 0.0)
+    xyz = " ".join(f"{v:.17g}" for v in transform[:3, 3] + 0.0)
+    rpy = " ".join(f"{v:.17g}" for v in pin.rpy.matrixToRpy(transform[:3, :3]) + 0.0)
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
@@ -125,10 +125,10 @@ def _inertial(link: DHLink, row: DHRow) -> str:
     com = link.com_fraction * segment
     i = inertia
     return (
-        f'<inertial><origin xyz="{com[0]:.12g} {com[1]:.12g} {com[2]:.12g}" rpy="0 0 0"/>'
-        f'<mass value="{m:.12g}"/>'
-        f'<inertia ixx="{i[0, 0]:.12g}" ixy="{i[0, 1]:.12g}" ixz="{i[0, 2]:.12g}" '
-        f'iyy="{i[1, 1]:.12g}" iyz="{i[1, 2]:.12g}" izz="{i[2, 2]:.12g}"/></inertial>'
+        f'<inertial><origin xyz="{com[0]:.17g} {com[1]:.17g} {com[2]:.17g}" rpy="0 0 0"/>'
+        f'<mass value="{m:.17g}"/>'
+        f'<inertia ixx="{i[0, 0]:.17g}" ixy="{i[0, 1]:.17g}" ixz="{i[0, 2]:.17g}" '
+        f'iyy="{i[1, 1]:.17g}" iyz="{i[1, 2]:.17g}" izz="{i[2, 2]:.17g}"/></inertial>'
     )
 
 
@@ -164,7 +164,7 @@ def dh_chain_urdf(
         parts.append(
             f'<joint name="{prefix}joint{k}" type="revolute"><parent link="{previous}"/>'
             f'<child link="{name}"/>{_origin(joint_frame)}<axis xyz="0 0 1"/>'
-            f'<limit lower="{lo:.12g}" upper="{hi:.12g}" velocity="{vel:.12g}" effort="{eff:.12g}"/></joint>'
+            f'<limit lower="{lo:.17g}" upper="{hi:.17g}" velocity="{vel:.17g}" effort="{eff:.17g}"/></joint>'
         )
         parts.append(f'<link name="{name}">{_inertial(link, row)}</link>')
         placement = _static(row)

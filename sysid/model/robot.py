@@ -54,6 +54,7 @@ class RobotSpec:
     full_model: pin.Model = field(init=False, repr=False, compare=False)
     model: pin.Model = field(init=False, repr=False, compare=False)
     movable: tuple[str, ...] = field(init=False, repr=False, compare=False)
+    _link_names: tuple[str, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         full, urdf_joints = parse_urdf(self.urdf, self.source or self.name)
@@ -100,6 +101,7 @@ class RobotSpec:
         object.__setattr__(self, "full_model", full)
         object.__setattr__(self, "model", model)
         object.__setattr__(self, "movable", movable)
+        object.__setattr__(self, "_link_names", tuple(_child_link(model, name) for name in joints))
 
     # ----------------------------------------------------------------- selection
     def select(self, joints: Iterable[str] | None = None, locked: Mapping[str, float] | None = None) -> RobotSpec:
@@ -121,17 +123,7 @@ class RobotSpec:
     @property
     def link_names(self) -> tuple[str, ...]:
         """Name of the child link of each identified joint (carries its merged locked links)."""
-        names = []
-        for name in self.joints:
-            jid = self.model.getJointId(name)
-            joint_frame = self.model.getFrameId(name, pin.FrameType.JOINT)
-            child = next(
-                (f.name for f in self.model.frames
-                 if f.type == pin.FrameType.BODY and f.parentJoint == jid and f.previousFrame == joint_frame),
-                name + "_link",
-            )
-            names.append(child)
-        return tuple(names)
+        return self._link_names
 
     @property
     def motors(self) -> tuple[MotorSpec | None, ...]:
@@ -205,6 +197,16 @@ class RobotSpec:
                              "offset": drive.friction.offset},
             })
         return out
+
+
+def _child_link(model: pin.Model, joint: str) -> str:
+    """The URDF child link of a joint: the body frame hanging directly from the joint's frame."""
+    jid = model.getJointId(joint)
+    joint_frame = model.getFrameId(joint, pin.FrameType.JOINT)
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == jid and frame.parentFrame == joint_frame:
+            return frame.name
+    return joint + "_link"
 
 
 def robot_from_urdf(

@@ -1,0 +1,74 @@
+"""Helpers shared by the tests: a random serial-chain URDF generator."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["assert_one_line_error", "random_chain_urdf", "random_rotation", "run_cli"]
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random rotation matrix (3, 3)."""
+    q, r = np.linalg.qr(rng.standard_normal((3, 3)))
+    q = q @ np.diag(np.sign(np.diag(r)))
+    if np.linalg.det(q) < 0:
+        q[:, 0] *= -1
+    return q
+
+
+def random_chain_urdf(n: int, seed: int, continuous: bool = False) -> str:
+    """URDF text of a random n-joint serial chain with physically consistent links.
+
+    Joint axes are random unit vectors, joint origins random offsets and orientations,
+    link inertias random principal moments obeying the triangle inequality in random axes.
+    """
+    import pinocchio as pin
+
+    rng = np.random.default_rng(seed)
+    parts = ['<?xml version="1.0"?>', f'<robot name="random{n}_{seed}">', '<link name="base"/>']
+    parent = "base"
+    for i in range(1, n + 1):
+        xyz = rng.uniform(-0.3, 0.3, 3)
+        rpy = pin.rpy.matrixToRpy(random_rotation(rng))
+        axis = rng.standard_normal(3)
+        axis /= np.linalg.norm(axis)
+        mass = rng.uniform(0.3, 3.0)
+        com = rng.uniform(-0.15, 0.15, 3)
+        a, b = rng.uniform(0.002, 0.05, 2)
+        c = rng.uniform(abs(a - b) + 1e-4, a + b - 1e-4)  # triangle inequality
+        rot = random_rotation(rng)
+        inertia = rot @ np.diag([a, b, c]) @ rot.T
+        kind = "continuous" if continuous and i == n else "revolute"
+        parts.append(
+            f'<joint name="j{i}" type="{kind}"><parent link="{parent}"/><child link="l{i}"/>'
+            f'<origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}" rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/>'
+            f'<axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>'
+            f'<limit lower="-2.5" upper="2.5" effort="100" velocity="5"/></joint>'
+        )
+        parts.append(
+            f'<link name="l{i}"><inertial><origin xyz="{com[0]} {com[1]} {com[2]}" rpy="0 0 0"/>'
+            f'<mass value="{mass}"/><inertia ixx="{inertia[0, 0]}" ixy="{inertia[0, 1]}" ixz="{inertia[0, 2]}" '
+            f'iyy="{inertia[1, 1]}" iyz="{inertia[1, 2]}" izz="{inertia[2, 2]}"/></inertial></link>'
+        )
+        parent = f"l{i}"
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+def run_cli(*args: str, cwd: str | None = None, timeout: float = 300) -> "subprocess.CompletedProcess[str]":
+    """Run the installed CLI (``python -m sysid_cli.app ARGS``) in a subprocess."""
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "sysid_cli.app", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+def assert_one_line_error(result: "subprocess.CompletedProcess[str]", *fragments: str) -> None:
+    """The CLI contract for bad input: exit 2, one line on stderr, no traceback, nothing on stdout."""
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr and result.stdout == ""
+    for fragment in fragments:
+        assert fragment in lines[0], (fragment, lines[0])

@@ -1,0 +1,69 @@
+"""Base parameters by pivoted QR (sysid.regressor.base).
+
+Expected counts, from the grouping rules for revolute serial chains (Khalil & Dombre; Gautier):
+the first link of a chain, whose joint axis is fixed in the world and not vertical, keeps 3
+inertial parameters (its inertia about the axis and its two first moments perpendicular to
+it: gravity sees them); every further revolute link keeps 7 of 10 (its mass, its first moment
+along its joint axis and one diagonal inertia fold into the links before it). Friction adds
+2 per joint (viscous, Coulomb), each always identifiable. Consecutive axes in ever6 and
+vsa_torso are never parallel, so no further grouping happens.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sysid.model import load_robot, robot_from_urdf
+from sysid.regressor import Regressor, base_parameters, random_states
+
+from tests.helpers import random_chain_urdf
+
+
+def _expected(links_per_chain: list[int]) -> int:
+    return sum(3 + 7 * (k - 1) + 2 * k for k in links_per_chain)
+
+
+CASES = {
+    # ever6 default: joints 1, 2, 4 of each arm -> 2 chains of 3 links: 2 * (3 + 14 + 6) = 46
+    "ever6": (lambda: load_robot("ever6"), _expected([3, 3])),
+    # ever6, all 12 joints -> 2 chains of 6: 2 * (3 + 35 + 12) = 100
+    "ever6_all": (lambda: load_robot("ever6", joints=[]), _expected([6, 6])),
+    # one arm, joint 1 only: Iyy about the axis, mx and mz (perpendicular to the horizontal axis), fv, fc
+    "ever6_j1": (lambda: load_robot("ever6", joints=["r_joint1"]), 5),
+    # vsa_torso: 2 chains of 4: 2 * (3 + 21 + 8) = 64
+    "vsa_torso": (lambda: load_robot("vsa_torso"), _expected([4, 4])),
+    # a random 5-joint chain with generic (non-vertical, non-parallel) axes: 3 + 28 + 10 = 41
+    "random5": (lambda: robot_from_urdf(random_chain_urdf(5, seed=3)), _expected([5])),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_base_parameter_count_and_reproduction(name):
+    build, expected = CASES[name]
+    reg = Regressor(build())
+    base = base_parameters(reg)
+    assert base.rank == expected
+
+    # On new random states (another seed) the base regressor has full column rank ...
+    q, dq, ddq = random_states(reg, 300, seed=99)
+    w = reg.stacked(q, dq, ddq)
+    w_base = base.reduce(w)
+    assert np.linalg.matrix_rank(w_base / np.linalg.norm(w_base, axis=0)) == base.rank
+    # ... the full regressor has no more rank than that ...
+    assert np.linalg.matrix_rank(w / np.maximum(np.linalg.norm(w, axis=0), 1e-300)) == base.rank
+    # ... and reproduces the standard torques for any parameters, not only the nominal ones.
+    rng = np.random.default_rng(1)
+    for phi in (reg.nominal(), rng.standard_normal(reg.n_params)):
+        tau = w @ phi
+        # relative 1e-9: K comes from a least-squares solve on ~1e3 rows; its round-off is ~1e-13
+        np.testing.assert_allclose(w_base @ base.to_base(phi), tau, rtol=0, atol=1e-9 * np.abs(tau).max())
+
+
+def test_combinations_are_readable(ever6):
+    base = base_parameters(Regressor(ever6.select(["r_joint1", "r_joint2"])))
+    combos = base.combinations()
+    assert len(combos) == base.rank == 14
+    # the classic grouping: link 1's inertia about its axis absorbs link 2's inertia about joint 2's axis
+    assert any(c.startswith("r_link1.Iyy") and "r_link2.Izz" in c for c in combos)
+    assert base.E.shape == (14, 24) and set(base.to_dict()) == {"names", "combinations", "base_index", "E"}
