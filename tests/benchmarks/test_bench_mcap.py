@@ -4,7 +4,7 @@ Run with ``pytest -m benchmark tests/benchmarks/test_bench_mcap.py -s``. The dat
 of a 12-joint robot at 1 kHz with the reference channels (three topics). Throughput is counted
 in payload bytes: the CDR bytes of every message, before compression. The floor writes the
 same number of bytes with plain ``file.write`` in 1 MiB blocks plus one fsync, in the same run
-and directory. Only a generous sanity bound is asserted; the numbers are printed.
+and directory. The values are random normal numbers: the worst case for compression. Only a generous sanity bound is asserted; the numbers are printed.
 """
 
 from __future__ import annotations
@@ -70,10 +70,13 @@ def test_bench_mcap_write_throughput(tmp_path: Path) -> None:
     mb = payload / 1e6
     floor = min(_floor_seconds(tmp_path / "floor.bin", payload) for _ in range(3))
     results = {}
-    for compression in ("zstd", "none"):
-        start = time.perf_counter()
-        path = write_dataset(ds, tmp_path / f"bench_{compression}.mcap", compression=compression)  # type: ignore[arg-type]
-        results[compression] = (time.perf_counter() - start, path.stat().st_size / 1e6)
+    for compression in ("zstd", "lz4", "none"):
+        times = []
+        for _ in range(3):  # best of three, like the floor
+            start = time.perf_counter()
+            path = write_dataset(ds, tmp_path / f"bench_{compression}.mcap", compression=compression)  # type: ignore[arg-type]
+            times.append(time.perf_counter() - start)
+        results[compression] = (min(times), path.stat().st_size / 1e6)
     start = time.perf_counter()
     back = read_dataset(tmp_path / "bench_zstd.mcap")
     read_s = time.perf_counter() - start

@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import struct
 import tempfile
 import warnings
+import zlib
+from io import BytesIO
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
 from mcap.reader import make_reader
+from mcap.records import Chunk, Footer, MessageIndex
+from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer as Ros2Writer
 from rosbags.highlevel import AnyReader
@@ -26,7 +33,7 @@ from sysid.dataset import (
     write_dataset,
 )
 from sysid.dataset.ros2_schemas import JOINT_STATE, JOINT_STATE_MSGDEF
-from sysid.errors import DatasetError
+from sysid.errors import DatasetError, InputError
 
 NAMES = ("joint_1", "joint_2", "joint_3")
 
@@ -285,3 +292,69 @@ def test_truncation_at_any_offset_recovers_a_prefix_or_raises_dataset_error(tmp_
         recovered.append(k)
     # Chunks of 0.05 s (5 samples): most cuts recover something, and the counts vary.
     assert len(recovered) > 100 and len(set(recovered)) > 10
+
+
+def test_file_structure_indexes_and_crcs_follow_the_mcap_spec(tmp_path: Path) -> None:
+    ds = make_dataset(64, optional=("tau_ext_true",))
+    path = tmp_path / "rec.mcap"
+    with DatasetWriter(path, NAMES, ds.metadata, flush_period=0.1) as writer:
+        for lo in range(0, 64, 8):  # blocks of 8 samples, chunks of about 10
+            sl = slice(lo, lo + 8)
+            writer.append(ds.t[sl], ds.q[sl], ds.dq[sl], ds.current[sl], ds.tau[sl], tau_ext_true=ds.tau_ext_true[sl])  # type: ignore[index]
+    data = path.read_bytes()
+    # Every record parses and every chunk CRC holds.
+    records = list(StreamReader(BytesIO(data), validate_crcs=True).records)
+    footer = records[-1]
+    assert isinstance(footer, Footer)
+    footer_at = len(data) - 8 - (1 + 8 + 8 + 8 + 4)
+    assert footer.summary_crc == zlib.crc32(data[footer.summary_start : footer_at + 1 + 8 + 8 + 8])
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == 3 * 64
+        assert set(summary.statistics.channel_message_counts.values()) == {64}
+        topics = {c.id: c.topic for c in summary.channels.values()}
+        window = [m.log_time for _, _, m in reader.iter_messages(topics=["/motor_current"], starting_at=int(0.6e9), ending_before=int(0.9e9))]
+        assert window == [int(round(x * 1e9)) for x in ds.t if 0.6 <= x < 0.9]
+    for index in summary.chunk_indexes:
+        opcode, length = struct.unpack_from("<BQ", data, index.chunk_start_offset)
+        assert opcode == Opcode.CHUNK and length + 9 == index.chunk_length
+        chunk = Chunk.read(ReadDataStream(BytesIO(data[index.chunk_start_offset + 9 : index.chunk_start_offset + index.chunk_length])))
+        stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+        raw = stream.read(size)
+        for channel_id, offset in index.message_index_offsets.items():
+            opcode, length = struct.unpack_from("<BQ", data, offset)
+            assert opcode == Opcode.MESSAGE_INDEX
+            entries = MessageIndex.read(ReadDataStream(BytesIO(data[offset + 9 : offset + 9 + length]))).records
+            for log_time, at in entries:
+                assert raw[at] == Opcode.MESSAGE
+                cid, _, stamp = struct.unpack_from("<HIQ", raw, at + 9)
+                assert (cid, stamp) == (channel_id, log_time) and topics[cid] in TOPICS
+                assert index.message_start_time <= log_time <= index.message_end_time
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_every_compression_round_trips_and_opens_in_rosbags(tmp_path: Path, compression: str) -> None:
+    ds = make_dataset(30)
+    path = write_dataset(ds, tmp_path / "run.mcap", compression=compression)  # type: ignore[arg-type]
+    assert_same(ds, read_quietly(path))
+    with AnyReader([path]) as reader:
+        assert sum(1 for _ in reader.messages()) == 30 * len(TOPICS)
+
+
+def test_writer_argument_errors(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="compression"):
+        write_dataset(make_dataset(3), tmp_path / "a.mcap", compression="gzip")  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="flush_period"):
+        DatasetWriter(tmp_path / "b.mcap", NAMES, flush_period=0.0)
+    with pytest.raises(DatasetError, match="duplicates"):
+        DatasetWriter(tmp_path / "c.mcap", ("a", "a"))
+    assert list(tmp_path.iterdir()) == []
+    writer = DatasetWriter(tmp_path / "d.mcap", NAMES)
+    with pytest.raises(DatasetError, match=r"append: tau: expected finite values, got nan at row 0, column 1"):
+        writer.append(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(DatasetError, match="no sample was appended"):
+        writer.close()
+    with pytest.raises(InputError, match="append after close"):
+        writer.append(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))

@@ -132,3 +132,12 @@ def test_canonical_time_is_idempotent_and_matches_integer_ns(values: list[float]
     # MCAP round trip (float -> int ns -> float) exact.
     assert canonical_time(tc).tobytes() == tc.tobytes()
     np.testing.assert_array_equal(time_to_ns(tc), time_to_ns(t))
+
+
+def test_importing_the_dataset_package_loads_no_robot_model() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, sysid.dataset; print(sorted(m for m in sys.modules if m.startswith(('sysid.model', 'pinocchio', 'casadi'))))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -1,0 +1,30 @@
+"""Datasets: the :class:`Dataset` record and its MCAP (ROS 2 profile) reader and writer.
+
+A dataset is one run: time t (N,) [s], joint positions q (N, n) [rad], velocities dq (N, n)
+[rad/s], motor currents (N, n) [A] and motor-side joint torques tau = N·K·I (N, n) [N·m],
+with joint names and JSON metadata, plus optional reference and ground-truth channels. Files
+follow DESIGN.md ("Dataset"): ``write_dataset`` writes atomically, ``DatasetWriter`` streams
+a recording crash-tolerantly, ``read_dataset`` reads complete or truncated files.
+
+Only this package imports ``mcap``; nothing here needs a robot model.
+"""
+
+from __future__ import annotations
+
+from sysid.dataset.mcap_io import METADATA_NAME, SCHEMA_VERSION, TOPICS, DatasetWriter, write_dataset
+from sysid.dataset.mcap_reader import DatasetWarning, read_dataset
+from sysid.dataset.record import OPTIONAL_CHANNELS, Dataset, canonical_time, time_to_ns
+
+__all__ = [
+    "Dataset",
+    "DatasetWarning",
+    "DatasetWriter",
+    "METADATA_NAME",
+    "OPTIONAL_CHANNELS",
+    "SCHEMA_VERSION",
+    "TOPICS",
+    "canonical_time",
+    "read_dataset",
+    "time_to_ns",
+    "write_dataset",
+]
