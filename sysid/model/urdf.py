@@ -8,17 +8,14 @@ says what to change.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import tempfile
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import pinocchio as pin
 
 from sysid.errors import ModelError
+from sysid.quiet import captured_fds
 
 __all__ = ["UrdfJoint", "parse_urdf", "read_urdf_text"]
 
@@ -67,23 +64,6 @@ def _rate_limit(value: float) -> float:
     return value if math.isfinite(value) and 0.0 < value < 1e10 else math.inf
 
 
-@contextlib.contextmanager
-def _captured_stderr() -> Iterator[list[str]]:
-    """Capture what C++ code (urdfdom) prints on file descriptor 2, so a parse error is one line."""
-    lines: list[str] = []
-    with tempfile.TemporaryFile(mode="w+b") as sink:
-        saved = os.dup(2)
-        os.dup2(sink.fileno(), 2)
-        try:
-            yield lines
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            sink.seek(0)
-            text = sink.read().decode("utf-8", "replace")
-            lines.extend(line.strip() for line in text.splitlines() if line.strip().startswith("Error:"))
-
-
 def parse_urdf(text: str, where: str = "<urdf>") -> tuple[pin.Model, tuple[UrdfJoint, ...]]:
     """Build a fixed-base pinocchio model from URDF text.
 
@@ -101,12 +81,13 @@ def parse_urdf(text: str, where: str = "<urdf>") -> tuple[pin.Model, tuple[UrdfJ
     if "<robot" not in text:
         raise ModelError(f"{where}: not a URDF (no <robot> element); give a URDF file")
     model = None
-    with _captured_stderr() as errors:
+    with captured_fds(2) as captured:
         try:
             model = pin.buildModelFromXML(text)
         except Exception as exc:  # pinocchio raises ValueError/RuntimeError with multi-line text
             failure = " ".join(str(exc).split())[:200]
     if model is None:
+        errors = [line for line in captured if line.startswith("Error:")]
         detail = errors[0].removeprefix("Error:").strip() if errors else failure
         raise ModelError(f"{where}: malformed URDF ({detail}); fix the XML so that pinocchio can parse it")
     if model.njoints <= 1:

@@ -1,0 +1,139 @@
+"""Physical consistency of link parameters, and a fit that enforces it.
+
+A link's ten parameters are physically consistent when some mass distribution has them:
+exactly when its pseudo-inertia matrix (Wensing, Kim & Slotine 2017)::
+
+    J = [[Σ, h], [hᵀ, m]],   Σ = ½ tr(I)·𝟙 − I,   h = m·c
+
+is positive definite (this implies m > 0, I positive definite and the triangle inequalities).
+The paper's box bounds (eq. 7) do not guarantee it. ``--consistency lmi`` fits in the
+log-Cholesky parameterisation of Rucker & Wensing (2022): ``J = U Uᵀ`` with U upper
+triangular, ``U = e^α [[e^d₁, s₁₂, s₁₃, t₁], [0, e^d₂, s₂₃, t₂], [0, 0, e^d₃, t₃], [0, 0, 0, 1]]``,
+so every value of the ten unconstrained numbers θ is a consistent link; CasADi's ipopt
+minimises the same objective as the QP, with the box bounds as constraints on φ(θ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysid.errors import SolverError
+from sysid.quiet import captured_fds
+
+__all__ = ["pseudo_inertia", "link_consistency", "LinkConsistency", "solve_lmi"]
+
+#: A link is called consistent when the smallest eigenvalue of J is above minus this fraction of
+#: the largest: positive semi-definite up to round-off. The boundary (a flat or thin body) is
+#: physically realisable, and the LMI fit lands on it when the data pull outside the cone.
+CONSISTENCY_RTOL: float = 1e-10
+
+
+def pseudo_inertia(phi10: np.ndarray) -> np.ndarray:
+    """(4, 4) pseudo-inertia of one link's ``[m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]``."""
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = np.asarray(phi10, dtype=float)
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    j = np.zeros((4, 4))
+    j[:3, :3] = sigma
+    j[:3, 3] = j[3, :3] = (hx, hy, hz)
+    j[3, 3] = m
+    return j
+
+
+@dataclass(frozen=True)
+class LinkConsistency:
+    """Consistency of one link: the extreme eigenvalues of its pseudo-inertia."""
+
+    link: str
+    min_eigenvalue: float
+    max_eigenvalue: float
+
+    @property
+    def consistent(self) -> bool:
+        """Whether the pseudo-inertia is positive semi-definite (relative tolerance CONSISTENCY_RTOL)."""
+        return self.max_eigenvalue > 0 and self.min_eigenvalue >= -CONSISTENCY_RTOL * self.max_eigenvalue
+
+
+def link_consistency(links: tuple[str, ...], phi: np.ndarray) -> list[LinkConsistency]:
+    """Per-link consistency of the first 10·len(links) entries of phi."""
+    out = []
+    for k, link in enumerate(links):
+        eig = np.linalg.eigvalsh(pseudo_inertia(phi[10 * k: 10 * k + 10]))
+        out.append(LinkConsistency(link, float(eig[0]), float(eig[-1])))
+    return out
+
+
+def _theta_of_phi(phi10: np.ndarray) -> np.ndarray:
+    """Log-Cholesky coordinates of a consistent link (inverse of the parameterisation)."""
+    j = pseudo_inertia(phi10)
+    flip = np.eye(4)[::-1]
+    lower = np.linalg.cholesky(flip @ j @ flip)
+    u = flip @ lower @ flip  # upper triangular, U Uᵀ = J
+    alpha = np.log(u[3, 3])
+    u = u / u[3, 3]
+    return np.array([alpha, np.log(u[0, 0]), np.log(u[1, 1]), np.log(u[2, 2]),
+                     u[0, 1], u[1, 2], u[0, 2], u[0, 3], u[1, 3], u[2, 3]])
+
+
+def _phi_of_theta(ca, th):
+    """CasADi expression of the ten link parameters from log-Cholesky coordinates θ (10,)."""
+    alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = (th[i] for i in range(10))
+    u = ca.vertcat(
+        ca.horzcat(ca.exp(d1), s12, s13, t1),
+        ca.horzcat(0, ca.exp(d2), s23, t2),
+        ca.horzcat(0, 0, ca.exp(d3), t3),
+        ca.horzcat(0, 0, 0, 1),
+    ) * ca.exp(alpha)
+    j = u @ u.T
+    sigma = j[:3, :3]
+    inertia = ca.trace(sigma) * ca.DM.eye(3) - sigma
+    return ca.vertcat(j[3, 3], j[0, 3], j[1, 3], j[2, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1],
+                      inertia[0, 2], inertia[1, 2], inertia[2, 2])
+
+
+def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, n_links: int,
+              start: np.ndarray, max_iter: int = 500) -> np.ndarray:
+    """Minimise ``½ φᵀHφ + gᵀφ`` over consistent links, with the box bounds on φ.
+
+    Args:
+        H: (p, p) Hessian; g: (p,) linear term; lower, upper: (p,) box bounds.
+        n_links: the first 10·n_links parameters are links; the rest (friction) stay linear.
+        start: (p,) a starting point whose links are consistent (e.g. the nominal model).
+
+    Returns:
+        (p,) the minimiser.
+
+    Raises:
+        SolverError: ipopt did not converge.
+    """
+    import casadi as ca
+
+    p = len(g)
+    n_in = 10 * n_links
+    scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
+    theta0 = np.concatenate([_theta_of_phi(start[10 * k: 10 * k + 10]) for k in range(n_links)])
+    th = ca.SX.sym("theta", n_in)
+    rest = ca.SX.sym("rest", p - n_in)
+    phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) for k in range(n_links)], rest)
+    hs = H * np.outer(scale, scale)
+    ys = phi / scale
+    objective = 0.5 * ca.dot(ys, ca.mtimes(ca.DM(hs), ys)) + ca.dot(ca.DM(g * scale), ys)
+    lb = np.where(np.isfinite(lower), lower / scale, -np.inf)
+    ub = np.where(np.isfinite(upper), upper / scale, np.inf)
+    nlp = {"x": ca.vertcat(th, rest), "f": objective, "g": ys[:n_in]}
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+               "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-9}
+    with captured_fds(1, 2):
+        solver = ca.nlpsol("sysid_lmi", "ipopt", nlp, options)
+        x0 = np.concatenate([theta0, np.clip(start[n_in:], lower[n_in:], upper[n_in:])])
+        result = solver(x0=x0, lbg=lb[:n_in], ubg=ub[:n_in], lbx=np.concatenate([np.full(n_in, -np.inf), lower[n_in:]]),
+                        ubx=np.concatenate([np.full(n_in, np.inf), upper[n_in:]]))
+    stats = solver.stats()
+    if not stats.get("success", False) and stats.get("return_status") not in ("Solved_To_Acceptable_Level",):
+        raise SolverError(f"consistent (LMI) fit did not converge: ipopt says {stats.get('return_status')}; "
+                          "widen the bounds or drop --consistency lmi")
+    x = np.asarray(result["x"]).ravel()
+    value = np.asarray(ca.Function("phi", [th, rest], [phi])(x[:n_in], x[n_in:])).ravel()
+    return value

@@ -1,0 +1,163 @@
+"""The bounded least-squares problem of eq. 7, solved with CasADi's conic interface.
+
+In normal-equation form, with ``A = Σ YᵀY`` and ``b = Σ Yᵀτ``::
+
+    min_φ  ½ φᵀ (A + λ R) φ − (b + λ R φ₀)ᵀ φ     s.t.  lower ≤ φ ≤ upper
+
+``R`` regularises only the directions the data cannot see (the null space of the
+standard→base map, in parameter-scaled coordinates), pulling them toward the nominal φ₀; the
+identifiable combinations are untouched. Variables are scaled by a per-parameter scale
+before solving, so the solvers see a well-conditioned problem.
+
+Every solution is verified: the KKT stationarity residual ``‖Hx + g + λ_x‖∞`` relative to
+``‖g‖∞`` and the bound violation are checked against the solver's own tolerance (first-order
+solvers such as OSQP are looser than active-set ones), and a failed check raises
+:class:`SolverError` rather than returning an unverified answer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sysid.errors import InputError, SolverError
+from sysid.quiet import captured_fds
+
+__all__ = ["QPProblem", "QPSolution", "SOLVERS", "solve_qp", "solve_bvls"]
+
+#: Solver name -> (CasADi plugin options, relative KKT tolerance the solution must meet).
+SOLVERS: dict[str, tuple[dict, float]] = {
+    "qpoases": ({"printLevel": "none", "error_on_fail": False}, 1e-7),
+    "osqp": ({"osqp": {"verbose": False, "eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 200000,
+                        "polish": True}, "error_on_fail": False}, 1e-4),
+    "proxqp": ({"proxqp": {"eps_abs": 1e-10, "max_iter": 100000}, "error_on_fail": False}, 1e-5),
+    "daqp": ({"error_on_fail": False}, 1e-7),
+    "highs": ({"highs": {"output_flag": False}, "error_on_fail": False}, 1e-6),
+}
+
+
+@dataclass(frozen=True)
+class QPProblem:
+    """``min ½ xᵀHx + gᵀx`` subject to ``lower ≤ x ≤ upper`` (x of size p).
+
+    Attributes:
+        H: (p, p) symmetric positive semi-definite Hessian.
+        g: (p,) linear term.
+        lower: (p,) lower bounds (-inf allowed).
+        upper: (p,) upper bounds (+inf allowed).
+        scale: (p,) positive variable scales (x = scale · y is solved for y).
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    scale: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        p = len(self.g)
+        if self.H.shape != (p, p) or self.lower.shape != (p,) or self.upper.shape != (p,):
+            raise InputError(f"QP shapes: H {self.H.shape}, g {self.g.shape}, bounds {self.lower.shape}")
+        if not (np.all(np.isfinite(self.H)) and np.all(np.isfinite(self.g))):
+            raise InputError("QP data holds NaN or inf; check the dataset for non-finite samples")
+        if np.any(self.lower > self.upper):
+            i = int(np.flatnonzero(self.lower > self.upper)[0])
+            raise SolverError(f"infeasible bounds: parameter {i} has lower {self.lower[i]:g} > upper {self.upper[i]:g}")
+        if self.scale is None:
+            object.__setattr__(self, "scale", np.ones(p))
+        elif np.any(~(np.asarray(self.scale) > 0)):
+            raise InputError("QP variable scales must be positive")
+
+    def objective(self, x: np.ndarray) -> float:
+        """½ xᵀHx + gᵀx."""
+        return float(0.5 * x @ self.H @ x + self.g @ x)
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """A verified QP solution.
+
+    Attributes:
+        x: (p,) the minimiser.
+        lam: (p,) bound multipliers (> 0 at an active upper bound, < 0 at an active lower one).
+        solver: the solver's name.
+        status: the solver's own status text.
+        kkt_residual: ‖Hx + g + lam‖∞ / max(1, ‖g‖∞) in scaled variables.
+        bound_violation: largest bound violation in scaled variables.
+        objective: the objective value.
+    """
+
+    x: np.ndarray
+    lam: np.ndarray
+    solver: str
+    status: str
+    kkt_residual: float
+    bound_violation: float
+    objective: float
+
+
+def _scaled(problem: QPProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    s = problem.scale
+    h = problem.H * np.outer(s, s)
+    h = 0.5 * (h + h.T)
+    return h, problem.g * s, problem.lower / s, problem.upper / s
+
+
+def solve_qp(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
+    """Solve a bounded QP with a CasADi conic solver and verify the KKT conditions.
+
+    Raises:
+        InputError: unknown solver name.
+        SolverError: the solver failed or its answer does not meet the KKT tolerance.
+    """
+    import casadi as ca
+
+    if solver not in SOLVERS:
+        raise InputError(f"unknown QP solver {solver!r}; choose one of {sorted(SOLVERS)}")
+    options, tolerance = SOLVERS[solver]
+    h, g, lo, hi = _scaled(problem)
+    p = len(g)
+    hs = ca.DM(h).sparsity() if solver != "qpoases" else ca.Sparsity.dense(p, p)
+    with captured_fds(1, 2) as printed:
+        conic = ca.conic("sysid_qp", solver, {"h": hs}, dict(options))
+        result = conic(h=ca.DM(h), g=ca.DM(g), lbx=ca.DM(lo), ubx=ca.DM(hi))
+    stats = conic.stats()
+    y = np.asarray(result["x"]).ravel()
+    lam = np.asarray(result["lam_x"]).ravel()
+    status = str(stats.get("return_status", stats.get("success")))
+    y_clip = np.clip(y, lo, hi)
+    violation = float(np.max(np.abs(y - y_clip))) if p else 0.0
+    # multipliers of first-order solvers carry their own error: recompute them from the
+    # clipped point, where each bound's sign condition must hold
+    grad = h @ y_clip + g
+    near = 1e-9 * np.maximum(1.0, np.abs(y_clip))
+    at_hi = np.isfinite(hi) & (y_clip >= hi - near) & (grad <= 0)
+    at_lo = np.isfinite(lo) & (y_clip <= lo + near) & (grad >= 0)
+    lam_fit = np.where(at_hi | at_lo, -grad, 0.0)
+    kkt = float(np.max(np.abs(grad + lam_fit)) / max(1.0, float(np.max(np.abs(g))))) if p else 0.0
+    if not stats.get("success", False) and kkt > tolerance:
+        raise SolverError(f"QP solver {solver} failed ({status}); try another --solver or check the bounds "
+                          f"({'; '.join(printed[-1:])})")
+    if kkt > tolerance or violation > 1e-6:
+        raise SolverError(
+            f"QP solver {solver} returned an unverified solution (KKT residual {kkt:.2e} > {tolerance:.0e} or bound "
+            f"violation {violation:.2e}); try --solver qpoases"
+        )
+    x = y_clip * problem.scale
+    return QPSolution(x, lam_fit / problem.scale, solver, status, kkt, violation, problem.objective(x))
+
+
+def solve_bvls(problem: QPProblem) -> np.ndarray:
+    """The same problem with scipy's bounded-variable least squares (a reference, for tests and bench).
+
+    ``½ xᵀHx + gᵀx = ½ ‖Lᵀx + L⁻¹g‖² + const`` with ``H = L Lᵀ``; needs H positive definite.
+    """
+    import scipy.linalg
+    import scipy.optimize
+
+    h, g, lo, hi = _scaled(problem)
+    chol = scipy.linalg.cholesky(h, lower=True)
+    rhs = -scipy.linalg.solve_triangular(chol, g, lower=True)
+    res = scipy.optimize.lsq_linear(chol.T, rhs, bounds=(lo, hi), method="bvls", tol=1e-14, max_iter=10000)
+    return np.clip(res.x, lo, hi) * problem.scale

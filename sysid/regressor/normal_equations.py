@@ -1,0 +1,125 @@
+"""Normal equations accumulated chunk by chunk, so memory does not grow with the log.
+
+For joint j and samples k the fit needs only sums: ``A_j = Σ_k Y_jkᵀ Y_jk`` (p × p),
+``b_j = Σ_k Y_jkᵀ τ_jk``, ``c_j = Σ_k τ_jk²`` and the count. Kept per joint, they give the
+per-joint residual ``SSR_j(φ) = c_j − 2 φᵀ b_j + φᵀ A_j φ`` for any φ, hence per-joint noise
+variances and weighted least squares without a second pass over the data.
+
+Two sets are kept: the *fit* set (the regressor and torque as fitted, filtered in parallel
+when preprocessing says so) and the *raw* set (the regressor at the filtered states against
+the raw measured torque), which gives the RMSE against the measurement exactly.
+
+:func:`normal_equations_of` is a pure function of arrays: chunks can run in worker processes
+or on a distributed engine and be added with ``+``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysid.errors import InputError
+
+__all__ = ["NormalEquations", "normal_equations_of"]
+
+
+@dataclass(frozen=True)
+class NormalEquations:
+    """Per-joint sufficient statistics of a linear regression of joint torques.
+
+    Attributes:
+        names: the p parameter names (columns).
+        joints: the n joint names (rows).
+        yty: (n, p, p) Σ Yᵀ Y per joint, as fitted.
+        ytt: (n, p) Σ Yᵀ τ per joint (τ minus known torques, as fitted).
+        ttt: (n,) Σ τ² per joint, as fitted.
+        yty_raw: (n, p, p) Σ Yᵀ Y per joint of the unfiltered regressor.
+        ytt_raw: (n, p) Σ Yᵀ τ_raw per joint (unfiltered measured torque minus known torques).
+        ttt_raw: (n,) Σ τ_raw² per joint.
+        sum_raw: (n,) Σ τ_raw per joint (for the normalised RMSE).
+        n_samples: number of samples (each contributes one row per joint).
+    """
+
+    names: tuple[str, ...]
+    joints: tuple[str, ...]
+    yty: np.ndarray
+    ytt: np.ndarray
+    ttt: np.ndarray
+    yty_raw: np.ndarray
+    ytt_raw: np.ndarray
+    ttt_raw: np.ndarray
+    sum_raw: np.ndarray
+    n_samples: int
+
+    def __post_init__(self) -> None:
+        n, p = len(self.joints), len(self.names)
+        shapes = {"yty": (n, p, p), "ytt": (n, p), "ttt": (n,), "yty_raw": (n, p, p), "ytt_raw": (n, p), "ttt_raw": (n,), "sum_raw": (n,)}
+        for key, shape in shapes.items():
+            if np.shape(getattr(self, key)) != shape:
+                raise InputError(f"NormalEquations.{key} must have shape {shape}, got {np.shape(getattr(self, key))}")
+
+    @classmethod
+    def zeros(cls, names: tuple[str, ...], joints: tuple[str, ...]) -> NormalEquations:
+        """Empty sums."""
+        n, p = len(joints), len(names)
+        return cls(tuple(names), tuple(joints), np.zeros((n, p, p)), np.zeros((n, p)), np.zeros(n),
+                   np.zeros((n, p, p)), np.zeros((n, p)), np.zeros(n), np.zeros(n), 0)
+
+    def __add__(self, other: NormalEquations) -> NormalEquations:
+        if (self.names, self.joints) != (other.names, other.joints):
+            raise InputError("cannot add normal equations of different parameters or joints")
+        return NormalEquations(self.names, self.joints, self.yty + other.yty, self.ytt + other.ytt,
+                               self.ttt + other.ttt, self.yty_raw + other.yty_raw, self.ytt_raw + other.ytt_raw, self.ttt_raw + other.ttt_raw,
+                               self.sum_raw + other.sum_raw, self.n_samples + other.n_samples)
+
+    def weighted(self, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+        """Total ``(A, b, c)`` with per-joint weights w (n,) (ones when None): Σ w_j A_j, ..."""
+        w = np.ones(len(self.joints)) if weights is None else np.asarray(weights, dtype=float)
+        return (np.einsum("j,jpq->pq", w, self.yty), w @ self.ytt, float(w @ self.ttt))
+
+    def ssr(self, phi: np.ndarray, raw: bool = False) -> np.ndarray:
+        """Per-joint residual sum of squares [N²·m²] of parameters phi (p,), shape (n,)."""
+        phi = np.asarray(phi, dtype=float)
+        a, b, c = (self.yty_raw, self.ytt_raw, self.ttt_raw) if raw else (self.yty, self.ytt, self.ttt)
+        quad = np.einsum("p,jpq,q->j", phi, a, phi)
+        return np.maximum(c - 2.0 * b @ phi + quad, 0.0)
+
+    def rmse(self, phi: np.ndarray, raw: bool = True) -> np.ndarray:
+        """Per-joint torque RMSE [N·m], shape (n,); against the raw measured torque by default."""
+        if self.n_samples == 0:
+            raise InputError("no samples accumulated")
+        return np.sqrt(self.ssr(phi, raw) / self.n_samples)
+
+    def raw_std(self) -> np.ndarray:
+        """Standard deviation of each joint's raw torque (minus known torque) [N·m], shape (n,)."""
+        mean = self.sum_raw / self.n_samples
+        return np.sqrt(np.maximum(self.ttt_raw / self.n_samples - mean**2, 0.0))
+
+
+def _gram(y: np.ndarray) -> np.ndarray:
+    """Per-joint Σ_k Y_kjᵀ Y_kj of y (M, n, p) -> (n, p, p).
+
+    The joint axis is moved first into a contiguous copy: BLAS on the strided slices
+    ``y[:, j, :]`` is an order of magnitude slower.
+    """
+    yt = np.ascontiguousarray(np.swapaxes(y, 0, 1))  # (n, M, p)
+    return np.matmul(np.swapaxes(yt, 1, 2), yt)
+
+
+def normal_equations_of(names: tuple[str, ...], joints: tuple[str, ...], y_fit: np.ndarray, tau_fit: np.ndarray,
+                        y_raw: np.ndarray, tau_raw: np.ndarray) -> NormalEquations:
+    """Normal equations of one chunk.
+
+    Args:
+        names, joints: parameter and joint names.
+        y_fit: (M, n, p) regressor as fitted; tau_fit: (M, n) torque as fitted [N·m].
+        y_raw: (M, n, p) regressor at the (filtered) states, not filtered itself (may be
+            ``y_fit`` itself); tau_raw: (M, n) raw measured torque [N·m]. Known torques must
+            already be subtracted from both torques.
+    """
+    yty = _gram(y_fit)
+    yty_raw = yty if y_raw is y_fit else _gram(y_raw)
+    return NormalEquations(tuple(names), tuple(joints), yty, np.einsum("kjp,kj->jp", y_fit, tau_fit),
+                           np.sum(tau_fit**2, axis=0), yty_raw, np.einsum("kjp,kj->jp", y_raw, tau_raw),
+                           np.sum(tau_raw**2, axis=0), np.sum(tau_raw, axis=0), int(tau_fit.shape[0]))

@@ -1,0 +1,154 @@
+"""Zero-phase low-pass filtering and differentiation of joint signals.
+
+The EveR6 paper differentiates measured joint angles to get q̇ and q̈ and warns that this
+amplifies noise (§III-A). sysid low-pass filters position and torque with the same
+Butterworth filter run forward and backward (zero phase, so filtered torque and filtered
+states stay aligned; by default the regressor columns pass through the filter too, "parallel
+filtering"), differentiates the filtered position by central differences, trims the
+edges where the filter has not settled, and optionally decimates.
+
+Defaults (:meth:`Preprocessing.default_for`), chosen for excitation bandwidths of a few hertz
+(the paper's 5 harmonics of 1.57 rad/s reach 1.25 Hz):
+
+======== ============= ===== ========= =====================================
+rate     cut-off       order decimate  kept rate
+======== ============= ===== ========= =====================================
+100 Hz   10 Hz         4     1         100 Hz (the paper's 10 ms)
+1 kHz    20 Hz         4     5         200 Hz
+other    min(20, fs/10) 4    fs // 200 about 200 Hz, at least 1
+======== ============= ===== ========= =====================================
+
+Every setting, and how many samples were trimmed, goes into params.json.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import scipy.signal
+
+from sysid.errors import InputError
+
+__all__ = ["Preprocessing", "lowpass", "differentiate", "settle_samples"]
+
+
+@dataclass(frozen=True)
+class Preprocessing:
+    """How raw samples become regression samples.
+
+    Attributes:
+        cutoff_hz: Butterworth cut-off frequency [Hz] (> 0, below Nyquist).
+        order: Butterworth order (1..10); run forward and backward, so the effective order doubles.
+        decimate: keep every k-th sample after filtering (>= 1).
+        velocity: ``"differentiate"`` (q̇ from the filtered position, the paper's way) or
+            ``"measured"`` (the filtered measured velocity; q̈ from it).
+        trim_s: seconds dropped at each end of a record, where the filter has not settled;
+            None means :func:`settle_samples` of the filter.
+        torque: how the torque is filtered. ``"parallel"`` (default): the torque AND every
+            regressor column pass through the same filter, so ``filt(τ) = filt(Y)·φ`` holds
+            exactly even where the Coulomb term switches sign faster than the filter;
+            ``"direct"``: the torque is filtered, the regressor is not (the paper's way; it
+            biases the fit near velocity reversals); ``"none"``: the raw torque is fitted.
+    """
+
+    cutoff_hz: float
+    order: int = 4
+    decimate: int = 1
+    velocity: str = "differentiate"
+    trim_s: float | None = None
+    torque: str = "parallel"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.cutoff_hz) and self.cutoff_hz > 0):
+            raise InputError(f"filter cut-off must be a positive frequency in Hz, got {self.cutoff_hz!r}")
+        if not (1 <= int(self.order) <= 10):
+            raise InputError(f"filter order must be 1..10, got {self.order!r}")
+        if int(self.decimate) < 1:
+            raise InputError(f"decimation factor must be >= 1, got {self.decimate!r}")
+        if self.velocity not in ("differentiate", "measured"):
+            raise InputError(f"velocity must be 'differentiate' or 'measured', got {self.velocity!r}")
+        if self.torque not in ("parallel", "direct", "none"):
+            raise InputError(f"torque filtering must be parallel, direct or none, got {self.torque!r}")
+        if self.trim_s is not None and not (self.trim_s >= 0):
+            raise InputError(f"trim must be >= 0 s, got {self.trim_s!r}")
+
+    @classmethod
+    def default_for(cls, dt: float) -> Preprocessing:
+        """The documented defaults for a sample time dt [s]."""
+        fs = 1.0 / dt
+        if abs(fs - 100.0) < 1e-6:
+            return cls(cutoff_hz=10.0, order=4, decimate=1)
+        if abs(fs - 1000.0) < 1e-3:
+            return cls(cutoff_hz=20.0, order=4, decimate=5)
+        return cls(cutoff_hz=min(20.0, fs / 10.0), order=4, decimate=max(1, int(fs // 200)))
+
+    def check_rate(self, dt: float) -> None:
+        """Raise :class:`InputError` when the cut-off is not below the Nyquist frequency of dt [s]."""
+        nyquist = 0.5 / dt
+        if self.cutoff_hz >= 0.9 * nyquist:
+            raise InputError(
+                f"filter cut-off {self.cutoff_hz:g} Hz is not below 0.9 x Nyquist ({0.9 * nyquist:g} Hz) of the "
+                f"{1 / dt:g} Hz data; choose --cutoff below {0.9 * nyquist:g}"
+            )
+
+    def trim_samples(self, dt: float) -> int:
+        """Samples dropped at each end of a record."""
+        if self.trim_s is not None:
+            return int(math.ceil(self.trim_s / dt - 1e-9))
+        return settle_samples(self, dt, residual=1e-3)
+
+    def to_dict(self, dt: float | None = None) -> dict:
+        """JSON-friendly settings; with dt, also the derived sample counts."""
+        out = asdict(self)
+        out["filter"] = f"butterworth order {self.order}, zero-phase (sosfiltfilt)"
+        if dt is not None:
+            out["trim_samples_each_end"] = self.trim_samples(dt)
+            out["settle_samples"] = settle_samples(self, dt)
+            out["sample_time_s"] = dt
+            out["regression_sample_time_s"] = dt * self.decimate
+        return out
+
+
+def _sos(spec: Preprocessing, dt: float) -> np.ndarray:
+    spec.check_rate(dt)
+    return scipy.signal.butter(spec.order, spec.cutoff_hz, btype="low", output="sos", fs=1.0 / dt)
+
+
+def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> int:
+    """Samples after which the filter's impulse response has decayed below ``residual``.
+
+    Computed from the slowest pole of the discrete filter: a window that extends this many
+    samples beyond the samples it keeps gives the same filtered values as the whole record,
+    to ``residual`` relative (used for chunked processing).
+    """
+    sos = _sos(spec, dt)
+    _, poles, _ = scipy.signal.sos2zpk(sos)
+    radius = float(np.max(np.abs(poles)))
+    return int(math.ceil(math.log(residual) / math.log(radius))) + 1
+
+
+def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
+    """Zero-phase Butterworth low-pass along axis 0.
+
+    Args:
+        x: (N, ...) samples.
+        spec: filter settings.
+        dt: sample time [s].
+
+    Returns:
+        Filtered samples, same shape. Records too short for the filter's padding raise
+        :class:`InputError`.
+    """
+    x = np.asarray(x, dtype=float)
+    sos = _sos(spec, dt)
+    padlen = 3 * (2 * len(sos) + 1)
+    if x.shape[0] <= padlen:
+        raise InputError(f"{x.shape[0]} samples are too few to filter (need more than {padlen}); record longer")
+    return scipy.signal.sosfiltfilt(sos, x, axis=0)
+
+
+def differentiate(x: np.ndarray, dt: float) -> np.ndarray:
+    """Time derivative along axis 0 by second-order central differences [unit/s]."""
+    return np.gradient(np.asarray(x, dtype=float), dt, axis=0, edge_order=2)
