@@ -8,12 +8,19 @@ descriptors themselves (not just ``sys.stdout``) and hands back what was printed
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 import tempfile
 from collections.abc import Iterator
 
 __all__ = ["captured_fds"]
+
+
+def _flush_c_stdio() -> None:
+    """Flush C stdio buffers, so text a library printf'ed lands in the redirected file."""
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None).fflush(None)
 
 
 @contextlib.contextmanager
@@ -35,6 +42,7 @@ def captured_fds(*fds: int) -> Iterator[list[str]]:
         try:
             yield lines
         finally:
+            _flush_c_stdio()
             for fd, copy in saved.items():
                 os.dup2(copy, fd)
                 os.close(copy)

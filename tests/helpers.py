@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["assert_one_line_error", "random_chain_urdf", "random_rotation", "run_cli"]
+__all__ = ["assert_one_line_error", "consistent_truth", "random_chain_urdf", "random_rotation", "run_cli",
+           "smooth_motion", "synthetic_dataset"]
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -65,10 +66,62 @@ def run_cli(*args: str, cwd: str | None = None, timeout: float = 300) -> "subpro
 
 
 def assert_one_line_error(result: "subprocess.CompletedProcess[str]", *fragments: str) -> None:
-    """The CLI contract for bad input: exit 2, one line on stderr, no traceback, nothing on stdout."""
+    """The CLI contract for bad input: exit 2, one error line on stderr (warnings may precede it,
+    one line each), no traceback, nothing on stdout."""
     assert result.returncode == 2, (result.returncode, result.stderr)
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    lines = [line for line in result.stderr.splitlines() if line.strip() and not line.startswith("sysid: warning:")]
     assert len(lines) == 1, result.stderr
     assert "Traceback" not in result.stderr and result.stdout == ""
     for fragment in fragments:
         assert fragment in lines[0], (fragment, lines[0])
+
+
+def smooth_motion(robot, seconds: float, dt: float, seed: int):
+    """A smooth multi-sine motion inside the joint limits: q, dq, ddq of shape (N, n), and t (N,)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, seconds, dt)
+    lim = robot.limit_arrays()
+    lo = np.where(np.isfinite(lim["lower"]), lim["lower"], -1.0)
+    hi = np.where(np.isfinite(lim["upper"]), lim["upper"], 1.0)
+    mid, amp = (lo + hi) / 2, (hi - lo) * 0.3
+    n = robot.dof
+    q = np.zeros((t.size, n))
+    dq = np.zeros_like(q)
+    ddq = np.zeros_like(q)
+    for f in (0.2, 0.45, 0.7):
+        w = 2 * np.pi * f
+        phase = rng.uniform(0, 2 * np.pi, n)
+        q += amp / 3 * np.sin(w * t[:, None] + phase)
+        dq += amp / 3 * w * np.cos(w * t[:, None] + phase)
+        ddq -= amp / 3 * w * w * np.sin(w * t[:, None] + phase)
+    return t, q + mid, dq, ddq
+
+
+def synthetic_dataset(robot, phi, seconds: float = 40.0, dt: float = 0.01, noise: float = 0.05, seed: int = 0,
+                      friction=None):
+    """A Dataset whose torque is exactly Y·phi (+ known armature) plus white noise [N·m]."""
+    from sysid.dataset import Dataset
+    from sysid.regressor import Regressor
+
+    reg = Regressor(robot, friction)
+    t, q, dq, ddq = smooth_motion(robot, seconds, dt, seed)
+    rng = np.random.default_rng(seed + 1000)
+    tau = reg.torque(q, dq, ddq, phi) + noise * rng.standard_normal(q.shape)
+    current = tau / robot.torque_per_amp()
+    return Dataset(t=t, q=q, dq=dq, current=current, tau=tau, names=robot.joints, metadata={"robot": robot.name})
+
+
+def consistent_truth(regressor, seed: int, spread: float = 0.15):
+    """Nominal parameters with each link's mass, COM and inertia perturbed, physically consistent."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(seed)
+    phi = regressor.nominal().copy()
+    for k in range(regressor.n_inertial // 10):
+        inertia = pin.Inertia.FromDynamicParameters(phi[10 * k:10 * k + 10])
+        mass = inertia.mass * (1 + rng.uniform(-spread, spread))
+        com = inertia.lever + rng.uniform(-0.01, 0.01, 3)
+        ic = inertia.inertia * (1 + rng.uniform(-spread, spread))  # uniform scale keeps it physical
+        phi[10 * k:10 * k + 10] = pin.Inertia(mass, com, ic).toDynamicParameters()
+    phi[regressor.n_inertial:] *= 1 + rng.uniform(-0.3, 0.3, regressor.n_params - regressor.n_inertial)
+    return phi

@@ -135,8 +135,11 @@ def dataset_normal_equations(
 
 
 def stderr_progress(label: str) -> Callable[[int, int], None]:
-    """A progress callback that redraws one line on stderr."""
+    """A progress callback that redraws one line on stderr (only when stderr is a terminal, so
+    logs and the one-line error contract stay clean)."""
     def report(done: int, total: int) -> None:
+        if not sys.stderr.isatty():
+            return
         sys.stderr.write(f"\r{label}: {done}/{total} chunks")
         if done == total:
             sys.stderr.write("\n")

@@ -97,6 +97,7 @@ class FitResult:
         beta_std: (r,) their standard deviations, from σ²(W_bᵀW_b)⁻¹.
         condition_number: of the base regressor on the training data (columns scaled to unit norm).
         qp: the verified QP solution (before the consistency step).
+        problem: the QP that was solved (normal matrix plus regularisation, bounds, scales).
         train: metrics on the training data.
         weights: (n,) per-joint weights used (ones for OLS).
         sigma: (n,) per-joint residual standard deviation [N·m] (filtered torque).
@@ -117,6 +118,7 @@ class FitResult:
     beta_std: np.ndarray
     condition_number: float
     qp: QPSolution
+    problem: QPProblem
     train: Metrics
     weights: np.ndarray
     sigma: np.ndarray
@@ -232,7 +234,7 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
         warnings.append(f"links {inconsistent} are not physically consistent; use --consistency lmi")
     return FitResult(
         regressor=regressor, phi=phi, nominal=nominal, bounds=bounds, base=base, beta=beta, beta_std=beta_std,
-        condition_number=cond, qp=qp, train=train, weights=weights, sigma=np.sqrt(ssr / dof),
+        condition_number=cond, qp=qp, problem=problem, train=train, weights=weights, sigma=np.sqrt(ssr / dof),
         consistency=consistency, consistency_cost=cost,
         regularization={"weight": lam, "relative": options.regularization,
                         "directions": int(regressor.n_params - base.rank)},

@@ -99,8 +99,8 @@ def identified_urdf(robot, params: IdentifiedParameters) -> str:
         inertial = ET.SubElement(link, "inertial")
         ET.SubElement(inertial, "origin", xyz=_fmt(com), rpy="0 0 0")
         ET.SubElement(inertial, "mass", value=repr(float(inertia.mass)))
-        ET.SubElement(inertial, "inertia", ixx=repr(ic[0, 0]), ixy=repr(ic[0, 1]), ixz=repr(ic[0, 2]),
-                      iyy=repr(ic[1, 1]), iyz=repr(ic[1, 2]), izz=repr(ic[2, 2]))
+        ET.SubElement(inertial, "inertia", **{key: repr(float(ic[i, j])) for key, (i, j) in (
+            ("ixx", (0, 0)), ("ixy", (0, 1)), ("ixz", (0, 2)), ("iyy", (1, 1)), ("iyz", (1, 2)), ("izz", (2, 2)))})
     friction = params.friction_arrays()
     for k, name in enumerate(params.joints):
         joint = joints[name]

@@ -1,0 +1,72 @@
+"""The bounded QP with CasADi equals scipy's bounded least squares (sysid.estimation.qp)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sysid.errors import InputError, SolverError
+from sysid.estimation import SOLVERS, QPProblem, default_bounds, solve_bvls, solve_qp
+from sysid.estimation.bounds import Bounds
+from sysid.regressor import Regressor
+
+from tests.helpers import synthetic_dataset
+
+
+def _problem(seed: int, p: int = 25) -> QPProblem:
+    rng = np.random.default_rng(seed)
+    m = rng.standard_normal((4 * p, p)) * rng.uniform(0.1, 10, p)
+    h = m.T @ m
+    x_free = rng.standard_normal(p) * 2
+    g = -h @ x_free  # unconstrained optimum at x_free, many bounds active at ±1
+    return QPProblem(h, g, -np.ones(p), np.ones(p), scale=rng.uniform(0.5, 2, p))
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVERS))
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_casadi_solvers_equal_bvls(solver, seed):
+    problem = _problem(seed)
+    ref = solve_bvls(problem)
+    sol = solve_qp(problem, solver)
+    # tolerance per solver: active-set solvers are exact to round-off; first-order ones (osqp)
+    # and interior point (highs) to their own KKT tolerance, scaled by the problem's conditioning
+    tol = {"qpoases": 1e-9, "daqp": 1e-9, "proxqp": 1e-7, "highs": 1e-5, "osqp": 1e-4}[solver]
+    np.testing.assert_allclose(sol.x, ref, atol=tol)
+    assert sol.kkt_residual <= SOLVERS[solver][1]
+    assert np.any(sol.lam != 0)  # bounds are active and their multipliers reported
+
+
+def test_regression_problem_matches_bvls(ever6):
+    """On a real regression (ever6, synthetic data), the QP of eq. 7 equals BVLS on the same problem."""
+    from sysid.estimation import FitOptions, dataset_normal_equations, fit_normal_equations
+    from sysid.signals import Preprocessing
+
+    reg = Regressor(ever6)
+    ds = synthetic_dataset(ever6, reg.nominal() * 1.05, seconds=30.0, seed=4)
+    ne = dataset_normal_equations(reg, ds, Preprocessing.default_for(0.01), 0.01)
+    bounds = default_bounds(reg.names, reg.nominal(), 0.03)  # tight: the 5 % truth sits outside, bounds bind
+    result = fit_normal_equations(reg, ne, bounds, FitOptions())
+    lam = result.regularization["weight"]
+    assert lam > 0 and result.regularization["directions"] == reg.n_params - result.base.rank
+    ref = solve_bvls(result.problem)
+    # same problem, two algorithms (active set in qpOASES, BVLS in scipy): they agree to
+    # round-off amplified by the scaled problem's conditioning (~1e4 here)
+    scale = np.maximum(np.abs(ref), result.problem.scale)
+    assert np.max(np.abs(result.qp.x - ref) / scale) < 1e-7
+    # the regularisation acts only on directions the data cannot see: it annihilates the
+    # identifiable ones (rows of E, in scaled coordinates)
+    a, _, _ = ne.weighted()
+    reg_matrix = result.problem.H - a
+    s = result.problem.scale
+    identifiable = s[:, None] * (result.base.E * s).T  # φ-space images of the identifiable directions
+    assert np.max(np.abs(reg_matrix @ identifiable)) < 1e-9 * lam * np.max(np.abs(identifiable))
+    assert len(bounds.at_bounds(result.phi)) > 0
+
+
+def test_infeasible_and_contradictory_bounds():
+    with pytest.raises(InputError, match="contradictory bounds for a.m"):
+        Bounds(("a.m",), np.array([2.0]), np.array([1.0]))
+    with pytest.raises(SolverError, match="infeasible bounds"):
+        QPProblem(np.eye(1), np.zeros(1), np.array([1.0]), np.array([0.0]))
+    with pytest.raises(InputError, match="unknown QP solver"):
+        solve_qp(_problem(0), "gurobi")

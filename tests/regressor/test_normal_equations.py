@@ -1,0 +1,53 @@
+"""Streamed normal equations equal the stacked least-squares problem (sysid.regressor.normal_equations)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sysid.estimation import dataset_normal_equations
+from sysid.regressor import Regressor
+from sysid.regressor.normal_equations import NormalEquations, normal_equations_of
+from sysid.signals import Preprocessing
+
+from tests.helpers import synthetic_dataset
+
+
+def test_sums_are_additive_and_give_the_stacked_solution(ever6):
+    reg = Regressor(ever6)
+    rng = np.random.default_rng(0)
+    y = rng.standard_normal((300, ever6.dof, reg.n_params))
+    tau = rng.standard_normal((300, ever6.dof))
+    whole = normal_equations_of(reg.names, ever6.joints, y, tau, y, tau)
+    parts = NormalEquations.zeros(reg.names, ever6.joints)
+    for k in range(0, 300, 70):
+        parts = parts + normal_equations_of(reg.names, ever6.joints, y[k:k + 70], tau[k:k + 70], y[k:k + 70],
+                                            tau[k:k + 70])
+    a, b, _ = parts.weighted()
+    a0, b0, _ = whole.weighted()
+    np.testing.assert_allclose(a, a0, rtol=1e-12, atol=1e-9)  # summation order only
+    np.testing.assert_allclose(b, b0, rtol=1e-12, atol=1e-9)
+    # the normal-equation solution equals least squares on the stacked rows (on a full-rank subset)
+    cols = np.arange(20)
+    stacked = y.reshape(-1, reg.n_params)[:, cols]
+    x_ls = np.linalg.lstsq(stacked, tau.ravel(), rcond=None)[0]
+    x_ne = np.linalg.solve(a[np.ix_(cols, cols)], b[cols])
+    np.testing.assert_allclose(x_ne, x_ls, rtol=1e-9, atol=1e-12)  # conditioning of a 20-column random problem
+    # residuals from the sums equal residuals computed from the rows
+    phi = rng.standard_normal(reg.n_params)
+    direct = np.sum((tau - y @ phi) ** 2, axis=0)
+    np.testing.assert_allclose(parts.ssr(phi), direct, rtol=1e-9)
+
+
+def test_chunked_accumulation_equals_one_window_and_workers(ever6):
+    reg = Regressor(ever6)
+    ds = synthetic_dataset(ever6, reg.nominal(), seconds=30.0, seed=2)
+    spec = Preprocessing.default_for(0.01)
+    one = dataset_normal_equations(reg, ds, spec, 0.01, chunk=10**9)
+    many = dataset_normal_equations(reg, ds, spec, 0.01, chunk=700)
+    pooled = dataset_normal_equations(reg, ds, spec, 0.01, chunk=700, workers=2)
+    assert one.n_samples == many.n_samples == pooled.n_samples
+    for other in (many, pooled):
+        for key in ("yty", "ytt", "ttt", "yty_raw", "ytt_raw", "ttt_raw"):
+            ref = getattr(one, key)
+            # windows overlap by the filter's 1e-12 settle margin; the rest is summation order
+            np.testing.assert_allclose(getattr(other, key), ref, rtol=1e-8, atol=1e-8 * np.max(np.abs(ref)))
