@@ -7,6 +7,7 @@ import sys
 import typer
 
 from sysid_cli import model_cmds
+from sysid_cli import record_cmds
 
 __all__ = ["app", "main", "run"]
 
@@ -19,6 +20,7 @@ app = typer.Typer(
 )
 # One line per command module; each module's register() adds its commands.
 model_cmds.register(app)
+record_cmds.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,143 @@
+"""`sysid record`: run a trajectory on a robot and write the dataset (default: simulated robot)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+
+__all__ = ["register", "Progress"]
+
+
+class Progress:
+    """A one-line ``\\r`` progress display on stderr, at most five updates a second.
+
+    Args:
+        enabled: draw at all (off for --quiet or when stderr is not a terminal).
+        label: text before the numbers.
+    """
+
+    def __init__(self, enabled: bool, label: str = "recording") -> None:
+        self.enabled = enabled
+        self.label = label
+        self._last = 0.0
+        self._drawn = False
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if not self.enabled or (done < total and now - self._last < 0.2):
+            return
+        self._last = now
+        sys.stderr.write(f"\r{self.label}: {done}/{total} samples ({100.0 * done / total:5.1f} %)")
+        sys.stderr.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        """End the progress line."""
+        if self._drawn:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self._drawn = False
+
+
+TrajArg = Annotated[
+    Path, typer.Argument(help="Trajectory CSV (t, <joint>.q, <joint>.dq, <joint>.ddq; SI), e.g. from `sysid excite`.")
+]
+OutputOpt = Annotated[Path, typer.Option("-o", "--output", help="Dataset file to write (.mcap).")]
+BackendOpt = Annotated[str, typer.Option(help="Recorder backend; 'sim' is the built-in simulated robot.")]
+RateOpt = Annotated[float, typer.Option(help="Log rate [Hz]; must divide the driver rate (100 = the paper's 10 ms).")]
+DriverRateOpt = Annotated[float, typer.Option(help="Driver (position loop, sensors) rate [Hz].")]
+SeedOpt = Annotated[int, typer.Option(help="Seed of the measurement noise.")]
+TruthSeedOpt = Annotated[
+    int | None,
+    typer.Option(help="Seed of the true robot; default 20240607, fixed, so every recording is the same robot."),
+]
+CurrentNoiseOpt = Annotated[float, typer.Option(help="Current noise standard deviation [A].")]
+CurrentResOpt = Annotated[float, typer.Option(help="Current quantum [A] (0: none).")]
+EncoderOpt = Annotated[int, typer.Option(help="Encoder counts per motor turn, after quadrature (0: perfect).")]
+BandwidthOpt = Annotated[float, typer.Option(help="Position-loop bandwidth the driver gains are tuned for [Hz].")]
+SubstepsOpt = Annotated[int | None, typer.Option(help="RK4 steps per driver tick (default: automatic).")]
+InertialOpt = Annotated[float, typer.Option(help="True robot: relative range of masses, first moments, inertias.")]
+AxisOpt = Annotated[float, typer.Option(help="True robot: largest tilt of each body's principal axes, in degrees.")]
+FrictionOpt = Annotated[float, typer.Option(help="True robot: relative range of viscous and Coulomb friction.")]
+TauExtOpt = Annotated[
+    list[str] | None,
+    typer.Option("--tau-ext", help="External torque [N·m]: step:JOINT:AMP:T0, pulse:JOINT:AMP:T0:WIDTH, or a CSV "
+                 "t,<joint>,... (repeatable, summed; + pushes towards +q)."),
+]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line on stderr.")]
+
+
+def record(
+    robot: RobotArg,
+    trajectory: TrajArg,
+    output: OutputOpt,
+    motors: MotorsOpt = None,
+    joints: JointsOpt = None,
+    lock: LockOpt = None,
+    backend: BackendOpt = "sim",
+    rate: RateOpt = 100.0,
+    driver_rate: DriverRateOpt = 1000.0,
+    seed: SeedOpt = 0,
+    truth_seed: TruthSeedOpt = None,
+    current_noise: CurrentNoiseOpt = 0.025,
+    current_resolution: CurrentResOpt = 0.001,
+    encoder_counts: EncoderOpt = 16384,
+    bandwidth: BandwidthOpt = 5.0,
+    substeps: SubstepsOpt = None,
+    truth_inertial: InertialOpt = 0.2,
+    truth_axis_deg: AxisOpt = 3.0,
+    truth_friction: FrictionOpt = 0.3,
+    tau_ext: TauExtOpt = None,
+    quiet: QuietOpt = False,
+    json_out: JsonOpt = False,
+) -> None:
+    """Record a trajectory on the simulated robot into a dataset (τ = N·K·I from the motor current)."""
+    from sysid.acquisition import (
+        DEFAULT_TRUTH_SEED,
+        PlantConfig,
+        SensorModel,
+        SimSettings,
+        TruthPerturbation,
+        parse_tau_ext,
+        read_trajectory,
+        record_sim,
+    )
+    from sysid.errors import InputError
+
+    if backend != "sim":
+        raise InputError(
+            f"--backend {backend!r}: the only recorder backend is 'sim'; logs from a robot go through sysid import"
+        )
+    spec = load_robot_from_cli(robot, motors, joints, lock)
+    settings = SimSettings(
+        rate=rate, seed=seed, truth_seed=DEFAULT_TRUTH_SEED if truth_seed is None else truth_seed,
+        perturbation=TruthPerturbation(truth_inertial, truth_axis_deg, truth_friction),
+        plant=PlantConfig(driver_rate=driver_rate, bandwidth_hz=bandwidth, substeps=substeps,
+                          sensors=SensorModel(current_noise, current_resolution, encoder_counts)),
+    )
+    traj = read_trajectory(trajectory)
+    external = parse_tau_ext(tau_ext, spec.joints)
+    progress = Progress(enabled=not quiet and sys.stderr.isatty())
+    try:
+        summary = record_sim(spec, traj, output, settings, external, progress=progress)
+    except KeyboardInterrupt:
+        progress.close()
+        sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial\n")
+        raise typer.Exit(130) from None
+    finally:
+        progress.close()
+    if json_out:
+        print_json(summary.as_dict())
+    else:
+        typer.echo(summary.text())
+
+
+def register(app: typer.Typer) -> None:
+    """Add the record command to the app."""
+    app.command("record")(record)

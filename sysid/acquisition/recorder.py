@@ -1,0 +1,170 @@
+"""``sysid record`` with the simulated backend: run a trajectory, stream the dataset to MCAP.
+
+:func:`record_sim` checks every input first (trajectory against the robot, rate, seeds,
+external torque, output path), so a bad input leaves no file behind. It then opens a
+:class:`~sysid.dataset.DatasetWriter` (``NAME.partial``, renamed to ``NAME`` at the end)
+and appends each simulated block as it comes: a killed recording leaves a readable
+``NAME.partial`` holding all but the last flush period (0.25 s of log time).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sysid.acquisition.external import ExternalTorque
+from sysid.acquisition.metadata import sim_metadata
+from sysid.acquisition.simulate import SimSettings, check_trajectory, iter_simulation, make_plant, n_samples
+from sysid.acquisition.trajectory import Trajectory
+from sysid.dataset import DatasetWriter
+from sysid.errors import InputError
+from sysid.model.robot import RobotSpec
+
+__all__ = ["RecordSummary", "record_sim"]
+
+
+@dataclass(frozen=True, eq=False)
+class RecordSummary:
+    """What a recording produced.
+
+    Attributes:
+        path: the dataset file written.
+        joints: n joint names.
+        n_samples: logged samples N.
+        rate: log rate [Hz].
+        duration: simulated time [s].
+        wall_time: wall-clock time of the simulation and writing [s].
+        max_tracking_error: (n,) max |q_ref - q_true| over the logged samples [rad].
+        saturated_fraction: (n,) fraction of logged periods with the motor torque at its limit.
+        torque_noise_floor: (n,) N·K·σ_eff [N·m].
+        seed: noise seed. truth_seed: truth seed.
+    """
+
+    path: Path
+    joints: tuple[str, ...]
+    n_samples: int
+    rate: float
+    duration: float
+    wall_time: float
+    max_tracking_error: np.ndarray
+    saturated_fraction: np.ndarray
+    torque_noise_floor: np.ndarray
+    seed: int
+    truth_seed: int
+
+    def __post_init__(self) -> None:
+        if self.n_samples < 1 or not self.rate > 0:
+            raise InputError(f"record summary: expected samples >= 1 and rate > 0, got {self.n_samples}, {self.rate}")
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.duration / self.wall_time if self.wall_time > 0 else math.inf
+
+    def as_dict(self) -> dict:
+        """JSON-friendly form (the ``--json`` output of ``sysid record``)."""
+        return {
+            "output": str(self.path),
+            "source": "sim",
+            "joints": list(self.joints),
+            "n_samples": self.n_samples,
+            "rate_hz": self.rate,
+            "duration_s": self.duration,
+            "wall_time_s": self.wall_time,
+            "realtime_factor": self.realtime_factor,
+            "seed": self.seed,
+            "truth_seed": self.truth_seed,
+            "max_tracking_error_deg": dict(zip(self.joints, np.degrees(self.max_tracking_error).tolist())),
+            "saturated_fraction": dict(zip(self.joints, self.saturated_fraction.tolist())),
+            "torque_noise_floor_Nm": dict(zip(self.joints, self.torque_noise_floor.tolist())),
+        }
+
+    def text(self) -> str:
+        """Human summary, a few lines."""
+        worst = int(np.argmax(self.max_tracking_error))
+        lines = [
+            f"wrote {self.path}: {self.n_samples} samples at {self.rate:g} Hz, {self.duration:.2f} s, "
+            f"{len(self.joints)} joints (simulated robot, seed {self.seed}, truth seed {self.truth_seed})",
+            f"simulation: {self.wall_time:.2f} s wall, {self.realtime_factor:.1f}x real time; max tracking error "
+            f"{math.degrees(self.max_tracking_error[worst]):.3f} deg ({self.joints[worst]})",
+            "torque noise floor N·K·σ [N·m]: "
+            + ", ".join(f"{j} {v:.3f}" for j, v in zip(self.joints, self.torque_noise_floor)),
+        ]
+        sat = self.saturated_fraction
+        if sat.any():
+            lines.append("saturated: " + ", ".join(f"{j} {100 * v:.1f}%" for j, v in zip(self.joints, sat) if v > 0))
+        return "\n".join(lines)
+
+
+def _check_output(output: Path, trajectory: Trajectory, tau_ext: ExternalTorque | None) -> None:
+    if output.suffix != ".mcap":
+        raise InputError(f"-o {output}: a dataset is an .mcap file; name the output e.g. run.mcap")
+    if not output.parent.is_dir():
+        raise InputError(f"-o {output}: directory {output.parent} does not exist; create it first")
+    inputs = [trajectory.source] + ([tab.source for tab in tau_ext.tables] if tau_ext else [])
+    if output.exists():
+        for src in inputs:
+            if src and Path(src).exists() and os.path.samefile(src, output):
+                raise InputError(f"-o {output}: is an input file; inputs are never overwritten, choose another name")
+
+
+def record_sim(
+    robot: RobotSpec,
+    trajectory: Trajectory,
+    output: str | os.PathLike[str],
+    settings: SimSettings | None = None,
+    tau_ext: ExternalTorque | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> RecordSummary:
+    """Record a trajectory on the simulated robot into a dataset MCAP file.
+
+    Args:
+        robot: the nominal robot (the true one is drawn from ``settings.truth_seed``).
+        trajectory: the reference (checked against the robot first).
+        output: the ``.mcap`` file to write (replaced if it exists).
+        settings: rate, seeds, perturbation and plant; defaults when None.
+        tau_ext: external torque to inject, or None.
+        progress: called with (samples written, total) after each block.
+
+    Returns:
+        The summary of the run.
+
+    Raises:
+        InputError, JointMismatchError, LimitViolationError: a bad input (nothing written).
+    """
+    settings = settings or SimSettings()
+    output = Path(output)
+    trajectory = check_trajectory(trajectory, robot, settings)
+    _check_output(output, trajectory, tau_ext)
+    plant = make_plant(robot, settings)
+    meta = sim_metadata(robot, plant, settings, trajectory, tau_ext)
+    total = n_samples(trajectory, settings)
+    n = robot.dof
+    max_err = np.zeros(n)
+    sat_count = np.zeros(n)
+    done = 0
+    start = time.perf_counter()
+    with DatasetWriter(output, robot.joints, meta) as writer:
+        for block in iter_simulation(plant, trajectory, settings, tau_ext):
+            writer.append(block.t, block.q, block.dq, block.current, block.tau, q_ref=block.q_ref,
+                          dq_ref=block.dq_ref, tau_ext_true=block.tau_ext_true, tau_motor_true=block.tau_motor_true)
+            max_err = np.maximum(max_err, np.abs(block.q_ref - block.q_true).max(axis=0))
+            sat_count += block.saturated.sum(axis=0)
+            done += block.t.size
+            if progress is not None:
+                progress(done, total)
+    wall = time.perf_counter() - start
+    return RecordSummary(
+        path=output, joints=robot.joints, n_samples=done, rate=settings.rate,
+        duration=(done - 1) * settings.sample_time, wall_time=wall, max_tracking_error=max_err,
+        saturated_fraction=sat_count / done,
+        torque_noise_floor=plant.config.sensors.torque_noise_floor(plant.torque_per_amp),
+        seed=settings.seed, truth_seed=settings.truth_seed,
+    )

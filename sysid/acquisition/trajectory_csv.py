@@ -1,0 +1,157 @@
+"""Reading and writing trajectory CSV files (``traj.csv`` of ``sysid excite``).
+
+Format (DESIGN.md, "Trajectory"): one header row, then one row per knot, SI units::
+
+    t,r_joint1.q,r_joint1.dq,r_joint1.ddq,r_joint2.q,...
+    0.0,0.1745,0.0,0.0,0.6981,...
+
+Columns may come in any order; every joint needs its ``.q``, ``.dq`` and ``.ddq``. Lines
+starting with ``#`` are comments. :func:`match_robot` checks the joints against a robot and
+puts the columns in the robot's order.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from sysid.acquisition.trajectory import Trajectory
+from sysid.errors import InputError, JointMismatchError
+from sysid.model.robot import RobotSpec
+
+__all__ = ["read_trajectory", "write_trajectory", "match_robot"]
+
+_KINDS = ("q", "dq", "ddq")
+
+
+def _rows(path: Path) -> list[list[str]]:
+    try:
+        with open(path, newline="", encoding="utf-8") as stream:
+            return [row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#")]
+    except FileNotFoundError:
+        raise InputError(f"{path}: trajectory file not found; give the CSV written by sysid excite") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
+
+
+def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
+    """Read a trajectory CSV.
+
+    Args:
+        path: the CSV file.
+
+    Returns:
+        The trajectory, joints in the order of their first column in the file.
+
+    Raises:
+        InputError: missing or unreadable file, no header, a column that is not ``t`` or
+            ``<joint>.q|dq|ddq``, a joint lacking one of them, non-numeric or non-finite
+            values, ragged rows, fewer than two rows, times not strictly increasing.
+    """
+    path = Path(path)
+    rows = _rows(path)
+    if not rows:
+        raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
+    header = [h.strip() for h in rows[0]]
+    if "t" not in header:
+        raise InputError(f"{path}: no 't' column in the header {header[:4]}...; expected t,<joint>.q,<joint>.dq,...")
+    if len(set(header)) != len(header):
+        raise InputError(f"{path}: duplicate column names in the header; name each column once")
+    names: list[str] = []
+    cols: dict[tuple[str, str], int] = {}
+    for k, col in enumerate(header):
+        if col == "t":
+            continue
+        joint, _, kind = col.rpartition(".")
+        if not joint or kind not in _KINDS:
+            raise InputError(f"{path}: column {col!r} is neither 't' nor '<joint>.q|dq|ddq'; rename or drop it")
+        if joint not in names:
+            names.append(joint)
+        cols[(joint, kind)] = k
+    if not names:
+        raise InputError(f"{path}: no joint columns; expected <joint>.q, <joint>.dq, <joint>.ddq for every joint")
+    for joint in names:
+        missing = [f"{joint}.{kind}" for kind in _KINDS if (joint, kind) not in cols]
+        if missing:
+            raise InputError(f"{path}: missing column(s) {missing}; every joint needs .q, .dq and .ddq")
+    body = rows[1:]
+    if len(body) < 2:
+        raise InputError(f"{path}: {len(body)} data row(s); a trajectory needs at least 2 (sysid excite writes one)")
+    values = np.empty((len(body), len(header)))
+    for r, row in enumerate(body):
+        if len(row) != len(header):
+            raise InputError(f"{path}: line {r + 2} has {len(row)} fields, the header has {len(header)}; fix the row")
+        try:
+            values[r] = [float(x) for x in row]
+        except ValueError:
+            raise InputError(f"{path}: line {r + 2} holds a non-numeric value; expected numbers in SI units") from None
+    if not np.isfinite(values).all():
+        r, c = np.argwhere(~np.isfinite(values))[0]
+        raise InputError(f"{path}: non-finite value in column {header[c]!r} at line {r + 2}; repair the trajectory")
+    pick = {kind: values[:, [cols[(j, kind)] for j in names]] for kind in _KINDS}
+    t = values[:, header.index("t")]
+    if (np.diff(t) <= 0.0).any():
+        r = int(np.argmax(np.diff(t) <= 0.0))
+        raise InputError(
+            f"{path}: t must be strictly increasing, got {t[r]!r} then {t[r + 1]!r} s at line {r + 3}; sort the rows"
+        )
+    return Trajectory(t, pick["q"], pick["dq"], pick["ddq"], tuple(names), source=str(path))
+
+
+def match_robot(trajectory: Trajectory, robot: RobotSpec) -> Trajectory:
+    """Check that the trajectory drives exactly the robot's identified joints; reorder.
+
+    Returns:
+        The trajectory with columns in ``robot.joints`` order.
+
+    Raises:
+        JointMismatchError: joints missing from the trajectory or not identified joints of
+            the robot.
+    """
+    missing = [j for j in robot.joints if j not in trajectory.names]
+    extra = [j for j in trajectory.names if j not in robot.joints]
+    if missing or extra:
+        where = trajectory.source or "trajectory"
+        what = []
+        if missing:
+            what.append(f"lacks {missing}")
+        if extra:
+            what.append(f"has {extra}, not identified joints of {robot.name!r}")
+        raise JointMismatchError(
+            f"{where}: {' and '.join(what)}; the robot moves {list(robot.joints)} "
+            "(choose them with --joints or regenerate the trajectory for this robot)"
+        )
+    return trajectory.reorder(robot.joints)
+
+
+def write_trajectory(path: str | os.PathLike[str], trajectory: Trajectory) -> Path:
+    """Write a trajectory CSV atomically (temporary file beside the target, then rename).
+
+    Values are written with 17 significant digits, so reading gives back the same floats.
+
+    Returns:
+        The path written.
+    """
+    path = Path(path)
+    header = ["t"] + [f"{j}.{kind}" for j in trajectory.names for kind in _KINDS]
+    data = np.empty((trajectory.t.size, len(header)))
+    data[:, 0] = trajectory.t
+    for i in range(trajectory.n_joints):
+        data[:, 1 + 3 * i] = trajectory.q[:, i]
+        data[:, 2 + 3 * i] = trajectory.dq[:, i]
+        data[:, 3 + 3 * i] = trajectory.ddq[:, i]
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a trajectory is an ordinary file
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as stream:
+            stream.write(",".join(header) + "\n")
+            np.savetxt(stream, data, fmt="%.17g", delimiter=",")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

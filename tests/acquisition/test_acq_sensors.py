@@ -1,0 +1,40 @@
+"""Sensors and eq. 6: resolution, noise floor, τ = N·K·I."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sysid.acquisition import SensorModel, torque_from_current
+from sysid.errors import InputError, JointMismatchError
+
+
+def test_torque_from_current_is_eq6(ever6):
+    current = np.array([[1.0, -2.0, 0.5, 0.0, 3.0, -1.0]])
+    nk = np.array([m.gear_ratio * m.torque_constant for m in ever6.motors])
+    np.testing.assert_array_equal(torque_from_current(ever6, current), current * nk)
+    assert nk[0] == pytest.approx(100 * 0.0369)  # EveR6 joint 1: N = 100, K = 0.0369 N·m/A
+    with pytest.raises(JointMismatchError):
+        torque_from_current(ever6, np.zeros((2, 3)))
+
+
+def test_noise_floor_and_resolutions(ever6):
+    s = SensorModel(current_noise=0.02, current_resolution=0.001, encoder_counts=16384)
+    assert s.current_std_effective == pytest.approx(math.sqrt(0.02**2 + 0.001**2 / 12))
+    floor = s.torque_noise_floor(ever6.torque_per_amp())
+    np.testing.assert_allclose(floor, ever6.torque_per_amp() * s.current_std_effective)
+    res = s.encoder_resolution(np.array([100.0]))
+    assert res[0] == pytest.approx(2 * math.pi / (16384 * 100))
+    meta = s.as_dict(ever6)
+    assert set(meta["torque_noise_floor_Nm"]) == set(ever6.joints)
+    assert SensorModel(encoder_counts=0).encoder_resolution(np.array([100.0]))[0] == 0.0
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"current_noise": -1.0}, {"current_resolution": float("nan")}, {"encoder_counts": 1.5}]
+)
+def test_bad_sensor_settings(kwargs):
+    with pytest.raises(InputError):
+        SensorModel(**kwargs)

@@ -1,0 +1,105 @@
+"""Trajectories: quintic interpolation, the smooth test trajectory, CSV round trip and errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sysid.acquisition import Trajectory, match_robot, read_trajectory, sine_trajectory, write_trajectory
+from sysid.errors import InputError, JointMismatchError
+
+
+def _poly_traj(t: np.ndarray) -> tuple[np.ndarray, ...]:
+    c = np.array([0.3, -1.0, 0.5, 0.2, -0.05, 0.01])  # degree 5
+    q = np.polyval(c[::-1], t)
+    dq = np.polyval(np.polyder(c[::-1]), t)
+    ddq = np.polyval(np.polyder(c[::-1], 2), t)
+    return q, dq, ddq
+
+
+def test_quintic_hermite_reproduces_a_quintic_exactly():
+    knots = np.array([0.0, 0.3, 1.0, 1.1, 2.0])
+    q, dq, ddq = (x[:, None] for x in _poly_traj(knots))
+    traj = Trajectory(knots, q, dq, ddq, ("j",))
+    t = np.linspace(0.0, 2.0, 301)
+    got = traj.sample(t)
+    want = _poly_traj(t)
+    for g, w in zip(got, want):
+        # degree-5 Hermite interpolation is exact for a quintic; 1e-10 absorbs rounding
+        # in the Horner evaluation with h^-2 factors on 0.1 s intervals.
+        np.testing.assert_allclose(g[:, 0], w, atol=1e-10)
+
+
+def test_sample_clamps_outside_the_span():
+    traj = Trajectory(np.array([0.0, 1.0]), np.array([[0.0], [1.0]]), np.zeros((2, 1)), np.zeros((2, 1)), ("j",))
+    q, dq, _ = traj.sample(np.array([-1.0, 2.0]))
+    assert q[:, 0].tolist() == [0.0, 1.0] and dq[:, 0].tolist() == [0.0, 0.0]
+
+
+def test_sine_trajectory_starts_and_ends_at_rest_inside_limits(ever6):
+    traj = sine_trajectory(ever6, 8.0, rate=500.0)
+    lim = ever6.limit_arrays()
+    for row in (0, -1):
+        assert np.abs(traj.dq[row]).max() < 1e-12  # exactly at rest: the window and its derivatives vanish
+        assert np.abs(traj.ddq[row]).max() < 1e-9
+    assert (traj.q >= lim["lower"]).all() and (traj.q <= lim["upper"]).all()
+    assert (np.abs(traj.dq) <= lim["velocity"]).all() and (np.abs(traj.ddq) <= lim["acceleration"]).all()
+    # dq is the derivative of q: central differences agree to O(h²) = (2 ms)² · |q'''| ~ 1e-4
+    mid = (traj.q[2:] - traj.q[:-2]) / (2 / 500.0)
+    np.testing.assert_allclose(mid, traj.dq[1:-1], atol=2e-3)
+    assert traj.names == ever6.joints
+
+
+def test_csv_round_trip_is_exact(tmp_path, traj6):
+    path = write_trajectory(tmp_path / "traj.csv", traj6)
+    back = read_trajectory(path)
+    assert back.names == traj6.names
+    for key in ("t", "q", "dq", "ddq"):
+        assert np.array_equal(getattr(back, key), getattr(traj6, key))  # %.17g round-trips floats
+    assert (path.stat().st_mode & 0o777) == 0o644
+
+
+def test_csv_columns_in_any_order_and_match_robot_reorders(tmp_path, ever6, traj6):
+    path = tmp_path / "t.csv"
+    cols = ["t"] + [f"{j}.{k}" for k in ("ddq", "q", "dq") for j in reversed(ever6.joints)]
+    data = {"t": traj6.t}
+    for i, j in enumerate(ever6.joints):
+        data[f"{j}.q"], data[f"{j}.dq"], data[f"{j}.ddq"] = traj6.q[:, i], traj6.dq[:, i], traj6.ddq[:, i]
+    rows = np.column_stack([data[c] for c in cols])
+    path.write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in rows) + "\n")
+    back = match_robot(read_trajectory(path), ever6)
+    assert back.names == ever6.joints and np.array_equal(back.q, traj6.q)
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("", "empty trajectory"),
+        ("t,a.q,a.dq,a.ddq\n0,0,0,0\n", "1 data row"),
+        ("t,a.q,a.dq\n0,0,0\n1,0,0\n", "missing column"),
+        ("t,a.q,a.dq,a.ddq,a.tau\n0,0,0,0,0\n1,0,0,0,0\n", "neither 't'"),
+        ("a.q,a.dq,a.ddq\n0,0,0\n1,0,0\n", "no 't' column"),
+        ("t,a.q,a.dq,a.ddq\n0,0,0,0\n1,nan,0,0\n", "non-finite"),
+        ("t,a.q,a.dq,a.ddq\n0,0,0,0\n1,x,0,0\n", "non-numeric"),
+        ("t,a.q,a.dq,a.ddq\n0,0,0,0\n0,0,0,0\n", "strictly increasing"),
+        ("t,a.q,a.dq,a.ddq\n0,0,0,0\n1,0,0\n", "fields"),
+    ],
+)
+def test_bad_csv_gives_one_line_input_error(tmp_path, text, fragment):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        read_trajectory(path)
+    assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match="not found"):
+        read_trajectory(tmp_path / "none.csv")
+
+
+def test_match_robot_rejects_other_joints(ever6, vsa_torso, traj6):
+    with pytest.raises(JointMismatchError, match="lacks"):
+        match_robot(traj6, vsa_torso)
+    with pytest.raises(JointMismatchError, match="not identified"):
+        match_robot(traj6, ever6.select(joints=ever6.joints[:3]))
