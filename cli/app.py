@@ -6,6 +6,7 @@ import sys
 
 import typer
 
+from sysid_cli import fit_cmds
 from sysid_cli import model_cmds
 from sysid_cli import record_cmds
 
@@ -21,12 +22,19 @@ app = typer.Typer(
 # One line per command module; each module's register() adds its commands.
 model_cmds.register(app)
 record_cmds.register(app)
+fit_cmds.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2."""
+    import warnings
+
     from sysid.errors import SysidError
 
+    def one_line_warning(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001
+        sys.stderr.write(f"sysid: warning: {' '.join(str(message).split())}\n")
+
+    warnings.showwarning = one_line_warning
     try:
         app(args=argv, prog_name="sysid", standalone_mode=True)
     except SysidError as exc:

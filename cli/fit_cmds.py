@@ -26,8 +26,8 @@ def fit(
     consistency: Annotated[str, typer.Option(help="none or lmi (every link physically consistent).")] = "none",
     friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]; "
                                                "or JOINT=terms;JOINT=terms.")] = "viscous,coulomb",
-    cutoff: Annotated[float | None, typer.Option(help="Low-pass cut-off [Hz] (default by rate: 10 Hz at 100 Hz, "
-                                                      "20 Hz at 1 kHz).")] = None,
+    cutoff: Annotated[float | None, typer.Option(help="Low-pass cut-off [Hz] (default by rate: 20 Hz at 100 Hz, "
+                                                      "40 Hz at 1 kHz).")] = None,
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[str | None, typer.Option(help="differentiate (from position) or measured.")] = None,
     torque_filter: Annotated[str | None, typer.Option("--torque-filter",

@@ -2,13 +2,14 @@
 
 Topics, all ``sensor_msgs/msg/JointState`` with the joint names, one message per sample:
 
-========================== ============================================================
-``/joint_states``          position = q [rad], velocity = dq [rad/s], effort = tau [N·m]
-``/motor_current``         effort = current [A]
-``/reference``             position = q_ref [rad], velocity = dq_ref [rad/s] (if present)
-``/ground_truth/tau_ext``  effort = tau_ext_true [N·m] (simulated runs)
+=========================== ===============================================================
+``/joint_states``           position = q [rad], velocity = dq [rad/s], effort = tau [N·m]
+``/motor_current``          effort = current [A]
+``/reference``              position = q_ref [rad], velocity = dq_ref [rad/s] (if present)
+``/ground_truth/tau_ext``   effort = tau_ext_true [N·m] (simulated runs)
 ``/ground_truth/tau_motor`` effort = tau_motor_true [N·m] (simulated runs)
-========================== ============================================================
+``/estimate/tau_ext``       effort = tau_ext_est [N·m] (observer replays, ``sysid replay``)
+=========================== ===============================================================
 
 Header stamp and log time are t in integer nanoseconds. A metadata record named ``sysid``
 holds ``schema`` (``sysid.dataset/1``), ``joints`` (JSON list) and ``metadata`` (the dataset's
@@ -53,6 +54,7 @@ TOPICS: dict[str, tuple[str | None, str | None, str | None]] = {
     "/reference": ("q_ref", "dq_ref", None),
     "/ground_truth/tau_ext": (None, None, "tau_ext_true"),
     "/ground_truth/tau_motor": (None, None, "tau_motor_true"),
+    "/estimate/tau_ext": (None, None, "tau_ext_est"),
 }
 """Topic -> dataset channel carried in (position, velocity, effort); None leaves it empty."""
 
@@ -243,6 +245,7 @@ class DatasetWriter:
         dq_ref: np.ndarray | None = None,
         tau_ext_true: np.ndarray | None = None,
         tau_motor_true: np.ndarray | None = None,
+        tau_ext_est: np.ndarray | None = None,
     ) -> None:
         """Append one sample (t scalar, arrays (n,)) or a block (t (M,), arrays (M, n)).
 
@@ -252,6 +255,7 @@ class DatasetWriter:
             tau: motor-side joint torque N·K·I [N·m].
             q_ref, dq_ref: commanded positions [rad] / velocities [rad/s], or None.
             tau_ext_true, tau_motor_true: simulated true torques [N·m], or None.
+            tau_ext_est: external torque estimated by an observer [N·m], or None.
 
         Raises:
             DatasetError: bad shapes or values, t not after the previous sample, or a set of
@@ -261,7 +265,7 @@ class DatasetWriter:
         if self.closed:
             raise InputError(f"{self.path}: append after close; open a new DatasetWriter")
         given = {"q": q, "dq": dq, "current": current, "tau": tau, "q_ref": q_ref, "dq_ref": dq_ref,
-                 "tau_ext_true": tau_ext_true, "tau_motor_true": tau_motor_true}
+                 "tau_ext_true": tau_ext_true, "tau_motor_true": tau_motor_true, "tau_ext_est": tau_ext_est}
         optional = tuple(c for c in OPTIONAL_CHANNELS if given[c] is not None)
         if self._optional is not None and optional != self._optional:
             raise DatasetError(

@@ -26,8 +26,9 @@ from sysid.errors import DatasetError, JointMismatchError
 
 __all__ = ["Dataset", "OPTIONAL_CHANNELS", "canonical_time", "time_to_ns"]
 
-OPTIONAL_CHANNELS: tuple[str, ...] = ("q_ref", "dq_ref", "tau_ext_true", "tau_motor_true")
-"""Per-joint channels a dataset may lack (None): reference trajectory and simulated truth."""
+OPTIONAL_CHANNELS: tuple[str, ...] = ("q_ref", "dq_ref", "tau_ext_true", "tau_motor_true", "tau_ext_est")
+"""Per-joint channels a dataset may lack (None): reference trajectory, simulated truth, and the
+external torque estimated by an observer replay."""
 
 _REQUIRED_CHANNELS: tuple[str, ...] = ("q", "dq", "current", "tau")
 _T_MAX = float(2**31)
@@ -117,6 +118,7 @@ class Dataset:
         dq_ref: (N, n) commanded velocities [rad/s] or None.
         tau_ext_true: (N, n) true external torque [N·m] (simulated runs) or None.
         tau_motor_true: (N, n) true motor torque [N·m] (simulated runs) or None.
+        tau_ext_est: (N, n) external torque estimated by an observer replay [N·m] or None.
 
     Arrays are read-only float64 copies. ``==`` compares identity; compare the arrays.
 
@@ -136,6 +138,7 @@ class Dataset:
     dq_ref: np.ndarray | None = None
     tau_ext_true: np.ndarray | None = None
     tau_motor_true: np.ndarray | None = None
+    tau_ext_est: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         names = self.names

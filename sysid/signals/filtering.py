@@ -7,16 +7,21 @@ states stay aligned; by default the regressor columns pass through the filter to
 filtering"), differentiates the filtered position by central differences, trims the
 edges where the filter has not settled, and optionally decimates.
 
-Defaults (:meth:`Preprocessing.default_for`), chosen for excitation bandwidths of a few hertz
-(the paper's 5 harmonics of 1.57 rad/s reach 1.25 Hz):
+Defaults (:meth:`Preprocessing.default_for`). The excitation itself reaches a few hertz (the
+paper's 5 harmonics of 1.57 rad/s end at 1.25 Hz), but the arm's acceleration has faster
+content where friction reverses, which a low cut-off smooths away and leaves as model error;
+with encoders as fine as a geared motor's, little filtering is needed for the states, and
+parallel filtering keeps the regression consistent whatever the cut-off. Measured on ever6
+(paper preset, 100 Hz, default noise): validation RMSE 0.095 / 0.086 / 0.085 N·m for
+cut-offs of 10 / 20 / 40 Hz against a noise floor of 0.084 N·m.
 
-======== ============= ===== ========= =====================================
-rate     cut-off       order decimate  kept rate
-======== ============= ===== ========= =====================================
-100 Hz   10 Hz         4     1         100 Hz (the paper's 10 ms)
-1 kHz    20 Hz         4     5         200 Hz
-other    min(20, fs/10) 4    fs // 200 about 200 Hz, at least 1
-======== ============= ===== ========= =====================================
+======== ================ ===== ========== ==================================
+rate     cut-off          order decimate   kept rate
+======== ================ ===== ========== ==================================
+100 Hz   20 Hz            4     1          100 Hz (the paper's 10 ms)
+1 kHz    40 Hz            4     5          200 Hz
+other    min(40, fs/5)    4     fs // 200  about 200 Hz, at least 1
+======== ================ ===== ========== ==================================
 
 Every setting, and how many samples were trimmed, goes into params.json.
 """
@@ -79,10 +84,10 @@ class Preprocessing:
         """The documented defaults for a sample time dt [s]."""
         fs = 1.0 / dt
         if abs(fs - 100.0) < 1e-6:
-            return cls(cutoff_hz=10.0, order=4, decimate=1)
+            return cls(cutoff_hz=20.0, order=4, decimate=1)
         if abs(fs - 1000.0) < 1e-3:
-            return cls(cutoff_hz=20.0, order=4, decimate=5)
-        return cls(cutoff_hz=min(20.0, fs / 10.0), order=4, decimate=max(1, int(fs // 200)))
+            return cls(cutoff_hz=40.0, order=4, decimate=5)
+        return cls(cutoff_hz=min(40.0, fs / 5.0), order=4, decimate=max(1, int(fs // 200)))
 
     def check_rate(self, dt: float) -> None:
         """Raise :class:`InputError` when the cut-off is not below the Nyquist frequency of dt [s]."""

@@ -19,7 +19,7 @@ from sysid.acquisition import (
     pseudo_inertia,
 )
 from sysid.errors import InputError, ModelError
-from sysid.regressor import Regressor, random_states
+from sysid.regressor import Regressor, coulomb_shape, random_states
 
 
 def _inertia_spread(phi: np.ndarray) -> float:
@@ -93,7 +93,7 @@ def test_true_model_dynamics_equal_the_regressor_with_true_parameters(vsa_torso)
     q, dq, ddq = random_states(reg, 20, seed=1)
     data = truth.model.createData()
     tau_model = np.array([pin.rnea(truth.model, data, q[k], dq[k], ddq[k]) for k in range(len(q))])
-    friction = truth.viscous * dq + truth.coulomb * np.tanh(dq / 0.01)
+    friction = truth.viscous * dq + truth.coulomb * coulomb_shape(dq)
     # same physics through two code paths (RNEA vs the torque regressor); 1e-10 N·m is rounding
     np.testing.assert_allclose(reg.torque(q, dq, ddq, truth.parameters), tau_model + friction, atol=1e-10)
 

@@ -78,7 +78,11 @@ def test_bad_inputs_leave_no_params_file(recordings, tmp_path):
     assert_one_line_error(run_cli("fit", "ever6", str(folder / "train.mcap"), "--joints", "r_joint3", "-o", str(out)),
                           "r_joint3", "not in the dataset")
     # fewer samples than base parameters
-    write_dataset(synthetic_dataset(robot, truth, seconds=0.67, seed=1), tmp_path / "short.mcap")
+    from sysid.signals import Preprocessing
+
+    trim = Preprocessing.default_for(0.01).trim_samples(0.01)
+    seconds = (2 * trim + 7) * 0.01  # 7 kept samples x 6 joints = 42 equations < 46 base parameters
+    write_dataset(synthetic_dataset(robot, truth, seconds=seconds, seed=1), tmp_path / "short.mcap")
     assert_one_line_error(run_cli("fit", "ever6", str(tmp_path / "short.mcap"), "-o", str(out)), "base parameters")
     # NaN in a file written by another tool (mcap_ros2's writer, which does not validate)
     write_foreign_bag(tmp_path / "nan.mcap", robot.joints, nan_at=100)

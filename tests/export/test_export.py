@@ -87,5 +87,5 @@ def test_runtime_model_from_params(fitted):
     dq = np.full(robot.dof, 0.1)
     ddq = np.full(robot.dof, -0.2)
     fr = params.friction_arrays()
-    tau = pin.rnea(model, model.createData(), q, dq, ddq) + fr["fv"] * dq + fr["fc"] * coulomb_shape(dq, 0.01) + fr["fo"]
+    tau = pin.rnea(model, model.createData(), q, dq, ddq) + fr["fv"] * dq + fr["fc"] * coulomb_shape(dq, fr["eps"][0]) + fr["fo"]
     np.testing.assert_allclose(tau, result.predict(q, dq, ddq)[0], atol=1e-9)

@@ -10,8 +10,8 @@ from sysid.signals import Preprocessing, lowpass, plan_windows, process_window, 
 
 
 def test_defaults_for_the_two_rates():
-    assert Preprocessing.default_for(0.01) == Preprocessing(cutoff_hz=10.0, order=4, decimate=1)
-    assert Preprocessing.default_for(0.001) == Preprocessing(cutoff_hz=20.0, order=4, decimate=5)
+    assert Preprocessing.default_for(0.01) == Preprocessing(cutoff_hz=20.0, order=4, decimate=1)
+    assert Preprocessing.default_for(0.001) == Preprocessing(cutoff_hz=40.0, order=4, decimate=5)
     spec = Preprocessing.default_for(0.008)  # seed 001's 8 ms
     assert spec.cutoff_hz < 0.5 / 0.008 and spec.decimate >= 1
 
