@@ -1,0 +1,103 @@
+"""One entry point for ``sysid import``: pick the importer by the input, import, write the dataset.
+
+``import_log`` returns the dataset; ``import_to_file`` also writes it atomically with
+:func:`sysid.dataset.write_dataset` (temporary file, then rename: nothing is left behind on
+an error) and refuses an output path that would overwrite the input.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+from typing import Literal
+
+from sysid.acquisition.import_bag import BagOptions, import_bag
+from sysid.acquisition.import_common import ImportOptions, ImportResult, check_output
+from sysid.acquisition.import_csv import CsvOptions, import_csv
+from sysid.dataset import write_dataset
+from sysid.errors import DatasetError, InputError
+from sysid.model.robot import RobotSpec
+
+__all__ = ["Format", "detect_format", "import_log", "import_to_file"]
+
+Format = Literal["auto", "csv", "bag"]
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def detect_format(src: str | os.PathLike[str]) -> Literal["csv", "bag"]:
+    """``bag`` for a directory or an MCAP file (by suffix or magic bytes), else ``csv``.
+
+    Raises:
+        DatasetError: the path does not exist.
+    """
+    path = Path(src)
+    if path.is_dir():
+        return "bag"
+    if not path.exists():
+        raise DatasetError(f"{path}: no such file or directory; give a CSV log or a ROS 2 bag (.mcap or its directory)")
+    if path.suffix.lower() == ".mcap":
+        return "bag"
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(len(_MCAP_MAGIC))
+    except OSError as exc:
+        raise DatasetError(f"{path}: cannot read the file ({exc.strerror}); check its permissions") from None
+    return "bag" if head == _MCAP_MAGIC else "csv"
+
+
+def import_log(
+    src: str | os.PathLike[str],
+    robot: RobotSpec,
+    *,
+    fmt: Format = "auto",
+    csv: CsvOptions | None = None,
+    bag: BagOptions | None = None,
+    options: ImportOptions | None = None,
+) -> ImportResult:
+    """Import a CSV log or a ROS 2 bag into a dataset on a uniform grid.
+
+    Args:
+        src: the CSV file, ``.mcap`` file or bag directory (never modified).
+        robot: the robot the log belongs to.
+        fmt: ``csv``, ``bag`` or ``auto`` (:func:`detect_format`).
+        csv: CSV column mapping and units (defaults when None).
+        bag: bag topics and effort unit; required for a bag.
+        options: joint renaming, ``strict``, cleaning.
+
+    Returns:
+        The import result (dataset, notes, summary line).
+
+    Raises:
+        InputError: a bag without ``bag`` options, or an unknown ``fmt``.
+        DatasetError, JointMismatchError: see :func:`import_csv` and :func:`import_bag`.
+    """
+    kind = detect_format(src) if fmt == "auto" else fmt
+    if kind == "csv":
+        return import_csv(src, robot, csv, options)
+    if kind == "bag":
+        if bag is None:
+            raise InputError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm (what its effort field holds)")
+        return import_bag(src, robot, bag, options)
+    raise InputError(f"--format: expected 'auto', 'csv' or 'bag', got {fmt!r}")
+
+
+def import_to_file(
+    src: str | os.PathLike[str],
+    output: str | os.PathLike[str],
+    robot: RobotSpec,
+    *,
+    fmt: Format = "auto",
+    csv: CsvOptions | None = None,
+    bag: BagOptions | None = None,
+    options: ImportOptions | None = None,
+) -> ImportResult:
+    """:func:`import_log`, then write the dataset to ``output`` atomically.
+
+    Raises:
+        InputError: ``output`` is the input or inside the input bag.
+        DatasetError: the output directory is missing or not writable, or an import error.
+    """
+    out = check_output(output, [Path(src)])
+    result = import_log(src, robot, fmt=fmt, csv=csv, bag=bag, options=options)
+    return replace(result, output=write_dataset(result.dataset, out))
