@@ -10,6 +10,7 @@ from sysid_cli import fit_cmds
 from sysid_cli import import_cmds
 from sysid_cli import model_cmds
 from sysid_cli import record_cmds
+from sysid_cli import runtime_cmds
 
 __all__ = ["app", "main", "run"]
 
@@ -25,6 +26,7 @@ model_cmds.register(app)
 import_cmds.register(app)
 record_cmds.register(app)
 fit_cmds.register(app)
+runtime_cmds.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,75 @@
+"""`sysid replay` and `sysid scenario`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+
+__all__ = ["register"]
+
+
+def replay(
+    robot: RobotArg,
+    log: Annotated[Path, typer.Argument(help="Recorded or imported log (.mcap).")],
+    params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the log with /estimate/tau_ext.")] = None,
+    gain: Annotated[float, typer.Option(help="Observer gain L [1/s] for every joint.")] = 50.0,
+    nominal: Annotated[bool, typer.Option("--nominal", help="Use the nominal model instead of --params.")] = False,
+    motors: MotorsOpt = None,
+    joints: JointsOpt = None,
+    lock: LockOpt = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Replay the momentum observer (eq. 11-16) over a log: residual on free motion, tracking of known torque."""
+    from sysid.validation import run_replay
+
+    spec = load_robot_from_cli(robot, motors, joints, lock)
+    summary = run_replay(spec, log, params, output, gain, nominal)
+    if json_out:
+        print_json(summary)
+        return
+    typer.echo(f"replay {log.name} with {summary['model']}: residual RMS {summary['residual_rms']:.4f} N·m")
+    if "tracking_rmse" in summary:
+        typer.echo(f"  tracking RMSE {summary['tracking_rmse']:.4f} N·m, delay {summary['delay_s'] * 1000:.0f} ms")
+    if output is not None:
+        typer.echo(f"wrote {output}")
+
+
+def scenario(
+    name: Annotated[str, typer.Argument(help="alpha, handshake or hug.")],
+    robot: Annotated[str, typer.Argument(help="Bundled robot (ever6).")] = "ever6",
+    params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
+    model: Annotated[str | None, typer.Option(help="Observer model: params (default with --params), nominal or "
+                                                   "truth (the simulated robot's own).")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the run as MCAP.")] = None,
+    alpha: Annotated[bool, typer.Option("--alpha/--no-alpha", help="alpha: apply eq. 20.")] = True,
+    reference: Annotated[str, typer.Option(help="handshake: variable (eq. 22) or fixed.")] = "variable",
+    target_width: Annotated[float, typer.Option("--target-width", help="hug: body width in metres.")] = 0.5,
+    gain: Annotated[float, typer.Option(help="Observer gain L [1/s].")] = 50.0,
+    duration: Annotated[float | None, typer.Option(help="Run time in seconds (default: the scenario's).")] = None,
+    seed: Annotated[int, typer.Option(help="Measurement-noise seed.")] = 0,
+    json_out: JsonOpt = False,
+) -> None:
+    """Simulate the paper's experiments: range switching (alpha), handshake, hug."""
+    from sysid.validation import ScenarioSpec, run_scenario_command
+
+    spec = ScenarioSpec(name=name, robot=robot, model=model or "params", params=str(params) if params else None,
+                        alpha=alpha, reference=reference, target_width=target_width, observer_gain=gain,
+                        duration=duration, seed=seed)
+    summary = run_scenario_command(spec, output)
+    if json_out:
+        print_json(summary)
+        return
+    for key, value in summary.items():
+        if not key.startswith("phase"):
+            typer.echo(f"{key}: {value}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the runtime commands."""
+    app.command("replay")(replay)
+    app.command("scenario")(scenario)
