@@ -9,6 +9,7 @@ import typer
 from sysid_cli import fit_cmds
 from sysid_cli import import_cmds
 from sysid_cli import model_cmds
+from sysid_cli import excite_cmds
 from sysid_cli import record_cmds
 from sysid_cli import runtime_cmds
 
@@ -23,6 +24,7 @@ app = typer.Typer(
 )
 # One line per command module; each module's register() adds its commands.
 model_cmds.register(app)
+excite_cmds.register(app)
 import_cmds.register(app)
 record_cmds.register(app)
 fit_cmds.register(app)

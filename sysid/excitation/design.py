@@ -1,0 +1,206 @@
+"""Designing an excitation trajectory: preset → series → windowed trajectory → checks and figures.
+
+Presets:
+
+* ``paper``: Tables 1–2 of the EveR6 paper (ever6's joints 1, 2, 4 only);
+* ``optimized``: coefficients and offsets minimising the base-regressor condition number under
+  the limits (:mod:`sysid.excitation.optimize`), started from the paper preset where it exists
+  (same ω_f and N) and from the seeded random preset elsewhere;
+* ``random``: a seeded random series scaled into the limits (any robot).
+
+Whatever the preset, the result carries the limit report of the exported samples; writing a
+violating trajectory is refused unless forced (:func:`sysid.excitation.io.write_excitation`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+from sysid.errors import InputError
+from sysid.excitation.criteria import ExcitationQuality, excitation_quality
+from sysid.excitation.fourier import FourierSeries
+from sysid.excitation.limits import LimitReport, check_limits
+from sysid.excitation.optimize import OptimizationOptions, OptimizationReport, optimize_series
+from sysid.excitation.presets import (
+    DEFAULT_HARMONICS, DEFAULT_OMEGA_F, PAPER_HARMONICS, PAPER_OMEGA_F, paper_series, random_series, shrink_to_limits,
+)
+from sysid.excitation.trajectory import Trajectory, build_trajectory
+from sysid.excitation.window import Timing
+from sysid.model.robot import RobotSpec
+from sysid.regressor.base import base_parameters
+from sysid.regressor.regressor import Regressor
+
+__all__ = ["PRESETS", "ExcitationResult", "design_excitation", "DEFAULT_PERIODS", "DEFAULT_RATE_HZ"]
+
+#: The presets ``sysid excite --preset`` accepts.
+PRESETS: tuple[str, ...] = ("paper", "optimized", "random")
+#: Default number of whole periods (the paper does not state its duration).
+DEFAULT_PERIODS: int = 5
+#: Default sample rate [Hz]: the paper's 10 ms control loop.
+DEFAULT_RATE_HZ: float = 100.0
+
+
+@dataclass(frozen=True)
+class ExcitationResult:
+    """A designed excitation with everything ``traj.json`` reports.
+
+    Attributes:
+        robot: robot name.
+        source: where the robot came from.
+        preset: ``paper``, ``optimized`` or ``random``.
+        seed: seed of the random preset (or of the optimiser's random start).
+        series: the Fourier series (SI).
+        timing: windows, periods and sample rate.
+        trajectory: the samples to export.
+        limits: the limit report of those samples.
+        quality: condition number and D-optimality of those samples.
+        optimization: the optimiser's report (``optimized`` only).
+        started_from: the optimiser's initial preset (``paper`` or ``random``), else None.
+    """
+
+    robot: str
+    source: str
+    preset: str
+    seed: int
+    series: FourierSeries
+    timing: Timing
+    trajectory: Trajectory
+    limits: LimitReport
+    quality: ExcitationQuality
+    optimization: OptimizationReport | None = None
+    started_from: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.preset not in PRESETS:
+            raise InputError(f"preset must be one of {list(PRESETS)}, got {self.preset!r}")
+        if self.series.n_joints != self.trajectory.n_joints:
+            raise InputError("series and trajectory must describe the same joints")
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """Joint names, in the robot's order."""
+        return self.trajectory.joints
+
+    def summary(self) -> dict:
+        """The figures ``--json`` prints: condition_number, duration_s, peaks, limits_ok and more."""
+        out = {
+            "robot": self.robot, "preset": self.preset, "joints": list(self.joints),
+            "condition_number": self.quality.condition_number,
+            "log_det_information": self.quality.log_det,
+            "duration_s": self.timing.duration, "n_samples": self.trajectory.n_samples, "rate_hz": self.timing.rate,
+            "omega_f": self.series.omega_f, "n_harmonics": self.series.n_harmonics, "periods": self.timing.periods,
+            "series_offset_s": self.timing.series_offset,
+            "peaks": self.limits.peaks, "limits": self.limits.limits, "usage": self.limits.usage(),
+            "limits_ok": self.limits.ok, "violations": self.limits.lines(),
+        }
+        if self.optimization is not None:
+            out["optimization"] = {**self.optimization.to_dict(), "started_from": self.started_from}
+        return out
+
+    def metadata(self) -> dict:
+        """The content of ``traj.json`` (schema ``sysid.trajectory/1``)."""
+        return {
+            "schema": "sysid.trajectory/1",
+            "robot": self.robot, "source": self.source, "joints": list(self.joints),
+            "preset": self.preset, "seed": self.seed, "started_from": self.started_from,
+            "units": {"t": "s", "q": "rad", "dq": "rad/s", "ddq": "rad/s^2", "a": "rad/s", "b": "rad/s",
+                      "q0": "rad", "omega_f": "rad/s", "tau": "N·m"},
+            "equations": "EveR6 paper eq. 8-10: q = sum a_l/(w l) sin(w l tau) - b_l/(w l) cos(w l tau) + q0, "
+                         "tau = t - window.series_offset_s",
+            "coefficients": self.series.to_dict(self.joints),
+            "window": self.timing.to_dict(),
+            "duration_s": self.timing.duration, "n_samples": self.trajectory.n_samples,
+            "limits_check": self.limits.to_dict(),
+            "limits_ok": self.limits.ok,
+            "excitation": self.quality.to_dict(),
+            "condition_number": self.quality.condition_number,
+            "log_det_information": self.quality.log_det,
+            "optimization": None if self.optimization is None else self.optimization.to_dict(history=True),
+        }
+
+
+def _paper_available(robot: RobotSpec) -> bool:
+    try:
+        paper_series(robot)
+    except InputError:
+        return False
+    return True
+
+
+def design_excitation(
+    robot: RobotSpec,
+    preset: str = "paper",
+    *,
+    periods: int = DEFAULT_PERIODS,
+    rate: float = DEFAULT_RATE_HZ,
+    harmonics: int | None = None,
+    omega_f: float | None = None,
+    window_s: float | None = None,
+    seed: int = 0,
+    time_limit_s: float = 60.0,
+) -> ExcitationResult:
+    """Design an excitation trajectory for a robot's identified joints.
+
+    Args:
+        robot: the robot.
+        preset: one of :data:`PRESETS`.
+        periods: whole periods of the series between the windows.
+        rate: sample rate [Hz].
+        harmonics: N; None gives the paper's 5 (``paper`` accepts only 5).
+        omega_f: fundamental frequency [rad/s]; None gives the paper's 1.57 (``paper`` accepts only that).
+        window_s: start-blend duration [s]; None gives half a period.
+        seed: seed of the random preset and of the optimiser's random start.
+        time_limit_s: optimiser wall-time budget [s] (``optimized``).
+
+    Returns:
+        The design; check ``result.limits.ok`` before sending it to a robot.
+
+    Raises:
+        InputError: unknown preset, ``paper`` on a robot without it, or a bad option.
+        SolverError: the optimiser found no safe series.
+    """
+    started = time.perf_counter()
+    options = OptimizationOptions(time_limit_s=time_limit_s)  # validates the time limit early
+    if preset not in PRESETS:
+        raise InputError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    if preset == "paper":
+        for name, given, fixed in (("--harmonics", harmonics, PAPER_HARMONICS), ("--omega-f", omega_f, PAPER_OMEGA_F)):
+            if given is not None and not math.isclose(float(given), fixed, rel_tol=0, abs_tol=1e-12):
+                raise InputError(f"preset 'paper' fixes {name} to {fixed:g} (Tables 1-2), got {given:g}; "
+                                 "drop the flag or use --preset optimized/random")
+    n_h = DEFAULT_HARMONICS if harmonics is None else harmonics
+    w_f = DEFAULT_OMEGA_F if omega_f is None else float(omega_f)
+    if int(n_h) != n_h or n_h < 1:
+        raise InputError(f"harmonics must be a whole number >= 1, got {n_h!r}; pass e.g. --harmonics 5")
+    timing = Timing(w_f, periods, window_s, rate)
+    regressor = Regressor(robot)
+    optimization, started_from = None, None
+
+    if preset == "paper":
+        series = paper_series(robot)
+        trajectory = build_trajectory(series, timing, robot.joints)
+        report = check_limits(robot, trajectory, regressor)
+    elif preset == "random":
+        series, trajectory, report, _ = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing,
+                                                         regressor)
+    else:
+        if _paper_available(robot) and int(n_h) == PAPER_HARMONICS and w_f == PAPER_OMEGA_F:
+            initial, started_from = paper_series(robot), "paper"
+            if not check_limits(robot, build_trajectory(initial, timing, robot.joints), regressor).ok:
+                initial = shrink_to_limits(robot, initial, timing, regressor)[0]
+        else:
+            initial = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing, regressor)[0]
+            started_from = "random"
+        base = base_parameters(regressor)
+        # the time limit covers the whole design, set-up included
+        series, optimization = optimize_series(robot, timing, initial, regressor, base,
+                                               options, started_at=started)
+        trajectory = build_trajectory(series, timing, robot.joints)
+        report = check_limits(robot, trajectory, regressor)
+    # optimization.final is excitation_quality() of this very trajectory: one function for every preset
+    quality = (optimization.final if optimization is not None
+               else excitation_quality(regressor, base_parameters(regressor), trajectory))
+    return ExcitationResult(robot.name, robot.source, preset, int(seed), series, timing, trajectory, report, quality,
+                            optimization, started_from)

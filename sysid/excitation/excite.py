@@ -1,0 +1,87 @@
+"""``sysid excite`` as one library call: design, check, write (or refuse), plot; and its text summary."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from sysid.excitation.design import DEFAULT_PERIODS, DEFAULT_RATE_HZ, ExcitationResult, design_excitation
+from sysid.excitation.io import write_excitation
+from sysid.model.robot import RobotSpec
+
+__all__ = ["excite", "format_summary"]
+
+
+def excite(
+    robot: RobotSpec,
+    output: str | Path,
+    preset: str = "paper",
+    *,
+    periods: int = DEFAULT_PERIODS,
+    rate: float = DEFAULT_RATE_HZ,
+    harmonics: int | None = None,
+    omega_f: float | None = None,
+    window_s: float | None = None,
+    seed: int = 0,
+    time_limit_s: float = 60.0,
+    force: bool = False,
+    plot: str | Path | None = None,
+) -> ExcitationResult:
+    """Design an excitation and write ``output`` (CSV) and the JSON beside it; optionally a PNG.
+
+    Arguments are those of :func:`sysid.excitation.design_excitation`, plus:
+
+    Args:
+        output: the CSV path (``traj.csv``; ``traj.json`` goes beside it).
+        force: write even a trajectory that violates a limit.
+        plot: optional PNG path for :func:`sysid.excitation.plot.save_plot` (drawn after writing).
+
+    Raises:
+        LimitViolationError: the trajectory violates a limit and ``force`` is False (nothing written).
+    """
+    if plot is not None and Path(plot).suffix.lower() != ".png":  # fail before the (long) design
+        from sysid.errors import InputError
+
+        raise InputError(f"--plot {plot}: expected a .png path, e.g. --plot traj.png")
+    result = design_excitation(robot, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
+                               window_s=window_s, seed=seed, time_limit_s=time_limit_s)
+    write_excitation(result, output, force=force)
+    if plot is not None:
+        from sysid.excitation.plot import save_plot
+
+        save_plot(result, plot)
+    return result
+
+
+def _pct(value: float) -> str:
+    return "  -" if not math.isfinite(value) else f"{100 * value:3.0f}%"
+
+
+def format_summary(result: ExcitationResult) -> str:
+    """Human-readable text: timing, figures, per-joint peaks as a share of their limits."""
+    s, tm = result.series, result.timing
+    lines = [
+        f"{result.robot}: preset {result.preset}, {len(result.joints)} joints, {tm.duration:.2f} s at {tm.rate:g} Hz "
+        f"({result.trajectory.n_samples} samples)",
+        f"series: omega_f {s.omega_f:g} rad/s, N {s.n_harmonics}, {tm.periods} periods of {tm.period:.3f} s from "
+        f"t = {tm.series_offset:.3f} s; quintic windows {tm.series_offset:.3f} s / {tm.end_window_s:.3f} s, "
+        "start and end at rest",
+        f"condition number {result.quality.condition_number:.4g} (base regressor, unit-norm columns), "
+        f"log det information {result.quality.log_det:.4g}",
+    ]
+    if result.optimization is not None:
+        o = result.optimization
+        lines.append(
+            f"optimized from {result.started_from}: {o.initial.condition_number:.4g} -> {o.final.condition_number:.4g} "
+            f"in {o.total_s:.1f} s ({o.iterations} IPOPT iterations, {o.status}; limit {o.time_limit_s:g} s)"
+        )
+    lines.append(f"{'joint':<12} {'q range [deg]':>17} {'pos':>5} {'vel':>5} {'acc':>5} {'torque':>6}"
+                 "  (share of limit)")
+    usage = result.limits.usage()
+    for joint in result.joints:
+        p, u = result.limits.peaks[joint], usage[joint]
+        lines.append(f"{joint:<12} {math.degrees(p['q_min']):8.1f},{math.degrees(p['q_max']):8.1f} "
+                     f"{_pct(u['position']):>5} {_pct(u['velocity']):>5} {_pct(u['acceleration']):>5} "
+                     f"{_pct(u['torque']):>6}")
+    lines.append("limits: ok" if result.limits.ok else f"limits: {len(result.limits.violations)} violation(s)")
+    return "\n".join(lines)

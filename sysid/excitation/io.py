@@ -1,0 +1,149 @@
+"""Trajectory files: ``traj.csv`` (SI samples) and ``traj.json`` beside it, written atomically.
+
+CSV: a header ``t,<joint>.q,<joint>.dq,<joint>.ddq,...`` then one row per sample, SI units
+(s, rad, rad/s, rad/s²), 17 significant digits (lossless round trip). JSON: the design's
+:meth:`ExcitationResult.metadata` (coefficients, window, peaks against limits, condition
+number, D-optimality). Both are written to temporary files in the target folder and renamed
+into place only when both are complete, so a failure leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sysid.errors import DatasetError, InputError, LimitViolationError
+from sysid.excitation.design import ExcitationResult
+from sysid.excitation.trajectory import Trajectory
+
+__all__ = ["write_excitation", "read_trajectory_csv", "json_path_for", "format_trajectory_csv", "umask_mode"]
+
+
+def json_path_for(csv_path: str | Path) -> Path:
+    """``traj.csv`` -> ``traj.json`` (same folder, same stem)."""
+    return Path(csv_path).with_suffix(".json")
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def format_trajectory_csv(trajectory: Trajectory) -> str:
+    """The CSV text of a trajectory (header and rows)."""
+    rows = [",".join(trajectory.columns())]
+    rows.extend(",".join(f"{v:.17g}" for v in row) for row in trajectory.table())
+    return "\n".join(rows) + "\n"
+
+
+def umask_mode() -> int:
+    """The permission bits a plainly created file gets (0o666 minus the umask)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _temporary(target: Path, text: str) -> Path:
+    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        os.fchmod(fd, umask_mode())  # mkstemp creates 0600; the output should look like any file
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(name)
+        raise
+    return Path(name)
+
+
+def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool = False) -> tuple[Path, Path]:
+    """Write ``traj.csv`` and ``traj.json`` for a design, refusing one that violates a limit.
+
+    Args:
+        result: the design.
+        csv_path: output CSV path (must end in ``.csv``; its folder must exist).
+        force: write even when the trajectory violates a limit.
+
+    Returns:
+        The CSV and JSON paths written.
+
+    Raises:
+        LimitViolationError: the trajectory violates a limit and ``force`` is False; nothing is
+            written. Its one-line message names the first violation; its ``violations``
+            attribute holds one line per violation.
+        InputError: the path does not end in ``.csv`` or its folder does not exist.
+    """
+    csv_path = Path(csv_path)
+    if csv_path.suffix.lower() != ".csv":
+        raise InputError(f"-o {csv_path}: expected a .csv path (traj.json is written beside it), e.g. -o traj.csv")
+    if not csv_path.parent.is_dir():
+        raise InputError(f"-o {csv_path}: folder {csv_path.parent} does not exist; create it first")
+    if not result.limits.ok and not force:
+        lines = result.limits.lines()
+        error = LimitViolationError(
+            f"trajectory for {result.robot!r} (preset {result.preset}) violates {len(lines)} limit(s), first "
+            f"{lines[0]}; nothing written; lower the amplitudes, use --preset optimized or random, or pass --force"
+        )
+        error.violations = tuple(lines)  # type: ignore[attr-defined]  # one line per violation, for the CLI
+        raise error
+    json_file = json_path_for(csv_path)
+    meta = {**result.metadata(), "csv": csv_path.name, "forced": bool(force and not result.limits.ok)}
+    temps: list[Path] = []
+    try:
+        temps.append(_temporary(csv_path, format_trajectory_csv(result.trajectory)))
+        temps.append(_temporary(json_file, json.dumps(_jsonable(meta), indent=2) + "\n"))
+        os.replace(temps[0], csv_path)
+        os.replace(temps[1], json_file)
+    except OSError as exc:
+        raise InputError(f"-o {csv_path}: cannot write ({exc.strerror or exc}); "
+                         "check the folder's permissions") from None
+    finally:
+        for temp in temps:
+            with contextlib.suppress(OSError):
+                temp.unlink()
+    return csv_path, json_file
+
+
+def read_trajectory_csv(path: str | Path) -> Trajectory:
+    """Read a ``traj.csv`` written by :func:`write_excitation`.
+
+    Raises:
+        DatasetError: the file is missing, empty or not numeric.
+        InputError: the header is not ``t, <joint>.q, <joint>.dq, <joint>.ddq ...``.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DatasetError(f"{path}: cannot read the trajectory ({exc}); give a traj.csv from `sysid excite`") from None
+    lines = text.splitlines()
+    if len(lines) < 3:
+        raise DatasetError(f"{path}: a trajectory needs a header and at least 2 samples, got {len(lines)} line(s)")
+    header = [h.strip() for h in lines[0].split(",")]
+    try:
+        table = np.array([[float(v) for v in line.split(",")] for line in lines[1:] if line.strip()])
+    except ValueError:
+        raise DatasetError(f"{path}: non-numeric value in the samples; "
+                           "the file must be written by `sysid excite`") from None
+    if table.ndim != 2 or table.shape[1] != len(header):
+        raise DatasetError(f"{path}: every row must have {len(header)} values like the header")
+    return Trajectory.from_table(header, table, where=str(path))

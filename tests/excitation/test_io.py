@@ -1,0 +1,78 @@
+"""traj.csv and traj.json (sysid.excitation.io) and the figure (sysid.excitation.plot)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from sysid.errors import DatasetError, InputError
+from sysid.excitation import design_excitation, json_path_for, read_trajectory_csv, write_excitation
+from sysid.excitation.plot import save_plot
+
+
+@pytest.fixture(scope="module")
+def paper(ever6):
+    return design_excitation(ever6, "paper", periods=1, rate=100)
+
+
+def test_csv_round_trip_is_lossless_and_in_si(paper, tmp_path):
+    csv, meta_path = write_excitation(paper, tmp_path / "traj.csv")
+    assert meta_path == json_path_for(csv) == tmp_path / "traj.json"
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t", "l_joint1.q", "l_joint1.dq", "l_joint1.ddq"] and len(header) == 1 + 3 * 6
+    back = read_trajectory_csv(csv)
+    for name in ("t", "q", "dq", "ddq"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(paper.trajectory, name))  # 17 digits: exact
+    assert back.q.max() < 2.0  # radians, not degrees
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.csv", "traj.json"]  # no temporaries left
+    mode = csv.stat().st_mode & 0o777
+    assert mode == 0o666 & ~_umask()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def test_json_holds_coefficients_window_peaks_and_figures(paper, tmp_path):
+    write_excitation(paper, tmp_path / "traj.csv")
+    meta = json.loads((tmp_path / "traj.json").read_text())
+    assert meta["schema"] == "sysid.trajectory/1" and meta["csv"] == "traj.csv"
+    joint = meta["coefficients"]["joints"]["r_joint2"]
+    assert joint["a_deg_s"] == pytest.approx([15, -10, 15, 15, -10]) and joint["q0_deg"] == pytest.approx(40)
+    assert meta["coefficients"]["omega_f"] == 1.57 and meta["coefficients"]["n_harmonics"] == 5
+    window = meta["window"]
+    assert window["type"] == "quintic" and window["series_offset_s"] == pytest.approx(paper.timing.series_offset)
+    assert set(meta["limits_check"]["peaks"]["r_joint2"]) == {"q_min", "q_max", "dq", "ddq", "tau"}
+    assert meta["limits_ok"] is True and meta["forced"] is False
+    assert meta["condition_number"] == pytest.approx(paper.quality.condition_number)
+    assert meta["log_det_information"] == pytest.approx(paper.quality.log_det)
+    assert meta["excitation"]["scaling"] == "base-regressor columns scaled to unit Euclidean norm over the trajectory"
+
+
+def test_bad_paths_and_files(paper, tmp_path):
+    with pytest.raises(InputError, match="expected a .csv path"):
+        write_excitation(paper, tmp_path / "traj.txt")
+    with pytest.raises(InputError, match="does not exist"):
+        write_excitation(paper, tmp_path / "missing" / "traj.csv")
+    with pytest.raises(DatasetError, match="cannot read"):
+        read_trajectory_csv(tmp_path / "nope.csv")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,a.q,a.dq\n0,1,2\n1,2,3\n")
+    with pytest.raises(InputError, match="header must be"):
+        read_trajectory_csv(bad)
+    bad.write_text("t,a.q,a.dq,a.ddq\n0,1,2,x\n1,2,3,4\n")
+    with pytest.raises(DatasetError, match="non-numeric"):
+        read_trajectory_csv(bad)
+
+
+def test_plot_writes_a_png(paper, tmp_path):
+    path = save_plot(paper, tmp_path / "traj.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.png"]
+    with pytest.raises(InputError, match=".png"):
+        save_plot(paper, tmp_path / "traj.jpg")
