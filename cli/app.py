@@ -11,6 +11,7 @@ from sysid_cli import import_cmds
 from sysid_cli import model_cmds
 from sysid_cli import excite_cmds
 from sysid_cli import record_cmds
+from sysid_cli import reach_cmds
 from sysid_cli import runtime_cmds
 
 __all__ = ["app", "main", "run"]
@@ -27,6 +28,7 @@ model_cmds.register(app)
 excite_cmds.register(app)
 import_cmds.register(app)
 record_cmds.register(app)
+reach_cmds.register(app)
 fit_cmds.register(app)
 runtime_cmds.register(app)
 

@@ -137,6 +137,11 @@ class SimulatedRobot:
         gains: position-loop gains; None tunes them on the nominal model at ``q_tune``.
         q_tune: (n,) pose [rad] for gain tuning and automatic substeps; None for the middle
             of the joint ranges.
+        controller: a torque-input mode: replaces the drivers' position loop by any object
+            with ``reset(holding_torque)`` and ``command(q_ref, dq_ref, ddq_ref, q_meas,
+            dq_meas) -> (tau_motor (n,), saturated (n,) bool)``, as
+            :class:`PositionController` has; it saturates its own output. None for the
+            position loop with ``gains``.
 
     Raises:
         InputError: a joint without motor, a bad seed, or gains/poses of the wrong size.
@@ -153,6 +158,7 @@ class SimulatedRobot:
         truth_seed: int = DEFAULT_TRUTH_SEED,
         gains: ControllerGains | None = None,
         q_tune: np.ndarray | None = None,
+        controller: PositionController | None = None,
     ) -> None:
         if robot.model.nq != robot.model.nv:
             raise ModelError(f"robot {robot.name!r}: the simulator needs revolute/prismatic joints (nq == nv)")
@@ -195,7 +201,8 @@ class SimulatedRobot:
             self.substeps = max(1, math.ceil(self.dt * stiff / 1.0))
         else:
             self.substeps = self.config.substeps
-        self._controller = PositionController(gains, self.torque_limit, self.dt)
+        self._controller = controller if controller is not None else PositionController(gains, self.torque_limit,
+                                                                                        self.dt)
         self._q = np.zeros(self.n)
         self._v = np.zeros(self.n)
         self._enc_prev = np.zeros(self.n)
@@ -322,7 +329,8 @@ class SimulatedRobot:
         """JSON-friendly description of drivers, integrator and sensors."""
         return {
             "driver_rate_hz": self.config.driver_rate,
-            "controller": self.gains.as_dict(self.robot.joints),
+            "controller": self.gains.as_dict(self.robot.joints) if isinstance(self._controller, PositionController)
+            else {"law": type(self._controller).__name__},
             "torque_limit_Nm": {j: (v if math.isfinite(v) else None)
                                 for j, v in zip(self.robot.joints, self.torque_limit.tolist())},
             "integrator": {"method": "rk4", "substeps_per_tick": self.substeps, "step_s": self.dt / self.substeps,
