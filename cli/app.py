@@ -6,12 +6,12 @@ import sys
 
 import typer
 
+from sysid_cli import excite_cmds
 from sysid_cli import fit_cmds
 from sysid_cli import import_cmds
 from sysid_cli import model_cmds
-from sysid_cli import excite_cmds
-from sysid_cli import record_cmds
 from sysid_cli import reach_cmds
+from sysid_cli import record_cmds
 from sysid_cli import runtime_cmds
 
 __all__ = ["app", "main", "run"]
@@ -23,14 +23,14 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-# One line per command module; each module's register() adds its commands.
+# One line per command module, in pipeline order; each module's register() adds its commands.
 model_cmds.register(app)
 excite_cmds.register(app)
-import_cmds.register(app)
 record_cmds.register(app)
-reach_cmds.register(app)
+import_cmds.register(app)
 fit_cmds.register(app)
 runtime_cmds.register(app)
+reach_cmds.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:

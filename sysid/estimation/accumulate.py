@@ -8,8 +8,9 @@ arrays, frozen settings) and touches no global state, so a process pool runs it 
 
 from __future__ import annotations
 
+import collections
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -17,10 +18,11 @@ import numpy as np
 from sysid.errors import DatasetError, InputError, JointMismatchError
 from sysid.regressor.normal_equations import NormalEquations, normal_equations_of
 from sysid.regressor.regressor import Regressor
-from sysid.signals.filtering import Preprocessing, lowpass
+from sysid.signals.filtering import Preprocessing, lowpass, settle_samples
 from sysid.signals.windows import Window, plan_windows, process_window
 
-__all__ = ["check_dataset", "chunk_normal_equations", "dataset_normal_equations", "stderr_progress", "uniform_dt"]
+__all__ = ["check_dataset", "chunk_normal_equations", "dataset_normal_equations", "default_chunk", "iter_window_tasks",
+           "stderr_progress", "uniform_dt"]
 
 
 def uniform_dt(t: np.ndarray, where: str) -> float:
@@ -92,45 +94,126 @@ def _run(args: tuple) -> NormalEquations:
     return chunk_normal_equations(*args)
 
 
+def default_chunk(regressor: Regressor) -> int:
+    """Kept samples per window so that one window's regressor stays near 40 MB."""
+    return int(min(20000, max(1000, 5_000_000 // (regressor.n_joints * regressor.n_params))))
+
+
+def iter_window_tasks(blocks: Iterable, joints: Sequence[str], spec: Preprocessing, dt: float, chunk: int,
+                      where: str) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Window]]:
+    """The windows of a record that arrives in consecutive blocks (bounded memory).
+
+    Args:
+        blocks: consecutive :class:`sysid.dataset.Dataset` blocks of one record (a single
+            dataset is one block).
+        joints: the robot's identified joints; each block is checked and reduced to them.
+        spec, dt: preprocessing and sample time [s].
+        chunk: kept samples per window.
+        where: file name for messages.
+
+    Yields:
+        (t, q, dq, tau, window): the window's samples ``[lo, hi)`` and its global indices,
+        exactly the windows :func:`sysid.signals.plan_windows` makes for the whole record.
+    """
+    trim = spec.trim_samples(dt)
+    margin = settle_samples(spec, dt)
+    chunk = max(int(chunk) - int(chunk) % spec.decimate, spec.decimate)
+    buffers: list[list[np.ndarray]] = [[], [], [], []]
+    start = 0  # global index of the buffer's first sample
+    end = 0  # global index after the buffer's last sample
+    keep_lo = trim
+    last_t = None
+
+    def take(lo: int, hi: int) -> tuple[np.ndarray, ...]:
+        return tuple(np.concatenate(b)[lo - start:hi - start] for b in buffers)
+
+    for block in blocks:
+        ds = check_dataset(block, joints, where)
+        if ds.n_samples == 0:
+            continue
+        if last_t is not None and abs(float(ds.t[0]) - last_t - dt) > 0.01 * dt:
+            raise DatasetError(f"{where}: sample times jump from {last_t:.6g} s to {ds.t[0]:.6g} s; resample on import")
+        if ds.n_samples > 1:
+            uniform_dt(ds.t, where)
+        last_t = float(ds.t[-1])
+        for buffer, values in zip(buffers, (ds.t, ds.q, ds.dq, ds.tau)):
+            buffer.append(np.asarray(values))
+        end += ds.n_samples
+        while end - keep_lo >= chunk + margin:
+            keep_hi = keep_lo + chunk
+            lo = max(0, keep_lo - margin)
+            yield (*take(lo, keep_hi + margin), Window(lo, keep_hi + margin, keep_lo, keep_hi))
+            keep_lo = keep_hi
+            drop = max(keep_lo - margin, 0) - start
+            if drop > 0:
+                merged = [np.concatenate(b)[drop:] for b in buffers]
+                buffers = [[m] for m in merged]
+                start += drop
+    if end == 0:
+        raise DatasetError(f"{where}: no samples; record or import a log first")
+    last = end - trim
+    if last - keep_lo < 2 and keep_lo == trim:
+        plan_windows(end, dt, spec, chunk)  # raises the "shorter than its trimmed edges" error
+    while keep_lo < last:
+        keep_hi = min(keep_lo + chunk, last)
+        lo, hi = max(0, keep_lo - margin), min(end, keep_hi + margin)
+        yield (*take(lo, hi), Window(lo, hi, keep_lo, keep_hi))
+        keep_lo = keep_hi
+
+
 def dataset_normal_equations(
     regressor: Regressor,
     dataset,
     spec: Preprocessing,
     dt: float,
-    chunk: int = 20000,
+    chunk: int | None = None,
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    where: str = "dataset",
 ) -> NormalEquations:
-    """Normal equations of a whole dataset, window by window.
+    """Normal equations of a whole record, window by window, in bounded memory.
 
     Args:
         regressor: the regressor of the robot's identified joints.
-        dataset: a :class:`sysid.dataset.Dataset` holding those joints (validated by :func:`check_dataset`).
+        dataset: a :class:`sysid.dataset.Dataset`, or an iterable of consecutive blocks of one
+            (:func:`sysid.dataset.iter_dataset_chunks`).
         spec: preprocessing settings; dt: its sample time [s].
-        chunk: kept samples per window.
-        workers: processes (1 runs in this process).
-        progress: called with (windows done, windows total).
+        chunk: kept samples per window (default :func:`default_chunk`).
+        workers: processes (1 runs in this process); at most 2·workers windows are in flight.
+        progress: called with (windows done, 0) as windows finish (the total is not known
+            while streaming).
+        where: file name for messages.
     """
     if workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
-    windows = plan_windows(dataset.n_samples, dt, spec, chunk)
+    blocks = [dataset] if hasattr(dataset, "names") else dataset
+    chunk = chunk or default_chunk(regressor)
     trim = spec.trim_samples(dt)
-    tasks = [(regressor, dataset.t[w.lo:w.hi], dataset.q[w.lo:w.hi], dataset.dq[w.lo:w.hi], dataset.tau[w.lo:w.hi],
-              spec, dt, w, trim) for w in windows]
+    tasks = ((regressor, t, q, dq, tau, spec, dt, w, trim)
+             for t, q, dq, tau, w in iter_window_tasks(blocks, regressor.robot.joints, spec, dt, chunk, where))
     total = NormalEquations.zeros(tuple(regressor.names), tuple(regressor.robot.joints))
-    if workers == 1 or len(tasks) == 1:
-        results = map(_run, tasks)
-    else:
-        pool = ProcessPoolExecutor(max_workers=workers)
-        results = pool.map(_run, tasks)
-    try:
-        for k, part in enumerate(results, start=1):
-            total = total + part
+    done = 0
+    if workers == 1:
+        for task in tasks:
+            total = total + _run(task)
+            done += 1
             if progress is not None:
-                progress(k, len(tasks))
-    finally:
-        if workers > 1 and len(tasks) > 1:
-            pool.shutdown()
+                progress(done, 0)
+        return total
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        pending: collections.deque = collections.deque()
+        for task in tasks:
+            pending.append(pool.submit(_run, task))
+            while len(pending) >= 2 * workers:
+                total = total + pending.popleft().result()
+                done += 1
+                if progress is not None:
+                    progress(done, 0)
+        while pending:
+            total = total + pending.popleft().result()
+            done += 1
+            if progress is not None:
+                progress(done, 0)
     return total
 
 
@@ -140,8 +223,6 @@ def stderr_progress(label: str) -> Callable[[int, int], None]:
     def report(done: int, total: int) -> None:
         if not sys.stderr.isatty():
             return
-        sys.stderr.write(f"\r{label}: {done}/{total} chunks")
-        if done == total:
-            sys.stderr.write("\n")
+        sys.stderr.write(f"\r{label}: {done} windows" + (f"/{total}" if total else ""))
         sys.stderr.flush()
     return report

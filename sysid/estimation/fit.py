@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds
 from sysid.estimation.consistency import LinkConsistency, link_consistency, solve_lmi
 from sysid.estimation.qp import QPProblem, QPSolution, solve_qp
@@ -95,6 +95,7 @@ class FitResult:
         base: the base parameters (structural, from random states).
         beta: (r,) identified base parameters, ``base.E @ phi``.
         beta_std: (r,) their standard deviations, from σ²(W_bᵀW_b)⁻¹.
+        beta_cov: (r, r) their covariance σ²(W_bᵀW_b)⁻¹ [SI units squared].
         condition_number: of the base regressor on the training data (columns scaled to unit norm).
         qp: the verified QP solution (before the consistency step).
         problem: the QP that was solved (normal matrix plus regularisation, bounds, scales).
@@ -116,6 +117,7 @@ class FitResult:
     base: BaseParameters
     beta: np.ndarray
     beta_std: np.ndarray
+    beta_cov: np.ndarray
     condition_number: float
     qp: QPSolution
     problem: QPProblem
@@ -198,15 +200,23 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
     phi = qp.x
     qp_consistency = link_consistency(regressor.robot.link_names, phi)
     cost = {"rmse_total_qp": metrics_of(ne, phi).rmse_total}
-    if options.consistency == "lmi" or not all(c.consistent for c in qp_consistency):
-        phi_lmi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(regressor.robot.link_names),
-                            np.clip(nominal, bounds.lower, bounds.upper))
-        cost["rmse_total_lmi"] = metrics_of(ne, phi_lmi).rmse_total
-        if options.consistency == "lmi":
-            phi = phi_lmi
+    if options.consistency == "lmi":
+        phi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(regressor.robot.link_names),
+                        np.clip(nominal, bounds.lower, bounds.upper))
+        cost["rmse_total_lmi"] = metrics_of(ne, phi).rmse_total
+    elif not all(c.consistent for c in qp_consistency):
+        # only to report what consistency would cost: a failure here must not fail the fit
+        try:
+            phi_lmi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(regressor.robot.link_names),
+                                np.clip(nominal, bounds.lower, bounds.upper))
+            cost["rmse_total_lmi"] = metrics_of(ne, phi_lmi).rmse_total
+        except SolverError as exc:
+            cost["rmse_total_lmi"] = None
+            cost["lmi_error"] = str(exc)
     else:
         cost["rmse_total_lmi"] = cost["rmse_total_qp"]
-    cost["rmse_increase"] = cost["rmse_total_lmi"] - cost["rmse_total_qp"]
+    lmi_rmse = cost["rmse_total_lmi"]
+    cost["rmse_increase"] = None if lmi_rmse is None else lmi_rmse - cost["rmse_total_qp"]
     consistency = tuple(link_consistency(regressor.robot.link_names, phi))
 
     # Uncertainty of the base parameters: cov(β) = σ² (W_bᵀ W W_b)⁻¹ with the fit's weights.
@@ -234,6 +244,7 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
         warnings.append(f"links {inconsistent} are not physically consistent; use --consistency lmi")
     return FitResult(
         regressor=regressor, phi=phi, nominal=nominal, bounds=bounds, base=base, beta=beta, beta_std=beta_std,
+        beta_cov=cov,
         condition_number=cond, qp=qp, problem=problem, train=train, weights=weights, sigma=np.sqrt(ssr / dof),
         consistency=consistency, consistency_cost=cost,
         regularization={"weight": lam, "relative": options.regularization,

@@ -17,7 +17,22 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES"]
+
+#: Samples read from a log at a time: the fit's memory does not grow with the log's length.
+BLOCK_SAMPLES = 50_000
+
+
+class _Counter:
+    """Counts the samples of blocks passing through."""
+
+    def __init__(self) -> None:
+        self.samples = 0
+
+    def wrap(self, blocks):
+        for block in blocks:
+            self.samples += block.n_samples
+            yield block
 
 
 @dataclass(frozen=True)
@@ -31,7 +46,8 @@ class FitSettings:
         friction: per-joint terms; a tuple of terms for every joint, or a dict joint -> terms.
         cutoff_hz, order, decimate, velocity, torque, trim_s: preprocessing overrides (None
             keeps the default for the dataset's rate, :meth:`Preprocessing.default_for`).
-        chunk: kept samples per processing window; workers: processes.
+        chunk: kept samples per processing window (None: sized for ~40 MB of regressor);
+            workers: processes.
     """
 
     options: FitOptions = FitOptions()
@@ -43,7 +59,7 @@ class FitSettings:
     velocity: str | None = None
     torque: str | None = None
     trim_s: float | None = None
-    chunk: int = 20000
+    chunk: int | None = None
     workers: int = 1
 
     def preprocessing(self, dt: float) -> Preprocessing:
@@ -114,7 +130,9 @@ def identify(
     Returns:
         The fit, and the extra ``fit`` block of params.json (preprocessing, inputs, validation).
     """
-    from sysid.dataset import read_dataset
+    import itertools
+
+    from sysid.dataset import iter_dataset_chunks
 
     regressor = _regressor(robot, settings.friction)
     train_files = expand_inputs(train)
@@ -123,12 +141,18 @@ def identify(
         raise InputError("no training dataset given; pass at least one .mcap file")
 
     def normal_equations(path: Path) -> tuple[NormalEquations, dict]:
-        dataset = check_dataset(read_dataset(path), robot.joints, str(path))
-        dt = uniform_dt(dataset.t, str(path))
+        blocks = iter_dataset_chunks(path, BLOCK_SAMPLES)  # bounded memory, however long the log
+        first = next(blocks, None)
+        if first is None or first.n_samples < 2:
+            raise InputError(f"{path}: fewer than 2 samples; record longer")
+        check_dataset(first, robot.joints, str(path))
+        dt = uniform_dt(first.t, str(path))
         spec = settings.preprocessing(dt)
         report = None if progress is None else (lambda d, t: progress(path.name, d, t))
-        ne = dataset_normal_equations(regressor, dataset, spec, dt, settings.chunk, settings.workers, report)
-        info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": dataset.n_samples,
+        counted = _Counter()
+        ne = dataset_normal_equations(regressor, counted.wrap(itertools.chain([first], blocks)), spec, dt,
+                                      settings.chunk, settings.workers, report, where=str(path))
+        info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt)}
         return ne, info
 

@@ -1,5 +1,10 @@
 """Runtime: controllers that run at the control period on a robot or the simulated plant.
 
+:mod:`~sysid.runtime.observer` (generalised-momentum observer, eq. 11-16),
+:mod:`~sysid.runtime.admittance` (variable admittance, eq. 17-24) and its paper presets
+(:mod:`~sysid.runtime.presets`), :mod:`~sysid.runtime.dynamics` (the identified model they
+run on), :mod:`~sysid.runtime.human` (person models), :mod:`~sysid.runtime.loop` (the 10 ms
+interaction tick),
 :mod:`~sysid.runtime.pid` (joint PID with saturation and anti-windup, seed 001 §3.2),
 :mod:`~sysid.runtime.gravity` (gravity compensation from identified or nominal parameters),
 :mod:`~sysid.runtime.reach` (seed 001's reaching task on the simulated robot).
@@ -7,7 +12,13 @@
 
 from __future__ import annotations
 
+from sysid.runtime.admittance import AdmittanceJoint, VariableAdmittance, damping_ratio_check, switching_coefficient
+from sysid.runtime.dynamics import RigidBodyModel, identified_dynamics, nominal_dynamics
 from sysid.runtime.gravity import GRAVITY_SOURCES, GravityCompensation
+from sysid.runtime.human import BodyContact, HandCoupling
+from sysid.runtime.loop import InteractionLog, run_interaction
+from sysid.runtime.observer import MomentumObserver, ObserverGains, replay_observer
+from sysid.runtime.presets import PRESETS, preset
 from sysid.runtime.pid import (
     CONTROL_PERIOD_S,
     DEFAULT_BANDWIDTH_HZ,
@@ -19,6 +30,9 @@ from sysid.runtime.pid import (
 from sysid.runtime.reach import REST_POSE_DEG, ReachResult, ReachSpec, reach, run_reach, settling_time
 
 __all__ = [
+    "AdmittanceJoint", "BodyContact", "HandCoupling", "InteractionLog", "MomentumObserver", "ObserverGains",
+    "PRESETS", "RigidBodyModel", "VariableAdmittance", "damping_ratio_check", "identified_dynamics",
+    "nominal_dynamics", "preset", "replay_observer", "run_interaction", "switching_coefficient",
     "CONTROL_PERIOD_S", "DEFAULT_BANDWIDTH_HZ", "DEFAULT_INTEGRAL_TIME_S", "GRAVITY_SOURCES", "GravityCompensation",
     "JointPID", "PIDGains", "PIDTerms", "REST_POSE_DEG", "ReachResult", "ReachSpec", "reach", "run_reach",
     "settling_time",

@@ -51,3 +51,25 @@ def test_chunked_accumulation_equals_one_window_and_workers(ever6):
             ref = getattr(one, key)
             # windows overlap by the filter's 1e-12 settle margin; the rest is summation order
             np.testing.assert_allclose(getattr(other, key), ref, rtol=1e-8, atol=1e-8 * np.max(np.abs(ref)))
+
+
+def test_streamed_blocks_equal_the_whole_record(ever6, tmp_path):
+    """Blocks of any size (here 777 samples, and a file read back in 500-sample chunks) give the
+    same sums as the record in one piece: windows and their margins do not depend on blocks."""
+    from sysid.dataset import iter_dataset_chunks, write_dataset
+
+    reg = Regressor(ever6)
+    ds = synthetic_dataset(ever6, reg.nominal(), seconds=25.0, seed=6)
+    spec = Preprocessing.default_for(0.01)
+    whole = dataset_normal_equations(reg, ds, spec, 0.01, chunk=600)
+    pieces = [ds.slice_time(k * 7.77, (k + 1) * 7.77) for k in range(4)]
+    assert sum(p.n_samples for p in pieces) == ds.n_samples
+    streamed = dataset_normal_equations(reg, iter(pieces), spec, 0.01, chunk=600)
+    write_dataset(ds, tmp_path / "run.mcap")
+    from_file = dataset_normal_equations(reg, iter_dataset_chunks(tmp_path / "run.mcap", 500), spec, 0.01, chunk=600)
+    for other in (streamed, from_file):
+        assert other.n_samples == whole.n_samples
+        for key in ("yty", "ytt", "ttt", "yty_raw", "ytt_raw", "ttt_raw"):
+            ref = getattr(whole, key)
+            # identical windows; the only difference is the order of floating-point sums
+            np.testing.assert_allclose(getattr(other, key), ref, rtol=1e-10, atol=1e-10 * np.max(np.abs(ref)))
