@@ -8,12 +8,10 @@ Commands stay thin: parse, call one library function, print. Any
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 
 __all__ = ["RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
@@ -41,24 +39,11 @@ def load_robot_from_cli(robot: str, motors: Path | None, joints: str | None, loc
     return load_robot(robot, motors=motors, joints=parse_joint_list(joints), locked=parse_locks(lock))
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
 def print_json(obj: Any) -> None:
     """One JSON object on stdout (non-finite numbers become null)."""
-    sys.stdout.write(json.dumps(_jsonable(obj), indent=2) + "\n")
+    from sysid.jsonable import to_jsonable
+
+    sys.stdout.write(json.dumps(to_jsonable(obj), indent=2) + "\n")
 
 
 def fail(message: str) -> None:

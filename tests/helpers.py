@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+
 import numpy as np
 
 __all__ = ["assert_one_line_error", "consistent_truth", "random_chain_urdf", "random_rotation", "run_cli",
@@ -58,7 +60,6 @@ def random_chain_urdf(n: int, seed: int, continuous: bool = False) -> str:
 
 def run_cli(*args: str, cwd: str | None = None, timeout: float = 300) -> "subprocess.CompletedProcess[str]":
     """Run the installed CLI (``python -m sysid_cli.app ARGS``) in a subprocess."""
-    import subprocess
     import sys
 
     return subprocess.run([sys.executable, "-m", "sysid_cli.app", *args], capture_output=True, text=True,

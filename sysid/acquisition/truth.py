@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, ModelError
+from sysid.estimation.consistency import pseudo_inertia
 from sysid.model.robot import RobotSpec
 from sysid.regressor.regressor import Regressor
 
@@ -77,25 +78,6 @@ class TruthPerturbation:
     def as_dict(self) -> dict[str, float]:
         """JSON-friendly form."""
         return {"inertial": self.inertial, "axis_deg": self.axis_deg, "friction": self.friction}
-
-
-def pseudo_inertia(phi: np.ndarray) -> np.ndarray:
-    """The 4x4 pseudo-inertia matrix of one link.
-
-    Args:
-        phi: (10,) standard parameters ``[m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]``
-            (SI; inertia about the link frame origin).
-
-    Returns:
-        (4, 4) ``[[Σ, h], [hᵀ, m]]`` with ``Σ = ½ tr(I)·1 - I`` [kg·m²] and ``h = m·c`` [kg·m].
-    """
-    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = np.asarray(phi, dtype=float)
-    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    out = np.empty((4, 4))
-    out[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-    out[:3, 3] = out[3, :3] = (hx, hy, hz)
-    out[3, 3] = m
-    return out
 
 
 def _phi_from_pseudo(j: np.ndarray) -> np.ndarray:

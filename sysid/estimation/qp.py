@@ -80,7 +80,8 @@ class QPSolution:
 
     Attributes:
         x: (p,) the minimiser.
-        lam: (p,) bound multipliers (> 0 at an active upper bound, < 0 at an active lower one).
+        lam: (p,) bound multipliers (> 0 at an active upper bound, < 0 at an active lower one),
+            recomputed from the gradient at the solution (first-order solvers' own are inexact).
         solver: the solver's name.
         status: the solver's own status text.
         kkt_residual: ‖Hx + g + lam‖∞ / max(1, ‖g‖∞) in scaled variables.
@@ -124,7 +125,6 @@ def solve_qp(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
         result = conic(h=ca.DM(h), g=ca.DM(g), lbx=ca.DM(lo), ubx=ca.DM(hi))
     stats = conic.stats()
     y = np.asarray(result["x"]).ravel()
-    lam = np.asarray(result["lam_x"]).ravel()
     status = str(stats.get("return_status", stats.get("success")))
     y_clip = np.clip(y, lo, hi)
     violation = float(np.max(np.abs(y - y_clip))) if p else 0.0

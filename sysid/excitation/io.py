@@ -11,17 +11,16 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from sysid.errors import DatasetError, InputError, LimitViolationError
 from sysid.excitation.design import ExcitationResult
 from sysid.excitation.trajectory import Trajectory
+from sysid.jsonable import to_jsonable
 
 __all__ = ["write_excitation", "read_trajectory_csv", "json_path_for", "format_trajectory_csv", "umask_mode"]
 
@@ -29,21 +28,6 @@ __all__ = ["write_excitation", "read_trajectory_csv", "json_path_for", "format_t
 def json_path_for(csv_path: str | Path) -> Path:
     """``traj.csv`` -> ``traj.json`` (same folder, same stem)."""
     return Path(csv_path).with_suffix(".json")
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
 
 
 def format_trajectory_csv(trajectory: Trajectory) -> str:
@@ -110,7 +94,7 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
     temps: list[Path] = []
     try:
         temps.append(_temporary(csv_path, format_trajectory_csv(result.trajectory)))
-        temps.append(_temporary(json_file, json.dumps(_jsonable(meta), indent=2) + "\n"))
+        temps.append(_temporary(json_file, json.dumps(to_jsonable(meta), indent=2) + "\n"))
         os.replace(temps[0], csv_path)
         os.replace(temps[1], json_file)
     except OSError as exc:

@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from sysid.errors import InputError, JointMismatchError
 from sysid.export.atomic import atomic_write_text
+from sysid.jsonable import to_jsonable
 
 __all__ = ["SCHEMA", "params_dict", "write_params", "load_params", "IdentifiedParameters"]
 
@@ -105,23 +106,9 @@ def params_dict(result, extra_fit: dict | None = None) -> dict[str, Any]:
     }
 
 
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return _num(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
 def write_params(content: dict[str, Any], path: str | Path, fmt: str = "json") -> Path:
     """Write params content as JSON or YAML, atomically."""
-    content = _clean(content)
+    content = to_jsonable(content)
     if fmt == "json":
         text = json.dumps(content, indent=2) + "\n"
     elif fmt == "yaml":

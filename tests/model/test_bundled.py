@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from sysid.model import BUNDLED, DHRow, dh_chain_fk, load_robot, robot_dir
+from sysid.model import BUNDLED, DHRow, dh_chain_fk, robot_dir
 
 
 @pytest.mark.parametrize("name", sorted(BUNDLED))

@@ -13,7 +13,6 @@ from sysid.dataset import read_dataset
 from sysid.model import load_robot
 from sysid.runtime.admittance import AdmittanceJoint, VariableAdmittance
 from sysid.runtime.dynamics import RigidBodyModel
-from sysid.runtime.human import HandCoupling
 from sysid.runtime.loop import run_interaction
 from sysid.runtime.observer import MomentumObserver, ObserverGains
 from sysid.validation import ScenarioSpec, run_replay, run_scenario
