@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
@@ -36,6 +35,7 @@ import numpy as np
 
 from sysid import __version__
 from sysid.dataset.mcap_writer import ChunkedMcapWriter, SampleLayout, sample_layout
+from sysid.atomic import atomic_write
 from sysid.dataset.record import OPTIONAL_CHANNELS, Dataset, _as_float_array, time_to_ns
 from sysid.dataset.ros2_schemas import JOINT_STATE, JOINT_STATE_MSGDEF, joint_state_layout
 from sysid.errors import DatasetError, InputError
@@ -141,27 +141,18 @@ def write_dataset(ds: Dataset, path: str | os.PathLike[str], *, compression: Com
     _check_compression(compression)
     if not path.parent.is_dir():
         raise DatasetError(f"{path}: directory {path.parent} does not exist; create it first")
-    try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise DatasetError(f"{path}: cannot write there ({exc.strerror}); choose a writable directory") from None
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "wb") as stream:
-            sink = _McapSink(stream, ds.names, ds.metadata, compression)
-            sink.open_topics(ds.channels)
-            stamps = time_to_ns(ds.t)
-            step = 4096  # samples per chunk: about 1-8 MB of messages for 6-12 joints
-            for start in range(0, ds.n_samples, step):
-                sl = slice(start, start + step)
-                sink.write_block(stamps[sl], {c: getattr(ds, c)[sl] for c in ds.channels})
-                sink.flush()
-            sink.finish()
-            _fsync(stream)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    if not os.access(path.parent, os.W_OK):
+        raise DatasetError(f"{path}: cannot write in {path.parent}; choose a writable directory")
+    with atomic_write(path, "wb") as stream:
+        sink = _McapSink(stream, ds.names, ds.metadata, compression)
+        sink.open_topics(ds.channels)
+        stamps = time_to_ns(ds.t)
+        step = 4096  # samples per chunk: about 1-8 MB of messages for 6-12 joints
+        for start in range(0, ds.n_samples, step):
+            sl = slice(start, start + step)
+            sink.write_block(stamps[sl], {c: getattr(ds, c)[sl] for c in ds.channels})
+            sink.flush()
+        sink.finish()
     return path
 
 

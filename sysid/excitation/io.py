@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,9 +19,10 @@ import numpy as np
 from sysid.errors import DatasetError, InputError, LimitViolationError
 from sysid.excitation.design import ExcitationResult
 from sysid.excitation.trajectory import Trajectory
+from sysid.atomic import write_temporary
 from sysid.jsonable import to_jsonable
 
-__all__ = ["write_excitation", "read_trajectory_csv", "json_path_for", "format_trajectory_csv", "umask_mode"]
+__all__ = ["write_excitation", "read_trajectory_csv", "json_path_for", "format_trajectory_csv"]
 
 
 def json_path_for(csv_path: str | Path) -> Path:
@@ -35,28 +35,6 @@ def format_trajectory_csv(trajectory: Trajectory) -> str:
     rows = [",".join(trajectory.columns())]
     rows.extend(",".join(f"{v:.17g}" for v in row) for row in trajectory.table())
     return "\n".join(rows) + "\n"
-
-
-def umask_mode() -> int:
-    """The permission bits a plainly created file gets (0o666 minus the umask)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def _temporary(target: Path, text: str) -> Path:
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        os.fchmod(fd, umask_mode())  # mkstemp creates 0600; the output should look like any file
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(name)
-        raise
-    return Path(name)
 
 
 def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool = False) -> tuple[Path, Path]:
@@ -93,8 +71,8 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
     meta = {**result.metadata(), "csv": csv_path.name, "forced": bool(force and not result.limits.ok)}
     temps: list[Path] = []
     try:
-        temps.append(_temporary(csv_path, format_trajectory_csv(result.trajectory)))
-        temps.append(_temporary(json_file, json.dumps(to_jsonable(meta), indent=2) + "\n"))
+        temps.append(write_temporary(csv_path, format_trajectory_csv(result.trajectory)))
+        temps.append(write_temporary(json_file, json.dumps(to_jsonable(meta), indent=2) + "\n"))
         os.replace(temps[0], csv_path)
         os.replace(temps[1], json_file)
     except OSError as exc:

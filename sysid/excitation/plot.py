@@ -6,10 +6,7 @@ backend, so importing sysid never needs a display.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +14,7 @@ import numpy as np
 
 from sysid.errors import InputError
 from sysid.excitation.design import ExcitationResult
-from sysid.excitation.io import umask_mode
+from sysid.atomic import atomic_write
 
 __all__ = ["plot_trajectory", "save_plot"]
 
@@ -75,13 +72,6 @@ def save_plot(result: ExcitationResult, path: str | Path) -> Path:
     if not path.parent.is_dir():
         raise InputError(f"--plot {path}: folder {path.parent} does not exist; create it first")
     fig = plot_trajectory(result)
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(name, dpi=100, format="png")
-        os.chmod(name, umask_mode())
-        os.replace(name, path)
-    finally:
-        with contextlib.suppress(OSError):
-            os.unlink(name)
+    with atomic_write(path, "wb") as handle:
+        fig.savefig(handle, dpi=100, format="png")
     return path

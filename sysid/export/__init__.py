@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sysid.export.atomic import atomic_write, atomic_write_text
+from sysid.atomic import atomic_write, atomic_write_text
 from sysid.export.convert import export_params
 from sysid.export.params import SCHEMA, IdentifiedParameters, load_params, params_dict, write_params
 from sysid.export.urdf_export import identified_urdf, write_identified_urdf

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, JointMismatchError
-from sysid.export.atomic import atomic_write_text
+from sysid.atomic import atomic_write_text
 from sysid.jsonable import to_jsonable
 
 __all__ = ["SCHEMA", "params_dict", "write_params", "load_params", "IdentifiedParameters"]

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError
-from sysid.export.atomic import atomic_write_text
+from sysid.atomic import atomic_write_text
 from sysid.export.params import IdentifiedParameters
 
 __all__ = ["identified_urdf", "write_identified_urdf"]
