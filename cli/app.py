@@ -11,6 +11,7 @@ from sysid_cli import fit_cmds
 from sysid_cli import import_cmds
 from sysid_cli import model_cmds
 from sysid_cli import reach_cmds
+from sysid_cli import report_cmds
 from sysid_cli import record_cmds
 from sysid_cli import runtime_cmds
 
@@ -30,6 +31,7 @@ record_cmds.register(app)
 import_cmds.register(app)
 fit_cmds.register(app)
 runtime_cmds.register(app)
+report_cmds.register(app)
 reach_cmds.register(app)
 
 

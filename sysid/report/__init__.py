@@ -1,0 +1,43 @@
+"""Report: figures of every stage (matplotlib Figures), the self-contained HTML report, ``sysid demo``.
+
+* :mod:`~sysid.report.demo` — :func:`run_demo`, the whole pipeline on ever6 into one folder;
+* :mod:`~sysid.report.report` — :func:`build_report` / :func:`write_report` (HTML, optional PDF);
+* :mod:`~sysid.report.inputs` — what a run folder holds, found by content;
+* :mod:`~sysid.report.analysis` — measured against estimated torque, parameter tables;
+* figures, one topic per module, each function returning a :class:`matplotlib.figure.Figure`:
+  :mod:`~sysid.report.fig_excitation`, :mod:`~sysid.report.fig_fit`,
+  :mod:`~sysid.report.fig_observer`, :mod:`~sysid.report.fig_interaction` (Fig. 9, 11-16),
+  :mod:`~sysid.report.fig_hug` (Fig. 18-20);
+* :mod:`~sysid.report.scenario_runs` — a scenario run from memory or from its files.
+
+matplotlib is imported only inside the figure functions and the writers; figures are made
+without pyplot and rendered with the Agg canvas by the writer, so importing this package
+selects no backend and a notebook shows the figures inline.
+"""
+
+from __future__ import annotations
+
+from sysid.report.analysis import (BaseRow, FittedModel, ParameterRow, TorqueComparison, base_rows, compare_torque,
+                                   fitted_model, parameter_rows, true_parameters)
+from sysid.report.demo import DEMO_SCHEMA, MANIFEST, SCENARIO_RUNS, DemoResult, DemoSpec, run_demo
+from sysid.report.fig_common import figure_png, figure_svg
+from sysid.report.fig_excitation import amplitude_spectrum, plot_excitation, plot_excitation_spectrum
+from sysid.report.fig_fit import plot_base_parameters, plot_parameters, plot_residuals, plot_rmse_noise, plot_torque_fit
+from sysid.report.fig_hug import hand_paths, plot_hug, plot_hug_compare
+from sysid.report.fig_interaction import plot_alpha, plot_handshake, plot_handshake_phase, plot_phase_change
+from sysid.report.fig_observer import plot_observer_replay
+from sysid.report.inputs import ExcitationFile, RecordingFile, RunInputs, collect_run
+from sysid.report.progress import StageProgress, StageTiming
+from sysid.report.report import FIGURE_IDS, Report, ReportWritten, build_report, write_report
+from sysid.report.scenario_runs import ScenarioRun, load_scenario_run, scenario_key, scenario_run_from_result
+
+__all__ = [
+    "BaseRow", "DEMO_SCHEMA", "DemoResult", "DemoSpec", "ExcitationFile", "FIGURE_IDS", "FittedModel", "MANIFEST",
+    "ParameterRow", "RecordingFile", "Report", "ReportWritten", "RunInputs", "SCENARIO_RUNS", "ScenarioRun",
+    "StageProgress", "StageTiming", "TorqueComparison", "amplitude_spectrum", "base_rows", "build_report",
+    "collect_run", "compare_torque", "figure_png", "figure_svg", "fitted_model", "hand_paths", "load_scenario_run",
+    "parameter_rows", "plot_alpha", "plot_base_parameters", "plot_excitation", "plot_excitation_spectrum",
+    "plot_handshake", "plot_handshake_phase", "plot_hug", "plot_hug_compare", "plot_observer_replay",
+    "plot_parameters", "plot_phase_change", "plot_residuals", "plot_rmse_noise", "plot_torque_fit", "run_demo",
+    "scenario_key", "scenario_run_from_result", "true_parameters", "write_report",
+]

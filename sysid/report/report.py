@@ -1,0 +1,120 @@
+"""``sysid report DIR -o report.html``: the whole review of a run in one self-contained file.
+
+:func:`build_report` reads the folder (:func:`sysid.report.inputs.collect_run`) and builds
+the sections with their figures; :func:`write_report` renders them (Agg canvas, PNG embedded
+as base64) into one HTML file, and optionally the same figures into a PDF
+(:func:`sysid.report.pdf.write_pdf`), each written to a temporary file and renamed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+from sysid.errors import InputError
+from sysid.report.html import ReportFigure, Section, page
+from sysid.report.inputs import RunInputs, collect_run
+from sysid.report.sections import (FIGURE_IDS, Context, excitation_section, identification_sections,
+                                   observer_section, provenance_section, scenario_sections, summary_section)
+
+__all__ = ["FIGURE_IDS", "Report", "ReportWritten", "build_report", "write_report"]
+
+
+@dataclass(frozen=True, eq=False)
+class Report:
+    """A built report, not yet rendered.
+
+    Attributes:
+        title, subtitle: the page heading.
+        sections: content in order.
+        inputs: what the folder held.
+        warnings: missing pieces and unreadable files.
+    """
+
+    title: str
+    subtitle: str
+    sections: tuple[Section, ...]
+    inputs: RunInputs
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def figures(self) -> tuple[ReportFigure, ...]:
+        """Every figure, in page order."""
+        return tuple(p for s in self.sections for p in s.parts if isinstance(p, ReportFigure))
+
+    @property
+    def figure_ids(self) -> tuple[str, ...]:
+        """The figures' HTML ids, in page order."""
+        return tuple(f.id for f in self.figures)
+
+
+@dataclass(frozen=True)
+class ReportWritten:
+    """What :func:`write_report` wrote: paths, figure ids and warnings."""
+
+    html: Path
+    pdf: Path | None
+    figure_ids: tuple[str, ...]
+    warnings: tuple[str, ...]
+
+    def summary(self) -> dict:
+        """What ``sysid report --json`` prints."""
+        return {"output": str(self.html), "pdf": None if self.pdf is None else str(self.pdf),
+                "figures": list(self.figure_ids), "n_figures": len(self.figure_ids),
+                "missing_figures": [f for f in FIGURE_IDS if f not in self.figure_ids],
+                "warnings": list(self.warnings)}
+
+
+def build_report(folder: str | Path) -> Report:
+    """Read a run folder and build every section it has data for.
+
+    Raises:
+        InputError: not a folder, or nothing sysid wrote in it.
+    """
+    inputs = collect_run(folder)
+    ctx = Context(inputs)
+    generated = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    sections = [summary_section(ctx), excitation_section(ctx), *identification_sections(ctx),
+                observer_section(ctx), *scenario_sections(ctx), provenance_section(ctx, generated)]
+    robot = (inputs.params or {}).get("robot") or next((r.spec.get("robot") for r in inputs.scenarios.values()), "run")
+    subtitle = (f"{Path(folder).resolve().name}/ — excitation, identification (eq. 7), momentum observer "
+                f"(eq. 11-16) and variable admittance (eq. 17-22); generated {generated}")
+    return Report(f"sysid identification report: {robot}", subtitle, tuple(sections), inputs, tuple(ctx.warnings))
+
+
+def _check_output(output: Path, suffix: str, flag: str) -> None:
+    if output.suffix.lower() != suffix:
+        raise InputError(f"{flag} {output}: expected a {suffix} file name, e.g. report{suffix}")
+    if not output.parent.is_dir():
+        raise InputError(f"{flag} {output}: folder {output.parent} does not exist; create it first")
+
+
+def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None = None, dpi: int = 100) -> ReportWritten:
+    """Build the report of a folder and write it as one HTML file (and a PDF of the same figures).
+
+    Args:
+        folder: the run folder.
+        output: the ``.html`` file (written atomically).
+        pdf: a ``.pdf`` file for the figures, or None.
+        dpi: PNG resolution of the embedded figures.
+
+    Raises:
+        InputError: bad output names, or a folder without sysid outputs (nothing is written).
+    """
+    from sysid.atomic import atomic_write_text
+    from sysid.report.fig_common import figure_png
+
+    output = Path(output)
+    _check_output(output, ".html", "-o")
+    if pdf is not None:
+        pdf = Path(pdf)
+        _check_output(pdf, ".pdf", "--pdf")
+    report = build_report(folder)
+    text = page(report.title, report.subtitle, report.sections, lambda fig: figure_png(fig, dpi))
+    if pdf is not None:
+        from sysid.report.pdf import write_pdf
+
+        write_pdf(report, pdf)
+    atomic_write_text(output, text)
+    return ReportWritten(output, pdf, report.figure_ids, report.warnings)
