@@ -6,6 +6,7 @@ import sys
 
 import typer
 
+from sysid_cli import bench_cmds
 from sysid_cli import excite_cmds
 from sysid_cli import fit_cmds
 from sysid_cli import import_cmds
@@ -33,6 +34,7 @@ fit_cmds.register(app)
 runtime_cmds.register(app)
 report_cmds.register(app)
 reach_cmds.register(app)
+bench_cmds.register(app)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,45 @@
+"""`sysid bench`: the hot paths against their bare-pinocchio floors, on this machine."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sysid_cli.common import JsonOpt, print_json
+
+__all__ = ["register"]
+
+
+def bench(
+    quick: Annotated[bool, typer.Option("--quick", help="Skip the peak-memory fit of a 1 h log (takes minutes).")] = False,
+    repeats: Annotated[int, typer.Option(help="Timings per measurement; the minimum is reported.")] = 3,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Also write the JSON report to this file.")] = None,
+    workdir: Annotated[Path | None, typer.Option(help="Keep the generated logs here (default: a temporary folder).")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Measure regressor accumulation, observer replay, QP, simulator and fit against their floors."""
+    from sysid.atomic import atomic_write_text
+    from sysid.bench import run_bench, sizes_from_env
+    from sysid.jsonable import to_jsonable
+
+    def progress(step: str) -> None:
+        if sys.stderr.isatty() and not json_out:
+            sys.stderr.write(f"bench: {step}...\n")
+
+    report = run_bench(quick=quick, sizes=sizes_from_env(repeats), workdir=workdir, progress=progress)
+    data = report.to_dict()
+    if output is not None:
+        atomic_write_text(output, json.dumps(to_jsonable(data), indent=2) + "\n")
+    if json_out:
+        print_json(data)
+    else:
+        typer.echo(report.text())
+
+
+def register(app: typer.Typer) -> None:
+    """Add the bench command."""
+    app.command("bench")(bench)

@@ -1,0 +1,20 @@
+"""Benchmarks of the hot paths against their bare-pinocchio floors (``sysid bench``).
+
+* :mod:`~sysid.bench.data` — synthetic 1 kHz logs from the nominal model, streamed to MCAP;
+* :mod:`~sysid.bench.floors` — the floors (bare pinocchio calls) and best-of-n timing;
+* :mod:`~sysid.bench.memory` — peak RSS and wall time of a command in a child process;
+* :mod:`~sysid.bench.suite` — the measurements, the report and its stable JSON form.
+"""
+
+from __future__ import annotations
+
+from sysid.bench.data import SyntheticLog, iter_synthetic_blocks, synthetic_dataset, write_synthetic_log
+from sysid.bench.floors import aba_floor, best_time, observer_floor, regressor_floor
+from sysid.bench.memory import BenchError, ChildRun, run_child, sysid_command
+from sysid.bench.suite import KEYS, SCHEMA, TARGETS, BenchReport, BenchSizes, run_bench, sizes_from_env
+
+__all__ = [
+    "KEYS", "SCHEMA", "TARGETS", "BenchError", "BenchReport", "BenchSizes", "ChildRun", "SyntheticLog", "aba_floor",
+    "best_time", "iter_synthetic_blocks", "observer_floor", "regressor_floor", "run_bench", "run_child",
+    "sizes_from_env", "synthetic_dataset", "sysid_command", "write_synthetic_log",
+]

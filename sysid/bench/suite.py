@@ -1,0 +1,356 @@
+"""``sysid bench``: every hot path against its floor, measured in one run on this machine.
+
+Measurements (ever6, all 12 joints, synthetic 1 kHz data, see :mod:`sysid.bench.data`):
+
+=============================== =====================================================================
+key                             what
+=============================== =====================================================================
+regressor_ratio                 ``dataset_normal_equations`` (filter, regressor, parallel filter, sums;
+                                default preprocessing at 1 kHz) per raw sample, over the bare
+                                ``computeJointTorqueRegressor`` call per sample (:mod:`.floors`)
+replay_ratio                    ``replay_observer`` per sample over the bare crba + Coriolis + gravity calls
+replay_realtime_factor_1khz     seconds of a 1 kHz log the observer replays per wall second
+qp_speedup_vs_bvls              scipy BVLS time over the CasADi QP time, same problem (the fit's)
+sim_realtime_factor             simulated seconds per wall second of ``sysid record`` (1 kHz drivers/log)
+fit_60s_seconds                 wall time of ``sysid fit`` (library call) on a 60 s log
+fit_1h_peak_rss_mb              peak RSS of ``sysid fit`` in a child process on a 1 h log (not with quick)
+=============================== =====================================================================
+
+Each timing is the minimum over ``repeats`` runs, the measured path and its floor alternating,
+so both see the same machine load. The report (:meth:`BenchReport.to_dict`) always has every
+key (``null`` when skipped), sorted, with a schema name, for trend tracking.
+
+``SYSID_BENCH_SCALE`` (a factor in (0, 1]) shrinks every data size, for tests; the report
+records the scale and the sizes used.
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import os
+import platform
+import resource
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from sysid import __version__
+from sysid.bench.data import SyntheticLog, synthetic_dataset, write_synthetic_log
+from sysid.bench.floors import aba_floor, best_time, observer_floor, regressor_floor
+from sysid.bench.memory import run_child, sysid_command
+from sysid.errors import InputError
+
+__all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "run_bench", "sizes_from_env"]
+
+SCHEMA = "sysid.bench/1"
+#: The headline figures, in report order.
+KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
+                         "sim_realtime_factor", "fit_60s_seconds", "fit_1h_peak_rss_mb")
+#: Issue 9's targets for ever6 on a 2-core machine: key -> (comparison, value).
+TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
+                                         "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 10.0),
+                                         "fit_1h_peak_rss_mb": ("<=", 1000.0)}
+_RATE = 1000.0  # Hz, every benchmark log
+
+
+@dataclass(frozen=True)
+class BenchSizes:
+    """How much data each measurement uses (seconds of 1 kHz log) and how often it repeats.
+
+    Attributes:
+        accumulate_s: log for the regressor accumulation and the QP.
+        replay_s: log for the observer replay.
+        sim_s: simulated time (>= 2.5 s: the reference ramps up and down over 1 s).
+        fit_s: log for the fit time (60 s at scale 1).
+        memory_s: log for the peak-memory fit (1 h at scale 1).
+        repeats: timings per measurement (the minimum is kept).
+        scale: the factor these sizes were scaled by (1 = the documented sizes).
+    """
+
+    accumulate_s: float = 20.0
+    replay_s: float = 20.0
+    sim_s: float = 5.0
+    fit_s: float = 60.0
+    memory_s: float = 3600.0
+    repeats: int = 3
+    scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("accumulate_s", "replay_s", "fit_s", "memory_s"):
+            if not (getattr(self, name) >= 1.0):
+                raise InputError(f"bench size {name} must be >= 1 s, got {getattr(self, name)!r}")
+        if not self.sim_s >= 2.5:
+            raise InputError(f"bench size sim_s must be >= 2.5 s, got {self.sim_s!r}")
+        if int(self.repeats) < 1:
+            raise InputError(f"--repeats must be >= 1, got {self.repeats!r}")
+
+    def scaled(self, factor: float) -> BenchSizes:
+        """Every size times ``factor`` (in (0, 1]), kept above the minimum each needs."""
+        if not (0.0 < factor <= 1.0):
+            raise InputError(f"SYSID_BENCH_SCALE must be in (0, 1], got {factor!r}")
+        return replace(self, accumulate_s=max(1.0, self.accumulate_s * factor), replay_s=max(1.0, self.replay_s * factor),
+                       sim_s=max(2.5, self.sim_s * factor), fit_s=max(1.0, self.fit_s * factor),
+                       memory_s=max(1.0, self.memory_s * factor), scale=self.scale * factor)
+
+
+def sizes_from_env(repeats: int = 3) -> BenchSizes:
+    """The documented sizes, scaled by ``SYSID_BENCH_SCALE`` when it is set."""
+    sizes = BenchSizes(repeats=repeats)
+    text = os.environ.get("SYSID_BENCH_SCALE", "").strip()
+    if not text:
+        return sizes
+    try:
+        factor = float(text)
+    except ValueError:
+        raise InputError(f"SYSID_BENCH_SCALE must be a number in (0, 1], got {text!r}") from None
+    return sizes.scaled(factor)
+
+
+@dataclass(frozen=True)
+class BenchReport:
+    """The outcome of one bench run.
+
+    Attributes:
+        results: every key of :data:`KEYS` -> value (None when skipped).
+        details: per measurement, the raw timings [s], per-sample costs [µs] and floors.
+        machine: CPU, cores, memory, load and library versions.
+        sizes: the sizes used.
+        quick: whether the peak-memory run was skipped.
+        created: UTC time of the run (ISO 8601).
+    """
+
+    results: dict[str, float | None]
+    details: dict[str, dict]
+    machine: dict[str, object]
+    sizes: BenchSizes
+    quick: bool
+    created: str = field(default_factory=lambda: datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
+
+    def targets(self) -> dict[str, dict]:
+        """Per targeted key: the target text and whether it is met (None when not measured)."""
+        out = {}
+        for key, (op, value) in TARGETS.items():
+            got = self.results.get(key)
+            met = None if got is None else (got <= value if op == "<=" else got >= value)
+            out[key] = {"target": f"{op} {value:g}", "met": met}
+        return out
+
+    def to_dict(self) -> dict:
+        """The ``--json`` object: every key always present."""
+        sizes = {k: getattr(self.sizes, k) for k in ("accumulate_s", "replay_s", "sim_s", "fit_s", "memory_s",
+                                                       "repeats", "scale")}
+        return {"schema": SCHEMA, "sysid_version": __version__, "created": self.created, "robot": "ever6",
+                "joints": 12, "data": "synthetic: nominal-model torque on a random Fourier excitation plus noise, 1 kHz",
+                "quick": self.quick, "sizes": sizes, "machine": self.machine,
+                **{k: self.results.get(k) for k in KEYS}, "targets": self.targets(), "details": self.details}
+
+    def text(self) -> str:
+        """The human summary."""
+        lines = [f"sysid bench ({'quick, ' if self.quick else ''}scale {self.sizes.scale:g}, best of "
+                 f"{self.sizes.repeats}) on {self.machine.get('cpu')} x{self.machine.get('cpus')}"]
+        targets = self.targets()
+        for key in KEYS:
+            value = self.results.get(key)
+            shown = "skipped" if value is None else f"{value:.4g}"
+            target = targets.get(key)
+            verdict = "" if target is None else f"  target {target['target']}: " + (
+                "-" if target["met"] is None else ("met" if target["met"] else "NOT met"))
+            lines.append(f"  {key:<28} {shown:>10}{verdict}")
+        return "\n".join(lines)
+
+
+def machine_info() -> dict[str, object]:
+    """What the numbers depend on: CPU, cores available, memory, load, library versions."""
+    import casadi
+    import pinocchio
+    import scipy
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            cpu = next((line.split(":", 1)[1].strip() for line in handle if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    mem = None
+    try:
+        with open("/proc/meminfo", encoding="utf-8") as handle:
+            kb = next(int(line.split()[1]) for line in handle if line.startswith("MemTotal"))
+        mem = round(kb / 2**20, 1)
+    except (OSError, StopIteration, ValueError):
+        pass
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cpu": cpu, "cpus": cpus, "memory_gb": mem, "load_average_1min": round(os.getloadavg()[0], 2),
+            "platform": platform.platform(), "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "pinocchio": pinocchio.__version__, "casadi": casadi.__version__}
+
+
+def _alternating(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, float]:
+    """Best time [s] of each function, the functions run in turn ``repeats`` times."""
+    best = {name: math.inf for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            best[name] = min(best[name], best_time(fn, 1))
+    return best
+
+
+def _accumulation(robot, ds, repeats: int) -> tuple[dict, dict, object]:
+    from sysid.estimation.accumulate import dataset_normal_equations
+    from sysid.regressor.regressor import Regressor
+    from sysid.signals.filtering import Preprocessing
+
+    regressor = Regressor(robot)
+    dt = 1.0 / _RATE
+    spec = Preprocessing.default_for(dt)
+    ddq = np.gradient(ds.dq, dt, axis=0)
+    box: dict = {}
+    floors: list[float] = []
+
+    def accumulate() -> None:
+        box["ne"] = dataset_normal_equations(regressor, ds, spec, dt)
+
+    best = _alternating({"floor": lambda: floors.append(regressor_floor(robot.model, ds.q, ds.dq, ddq)),
+                         "accumulate": accumulate}, repeats)
+    floor = min(floors)  # the floor's own loop, without the call overhead of _alternating
+    n = ds.n_samples
+    detail = {"samples": n, "accumulate_s": best["accumulate"], "floor_s": floor,
+              "accumulate_us_per_sample": 1e6 * best["accumulate"] / n, "floor_us_per_sample": 1e6 * floor / n,
+              "floor": "pin.computeJointTorqueRegressor per sample, plain loop",
+              "preprocessing": spec.to_dict(dt)}
+    return {"regressor_ratio": best["accumulate"] / floor}, detail, (regressor, box["ne"])
+
+
+def _replay(robot, ds, repeats: int) -> tuple[dict, dict]:
+    from sysid.runtime.dynamics import nominal_dynamics
+    from sysid.runtime.observer import ObserverGains, replay_observer
+
+    dynamics = nominal_dynamics(robot)
+    gains = ObserverGains(np.full(robot.dof, 50.0))
+    floors: list[float] = []
+    best = _alternating({"floor": lambda: floors.append(observer_floor(dynamics.model, ds.q, ds.dq)),
+                         "replay": lambda: replay_observer(dynamics, gains, ds.t, ds.q, ds.dq, ds.tau)}, repeats)
+    floor = min(floors)
+    n = ds.n_samples
+    detail = {"samples": n, "replay_s": best["replay"], "floor_s": floor, "replay_us_per_sample": 1e6 * best["replay"] / n,
+              "floor_us_per_sample": 1e6 * floor / n, "floor": "pin.crba + computeCoriolisMatrix + "
+              "computeGeneralizedGravity per sample, plain loop", "floor_realtime_factor_1khz": n / _RATE / floor}
+    return {"replay_ratio": best["replay"] / floor, "replay_realtime_factor_1khz": n / _RATE / best["replay"]}, detail
+
+
+def _qp(regressor, ne, repeats: int) -> tuple[dict, dict]:
+    from sysid.estimation.bounds import default_bounds
+    from sysid.estimation.fit import fit_normal_equations
+    from sysid.estimation.qp import solve_bvls, solve_qp
+
+    bounds = default_bounds(regressor.names, regressor.nominal(), 0.3)
+    problem = fit_normal_equations(regressor, ne, bounds).problem
+    box: dict = {}
+    best = _alternating({"bvls": lambda: box.__setitem__("bvls", solve_bvls(problem)),
+                         "qp": lambda: box.__setitem__("qp", solve_qp(problem).x)}, repeats)
+    scale = problem.scale
+    diff = float(np.max(np.abs(box["qp"] - box["bvls"]) / scale))
+    detail = {"parameters": len(problem.g), "qp_s": best["qp"], "bvls_s": best["bvls"], "solver": "qpoases",
+              "max_scaled_difference": diff,
+              "objective_qp": problem.objective(box["qp"]), "objective_bvls": problem.objective(box["bvls"])}
+    return {"qp_speedup_vs_bvls": best["bvls"] / best["qp"]}, detail
+
+
+def _sim(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict]:
+    from sysid.acquisition import SimSettings, make_plant, record_sim, sine_trajectory
+
+    settings = SimSettings(rate=_RATE)
+    traj = sine_trajectory(robot, seconds, rate=100.0, ramp=1.0)
+    walls, floors = [], []
+    plant = make_plant(robot, settings)
+    ticks = int(round(seconds * settings.plant.driver_rate)) + 1
+    for _ in range(repeats):
+        walls.append(record_sim(robot, traj, workdir / "sim.mcap", settings).wall_time)
+        floors.append(aba_floor(plant.truth.model, ticks * 4 * plant.substeps))
+    detail = {"simulated_s": seconds, "wall_s": min(walls), "substeps": plant.substeps,
+              "aba_calls_per_tick": 4 * plant.substeps, "floor": "pin.aba calls of RK4, plain loop",
+              "floor_realtime_factor": seconds / min(floors)}
+    return {"sim_realtime_factor": seconds / min(walls)}, detail
+
+
+def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict]:
+    from sysid.estimation import FitSettings, run_fit
+
+    log = SyntheticLog(seconds, _RATE, seed=1)
+    start = time.perf_counter()
+    path = write_synthetic_log(robot, log, workdir / "fit.mcap")
+    generate = time.perf_counter() - start
+    times = []
+    summary: dict = {}
+    for _ in range(repeats):
+        start = time.perf_counter()
+        summary = run_fit(robot, [path], [], FitSettings(), workdir / "fit_params.json", progress=False)
+        times.append(time.perf_counter() - start)
+    detail = {"log_s": seconds, "samples": log.n_samples, "fit_s": min(times), "generate_s": generate,
+              "file_mb": path.stat().st_size / 2**20, "rmse_total": summary.get("rmse_total"),
+              "n_base": summary.get("n_base")}
+    return {"fit_60s_seconds": min(times)}, detail
+
+
+def _memory(robot, seconds: float, workdir: Path) -> tuple[dict, dict]:
+    log = SyntheticLog(seconds, _RATE, seed=2)
+    start = time.perf_counter()
+    path = write_synthetic_log(robot, log, workdir / "long.mcap")
+    generate = time.perf_counter() - start
+    run = run_child(sysid_command("fit", "ever6", str(path), "--joints", "all", "-o", str(workdir / "long.json"),
+                                  "--json"))
+    detail = {"log_s": seconds, "samples": log.n_samples, "file_mb": path.stat().st_size / 2**20,
+              "generate_s": generate, "fit_s": run.seconds,
+              "bench_process_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+              "how": "os.wait4 ru_maxrss of `python -m sysid_cli.app fit ever6 LOG --joints all`"}
+    return {"fit_1h_peak_rss_mb": run.peak_rss_mb}, detail
+
+
+def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str | Path | None = None,
+              progress: Callable[[str], None] | None = None) -> BenchReport:
+    """Run every measurement and return the report.
+
+    Args:
+        quick: skip the peak-memory fit on the long log.
+        sizes: data sizes and repeats (default :func:`sizes_from_env`).
+        workdir: folder for the generated logs (a temporary folder, removed after, when None).
+        progress: called with the name of each step as it starts.
+    """
+    from sysid.model import load_robot
+
+    sizes = sizes or sizes_from_env()
+    say = progress or (lambda step: None)
+    robot = load_robot("ever6", joints=[])
+    machine = machine_info()
+    results: dict[str, float | None] = {k: None for k in KEYS}
+    details: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="sysid-bench-") as tmp:
+        folder = Path(workdir) if workdir is not None else Path(tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        say("regressor accumulation")
+        ds = synthetic_dataset(robot, SyntheticLog(sizes.accumulate_s, _RATE, seed=0))
+        found, details["regressor"], (regressor, ne) = _accumulation(robot, ds, sizes.repeats)
+        results.update(found)
+        say("QP against BVLS")
+        found, details["qp"] = _qp(regressor, ne, sizes.repeats)
+        results.update(found)
+        say("observer replay")
+        replay_ds = ds if sizes.replay_s == sizes.accumulate_s else synthetic_dataset(
+            robot, SyntheticLog(sizes.replay_s, _RATE, seed=0))
+        found, details["replay"] = _replay(robot, replay_ds, sizes.repeats)
+        results.update(found)
+        del ds, replay_ds
+        say("simulator")
+        found, details["sim"] = _sim(robot, sizes.sim_s, folder, sizes.repeats)
+        results.update(found)
+        say("fit of the short log")
+        found, details["fit"] = _fit(robot, sizes.fit_s, folder, sizes.repeats)
+        results.update(found)
+        if not quick:
+            say("peak memory of the fit of the long log")
+            found, details["memory"] = _memory(robot, sizes.memory_s, folder)
+            results.update(found)
+    return BenchReport(results, details, machine, sizes, quick)

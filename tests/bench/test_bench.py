@@ -1,0 +1,119 @@
+"""`sysid bench` runs and reports every key; its parts measure what they claim.
+
+These are not timed tests: the numbers depend on the machine. Sizes are shrunk with
+``SYSID_BENCH_SCALE`` (or a library :class:`BenchSizes`) so each run takes seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sysid.bench import KEYS, SCHEMA, BenchError, BenchSizes, SyntheticLog, run_bench, run_child, sizes_from_env
+from sysid.bench.data import iter_synthetic_blocks, synthetic_dataset, write_synthetic_log
+from sysid.dataset import read_dataset
+from sysid.errors import InputError
+from sysid.model import load_robot
+from sysid.regressor.regressor import Regressor
+
+TINY = BenchSizes(accumulate_s=1.0, replay_s=1.0, sim_s=2.5, fit_s=2.0, memory_s=4.0, repeats=1, scale=1e-3)
+
+
+@pytest.fixture(scope="module")
+def ever6_all():
+    return load_robot("ever6", joints=[])
+
+
+def _bench_cli(*args: str, scale: str = "0.03") -> subprocess.CompletedProcess:
+    env = {**os.environ, "SYSID_BENCH_SCALE": scale}
+    return subprocess.run([sys.executable, "-m", "sysid_cli.app", "bench", *args], capture_output=True, text=True,
+                          env=env, timeout=300)
+
+
+def test_quick_json_prints_every_key():
+    result = _bench_cli("--quick", "--json", "--repeats", "1")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["schema"] == SCHEMA and report["quick"] is True
+    for key in KEYS:
+        assert key in report, key
+    assert report["fit_1h_peak_rss_mb"] is None  # skipped with --quick
+    for key in KEYS[:-1]:
+        assert isinstance(report[key], float) and math.isfinite(report[key]) and report[key] > 0, (key, report[key])
+    assert report["sizes"]["scale"] == pytest.approx(0.03)
+    assert set(report["targets"]) <= set(KEYS)
+    assert {"regressor", "replay", "qp", "sim", "fit"} <= set(report["details"])
+    # the QP and the reference BVLS solve the same problem to the same point
+    assert report["details"]["qp"]["max_scaled_difference"] < 1e-6
+
+
+def test_text_output_lists_keys():
+    result = _bench_cli("--quick", "--repeats", "1")
+    assert result.returncode == 0, result.stderr
+    for key in KEYS:
+        assert key in result.stdout
+    assert "skipped" in result.stdout
+
+
+def test_bad_scale_is_one_line_error():
+    result = _bench_cli("--quick", scale="2")
+    assert result.returncode == 2 and "SYSID_BENCH_SCALE" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_full_run_measures_peak_memory_of_a_child(tmp_path):
+    report = run_bench(quick=False, sizes=TINY, workdir=tmp_path).to_dict()
+    assert report["fit_1h_peak_rss_mb"] > 50.0  # an interpreter with numpy, scipy, pinocchio, casadi
+    assert (tmp_path / "long.mcap").is_file() and (tmp_path / "long.json").is_file()
+    assert report["details"]["memory"]["samples"] == 4000
+
+
+def test_run_child_reports_that_childs_peak():
+    script = "import numpy as np; a = np.ones(40 * 2**20 // 8 * 5); print(a.sum() > 0)"  # 200 MB touched
+    run = run_child([sys.executable, "-c", script])
+    assert run.stdout.strip() == "True"
+    assert 200.0 < run.peak_rss_mb < 400.0  # 200 MB of array plus the interpreter and numpy
+
+
+def test_run_child_failure_is_bench_error():
+    with pytest.raises(BenchError, match="boom"):
+        run_child([sys.executable, "-c", "import sys; sys.stderr.write('boom\\n'); sys.exit(3)"])
+
+
+def test_sizes_from_env(monkeypatch):
+    monkeypatch.setenv("SYSID_BENCH_SCALE", "0.5")
+    sizes = sizes_from_env(2)
+    assert sizes.fit_s == 30.0 and sizes.memory_s == 1800.0 and sizes.repeats == 2 and sizes.scale == 0.5
+    monkeypatch.setenv("SYSID_BENCH_SCALE", "x")
+    with pytest.raises(InputError, match="SYSID_BENCH_SCALE"):
+        sizes_from_env()
+
+
+def test_synthetic_torque_is_the_nominal_regressor_model(ever6_all):
+    """Noise-free synthetic torque equals Y·φ_nominal + known armature torque (to rounding)."""
+    log = SyntheticLog(0.2, 1000.0, seed=3, q_noise=0.0, dq_noise=0.0, current_noise=0.0)
+    ds = synthetic_dataset(ever6_all, log)
+    from sysid.excitation import random_series
+
+    q, dq, ddq = random_series(ever6_all, seed=3).evaluate(ds.t)
+    reg = Regressor(ever6_all)
+    expected = reg.torque(q, dq, ddq, reg.nominal())
+    assert np.allclose(ds.q, q, rtol=0, atol=0)
+    # RNEA and the regressor round differently; 1e-9 N·m is far below any torque here (~1-50 N·m)
+    assert np.max(np.abs(ds.tau - expected)) < 1e-9
+
+
+def test_streamed_log_equals_the_blocks(ever6_all, tmp_path):
+    log = SyntheticLog(2.5, 1000.0, seed=4, block_s=1.0)
+    blocks = list(iter_synthetic_blocks(ever6_all, log))
+    assert [b.n_samples for b in blocks] == [1000, 1000, 500]
+    back = read_dataset(write_synthetic_log(ever6_all, log, tmp_path / "s.mcap"))
+    assert np.array_equal(back.q, np.concatenate([b.q for b in blocks]))
+    assert np.array_equal(back.tau, np.concatenate([b.tau for b in blocks]))
+    assert back.names == ever6_all.joints
