@@ -7,7 +7,7 @@
 * figures, one topic per module, each function returning a :class:`matplotlib.figure.Figure`:
   :mod:`~sysid.report.fig_excitation`, :mod:`~sysid.report.fig_fit`,
   :mod:`~sysid.report.fig_observer`, :mod:`~sysid.report.fig_interaction` (Fig. 9, 11-16),
-  :mod:`~sysid.report.fig_hug` (Fig. 18-20);
+  :mod:`~sysid.report.fig_hug` (Fig. 18-20), :mod:`~sysid.report.fig_reach` (seed 001's reach);
 * :mod:`~sysid.report.scenario_runs` — a scenario run from memory or from its files.
 
 matplotlib is imported only inside the figure functions and the writers; figures are made
@@ -26,18 +26,21 @@ from sysid.report.fig_fit import plot_base_parameters, plot_parameters, plot_res
 from sysid.report.fig_hug import hand_paths, plot_hug, plot_hug_compare
 from sysid.report.fig_interaction import plot_alpha, plot_handshake, plot_handshake_phase, plot_phase_change
 from sysid.report.fig_observer import plot_observer_replay
+from sysid.report.fig_reach import plot_reach
 from sysid.report.inputs import ExcitationFile, RecordingFile, RunInputs, collect_run
 from sysid.report.progress import StageProgress, StageTiming
 from sysid.report.report import FIGURE_IDS, Report, ReportWritten, build_report, write_report
-from sysid.report.scenario_runs import ScenarioRun, load_scenario_run, scenario_key, scenario_run_from_result
+from sysid.report.scenario_runs import (CHATTER_LIMIT_DEG_S, ScenarioRun, admittance_csv_path, chatter,
+                                        load_scenario_run, scenario_key, scenario_run_from_result,
+                                        write_admittance_csv)
 
 __all__ = [
-    "BaseRow", "DEMO_SCHEMA", "DemoResult", "DemoSpec", "ExcitationFile", "FIGURE_IDS", "FittedModel", "MANIFEST",
+    "BaseRow", "CHATTER_LIMIT_DEG_S", "DEMO_SCHEMA", "DemoResult", "DemoSpec", "ExcitationFile", "FIGURE_IDS", "FittedModel", "MANIFEST",
     "ParameterRow", "RecordingFile", "Report", "ReportWritten", "RunInputs", "SCENARIO_RUNS", "ScenarioRun",
-    "StageProgress", "StageTiming", "TorqueComparison", "amplitude_spectrum", "base_rows", "build_report",
-    "collect_run", "compare_torque", "figure_png", "figure_svg", "fitted_model", "hand_paths", "load_scenario_run",
+    "StageProgress", "StageTiming", "TorqueComparison", "admittance_csv_path", "amplitude_spectrum", "base_rows", "build_report",
+    "chatter", "collect_run", "compare_torque", "figure_png", "figure_svg", "fitted_model", "hand_paths", "load_scenario_run",
     "parameter_rows", "plot_alpha", "plot_base_parameters", "plot_excitation", "plot_excitation_spectrum",
     "plot_handshake", "plot_handshake_phase", "plot_hug", "plot_hug_compare", "plot_observer_replay",
-    "plot_parameters", "plot_phase_change", "plot_residuals", "plot_rmse_noise", "plot_torque_fit", "run_demo",
-    "scenario_key", "scenario_run_from_result", "true_parameters", "write_report",
+    "plot_parameters", "plot_phase_change", "plot_reach", "plot_residuals", "plot_rmse_noise", "plot_torque_fit", "run_demo",
+    "scenario_key", "scenario_run_from_result", "true_parameters", "write_admittance_csv", "write_report",
 ]

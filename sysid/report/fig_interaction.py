@@ -51,7 +51,7 @@ def plot_alpha(off: ScenarioRun, on: ScenarioRun) -> Any:
         ax.plot(run.t, run.tau_ext_true[:, c], color=COLORS["truth"], lw=0.8, ls="--", label="$\\tau_{ext}$ (operator)")
         ax.set_ylabel("torque [N·m]")
         ax.set_xlabel("t [s]")
-        if run.alpha is not None:
+        if run.alpha is not None and np.ptp(run.alpha[:, a]) > 1e-9:
             twin = ax.twinx()
             twin.plot(run.t, run.alpha[:, a], color=COLORS["reference"], lw=0.8, label="α")
             twin.set_ylabel("α", color=COLORS["reference"])

@@ -22,8 +22,11 @@ import numpy as np
 
 from sysid.errors import DatasetError, InputError
 
-__all__ = ["ScenarioRun", "admittance_csv_path", "load_scenario_run", "scenario_key", "scenario_run_from_result",
-           "write_admittance_csv"]
+__all__ = ["CHATTER_LIMIT_DEG_S", "ScenarioRun", "admittance_csv_path", "chatter", "load_scenario_run", "scenario_key",
+           "scenario_run_from_result", "write_admittance_csv"]
+
+#: Above this, a joint's velocity oscillates at the loop rate (see :func:`chatter`) [deg/s].
+CHATTER_LIMIT_DEG_S = 5.0
 
 _KINDS = ("theta_d", "alpha", "damping")
 
@@ -171,3 +174,28 @@ def load_scenario_run(mcap_path: str | Path, dataset=None) -> ScenarioRun:
                        np.asarray(dataset.q), np.asarray(dataset.dq), np.asarray(dataset.q_ref),
                        np.asarray(dataset.tau_ext_est), np.asarray(dataset.tau_ext_true), extra["theta_d"],
                        extra["alpha"], extra["damping"], str(path))
+
+
+def chatter(run: ScenarioRun, window_s: float = 1.0) -> dict[str, tuple[float, float]]:
+    """Loop-rate oscillation of each admitted joint: the worst 1 s RMS of θ̇_k − (θ̇_{k−1} + θ̇_{k+1})/2.
+
+    A smooth motion gives almost nothing (a 1 Hz, 50 deg/s swing sampled at 100 Hz: ~0.1 deg/s);
+    a velocity that alternates sample to sample — the 10 ms loop oscillating at its Nyquist
+    frequency — gives about its amplitude. Values above :data:`CHATTER_LIMIT_DEG_S` are flagged.
+
+    Returns:
+        joint → (worst windowed RMS [deg/s], centre time of that window [s]).
+    """
+    out: dict[str, tuple[float, float]] = {}
+    if run.t.size < 5:
+        return out
+    dt = float(np.median(np.diff(run.t)))
+    width = max(3, int(round(window_s / dt)))
+    kernel = np.ones(width) / width
+    for joint in run.admitted:
+        dq = run.dq[:, run.column(joint)]
+        hf = dq[1:-1] - 0.5 * (dq[:-2] + dq[2:])
+        rms = np.sqrt(np.convolve(hf**2, kernel, mode="valid")) if hf.size >= width else np.sqrt([np.mean(hf**2)])
+        k = int(np.argmax(rms))
+        out[joint] = (float(np.degrees(rms[k])), float(run.t[min(k + width // 2 + 1, run.t.size - 1)]))
+    return out

@@ -17,6 +17,7 @@ from sysid.report.analysis import (FittedModel, TorqueComparison, base_rows, com
                                    parameter_rows, true_parameters)
 from sysid.report.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
+from sysid.report.scenario_runs import CHATTER_LIMIT_DEG_S, chatter
 
 __all__ = ["FIGURE_IDS", "Context", "identification_sections", "excitation_section", "observer_section",
            "provenance_section", "scenario_sections", "summary_section"]
@@ -378,6 +379,21 @@ def scenario_sections(ctx: Context) -> list[Section]:
         out.append(Section("hug", "Hug", tuple(parts)))
     else:
         out.append(Section("hug", "Hug", (ctx.note("no hug runs in the folder"),)))
+    rows, flagged = [], []
+    for key, run in sorted(sc.items()):
+        for joint, (value, when) in chatter(run).items():
+            rows.append((key, joint, value, when, "loop-rate oscillation" if value > CHATTER_LIMIT_DEG_S else ""))
+            if value > CHATTER_LIMIT_DEG_S:
+                flagged.append(f"{key}: {joint} oscillates at the loop rate ({value:.1f} deg/s RMS around "
+                               f"t = {when:.1f} s)")
+    if rows:
+        ctx.warnings.extend(flagged)
+        out.append(Section("chatter", "Loop-rate oscillation check", (
+            "<p class='note'>Worst 1-s RMS of θ̇_k − (θ̇_{k−1} + θ̇_{k+1})/2 of each admitted joint: a smooth motion "
+            f"gives a fraction of a deg/s, a velocity alternating from one 10 ms tick to the next gives its "
+            f"amplitude. Flagged above {CHATTER_LIMIT_DEG_S:g} deg/s.</p>",
+            table(["scenario", "joint", "worst RMS [deg/s]", "around t [s]", "flag"], rows,
+                  row_classes=["flag" if r[-1] else "" for r in rows]))))
     return out
 
 

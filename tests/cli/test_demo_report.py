@@ -1,0 +1,188 @@
+"""`sysid demo` and `sysid report` from the command line (cli/report_cmds.py, sysid/report/).
+
+The default test runs ``sysid demo --quick --time-limit 2`` once (~25 s on two cores: 2-period
+excitations, a 2 s optimisation, short scenarios) and checks the folder, the progress lines,
+the report's figures and the report command on the same folder. The full-length demo and the
+headless-Chromium rendering are ``-m slow``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from sysid.report import FIGURE_IDS, MANIFEST
+
+from tests.helpers import assert_one_line_error, run_cli
+
+ROOT = Path(__file__).resolve().parents[2]
+MCAPS = ["train", "validation", "observer_test", "replay", "scenario_alpha_on", "scenario_alpha_off",
+         "scenario_handshake_variable", "scenario_handshake_fixed", "scenario_hug_0.5", "scenario_hug_0.3"]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("demo") / "run"
+    started = time.perf_counter()
+    result = run_cli("demo", "-o", str(folder), "--quick", "--time-limit", "2", "--pdf", "--json", timeout=600)
+    assert result.returncode == 0, result.stderr
+    return folder, json.loads(result.stdout), result.stderr, time.perf_counter() - started
+
+
+class _Figures(HTMLParser):
+    """Collects figure ids, whether each has an image and a caption, and every external reference."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.figures: dict[str, dict[str, bool]] = {}
+        self.current: str | None = None
+        self.external: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for key in ("src", "href"):
+            if a.get(key) and not a[key].startswith(("data:", "#")):
+                self.external.append(a[key])
+        if tag == "figure":
+            self.current = a.get("id", "")
+            self.figures[self.current] = {"img": False, "caption": False}
+        elif tag == "img" and self.current is not None:
+            self.figures[self.current]["img"] = a.get("src", "").startswith("data:image/png;base64,")
+        elif tag == "figcaption" and self.current is not None:
+            self.figures[self.current]["caption"] = True
+
+    def handle_endtag(self, tag):
+        if tag == "figure":
+            self.current = None
+
+
+def test_demo_writes_every_output(demo):
+    folder, summary, stderr, _ = demo
+    for name in ["report.html", "report.pdf", "params.json", "params.yaml", "ever6_identified.urdf", MANIFEST,
+                 "traj_paper.csv", "traj_optimized.json", *[f"{m}.mcap" for m in MCAPS]]:
+        assert (folder / name).is_file(), name
+    for stem in MCAPS[4:]:
+        assert (folder / f"{stem}.admittance.csv").is_file()
+    assert summary["files"]["report"] == str(folder / "report.html")
+    assert summary["files"]["urdf"].endswith("ever6_identified.urdf")
+    f = summary["figures"]
+    assert f["condition_number_optimized"] < f["condition_number_paper"] / 10
+    # current noise alone gives 0.064-0.092 N·m per joint; the quick fit stays within 30 % of it
+    assert 0.05 < f["rmse_validation"] < 0.12 and f["replay_tracking_rmse"] < 0.2
+    assert not list(folder.parent.glob(".run.previous-*")) and not list(folder.glob(".*.tmp"))
+    manifest = json.loads((folder / MANIFEST).read_text())
+    assert manifest["schema"] == "sysid.demo/1" and len(manifest["stages"]) == 15
+
+
+def test_progress_is_one_line_per_stage_without_carriage_returns(demo):
+    _, summary, stderr, _ = demo
+    assert "\r" not in stderr
+    stages = [line for line in stderr.splitlines() if line.startswith("sysid demo [")]
+    assert len(stages) == len(summary["stages"]) == 15
+    assert all(re.search(r": \d+\.\d s", line) for line in stages)
+
+
+def test_report_holds_every_figure_self_contained(demo):
+    folder, _, _, _ = demo
+    text = (folder / "report.html").read_text(encoding="utf-8")
+    parser = _Figures()
+    parser.feed(text)
+    missing = [fid for fid in FIGURE_IDS if fid not in parser.figures]
+    assert not missing
+    assert all(v["img"] and v["caption"] for v in parser.figures.values()), parser.figures
+    assert parser.external == [] and "<script" not in text  # reads offline
+    for caption in ("Fig. 2", "Fig. 9", "Fig. 11", "Fig. 12", "Fig. 14", "Fig. 15", "Fig. 16", "Fig. 18",
+                    "Fig. 19", "Fig. 20"):
+        assert caption in text, caption
+    for table in ("Physical consistency per link", "Standard parameters", "Base parameters", "Inputs of the fit",
+                  "Stage wall times", "Loop-rate oscillation check"):
+        assert table in text, table
+    assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
+    folder, _, _, _ = demo
+    out = tmp_path / "again.html"
+    result = run_cli("report", str(folder), "-o", str(out), "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["missing_figures"] == [] and summary["n_figures"] >= len(FIGURE_IDS)
+    assert out.is_file() and summary["pdf"] is None
+
+
+def test_report_errors_are_one_line_and_write_nothing(demo, tmp_path):
+    folder, _, _, _ = demo
+    assert_one_line_error(run_cli("report", str(tmp_path / "nope"), "-o", str(tmp_path / "r.html")), "no such folder")
+    assert_one_line_error(run_cli("report", str(folder), "-o", str(tmp_path / "r.txt")), "expected a .html")
+    assert_one_line_error(run_cli("report", str(tmp_path), "-o", str(tmp_path / "r.html")), "holds no sysid output")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_demo_refuses_a_folder_it_did_not_write(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    assert_one_line_error(run_cli("demo", "-o", str(tmp_path), "--quick"), "not a sysid demo")
+    assert_one_line_error(run_cli("demo", "-o", str(tmp_path / "notes.txt"), "--quick"), "not a folder")
+    assert_one_line_error(run_cli("demo", "-o", str(tmp_path / "a" / "b"), "--quick"), "does not exist")
+    assert_one_line_error(run_cli("demo", "-o", str(tmp_path / "x"), "--time-limit", "0"), "--time-limit")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_a_failed_demo_removes_its_folder_and_restores_the_previous_one(tmp_path, monkeypatch):
+    import sysid.excitation
+    from sysid.errors import SolverError
+    from sysid.report import DemoSpec, run_demo
+
+    previous = tmp_path / "run"
+    previous.mkdir()
+    (previous / MANIFEST).write_text("{}")
+    (previous / "report.html").write_text("old")
+
+    def broken(*args, **kwargs):
+        raise SolverError("optimiser failed")
+
+    monkeypatch.setattr(sysid.excitation, "excite", broken)
+    with pytest.raises(SolverError):
+        run_demo(DemoSpec(output=previous, quick=True))
+    assert (previous / "report.html").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    fresh = tmp_path / "fresh"
+    with pytest.raises(SolverError):
+        run_demo(DemoSpec(output=fresh, quick=True))
+    assert not fresh.exists()
+
+
+@pytest.mark.slow
+def test_full_demo_runs_in_under_three_minutes(tmp_path):
+    started = time.perf_counter()
+    result = run_cli("demo", "-o", str(tmp_path / "full"), "--json", timeout=900)
+    wall = time.perf_counter() - started
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    print(f"\nsysid demo: {wall:.1f} s wall ({summary['wall_time_s']:.1f} s in the pipeline)")
+    assert wall < 180.0  # the issue's budget on a 2-core machine
+    assert summary["figures"]["rmse_validation"] < 1.1 * 0.0922  # within 10 % of the worst joint's noise floor
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("chromium") is None and shutil.which("chromium-browser") is None,
+                    reason="chromium not installed (apt-get install -y chromium)")
+def test_report_renders_in_headless_chromium(demo, tmp_path):
+    folder, _, _, _ = demo
+    script = ROOT / "tests" / "report" / "render_report.sh"
+    done = subprocess.run(["bash", str(script), str(folder / "report.html"), str(tmp_path), "3000"],
+                          capture_output=True, text=True, timeout=300, env={**os.environ})
+    assert done.returncode == 0, done.stderr
+    Image = pytest.importorskip("PIL.Image")
+
+    shot = Image.open(tmp_path / "report_full.png")
+    assert shot.size[0] == 1400
+    pixels = shot.convert("L").resize((70, 1500))
+    assert len(set(pixels.getdata())) > 50  # something was drawn, not a blank page
