@@ -14,7 +14,15 @@ goes along the push.
   the range α ≈ 1, a few degrees past a bound α is in the hundreds and the arm stops.
   The exponent is capped at 60 (α ≤ 3.5⁶⁰ ≈ 1.6e32) so that it stays finite.
 * **Variable stiffness** (eq. 21): K_a when sign(θ̃·τ̂) ≥ 0 (the person pushes where the robot
-  is going anyway: active motion), K_c otherwise (compliance).
+  is going anyway: active motion), K_c otherwise (compliance). Departure from the paper: eq. 21
+  switches on the sign alone, and with a sensorless estimate τ̂ flickers around zero whenever
+  nobody pushes, and the switch itself kicks τ̂ back across zero, so the stiffness toggles every
+  period (measured in the simulated handshake: the elbow command chattered at the 50 Hz
+  Nyquist rate, 30 deg/s RMS). sysid classifies the intent on τ̂ low-passed with time constant
+  ``intent_s`` (0.1 s, the time scale of a person's push, not of the loop), enters the
+  compliant mode only for an opposing push above ``switch_torque`` (default τ_min) and leaves
+  it below half of that (hysteresis). ``intent_s = 0`` and ``switch_torque = 0`` give eq. 21
+  exactly.
 * **Variable reference** (eq. 22): θ_d = θ_0 + γ_t ∫ τ̂ dt; γ_t in **degrees per N·m·s** (the
   paper's tables give angles in degrees; in radians its γ_t = 5 would move the reference by
   286° for one N·m·s).
@@ -58,6 +66,9 @@ class AdmittanceJoint:
         upper_deg, lower_deg: θ_u, θ_l of eq. 20 [deg].
         beta: eq. 20's base (3.5 in the paper).
         use_alpha: apply eq. 20 (False: α = 1).
+        switch_torque: |τ̂| [N·m] above which an opposing push selects K_c (None: tau_min;
+            0: the paper's sign rule).
+        intent_s: time constant [s] of the low-pass of τ̂ that eq. 21 classifies (0: raw τ̂).
     """
 
     name: str
@@ -74,9 +85,15 @@ class AdmittanceJoint:
     lower_deg: float = -180.0
     beta: float = 3.5
     use_alpha: bool = True
+    switch_torque: float | None = None
+    intent_s: float = 0.1
 
     def __post_init__(self) -> None:
         where = f"admittance of {self.name}"
+        if self.switch_torque is not None and not (self.switch_torque >= 0):
+            raise InputError(f"{where}: switch_torque must be >= 0 N·m, got {self.switch_torque}")
+        if not (self.intent_s >= 0):
+            raise InputError(f"{where}: intent_s must be >= 0 s, got {self.intent_s}")
         if not (self.mass > 0 and self.b_fast > 0 and self.b_slow >= self.b_fast):
             raise InputError(f"{where}: need M > 0 and B_s >= B_f > 0, got M={self.mass}, B_s={self.b_slow}, "
                              f"B_f={self.b_fast}")
@@ -155,6 +172,9 @@ class VariableAdmittance:
         self._lo = np.array([x.lower_deg for x in j])
         self._beta = np.array([x.beta for x in j])
         self._alpha_on = np.array([x.use_alpha for x in j])
+        self._switch = np.array([x.tau_min if x.switch_torque is None else x.switch_torque for x in j])
+        tc = np.array([x.intent_s for x in j])
+        self._intent_a = np.where(tc > 0, np.exp(-self.dt / np.where(tc > 0, tc, 1.0)), 0.0)
         m = len(j)
         self.lower_rad = np.full(m, -np.inf) if self.lower_rad is None else np.asarray(self.lower_rad, float)
         self.upper_rad = np.full(m, np.inf) if self.upper_rad is None else np.asarray(self.upper_rad, float)
@@ -170,6 +190,8 @@ class VariableAdmittance:
         self.theta_m = np.array(theta_m, dtype=float)
         self.dtheta_m = np.zeros_like(self.theta_m) if dtheta_m is None else np.array(dtheta_m, dtype=float)
         self.integral = np.zeros_like(self.theta_m)
+        self.compliant = np.zeros(self.theta_m.shape, dtype=bool)
+        self.intent = np.zeros(self.theta_m.shape)
         self.last = {}
 
     def reference(self) -> np.ndarray:
@@ -212,7 +234,11 @@ class VariableAdmittance:
                                                                self._beta), 1.0)
         b = alpha * b_base  # eq. 19
         err = theta_d - self.theta_m
-        k = np.where(np.sign(err * tau_hat) >= 0, self._ka, self._kc)  # eq. 21
+        self.intent = self._intent_a * self.intent + (1.0 - self._intent_a) * tau_hat
+        opposing = np.sign(err * self.intent) < 0  # eq. 21's test, on the person's intent
+        threshold = np.where(self.compliant, 0.5 * self._switch, self._switch)  # hysteresis
+        self.compliant = opposing & (np.abs(self.intent) >= threshold)
+        k = np.where(self.compliant, self._kc, self._ka)
         # backward Euler of eq. 18 in (θ_m, θ̇_m): solve for the new velocity in closed form
         h, m = self.dt, self._mass
         rhs = self.dtheta_m + h * (ddtheta_d + (k * (theta_d - self.theta_m) + b * dtheta_d - tau_t) / m)

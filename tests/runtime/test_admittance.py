@@ -80,3 +80,31 @@ def test_bad_parameters():
         AdmittanceJoint("j", mass=0.05, b_slow=0.5, b_fast=2.0)
     with pytest.raises(InputError, match="unknown admittance preset"):
         preset("tango")
+
+
+def test_intent_filter_and_hysteresis_stop_stiffness_chatter():
+    """eq. 21 on the raw sign toggles K every period when τ̂ is noise around zero; the intent
+    low-pass with hysteresis switches only for a sustained opposing push."""
+    rng = np.random.default_rng(1)
+    noise = 0.1 * rng.standard_normal(400)  # N·m, the observer's noise with nobody pushing
+    push = np.concatenate([noise[:200], noise[200:] - 1.5])  # then a real push against θ̃
+    paper = preset("handshake")["joint4"]
+    counts = {}
+    for label, joint in (("paper", replace_joint(paper, intent_s=0.0, switch_torque=0.0)), ("sysid", paper)):
+        adm = VariableAdmittance((joint,), 0.01)
+        adm.reset(np.radians([40.0]))  # 20° below θ_0 = 60°: θ̃ > 0
+        ks = []
+        for tau in push:
+            adm.step(np.array([tau]), theta0=np.radians([60.0]))
+            ks.append(adm.last["K"][0])
+        counts[label] = int(np.sum(np.diff(ks) != 0))
+        final_k = ks[-1]
+    print(f"stiffness switches over 4 s: paper's sign rule {counts['paper']}, sysid {counts['sysid']}")
+    assert counts["paper"] > 40 and counts["sysid"] <= 2
+    assert final_k == joint.k_compliant  # the sustained opposing push did select compliance
+
+
+def replace_joint(joint, **changes):
+    from dataclasses import replace
+
+    return replace(joint, **changes)
