@@ -1,8 +1,9 @@
 """`sysid demo` and `sysid report` from the command line (cli/report_cmds.py, sysid/report/).
 
-The default test runs ``sysid demo --quick --time-limit 2`` once (~25 s on two cores: 2-period
-excitations, a 2 s optimisation, short scenarios) and checks the folder, the progress lines,
-the report's figures and the report command on the same folder. The full-length demo and the
+The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, a
+6 s optimisation — shorter budgets fail under load, the set-up alone takes 1-3 s — and short
+scenarios) and checks the folder, the progress lines, the report's figures and the report
+command on the same folder. The full-length demo and the
 headless-Chromium rendering are ``-m slow``.
 """
 
@@ -32,7 +33,7 @@ MCAPS = ["train", "validation", "observer_test", "replay", "scenario_alpha_on", 
 def demo(tmp_path_factory):
     folder = tmp_path_factory.mktemp("demo") / "run"
     started = time.perf_counter()
-    result = run_cli("demo", "-o", str(folder), "--quick", "--time-limit", "2", "--pdf", "--json", timeout=600)
+    result = run_cli("demo", "-o", str(folder), "--quick", "--pdf", "--json", timeout=600)
     assert result.returncode == 0, result.stderr
     return folder, json.loads(result.stdout), result.stderr, time.perf_counter() - started
 
@@ -184,5 +185,7 @@ def test_report_renders_in_headless_chromium(demo, tmp_path):
 
     shot = Image.open(tmp_path / "report_full.png")
     assert shot.size[0] == 1400
-    pixels = shot.convert("L").resize((70, 1500))
-    assert len(set(pixels.getdata())) > 50  # something was drawn, not a blank page
+    import numpy as np
+
+    pixels = np.asarray(shot.convert("L").resize((70, 1500)))
+    assert np.unique(pixels).size > 50  # something was drawn, not a blank page
