@@ -2,12 +2,14 @@
 
 * :mod:`~sysid.report.demo` — :func:`run_demo`, the whole pipeline on ever6 into one folder;
 * :mod:`~sysid.report.report` — :func:`build_report` / :func:`write_report` (HTML, optional PDF);
+* :mod:`~sysid.report.sections`, :mod:`~sysid.report.sections_fit`, :mod:`~sysid.report.sections_runtime` — the
+  report's sections; :mod:`~sysid.report.html` — the page;
 * :mod:`~sysid.report.inputs` — what a run folder holds, found by content;
 * :mod:`~sysid.report.analysis` — measured against estimated torque, parameter tables;
 * figures, one topic per module, each function returning a :class:`matplotlib.figure.Figure`:
   :mod:`~sysid.report.fig_excitation`, :mod:`~sysid.report.fig_fit`,
-  :mod:`~sysid.report.fig_observer`, :mod:`~sysid.report.fig_interaction` (Fig. 9, 11-16),
-  :mod:`~sysid.report.fig_hug` (Fig. 18-20), :mod:`~sysid.report.fig_reach` (seed 001's reach);
+  :mod:`~sysid.report.fig_interaction` (Fig. 9, 11-16), :mod:`~sysid.report.fig_hug` (Fig. 18-20),
+  :mod:`~sysid.report.fig_runtime` (observer replay, seed 001's reach);
 * :mod:`~sysid.report.scenario_runs` — a scenario run from memory or from its files.
 
 matplotlib is imported only inside the figure functions and the writers; figures are made
@@ -25,11 +27,10 @@ from sysid.report.fig_excitation import amplitude_spectrum, plot_excitation, plo
 from sysid.report.fig_fit import plot_base_parameters, plot_parameters, plot_residuals, plot_rmse_noise, plot_torque_fit
 from sysid.report.fig_hug import hand_paths, plot_hug, plot_hug_compare
 from sysid.report.fig_interaction import plot_alpha, plot_handshake, plot_handshake_phase, plot_phase_change
-from sysid.report.fig_observer import plot_observer_replay
-from sysid.report.fig_reach import plot_reach
+from sysid.report.fig_runtime import plot_observer_replay, plot_reach
 from sysid.report.inputs import ExcitationFile, RecordingFile, RunInputs, collect_run
 from sysid.report.progress import StageProgress, StageTiming
-from sysid.report.report import FIGURE_IDS, Report, ReportWritten, build_report, write_report
+from sysid.report.report import FIGURE_IDS, Report, ReportWritten, build_report, write_pdf, write_report
 from sysid.report.scenario_runs import (CHATTER_LIMIT_DEG_S, ScenarioRun, admittance_csv_path, chatter,
                                         load_scenario_run, scenario_key, scenario_run_from_result,
                                         write_admittance_csv)
@@ -42,5 +43,5 @@ __all__ = [
     "parameter_rows", "plot_alpha", "plot_base_parameters", "plot_excitation", "plot_excitation_spectrum",
     "plot_handshake", "plot_handshake_phase", "plot_hug", "plot_hug_compare", "plot_observer_replay",
     "plot_parameters", "plot_phase_change", "plot_reach", "plot_residuals", "plot_rmse_noise", "plot_torque_fit", "run_demo",
-    "scenario_key", "scenario_run_from_result", "true_parameters", "write_admittance_csv", "write_report",
+    "scenario_key", "scenario_run_from_result", "true_parameters", "write_admittance_csv", "write_pdf", "write_report",
 ]

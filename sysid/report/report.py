@@ -3,22 +3,30 @@
 :func:`build_report` reads the folder (:func:`sysid.report.inputs.collect_run`) and builds
 the sections with their figures; :func:`write_report` renders them (Agg canvas, PNG embedded
 as base64) into one HTML file, and optionally the same figures into a PDF
-(:func:`sysid.report.pdf.write_pdf`), each written to a temporary file and renamed.
+(:func:`write_pdf`), each written to a temporary file and renamed.
+
+The PDF is matplotlib's PdfPages, no other dependency: page 1 is a text summary (title, key
+figures, the list of figures, warnings), then one page per figure in the HTML's order with its
+number, title and caption. Tables stay in the HTML (a PDF of a 72-row parameter table helps
+nobody); the PDF is for printing and archiving the figures.
 """
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Any
 
 from sysid.errors import InputError
 from sysid.report.html import ReportFigure, Section, page
 from sysid.report.inputs import RunInputs, collect_run
-from sysid.report.sections import (FIGURE_IDS, Context, excitation_section, identification_sections,
-                                   observer_section, provenance_section, scenario_sections, summary_section)
+from sysid.report.sections import FIGURE_IDS, Context, excitation_section, provenance_section, summary_section
+from sysid.report.sections_fit import identification_sections
+from sysid.report.sections_runtime import observer_section, scenario_sections
 
-__all__ = ["FIGURE_IDS", "Report", "ReportWritten", "build_report", "write_report"]
+__all__ = ["FIGURE_IDS", "Report", "ReportWritten", "build_report", "write_pdf", "write_report"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,8 +121,57 @@ def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None 
     report = build_report(folder)
     text = page(report.title, report.subtitle, report.sections, lambda fig: figure_png(fig, dpi))
     if pdf is not None:
-        from sysid.report.pdf import write_pdf
-
         write_pdf(report, pdf)
     atomic_write_text(output, text)
     return ReportWritten(output, pdf, report.figure_ids, report.warnings)
+
+
+def _summary_page(report: Report) -> Any:
+    """Page 1 of the PDF: title, key figures, the list of figures, warnings (A4, monospace)."""
+    from sysid.report.fig_common import new_figure
+
+    fig = new_figure(8.27, 11.69)  # A4 portrait
+    lines = [report.title, "", *textwrap.wrap(report.subtitle, 95), ""]
+    params = report.inputs.params
+    if params:
+        fit = params["fit"]
+        val = (fit.get("validation") or [{}])[0]
+        lines += [f"robot {params['robot']}: {len(params['joints'])} identified joints ({', '.join(params['joints'])}), "
+                  f"{len(params['base_parameters']['names'])} base parameters",
+                  f"condition number {fit['condition_number']:.4g}; solver {fit['solver']['name']}: "
+                  f"{fit['solver']['status']}",
+                  f"torque RMSE train {fit['train']['rmse_total']:.4f} N·m, validation "
+                  f"{val.get('rmse_total', float('nan')):.4f} N·m",
+                  f"physically consistent: {'yes' if fit['physically_consistent'] else 'no'}", ""]
+    lines.append("Figures:")
+    lines += [f"  {k}. {f.title}" for k, f in enumerate(report.figures, 1)]
+    warnings = list((params or {}).get("fit", {}).get("warnings", [])) + list(report.warnings)
+    if warnings:
+        lines += ["", "Warnings:"] + [w for item in warnings for w in textwrap.wrap("- " + item, 100)]
+    fig.text(0.06, 0.96, "\n".join(lines[:90]), va="top", ha="left", fontsize=8, family="monospace")
+    return fig
+
+
+def write_pdf(report: Report, path: str | Path) -> Path:
+    """Write the summary page and every figure of a :class:`Report` (atomically).
+
+    Returns:
+        The path written.
+    """
+    from matplotlib.backends.backend_pdf import FigureCanvasPdf, PdfPages
+
+    from sysid.atomic import atomic_write
+
+    path = Path(path)
+    with atomic_write(path, "wb") as handle, PdfPages(handle, metadata={"Title": report.title,
+                                                                       "Creator": "sysid report"}) as pdf:
+        first = _summary_page(report)
+        FigureCanvasPdf(first)
+        pdf.savefig(first)
+        for k, item in enumerate(report.figures, 1):
+            fig = item.figure
+            FigureCanvasPdf(fig)
+            caption = textwrap.fill(f"Figure {k}. {item.title}. {item.caption}", 150)
+            fig.supxlabel(caption, fontsize=7, x=0.01, ha="left")
+            pdf.savefig(fig)
+    return path

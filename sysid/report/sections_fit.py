@@ -1,0 +1,105 @@
+"""Identification sections: the fit's settings, Fig. 2 per recording, residuals, RMSE against
+the noise floor, physical consistency and the parameter tables."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from sysid.report.analysis import base_rows, parameter_rows
+from sysid.report.html import ReportFigure, Section, fmt, table
+from sysid.report.sections import Context, kv
+
+__all__ = ["identification_sections"]
+
+
+def identification_sections(ctx: Context) -> list[Section]:
+    """The fit: settings, Fig. 2 per recording, residuals, RMSE against noise, the parameter tables."""
+    from sysid.report.fig_fit import (plot_base_parameters, plot_parameters, plot_residuals, plot_rmse_noise,
+                                      plot_torque_fit)
+
+    p = ctx.inputs.params
+    if p is None:
+        return [Section("identification", "Identification", (ctx.note("no params.json: nothing identified"),))]
+    fit = p["fit"]
+    pre = fit.get("preprocessing", {})
+    reg = fit.get("regularization", {})
+    solver = fit.get("solver", {})
+    cost = fit.get("consistency_cost", {})
+    settings = kv([
+        ("solver", f"{solver.get('name')}: {solver.get('status')} (KKT residual {fmt(solver.get('kkt_residual'), 2)})"),
+        ("base-regressor condition number", fmt(fit.get("condition_number"))),
+        ("samples used", fmt(fit.get("n_samples"))), ("bounds", str(fit.get("bounds", {}).get("description", "?"))),
+        ("weighting", str(fit.get("weighting"))), ("consistency", str(fit.get("consistency_mode"))),
+        ("cost of consistency (LMI fit, RMSE increase)", f"{fmt(cost.get('rmse_increase'), 3)} N·m"),
+        ("regularisation", f"{fmt(reg.get('relative'), 2)} relative ({reg.get('directions')} unidentifiable "
+                           f"directions pulled to nominal)"),
+        ("preprocessing", f"{pre.get('filter')}, cut-off {fmt(pre.get('cutoff_hz'))} Hz, velocity "
+                          f"{pre.get('velocity')}, torque filtering {pre.get('torque')}, decimate {pre.get('decimate')}, "
+                          f"trim {pre.get('trim_samples_each_end')} samples each end"),
+    ])
+    parts: list[str | ReportFigure] = [settings]
+    comps = ctx.comparisons
+    joints = tuple(p["joints"])
+    if comps:
+        rows = []
+        for i, j in enumerate(joints):
+            row: list[Any] = [j]
+            for c in comps:
+                row += [c.rmse[i], c.rmse[i] / c.noise_floor[i] if c.noise_floor is not None else math.nan]
+            row.append(comps[0].noise_floor[i] if comps[0].noise_floor is not None else math.nan)
+            rows.append(row)
+        header = ["joint"] + [h for c in comps for h in (f"RMSE {c.role} [N·m]", f"{c.role} / floor")] + ["noise floor [N·m]"]
+        parts.append(table(header, rows))
+        for c in comps:
+            parts.append(ReportFigure(
+                f"fig-torque-{c.role}", f"Measured against estimated torque, {c.role} ({c.label})",
+                "The paper's Fig. 2: grey, motor torque N·K·I from the measured current; blue, the identified "
+                "model's torque at the filtered joint states (the samples the fit uses). Titles give each "
+                "joint's RMSE and the noise floor N·K·σ_I of the current sensor.", plot_torque_fit(c)))
+        parts.append(ReportFigure("fig-residuals", "Residual distributions",
+                                  "Histogram of measured − estimated torque per joint; black: the normal density of "
+                                  "the current noise. Residuals as narrow as it and centred are noise; wider, skewed "
+                                  "or shifted ones are model error.", plot_residuals(comps)))
+        parts.append(ReportFigure("fig-rmse-noise", "RMSE against the noise floor",
+                                  "Per-joint RMSE of each recording beside the noise floor (dark bars); the "
+                                  "labels give RMSE/floor.", plot_rmse_noise(comps)))
+    else:
+        parts.append(ctx.note("the fit's recordings are not in the folder: no torque figures"))
+    identification = Section("identification", "Identification", tuple(parts))
+
+    rows = parameter_rows(p, ctx.truth)
+    flagged = [r for r in rows if r.at_bound]
+    cons = fit.get("consistency", [])
+    bad = [c["link"] for c in cons if not c["consistent"]]
+    pparts: list[str | ReportFigure] = [
+        "<h3>Physical consistency per link</h3>",
+        table(["link", "consistent", "min eigenvalue of pseudo-inertia", "max eigenvalue"],
+              [(c["link"], "yes" if c["consistent"] else "NO", c["min_eigenvalue"], c["max_eigenvalue"]) for c in cons],
+              row_classes=["" if c["consistent"] else "flag" for c in cons]),
+        f"<p class='{'bad' if bad else 'ok'}'>" + (f"Not physically consistent: {', '.join(bad)} "
+                                                    "(refit with --consistency lmi)." if bad else
+                                                    "Every link is physically consistent.") + "</p>",
+        ReportFigure("fig-parameters", "Standard parameters within their bounds",
+                     f"(a) Each inertial parameter's identified value placed in its bounds (0 lower, 1 upper); "
+                     f"{len(flagged)} at a bound (red); crosses: the simulated robot's true value. Standard "
+                     "parameters are not all identifiable: only the base combinations below are, the rest is pulled "
+                     "toward nominal, so dots at 0.5 far from their cross are expected. (b) Friction (bounded below "
+                     "only) as value/nominal with ±2σ.", plot_parameters(rows)),
+        "<h3>Standard parameters</h3><div class='scroll'>" + table(
+            ["parameter", "nominal", "identified", "true (sim)", "lower", "upper", "std", "flag"],
+            [(r.name, r.nominal, r.value, r.true, r.lower, r.upper, r.std, f"at {r.at_bound} bound" if r.at_bound
+              else "") for r in rows], row_classes=["flag" if r.at_bound else "" for r in rows]) + "</div>",
+    ]
+    brows = base_rows(p, ctx.truth)
+    pparts.append(ReportFigure("fig-base-parameters", "Base parameters: uncertainty and error",
+                               "Relative standard deviation of each base parameter from σ²(WᵀW)⁻¹, and for simulated "
+                               "data the error against the simulated robot's true combination in standard "
+                               "deviations.", plot_base_parameters(brows)))
+    flags = [", ".join(f for f, on in (("poorly identified (rel. std > 100 %)", b.rel_std_percent > 100),
+                                       ("error > 3σ", abs(b.error_sigma) > 3)) if on) for b in brows]
+    pparts.append("<h3>Base parameters</h3><div class='scroll'>" + table(
+        ["base parameter", "combination", "identified", "std", "rel. std [%]", "true (sim)", "error / σ", "flag"],
+        [(b.name, b.combination, b.value, b.std, b.rel_std_percent, b.true, b.error_sigma, f)
+         for b, f in zip(brows, flags)], row_classes=["flag" if f else "" for f in flags]) + "</div>")
+    return [identification, Section("parameters", "Parameters", tuple(pparts))]
