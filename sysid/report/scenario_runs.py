@@ -25,7 +25,7 @@ from sysid.errors import DatasetError, InputError
 __all__ = ["CHATTER_LIMIT_DEG_S", "ScenarioRun", "admittance_csv_path", "chatter", "load_scenario_run", "scenario_key",
            "scenario_run_from_result", "write_admittance_csv"]
 
-#: Above this, a joint's velocity oscillates at the loop rate (see :func:`chatter`) [deg/s].
+#: Above this, a joint's velocity alternates or steps from tick to tick (see :func:`chatter`) [deg/s].
 CHATTER_LIMIT_DEG_S = 5.0
 
 _KINDS = ("theta_d", "alpha", "damping")
@@ -177,11 +177,12 @@ def load_scenario_run(mcap_path: str | Path, dataset=None) -> ScenarioRun:
 
 
 def chatter(run: ScenarioRun, window_s: float = 1.0) -> dict[str, tuple[float, float]]:
-    """Loop-rate oscillation of each admitted joint: the worst 1 s RMS of θ̇_k − (θ̇_{k−1} + θ̇_{k+1})/2.
+    """Tick-to-tick roughness of each admitted joint: the worst 1 s RMS of θ̇_k − (θ̇_{k−1} + θ̇_{k+1})/2.
 
     A smooth motion gives almost nothing (a 1 Hz, 50 deg/s swing sampled at 100 Hz: ~0.1 deg/s);
     a velocity that alternates sample to sample — the 10 ms loop oscillating at its Nyquist
-    frequency — gives about its amplitude. Values above :data:`CHATTER_LIMIT_DEG_S` are flagged.
+    frequency — gives about its amplitude, and repeated velocity steps give about half their
+    size. Values above :data:`CHATTER_LIMIT_DEG_S` are flagged.
 
     Returns:
         joint → (worst windowed RMS [deg/s], centre time of that window [s]).

@@ -1,5 +1,5 @@
 """Runtime sections: the observer replay, the paper's interaction scenarios (Fig. 9, 11-16,
-18-20) and the loop-rate oscillation check of every scenario run."""
+18-20) and the tick-to-tick roughness check of every scenario run."""
 
 from __future__ import annotations
 
@@ -139,16 +139,17 @@ def scenario_sections(ctx: Context) -> list[Section]:
     rows, flagged = [], []
     for key, run in sorted(sc.items()):
         for joint, (value, when) in chatter(run).items():
-            rows.append((key, joint, value, when, "loop-rate oscillation" if value > CHATTER_LIMIT_DEG_S else ""))
+            rows.append((key, joint, value, when, "jumps from tick to tick" if value > CHATTER_LIMIT_DEG_S else ""))
             if value > CHATTER_LIMIT_DEG_S:
-                flagged.append(f"{key}: {joint} oscillates at the loop rate ({value:.1f} deg/s RMS around "
-                               f"t = {when:.1f} s)")
+                flagged.append(f"{key}: the velocity of {joint} jumps from tick to tick ({value:.1f} deg/s RMS "
+                               f"around t = {when:.1f} s; see the roughness check)")
     if rows:
         ctx.warnings.extend(flagged)
-        out.append(Section("chatter", "Loop-rate oscillation check", (
+        out.append(Section("roughness", "Tick-to-tick roughness check", (
             "<p class='note'>Worst 1-s RMS of θ̇_k − (θ̇_{k−1} + θ̇_{k+1})/2 of each admitted joint: a smooth motion "
-            f"gives a fraction of a deg/s, a velocity alternating from one 10 ms tick to the next gives its "
-            f"amplitude. Flagged above {CHATTER_LIMIT_DEG_S:g} deg/s.</p>",
+            "gives a fraction of a deg/s; a velocity that alternates (the 10 ms loop oscillating at its Nyquist "
+            "frequency) or steps from one tick to the next gives about the size of the jumps. Flagged above "
+            f"{CHATTER_LIMIT_DEG_S:g} deg/s.</p>",
             table(["scenario", "joint", "worst RMS [deg/s]", "around t [s]", "flag"], rows,
                   row_classes=["flag" if r[-1] else "" for r in rows]))))
     return out

@@ -104,7 +104,7 @@ def test_report_holds_every_figure_self_contained(demo):
                     "Fig. 19", "Fig. 20"):
         assert caption in text, caption
     for table in ("Physical consistency per link", "Standard parameters", "Base parameters", "Inputs of the fit",
-                  "Stage wall times", "Loop-rate oscillation check"):
+                  "Stage wall times", "Tick-to-tick roughness check"):
         assert table in text, table
     assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
 
