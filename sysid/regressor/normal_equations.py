@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.regressor.regressor import RegressorLayout
 
-__all__ = ["NormalEquations", "normal_equations_of"]
+__all__ = ["NormalEquations", "compact_normal_equations", "normal_equations_of"]
 
 
 @dataclass(frozen=True)
@@ -122,4 +123,56 @@ def normal_equations_of(names: tuple[str, ...], joints: tuple[str, ...], y_fit: 
     yty_raw = yty if y_raw is y_fit else _gram(y_raw)
     return NormalEquations(tuple(names), tuple(joints), yty, np.einsum("kjp,kj->jp", y_fit, tau_fit),
                            np.sum(tau_fit**2, axis=0), yty_raw, np.einsum("kjp,kj->jp", y_raw, tau_raw),
+                           np.sum(tau_raw**2, axis=0), np.sum(tau_raw, axis=0), int(tau_fit.shape[0]))
+
+
+#: Multiply-adds of one BLAS product kept below OpenBLAS's threading threshold (~2.6e5): on a
+#: busy machine its threads wait for cores and a 1 ms product can take 30 ms (measured on a
+#: loaded 2-core machine), and parallel workers each starting threads oversubscribe it.
+_SINGLE_THREAD_MACS = 200_000
+
+
+def _compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint (Σ YᵀY, Σ Yᵀτ) of a compact regressor z (M, nnz), shapes (n, p, p) and (n, p)."""
+    n = len(layout.columns)
+    yty, ytt = np.zeros((n, p, p)), np.zeros((n, p))
+    for j in range(n):
+        lo, hi = int(layout.offsets[j]), int(layout.offsets[j + 1])
+        r = hi - lo
+        gram, rhs = np.zeros((r, r)), np.zeros(r)
+        step = max(16, _SINGLE_THREAD_MACS // max(r * r, 1))
+        for k in range(0, z.shape[0], step):  # only the row's own columns, in single-threaded slices
+            block = z[k:k + step, lo:hi]
+            gram += block.T @ block
+            rhs += block.T @ tau[k:k + step, j]
+        m = layout.maps[j]  # Y_j[:, support] = Z_j @ m
+        cols = layout.support[j]
+        yty[j][np.ix_(cols, cols)] = gram if not layout.reduced else m.T @ gram @ m
+        ytt[j, cols] = rhs if not layout.reduced else m.T @ rhs
+    return yty, ytt
+
+
+def compact_normal_equations(names: tuple[str, ...], joints: tuple[str, ...], layout: RegressorLayout,
+                             z_fit: np.ndarray, tau_fit: np.ndarray, z_raw: np.ndarray,
+                             tau_raw: np.ndarray) -> NormalEquations:
+    """:func:`normal_equations_of` from compact regressors (:meth:`Regressor.compact`).
+
+    Each joint's Gram product runs over its own r_j compact columns only and is mapped back
+    to the standard parameters with the layout's maps, ``A_j = M_jᵀ (Z_jᵀ Z_j) M_j`` on the
+    row's support: the same sums as the whole regressor gives, to rounding (relative 1e-13).
+
+    Args:
+        names, joints: parameter and joint names.
+        layout: the compact layout of the regressor.
+        z_fit: (M, nnz) compact regressor as fitted; tau_fit: (M, n) torque as fitted [N·m].
+        z_raw: (M, nnz) compact regressor at the states, unfiltered (may be ``z_fit``);
+            tau_raw: (M, n) raw measured torque [N·m]. Known torques already subtracted.
+    """
+    p = len(names)
+    yty, ytt = _compact_sums(layout, z_fit, tau_fit, p)
+    if z_raw is z_fit:
+        yty_raw, ytt_raw = yty, (ytt if tau_raw is tau_fit else _compact_sums(layout, z_raw, tau_raw, p)[1])
+    else:
+        yty_raw, ytt_raw = _compact_sums(layout, z_raw, tau_raw, p)
+    return NormalEquations(tuple(names), tuple(joints), yty, ytt, np.sum(tau_fit**2, axis=0), yty_raw, ytt_raw,
                            np.sum(tau_raw**2, axis=0), np.sum(tau_raw, axis=0), int(tau_fit.shape[0]))

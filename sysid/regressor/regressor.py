@@ -9,20 +9,29 @@ The reflected rotor inertia (armature) is part of the robot model. Where a joint
 identify it (no ``Ia`` column) it is a known torque ``Ia_nominal · ddq`` that
 :meth:`Regressor.known_torque` returns, so that always
 ``Y · phi + known_torque == RNEA(q, dq, ddq) + tau_f`` with RNEA including the armature.
+
+Most of Y is structurally zero: joint j's row touches only the links of its own subtree (for
+a dual-arm robot, its own arm's downstream links) and its own friction terms; within those
+links a few entries vanish identically too (a link's mass never acts on its own revolute
+joint). :attr:`Regressor.layout` keeps, row by row, the non-zero entries that are base columns (the
+others are fixed combinations of them) and :meth:`Regressor.compact` evaluates only those,
+``(N, nnz)`` instead of ``(N, n, p)`` — for ever6 with 12 joints 310 of 1728 entries, which
+is what the fit filters and sums.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import FrictionModel
+from sysid.regressor.friction import FrictionModel, coulomb_shape
 
-__all__ = ["Regressor", "INERTIAL_NAMES"]
+__all__ = ["Regressor", "RegressorLayout", "INERTIAL_NAMES"]
 
 #: Suffixes of the ten inertial parameters of a link, pinocchio's order.
 INERTIAL_NAMES: tuple[str, ...] = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -35,6 +44,58 @@ def _as_samples(name: str, array: np.ndarray, n: int) -> np.ndarray:
     if array.ndim != 2 or array.shape[1] != n:
         raise InputError(f"{name} must have shape (N, {n}) (samples along axis 0), got {array.shape}")
     return array
+
+
+#: Random states probed for the structural non-zeros (an analytic entry that is not identically
+#: zero vanishes at a random state with probability 0).
+_PATTERN_STATES = 32
+#: Largest error, relative to max |Y|, of rows rebuilt from base columns on the probe states
+#: (measured ~2e-15 on ever6); beyond it the layout keeps every non-zero column.
+_REBUILD_TOL = 1e-10
+#: Samples evaluated between two gathers of the non-zeros (a buffer that stays in cache).
+_GATHER_BLOCK = 32
+
+
+@dataclass(frozen=True)
+class RegressorLayout:
+    """Which entries of Y the fit needs, joint row by joint row, and how to rebuild the rest.
+
+    Row j of Y is non-zero only on its *support* (the columns of its own subtree's links and
+    its own friction terms). Within the support, the dependent columns of the base
+    parameters are fixed combinations of base columns (``Y = Y[:, base] @ E`` for every
+    state), so row j is rebuilt exactly from the base columns non-zero on it:
+    ``Y[:, j, support[j]] = Z[:, offsets[j]:offsets[j + 1]] @ maps[j]``. For ever6 with 12
+    joints that is 310 compact columns for 1728 entries (404 non-zero).
+
+    Attributes:
+        columns: per joint j, the standard columns (r_j,) evaluated for its row (ascending).
+        offsets: (n + 1,) start of each joint's block in the compact columns.
+        flat: (nnz,) index of each compact entry in a flattened (n, p) regressor.
+        support: per joint j, the standard columns (s_j,) where its row is non-zero.
+        maps: per joint j, (r_j, s_j) with ``Y[:, j, support[j]] = Z_j @ maps[j]``.
+        reduced: whether the rows were reduced to base columns (else ``maps`` are identities).
+    """
+
+    columns: tuple[np.ndarray, ...]
+    offsets: np.ndarray
+    flat: np.ndarray
+    support: tuple[np.ndarray, ...]
+    maps: tuple[np.ndarray, ...]
+    reduced: bool
+
+    @property
+    def nnz(self) -> int:
+        """Number of compact columns."""
+        return int(self.offsets[-1])
+
+    @classmethod
+    def of(cls, n_params: int, columns: list[np.ndarray], support: list[np.ndarray], maps: list[np.ndarray],
+           reduced: bool) -> RegressorLayout:
+        """Offsets and flat indices from per-row columns."""
+        offsets = np.concatenate([[0], np.cumsum([len(c) for c in columns])]).astype(int)
+        flat = np.concatenate([j * n_params + np.asarray(c, dtype=int) for j, c in enumerate(columns)])
+        return cls(tuple(np.asarray(c, dtype=int) for c in columns), offsets, flat,
+                   tuple(np.asarray(c, dtype=int) for c in support), tuple(maps), reduced)
 
 
 @dataclass(frozen=True)
@@ -113,6 +174,103 @@ class Regressor:
         for k in range(q.shape[0]):
             out[k, :, : self.n_inertial] = pin.computeJointTorqueRegressor(model, data, q[k], dq[k], ddq[k])
         out[:, :, self.n_inertial:] = self.friction.columns(dq, ddq)
+        return out
+
+    @cached_property
+    def layout(self) -> RegressorLayout:
+        """The entries the fit evaluates (probed once, at seeded random states; see RegressorLayout)."""
+        from sysid.regressor.base import base_parameters
+
+        n, p = self.n_joints, self.n_params
+        rng = np.random.default_rng(12345)
+        lim = self.robot.limit_arrays()
+        lo = np.where(np.isfinite(lim["lower"]), lim["lower"], -np.pi)
+        hi = np.where(np.isfinite(lim["upper"]), lim["upper"], np.pi)
+        states = (rng.uniform(lo, hi, (_PATTERN_STATES, n)), rng.standard_normal((_PATTERN_STATES, n)),
+                  rng.standard_normal((_PATTERN_STATES, n)))
+        y = self.matrix(*states)
+        support = [np.flatnonzero(np.any(y[:, j] != 0.0, axis=0)) for j in range(n)]
+        plain = RegressorLayout.of(p, support, support, [np.eye(len(c)) for c in support], False)
+        base = base_parameters(self)
+        position = np.full(p, -1)
+        position[base.base_index] = np.arange(base.rank)
+        columns = [c[position[c] >= 0] for c in support]
+        maps = [base.E[position[b]][:, c] for b, c in zip(columns, support)]
+        reduced = RegressorLayout.of(p, columns, support, maps, True)
+        # Use the reduction only where it rebuilds the probed rows to rounding error.
+        scale = max(float(np.max(np.abs(y))), 1e-300)
+        for j in range(n):
+            rebuilt = y[:, j, columns[j]] @ maps[j]
+            if np.max(np.abs(rebuilt - y[:, j, support[j]]), initial=0.0) > _REBUILD_TOL * scale:
+                return plain
+        return reduced
+
+    @cached_property
+    def _gather_index(self) -> np.ndarray:
+        """Per compact entry, its place in a row ``[inertial block (n·n_inertial), friction values]``."""
+        n, ni, p = self.n_joints, self.n_inertial, self.n_params
+        row, col = np.divmod(self.layout.flat, p)
+        return np.where(col < ni, row * ni + col, n * ni + (col - ni))
+
+    @property
+    def _friction_rows(self) -> np.ndarray:
+        """Per friction column, the joint (row) it acts on."""
+        return np.array([i for i, terms in enumerate(self.friction.terms) for _ in terms], dtype=int)
+
+    def _friction_values(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """Per friction column c, its value on its own joint's row, (N, n_f) (see FrictionModel.columns)."""
+        shape = coulomb_shape(dq, self.friction.coulomb_eps)
+        values = {"fv": dq, "fc": shape, "fo": np.ones_like(dq), "Ia": ddq}
+        cols = [values[t][:, i] for i, terms in enumerate(self.friction.terms) for t in terms]
+        return np.stack(cols, axis=1) if cols else np.empty((dq.shape[0], 0))
+
+    def compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """The structural non-zeros of the regressor for a batch of samples (see :attr:`layout`).
+
+        Args:
+            q: (N, n) positions [rad]; dq: (N, n) velocities [rad/s]; ddq: (N, n)
+                accelerations [rad/s²].
+
+        Returns:
+            (N, nnz): ``Z[k, offsets[j] + i] == Y[k, j, columns[j][i]]``, bit for bit the
+            entries :meth:`matrix` returns; :meth:`expand` rebuilds the whole Y from them.
+        """
+        n = self.n_joints
+        q = _as_samples("q", q, n)
+        dq = _as_samples("dq", dq, n)
+        ddq = _as_samples("ddq", ddq, n)
+        if not (q.shape == dq.shape == ddq.shape):
+            raise InputError(f"q, dq, ddq must have the same shape, got {q.shape}, {dq.shape}, {ddq.shape}")
+        lay = self.layout
+        model = self.robot.model
+        data = model.createData()
+        total, ni = q.shape[0], self.n_inertial
+        out = np.empty((total, lay.nnz))
+        # Pinocchio returns a fresh (n, n_inertial) array per call. Copying it into a small
+        # buffer that stays in cache and gathering the non-zeros every _GATHER_BLOCK samples
+        # costs far less than filling a whole-window (N, n, p) array (page faults, traffic).
+        # A buffer row is [the flattened inertial block, the friction values].
+        n_y = n * ni
+        buf = np.empty((_GATHER_BLOCK, n_y + len(self._friction_rows)))
+        inertial = buf[:, :n_y].reshape(_GATHER_BLOCK, n, ni)
+        index = self._gather_index
+        friction = self._friction_values(dq, ddq)
+        regressor = pin.computeJointTorqueRegressor
+        for start in range(0, total, _GATHER_BLOCK):
+            stop = min(start + _GATHER_BLOCK, total)
+            for i, (qk, vk, ak) in enumerate(zip(q[start:stop], dq[start:stop], ddq[start:stop])):
+                inertial[i] = regressor(model, data, qk, vk, ak)
+            buf[: stop - start, n_y:] = friction[start:stop]
+            np.take(buf[: stop - start], index, axis=1, out=out[start:stop])
+        return out
+
+    def expand(self, z: np.ndarray) -> np.ndarray:
+        """The full regressor (N, n, p) of a compact one (N, nnz), rebuilt with the layout's maps."""
+        z = np.asarray(z, dtype=float)
+        lay = self.layout
+        out = np.zeros((z.shape[0], self.n_joints, self.n_params))
+        for j in range(self.n_joints):
+            out[:, j, lay.support[j]] = z[:, lay.offsets[j]:lay.offsets[j + 1]] @ lay.maps[j]
         return out
 
     def stacked(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:

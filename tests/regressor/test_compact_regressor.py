@@ -1,0 +1,61 @@
+"""The compact regressor (structural non-zeros, base columns per row) against the whole one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sysid.model import load_robot, robot_from_urdf
+from sysid.regressor import FrictionModel, Regressor
+from sysid.regressor.base import random_states
+
+from tests.helpers import random_chain_urdf
+
+
+def _robots():
+    yield "ever6 default", load_robot("ever6"), None
+    yield "ever6 all 12", load_robot("ever6", joints=[]), None
+    yield "ever6 all terms", load_robot("ever6", joints=[]), ("fv", "fc", "fo", "Ia")
+    yield "vsa_torso", load_robot("vsa_torso"), ("fv", "fc", "Ia")
+
+
+@pytest.mark.parametrize("case", list(_robots()), ids=lambda c: c[0])
+def test_compact_entries_are_the_regressor_entries_and_rebuild_it(case):
+    _, robot, terms = case
+    reg = Regressor(robot, None if terms is None else FrictionModel.uniform(robot.joints, terms))
+    q, dq, ddq = random_states(reg, 150, seed=11)  # not the probe states of the layout
+    y = reg.matrix(q, dq, ddq)
+    z = reg.compact(q, dq, ddq)
+    lay = reg.layout
+    assert z.shape == (150, lay.nnz)
+    # bit for bit: the same pinocchio numbers, gathered
+    assert np.array_equal(z, y.reshape(150, -1)[:, lay.flat])
+    # every non-zero entry of Y lies on its row's support
+    for j, support in enumerate(lay.support):
+        off = np.setdiff1d(np.arange(reg.n_params), support)
+        assert np.all(y[:, j, off] == 0.0)
+    # rows rebuilt from base columns: rounding of the fixed combinations only (~1e-15 relative)
+    np.testing.assert_allclose(reg.expand(z), y, rtol=0, atol=1e-12 * np.max(np.abs(y)))
+
+
+def test_ever6_layout_is_reduced_to_base_columns():
+    reg = Regressor(load_robot("ever6", joints=[]))
+    lay = reg.layout
+    assert lay.reduced
+    assert [len(c) for c in lay.support] == [54, 50, 39, 30, 19, 10] * 2  # own arm's downstream links only
+    assert [len(c) for c in lay.columns] == [40, 37, 30, 23, 16, 9] * 2
+    assert lay.nnz == 310
+
+
+def test_random_chain_with_unaligned_axes():
+    robot = robot_from_urdf(random_chain_urdf(5, seed=3))
+    reg = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc", "fo")))
+    q, dq, ddq = random_states(reg, 80, seed=5)
+    y = reg.matrix(q, dq, ddq)
+    np.testing.assert_allclose(reg.expand(reg.compact(q, dq, ddq)), y, rtol=0, atol=1e-12 * np.max(np.abs(y)))
+
+
+def test_compact_checks_shapes(ever6):
+    reg = Regressor(ever6)
+    with pytest.raises(ValueError, match="same shape"):
+        reg.compact(np.zeros((3, ever6.dof)), np.zeros((2, ever6.dof)), np.zeros((3, ever6.dof)))
