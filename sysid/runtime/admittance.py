@@ -21,8 +21,10 @@ goes along the push.
   Nyquist rate, 30 deg/s RMS). sysid classifies the intent on τ̂ low-passed with time constant
   ``intent_s`` (0.1 s, the time scale of a person's push, not of the loop), enters the
   compliant mode only for an opposing push above ``switch_torque`` (default τ_min) and leaves
-  it below half of that (hysteresis). ``intent_s = 0`` and ``switch_torque = 0`` give eq. 21
-  exactly.
+  it below half of that (hysteresis); the stiffness then moves between K_a and K_c with the
+  same time constant instead of in one period, so a switch with a large θ̃ does not kick the
+  velocity (the position never jumps in either case). ``intent_s = 0`` and
+  ``switch_torque = 0`` give eq. 21 exactly.
 * **Variable reference** (eq. 22): θ_d = θ_0 + γ_t ∫ τ̂ dt; γ_t in **degrees per N·m·s** (the
   paper's tables give angles in degrees; in radians its γ_t = 5 would move the reference by
   286° for one N·m·s).
@@ -192,6 +194,7 @@ class VariableAdmittance:
         self.integral = np.zeros_like(self.theta_m)
         self.compliant = np.zeros(self.theta_m.shape, dtype=bool)
         self.intent = np.zeros(self.theta_m.shape)
+        self.stiffness = self._ka.copy()
         self.last = {}
 
     def reference(self) -> np.ndarray:
@@ -238,7 +241,9 @@ class VariableAdmittance:
         opposing = np.sign(err * self.intent) < 0  # eq. 21's test, on the person's intent
         threshold = np.where(self.compliant, 0.5 * self._switch, self._switch)  # hysteresis
         self.compliant = opposing & (np.abs(self.intent) >= threshold)
-        k = np.where(self.compliant, self._kc, self._ka)
+        target = np.where(self.compliant, self._kc, self._ka)
+        self.stiffness = self._intent_a * self.stiffness + (1.0 - self._intent_a) * target
+        k = self.stiffness
         # backward Euler of eq. 18 in (θ_m, θ̇_m): solve for the new velocity in closed form
         h, m = self.dt, self._mass
         rhs = self.dtheta_m + h * (ddtheta_d + (k * (theta_d - self.theta_m) + b * dtheta_d - tau_t) / m)

@@ -93,15 +93,17 @@ def test_intent_filter_and_hysteresis_stop_stiffness_chatter():
     for label, joint in (("paper", replace_joint(paper, intent_s=0.0, switch_torque=0.0)), ("sysid", paper)):
         adm = VariableAdmittance((joint,), 0.01)
         adm.reset(np.radians([40.0]))  # 20° below θ_0 = 60°: θ̃ > 0
-        ks = []
+        modes = []
         for tau in push:
             adm.step(np.array([tau]), theta0=np.radians([60.0]))
-            ks.append(adm.last["K"][0])
-        counts[label] = int(np.sum(np.diff(ks) != 0))
-        final_k = ks[-1]
-    print(f"stiffness switches over 4 s: paper's sign rule {counts['paper']}, sysid {counts['sysid']}")
+            modes.append(bool(adm.compliant[0]))
+        counts[label] = int(np.sum(np.diff(modes) != 0))
+        final_k = adm.last["K"][0]
+    print(f"stiffness mode switches over 4 s: paper's sign rule {counts['paper']}, sysid {counts['sysid']}")
     assert counts["paper"] > 40 and counts["sysid"] <= 2
-    assert final_k == joint.k_compliant  # the sustained opposing push did select compliance
+    assert modes[-1]  # the sustained opposing push did select compliance ...
+    # ... and the stiffness moved there smoothly: 2 s of push is 20 time constants of 0.1 s
+    assert abs(final_k - joint.k_compliant) < 1e-6 * joint.k_active
 
 
 def replace_joint(joint, **changes):
