@@ -1,5 +1,9 @@
 """The identified dynamics the runtime uses: M, C, G and friction from params.json.
 
+:meth:`RigidBodyModel.momentum_terms` is the observer's per-sample step (three pinocchio
+calls); :meth:`RigidBodyModel.momentum_terms_batch` gives the same numbers for a whole log at
+once, vectorised over samples (what ``sysid replay`` uses).
+
 The runtime never falls back to the nominal model silently: :func:`identified_dynamics` builds
 it from a params file, :func:`nominal_dynamics` only when asked for by name.
 """
@@ -16,6 +20,128 @@ from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
 __all__ = ["RigidBodyModel", "identified_dynamics", "nominal_dynamics"]
+
+
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+#: Samples per vectorised block of :meth:`RigidBodyModel.momentum_terms_batch` (arrays of a
+#: few hundred kB that stay in cache).
+_BATCH = 1024
+
+
+@dataclass(frozen=True)
+class _Joint:
+    """What the batched recursion needs of one joint: parent index (0 = base), placement in the
+    parent's frame, unit axis in its own frame, revolute or prismatic, and its link's inertia."""
+
+    parent: int
+    rotation: np.ndarray  # (3, 3)
+    translation: np.ndarray  # (3,)
+    axis: np.ndarray  # (3,)
+    revolute: bool
+    mass: float
+    com: np.ndarray  # (3,) in the joint frame [m]
+    inertia: np.ndarray  # (3, 3) about the com [kg·m²]
+
+
+def _chain(model: pin.Model) -> tuple[_Joint, ...] | None:
+    """The joints of a model of 1-DOF revolute/prismatic joints, or None for any other joint type."""
+    out = []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kind = joint.shortname()
+        if kind in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
+            axis, revolute = np.array(joint.extract().axis, dtype=float), kind.startswith("JointModelRevolute")
+        elif kind[:-1] in ("JointModelR", "JointModelP") and kind[-1] in _AXES:
+            axis, revolute = np.array(_AXES[kind[-1]]), kind[-2] == "R"
+        else:
+            return None
+        placement, inertia = model.jointPlacements[j], model.inertias[j]
+        out.append(_Joint(int(model.parents[j]), np.array(placement.rotation), np.array(placement.translation),
+                          axis / np.linalg.norm(axis), revolute, float(inertia.mass), np.array(inertia.lever),
+                          np.array(inertia.inertia)))
+    return tuple(out)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of (3, N) columns."""
+    out = np.empty_like(a)
+    np.multiply(a[1], b[2], out=out[0])
+    out[0] -= a[2] * b[1]
+    np.multiply(a[2], b[0], out=out[1])
+    out[1] -= a[0] * b[2]
+    np.multiply(a[0], b[1], out=out[2])
+    out[2] -= a[1] * b[0]
+    return out
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products of (3, N) columns, (N,)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _momentum_block(chain: tuple[_Joint, ...], gravity: np.ndarray, armature: np.ndarray, q: np.ndarray,
+                    dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """p = M q̇ and h = Cᵀq̇ − G for samples q, dq given as (n, N), returned as (n, N).
+
+    World-frame spatial algebra about the world origin (linear part first, as pinocchio):
+    joint i's motion axis S_i, body velocity v_i = v_λ(i) + S_i q̇_i, body momentum I_i v_i;
+    subtree sums H_i of the momenta and of the gravity wrenches F_i. Then
+    ``(M q̇)_i = S_iᵀ H_i`` (plus the armature), ``G_i = −S_iᵀ F_i`` and, since
+    ``Cᵀq̇ = ∂T/∂q``, ``(Cᵀq̇)_i = −S_iᵀ (v_i ×* H_i)`` — O(n) per sample, every operation
+    vectorised over the N samples. Rotations are stored by columns, (3 columns, 3, N).
+    """
+    n, count = q.shape
+    eye = np.zeros((3, 3, count))
+    eye[0, 0] = eye[1, 1] = eye[2, 2] = 1.0
+    zero = np.zeros((3, count))
+    rot, pos, lin, ang = [eye], [zero], [zero], [zero]
+    axes, momenta, moments, masses = [], [], [], []
+    for i, jt in enumerate(chain):
+        parent = rot[jt.parent].reshape(3, 3 * count)
+        base = (jt.rotation.T @ parent).reshape(3, 3, count)  # R_λ · R_placement
+        origin = pos[jt.parent] + (jt.translation @ parent).reshape(3, count)
+        axis = (jt.axis @ base.reshape(3, 3 * count)).reshape(3, count)
+        if jt.revolute:
+            k = np.array([[0.0, -jt.axis[2], jt.axis[1]], [jt.axis[2], 0.0, -jt.axis[0]],
+                          [-jt.axis[1], jt.axis[0], 0.0]])
+            flat = base.reshape(3, 3 * count)  # Rodrigues: R = B (I + sin θ K + (1 − cos θ) K²)
+            r = base + (k.T @ flat).reshape(3, 3, count) * np.sin(q[i])
+            r += ((k @ k).T @ flat).reshape(3, 3, count) * (1.0 - np.cos(q[i]))
+            s_lin, s_ang = _cross(origin, axis), axis
+        else:
+            r = base
+            origin = origin + axis * q[i]
+            s_lin, s_ang = axis, zero
+        w = ang[jt.parent] + s_ang * dq[i]
+        v = lin[jt.parent] + s_lin * dq[i]
+        rot.append(r)
+        pos.append(origin)
+        lin.append(v)
+        ang.append(w)
+        axes.append((s_lin, s_ang))
+        com = origin + (jt.com @ r.reshape(3, 3 * count)).reshape(3, count)
+        local = jt.inertia @ (r * w[None]).sum(axis=1)  # I_c Rᵀω
+        linear = jt.mass * (v + _cross(w, com))
+        momenta.append([linear, _cross(com, linear) + r[0] * local[0] + r[1] * local[1] + r[2] * local[2]])
+        moments.append(jt.mass * com)
+        masses.append(jt.mass)
+    for i in range(n - 1, -1, -1):  # subtree sums (world frame, one origin: plain sums)
+        parent = chain[i].parent
+        if parent > 0:
+            momenta[parent - 1][0] = momenta[parent - 1][0] + momenta[i][0]
+            momenta[parent - 1][1] = momenta[parent - 1][1] + momenta[i][1]
+            moments[parent - 1] = moments[parent - 1] + moments[i]
+            masses[parent - 1] += masses[i]
+    p, h = np.empty((n, count)), np.empty((n, count))
+    for i in range(n):
+        (s_lin, s_ang), (linear, angular) = axes[i], momenta[i]
+        v, w = lin[i + 1], ang[i + 1]
+        p[i] = _dot(s_lin, linear) + _dot(s_ang, angular) + armature[i] * dq[i]
+        gravity_torque = s_lin.T @ (masses[i] * gravity) + _dot(s_ang, _cross(moments[i], np.broadcast_to(
+            gravity[:, None], (3, count))))
+        coriolis_t = -(_dot(s_lin, _cross(w, linear)) + _dot(s_ang, _cross(v, linear) + _cross(w, angular)))
+        h[i] = coriolis_t + gravity_torque
+    return p, h
 
 
 @dataclass(frozen=True)
@@ -62,6 +188,33 @@ class RigidBodyModel:
         coriolis = pin.computeCoriolisMatrix(m, d, q, dq)
         gravity = pin.computeGeneralizedGravity(m, d, q)
         return mass @ dq, coriolis.T @ dq - gravity
+
+    def momentum_terms_batch(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`momentum_terms` for many samples: p = M(q)q̇ and h = Cᵀq̇ − G, each (N, n).
+
+        Args:
+            q: (N, n) positions [rad]; dq: (N, n) velocities [rad/s].
+
+        Vectorised over the samples with an O(n) world-frame recursion (see
+        ``_momentum_block``) for models of revolute/prismatic joints — the same numbers as the
+        per-sample pinocchio calls to rounding (relative 1e-14, a test pins it); other joint
+        types fall back to those calls.
+        """
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        chain = _chain(self.model)
+        p, h = np.empty_like(q), np.empty_like(q)
+        if chain is None:
+            for k in range(q.shape[0]):
+                p[k], h[k] = self.momentum_terms(q[k], dq[k])
+            return p, h
+        gravity = np.array(self.model.gravity.linear, dtype=float)
+        armature = np.array(self.model.armature, dtype=float)
+        for start in range(0, q.shape[0], _BATCH):
+            stop = min(start + _BATCH, q.shape[0])
+            pb, hb = _momentum_block(chain, gravity, armature, q[start:stop].T, dq[start:stop].T)
+            p[start:stop], h[start:stop] = pb.T, hb.T
+        return p, h
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """G(q) [N·m] for one sample (n,)."""

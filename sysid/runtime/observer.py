@@ -26,8 +26,8 @@ at the drivers' own rate, where the torque is a zero-order hold of each sample a
 integral is the previous sample's value (``drive="hold"``).
 
 :meth:`MomentumObserver.step` is the online form; :func:`replay_observer` runs the same
-arithmetic over a whole log with the pinocchio terms computed per sample and the linear
-recursion vectorised — the two give the same numbers (a test pins it).
+arithmetic over a whole log with the momentum terms and the linear recursion vectorised over
+the samples — the two give the same numbers (a test pins it).
 """
 
 from __future__ import annotations
@@ -150,10 +150,7 @@ def replay_observer(dynamics: RigidBodyModel, gains: ObserverGains, t: np.ndarra
     if np.max(np.abs(steps - dt)) > 1e-6 * dt + 1e-12:
         raise InputError("observer replay needs uniformly sampled data; resample the log (sysid import) first")
     observer = MomentumObserver(dynamics, gains, dt)  # validates gains against the joints
-    p = np.empty((n_samples, n))
-    h = np.empty((n_samples, n))
-    for k in range(n_samples):
-        p[k], h[k] = dynamics.momentum_terms(q[k], dq[k])
+    p, h = dynamics.momentum_terms_batch(q, dq)  # the per-sample terms, vectorised over the log
     if drive not in ("trapezoid", "hold"):
         raise InputError(f"drive must be trapezoid or hold, got {drive!r}")
     passive = h - dynamics.friction(dq)
