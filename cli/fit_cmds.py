@@ -35,6 +35,9 @@ def fit(
     regularization: Annotated[float, typer.Option(help="Pull toward nominal of unidentifiable directions "
                                                        "(relative).")] = 1e-6,
     workers: Annotated[int, typer.Option(help="Processes for the regressor accumulation.")] = 1,
+    scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
+                                                       "processes) or a scheduler address tcp://HOST:PORT; "
+                                                       "needs the [dask] extra.")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -44,7 +47,7 @@ def fit(
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
         bounds=bounds, friction=parse_friction_option(friction, spec.joints), cutoff_hz=cutoff, decimate=decimate,
-        velocity=velocity, torque=torque_filter, workers=workers,
+        velocity=velocity, torque=torque_filter, workers=workers, scheduler=scheduler,
     )
     summary = run_fit(spec, datasets, validate or [], settings, output, progress=not json_out)
     if json_out:

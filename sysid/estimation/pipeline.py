@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -47,7 +48,10 @@ class FitSettings:
         cutoff_hz, order, decimate, velocity, torque, trim_s: preprocessing overrides (None
             keeps the default for the dataset's rate, :meth:`Preprocessing.default_for`).
         chunk: kept samples per processing window (None: sized for ~40 MB of regressor);
-            workers: processes.
+            workers: processes (with ``scheduler="local"``: the local Dask cluster's).
+        scheduler: None (this machine, ``workers`` processes), ``"local"`` (a Dask
+            LocalCluster) or a Dask scheduler address (``tcp://host:8786``): where the
+            windows are accumulated (:mod:`sysid.estimation.distributed`, the ``[dask]`` extra).
     """
 
     options: FitOptions = FitOptions()
@@ -61,6 +65,7 @@ class FitSettings:
     trim_s: float | None = None
     chunk: int | None = None
     workers: int = 1
+    scheduler: str | None = None
 
     def preprocessing(self, dt: float) -> Preprocessing:
         """The preprocessing for data sampled every dt [s]."""
@@ -130,15 +135,29 @@ def identify(
     Returns:
         The fit, and the extra ``fit`` block of params.json (preprocessing, inputs, validation).
     """
-    import itertools
-
-    from sysid.dataset import iter_dataset_chunks
-
     regressor = _regressor(robot, settings.friction)
     train_files = expand_inputs(train)
     validate_files = expand_inputs(validate) if validate else []
     if not train_files:
         raise InputError("no training dataset given; pass at least one .mcap file")
+
+    with contextlib.ExitStack() as stack:
+        executor = None
+        if settings.scheduler is not None:
+            from sysid.estimation.distributed import dask_executor
+
+            executor = stack.enter_context(dask_executor(settings.scheduler, settings.workers))
+        result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor)
+    extra["accumulation"] = (executor.describe() if executor is not None
+                             else {"backend": "local", "workers": settings.workers})
+    return result, extra
+
+
+def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
+              settings: FitSettings, progress, executor) -> tuple[FitResult, dict]:
+    import itertools
+
+    from sysid.dataset import iter_dataset_chunks
 
     def normal_equations(path: Path) -> tuple[NormalEquations, dict]:
         blocks = iter_dataset_chunks(path, BLOCK_SAMPLES)  # bounded memory, however long the log
@@ -151,7 +170,8 @@ def identify(
         report = None if progress is None else (lambda d, t: progress(path.name, d, t))
         counted = _Counter()
         ne = dataset_normal_equations(regressor, counted.wrap(itertools.chain([first], blocks)), spec, dt,
-                                      settings.chunk, settings.workers, report, where=str(path))
+                                      settings.chunk, 1 if executor is not None else settings.workers, report,
+                                      where=str(path), executor=executor)
         info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt)}
         return ne, info
@@ -166,7 +186,7 @@ def identify(
         bounds = default_bounds(regressor.names, regressor.nominal(), parse_fraction(settings.bounds))
     else:
         bounds = apply_bounds_file(default_bounds(regressor.names, regressor.nominal(), 0.3), settings.bounds)
-    result = fit_normal_equations(regressor, total, bounds, settings.options)
+    result = fit_normal_equations(regressor, total, bounds, settings.options, base=regressor.base)
     validation = []
     validation_inputs = []
     for path in validate_files:

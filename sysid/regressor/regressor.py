@@ -177,10 +177,15 @@ class Regressor:
         return out
 
     @cached_property
-    def layout(self) -> RegressorLayout:
-        """The entries the fit evaluates (probed once, at seeded random states; see RegressorLayout)."""
+    def base(self):  # -> sysid.regressor.base.BaseParameters (imported lazily: base imports this module)
+        """The base parameters of this regressor (:func:`sysid.regressor.base.base_parameters`, computed once)."""
         from sysid.regressor.base import base_parameters
 
+        return base_parameters(self)
+
+    @cached_property
+    def layout(self) -> RegressorLayout:
+        """The entries the fit evaluates (probed once, at seeded random states; see RegressorLayout)."""
         n, p = self.n_joints, self.n_params
         rng = np.random.default_rng(12345)
         lim = self.robot.limit_arrays()
@@ -191,7 +196,7 @@ class Regressor:
         y = self.matrix(*states)
         support = [np.flatnonzero(np.any(y[:, j] != 0.0, axis=0)) for j in range(n)]
         plain = RegressorLayout.of(p, support, support, [np.eye(len(c)) for c in support], False)
-        base = base_parameters(self)
+        base = self.base
         position = np.full(p, -1)
         position[base.base_index] = np.arange(base.rank)
         columns = [c[position[c] >= 0] for c in support]

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from sysid.errors import InputError
-from sysid.estimation.accumulate import chunk_normal_equations, dataset_normal_equations, parallel_lowpass
+from sysid.estimation.accumulate import chunk_normal_equations, dataset_normal_equations
+from sysid.estimation.blockfilter import parallel_lowpass
 from sysid.model import load_robot
 from sysid.regressor import FrictionModel, Regressor
 from sysid.regressor.normal_equations import NormalEquations, normal_equations_of
