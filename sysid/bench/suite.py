@@ -7,7 +7,8 @@ key                             what
 =============================== =====================================================================
 regressor_ratio                 ``dataset_normal_equations`` (filter, regressor, parallel filter, sums;
                                 default preprocessing at 1 kHz) per raw sample, over the bare
-                                ``computeJointTorqueRegressor`` call per sample (:mod:`.floors`)
+                                ``computeJointTorqueRegressor`` call per sample (:mod:`.floors`);
+                                the details also give the ratio with the pinocchio backend
 replay_ratio                    ``replay_observer`` per sample over the bare crba + Coriolis + gravity calls
 replay_realtime_factor_1khz     seconds of a 1 kHz log the observer replays per wall second
 qp_speedup_vs_bvls              scipy BVLS time over the CasADi QP time, same problem (the fit's)
@@ -26,6 +27,7 @@ records the scale and the sizes used.
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import math
 import os
@@ -33,7 +35,7 @@ import platform
 import resource
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -198,8 +200,23 @@ def _alternating(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str
     return best
 
 
+@contextlib.contextmanager
+def _regressor_backend(value: str) -> Iterator[None]:
+    """SYSID_REGRESSOR_KERNEL set to ``value`` for the block (restored after)."""
+    old = os.environ.get("SYSID_REGRESSOR_KERNEL")
+    os.environ["SYSID_REGRESSOR_KERNEL"] = value
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("SYSID_REGRESSOR_KERNEL", None)
+        else:
+            os.environ["SYSID_REGRESSOR_KERNEL"] = old
+
+
 def _accumulation(robot, ds, repeats: int) -> tuple[dict, dict, object]:
-    from sysid.estimation.accumulate import dataset_normal_equations
+    from sysid.estimation.accumulate import dataset_normal_equations, default_chunk
+    from sysid.regressor.kernel import backend_setting, compiled_kernel
     from sysid.regressor.regressor import Regressor
     from sysid.signals.filtering import Preprocessing
 
@@ -207,19 +224,32 @@ def _accumulation(robot, ds, repeats: int) -> tuple[dict, dict, object]:
     dt = 1.0 / _RATE
     spec = Preprocessing.default_for(dt)
     ddq = np.gradient(ds.dq, dt, axis=0)
+    start = time.perf_counter()
+    kernel = None if backend_setting() == "pinocchio" else compiled_kernel(regressor)  # built (or loaded) once
+    kernel_s = time.perf_counter() - start
     box: dict = {}
     floors: list[float] = []
 
     def accumulate() -> None:
         box["ne"] = dataset_normal_equations(regressor, ds, spec, dt)
 
-    best = _alternating({"floor": lambda: floors.append(regressor_floor(robot.model, ds.q, ds.dq, ddq)),
-                         "accumulate": accumulate}, repeats)
+    def accumulate_pinocchio() -> None:
+        with _regressor_backend("pinocchio"):
+            dataset_normal_equations(regressor, ds, spec, dt)
+
+    fns = {"floor": lambda: floors.append(regressor_floor(robot.model, ds.q, ds.dq, ddq)), "accumulate": accumulate}
+    if kernel is not None:
+        fns["pinocchio"] = accumulate_pinocchio
+    best = _alternating(fns, repeats)
     floor = min(floors)  # the floor's own loop, without the call overhead of _alternating
     n = ds.n_samples
     detail = {"samples": n, "accumulate_s": best["accumulate"], "floor_s": floor,
               "accumulate_us_per_sample": 1e6 * best["accumulate"] / n, "floor_us_per_sample": 1e6 * floor / n,
               "floor": "pin.computeJointTorqueRegressor per sample, plain loop",
+              "regressor_backend": "compiled" if kernel is not None else "pinocchio",
+              "kernel_build_or_load_s": kernel_s if kernel is not None else None,
+              "pinocchio_backend_ratio": best["pinocchio"] / floor if kernel is not None else best["accumulate"] / floor,
+              "compact_columns": regressor.layout.nnz, "window_samples": default_chunk(regressor),
               "preprocessing": spec.to_dict(dt)}
     return {"regressor_ratio": best["accumulate"] / floor}, detail, (regressor, box["ne"])
 

@@ -229,24 +229,36 @@ class Regressor:
         cols = [values[t][:, i] for i, terms in enumerate(self.friction.terms) for t in terms]
         return np.stack(cols, axis=1) if cols else np.empty((dq.shape[0], 0))
 
-    def compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """The structural non-zeros of the regressor for a batch of samples (see :attr:`layout`).
+    def compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, backend: str | None = None) -> np.ndarray:
+        """The layout's entries of the regressor for a batch of samples (see :attr:`layout`).
 
         Args:
             q: (N, n) positions [rad]; dq: (N, n) velocities [rad/s]; ddq: (N, n)
                 accelerations [rad/s²].
+            backend: ``"pinocchio"`` (one pinocchio call per sample), ``"compiled"`` (the
+                generated C kernel of :mod:`sysid.regressor.kernel`, required), ``"auto"``
+                (the kernel when one can be built) or None (``SYSID_REGRESSOR_KERNEL``, auto).
 
         Returns:
-            (N, nnz): ``Z[k, offsets[j] + i] == Y[k, j, columns[j][i]]``, bit for bit the
-            entries :meth:`matrix` returns; :meth:`expand` rebuilds the whole Y from them.
+            (N, nnz): ``Z[k, offsets[j] + i] == Y[k, j, columns[j][i]]``; with pinocchio bit for
+            bit the entries :meth:`matrix` returns, with the kernel the same to rounding
+            (checked to 1e-9 when it is built, measured 3e-16). :meth:`expand` rebuilds Y.
         """
+        from sysid.regressor.kernel import backend_setting, compiled_kernel
+
         n = self.n_joints
         q = _as_samples("q", q, n)
         dq = _as_samples("dq", dq, n)
         ddq = _as_samples("ddq", ddq, n)
         if not (q.shape == dq.shape == ddq.shape):
             raise InputError(f"q, dq, ddq must have the same shape, got {q.shape}, {dq.shape}, {ddq.shape}")
+        backend = backend_setting() if backend is None else backend
+        if backend not in ("auto", "pinocchio", "compiled"):
+            raise InputError(f"regressor backend must be auto, pinocchio or compiled, got {backend!r}")
         lay = self.layout
+        kernel = None if backend == "pinocchio" else compiled_kernel(self, required=backend == "compiled")
+        if kernel is not None:
+            return kernel(q, dq, ddq, np.empty((q.shape[0], lay.nnz)))
         model = self.robot.model
         data = model.createData()
         total, ni = q.shape[0], self.n_inertial

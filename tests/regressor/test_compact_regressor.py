@@ -25,11 +25,14 @@ def test_compact_entries_are_the_regressor_entries_and_rebuild_it(case):
     reg = Regressor(robot, None if terms is None else FrictionModel.uniform(robot.joints, terms))
     q, dq, ddq = random_states(reg, 150, seed=11)  # not the probe states of the layout
     y = reg.matrix(q, dq, ddq)
-    z = reg.compact(q, dq, ddq)
+    z = reg.compact(q, dq, ddq, backend="pinocchio")
     lay = reg.layout
     assert z.shape == (150, lay.nnz)
     # bit for bit: the same pinocchio numbers, gathered
     assert np.array_equal(z, y.reshape(150, -1)[:, lay.flat])
+    # the compiled kernel (when a C compiler is there): same algebra, other rounding (~3e-16)
+    z_kernel = reg.compact(q, dq, ddq, backend="auto")
+    np.testing.assert_allclose(z_kernel, z, rtol=0, atol=1e-13 * np.max(np.abs(z)))
     # every non-zero entry of Y lies on its row's support
     for j, support in enumerate(lay.support):
         off = np.setdiff1d(np.arange(reg.n_params), support)
@@ -59,3 +62,5 @@ def test_compact_checks_shapes(ever6):
     reg = Regressor(ever6)
     with pytest.raises(ValueError, match="same shape"):
         reg.compact(np.zeros((3, ever6.dof)), np.zeros((2, ever6.dof)), np.zeros((3, ever6.dof)))
+    with pytest.raises(ValueError, match="backend"):
+        reg.compact(np.zeros((3, ever6.dof)), np.zeros((3, ever6.dof)), np.zeros((3, ever6.dof)), backend="fast")
