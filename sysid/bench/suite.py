@@ -134,11 +134,12 @@ class BenchReport:
     created: str = field(default_factory=lambda: datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"))
 
     def targets(self) -> dict[str, dict]:
-        """Per targeted key: the target text and whether it is met (None when not measured)."""
+        """Per targeted key: the target text and whether it is met (None when not measured, or
+        measured on shrunk sizes: fixed costs then weigh more and the targets do not apply)."""
         out = {}
         for key, (op, value) in TARGETS.items():
             got = self.results.get(key)
-            met = None if got is None else (got <= value if op == "<=" else got >= value)
+            met = None if got is None or self.sizes.scale != 1.0 else (got <= value if op == "<=" else got >= value)
             out[key] = {"target": f"{op} {value:g}", "met": met}
         return out
 
@@ -155,6 +156,8 @@ class BenchReport:
         """The human summary."""
         lines = [f"sysid bench ({'quick, ' if self.quick else ''}scale {self.sizes.scale:g}, best of "
                  f"{self.sizes.repeats}) on {self.machine.get('cpu')} x{self.machine.get('cpus')}"]
+        if self.sizes.scale != 1.0:
+            lines.append("  (shrunk sizes: targets are judged at scale 1 only)")
         targets = self.targets()
         for key in KEYS:
             value = self.results.get(key)

@@ -13,10 +13,11 @@ identify it (no ``Ia`` column) it is a known torque ``Ia_nominal · ddq`` that
 Most of Y is structurally zero: joint j's row touches only the links of its own subtree (for
 a dual-arm robot, its own arm's downstream links) and its own friction terms; within those
 links a few entries vanish identically too (a link's mass never acts on its own revolute
-joint). :attr:`Regressor.layout` keeps, row by row, the non-zero entries that are base columns (the
-others are fixed combinations of them) and :meth:`Regressor.compact` evaluates only those,
-``(N, nnz)`` instead of ``(N, n, p)`` — for ever6 with 12 joints 310 of 1728 entries, which
-is what the fit filters and sums.
+joint). :attr:`Regressor.layout` keeps, row by row, the non-zero entries that are base
+columns (the others are fixed combinations of them) and :meth:`Regressor.compact` evaluates
+only those, ``(N, nnz)`` instead of ``(N, n, p)`` — for ever6 with 12 joints 310 of 1728
+entries, which is what the fit filters and sums — with pinocchio, or with a generated C
+kernel of the same algebra (:mod:`sysid.regressor.kernel`) that avoids a Python call per sample.
 """
 
 from __future__ import annotations

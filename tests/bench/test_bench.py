@@ -117,3 +117,17 @@ def test_streamed_log_equals_the_blocks(ever6_all, tmp_path):
     assert np.array_equal(back.q, np.concatenate([b.q for b in blocks]))
     assert np.array_equal(back.tau, np.concatenate([b.tau for b in blocks]))
     assert back.names == ever6_all.joints
+
+
+def test_targets_are_judged_at_full_scale_only():
+    from sysid.bench import BenchReport, TARGETS
+
+    results = {key: None for key in KEYS}
+    results.update(regressor_ratio=1.2, replay_ratio=1.6, replay_realtime_factor_1khz=250.0, fit_60s_seconds=3.0)
+    full = BenchReport(results, {}, {}, BenchSizes(), quick=True).targets()
+    assert set(full) == set(TARGETS)
+    assert full["regressor_ratio"]["met"] is True and full["replay_ratio"]["met"] is False
+    assert full["replay_realtime_factor_1khz"]["met"] is True and full["fit_1h_peak_rss_mb"]["met"] is None
+    shrunk = BenchReport(results, {}, {}, BenchSizes().scaled(0.1), quick=True).targets()
+    assert all(t["met"] is None for t in shrunk.values())
+    assert shrunk["regressor_ratio"]["target"] == "<= 1.5"
