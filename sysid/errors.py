@@ -18,6 +18,7 @@ __all__ = [
     "DatasetError",
     "LimitViolationError",
     "SolverError",
+    "BenchError",
 ]
 
 
@@ -58,3 +59,7 @@ class LimitViolationError(SysidError, ValueError):
 
 class SolverError(SysidError, RuntimeError):
     """A numerical solver failed, reported infeasibility, or returned an unverified solution."""
+
+
+class BenchError(SysidError, RuntimeError):
+    """A benchmark step failed (its command exited with an error or ran out of time)."""

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from sysid.bench.data import SyntheticLog, iter_synthetic_blocks, synthetic_dataset, write_synthetic_log
 from sysid.bench.floors import aba_floor, best_time, observer_floor, regressor_floor
-from sysid.bench.memory import BenchError, ChildRun, run_child, sysid_command
+from sysid.bench.memory import ChildRun, run_child, sysid_command
+from sysid.errors import BenchError
 from sysid.bench.suite import KEYS, SCHEMA, TARGETS, BenchReport, BenchSizes, run_bench, sizes_from_env
 
 __all__ = [

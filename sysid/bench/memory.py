@@ -18,13 +18,9 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from sysid.errors import SysidError
+from sysid.errors import BenchError
 
-__all__ = ["BenchError", "ChildRun", "run_child", "sysid_command"]
-
-
-class BenchError(SysidError, RuntimeError):
-    """A benchmark step failed (its command exited with an error or ran out of time)."""
+__all__ = ["ChildRun", "run_child", "sysid_command"]
 
 
 @dataclass(frozen=True)
