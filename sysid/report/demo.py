@@ -205,7 +205,7 @@ def run_demo(spec: DemoSpec = DemoSpec(), progress: StageProgress | None = None)
 def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> DemoResult:
     from sysid.acquisition import SimSettings, parse_tau_ext, read_trajectory, record_sim
     from sysid.dataset import write_dataset
-    from sysid.estimation import FitSettings, run_fit
+    from sysid.estimation import FitOptions, FitSettings, run_fit
     from sysid.excitation import excite
     from sysid.export import export_params
     from sysid.model import load_robot
@@ -240,7 +240,10 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
 
     progress.start("fit", "fit params.json on train.mcap, validate on validation.mcap")
     params = out / "params.json"
-    fit = run_fit(robot, [out / "train.mcap"], [out / "validation.mcap"], FitSettings(), params, progress=False)
+    # the demo shows the physically consistent fit (every link a real body, the URDF valid); the
+    # report lists what enforcing it cost against the box-bounded QP of eq. 7
+    settings = FitSettings(options=FitOptions(consistency="lmi"))
+    fit = run_fit(robot, [out / "train.mcap"], [out / "validation.mcap"], settings, params, progress=False)
     files["params"] = str(params)
     figures.update(rmse_train=fit["rmse_total"], rmse_validation=fit["validation"][0]["rmse_total"],
                    condition_number_fit=fit["condition_number"], physically_consistent=fit["physically_consistent"],
