@@ -30,8 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from sysid import __version__
-from sysid.acquisition.metadata import motor_metadata
+from sysid.acquisition.metadata import metadata_header
 from sysid.acquisition.resample import CleanOptions, Resampled
 from sysid.dataset import Dataset
 from sysid.errors import InputError, JointMismatchError
@@ -286,21 +285,11 @@ def build_dataset(
     record = {**import_record, "joints": match.as_dict(), "cleaning": resampled.report,
               "start_time_source_s": resampled.start_ns * 1e-9, "start_time_source_ns": resampled.start_ns}
     metadata = {
-        "source": "import",
-        "backend": backend,
-        "sysid_version": __version__,
-        "robot": robot.name,
-        "robot_source": robot.source,
-        "joints": list(robot.joints),
-        "locked_joints_rad": dict(robot.locked),
-        "motors": motor_metadata(robot),
-        "rate_hz": resampled.report["rate_hz"],
-        "sample_time_s": resampled.report["sample_time_s"],
+        **metadata_header(robot, "import", backend, resampled.report["rate_hz"], resampled.report["sample_time_s"]),
         "seed": None,
         "noise": None,
         "measured": measured,
         "tau": how,
-        "sign_convention": "M(q) ddq + C(q, dq) dq + G(q) + tau_f = tau_motor + tau_ext",
         "original": original,
         "import": record,
     }

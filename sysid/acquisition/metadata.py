@@ -39,7 +39,7 @@ from sysid.model.robot import RobotSpec
 if TYPE_CHECKING:
     from sysid.acquisition.simulate import SimSettings
 
-__all__ = ["sim_metadata", "file_sha256", "motor_metadata"]
+__all__ = ["SIGN_CONVENTION", "file_sha256", "metadata_header", "motor_metadata", "sim_metadata"]
 
 
 def file_sha256(path: str | Path) -> str | None:
@@ -70,6 +70,33 @@ def motor_metadata(robot: RobotSpec) -> dict[str, dict[str, Any]]:
     return out
 
 
+SIGN_CONVENTION = "M(q) ddq + C(q, dq) dq + G(q) + tau_f = tau_motor + tau_ext"
+
+
+def metadata_header(robot: RobotSpec, source: str, backend: str, rate_hz: float, sample_time_s: float) -> dict[str, Any]:
+    """The entries every dataset's metadata starts with, recorded or imported.
+
+    Args:
+        robot: the robot the data belongs to.
+        source: ``sim`` or ``import``.
+        backend: the module that produced the data.
+        rate_hz, sample_time_s: the log's rate [Hz] and sample time [s].
+    """
+    return {
+        "source": source,
+        "backend": backend,
+        "sysid_version": __version__,
+        "robot": robot.name,
+        "robot_source": robot.source,
+        "joints": list(robot.joints),
+        "locked_joints_rad": dict(robot.locked),
+        "motors": motor_metadata(robot),
+        "rate_hz": rate_hz,
+        "sample_time_s": sample_time_s,
+        "sign_convention": SIGN_CONVENTION,
+    }
+
+
 def sim_metadata(
     robot: RobotSpec,
     plant: SimulatedRobot,
@@ -89,22 +116,12 @@ def sim_metadata(
     sensors = plant.config.sensors
     floor = sensors.torque_noise_floor(plant.torque_per_amp)
     return {
-        "source": "sim",
-        "backend": "sysid.acquisition.sim",
-        "sysid_version": __version__,
-        "robot": robot.name,
-        "robot_source": robot.source,
-        "joints": list(robot.joints),
-        "locked_joints_rad": dict(robot.locked),
-        "motors": motor_metadata(robot),
-        "rate_hz": settings.rate,
-        "sample_time_s": settings.sample_time,
+        **metadata_header(robot, "sim", "sysid.acquisition.sim", settings.rate, settings.sample_time),
         "seed": settings.seed,
         "truth_seed": settings.truth_seed,
         "noise": sensors.as_dict(robot),
         "torque_noise_floor_Nm": floor.tolist(),
         "tau": "N*K*I (eq. 6) from the measured (noisy, rounded) current",
-        "sign_convention": "M(q) ddq + C(q, dq) dq + G(q) + tau_f = tau_motor + tau_ext",
         "sim": {k: v for k, v in plant.describe().items() if k != "sensors"},
         "truth": plant.truth.metadata(),
         "trajectory": {

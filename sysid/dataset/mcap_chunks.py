@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import os
 import struct
-import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +27,7 @@ from typing import IO, Any
 import numpy as np
 
 from sysid.dataset.mcap_io import TOPICS
-from sysid.dataset.mcap_reader import _MAGIC, DatasetWarning, _metadata, _Scan, _topic_messages
+from sysid.dataset.mcap_reader import _MAGIC, _metadata, _Scan, _topic_messages, _warn_recovered
 from sysid.dataset.record import Dataset
 from sysid.dataset.ros2_schemas import decode_joint_states
 from sysid.errors import DatasetError, InputError
@@ -300,10 +299,4 @@ def iter_dataset_chunks(path: str | os.PathLike[str], max_samples: int) -> Itera
     yield from _blocks(state, int(max_samples), final=True)
     dropped = len(state.pending["/joint_states"].stamps)
     if cut or dropped:
-        span = f"t = {state.first_ns / 1e9:.3f} .. {state.last_ns / 1e9:.3f} s"
-        warnings.warn(
-            f"{path}: recovered {state.emitted} whole samples ({span}){cut}"
-            + (f"; dropped {dropped} /joint_states samples missing on other topics" if dropped else ""),
-            DatasetWarning,
-            stacklevel=2,
-        )
+        _warn_recovered(path, state.emitted, state.first_ns / 1e9, state.last_ns / 1e9, cut, dropped)

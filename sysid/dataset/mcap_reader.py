@@ -238,11 +238,15 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
     except DatasetError as exc:
         raise DatasetError(f"{path}: {exc}") from None
     if cut or dropped:
-        span = f"t = {ds.t[0]:.3f} .. {ds.t[-1]:.3f} s"
-        warnings.warn(
-            f"{path}: recovered {ds.n_samples} whole samples ({span}){cut}"
-            + (f"; dropped {dropped} /joint_states samples missing on other topics" if dropped else ""),
-            DatasetWarning,
-            stacklevel=2,
-        )
+        _warn_recovered(path, ds.n_samples, float(ds.t[0]), float(ds.t[-1]), cut, dropped)
     return ds
+
+
+def _warn_recovered(path: Path, samples: int, t_first: float, t_last: float, cut: str, dropped: int) -> None:
+    """The one warning of a truncated or inconsistent file (both readers use it)."""
+    warnings.warn(
+        f"{path}: recovered {samples} whole samples (t = {t_first:.3f} .. {t_last:.3f} s){cut}"
+        + (f"; dropped {dropped} /joint_states samples missing on other topics" if dropped else ""),
+        DatasetWarning,
+        stacklevel=3,
+    )
