@@ -7,6 +7,7 @@ import sys
 import typer
 
 from sysid_cli import bench_cmds
+from sysid_cli import check_cmds
 from sysid_cli import excite_cmds
 from sysid_cli import fit_cmds
 from sysid_cli import import_cmds
@@ -31,6 +32,7 @@ excite_cmds.register(app)
 record_cmds.register(app)
 import_cmds.register(app)
 fit_cmds.register(app)
+check_cmds.register(app)
 runtime_cmds.register(app)
 report_cmds.register(app)
 reach_cmds.register(app)

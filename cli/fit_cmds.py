@@ -58,18 +58,24 @@ def fit(
 
 def export(
     params: Annotated[Path, typer.Argument(help="params.json written by sysid fit.")],
-    fmt: Annotated[str, typer.Option("--format", help="json, yaml or urdf.")] = "json",
+    fmt: Annotated[str, typer.Option("--format", help="json, yaml, urdf or mjcf (MuJoCo).")] = "json",
     output: Annotated[Path, typer.Option("-o", "--output", help="File to write.")] = Path("params.out"),
+    allow_inconsistent: Annotated[bool, typer.Option("--allow-inconsistent", help="urdf/mjcf: write links that are "
+                                                     "not physically consistent as identified (warned).")] = False,
+    merge: Annotated[Path | None, typer.Option("--merge", help="mjcf: an existing MJCF whose geometry is kept and "
+                                               "whose dynamics are replaced.")] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Export identified parameters as JSON, YAML or an identified URDF."""
+    """Export identified parameters as JSON, YAML, an identified URDF or a MuJoCo MJCF."""
     from sysid.export import export_params
 
-    summary = export_params(params, fmt, output)
+    summary = export_params(params, fmt, output, allow_inconsistent=allow_inconsistent, merge=merge)
     if json_out:
         print_json(summary)
     else:
         typer.echo(f"wrote {summary['output']} ({summary['format']})")
+        for line in summary.get("not_expressible", []):
+            typer.echo(f"  not expressible in MuJoCo: {line}")
 
 
 def register(app: typer.Typer) -> None:

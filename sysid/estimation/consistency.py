@@ -22,12 +22,20 @@ import numpy as np
 from sysid.errors import SolverError
 from sysid.quiet import captured_fds
 
-__all__ = ["pseudo_inertia", "link_consistency", "LinkConsistency", "solve_lmi"]
+__all__ = ["pseudo_inertia", "link_consistency", "LinkConsistency", "solve_lmi", "LMI_MARGIN"]
 
 #: A link is called consistent when the smallest eigenvalue of J is above minus this fraction of
 #: the largest: positive semi-definite up to round-off. The boundary (a flat or thin body) is
 #: physically realisable, and the LMI fit lands on it when the data pull outside the cone.
 CONSISTENCY_RTOL: float = 1e-10
+
+#: ``--consistency lmi`` keeps every link strictly inside the cone: ``J ⪰ J_min`` with
+#: ``J_min = LMI_MARGIN · diag(tr(Σ₀)/3 · 𝟙₃, m₀)`` from the starting (nominal) link. Without it
+#: the solution sits exactly on the boundary (a flat body, A + B − C ≈ 1e-18) and engines that
+#: test the triangle inequality on their own eigen-decomposition (MuJoCo) refuse the link.
+#: 1e-7 of the nominal scale is 1e5 times MuJoCo's measured round-off (1e-12 of the trace) and
+#: costs nothing measurable in RMSE.
+LMI_MARGIN: float = 1e-7
 
 
 def pseudo_inertia(phi10: np.ndarray) -> np.ndarray:
@@ -65,6 +73,14 @@ def link_consistency(links: tuple[str, ...], phi: np.ndarray) -> list[LinkConsis
     return out
 
 
+def _margin_phi(phi10: np.ndarray) -> np.ndarray:
+    """(10,) parameters of ``J_min`` (see LMI_MARGIN) for a link whose start is ``phi10``."""
+    m = abs(float(phi10[0]))
+    inertia_trace = abs(float(phi10[4] + phi10[6] + phi10[9]))  # tr(I) = 2 tr(Σ)
+    s = LMI_MARGIN * inertia_trace / 6.0  # each eigenvalue of Σ_min: margin · tr(Σ₀)/3
+    return np.array([LMI_MARGIN * m, 0.0, 0.0, 0.0, 2 * s, 0.0, 2 * s, 0.0, 0.0, 2 * s])
+
+
 def _theta_of_phi(phi10: np.ndarray) -> np.ndarray:
     """Log-Cholesky coordinates of a consistent link (inverse of the parameterisation)."""
     j = pseudo_inertia(phi10)
@@ -75,6 +91,12 @@ def _theta_of_phi(phi10: np.ndarray) -> np.ndarray:
     u = u / u[3, 3]
     return np.array([alpha, np.log(u[0, 0]), np.log(u[1, 1]), np.log(u[2, 2]),
                      u[0, 1], u[1, 2], u[0, 2], u[0, 3], u[1, 3], u[2, 3]])
+
+
+def _inside(phi10: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """``phi10 − margin`` when that is still a consistent link (the start of θ), else ``phi10``."""
+    shifted = phi10 - margin
+    return shifted if np.linalg.eigvalsh(pseudo_inertia(shifted))[0] > 0 else phi10
 
 
 def _phi_of_theta(ca, th):
@@ -97,6 +119,9 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
               start: np.ndarray, max_iter: int = 500) -> np.ndarray:
     """Minimise ``½ φᵀHφ + gᵀφ`` over consistent links, with the box bounds on φ.
 
+    Each link is ``φ(θ) + φ_min``: its pseudo-inertia is at least ``J_min`` (LMI_MARGIN), so
+    the result is strictly positive definite.
+
     Args:
         H: (p, p) Hessian; g: (p,) linear term; lower, upper: (p,) box bounds.
         n_links: the first 10·n_links parameters are links; the rest (friction) stay linear.
@@ -113,10 +138,11 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
     p = len(g)
     n_in = 10 * n_links
     scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
-    theta0 = np.concatenate([_theta_of_phi(start[10 * k: 10 * k + 10]) for k in range(n_links)])
+    margins = [_margin_phi(start[10 * k: 10 * k + 10]) for k in range(n_links)]
+    theta0 = np.concatenate([_theta_of_phi(_inside(start[10 * k: 10 * k + 10], margins[k])) for k in range(n_links)])
     th = ca.SX.sym("theta", n_in)
     rest = ca.SX.sym("rest", p - n_in)
-    phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) for k in range(n_links)], rest)
+    phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) + ca.DM(margins[k]) for k in range(n_links)], rest)
     hs = H * np.outer(scale, scale)
     ys = phi / scale
     objective = 0.5 * ca.dot(ys, ca.mtimes(ca.DM(hs), ys)) + ca.dot(ca.DM(g * scale), ys)

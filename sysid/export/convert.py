@@ -1,32 +1,63 @@
-"""What ``sysid export`` runs: params.json to JSON, YAML or an identified URDF."""
+"""What ``sysid export`` runs: params.json to JSON, YAML, an identified URDF or MJCF."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 from sysid.errors import InputError
 from sysid.export.params import load_params, write_params
-from sysid.export.urdf_export import write_identified_urdf
 
-__all__ = ["export_params"]
+__all__ = ["export_params", "FORMATS"]
+
+#: The formats ``sysid export`` writes.
+FORMATS: tuple[str, ...] = ("json", "yaml", "urdf", "mjcf")
 
 
-def export_params(params_path: str | Path, fmt: str, output: str | Path) -> dict:
+def export_params(params_path: str | Path, fmt: str, output: str | Path, allow_inconsistent: bool = False,
+                  merge: str | Path | None = None) -> dict:
     """Convert a params file.
 
     Args:
         params_path: params.json (or .yaml) from ``sysid fit``.
-        fmt: ``json``, ``yaml`` or ``urdf``.
+        fmt: ``json``, ``yaml``, ``urdf`` or ``mjcf``.
         output: the file to write (atomically).
+        allow_inconsistent: URDF/MJCF: write links that are not physically consistent (and
+            negative friction) as identified, with a warning, instead of refusing.
+        merge: MJCF only: a user's MJCF whose geometry is kept and whose dynamics are replaced.
 
     Returns:
-        A summary: output, format, robot, joints.
+        A summary: output, format, robot, joints, and for URDF/MJCF what was projected,
+        refused or cannot be expressed.
+
+    Raises:
+        InputError: unknown format, ``merge`` with a format other than mjcf, a link that is not
+            physical (without ``allow_inconsistent``).
     """
+    if fmt not in FORMATS:
+        raise InputError(f"--format {fmt!r}: choose one of {', '.join(FORMATS)}")
+    if merge is not None and fmt != "mjcf":
+        raise InputError(f"--merge {merge}: merging works with --format mjcf only")
     params = load_params(params_path)
+    summary = {"output": str(output), "format": fmt, "robot": params.content["robot"], "joints": list(params.joints)}
     if fmt in ("json", "yaml"):
         write_params(params.content, output, fmt)
-    elif fmt == "urdf":
-        write_identified_urdf(params.robot(), params, output)
+        return summary
+    robot = params.robot()
+    if fmt == "urdf":
+        from sysid.export.urdf_export import write_identified_urdf
+
+        dynamics = write_identified_urdf(robot, params, output, allow_inconsistent)
+        details = {**dynamics.summary(), "warnings": list(dynamics.warnings),
+                   "not_in_urdf": ["armature", "torque offset", "Coulomb tanh smoothing"]}
+    elif merge is not None:
+        from sysid.export.mjcf_merge import merge_mjcf
+
+        details = merge_mjcf(robot, params, merge, output, allow_inconsistent)
     else:
-        raise InputError(f"--format {fmt!r}: choose json, yaml or urdf")
-    return {"output": str(output), "format": fmt, "robot": params.content["robot"], "joints": list(params.joints)}
+        from sysid.export.mjcf_export import write_identified_mjcf
+
+        details = write_identified_mjcf(robot, params, output, allow_inconsistent)
+    for message in details["warnings"]:
+        warnings.warn(message, stacklevel=2)
+    return {**summary, **details}

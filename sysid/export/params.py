@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+from datetime import datetime, timezone
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -86,12 +87,14 @@ def params_dict(result, extra_fit: dict | None = None) -> dict[str, Any]:
     fit.update(extra_fit or {})
     return {
         "schema": SCHEMA,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "robot": robot.name,
         "robot_source": robot.source,
         "robot_urdf": robot.urdf,
         "joints": list(robot.joints),
         "links": list(robot.link_names),
         "locked_joints_deg": {k: math.degrees(v) for k, v in robot.locked.items()},
+        "limits": {j: robot.drives[j].limits.as_dict() for j in robot.movable},
         "friction_model": {"terms": dict(zip(robot.joints, map(list, reg.friction.terms))),
                            "coulomb_eps": reg.friction.coulomb_eps},
         "parameters": parameters,
@@ -156,12 +159,21 @@ class IdentifiedParameters:
 
     def robot(self):
         """The :class:`sysid.model.RobotSpec` the parameters were fitted on, rebuilt from the file
-        (kinematics from the stored URDF, identified joints and lock angles; no motors)."""
+        (kinematics from the stored URDF, identified joints and lock angles, the joint limits the
+        fit used — a motors file may have given them where the URDF has none; no motors)."""
         from sysid.model.robot import robot_from_urdf
 
         locked = {k: math.radians(v) for k, v in self.content.get("locked_joints_deg", {}).items()}
-        return robot_from_urdf(self.content["robot_urdf"], None, joints=self.joints, locked=locked,
+        return robot_from_urdf(self.content["robot_urdf"], self.limits_as_motors(), joints=self.joints, locked=locked,
                                name=self.content["robot"], source=self.content.get("robot_source", ""))
+
+    def limits_as_motors(self) -> dict[str, Any] | None:
+        """The stored joint limits as motors-file data (None for files written before they were kept)."""
+        limits = self.content.get("limits")
+        if not isinstance(limits, dict):
+            return None
+        return {"joints": {joint: {"limits": {k: v for k, v in entry.items() if v is not None}}
+                           for joint, entry in limits.items()}}
 
     def model(self, robot) -> pin.Model:
         """A copy of ``robot.model`` with the identified link inertias and armature.

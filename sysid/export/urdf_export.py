@@ -1,11 +1,18 @@
-"""The identified robot as a URDF that pinocchio (and controllers) load.
+"""The identified robot as a URDF that pinocchio, MuJoCo and controllers load.
 
 Starting from the robot's own URDF: every locked joint becomes a fixed joint at its lock
 angle; the child link of each identified joint receives the identified inertia (which is the
 composite of every link rigidly attached to it, as identified), and those other attached
-links lose theirs. Viscous and Coulomb friction go into each joint's ``<dynamics damping
-friction>``. The armature (reflected rotor inertia) and the offset have no URDF element; they
-stay in params.json, which the runtime reads beside the URDF.
+links lose theirs. Links are written only when physical, moved strictly inside the cone and
+friction projected to ≥ 0 (:mod:`sysid.export.engine_model`); a link on the fixed base whose
+source inertia is not physical is dropped (it carries no dynamics on a fixed base, and
+MuJoCo refuses even static bodies). Viscous and Coulomb friction go into each joint's
+``<dynamics damping friction>``. A comment block names the provenance (robot, fit date,
+inputs' sha256, RMSE) and what URDF cannot hold (armature, torque offset, the Coulomb
+smoothing); params.json or the MJCF export carries those. A ``<mujoco><compiler>`` element
+(ignored by URDF parsers that do not know it) tells MuJoCo to keep the written inertias
+(``inertiafromgeom="false"``, no balancing), to read mesh paths as written and to skip visual
+meshes; mesh ``package://`` URIs are written as absolute paths where the file is found.
 """
 
 from __future__ import annotations
@@ -16,11 +23,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from sysid.errors import InputError
 from sysid.atomic import atomic_write_text
+from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
+from sysid.export.meshes import resolve_mesh, source_folder
 from sysid.export.params import IdentifiedParameters
 
-__all__ = ["identified_urdf", "write_identified_urdf"]
+__all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
 
 
 def _fmt(values) -> str:
@@ -42,18 +50,87 @@ def _set_origin(joint: ET.Element, placement: pin.SE3) -> None:
     origin.set("rpy", _fmt(pin.rpy.matrixToRpy(placement.rotation)))
 
 
-def identified_urdf(robot, params: IdentifiedParameters) -> str:
-    """URDF text of the identified robot.
+def urdf_inertia_ok(inertial: ET.Element) -> bool:
+    """Whether a URDF ``<inertial>`` is physical: mass ≥ 0, principal moments ≥ 0, triangle
+    inequality (relative round-off 1e-12)."""
+    try:
+        mass = float(inertial.find("mass").get("value"))
+        i = inertial.find("inertia")
+        v = {k: float(i.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    except (AttributeError, TypeError, ValueError):
+        return False
+    tensor = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]])
+    moments = np.linalg.eigvalsh(tensor)
+    scale = float(np.sum(np.abs(moments)))
+    return mass >= 0 and moments[0] >= -1e-12 * scale and moments[0] + moments[1] >= moments[2] - 1e-12 * scale
+
+
+def provenance_lines(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[str]:
+    """The comment block of an exported model: provenance and what the format leaves out."""
+    c = params.content
+    fit = c.get("fit", {})
+    lines = [f"identified by sysid: robot {c.get('robot')} ({c.get('robot_source', '')}), joints {list(params.joints)}",
+             f"fit date {c.get('created', 'unknown (params file written before dates were kept)')}, "
+             f"consistency {fit.get('consistency_mode', '?')}, solver {fit.get('solver', {}).get('name', '?')} "
+             f"({fit.get('solver', {}).get('status', '?')})"]
+    for entry in fit.get("inputs", []):
+        lines.append(f"input {entry.get('path')} sha256 {entry.get('sha256')}")
+    train = fit.get("train", {})
+    if "rmse_total" in train:
+        lines.append(f"training RMSE {train['rmse_total']:.6g} N.m")
+    for entry in fit.get("validation", []):
+        lines.append(f"validation {entry.get('dataset')} RMSE {entry.get('rmse_total', float('nan')):.6g} N.m")
+    lines.append(f"every identified link is inside the physical cone with margin {EXPORT_MARGIN:g}: "
+                 "B + C - A >= margin (A + B + C) for its principal moments")
+    if dynamics.projected:
+        lines.append(f"projected before writing: {list(dynamics.projected)}, torque change <= "
+                     f"{dynamics.projection_cost:.3g} N.m")
+    if dynamics.inconsistent:
+        lines.append(f"NOT PHYSICAL, written as identified on request: {list(dynamics.inconsistent)}")
+    return lines
+
+
+def _not_held(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[str]:
+    eps = params.content["friction_model"]["coulomb_eps"]
+    arm = ", ".join(f"{j} {a:.6g}" for j, a in zip(params.joints, dynamics.armature))
+    lines = [f"URDF cannot hold the armature (reflected rotor inertia, kg.m2, add it to the mass matrix diagonal): {arm}",
+             f"friction is tau_f = damping * dq + friction * tanh(dq / {eps:g} rad/s); engines read <dynamics friction> "
+             "as their own dry friction"]
+    offsets = {j: t["fo"] for j, t in dynamics.friction.items() if t.get("fo")}
+    if offsets:
+        lines.append("torque offsets (N.m, not in URDF): " + ", ".join(f"{j} {v:.6g}" for j, v in offsets.items()))
+    other = sorted({f"{j}.{t}" for j, terms in dynamics.friction.items() for t in terms if t not in ("fv", "fc", "fo",
+                                                                                                   "Ia")})
+    if other:
+        lines.append(f"friction terms URDF cannot express: {other}")
+    lines.append("all of it is in params.json; the MJCF export (sysid export, format mjcf) holds the armature")
+    return lines
+
+
+def _mujoco_block(root: ET.Element) -> None:
+    block = root.find("mujoco")
+    if block is None:
+        block = ET.SubElement(root, "mujoco")
+    compiler = block.find("compiler")
+    if compiler is None:
+        compiler = ET.SubElement(block, "compiler")
+    compiler.attrib.update({"inertiafromgeom": "false", "balanceinertia": "false", "strippath": "false",
+                            "discardvisual": "true"})
+
+
+def identified_urdf(robot, params: IdentifiedParameters, allow_inconsistent: bool = False) -> tuple[str, EngineDynamics]:
+    """URDF text of the identified robot, and what was projected or refused.
 
     Args:
         robot: the :class:`sysid.model.RobotSpec` the parameters were fitted on.
         params: the identified parameters.
+        allow_inconsistent: write non-physical links as identified (with a warning).
 
     Raises:
-        InputError: a link has non-positive identified mass (not representable in URDF;
-            fit with --consistency lmi).
+        InputError: a link is not physical (see :func:`sysid.export.engine_model.engine_dynamics`).
     """
-    params.model(robot)  # checks the joints match
+    dynamics = engine_dynamics(robot, params, allow_inconsistent)
+    written = {link.link: link for link in dynamics.links}
     root = ET.fromstring(robot.urdf)
     joints = {j.get("name"): j for j in root.findall("joint")}
     links = {link.get("name"): link for link in root.findall("link")}
@@ -81,39 +158,49 @@ def identified_urdf(robot, params: IdentifiedParameters) -> str:
         for tag in ("axis", "limit", "dynamics", "safety_controller", "calibration", "mimic"):
             for element in joint.findall(tag):
                 joint.remove(element)
+    dropped = []
     for link_name, link in links.items():
         owner = group(link_name)
         if owner is None:
+            for element in link.findall("inertial"):
+                if not urdf_inertia_ok(element):
+                    link.remove(element)
+                    dropped.append(link_name)
             continue
         for element in link.findall("inertial"):
             link.remove(element)
         if identified[owner] != link_name:
             continue
-        phi = np.array([params.value(f"{link_name}.{s}") for s in ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy",
-                                                                    "Ixz", "Iyz", "Izz")])
-        if not phi[0] > 0:
-            raise InputError(f"identified mass of {link_name} is {phi[0]:.4g} kg, not representable in a URDF; "
-                             "fit with --consistency lmi")
-        inertia = pin.Inertia.FromDynamicParameters(phi)
-        com, ic = inertia.lever, inertia.inertia
+        body = written[link_name]
         inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(inertial, "origin", xyz=_fmt(com), rpy="0 0 0")
-        ET.SubElement(inertial, "mass", value=repr(float(inertia.mass)))
-        ET.SubElement(inertial, "inertia", **{key: repr(float(ic[i, j])) for key, (i, j) in (
+        ET.SubElement(inertial, "origin", xyz=_fmt(body.com), rpy="0 0 0")
+        ET.SubElement(inertial, "mass", value=repr(float(body.mass)))
+        ET.SubElement(inertial, "inertia", **{key: repr(float(body.inertia[i, j]) + 0.0) for key, (i, j) in (
             ("ixx", (0, 0)), ("ixy", (0, 1)), ("ixz", (0, 2)), ("iyy", (1, 1)), ("iyz", (1, 2)), ("izz", (2, 2)))})
-    friction = params.friction_arrays()
-    for k, name in enumerate(params.joints):
+    for name in params.joints:
         joint = joints[name]
         for element in joint.findall("dynamics"):
             joint.remove(element)
-        ET.SubElement(joint, "dynamics", damping=repr(float(friction["fv"][k])), friction=repr(float(friction["fc"][k])))
-    comment = ET.Comment(f" identified by sysid from {params.content.get('robot')}; armature, torque offset and the "
-                         f"Coulomb smoothing (eps = {friction['eps'][0] if len(friction['eps']) else 0} rad/s) are in "
-                         "params.json ")
-    root.insert(0, comment)
-    return ET.tostring(root, encoding="unicode")
+        terms = dynamics.friction[name]
+        ET.SubElement(joint, "dynamics", damping=repr(float(terms.get("fv", 0.0))),
+                      friction=repr(float(terms.get("fc", 0.0))))
+    folder = source_folder(params.content.get("robot_source", ""))
+    for mesh in root.iter("mesh"):
+        path = resolve_mesh(mesh.get("filename", ""), folder)
+        if path is not None:
+            mesh.set("filename", str(path.resolve()))
+    _mujoco_block(root)
+    lines = provenance_lines(params, dynamics) + _not_held(params, dynamics)
+    if dropped:
+        lines.append(f"dropped the source's non-physical inertia of fixed-base link(s) {dropped} (no dynamics on a "
+                     "fixed base)")
+    root.insert(0, ET.Comment("\n  " + "\n  ".join(line.replace("--", "- -") for line in lines) + "\n"))
+    return ET.tostring(root, encoding="unicode"), dynamics
 
 
-def write_identified_urdf(robot, params: IdentifiedParameters, path: str | Path) -> Path:
-    """Write :func:`identified_urdf` atomically."""
-    return atomic_write_text(path, '<?xml version="1.0"?>\n' + identified_urdf(robot, params) + "\n")
+def write_identified_urdf(robot, params: IdentifiedParameters, path: str | Path,
+                          allow_inconsistent: bool = False) -> EngineDynamics:
+    """Write :func:`identified_urdf` atomically; returns what was projected or allowed."""
+    text, dynamics = identified_urdf(robot, params, allow_inconsistent)
+    atomic_write_text(path, '<?xml version="1.0"?>\n' + text + "\n")
+    return dynamics

@@ -1,0 +1,50 @@
+"""`sysid check MODEL`: is a URDF or MJCF physical (per link inertia, per joint friction)?"""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+
+from sysid_cli.common import JsonOpt, print_json
+
+__all__ = ["register"]
+
+
+def check(
+    model: Annotated[str, typer.Argument(help="URDF or MJCF file, or a bundled robot name.")],
+    json_out: JsonOpt = False,
+) -> None:
+    """Check every link's mass, COM, principal moments, triangle inequality and pseudo-inertia, and every joint's
+    friction and armature; exit 2 when something is not physical."""
+    from sysid.model.physical import check_model
+
+    result = check_model(model)
+    if json_out:
+        print_json(result.to_dict())
+    else:
+        typer.echo(f"{result.model} ({result.format}): {len(result.links)} links with mass, {len(result.joints)} joints")
+        typer.echo(f"{'link':24s} {'mass':>10s} {'com [m]':>30s} {'principal moments [kg m2]':>36s} {'triangle':>9s}"
+                   f" {'min eig J':>10s}")
+        for c in result.links:
+            com = " ".join(f"{v:9.4f}" for v in c.com)
+            moments = " ".join(f"{v:11.4g}" for v in c.principal_moments)
+            flag = "" if c.physical else "  NOT PHYSICAL"
+            typer.echo(f"{c.link:24s} {c.mass:10.4g} {com:>30s} {moments:>36s} {c.triangle_margin:9.2g}"
+                       f" {c.pseudo_inertia_eigenvalues[0]:10.3g}{flag}")
+        for j in result.joints:
+            arm = "not in format" if j.armature is None else f"{j.armature:.4g}"
+            flag = "" if not j.problems else "  NOT PHYSICAL"
+            typer.echo(f"joint {j.joint:18s} damping {j.damping:.4g}  friction {j.friction:.4g}  armature {arm}{flag}")
+    if not result.physical:
+        problems = result.problems
+        more = f" (+{len(problems) - 3} more)" if len(problems) > 3 else ""
+        sys.stderr.write(f"sysid: error: {result.model}: not physical: {'; '.join(problems[:3])}{more}; fix the "
+                         "inertias or identify them (sysid fit --consistency lmi)\n")
+        raise typer.Exit(2)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the check command."""
+    app.command("check")(check)

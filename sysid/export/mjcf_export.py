@@ -1,0 +1,201 @@
+"""The identified robot as a MuJoCo model (MJCF).
+
+One body per identified joint, placed as in the robot's reduced pinocchio model (locked joints
+fixed at their angles and their links merged into the identified link): the body frame is
+the joint frame, ``<inertial>`` holds the identified composite inertia (projected strictly
+inside the physical cone, :mod:`sysid.export.engine_model`), the joint holds ``armature``
+(reflected rotor inertia, known or identified), ``damping`` (viscous fv), ``frictionloss``
+(Coulomb fc) and ``range`` (the limits the fit used), and each joint gets a torque motor whose
+``ctrlrange`` is the current limit × N·K. Geometry (boxes, cylinders, spheres and meshes in
+STL/OBJ) is taken from the URDF's links, visual geoms in group 1 without contacts.
+
+MuJoCo's friction is not sysid's: ``frictionloss`` is a dry-friction constraint (soft, set by
+``solreffriction``) where sysid fits fc·tanh(q̇/ε); a torque offset and any other friction term
+have no MJCF element. The file's comment block and :func:`identified_mjcf`'s summary name them.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from sysid.atomic import atomic_write_text
+from sysid.export.engine_model import EngineDynamics, engine_dynamics
+from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folder
+from sysid.export.params import IdentifiedParameters
+from sysid.export.urdf_export import provenance_lines
+
+__all__ = ["identified_mjcf", "write_identified_mjcf", "not_expressible", "joint_dynamics_attributes", "fmt"]
+
+_AXES = {"RX": (1, 0, 0), "RY": (0, 1, 0), "RZ": (0, 0, 1), "PX": (1, 0, 0), "PY": (0, 1, 0), "PZ": (0, 0, 1)}
+
+
+def fmt(values) -> str:
+    """Space-separated shortest round-trip floats."""
+    return " ".join(repr(float(v) + 0.0) for v in np.atleast_1d(values))
+
+
+def _pose(placement: pin.SE3) -> dict[str, str]:
+    q = pin.Quaternion(placement.rotation)
+    return {"pos": fmt(placement.translation), "quat": fmt([q.w, q.x, q.y, q.z])}
+
+
+def not_expressible(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[str]:
+    """The identified friction and motor terms MuJoCo cannot express, one line each."""
+    eps = params.content["friction_model"]["coulomb_eps"]
+    out = []
+    if any(t.get("fc", 0.0) for t in dynamics.friction.values()):
+        out.append(f"Coulomb friction: sysid fits fc*tanh(dq/{eps:g} rad/s); MuJoCo's frictionloss is a dry-friction "
+                   "constraint (soft, solreffriction), equal only once |dq| >> eps")
+    offsets = {j: t["fo"] for j, t in dynamics.friction.items() if t.get("fo")}
+    if offsets:
+        out.append("torque offset fo has no MJCF element (apply it as qfrc_applied): "
+                   + ", ".join(f"{j} {v:.6g} N.m" for j, v in offsets.items()))
+    other = sorted({f"{j}.{t}" for j, terms in dynamics.friction.items() for t in terms if t not in ("fv", "fc", "fo",
+                                                                                                   "Ia")})
+    if other:
+        out.append(f"friction terms with no MJCF element: {other}")
+    return out
+
+
+def joint_dynamics_attributes(params: IdentifiedParameters, dynamics: EngineDynamics, robot) -> dict[str, dict]:
+    """Per identified joint the MJCF joint attributes (armature, damping, frictionloss, range)
+    and the motor's ctrlrange (None when the current limit is unknown)."""
+    lim = robot.limit_arrays()
+    out = {}
+    for k, joint in enumerate(params.joints):
+        terms = dynamics.friction[joint]
+        attrs = {"armature": fmt(dynamics.armature[k]), "damping": fmt(terms.get("fv", 0.0)),
+                 "frictionloss": fmt(terms.get("fc", 0.0))}
+        if math.isfinite(lim["lower"][k]) and math.isfinite(lim["upper"][k]):
+            attrs["range"] = fmt([lim["lower"][k], lim["upper"][k]])
+            attrs["limited"] = "true"
+        motor = (params.content.get("motors") or {}).get(joint) or {}
+        current = motor.get("current_limit")
+        ctrl = None
+        if current is not None and motor.get("gear_ratio") and motor.get("torque_constant"):
+            ctrl = float(current) * float(motor["gear_ratio"]) * float(motor["torque_constant"])
+        out[joint] = {"joint": attrs, "ctrl": ctrl}
+    return out
+
+
+def _geometry(link: ET.Element, placement: pin.SE3, folder: Path | None, assets: ET.Element,
+              skipped: list[str]) -> list[ET.Element]:
+    """MJCF geoms of a URDF link's collision and visual elements, in the body frame."""
+    from sysid.export.urdf_export import _origin  # same origin parsing
+
+    out = []
+    for kind in ("collision", "visual"):
+        for index, element in enumerate(link.findall(kind)):
+            shape = element.find("geometry")
+            if shape is None or len(shape) == 0:
+                continue
+            shape = shape[0]
+            pose = placement * _origin(element)
+            attrs = {"name": f"{link.get('name')}_{kind}_{index}", **_pose(pose)}
+            if kind == "visual":
+                attrs.update(group="1", contype="0", conaffinity="0")
+            if shape.tag == "box":
+                size = np.array([float(v) for v in shape.get("size", "0 0 0").split()])
+                attrs.update(type="box", size=fmt(size / 2))
+            elif shape.tag == "cylinder":
+                attrs.update(type="cylinder", size=fmt([float(shape.get("radius")), float(shape.get("length")) / 2]))
+            elif shape.tag == "sphere":
+                attrs.update(type="sphere", size=fmt(float(shape.get("radius"))))
+            elif shape.tag == "mesh":
+                name = shape.get("filename", "")
+                path = resolve_mesh(name, folder)
+                if path is None or path.suffix.lower() not in MUJOCO_MESH_SUFFIXES:
+                    skipped.append(f"{link.get('name')} {kind} mesh {name}"
+                                   + (" (not found)" if path is None else " (format MuJoCo does not read)"))
+                    continue
+                mesh_name = f"mesh_{len(assets)}"
+                mesh_attrs = {"name": mesh_name, "file": str(path.resolve())}
+                if shape.get("scale"):
+                    mesh_attrs["scale"] = shape.get("scale")
+                ET.SubElement(assets, "mesh", **mesh_attrs)
+                attrs.update(type="mesh", mesh=mesh_name)
+            else:
+                skipped.append(f"{link.get('name')} {kind} {shape.tag}")
+                continue
+            out.append(ET.Element("geom", **attrs))
+    return out
+
+
+def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: bool = False) -> tuple[str, dict]:
+    """MJCF text of the identified robot and a summary (projection, skipped geometry, what
+    MuJoCo cannot express).
+
+    Args:
+        robot: the :class:`sysid.model.RobotSpec` of the fit (``params.robot()``).
+        params: the identified parameters.
+        allow_inconsistent: write non-physical links as identified (MuJoCo will refuse them).
+
+    Raises:
+        InputError: a link is not physical (see :func:`sysid.export.engine_model.engine_dynamics`).
+    """
+    dynamics = engine_dynamics(robot, params, allow_inconsistent)
+    model = robot.model
+    attrs = joint_dynamics_attributes(params, dynamics, robot)
+    root = ET.Element("mujoco", model=str(params.content.get("robot", "robot")))
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ET.SubElement(root, "option", gravity=fmt(model.gravity.linear))
+    assets = ET.SubElement(root, "asset")
+    world = ET.SubElement(root, "worldbody")
+    urdf = ET.fromstring(robot.urdf)
+    urdf_links = {link.get("name"): link for link in urdf.findall("link")}
+    folder = source_folder(params.content.get("robot_source", ""))
+    skipped: list[str] = []
+    bodies = {0: world}
+    by_joint = {name: k for k, name in enumerate(params.joints)}
+    for jid in range(1, model.njoints):
+        name = model.names[jid]
+        k = by_joint[name]
+        body = ET.SubElement(bodies[model.parents[jid]], "body", name=params.links[k],
+                             **_pose(model.jointPlacements[jid]))
+        bodies[jid] = body
+        link = dynamics.links[k]
+        ET.SubElement(body, "inertial", pos=fmt(link.com), mass=fmt(link.mass), fullinertia=fmt(
+            [link.inertia[0, 0], link.inertia[1, 1], link.inertia[2, 2], link.inertia[0, 1], link.inertia[0, 2],
+             link.inertia[1, 2]]))
+        short = model.joints[jid].shortname().removeprefix("JointModel")
+        kind = "slide" if short.startswith("P") else "hinge"
+        axis = _AXES.get(short) or tuple(model.joints[jid].extract().axis)
+        ET.SubElement(body, "joint", name=name, type=kind, axis=fmt(axis), **attrs[name]["joint"])
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY and frame.name in urdf_links:
+            for geom in _geometry(urdf_links[frame.name], frame.placement, folder, assets, skipped):
+                bodies[frame.parentJoint].append(geom)
+    if len(assets) == 0:
+        root.remove(assets)
+    actuators = ET.SubElement(root, "actuator")
+    for name in params.joints:
+        motor = {"name": f"{name}_motor", "joint": name, "gear": "1"}
+        if attrs[name]["ctrl"] is not None:
+            motor.update(ctrlrange=fmt([-attrs[name]["ctrl"], attrs[name]["ctrl"]]), ctrllimited="true")
+        ET.SubElement(actuators, "motor", **motor)
+    missing_ctrl = [j for j in params.joints if attrs[j]["ctrl"] is None]
+    lines = provenance_lines(params, dynamics)
+    lines.append("actuators: torque motors (ctrl in N.m), ctrlrange = current limit * gear ratio * torque constant"
+                 + (f"; unlimited for {missing_ctrl} (no current limit known)" if missing_ctrl else ""))
+    unexpressed = not_expressible(params, dynamics)
+    lines += [f"not expressible in MuJoCo: {line}" for line in unexpressed]
+    if skipped:
+        lines.append(f"geometry left out: {skipped}")
+    root.insert(0, ET.Comment("\n  " + "\n  ".join(line.replace("--", "- -") for line in lines) + "\n"))
+    ET.indent(root)
+    summary = {**dynamics.summary(), "not_expressible": unexpressed, "skipped_geometry": skipped,
+               "warnings": list(dynamics.warnings)}
+    return ET.tostring(root, encoding="unicode"), summary
+
+
+def write_identified_mjcf(robot, params: IdentifiedParameters, path: str | Path,
+                          allow_inconsistent: bool = False) -> dict:
+    """Write :func:`identified_mjcf` atomically; returns its summary."""
+    text, summary = identified_mjcf(robot, params, allow_inconsistent)
+    atomic_write_text(path, text + "\n")
+    return summary

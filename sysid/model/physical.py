@@ -1,0 +1,245 @@
+"""Is a robot description physical? Per link inertia and per joint friction of a URDF or MJCF.
+
+A link is physical when some mass distribution has its mass, centre of mass and inertia:
+mass ≥ 0, principal moments A, B, C ≥ 0 and the triangle inequalities ``B + C ≥ A`` (and
+permutations) — equivalently its pseudo-inertia J = [[Σ, h], [hᵀ, m]] about the link frame
+(Σ = ½tr(I)𝟙 − I, h = m·c) is positive semi-definite. A joint is physical when its damping,
+dry friction and armature are ≥ 0. The check reads URDF inertials as written (no engine in
+between) and MJCF through MuJoCo's compiler (its refusal is reported as the finding). Values
+are judged with a relative round-off tolerance of ``ROUNDOFF`` of the link's scale.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sysid.errors import ModelError
+
+__all__ = ["ROUNDOFF", "LinkCheck", "JointCheck", "ModelCheck", "check_model", "link_check"]
+
+#: Relative tolerance on principal moments, triangle inequalities and pseudo-inertia eigenvalues.
+ROUNDOFF: float = 1e-12
+
+
+@dataclass(frozen=True)
+class LinkCheck:
+    """One link (body): mass [kg], COM [m] and principal moments [kg·m²] about it, the smallest
+    relative triangle margin min (B + C − A)/(A + B + C), and the pseudo-inertia eigenvalues."""
+
+    link: str
+    mass: float
+    com: tuple[float, float, float]
+    principal_moments: tuple[float, float, float]
+    triangle_margin: float
+    pseudo_inertia_eigenvalues: tuple[float, float, float, float]
+    problems: tuple[str, ...] = ()
+
+    @property
+    def physical(self) -> bool:
+        """Whether nothing is wrong with the link."""
+        return not self.problems
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form."""
+        return {"link": self.link, "mass": self.mass, "com": list(self.com),
+                "principal_moments": list(self.principal_moments), "triangle_margin": self.triangle_margin,
+                "pseudo_inertia_eigenvalues": list(self.pseudo_inertia_eigenvalues), "physical": self.physical,
+                "problems": list(self.problems)}
+
+
+@dataclass(frozen=True)
+class JointCheck:
+    """One movable joint: damping [N·m·s/rad], dry friction [N·m], armature [kg·m²] (None: the
+    format cannot hold it)."""
+
+    joint: str
+    damping: float
+    friction: float
+    armature: float | None
+    problems: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form."""
+        return {"joint": self.joint, "damping": self.damping, "friction": self.friction, "armature": self.armature,
+                "physical": not self.problems, "problems": list(self.problems)}
+
+
+@dataclass(frozen=True)
+class ModelCheck:
+    """The check of one model file: format, links, joints, and an engine refusal if any."""
+
+    model: str
+    format: str
+    links: tuple[LinkCheck, ...]
+    joints: tuple[JointCheck, ...]
+    refused: str | None = None
+    massless: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def problems(self) -> list[str]:
+        """Every finding, one line each (``link: what``)."""
+        out = [] if self.refused is None else [f"MuJoCo refuses the model: {self.refused}"]
+        out += [f"{c.link}: {p}" for c in self.links for p in c.problems]
+        out += [f"{c.joint}: {p}" for c in self.joints for p in c.problems]
+        return out
+
+    @property
+    def physical(self) -> bool:
+        """Whether every link and joint is physical (and the engine loads it)."""
+        return not self.problems
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form."""
+        return {"model": self.model, "format": self.format, "physical": self.physical, "problems": self.problems,
+                "refused": self.refused, "links": [c.to_dict() for c in self.links],
+                "joints": [c.to_dict() for c in self.joints], "massless_links": list(self.massless)}
+
+
+def link_check(name: str, mass: float, com: np.ndarray, inertia: np.ndarray) -> LinkCheck:
+    """Check one link.
+
+    Args:
+        name: link name.
+        mass: [kg].
+        com: (3,) centre of mass in the link frame [m].
+        inertia: (3, 3) inertia about the centre of mass, link-frame axes [kg·m²].
+    """
+    inertia = 0.5 * (inertia + inertia.T)
+    moments = np.linalg.eigvalsh(inertia)
+    scale = float(np.sum(np.abs(moments))) or 1.0
+    a, b, c = moments
+    margin = float(min(b + c - a, a + c - b, a + b - c) / scale)
+    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia + mass * np.outer(com, com)
+    pseudo = np.block([[sigma, (mass * com)[:, None]], [(mass * com)[None, :], np.array([[mass]])]])
+    eig = np.linalg.eigvalsh(pseudo)
+    problems = []
+    if not all(math.isfinite(v) for v in (mass, *com, *inertia.ravel())):
+        problems.append("non-finite mass, COM or inertia")
+    if mass < 0:
+        problems.append(f"negative mass {mass:.6g} kg")
+    if a < -ROUNDOFF * scale:
+        problems.append(f"negative principal moment {a:.6g} kg·m²")
+    if margin < -ROUNDOFF:
+        problems.append(f"triangle inequality fails: B + C - A = {margin * scale:.3g} kg·m² "
+                        f"({margin:.3g} of A + B + C)")
+    return LinkCheck(name, float(mass), tuple(map(float, com)), tuple(map(float, moments)), margin,
+                     tuple(map(float, eig)), tuple(problems))
+
+
+def _joint_check(name: str, damping: float, friction: float, armature: float | None) -> JointCheck:
+    problems = [f"negative {what} {value:.6g}" for what, value in (("damping", damping), ("friction", friction),
+                                                                    ("armature", armature))
+                if value is not None and value < 0]
+    return JointCheck(name, float(damping), float(friction), armature, tuple(problems))
+
+
+def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    r, p, y = rpy
+    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _floats(text: str | None, count: int, where: str) -> np.ndarray:
+    try:
+        values = np.array([float(v) for v in (text or " ".join(["0"] * count)).split()])
+    except ValueError:
+        raise ModelError(f"{where}: expected {count} numbers, got {text!r}; fix the model file") from None
+    if values.shape != (count,):
+        raise ModelError(f"{where}: expected {count} numbers, got {text!r}; fix the model file")
+    return values
+
+
+def _check_urdf(root: ET.Element, label: str) -> ModelCheck:
+    links, massless = [], []
+    for link in root.findall("link"):
+        name = link.get("name", "?")
+        inertial = link.find("inertial")
+        if inertial is None or inertial.find("mass") is None:
+            massless.append(name)
+            continue
+        where = f"{label}: link {name}"
+        mass = float(_floats(inertial.find("mass").get("value"), 1, where + " mass")[0])
+        origin = inertial.find("origin")
+        com = _floats(None if origin is None else origin.get("xyz"), 3, where + " origin xyz")
+        rot = _rpy_matrix(_floats(None if origin is None else origin.get("rpy"), 3, where + " origin rpy"))
+        i = inertial.find("inertia")
+        v = {} if i is None else i.attrib
+        get = {k: float(_floats(v.get(k, "0"), 1, f"{where} inertia {k}")[0])
+               for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        tensor = np.array([[get["ixx"], get["ixy"], get["ixz"]], [get["ixy"], get["iyy"], get["iyz"]],
+                           [get["ixz"], get["iyz"], get["izz"]]])
+        links.append(link_check(name, mass, com, rot @ tensor @ rot.T))
+    joints = []
+    for joint in root.findall("joint"):
+        if joint.get("type") in ("fixed", "floating", "planar", None):
+            continue
+        dyn = joint.find("dynamics")
+        damping = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
+        friction = float(dyn.get("friction", 0.0)) if dyn is not None else 0.0
+        joints.append(_joint_check(joint.get("name", "?"), damping, friction, None))
+    return ModelCheck(label, "urdf", tuple(links), tuple(joints), massless=tuple(massless))
+
+
+def _check_mjcf(path: Path | None, text: str, label: str) -> ModelCheck:
+    try:
+        import mujoco
+    except ImportError:
+        raise ModelError(f"{label}: checking an MJCF needs MuJoCo (pip install mujoco)") from None
+    try:
+        mj = mujoco.MjModel.from_xml_path(str(path)) if path is not None else mujoco.MjModel.from_xml_string(text)
+    except Exception as exc:  # MuJoCo's compiler error, multi-line
+        return ModelCheck(label, "mjcf", (), (), refused=" ".join(str(exc).split()))
+    links, massless = [], []
+    for b in range(1, mj.nbody):
+        name = mj.body(b).name or f"body{b}"
+        if mj.body_mass[b] == 0 and not np.any(mj.body_inertia[b]):
+            massless.append(name)
+            continue
+        quat = mj.body_iquat[b]
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        rot = rot.reshape(3, 3)
+        links.append(link_check(name, float(mj.body_mass[b]), np.array(mj.body_ipos[b]),
+                                rot @ np.diag(mj.body_inertia[b]) @ rot.T))
+    joints = []
+    for j in range(mj.njnt):
+        if mj.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            dof = mj.jnt_dofadr[j]
+            joints.append(_joint_check(mj.joint(j).name or f"joint{j}", float(mj.dof_damping[dof]),
+                                       float(mj.dof_frictionloss[dof]), float(mj.dof_armature[dof])))
+    return ModelCheck(label, "mjcf", tuple(links), tuple(joints), massless=tuple(massless))
+
+
+def check_model(model: str | Path) -> ModelCheck:
+    """Check a URDF or MJCF file, or a bundled robot by name.
+
+    Raises:
+        ModelError: missing or unreadable file, not XML, neither URDF nor MJCF.
+    """
+    label = str(model)
+    path = Path(model)
+    if not path.is_file():
+        from sysid.model.bundled import bundled_names
+
+        if label in bundled_names():
+            from sysid.model.registry import load_robot
+
+            return _check_urdf(ET.fromstring(load_robot(label).urdf), f"bundled:{label}")
+        raise ModelError(f"{model}: no such file or bundled robot; give a URDF or MJCF path or one of "
+                         f"{', '.join(bundled_names())}")
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise ModelError(f"{path}: not readable XML ({exc}); give a URDF or MJCF file") from None
+    if root.tag == "robot":
+        return _check_urdf(root, label)
+    if root.tag == "mujoco":
+        return _check_mjcf(path, "", label)
+    raise ModelError(f"{path}: root element <{root.tag}> is neither <robot> (URDF) nor <mujoco> (MJCF)")
