@@ -210,7 +210,7 @@ def _check_mjcf(path: Path | None, text: str, label: str) -> ModelCheck:
                                 rot @ np.diag(mj.body_inertia[b]) @ rot.T))
     joints = []
     for j in range(mj.njnt):
-        if mj.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+        if int(mj.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
             dof = mj.jnt_dofadr[j]
             joints.append(_joint_check(mj.joint(j).name or f"joint{j}", float(mj.dof_damping[dof]),
                                        float(mj.dof_frictionloss[dof]), float(mj.dof_armature[dof])))
