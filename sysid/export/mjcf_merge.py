@@ -8,8 +8,8 @@ joint gets the identified ``<inertial>``, the joint ``armature``, ``damping``,
 joint of their own) get zero mass: the identified inertia is their composite.
 
 The identified inertia is expressed in the URDF link frame; the merge compiles the result in
-MuJoCo and checks that each identified body's frame is that link frame (1e-6 m, 1e-6 rad at
-two configurations) — a model built from another description is refused, not silently
+MuJoCo and checks that each identified body's frame is that link frame (at
+two configurations, ``FRAME_TOLERANCE``) — a model built from another description is refused, not silently
 mis-merged. A fit with locked joints is refused too: the locked links' inertia is folded into
 the identified links, which a model that keeps those joints movable cannot hold.
 """
@@ -25,14 +25,15 @@ import pinocchio as pin
 from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.export.engine_model import engine_dynamics
-from sysid.export.mjcf_export import fmt, joint_dynamics_attributes, not_expressible
+from sysid.export.mjcf_export import _AXES, fmt, joint_dynamics_attributes, not_expressible
 from sysid.export.params import IdentifiedParameters
 from sysid.export.urdf_export import provenance_lines
 
 __all__ = ["merge_mjcf", "FRAME_TOLERANCE"]
 
-#: Largest difference between a merged body's frame and the URDF link frame [m, rad].
-FRAME_TOLERANCE: float = 1e-6
+#: Largest difference between a merged body's frame and the URDF link frame [m, rad]: MuJoCo saves
+#: XML with 6 significant digits (1.2e-6 measured on a converted URDF); 1e-4 is 0.1 mm.
+FRAME_TOLERANCE: float = 1e-4
 
 
 def _read(path: Path) -> ET.ElementTree:
@@ -147,8 +148,8 @@ def _check_frames(robot, params: IdentifiedParameters, text: str, target: Path) 
             jnt = mj.joint(name).id
             body = mj.jnt_bodyid[jnt]
             errors = [float(np.max(np.abs(mj.jnt_pos[jnt])))]
-            axis = np.array(model.joints[jid].extract().S[3:6] if model.joints[jid].shortname().startswith(
-                "JointModelR") else model.joints[jid].extract().S[0:3]).ravel()
+            short = model.joints[jid].shortname().removeprefix("JointModel")
+            axis = np.array(_AXES.get(short) or tuple(model.joints[jid].extract().axis), dtype=float)
             errors.append(float(np.max(np.abs(mj.jnt_axis[jnt] - axis / np.linalg.norm(axis)))))
             parent = model.parents[jid]
             if parent > 0:  # pose relative to the parent identified body (the world placement is the user's)

@@ -59,7 +59,12 @@ def test_fit_json_summary_and_export(recordings, tmp_path):
     assert set(params["fit"]["train"]["rmse_per_joint"]) == set(params["joints"])
     for fmt in ("yaml", "urdf"):
         exported = tmp_path / f"out.{fmt}"
-        assert run_cli("export", str(out), "--format", fmt, "-o", str(exported)).returncode == 0
+        result = run_cli("export", str(out), "--format", fmt, "-o", str(exported))
+        if fmt == "urdf" and not params["fit"]["physically_consistent"]:  # refused in one line, nothing written
+            assert_one_line_error(result, "--consistency lmi")
+            assert not exported.exists()
+            continue
+        assert result.returncode == 0, result.stderr
         assert exported.stat().st_size > 0
 
 

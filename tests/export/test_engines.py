@@ -100,7 +100,7 @@ def test_ever6_mjcf_holds_the_dynamics(tmp_path_factory):
     motors = params.content["motors"]
     for k, joint in enumerate(robot.joints):
         dof = mj.jnt_dofadr[mj.joint(joint).id]
-        assert mj.dof_damping[dof] == fr["fv"][k] and mj.dof_frictionloss[dof] == fr["fc"][k]
+        assert mj.dof_damping[dof] == max(fr["fv"][k], 0.0) and mj.dof_frictionloss[dof] == max(fr["fc"][k], 0.0)
         lim = robot.limits[k]
         np.testing.assert_allclose(mj.jnt_range[mj.joint(joint).id], [lim.lower, lim.upper], rtol=1e-15)
         motor = motors[joint]
