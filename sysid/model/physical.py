@@ -175,6 +175,9 @@ def _check_urdf(root: ET.Element, label: str) -> ModelCheck:
                for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
         tensor = np.array([[get["ixx"], get["ixy"], get["ixz"]], [get["ixy"], get["iyy"], get["iyz"]],
                            [get["ixz"], get["iyz"], get["izz"]]])
+        if mass == 0 and not np.any(tensor):
+            massless.append(name)
+            continue
         links.append(link_check(name, mass, com, rot @ tensor @ rot.T))
     joints = []
     for joint in root.findall("joint"):

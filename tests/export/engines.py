@@ -43,12 +43,13 @@ ERD_ARMS = {
 
 
 def fit_params(robot, folder: Path, consistency: str, seconds: float = 12.0, seed: int = 5,
-               terms=("fv", "fc")) -> tuple[Path, object]:
-    """Fit ``robot`` on a short synthetic log of a consistent truth; the params.json and the fit."""
+               terms=("fv", "fc"), noise: float = 0.05) -> tuple[Path, object]:
+    """Fit ``robot`` on a short synthetic log (white torque noise [N·m]) of a consistent truth; the
+    params.json and the fit."""
     reg = Regressor(robot, FrictionModel.uniform(robot.joints, terms))
     truth = consistent_truth(reg, seed=seed)
     run = folder / "run.mcap"
-    write_dataset(synthetic_dataset(robot, truth, seconds=seconds, seed=seed + 1, friction=reg.friction), run)
+    write_dataset(synthetic_dataset(robot, truth, seconds=seconds, seed=seed + 1, friction=reg.friction, noise=noise), run)
     result, extra = identify(robot, [run], [], FitSettings(options=FitOptions(consistency=consistency),
                                                              friction=terms))
     return write_params(params_dict(result, extra), folder / "params.json"), result

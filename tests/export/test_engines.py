@@ -28,12 +28,14 @@ CASES = {
 FAST = {("ever6", "lmi"), ("ever6", "none")}
 
 
-def _params(case: str, consistency: str, factory):
-    key = (case, consistency)
+def _params(case: str, consistency: str, factory, noise: float | None = None):
+    """The fit of a case (12 s log, 0.05 N·m noise), once per session."""
+    noise = 0.05 if noise is None else noise
+    key = (case, consistency, noise)
     if key not in _params.cache:
         folder = factory.mktemp(f"{case}_{consistency}")
         robot = CASES[case]()
-        path, result = fit_params(robot, folder, consistency)
+        path, result = fit_params(robot, folder, consistency, noise=noise)
         _params.cache[key] = (robot, path, result, folder)
     return _params.cache[key]
 
@@ -68,7 +70,15 @@ def test_exports_load_in_pinocchio_and_mujoco(case, consistency, tmp_path_factor
         assert summary is not None and summary["inconsistent"] == []
         assert summary["projection_cost_nm"] < 1e-6
     if summary is None:
+        # The plain QP's standard parameters are one point of the base parameters' null space (pulled to nominal):
+        # measured outside the cone for every case here, even on a noise-free log. Refused in one line; written
+        # on request, pinocchio loads it and MuJoCo refuses the non-physical body.
         assert not result.physically_consistent
+        forced = export_params(path, "urdf", urdf, allow_inconsistent=True)
+        assert forced["inconsistent"]
+        pin.buildModelFromUrdf(str(urdf))
+        with pytest.raises(ValueError, match="inertia|mass"):
+            mujoco.MjModel.from_xml_path(str(urdf))
         return
     model = pin.buildModelFromUrdf(str(urdf))
     assert [model.names[i] for i in range(1, model.njoints)] == list(robot.joints)
