@@ -51,3 +51,28 @@ def test_check_json_and_exit_codes():
     assert report["physical"] and report["format"] == "urdf" and len(report["links"]) == 13
     text = run_cli("check", "vsa_torso")
     assert text.returncode == 0 and "principal moments" in text.stdout
+
+
+def test_export_mjcf_json_names_what_mujoco_cannot_express(tmp_path):
+    from sysid.model import robot_from_urdf
+
+    from tests.export.engines import fit_params
+    from tests.helpers import random_chain_urdf
+
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(random_chain_urdf(2, seed=12))
+    robot = robot_from_urdf(urdf, {"defaults": {"gear_ratio": 10, "torque_constant": 0.1, "current_limit": 3.0}})
+    path, _ = fit_params(robot, tmp_path, "lmi", seconds=6.0, terms=("fv", "fc", "fo"))
+    out = tmp_path / "chain.xml"
+    result = run_cli("export", str(path), "--format", "mjcf", "-o", str(out), "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert any(line.startswith("torque offset fo") for line in summary["not_expressible"])
+    assert any(line.startswith("Coulomb friction") for line in summary["not_expressible"])
+    mj = mujoco.MjModel.from_xml_path(str(out))
+    assert mj.actuator("j1_motor").ctrlrange[1] == pytest.approx(3.0 * 10 * 0.1, rel=1e-15)
+    checked = run_cli("check", str(out), "--json")
+    assert checked.returncode == 0 and json.loads(checked.stdout)["format"] == "mjcf"
+    assert_merge_needs_mjcf = run_cli("export", str(path), "--format", "urdf", "--merge", str(out), "-o",
+                                      str(tmp_path / "x.urdf"))
+    assert assert_merge_needs_mjcf.returncode == 2 and "--format mjcf" in assert_merge_needs_mjcf.stderr

@@ -27,14 +27,12 @@ def test_bundled_robots_are_physical(robot):
     assert all(c.pseudo_inertia_eigenvalues[0] > 0 for c in result.links)
 
 
-def test_every_example_robot_data_arm(capsys):
+def test_every_example_robot_data_arm():
     rows = []
     for name, rel in ERD_ARMS.items():
         result = check_model(erd_robots() / rel)
         rows.append((name, result.physical, result.problems[:1]))
-    with capsys.disabled():
-        for name, physical, first in rows:
-            print(f"| {name} | {'yes' if physical else 'no'} | {first[0] if first else ''} |")
+        print(f"| {name} | {'yes' if result.physical else 'no'} | {result.problems[:1]} |")  # the README table (-s)
     assert {name for name, physical, _ in rows if not physical} == NOT_PHYSICAL_ARMS
 
 

@@ -69,6 +69,9 @@ def test_exports_load_in_pinocchio_and_mujoco(case, consistency, tmp_path_factor
     if consistency == "lmi":  # consistent by construction: never refused, nothing projected beyond round-off
         assert summary is not None and summary["inconsistent"] == []
         assert summary["projection_cost_nm"] < 1e-6
+        # the LMI's own margin (J ⪰ 1e-7 of the nominal scale) keeps every link off the boundary: none is moved,
+        # only friction round-off (ipopt's -1e-9) is projected
+        assert not set(summary["projected"]) & set(robot.link_names)
     if summary is None:
         # The plain QP's standard parameters are one point of the base parameters' null space (pulled to nominal):
         # measured outside the cone for every case here, even on a noise-free log. Refused in one line; written
