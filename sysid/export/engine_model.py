@@ -127,8 +127,8 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
             (with a warning) instead of refusing.
 
     Raises:
-        InputError: a link is not physically consistent, or a friction coefficient is
-            negative beyond round-off, and ``allow_inconsistent`` is False.
+        InputError: a link has no positive mass; or a link is not physically consistent, or a
+            friction coefficient is negative beyond round-off, and ``allow_inconsistent`` is False.
     """
     model = params.model(robot)  # also checks the joints match
     phi = np.concatenate([[params.value(f"{link}.{key}") for key in _LINK_KEYS] for link in params.links])
@@ -136,6 +136,9 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
     links, projected, inconsistent, warnings = [], [], [], []
     projected_model = model.copy()
     for k, (link, check) in enumerate(zip(params.links, checks)):
+        if not phi[10 * k] > 0:  # no centre of mass to write, even on request
+            raise InputError(f"identified mass of {link} is {phi[10 * k]:.4g} kg, not representable in a URDF or "
+                             "MJCF; re-fit with --consistency lmi")
         inertia = pin.Inertia.FromDynamicParameters(phi[10 * k: 10 * k + 10])
         mass, com, ic = float(inertia.mass), np.array(inertia.lever), np.array(inertia.inertia)
         trace_ok = mass > 0 and np.trace(ic) > 0
