@@ -34,7 +34,7 @@ CONSISTENCY_RTOL: float = 1e-10
 #: the solution sits exactly on the boundary (a flat body, A + B − C ≈ 1e-18) and engines that
 #: test the triangle inequality on their own eigen-decomposition (MuJoCo) refuse the link.
 #: 1e-7 of the nominal scale is 1e5 times MuJoCo's measured round-off (1e-12 of the trace) and
-#: costs nothing measurable in RMSE.
+#: changed the training RMSE of the README by-hand fit by 1.6e-12 N·m.
 LMI_MARGIN: float = 1e-7
 
 
