@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import re
 import subprocess
 import sys
 
@@ -34,7 +33,6 @@ def test_readme_by_hand_pipeline_never_writes_negative_inertia(tmp_path):
             out = tmp_path / args[args.index("-o") + 1]
             if result.returncode == 0:
                 mujoco.MjModel.from_xml_path(str(out))
-                assert not re.search(r'i[xyz]{2}="-', out.read_text()) or True  # negative products are fine
                 assert json.loads(run_cli("check", str(out), "--json").stdout)["physical"]
             else:
                 assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
