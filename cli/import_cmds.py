@@ -28,14 +28,14 @@ def import_(
         list[str] | None, typer.Option("--map", help="Rename a log joint: LOG_NAME=MODEL_NAME (repeatable).")
     ] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Fail on log joints the model lacks (default: ignore).")] = False,
-    rate: Annotated[float | None, typer.Option("--rate", help="Grid rate [Hz] (default: from the median step).")] = None,
+    rate: Annotated[float | None, typer.Option("--rate", help="Grid rate [Hz] (default: the median step's, a round rate within 2 % for irregular logs).")] = None,
     max_gap: Annotated[float, typer.Option("--max-gap", help="Longest step interpolated across, in s.")] = 0.1,
     interp: Annotated[str, typer.Option("--interp", help="Position interpolation: cubic or linear.")] = "cubic",
     drop_nonfinite: Annotated[
         bool, typer.Option("--drop-nonfinite", help="Drop samples holding NaN/inf instead of failing.")
     ] = False,
     time_col: Annotated[str | None, typer.Option("--time-col", help="CSV: time column name or index (default: t).")] = None,
-    time_unit: Annotated[str | None, typer.Option("--time-unit", help="CSV: s, ms, us or ns (default: s).")] = None,
+    time_unit: Annotated[str | None, typer.Option("--time-unit", help="CSV: s, ms, us, ns, or samples (a sample index; give --rate) (default: s).")] = None,
     angle_unit: Annotated[
         str | None, typer.Option("--angle-unit", help="CSV: rad or deg, also for velocities (default: rad).")
     ] = None,

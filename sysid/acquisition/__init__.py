@@ -16,32 +16,50 @@ Modules: :mod:`~sysid.acquisition.trajectory` and :mod:`~sysid.acquisition.traje
 
 from __future__ import annotations
 
-from sysid.acquisition.controller import ControllerGains, PositionController
-from sysid.acquisition.external import ExternalTorque, TorqueEvent, TorqueTable, parse_tau_ext, read_tau_ext_csv
-from sysid.acquisition.metadata import file_sha256, motor_metadata, sim_metadata
-from sysid.acquisition.plant import Measurement, PlantConfig, SimulatedRobot, TickTruth
-from sysid.acquisition.recorder import RecordSummary, record_sim
-from sysid.acquisition.sensors import SensorModel, torque_from_current
-from sysid.acquisition.simulate import (
-    SimBlock,
-    SimSettings,
-    Simulation,
-    check_trajectory,
-    iter_simulation,
-    make_plant,
-    n_samples,
-    simulate,
-)
-from sysid.acquisition.trajectory import Trajectory, sine_trajectory
-from sysid.acquisition.trajectory_csv import match_robot, read_trajectory, write_trajectory
-from sysid.acquisition.truth import (
-    DEFAULT_TRUTH_SEED,
-    TrueRobot,
-    TruthPerturbation,
-    draw_true_robot,
-    physically_consistent,
-    pseudo_inertia,
-)
+import importlib
+from typing import Any
+
+# Loaded on first use (PEP 562): importing one acquisition module (the CSV importer, say) does not
+# pull in the simulator and, through it, the estimation stack and scipy.signal.
+_EXPORTS: dict[str, str] = {
+    "ControllerGains": "sysid.acquisition.controller",
+    "DEFAULT_TRUTH_SEED": "sysid.acquisition.truth",
+    "ExternalTorque": "sysid.acquisition.external",
+    "Measurement": "sysid.acquisition.plant",
+    "PlantConfig": "sysid.acquisition.plant",
+    "PositionController": "sysid.acquisition.controller",
+    "RecordSummary": "sysid.acquisition.recorder",
+    "SensorModel": "sysid.acquisition.sensors",
+    "SimBlock": "sysid.acquisition.simulate",
+    "SimSettings": "sysid.acquisition.simulate",
+    "SimulatedRobot": "sysid.acquisition.plant",
+    "Simulation": "sysid.acquisition.simulate",
+    "TickTruth": "sysid.acquisition.plant",
+    "TorqueEvent": "sysid.acquisition.external",
+    "TorqueTable": "sysid.acquisition.external",
+    "Trajectory": "sysid.acquisition.trajectory",
+    "TrueRobot": "sysid.acquisition.truth",
+    "TruthPerturbation": "sysid.acquisition.truth",
+    "check_trajectory": "sysid.acquisition.simulate",
+    "draw_true_robot": "sysid.acquisition.truth",
+    "file_sha256": "sysid.acquisition.metadata",
+    "iter_simulation": "sysid.acquisition.simulate",
+    "make_plant": "sysid.acquisition.simulate",
+    "match_robot": "sysid.acquisition.trajectory_csv",
+    "motor_metadata": "sysid.acquisition.metadata",
+    "n_samples": "sysid.acquisition.simulate",
+    "parse_tau_ext": "sysid.acquisition.external",
+    "physically_consistent": "sysid.acquisition.truth",
+    "pseudo_inertia": "sysid.acquisition.truth",
+    "read_tau_ext_csv": "sysid.acquisition.external",
+    "read_trajectory": "sysid.acquisition.trajectory_csv",
+    "record_sim": "sysid.acquisition.recorder",
+    "sim_metadata": "sysid.acquisition.metadata",
+    "simulate": "sysid.acquisition.simulate",
+    "sine_trajectory": "sysid.acquisition.trajectory",
+    "torque_from_current": "sysid.acquisition.sensors",
+    "write_trajectory": "sysid.acquisition.trajectory_csv",
+}
 
 __all__ = [
     "DEFAULT_TRUTH_SEED", "ControllerGains", "ExternalTorque", "Measurement", "PlantConfig", "PositionController",
@@ -52,3 +70,16 @@ __all__ = [
     "read_trajectory", "record_sim", "sim_metadata", "simulate", "sine_trajectory", "torque_from_current",
     "write_trajectory",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'sysid.acquisition' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

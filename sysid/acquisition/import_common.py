@@ -236,9 +236,13 @@ def _summary_line(name: str, resampled: Resampled) -> str:
     more = f" (+{rows - main['rows_read']} on the current topic)" if len(rep["streams"]) > 1 else ""
     parts = [f"imported {name}: {main['rows_read']} {word}{more} -> {rep['samples_out']} samples at "
              f"{rep['rate_hz']:.6g} Hz ({rep['duration_s']:.3f} s)",
-             f"dropped {rep['repeats_dropped']} exact repeats ({100.0 * rep['repeats_dropped'] / rows:.1f} %)",
+             f"dropped {rep['repeats_dropped']} exact repeats ({100.0 * rep['repeats_dropped'] / rows:.1f} %) and "
+             f"{rep['stale_rows_dropped']} stale rows ({100.0 * rep['stale_rows_dropped'] / rows:.1f} %)",
              f"largest step {1e3 * rep['largest_step_s']:.3g} ms ({rep['gaps']} gaps > 1.5 steps)",
              f"resampled {100.0 * rep['resampled_fraction']:.1f} % of samples"]
+    if rep["stale_positions_interpolated"]:
+        parts.insert(2, f"interpolated {rep['stale_positions_interpolated']} stale positions "
+                        f"({100.0 * rep['stale_positions_interpolated'] / rows:.1f} %: repeated under new stamps)")
     if rep["nonfinite_dropped"]:
         parts.insert(2, f"dropped {rep['nonfinite_dropped']} non-finite rows")
     return "; ".join(parts)

@@ -13,15 +13,19 @@ derived from the positions) and the drive signal ``{joint}.i`` (current) or ``{j
       l_joint1: {position: 1, velocity: 2, current: 3}   # or torque: 3; velocity optional
       l_joint2: {position: 4, velocity: 5, current: 6}
 
-Units: time in s, ms, us or ns (``--time-unit``); angles in rad or deg (positions and
+Units: time in s, ms, us or ns, or ``samples`` for a sample-index time column (0, 1, 2, ...,
+with the rate given by ``--rate``) (``--time-unit``); angles in rad or deg (positions and
 velocities, ``--angle-unit``); current in A or mA; torque in N·m. Blank lines and lines
 starting with ``#`` are skipped; line numbers in messages are those of the file (1-based).
+A gzip-compressed file (``.csv.gz``, recognised by its magic bytes) is read directly.
 """
 
 from __future__ import annotations
 
+import gzip
 import math
 import os
+import zlib
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -44,10 +48,11 @@ from sysid.acquisition.resample import Stream, resample_streams
 from sysid.errors import DatasetError, InputError
 from sysid.model.robot import RobotSpec
 
-__all__ = ["TIME_SCALE", "CsvOptions", "import_csv", "load_column_map"]
+__all__ = ["TIME_SCALE", "TIME_UNITS", "CsvOptions", "import_csv", "load_column_map"]
 
 TIME_SCALE: dict[str, float] = {"s": 1e9, "ms": 1e6, "us": 1e3, "ns": 1.0}
-"""Factor from a time unit to ns."""
+"""Factor from a time unit to ns (``samples``, a sample index, takes ``1e9 / rate``)."""
+TIME_UNITS = (*TIME_SCALE, "samples")
 
 _QUANTITIES = ("position", "velocity", "current", "torque")
 
@@ -58,7 +63,8 @@ class CsvOptions:
 
     Attributes:
         time_col: name (with a header) or 0-based index of the time column.
-        time_unit: ``s``, ``ms``, ``us`` or ``ns``.
+        time_unit: ``s``, ``ms``, ``us``, ``ns``, or ``samples`` (a sample index; the rate
+            comes from ``--rate``, :attr:`CleanOptions.rate_hz`).
         angle_unit: ``rad`` or ``deg``, for positions and velocities (deg/s).
         position: column template with ``{joint}`` for the positions.
         velocity: template for the velocities; None: ``{joint}.dq`` if present, else derive;
@@ -74,7 +80,7 @@ class CsvOptions:
     """
 
     time_col: str = "t"
-    time_unit: Literal["s", "ms", "us", "ns"] = "s"
+    time_unit: Literal["s", "ms", "us", "ns", "samples"] = "s"
     angle_unit: Literal["rad", "deg"] = "rad"
     position: str = "{joint}.q"
     velocity: str | None = None
@@ -86,8 +92,8 @@ class CsvOptions:
     delimiter: str = ","
 
     def __post_init__(self) -> None:
-        if self.time_unit not in TIME_SCALE:
-            raise InputError(f"--time-unit: expected one of {list(TIME_SCALE)}, got {self.time_unit!r}")
+        if self.time_unit not in TIME_UNITS:
+            raise InputError(f"--time-unit: expected one of {list(TIME_UNITS)}, got {self.time_unit!r}")
         if self.angle_unit not in ("rad", "deg"):
             raise InputError(f"--angle-unit: expected 'rad' or 'deg', got {self.angle_unit!r}")
         if self.current_unit not in CURRENT_SCALE:
@@ -157,6 +163,12 @@ def _read_table(path: Path, options: CsvOptions) -> _Table:
         raise DatasetError(f"{path}: cannot read the file ({exc.strerror}); check its permissions") from None
     if not raw:
         raise DatasetError(f"{path}: the file is empty (0 bytes); export the log again")
+    if raw[:2] == b"\x1f\x8b":  # gzip magic: a .csv.gz
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise DatasetError(f"{path}: a damaged gzip file ({exc}); compress the log again or give it "
+                               "uncompressed") from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -340,7 +352,14 @@ def import_csv(
         k = int(np.argmin(np.isfinite(t_raw)))
         raise DatasetError(f"{path}: line {int(table.numbers[k])}, {_describe(table, time_col)} (time) is {t_raw[k]}; "
                            "repair or delete that line")
-    t_ns = np.round((t_raw - t_raw[0]) * TIME_SCALE[csv.time_unit]).astype(np.int64)
+    if csv.time_unit == "samples":
+        if options.clean.rate_hz is None:
+            raise InputError(f"{path}: --time-unit samples needs --rate HZ, the rate of the sample index "
+                             f"in {_describe(table, time_col)} (e.g. --rate 1000)")
+        scale = 1e9 / options.clean.rate_hz
+    else:
+        scale = TIME_SCALE[csv.time_unit]
+    t_ns = np.round((t_raw - t_raw[0]) * scale).astype(np.int64)
     n = len(log_names)
     angle = math.pi / 180.0 if csv.angle_unit == "deg" else 1.0
     scale = {"position": angle, "velocity": angle, "current": CURRENT_SCALE[csv.current_unit], "torque": 1.0}

@@ -31,13 +31,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sysid import __version__
-from sysid.acquisition.external import ExternalTorque
-from sysid.acquisition.plant import SimulatedRobot
-from sysid.acquisition.trajectory import Trajectory
-from sysid.model.robot import RobotSpec
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # types only: the importers use this module without the simulator
+    from sysid.acquisition.external import ExternalTorque
+    from sysid.acquisition.plant import SimulatedRobot
     from sysid.acquisition.simulate import SimSettings
+    from sysid.acquisition.trajectory import Trajectory
+    from sysid.model.robot import RobotSpec
 
 __all__ = ["SIGN_CONVENTION", "file_sha256", "metadata_header", "motor_metadata", "sim_metadata"]
 

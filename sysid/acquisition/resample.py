@@ -8,14 +8,26 @@ its samples here as one or more :class:`Stream` (one per topic or file) and
 1. non-finite values (NaN/inf): an error naming the row, or the row is dropped with
    ``drop_nonfinite``;
 2. exact repeats: a row equal to the previous one in its time and every value is dropped
-   (counted). A row with the previous row's values but a later time is kept: an arm at rest
-   repeats its samples, and dropping them would let interpolation invent motion;
+   (counted);
 3. time order: a time before the previous row's, or the same time with other values, is an
    error naming both rows;
-4. gaps: a step longer than ``max_gap_s`` is an error naming the row (interpolating across
+4. plausibility (:func:`sysid.acquisition.import_checks.check_plausible`): values beyond
+   1e6, positions beyond ±4π or jumping by more than π, a velocity inconsistent with the
+   position: an error naming the column, the row and the likely cause;
+5. stale rows (:func:`sysid.acquisition.import_checks.stale_positions`): positions repeated
+   under a new time stamp while the arm moves. A row whose every value repeats is dropped;
+   a row with fresh velocity/current/torque but a repeated position keeps those, and its
+   position is interpolated from the fresh neighbours (both counted, before anything is
+   differentiated). A row repeating its predecessor while the arm rests is kept: dropping
+   it would let interpolation invent motion;
+6. gaps: a step longer than ``max_gap_s`` is an error naming the row (interpolating across
    it would invent data); steps over 1.5 nominal steps are counted as gaps.
 
-The grid step is the median step of the first stream, rounded to 1 ns, or ``1/rate_hz``.
+The grid step is ``1/rate_hz``, or the median step of the first stream rounded to 1 ns.
+When that log's steps are irregular (some step differs from the median by over 1 %) and the
+median rate lies within 2 % of a round rate (1, 1.25, 2, 2.5, 4, 5 or 8 × 10^k Hz), the grid
+takes the round rate, so that logs of one robot at one nominal rate share one grid (a
+uniform log keeps its own rate and comes through bit for bit).
 The grid starts at the first stream's first sample and covers the span every stream
 covers. Grid points within ``min(1 µs, dt/100)`` of a logged sample take that sample's values
 unchanged, so a log that is already uniform comes through bit for bit; the rest are
@@ -27,20 +39,23 @@ returned report, which the importers store as ``metadata["import"]["cleaning"]``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
+from sysid.acquisition.import_checks import check_plausible, stale_positions
 from sysid.errors import DatasetError, InputError
 
-__all__ = ["CleanOptions", "Resampled", "Stream", "resample_streams"]
+__all__ = ["CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
 
 PositionInterp = Literal["cubic", "linear"]
 _GAP_FACTOR = 1.5  # a step longer than this many nominal steps counts as a gap
 _SNAP_NS = 1000  # grid points this close to a sample [ns] (at most dt/100) take its values
+_ROUND_MANTISSAS = (1.0, 1.25, 2.0, 2.5, 4.0, 5.0, 8.0)  # round rates: these x 10^k Hz
+_ROUND_TOLERANCE = 0.02  # an irregular log's median rate this close to a round rate takes it
 
 
 @dataclass(frozen=True)
@@ -188,6 +203,25 @@ def _clean(stream: Stream, options: CleanOptions) -> _Clean:
         )
     if len(t) < 2:
         raise DatasetError(f"{stream.label}: only {len(t)} distinct sample(s); a log needs at least 2 to import")
+    check_plausible(t, ch, lambda i: f"{stream.label} {stream.row_word} {int(rows[i])}", stream.column)
+    n_stale_rows = n_stale_q = 0
+    if "q" in ch:
+        stale = stale_positions(t, ch["q"], ch.get("dq"))
+        if stale.any():
+            whole = stale.copy()
+            for values in ch.values():
+                whole[1:] &= (values[1:] == values[:-1]).all(axis=1)
+            n_stale_rows = int(whole.sum())
+            t, rows, ch, stale = t[~whole], rows[~whole], {k: v[~whole] for k, v in ch.items()}, stale[~whole]
+            n_stale_q = int(stale.sum())
+            if n_stale_q:
+                ch["q"] = _refill(t, ch["q"], stale, options.position_interp)
+    if len(t) < 2:
+        raise DatasetError(f"{stream.label}: only {len(t)} fresh sample(s) after dropping stale rows; "
+                           "a log needs at least 2 to import")
+    same = np.ones(len(t) - 1, dtype=bool)
+    for values in ch.values():
+        same &= (values[1:] == values[:-1]).all(axis=1)
     return _Clean(stream, t, rows, ch, {
         "label": stream.label,
         "row_word": stream.row_word,
@@ -195,8 +229,53 @@ def _clean(stream: Stream, options: CleanOptions) -> _Clean:
         "nonfinite_dropped": int(n_in - finite.sum()),
         "repeats_dropped": int(repeat.sum()),
         "repeats_fraction": float(repeat.sum() / n_in),
-        "stale_rows_kept": int((same & ~repeat).sum()),
+        "stale_rows_dropped": n_stale_rows,
+        "stale_positions_interpolated": n_stale_q,
+        "stale_fraction": float((n_stale_rows + n_stale_q) / n_in),
+        "stale_rows_kept": int(same.sum()),
     })
+
+
+def _refill(t_ns: np.ndarray, q: np.ndarray, stale: np.ndarray, how: PositionInterp) -> np.ndarray:
+    """q (N, n) with the stale rows interpolated from the fresh ones (ends held)."""
+    fresh = ~stale
+    x = (t_ns - t_ns[0]) * 1e-9
+    out = q.copy()
+    inside = stale & (x > x[fresh][0]) & (x < x[fresh][-1])
+    if how == "cubic" and fresh.sum() >= 4:
+        from scipy.interpolate import CubicSpline
+
+        out[inside] = CubicSpline(x[fresh], q[fresh], axis=0, bc_type="not-a-knot")(x[inside])
+    else:
+        out[inside] = _linear(x[fresh], q[fresh], x[inside])
+    return out
+
+
+def _round_rate(rate: float) -> float | None:
+    """The round rate within 2 % of ``rate`` [Hz], or None."""
+    decade = 10.0 ** math.floor(math.log10(rate))
+    for scale in (decade / 10.0, decade, decade * 10.0):
+        for mantissa in _ROUND_MANTISSAS:
+            if abs(rate / (mantissa * scale) - 1.0) <= _ROUND_TOLERANCE:
+                return mantissa * scale
+    return None
+
+
+def grid_step_ns(t_ns: np.ndarray, rate_hz: float | None) -> tuple[int, str]:
+    """(grid step [ns], where it came from) for a log with (N,) increasing times [ns].
+
+    ``1/rate_hz`` when given; else the median step, or a round rate within 2 % of it when
+    the steps are irregular (see the module docstring).
+    """
+    if rate_hz is not None:
+        return int(round(1e9 / rate_hz)), "--rate"
+    steps = np.diff(t_ns)
+    median = float(np.median(steps))
+    if np.max(np.abs(steps - median)) > 0.01 * median:
+        rounded = _round_rate(1e9 / median)
+        if rounded is not None:
+            return int(round(1e9 / rounded)), f"median step {median * 1e-6:.6g} ms, rounded to {rounded:g} Hz"
+    return int(round(median)), "median step"
 
 
 def _check_steps(clean: _Clean, dt_ns: int, tol_ns: int, options: CleanOptions) -> None:
@@ -258,10 +337,7 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
                          f"including q, got {[(s.names, list(s.channels)) for s in streams]}")
     cleaned = [_clean(s, options) for s in streams]
     main = cleaned[0]
-    if options.rate_hz is not None:
-        dt_ns, rate_from = int(round(1e9 / options.rate_hz)), "--rate"
-    else:
-        dt_ns, rate_from = int(round(float(np.median(np.diff(main.t_ns))))), "median step"
+    dt_ns, rate_from = grid_step_ns(main.t_ns, options.rate_hz)
     tol_ns = max(min(_SNAP_NS, dt_ns // 100), 0)
     for clean in cleaned:
         _check_steps(clean, dt_ns, tol_ns, options)
@@ -297,6 +373,8 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
             cubic = name == "q" and options.position_interp == "cubic" and len(x) >= 4
             how[name] = "cubic spline (not-a-knot)" if cubic else "linear"
             if cubic and (off.any() or derive):
+                from scipy.interpolate import CubicSpline  # only when something is interpolated
+
                 spline = CubicSpline(x, values, axis=0, bc_type="not-a-knot")
                 res[off] = spline(xg[off])
             elif off.any():
@@ -333,6 +411,8 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
         "interpolation": how,
         "rows_read": sum(c.report["rows_read"] for c in cleaned),
         "repeats_dropped": sum(c.report["repeats_dropped"] for c in cleaned),
+        "stale_rows_dropped": sum(c.report["stale_rows_dropped"] for c in cleaned),
+        "stale_positions_interpolated": sum(c.report["stale_positions_interpolated"] for c in cleaned),
         "nonfinite_dropped": sum(c.report["nonfinite_dropped"] for c in cleaned),
         "largest_step_s": max(c.report["largest_step_s"] for c in cleaned),
         "gaps": sum(c.report["gaps"] for c in cleaned),

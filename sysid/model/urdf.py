@@ -105,6 +105,8 @@ def parse_urdf(text: str, where: str = "<urdf>") -> tuple[pin.Model, tuple[UrdfJ
         iv = jmodel.idx_v
         lower = _position_limit(model.lowerPositionLimit[iq], -math.inf)
         upper = _position_limit(model.upperPositionLimit[iq], math.inf)
+        if lower == upper == 0.0:  # <limit> without lower/upper (a continuous axis): no position limits
+            lower, upper = -math.inf, math.inf
         velocity = _rate_limit(model.velocityLimit[iv])
         effort = _rate_limit(model.effortLimit[iv])
         joints.append(UrdfJoint(name, lower, upper, velocity, effort))

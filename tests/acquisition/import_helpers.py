@@ -9,7 +9,7 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-__all__ = ["T0_NS", "write_bag", "write_csv"]
+__all__ = ["T0_NS", "motion", "write_bag", "write_csv"]
 
 T0_NS = 1_700_000_000_123_000_000
 """An epoch start time [ns], as real bags carry."""
@@ -67,3 +67,16 @@ def write_csv(path: Path, header: Sequence[str] | None, rows: np.ndarray, *, del
     lines += [delimiter.join(repr(float(v)) for v in row) for row in np.asarray(rows)]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
+
+
+def motion(t: np.ndarray, n: int, seed: int = 0, amplitude: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+    """Plausible joint motion: q (N, n) [rad] and its exact derivative dq [rad/s] at times t [s].
+
+    Random phases and 0.2-0.8 Hz frequencies per joint; within the importer's plausibility
+    checks (|q| < 4 pi, steps < pi, velocity consistent with position).
+    """
+    rng = np.random.default_rng(seed)
+    freq, phase = rng.uniform(0.2, 0.8, n), rng.uniform(0, 2 * np.pi, n)
+    w = 2 * np.pi * freq
+    arg = w * np.asarray(t, dtype=float)[:, None] + phase
+    return amplitude * np.sin(arg), amplitude * w * np.cos(arg)

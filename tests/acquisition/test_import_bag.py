@@ -13,7 +13,7 @@ from sysid.acquisition.import_bag import BagOptions, import_bag
 from sysid.acquisition.import_common import ImportOptions
 from sysid.dataset import read_joint_state_topics
 from sysid.errors import DatasetError, InputError, JointMismatchError
-from tests.acquisition.import_helpers import T0_NS, write_bag
+from tests.acquisition.import_helpers import T0_NS, motion, write_bag
 
 M = 300  # messages: 3 s at 100 Hz
 STEP_NS = 10_000_000
@@ -24,9 +24,9 @@ def make_topics(robot, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
     names = list(reversed(robot.joints)) + ["gripper"]
     stamps = T0_NS + np.arange(M) * STEP_NS
+    q, dq = motion((stamps - T0_NS) * 1e-9, len(names), seed)
     return {"/joint_states": {"names": names, "stamp_ns": stamps, "log_ns": stamps + 1_500_000,
-                              "position": rng.uniform(-2, 2, (M, len(names))),
-                              "velocity": rng.uniform(-3, 3, (M, len(names))),
+                              "position": q, "velocity": dq,
                               "effort": rng.uniform(-4, 4, (M, len(names)))}}
 
 

@@ -45,8 +45,10 @@ def test_100hz_log_with_2_to_12_ms_gaps_lands_on_a_uniform_grid(tmp_path: Path, 
     ds, cleaning = res.dataset, res.dataset.metadata["import"]["cleaning"]
     steps = np.diff(t)
     dt = cleaning["sample_time_s"]
-    assert dt == pytest.approx(np.median(steps), abs=1e-9)  # median step, rounded to 1 ns
-    assert abs(dt - 0.01) < 2e-4  # nominal 100 Hz within the jitter
+    # Irregular steps, median 10.02 ms: within 2 % of 100 Hz, so the grid takes the round rate
+    # (every log of this robot at 100 Hz lands on the same grid).
+    assert abs(np.median(steps) - 0.01) > 1e-5 and dt == 0.01
+    assert cleaning["rate_from"].startswith("median step") and "rounded to 100 Hz" in cleaning["rate_from"]
     np.testing.assert_array_equal(np.diff(np.round(ds.t * 1e9)), round(dt * 1e9))  # uniform to the ns
     assert cleaning["gaps"] == int((steps > 1.5 * dt).sum()) > 0
     assert cleaning["largest_step_s"] == pytest.approx(steps.max(), abs=2e-9)  # ns rounding of both ends
@@ -139,7 +141,7 @@ def test_same_time_other_values_is_an_error() -> None:
 def test_a_gap_over_max_gap_is_an_error_naming_the_line() -> None:
     t = np.arange(20) * 10_000_000
     t[12:] += 500_000_000
-    q = np.arange(20.0)[:, None]
+    q = 0.1 * np.arange(20.0)[:, None]
     with pytest.raises(DatasetError, match=r"0\.51 s gap before line 14 exceeds --max-gap 0\.1 s"):
         resample_streams([_stream(t, q)])
     assert resample_streams([_stream(t, q)], CleanOptions(max_gap_s=1.0)).report["gaps"] == 1
@@ -147,13 +149,13 @@ def test_a_gap_over_max_gap_is_an_error_naming_the_line() -> None:
 
 def test_nonfinite_values_fail_or_are_dropped() -> None:
     t = np.arange(20) * 10_000_000
-    q = np.arange(20.0)[:, None]
+    q = 0.1 * np.arange(20.0)[:, None]
     q[7, 0] = np.nan
     with pytest.raises(DatasetError, match=r"^log\.csv line 9: q of j1 is nan; .*--drop-nonfinite"):
         resample_streams([_stream(t, q)])
     out = resample_streams([_stream(t, q)], CleanOptions(drop_nonfinite=True))
     assert out.report["nonfinite_dropped"] == 1 and out.report["resampled_samples"] == 1
-    np.testing.assert_allclose(out.channels["q"][7], 7.0, atol=1e-12)  # a line through integers
+    np.testing.assert_allclose(out.channels["q"][7], 0.7, atol=1e-12)  # a straight line, rounding only
 
 
 def test_bad_options() -> None:

@@ -12,16 +12,17 @@ import pytest
 from sysid.acquisition.import_common import ImportOptions, parse_joint_map
 from sysid.acquisition.import_csv import CsvOptions, import_csv, load_column_map
 from sysid.errors import DatasetError, InputError, JointMismatchError
-from tests.acquisition.import_helpers import write_csv
+from tests.acquisition.import_helpers import motion, write_csv
 
 N = 250
 
 
 def data(n_joints: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """t [s] at 100 Hz from 3 s, and random q [rad], dq [rad/s], current [A] (N, n)."""
+    """t [s] at 100 Hz from 3 s, smooth q [rad] and dq [rad/s], random current [A] (N, n)."""
     rng = np.random.default_rng(seed)
     t = 3.0 + np.arange(N) / 100.0
-    return t, rng.uniform(-2, 2, (N, n_joints)), rng.uniform(-3, 3, (N, n_joints)), rng.uniform(-5, 5, (N, n_joints))
+    q, dq = motion(t, n_joints, seed)
+    return t, q, dq, rng.uniform(-5, 5, (N, n_joints))
 
 
 def test_csv_imports_exact_values_in_model_order(tmp_path: Path, ever6) -> None:

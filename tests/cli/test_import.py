@@ -11,7 +11,7 @@ import pytest
 from sysid.dataset import read_dataset
 from sysid.model import load_robot
 from sysid_cli.app import main
-from tests.acquisition.import_helpers import T0_NS, write_bag, write_csv
+from tests.acquisition.import_helpers import T0_NS, motion, write_bag, write_csv
 from tests.helpers import assert_one_line_error, run_cli
 
 JOINTS = ("l_joint1", "l_joint2", "l_joint4", "r_joint1", "r_joint2", "r_joint4")  # ever6's identified joints
@@ -26,7 +26,7 @@ def csv_log(path: Path, names=JOINTS, repeats: int = 0) -> tuple[Path, np.ndarra
     """
     rng = np.random.default_rng(0)
     t = np.arange(M) * 10.0
-    q, cur = rng.uniform(-90, 90, (M, len(names))), rng.uniform(-3000, 3000, (M, len(names)))
+    q, cur = np.degrees(motion(t * 1e-3, len(names))[0]), rng.uniform(-3000, 3000, (M, len(names)))
     rows = np.column_stack([t, q, cur])
     after = np.arange(1, repeats + 1) * 7
     logged = np.insert(rows, after + 1, rows[after], axis=0)  # each repeat right after its original
@@ -41,8 +41,9 @@ CSV_FLAGS = ["--time-col", "stamp", "--time-unit", "ms", "--angle-unit", "deg", 
 def bag_log(path: Path, names=JOINTS) -> Path:
     rng = np.random.default_rng(1)
     stamps = T0_NS + np.arange(M) * 10_000_000
-    topic = {"names": list(names), "stamp_ns": stamps, "position": rng.uniform(-2, 2, (M, len(names))),
-             "velocity": rng.uniform(-2, 2, (M, len(names))), "effort": rng.uniform(-2, 2, (M, len(names)))}
+    q, dq = motion((stamps - T0_NS) * 1e-9, len(names), 1)
+    topic = {"names": list(names), "stamp_ns": stamps, "position": q, "velocity": dq,
+             "effort": rng.uniform(-2, 2, (M, len(names)))}
     return write_bag(path, {"/arm/joint_states": topic})
 
 
