@@ -8,13 +8,18 @@ from typing import Annotated
 import typer
 
 from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
+                                   DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
+                                   MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
+                                   TimeUnitOpt, TopicOpt, TorqueOpt, log_mapping_from_cli)
 
 __all__ = ["register"]
 
 
 def fit(
     robot: RobotArg,
-    datasets: Annotated[list[Path], typer.Argument(help="Recordings (.mcap) or directories of them to fit on.")],
+    datasets: Annotated[list[Path], typer.Argument(help="Recordings (.mcap) or directories of them, or CSV logs "
+                                                        "(.csv, .csv.gz) and ROS 2 bags read directly, to fit on.")],
     output: Annotated[Path, typer.Option("-o", "--output", help="params.json to write.")] = Path("params.json"),
     validate: Annotated[list[Path] | None, typer.Option("--validate", help="Recording to evaluate on (repeatable).")] = None,
     motors: MotorsOpt = None,
@@ -38,16 +43,53 @@ def fit(
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
                                                        "needs the [dask] extra.")] = None,
+    # --- Inputs: CSV logs and bags read directly, with the options of `sysid import` (or --mapping FILE) ---
+    mapping: MappingOpt = None,
+    fmt: FormatOpt = None,
+    joint_map: JointMapOpt = None,
+    strict: StrictOpt = False,
+    rate: RateOpt = None,
+    max_gap: MaxGapOpt = None,
+    interp: InterpOpt = None,
+    drop_nonfinite: DropNonfiniteOpt = False,
+    time_col: TimeColOpt = None,
+    time_unit: TimeUnitOpt = None,
+    angle_unit: AngleUnitOpt = None,
+    position: PositionOpt = None,
+    log_velocity: Annotated[str | None, typer.Option(
+        "--log-velocity", rich_help_panel="Log mapping",
+        help="CSV: velocity column template (import's --velocity; fit's --velocity picks the preprocessing).")] = None,
+    current: CurrentOpt = None,
+    torque: TorqueOpt = None,
+    current_unit: CurrentUnitOpt = None,
+    no_header: NoHeaderOpt = False,
+    columns: ColumnsOpt = None,
+    delimiter: DelimiterOpt = None,
+    topic: TopicOpt = None,
+    current_from: CurrentFromOpt = None,
+    effort_unit: EffortUnitOpt = None,
+    stamp: StampOpt = None,
+    # --- end of the input options ---
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
+    import sys
+
+    from sysid.acquisition.import_source import LogSource
     from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
 
+    log = log_mapping_from_cli(mapping, format=fmt, map=joint_map, strict=strict, rate=rate, max_gap=max_gap,
+                               interp=interp, drop_nonfinite=drop_nonfinite, time_col=time_col, time_unit=time_unit,
+                               angle_unit=angle_unit, position=position, velocity=log_velocity, current=current,
+                               torque=torque, current_unit=current_unit, no_header=no_header, columns=columns,
+                               delimiter=delimiter, topic=topic, current_from=current_from, effort_unit=effort_unit,
+                               stamp=stamp)
     spec = load_robot_from_cli(robot, motors, joints, lock)
+    source = LogSource(spec, log, None if json_out else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
         bounds=bounds, friction=parse_friction_option(friction, spec.joints), cutoff_hz=cutoff, decimate=decimate,
-        velocity=velocity, torque=torque_filter, workers=workers, scheduler=scheduler,
+        velocity=velocity, torque=torque_filter, workers=workers, scheduler=scheduler, source=source,
     )
     summary = run_fit(spec, datasets, validate or [], settings, output, progress=not json_out)
     if json_out:

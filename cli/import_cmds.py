@@ -4,119 +4,64 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
 from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, load_robot_from_cli, print_json
+from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
+                                   DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
+                                   MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
+                                   TimeUnitOpt, TopicOpt, TorqueOpt, VelocityOpt, log_mapping_from_cli)
 
 __all__ = ["register"]
 
-_CSV = "CSV logs"
-_BAG = "ROS 2 bags"
-
-
 def import_(
-    src: Annotated[Path, typer.Argument(help="CSV log, ROS 2 bag directory or .mcap file (never modified).")],
+    src: Annotated[Path, typer.Argument(help="CSV log (.csv or .csv.gz), ROS 2 bag directory or .mcap file "
+                                             "(never modified).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Dataset file to write (.mcap).")],
     robot: Annotated[str, typer.Option("--robot", help="Bundled robot name (see `sysid models`) or URDF path.")],
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
-    fmt: Annotated[str, typer.Option("--format", help="auto (by suffix and content), csv or bag.")] = "auto",
-    joint_map: Annotated[
-        list[str] | None, typer.Option("--map", help="Rename a log joint: LOG_NAME=MODEL_NAME (repeatable).")
-    ] = None,
-    strict: Annotated[bool, typer.Option("--strict", help="Fail on log joints the model lacks (default: ignore).")] = False,
-    rate: Annotated[float | None, typer.Option("--rate", help="Grid rate [Hz] (default: the median step's, a round rate within 2 % for irregular logs).")] = None,
-    max_gap: Annotated[float, typer.Option("--max-gap", help="Longest step interpolated across, in s.")] = 0.1,
-    interp: Annotated[str, typer.Option("--interp", help="Position interpolation: cubic or linear.")] = "cubic",
-    drop_nonfinite: Annotated[
-        bool, typer.Option("--drop-nonfinite", help="Drop samples holding NaN/inf instead of failing.")
-    ] = False,
-    time_col: Annotated[str | None, typer.Option("--time-col", help="CSV: time column name or index (default: t).")] = None,
-    time_unit: Annotated[str | None, typer.Option("--time-unit", help="CSV: s, ms, us, ns, or samples (a sample index; give --rate) (default: s).")] = None,
-    angle_unit: Annotated[
-        str | None, typer.Option("--angle-unit", help="CSV: rad or deg, also for velocities (default: rad).")
-    ] = None,
-    position: Annotated[
-        str | None, typer.Option("--position", help="CSV: position column template (default: '{joint}.q').")
-    ] = None,
-    velocity: Annotated[
-        str | None,
-        typer.Option("--velocity", help="CSV: velocity template (default: '{joint}.dq' if present); '' derives it."),
-    ] = None,
-    current: Annotated[
-        str | None, typer.Option("--current", help="CSV: motor current template, e.g. '{joint}.i'.")
-    ] = None,
-    torque: Annotated[
-        str | None, typer.Option("--torque", help="CSV: joint torque template (N·m), e.g. '{joint}.tau'.")
-    ] = None,
-    current_unit: Annotated[str | None, typer.Option("--current-unit", help="CSV: A or mA (default: A).")] = None,
-    no_header: Annotated[bool, typer.Option("--no-header", help="CSV: no header line (needs --columns).")] = False,
-    columns: Annotated[
-        Path | None,
-        typer.Option("--columns", help="CSV: YAML/JSON column map: time index and, per joint, position, velocity, "
-                     "current or torque indices (or header names)."),
-    ] = None,
-    delimiter: Annotated[
-        str | None, typer.Option("--delimiter", help="CSV: field separator (default: ','); 'tab' for tabs.")
-    ] = None,
-    topic: Annotated[
-        str | None, typer.Option("--topic", help="Bag: JointState topic with the positions (default: /joint_states).")
-    ] = None,
-    current_from: Annotated[
-        str | None,
-        typer.Option("--current-from", help="Bag: 'effort' of --topic (default), or another JointState TOPIC."),
-    ] = None,
-    effort_unit: Annotated[
-        str | None,
-        typer.Option("--effort-unit", help="Bag (required): the effort holds a current in A or mA, or a torque in Nm."),
-    ] = None,
-    stamp: Annotated[
-        str | None, typer.Option("--stamp", help="Bag: header stamps or log (receive) times (default: header).")
-    ] = None,
+    mapping: MappingOpt = None,
+    fmt: FormatOpt = None,
+    joint_map: JointMapOpt = None,
+    strict: StrictOpt = False,
+    rate: RateOpt = None,
+    max_gap: MaxGapOpt = None,
+    interp: InterpOpt = None,
+    drop_nonfinite: DropNonfiniteOpt = False,
+    time_col: TimeColOpt = None,
+    time_unit: TimeUnitOpt = None,
+    angle_unit: AngleUnitOpt = None,
+    position: PositionOpt = None,
+    velocity: VelocityOpt = None,
+    current: CurrentOpt = None,
+    torque: TorqueOpt = None,
+    current_unit: CurrentUnitOpt = None,
+    no_header: NoHeaderOpt = False,
+    columns: ColumnsOpt = None,
+    delimiter: DelimiterOpt = None,
+    topic: TopicOpt = None,
+    current_from: CurrentFromOpt = None,
+    effort_unit: EffortUnitOpt = None,
+    stamp: StampOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No notes or summary on stderr.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Import a ROS 2 bag or a CSV log: match joints, drop repeats, resample onto a uniform grid, τ = N·K·I."""
-    from sysid.acquisition.import_bag import BagOptions
-    from sysid.acquisition.import_common import ImportOptions, parse_joint_map
-    from sysid.acquisition.import_csv import CsvOptions, load_column_map
-    from sysid.acquisition.importer import detect_format, import_to_file
-    from sysid.acquisition.resample import CleanOptions
-    from sysid.errors import InputError
+    """Import a ROS 2 bag or a CSV log: match joints, check plausibility, drop repeats and stale rows, resample
+    onto a uniform grid, τ = N·K·I."""
+    from sysid.acquisition.importer import import_to_file
 
-    kind = detect_format(src) if fmt == "auto" else fmt
-    csv_flags: dict[str, Any] = {"--time-col": time_col, "--time-unit": time_unit, "--angle-unit": angle_unit,
-                                 "--position": position, "--velocity": velocity, "--current": current,
-                                 "--torque": torque, "--current-unit": current_unit, "--columns": columns,
-                                 "--delimiter": delimiter, "--no-header": no_header or None}
-    bag_flags: dict[str, Any] = {"--topic": topic, "--current-from": current_from, "--effort-unit": effort_unit,
-                                 "--stamp": stamp}
-    wrong = csv_flags if kind == "bag" else bag_flags if kind == "csv" else {}
-    stray = [flag for flag, value in wrong.items() if value is not None]
-    if stray:
-        raise InputError(f"{stray[0]} applies to {_CSV if kind == 'bag' else _BAG}, and {src} is a "
-                         f"{'ROS 2 bag' if kind == 'bag' else 'CSV log'}; drop the flag or give --format")
-    options = ImportOptions(parse_joint_map(joint_map), strict,
-                            CleanOptions(rate, max_gap, interp, drop_nonfinite))  # type: ignore[arg-type]
-    csv_options = bag_options = None
-    if kind == "csv":
-        given = {"time_col": time_col, "time_unit": time_unit, "angle_unit": angle_unit, "position": position,
-                 "velocity": velocity, "current": current, "torque": torque, "current_unit": current_unit,
-                 "delimiter": "\t" if delimiter in ("tab", "\\t") else delimiter}
-        csv_options = CsvOptions(**{k: v for k, v in given.items() if v is not None}, header=not no_header,
-                                 columns=load_column_map(columns) if columns else None)
-    elif kind == "bag":
-        if effort_unit is None:
-            raise InputError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm: say whether the effort field holds "
-                             "a current (A, mA) or a joint torque (Nm)")
-        given = {"topic": topic, "current_from": current_from, "stamp": stamp}
-        bag_options = BagOptions(effort_unit, **{k: v for k, v in given.items() if v is not None})  # type: ignore[arg-type]
+    log = log_mapping_from_cli(mapping, format=fmt, map=joint_map, strict=strict, rate=rate, max_gap=max_gap,
+                               interp=interp, drop_nonfinite=drop_nonfinite, time_col=time_col, time_unit=time_unit,
+                               angle_unit=angle_unit, position=position, velocity=velocity, current=current,
+                               torque=torque, current_unit=current_unit, no_header=no_header, columns=columns,
+                               delimiter=delimiter, topic=topic, current_from=current_from, effort_unit=effort_unit,
+                               stamp=stamp)
     spec = load_robot_from_cli(robot, motors, joints, lock)
-    result = import_to_file(src, output, spec, fmt=kind, csv=csv_options, bag=bag_options,  # type: ignore[arg-type]
-                            options=options)
+    result = import_to_file(src, output, spec, mapping=log)
     if not quiet:
         for note in result.notes:
             sys.stderr.write(f"sysid: note: {note}\n")

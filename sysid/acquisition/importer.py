@@ -10,14 +10,17 @@ from __future__ import annotations
 import os
 from dataclasses import replace
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from sysid.acquisition.import_bag import BagOptions, import_bag
 from sysid.acquisition.import_common import ImportOptions, ImportResult, check_output
 from sysid.acquisition.import_csv import CsvOptions, import_csv
 from sysid.dataset import write_dataset
 from sysid.errors import DatasetError, InputError
-from sysid.model.robot import RobotSpec
+
+if TYPE_CHECKING:
+    from sysid.acquisition.import_mapping import LogMapping
+    from sysid.model.robot import RobotSpec
 
 __all__ = ["Format", "detect_format", "import_log", "import_to_file"]
 
@@ -54,6 +57,7 @@ def import_log(
     csv: CsvOptions | None = None,
     bag: BagOptions | None = None,
     options: ImportOptions | None = None,
+    mapping: LogMapping | None = None,
 ) -> ImportResult:
     """Import a CSV log or a ROS 2 bag into a dataset on a uniform grid.
 
@@ -64,6 +68,8 @@ def import_log(
         csv: CSV column mapping and units (defaults when None).
         bag: bag topics and effort unit; required for a bag.
         options: joint renaming, ``strict``, cleaning.
+        mapping: all of the above at once (a ``--mapping`` file merged with flags); when
+            given, ``fmt``, ``csv``, ``bag`` and ``options`` come from it.
 
     Returns:
         The import result (dataset, notes, summary line).
@@ -72,6 +78,13 @@ def import_log(
         InputError: a bag without ``bag`` options, or an unknown ``fmt``.
         DatasetError, JointMismatchError: see :func:`import_csv` and :func:`import_bag`.
     """
+    if mapping is not None:
+        fmt, options = mapping.fmt, mapping.options
+        kind = detect_format(src) if fmt == "auto" else fmt
+        if kind == "csv":
+            csv = mapping.for_kind("csv", src)  # type: ignore[assignment]
+        elif kind == "bag":
+            bag = mapping.for_kind("bag", src)  # type: ignore[assignment]
     kind = detect_format(src) if fmt == "auto" else fmt
     if kind == "csv":
         return import_csv(src, robot, csv, options)
@@ -91,6 +104,7 @@ def import_to_file(
     csv: CsvOptions | None = None,
     bag: BagOptions | None = None,
     options: ImportOptions | None = None,
+    mapping: LogMapping | None = None,
 ) -> ImportResult:
     """:func:`import_log`, then write the dataset to ``output`` atomically.
 
@@ -99,5 +113,5 @@ def import_to_file(
         DatasetError: the output directory is missing or not writable, or an import error.
     """
     out = check_output(output, [Path(src)])
-    result = import_log(src, robot, fmt=fmt, csv=csv, bag=bag, options=options)
+    result = import_log(src, robot, fmt=fmt, csv=csv, bag=bag, options=options, mapping=mapping)
     return replace(result, output=write_dataset(result.dataset, out))

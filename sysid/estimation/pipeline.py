@@ -52,6 +52,9 @@ class FitSettings:
         scheduler: None (this machine, ``workers`` processes), ``"local"`` (a Dask
             LocalCluster) or a Dask scheduler address (``tcp://host:8786``): where the
             windows are accumulated (:mod:`sysid.estimation.distributed`, the ``[dask]`` extra).
+        source: what reads the inputs: None reads dataset MCAP files only; a
+            :class:`sysid.acquisition.import_source.LogSource` also takes CSV logs and ROS 2
+            bags directly (``chunks(path, n)`` and ``describe(path)``).
     """
 
     options: FitOptions = FitOptions()
@@ -66,6 +69,7 @@ class FitSettings:
     chunk: int | None = None
     workers: int = 1
     scheduler: str | None = None
+    source: object | None = None
 
     def preprocessing(self, dt: float) -> Preprocessing:
         """The preprocessing for data sampled every dt [s]."""
@@ -88,7 +92,8 @@ def sha256_of(path: str | Path) -> str:
 
 
 def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
-    """Files as given, directories expanded to their ``*.mcap`` files (sorted).
+    """Files as given (datasets, or logs a :class:`~sysid.acquisition.import_source.LogSource` reads),
+    directories expanded to their ``*.mcap`` files (sorted).
 
     Raises:
         InputError: a path does not exist or a directory holds no MCAP file.
@@ -160,7 +165,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     from sysid.dataset import iter_dataset_chunks
 
     def normal_equations(path: Path) -> tuple[NormalEquations, dict]:
-        blocks = iter_dataset_chunks(path, BLOCK_SAMPLES)  # bounded memory, however long the log
+        source = settings.source
+        blocks = (source.chunks(path, BLOCK_SAMPLES) if source is not None  # type: ignore[attr-defined]
+                  else iter_dataset_chunks(path, BLOCK_SAMPLES))  # bounded memory, however long the log
         first = next(blocks, None)
         if first is None or first.n_samples < 2:
             raise InputError(f"{path}: fewer than 2 samples; record longer")
@@ -173,7 +180,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
                                       settings.chunk, 1 if executor is not None else settings.workers, report,
                                       where=str(path), executor=executor)
         info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
-                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt)}
+                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt),
+                **(source.describe(path) if source is not None else {})}  # type: ignore[attr-defined]
         return ne, info
 
     total = None
