@@ -182,3 +182,61 @@ def test_help_lists_the_format_flags(capsys: pytest.CaptureFixture[str]) -> None
     out = capsys.readouterr().out
     for flag in ("--time-unit", "--angle-unit", "--columns", "--effort-unit", "--current-from", "--map", "--rate"):
         assert flag in out
+
+
+def test_degrees_in_a_radian_column_exit_2_naming_the_column(tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    src, _ = csv_log(tmp_path / "deg.csv")  # positions in degrees; flags say radians
+    flags = [f for f in CSV_FLAGS if f not in ("--angle-unit", "deg")]
+    out = tmp_path / "run.mcap"
+    assert main(["import", str(src), "-o", str(out), "--robot", "ever6", *flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("sysid: error: ")
+    assert "column 'l_joint" in err and "_pos'" in err and "degrees in a radian column?" in err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["deg.csv"]  # nothing written
+
+
+def test_mapping_file_gives_the_flags_once(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    src, rows = csv_log(tmp_path / "log.csv")
+    mapping = tmp_path / "map.yaml"
+    mapping.write_text("time-col: stamp\ntime_unit: ms\nangle-unit: deg\nposition: '{joint}_pos'\n"
+                       "current: '{joint}_cur'\ncurrent-unit: mA\n")
+    by_flags, by_file = tmp_path / "flags.mcap", tmp_path / "file.mcap"
+    assert main(["import", str(src), "-o", str(by_flags), "--robot", "ever6", *CSV_FLAGS]) == 0
+    assert main(["import", str(src), "-o", str(by_file), "--robot", "ever6", "--mapping", str(mapping)]) == 0
+    a, b = read_dataset(by_flags), read_dataset(by_file)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.current, b.current)
+    # A flag overrides the file: milliamps read as amps scale the current by 1000.
+    again = tmp_path / "amps.mcap"
+    assert main(["import", str(src), "-o", str(again), "--robot", "ever6", "--mapping", str(mapping),
+                 "--current-unit", "A"]) == 0
+    np.testing.assert_allclose(read_dataset(again).current, 1e3 * b.current, rtol=1e-15)
+    mapping.write_text("time-col: stamp\nwhatever: 1\n")
+    capsys.readouterr()
+    assert main(["import", str(src), "-o", str(tmp_path / "x.mcap"), "--robot", "ever6", "--mapping", str(mapping)]) == 2
+    assert "unknown key 'whatever'" in capsys.readouterr().err
+
+
+def test_fit_reads_csv_logs_directly_like_imported_datasets(tmp_path: Path) -> None:
+    from sysid.bench.data import SyntheticLog, synthetic_dataset
+
+    robot = load_robot("ever6")
+    header = ["t"] + [f"{j}.{k}" for k in ("q", "dq", "i") for j in robot.joints]
+    logs = []
+    for seed in (0, 1):
+        ds = synthetic_dataset(robot, SyntheticLog(6.0, 100.0, seed=seed))
+        logs.append(write_csv(tmp_path / f"log{seed}.csv", header, np.column_stack([ds.t, ds.q, ds.dq, ds.current])))
+    direct = tmp_path / "direct.json"
+    assert main(["fit", "ever6", str(logs[0]), "--validate", str(logs[1]), "-o", str(direct), "--json"]) == 0
+    imported = []
+    for log in logs:
+        imported.append(tmp_path / f"{log.stem}.mcap")
+        assert main(["import", str(log), "-o", str(imported[-1]), "--robot", "ever6", "-q"]) == 0
+    via = tmp_path / "via.json"
+    assert main(["fit", "ever6", str(imported[0]), "--validate", str(imported[1]), "-o", str(via), "--json"]) == 0
+    a, b = json.loads(direct.read_text()), json.loads(via.read_text())
+    # Same import code, same samples, same fit: the parameters agree exactly.
+    assert [p["value"] for p in a["parameters"]] == [p["value"] for p in b["parameters"]]
+    assert a["fit"]["inputs"][0]["imported"]["rate_hz"] == 100.0
+    assert sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".mcap") == ["log0.mcap", "log1.mcap"]
