@@ -39,7 +39,8 @@ def fit(
                                                       help="parallel (default), direct or none.")] = None,
     regularization: Annotated[float, typer.Option(help="Pull toward nominal of unidentifiable directions "
                                                        "(relative).")] = 1e-6,
-    workers: Annotated[int, typer.Option(help="Processes for the regressor accumulation.")] = 1,
+    workers: Annotated[str, typer.Option(help="Processes for the regressor accumulation: 'auto' (one per usable "
+                                              "core; one process for a one-window log) or a number.")] = "auto",
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
                                                        "needs the [dask] extra.")] = None,
@@ -89,13 +90,27 @@ def fit(
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
         bounds=bounds, friction=parse_friction_option(friction, spec.joints), cutoff_hz=cutoff, decimate=decimate,
-        velocity=velocity, torque=torque_filter, workers=workers, scheduler=scheduler, source=source,
+        velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
+        source=source,
     )
     summary = run_fit(spec, datasets, validate or [], settings, output, progress=not json_out)
     if json_out:
         print_json(summary)
     else:
         typer.echo(summary["text"])
+
+
+def _workers(text: str, scheduler: str | None) -> int:
+    """``--workers`` as a process count: ``auto`` is one per usable core (1 with a remote scheduler)."""
+    from sysid.errors import InputError
+    from sysid.threads import resolve_workers
+
+    if text.strip().lower() == "auto" and scheduler not in (None, "local"):
+        return 1
+    try:
+        return resolve_workers(text)
+    except ValueError:
+        raise InputError(f"--workers: expected 'auto' or an integer >= 1, got {text!r}") from None
 
 
 def export(

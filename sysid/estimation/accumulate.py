@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import itertools
 import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -96,7 +97,10 @@ def chunk_normal_equations(regressor: Regressor, t: np.ndarray, q: np.ndarray, d
 
 
 def _run(args: tuple) -> NormalEquations:
-    return chunk_normal_equations(*args)
+    from sysid.threads import blas_threads
+
+    with blas_threads(1):  # one BLAS thread per window: parallelism comes from processes, never over-subscribed
+        return chunk_normal_equations(*args)
 
 
 def default_chunk(regressor: Regressor) -> int:
@@ -208,8 +212,11 @@ def dataset_normal_equations(
 
     total = NormalEquations.zeros(tuple(regressor.names), tuple(regressor.robot.joints))
     done = 0
-    if executor is None and workers == 1:
-        for task in tasks(regressor):
+    local = tasks(regressor)
+    # A pool starts only for a second window: a one-window log would pay its start-up for nothing.
+    head = list(itertools.islice(local, 2)) if executor is None and workers > 1 else []
+    if executor is None and (workers == 1 or len(head) < 2):
+        for task in itertools.chain(head, local):
             total = total + _run(task)
             done += 1
             if progress is not None:
@@ -219,11 +226,12 @@ def dataset_normal_equations(
         if executor is None:
             executor = stack.enter_context(ProcessPoolExecutor(max_workers=workers))
             in_flight = 2 * workers
+            queued = itertools.chain(head, local)
         else:
             in_flight = int(getattr(executor, "in_flight", 2))
-        shared = executor.share(regressor) if hasattr(executor, "share") else regressor
+            queued = tasks(executor.share(regressor) if hasattr(executor, "share") else regressor)
         pending: collections.deque = collections.deque()
-        for task in tasks(shared):
+        for task in queued:
             pending.append(executor.submit(_run, task))
             while len(pending) >= in_flight:
                 total = total + pending.popleft().result()

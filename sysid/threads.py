@@ -1,0 +1,51 @@
+"""Threads that fit the machine: BLAS capped inside the hot loops, worker counts sized to cores.
+
+The accumulation runs one window per process; a multi-threaded BLAS inside each (OpenBLAS
+starts one thread per core) over-subscribes the machine as soon as several processes, or
+other jobs, share it: the issue measured accumulation 3-10x slower under load. The window
+work therefore runs with the BLAS pools capped at one thread (:func:`blas_threads`, through
+``threadpoolctl``, which reaches the BLAS numpy and scipy actually loaded), and parallelism
+comes from processes, at most one per usable core (:func:`usable_cores`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+
+__all__ = ["blas_threads", "resolve_workers", "usable_cores"]
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity, else the CPU count), at least 1."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def resolve_workers(workers: int | str) -> int:
+    """``auto`` -> :func:`usable_cores`; an integer >= 1 as it is (the user's choice).
+
+    Raises:
+        ValueError: neither ``auto`` nor an integer >= 1 (the caller names the flag).
+    """
+    if isinstance(workers, str):
+        if workers.strip().lower() == "auto":
+            return usable_cores()
+        workers = int(workers)
+    if workers < 1:
+        raise ValueError(f"expected 'auto' or an integer >= 1, got {workers}")
+    return int(workers)
+
+
+@contextlib.contextmanager
+def blas_threads(n: int = 1) -> Iterator[None]:
+    """Cap the BLAS thread pools of this process at ``n`` threads for the block (restored after)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # not installed: nothing to cap with (the runtime dependency is declared)
+        yield
+        return
+    with threadpool_limits(limits=n, user_api="blas"):
+        yield
