@@ -24,6 +24,8 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # Plain click help: rendering it with rich costs 0.3-0.4 s of imports on every `--help`.
+    rich_markup_mode=None,
 )
 # One line per command module, in pipeline order; each module's register() adds its commands.
 model_cmds.register(app)
