@@ -79,12 +79,7 @@ def fit(
     from sysid.acquisition.import_source import LogSource
     from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
 
-    log = log_mapping_from_cli(mapping, format=fmt, map=joint_map, strict=strict, rate=rate, max_gap=max_gap,
-                               interp=interp, drop_nonfinite=drop_nonfinite, time_col=time_col, time_unit=time_unit,
-                               angle_unit=angle_unit, position=position, velocity=log_velocity, current=current,
-                               torque=torque, current_unit=current_unit, no_header=no_header, columns=columns,
-                               delimiter=delimiter, topic=topic, current_from=current_from, effort_unit=effort_unit,
-                               stamp=stamp)
+    log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(

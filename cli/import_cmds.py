@@ -54,12 +54,7 @@ def import_(
     onto a uniform grid, τ = N·K·I."""
     from sysid.acquisition.importer import import_to_file
 
-    log = log_mapping_from_cli(mapping, format=fmt, map=joint_map, strict=strict, rate=rate, max_gap=max_gap,
-                               interp=interp, drop_nonfinite=drop_nonfinite, time_col=time_col, time_unit=time_unit,
-                               angle_unit=angle_unit, position=position, velocity=velocity, current=current,
-                               torque=torque, current_unit=current_unit, no_header=no_header, columns=columns,
-                               delimiter=delimiter, topic=topic, current_from=current_from, effort_unit=effort_unit,
-                               stamp=stamp)
+    log = log_mapping_from_cli(locals(), velocity_param="velocity")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     result = import_to_file(src, output, spec, mapping=log)
     if not quiet:

@@ -71,8 +71,27 @@ StampOpt = Annotated[str | None, typer.Option("--stamp", rich_help_panel=_P,
                                               help="Bag: header stamps or log (receive) times (default: header).")]
 
 
-def log_mapping_from_cli(mapping: Path | None, **flags: Any):
-    """The :class:`~sysid.acquisition.import_mapping.LogMapping` of the flags (python names) and file."""
+#: Python parameter name of a command -> flag name (no dashes) of the log mapping.
+_PARAMS = {"fmt": "format", "joint_map": "map", "strict": "strict", "rate": "rate", "max_gap": "max-gap",
+           "interp": "interp", "drop_nonfinite": "drop-nonfinite", "time_col": "time-col", "time_unit": "time-unit",
+           "angle_unit": "angle-unit", "position": "position", "log_velocity": "velocity", "current": "current",
+           "torque": "torque", "current_unit": "current-unit", "no_header": "no-header", "columns": "columns",
+           "delimiter": "delimiter", "topic": "topic", "current_from": "current-from", "effort_unit": "effort-unit",
+           "stamp": "stamp"}
+
+
+def log_mapping_from_cli(params: dict[str, Any], velocity_param: str = "log_velocity"):
+    """The :class:`~sysid.acquisition.import_mapping.LogMapping` of a command's parameters.
+
+    Args:
+        params: the command's parameters by Python name (its ``locals()``): ``mapping`` and the
+            option names of this module (``fmt``, ``joint_map``, ``time_col``, ...).
+        velocity_param: the parameter holding the CSV velocity template (``velocity`` in
+            ``sysid import``, ``log_velocity`` in ``sysid fit``, whose ``--velocity`` is the fit's).
+    """
     from sysid.acquisition.import_mapping import log_mapping
 
-    return log_mapping({k.replace("_", "-"): v for k, v in flags.items()}, mapping)
+    names = {**_PARAMS, velocity_param: "velocity"}
+    if velocity_param != "log_velocity":
+        names.pop("log_velocity")
+    return log_mapping({flag: params.get(name) for name, flag in names.items()}, params.get("mapping"))

@@ -8,6 +8,9 @@ checked and cleaned the same way, and handed on in blocks of the same size. Noth
 written: the fit's only output stays params.json. ``sysid import`` remains the way to archive
 a log as a dataset.
 
+An MCAP file is read as a ROS 2 bag (not a dataset) when ``--format bag`` or a bag option
+(``--effort-unit``, ``--topic``, ...) is given.
+
 Every log of one fit lands on one grid: the first imported log's rate (``--rate``, or its
 median step) is imposed on the later ones.
 """
@@ -20,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sysid.acquisition.import_mapping import LogMapping
+from sysid.acquisition.import_mapping import BAG_KEYS, LogMapping
 from sysid.model.robot import RobotSpec
 
 __all__ = ["LogSource", "is_dataset_file"]
@@ -65,7 +68,8 @@ class LogSource:
             DatasetError, InputError, JointMismatchError: what the reader or importer raises.
         """
         path = Path(path)
-        if self.mapping.fmt != "bag" and is_dataset_file(path):
+        as_bag = self.mapping.fmt == "bag" or any(self.mapping.values.get(k) is not None for k in BAG_KEYS)
+        if not as_bag and is_dataset_file(path):
             from sysid.dataset import iter_dataset_chunks
 
             yield from iter_dataset_chunks(path, max_samples)

@@ -240,3 +240,14 @@ def test_fit_reads_csv_logs_directly_like_imported_datasets(tmp_path: Path) -> N
     assert [p["value"] for p in a["parameters"]] == [p["value"] for p in b["parameters"]]
     assert a["fit"]["inputs"][0]["imported"]["rate_hz"] == 100.0
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".mcap") == ["log0.mcap", "log1.mcap"]
+
+
+def test_fit_reads_a_ros2_bag_directly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bag = bag_log(tmp_path / "bag")
+    out = tmp_path / "params.json"
+    assert main(["fit", "ever6", str(bag), "-o", str(out), "--topic", "/arm/joint_states", "--effort-unit", "A",
+                 "--json"]) == 0
+    params = json.loads(out.read_text())
+    assert params["fit"]["inputs"][0]["imported"]["measured"] == "current"
+    assert params["fit"]["inputs"][0]["samples_raw"] == M
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bag", "params.json"]  # nothing else written
