@@ -17,6 +17,8 @@ Modules: :mod:`~sysid.acquisition.trajectory` and :mod:`~sysid.acquisition.traje
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import Any
 
 # Loaded on first use (PEP 562): importing one acquisition module (the CSV importer, say) does not
@@ -83,3 +85,20 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """This package, keeping exported functions that share a submodule's name (``simulate``).
+
+    Importing ``sysid.acquisition.simulate`` sets the package attribute ``simulate`` to the
+    submodule; the eager ``from ... import simulate`` used to override it with the function,
+    and this keeps it so: the exported name stays the function, however imports happen.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == value.__name__ and hasattr(value, name):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
