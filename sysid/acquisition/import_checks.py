@@ -33,7 +33,7 @@ import numpy as np
 from sysid.errors import DatasetError
 
 __all__ = ["MAX_ABS_VALUE", "MAX_POSITION_RAD", "MAX_JUMP_RAD", "VELOCITY_RATIO", "check_plausible",
-           "stale_positions"]
+           "refill_stale", "stale_positions"]
 
 MAX_ABS_VALUE = 1e6
 """Largest magnitude accepted in any channel (SI units)."""
@@ -147,3 +147,23 @@ def stale_positions(t_ns: np.ndarray, q: np.ndarray, dq: np.ndarray | None) -> n
         if (speed * dt[a - 1] > _STALE_FACTOR * resolution).any():
             stale[a:b + 1] = True
     return stale
+
+
+def refill_stale(t_ns: np.ndarray, q: np.ndarray, stale: np.ndarray, how: str = "cubic") -> np.ndarray:
+    """q (N, n) with the stale rows interpolated from the fresh ones (rows outside the fresh span held).
+
+    Args:
+        t_ns: (N,) int64 increasing times [ns]; q: (N, n) positions; stale: (N,) bool.
+        how: ``cubic`` (not-a-knot spline through the fresh rows, with at least 4) or ``linear``.
+    """
+    fresh = ~stale
+    x = (t_ns - t_ns[0]) * 1e-9
+    out = q.copy()
+    inside = stale & (x > x[fresh][0]) & (x < x[fresh][-1])
+    if how == "cubic" and fresh.sum() >= 4:
+        from scipy.interpolate import CubicSpline  # only when something is interpolated
+
+        out[inside] = CubicSpline(x[fresh], q[fresh], axis=0, bc_type="not-a-knot")(x[inside])
+    else:
+        out[inside] = np.column_stack([np.interp(x[inside], x[fresh], q[fresh, j]) for j in range(q.shape[1])])
+    return out

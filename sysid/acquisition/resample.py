@@ -46,7 +46,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from sysid.acquisition.import_checks import check_plausible, stale_positions
+from sysid.acquisition.import_checks import check_plausible, refill_stale, stale_positions
 from sysid.errors import DatasetError, InputError
 
 __all__ = ["CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
@@ -215,7 +215,7 @@ def _clean(stream: Stream, options: CleanOptions) -> _Clean:
             t, rows, ch, stale = t[~whole], rows[~whole], {k: v[~whole] for k, v in ch.items()}, stale[~whole]
             n_stale_q = int(stale.sum())
             if n_stale_q:
-                ch["q"] = _refill(t, ch["q"], stale, options.position_interp)
+                ch["q"] = refill_stale(t, ch["q"], stale, options.position_interp)
     if len(t) < 2:
         raise DatasetError(f"{stream.label}: only {len(t)} fresh sample(s) after dropping stale rows; "
                            "a log needs at least 2 to import")
@@ -234,21 +234,6 @@ def _clean(stream: Stream, options: CleanOptions) -> _Clean:
         "stale_fraction": float((n_stale_rows + n_stale_q) / n_in),
         "stale_rows_kept": int(same.sum()),
     })
-
-
-def _refill(t_ns: np.ndarray, q: np.ndarray, stale: np.ndarray, how: PositionInterp) -> np.ndarray:
-    """q (N, n) with the stale rows interpolated from the fresh ones (ends held)."""
-    fresh = ~stale
-    x = (t_ns - t_ns[0]) * 1e-9
-    out = q.copy()
-    inside = stale & (x > x[fresh][0]) & (x < x[fresh][-1])
-    if how == "cubic" and fresh.sum() >= 4:
-        from scipy.interpolate import CubicSpline
-
-        out[inside] = CubicSpline(x[fresh], q[fresh], axis=0, bc_type="not-a-knot")(x[inside])
-    else:
-        out[inside] = _linear(x[fresh], q[fresh], x[inside])
-    return out
 
 
 def _round_rate(rate: float) -> float | None:
