@@ -33,7 +33,7 @@ import numpy as np
 from sysid.errors import DatasetError
 
 __all__ = ["MAX_ABS_VALUE", "MAX_POSITION_RAD", "MAX_JUMP_RAD", "VELOCITY_RATIO", "check_plausible",
-           "refill_stale", "stale_positions"]
+           "constant_columns", "refill_stale", "stale_positions"]
 
 MAX_ABS_VALUE = 1e6
 """Largest magnitude accepted in any channel (SI units)."""
@@ -167,3 +167,21 @@ def refill_stale(t_ns: np.ndarray, q: np.ndarray, stale: np.ndarray, how: str = 
     else:
         out[inside] = np.column_stack([np.interp(x[inside], x[fresh], q[fresh, j]) for j in range(q.shape[1])])
     return out
+
+
+def constant_columns(channels: dict[str, np.ndarray], column: Callable[[str, int], str]) -> list[str]:
+    """One note per column that holds a single value over the whole log (a dead sensor, an
+    unplugged channel, a locked joint), for the user to judge; nothing is refused.
+
+    Args:
+        channels: channel -> (N, n) values; column: (channel, joint index) -> description.
+    """
+    notes = []
+    for name, values in channels.items():
+        if len(values) < 2:
+            continue
+        flat = np.flatnonzero((values == values[0]).all(axis=0))
+        for j in flat:
+            notes.append(f"{column(name, int(j))} is {values[0, j]:.6g} in every sample: a dead sensor or an "
+                         "unused channel? a fit on it cannot identify what it should measure")
+    return notes

@@ -46,7 +46,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from sysid.acquisition.import_checks import check_plausible, refill_stale, stale_positions
+from sysid.acquisition.import_checks import check_plausible, constant_columns, refill_stale, stale_positions
 from sysid.errors import DatasetError, InputError
 
 __all__ = ["CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
@@ -373,6 +373,7 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
                 out["dq"] = np.gradient(out["q"], dt_ns * 1e-9, axis=0, edge_order=2 if len(xg) > 2 else 1)
                 how["dq"] = "central differences of the resampled positions (no velocity in the log)"
             notes.append(f"no velocity in the log; dq is the {how['dq'].split(' (')[0]}")
+        notes.extend(f"{clean.stream.label}: {note}" for note in constant_columns(clean.channels, clean.stream.column))
         if clean.report["nonfinite_dropped"]:
             notes.append(f"{clean.stream.label}: dropped {clean.report['nonfinite_dropped']} "
                          f"{clean.stream.row_word}s holding NaN/inf (--drop-nonfinite)")

@@ -141,3 +141,17 @@ def test_a_joint_without_urdf_position_limits_is_accepted(tmp_path: Path) -> Non
     q, dq = motion(np.arange(300) / RATE, 1)
     ds = import_csv(log(tmp_path / "c.csv", robot, q, dq), robot).dataset
     assert ds.n_joints == 1 and ds.n_samples == 300
+
+
+def test_a_constant_column_is_noted(tmp_path: Path, ever6) -> None:
+    q, dq = smooth(ever6, 300)
+    path = log(tmp_path / "dead.csv", ever6, q, dq)
+    lines = path.read_text().splitlines()
+    for k in range(1, len(lines)):  # joint 4's current reads 0 throughout: a dead channel
+        fields = lines[k].split(",")
+        fields[1 + 2 * ever6.dof + 3] = "0"
+        lines[k] = ",".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    notes = import_csv(path, ever6).notes
+    dead = [n for n in notes if "every sample" in n]
+    assert len(dead) == 1 and f"'{ever6.joints[3]}.i' is 0 in every sample" in dead[0]
