@@ -46,7 +46,9 @@ def bench(
                        f"{data['sysid_seconds']:.2f} s (cold {data['sysid_cold_seconds']:.2f} s), OLS floor "
                        f"{data['ols_floor_seconds']:.2f} s: ratio {data['whole_job_ratio_vs_ols']:.2f} (target <= "
                        f"{data['target_ratio_vs_ols']:g}: {'met' if data['target_met'] else 'NOT met'}); "
-                       f"FIGAROH: {data['figaroh']}")
+                       + (f"FIGAROH {data['figaroh_seconds']:.2f} s: ratio {data['whole_job_ratio_vs_figaroh']:.2f} "
+                          f"(target <= {data['target_ratio_vs_figaroh']:g})" if data["figaroh_seconds"] is not None
+                          else f"FIGAROH: {data['figaroh']}"))
         return
     report = run_bench(quick=quick, sizes=sizes_from_env(repeats), workdir=workdir, progress=progress)
     data = report.to_dict()

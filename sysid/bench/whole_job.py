@@ -12,7 +12,9 @@ Fourier excitation, with noise) as a CSV file for training and another for valid
   q̈ by ``numpy.gradient`` of the velocity (no filtering), the joint-torque regressor per
   sample (``pin.computeJointTorqueRegressor``) plus viscous and Coulomb columns, one
   ``numpy.linalg.lstsq``, the validation RMSE, a JSON file;
-* **FIGAROH** (a peer, PyPI ``figaroh``): measured when it is importable, else ``null``.
+* **FIGAROH** (a peer, PyPI ``figaroh``, extra ``[peer]``): its identification path
+  (:data:`FIGAROH_OLS`), measured when it is importable here or in the interpreter
+  ``$SYSID_BENCH_FIGAROH_PYTHON`` names, else ``null``.
 
 Both run as child processes with single-threaded BLAS, alternating, ``repeats`` times; the
 report gives the medians and their ratio (target: sysid ≤ 2× the floor), plus the first
@@ -36,7 +38,7 @@ import numpy as np
 
 from sysid.errors import BenchError
 
-__all__ = ["OLS_FLOOR", "WHOLE_JOB_SCHEMA", "WHOLE_JOB_TARGET", "panda_urdf", "run_whole_job", "write_job_inputs"]
+__all__ = ["FIGAROH_OLS", "OLS_FLOOR", "figaroh_python", "WHOLE_JOB_SCHEMA", "WHOLE_JOB_TARGET", "panda_urdf", "run_whole_job", "write_job_inputs"]
 
 WHOLE_JOB_SCHEMA = "sysid.bench.whole_job/1"
 WHOLE_JOB_TARGET = 2.0
@@ -79,6 +81,66 @@ with open(out, "w") as f:
     json.dump({"parameters": phi.tolist(), "train_rmse": float(np.sqrt(np.mean((a @ phi - b) ** 2))),
                "validation_rmse": rmse}, f)
 '''
+
+
+FIGAROH_OLS = r'''
+import json, sys, warnings
+import numpy as np
+import pandas as pd
+import pinocchio as pin
+from figaroh.identification.parameter import get_standard_parameters
+from figaroh.tools.regressor import build_regressor_basic, build_regressor_reduced, get_index_eliminate
+from figaroh.tools.qrdecomposition import double_QR
+
+warnings.simplefilter("ignore", DeprecationWarning)
+urdf, train, val, out, joints = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5].split(",")
+full = pin.buildModelFromUrdf(urdf)
+lock = [full.getJointId(n) for n in full.names[1:] if n not in joints]
+model = pin.buildReducedModel(full, lock, pin.neutral(full))
+
+class Robot:  # what FIGAROH's RegressorBuilder reads: .model and .data
+    pass
+
+robot = Robot()
+robot.model, robot.data = model, model.createData()
+config = {"has_friction": True, "is_joint_torques": True, "is_external_wrench": False,
+          "act_idxv": list(range(model.nv))}
+params_std = get_standard_parameters(model, config)  # inertial; the friction blocks follow, as in the regressor
+params_std.update({f"{kind}_{name}": 0.0 for kind in ("fv", "fs") for name in model.names[1:]})
+
+def load(path):
+    frame = pd.read_csv(path)
+    t = frame["t"].to_numpy()
+    q = frame[[f"{j}.q" for j in joints]].to_numpy()
+    dq = frame[[f"{j}.dq" for j in joints]].to_numpy()
+    tau = frame[[f"{j}.i" for j in joints]].to_numpy()
+    ddq = np.gradient(dq, t, axis=0)
+    w = build_regressor_basic(robot, q, dq, ddq, config)
+    return w, tau.T.reshape(-1)  # FIGAROH stacks the regressor joint by joint
+
+w, tau = load(train)
+idx_e, params_r = get_index_eliminate(w, params_std, 1e-6)
+w_e = build_regressor_reduced(w, idx_e)
+w_b, base, expr, phi_b = double_QR(tau, w_e, params_r)
+phi_r = np.linalg.lstsq(w_e, tau, rcond=None)[0]  # a standard solution with the same fit, for validation
+wv, tauv = load(val)
+rmse = float(np.sqrt(np.mean((build_regressor_reduced(wv, idx_e) @ phi_r - tauv) ** 2)))
+with open(out, "w") as f:
+    json.dump({"n_base": len(phi_b), "train_rmse": float(np.sqrt(np.mean((w_b @ phi_b - tau) ** 2))),
+               "validation_rmse": rmse}, f)
+'''
+"""The peer's script: FIGAROH's own regressor (``build_regressor_basic``), column elimination
+and double QR for the base parameters, pandas for the CSV, as its identification examples do;
+the validation error from the same eliminated regressor."""
+
+
+def figaroh_python() -> str | None:
+    """An interpreter with FIGAROH: this one when ``figaroh`` imports here, else
+    ``$SYSID_BENCH_FIGAROH_PYTHON`` (a separate venv: FIGAROH pins its own dependencies), else None."""
+    if importlib.util.find_spec("figaroh") is not None:
+        return sys.executable
+    other = os.environ.get("SYSID_BENCH_FIGAROH_PYTHON", "").strip()
+    return other or None
 
 
 def panda_urdf() -> Path:
@@ -194,19 +256,24 @@ def run_whole_job(repeats: int = 3, workdir: str | Path | None = None, seconds: 
                      "-o", str(folder / "params.json"), "--json"]
         floor_cmd = [sys.executable, str(script), str(files["urdf"]), str(files["train"]), str(files["val"]),
                      str(folder / "ols.json"), ",".join(_ARM)]
-        times: dict[str, list[float]] = {"sysid": [], "ols_floor": []}
+        peer = figaroh_python()
+        runs = {"sysid": (sysid_cmd, "sysid fit"), "ols_floor": (floor_cmd, "the OLS floor script")}
+        if peer is not None:
+            (folder / "figaroh_ols.py").write_text(FIGAROH_OLS, encoding="utf-8")
+            runs["figaroh"] = ([peer, str(folder / "figaroh_ols.py"), *floor_cmd[2:4], str(files["val"]),
+                                str(folder / "figaroh.json"), ",".join(_ARM)], "FIGAROH's script")
+        times: dict[str, list[float]] = {name: [] for name in runs}
         for k in range(repeats):
-            say(f"sysid fit on CSV ({k + 1}/{repeats})")
-            times["sysid"].append(_child(sysid_cmd, "sysid fit"))
-            say(f"OLS floor ({k + 1}/{repeats})")
-            times["ols_floor"].append(_child(floor_cmd, "the OLS floor script"))
+            for name, (cmd, what) in runs.items():  # alternating, so all see the same load
+                say(f"{what} ({k + 1}/{repeats})")
+                times[name].append(_child(cmd, what))
         say("sysid fit once more under -X importtime (where the time goes)")
         imports = _import_breakdown(sysid_cmd)
         params = json.loads((folder / "params.json").read_text())
         ols = json.loads((folder / "ols.json").read_text())
+        peer_out = json.loads((folder / "figaroh.json").read_text()) if peer is not None else None
     median = {k: statistics.median(v) for k, v in times.items()}
     ratio = median["sysid"] / median["ols_floor"]
-    figaroh = importlib.util.find_spec("figaroh") is not None
     validation = params.get("fit", {}).get("validation") or [{}]
     return {
         "schema": WHOLE_JOB_SCHEMA,
@@ -219,14 +286,17 @@ def run_whole_job(repeats: int = 3, workdir: str | Path | None = None, seconds: 
         "whole_job_ratio_vs_ols": ratio,
         "target_ratio_vs_ols": WHOLE_JOB_TARGET,
         "target_met": ratio <= WHOLE_JOB_TARGET,
-        "figaroh_seconds": None,
-        "whole_job_ratio_vs_figaroh": None,
-        "figaroh": ("installed, but no FIGAROH script is wired into this bench yet" if figaroh else
-                    "not installed (optional peer: pip install figaroh)"),
+        "figaroh_seconds": median.get("figaroh"),
+        "whole_job_ratio_vs_figaroh": median["sysid"] / median["figaroh"] if "figaroh" in median else None,
+        "target_ratio_vs_figaroh": 0.5,
+        "figaroh": (f"measured with {peer}" if peer is not None else
+                    "not installed (optional extra [peer]: pip install figaroh, or SYSID_BENCH_FIGAROH_PYTHON)"),
         "times": times,
         "sysid_import_breakdown_s": imports,
         "accuracy": {"sysid_validation_rmse": validation[0].get("rmse_total"),
-                     "ols_validation_rmse": ols["validation_rmse"]},
+                     "ols_validation_rmse": ols["validation_rmse"],
+                     "figaroh_validation_rmse": peer_out["validation_rmse"] if peer_out else None,
+                     "figaroh_n_base": peer_out["n_base"] if peer_out else None},
         "floor": "one process: numpy + pinocchio imports, URDF, numpy.loadtxt of both CSVs, np.gradient for ddq, "
                  "computeJointTorqueRegressor per sample + viscous/Coulomb columns, numpy.linalg.lstsq, JSON",
     }

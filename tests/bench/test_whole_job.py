@@ -47,3 +47,8 @@ def test_whole_job_within_twice_the_ols_floor(tmp_path: Path) -> None:
     assert report["schema"] == WHOLE_JOB_SCHEMA
     assert report["accuracy"]["sysid_validation_rmse"] <= report["accuracy"]["ols_validation_rmse"]
     assert report["whole_job_ratio_vs_ols"] <= 2.0, report["whole_job_ratio_vs_ols"]  # issue 16 target
+    if report["figaroh_seconds"] is not None:
+        # Same OLS on the same regressor: FIGAROH's held-out error equals the floor's.
+        assert report["accuracy"]["figaroh_validation_rmse"] == pytest.approx(report["accuracy"]["ols_validation_rmse"],
+                                                                              rel=1e-6)
+        assert report["whole_job_ratio_vs_figaroh"] <= 0.5, report["whole_job_ratio_vs_figaroh"]  # issue 16 target
