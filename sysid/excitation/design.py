@@ -19,6 +19,10 @@ import time
 from dataclasses import dataclass
 
 from sysid.errors import InputError
+from sysid.collision.clearance import ClearanceReport, check_clearance
+from sysid.collision.geometry import CollisionGeometry, collision_geometry
+from sysid.collision.gradient import ClearanceModel
+from sysid.excitation.clearance_constraint import DEFAULT_CLEARANCE_M, ClearanceConstraint
 from sysid.excitation.criteria import ExcitationQuality, excitation_quality
 from sysid.excitation.fourier import FourierSeries
 from sysid.excitation.limits import LimitReport, check_limits
@@ -58,6 +62,8 @@ class ExcitationResult:
         quality: condition number and D-optimality of those samples.
         optimization: the optimiser's report (``optimized`` only).
         started_from: the optimiser's initial preset (``paper`` or ``random``), else None.
+        clearance: the collision check of those samples (:func:`sysid.collision.check_clearance`), or None.
+        clearance_margin: the clearance the optimiser kept [m] (None: not constrained).
     """
 
     robot: str
@@ -71,6 +77,8 @@ class ExcitationResult:
     quality: ExcitationQuality
     optimization: OptimizationReport | None = None
     started_from: str | None = None
+    clearance: ClearanceReport | None = None
+    clearance_margin: float | None = None
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
@@ -97,6 +105,11 @@ class ExcitationResult:
         }
         if self.optimization is not None:
             out["optimization"] = {**self.optimization.to_dict(), "started_from": self.started_from}
+        if self.clearance is not None:
+            pair, when = self.clearance.closest
+            out.update(min_clearance_m=self.clearance.min_clearance, min_clearance_pair=pair,
+                       min_clearance_time_s=when, clearance_ok=self.clearance.ok,
+                       clearance_margin_m=self.clearance_margin, collisions=self.clearance.lines())
         return out
 
     def metadata(self) -> dict:
@@ -118,6 +131,8 @@ class ExcitationResult:
             "condition_number": self.quality.condition_number,
             "log_det_information": self.quality.log_det,
             "optimization": None if self.optimization is None else self.optimization.to_dict(history=True),
+            "clearance_check": None if self.clearance is None else {**self.clearance.to_dict(),
+                                                                    "margin_m": self.clearance_margin},
         }
 
 
@@ -140,6 +155,9 @@ def design_excitation(
     window_s: float | None = None,
     seed: int = 0,
     time_limit_s: float = 60.0,
+    clearance: float | None = DEFAULT_CLEARANCE_M,
+    collision: CollisionGeometry | None = None,
+    max_iter: int | None = None,
 ) -> ExcitationResult:
     """Design an excitation trajectory for a robot's identified joints.
 
@@ -153,6 +171,10 @@ def design_excitation(
         window_s: start-blend duration [s]; None gives half a period.
         seed: seed of the random preset and of the optimiser's random start.
         time_limit_s: optimiser wall-time budget [s] (``optimized``).
+        clearance: clearance [m] the optimiser keeps between the checked collision pairs
+            (``optimized``); None: no collision constraint (the result is still checked).
+        collision: the robot's collision geometry (default :func:`sysid.collision.collision_geometry`).
+        max_iter: IPOPT iteration limit of ``optimized`` (default that of :class:`OptimizationOptions`).
 
     Returns:
         The design; check ``result.limits.ok`` before sending it to a robot.
@@ -162,7 +184,10 @@ def design_excitation(
         SolverError: the optimiser found no safe series.
     """
     started = time.perf_counter()
-    options = OptimizationOptions(time_limit_s=time_limit_s)  # validates the time limit early
+    options = OptimizationOptions(time_limit_s=time_limit_s, **({} if max_iter is None else {"max_iter": max_iter}))
+    geometry = collision if collision is not None else collision_geometry(robot)
+    cmodel = ClearanceModel(geometry)
+    constraint = None if clearance is None else ClearanceConstraint(cmodel, float(clearance))
     if preset not in PRESETS:
         raise InputError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
     if preset == "paper":
@@ -196,11 +221,14 @@ def design_excitation(
         base = base_parameters(regressor)
         # the time limit covers the whole design, set-up included
         series, optimization = optimize_series(robot, timing, initial, regressor, base,
-                                               options, started_at=started)
+                                               options, started_at=started, clearance=constraint)
         trajectory = build_trajectory(series, timing, robot.joints)
         report = check_limits(robot, trajectory, regressor)
     # optimization.final is excitation_quality() of this very trajectory: one function for every preset
     quality = (optimization.final if optimization is not None
                else excitation_quality(regressor, base_parameters(regressor), trajectory))
+    # every preset's samples are checked for collisions (contact of the modelled shapes is refused)
+    collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, 0.0, cmodel)
     return ExcitationResult(robot.name, robot.source, preset, int(seed), series, timing, trajectory, report, quality,
-                            optimization, started_from)
+                            optimization, started_from, collisions,
+                            None if preset != "optimized" or constraint is None else constraint.margin)

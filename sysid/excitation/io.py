@@ -49,8 +49,8 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
         The CSV and JSON paths written.
 
     Raises:
-        LimitViolationError: the trajectory violates a limit and ``force`` is False; nothing is
-            written. Its one-line message names the first violation; its ``violations``
+        LimitViolationError: the trajectory violates a limit or collides (its clearance
+            check) and ``force`` is False; nothing is written. Its one-line message names the first violation; its ``violations``
             attribute holds one line per violation.
         InputError: the path does not end in ``.csv`` or its folder does not exist.
     """
@@ -67,8 +67,15 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
         )
         error.violations = tuple(lines)  # type: ignore[attr-defined]  # one line per violation, for the CLI
         raise error
+    collides = result.clearance is not None and not result.clearance.ok
+    if collides and not force:
+        from sysid.collision.clearance import clearance_refusal
+
+        raise clearance_refusal(result.clearance, f"trajectory for {result.robot!r} (preset {result.preset})",
+                                "use --preset optimized (it keeps --clearance), move the offsets, or pass --force")
     json_file = json_path_for(csv_path)
-    meta = {**result.metadata(), "csv": csv_path.name, "forced": bool(force and not result.limits.ok)}
+    meta = {**result.metadata(), "csv": csv_path.name,
+            "forced": bool(force and (not result.limits.ok or collides))}
     temps: list[Path] = []
     try:
         temps.append(write_temporary(csv_path, format_trajectory_csv(result.trajectory)))

@@ -29,6 +29,9 @@ The problem (Swevers et al. 1997, Gautier & Khalil 1992), solved with CasADi + I
   of log κ tight to ``(log r)/p``. A small ``casadi.Callback`` evaluates it and its exact
   gradient ``Σ_k w_k v_k v_kᵀ/λ_k`` from an eigen-decomposition of the r × r matrix A_n
   (CasADi has no symbolic eigensolver for r = 46); CasADi chains it to the coefficients.
+* **Clearance.** Optionally, one soft-minimum distance constraint per grid sample over the
+  robot's checked collision pairs (:mod:`sysid.excitation.clearance_constraint`), with its
+  exact gradient from coal's closest points and pinocchio's joint Jacobians.
 * **Safety.** The result is re-checked on the export grid against the real limits and, if a
   sample slipped between grid points, shrunk by :func:`sysid.excitation.presets.shrink_to_limits`.
   IPOPT runs under a wall-time limit; the best iterate with satisfied constraints is kept,
@@ -47,6 +50,7 @@ import numpy as np
 
 from sysid.errors import InputError, SolverError
 from sysid.excitation.callbacks import iteration_recorder, objective_callback, torque_constraint
+from sysid.excitation.clearance_constraint import ClearanceConstraint, clearance_callback
 from sysid.excitation.criteria import ExcitationQuality, excitation_quality
 from sysid.excitation.fourier import FourierSeries
 from sysid.excitation.limits import nominal_torque_partials
@@ -180,7 +184,8 @@ def optimization_grid(timing: Timing, n_harmonics: int, per_harmonic: int) -> tu
 
 def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, regressor: Regressor,
                     base: BaseParameters, options: OptimizationOptions | None = None,
-                    started_at: float | None = None) -> tuple[FourierSeries, OptimizationReport]:
+                    started_at: float | None = None,
+                    clearance: ClearanceConstraint | None = None) -> tuple[FourierSeries, OptimizationReport]:
     """Minimise the condition number of the stacked base regressor under the robot's limits.
 
     Args:
@@ -192,6 +197,8 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         options: settings; defaults when None.
         started_at: ``time.perf_counter()`` value the time limit counts from (default: now),
             so that a caller's set-up counts against the budget.
+        clearance: keep this clearance between the robot's checked collision pairs on the grid
+            (:mod:`sysid.excitation.clearance_constraint`); None: no collision constraint.
 
     Returns:
         The optimised series and the report. The series respects every limit on the export grid.
@@ -247,6 +254,12 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
                           rep(-keep * lim["torque"])])
     ubg = np.concatenate([rep(hi_q), rep(keep * lim["velocity"]), rep(keep * lim["acceleration"]),
                           rep(keep * lim["torque"])])
+    clearance_fn = None
+    if clearance is not None and clearance.model.n_pairs:
+        clearance_fn = clearance_callback(ca, robot, clearance, trajectory_basis(timing, n_h, t)[0])
+        g = ca.vertcat(g, clearance_fn(x))
+        lbg = np.concatenate([lbg, np.full(m, clearance.margin)])
+        ubg = np.concatenate([ubg, np.full(m, np.inf)])
     x0 = initial.vector().reshape(-1)  # row-major (n, n_c) == column-major (n_c, n)
     lbx, ubx = np.full(x.numel(), -np.inf), np.full(x.numel(), np.inf)
     if not options.optimize_offsets:
