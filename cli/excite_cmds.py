@@ -34,6 +34,12 @@ def excite(
     force: Annotated[bool, typer.Option("--force", help="Write even a trajectory that violates a limit.")] = False,
     plot: Annotated[Path | None, typer.Option(help="Also draw position/velocity/acceleration per joint to this PNG.")]
     = None,
+    clearance: Annotated[float, typer.Option(
+        "--clearance", help="Clearance in m the optimized preset keeps between links and to the environment.")]
+    = 0.03,
+    environment: Annotated[Path | None, typer.Option(
+        "--environment", help="YAML of environment shapes (table plane, boxes) checked against the links.")]
+    = None,
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
@@ -49,13 +55,16 @@ def excite(
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
     try:
         result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
-                            window_s=window, seed=seed, time_limit_s=time_limit, force=force, plot=plot)
+                            window_s=window, seed=seed, time_limit_s=time_limit, force=force, plot=plot,
+                            clearance=clearance, environment=environment)
     except LimitViolationError as exc:  # one line per violation, then the error line (exit 2)
         for line in getattr(exc, "violations", ()):
-            sys.stderr.write(f"sysid: warning: limit violation: {line}\n")
+            sys.stderr.write(f"sysid: warning: {getattr(exc, 'kind', 'limit violation')}: {line}\n")
         raise
     for line in result.limits.lines():  # only reached with --force
         sys.stderr.write(f"sysid: warning: written despite {line}\n")
+    for line in result.clearance.lines() if result.clearance is not None else ():  # only with --force
+        sys.stderr.write(f"sysid: warning: written despite collision {line}\n")
     if json_out:
         print_json({**result.summary(), "output": str(output), "json": str(output.with_suffix(".json")),
                     "plot": None if plot is None else str(plot)})

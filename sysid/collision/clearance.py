@@ -56,8 +56,8 @@ class ClearanceViolation:
         what = (f"penetration {-self.distance * 1000:.1f} mm" if self.distance < 0
                 else f"distance {self.distance * 1000:.1f} mm")
         where = "between samples near" if self.n_samples == 0 else "at"
-        return (f"{self.pair}: {what} {where} t={self.time:.3f} s, clearance needed {self.threshold * 1000:.1f} mm "
-                f"({self.n_samples} samples)")
+        need = "contact" if self.threshold == 0 else f"clearance needed {self.threshold * 1000:.1f} mm"
+        return f"{self.pair}: {what} {where} t={self.time:.3f} s ({need}; {self.n_samples} samples)"
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,7 +241,10 @@ def clearance_refusal(report: ClearanceReport, what: str, fix: str) -> LimitViol
         fix: what would fix it, e.g. ``"use --preset optimized or pass --force"``.
     """
     lines = report.lines()
-    error = LimitViolationError(f"{what} comes within {report.threshold * 1000:.0f} mm of a collision "
-                                f"({len(lines)} violation(s)), first {lines[0]}; nothing written; {fix}")
+    what_happens = ("collides" if report.threshold == 0 else
+                    f"comes closer than {report.threshold * 1000:.0f} mm between collision shapes")
+    error = LimitViolationError(f"{what} {what_happens} ({len(lines)} violation(s)), first {lines[0]}; "
+                                f"nothing written; {fix}")
     error.violations = tuple(lines)  # type: ignore[attr-defined]
+    error.kind = "collision"  # type: ignore[attr-defined]  # the CLI's warning prefix
     return error

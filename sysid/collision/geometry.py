@@ -199,11 +199,10 @@ class CollisionGeometry:
                          for a, b in self.pairs], dtype=bool)
 
     def create_data(self) -> Any:
-        """A pinocchio GeometryData with signed distances and nearest points enabled."""
+        """A pinocchio GeometryData with signed distances (negative: penetration depth) enabled."""
         gd = pin.GeometryData(self.geom_model)
         for req in gd.distanceRequests:
             req.enable_signed_distance = True
-            req.enable_nearest_points = True
         return gd
 
     def to_dict(self) -> dict:

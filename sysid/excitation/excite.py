@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from sysid.excitation.clearance_constraint import DEFAULT_CLEARANCE_M
 from sysid.excitation.design import DEFAULT_PERIODS, DEFAULT_RATE_HZ, ExcitationResult, design_excitation
 from sysid.excitation.io import write_excitation
 from sysid.model.robot import RobotSpec
@@ -26,6 +27,8 @@ def excite(
     time_limit_s: float = 60.0,
     force: bool = False,
     plot: str | Path | None = None,
+    clearance: float | None = DEFAULT_CLEARANCE_M,
+    environment: str | Path | None = None,
 ) -> ExcitationResult:
     """Design an excitation and write ``output`` (CSV) and the JSON beside it; optionally a PNG.
 
@@ -35,16 +38,24 @@ def excite(
         output: the CSV path (``traj.csv``; ``traj.json`` goes beside it).
         force: write even a trajectory that violates a limit.
         plot: optional PNG path for :func:`sysid.excitation.plot.save_plot` (drawn after writing).
+        clearance: margin [m] the optimiser keeps between collision pairs (None: unconstrained).
+        environment: an ``env.yaml`` of world shapes (:func:`sysid.collision.load_environment`).
 
     Raises:
-        LimitViolationError: the trajectory violates a limit and ``force`` is False (nothing written).
+        LimitViolationError: the trajectory violates a limit or collides and ``force`` is False
+            (nothing written).
     """
     if plot is not None and Path(plot).suffix.lower() != ".png":  # fail before the (long) design
         from sysid.errors import InputError
 
         raise InputError(f"--plot {plot}: expected a .png path, e.g. --plot traj.png")
+    from sysid.collision import collision_geometry, load_environment
+
+    shapes, intended = load_environment(environment) if environment is not None else ([], [])
+    geometry = collision_geometry(robot, shapes, intended=intended)
     result = design_excitation(robot, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
-                               window_s=window_s, seed=seed, time_limit_s=time_limit_s)
+                               window_s=window_s, seed=seed, time_limit_s=time_limit_s, clearance=clearance,
+                               collision=geometry)
     write_excitation(result, output, force=force)
     if plot is not None:
         from sysid.excitation.plot import save_plot
@@ -84,4 +95,11 @@ def format_summary(result: ExcitationResult) -> str:
                      f"{_pct(u['position']):>5} {_pct(u['velocity']):>5} {_pct(u['acceleration']):>5} "
                      f"{_pct(u['torque']):>6}")
     lines.append("limits: ok" if result.limits.ok else f"limits: {len(result.limits.violations)} violation(s)")
+    if result.clearance is not None:
+        c = result.clearance
+        pair, when = c.closest
+        margin = "" if result.clearance_margin is None else f", optimiser margin {1000 * result.clearance_margin:.0f} mm"
+        lines.append(f"clearance: min {1000 * c.min_clearance:.1f} mm ({pair} at t={when:.2f} s, {len(c.pairs)} pairs"
+                     f"{margin}): " + ("ok" if c.ok else f"{len(c.violations)} collision(s)") if pair else
+                     "clearance: no collision geometry")
     return "\n".join(lines)
