@@ -203,6 +203,7 @@ class CollisionGeometry:
         gd = pin.GeometryData(self.geom_model)
         for req in gd.distanceRequests:
             req.enable_signed_distance = True
+            req.gjk_tolerance = 1e-9  # m: coal's default (1e-6) makes box distances jitter by ~1e-7 m
         return gd
 
     def to_dict(self) -> dict:

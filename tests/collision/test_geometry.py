@@ -1,0 +1,104 @@
+"""Collision geometry: bundled shapes, the allowed-pairs rule, URDF <collision>, YAML errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from sysid.collision import collision_geometry, load_environment, parse_shape, urdf_collision_shapes
+from sysid.collision.gradient import ClearanceModel
+from sysid.errors import InputError
+from sysid.model import load_robot, parse_joint_list
+
+
+@pytest.fixture(scope="module")
+def ever6():
+    return collision_geometry(load_robot("ever6", joints=parse_joint_list("all")))
+
+
+def test_ever6_pairs_follow_the_rule(ever6):
+    pairs = set(ever6.pair_names())
+    allowed = {(a, b): r for a, b, r in ever6.allowed}
+    assert allowed[("r_link1", "r_link2")] == "parent and child"
+    assert allowed[("r_link1", "torso")] == "parent and child"
+    assert allowed[("r_link3", "r_link5")].startswith("two joints apart")  # the elbow housing joins them
+    assert "torso/chest | r_link6/link6" in pairs and "r_link6/link6 | l_link6/link6" in pairs
+    assert "r_link2/link2 | r_link4/link4" in pairs  # two joints apart but 12.5 cm at the reference pose
+    assert not any(p.startswith("torso/chest | torso") for p in pairs)
+
+
+def test_reference_pose_is_clear_and_hanging_arms_keep_the_chest_at_45_mm(ever6):
+    model = ClearanceModel(ever6)
+    d = model.distances(pin.neutral(ever6.robot.full_model))
+    # arm axis at y = 0.215, upper-arm radius 0.04, chest half-width 0.13: 0.045 m (1e-9: GJK on a box)
+    assert d.min() == pytest.approx(0.045, abs=1e-9)
+
+
+def test_vsa_torso_geometry_is_clear_at_rest():
+    geometry = collision_geometry(load_robot("vsa_torso"))
+    d = ClearanceModel(geometry).distances(pin.neutral(geometry.robot.full_model))
+    assert geometry.n_pairs > 10 and d.min() > 0.03
+
+
+URDF = """<robot name="two"><link name="base"><collision><origin xyz="0 0 0.1"/><geometry><box size="0.2 0.2 0.2"/>
+</geometry></collision></link><joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+<origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+<link name="l1"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>
+<collision><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.02" length="0.2"/></geometry></collision></link>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>
+<limit lower="-3" upper="3" effort="1" velocity="1"/></joint><link name="l2"><inertial><mass value="1"/>
+<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial><collision><origin xyz="0 0 0.15"/>
+<geometry><sphere radius="0.03"/></geometry></collision></link></robot>"""
+
+
+def test_urdf_collision_elements(tmp_path):
+    shapes = urdf_collision_shapes(URDF)
+    assert [s.kind for s in shapes] == ["box", "capsule", "sphere"]
+    assert np.allclose(shapes[1].points, [[0, 0, 0], [0, 0, 0.2]])
+    path = tmp_path / "two.urdf"
+    path.write_text(URDF)
+    geometry = collision_geometry(load_robot(str(path)))
+    # base-l2 are two joints apart and 0.17 m apart at q = 0: checked; parent-child pairs are not
+    assert geometry.pair_names() == ["base/collision0 | l2/collision0"]
+    # folding l2 back onto the base (j2 = pi) puts the sphere at z = 0.35 above... j1 = 0, j2 = 2.6 rad
+    model = ClearanceModel(geometry)
+    q = np.array([0.0, 2.6])
+    assert model.distances(q)[0] < model.distances(np.zeros(2))[0]
+
+
+def test_urdf_mesh_is_refused_with_the_fix():
+    text = URDF.replace('<sphere radius="0.03"/>', '<mesh filename="hand.stl"/>')
+    with pytest.raises(InputError, match="collision YAML"):
+        urdf_collision_shapes(text)
+
+
+@pytest.mark.parametrize("entry, match", [
+    ({"name": "a"}, "exactly one of"),
+    ({"name": "a", "box": {"size": [1, 1]}}, "missing"),
+    ({"name": "a", "sphere": {"radius": -1, "center": [0, 0, 0]}}, "radius must be > 0"),
+    ({"name": "a", "plane": {"normal": [0, 0, 0], "offset": 0}}, "must not be zero"),
+    ([1, 2], "a shape is a mapping"),
+])
+def test_bad_shapes_are_one_clear_error(entry, match):
+    with pytest.raises(InputError, match=match):
+        parse_shape(entry, "env.yaml: environment[0]")
+
+
+def test_plane_normal_is_normalised_with_its_offset():
+    s = parse_shape({"name": "t", "plane": {"normal": [0, 0, 2], "offset": -0.6}}, "x")
+    assert np.allclose(s.normal, [0, 0, 1]) and s.offset == pytest.approx(-0.3)
+
+
+def test_environment_file(tmp_path):
+    path = tmp_path / "env.yaml"
+    path.write_text("environment:\n  - {name: table, plane: {normal: [0, 0, 1], offset: -0.35}}\n"
+                    "intended_contact: [table]\n")
+    shapes, intended = load_environment(path)
+    assert shapes[0].kind == "plane" and intended == ["table"]
+    path.write_text("environment:\n  - {name: table, plane: {normal: [0, 0, 1], offset: -0.35}}\n"
+                    "intended_contact: [desk]\n")
+    with pytest.raises(InputError, match="intended_contact"):
+        load_environment(path)
+    with pytest.raises(InputError, match="cannot read"):
+        load_environment(tmp_path / "missing.yaml")
