@@ -52,6 +52,7 @@ def scenario(
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s].")] = 50.0,
     duration: Annotated[float | None, typer.Option(help="Run time in seconds (default: the scenario's).")] = None,
     seed: Annotated[int, typer.Option(help="Measurement-noise seed.")] = 0,
+    force: Annotated[bool, typer.Option("--force", help="Write the run even if the arms collide.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Simulate the paper's experiments: range switching (alpha), handshake, hug."""
@@ -60,7 +61,7 @@ def scenario(
     spec = ScenarioSpec(name=name, robot=robot, model=model or "params", params=str(params) if params else None,
                         alpha=alpha, reference=reference, target_width=target_width, observer_gain=gain,
                         duration=duration, seed=seed)
-    summary = run_scenario_command(spec, output)
+    summary = run_scenario_command(spec, output, force=force)
     if json_out:
         print_json(summary)
         return

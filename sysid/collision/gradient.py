@@ -136,4 +136,6 @@ def _shape_radius(shape: Any) -> float:
         return shape.radius
     if shape.kind == "box":
         return 0.5 * float(np.linalg.norm(shape.size))
+    if shape.kind == "ellipsoid":
+        return float(np.max(shape.size))
     return math.inf

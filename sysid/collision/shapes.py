@@ -8,6 +8,7 @@ angles in degrees::
     {name: head, sphere: {radius: 0.09, center: [0, 0, 0.56]}}
     {name: chest, box: {size: [0.2, 0.26, 0.5], center: [0, 0, 0.2], rpy_deg: [0, 0, 0]}}
     {name: table, plane: {normal: [0, 0, 1], offset: -0.3}}     # solid where normal·x <= offset
+    {name: body, ellipsoid: {radii: [0.15, 0.25, 2.0], center: [0.4, 0, 0]}}   # semi-axes along x, y, z
 
 A capsule is the set of points within ``radius`` of the segment ``from → to``; the plane is a
 half-space (everything on the side opposite the normal is solid). :meth:`Shape.coal_geometry`
@@ -29,7 +30,8 @@ __all__ = ["KINDS", "Shape", "parse_shape", "rpy_matrix"]
 
 #: The shape kinds and their required keys.
 KINDS: dict[str, tuple[str, ...]] = {"capsule": ("radius", "from", "to"), "sphere": ("radius", "center"),
-                                     "box": ("size", "center"), "plane": ("normal", "offset")}
+                                     "box": ("size", "center"), "plane": ("normal", "offset"),
+                                     "ellipsoid": ("radii", "center")}
 
 
 def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -60,7 +62,7 @@ class Shape:
         link: the link it is rigidly attached to; None for an environment shape (world frame).
         radius: capsule or sphere radius [m].
         points: capsule end points ``from``, ``to`` (2, 3) [m]; a sphere's or box's centre (1, 3) [m].
-        size: box edge lengths (3,) [m].
+        size: box edge lengths, or ellipsoid semi-axes (3,) [m].
         rotation: box orientation (3, 3) in its frame.
         normal: plane unit normal (3,); offset: plane offset [m] (solid where normal·x <= offset).
     """
@@ -80,7 +82,7 @@ class Shape:
             raise InputError(f"shape {self.name!r}: kind must be one of {list(KINDS)}, got {self.kind!r}")
         if self.kind in ("capsule", "sphere") and not (math.isfinite(self.radius) and self.radius > 0):
             raise InputError(f"shape {self.name!r}: radius must be > 0 m, got {self.radius!r}")
-        if self.kind == "box" and not (np.all(np.isfinite(self.size)) and np.all(np.asarray(self.size) > 0)):
+        if self.kind in ("box", "ellipsoid") and not (np.all(np.isfinite(self.size)) and np.all(np.asarray(self.size) > 0)):
             raise InputError(f"shape {self.name!r}: box size must be 3 lengths > 0 m, got {list(self.size)}")
         if self.kind == "plane" and not (abs(np.linalg.norm(self.normal) - 1.0) < 1e-9 and math.isfinite(self.offset)):
             raise InputError(f"shape {self.name!r}: plane needs a unit normal and a finite offset")
@@ -99,7 +101,7 @@ class Shape:
             if self.length < 1e-12:
                 return np.eye(3), a.copy()
             return _axis_rotation(b - a), 0.5 * (a + b)
-        if self.kind == "sphere":
+        if self.kind in ("sphere", "ellipsoid"):
             return np.eye(3), self.points[0].copy()
         if self.kind == "box":
             return np.asarray(self.rotation, dtype=float), self.points[0].copy()
@@ -115,6 +117,8 @@ class Shape:
             return coal.Sphere(self.radius)
         if self.kind == "box":
             return coal.Box(*map(float, self.size))
+        if self.kind == "ellipsoid":
+            return coal.Ellipsoid(*map(float, self.size))
         return coal.Halfspace(np.asarray(self.normal, dtype=float), float(self.offset))
 
     def extent(self) -> float:
@@ -125,6 +129,8 @@ class Shape:
             return float(np.linalg.norm(self.points[0]) + self.radius)
         if self.kind == "box":
             return float(np.linalg.norm(self.points[0]) + 0.5 * np.linalg.norm(self.size))
+        if self.kind == "ellipsoid":
+            return float(np.linalg.norm(self.points[0]) + np.max(self.size))
         return math.inf
 
     def to_dict(self) -> dict:
@@ -134,6 +140,8 @@ class Shape:
             out.update(radius=self.radius, **{"from": self.points[0].tolist(), "to": self.points[1].tolist()})
         elif self.kind == "sphere":
             out.update(radius=self.radius, center=self.points[0].tolist())
+        elif self.kind == "ellipsoid":
+            out.update(radii=list(map(float, self.size)), center=self.points[0].tolist())
         elif self.kind == "box":
             out.update(size=list(map(float, self.size)), center=self.points[0].tolist(),
                        rotation=np.asarray(self.rotation).tolist())
@@ -202,6 +210,9 @@ def parse_shape(entry: Any, where: str, link: str | None = None, default_name: s
         rpy = np.radians(_vector(spec.get("rpy_deg", [0, 0, 0]), 3, f"{where}: box.rpy_deg"))
         return Shape(name, kind, link, size=_vector(spec["size"], 3, f"{where}: box.size"),
                      points=_vector(spec["center"], 3, f"{where}: box.center")[None, :], rotation=rpy_matrix(rpy))
+    if kind == "ellipsoid":
+        return Shape(name, kind, link, size=_vector(spec["radii"], 3, f"{where}: ellipsoid.radii"),
+                     points=_vector(spec["center"], 3, f"{where}: ellipsoid.center")[None, :])
     normal = _vector(spec["normal"], 3, f"{where}: plane.normal")
     norm = float(np.linalg.norm(normal))
     if norm < 1e-12:

@@ -24,13 +24,25 @@ def scenario_dataset(result: ScenarioResult):
                    tau_ext_est=log.tau_ext_est)
 
 
-def run_scenario_command(spec: ScenarioSpec, output: str | Path | None) -> dict:
-    """What ``sysid scenario`` runs: simulate, write the MCAP, return the metrics."""
+def run_scenario_command(spec: ScenarioSpec, output: str | Path | None, force: bool = False) -> dict:
+    """What ``sysid scenario`` runs: simulate, check the clearance, write the MCAP, return the metrics.
+
+    Raises:
+        LimitViolationError: the arms collide (sysid.collision.scenario_clearance) and ``force``
+            is False; nothing is written.
+    """
+    from sysid.collision.clearance import clearance_refusal
+    from sysid.collision.scenario import scenario_clearance
     from sysid.dataset import write_dataset
 
     result = run_scenario(spec)
     summary = {"scenario": spec.name, "robot": spec.robot, "model": spec.model, **result.metrics,
                "warnings": list(result.warnings), "duration_s": float(result.log.t[-1] - result.log.t[0])}
+    clearance = scenario_clearance(result)
+    if clearance is not None:
+        summary["clearance"] = clearance.to_dict()
+        if not clearance.ok and not force and output is not None:
+            raise clearance_refusal(clearance, f"scenario {spec.name} on {spec.robot!r}", "pass --force to write it")
     if output is not None:
         write_dataset(scenario_dataset(result), output)
         summary["output"] = str(output)

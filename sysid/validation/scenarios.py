@@ -17,6 +17,8 @@ admittance modifies the trajectory, the drivers follow it. The person is a model
 
 from __future__ import annotations
 
+from typing import Any
+
 import math
 from dataclasses import dataclass, field, replace
 
@@ -95,6 +97,7 @@ class ScenarioResult:
     log: InteractionLog
     joints: tuple[str, ...]
     warnings: tuple[str, ...] = field(default=())
+    robot: Any = field(default=None, repr=False)  # the RobotSpec it ran on (its lock angles), for clearance
 
 
 def _dynamics(spec: ScenarioSpec, robot, plant) -> RigidBodyModel:
@@ -166,7 +169,7 @@ def _alpha(spec: ScenarioSpec) -> ScenarioResult:
         "theta_u_deg": joint.upper_deg, "theta_l_deg": joint.lower_deg, "alpha": spec.alpha,
         "peak_alpha": float(np.max(log.alpha)),
     }
-    return ScenarioResult(spec, metrics, log, robot.joints, warnings)
+    return ScenarioResult(spec, metrics, log, robot.joints, warnings, robot)
 
 
 def _extents(q: np.ndarray, dq: np.ndarray) -> dict[str, list[float]]:
@@ -216,7 +219,7 @@ def _handshake(spec: ScenarioSpec) -> ScenarioResult:
         "phase_extents_after": {n: _extents(log.q[after, i], log.dq[after, i]) for n, i in zip(names, idx)},
         "pose_change_s": t_change,
     }
-    return ScenarioResult(spec, metrics, log, robot.joints, warnings)
+    return ScenarioResult(spec, metrics, log, robot.joints, warnings, robot)
 
 
 def _hug(spec: ScenarioSpec) -> ScenarioResult:
@@ -248,7 +251,7 @@ def _hug(spec: ScenarioSpec) -> ScenarioResult:
         "final_reference_deg": dict(zip(names, map(float, np.degrees(log.theta_d[-1])))),
         "peak_abs_tau_ext_est": dict(zip(names, map(float, np.max(np.abs(log.tau_ext_est[:, list(idx)]), axis=0)))),
     }
-    return ScenarioResult(spec, metrics, log, robot.joints, warnings)
+    return ScenarioResult(spec, metrics, log, robot.joints, warnings, robot)
 
 
 def run_scenario(spec: ScenarioSpec) -> ScenarioResult:
