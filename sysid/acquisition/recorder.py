@@ -143,6 +143,10 @@ def record_sim(
     output = Path(output)
     trajectory = check_trajectory(trajectory, robot, settings)
     _check_output(output, trajectory, tau_ext)
+    from sysid.collision.clearance import refuse_collisions  # the links must not hit each other
+
+    refuse_collisions(robot, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq,
+                      f"{trajectory.source or 'trajectory'}", "regenerate it with `sysid excite` (it checks clearance)")
     plant = make_plant(robot, settings)
     meta = sim_metadata(robot, plant, settings, trajectory, tau_ext)
     total = n_samples(trajectory, settings)

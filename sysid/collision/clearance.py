@@ -27,7 +27,8 @@ from sysid.collision.geometry import CollisionGeometry
 from sysid.collision.gradient import ClearanceModel
 from sysid.errors import InputError, LimitViolationError
 
-__all__ = ["ClearanceReport", "ClearanceViolation", "check_clearance", "clearance_refusal", "MAX_REFINE"]
+__all__ = ["ClearanceReport", "ClearanceViolation", "check_clearance", "clearance_refusal", "refuse_collisions",
+           "MAX_REFINE"]
 
 #: Sub-samples per refined interval, at most.
 MAX_REFINE: int = 32
@@ -248,3 +249,26 @@ def clearance_refusal(report: ClearanceReport, what: str, fix: str) -> LimitViol
     error.violations = tuple(lines)  # type: ignore[attr-defined]
     error.kind = "collision"  # type: ignore[attr-defined]  # the CLI's warning prefix
     return error
+
+
+def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None, ddq: np.ndarray | None,
+                      what: str, fix: str) -> ClearanceReport:
+    """Check a trajectory of ``robot`` (its own collision geometry) and raise when it collides.
+
+    Args:
+        robot: the :class:`sysid.model.RobotSpec`.
+        t, q, dq, ddq: as for :func:`check_clearance`.
+        what, fix: the refusal's wording (see :func:`clearance_refusal`).
+
+    Returns:
+        The report, when nothing collides.
+
+    Raises:
+        LimitViolationError: a checked pair comes into contact; ``violations`` holds one line each.
+    """
+    from sysid.collision.geometry import collision_geometry
+
+    report = check_clearance(collision_geometry(robot), t, q, dq, ddq, 0.0)
+    if not report.ok:
+        raise clearance_refusal(report, what, fix)
+    return report

@@ -232,6 +232,14 @@ def run_reach(robot: RobotSpec, spec: ReachSpec, gravity: GravityCompensation | 
             f"the plan needs {plan.peak_velocity()[k]:.2f} rad/s at {chain.joints[k]}, its limit is "
             f"{lim['velocity'][arm_idx][k]:.2f} rad/s; use a longer --tmove than {spec.tmove_s:g} s"
         )
+    from sysid.collision.clearance import refuse_collisions  # the reaching arm must not hit the torso or other arm
+
+    q_plan = np.tile(q0, (plan.t.size, 1))
+    q_plan[:, arm_idx] = plan.q
+    rates = [np.zeros_like(q_plan), np.zeros_like(q_plan)]
+    rates[0][:, arm_idx], rates[1][:, arm_idx] = plan.dq, plan.ddq
+    refuse_collisions(robot, plan.t, q_plan, rates[0], rates[1], f"the reach plan to {list(spec.target)}",
+                      "choose another target or start pose")
     if spec.gains is None:
         inertia = np.diag(pin.crba(robot.model, robot.model.createData(), q0)).copy()
         gains = PIDGains.tuned(inertia, spec.bandwidth_hz, spec.integral_time_s)
