@@ -15,6 +15,8 @@ qp_speedup_vs_bvls              scipy BVLS time over the CasADi QP time, same pr
 sim_realtime_factor             simulated seconds per wall second of ``sysid record`` (1 kHz drivers/log)
 fit_60s_seconds                 wall time of ``sysid fit`` (library call) on a 60 s log
 fit_1h_peak_rss_mb              peak RSS of ``sysid fit`` in a child process on a 1 h log (not with quick)
+clearance_ratio                 ``check_clearance`` per sample (12-joint ever6, 100 Hz) over the bare
+                                ``coal.distance`` calls of its pairs (:mod:`.clearance`)
 =============================== =====================================================================
 
 Each timing is the minimum over ``repeats`` runs, the measured path and its floor alternating,
@@ -52,11 +54,11 @@ __all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "run_bench"
 SCHEMA = "sysid.bench/1"
 #: The headline figures, in report order.
 KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
-                         "sim_realtime_factor", "fit_60s_seconds", "fit_1h_peak_rss_mb")
+                         "sim_realtime_factor", "fit_60s_seconds", "clearance_ratio", "fit_1h_peak_rss_mb")
 #: Issue 9's targets for ever6 on a 2-core machine: key -> (comparison, value).
 TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
                                          "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 10.0),
-                                         "fit_1h_peak_rss_mb": ("<=", 1000.0)}
+                                         "fit_1h_peak_rss_mb": ("<=", 1000.0), "clearance_ratio": ("<=", 1.5)}
 _RATE = 1000.0  # Hz, every benchmark log
 
 
@@ -381,6 +383,11 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         results.update(found)
         say("fit of the short log")
         found, details["fit"] = _fit(robot, sizes.fit_s, folder, sizes.repeats)
+        results.update(found)
+        say("clearance check against bare coal distances")
+        from sysid.bench.clearance import clearance_bench
+
+        found, details["clearance"] = clearance_bench(max(1.0, 20.0 * sizes.scale), sizes.repeats)
         results.update(found)
         if not quick:
             say("peak memory of the fit of the long log")
