@@ -23,6 +23,7 @@ from sysid.errors import InputError
 from sysid.report.html import ReportFigure, Section, page
 from sysid.report.inputs import RunInputs, collect_run
 from sysid.report.sections import FIGURE_IDS, Context, excitation_section, provenance_section, summary_section
+from sysid.report.sections_collision import collision_section
 from sysid.report.sections_fit import identification_sections
 from sysid.report.sections_runtime import observer_section, scenario_sections
 
@@ -83,7 +84,7 @@ def build_report(folder: str | Path) -> Report:
     inputs = collect_run(folder)
     ctx = Context(inputs)
     generated = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    sections = [summary_section(ctx), excitation_section(ctx), *identification_sections(ctx),
+    sections = [summary_section(ctx), excitation_section(ctx), collision_section(ctx), *identification_sections(ctx),
                 observer_section(ctx), *scenario_sections(ctx), provenance_section(ctx, generated)]
     robot = (inputs.params or {}).get("robot") or next((r.spec.get("robot") for r in inputs.scenarios.values()), "run")
     subtitle = (f"{Path(folder).resolve().name}/ — excitation, identification (eq. 7), momentum observer "

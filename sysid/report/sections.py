@@ -25,7 +25,7 @@ __all__ = ["FIGURE_IDS", "Context", "cards_html", "excitation_section", "kv", "p
 
 #: The figures of a complete run (the demo's), in report order.
 FIGURE_IDS: tuple[str, ...] = (
-    "fig-excitation", "fig-excitation-spectrum", "fig-torque-train", "fig-torque-validation", "fig-residuals",
+    "fig-excitation", "fig-excitation-spectrum", "fig-clearance", "fig-closest-pose", "fig-torque-train", "fig-torque-validation", "fig-residuals",
     "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay", "fig-alpha", "fig-handshake",
     "fig-handshake-phase", "fig-handshake-variable", "fig-handshake-fixed", "fig-handshake-phase-change",
     "fig-hug-500mm", "fig-hug-300mm", "fig-hug-compare",
