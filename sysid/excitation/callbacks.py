@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["spectral_objective", "objective_callback", "iteration_recorder", "torque_constraint"]
+__all__ = ["spectral_objective", "objective_callback", "iteration_recorder", "torque_constraint", "dense_callback"]
 
 
 def spectral_objective(info_n: np.ndarray, sharpness: float) -> tuple[float, np.ndarray]:
@@ -186,10 +186,31 @@ def torque_constraint(ca: Any, values: Any, partials: Any, bases: tuple[np.ndarr
         c = np.array(xv).reshape(n, n_c).T  # (2N + 1, n)
         return bq @ c, bdq @ c, bddq @ c  # each (M, n)
 
+    def jacobian(xv: Any) -> np.ndarray:
+        _, jq, jv, ja = partials(*states(xv))
+        jac = (np.einsum("kij,kc->ikjc", jq, bq) + np.einsum("kij,kc->ikjc", jv, bdq)
+               + np.einsum("kij,kc->ikjc", ja, bddq))
+        return jac.reshape(n * m, n * n_c)
+
+    return dense_callback(ca, "nominal_torque", n * n_c, n * m,
+                          lambda xv: np.asarray(values(*states(xv))).T.reshape(-1), jacobian)
+
+
+def dense_callback(ca: Any, name: str, n_x: int, n_out: int, value: Any, jacobian: Any) -> Any:
+    """A CasADi Callback ``x (n_x,) -> y (n_out,)`` whose Jacobian is another Callback (both dense).
+
+    Args:
+        ca: the casadi module.
+        name: the function's name.
+        n_x, n_out: input and output sizes.
+        value: ``x (n_x,) -> y (n_out,)`` (numpy).
+        jacobian: ``x (n_x,) -> ∂y/∂x (n_out, n_x)`` (numpy).
+    """
+
     class _Jacobian(ca.Callback):
-        def __init__(self, name: str, opts: dict) -> None:
+        def __init__(self, jname: str, opts: dict) -> None:
             ca.Callback.__init__(self)
-            self.construct(name, opts)
+            self.construct(jname, opts)
 
         def get_n_in(self) -> int:
             return 2
@@ -198,22 +219,19 @@ def torque_constraint(ca: Any, values: Any, partials: Any, bases: tuple[np.ndarr
             return 1
 
         def get_sparsity_in(self, i: int) -> Any:
-            return ca.Sparsity.dense(n * n_c, 1) if i == 0 else ca.Sparsity.dense(n * m, 1)
+            return ca.Sparsity.dense(n_x, 1) if i == 0 else ca.Sparsity.dense(n_out, 1)
 
         def get_sparsity_out(self, i: int) -> Any:
-            return ca.Sparsity.dense(n * m, n * n_c)
+            return ca.Sparsity.dense(n_out, n_x)
 
         def eval(self, arg: list) -> list:
-            _, jq, jv, ja = partials(*states(arg[0]))
-            jac = (np.einsum("kij,kc->ikjc", jq, bq) + np.einsum("kij,kc->ikjc", jv, bdq)
-                   + np.einsum("kij,kc->ikjc", ja, bddq))
-            return [ca.DM(jac.reshape(n * m, n * n_c))]
+            return [ca.DM(jacobian(np.array(arg[0]).ravel()))]
 
-    class _Torque(ca.Callback):
+    class _Function(ca.Callback):
         def __init__(self) -> None:
             ca.Callback.__init__(self)
             self.jac: Any = None
-            self.construct("nominal_torque", {"enable_fd": False})
+            self.construct(name, {"enable_fd": False})
 
         def get_n_in(self) -> int:
             return 1
@@ -222,19 +240,19 @@ def torque_constraint(ca: Any, values: Any, partials: Any, bases: tuple[np.ndarr
             return 1
 
         def get_sparsity_in(self, i: int) -> Any:
-            return ca.Sparsity.dense(n * n_c, 1)
+            return ca.Sparsity.dense(n_x, 1)
 
         def get_sparsity_out(self, i: int) -> Any:
-            return ca.Sparsity.dense(n * m, 1)
+            return ca.Sparsity.dense(n_out, 1)
 
         def eval(self, arg: list) -> list:
-            return [ca.DM(np.asarray(values(*states(arg[0]))).T.reshape(-1))]
+            return [ca.DM(np.asarray(value(np.array(arg[0]).ravel()), dtype=float).reshape(-1))]
 
         def has_jacobian(self) -> bool:
             return True
 
-        def get_jacobian(self, name: str, inames: list, onames: list, opts: dict) -> Any:
-            self.jac = _Jacobian(name, opts)
+        def get_jacobian(self, jname: str, inames: list, onames: list, opts: dict) -> Any:
+            self.jac = _Jacobian(jname, opts)
             return self.jac
 
-    return _Torque()
+    return _Function()

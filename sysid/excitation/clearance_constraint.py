@@ -23,6 +23,7 @@ import numpy as np
 
 from sysid.collision.gradient import ClearanceModel, soft_min
 from sysid.errors import InputError
+from sysid.excitation.callbacks import dense_callback
 from sysid.model.robot import RobotSpec
 
 __all__ = ["ClearanceConstraint", "DEFAULT_CLEARANCE_M", "clearance_callback"]
@@ -90,54 +91,8 @@ def clearance_callback(ca: Any, robot: RobotSpec, constraint: ClearanceConstrain
     def positions(xv: Any) -> np.ndarray:
         return bq @ np.array(xv).reshape(n, n_c).T  # (M, n)
 
-    class _Jacobian(ca.Callback):
-        def __init__(self, name: str, opts: dict) -> None:
-            ca.Callback.__init__(self)
-            self.construct(name, opts)
+    def jacobian(xv: Any) -> np.ndarray:
+        _, grad = constraint.values_and_gradients(robot, positions(xv))  # (M, n)
+        return np.einsum("kj,kc->kjc", grad, bq).reshape(m, n * n_c)
 
-        def get_n_in(self) -> int:
-            return 2
-
-        def get_n_out(self) -> int:
-            return 1
-
-        def get_sparsity_in(self, i: int) -> Any:
-            return ca.Sparsity.dense(n * n_c, 1) if i == 0 else ca.Sparsity.dense(m, 1)
-
-        def get_sparsity_out(self, i: int) -> Any:
-            return ca.Sparsity.dense(m, n * n_c)
-
-        def eval(self, arg: list) -> list:
-            _, grad = constraint.values_and_gradients(robot, positions(arg[0]))  # (M, n)
-            jac = np.einsum("kj,kc->kjc", grad, bq).reshape(m, n * n_c)
-            return [ca.DM(jac)]
-
-    class _Clearance(ca.Callback):
-        def __init__(self) -> None:
-            ca.Callback.__init__(self)
-            self.jac: Any = None
-            self.construct("clearance", {"enable_fd": False})
-
-        def get_n_in(self) -> int:
-            return 1
-
-        def get_n_out(self) -> int:
-            return 1
-
-        def get_sparsity_in(self, i: int) -> Any:
-            return ca.Sparsity.dense(n * n_c, 1)
-
-        def get_sparsity_out(self, i: int) -> Any:
-            return ca.Sparsity.dense(m, 1)
-
-        def eval(self, arg: list) -> list:
-            return [ca.DM(constraint.values(robot, positions(arg[0])))]
-
-        def has_jacobian(self) -> bool:
-            return True
-
-        def get_jacobian(self, name: str, inames: list, onames: list, opts: dict) -> Any:
-            self.jac = _Jacobian(name, opts)
-            return self.jac
-
-    return _Clearance()
+    return dense_callback(ca, "clearance", n * n_c, m, lambda xv: constraint.values(robot, positions(xv)), jacobian)

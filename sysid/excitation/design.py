@@ -8,15 +8,18 @@ Presets:
   (same ω_f and N) and from the seeded random preset elsewhere;
 * ``random``: a seeded random series scaled into the limits (any robot).
 
-Whatever the preset, the result carries the limit report of the exported samples; writing a
-violating trajectory is refused unless forced (:func:`sysid.excitation.io.write_excitation`).
+Whatever the preset, the result carries the limit report and the collision check
+(:mod:`sysid.collision`) of the exported samples; writing a violating or colliding trajectory is
+refused unless forced (:func:`sysid.excitation.io.write_excitation`). A random or optimised
+series that collides is shrunk towards its offsets until it does not (the paper's is reported,
+never changed; ``clearance=None`` turns the shrinking off).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from sysid.errors import InputError
 from sysid.collision.clearance import ClearanceReport, check_clearance
@@ -136,6 +139,22 @@ class ExcitationResult:
         }
 
 
+def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing, regressor: Regressor,
+                         geometry: CollisionGeometry, model: ClearanceModel, steps: int = 20):
+    """Scale the amplitudes by 0.85 per step until the trajectory collides nowhere (offsets kept).
+
+    Returns (series, trajectory, limit report, clearance report) of the last try; the clearance
+    report still has violations when even the offsets' pose collides.
+    """
+    for _ in range(steps):
+        series = series.scaled(0.85)
+        trajectory = build_trajectory(series, timing, robot.joints)
+        collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, 0.0, model)
+        if collisions.ok:
+            break
+    return series, trajectory, check_limits(robot, trajectory, regressor), collisions
+
+
 def _paper_available(robot: RobotSpec) -> bool:
     try:
         paper_series(robot)
@@ -227,8 +246,15 @@ def design_excitation(
     # optimization.final is excitation_quality() of this very trajectory: one function for every preset
     quality = (optimization.final if optimization is not None
                else excitation_quality(regressor, base_parameters(regressor), trajectory))
-    # every preset's samples are checked for collisions (contact of the modelled shapes is refused)
+    # every preset's samples are checked for collisions (contact of the modelled shapes is refused);
+    # random and optimised series (not the paper's) are shrunk towards their offsets until clear
     collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, 0.0, cmodel)
+    if not collisions.ok and preset != "paper" and clearance is not None:
+        series, trajectory, report, collisions = _shrink_to_clearance(robot, series, timing, regressor, geometry,
+                                                                      cmodel)
+        quality = excitation_quality(regressor, base_parameters(regressor), trajectory)
+        if optimization is not None:
+            optimization = replace(optimization, final=quality)
     return ExcitationResult(robot.name, robot.source, preset, int(seed), series, timing, trajectory, report, quality,
                             optimization, started_from, collisions,
                             None if preset != "optimized" or constraint is None else constraint.margin)
