@@ -94,6 +94,8 @@ def record(
     truth_axis_deg: AxisOpt = 3.0,
     truth_friction: FrictionOpt = 0.3,
     tau_ext: TauExtOpt = None,
+    environment: Annotated[Path | None, typer.Option(
+        "--environment", help="YAML of environment shapes the links must not touch (see sysid excite).")] = None,
     quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
@@ -125,7 +127,7 @@ def record(
     external = parse_tau_ext(tau_ext, spec.joints)
     progress = Progress(enabled=not quiet and sys.stderr.isatty())
     try:
-        summary = record_sim(spec, traj, output, settings, external, progress=progress)
+        summary = record_sim(spec, traj, output, settings, external, progress=progress, environment=environment)
     except KeyboardInterrupt:
         progress.close()
         sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial\n")

@@ -122,6 +122,7 @@ def record_sim(
     tau_ext: ExternalTorque | None = None,
     *,
     progress: Callable[[int, int], None] | None = None,
+    environment: str | os.PathLike[str] | None = None,
 ) -> RecordSummary:
     """Record a trajectory on the simulated robot into a dataset MCAP file.
 
@@ -132,6 +133,8 @@ def record_sim(
         settings: rate, seeds, perturbation and plant; defaults when None.
         tau_ext: external torque to inject, or None.
         progress: called with (samples written, total) after each block.
+        environment: an ``env.yaml`` of world shapes the links must not touch (the robot's own
+            collision shapes are always checked, :mod:`sysid.collision`).
 
     Returns:
         The summary of the run.
@@ -146,7 +149,8 @@ def record_sim(
     from sysid.collision.clearance import refuse_collisions  # the links must not hit each other
 
     refuse_collisions(robot, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq,
-                      f"{trajectory.source or 'trajectory'}", "regenerate it with `sysid excite` (it checks clearance)")
+                      f"{trajectory.source or 'trajectory'}", "regenerate it with `sysid excite` (it checks clearance)",
+                      environment)
     plant = make_plant(robot, settings)
     meta = sim_metadata(robot, plant, settings, trajectory, tau_ext)
     total = n_samples(trajectory, settings)

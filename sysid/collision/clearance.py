@@ -252,13 +252,14 @@ def clearance_refusal(report: ClearanceReport, what: str, fix: str) -> LimitViol
 
 
 def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None, ddq: np.ndarray | None,
-                      what: str, fix: str) -> ClearanceReport:
+                      what: str, fix: str, environment=None) -> ClearanceReport:
     """Check a trajectory of ``robot`` (its own collision geometry) and raise when it collides.
 
     Args:
         robot: the :class:`sysid.model.RobotSpec`.
         t, q, dq, ddq: as for :func:`check_clearance`.
         what, fix: the refusal's wording (see :func:`clearance_refusal`).
+        environment: path of an ``env.yaml`` (:func:`sysid.collision.load_environment`), or None.
 
     Returns:
         The report, when nothing collides.
@@ -266,9 +267,11 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
     Raises:
         LimitViolationError: a checked pair comes into contact; ``violations`` holds one line each.
     """
+    from sysid.collision.environment import load_environment
     from sysid.collision.geometry import collision_geometry
 
-    report = check_clearance(collision_geometry(robot), t, q, dq, ddq, 0.0)
+    shapes, intended = load_environment(environment) if environment is not None else ([], [])
+    report = check_clearance(collision_geometry(robot, shapes, intended=intended), t, q, dq, ddq, 0.0)
     if not report.ok:
         raise clearance_refusal(report, what, fix)
     return report

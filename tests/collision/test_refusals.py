@@ -27,6 +27,11 @@ def test_excite_refuses_a_paper_trajectory_that_hits_the_table_and_force_writes_
     assert summary["min_clearance_pair"].endswith("| table")
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["forced"] is True and meta["clearance_check"]["violations"]
+    # the forced file is refused by the recorder with the same environment (nothing written)
+    run = tmp_path / "run.mcap"
+    recorded = run_cli("record", "ever6", str(out), "-o", str(run), "--environment", str(env), "-q")
+    assert_one_line_error(recorded, "collides", "| table: penetration")
+    assert not run.exists() and not run.with_suffix(".mcap.partial").exists()
 
 
 def test_the_paper_preset_reports_its_clearance():
