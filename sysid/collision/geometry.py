@@ -5,7 +5,7 @@ Where the shapes come from:
 * a bundled robot: ``data/robots/<name>/collision.yaml`` (capsules from the link dimensions
   its README assumes);
 * any other URDF: its ``<collision>`` elements (box, sphere, cylinder — as the capsule that
-  contains it — and capsule; a mesh is refused with the fix: give a collision YAML);
+  contains it — and capsule); meshes are not checked, and the geometry's ``source`` says so;
 * either can be replaced by a collision YAML (``links: {LINK: [shapes]}, allow: [[A, B]]``)
   and extended by environment shapes (:mod:`sysid.collision.environment`).
 
@@ -95,14 +95,19 @@ def _origin(element: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
     return rpy_matrix(rpy), xyz
 
 
-def urdf_collision_shapes(urdf: str, where: str = "URDF") -> list[Shape]:
+def urdf_collision_shapes(urdf: str, where: str = "URDF", skipped: list[str] | None = None) -> list[Shape]:
     """The ``<collision>`` elements of a URDF as shapes (link frames).
 
     A cylinder becomes the capsule of the same radius and axis segment, which contains it (its
     caps add one radius beyond each end face: conservative).
 
+    Args:
+        urdf: the URDF text.
+        where: its name, for messages.
+        skipped: when given, meshes and unknown geometries are listed here instead of refused.
+
     Raises:
-        InputError: a mesh or an unknown geometry (give a collision YAML instead).
+        InputError: a mesh or an unknown geometry and ``skipped`` is None (give a collision YAML instead).
     """
     root = ET.fromstring(urdf)
     shapes: list[Shape] = []
@@ -126,9 +131,11 @@ def urdf_collision_shapes(urdf: str, where: str = "URDF") -> list[Shape]:
                 axis = rot[:, 2]
                 pts = np.vstack([xyz - half * axis, xyz + half * axis])
                 shapes.append(Shape(name, "capsule", link.get("name"), radius=radius, points=pts))
+            elif skipped is not None:
+                skipped.append(f"{link.get('name')}/{name} ({tag})")
             else:
                 raise InputError(f"{label}: geometry {tag!r} is not supported (box, sphere, cylinder, capsule); "
-                                 "describe the link with capsules in a collision YAML (--collision FILE)")
+                                 "describe the link with capsules in a collision YAML")
     return shapes
 
 
@@ -259,8 +266,12 @@ def collision_geometry(robot: RobotSpec, environment: Iterable[Shape] = (), coll
         shapes, extra = load_collision_yaml(path) if path.is_file() else ([], [])
         source = f"{robot.source}/collision.yaml" if path.is_file() else "none"
     else:
-        shapes, extra = urdf_collision_shapes(robot.urdf, robot.source or robot.name), []
+        skipped: list[str] = []
+        shapes, extra = urdf_collision_shapes(robot.urdf, robot.source or robot.name, skipped), []
         source = f"{robot.source or robot.name} <collision>" if shapes else "none"
+        if skipped:  # meshes: not checked, and the source says so (every report and summary shows it)
+            source += f"; {len(skipped)} mesh/unsupported element(s) NOT checked: {', '.join(skipped[:3])}" + (
+                ", ..." if len(skipped) > 3 else "")
     allowed_links += extra
     robot_shapes = [Shape(**{**s.__dict__, "name": f"{s.link}/{s.name}"}) for s in shapes]
     env = list(environment)

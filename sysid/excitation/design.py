@@ -112,7 +112,8 @@ class ExcitationResult:
             pair, when = self.clearance.closest
             out.update(min_clearance_m=self.clearance.min_clearance, min_clearance_pair=pair,
                        min_clearance_time_s=when, clearance_ok=self.clearance.ok,
-                       clearance_margin_m=self.clearance_margin, collisions=self.clearance.lines())
+                       clearance_margin_m=self.clearance_margin, collisions=self.clearance.lines(),
+                       clearance_source=self.clearance.source)
         return out
 
     def metadata(self) -> dict:

@@ -67,10 +67,14 @@ def test_urdf_collision_elements(tmp_path):
     assert model.distances(q)[0] < model.distances(np.zeros(2))[0]
 
 
-def test_urdf_mesh_is_refused_with_the_fix():
+def test_urdf_mesh_is_refused_or_listed_as_unchecked(tmp_path):
     text = URDF.replace('<sphere radius="0.03"/>', '<mesh filename="hand.stl"/>')
     with pytest.raises(InputError, match="collision YAML"):
         urdf_collision_shapes(text)
+    path = tmp_path / "mesh.urdf"
+    path.write_text(text)
+    geometry = collision_geometry(load_robot(str(path)))
+    assert "1 mesh/unsupported element(s) NOT checked: l2/collision0 (mesh)" in geometry.source
 
 
 @pytest.mark.parametrize("entry, match", [
