@@ -111,19 +111,22 @@ class ClearanceModel:
         pin.computeJointJacobians(model, data, q)
         grad = np.zeros((self.n_pairs, model.nv))
         pairs = self.geometry.pairs
+        frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # joint -> (J_v, J_ω, origin)
         for p in range(self.n_pairs) if which is None else which:
             res = self._results[int(p)]
-            pa, pb = res.getNearestPoint1(), res.getNearestPoint2()
             n = np.asarray(res.normal, dtype=float)
             row = np.zeros(model.nv)
-            for shape, point, sign in ((pairs[p, 0], pa, -1.0), (pairs[p, 1], pb, 1.0)):
+            for shape, point, sign in ((pairs[p, 0], res.getNearestPoint1(), -1.0),
+                                       (pairs[p, 1], res.getNearestPoint2(), 1.0)):
                 j = int(gm.geometryObjects[int(shape)].parentJoint)
                 if j == 0:
                     continue
-                jac = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-                r = point - data.oMi[j].translation
-                lin = jac[:3] - np.cross(r[:, None], jac[3:], axis=0)  # v_p = v_o + ω × r
-                row += sign * (n @ lin)
+                if j not in frames:
+                    jac = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                    frames[j] = (jac[:3], jac[3:], np.asarray(data.oMi[j].translation))
+                jv, jw, origin = frames[j]
+                # v_p = v_o + ω × r, so nᵀ v_p = nᵀ J_v q̇ + (r × n)ᵀ J_ω q̇
+                row += sign * (n @ jv + np.cross(point - origin, n) @ jw)
             grad[p] = row
         return d, grad
 

@@ -91,8 +91,17 @@ def clearance_callback(ca: Any, robot: RobotSpec, constraint: ClearanceConstrain
     def positions(xv: Any) -> np.ndarray:
         return bq @ np.array(xv).reshape(n, n_c).T  # (M, n)
 
+    cache: dict[str, Any] = {"x": None}
+
+    def evaluate(xv: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Values and gradients at x, once per x: IPOPT asks for g(x) and then its Jacobian at the same x."""
+        xv = np.asarray(xv, dtype=float).ravel()
+        if cache["x"] is None or not np.array_equal(cache["x"], xv):
+            cache["x"], cache["out"] = xv.copy(), constraint.values_and_gradients(robot, positions(xv))
+        return cache["out"]
+
     def jacobian(xv: Any) -> np.ndarray:
-        _, grad = constraint.values_and_gradients(robot, positions(xv))  # (M, n)
+        grad = evaluate(xv)[1]  # (M, n)
         return np.einsum("kj,kc->kjc", grad, bq).reshape(m, n * n_c)
 
-    return dense_callback(ca, "clearance", n * n_c, m, lambda xv: constraint.values(robot, positions(xv)), jacobian)
+    return dense_callback(ca, "clearance", n * n_c, m, lambda xv: evaluate(xv)[0], jacobian)
