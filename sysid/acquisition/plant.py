@@ -13,7 +13,8 @@ One :meth:`SimulatedRobot.step` is one driver tick of ``dt = 1/driver_rate``:
    backward difference of two readings;
 2. the position loop (:class:`~sysid.acquisition.controller.PositionController`) computes the
    saturated motor torque from the reference and these measurements;
-3. the measured current is ``τ_motor/(N·K)`` plus noise, rounded (:class:`SensorModel`);
+3. the measured current is ``τ_motor/(N·K_true)`` plus noise (K_true = K of the motors
+   file unless the truth has gain factors, :mod:`sysid.acquisition.loads`), rounded (:class:`SensorModel`);
 4. the state is integrated over the tick with τ_motor and τ_ext held constant (zero-order
    hold), by classical RK4 with ``substeps`` steps per tick.
 
@@ -170,7 +171,10 @@ class SimulatedRobot:
         self.seed = int(seed)
         self.n = robot.dof
         self.dt = self.config.dt
-        self.torque_per_amp = robot.torque_per_amp()
+        self.torque_per_amp = robot.torque_per_amp()  # the motors file's N·K: what the logs convert with
+        # the drives' real N·K (the motors file's unless the truth says otherwise)
+        self._true_torque_per_amp = (self.torque_per_amp if self.truth.gain_factor is None
+                                     else self.torque_per_amp * self.truth.gain_factor)
         self.torque_limit = np.array([m.torque_limit for m in robot.motors], dtype=float)
         gear = np.array([m.gear_ratio for m in robot.motors], dtype=float)
         self.encoder_resolution = self.config.sensors.encoder_resolution(gear)
@@ -303,7 +307,7 @@ class SimulatedRobot:
         dq_meas = (enc - self._enc_prev) / self.dt
         self._enc_prev = enc
         tau_m, saturated = self._controller.command(q_ref, dq_ref, ddq_ref, enc, dq_meas)
-        current = tau_m / self.torque_per_amp + self._next_noise()
+        current = tau_m / self._true_torque_per_amp + self._next_noise()
         res = self.config.sensors.current_resolution
         if res > 0.0:
             current = np.round(current / res) * res

@@ -21,6 +21,7 @@ from typing import ClassVar
 import numpy as np
 
 from sysid.acquisition.external import ExternalTorque
+from sysid.acquisition.loads import draw_gain_factors, with_load
 from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.plant import PlantConfig, SimulatedRobot
 from sysid.acquisition.sensors import torque_from_current
@@ -29,6 +30,7 @@ from sysid.acquisition.trajectory_csv import match_robot
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TruthPerturbation, draw_true_robot
 from sysid.dataset import Dataset
 from sysid.errors import InputError, LimitViolationError
+from sysid.model.payload import Payload
 from sysid.model.robot import RobotSpec
 
 __all__ = [
@@ -49,6 +51,9 @@ class SimSettings:
         truth_seed: seed of the true robot (non-negative int; fixed default).
         perturbation: ranges of the true robot around the nominal one.
         plant: drivers, sensors and integrator.
+        payload: a known load fixed to a link (:mod:`sysid.acquisition.loads`), or None.
+        true_gains: spread of the true torque constants around the motors file's (0: exact,
+            the default), drawn from ``truth_seed``.
     """
 
     rate: float = 100.0
@@ -56,8 +61,12 @@ class SimSettings:
     truth_seed: int = DEFAULT_TRUTH_SEED
     perturbation: TruthPerturbation = field(default_factory=TruthPerturbation)
     plant: PlantConfig = field(default_factory=PlantConfig)
+    payload: Payload | None = None
+    true_gains: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.true_gains) and 0.0 <= self.true_gains <= 0.5):
+            raise InputError(f"--true-gains: expected a fraction in [0, 0.5], got {self.true_gains!r}; use e.g. 0.15")
         top = self.plant.driver_rate
         ratio = top / self.rate if self.rate > 0 and math.isfinite(self.rate) else math.nan
         if not (math.isfinite(ratio) and ratio >= 1.0 - 1e-12 and abs(ratio - round(ratio)) < 1e-9):
@@ -146,6 +155,9 @@ def check_trajectory(trajectory: Trajectory, robot: RobotSpec, settings: SimSett
 def make_plant(robot: RobotSpec, settings: SimSettings) -> SimulatedRobot:
     """The simulated robot the settings describe (true robot drawn from ``truth_seed``)."""
     truth = draw_true_robot(robot, settings.truth_seed, settings.perturbation)
+    if settings.payload is not None or settings.true_gains > 0:
+        gains = draw_gain_factors(robot, settings.truth_seed, settings.true_gains) if settings.true_gains > 0 else None
+        truth = with_load(truth, settings.payload, gains)
     return SimulatedRobot(robot, truth, settings.plant, seed=settings.seed)
 
 

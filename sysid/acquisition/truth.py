@@ -121,6 +121,9 @@ class TrueRobot:
         armature: (n,) reflected rotor inertia [kg·m²] (nominal).
         seed: truth seed it was drawn from (None when built from parameters).
         perturbation: the ranges it was drawn with (None when built from parameters).
+        gain_factor: (n,) true torque constant over the motors file's, K_true / K (None: the
+            motors file is exact, the default; see :mod:`sysid.acquisition.loads`).
+        payload: the load fixed to a link, already added to ``parameters`` (None: no load).
         model: reduced pinocchio model with the true inertias and the armature.
     """
 
@@ -131,6 +134,8 @@ class TrueRobot:
     armature: np.ndarray
     seed: int | None = None
     perturbation: TruthPerturbation | None = None
+    gain_factor: np.ndarray | None = None
+    payload: object | None = None  # sysid.model.payload.Payload
     model: pin.Model = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -151,6 +156,12 @@ class TrueRobot:
                 )
             model.inertias[k] = pin.Inertia.FromDynamicParameters(link_phi)
         model.armature = np.array(self.armature, dtype=float)
+        if self.gain_factor is not None:
+            gain = np.array(self.gain_factor, dtype=float)
+            if gain.shape != (self.robot.dof,) or not (np.isfinite(gain).all() and (gain > 0).all()):
+                raise InputError(f"true gain factors: expected {self.robot.dof} positive values, got {gain.tolist()}")
+            gain.setflags(write=False)
+            object.__setattr__(self, "gain_factor", gain)
         for key, value in (("parameters", phi), ("offset", self.offset), ("armature", self.armature)):
             arr = np.array(value, dtype=float)
             arr.setflags(write=False)
@@ -171,7 +182,16 @@ class TrueRobot:
     def metadata(self) -> dict:
         """JSON-friendly record: the standard vector with names, nominal values and settings."""
         reg = Regressor(self.robot)
+        extra = {}  # only when set: a default recording stays byte-identical
+        if self.gain_factor is not None:
+            extra["torque_constant_true"] = {
+                j: float(m.torque_constant * g) for j, m, g in zip(self.robot.joints, self.robot.motors,
+                                                                   self.gain_factor)}
+        if self.payload is not None:
+            extra["payload"] = {**self.payload.to_dict(), "phi": self.payload.phi().tolist(),
+                                "note": "included in parameters (added to the link's ten)"}
         return {
+            **extra,
             "seed": self.seed,
             "perturbation": None if self.perturbation is None else self.perturbation.as_dict(),
             "parameters": {"names": list(self.names), "values": self.parameters.tolist(),
