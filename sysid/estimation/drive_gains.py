@@ -1,0 +1,306 @@
+"""Drive-gain identification: the torque per ampere N·K of each joint, two ways.
+
+sysid turns current into torque with ``τ = N·K·I`` (eq. 6) and the motors file's K; data
+sheets are off by 10–20 %. Two identifications from the literature:
+
+**(i) From a joint-torque sensor** (:func:`gains_from_sensor`). A link-side sensor sees the
+torque after the gear; the current also pays the motor-side friction and the rotor's inertia::
+
+    N·K·I = τ_sensor + Ia·q̈ + fv·q̇ + fc·s(q̇) + fo_r
+
+so per joint the linear fit of τ_sensor on ``[I, −q̈, −q̇, −s(q̇), −1_r]`` gives N·K with the
+motor-side friction separated; the offset fo_r is one per run r (a torque sensor's zero
+drifts between runs, and so does friction with temperature). Signals are low-passed (zero phase) first and the fit's
+covariance uses every ``decimate``-th sample (about two per cut-off period: residuals of
+filtered signals are correlated; thinned to the filter's bandwidth they are nearly white). A
+sensor that reports nothing (peak to peak below :data:`DEAD_SENSOR_NM`) is refused, not fitted.
+
+**(ii) Global identification with a known payload** (:func:`global_gains`; Gautier & Briot,
+"Global identification of joint drive gains and dynamic parameters of robots", 2014). With the
+logged torque ``τ = N·K·I`` (motors-file K) and the true gain ``g_j = K_true / K``, every
+joint row of every run says ``Y_j φ − g_j τ_j = −Y_j S φ_L``, with φ_L the known load (zero on
+the run without it). Without the load the system is homogeneous (φ and g scale together);
+the load's known mass fixes the scale. The unknowns θ = [φ, g] solve the stacked least squares
+from the runs' normal equations; ``cov(g)`` is the g block of ``σ² G⁺``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sysid.errors import InputError
+from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
+from sysid.regressor.normal_equations import NormalEquations
+
+__all__ = ["DEAD_SENSOR_NM", "JointGain", "DriveGains", "gains_from_sensor", "global_gains", "motors_yaml_text"]
+
+#: A torque sensor whose reading spans less than this [N·m] over a run is taken as dead.
+DEAD_SENSOR_NM: float = 0.05
+#: Relative std above which an identified gain is reported as not identified.
+_MAX_REL_STD: float = 0.2
+
+
+@dataclass(frozen=True)
+class JointGain:
+    """One joint's identified drive gain.
+
+    Attributes:
+        joint: name.
+        torque_per_amp: identified N·K [N·m/A] (None when refused).
+        std: its standard deviation [N·m/A].
+        nominal: the motors file's N·K [N·m/A] (None when unknown).
+        gear_ratio: N (None when unknown); torque_constant: identified K = N·K / N [N·m/A].
+        friction: motor-side terms (sensor method): ``Ia, fv, fc, fo`` with ``*_std``.
+        rmse: residual RMSE [N·m] of the fit on this joint.
+        refused: why the joint was not fitted (None when fitted).
+    """
+
+    joint: str
+    torque_per_amp: float | None
+    std: float | None
+    nominal: float | None = None
+    gear_ratio: float | None = None
+    friction: dict | None = None
+    rmse: float | None = None
+    refused: str | None = None
+
+    @property
+    def torque_constant(self) -> float | None:
+        """K [N·m/A] when N is known."""
+        if self.torque_per_amp is None or not self.gear_ratio:
+            return None
+        return self.torque_per_amp / self.gear_ratio
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form (the motors section's ``identified`` entry)."""
+        k_std = None if self.std is None or not self.gear_ratio else self.std / self.gear_ratio
+        return {"torque_per_amp": self.torque_per_amp, "torque_per_amp_std": self.std,
+                "torque_constant": self.torque_constant, "torque_constant_std": k_std,
+                "nominal_torque_per_amp": self.nominal, "ratio_to_nominal":
+                    None if self.torque_per_amp is None or not self.nominal else self.torque_per_amp / self.nominal,
+                "friction_motor_side": self.friction, "rmse_Nm": self.rmse, "refused": self.refused}
+
+
+@dataclass(frozen=True)
+class DriveGains:
+    """Identified drive gains of a robot's joints.
+
+    Attributes:
+        method: ``"sensor"`` or ``"global"``.
+        joints: per joint, its :class:`JointGain`.
+        n_samples: samples used (all runs).
+        notes: human-readable lines (refusals, conditioning).
+    """
+
+    method: str
+    joints: tuple[JointGain, ...]
+    n_samples: int
+    notes: tuple[str, ...] = ()
+
+    def gain(self, joint: str) -> JointGain:
+        """The entry of one joint."""
+        for g in self.joints:
+            if g.joint == joint:
+                return g
+        raise InputError(f"drive gains: no joint {joint!r}; the joints are {[g.joint for g in self.joints]}")
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form: method, notes, per joint entries."""
+        return {"method": self.method, "n_samples": self.n_samples, "notes": list(self.notes),
+                "joints": {g.joint: g.to_dict() for g in self.joints}}
+
+
+def _lowpass(x: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(4, cutoff_hz, fs=1.0 / dt, output="sos")
+    return sosfiltfilt(sos, x, axis=0)
+
+
+def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarray, dt: float,
+                      joints: Sequence[str], nominal: np.ndarray | None = None, gear_ratio: np.ndarray | None = None,
+                      cutoff_hz: float = 10.0, coulomb_eps: float = DEFAULT_COULOMB_EPS,
+                      segments: Sequence[int] | None = None) -> DriveGains:
+    """Per-joint N·K from current and a link-side torque sensor (method (i), module docstring).
+
+    Args:
+        current: (N, n) motor current [A]; tau_sensor: (N, n) joint torque sensor [N·m];
+            dq: (N, n) joint velocity [rad/s]; dt: sample time [s].
+        joints: n names. nominal: (n,) the motors file's N·K [N·m/A] or None; gear_ratio: (n,) N.
+        cutoff_hz: zero-phase low-pass applied to current, sensor and velocity (q̈ is the
+            derivative of the filtered velocity).
+        coulomb_eps: velocity scale of the smooth Coulomb shape [rad/s].
+        segments: lengths of the consecutive runs stacked in the arrays (each filtered on
+            its own); None for one run.
+
+    Raises:
+        InputError: mismatched shapes or too few samples.
+    """
+    current, tau_sensor, dq = (np.asarray(x, dtype=float) for x in (current, tau_sensor, dq))
+    n = len(joints)
+    if not (current.shape == tau_sensor.shape == dq.shape and current.ndim == 2 and current.shape[1] == n):
+        raise InputError(f"drive gains: current, sensor torque and velocity must all be (N, {n}), got "
+                         f"{current.shape}, {tau_sensor.shape}, {dq.shape}")
+    segments = [current.shape[0]] if segments is None else list(segments)
+    if sum(segments) != current.shape[0] or min(segments) < 50:
+        raise InputError(f"drive gains: segments {segments} must be >= 50 samples each and sum to {current.shape[0]}")
+    bounds = np.concatenate([[0], np.cumsum(segments)])
+    filt = {k: [] for k in ("i", "t", "v", "a")}
+    keep = []
+    decimate = max(1, int(round(1.0 / (2.0 * cutoff_hz * dt))))
+    edge = int(round(0.1 / dt))  # the filter's start-up at each run's ends
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        v = _lowpass(dq[lo:hi], dt, cutoff_hz)
+        filt["i"].append(_lowpass(current[lo:hi], dt, cutoff_hz))
+        filt["t"].append(_lowpass(tau_sensor[lo:hi], dt, cutoff_hz))
+        filt["v"].append(v)
+        filt["a"].append(np.gradient(v, dt, axis=0))
+        idx = np.arange(min(edge, (hi - lo) // 4), hi - lo - min(edge, (hi - lo) // 4), decimate)
+        keep.append(lo + idx)
+    f = {k: np.concatenate(v)[np.concatenate(keep)] for k, v in filt.items()}
+    run_of = np.concatenate([np.full(len(k), r) for r, k in enumerate(keep)])
+    offsets = (run_of[:, None] == np.arange(len(segments))[None, :]).astype(float)  # one offset per run
+    raw_t = tau_sensor[np.concatenate(keep)]
+    out, notes = [], []
+    for j, joint in enumerate(joints):
+        nom = None if nominal is None else float(nominal[j])
+        gear = None if gear_ratio is None else float(gear_ratio[j])
+        span = float(np.ptp(tau_sensor[:, j]))
+        if span < DEAD_SENSOR_NM:
+            reason = (f"{joint}: torque sensor reads a flat {span:.3g} N·m peak to peak while the current varies by "
+                      f"{np.std(current[:, j]):.3g} A (std): dead channel, drive gain not fitted")
+            notes.append(reason)
+            out.append(JointGain(joint, None, None, nom, gear, refused=reason))
+            continue
+        s = coulomb_shape(f["v"][:, j], coulomb_eps)
+        x = np.column_stack([f["i"][:, j], -f["a"][:, j], -f["v"][:, j], -s, -offsets])
+        y = f["t"][:, j]
+        coef, *_ = np.linalg.lstsq(x, y, rcond=None)
+        res = y - x @ coef
+        dof = max(len(y) - x.shape[1], 1)
+        sigma2 = float(res @ res) / dof
+        cov = sigma2 * np.linalg.pinv(x.T @ x)
+        std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        rmse = float(np.sqrt(np.mean((raw_t[:, j] - x @ coef) ** 2)))
+        names = ("Ia", "fv", "fc")
+        friction = {**{k: float(c) for k, c in zip(names, coef[1:4])},
+                    **{f"{k}_std": float(s_) for k, s_ in zip(names, std[1:4])},
+                    "fo_per_run": coef[4:].tolist()}
+        if not (coef[0] > 0 and std[0] < _MAX_REL_STD * coef[0]):
+            reason = (f"{joint}: current does not explain the sensor torque (N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A); "
+                      "excite the joint more or check the sensor's sign")
+            notes.append(reason)
+            out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
+            continue
+        out.append(JointGain(joint, float(coef[0]), float(std[0]), nom, gear, friction, rmse))
+    return DriveGains("sensor", tuple(out), int(len(f["i"])), tuple(notes))
+
+
+def _augmented(ne: NormalEquations, load: np.ndarray | None, raw: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """Gram G (p+n, p+n), linear term h and constant c of Σ_j ||Y_j φ − g_j τ_j + Y_j φ_L||²."""
+    a, b, c = (ne.yty_raw, ne.ytt_raw, ne.ttt_raw) if raw else (ne.yty, ne.ytt, ne.ttt)
+    n, p = len(ne.joints), len(ne.names)
+    g = np.zeros((p + n, p + n))
+    h = np.zeros(p + n)
+    const = 0.0
+    for j in range(n):
+        g[:p, :p] += a[j]
+        g[:p, p + j] -= b[j]
+        g[p + j, :p] -= b[j]
+        g[p + j, p + j] += c[j]
+        if load is not None:
+            al = a[j] @ load
+            h[:p] += al
+            h[p + j] -= b[j] @ load
+            const += float(load @ al)
+    return g, h, const
+
+
+def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEquations], load_phi: np.ndarray,
+                 nominal: np.ndarray, gear_ratio: np.ndarray | None = None) -> DriveGains:
+    """Drive gains from runs without and with a known load (method (ii), module docstring).
+
+    Args:
+        unloaded: normal equations of the runs without the load; loaded: with it. Both of a
+            regressor whose friction terms include ``Ia`` on every joint (no known torque is
+            subtracted from τ: the armature scales with φ, not with g).
+        load_phi: (p,) the known load in the regressor's standard parameters (zeros except
+            the columns of the link it is fixed to).
+        nominal: (n,) the motors file's N·K [N·m/A] the logs were converted with.
+        gear_ratio: (n,) N, or None.
+
+    Raises:
+        InputError: no loaded run, or mismatched shapes.
+    """
+    if not loaded:
+        raise InputError("--drive-gains global: needs a run with the known payload; give --loaded RUN.mcap")
+    runs = list(unloaded) + list(loaded)
+    joints, names = runs[0].joints, runs[0].names
+    if any((ne.joints, ne.names) != (joints, names) for ne in runs):
+        raise InputError("--drive-gains global: runs were accumulated with different joints or parameters")
+    n, p = len(joints), len(names)
+    load_phi = np.asarray(load_phi, dtype=float)
+    if load_phi.shape != (p,):
+        raise InputError(f"known payload: expected {p} standard parameters, got {load_phi.shape}")
+    total = [np.zeros((p + n, p + n)), np.zeros(p + n), 0.0]
+    total_raw = [np.zeros((p + n, p + n)), np.zeros(p + n), 0.0]
+    for k, ne in enumerate(runs):
+        load = load_phi if k >= len(unloaded) else None
+        for acc, raw in ((total, False), (total_raw, True)):
+            g, h, c = _augmented(ne, load, raw)
+            acc[0] += g
+            acc[1] += h
+            acc[2] += c
+    gram, h, _ = total
+    d = 1.0 / np.sqrt(np.maximum(np.diag(gram), 1e-300))
+    gn = gram * np.outer(d, d)
+    eig, vec = np.linalg.eigh(gn)
+    keep = eig > 1e-10 * eig[-1]
+    inv = (vec[:, keep] / eig[keep]) @ vec[:, keep].T * np.outer(d, d)
+    theta = -inv @ h
+    gr, hr, cr = total_raw
+    ssr = float(theta @ gr @ theta + 2 * hr @ theta + cr)
+    rows = sum(ne.n_samples for ne in runs) * n
+    sigma2 = max(ssr, 0.0) / max(rows - int(keep.sum()), 1)
+    cov = sigma2 * inv
+    null = vec[:, ~keep] / d[:, None]
+    notes = []
+    out = []
+    for j, joint in enumerate(joints):
+        gj, sj = float(theta[p + j]), float(math.sqrt(max(cov[p + j, p + j], 0.0)))
+        gear = None if gear_ratio is None else float(gear_ratio[j])
+        touches = null.size and np.max(np.abs(null[p + j])) > 1e-6 * np.max(np.abs(null))
+        rmse = float(math.sqrt(max(ssr, 0.0) / max(rows, 1)))
+        if touches or not gj > 0:
+            reason = (f"{joint}: the known payload does not load this joint (its gain scales freely with the arm's "
+                      "parameters); put the payload on a link this joint carries")
+            notes.append(reason)
+            out.append(JointGain(joint, None, None, float(nominal[j]), gear, rmse=rmse, refused=reason))
+            continue
+        out.append(JointGain(joint, gj * float(nominal[j]), sj * float(nominal[j]), float(nominal[j]), gear,
+                             rmse=rmse))
+    return DriveGains("global", tuple(out), sum(ne.n_samples for ne in runs), tuple(notes))
+
+
+def motors_yaml_text(gains: DriveGains, motors: dict) -> str:
+    """A motors YAML with the identified K written in (others kept as they are).
+
+    Args:
+        gains: identified gains; joints without a gear ratio or refused keep their K.
+        motors: the motors file's content ``{joint: {gear_ratio, torque_constant, ...}}``.
+    """
+    import yaml
+
+    content = {j: dict(v) for j, v in motors.items()}
+    for g in gains.joints:
+        if g.joint in content and g.torque_per_amp is not None:
+            gear = float(content[g.joint].get("gear_ratio") or 0) or g.gear_ratio
+            if gear:
+                content[g.joint]["torque_constant"] = g.torque_per_amp / gear
+    header = (f"# torque constants identified by sysid ({gains.method} method); "
+              "other values as in the motors file\n")
+    return header + yaml.safe_dump(content, sort_keys=False)
