@@ -275,7 +275,9 @@ def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEqu
         gear = None if gear_ratio is None else float(gear_ratio[j])
         touches = null.size and np.max(np.abs(null[p + j])) > 1e-6 * np.max(np.abs(null))
         rmse = float(math.sqrt(max(ssr, 0.0) / max(rows, 1)))
-        if touches or not gj > 0:
+        # a joint the load does not reach: its rows are homogeneous, the least squares sends
+        # its φ and g toward 0 together (or leaves a free scale); a real gain is near nominal
+        if touches or not (0.5 < gj < 2.0 and sj < _MAX_REL_STD * gj):
             reason = (f"{joint}: the known payload does not load this joint (its gain scales freely with the arm's "
                       "parameters); put the payload on a link this joint carries")
             notes.append(reason)
