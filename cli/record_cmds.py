@@ -70,7 +70,23 @@ TauExtOpt = Annotated[
     typer.Option("--tau-ext", help="External torque [N·m]: step:JOINT:AMP:T0, pulse:JOINT:AMP:T0:WIDTH, or a CSV "
                  "t,<joint>,... (repeatable, summed; + pushes towards +q)."),
 ]
+# --- issue 18: payload and true drive gains (kept in one block) ---
+PayloadOpt = Annotated[str | None, typer.Option(
+    "--payload", help="Attach a known load MASS@LINK[:CX,CY,CZ] (kg, m in the link frame; a 3 cm sphere).")]
+TrueGainsOpt = Annotated[float, typer.Option(
+    "--true-gains", help="True torque constants drawn ±this fraction off the motors file from the truth seed "
+    "(0: the motors file is exact, the default).")]
+# --- end issue 18 ---
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line on stderr.")]
+
+
+def _payload(text: str | None):
+    """The --payload load, or None."""
+    if text is None:
+        return None
+    from sysid.model.payload import parse_payload
+
+    return parse_payload(text)
 
 
 def record(
@@ -94,6 +110,8 @@ def record(
     truth_axis_deg: AxisOpt = 3.0,
     truth_friction: FrictionOpt = 0.3,
     tau_ext: TauExtOpt = None,
+    payload: PayloadOpt = None,
+    true_gains: TrueGainsOpt = 0.0,
     quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
@@ -120,6 +138,7 @@ def record(
         perturbation=TruthPerturbation(truth_inertial, truth_axis_deg, truth_friction),
         plant=PlantConfig(driver_rate=driver_rate, bandwidth_hz=bandwidth, substeps=substeps,
                           sensors=SensorModel(current_noise, current_resolution, encoder_counts)),
+        payload=_payload(payload), true_gains=true_gains,  # issue 18
     )
     traj = read_trajectory(trajectory)
     external = parse_tau_ext(tau_ext, spec.joints)
