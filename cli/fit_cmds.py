@@ -38,6 +38,12 @@ def fit(
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
                                                        "needs the [dask] extra.")] = None,
+    # --- issue 18: payload on an identified arm ---
+    payload: Annotated[str | None, typer.Option(
+        "--payload", help="Identify a rigid load on this LINK instead of the arm; needs --params.")] = None,
+    arm_params: Annotated[Path | None, typer.Option(
+        "--params", help="The arm's params.json (held fixed, its covariance propagated) for --payload.")] = None,
+    # --- end issue 18 ---
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -49,6 +55,18 @@ def fit(
         bounds=bounds, friction=parse_friction_option(friction, spec.joints), cutoff_hz=cutoff, decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=workers, scheduler=scheduler,
     )
+    if payload is not None or arm_params is not None:  # issue 18
+        from sysid.errors import InputError
+        from sysid.estimation.payload_run import run_payload_fit
+
+        if payload is None or arm_params is None:
+            raise InputError("--payload LINK and --params arm.json go together: the payload is fitted on a known arm")
+        summary = run_payload_fit(spec, datasets, payload, arm_params, output, settings)
+        if json_out:
+            print_json({k: v for k, v in summary.items() if k != "text"})
+        else:
+            typer.echo(summary["text"])
+        return
     summary = run_fit(spec, datasets, validate or [], settings, output, progress=not json_out)
     if json_out:
         print_json(summary)

@@ -98,6 +98,7 @@ def params_dict(result, extra_fit: dict | None = None) -> dict[str, Any]:
         "base_parameters": {
             "names": list(base.names), "combinations": list(base.combinations()),
             "values": result.beta.tolist(), "std": result.beta_std.tolist(),
+            "cov": result.beta_cov.tolist(),  # full covariance: a payload fit propagates it (issue 18)
             "rel_std_percent": [_num(v) for v in result.beta_rel_std],
             "base_index": base.base_index.tolist(), "E": base.E.tolist()},
         "friction": friction,

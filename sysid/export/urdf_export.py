@@ -116,4 +116,7 @@ def identified_urdf(robot, params: IdentifiedParameters) -> str:
 
 def write_identified_urdf(robot, params: IdentifiedParameters, path: str | Path) -> Path:
     """Write :func:`identified_urdf` atomically."""
-    return atomic_write_text(path, '<?xml version="1.0"?>\n' + identified_urdf(robot, params) + "\n")
+    from sysid.export.payload_export import merged_urdf_of  # issue 18: a fitted payload as a fixed link
+
+    text = merged_urdf_of(identified_urdf(robot, params), params.content)
+    return atomic_write_text(path, '<?xml version="1.0"?>\n' + text + "\n")
