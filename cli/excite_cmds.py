@@ -19,7 +19,8 @@ def excite(
                                          help="Trajectory CSV (SI); traj.json is written beside it.")],
     preset: Annotated[str, typer.Option(help="paper (EveR6 Tables 1-2, ever6 joints 1/2/4), optimized, or random.")]
     = "paper",
-    periods: Annotated[int, typer.Option(help="Whole periods of the Fourier series between the rest windows.")] = 5,
+    periods: Annotated[int | None, typer.Option(
+        help="Whole periods of the Fourier series between the rest windows (default 5; 2 with --payload).")] = None,
     rate: Annotated[float, typer.Option(help="Sample rate in Hz; 100 = the paper's 10 ms loop.")] = 100.0,
     harmonics: Annotated[int | None, typer.Option(help="Number of harmonics N (default 5, the paper's).")] = None,
     omega_f: Annotated[float | None, typer.Option(
@@ -37,6 +38,12 @@ def excite(
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
+    # --- issue 18: a short wrist excitation for a payload ---
+    payload: Annotated[str | None, typer.Option(
+        "--payload", help="Design the short excitation of a load on this LINK: only the last three joints of its "
+        "chain move, the candidate with the best-conditioned payload columns is kept (--periods default 2).")]
+    = None,
+    # --- end issue 18 ---
     json_out: JsonOpt = False,
 ) -> None:
     """Design an excitation trajectory that starts and ends at rest within the robot's limits."""
@@ -45,6 +52,20 @@ def excite(
     from sysid.excitation import format_summary
 
     spec = load_robot_from_cli(robot, motors, joints, lock)
+    if payload is not None:  # issue 18
+        from sysid.excitation.payload_excitation import excite_payload
+
+        design = excite_payload(spec, payload, output, periods=2 if periods is None else periods, rate=rate,
+                                harmonics=harmonics, omega_f=omega_f, window_s=window, seed=seed, force=force)
+        if json_out:
+            print_json({**design.summary(), "output": str(output), "json": str(output.with_suffix(".json"))})
+            return
+        typer.echo(format_summary(design.result))
+        typer.echo(f"payload {payload}: moving {', '.join(design.moving)}; condition number of its 10 columns "
+                   f"{design.condition_number:.2f}")
+        typer.echo(f"wrote {output} and {output.with_suffix('.json')}")
+        return
+    periods = 5 if periods is None else periods
     if preset == "optimized":
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
     try:

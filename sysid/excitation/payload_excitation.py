@@ -24,7 +24,7 @@ from sysid.excitation.window import Timing
 from sysid.model.robot import RobotSpec
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["PAYLOAD_OMEGA_F", "WRIST_JOINTS", "PayloadExcitation", "design_payload_excitation", "payload_condition", "wrist_joints"]
+__all__ = ["PAYLOAD_OMEGA_F", "WRIST_JOINTS", "PayloadExcitation", "design_payload_excitation", "excite_payload", "payload_condition", "wrist_joints"]
 
 #: Joints moved for a payload: the last three of its chain (a spherical wrist's).
 WRIST_JOINTS: int = 3
@@ -118,3 +118,16 @@ def design_payload_excitation(robot: RobotSpec, link: str, *, periods: int = 2, 
     quality = excitation_quality(regressor, base_parameters(regressor), trajectory)
     result = ExcitationResult(robot.name, robot.source, "random", chosen, series, timing, trajectory, report, quality)
     return PayloadExcitation(replace(result), link, moving, cond, tried)
+
+
+def excite_payload(robot: RobotSpec, link: str, output, *, force: bool = False, **options) -> PayloadExcitation:
+    """Design (:func:`design_payload_excitation`) and write the CSV + JSON like ``sysid excite``.
+
+    Raises:
+        LimitViolationError: a limit is violated and ``force`` is False (nothing written).
+    """
+    from sysid.excitation.io import write_excitation
+
+    design = design_payload_excitation(robot, link, **options)
+    write_excitation(design.result, output, force=force)
+    return design
