@@ -43,6 +43,15 @@ def fit(
         "--payload", help="Identify a rigid load on this LINK instead of the arm; needs --params.")] = None,
     arm_params: Annotated[Path | None, typer.Option(
         "--params", help="The arm's params.json (held fixed, its covariance propagated) for --payload.")] = None,
+    drive_gains: Annotated[str | None, typer.Option(
+        "--drive-gains", help="global: identify each joint's N·K from these runs (without the load) and --loaded "
+        "runs with --known-payload, then the arm with them.")] = None,
+    loaded: Annotated[list[Path] | None, typer.Option(
+        "--loaded", help="Run with the known payload attached (repeatable), for --drive-gains global.")] = None,
+    known_payload: Annotated[str | None, typer.Option(
+        "--known-payload", help="The known load of the --loaded runs: MASS@LINK[:CX,CY,CZ] (kg, m).")] = None,
+    motors_out: Annotated[Path | None, typer.Option(
+        "--motors-out", help="Also write the motors YAML with the identified torque constants.")] = None,
     # --- end issue 18 ---
     json_out: JsonOpt = False,
 ) -> None:
@@ -62,6 +71,26 @@ def fit(
         if payload is None or arm_params is None:
             raise InputError("--payload LINK and --params arm.json go together: the payload is fitted on a known arm")
         summary = run_payload_fit(spec, datasets, payload, arm_params, output, settings)
+        if json_out:
+            print_json({k: v for k, v in summary.items() if k != "text"})
+        else:
+            typer.echo(summary["text"])
+        return
+    if drive_gains is not None:  # issue 18
+        from sysid.errors import InputError
+        from sysid.estimation.drive_gains_run import run_drive_gain_fit
+        from sysid.model.bundled import bundled_names, robot_dir
+        from sysid.model.payload import parse_payload
+
+        if drive_gains != "global":
+            raise InputError(f"--drive-gains {drive_gains!r}: sysid fit supports 'global' (a run with a known "
+                             "payload); the sensor method needs a joint-torque channel, see README")
+        if known_payload is None:
+            raise InputError("--drive-gains global: give the load of the --loaded runs as --known-payload MASS@LINK")
+        source = motors if motors is not None else (robot_dir(robot) / "motors.yaml"
+                                                    if robot in bundled_names() else None)
+        summary = run_drive_gain_fit(spec, datasets, loaded or [], parse_payload(known_payload), output, settings,
+                                     source, motors_out)
         if json_out:
             print_json({k: v for k, v in summary.items() if k != "text"})
         else:

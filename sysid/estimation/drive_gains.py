@@ -288,21 +288,32 @@ def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEqu
     return DriveGains("global", tuple(out), sum(ne.n_samples for ne in runs), tuple(notes))
 
 
-def motors_yaml_text(gains: DriveGains, motors: dict) -> str:
-    """A motors YAML with the identified K written in (others kept as they are).
+def motors_yaml_text(gains: DriveGains, content: dict) -> str:
+    """A motors YAML (:mod:`sysid.model.motors_yaml` format) with the identified K written in.
 
     Args:
-        gains: identified gains; joints without a gear ratio or refused keep their K.
-        motors: the motors file's content ``{joint: {gear_ratio, torque_constant, ...}}``.
+        gains: identified gains; refused joints keep the file's K.
+        content: the motors file's parsed content (``defaults``, ``joints``); not modified.
+
+    Raises:
+        InputError: a fitted joint is not in the file or has no gear ratio.
     """
+    import copy
+
     import yaml
 
-    content = {j: dict(v) for j, v in motors.items()}
+    out = copy.deepcopy(content)
+    # YAML anchors (``r_joint2: *shoulder``) load as one shared dict: give each joint its own
+    joints = out["joints"] = {name: copy.deepcopy(entry) for name, entry in (out.get("joints") or {}).items()}
+    defaults = out.get("defaults") or {}
     for g in gains.joints:
-        if g.joint in content and g.torque_per_amp is not None:
-            gear = float(content[g.joint].get("gear_ratio") or 0) or g.gear_ratio
-            if gear:
-                content[g.joint]["torque_constant"] = g.torque_per_amp / gear
-    header = (f"# torque constants identified by sysid ({gains.method} method); "
+        if g.torque_per_amp is None:
+            continue
+        entry = joints.get(g.joint)
+        gear = (entry or {}).get("gear_ratio", defaults.get("gear_ratio"))
+        if entry is None or not gear:
+            raise InputError(f"motors file: no entry with a gear ratio for {g.joint}; cannot write its identified K")
+        entry["torque_constant"] = float(g.torque_per_amp / float(gear))
+    header = (f"# torque constants identified by sysid ({gains.method} method; their std are in params.json); "
               "other values as in the motors file\n")
-    return header + yaml.safe_dump(content, sort_keys=False)
+    return header + yaml.safe_dump(out, sort_keys=False)
