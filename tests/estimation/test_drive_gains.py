@@ -131,3 +131,17 @@ def test_kinova_gains_from_the_torque_sensors():
     fitted = [g for g in gains.joints if g.joint != "joint_7"]
     assert all(g.torque_per_amp is not None and g.torque_per_amp > 0 for g in fitted)
     assert all(g.std < 0.1 * g.torque_per_amp for g in fitted[1:])  # joints 2-6: std below 10 %
+
+
+@pytest.mark.slow
+def test_kinova_identified_gains_improve_the_current_based_fit():
+    """K first, then the arm: the current-based fit predicts the held-out sensor torque better."""
+    require_kinova()
+    from tests.estimation.kinova_heldout import heldout_comparison
+
+    result = heldout_comparison()
+    for label in ("sensor", "current_nominal_K", "current_identified_K"):
+        print(label, result[label])
+    nominal, identified = result["current_nominal_K"], result["current_identified_K"]
+    assert identified["rmse_total"] < nominal["rmse_total"]
+    assert identified["rmse_total_offset_removed"] < nominal["rmse_total_offset_removed"]
