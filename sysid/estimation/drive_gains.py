@@ -20,8 +20,12 @@ sensor that reports nothing (peak to peak below :data:`DEAD_SENSOR_NM`) is refus
 logged torque ``τ = N·K·I`` (motors-file K) and the true gain ``g_j = K_true / K``, every
 joint row of every run says ``Y_j φ − g_j τ_j = −Y_j S φ_L``, with φ_L the known load (zero on
 the run without it). Without the load the system is homogeneous (φ and g scale together);
-the load's known mass fixes the scale. The unknowns θ = [φ, g] solve the stacked least squares
-from the runs' normal equations; ``cov(g)`` is the g block of ``σ² G⁺``.
+the load's known mass fixes the scale. The stacked linear least squares in θ = [φ, g] has the
+measured τ in a *column*, and its noise biases g toward 0 (errors in variables: measured 5 %
+on vsa_torso's weakly loaded joints, 0.1 % without current noise). So it only starts a
+Gauss–Newton fit of the model with the noise where it is, ``τ_j = h_j Y_j (φ + φ_L)``,
+``h_j = 1/g_j`` (all from the runs' normal-equation sums); ``cov(h) = σ² (JᵀJ)⁺`` and
+``std(g) = std(h)/h²``.
 """
 
 from __future__ import annotations
@@ -220,6 +224,46 @@ def _augmented(ne: NormalEquations, load: np.ndarray | None, raw: bool) -> tuple
     return g, h, const
 
 
+def _gauss_newton(runs, loads, phi, g, n: int, p: int, iterations: int = 30):
+    """Maximum likelihood with the noise where it is, in the measured torque::
+
+        τ_j = h_j · Y_j (φ + φ_L),   h_j = 1 / g_j
+
+    solved by Gauss–Newton from the linear solution; returns φ, h, JᵀJ (p+n square, filtered
+    sums), the residual sum of squares on the raw sums, and the rank used.
+    """
+    h = 1.0 / np.where(np.abs(g) > 1e-6, g, 1.0)
+    rank = p + n
+    for _ in range(iterations):
+        jtj = np.zeros((p + n, p + n))
+        jtr = np.zeros(p + n)
+        for ne, load in zip(runs, loads):
+            for j in range(n):
+                a, b = ne.yty[j], ne.ytt[j]
+                phi_l = phi if load is None else phi + load
+                a_phi = a @ phi_l
+                jtj[:p, :p] += h[j] ** 2 * a
+                jtj[:p, p + j] += h[j] * a_phi
+                jtj[p + j, :p] += h[j] * a_phi
+                jtj[p + j, p + j] += phi_l @ a_phi
+                jtr[:p] += h[j] * (b - h[j] * a_phi)
+                jtr[p + j] += phi_l @ b - h[j] * (phi_l @ a_phi)
+        d = 1.0 / np.sqrt(np.maximum(np.diag(jtj), 1e-300))
+        e, v = np.linalg.eigh(jtj * np.outer(d, d))
+        keep = e > 1e-10 * e[-1]
+        rank = int(keep.sum())
+        step = d * ((v[:, keep] / e[keep]) @ (v[:, keep].T @ (d * jtr)))
+        phi, h = phi + step[:p], h + step[p:]
+        if np.max(np.abs(step[p:]) / np.maximum(np.abs(h), 1e-300)) < 1e-12:
+            break
+    ssr = 0.0
+    for ne, load in zip(runs, loads):
+        for j in range(n):
+            phi_l = phi if load is None else phi + load
+            ssr += float(ne.ttt_raw[j] - 2 * h[j] * ne.ytt_raw[j] @ phi_l + h[j] ** 2 * phi_l @ ne.yty_raw[j] @ phi_l)
+    return phi, h, jtj, ssr, rank
+
+
 def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEquations], load_phi: np.ndarray,
                  nominal: np.ndarray, gear_ratio: np.ndarray | None = None) -> DriveGains:
     """Drive gains from runs without and with a known load (method (ii), module docstring).
@@ -247,26 +291,32 @@ def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEqu
     if load_phi.shape != (p,):
         raise InputError(f"known payload: expected {p} standard parameters, got {load_phi.shape}")
     total = [np.zeros((p + n, p + n)), np.zeros(p + n), 0.0]
-    total_raw = [np.zeros((p + n, p + n)), np.zeros(p + n), 0.0]
     for k, ne in enumerate(runs):
         load = load_phi if k >= len(unloaded) else None
-        for acc, raw in ((total, False), (total_raw, True)):
-            g, h, c = _augmented(ne, load, raw)
-            acc[0] += g
-            acc[1] += h
-            acc[2] += c
+        g, h, c = _augmented(ne, load, False)
+        total[0] += g
+        total[1] += h
+        total[2] += c
     gram, h, _ = total
     d = 1.0 / np.sqrt(np.maximum(np.diag(gram), 1e-300))
     gn = gram * np.outer(d, d)
     eig, vec = np.linalg.eigh(gn)
     keep = eig > 1e-10 * eig[-1]
     inv = (vec[:, keep] / eig[keep]) @ vec[:, keep].T * np.outer(d, d)
-    theta = -inv @ h
-    gr, hr, cr = total_raw
-    ssr = float(theta @ gr @ theta + 2 * hr @ theta + cr)
+    theta = -inv @ h  # the linear start: biased toward 0 by the noise in τ (errors in variables)
+    loads = [None] * len(unloaded) + [load_phi] * len(loaded)
+    phi, hh, jtj, ssr, rank = _gauss_newton(runs, loads, theta[:p], theta[p:], n, p)
     rows = sum(ne.n_samples for ne in runs) * n
-    sigma2 = max(ssr, 0.0) / max(rows - int(keep.sum()), 1)
-    cov = sigma2 * inv
+    sigma2 = max(ssr, 0.0) / max(rows - rank, 1)
+    dj = 1.0 / np.sqrt(np.maximum(np.diag(jtj), 1e-300))
+    ej, vj = np.linalg.eigh(jtj * np.outer(dj, dj))
+    keep = ej > 1e-10 * ej[-1]
+    cov_h = sigma2 * ((vj[:, keep] / ej[keep]) @ vj[:, keep].T * np.outer(dj, dj))
+    theta = np.concatenate([phi, 1.0 / hh])
+    # g = 1/h: var(g) = var(h) / h⁴
+    cov = np.zeros_like(cov_h)
+    cov[p:, p:] = cov_h[p:, p:] / np.outer(hh**2, hh**2)
+    vec, d = vj, dj
     null = vec[:, ~keep] / d[:, None]
     notes = []
     out = []

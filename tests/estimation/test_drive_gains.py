@@ -26,9 +26,9 @@ from sysid.signals import Preprocessing
 from tests.estimation.kinova_logs import KINOVA_DT, load_kinova, require_kinova
 
 SPREAD = 0.15  # the issue's ±15 % true-gain range
-#: Log rate [Hz] of the global-method runs: at 100 Hz the arm's accelerations at velocity reversals are
-#: not resolved (see tests/integration/test_identification.py) and that coloured model error biased the
-#: gains by 0.4-4.8 % (z up to 5); at 1 kHz it does not.
+#: Log rate [Hz] of the global-method runs: at 100 Hz the gains are within 3σ but their std is up
+#: to 1.6 % on vsa_torso's elbow (measured 1.7 % off); ten times the samples of 1 kHz bring the
+#: std to ~0.5 %, so the 1 % bar is a test of the estimator, not of luck.
 RATE = 1000.0
 
 
@@ -38,9 +38,7 @@ def _trajectory(traj):
     return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, names=traj.joints)
 
 
-@pytest.mark.parametrize("name", ["ever6", pytest.param("vsa_torso", marks=pytest.mark.xfail(
-    strict=True, reason="measured: joints 3-4 of vsa_torso's arm biased by 5-6 % (z 4-6) with this 1 kg load "
-                        "and 3 periods; not understood yet (issue 18 report)"))])
+@pytest.mark.parametrize("name", ["ever6", "vsa_torso"])
 def test_global_gains_with_a_known_payload(name):
     full = load_robot(name)
     robot = full.select(full.joints[: full.dof // 2])  # one arm: the load acts on all its joints
