@@ -10,7 +10,9 @@ torque after the gear; the current also pays the motor-side friction and the rot
 
 so per joint the linear fit of τ_sensor on ``[I, −q̈, −q̇, −s(q̇), −1_r]`` gives N·K with the
 motor-side friction separated; the offset fo_r is one per run r (a torque sensor's zero
-drifts between runs, and so does friction with temperature). Signals are low-passed (zero phase) first and the fit's
+drifts between runs, and so does friction with temperature). The reverse regression (current
+on the sensor torque and the same terms) is reported beside it: what either signal carries
+beyond the model pulls its own fit's N·K low (attenuation), so the two bracket K. Signals are low-passed (zero phase) first and the fit's
 covariance uses every ``decimate``-th sample (about two per cut-off period: residuals of
 filtered signals are correlated; thinned to the filter's bandwidth they are nearly white). A
 sensor that reports nothing (peak to peak below :data:`DEAD_SENSOR_NM`) is refused, not fitted.
@@ -44,6 +46,8 @@ __all__ = ["DEAD_SENSOR_NM", "JointGain", "DriveGains", "gains_from_sensor", "gl
 
 #: A torque sensor whose reading spans less than this [N·m] over a run is taken as dead.
 DEAD_SENSOR_NM: float = 0.05
+#: Ratio of the reverse to the forward regression's N·K above which a note says K is uncertain.
+_DISAGREE: float = 1.2
 #: Relative std above which an identified gain is reported as not identified.
 _MAX_REL_STD: float = 0.2
 
@@ -61,6 +65,9 @@ class JointGain:
         friction: motor-side terms (sensor method): ``Ia, fv, fc, fo`` with ``*_std``.
         rmse: residual RMSE [N·m] of the fit on this joint.
         refused: why the joint was not fitted (None when fitted).
+        reverse: (sensor method) N·K of the reverse regression, current on the sensor torque
+            [N·m/A]: the forward fit is pulled low by what the current carries beyond the model,
+            the reverse one high by what the sensor does; far apart, K lies between them.
     """
 
     joint: str
@@ -71,6 +78,7 @@ class JointGain:
     friction: dict | None = None
     rmse: float | None = None
     refused: str | None = None
+    reverse: float | None = None
 
     @property
     def torque_constant(self) -> float | None:
@@ -86,7 +94,8 @@ class JointGain:
                 "torque_constant": self.torque_constant, "torque_constant_std": k_std,
                 "nominal_torque_per_amp": self.nominal, "ratio_to_nominal":
                     None if self.torque_per_amp is None or not self.nominal else self.torque_per_amp / self.nominal,
-                "friction_motor_side": self.friction, "rmse_Nm": self.rmse, "refused": self.refused}
+                "friction_motor_side": self.friction, "rmse_Nm": self.rmse, "refused": self.refused,
+                "torque_per_amp_reverse_regression": self.reverse}
 
 
 @dataclass(frozen=True)
@@ -200,7 +209,13 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
             notes.append(reason)
             out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
             continue
-        out.append(JointGain(joint, float(coef[0]), float(std[0]), nom, gear, friction, rmse))
+        rev = np.linalg.lstsq(np.column_stack([y, -x[:, 1:]]), x[:, 0], rcond=None)[0][0]
+        reverse = float(1.0 / rev) if rev > 0 else None
+        if reverse is None or reverse > _DISAGREE * coef[0]:
+            notes.append(f"{joint}: forward and reverse regressions give N·K {coef[0]:.3g} and "
+                         f"{'-' if reverse is None else f'{reverse:.3g}'} N·m/A: current and sensor both carry torque "
+                         "the model does not explain; K lies between, the std describe neither")
+        out.append(JointGain(joint, float(coef[0]), float(std[0]), nom, gear, friction, rmse, reverse=reverse))
     return DriveGains("sensor", tuple(out), int(len(f["i"])), tuple(notes))
 
 

@@ -96,9 +96,10 @@ def heldout_comparison() -> dict:
     val = [_states(load_kinova(n)) for n in VALIDATE]
     y_train = [_rigid(model, s) for s in train]
     y_val = [_rigid(model, s) for s in val]
-    out = {"gains": nk_id[:FITTED].tolist()}
+    nk_rev = np.array([g.reverse if g.reverse is not None else NOMINAL[k] for k, g in enumerate(gains.joints)])
+    out = {"gains": nk_id[:FITTED].tolist(), "gains_reverse": nk_rev[:FITTED].tolist()}
     for label, target, motor in (("sensor", None, False), ("current_nominal_K", NOMINAL, True),
-                                 ("current_identified_K", nk_id, True)):
+                                 ("current_identified_K", nk_id, True), ("current_reverse_K", nk_rev, True)):
         rows = np.concatenate([_design(y, s, motor).reshape(-1, _design(y, s, motor).shape[2])
                                for y, s in zip(y_train, train)])
         rhs = np.concatenate([(s["torque"] if target is None else s["current"] * target)[:, :FITTED].reshape(-1)
