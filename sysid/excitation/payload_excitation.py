@@ -11,7 +11,6 @@ each normalised to unit norm — have the smallest condition number is kept.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
@@ -117,7 +116,7 @@ def design_payload_excitation(robot: RobotSpec, link: str, *, periods: int = 2, 
 
     quality = excitation_quality(regressor, base_parameters(regressor), trajectory)
     result = ExcitationResult(robot.name, robot.source, "random", chosen, series, timing, trajectory, report, quality)
-    return PayloadExcitation(replace(result), link, moving, cond, tried)
+    return PayloadExcitation(result, link, moving, cond, tried)
 
 
 def excite_payload(robot: RobotSpec, link: str, output, *, force: bool = False, **options) -> PayloadExcitation:

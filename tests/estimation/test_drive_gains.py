@@ -20,7 +20,6 @@ from sysid.model import load_robot
 from sysid.model.payload import Payload
 from sysid.regressor import Regressor
 from sysid.regressor.friction import FrictionModel
-from sysid.regressor.regressor import INERTIAL_NAMES
 from sysid.signals import Preprocessing
 
 from tests.estimation.kinova_logs import KINOVA_DT, load_kinova, require_kinova
@@ -38,7 +37,7 @@ def _trajectory(traj):
     return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, names=traj.joints)
 
 
-@pytest.mark.parametrize("name", ["ever6", "vsa_torso"])
+@pytest.mark.parametrize("name", ["ever6", pytest.param("vsa_torso", marks=pytest.mark.slow)])  # default cost
 def test_global_gains_with_a_known_payload(name):
     full = load_robot(name)
     robot = full.select(full.joints[: full.dof // 2])  # one arm: the load acts on all its joints
