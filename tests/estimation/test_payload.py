@@ -30,7 +30,7 @@ LOAD_COM = np.array([0.02, -0.01, 0.05])  # m, in the link frame
 def _setup(name: str):
     robot = load_robot(name)
     link = robot.link_names[robot.dof // 2 - 1]  # the last link of the first arm
-    arm = design_excitation(robot, "random", periods=3, seed=1)
+    arm = design_excitation(robot, "random", periods=2, seed=1)
     sim = simulate(robot, _trajectory(arm.trajectory), SimSettings(seed=100))
     ds = sim.dataset
     reg = Regressor(robot)
