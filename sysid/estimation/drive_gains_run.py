@@ -42,6 +42,9 @@ def rescale(ne: NormalEquations, gain: np.ndarray) -> NormalEquations:
 def identify_drive_gains(robot, unloaded: Sequence[str | Path], loaded: Sequence[str | Path], known: Payload,
                          settings: FitSettings = FitSettings()) -> tuple[DriveGains, list[dict]]:
     """Global identification of the drive gains (see module docstring, step 1)."""
+    from sysid.estimation.accumulate import stderr_progress
+
+    progress = stderr_progress("accumulating for the drive gains")
     loaded_files = expand_inputs(loaded)
     if not loaded_files:
         raise InputError("--drive-gains global: give the run with the known payload as --loaded RUN.mcap")
@@ -56,12 +59,12 @@ def identify_drive_gains(robot, unloaded: Sequence[str | Path], loaded: Sequence
     load_phi[10 * k:10 * k + 10] = known.phi()
     nes_u, inputs = [], []
     for path in unloaded_files:
-        ne, info = log_normal_equations(reg, [path], settings)
+        ne, info = log_normal_equations(reg, [path], settings, progress)
         nes_u.append(ne)
         inputs += [dict(i, payload=None) for i in info]
     nes_l = []
     for path in loaded_files:
-        ne, info = log_normal_equations(reg, [path], settings)
+        ne, info = log_normal_equations(reg, [path], settings, progress)
         nes_l.append(ne)
         inputs += [dict(i, payload=known.to_dict()) for i in info]
     gears = np.array([m.gear_ratio if m is not None else np.nan for m in robot.motors])

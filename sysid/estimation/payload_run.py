@@ -112,7 +112,10 @@ def run_payload_fit(robot, logs: Sequence[str | Path], link: str, params_path: s
     params = load_params(params_path)
     if output.exists() and os.path.samefile(output, params_path):
         raise InputError(f"-o {output}: is the --params input; inputs are never overwritten, choose another name")
-    fit, inputs, warnings = identify_payload(robot, logs, link, params, settings, consistency)
+    from sysid.estimation.accumulate import stderr_progress
+
+    fit, inputs, warnings = identify_payload(robot, logs, link, params, settings, consistency,
+                                             progress=stderr_progress("accumulating the payload log"))
     content = copy.deepcopy(params.content)
     content["payload"] = {**fit.to_dict(tuple(robot.joints)), "arm_params": str(params_path),
                           "arm_params_sha256": sha256_of(params_path), "inputs": inputs, "warnings": warnings}
