@@ -11,7 +11,8 @@ STL/OBJ) is taken from the URDF's links, visual geoms in group 1 without contact
 
 MuJoCo's friction is not sysid's: ``frictionloss`` is a dry-friction constraint (soft, set by
 ``solreffriction``) where sysid fits fc·tanh(q̇/ε); a torque offset and any other friction term
-have no MJCF element. The file's comment block and :func:`identified_mjcf`'s summary name them.
+have no MJCF element. A payload fitted with ``sysid fit --payload`` is its own body fixed to its
+link (inertial at its COM along its principal axes). The file's comment block and :func:`identified_mjcf`'s summary name them.
 """
 
 from __future__ import annotations
@@ -24,10 +25,13 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.atomic import atomic_write_text
+from sysid.errors import InputError
 from sysid.export.engine_model import EngineDynamics, engine_dynamics
 from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folder
 from sysid.export.params import IdentifiedParameters
+from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
+from sysid.model.payload import PayloadLink, payload_link
 
 __all__ = ["identified_mjcf", "write_identified_mjcf", "not_expressible", "joint_dynamics_attributes", "fmt"]
 
@@ -126,6 +130,21 @@ def _geometry(link: ET.Element, placement: pin.SE3, folder: Path | None, assets:
     return out
 
 
+def _payload_body(model, bodies: dict, link: PayloadLink) -> None:
+    """Append a payload's body (inertial at its COM, principal axes) under the body of its link.
+
+    Raises:
+        InputError: the payload's link is not a body of the exported model.
+    """
+    if not model.existFrame(link.parent):
+        raise InputError(f"payload: link {link.parent!r} is not in the exported model; fit the payload on this robot")
+    frame = model.frames[model.getFrameId(link.parent)]
+    body = ET.SubElement(bodies[frame.parentJoint], "body", name=link.name, **_pose(frame.placement))
+    axes = pin.Quaternion(link.principal_axes)
+    ET.SubElement(body, "inertial", pos=fmt(link.com), mass=fmt(link.mass),
+                  diaginertia=fmt(link.principal_moments), quat=fmt([axes.w, axes.x, axes.y, axes.z]))
+
+
 def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: bool = False) -> tuple[str, dict]:
     """MJCF text of the identified robot and a summary (projection, skipped geometry, what
     MuJoCo cannot express).
@@ -170,6 +189,9 @@ def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: boo
         if frame.type == pin.FrameType.BODY and frame.name in urdf_links:
             for geom in _geometry(urdf_links[frame.name], frame.placement, folder, assets, skipped):
                 bodies[frame.parentJoint].append(geom)
+    payload = payload_from_params(params.content)
+    if payload is not None:  # issue 18: a fitted load as its own body, fixed to its link
+        _payload_body(model, bodies, payload_link(payload))
     if len(assets) == 0:
         root.remove(assets)
     actuators = ET.SubElement(root, "actuator")

@@ -200,7 +200,10 @@ def identified_urdf(robot, params: IdentifiedParameters, allow_inconsistent: boo
 
 def write_identified_urdf(robot, params: IdentifiedParameters, path: str | Path,
                           allow_inconsistent: bool = False) -> EngineDynamics:
-    """Write :func:`identified_urdf` atomically; returns what was projected or allowed."""
+    """Write :func:`identified_urdf` atomically (a fitted payload merged as a fixed link);
+    returns what was projected or allowed."""
+    from sysid.export.payload_export import merged_urdf_of  # issue 18: a fitted payload as a fixed link
+
     text, dynamics = identified_urdf(robot, params, allow_inconsistent)
-    atomic_write_text(path, '<?xml version="1.0"?>\n' + text + "\n")
+    atomic_write_text(path, '<?xml version="1.0"?>\n' + merged_urdf_of(text, params.content) + "\n")
     return dynamics

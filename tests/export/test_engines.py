@@ -167,3 +167,35 @@ def test_forward_simulation_follows_the_log(tmp_path_factory):
     log = read_dataset(folder / "run.mcap")
     assert _simulate(out, robot, log, path, "tanh") < np.radians(1.0)
     assert _simulate(out, robot, log, path, "frictionloss") < np.radians(3.0)
+
+
+def test_payload_is_the_same_body_in_mjcf_and_urdf(tmp_path_factory):
+    """A fitted payload (params.json ``payload``) exported both ways moves the torque by the same amount:
+    MuJoCo's inverse dynamics of the MJCF with and without the load against pinocchio's RNEA of the URDFs."""
+    robot, path, _, folder = _params("ever6", "lmi", tmp_path_factory)
+    content = json.loads(path.read_text())
+    link = robot.link_names[robot.joints.index("r_joint4")]
+    inertia = np.array([[4e-3, 2e-4, -1e-4], [2e-4, 3e-3, 3e-4], [-1e-4, 3e-4, 2e-3]])
+    content["payload"] = {"link": link, "mass": 1.2, "com": [0.02, -0.01, 0.05], "inertia": inertia.tolist(),
+                          "std": {"mass": 0.01}}
+    loaded = folder / "payload.json"
+    loaded.write_text(json.dumps(content))
+    files = {}
+    for name, source in (("bare", path), ("loaded", loaded)):
+        for fmt, suffix in (("urdf", "urdf"), ("mjcf", "xml")):
+            files[name, fmt] = folder / f"{name}_payload_test.{suffix}"
+            export_params(source, fmt, files[name, fmt])
+    _, q, dq, ddq = smooth_motion(robot, 1.0, 0.01, seed=3)
+    mj_delta = (mujoco_inverse(files["loaded", "mjcf"], robot.joints, q, dq, ddq)
+                - mujoco_inverse(files["bare", "mjcf"], robot.joints, q, dq, ddq))
+
+    def rnea(urdf):
+        model = pin.buildModelFromUrdf(str(urdf))
+        data = model.createData()
+        return np.array([pin.rnea(model, data, *row) for row in zip(q, dq, ddq)])
+
+    pin_delta = rnea(files["loaded", "urdf"]) - rnea(files["bare", "urdf"])
+    assert np.max(np.abs(pin_delta)) > 0.1  # a 1.2 kg load on the forearm is felt at every joint of its arm
+    # two engines, the same load: equal to round-off of 17-digit numbers (1e-9 of the torque change)
+    np.testing.assert_allclose(mj_delta, pin_delta, atol=1e-9 * np.max(np.abs(pin_delta)))
+    assert mujoco.MjModel.from_xml_path(str(files["loaded", "mjcf"])).body(f"{link}_payload").mass[0] == 1.2
