@@ -23,10 +23,14 @@ import scipy.linalg
 from sysid.errors import InputError
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["BaseParameters", "base_parameters", "random_states"]
+__all__ = ["BaseParameters", "base_parameters", "random_states", "RANK_TOL", "ZERO_COLUMN_RTOL"]
 
 #: A pivoted-QR diagonal below this fraction of the largest (after column equilibration) is zero.
 RANK_TOL: float = 1e-9
+#: A column whose norm on the UNSCALED regressor is below this fraction of the largest column's is
+#: structurally zero (round-off of a parameter no joint sees, e.g. 4.7e-15 against 1e2): it must
+#: not be equilibrated to unit length, where it would pass for an independent direction.
+ZERO_COLUMN_RTOL: float = 1e-10
 #: Coefficients of K smaller than this are printed as zero in combination strings.
 _SHOW_TOL: float = 1e-10
 
@@ -127,7 +131,7 @@ def base_parameters(regressor: Regressor, n_samples: int | None = None, seed: in
     n_samples = n_samples or max(200, 4 * p // max(n, 1))
     w = regressor.stacked(*random_states(regressor, n_samples, seed))
     scale = np.linalg.norm(w, axis=0)
-    nonzero = scale > 0.0
+    nonzero = scale > ZERO_COLUMN_RTOL * float(np.max(scale, initial=0.0))
     wn = np.zeros_like(w)
     wn[:, nonzero] = w[:, nonzero] / scale[nonzero]
     _, r_mat, perm = scipy.linalg.qr(wn, mode="economic", pivoting=True)
