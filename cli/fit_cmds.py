@@ -20,14 +20,18 @@ def fit(
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
-    bounds: Annotated[str, typer.Option(help="Bounds: a fraction around nominal (30%) or a YAML/JSON bounds file.")] = "30%",
+    bounds: Annotated[str, typer.Option(help="Bounds: none (friction and armature >= 0 only), a box around nominal "
+                                             "(30%) or a YAML/JSON bounds file.")] = "none",
+    prior: Annotated[str, typer.Option(help="Prior toward the nominal model: auto (weight by cross-validation on "
+                                            "the training data), 0 (none) or a weight.")] = "auto",
     solver: Annotated[str, typer.Option(help="QP solver: qpoases, osqp, proxqp, daqp, highs.")] = "qpoases",
     weighting: Annotated[str, typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
-    consistency: Annotated[str, typer.Option(help="none or lmi (every link physically consistent).")] = "none",
+    consistency: Annotated[str, typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
     friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]; "
                                                "or JOINT=terms;JOINT=terms.")] = "viscous,coulomb",
-    cutoff: Annotated[float | None, typer.Option(help="Low-pass cut-off [Hz] (default by rate: 20 Hz at 100 Hz, "
-                                                      "40 Hz at 1 kHz).")] = None,
+    cutoff: Annotated[str, typer.Option(help="Low-pass cut-off [Hz], auto (chosen by cross-validation over time "
+                                             "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
+                                             "1 kHz).")] = "auto",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[str | None, typer.Option(help="differentiate (from position) or measured.")] = None,
     torque_filter: Annotated[str | None, typer.Option("--torque-filter",
@@ -41,12 +45,13 @@ def fit(
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
-    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
+    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, parse_number_or, run_fit
 
     spec = load_robot_from_cli(robot, motors, joints, lock)
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
-        bounds=bounds, friction=parse_friction_option(friction, spec.joints), cutoff_hz=cutoff, decimate=decimate,
+        bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
+        cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=workers, scheduler=scheduler,
     )
     summary = run_fit(spec, datasets, validate or [], settings, output, progress=not json_out)

@@ -176,6 +176,7 @@ def dataset_normal_equations(
     progress: Callable[[int, int], None] | None = None,
     where: str = "dataset",
     executor=None,
+    parts: list | None = None,
 ) -> NormalEquations:
     """Normal equations of a whole record, window by window, in bounded memory.
 
@@ -192,6 +193,8 @@ def dataset_normal_equations(
         executor: where windows run instead of ``workers``: any object with
             ``submit(fn, *args) -> future`` (``future.result()``), an ``in_flight`` bound and
             optionally ``share(value)`` (e.g. :class:`sysid.estimation.distributed.DaskExecutor`).
+        parts: a list to which each window's normal equations are appended in window order
+            (contiguous time blocks, for cross-validation); their sum is the return value.
 
     Window results are added in window order whatever runs them, so every backend gives the
     same sums.
@@ -210,7 +213,10 @@ def dataset_normal_equations(
     done = 0
     if executor is None and workers == 1:
         for task in tasks(regressor):
-            total = total + _run(task)
+            part = _run(task)
+            if parts is not None:
+                parts.append(part)
+            total = total + part
             done += 1
             if progress is not None:
                 progress(done, 0)
@@ -226,12 +232,18 @@ def dataset_normal_equations(
         for task in tasks(shared):
             pending.append(executor.submit(_run, task))
             while len(pending) >= in_flight:
-                total = total + pending.popleft().result()
+                part = pending.popleft().result()
+                if parts is not None:
+                    parts.append(part)
+                total = total + part
                 done += 1
                 if progress is not None:
                     progress(done, 0)
         while pending:
-            total = total + pending.popleft().result()
+            part = pending.popleft().result()
+            if parts is not None:
+                parts.append(part)
+            total = total + part
             done += 1
             if progress is not None:
                 progress(done, 0)

@@ -1,8 +1,11 @@
 """Bounds of the standard parameters for the QP of eq. 7.
 
-The paper bounds every parameter around values from CAD and weighed links. sysid's default
-(``--bounds 30%``) is, for a fraction f and a link of nominal mass m, first moment m·c and
-inertia I (about the link origin):
+The paper bounds every parameter around values from CAD and weighed links. CAD values of real
+arms are not within 30 % (issue 12: 37 of 72 parameters of a real arm ended at such a bound), so
+sysid's default is ``--bounds none`` (:func:`physical_bounds`): friction and armature
+non-negative, everything else free, physical consistency from ``--consistency lmi`` and CAD
+knowledge entering as a prior (:func:`prior_sigma`). A box on request (``--bounds 30%``) is, for
+a fraction f and a link of nominal mass m, first moment m·c and inertia I (about the link origin):
 
 * mass: ``m (1 ± f)``;
 * first moments: ``v ± f · max(|v|, m · r)``, r the link's radius of gyration about its origin
@@ -28,7 +31,8 @@ import yaml
 
 from sysid.errors import InputError
 
-__all__ = ["Bounds", "default_bounds", "parameter_kind", "parse_fraction", "apply_bounds_file"]
+__all__ = ["Bounds", "default_bounds", "physical_bounds", "prior_sigma", "parameter_kind", "parse_fraction",
+           "apply_bounds_file"]
 
 
 def parameter_kind(name: str) -> str:
@@ -125,6 +129,35 @@ def default_bounds(names: tuple[str, ...], nominal: np.ndarray, fraction: float 
         elif kind == "Ia":
             lower[i], upper[i] = value * (1 - fraction), value * (1 + fraction)
     return Bounds(tuple(names), lower, upper, f"default: {fraction:.0%} around nominal (see sysid.estimation.bounds)")
+
+
+def physical_bounds(names: tuple[str, ...]) -> Bounds:
+    """No box: viscous, Coulomb (and every other dissipative friction term) and armature >= 0, the rest free."""
+    lower = np.array([0.0 if parameter_kind(n) in ("fv", "fc", "Ia") else -np.inf for n in names])
+    return Bounds(tuple(names), lower, np.full(len(names), np.inf),
+                  "none: friction and armature >= 0, inertial parameters free (consistency from --consistency lmi)")
+
+
+def prior_sigma(names: tuple[str, ...], nominal: np.ndarray) -> np.ndarray:
+    """(p,) the scale σ of the prior toward nominal, in each parameter's unit; inf: no prior.
+
+    Inertial parameters get the half-width of a 100 % box (:func:`default_bounds` with f = 1:
+    the link's mass, its mass times its radius of gyration, its largest principal inertia), so
+    "a move of 1 σ" reads "as large as the parameter's own physical size". Friction, offset and
+    armature get a prior only where the motors file gives a non-zero nominal (σ = |nominal|):
+    an unknown value is identified, never pulled to zero.
+    """
+    nominal = np.asarray(nominal, dtype=float)
+    box = default_bounds(names, nominal, 1.0)
+    half = 0.5 * (box.upper - box.lower)
+    sigma = np.full(len(names), np.inf)
+    for i, name in enumerate(names):
+        kind = parameter_kind(name)
+        if kind in ("mass", "first_moment", "inertia"):
+            sigma[i] = half[i] if np.isfinite(half[i]) and half[i] > 0 else np.inf
+        elif nominal[i] != 0.0:
+            sigma[i] = abs(nominal[i])
+    return sigma
 
 
 def apply_bounds_file(bounds: Bounds, path: str | Path) -> Bounds:

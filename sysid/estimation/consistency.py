@@ -22,7 +22,7 @@ import numpy as np
 from sysid.errors import SolverError
 from sysid.quiet import captured_fds
 
-__all__ = ["pseudo_inertia", "link_consistency", "LinkConsistency", "solve_lmi"]
+__all__ = ["pseudo_inertia", "link_consistency", "LinkConsistency", "nearest_consistent", "solve_lmi"]
 
 #: A link is called consistent when the smallest eigenvalue of J is above minus this fraction of
 #: the largest: positive semi-definite up to round-off. The boundary (a flat or thin body) is
@@ -65,6 +65,28 @@ def link_consistency(links: tuple[str, ...], phi: np.ndarray) -> list[LinkConsis
     return out
 
 
+def _phi_of_pseudo(j: np.ndarray) -> np.ndarray:
+    """Ten link parameters of a pseudo-inertia (inverse of :func:`pseudo_inertia`)."""
+    sigma = j[:3, :3]
+    inertia = np.trace(sigma) * np.eye(3) - sigma
+    return np.array([j[3, 3], j[0, 3], j[1, 3], j[2, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1],
+                     inertia[0, 2], inertia[1, 2], inertia[2, 2]])
+
+
+def nearest_consistent(phi10: np.ndarray, rel_floor: float = 1e-6) -> np.ndarray:
+    """The nearest strictly consistent link: the pseudo-inertia's eigenvalues raised to at least
+    ``rel_floor`` × the largest (Frobenius-nearest on the cone, then pushed inside).
+
+    Used as the LMI fit's start point when the nominal model (a CAD URDF) is not physically
+    consistent: the fit must start inside the cone, whatever the prior says.
+    """
+    j = pseudo_inertia(phi10)
+    w, v = np.linalg.eigh(j)
+    top = max(float(w[-1]), 1e-12)
+    w = np.maximum(w, rel_floor * top)
+    return _phi_of_pseudo((v * w) @ v.T)
+
+
 def _theta_of_phi(phi10: np.ndarray) -> np.ndarray:
     """Log-Cholesky coordinates of a consistent link (inverse of the parameterisation)."""
     j = pseudo_inertia(phi10)
@@ -94,13 +116,16 @@ def _phi_of_theta(ca, th):
 
 
 def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, n_links: int,
-              start: np.ndarray, max_iter: int = 500) -> np.ndarray:
+              start: np.ndarray, max_iter: int = 500, scale: np.ndarray | None = None) -> np.ndarray:
     """Minimise ``½ φᵀHφ + gᵀφ`` over consistent links, with the box bounds on φ.
 
     Args:
         H: (p, p) Hessian; g: (p,) linear term; lower, upper: (p,) box bounds.
         n_links: the first 10·n_links parameters are links; the rest (friction) stay linear.
-        start: (p,) a starting point whose links are consistent (e.g. the nominal model).
+        start: (p,) a starting point; links that are not strictly consistent are replaced by
+            :func:`nearest_consistent` (a CAD prior often is not).
+        scale: (p,) positive parameter scales for the solver (default: the bounds' widths, or
+            max(|start|, 1) where a bound is infinite).
 
     Returns:
         (p,) the minimiser.
@@ -112,8 +137,16 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
 
     p = len(g)
     n_in = 10 * n_links
-    scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
-    theta0 = np.concatenate([_theta_of_phi(start[10 * k: 10 * k + 10]) for k in range(n_links)])
+    if scale is None:
+        scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
+    links = []
+    for k in range(n_links):
+        link = np.asarray(start[10 * k: 10 * k + 10], dtype=float)
+        eig = np.linalg.eigvalsh(pseudo_inertia(link))
+        if not eig[0] > 1e-9 * abs(eig[-1]):
+            link = nearest_consistent(link)
+        links.append(_theta_of_phi(link))
+    theta0 = np.concatenate(links)
     th = ca.SX.sym("theta", n_in)
     rest = ca.SX.sym("rest", p - n_in)
     phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) for k in range(n_links)], rest)

@@ -2,6 +2,11 @@
 
 :func:`fit_normal_equations` works on accumulated sums only, so it is the same for one short
 recording or a fleet's night of logs; :func:`fit` adds the datasets' preprocessing.
+
+A prior toward the nominal model (``prior`` > 0) adds ``½ λ Σ_i ((φ_i − φ0_i)/σ_i)²`` with σ from
+:func:`sysid.estimation.bounds.prior_sigma` and ``λ = prior · mean_i(A_ii σ_i²)`` (relative to
+the data's own weight, so one value means the same on a short and a long log). Each
+parameter's move from nominal is reported in those σ.
 """
 
 from __future__ import annotations
@@ -12,14 +17,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sysid.errors import InputError, SolverError
-from sysid.estimation.bounds import Bounds
+from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.consistency import LinkConsistency, link_consistency, solve_lmi
-from sysid.estimation.qp import QPProblem, QPSolution, solve_qp
+from sysid.estimation.qp import QPProblem, QPSolution, solve_verified
 from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of"]
+__all__ = ["FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix", "qp_estimate"]
 
 
 @dataclass(frozen=True)
@@ -34,12 +39,16 @@ class FitOptions:
             positive definite, see :mod:`sysid.estimation.consistency`).
         regularization: weight of the pull toward nominal in the unidentifiable directions,
             relative to the largest diagonal entry of the scaled normal matrix.
+        prior: weight of the prior toward nominal on every parameter that has one (see the
+            module docstring; 0: none). ``sysid fit --prior auto`` chooses it by
+            cross-validation (:mod:`sysid.estimation.select`) and passes the number here.
     """
 
     solver: str = "qpoases"
     weighting: str = "none"
     consistency: str = "none"
     regularization: float = 1e-6
+    prior: float = 0.0
 
     def __post_init__(self) -> None:
         if self.weighting not in ("none", "wls"):
@@ -48,6 +57,8 @@ class FitOptions:
             raise InputError(f"--consistency must be none or lmi, got {self.consistency!r}")
         if not (self.regularization >= 0 and math.isfinite(self.regularization)):
             raise InputError(f"regularization must be >= 0, got {self.regularization!r}")
+        if not (self.prior >= 0 and math.isfinite(self.prior)):
+            raise InputError(f"--prior must be auto or a weight >= 0, got {self.prior!r}")
 
 
 @dataclass(frozen=True)
@@ -59,19 +70,21 @@ class Metrics:
         rmse_total: RMSE over all joints' samples [N·m].
         nrmse_per_joint: (n,) RMSE divided by the standard deviation of the joint's torque.
         n_samples: samples used.
+        relative_error: ‖τ̂ − τ‖ / ‖τ‖ over all joints' samples (raw measured torque).
     """
 
     rmse_per_joint: np.ndarray
     rmse_total: float
     nrmse_per_joint: np.ndarray
     n_samples: int
+    relative_error: float = math.nan
 
     def to_dict(self, joints: tuple[str, ...]) -> dict:
         """JSON-friendly form keyed by joint name."""
         return {"rmse_total": self.rmse_total,
                 "rmse_per_joint": dict(zip(joints, map(float, self.rmse_per_joint))),
                 "nrmse_per_joint": dict(zip(joints, map(float, self.nrmse_per_joint))),
-                "n_samples": self.n_samples}
+                "relative_error": self.relative_error, "n_samples": self.n_samples}
 
 
 def metrics_of(ne: NormalEquations, phi: np.ndarray) -> Metrics:
@@ -79,8 +92,10 @@ def metrics_of(ne: NormalEquations, phi: np.ndarray) -> Metrics:
     rmse = ne.rmse(phi, raw=True)
     std = ne.raw_std()
     nrmse = np.where(std > 0, rmse / np.maximum(std, 1e-300), np.inf)
-    total = float(np.sqrt(np.sum(ne.ssr(phi, raw=True)) / (ne.n_samples * len(ne.joints))))
-    return Metrics(rmse, total, nrmse, ne.n_samples)
+    ssr = float(np.sum(ne.ssr(phi, raw=True)))
+    total = float(np.sqrt(ssr / (ne.n_samples * len(ne.joints))))
+    energy = float(np.sum(ne.ttt_raw))
+    return Metrics(rmse, total, nrmse, ne.n_samples, math.sqrt(ssr / energy) if energy > 0 else math.nan)
 
 
 @dataclass(frozen=True)
@@ -106,6 +121,8 @@ class FitResult:
         consistency_cost: RMSE increase [N·m] of enforcing consistency (0 when already consistent),
             and the RMSE of each variant.
         regularization: weight used and number of regularised directions.
+        prior: the prior toward nominal: relative weight, absolute λ, and per parameter its σ
+            and the move (φ − φ0)/σ.
         warnings: human-readable warnings (parameters at bounds, barely excited joints, ...).
         options: the estimation settings.
     """
@@ -130,6 +147,7 @@ class FitResult:
     warnings: tuple[str, ...]
     options: FitOptions
     validation: tuple[tuple[str, Metrics], ...] = field(default=())
+    prior: dict = field(default_factory=dict)
 
     @property
     def physically_consistent(self) -> bool:
@@ -146,9 +164,17 @@ class FitResult:
         return self.regressor.torque(q, dq, ddq, self.phi)
 
 
-def _scales(names: tuple[str, ...], nominal: np.ndarray, bounds: Bounds) -> np.ndarray:
+def _scales(names: tuple[str, ...], nominal: np.ndarray, bounds: Bounds, a: np.ndarray) -> np.ndarray:
+    """Variable scales: half the box where there is one, else the prior's physical σ, else the
+    scale that gives the parameter the median scaled diagonal of the others (Jacobi)."""
     width = bounds.upper - bounds.lower
-    scale = np.where(np.isfinite(width) & (width > 0), 0.5 * width, np.abs(nominal))
+    sigma = prior_sigma(names, nominal)
+    scale = np.where(np.isfinite(width) & (width > 0), 0.5 * width, np.where(np.isfinite(sigma), sigma, 0.0))
+    diag = np.maximum(np.diag(a), 0.0)
+    known = (scale > 0) & (diag > 0)
+    level = float(np.median(diag[known] * scale[known] ** 2)) if np.any(known) else 1.0
+    jacobi = np.sqrt(level / np.where(diag > 0, diag, np.inf))
+    scale = np.where(scale > 0, scale, jacobi)
     return np.where(scale > 0, scale, 1.0)
 
 
@@ -159,15 +185,56 @@ def _null_projector(base: BaseParameters, scale: np.ndarray) -> np.ndarray:
     return np.eye(len(scale)) - rows @ rows.T
 
 
+def prior_matrix(names: tuple[str, ...], nominal: np.ndarray, a: np.ndarray, weight: float) -> tuple[np.ndarray, float]:
+    """(p, p) diagonal ``λ/σ_i²`` of the prior toward nominal, and λ (see the module docstring)."""
+    sigma = prior_sigma(names, nominal)
+    has = np.isfinite(sigma)
+    if weight <= 0 or not np.any(has):
+        return np.zeros_like(a), 0.0
+    lam = weight * float(np.mean(np.diag(a)[has] * sigma[has] ** 2))
+    return np.diag(np.where(has, lam / np.where(has, sigma, 1.0) ** 2, 0.0)), lam
+
+
 def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
     a, b, _ = ne.weighted(weights)
     a_s = a * np.outer(scale, scale)
     lam = options.regularization * float(np.max(np.diag(a_s))) if options.regularization > 0 else 0.0
     reg = lam * proj / np.outer(scale, scale)  # back to φ coordinates
-    h = a + reg
-    g = -(b + reg @ nominal)
+    prior, _ = prior_matrix(ne.names, nominal, a, options.prior)
+    h = a + reg + prior
+    g = -(b + (reg + prior) @ nominal)
     problem = QPProblem(h, g, bounds.lower.copy(), bounds.upper.copy(), scale)
-    return problem, solve_qp(problem, options.solver), lam
+    return problem, solve_verified(problem, options.solver), lam
+
+
+def _consistent(problem, bounds, links, start, scale, phi_qp, qp_consistency):
+    """The LMI fit, retried from the QP's answer projected onto consistent links when ipopt
+    stalls from the nominal start; a QP answer that is already consistent is the LMI optimum."""
+    from sysid.estimation.consistency import nearest_consistent
+
+    if all(c.consistent for c in qp_consistency):
+        return phi_qp, None
+    try:
+        return solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(links), start, scale=2.0 * scale), None
+    except SolverError as first:
+        retry = phi_qp.copy()
+        for k in range(len(links)):
+            retry[10 * k: 10 * k + 10] = nearest_consistent(phi_qp[10 * k: 10 * k + 10])
+        try:
+            phi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(links), retry, scale=2.0 * scale)
+        except SolverError:
+            raise first from None
+        return phi, f"lmi-restart: {first}; converged when restarted from the projected QP answer"
+
+
+def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, options: FitOptions,
+                base: BaseParameters) -> np.ndarray:
+    """(p,) the QP's parameters only (no consistency step, no uncertainty): the cheap fit that
+    cross-validation repeats per fold (:mod:`sysid.estimation.select`)."""
+    nominal = regressor.nominal()
+    scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
+    proj = _null_projector(base, scale)
+    return _solve(ne, np.ones(regressor.n_joints), base, nominal, bounds, options, scale, proj)[1].x
 
 
 def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Bounds,
@@ -187,7 +254,7 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
             "record longer (at least a few periods of the excitation)"
         )
     nominal = regressor.nominal()
-    scale = _scales(regressor.names, nominal, bounds)
+    scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
     weights = np.ones(n)
     problem, qp, lam = _solve(ne, weights, base, nominal, bounds, options, scale, proj)
@@ -198,19 +265,30 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
         weights = weights / weights.max()
         problem, qp, lam = _solve(ne, weights, base, nominal, bounds, options, scale, proj)
     phi = qp.x
-    qp_consistency = link_consistency(regressor.robot.link_names, phi)
+    warnings = [qp.warning] if qp.warning else []
+    links = regressor.robot.link_names
+    bad_prior = [c for c in link_consistency(links, nominal) if not c.consistent]
+    if bad_prior:
+        warnings.append(
+            "prior-inconsistent: nominal inertias of " + ", ".join(
+                f"{c.link} (pseudo-inertia eigenvalue {c.min_eigenvalue:.3g})" for c in bad_prior)
+            + " are not physically consistent; the consistent fit starts from their nearest consistent "
+              "projection (fix the URDF to trust it as a prior)")
+    qp_consistency = link_consistency(links, phi)
     cost = {"rmse_total_qp": metrics_of(ne, phi).rmse_total}
+    start = np.clip(nominal, bounds.lower, bounds.upper)
     if options.consistency == "lmi":
-        phi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(regressor.robot.link_names),
-                        np.clip(nominal, bounds.lower, bounds.upper))
+        phi, note = _consistent(problem, bounds, links, start, scale, phi, qp_consistency)
+        if note:
+            warnings.append(note)
         cost["rmse_total_lmi"] = metrics_of(ne, phi).rmse_total
     elif not all(c.consistent for c in qp_consistency):
         # only to report what consistency would cost: a failure here must not fail the fit
         try:
-            phi_lmi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(regressor.robot.link_names),
-                                np.clip(nominal, bounds.lower, bounds.upper))
+            phi_lmi = solve_lmi(problem.H, problem.g, bounds.lower, bounds.upper, len(links), start,
+                                scale=2.0 * scale)
             cost["rmse_total_lmi"] = metrics_of(ne, phi_lmi).rmse_total
-        except SolverError as exc:
+        except (SolverError, np.linalg.LinAlgError) as exc:
             cost["rmse_total_lmi"] = None
             cost["lmi_error"] = str(exc)
     else:
@@ -234,14 +312,31 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
     beta_std = np.sqrt(np.maximum(np.diag(cov), 0.0))
 
     train = metrics_of(ne, phi)
-    warnings = [f"parameter {name} is at its bound" for name in bounds.at_bounds(phi)]
+    at = bounds.at_bounds(phi)
+    if at:
+        warnings.append(f"at-bound: {len(at)} parameter(s) end at a bound of {bounds.description.split(':')[0]!r}: "
+                        f"{', '.join(at[:8])}{' ...' if len(at) > 8 else ''}; the box, not the data, sets them")
     for j, joint in enumerate(regressor.robot.joints):
-        if ne.raw_std()[j] < 3.0 * train.rmse_per_joint[j]:
-            warnings.append(f"joint {joint} is barely excited: its torque varies by {ne.raw_std()[j]:.3g} N·m, "
-                            f"comparable to the residual {train.rmse_per_joint[j]:.3g} N·m")
+        std, res = ne.raw_std()[j], train.rmse_per_joint[j]
+        if std < 3.0 * res:
+            explained = max(0.0, 1.0 - (res / max(std, 1e-300)) ** 2)
+            warnings.append(
+                f"poor-fit: the model explains {100 * explained:.0f} % of joint {joint}'s torque variance "
+                f"(residual {res:.3g} N·m against a spread of {std:.3g} N·m): what it lacks (friction terms, "
+                "a cut-off that removes its motion, sensor noise) dominates; see the data diagnostics and "
+                "compare --cutoff / --friction")
     inconsistent = [c.link for c in consistency if not c.consistent]
     if inconsistent:
         warnings.append(f"links {inconsistent} are not physically consistent; use --consistency lmi")
+    sigma_p = prior_sigma(regressor.names, nominal)
+    _, lam_prior = prior_matrix(regressor.names, nominal, ne.weighted(weights)[0], options.prior)
+    moves = {name: float((v - v0) / sg) for name, v, v0, sg in zip(regressor.names, phi, nominal, sigma_p)
+             if np.isfinite(sg)}
+    prior = {"weight": options.prior, "lambda": lam_prior,
+             "sigma": {n: float(sg) for n, sg in zip(regressor.names, sigma_p) if np.isfinite(sg)},
+             "move_sigma": moves,
+             "meaning": "sigma: the half-width of a 100 % box (mass; mass x radius of gyration; largest inertia); "
+                        "move_sigma = (value - nominal) / sigma"}
     return FitResult(
         regressor=regressor, phi=phi, nominal=nominal, bounds=bounds, base=base, beta=beta, beta_std=beta_std,
         beta_cov=cov,
@@ -249,5 +344,5 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
         consistency=consistency, consistency_cost=cost,
         regularization={"weight": lam, "relative": options.regularization,
                         "directions": int(regressor.n_params - base.rank)},
-        warnings=tuple(warnings), options=options,
+        warnings=tuple(warnings), options=options, prior=prior,
     )

@@ -4,24 +4,32 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from sysid.errors import InputError
 from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
-from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction
+from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
+from sysid.estimation.diagnostics import LogStats, diagnose
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
+from sysid.estimation.select import PRIOR_CANDIDATES, choose, cutoff_candidates, cv_score
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import DEFAULT_TERMS, FrictionModel
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
 
 #: Samples read from a log at a time: the fit's memory does not grow with the log's length.
 BLOCK_SAMPLES = 50_000
+#: Contiguous time blocks per (short) training file for cross-validation.
+CV_BLOCKS = 4
 
 
 class _Counter:
@@ -41,12 +49,18 @@ class FitSettings:
     """Everything ``sysid fit`` lets a user choose.
 
     Attributes:
-        options: estimation settings (solver, weighting, consistency, regularisation).
-        bounds: ``"30%"``-style fraction around nominal, or a path to a bounds file (YAML/JSON)
-            applied over the 30 % default.
+        options: estimation settings (solver, weighting, consistency, regularisation); the
+            default is physically consistent links (``consistency="lmi"``).
+        bounds: ``"none"`` (default: friction and armature >= 0, nothing else boxed),
+            ``"30%"``-style fraction around nominal, or a path to a bounds file (YAML/JSON)
+            applied over the ``none`` default.
+        prior: ``"auto"`` (default: the weight of the prior toward nominal chosen by
+            cross-validation over time blocks of the training data) or a weight >= 0.
         friction: per-joint terms; a tuple of terms for every joint, or a dict joint -> terms.
-        cutoff_hz, order, decimate, velocity, torque, trim_s: preprocessing overrides (None
-            keeps the default for the dataset's rate, :meth:`Preprocessing.default_for`).
+        cutoff_hz: ``"auto"`` (default: chosen by cross-validation, :mod:`sysid.estimation.select`),
+            a frequency [Hz], or None (the rate's fixed default, :meth:`Preprocessing.default_for`).
+        order, decimate, velocity, torque, trim_s: preprocessing overrides (None keeps the
+            default for the dataset's rate).
         chunk: kept samples per processing window (None: sized for ~40 MB of regressor);
             workers: processes (with ``scheduler="local"``: the local Dask cluster's).
         scheduler: None (this machine, ``workers`` processes), ``"local"`` (a Dask
@@ -54,10 +68,11 @@ class FitSettings:
             windows are accumulated (:mod:`sysid.estimation.distributed`, the ``[dask]`` extra).
     """
 
-    options: FitOptions = FitOptions()
-    bounds: str = "30%"
+    options: FitOptions = FitOptions(consistency="lmi")
+    bounds: str = "none"
     friction: tuple[str, ...] | dict[str, tuple[str, ...]] = DEFAULT_TERMS
-    cutoff_hz: float | None = None
+    cutoff_hz: float | str | None = "auto"
+    prior: float | str = "auto"
     order: int | None = None
     decimate: int | None = None
     velocity: str | None = None
@@ -67,10 +82,19 @@ class FitSettings:
     workers: int = 1
     scheduler: str | None = None
 
-    def preprocessing(self, dt: float) -> Preprocessing:
-        """The preprocessing for data sampled every dt [s]."""
+    def __post_init__(self) -> None:
+        if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
+            raise InputError(f"--cutoff must be auto or a frequency in Hz, got {self.cutoff_hz!r}")
+        if isinstance(self.prior, str) and self.prior != "auto":
+            raise InputError(f"--prior must be auto, 0 or a weight, got {self.prior!r}")
+        if not isinstance(self.prior, str) and not (self.prior >= 0 and math.isfinite(self.prior)):
+            raise InputError(f"--prior must be auto or a weight >= 0, got {self.prior!r}")
+
+    def preprocessing(self, dt: float, cutoff_hz: float | None = None) -> Preprocessing:
+        """The preprocessing for data sampled every dt [s] (with ``cutoff_hz`` when given)."""
         spec = Preprocessing.default_for(dt)
-        overrides = {k: v for k, v in (("cutoff_hz", self.cutoff_hz), ("order", self.order),
+        cutoff = cutoff_hz if cutoff_hz is not None else (None if self.cutoff_hz == "auto" else self.cutoff_hz)
+        overrides = {k: v for k, v in (("cutoff_hz", cutoff), ("order", self.order),
                                        ("decimate", self.decimate), ("velocity", self.velocity),
                                        ("torque", self.torque), ("trim_s", self.trim_s)) if v is not None}
         spec = replace(spec, **overrides)
@@ -153,47 +177,169 @@ def identify(
     return result, extra
 
 
+def _bounds(regressor: Regressor, text: str):
+    text = text.strip()
+    if text.lower() == "none":
+        return physical_bounds(regressor.names)
+    if text.endswith("%") or text.replace(".", "", 1).isdigit():
+        box = default_bounds(regressor.names, regressor.nominal(), parse_fraction(text))
+        floor = physical_bounds(regressor.names).lower  # friction and armature stay >= 0 in any box
+        return replace(box, lower=np.maximum(box.lower, floor))
+    return apply_bounds_file(physical_bounds(regressor.names), text)
+
+
+def _say(line: str, progress) -> None:
+    if progress is not None:
+        sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
+
+
+def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
+    kept = max(n_samples - 2 * spec.trim_samples(dt), spec.decimate)
+    chunk = int(math.ceil(kept / CV_BLOCKS))
+    return max(spec.decimate, chunk + (-chunk) % spec.decimate)
+
+
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor) -> tuple[FitResult, dict]:
     import itertools
 
     from sysid.dataset import iter_dataset_chunks
 
-    def normal_equations(path: Path) -> tuple[NormalEquations, dict]:
+    def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
+                         stats: LogStats | None = None, trim_s: float | None = None) -> tuple[NormalEquations, dict]:
         blocks = iter_dataset_chunks(path, BLOCK_SAMPLES)  # bounded memory, however long the log
         first = next(blocks, None)
         if first is None or first.n_samples < 2:
             raise InputError(f"{path}: fewer than 2 samples; record longer")
         check_dataset(first, robot.joints, str(path))
         dt = uniform_dt(first.t, str(path))
-        spec = settings.preprocessing(dt)
+        spec = settings.preprocessing(dt, cutoff)
+        if trim_s is not None:
+            spec = replace(spec, trim_s=trim_s)
         report = None if progress is None else (lambda d, t: progress(path.name, d, t))
         counted = _Counter()
-        ne = dataset_normal_equations(regressor, counted.wrap(itertools.chain([first], blocks)), spec, dt,
-                                      settings.chunk, 1 if executor is not None else settings.workers, report,
-                                      where=str(path), executor=executor)
+        chunk = settings.chunk
+        if chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
+            chunk = _cv_chunk(first.n_samples, spec, dt)  # the whole file is in its first block
+        stream = itertools.chain([first], blocks)
+        if stats is not None:
+            stream = stats.watch(stream)
+        ne = dataset_normal_equations(regressor, counted.wrap(stream), spec, dt,
+                                      chunk, 1 if executor is not None else settings.workers, report,
+                                      where=str(path), executor=executor, parts=parts)
         info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
-                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt)}
+                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt}
         return ne, info
 
-    total = None
-    inputs = []
-    for path in train_files:
-        ne, info = normal_equations(path)
-        total = ne if total is None else total + ne
-        inputs.append(info)
-    if settings.bounds.strip().endswith("%") or settings.bounds.replace(".", "", 1).isdigit():
-        bounds = default_bounds(regressor.names, regressor.nominal(), parse_fraction(settings.bounds))
+    bounds = _bounds(regressor, settings.bounds)
+    base = regressor.base
+    fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
+    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
+
+    # first pass: the data diagnostics, and the first (or only) cut-off's blocks
+    auto_cutoff = settings.cutoff_hz == "auto"
+    candidates: tuple[float, ...] = ()
+    if auto_cutoff:
+        heads = [_file_head(path, iter_dataset_chunks) for path in train_files]
+        candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads))
+                           if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in heads))
+        if not candidates:  # too short to compare cut-offs: the rate's fixed default (params.json says so)
+            auto_cutoff = False
+        elif settings.trim_s is None:  # every candidate is scored on the same samples: the longest settling
+            common_trim = max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in heads
+                              for c in candidates)
     else:
-        bounds = apply_bounds_file(default_bounds(regressor.names, regressor.nominal(), 0.3), settings.bounds)
-    result = fit_normal_equations(regressor, total, bounds, settings.options, base=regressor.base)
+        common_trim = None
+    if not auto_cutoff or settings.trim_s is not None:
+        common_trim = None
+    stats = [LogStats(str(path)) for path in train_files]
+    first_parts: list[list] = []
+    first_inputs = []
+    for path, stat in zip(train_files, stats):
+        parts: list = []
+        _, info = normal_equations(path, candidates[0] if candidates else None, parts, stat, common_trim)
+        first_parts.append(parts)
+        first_inputs.append(info)
+    diagnostics = diagnose(stats, robot, regressor.friction)
+
+    selection: dict = {}
+    by_cutoff = {candidates[0] if candidates else None: (first_parts, first_inputs)}
+    for c in candidates[1:]:
+        c_parts, c_inputs = [], []
+        for path in train_files:
+            parts = []
+            c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim)[1])
+            c_parts.append(parts)
+        by_cutoff[c] = (c_parts, c_inputs)
+
+    def folds(parts_by_file: list[list]) -> list:
+        # different trajectories are the honest test of what the fit must do (predict motion it
+        # was not fitted on): whole files are the folds when there are several, else time blocks
+        if len(parts_by_file) >= 2:
+            out = []
+            for ps in parts_by_file:
+                total = ps[0]
+                for p in ps[1:]:
+                    total = total + p
+                out.append(total)
+            return out
+        return list(parts_by_file[0])
+
+    priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
+    n_folds = len(folds(first_parts))
+    pairs = [(c, w) for c in by_cutoff for w in priors]
+    if n_folds >= 2 and len(pairs) > 1:
+        def score(index: float) -> float:
+            c, w = pairs[int(index)]
+            return cv_score(regressor, folds(by_cutoff[c][0]), bounds, replace(cv_options, prior=w), base)
+
+        joint = choose("index", range(len(pairs)), score)
+        cutoff, prior = pairs[int(joint.value)]
+        table = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": joint.scores[i]
+                 for i, (c, w) in enumerate(pairs)}
+        kind = "files" if len(first_parts) >= 2 else "time blocks"
+        best = joint.scores[int(joint.value)]
+        selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": table,
+                     "cutoff_hz": cutoff, "prior": prior, "common_trim_s": common_trim,
+                     "reason": f"smallest cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the "
+                               "training data"}
+        _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
+             + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
+             f"(RMSE {best:.4g} N·m); alternatives: "
+             + ", ".join(f"{k} {v:.4g}" for k, v in sorted(table.items(), key=lambda kv: kv[1] or 1e300)[:6]
+                         if v is not None), progress)
+    else:
+        cutoff, prior = pairs[0]
+        selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,
+                     "reason": "too few files or samples for cross-validation: the first candidate"}
+    chosen_parts, chosen_inputs = by_cutoff[cutoff]
+    flat = [p for ps in chosen_parts for p in ps]
+    total = flat[0]
+    for part in flat[1:]:
+        total = total + part
+    options = replace(settings.options, prior=prior)
+    result = fit_normal_equations(regressor, total, bounds, options, base=base)
+    result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
+    chosen_cutoff = chosen_inputs[0]["preprocessing"]["cutoff_hz"]
     validation = []
     validation_inputs = []
     for path in validate_files:
-        ne, info = normal_equations(path)
+        ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
         validation.append((str(path), metrics_of(ne, result.phi)))
         validation_inputs.append(info)
     result = replace(result, validation=tuple(validation))
+    inputs = [{k: v for k, v in info.items() if k != "dt"} for info in chosen_inputs]
+    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for info in validation_inputs]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
-             "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs)}
+             "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
+             "selection": selection, "diagnostics": diagnostics, "bounds": bounds.description,
+             "prior": result.prior}
     return result, extra
+
+
+def _file_head(path: Path, iter_chunks) -> tuple[float, int]:
+    """Sample time [s] of a file and its sample count (capped at one block)."""
+    first = next(iter_chunks(path, BLOCK_SAMPLES), None)
+    if first is None or first.n_samples < 2:
+        raise InputError(f"{path}: fewer than 2 samples; record longer")
+    return uniform_dt(first.t, str(path)), first.n_samples

@@ -12,19 +12,26 @@ before solving, so the solvers see a well-conditioned problem.
 Every solution is verified: the KKT stationarity residual ``‖Hx + g + λ_x‖∞`` relative to
 ``‖g‖∞`` and the bound violation are checked against the solver's own tolerance (first-order
 solvers such as OSQP are looser than active-set ones), and a failed check raises
-:class:`SolverError` rather than returning an unverified answer.
+:class:`SolverError` rather than returning an unverified answer. A solver that reports anything
+but success (qpOASES' "Maximum number of working set recalculations", an iteration limit) is
+never accepted silently: :func:`solve_verified` re-solves with a second solver and keeps the
+better verified answer under a named warning, or raises. A minimiser beyond
+:data:`UNBOUNDED_FACTOR` × its parameter scale is an unbounded direction, never a result.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from sysid.errors import InputError, SolverError
 from sysid.quiet import captured_fds
 
-__all__ = ["QPProblem", "QPSolution", "SOLVERS", "solve_qp", "solve_bvls"]
+__all__ = ["QPProblem", "QPSolution", "SOLVERS", "UNBOUNDED_FACTOR", "solve_qp", "solve_verified", "solve_bvls"]
+
+#: A solution with |x_i| above this many times parameter i's scale is reported unbounded.
+UNBOUNDED_FACTOR: float = 1e6
 
 #: Solver name -> (CasADi plugin options, relative KKT tolerance the solution must meet).
 SOLVERS: dict[str, tuple[dict, float]] = {
@@ -87,6 +94,8 @@ class QPSolution:
         kkt_residual: ‖Hx + g + lam‖∞ / max(1, ‖g‖∞) in scaled variables.
         bound_violation: largest bound violation in scaled variables.
         objective: the objective value.
+        success: whether the solver itself reported success (False: only the KKT check vouches).
+        warning: a named warning when the answer is accepted despite the solver's status.
     """
 
     x: np.ndarray
@@ -96,6 +105,8 @@ class QPSolution:
     kkt_residual: float
     bound_violation: float
     objective: float
+    success: bool = True
+    warning: str | None = None
 
 
 def _scaled(problem: QPProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -144,8 +155,53 @@ def solve_qp(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
             f"QP solver {solver} returned an unverified solution (KKT residual {kkt:.2e} > {tolerance:.0e} or bound "
             f"violation {violation:.2e}); try --solver qpoases"
         )
+    big = np.abs(y_clip) > UNBOUNDED_FACTOR
+    if np.any(big):
+        i = int(np.argmax(np.abs(y_clip)))
+        raise SolverError(
+            f"QP solver {solver} ({status}) returned parameter {i} at {y_clip[i] * problem.scale[i]:.3g}, "
+            f"{abs(y_clip[i]):.1e} x its scale: the problem is unbounded in that direction; add a prior "
+            "(--prior auto), bounds (--bounds) or data that excite it"
+        )
     x = y_clip * problem.scale
-    return QPSolution(x, lam_fit / problem.scale, solver, status, kkt, violation, problem.objective(x))
+    success = bool(stats.get("success", False))
+    warning = None if success else (f"qp-status: solver {solver} reported {status!r}; its answer passes the KKT "
+                                    f"check (residual {kkt:.1e})")
+    return QPSolution(x, lam_fit / problem.scale, solver, status, kkt, violation, problem.objective(x), success,
+                      warning)
+
+
+def solve_verified(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
+    """:func:`solve_qp`, and when the solver does not report success, a second solver too.
+
+    The lower objective of the verified answers wins and carries a named warning
+    (``qp-status: ...``) saying what the first solver reported.
+
+    Raises:
+        SolverError: neither solver returned a verified answer.
+    """
+    errors = []
+    try:
+        first = solve_qp(problem, solver)
+        if first.success:
+            return first
+    except SolverError as exc:
+        first = None
+        errors.append(str(exc))
+    other = "daqp" if solver != "daqp" else "qpoases"
+    try:
+        second = solve_qp(problem, other)
+    except SolverError as exc:
+        second = None
+        errors.append(str(exc))
+    candidates = [c for c in (first, second) if c is not None]
+    if not candidates:
+        raise SolverError("; ".join(errors))
+    best = min(candidates, key=lambda c: c.objective)
+    said = first.status if first is not None else errors[0]
+    note = (f"qp-status: solver {solver} did not succeed ({said}); kept the verified answer of {best.solver} "
+            f"(objective {best.objective:.6g}, KKT residual {best.kkt_residual:.1e})")
+    return replace(best, warning=note)
 
 
 def solve_bvls(problem: QPProblem) -> np.ndarray:

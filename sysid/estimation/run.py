@@ -10,7 +10,7 @@ from sysid.estimation.accumulate import stderr_progress
 from sysid.estimation.pipeline import FitSettings, identify
 from sysid.regressor.friction import TERMS
 
-__all__ = ["parse_friction_option", "run_fit", "fit_summary"]
+__all__ = ["parse_friction_option", "parse_number_or", "run_fit", "fit_summary"]
 
 _LONG = {"viscous": "fv", "coulomb": "fc", "offset": "fo", "armature": "Ia"}
 
@@ -21,6 +21,20 @@ def _terms(text: str, where: str) -> tuple[str, ...]:
     if unknown:
         raise InputError(f"--friction {where!r}: unknown term(s) {unknown}; use viscous, coulomb, offset, armature")
     return terms
+
+
+def parse_number_or(option: str, text: str, word: str) -> float | str:
+    """``word`` itself or a number (``--prior auto``, ``--cutoff 12``).
+
+    Raises:
+        InputError: neither.
+    """
+    if text.strip() == word:
+        return word
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected {word} or a number") from None
 
 
 def parse_friction_option(text: str, joints: Sequence[str]) -> tuple[str, ...] | dict[str, tuple[str, ...]]:
@@ -64,7 +78,8 @@ def fit_summary(result, extra: dict, output: Path) -> dict:
              f"  train RMSE {summary['rmse_total']:.4f} N·m: " +
              ", ".join(f"{j} {v:.4f}" for j, v in summary["rmse_per_joint"].items())]
     for v in summary["validation"]:
-        lines.append(f"  validation {Path(v['dataset']).name}: RMSE {v['rmse_total']:.4f} N·m")
+        lines.append(f"  validation {Path(v['dataset']).name}: RMSE {v['rmse_total']:.4f} N·m "
+                     f"({100 * v['relative_error']:.1f} % relative)")
     lines.append(f"  physically consistent: {'yes' if summary['physically_consistent'] else 'no'}")
     lines.extend(f"  warning: {w}" for w in summary["warnings"][:10])
     if len(summary["warnings"]) > 10:

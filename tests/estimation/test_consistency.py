@@ -48,3 +48,43 @@ def test_lmi_fit_makes_every_link_consistent(ever6):
     # enforcing consistency can only cost training RMSE (up to ipopt's tolerance), and reports how much
     assert cost["rmse_increase"] >= -1e-6 and cost["rmse_total_lmi"] == lmi.train.rmse_total
     assert np.all(lmi.phi >= bounds.lower - 1e-7) and np.all(lmi.phi <= bounds.upper + 1e-7)
+
+
+def test_inconsistent_prior_does_not_crash_the_consistent_fit(tmp_path):
+    """Issue 12: a CAD URDF whose inertia breaks the triangle inequality (as Kinova's shipped
+    gen3_7dof.urdf does) used to raise LinAlgError from the LMI start point. Now the fit starts
+    from the nearest consistent link, ends consistent, and names the inconsistent prior."""
+    from sysid.estimation import physical_bounds
+    from sysid.estimation.consistency import nearest_consistent
+    from sysid.model import load_robot
+
+    from tests.helpers import random_chain_urdf
+
+    text = random_chain_urdf(3, seed=11)
+    head, _, tail = text.partition('<link name="l2"><inertial>')
+    inertia_at = tail.index('<inertia ')
+    end = tail.index("/>", inertia_at)
+    tail = tail[:inertia_at] + '<inertia ixx="0.2" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"' + tail[end:]
+    path = tmp_path / "bad.urdf"
+    path.write_text(head + '<link name="l2"><inertial>' + tail)
+    robot = load_robot(path, joints=[])
+    reg = Regressor(robot)
+    nominal = reg.nominal()
+    assert not link_consistency(robot.link_names, nominal)[1].consistent  # ixx > iyy + izz
+    projected = nearest_consistent(nominal[10:20])
+    assert np.linalg.eigvalsh(pseudo_inertia(projected)).min() > 0
+    truth = nominal.copy()
+    truth[10:20] = projected
+    from sysid.dataset import Dataset
+
+    from tests.helpers import smooth_motion
+
+    t, q, dq, ddq = smooth_motion(robot, 20.0, 0.01, 2)
+    tau = reg.torque(q, dq, ddq, truth) + 0.02 * np.random.default_rng(0).standard_normal(q.shape)
+    ds = Dataset(t=t, q=q, dq=dq, current=np.zeros_like(q), tau=tau, names=robot.joints)
+    ne = dataset_normal_equations(reg, ds, Preprocessing.default_for(0.01), 0.01)
+    result = fit_normal_equations(reg, ne, physical_bounds(reg.names), FitOptions(consistency="lmi", prior=1e-3))
+    assert result.physically_consistent
+    assert any(w.startswith("prior-inconsistent") and "l2" in w for w in result.warnings)
+    # the move from nominal is reported in prior sigmas for every inertial parameter
+    assert set(result.prior["move_sigma"]) >= set(reg.names[: reg.n_inertial])

@@ -70,3 +70,44 @@ def test_infeasible_and_contradictory_bounds():
         QPProblem(np.eye(1), np.zeros(1), np.array([1.0]), np.array([0.0]))
     with pytest.raises(InputError, match="unknown QP solver"):
         solve_qp(_problem(0), "gurobi")
+
+
+def test_unbounded_qp_is_an_error_not_a_result():
+    """A direction with no curvature and a slope (the QP of a parameter nothing excites, with
+    round-off in g) is unbounded: every solver path ends in SolverError, never |x| ~ 1e15."""
+    from sysid.errors import SolverError
+    from sysid.estimation.qp import solve_verified
+
+    h = np.diag([1.0, 0.0])
+    problem = QPProblem(h, np.array([1.0, -1e-3]), np.full(2, -np.inf), np.full(2, np.inf), np.ones(2))
+    with pytest.raises(SolverError):
+        solve_verified(problem)
+
+
+def test_solver_that_does_not_succeed_is_named_or_refused(monkeypatch):
+    """A solver status other than success is re-solved by a second solver and kept only with a
+    named warning; when the second fails too, the fit fails (no silent acceptance)."""
+    import sysid.estimation.qp as qp_module
+    from sysid.errors import SolverError
+
+    problem = _problem(0)
+    real = qp_module.solve_qp
+
+    def flaky(problem, solver="qpoases"):
+        sol = real(problem, solver)
+        if solver == "qpoases":
+            from dataclasses import replace
+
+            return replace(sol, success=False, status="Maximum number of working set recalculations performed.")
+        return sol
+
+    monkeypatch.setattr(qp_module, "solve_qp", flaky)
+    sol = qp_module.solve_verified(problem, "qpoases")
+    assert sol.warning and sol.warning.startswith("qp-status:") and "working set" in sol.warning
+
+    def broken(problem, solver="qpoases"):
+        raise SolverError(f"{solver} failed")
+
+    monkeypatch.setattr(qp_module, "solve_qp", broken)
+    with pytest.raises(SolverError):
+        qp_module.solve_verified(problem, "qpoases")

@@ -1,0 +1,147 @@
+"""Data diagnostics before a fit: what the training logs can and cannot tell.
+
+Gathered while the training blocks stream past (:class:`LogStats`, one pass, bounded memory) and
+judged by :func:`diagnose`; each finding is a named warning saying its consequence, or a
+refusal (:class:`sysid.errors.InputError`, exit 2) where the fit cannot be meaningful:
+
+* ``one-way``: a joint's velocity keeps one sign (below :data:`MOVE_VELOCITY` the other way on
+  fewer than 1 % of samples): Coulomb friction is then a constant, not separable from the
+  offset (nor, on a vertical axis, from gravity);
+* ``slow``: a joint never exceeds :data:`FRICTION_VELOCITY_FACTOR` × the Coulomb shape's
+  velocity scale: viscous and Coulomb friction are not separable;
+* ``still``: an identified joint's position spans less than :data:`STILL_RANGE`: its
+  parameters come from the prior alone;
+* ``constant-torque`` (refusal): an identified joint's torque is constant in a file (a dead or
+  unconnected sensor: all zeros, say): fitting it would fit the sensor's silence;
+* ``locked-moves``: a joint the model locks moves by more than :data:`STILL_RANGE` in the log:
+  the model is wrong wherever it does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sysid.errors import InputError
+
+__all__ = ["LogStats", "diagnose", "MOVE_VELOCITY", "STILL_RANGE", "FRICTION_VELOCITY_FACTOR"]
+
+#: |q̇| [rad/s] above which a sample counts as moving in its direction.
+MOVE_VELOCITY: float = 0.05
+#: Position span [rad] below which a joint counts as still.
+STILL_RANGE: float = 0.02
+#: Viscous and Coulomb separate only when |q̇| reaches this many Coulomb velocity scales.
+FRICTION_VELOCITY_FACTOR: float = 4.0
+
+
+@dataclass
+class LogStats:
+    """Per-column running statistics of one log (every column of the dataset, not only the
+    identified joints).
+
+    Attributes:
+        where: the file.
+        names: column names.
+    """
+
+    where: str
+    names: tuple[str, ...] = ()
+    n: int = 0
+    pos: np.ndarray = field(default=None)  # type: ignore[assignment]
+    neg: np.ndarray = field(default=None)  # type: ignore[assignment]
+    vmax: np.ndarray = field(default=None)  # type: ignore[assignment]
+    qmin: np.ndarray = field(default=None)  # type: ignore[assignment]
+    qmax: np.ndarray = field(default=None)  # type: ignore[assignment]
+    tmin: np.ndarray = field(default=None)  # type: ignore[assignment]
+    tmax: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def watch(self, blocks: Iterable) -> Iterator:
+        """Pass the blocks through, updating the statistics."""
+        for block in blocks:
+            self.update(block)
+            yield block
+
+    def update(self, block) -> None:
+        """Add one block (a :class:`sysid.dataset.Dataset`)."""
+        if block.n_samples == 0:
+            return
+        dq, q, tau = np.asarray(block.dq), np.asarray(block.q), np.asarray(block.tau)
+        if self.pos is None:
+            k = len(block.names)
+            self.names = tuple(block.names)
+            self.pos, self.neg, self.vmax = np.zeros(k), np.zeros(k), np.zeros(k)
+            self.qmin, self.qmax = np.full(k, np.inf), np.full(k, -np.inf)
+            self.tmin, self.tmax = np.full(k, np.inf), np.full(k, -np.inf)
+        self.n += block.n_samples
+        self.pos += np.sum(dq > MOVE_VELOCITY, axis=0)
+        self.neg += np.sum(dq < -MOVE_VELOCITY, axis=0)
+        self.vmax = np.maximum(self.vmax, np.max(np.abs(dq), axis=0))
+        self.qmin, self.qmax = np.minimum(self.qmin, q.min(axis=0)), np.maximum(self.qmax, q.max(axis=0))
+        self.tmin, self.tmax = np.minimum(self.tmin, tau.min(axis=0)), np.maximum(self.tmax, tau.max(axis=0))
+
+
+def _combined(stats: Sequence[LogStats], joint: str) -> tuple[float, float, float, float, float]:
+    n = pos = neg = vmax = 0.0
+    span = 0.0
+    for s in stats:
+        if s.pos is None or joint not in s.names:
+            continue
+        j = s.names.index(joint)
+        n, pos, neg = n + s.n, pos + s.pos[j], neg + s.neg[j]
+        vmax = max(vmax, float(s.vmax[j]))
+        span = max(span, float(s.qmax[j] - s.qmin[j]))
+    return n, pos, neg, vmax, span
+
+
+def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
+    """Named warnings about the training logs; raises for data no fit can use.
+
+    Args:
+        stats: one :class:`LogStats` per training file.
+        robot: the :class:`sysid.model.RobotSpec` fitted.
+        friction: its :class:`sysid.regressor.friction.FrictionModel`.
+
+    Raises:
+        InputError: an identified joint's torque is constant in a training file.
+    """
+    warnings: list[str] = []
+    for s in stats:
+        if s.pos is None:
+            continue
+        for j, joint in enumerate(robot.joints):
+            if joint in s.names:
+                k = s.names.index(joint)
+                if s.tmax[k] - s.tmin[k] <= 1e-9 * max(1.0, abs(s.tmax[k])):
+                    raise InputError(
+                        f"{s.where}: the torque of {joint} is constant ({s.tmin[k]:.6g} N·m over {s.n} samples): "
+                        "a dead or unconnected sensor; drop this file from the fit or record the torque")
+    for i, joint in enumerate(robot.joints):
+        n, pos, neg, vmax, span = _combined(stats, joint)
+        if n == 0:
+            continue
+        terms = friction.terms[i]
+        if span < STILL_RANGE:
+            warnings.append(f"still: {joint} moves {span:.3g} rad in the training data: its parameters come from "
+                            "the prior alone")
+            continue
+        if min(pos, neg) < 0.01 * n:
+            way = "positive" if pos > neg else "negative"
+            names = "Coulomb and offset" if "fo" in terms else "Coulomb friction and a constant torque"
+            warnings.append(
+                f"one-way: {joint} moves in the {way} direction only (|q̇| > {MOVE_VELOCITY} rad/s the other way on "
+                f"{100 * min(pos, neg) / n:.1f} % of samples): {names} of {joint} are not separable; "
+                "record motion both ways")
+        eps = friction.coulomb_eps
+        if "fc" in terms and "fv" in terms and eps > 0 and vmax < FRICTION_VELOCITY_FACTOR * eps:
+            warnings.append(f"slow: {joint} never exceeds {vmax:.3g} rad/s (< {FRICTION_VELOCITY_FACTOR:g} x the "
+                            f"Coulomb scale {eps:g} rad/s): its viscous and Coulomb friction are not separable")
+    for name, angle in getattr(robot, "locked", {}).items():
+        moved = max((float(s.qmax[s.names.index(name)] - s.qmin[s.names.index(name)])
+                     for s in stats if s.pos is not None and name in s.names), default=0.0)
+        if moved > STILL_RANGE:
+            warnings.append(f"locked-moves: {name} is locked at {angle:.3g} rad in the model but moves {moved:.3g} rad "
+                            "in the training data: the model is wrong wherever it moves; identify it (--joints) "
+                            "or hold it still")
+    return warnings

@@ -1,0 +1,121 @@
+"""Choices made from the training data itself: cut-off and prior weight by cross-validation.
+
+The folds are the training files when there are several (different trajectories: the honest
+test of what a fit must do, predict motion it was not fitted on), else contiguous time blocks
+of the one file (the accumulation's windows, see
+:func:`sysid.estimation.accumulate.dataset_normal_equations`). Each fold in turn is held out,
+the others fitted (the QP alone: no consistency step, which is the costly part) and the held-out
+torque predicted; :mod:`sysid.estimation.pipeline` scores every (cut-off, prior) pair on the
+same samples (one trim: the longest candidate's settling). The score is the RMSE against the RAW measured torque over all
+held-out samples, so every candidate is judged on the same target: a cut-off that smooths away
+the arm's motion loses what the raw torque still holds, one that lets noise into q̈ biases the
+fit. Validation files are never seen.
+
+Candidates (:data:`CUTOFF_CANDIDATES`, :data:`PRIOR_CANDIDATES`) are fixed lists; the one with
+the smallest score wins. Every score goes to params.json (``fit.selection``) and stderr.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sysid.errors import InputError, SolverError
+from sysid.estimation.bounds import Bounds
+from sysid.estimation.fit import FitOptions, qp_estimate
+from sysid.regressor.base import BaseParameters
+from sysid.regressor.normal_equations import NormalEquations
+from sysid.regressor.regressor import Regressor
+
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cutoff_candidates", "choose"]
+
+#: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
+CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
+#: Relative prior weights tried by ``--prior auto`` (0: no prior).
+PRIOR_CANDIDATES: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One setting chosen by cross-validation.
+
+    Attributes:
+        name: the option (``cutoff_hz``, ``prior``).
+        value: the chosen value.
+        scores: candidate -> cross-validated RMSE [N·m] (None: its fit failed).
+        folds: number of held-out blocks.
+        reason: one line for people.
+    """
+
+    name: str
+    value: float
+    scores: dict = field(default_factory=dict)
+    folds: int = 0
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form."""
+        return {"value": self.value, "folds": self.folds, "reason": self.reason,
+                "scores_rmse_Nm": {repr(float(k)): v for k, v in self.scores.items()}}
+
+
+def cutoff_candidates(dt: float) -> tuple[float, ...]:
+    """The cut-offs of :data:`CUTOFF_CANDIDATES` a record sampled every dt [s] can take."""
+    return tuple(c for c in CUTOFF_CANDIDATES if c < 0.4 / dt)
+
+
+def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+             base: BaseParameters) -> float:
+    """Leave-one-block-out RMSE [N·m] against the raw torque of the held-out blocks.
+
+    Raises:
+        InputError: fewer than 2 blocks.
+        SolverError: a fold's QP failed.
+    """
+    if len(parts) < 2:
+        raise InputError("cross-validation needs at least 2 time blocks")
+    total = parts[0]
+    for part in parts[1:]:
+        total = total + part
+    ssr = 0.0
+    count = 0
+    for k, held in enumerate(parts):
+        train = None
+        for i, part in enumerate(parts):
+            if i != k:
+                train = part if train is None else train + part
+        if train.n_samples * regressor.n_joints <= base.rank:
+            continue
+        phi = qp_estimate(regressor, train, bounds, options, base)
+        ssr += float(np.sum(held.ssr(phi, raw=True)))
+        count += held.n_samples * regressor.n_joints
+    if count == 0:
+        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
+    return math.sqrt(ssr / count)
+
+
+def choose(name: str, candidates: Sequence[float], score) -> Choice:
+    """Score every candidate (``score(value) -> RMSE``) and keep the smallest.
+
+    Raises:
+        SolverError: every candidate failed.
+    """
+    scores: dict = {}
+    for value in candidates:
+        try:
+            scores[value] = score(value)
+        except SolverError:
+            scores[value] = None
+    ok = {k: v for k, v in scores.items() if v is not None}
+    if not ok:
+        raise SolverError(f"--{name.replace('_hz', '').replace('_', '-')} auto: every candidate's fit failed; "
+                          "give a value")
+    best = min(ok, key=ok.get)
+    ranked = sorted(ok, key=ok.get)
+    runner = ranked[1] if len(ranked) > 1 else None
+    reason = (f"{name} {best:g}: cross-validated RMSE {ok[best]:.4g} N·m"
+              + (f" (next best {runner:g}: {ok[runner]:.4g} N·m)" if runner is not None else ""))
+    return Choice(name, float(best), scores, 0, reason)

@@ -1,0 +1,53 @@
+"""Real Kinova Gen3 logs (``shared/real/kinova_gen3``, README there): defaults fit them.
+
+Slow: each fit cross-validates its cut-off and prior over the training files. The data are
+located at ``<repo>/../shared/real`` (or ``$SYSID_REAL_DIR``); the test skips without them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tests.kinova import motors_yaml, real_dir
+from tests.kinova_grid import cad_and_ols, defaults, setup
+
+pytestmark = pytest.mark.skipif(real_dir() is None, reason="real Kinova logs not found: put shared/real beside the "
+                                                           "repository or set SYSID_REAL_DIR")
+
+
+@pytest.mark.slow
+def test_shipped_inconsistent_urdf_fits_with_defaults(tmp_path):
+    """The URDF as shipped (two links with inconsistent inertias) fits with exit 0 and says so."""
+    from sysid_cli.app import main
+
+    from tests.kinova import TRAIN_CURRENT, VALIDATE, write_datasets
+
+    train = write_datasets(tmp_path, TRAIN_CURRENT[:1], "current")
+    out = tmp_path / "params.json"
+    code = main(["fit", str(real_dir() / "gen3_7dof.urdf"), "--motors", str(motors_yaml(tmp_path)),
+                 *map(str, train), "--cutoff", "12", "--prior", "0.1", "-o", str(out), "--json"])
+    assert code == 0
+    params = json.loads(out.read_text())
+    assert any(w.startswith("prior-inconsistent") and "shoulder_link" in w for w in params["fit"]["warnings"])
+    assert any(w.startswith("data: one-way: joint_1") for w in params["fit"]["warnings"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["current", "sensor"])
+def test_defaults_beat_cad_and_plain_least_squares(tmp_path, kind):
+    robot, train, validate = setup(kind, tmp_path)
+    err, result, extra = defaults(robot, train, validate)
+    ref = cad_and_ols(robot, train, validate, extra["preprocessing"]["cutoff_hz"])
+    ref20 = cad_and_ols(robot, train, validate, 20.0)
+    print(f"{kind}: defaults {100 * err:.1f} %, CAD {100 * ref['cad']:.1f} %, OLS {100 * ref['ols']:.1f} % "
+          f"(same cut-off), OLS at 20 Hz {100 * ref20['ols']:.1f} %")
+    assert result.physically_consistent
+    assert math.isfinite(err)
+    # measured (README "Real robots"): current 30.1 % vs CAD 73 % and OLS 42-75 %; torque sensors
+    # see the README; the bar is only the ordering, which any honest default must keep
+    assert err < ref["cad"] and err < ref["ols"] and err < ref20["ols"]
+    assert np.all(np.abs(result.phi) < 1e6 * np.maximum(np.abs(result.nominal), 1.0))
