@@ -313,6 +313,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,
                      "reason": "too few files or samples for cross-validation: the first candidate"}
     chosen_parts, chosen_inputs = by_cutoff[cutoff]
+    if settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts):
+        # the fit itself on the default windows: the cross-validation blocks differ from the whole
+        # record's processing by ~1e-5 relative (measured, not yet explained), the report recomputes
+        # the whole record
+        chosen_parts = [[normal_equations(path, cutoff, trim_s=common_trim)[0]] for path in train_files]
     flat = [p for ps in chosen_parts for p in ps]
     total = flat[0]
     for part in flat[1:]:
@@ -332,8 +337,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for info in validation_inputs]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
-             "selection": selection, "diagnostics": diagnostics, "bounds": bounds.description,
-             "prior": result.prior}
+             "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
     return result, extra
 
 

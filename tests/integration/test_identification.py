@@ -51,6 +51,7 @@ def test_validation_rmse_reaches_the_noise_floor(recordings, capsys):
     print(f"validation RMSE {rmse:.4f} N·m, noise floor {floor_total:.4f} N·m (ratio {rmse / floor_total:.3f}); "
           f"paper's total RMSE on EveR6: 0.697")
     assert rmse < 1.10 * floor_total  # the issue's bar: within 10 % of the floor
+    assert rmse < 1.05 * floor_total  # issue 12's bar for the data-chosen defaults (measured 1.013)
     assert rmse > 0.95 * floor_total  # and not below it: the floor is the measurement noise itself
     per_joint = params["fit"]["validation"][0]["rmse_per_joint"]
     for joint, value in per_joint.items():
@@ -73,3 +74,21 @@ def test_base_parameter_errors_match_their_std(recordings):
     print(f"chi-square of the base-parameter errors {stat:.1f} for {r} parameters (99 % limit {limit:.1f}); "
           f"largest |error|/std {np.max(np.abs(err) / result.beta_std):.2f}")
     assert stat < limit
+
+
+@pytest.mark.slow
+def test_defaults_reach_the_noise_floor_at_1khz(recordings, capsys):
+    """Issue 12: the data-chosen defaults (cut-off and prior by cross-validation) stay within
+    1.05x the noise floor on a 1 kHz log too (measured 1.011, cut-off 30 Hz, prior 0.001)."""
+    val = recordings / "val_1khz.mcap"
+    if not val.exists():
+        assert main(["record", "ever6", str(recordings / "traj.csv"), "-o", str(val), "-q", "--seed", "1",
+                     "--rate", "1000"]) == 0
+    out = recordings / "params_1khz.json"
+    assert main(["fit", "ever6", str(recordings / "train_1khz.mcap"), "--validate", str(val), "-o", str(out),
+                 "--json"]) == 0
+    capsys.readouterr()
+    params = json.loads(out.read_text())
+    floor = np.array(read_dataset(val).metadata["torque_noise_floor_Nm"])
+    rmse = params["fit"]["validation"][0]["rmse_total"]
+    assert rmse < 1.05 * float(np.sqrt(np.mean(floor**2)))  # the issue's bar for the defaults
