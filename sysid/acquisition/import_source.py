@@ -60,6 +60,7 @@ class LogSource:
     mapping: LogMapping = field(default_factory=LogMapping)
     report: Callable[[str], None] | None = None
     imported: dict[str, dict[str, Any]] = field(default_factory=dict)
+    _datasets: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def chunks(self, path: str | os.PathLike[str], max_samples: int) -> Iterator:
         """Consecutive :class:`sysid.dataset.Dataset` blocks of at most ``max_samples`` samples.
@@ -74,6 +75,16 @@ class LogSource:
 
             yield from iter_dataset_chunks(path, max_samples)
             return
+        ds = self._datasets.get(str(path))
+        if ds is None:
+            ds = self._import(path)
+        for start in range(0, ds.n_samples, max_samples):
+            stop = min(start + max_samples, ds.n_samples)
+            yield type(ds)(ds.t[start:stop], ds.q[start:stop], ds.dq[start:stop], ds.current[start:stop],
+                           ds.tau[start:stop], names=ds.names, metadata=ds.metadata)
+
+    def _import(self, path: Path):
+        """Import one log (once: the fit's cross-validation reads its inputs several times)."""
         from sysid.acquisition.importer import import_log
 
         result = import_log(path, self.robot, mapping=self.mapping)
@@ -87,10 +98,8 @@ class LogSource:
             for note in result.notes:
                 self.report(f"note: {note}")
             self.report(result.summary)
-        for start in range(0, ds.n_samples, max_samples):
-            stop = min(start + max_samples, ds.n_samples)
-            yield type(ds)(ds.t[start:stop], ds.q[start:stop], ds.dq[start:stop], ds.current[start:stop],
-                           ds.tau[start:stop], names=ds.names, metadata=ds.metadata)
+        self._datasets[str(path)] = ds
+        return ds
 
     def describe(self, path: str | os.PathLike[str]) -> dict[str, Any]:
         """What params.json records of an input: the import record when it was a log, else nothing."""
