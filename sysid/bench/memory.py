@@ -6,6 +6,12 @@ the command with :class:`subprocess.Popen` and reaps it with :func:`os.wait4`, w
 ``getrusage(RUSAGE_CHILDREN)``, it does not mix in other children of the bench. The child is a
 fresh interpreter, so its figure includes the interpreter and imports (numpy, scipy,
 pinocchio, casadi: about 150 MB), as a user's ``sysid fit`` would.
+
+Linux keeps the high-water mark of the memory a process had *before* its ``exec`` (with
+vfork, the parent's own): a child started directly from a bench or test process that holds
+400 MB reports at least 400 MB. So the command is started by a small launcher interpreter
+(about 10 MB), which runs it, reaps it with ``wait4`` and hands its ``ru_maxrss`` back in a
+file: the figure is the command's own, whatever size the caller has.
 """
 
 from __future__ import annotations
@@ -38,6 +44,16 @@ class ChildRun:
     stdout: str
 
 
+_LAUNCHER = (
+    "import os, subprocess, sys\n"
+    "child = subprocess.Popen(sys.argv[2:])\n"
+    "_, status, usage = os.wait4(child.pid, 0)\n"
+    "with open(sys.argv[1], 'w') as out:\n"
+    "    out.write(str(usage.ru_maxrss))\n"
+    "sys.exit(os.waitstatus_to_exitcode(status))\n"
+)
+
+
 def sysid_command(*args: str) -> list[str]:
     """The argv running ``sysid ARGS...`` with this interpreter."""
     return [sys.executable, "-m", "sysid_cli.app", *args]
@@ -49,27 +65,27 @@ def run_child(argv: Sequence[str], timeout_s: float = 3600.0) -> ChildRun:
     Raises:
         BenchError: non-zero exit (its last stderr line is quoted) or timeout.
     """
-    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err, \
+            tempfile.TemporaryDirectory(prefix="sysid-bench-") as folder:
+        peak_file = os.path.join(folder, "maxrss")
         start = time.perf_counter()
-        proc = subprocess.Popen(list(argv), stdout=out, stderr=err)
-        deadline = start + timeout_s
-        while True:
-            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.perf_counter() > deadline:
-                proc.kill()
-                os.wait4(proc.pid, 0)
-                proc.returncode = -9
-                raise BenchError(f"{' '.join(argv[2:4])}: no answer within {timeout_s:.0f} s; run it by hand to see why")
-            time.sleep(0.02)
+        proc = subprocess.Popen([sys.executable, "-c", _LAUNCHER, peak_file, *argv], stdout=out, stderr=err,
+                                start_new_session=True)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, 9)
+            proc.wait()
+            raise BenchError(f"{' '.join(argv[2:4])}: no answer within {timeout_s:.0f} s; run it by hand to see why") \
+                from None
         seconds = time.perf_counter() - start
-        proc.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         err.seek(0)
         stdout = out.read().decode(errors="replace")
         stderr = err.read().decode(errors="replace").strip().splitlines()
-    if proc.returncode != 0:
-        last = stderr[-1] if stderr else f"exit code {proc.returncode}"
-        raise BenchError(f"benchmark command failed: {last}")
-    return ChildRun(usage.ru_maxrss / 1024.0, seconds, stdout)
+        if proc.returncode != 0 or not os.path.exists(peak_file):
+            last = stderr[-1] if stderr else f"exit code {proc.returncode}"
+            raise BenchError(f"benchmark command failed: {last}")
+        with open(peak_file) as handle:
+            peak_kib = float(handle.read())
+    return ChildRun(peak_kib / 1024.0, seconds, stdout)

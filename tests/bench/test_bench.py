@@ -81,6 +81,15 @@ def test_run_child_reports_that_childs_peak():
     assert 200.0 < run.peak_rss_mb < 400.0  # 200 MB of array plus the interpreter and numpy
 
 
+def test_run_child_peak_is_the_childs_own_not_the_callers():
+    """Linux keeps a process's pre-exec high-water mark: started directly from a caller holding 300 MB, a
+    20 MB child reported at least 300 MB. The launcher makes the figure the child's own."""
+    held = np.ones(300 * 2**20 // 8)  # 300 MB touched in this process
+    run = run_child([sys.executable, "-c", "import numpy as np; a = np.ones(20 * 2**20 // 8); print(a.sum() > 0)"])
+    assert held.sum() > 0 and run.stdout.strip() == "True"
+    assert run.peak_rss_mb < 200.0  # 20 MB of array plus the interpreter and numpy (~30 MB), far below 300
+
+
 def test_run_child_failure_is_bench_error():
     with pytest.raises(BenchError, match="boom"):
         run_child([sys.executable, "-c", "import sys; sys.stderr.write('boom\\n'); sys.exit(3)"])
