@@ -53,12 +53,12 @@ def test_quick_json_prints_every_key():
     assert report["details"]["qp"]["max_scaled_difference"] < 1e-6
 
 
-def test_text_output_lists_keys():
-    result = _bench_cli("--quick", "--repeats", "1")
-    assert result.returncode == 0, result.stderr
+def test_text_output_lists_keys(tmp_path):
+    # the text `sysid bench` prints is BenchReport.text(); the CLI run is covered by the JSON test above
+    text = run_bench(quick=True, sizes=TINY, workdir=tmp_path).text()
     for key in KEYS:
-        assert key in result.stdout
-    assert "skipped" in result.stdout
+        assert key in text
+    assert "skipped" in text
 
 
 def test_bad_scale_is_one_line_error():
