@@ -18,6 +18,17 @@ from sysid_cli import runtime_cmds
 
 __all__ = ["app", "main", "run"]
 
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"sysid {version('sysid')}")
+        except PackageNotFoundError:  # running from a source tree that was never installed
+            typer.echo("sysid (not installed)")
+        raise typer.Exit(0)
+
+
 app = typer.Typer(
     name="sysid",
     help="Robot system identification from motor current: excite, record/import, fit, export, replay, report.",
@@ -26,6 +37,14 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 # One line per command module, in pipeline order; each module's register() adds its commands.
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Robot system identification from motor current: excite, record/import, fit, export, replay, report."""
+
+
 model_cmds.register(app)
 excite_cmds.register(app)
 record_cmds.register(app)
@@ -50,7 +69,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         app(args=argv, prog_name="sysid", standalone_mode=True)
     except SysidError as exc:
-        sys.stderr.write(f"sysid: error: {exc}\n")
+        sys.stderr.write(f"sysid: error: {' '.join(str(exc).split())}\n")
+        return 2
+    except OSError as exc:  # the file system refused (full disk, permissions changed mid-run): one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"sysid: error: {where}{exc.strerror or exc}; check the path and free space\n")
         return 2
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 1

@@ -26,6 +26,11 @@ def bench(
     from sysid.bench import run_bench, sizes_from_env
     from sysid.jsonable import to_jsonable
 
+    from sysid.atomic import check_output
+
+    if output is not None:
+        check_output(output, example="bench.json")
+
     def progress(step: str) -> None:
         if sys.stderr.isatty() and not json_out:
             sys.stderr.write(f"bench: {step}...\n")

@@ -44,6 +44,12 @@ def excite(
     from sysid.excitation import excite as run_excite
     from sysid.excitation import format_summary
 
+    from sysid.atomic import check_output
+
+    check_output(output, example="traj.csv")
+    check_output(output.with_suffix(".json"))
+    if plot is not None:
+        check_output(plot, option="--plot", example="traj.png")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     if preset == "optimized":
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")

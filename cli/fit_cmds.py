@@ -9,7 +9,7 @@ import typer
 
 from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
-__all__ = ["register"]
+__all__ = ["default_export_path", "register"]
 
 
 def fit(
@@ -37,12 +37,14 @@ def fit(
     workers: Annotated[int, typer.Option(help="Processes for the regressor accumulation.")] = 1,
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
-                                                       "needs the [dask] extra.")] = None,
+                                                       "needs the \\[dask] extra.")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
+    from sysid.atomic import check_output
     from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
 
+    check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
@@ -59,17 +61,31 @@ def fit(
 def export(
     params: Annotated[Path, typer.Argument(help="params.json written by sysid fit.")],
     fmt: Annotated[str, typer.Option("--format", help="json, yaml or urdf.")] = "json",
-    output: Annotated[Path, typer.Option("-o", "--output", help="File to write.")] = Path("params.out"),
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="File to write (default: beside PARAMS, "
+                                                 "named for the format: params.yaml, params_identified.urdf, "
+                                                 "params_export.json).")]
+    = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Export identified parameters as JSON, YAML or an identified URDF."""
+    from sysid.atomic import check_output
     from sysid.export import export_params
 
+    output = check_output(default_export_path(params, fmt) if output is None else output, inputs=(params,),
+                          example=default_export_path(params, fmt).name)
     summary = export_params(params, fmt, output)
     if json_out:
         print_json(summary)
     else:
         typer.echo(f"wrote {summary['output']} ({summary['format']})")
+
+
+def default_export_path(params: Path, fmt: str) -> Path:
+    """Where ``sysid export`` writes without ``-o``: beside the params file, named for the format."""
+    name = {"yaml": f"{params.stem}.yaml", "urdf": f"{params.stem}_identified.urdf"}.get(fmt, f"{params.stem}.json")
+    if name == params.name:  # never the input itself (params.json -> json, params.yaml -> yaml)
+        name = f"{params.stem}_export{params.suffix}"
+    return params.with_name(name)
 
 
 def register(app: typer.Typer) -> None:

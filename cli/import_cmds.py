@@ -87,6 +87,9 @@ def import_(
     from sysid.acquisition.resample import CleanOptions
     from sysid.errors import InputError
 
+    from sysid.atomic import check_output
+
+    check_output(output, inputs=(src,), example="dataset.mcap")
     kind = detect_format(src) if fmt == "auto" else fmt
     csv_flags: dict[str, Any] = {"--time-col": time_col, "--time-unit": time_unit, "--angle-unit": angle_unit,
                                  "--position": position, "--velocity": velocity, "--current": current,

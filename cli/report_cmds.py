@@ -26,8 +26,10 @@ def demo(
     json_out: JsonOpt = False,
 ) -> None:
     """Run the whole pipeline on the bundled ever6: excite, record, fit, export, replay, scenarios, report."""
+    from sysid.atomic import check_output
     from sysid.report import DemoSpec, StageProgress, run_demo
 
+    check_output(output, folder=True)
     spec = DemoSpec(output=output, time_limit_s=time_limit, periods=periods, quick=quick, observer_gain=gain, pdf=pdf)
     result = run_demo(spec, StageProgress(total=0, stream=sys.stderr))
     if json_out:
@@ -45,8 +47,12 @@ def report(
     json_out: JsonOpt = False,
 ) -> None:
     """Write one self-contained HTML report (figures embedded) of a run folder."""
+    from sysid.atomic import check_output
     from sysid.report import write_report
 
+    check_output(output, example="report.html")
+    if pdf:
+        check_output(output.with_suffix(".pdf"))
     written = write_report(folder, output, pdf=output.with_suffix(".pdf") if pdf else None)
     for line in written.warnings:
         sys.stderr.write(f"sysid: warning: {line}\n")

@@ -25,8 +25,11 @@ def replay(
     json_out: JsonOpt = False,
 ) -> None:
     """Replay the momentum observer (eq. 11-16) over a log: residual on free motion, tracking of known torque."""
+    from sysid.atomic import check_output
     from sysid.validation import run_replay
 
+    if output is not None:
+        check_output(output, inputs=(log,), example="replay.mcap")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     summary = run_replay(spec, log, params, output, gain, nominal)
     if json_out:
@@ -55,8 +58,11 @@ def scenario(
     json_out: JsonOpt = False,
 ) -> None:
     """Simulate the paper's experiments: range switching (alpha), handshake, hug."""
+    from sysid.atomic import check_output
     from sysid.validation import ScenarioSpec, run_scenario_command
 
+    if output is not None:
+        check_output(output, example=f"{name}.mcap")
     spec = ScenarioSpec(name=name, robot=robot, model=model or "params", params=str(params) if params else None,
                         alpha=alpha, reference=reference, target_width=target_width, observer_gain=gain,
                         duration=duration, seed=seed)

@@ -99,11 +99,14 @@ def _read_records(path: Path, stream: IO[bytes], state: _State) -> Iterator[None
             "written by sysid record or sysid import"
         )
     state.scan.end = len(_MAGIC)
+    size = os.fstat(stream.fileno()).st_size
     while True:
         raw = stream.read(_HEAD.size)
         if len(raw) < _HEAD.size:
             return
         opcode, length = _HEAD.unpack(raw)
+        if length > size - stream.tell():  # a length past the end: truncation or garbage, never a read of it
+            return
         body = stream.read(length)
         if len(body) < length:
             return

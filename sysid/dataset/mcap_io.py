@@ -35,7 +35,7 @@ import numpy as np
 
 from sysid import __version__
 from sysid.dataset.mcap_writer import ChunkedMcapWriter, SampleLayout, sample_layout
-from sysid.atomic import atomic_write
+from sysid.atomic import atomic_write, check_output
 from sysid.dataset.record import OPTIONAL_CHANNELS, Dataset, _as_float_array, time_to_ns
 from sysid.dataset.ros2_schemas import JOINT_STATE, JOINT_STATE_MSGDEF, joint_state_layout
 from sysid.errors import DatasetError, InputError
@@ -206,6 +206,7 @@ class DatasetWriter:
         self.partial_path = self.path.with_suffix(self.path.suffix + ".partial")
         if not self.path.parent.is_dir():
             raise DatasetError(f"{self.path}: directory {self.path.parent} does not exist; create it first")
+        check_output(self.path, option="output")
         try:
             self._stream: IO[bytes] = open(self.partial_path, "wb")
         except OSError as exc:
