@@ -14,7 +14,11 @@ from typing import Annotated, Any
 
 import typer
 
-__all__ = ["RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
+__all__ = ["GOAL_MISSED", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
+
+# Exit code of a command that ran but whose result misses its own goal (a reach that never
+# settled, ...): its figures are printed, then one error line; 2 stays bad input, 1 a bug.
+GOAL_MISSED = 3
 
 RobotArg = Annotated[str, typer.Argument(help="Bundled robot name (see `sysid models`) or path to a URDF file.")]
 MotorsOpt = Annotated[

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JsonOpt, MotorsOpt, RobotArg, print_json
+from sysid_cli.common import GOAL_MISSED, JsonOpt, MotorsOpt, RobotArg, print_json
 
 __all__ = ["register", "format_reach"]
 
@@ -42,6 +43,7 @@ def format_reach(summary: dict) -> str:
         f"  final error {1e3 * summary['final_error_m']:.3f} mm, settling time {settled}",
         f"  peak joint velocity {summary['peak_joint_velocity']:.3f} rad/s, output saturated: "
         f"{'yes (' + str(summary['saturated_ticks']) + ' ticks)' if summary['saturated'] else 'no'}",
+        "  goal: " + ("met" if summary["goal_met"] else f"MISSED ({len(summary['failures'])} failure(s))"),
     ])
 
 
@@ -91,8 +93,13 @@ def reach(
     summary["params"] = None if params is None else str(params)
     if json_out:
         print_json(summary)
-        return
-    typer.echo(format_reach(summary))
+    else:
+        typer.echo(format_reach(summary))
+    if summary["failures"]:  # a reach that missed its goal is never reported as success
+        for line in summary["failures"][1:]:
+            sys.stderr.write(f"sysid: warning: {line}\n")
+        sys.stderr.write(f"sysid: error: reach missed its goal: {summary['failures'][0]}\n")
+        raise typer.Exit(GOAL_MISSED)
 
 
 def register(app: typer.Typer) -> None:

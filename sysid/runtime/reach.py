@@ -132,16 +132,37 @@ class ReachResult:
     peak_joint_velocity: float
     saturated: bool
     gains: PIDGains
+    velocity_limit: np.ndarray | None = None  # (n,) [rad/s] of the robot's joints; None: not checked
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.q).all() and np.isfinite(self.tau).all()):
             raise InputError("reach result: the simulation diverged (non-finite state); lower the gains or the period")
 
+    def failures(self) -> list[str]:
+        """Why the reach missed its goal, one line each (empty: settled, every joint within its limit)."""
+        out = []
+        band = 1e3 * self.spec.settle_tolerance_m
+        if self.settling_time_s is None:
+            out.append(f"never settled: final error {1e3 * self.final_error_m:.1f} mm, outside the {band:g} mm band "
+                       "(--settle-mm) at the end of the run; give a longer --hold, a reachable --target or "
+                       "gravity compensation (--params/--nominal-gravity)")
+        if self.velocity_limit is not None:
+            arm_idx = [self.joints.index(j) for j in self.plan.joints]
+            peak = np.abs(self.dq[:, arm_idx]).max(axis=0)
+            limit = np.asarray(self.velocity_limit)[arm_idx]
+            for j, v, lim in zip(self.plan.joints, peak, limit):
+                if v > lim:
+                    out.append(f"{j} moved at {v:.2f} rad/s, over its {lim:.2f} rad/s limit; give a longer "
+                               "--tmove or --plan joint")
+        return out
+
     def summary(self) -> dict:
         """The figures as a JSON-friendly dict (what ``sysid reach --json`` prints)."""
         arm_idx = [self.joints.index(j) for j in self.plan.joints]
         peak = np.abs(self.dq[:, arm_idx]).max(axis=0)
+        failures = self.failures()
         return {
+            "goal_met": not failures, "failures": failures,
             "robot": self.robot, "arm": self.spec.arm, "target": list(self.spec.target), "gravity": self.gravity,
             "final_error_m": self.final_error_m, "settling_time_s": self.settling_time_s,
             "peak_joint_velocity": self.peak_joint_velocity, "saturated": self.saturated,
@@ -225,12 +246,22 @@ def run_reach(robot: RobotSpec, spec: ReachSpec, gravity: GravityCompensation | 
     plan = plan_reach(chain, q0[arm_idx], spec.target, tmove=spec.tmove_s, hold_s=spec.hold_s, dt=spec.dt,
                       method=spec.plan, ik=ik)
     lim = robot.limit_arrays()
-    too_fast = plan.peak_velocity() > lim["velocity"][arm_idx]
-    if too_fast.any():
-        k = int(np.argmax(plan.peak_velocity() / lim["velocity"][arm_idx]))
+    ratio = plan.peak_velocity() / lim["velocity"][arm_idx]
+    if (ratio > 1.0).any():
+        k = int(np.argmax(ratio))
+        # would a longer move do? a minimum-jerk plan's speed scales as 1/tmove unless the path runs
+        # through a singularity (the differential IK's joint speed then does not come down): try it
+        longer = spec.tmove_s * float(ratio.max()) * 1.25
+        slower = plan_reach(chain, q0[arm_idx], spec.target, tmove=longer, hold_s=spec.hold_s, dt=spec.dt,
+                            method=spec.plan, ik=ik)
+        fits = bool((slower.peak_velocity() <= lim["velocity"][arm_idx]).all())
+        advice = (f"use --tmove {math.ceil(longer):g} or longer" if fits else
+                  f"a longer --tmove does not help (at {longer:.3g} s the plan still needs "
+                  f"{slower.peak_velocity().max():.2f} rad/s: the path passes near a singularity); "
+                  f"try {'--plan joint' if spec.plan == 'cartesian' else 'another target'}")
         raise LimitViolationError(
             f"the plan needs {plan.peak_velocity()[k]:.2f} rad/s at {chain.joints[k]}, its limit is "
-            f"{lim['velocity'][arm_idx][k]:.2f} rad/s; use a longer --tmove than {spec.tmove_s:g} s"
+            f"{lim['velocity'][arm_idx][k]:.2f} rad/s; {advice}"
         )
     if spec.gains is None:
         inertia = np.diag(pin.crba(robot.model, robot.model.createData(), q0)).copy()
@@ -265,6 +296,7 @@ def run_reach(robot: RobotSpec, spec: ReachSpec, gravity: GravityCompensation | 
         dq=dq, tau=tau, saturated_ticks=sat, tool=tool, error=error, final_error_m=float(error[-1]),
         settling_time_s=settling_time(t, error, spec.settle_tolerance_m),
         peak_joint_velocity=float(np.abs(dq[:, arm_idx]).max()), saturated=bool(sat.any()), gains=gains,
+        velocity_limit=np.asarray(lim["velocity"], dtype=float),
     )
 
 

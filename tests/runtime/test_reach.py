@@ -45,7 +45,7 @@ def test_reach_result_shapes_and_figures(torso, arm, target, plan):
 def test_reach_errors(torso):
     with pytest.raises(UnreachableTargetError, match="out of reach"):
         run_reach(torso, ReachSpec(arm="right", target=(0.0, 0.16, 0.4)))
-    with pytest.raises(LimitViolationError, match="longer --tmove"):
+    with pytest.raises(LimitViolationError, match=r"use --tmove \d+ or longer"):
         run_reach(torso, ReachSpec(arm="right", target=(0.2, 0.1, -0.05), tmove_s=0.3))
     with pytest.raises(JointMismatchError, match="needs joints"):
         run_reach(load_robot("vsa_torso", joints=["l_joint1", "l_joint2", "l_joint3", "l_joint4"]),
