@@ -16,10 +16,13 @@ __all__ = ["register"]
 def demo(
     output: Annotated[Path, typer.Option("-o", "--output", help="Folder to create (a previous demo folder is "
                                                                 "replaced).")] = Path("sysid-demo"),
-    time_limit: Annotated[float, typer.Option("--time-limit", help="Wall-time budget of the optimised excitation, "
-                                                                   "s.")] = 25.0,
+    time_limit: Annotated[float, typer.Option("--time-limit", help="Wall-time safety limit of the optimised "
+                                                                   "excitation, s (cuts it short with a "
+                                                                   "warning).")] = 300.0,
+    max_iter: Annotated[int, typer.Option("--max-iter", help="Iterations of the excitation optimiser: the stopping "
+                                                             "rule, so two demos give the same files.")] = 30,
     periods: Annotated[int, typer.Option(help="Whole periods of each excitation (5 = 24 s recordings).")] = 5,
-    quick: Annotated[bool, typer.Option("--quick", help="Short run for tests: 2 periods, 6 s optimisation, "
+    quick: Annotated[bool, typer.Option("--quick", help="Short run for tests: 2 periods, 3 optimiser iterations, "
                                                         "short scenarios.")] = False,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s] of the replay and the scenarios.")] = 50.0,
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write report.pdf (the report's figures).")] = False,
@@ -30,7 +33,7 @@ def demo(
     from sysid.report import DemoSpec, StageProgress, run_demo
 
     check_output(output, folder=True)
-    spec = DemoSpec(output=output, time_limit_s=time_limit, periods=periods, quick=quick, observer_gain=gain, pdf=pdf)
+    spec = DemoSpec(output=output, time_limit_s=time_limit, max_iter=max_iter, periods=periods, quick=quick, observer_gain=gain, pdf=pdf)
     result = run_demo(spec, StageProgress(total=0, stream=sys.stderr))
     if json_out:
         print_json(result.summary())

@@ -9,7 +9,37 @@ import typer
 
 from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
-__all__ = ["register"]
+__all__ = ["format_figures", "register"]
+
+
+_UNITS = ("deg", "s", "m", "rad", "mm", "Nm", "hz")
+
+
+def _number(value: object) -> str:
+    """A figure as text: floats to 4 significant digits (19.990000000000002 -> 19.99), None as '-'."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool) or not isinstance(value, float):
+        return str(value)
+    return f"{value:.4g}"
+
+
+def format_figures(summary: dict, skip_prefix: str = "phase") -> str:
+    """Human text of a summary dict: one line per figure, nested dicts and lists flattened, rounded."""
+    lines = []
+    for key, value in summary.items():
+        if key.startswith(skip_prefix):
+            continue
+        stem, _, unit = key.rpartition("_")
+        label = f"{stem.replace('_', ' ')} [{unit}]" if stem and unit in _UNITS else key.replace("_", " ")
+        if isinstance(value, dict):
+            inner = ", ".join(f"{k} {_number(v)}" for k, v in value.items())
+            lines.append(f"{label}: {inner or '-'}")
+        elif isinstance(value, (list, tuple)):
+            lines.append(f"{label}: {', '.join(_number(v) for v in value) or 'none'}")
+        else:
+            lines.append(f"{label}: {_number(value)}")
+    return "\n".join(lines)
 
 
 def replay(
@@ -18,7 +48,9 @@ def replay(
     params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the log with /estimate/tau_ext.")] = None,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s] for every joint.")] = 50.0,
-    nominal: Annotated[bool, typer.Option("--nominal", help="Use the nominal model instead of --params.")] = False,
+    model: Annotated[str | None, typer.Option(help="Observer model: params (default with --params) or nominal "
+                                                   "(the URDF's).")] = None,
+    nominal: Annotated[bool, typer.Option("--nominal", hidden=True, help="Old spelling of --model nominal.")] = False,
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
@@ -30,8 +62,16 @@ def replay(
 
     if output is not None:
         check_output(output, inputs=(log,), example="replay.mcap")
+    from sysid.errors import InputError
+
+    if nominal and model not in (None, "nominal"):
+        raise InputError(f"--nominal and --model {model} contradict each other; give --model nominal or params")
+    chosen = "nominal" if nominal else model
+    if chosen not in (None, "params", "nominal"):
+        raise InputError(f"--model {chosen!r}: a replay's observer model is params or nominal (truth exists only "
+                         "for simulated scenarios)")
     spec = load_robot_from_cli(robot, motors, joints, lock)
-    summary = run_replay(spec, log, params, output, gain, nominal)
+    summary = run_replay(spec, log, params, output, gain, chosen == "nominal")
     if json_out:
         print_json(summary)
         return
@@ -70,9 +110,7 @@ def scenario(
     if json_out:
         print_json(summary)
         return
-    for key, value in summary.items():
-        if not key.startswith("phase"):
-            typer.echo(f"{key}: {value}")
+    typer.echo(format_figures(summary))
 
 
 def register(app: typer.Typer) -> None:

@@ -140,6 +140,7 @@ def design_excitation(
     window_s: float | None = None,
     seed: int = 0,
     time_limit_s: float = 60.0,
+    max_iter: int | None = None,
 ) -> ExcitationResult:
     """Design an excitation trajectory for a robot's identified joints.
 
@@ -152,7 +153,9 @@ def design_excitation(
         omega_f: fundamental frequency [rad/s]; None gives the paper's 1.57 (``paper`` accepts only that).
         window_s: start-blend duration [s]; None gives half a period.
         seed: seed of the random preset and of the optimiser's random start.
-        time_limit_s: optimiser wall-time budget [s] (``optimized``).
+        time_limit_s: optimiser wall-time safety limit [s] (``optimized``): it only cuts the
+            optimisation short, with a warning; the optimiser stops on ``max_iter`` or its tolerance.
+        max_iter: optimiser iterations (``optimized``; default :class:`OptimizationOptions`' 500).
 
     Returns:
         The design; check ``result.limits.ok`` before sending it to a robot.
@@ -162,7 +165,7 @@ def design_excitation(
         SolverError: the optimiser found no safe series.
     """
     started = time.perf_counter()
-    options = OptimizationOptions(time_limit_s=time_limit_s)  # validates the time limit early
+    options = OptimizationOptions(time_limit_s=time_limit_s, **({} if max_iter is None else {"max_iter": max_iter}))
     if preset not in PRESETS:
         raise InputError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
     if preset == "paper":

@@ -3,13 +3,38 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 from sysid.excitation.design import DEFAULT_PERIODS, DEFAULT_RATE_HZ, ExcitationResult, design_excitation
 from sysid.excitation.io import write_excitation
 from sysid.model.robot import RobotSpec
 
-__all__ = ["excite", "format_summary"]
+__all__ = ["MAX_CONDITION_NUMBER", "MIN_RANGE_DEG", "excite", "excitation_failures", "format_summary"]
+
+# A trajectory that does not excite is refused, not written with "limits: ok". The paper's
+# preset on ever6 has κ 532 and the presets 20-100; a κ of 1e4 leaves a base direction 1e4
+# times less excited than the best one (its estimate 1e4 times noisier), and a joint that moves
+# less than half a degree shows neither its friction nor its inertia. The issue's case: q 25.0-25.0°,
+# κ 3.8e7 (limits that cannot be met shrink the series to nothing).
+MAX_CONDITION_NUMBER = 1e4
+MIN_RANGE_DEG = 0.5
+
+
+def excitation_failures(result: ExcitationResult) -> list[str]:
+    """Why a design does not excite, one line each (empty: it does)."""
+    out = []
+    kappa = result.quality.condition_number
+    if not kappa <= MAX_CONDITION_NUMBER:
+        out.append(f"condition number {kappa:.3g} above {MAX_CONDITION_NUMBER:g}: some base parameters are "
+                   "barely excited")
+    for joint in result.joints:
+        p = result.limits.peaks[joint]
+        moved = math.degrees(p["q_max"] - p["q_min"])
+        if not moved >= MIN_RANGE_DEG:
+            out.append(f"{joint} moves {moved:.3g} deg (range {math.degrees(p['q_min']):.1f} to "
+                       f"{math.degrees(p['q_max']):.1f} deg), less than {MIN_RANGE_DEG:g} deg")
+    return out
 
 
 def excite(
@@ -24,6 +49,7 @@ def excite(
     window_s: float | None = None,
     seed: int = 0,
     time_limit_s: float = 60.0,
+    max_iter: int | None = None,
     force: bool = False,
     plot: str | Path | None = None,
 ) -> ExcitationResult:
@@ -33,18 +59,29 @@ def excite(
 
     Args:
         output: the CSV path (``traj.csv``; ``traj.json`` goes beside it).
-        force: write even a trajectory that violates a limit.
+        force: write even a trajectory that violates a limit or does not excite.
         plot: optional PNG path for :func:`sysid.excitation.plot.save_plot` (drawn after writing).
 
     Raises:
         LimitViolationError: the trajectory violates a limit and ``force`` is False (nothing written).
+        SolverError: the trajectory does not excite (:func:`excitation_failures`) and ``force`` is
+            False (nothing written).
     """
     if plot is not None and Path(plot).suffix.lower() != ".png":  # fail before the (long) design
         from sysid.errors import InputError
 
         raise InputError(f"--plot {plot}: expected a .png path, e.g. --plot traj.png")
     result = design_excitation(robot, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
-                               window_s=window_s, seed=seed, time_limit_s=time_limit_s)
+                               window_s=window_s, seed=seed, time_limit_s=time_limit_s, max_iter=max_iter)
+    failures = excitation_failures(result)
+    if failures and not force:
+        from sysid.errors import SolverError
+
+        raise SolverError(f"{result.preset} excitation does not excite ({'; '.join(failures)}); nothing written: "
+                          "the limits leave no room to move (check --motors limits, --rate, --harmonics) or "
+                          "write it anyway with --force")
+    for line in failures:
+        warnings.warn(f"written despite: {line}", stacklevel=2)
     write_excitation(result, output, force=force)
     if plot is not None:
         from sysid.excitation.plot import save_plot

@@ -31,8 +31,12 @@ The problem (Swevers et al. 1997, Gautier & Khalil 1992), solved with CasADi + I
   (CasADi has no symbolic eigensolver for r = 46); CasADi chains it to the coefficients.
 * **Safety.** The result is re-checked on the export grid against the real limits and, if a
   sample slipped between grid points, shrunk by :func:`sysid.excitation.presets.shrink_to_limits`.
-  IPOPT runs under a wall-time limit; the best iterate with satisfied constraints is kept,
-  and the result is never worse than the (feasible) initial series.
+  The best iterate with satisfied constraints is kept, and the result is never worse than the
+  (feasible) initial series.
+* **Stopping rule.** IPOPT stops on ``max_iter`` or its tolerance, so a design is the same on
+  every machine and every run. The wall-time limit is only a safety cut: when it stops the
+  solver first, or the whole design overruns it, a warning says so (the result then depends on
+  the machine's speed).
 
 CasADi is imported when :func:`optimize_series` runs.
 """
@@ -41,6 +45,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,7 +70,8 @@ class OptimizationOptions:
     """Settings of the optimisation.
 
     Attributes:
-        time_limit_s: wall-time budget for the whole optimisation (build, solve, check) [s].
+        time_limit_s: wall-time safety limit of the whole optimisation (build, solve, check) [s]; it
+            cuts the solve short with a warning (the stopping rule is ``max_iter`` and IPOPT's tolerance).
         margin: fraction of every limit kept free on the optimisation grid (0 <= margin < 0.5).
         samples_per_harmonic: grid samples per period of the highest harmonic (>= 8).
         optimize_offsets: also choose the offsets q0 (else keep the initial ones).
@@ -313,6 +319,13 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
             )
         final_quality = excitation_quality(regressor, base, trajectory)
     total_s = time.perf_counter() - start
+    if status == "time limit reached":
+        warnings.warn(f"excitation optimisation cut short by the {options.time_limit_s:g} s time limit after {n_iter} "
+                      f"of {options.max_iter} iterations: the result depends on this machine's speed; raise "
+                      "--time-limit (or lower --max-iter) for a reproducible design", stacklevel=2)
+    if total_s > options.time_limit_s:
+        warnings.warn(f"excitation optimisation took {total_s:.1f} s, over its {options.time_limit_s:g} s time "
+                      "limit (the last iteration and the final limit checks)", stacklevel=2)
     return safe, OptimizationReport(
         status=status, iterations=n_iter, time_limit_s=options.time_limit_s, build_s=build_s, solve_s=solve_s,
         total_s=total_s, initial=initial_quality, final=final_quality, shrink_scale=scale,

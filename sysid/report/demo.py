@@ -60,9 +60,12 @@ class DemoSpec:
 
     Attributes:
         output: the folder to create (or a previous demo folder to replace).
-        time_limit_s: wall-time budget of the optimised excitation [s].
+        time_limit_s: wall-time safety limit of the optimised excitation [s]: it only cuts the
+            optimisation short (with a warning); the design stops after ``max_iter`` iterations,
+            so two demos give the same files.
+        max_iter: iterations of the excitation optimiser (3 in quick mode).
         periods: whole periods of each excitation (5 → 24 s recordings at 100 Hz).
-        quick: a short run for tests (2 periods, 6 s optimisation, short scenarios); the
+        quick: a short run for tests (2 periods, 3 optimiser iterations, short scenarios); the
             figures are the same, the numbers are less telling.
         observer_gain: momentum-observer gain L [1/s] of the replay and the scenarios.
         pdf: also write report.pdf.
@@ -70,7 +73,8 @@ class DemoSpec:
     """
 
     output: Path = Path("sysid-demo")
-    time_limit_s: float = 25.0
+    time_limit_s: float = 300.0
+    max_iter: int = 30
     periods: int = 5
     quick: bool = False
     observer_gain: float = 50.0
@@ -81,6 +85,8 @@ class DemoSpec:
         object.__setattr__(self, "output", Path(self.output))
         if not (math.isfinite(self.time_limit_s) and 1.0 <= self.time_limit_s <= 600.0):
             raise InputError(f"--time-limit must be 1..600 s, got {self.time_limit_s!r}")
+        if isinstance(self.max_iter, bool) or int(self.max_iter) != self.max_iter or not 1 <= self.max_iter <= 500:
+            raise InputError(f"--max-iter must be a whole number 1..500, got {self.max_iter!r}")
         if isinstance(self.periods, bool) or int(self.periods) != self.periods or not 1 <= self.periods <= 50:
             raise InputError(f"periods must be a whole number 1..50, got {self.periods!r}")
         if not (math.isfinite(self.observer_gain) and self.observer_gain > 0):
@@ -92,9 +98,14 @@ class DemoSpec:
         return min(self.periods, 2) if self.quick else self.periods
 
     @property
+    def effective_max_iter(self) -> int:
+        """Optimiser iterations actually used (at most 3 in quick mode)."""
+        return min(self.max_iter, 3) if self.quick else self.max_iter
+
+    @property
     def effective_time_limit_s(self) -> float:
-        """Optimisation budget actually used (at most 6 s in quick mode)."""
-        return min(self.time_limit_s, 6.0) if self.quick else self.time_limit_s
+        """The optimiser's wall-time safety limit (the same in quick mode: iterations bound it)."""
+        return self.time_limit_s
 
 
 @dataclass(frozen=True)
@@ -225,7 +236,8 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
                  (f", optimisation limit {spec.effective_time_limit_s:g} s)" if preset == "optimized" else ")"))
         progress.start(f"excite_{preset}", label)
         path = out / f"traj_{preset}.csv"
-        designs[preset] = excite(robot, path, preset, periods=periods, time_limit_s=spec.effective_time_limit_s)
+        designs[preset] = excite(robot, path, preset, periods=periods, time_limit_s=spec.effective_time_limit_s,
+                                 max_iter=spec.effective_max_iter)
         files[f"traj_{preset}"] = str(path)
         figures[f"condition_number_{preset}"] = designs[preset].quality.condition_number
         progress.finish(f"κ = {designs[preset].quality.condition_number:.4g}")
@@ -296,6 +308,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
         "schema": DEMO_SCHEMA, "robot": robot.name, "created_utc": datetime.now(timezone.utc).isoformat(),
         "settings": {**asdict(spec), "output": str(spec.output), "effective_periods": periods,
                      "effective_time_limit_s": spec.effective_time_limit_s,
+                     "effective_max_iter": spec.effective_max_iter,
                      "recordings": {r: {"trajectory": p, "noise_seed": s} for r, (p, s) in recordings.items()},
                      "observer_test_pulses": pulses},
         "environment": _environment(),

@@ -65,7 +65,7 @@ def run_replay(robot, log_path: str | Path, params: str | Path | None, output: s
     from sysid.dataset import read_dataset, write_dataset
 
     if params is None and not nominal:
-        raise InputError("the observer needs identified parameters: give --params params.json (or --nominal)")
+        raise InputError("the observer needs identified parameters: give --params params.json (or --model nominal)")
     dynamics = nominal_dynamics(robot) if params is None else identified_dynamics(robot, params)
     dataset = read_dataset(log_path)
     estimate, metrics = replay_dataset(dataset, dynamics, gain)

@@ -32,10 +32,14 @@ from sysid.runtime.loop import InteractionLog, run_interaction
 from sysid.runtime.observer import MomentumObserver, ObserverGains
 from sysid.runtime.presets import TABLE5_FINAL_DEG, TABLE5_INITIAL_DEG, preset
 
-__all__ = ["ScenarioSpec", "ScenarioResult", "run_scenario", "SCENARIOS"]
+__all__ = ["MAX_DURATION_S", "MIN_DURATION_S", "ScenarioSpec", "ScenarioResult", "run_scenario", "SCENARIOS"]
 
 SCENARIOS = ("alpha", "handshake", "hug")
 PERIOD = 0.01  # the paper's 10 ms control loop
+# an hour of 100 Hz interaction (360 000 ticks, ~10 min of simulation); 1e9 s ran with no end
+MAX_DURATION_S = 3600.0
+# the loop needs two ticks to log a step; the handshake's metrics compare 2-8 s with 10 s on
+MIN_DURATION_S = {"alpha": 2 * PERIOD, "handshake": 11.0, "hug": 2 * PERIOD}
 #: The handshake partner: a relaxed arm (joint-space stiffness 3 N·m/rad, damping 0.5 N·m·s/rad,
 #: softer than the robot's active stiffness K_a), shaking at 1 Hz by 4° at joint 1 and 8° at joint 4.
 HAND_K = (3.0, 3.0)
@@ -84,6 +88,14 @@ class ScenarioSpec:
             raise InputError(f"--reference must be variable or fixed, got {self.reference!r}")
         if not (0.1 <= self.target_width <= 1.0):
             raise InputError(f"--target-width must be 0.1..1.0 m, got {self.target_width}")
+        low = MIN_DURATION_S.get(self.name, 2 * PERIOD)
+        if self.duration is not None and not (low <= self.duration <= MAX_DURATION_S):
+            why = ("its pose change at 8 s is measured from 10 s on" if self.name == "handshake"
+                   else "at least two control periods")
+            raise InputError(f"--duration must be {low:g}..{MAX_DURATION_S:g} s for {self.name} ({why}), got "
+                             f"{self.duration!r}; omit it for the scenario's own length")
+        if not (math.isfinite(self.observer_gain) and self.observer_gain > 0.0):
+            raise InputError(f"--gain must be a finite observer gain > 0 1/s, got {self.observer_gain!r}")
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,7 @@
 """`sysid demo` and `sysid report` from the command line (cli/report_cmds.py, sysid/report/).
 
-The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, a
-6 s optimisation — shorter budgets fail under load, the set-up alone takes 1-3 s — and short
-scenarios) and checks the folder, the progress lines, the report's figures and the report
+The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, 3
+optimiser iterations, short scenarios) and checks the folder, the progress lines, the report's figures and the report
 command on the same folder. The full-length demo and the
 headless-Chromium rendering are ``-m slow``.
 """
@@ -170,6 +169,23 @@ def test_full_demo_runs_in_under_three_minutes(tmp_path):
     print(f"\nsysid demo: {wall:.1f} s wall ({summary['wall_time_s']:.1f} s in the pipeline)")
     assert wall < 180.0  # the issue's budget on a 2-core machine
     assert summary["figures"]["rmse_validation"] < 1.1 * 0.0922  # within 10 % of the worst joint's noise floor
+
+
+@pytest.mark.slow
+def test_two_demos_give_the_same_params_json(tmp_path):
+    """Issue 14: the optimiser stopped on wall-clock time, so two demos differed (κ 3.889 vs 3.951).
+    It now stops on iterations; the wall-time limit is only a safety cut (and says so)."""
+    import hashlib
+
+    digests, kappas = [], []
+    for run in ("a", "b"):
+        result = run_cli("demo", "-o", str(tmp_path / run), "--quick", "--json", timeout=900)
+        assert result.returncode == 0, result.stderr
+        assert "time limit" not in result.stderr  # a cut by the clock would make the runs differ
+        digests.append(hashlib.sha256((tmp_path / run / "params.json").read_bytes()).hexdigest())
+        kappas.append(json.loads(result.stdout)["figures"]["condition_number_optimized"])
+    assert digests[0] == digests[1] and kappas[0] == kappas[1]
+    assert (tmp_path / "a" / "traj_optimized.csv").read_bytes() == (tmp_path / "b" / "traj_optimized.csv").read_bytes()
 
 
 @pytest.mark.slow
