@@ -9,7 +9,7 @@ import typer
 
 from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
-__all__ = ["default_export_path", "register"]
+__all__ = ["default_export_path", "register", "warn_partials"]
 
 
 def fit(
@@ -45,6 +45,7 @@ def fit(
     from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
 
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
+    warn_partials(list(datasets) + list(validate or ()))
     spec = load_robot_from_cli(robot, motors, joints, lock)
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
@@ -78,6 +79,20 @@ def export(
         print_json(summary)
     else:
         typer.echo(f"wrote {summary['output']} ({summary['format']})")
+
+
+def warn_partials(paths: list[Path]) -> None:
+    """One warning per killed recording (``.partial``) in the given folders: it is not fitted."""
+    import sys
+
+    from sysid.dataset import find_partials
+
+    for folder in paths:
+        if folder.is_dir():
+            for partial in find_partials(folder):
+                name = partial.name.removesuffix(".partial")
+                sys.stderr.write(f"sysid: warning: {partial} is a killed recording, not fitted; save it with "
+                                 f"`sysid recover {partial} -o {partial.with_name(name)}`\n")
 
 
 def default_export_path(params: Path, fmt: str) -> Path:

@@ -131,7 +131,8 @@ def record(
         summary = record_sim(spec, traj, output, settings, external, progress=progress)
     except KeyboardInterrupt:
         progress.close()
-        sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial\n")
+        sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial "
+                         f"(save them with: sysid recover {output}.partial -o {output})\n")
         raise typer.Exit(130) from None
     finally:
         progress.close()
@@ -141,6 +142,26 @@ def record(
         typer.echo(summary.text())
 
 
+def recover(
+    partial: Annotated[Path, typer.Argument(help="NAME.mcap.partial left by a killed recording (never modified).")],
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Complete dataset to write (default: NAME.mcap "
+                                                                       "beside it).")] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Save the samples of a killed recording (.partial) as a complete, indexed MCAP dataset."""
+    from sysid.dataset import recover as run_recover
+
+    result = run_recover(partial, output)
+    for note in result.notes:
+        sys.stderr.write(f"sysid: note: {note}\n")
+    if json_out:
+        print_json(result.as_dict())
+    else:
+        typer.echo(f"wrote {result.output}: {result.n_samples} samples x {result.n_joints} joints, "
+                   f"{result.duration_s:.3f} s recovered from {result.source.name}")
+
+
 def register(app: typer.Typer) -> None:
-    """Add the record command to the app."""
+    """Add the record and recover commands to the app."""
     app.command("record")(record)
+    app.command("recover")(recover)

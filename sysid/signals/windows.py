@@ -86,7 +86,8 @@ def plan_windows(n_samples: int, dt: float, spec: Preprocessing, chunk: int = 20
     if last - first < 2:
         raise InputError(
             f"record of {n_samples} samples is shorter than the {2 * trim} samples trimmed at its edges "
-            f"({spec.trim_samples(dt) * dt:.3g} s each); record longer or lower --trim"
+            f"({spec.trim_samples(dt) * dt:.3g} s each, the settling time of the {spec.cutoff_hz:g} Hz low-pass); "
+            "record longer, or raise sysid fit --cutoff (a shorter settling time)"
         )
     chunk = max(int(chunk) - int(chunk) % spec.decimate, spec.decimate)
     windows = []

@@ -177,15 +177,17 @@ def test_two_demos_give_the_same_params_json(tmp_path):
     It now stops on iterations; the wall-time limit is only a safety cut (and says so)."""
     import hashlib
 
-    digests, kappas = [], []
-    for run in ("a", "b"):
-        result = run_cli("demo", "-o", str(tmp_path / run), "--quick", "--json", timeout=900)
+    runs = []
+    for _ in range(2):  # the same folder both times (params.json records its input paths)
+        result = run_cli("demo", "-o", str(tmp_path / "run"), "--quick", "--json", timeout=900)
         assert result.returncode == 0, result.stderr
         assert "time limit" not in result.stderr  # a cut by the clock would make the runs differ
-        digests.append(hashlib.sha256((tmp_path / run / "params.json").read_bytes()).hexdigest())
-        kappas.append(json.loads(result.stdout)["figures"]["condition_number_optimized"])
-    assert digests[0] == digests[1] and kappas[0] == kappas[1]
-    assert (tmp_path / "a" / "traj_optimized.csv").read_bytes() == (tmp_path / "b" / "traj_optimized.csv").read_bytes()
+        runs.append({name: (tmp_path / "run" / name).read_bytes() for name in ("params.json", "traj_optimized.csv")})
+    first, second = (json.loads(r["params.json"]) for r in runs)
+    differ = sorted(k for k in set(first) | set(second) if first.get(k) != second.get(k))
+    assert runs[0]["traj_optimized.csv"] == runs[1]["traj_optimized.csv"]
+    assert hashlib.sha256(runs[0]["params.json"]).hexdigest() == hashlib.sha256(runs[1]["params.json"]).hexdigest(), \
+        differ
 
 
 @pytest.mark.slow

@@ -166,3 +166,23 @@ def test_killed_recording_leaves_a_readable_file(tmp_path):
     assert 250 <= ds.n_samples < 60001  # at least one flush period (0.25 s at 1 kHz), not the whole run
     np.testing.assert_allclose(np.diff(ds.t), 0.001, atol=1e-9)  # contiguous from the start
     assert ds.t[0] == 0.0 and ds.metadata["source"] == "sim"
+    # issue 14: `sysid recover` turns it into a complete file that indexed readers open
+    before = partial.read_bytes()
+    done = subprocess.run([sys.executable, "-m", "sysid_cli.app", "recover", str(partial), "-o", str(out), "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["n_samples"] == ds.n_samples and partial.read_bytes() == before
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+
+    with open(out, "rb") as f:
+        summary = make_reader(f).get_summary()  # the seeking reader needs the summary and chunk indexes
+    assert summary is not None and summary.statistics.channel_message_counts
+    assert set(summary.statistics.channel_message_counts.values()) == {ds.n_samples}
+    with AnyReader([out]) as reader:
+        assert sum(1 for _ in reader.messages(connections=[c for c in reader.connections
+                                                           if c.topic == "/joint_states"])) == ds.n_samples
+    np.testing.assert_array_equal(read_dataset(out).q, ds.q)
+    fit = subprocess.run([sys.executable, "-m", "sysid_cli.app", "fit", "ever6", str(tmp_path), "-o",
+                          str(tmp_path / "p.json")], capture_output=True, text=True, timeout=300)
+    assert f"{partial} is a killed recording, not fitted; save it with `sysid recover" in fit.stderr
