@@ -56,6 +56,11 @@ reach_cmds.register(app)
 bench_cmds.register(app)
 
 
+# typer ships its own click: find its exception classes through a public one
+_USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+_CLICK_EXCEPTION = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2."""
     import warnings
@@ -67,7 +72,22 @@ def main(argv: list[str] | None = None) -> int:
 
     warnings.showwarning = one_line_warning
     try:
-        app(args=argv, prog_name="sysid", standalone_mode=True)
+        rc = app(args=argv, prog_name="sysid", standalone_mode=False)
+    except _USAGE_ERROR as exc:  # a bad flag or value: one line too, not click's framed box
+        if exc.ctx is not None and type(exc).__name__ == "NoArgsIsHelpError":
+            sys.stderr.write(exc.ctx.get_help() + "\n")
+            return 2
+        where = exc.ctx.command_path if exc.ctx is not None else "sysid"
+        sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split()).rstrip('.')}; see `{where} --help`\n")
+        return 2
+    except typer.Abort:  # Ctrl-C outside a command's own handling
+        sys.stderr.write("sysid: interrupted\n")
+        return 130
+    except _CLICK_EXCEPTION as exc:
+        sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split())}\n")
+        return exc.exit_code if exc.exit_code != 1 else 2
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
     except SysidError as exc:
         sys.stderr.write(f"sysid: error: {' '.join(str(exc).split())}\n")
         return 2
@@ -77,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 1
-    return 0
+    return rc if isinstance(rc, int) else 0
 
 
 def run() -> None:

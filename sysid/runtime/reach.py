@@ -35,7 +35,9 @@ from sysid.model.robot import RobotSpec
 from sysid.runtime.gravity import GravityCompensation
 from sysid.runtime.pid import CONTROL_PERIOD_S, DEFAULT_BANDWIDTH_HZ, DEFAULT_INTEGRAL_TIME_S, JointPID, PIDGains
 
-__all__ = ["REST_POSE_DEG", "ReachSpec", "ReachResult", "reach", "run_reach", "settling_time"]
+MAX_RUN_S = 3600.0  # longest move or hold of one reach (an hour of 8 ms ticks, ~450 000 steps)
+
+__all__ = ["MAX_RUN_S", "REST_POSE_DEG", "ReachSpec", "ReachResult", "reach", "run_reach", "settling_time"]
 
 #: Start pose of each arm [deg]: hanging (joint 1 at ∓90°), elbow bent 30° forward (off the
 #: stretched-arm singularity). The left pose is the mirror of the right one.
@@ -94,6 +96,13 @@ class ReachSpec:
             raise InputError(f"control period: expected 0.05 ms..10 ms, got {self.dt!r} s; the report's is 0.008")
         if not (math.isfinite(self.settle_tolerance_m) and self.settle_tolerance_m > 0.0):
             raise InputError(f"settle tolerance: expected a distance > 0 m, got {self.settle_tolerance_m!r}")
+        for flag, value in (("--tmove", self.tmove_s), ("--hold", self.hold_s)):
+            if not (value <= MAX_RUN_S):  # 1e9 s allocated 931 GiB of plan; NaN and inf fail here too
+                raise InputError(f"{flag} {value!r}: expected at most {MAX_RUN_S:g} s of simulated run")
+        for flag, value in (("--bandwidth", self.bandwidth_hz), ("--integral-time", self.integral_time_s)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise InputError(f"{flag} {value!r}: expected a finite value > 0 (default "
+                                 f"{DEFAULT_BANDWIDTH_HZ if flag == '--bandwidth' else DEFAULT_INTEGRAL_TIME_S:g})")
         object.__setattr__(self, "start_deg", dict(self.start_deg))
 
 

@@ -1,0 +1,47 @@
+"""Every failing input the fuzzing (and issue 14) found, replayed under the same property.
+
+``corpus/argv/*.json``: ``{"argv": [...], "found": "how it failed before the fix"}``;
+``corpus/mcap/*``: damaged files given to ``sysid recover`` and ``sysid fit``. Outputs go to a
+temporary folder; inputs are read only.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import pytest
+
+from tests.fuzz.harness import CORPUS, check_cli, check_library, fresh
+
+ARGV = sorted((CORPUS / "argv").glob("*.json"))
+MCAP = sorted((CORPUS / "mcap").glob("*.mcap"))
+OUTPUT = {"scenario": "s.mcap", "excite": "t.csv", "fit": "p.json"}
+
+
+@pytest.mark.parametrize("case", ARGV, ids=[p.stem for p in ARGV])
+def test_argv_corpus(tmp_path: Path, case: Path) -> None:
+    argv = json.loads(case.read_text())["argv"]
+    outputs = []
+    if argv[0] in OUTPUT:
+        outputs = [tmp_path / OUTPUT[argv[0]]]
+        argv = [*argv, "-o", str(outputs[0])]
+    result = check_cli("corpus", argv, outputs, goal_exit=argv[0] == "reach")
+    assert result.rc == 2  # every corpus case is a bad input: refused in one line
+
+
+@pytest.mark.parametrize("case", MCAP, ids=[p.name for p in MCAP])
+def test_mcap_corpus(tmp_path: Path, case: Path) -> None:
+    from sysid.dataset import iter_dataset_chunks
+
+    folder = fresh(tmp_path / "out")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for argv, out in ((["recover", str(case)], folder / "r.mcap"), (["fit", "ever6", str(case)], folder / "p.json")):
+            assert check_cli("corpus", [*argv, "-o", str(out)], [out]).rc == 2
+        check_library("corpus", lambda: sum(b.n_samples for b in iter_dataset_chunks(case, 50)))
+
+
+def test_the_corpus_is_not_empty() -> None:
+    assert len(ARGV) >= 5 and len(MCAP) >= 3
