@@ -22,7 +22,7 @@ def demo(
     max_iter: Annotated[int, typer.Option("--max-iter", help="Iterations of the excitation optimiser: the stopping "
                                                              "rule, so two demos give the same files.")] = 30,
     periods: Annotated[int, typer.Option(help="Whole periods of each excitation (5 = 24 s recordings).")] = 5,
-    quick: Annotated[bool, typer.Option("--quick", help="Short run for tests: 2 periods, 3 optimiser iterations, "
+    quick: Annotated[bool, typer.Option("--quick", help="Short run for tests: 2 periods, 5 optimiser iterations, "
                                                         "short scenarios.")] = False,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s] of the replay and the scenarios.")] = 50.0,
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write report.pdf (the report's figures).")] = False,

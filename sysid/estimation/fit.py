@@ -57,7 +57,8 @@ class Metrics:
     Attributes:
         rmse_per_joint: (n,) RMSE against the raw measured torque [N·m].
         rmse_total: RMSE over all joints' samples [N·m].
-        nrmse_per_joint: (n,) RMSE divided by the standard deviation of the joint's torque.
+        nrmse_per_joint: (n,) RMSE divided by the standard deviation of the joint's torque; NaN
+            (``null`` in params.json, with the reason) where the torque is constant.
         n_samples: samples used.
     """
 
@@ -70,7 +71,12 @@ class Metrics:
         """JSON-friendly form keyed by joint name."""
         return {"rmse_total": self.rmse_total,
                 "rmse_per_joint": dict(zip(joints, map(float, self.rmse_per_joint))),
-                "nrmse_per_joint": dict(zip(joints, map(float, self.nrmse_per_joint))),
+                "nrmse_per_joint": {j: float(v) if math.isfinite(v) else None
+                                    for j, v in zip(joints, self.nrmse_per_joint)},
+                **({"nrmse_null": {j: "the joint's torque is constant (its std is below 1e-5 of its mean): a "
+                                      "normalised RMSE is undefined, see rmse_per_joint"
+                                   for j, v in zip(joints, self.nrmse_per_joint) if not math.isfinite(v)}}
+                   if not np.isfinite(self.nrmse_per_joint).all() else {}),
                 "n_samples": self.n_samples}
 
 
@@ -78,7 +84,12 @@ def metrics_of(ne: NormalEquations, phi: np.ndarray) -> Metrics:
     """RMSE and normalised RMSE of phi against the raw torque of ``ne``."""
     rmse = ne.rmse(phi, raw=True)
     std = ne.raw_std()
-    nrmse = np.where(std > 0, rmse / np.maximum(std, 1e-300), np.inf)
+    # constant torque: its std is round-off of E[τ²] − E[τ]² (~sqrt(M·eps)·|mean|, 1e-6 for 10^4
+    # samples), and RMSE/std a ratio of two round-offs (issue 14: 15.6); 1e-5 of the mean is below
+    # any current sensor's resolution
+    mean = np.abs(ne.sum_raw / ne.n_samples)
+    constant = std <= 1e-5 * mean + 1e-12
+    nrmse = np.where(constant, np.nan, rmse / np.maximum(std, 1e-300))
     total = float(np.sqrt(np.sum(ne.ssr(phi, raw=True)) / (ne.n_samples * len(ne.joints))))
     return Metrics(rmse, total, nrmse, ne.n_samples)
 

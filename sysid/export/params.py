@@ -98,7 +98,9 @@ def params_dict(result, extra_fit: dict | None = None) -> dict[str, Any]:
         "base_parameters": {
             "names": list(base.names), "combinations": list(base.combinations()),
             "values": result.beta.tolist(), "std": result.beta_std.tolist(),
-            "rel_std_percent": [_num(v) for v in result.beta_rel_std],
+            "rel_std_percent": [None if b == 0.0 else _num(v) for b, v in zip(result.beta, result.beta_rel_std)],
+            **({"rel_std_percent_null": "null where the value is 0: a relative std is undefined, see std"}
+               if (result.beta == 0.0).any() else {}),
             "base_index": base.base_index.tolist(), "E": base.E.tolist()},
         "friction": friction,
         "motors": motors,

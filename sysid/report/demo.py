@@ -63,9 +63,9 @@ class DemoSpec:
         time_limit_s: wall-time safety limit of the optimised excitation [s]: it only cuts the
             optimisation short (with a warning); the design stops after ``max_iter`` iterations,
             so two demos give the same files.
-        max_iter: iterations of the excitation optimiser (3 in quick mode).
+        max_iter: iterations of the excitation optimiser (5 in quick mode).
         periods: whole periods of each excitation (5 → 24 s recordings at 100 Hz).
-        quick: a short run for tests (2 periods, 3 optimiser iterations, short scenarios); the
+        quick: a short run for tests (2 periods, 5 optimiser iterations, short scenarios); the
             figures are the same, the numbers are less telling.
         observer_gain: momentum-observer gain L [1/s] of the replay and the scenarios.
         pdf: also write report.pdf.
@@ -99,8 +99,8 @@ class DemoSpec:
 
     @property
     def effective_max_iter(self) -> int:
-        """Optimiser iterations actually used (at most 3 in quick mode)."""
-        return min(self.max_iter, 3) if self.quick else self.max_iter
+        """Optimiser iterations actually used (at most 5 in quick mode)."""
+        return min(self.max_iter, 5) if self.quick else self.max_iter
 
     @property
     def effective_time_limit_s(self) -> float:

@@ -105,7 +105,7 @@ figcaption{font-size:.9em;color:#333;margin-top:.35em}figcaption b{color:#000}
 .card .v{font-size:1.35em;font-weight:650}.card .k{font-size:.8em;color:#555}
 ul.warn li{color:#8a4b00}code{font-size:.9em;background:#f3f4f8;padding:0 .2em}
 .note{color:#555;font-size:.9em}
-@media print{nav{display:none}main{max-width:none}}
+@media print{nav{display:none}main{max-width:none}.scroll{max-height:none;overflow:visible;display:block}.wide{overflow:visible}tr{break-inside:avoid}thead{display:table-header-group}}
 """
 
 

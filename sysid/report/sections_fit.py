@@ -10,7 +10,37 @@ from sysid.report.analysis import base_rows, parameter_rows
 from sysid.report.html import ReportFigure, Section, fmt, table
 from sysid.report.sections import Context, kv
 
-__all__ = ["identification_sections"]
+__all__ = ["identification_sections", "table_warnings"]
+
+
+def _names(items: list[str], most: int = 6) -> str:
+    return ", ".join(items[:most]) + (f" and {len(items) - most} more" if len(items) > most else "")
+
+
+def table_warnings(at_bound: list, base: list, inconsistent: list[str]) -> list[str]:
+    """One warning per kind of flag the parameter tables raise, so the warnings box never says
+    'none' beside a red row (issue 14: 4 rows off by > 3σ and ~10 with std > 100 % under 'none').
+
+    Args:
+        at_bound: standard-parameter rows at a bound. base: every base-parameter row.
+        inconsistent: links that are not physically consistent.
+    """
+    out = []
+    if at_bound:
+        out.append(f"{len(at_bound)} standard parameter(s) at a bound of the QP: {_names([r.name for r in at_bound])}; "
+                   "widen --bounds if the data pulls them there")
+    poor = [b for b in base if b.rel_std_percent > 100]
+    if poor:
+        out.append(f"{len(poor)} base parameter(s) poorly identified (rel. std > 100 %): {_names([b.name for b in poor])}; "
+                   "a richer excitation (sysid excite --preset optimized) or a longer recording narrows them")
+    off = sorted((b for b in base if abs(b.error_sigma) > 3), key=lambda b: -abs(b.error_sigma))
+    if off:
+        out.append(f"{len(off)} base parameter(s) more than 3σ from the simulated truth (largest "
+                   f"{abs(off[0].error_sigma):.2f}σ at {off[0].name}): {_names([b.name for b in off])}")
+    if inconsistent:
+        out.append(f"{len(inconsistent)} link(s) not physically consistent: {_names(inconsistent)}; refit with "
+                   "--consistency lmi")
+    return out
 
 
 def identification_sections(ctx: Context) -> list[Section]:
@@ -98,6 +128,7 @@ def identification_sections(ctx: Context) -> list[Section]:
                                "deviations.", plot_base_parameters(brows)))
     flags = [", ".join(f for f, on in (("poorly identified (rel. std > 100 %)", b.rel_std_percent > 100),
                                        ("error > 3σ", abs(b.error_sigma) > 3)) if on) for b in brows]
+    ctx.warnings.extend(table_warnings(flagged, brows, bad))
     pparts.append("<h3>Base parameters</h3><div class='scroll'>" + table(
         ["base parameter", "combination", "identified", "std", "rel. std [%]", "true (sim)", "error / σ", "flag"],
         [(b.name, b.combination, b.value, b.std, b.rel_std_percent, b.true, b.error_sigma, f)

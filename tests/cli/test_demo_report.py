@@ -1,6 +1,6 @@
 """`sysid demo` and `sysid report` from the command line (cli/report_cmds.py, sysid/report/).
 
-The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, 3
+The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, 5
 optimiser iterations, short scenarios) and checks the folder, the progress lines, the report's figures and the report
 command on the same folder. The full-length demo and the
 headless-Chromium rendering are ``-m slow``.
@@ -106,6 +106,34 @@ def test_report_holds_every_figure_self_contained(demo):
                   "Stage wall times", "Tick-to-tick roughness check"):
         assert table in text, table
     assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_the_warnings_box_lists_every_flag_of_the_tables(demo):
+    """Issue 14: 'Warnings: none' in green beside a table flagging 4 parameters off by > 3σ."""
+    folder, _, _, _ = demo
+    text = (folder / "report.html").read_text()
+    warnings_box = text[text.index("<h3>Warnings</h3>"):]
+    warnings_box = warnings_box[:warnings_box.index("</ul>") if "</ul>" in warnings_box else 200]
+    for flag, wording in (("error &gt; 3σ", "more than 3σ"), ("poorly identified", "poorly identified"),
+                          ("at upper bound", "at a bound"), ("at lower bound", "at a bound")):
+        if f"<td>{flag}" in text or f", {flag}" in text:
+            assert wording in warnings_box, (flag, warnings_box[:300])
+    assert "<p class='ok'>none</p>" not in warnings_box or "class='flag'" not in text
+    # printable: the parameter tables' scroll boxes open up on paper
+    assert "@media print{" in text and ".scroll{max-height:none" in text
+
+
+def test_table_warnings_name_each_kind_of_flag():
+    from sysid.report.analysis import BaseRow
+    from sysid.report.sections_fit import table_warnings
+
+    rows = [BaseRow("b1", "m1", 1.0, 0.1, 10.0, 1.537), BaseRow("b2", "m2", 1.0, 2.0, 200.0, 1.0),
+            BaseRow("b3", "m3", 1.0, 0.1, 10.0, 1.05)]
+    lines = table_warnings([], rows, ["link3"])
+    assert any("1 base parameter(s) more than 3σ" in w and "5.37σ at b1" in w for w in lines)
+    assert any("poorly identified" in w and "b2" in w for w in lines)
+    assert any("link3" in w and "--consistency lmi" in w for w in lines)
+    assert table_warnings([], [rows[2]], []) == []
 
 
 def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
