@@ -29,6 +29,14 @@ __all__ = ["SCHEMA", "params_dict", "write_params", "load_params", "IdentifiedPa
 SCHEMA = "sysid.params/1"
 
 
+def rel_std_or_null(values: np.ndarray, rel_std_percent: np.ndarray) -> dict[str, Any]:
+    """``rel_std_percent`` with ``null`` where the value is 0 (was 1e300: std over a 1e-300 floor), and the reason."""
+    out: dict[str, Any] = {"rel_std_percent": [None if v == 0.0 else _num(r) for v, r in zip(values, rel_std_percent)]}
+    if (np.asarray(values) == 0.0).any():
+        out["rel_std_percent_null"] = "null where the value is 0: a relative std is undefined, see std"
+    return out
+
+
 def _num(x: float) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
@@ -98,9 +106,7 @@ def params_dict(result, extra_fit: dict | None = None) -> dict[str, Any]:
         "base_parameters": {
             "names": list(base.names), "combinations": list(base.combinations()),
             "values": result.beta.tolist(), "std": result.beta_std.tolist(),
-            "rel_std_percent": [None if b == 0.0 else _num(v) for b, v in zip(result.beta, result.beta_rel_std)],
-            **({"rel_std_percent_null": "null where the value is 0: a relative std is undefined, see std"}
-               if (result.beta == 0.0).any() else {}),
+            **rel_std_or_null(result.beta, result.beta_rel_std),
             "base_index": base.base_index.tolist(), "E": base.E.tolist()},
         "friction": friction,
         "motors": motors,
