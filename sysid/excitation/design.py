@@ -129,6 +129,9 @@ def _paper_available(robot: RobotSpec) -> bool:
     return True
 
 
+MAX_SAMPLES = 1e7  # ~28 h at 100 Hz, 2.8 h at 1 kHz: far beyond any excitation, well within memory
+
+
 def design_excitation(
     robot: RobotSpec,
     preset: str = "paper",
@@ -178,6 +181,9 @@ def design_excitation(
     if int(n_h) != n_h or n_h < 1:
         raise InputError(f"harmonics must be a whole number >= 1, got {n_h!r}; pass e.g. --harmonics 5")
     timing = Timing(w_f, periods, window_s, rate)
+    if not timing.duration * timing.rate <= MAX_SAMPLES:  # --window 5.8e15 asked numpy for 5 EiB
+        raise InputError(f"the trajectory would last {timing.duration:.3g} s at {timing.rate:g} Hz, more than "
+                         f"{MAX_SAMPLES:g} samples; lower --window, --periods or --rate")
     regressor = Regressor(robot)
     optimization, started_from = None, None
 

@@ -1,0 +1,87 @@
+"""README figures and defaults against the code (issue 14: ε 0.01 vs 0.05, a link outside the repo,
+an option that does not exist)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def _click_commands() -> dict:
+    import typer
+
+    from sysid_cli.app import app
+
+    group = typer.main.get_command(app)
+    return dict(group.commands)
+
+
+def test_coulomb_eps_is_the_code_default():
+    from sysid.regressor import DEFAULT_COULOMB_EPS
+
+    stated = {float(v) for v in re.findall(r"ε = ([0-9.]+) rad/s", README)}
+    assert stated == {DEFAULT_COULOMB_EPS}
+
+
+def test_links_resolve_inside_the_repository():
+    for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", README):
+        if re.match(r"[a-z]+://", target):
+            continue
+        path = (ROOT / target).resolve()
+        assert path.is_relative_to(ROOT) and path.exists(), target
+
+
+def test_every_command_and_option_named_exists():
+    commands = _click_commands()
+    for name in set(re.findall(r"`sysid ([a-z]+)", README)):
+        assert name in commands, name
+    options = {opt for cmd in commands.values() for p in cmd.params for opt in p.opts + p.secondary_opts}
+    options |= {"--version", "--help"}
+    pytest_flags = {"-m", "-q", "-s", "-x"}
+    named = set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]+)", README)) - pytest_flags
+    missing = sorted(o for o in named if o not in options and not o.startswith("--hypothesis"))
+    assert not missing, missing
+
+
+@pytest.mark.parametrize("pattern, value", [
+    (r"`--time-limit` \((\d+) s\) is a safety cut", "excite:time_limit"),
+    (r"`--max-iter` iterations \((\d+)\)", "optimizer:max_iter"),
+    (r"`--max-iter` (\d+) iterations", "demo:max_iter"),
+    (r"`--time-limit`, (\d+) s, is only a safety cut", "demo:time_limit"),
+    (r"condition number above 10⁴", "kappa"),
+    (r"a joint moving less than ([0-9.]+)°", "range"),
+    (r"`--duration` outside ([0-9.]+)–(\d+) s — (\d+) s for the handshake", "duration"),
+])
+def test_figures_and_defaults_match_the_code(pattern, value):
+    from sysid.excitation.excite import MAX_CONDITION_NUMBER, MIN_RANGE_DEG
+    from sysid.excitation.optimize import OptimizationOptions
+    from sysid.report.demo import DemoSpec
+    from sysid.validation.scenarios import MAX_DURATION_S, MIN_DURATION_S
+
+    match = re.search(pattern, README)
+    assert match, pattern
+    got = [float(g) for g in match.groups()]
+    commands = _click_commands()
+
+    def default(command: str, option: str) -> float:
+        return float(next(p.default for p in commands[command].params if p.name == option))
+
+    expected = {
+        "excite:time_limit": [default("excite", "time_limit")],
+        "optimizer:max_iter": [OptimizationOptions().max_iter],
+        "demo:max_iter": [DemoSpec().max_iter, default("demo", "max_iter")][:1],
+        "demo:time_limit": [DemoSpec().time_limit_s],
+        "kappa": [],
+        "range": [MIN_RANGE_DEG],
+        "duration": [MIN_DURATION_S["alpha"], MAX_DURATION_S, MIN_DURATION_S["handshake"]],
+    }[value]
+    assert got == expected
+    if value == "kappa":
+        assert MAX_CONDITION_NUMBER == 1e4
+    if value.startswith("demo"):
+        assert default("demo", value.split(":")[1]) == expected[0]
