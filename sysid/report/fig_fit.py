@@ -111,9 +111,40 @@ def plot_parameters(rows: Sequence[ParameterRow]) -> Any:
     """
     boxed = [r for r in rows if math.isfinite(r.upper - r.lower) and r.upper > r.lower]
     open_ = [r for r in rows if r not in boxed and r.nominal != 0]
-    fig = new_figure(11, 4.0)
-    spec = fig.add_gridspec(1, 2, width_ratios=[max(len(boxed), 1), max(len(open_), 1) * 1.6])
-    ax = fig.add_subplot(spec[0, 0])
+    # at most PER_ROW names per panel row, so the tick labels stay readable (72 names at 5 px
+    # were not): long lists are split into stacked rows, friction gets a row of its own
+    chunks = [boxed[i:i + PER_ROW] for i in range(0, len(boxed), PER_ROW)] or [[]]
+    n_rows = len(chunks) + int(bool(open_))
+    fig = new_figure(11, 2.6 * n_rows + 0.4)
+    axes = fig.subplots(n_rows, 1, squeeze=False)[:, 0]
+    for k, (ax, chunk) in enumerate(zip(axes, chunks)):
+        _boxed_panel(ax, chunk, first=k == 0, part=f" ({k + 1}/{len(chunks)})" if len(chunks) > 1 else "")
+    if open_:
+        bx = axes[-1]
+        x = np.arange(len(open_))
+        nominal = np.array([r.nominal for r in open_])
+        ratio = np.array([r.value for r in open_]) / nominal
+        err = 2 * np.nan_to_num(np.array([r.std for r in open_]) / np.abs(nominal))
+        bx.errorbar(x, ratio, yerr=err, fmt="o", ms=3.5, color=COLORS["estimated"], elinewidth=0.8, capsize=2,
+                    label="identified ±2σ")
+        truth = np.array([r.true for r in open_]) / nominal
+        if np.isfinite(truth).any():
+            bx.scatter(x, truth, marker="x", s=16, color=COLORS["truth"], lw=0.8, label="true", zorder=3)
+        bx.axhline(1.0, color="0.6", lw=0.8)
+        bx.set_xticks(x, [r.name for r in open_], rotation=90, fontsize=TICK_FONT)
+        bx.set_xlim(-1, max(len(open_), PER_ROW // 2))
+        bx.set_ylabel("value / nominal")
+        bx.set_title("(b) one-sided bounds (friction)", fontsize=9, loc="left")
+        bx.legend(fontsize=7, loc="best")
+    return fig
+
+
+PER_ROW = 24  # parameter names per panel row: 11 in / 24 = 0.46 in per 7 pt label
+TICK_FONT = 7
+
+
+def _boxed_panel(ax: Any, boxed: Sequence[ParameterRow], first: bool, part: str) -> None:
+    """Panel (a) of :func:`plot_parameters` for one row of parameters: positions in their bounds."""
     x = np.arange(len(boxed))
     width = np.array([r.upper - r.lower for r in boxed])
     lower = np.array([r.lower for r in boxed])
@@ -125,34 +156,19 @@ def plot_parameters(rows: Sequence[ParameterRow]) -> Any:
     if np.isfinite(true).any():
         ax.scatter(x, np.clip(true, -0.05, 1.05), marker="x", s=14, color=COLORS["truth"], lw=0.8,
                    label="true (simulated robot)", zorder=3)
-    ax.scatter(x[~hit], pos[~hit], s=12, color=COLORS["estimated"], label="identified", zorder=4)
+    if len(x):
+        ax.scatter(x[~hit], pos[~hit], s=12, color=COLORS["estimated"], label="identified", zorder=4)
     if hit.any():
         ax.scatter(x[hit], pos[hit], s=22, color=COLORS["bound"], label="identified, at a bound", zorder=5)
     for level in (0.0, 1.0):
         ax.axhline(level, color=COLORS["bound"], lw=0.6, ls="--")
     ax.set_ylim(-0.1, 1.1)
-    ax.set_xlim(-1, max(len(boxed), 1))
-    ax.set_xticks(x, [r.name for r in boxed], rotation=90, fontsize=5)
+    ax.set_xlim(-1, PER_ROW)
+    ax.set_xticks(x, [r.name for r in boxed], rotation=90, fontsize=TICK_FONT)
     ax.set_ylabel("position in bounds")
-    ax.set_title("(a) parameters between two bounds", fontsize=9, loc="left")
-    ax.legend(fontsize=7, ncol=2, loc="lower left")
-    if open_:
-        bx = fig.add_subplot(spec[0, 1])
-        x = np.arange(len(open_))
-        nominal = np.array([r.nominal for r in open_])
-        ratio = np.array([r.value for r in open_]) / nominal
-        err = 2 * np.nan_to_num(np.array([r.std for r in open_]) / np.abs(nominal))
-        bx.errorbar(x, ratio, yerr=err, fmt="o", ms=3.5, color=COLORS["estimated"], elinewidth=0.8, capsize=2,
-                    label="identified ±2σ")
-        truth = np.array([r.true for r in open_]) / nominal
-        if np.isfinite(truth).any():
-            bx.scatter(x, truth, marker="x", s=16, color=COLORS["truth"], lw=0.8, label="true", zorder=3)
-        bx.axhline(1.0, color="0.6", lw=0.8)
-        bx.set_xticks(x, [r.name for r in open_], rotation=90, fontsize=6)
-        bx.set_ylabel("value / nominal")
-        bx.set_title("(b) one-sided bounds (friction)", fontsize=9, loc="left")
-        bx.legend(fontsize=7, loc="best")
-    return fig
+    ax.set_title(f"(a) parameters between two bounds{part}", fontsize=9, loc="left")
+    if first:
+        ax.legend(fontsize=7, ncol=2, loc="lower left")
 
 
 def plot_base_parameters(rows: Sequence[BaseRow]) -> Any:
@@ -176,6 +192,6 @@ def plot_base_parameters(rows: Sequence[BaseRow]) -> Any:
         axes[1].set_ylabel("($\\hat{\\beta} - \\beta_{true}$)/σ")
         axes[1].set_title("(b) error against the simulated robot, in standard deviations (grey: ±2σ; red: > 3σ)",
                           fontsize=9, loc="left")
-    axes[-1].set_xticks(x, [r.name for r in rows], rotation=90, fontsize=6)
+    axes[-1].set_xticks(x, [r.name for r in rows], rotation=90, fontsize=TICK_FONT)
     axes[-1].set_xlim(-1, len(rows))
     return fig

@@ -38,7 +38,7 @@ def plot_alpha(off: ScenarioRun, on: ScenarioRun) -> Any:
         ax.plot(run.t, _deg(run.q[:, c]), color=COLORS["estimated"], lw=1.0, label=f"{joint} measured")
         ax.plot(run.t, _deg(run.q_cmd[:, c]), color=COLORS["command"], lw=0.8, ls=":", label="command $\\theta_m$")
         upper, lower = run.metrics.get("theta_u_deg"), run.metrics.get("theta_l_deg")
-        for value, name in ((upper, "θ_u"), (lower, "θ_l")):
+        for value, name in ((upper, r"$\theta_u$"), (lower, r"$\theta_l$")):
             if value is not None:
                 ax.axhline(value, color=COLORS["bound"], ls="--", lw=0.9)
                 ax.text(run.t[-1], value, f" {name} = {value:g}°", color=COLORS["bound"], va="center", fontsize=8)

@@ -112,7 +112,7 @@ def summary_section(ctx: Context) -> Section:
     if rows:
         parts.append("<h3>Recordings</h3>" + table(
             ["file", "role", "samples", "duration [s]", "rate [Hz]", "source, noise / truth seed", "trajectory",
-             "τ_ext events", "sha256", "fit input"], rows))
+             "τₑₓₜ events", "sha256", "fit input"], rows))
     runs = sorted(ctx.inputs.scenarios.items())
     if runs:
         parts.append("<h3>Scenario logs</h3>" + table(

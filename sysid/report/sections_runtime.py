@@ -27,7 +27,7 @@ def observer_section(ctx: Context) -> Section:
         events = rep.dataset.metadata.get("tau_ext") or []
         parts.append(kv([("log", f"{rep.path.name} (replay of {Path(str(meta.get('source', '?'))).name})"),
                           ("observer model", model), ("gain L [1/s]", fmt(meta.get("observer_gain"))),
-                          ("RMS of τ̂_ext over the log, pulses included [N·m]", fmt(meta.get("residual_rms"))),
+                          ("RMS of τ̂ₑₓₜ over the log, pulses included [N·m]", fmt(meta.get("residual_rms"))),
                           ("tracking RMSE [N·m]", fmt(meta.get("tracking_rmse"))),
                           ("delay [ms]", fmt(1e3 * meta["delay_s"]) if "delay_s" in meta else "–"),
                           ("injected torque", "; ".join(f"{e.get('kind')} {e.get('joint')} {fmt(e.get('amplitude_Nm'))} "
@@ -35,7 +35,7 @@ def observer_section(ctx: Context) -> Section:
         parts.append(ReportFigure("fig-observer-replay" if k == 0 else f"fig-observer-replay-{rep.path.stem}",
                                   f"Observer replay ({rep.path.name})",
                                   "The momentum observer (eq. 11-16) with the identified model over a recording "
-                                  "with known torque pulses: away from the pulses τ̂_ext is the model's residual, "
+                                  "with known torque pulses: away from the pulses τ̂ₑₓₜ is the model's residual, "
                                   "on them it should follow the injected torque with a lag of about 1/L.",
                                   plot_observer_replay(rep.dataset, title=f"observer replay of "
                                                        f"{Path(str(meta.get('source', '?'))).name}: model {model}, "
@@ -69,11 +69,11 @@ def scenario_sections(ctx: Context) -> list[Section]:
     if "alpha_on" in sc and "alpha_off" in sc:
         runs = {"without α": sc["alpha_off"], "with α": sc["alpha_on"]}
         out.append(Section("alpha", "Range switching (α)", (
-            _metric_table(runs, [("overshoot above θ_u [deg]", "overshoot_upper_deg"),
-                                 ("overshoot below θ_l [deg]", "overshoot_lower_deg"),
+            _metric_table(runs, [("overshoot above θᵤ [deg]", "overshoot_upper_deg"),
+                                 ("overshoot below θₗ [deg]", "overshoot_lower_deg"),
                                  ("joint-4 range [deg]", "joint4_range_deg"), ("peak α", "peak_alpha")]),
             ReportFigure("fig-alpha", "Variable damping to reflect the workspace (paper Fig. 9)",
-                         "The operator moves joint 4 up and down past θ_u and θ_l. Without α (a) the admittance "
+                         "The operator moves joint 4 up and down past θᵤ and θₗ. Without α (a) the admittance "
                          "follows the push past the bounds; with α (eq. 20) (b) the damping rises near them and "
                          "the motion stops close to the bounds.", plot_alpha(sc["alpha_off"], sc["alpha_on"])),
         )))
@@ -84,14 +84,14 @@ def scenario_sections(ctx: Context) -> list[Section]:
         change = float(var.metrics.get("pose_change_s", 8.0))
         runs = {"variable reference": var, "fixed reference": fix}
         out.append(Section("handshake", "Handshake", (
-            _metric_table(runs, [("mean |τ̂_ext| before the pose change [N·m]", "mean_abs_tau_ext_before_pose_change"),
-                                 ("mean |τ̂_ext| after the pose change [N·m]", "mean_abs_tau_ext_after_pose_change"),
+            _metric_table(runs, [("mean |τ̂ₑₓₜ| before the pose change [N·m]", "mean_abs_tau_ext_before_pose_change"),
+                                 ("mean |τ̂ₑₓₜ| after the pose change [N·m]", "mean_abs_tau_ext_after_pose_change"),
                                  ("per joint after [N·m]", "mean_abs_tau_ext_after_pose_change_per_joint"),
-                                 ("mean |τ_ext| true after [N·m]", "mean_abs_tau_ext_true_after_pose_change"),
+                                 ("mean |τₑₓₜ| true after [N·m]", "mean_abs_tau_ext_true_after_pose_change"),
                                  ("final reference θ_d [deg]", "final_reference_deg")]),
             ReportFigure("fig-handshake", "Handshake (paper Fig. 11)",
                          "Before the pose change: (a) the person's torque estimated by the observer, (b) the "
-                         "variable reference θ_d, the command θ_m and the joint angle of joints 1 and 4.",
+                         "variable reference θ_d, the command θₘ and the joint angle of joints 1 and 4.",
                          plot_handshake(var, 0.0, change, "handshake, variable reference, before the pose change")),
             ReportFigure("fig-handshake-phase", "Handshake phase plots (paper Fig. 12)",
                          "Angle against velocity of joints 1 and 4 during the steady handshake: closed, nearly "
@@ -118,13 +118,13 @@ def scenario_sections(ctx: Context) -> list[Section]:
             {f"{r.spec['target_width']:g} m": r for r in hugs.values()},
             [("final angles [deg]", "final_angles_deg"), ("planned final [deg]", "planned_final_deg"),
              ("modification |planned − final| [deg]", "final_modification_deg"),
-             ("final reference θ_d [deg]", "final_reference_deg"), ("peak |τ̂_ext| [N·m]", "peak_abs_tau_ext_est")])]
+             ("final reference θ_d [deg]", "final_reference_deg"), ("peak |τ̂ₑₓₜ| [N·m]", "peak_abs_tau_ext_est")])]
         for k, run in enumerate(hugs.values()):
             width = float(run.spec["target_width"])
             parts.append(ReportFigure(f"fig-hug-{round(width * 1000)}mm",
                                       f"Hugging a {width:g} m body (paper Fig. {18 + k if k < 2 else '18-19'})",
                                       "(a) Contact torques estimated by the observer on joints 2 and 4 of both arms; "
-                                      "(b) angle, command θ_m (dotted) and variable reference θ_d of each joint, with "
+                                      "(b) angle, command θₘ (dotted) and variable reference θ_d of each joint, with "
                                       "the planned final angle of Table 5.", plot_hug(run)))
         if len(hugs) >= 2:
             parts.append(ReportFigure("fig-hug-compare", "The two targets compared (paper Fig. 20)",
@@ -146,7 +146,7 @@ def scenario_sections(ctx: Context) -> list[Section]:
     if rows:
         ctx.warnings.extend(flagged)
         out.append(Section("roughness", "Tick-to-tick roughness check", (
-            "<p class='note'>Worst 1-s RMS of θ̇_k − (θ̇_{k−1} + θ̇_{k+1})/2 of each admitted joint: a smooth motion "
+            "<p class='note'>Worst 1-s RMS of θ̇ₖ − (θ̇ₖ₋₁ + θ̇ₖ₊₁)/2 of each admitted joint: a smooth motion "
             "gives a fraction of a deg/s; a velocity that alternates (the 10 ms loop oscillating at its Nyquist "
             "frequency) or steps from one tick to the next gives about the size of the jumps. Flagged above "
             f"{CHATTER_LIMIT_DEG_S:g} deg/s.</p>",
