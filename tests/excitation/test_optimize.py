@@ -41,10 +41,10 @@ def test_spectral_objective_value_and_gradient(sharpness):
         assert np.sum(grad * e) == pytest.approx(fd, rel=1e-6, abs=1e-8)
 
 
-def _compare_with_paper(time_limit: float) -> tuple[float, float, object]:
+def _compare_with_paper(time_limit: float, max_iter: int | None = None) -> tuple[float, float, object]:
     robot = load_robot("ever6")
     paper = design_excitation(robot, "paper")
-    optimized = design_excitation(robot, "optimized", time_limit_s=time_limit)
+    optimized = design_excitation(robot, "optimized", time_limit_s=time_limit, max_iter=max_iter)
     # the same function computes both figures, on trajectories of the same duration and limits
     assert optimized.timing.duration == paper.timing.duration
     reg = Regressor(robot)
@@ -63,13 +63,18 @@ def _compare_with_paper(time_limit: float) -> tuple[float, float, object]:
 
 
 def test_optimized_beats_the_paper_preset_quickly():
-    """A 10 s budget is enough to show the result in the default run (the slow test uses 60 s)."""
-    paper, optimized, result = _compare_with_paper(time_limit=10.0)
+    """8 iterations show the result in the default run (the slow test uses the default 500). The
+    stopping rule is the iteration count, not the clock (issue 14), so the result is the same on a
+    loaded machine; the time limit is a safety cut far above what 8 iterations take."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a cut by the clock warns: it must not happen here
+        paper, optimized, result = _compare_with_paper(time_limit=600.0, max_iter=8)
     assert optimized < paper
-    assert optimized < 0.1 * paper  # in practice ~100x better; 10x leaves room for slower machines
+    assert optimized < 0.1 * paper  # 6 iterations measured 8.3 against 532.5; 10x leaves room
     assert result.quality.log_det > design_excitation(load_robot("ever6"), "paper").quality.log_det  # D-opt too
-    # the budget covers the whole design; 2 s allows for the last IPOPT iteration and the final check
-    assert result.optimization.total_s <= 10.0 + 2.0
+    assert result.optimization.iterations <= 8 and not result.optimization.hit_time_limit
 
 
 @pytest.mark.slow
