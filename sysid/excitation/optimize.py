@@ -160,6 +160,10 @@ class OptimizationReport:
                 "n_variables": self.n_variables, "n_grid": self.n_grid}
 
 
+class _NoTime(Exception):
+    """The time limit ran out during the set-up: no solve, the initial series is kept (with a warning)."""
+
+
 def optimization_grid(timing: Timing, n_harmonics: int, per_harmonic: int) -> tuple[np.ndarray, np.ndarray]:
     """The optimisation grid: start blend, one period, end blend, at about one spacing h.
 
@@ -282,11 +286,11 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         "iteration_callback": iterations,
     })
     build_s = time.perf_counter() - start
-    if time.perf_counter() > deadline - 1.0:
-        raise SolverError(f"time limit {options.time_limit_s:g} s leaves no time to solve after {build_s:.1f} s "
-                          "of set-up; raise --time-limit")
     solve_start = time.perf_counter()
+    status, n_iter = "time limit reached", 0  # the safety cut before the solve keeps the initial series
     try:
+        if time.perf_counter() > deadline - 1.0:
+            raise _NoTime
         solution = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
@@ -296,6 +300,8 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         fx, gx = probe(solution["x"])
         history.append((float(fx), violation(np.array(gx).ravel()), np.array(solution["x"]).ravel(),
                         time.perf_counter() - start))
+    except _NoTime:
+        pass
     except RuntimeError as exc:  # IPOPT errors surface as RuntimeError
         status, n_iter = f"error: {str(exc).splitlines()[0]}", len(history)
     solve_s = time.perf_counter() - solve_start

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 import shutil
 import traceback
 from collections import Counter
@@ -31,8 +32,8 @@ class Outcome:
         self.rc, self.out, self.err = rc, out, err
 
     def error_lines(self) -> list[str]:
-        return [line for line in self.err.splitlines() if line.strip() and not line.startswith(("sysid: warning:",
-                                                                                              "sysid: note:"))]
+        return [line for line in self.err.splitlines() if line.strip() and not line.startswith(
+            ("sysid: warning:", "sysid: note:")) and not re.match(r"sysid \w+ \[ *\d+/\d+\]", line)]  # progress
 
 
 def _run(argv: Sequence[str]) -> Outcome:

@@ -1,6 +1,7 @@
 """Every failing input the fuzzing (and issue 14) found, replayed under the same property.
 
-``corpus/argv/*.json``: ``{"argv": [...], "found": "how it failed before the fix"}``;
+``corpus/argv/*.json``: ``{"argv": [...], "found": "how it failed before the fix"}`` (optional
+``"expect"``: the exit code, default 2; ``"slow": true`` for a case that runs a whole demo);
 ``corpus/mcap/*``: damaged files given to ``sysid recover`` and ``sysid fit``. Outputs go to a
 temporary folder; inputs are read only.
 """
@@ -15,20 +16,22 @@ import pytest
 
 from tests.fuzz.harness import CORPUS, check_cli, check_library, fresh
 
-ARGV = sorted((CORPUS / "argv").glob("*.json"))
+ARGV = [pytest.param(p, marks=pytest.mark.slow) if json.loads(p.read_text()).get("slow") else p
+        for p in sorted((CORPUS / "argv").glob("*.json"))]
 MCAP = sorted((CORPUS / "mcap").glob("*.mcap"))
 OUTPUT = {"scenario": "s.mcap", "excite": "t.csv", "fit": "p.json"}
 
 
-@pytest.mark.parametrize("case", ARGV, ids=[p.stem for p in ARGV])
+@pytest.mark.parametrize("case", ARGV, ids=[(p.values[0] if hasattr(p, "values") else p).stem for p in ARGV])
 def test_argv_corpus(tmp_path: Path, case: Path) -> None:
-    argv = json.loads(case.read_text())["argv"]
+    spec = json.loads(case.read_text())
+    argv = spec["argv"]
     outputs = []
     if argv[0] in OUTPUT:
         outputs = [tmp_path / OUTPUT[argv[0]]]
         argv = [*argv, "-o", str(outputs[0])]
     result = check_cli("corpus", argv, outputs, goal_exit=argv[0] == "reach")
-    assert result.rc == 2  # every corpus case is a bad input: refused in one line
+    assert result.rc == spec.get("expect", 2)  # most are bad inputs, refused in one line
 
 
 @pytest.mark.parametrize("case", MCAP, ids=[p.name for p in MCAP])
