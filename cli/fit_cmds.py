@@ -44,8 +44,8 @@ def fit(
     from sysid.atomic import check_output
     from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
 
-    check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
     warn_partials(list(datasets) + list(validate or ()))
+    check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),

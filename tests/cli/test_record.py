@@ -183,6 +183,8 @@ def test_killed_recording_leaves_a_readable_file(tmp_path):
         assert sum(1 for _ in reader.messages(connections=[c for c in reader.connections
                                                            if c.topic == "/joint_states"])) == ds.n_samples
     np.testing.assert_array_equal(read_dataset(out).q, ds.q)
+    # the hint comes first; -o naming a folder then stops the fit before any work (keeps the test cheap)
     fit = subprocess.run([sys.executable, "-m", "sysid_cli.app", "fit", "ever6", str(tmp_path), "-o",
-                          str(tmp_path / "p.json")], capture_output=True, text=True, timeout=300)
+                          str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert fit.returncode == 2 and "is a directory" in fit.stderr
     assert f"{partial} is a killed recording, not fitted; save it with `sysid recover" in fit.stderr
