@@ -13,7 +13,7 @@ from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, Cur
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
                                    TimeUnitOpt, TopicOpt, TorqueOpt, log_mapping_from_cli)
 
-__all__ = ["register"]
+__all__ = ["default_export_path", "register", "warn_partials"]
 
 
 def fit(
@@ -47,7 +47,7 @@ def fit(
                                               "core; one process for a one-window log) or a number.")] = "auto",
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
-                                                       "needs the [dask] extra.")] = None,
+                                                       "needs the \\[dask] extra.")] = None,
     # --- Inputs: CSV logs and bags read directly, with the options of `sysid import` (or --mapping FILE) ---
     mapping: MappingOpt = None,
     fmt: FormatOpt = None,
@@ -98,6 +98,10 @@ def fit(
     from sysid.acquisition.import_source import LogSource
     from sysid.estimation import FitOptions, FitSettings, parse_friction_option, parse_number_or, run_fit
 
+    from sysid.atomic import check_output
+
+    warn_partials(list(datasets) + list(validate or ()))
+    check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
     log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
@@ -163,7 +167,10 @@ def _workers(text: str, scheduler: str | None) -> int:
 def export(
     params: Annotated[Path, typer.Argument(help="params.json written by sysid fit.")],
     fmt: Annotated[str, typer.Option("--format", help="json, yaml, urdf or mjcf (MuJoCo).")] = "json",
-    output: Annotated[Path, typer.Option("-o", "--output", help="File to write.")] = Path("params.out"),
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="File to write (default: beside PARAMS, "
+                                                 "named for the format: params.yaml, params_identified.urdf, "
+                                                 "params_identified.xml, params_export.json).")]
+    = None,
     allow_inconsistent: Annotated[bool, typer.Option("--allow-inconsistent", help="urdf/mjcf: write links that are "
                                                      "not physically consistent as identified (warned).")] = False,
     merge: Annotated[Path | None, typer.Option("--merge", help="mjcf: an existing MJCF whose geometry is kept and "
@@ -171,8 +178,12 @@ def export(
     json_out: JsonOpt = False,
 ) -> None:
     """Export identified parameters as JSON, YAML, an identified URDF or a MuJoCo MJCF."""
+    from sysid.atomic import check_output
     from sysid.export import export_params
 
+    inputs = (params,) if merge is None else (params, merge)
+    output = check_output(default_export_path(params, fmt) if output is None else output, inputs=inputs,
+                          example=default_export_path(params, fmt).name)
     summary = export_params(params, fmt, output, allow_inconsistent=allow_inconsistent, merge=merge)
     if json_out:
         print_json(summary)
@@ -180,6 +191,29 @@ def export(
         typer.echo(f"wrote {summary['output']} ({summary['format']})")
         for line in summary.get("not_expressible", []):
             typer.echo(f"  not expressible in MuJoCo: {line}")
+
+
+def warn_partials(paths: list[Path]) -> None:
+    """One warning per killed recording (``.partial``) in the given folders: it is not fitted."""
+    import sys
+
+    from sysid.dataset import find_partials
+
+    for folder in paths:
+        if folder.is_dir():
+            for partial in find_partials(folder):
+                name = partial.name.removesuffix(".partial")
+                sys.stderr.write(f"sysid: warning: {partial} is a killed recording, not fitted; save it with "
+                                 f"`sysid recover {partial} -o {partial.with_name(name)}`\n")
+
+
+def default_export_path(params: Path, fmt: str) -> Path:
+    """Where ``sysid export`` writes without ``-o``: beside the params file, named for the format."""
+    name = {"yaml": f"{params.stem}.yaml", "urdf": f"{params.stem}_identified.urdf",
+            "mjcf": f"{params.stem}_identified.xml"}.get(fmt, f"{params.stem}.json")
+    if name == params.name:  # never the input itself (params.json -> json, params.yaml -> yaml)
+        name = f"{params.stem}_export{params.suffix}"
+    return params.with_name(name)
 
 
 def register(app: typer.Typer) -> None:

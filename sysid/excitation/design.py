@@ -164,6 +164,9 @@ def _paper_available(robot: RobotSpec) -> bool:
     return True
 
 
+MAX_SAMPLES = 1e7  # ~28 h at 100 Hz, 2.8 h at 1 kHz: far beyond any excitation, well within memory
+
+
 def design_excitation(
     robot: RobotSpec,
     preset: str = "paper",
@@ -190,11 +193,12 @@ def design_excitation(
         omega_f: fundamental frequency [rad/s]; None gives the paper's 1.57 (``paper`` accepts only that).
         window_s: start-blend duration [s]; None gives half a period.
         seed: seed of the random preset and of the optimiser's random start.
-        time_limit_s: optimiser wall-time budget [s] (``optimized``).
+        time_limit_s: optimiser wall-time safety limit [s] (``optimized``): it only cuts the
+            optimisation short, with a warning; the optimiser stops on ``max_iter`` or its tolerance.
         clearance: clearance [m] the optimiser keeps between the checked collision pairs
             (``optimized``); None: no collision constraint (the result is still checked).
         collision: the robot's collision geometry (default :func:`sysid.collision.collision_geometry`).
-        max_iter: IPOPT iteration limit of ``optimized`` (default that of :class:`OptimizationOptions`).
+        max_iter: optimiser iterations (``optimized``; default :class:`OptimizationOptions`' 500).
 
     Returns:
         The design; check ``result.limits.ok`` before sending it to a robot.
@@ -220,6 +224,9 @@ def design_excitation(
     if int(n_h) != n_h or n_h < 1:
         raise InputError(f"harmonics must be a whole number >= 1, got {n_h!r}; pass e.g. --harmonics 5")
     timing = Timing(w_f, periods, window_s, rate)
+    if not timing.duration * timing.rate <= MAX_SAMPLES:  # --window 5.8e15 asked numpy for 5 EiB
+        raise InputError(f"the trajectory would last {timing.duration:.3g} s at {timing.rate:g} Hz, more than "
+                         f"{MAX_SAMPLES:g} samples; lower --window, --periods or --rate")
     regressor = Regressor(robot)
     optimization, started_from = None, None
 

@@ -1,8 +1,7 @@
 """`sysid demo` and `sysid report` from the command line (cli/report_cmds.py, sysid/report/).
 
-The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, a
-6 s optimisation — shorter budgets fail under load, the set-up alone takes 1-3 s — and short
-scenarios) and checks the folder, the progress lines, the report's figures and the report
+The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, 5
+optimiser iterations, short scenarios) and checks the folder, the progress lines, the report's figures and the report
 command on the same folder. The full-length demo and the
 headless-Chromium rendering are ``-m slow``.
 """
@@ -109,6 +108,34 @@ def test_report_holds_every_figure_self_contained(demo):
     assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
 
 
+def test_the_warnings_box_lists_every_flag_of_the_tables(demo):
+    """Issue 14: 'Warnings: none' in green beside a table flagging 4 parameters off by > 3σ."""
+    folder, _, _, _ = demo
+    text = (folder / "report.html").read_text()
+    warnings_box = text[text.index("<h3>Warnings</h3>"):]
+    warnings_box = warnings_box[:warnings_box.index("</ul>") if "</ul>" in warnings_box else 200]
+    for flag, wording in (("error &gt; 3σ", "more than 3σ"), ("poorly identified", "poorly identified"),
+                          ("at upper bound", "at a bound"), ("at lower bound", "at a bound")):
+        if f"<td>{flag}" in text or f", {flag}" in text:
+            assert wording in warnings_box, (flag, warnings_box[:300])
+    assert "<p class='ok'>none</p>" not in warnings_box or "class='flag'" not in text
+    # printable: the parameter tables' scroll boxes open up on paper
+    assert "@media print{" in text and ".scroll{max-height:none" in text
+
+
+def test_table_warnings_name_each_kind_of_flag():
+    from sysid.report.analysis import BaseRow
+    from sysid.report.sections_fit import table_warnings
+
+    rows = [BaseRow("b1", "m1", 1.0, 0.1, 10.0, 1.537), BaseRow("b2", "m2", 1.0, 2.0, 200.0, 1.0),
+            BaseRow("b3", "m3", 1.0, 0.1, 10.0, 1.05)]
+    lines = table_warnings([], rows, ["link3"])
+    assert any("1 base parameter(s) more than 3σ" in w and "5.37σ at b1" in w for w in lines)
+    assert any("poorly identified" in w and "b2" in w for w in lines)
+    assert any("link3" in w and "--consistency lmi" in w for w in lines)
+    assert table_warnings([], [rows[2]], []) == []
+
+
 def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
     folder, _, _, _ = demo
     out = tmp_path / "again.html"
@@ -170,6 +197,25 @@ def test_full_demo_runs_in_under_three_minutes(tmp_path):
     print(f"\nsysid demo: {wall:.1f} s wall ({summary['wall_time_s']:.1f} s in the pipeline)")
     assert wall < 180.0  # the issue's budget on a 2-core machine
     assert summary["figures"]["rmse_validation"] < 1.1 * 0.0922  # within 10 % of the worst joint's noise floor
+
+
+@pytest.mark.slow
+def test_two_demos_give_the_same_params_json(tmp_path):
+    """Issue 14: the optimiser stopped on wall-clock time, so two demos differed (κ 3.889 vs 3.951).
+    It now stops on iterations; the wall-time limit is only a safety cut (and says so)."""
+    import hashlib
+
+    runs = []
+    for _ in range(2):  # the same folder both times (params.json records its input paths)
+        result = run_cli("demo", "-o", str(tmp_path / "run"), "--quick", "--json", timeout=900)
+        assert result.returncode == 0, result.stderr
+        assert "time limit" not in result.stderr  # a cut by the clock would make the runs differ
+        runs.append({name: (tmp_path / "run" / name).read_bytes() for name in ("params.json", "traj_optimized.csv")})
+    first, second = (json.loads(r["params.json"]) for r in runs)
+    differ = sorted(k for k in set(first) | set(second) if first.get(k) != second.get(k))
+    assert runs[0]["traj_optimized.csv"] == runs[1]["traj_optimized.csv"]
+    assert hashlib.sha256(runs[0]["params.json"]).hexdigest() == hashlib.sha256(runs[1]["params.json"]).hexdigest(), \
+        differ
 
 
 @pytest.mark.slow
