@@ -32,14 +32,18 @@ def format_figures(summary: dict, skip_prefix: str = "phase") -> str:
             continue
         stem, _, unit = key.rpartition("_")
         label = f"{stem.replace('_', ' ')} [{unit}]" if stem and unit in _UNITS else key.replace("_", " ")
-        if isinstance(value, dict):
-            inner = ", ".join(f"{k} {_number(v)}" for k, v in value.items())
-            lines.append(f"{label}: {inner or '-'}")
-        elif isinstance(value, (list, tuple)):
-            lines.append(f"{label}: {', '.join(_number(v) for v in value) or 'none'}")
-        else:
-            lines.append(f"{label}: {_number(value)}")
+        lines.append(f"{label}: {_flat(value)}")
     return "\n".join(lines)
+
+
+def _flat(value: object) -> str:
+    """A figure, a list or a nested dict (e.g. the clearance per link pair) as one rounded line."""
+    if isinstance(value, dict):
+        return ", ".join(f"{k} ({_flat(v)})" if isinstance(v, dict) else f"{k} {_flat(v)}"
+                         for k, v in value.items()) or "-"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(_flat(v) for v in value) or "none"
+    return _number(value)
 
 
 def replay(

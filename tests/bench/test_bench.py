@@ -36,10 +36,14 @@ def _bench_cli(*args: str, scale: str = "0.03") -> subprocess.CompletedProcess:
                           env=env, timeout=300)
 
 
-def test_quick_json_prints_every_key():
-    result = _bench_cli("--quick", "--json", "--repeats", "1")
+def test_quick_run_prints_every_key_as_text_and_json(tmp_path):
+    # one run checks both outputs: the text on stdout and the same report as JSON in -o
+    result = _bench_cli("--quick", "--repeats", "1", "-o", str(tmp_path / "bench.json"))
     assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout)
+    for key in KEYS:
+        assert key in result.stdout
+    assert "skipped" in result.stdout
+    report = json.loads((tmp_path / "bench.json").read_text())
     assert report["schema"] == SCHEMA and report["quick"] is True
     for key in KEYS:
         assert key in report, key
@@ -53,20 +57,13 @@ def test_quick_json_prints_every_key():
     assert report["details"]["qp"]["max_scaled_difference"] < 1e-6
 
 
-def test_text_output_lists_keys(tmp_path):
-    # the text `sysid bench` prints is BenchReport.text(); the CLI run is covered by the JSON test above
-    text = run_bench(quick=True, sizes=TINY, workdir=tmp_path).text()
-    for key in KEYS:
-        assert key in text
-    assert "skipped" in text
-
-
 def test_bad_scale_is_one_line_error():
     result = _bench_cli("--quick", scale="2")
     assert result.returncode == 2 and "SYSID_BENCH_SCALE" in result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # a whole bench run with the 1 h fit's child (the child mechanism: the run_child tests)
 def test_full_run_measures_peak_memory_of_a_child(tmp_path):
     report = run_bench(quick=False, sizes=TINY, workdir=tmp_path).to_dict()
     assert report["fit_1h_peak_rss_mb"] > 50.0  # an interpreter with numpy, scipy, pinocchio, casadi

@@ -12,7 +12,7 @@ from sysid.export.params import rel_std_or_null
 
 
 class _Equations:
-    """The four figures metrics_of reads from normal equations, for two joints: one moving, one constant."""
+    """The figures metrics_of reads from normal equations, for two joints: one moving, one constant."""
 
     joints = ("moving", "constant")
     n_samples = 10_000
@@ -22,6 +22,7 @@ class _Equations:
         self.tau = np.column_stack([rng.normal(0.0, 1.0, self.n_samples), np.full(self.n_samples, 2.1)])  # 2.1: not exact in binary, std is round-off
         self.sum_raw = self.tau.sum(axis=0)
         ttt = (self.tau ** 2).sum(axis=0)
+        self.ttt_raw = ttt  # Σ τ² per joint (the relative error's denominator)
         mean = self.sum_raw / self.n_samples
         self._std = np.sqrt(np.maximum(ttt / self.n_samples - mean ** 2, 0.0))  # the same E[τ²] − E[τ]² formula
 
