@@ -210,15 +210,22 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     from sysid.dataset import iter_dataset_chunks
 
+    whole: dict[Path, object] = {}  # logs shorter than one block, by path
+
     def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
                          stats: LogStats | None = None, trim_s: float | None = None) -> tuple[NormalEquations, dict]:
         source = settings.source
-        blocks = (source.chunks(path, BLOCK_SAMPLES) if source is not None  # type: ignore[attr-defined]
-                  else iter_dataset_chunks(path, BLOCK_SAMPLES))  # bounded memory, however long the log
+        if path in whole:  # read once, passed over again by each cut-off candidate
+            blocks = iter([whole[path]])
+        else:
+            blocks = (source.chunks(path, BLOCK_SAMPLES) if source is not None  # type: ignore[attr-defined]
+                      else iter_dataset_chunks(path, BLOCK_SAMPLES))  # bounded memory, however long the log
         first = next(blocks, None)
         if first is None or first.n_samples < 2:
             raise InputError(f"{path}: fewer than 2 samples; record longer")
         check_dataset(first, robot.joints, str(path))
+        if first.n_samples < BLOCK_SAMPLES:  # the whole log is this one block: keep it for the next pass
+            whole[path] = first
         dt = uniform_dt(first.t, str(path))
         spec = settings.preprocessing(dt, cutoff)
         if trim_s is not None:
@@ -229,10 +236,14 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
             chunk = _cv_chunk(first.n_samples, spec, dt)  # the whole file is in its first block
         stream = itertools.chain([first], blocks)
+        # processes only for a log longer than one block: a shorter one accumulates in well under
+        # a second here, less than starting a pool costs (measured: a 24 s, 100 Hz ever6 fit
+        # waited 2.4 s of 7.6 s on pools started for its cross-validation passes)
+        workers = 1 if executor is not None or first.n_samples < BLOCK_SAMPLES else settings.workers
         if stats is not None:
             stream = stats.watch(stream)
         ne = dataset_normal_equations(regressor, counted.wrap(stream), spec, dt,
-                                      chunk, 1 if executor is not None else settings.workers, report,
+                                      chunk, workers, report,
                                       where=str(path), executor=executor, parts=parts)
         info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
