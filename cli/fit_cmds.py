@@ -11,7 +11,7 @@ from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, l
 from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
                                    DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
-                                   TimeUnitOpt, TopicOpt, TorqueOpt, log_mapping_from_cli)
+                                   TimeUnitOpt, TopicOpt, TorqueOpt, JointTorqueOpt, log_mapping_from_cli)
 
 __all__ = ["register"]
 
@@ -62,6 +62,7 @@ def fit(
         help="CSV: velocity column template (import's --velocity; fit's --velocity picks the preprocessing).")] = None,
     current: CurrentOpt = None,
     torque: TorqueOpt = None,
+    joint_torque: JointTorqueOpt = None,
     current_unit: CurrentUnitOpt = None,
     no_header: NoHeaderOpt = False,
     columns: ColumnsOpt = None,

@@ -12,7 +12,7 @@ from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, load_robot_
 from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
                                    DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
-                                   TimeUnitOpt, TopicOpt, TorqueOpt, VelocityOpt, log_mapping_from_cli)
+                                   TimeUnitOpt, TopicOpt, TorqueOpt, JointTorqueOpt, VelocityOpt, log_mapping_from_cli)
 
 __all__ = ["register"]
 
@@ -39,6 +39,7 @@ def import_(
     velocity: VelocityOpt = None,
     current: CurrentOpt = None,
     torque: TorqueOpt = None,
+    joint_torque: JointTorqueOpt = None,
     current_unit: CurrentUnitOpt = None,
     no_header: NoHeaderOpt = False,
     columns: ColumnsOpt = None,

@@ -15,7 +15,7 @@ import typer
 __all__ = [
     "AngleUnitOpt", "ColumnsOpt", "CurrentFromOpt", "CurrentOpt", "CurrentUnitOpt", "DelimiterOpt", "DropNonfiniteOpt",
     "EffortUnitOpt", "FormatOpt", "InterpOpt", "JointMapOpt", "MappingOpt", "MaxGapOpt", "NoHeaderOpt", "PositionOpt",
-    "RateOpt", "StampOpt", "StrictOpt", "TimeColOpt", "TimeUnitOpt", "TopicOpt", "TorqueOpt", "VelocityOpt",
+    "RateOpt", "StampOpt", "StrictOpt", "TimeColOpt", "TimeUnitOpt", "TopicOpt", "TorqueOpt", "VelocityOpt", "JointTorqueOpt",
     "log_mapping_from_cli",
 ]
 
@@ -52,6 +52,9 @@ CurrentOpt = Annotated[str | None, typer.Option("--current", rich_help_panel=_P,
                                                 help="CSV: motor current template, e.g. '{joint}.i'.")]
 TorqueOpt = Annotated[str | None, typer.Option("--torque", rich_help_panel=_P,
                                                help="CSV: joint torque template (N·m), e.g. '{joint}.tau'.")]
+JointTorqueOpt = Annotated[str | None, typer.Option("--joint-torque", rich_help_panel=_P, help=(
+    "CSV: joint-torque sensor template (N·m) beside --current, e.g. 'Torque{joint}' (kept as the "
+    "dataset's tau_sensor; fit --drive-gains sensor uses it)."))]
 CurrentUnitOpt = Annotated[str | None, typer.Option("--current-unit", rich_help_panel=_P,
                                                     help="CSV: A or mA (default: A).")]
 NoHeaderOpt = Annotated[bool, typer.Option("--no-header", rich_help_panel=_P,
@@ -75,7 +78,7 @@ StampOpt = Annotated[str | None, typer.Option("--stamp", rich_help_panel=_P,
 _PARAMS = {"fmt": "format", "joint_map": "map", "strict": "strict", "rate": "rate", "max_gap": "max-gap",
            "interp": "interp", "drop_nonfinite": "drop-nonfinite", "time_col": "time-col", "time_unit": "time-unit",
            "angle_unit": "angle-unit", "position": "position", "log_velocity": "velocity", "current": "current",
-           "torque": "torque", "current_unit": "current-unit", "no_header": "no-header", "columns": "columns",
+           "torque": "torque", "joint_torque": "joint-torque", "current_unit": "current-unit", "no_header": "no-header", "columns": "columns",
            "delimiter": "delimiter", "topic": "topic", "current_from": "current-from", "effort_unit": "effort-unit",
            "stamp": "stamp"}
 

@@ -262,7 +262,8 @@ def build_dataset(
 
     Args:
         robot: the robot (motor spec gives N·K per joint).
-        resampled: the cleaned log; channels q, dq and ``current`` [A] or ``tau`` [N·m].
+        resampled: the cleaned log; channels q, dq and ``current`` [A] or ``tau`` [N·m]; an
+            optional ``tau_sensor`` [N·m] (a measured joint-torque sensor) is kept as it is.
         measured: which of current or torque the log carries.
         original: :func:`source_digest` of the input.
         import_record: format-specific mapping and units (stored under ``metadata["import"]``).
@@ -297,7 +298,8 @@ def build_dataset(
         "original": original,
         "import": record,
     }
-    ds = Dataset(resampled.t, ch["q"], ch["dq"], current, tau, names=robot.joints, metadata=metadata)
+    ds = Dataset(resampled.t, ch["q"], ch["dq"], current, tau, names=robot.joints, metadata=metadata,
+                 tau_sensor=ch.get("tau_sensor"))
     every = tuple(notes) + tuple(match.notes()) + resampled.notes
     return ImportResult(ds, every, _summary_line(original["file"], resampled))
 

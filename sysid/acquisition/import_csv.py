@@ -2,7 +2,8 @@
 
 With a header, columns are found by per-quantity templates, ``{joint}`` standing for the
 joint name: ``--position '{joint}.q' --velocity '{joint}.dq' --current '{joint}.i'`` (or
-``--torque '{joint}.tau'``). The joints of the log are those the position template matches.
+``--torque '{joint}.tau'``), and optionally a measured joint-torque sensor beside them
+(``--joint-torque '{joint}.tau_s'``, the dataset's ``tau_sensor``). The joints of the log are those the position template matches.
 Without defaults given, the velocity is ``{joint}.dq`` when those columns exist (else it is
 derived from the positions) and the drive signal ``{joint}.i`` (current) or ``{joint}.tau``
 (torque). Without a header (or to name columns one by one) a mapping file gives them, by
@@ -10,7 +11,7 @@ derived from the positions) and the drive signal ``{joint}.i`` (current) or ``{j
 
     time: 0
     joints:
-      l_joint1: {position: 1, velocity: 2, current: 3}   # or torque: 3; velocity optional
+      l_joint1: {position: 1, velocity: 2, current: 3}   # or torque: 3; velocity, joint_torque optional
       l_joint2: {position: 4, velocity: 5, current: 6}
 
 Units: time in s, ms, us or ns, or ``samples`` for a sample-index time column (0, 1, 2, ...,
@@ -54,7 +55,7 @@ TIME_SCALE: dict[str, float] = {"s": 1e9, "ms": 1e6, "us": 1e3, "ns": 1.0}
 """Factor from a time unit to ns (``samples``, a sample index, takes ``1e9 / rate``)."""
 TIME_UNITS = (*TIME_SCALE, "samples")
 
-_QUANTITIES = ("position", "velocity", "current", "torque")
+_QUANTITIES = ("position", "velocity", "current", "torque", "joint_torque")
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,8 @@ class CsvOptions:
         current: template for the motor currents, or None.
         torque: template for the joint torques [N·m], or None (give at most one of the two;
             with neither, ``{joint}.i`` then ``{joint}.tau`` are tried).
+        joint_torque: template for a measured joint-torque sensor [N·m] (the dataset's
+            ``tau_sensor``), or None.
         current_unit: ``A`` or ``mA``.
         header: the first non-comment line names the columns.
         columns: a column map (see the module docstring; from :func:`load_column_map`)
@@ -86,6 +89,7 @@ class CsvOptions:
     velocity: str | None = None
     current: str | None = None
     torque: str | None = None
+    joint_torque: str | None = None
     current_unit: Literal["A", "mA"] = "A"
     header: bool = True
     columns: Mapping[str, Any] | None = None
@@ -101,7 +105,8 @@ class CsvOptions:
         if self.current is not None and self.torque is not None:
             raise InputError("--current and --torque: give one of them (the log carries current or torque)")
         for flag, template in (("--position", self.position), ("--velocity", self.velocity),
-                               ("--current", self.current), ("--torque", self.torque)):
+                               ("--current", self.current), ("--torque", self.torque),
+                               ("--joint-torque", self.joint_torque)):
             if template and template.count("{joint}") != 1:
                 raise InputError(f"{flag} {template!r}: expected a column template with '{{joint}}' once, "
                                  "e.g. '{joint}.q'")
@@ -243,6 +248,8 @@ def _layout(table: _Table, options: CsvOptions) -> tuple[int, dict[str, dict[str
                                f"header {table.header}); give --current TEMPLATE or --torque TEMPLATE")
     else:
         templates["current" if options.current is not None else "torque"] = options.current or options.torque
+    if options.joint_torque:
+        templates["joint_torque"] = options.joint_torque
     measured = "current" if "current" in templates else "torque"
     joints = {j: {"position": c} for j, c in positions.items()}
     for kind, template in templates.items():
@@ -345,6 +352,12 @@ def import_csv(
     if absent:
         raise DatasetError(f"{path}: no {drive} column for joint(s) {absent}; fix --{drive} or the column map")
     kinds = ["position"] + present + [drive]
+    if any("joint_torque" in joints[j] for j in log_names) or csv.joint_torque:
+        lacking = [j for j in log_names if "joint_torque" not in joints[j]]
+        if lacking:
+            raise DatasetError(f"{path}: no joint-torque sensor column for joint(s) {lacking}; fix --joint-torque "
+                               "or the column map")
+        kinds.append("joint_torque")
     used = [time_col] + [joints[j][k] for k in kinds for j in log_names]
     values = _parse(table, used, csv)
     t_raw = values[:, 0]
@@ -362,8 +375,9 @@ def import_csv(
     t_ns = np.round((t_raw - t_raw[0]) * scale).astype(np.int64)
     n = len(log_names)
     angle = math.pi / 180.0 if csv.angle_unit == "deg" else 1.0
-    scale = {"position": angle, "velocity": angle, "current": CURRENT_SCALE[csv.current_unit], "torque": 1.0}
-    channel_of = {"position": "q", "velocity": "dq", "current": "current", "torque": "tau"}
+    scale = {"position": angle, "velocity": angle, "current": CURRENT_SCALE[csv.current_unit], "torque": 1.0,
+             "joint_torque": 1.0}
+    channel_of = {"position": "q", "velocity": "dq", "current": "current", "torque": "tau", "joint_torque": "tau_sensor"}
     channels, columns = {}, {}
     for b, kind in enumerate(kinds):
         block = values[:, 1 + b * n : 1 + (b + 1) * n]

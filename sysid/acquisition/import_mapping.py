@@ -16,7 +16,7 @@ without dashes (``-`` or ``_``); flags given on the command line override the fi
 
 Keys: ``format``, ``map``, ``strict``, ``rate``, ``max-gap``, ``interp``, ``drop-nonfinite``;
 for CSV logs ``time-col``, ``time-unit``, ``angle-unit``, ``position``, ``velocity``,
-``current``, ``torque``, ``current-unit``, ``no-header``, ``columns`` (a column map file,
+``current``, ``torque``, ``joint-torque`` (a torque sensor beside the current), ``current-unit``, ``no-header``, ``columns`` (a column map file,
 relative to the mapping file), ``delimiter``; for ROS 2 bags ``topic``, ``current-from``,
 ``effort-unit``, ``stamp``.
 """
@@ -40,7 +40,7 @@ from sysid.errors import InputError
 __all__ = ["BAG_KEYS", "CLEAN_KEYS", "CSV_KEYS", "LogMapping", "load_mapping_file", "log_mapping"]
 
 CSV_KEYS = ("time-col", "time-unit", "angle-unit", "position", "velocity", "current", "torque", "current-unit",
-            "no-header", "columns", "delimiter")
+            "no-header", "columns", "delimiter", "joint-torque")
 BAG_KEYS = ("topic", "current-from", "effort-unit", "stamp")
 CLEAN_KEYS = ("format", "map", "strict", "rate", "max-gap", "interp", "drop-nonfinite")
 _ALL = frozenset(CSV_KEYS + BAG_KEYS + CLEAN_KEYS)
@@ -83,7 +83,8 @@ class LogMapping:
         if kind == "csv":
             given = {"time_col": v.get("time-col"), "time_unit": v.get("time-unit"), "angle_unit": v.get("angle-unit"),
                      "position": v.get("position"), "velocity": v.get("velocity"), "current": v.get("current"),
-                     "torque": v.get("torque"), "current_unit": v.get("current-unit")}
+                     "torque": v.get("torque"), "current_unit": v.get("current-unit"),
+                     "joint_torque": v.get("joint-torque")}
             delimiter = v.get("delimiter")
             if delimiter is not None:
                 given["delimiter"] = "\t" if delimiter in ("tab", "\\t") else str(delimiter)

@@ -89,8 +89,7 @@ class LogSource:
             self.report(result.summary)
         for start in range(0, ds.n_samples, max_samples):
             stop = min(start + max_samples, ds.n_samples)
-            yield type(ds)(ds.t[start:stop], ds.q[start:stop], ds.dq[start:stop], ds.current[start:stop],
-                           ds.tau[start:stop], names=ds.names, metadata=ds.metadata)
+            yield ds.slice_rows(start, stop)
 
     def describe(self, path: str | os.PathLike[str]) -> dict[str, Any]:
         """What params.json records of an input: the import record when it was a log, else nothing."""

@@ -9,6 +9,7 @@ Topics, all ``sensor_msgs/msg/JointState`` with the joint names, one message per
 ``/ground_truth/tau_ext``   effort = tau_ext_true [N·m] (simulated runs)
 ``/ground_truth/tau_motor`` effort = tau_motor_true [N·m] (simulated runs)
 ``/estimate/tau_ext``       effort = tau_ext_est [N·m] (observer replays, ``sysid replay``)
+``/joint_torque_sensor``    effort = tau_sensor [N·m] (measured joint-torque sensors, if any)
 =========================== ===============================================================
 
 Header stamp and log time are t in integer nanoseconds. A metadata record named ``sysid``
@@ -55,6 +56,7 @@ TOPICS: dict[str, tuple[str | None, str | None, str | None]] = {
     "/ground_truth/tau_ext": (None, None, "tau_ext_true"),
     "/ground_truth/tau_motor": (None, None, "tau_motor_true"),
     "/estimate/tau_ext": (None, None, "tau_ext_est"),
+    "/joint_torque_sensor": (None, None, "tau_sensor"),
 }
 """Topic -> dataset channel carried in (position, velocity, effort); None leaves it empty."""
 
@@ -237,6 +239,7 @@ class DatasetWriter:
         tau_ext_true: np.ndarray | None = None,
         tau_motor_true: np.ndarray | None = None,
         tau_ext_est: np.ndarray | None = None,
+        tau_sensor: np.ndarray | None = None,
     ) -> None:
         """Append one sample (t scalar, arrays (n,)) or a block (t (M,), arrays (M, n)).
 
@@ -247,6 +250,7 @@ class DatasetWriter:
             q_ref, dq_ref: commanded positions [rad] / velocities [rad/s], or None.
             tau_ext_true, tau_motor_true: simulated true torques [N·m], or None.
             tau_ext_est: external torque estimated by an observer [N·m], or None.
+            tau_sensor: measured joint-torque sensors [N·m], or None.
 
         Raises:
             DatasetError: bad shapes or values, t not after the previous sample, or a set of
@@ -256,7 +260,8 @@ class DatasetWriter:
         if self.closed:
             raise InputError(f"{self.path}: append after close; open a new DatasetWriter")
         given = {"q": q, "dq": dq, "current": current, "tau": tau, "q_ref": q_ref, "dq_ref": dq_ref,
-                 "tau_ext_true": tau_ext_true, "tau_motor_true": tau_motor_true, "tau_ext_est": tau_ext_est}
+                 "tau_ext_true": tau_ext_true, "tau_motor_true": tau_motor_true, "tau_ext_est": tau_ext_est,
+                 "tau_sensor": tau_sensor}
         optional = tuple(c for c in OPTIONAL_CHANNELS if given[c] is not None)
         if self._optional is not None and optional != self._optional:
             raise DatasetError(

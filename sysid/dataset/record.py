@@ -26,9 +26,10 @@ from sysid.errors import DatasetError, JointMismatchError
 
 __all__ = ["Dataset", "OPTIONAL_CHANNELS", "canonical_time", "time_to_ns"]
 
-OPTIONAL_CHANNELS: tuple[str, ...] = ("q_ref", "dq_ref", "tau_ext_true", "tau_motor_true", "tau_ext_est")
-"""Per-joint channels a dataset may lack (None): reference trajectory, simulated truth, and the
-external torque estimated by an observer replay."""
+OPTIONAL_CHANNELS: tuple[str, ...] = ("q_ref", "dq_ref", "tau_ext_true", "tau_motor_true", "tau_ext_est",
+                                      "tau_sensor")
+"""Per-joint channels a dataset may lack (None): reference trajectory, simulated truth, the
+external torque estimated by an observer replay, and a measured joint-torque sensor."""
 
 _REQUIRED_CHANNELS: tuple[str, ...] = ("q", "dq", "current", "tau")
 _T_MAX = float(2**31)
@@ -119,6 +120,8 @@ class Dataset:
         tau_ext_true: (N, n) true external torque [N·m] (simulated runs) or None.
         tau_motor_true: (N, n) true motor torque [N·m] (simulated runs) or None.
         tau_ext_est: (N, n) external torque estimated by an observer replay [N·m] or None.
+        tau_sensor: (N, n) joint torque measured by link-side torque sensors [N·m] or None
+            (``sysid import --joint-torque``; the sensor method of ``--drive-gains``).
 
     Arrays are read-only float64 copies. ``==`` compares identity; compare the arrays.
 
@@ -139,6 +142,7 @@ class Dataset:
     tau_ext_true: np.ndarray | None = None
     tau_motor_true: np.ndarray | None = None
     tau_ext_est: np.ndarray | None = None
+    tau_sensor: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         names = self.names
@@ -262,6 +266,11 @@ class Dataset:
             )
         arrays = {c: getattr(self, c)[keep] for c in self.channels}
         return replace(self, t=self.t[keep], **arrays)
+
+    def slice_rows(self, start: int, stop: int) -> Dataset:
+        """Samples ``start:stop`` (every channel present), e.g. blocks of an imported log."""
+        arrays = {c: getattr(self, c)[start:stop] for c in self.channels}
+        return replace(self, t=self.t[start:stop], **arrays)
 
     def with_metadata(self, **entries: Any) -> Dataset:
         """Return a copy whose metadata is updated with ``entries`` (JSON values)."""

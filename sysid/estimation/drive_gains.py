@@ -33,7 +33,7 @@ Gauss–Newton fit of the model with the noise where it is, ``τ_j = h_j Y_j (φ
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +50,8 @@ DEAD_SENSOR_NM: float = 0.05
 _DISAGREE: float = 1.2
 #: Relative std above which an identified gain is reported as not identified.
 _MAX_REL_STD: float = 0.2
+#: A sensor-method N·K more than this factor off the motors file's is refused (a sensor at another scale).
+_MAX_RATIO: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,7 @@ class JointGain:
         reverse: (sensor method) N·K of the reverse regression, current on the sensor torque
             [N·m/A]: the forward fit is pulled low by what the current carries beyond the model,
             the reverse one high by what the sensor does; far apart, K lies between them.
+        forward: (sensor method) N·K of the forward regression, sensor torque on the current.
     """
 
     joint: str
@@ -79,6 +82,7 @@ class JointGain:
     rmse: float | None = None
     refused: str | None = None
     reverse: float | None = None
+    forward: float | None = None
 
     @property
     def torque_constant(self) -> float | None:
@@ -95,7 +99,8 @@ class JointGain:
                 "nominal_torque_per_amp": self.nominal, "ratio_to_nominal":
                     None if self.torque_per_amp is None or not self.nominal else self.torque_per_amp / self.nominal,
                 "friction_motor_side": self.friction, "rmse_Nm": self.rmse, "refused": self.refused,
-                "torque_per_amp_reverse_regression": self.reverse}
+                "torque_per_amp_reverse_regression": self.reverse,
+                "torque_per_amp_forward_regression": self.forward}
 
 
 @dataclass(frozen=True)
@@ -134,10 +139,18 @@ def _lowpass(x: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
     return sosfiltfilt(sos, x, axis=0)
 
 
+def _live_runs(tau_sensor: np.ndarray, bounds: np.ndarray, j: int) -> list[int]:
+    """Runs whose sensor on joint j reads something (peak to peak at least :data:`DEAD_SENSOR_NM`)."""
+    return [r for r, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:]))
+            if np.ptp(tau_sensor[lo:hi, j]) >= DEAD_SENSOR_NM]
+
+
 def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarray, dt: float,
                       joints: Sequence[str], nominal: np.ndarray | None = None, gear_ratio: np.ndarray | None = None,
                       cutoff_hz: float = 10.0, coulomb_eps: float = DEFAULT_COULOMB_EPS,
-                      segments: Sequence[int] | None = None) -> DriveGains:
+                      segments: Sequence[int] | None = None, q: np.ndarray | None = None,
+                      model_torque: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+                      ) -> DriveGains:
     """Per-joint N·K from current and a link-side torque sensor (method (i), module docstring).
 
     Args:
@@ -149,6 +162,10 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
         coulomb_eps: velocity scale of the smooth Coulomb shape [rad/s].
         segments: lengths of the consecutive runs stacked in the arrays (each filtered on
             its own); None for one run.
+        q: (N, n) joint positions [rad], needed with ``model_torque``.
+        model_torque: ``(q, dq, ddq) -> (M, n)`` joint torques [N·m] of a nominal model (the
+            URDF's); given, N·K is the instrumental-variable estimate with that torque as the
+            instrument of the current (module docstring), else the forward least squares.
 
     Raises:
         InputError: mismatched shapes or too few samples.
@@ -158,64 +175,99 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
     if not (current.shape == tau_sensor.shape == dq.shape and current.ndim == 2 and current.shape[1] == n):
         raise InputError(f"drive gains: current, sensor torque and velocity must all be (N, {n}), got "
                          f"{current.shape}, {tau_sensor.shape}, {dq.shape}")
+    if model_torque is not None and (q is None or np.shape(q) != current.shape):
+        raise InputError(f"drive gains: the model-torque instrument needs the positions q as (N, {n}), "
+                         f"got {None if q is None else np.shape(q)}")
     segments = [current.shape[0]] if segments is None else list(segments)
     if sum(segments) != current.shape[0] or min(segments) < 50:
         raise InputError(f"drive gains: segments {segments} must be >= 50 samples each and sum to {current.shape[0]}")
     bounds = np.concatenate([[0], np.cumsum(segments)])
-    filt = {k: [] for k in ("i", "t", "v", "a")}
+    filt = {k: [] for k in ("i", "t", "v", "a", "m")}
     keep = []
     decimate = max(1, int(round(1.0 / (2.0 * cutoff_hz * dt))))
     edge = int(round(0.1 / dt))  # the filter's start-up at each run's ends
     for lo, hi in zip(bounds[:-1], bounds[1:]):
         v = _lowpass(dq[lo:hi], dt, cutoff_hz)
+        a = np.gradient(v, dt, axis=0)
         filt["i"].append(_lowpass(current[lo:hi], dt, cutoff_hz))
         filt["t"].append(_lowpass(tau_sensor[lo:hi], dt, cutoff_hz))
         filt["v"].append(v)
-        filt["a"].append(np.gradient(v, dt, axis=0))
+        filt["a"].append(a)
         idx = np.arange(min(edge, (hi - lo) // 4), hi - lo - min(edge, (hi - lo) // 4), decimate)
+        if model_torque is not None:
+            m = np.zeros((hi - lo, n))
+            m[idx] = np.asarray(model_torque(np.asarray(q)[lo:hi][idx], v[idx], a[idx]), dtype=float)
+            filt["m"].append(m)
         keep.append(lo + idx)
-    f = {k: np.concatenate(v)[np.concatenate(keep)] for k, v in filt.items()}
+    rows = np.concatenate(keep)
+    f = {k: np.concatenate(v)[rows] for k, v in filt.items() if v}
     run_of = np.concatenate([np.full(len(k), r) for r, k in enumerate(keep)])
-    offsets = (run_of[:, None] == np.arange(len(segments))[None, :]).astype(float)  # one offset per run
-    raw_t = tau_sensor[np.concatenate(keep)]
+    raw_t = tau_sensor[rows]
     out, notes = [], []
     for j, joint in enumerate(joints):
         nom = None if nominal is None else float(nominal[j])
         gear = None if gear_ratio is None else float(gear_ratio[j])
-        span = float(np.ptp(tau_sensor[:, j]))
-        if span < DEAD_SENSOR_NM:
+        live = _live_runs(tau_sensor, bounds, j)
+        if not live:
+            span = float(np.ptp(tau_sensor[:, j]))
             reason = (f"{joint}: torque sensor reads a flat {span:.3g} N·m peak to peak while the current varies by "
                       f"{np.std(current[:, j]):.3g} A (std): dead channel, drive gain not fitted")
             notes.append(reason)
             out.append(JointGain(joint, None, None, nom, gear, refused=reason))
             continue
-        s = coulomb_shape(f["v"][:, j], coulomb_eps)
-        x = np.column_stack([f["i"][:, j], -f["a"][:, j], -f["v"][:, j], -s, -offsets])
-        y = f["t"][:, j]
-        coef, *_ = np.linalg.lstsq(x, y, rcond=None)
-        res = y - x @ coef
+        if len(live) < len(segments):
+            # a run whose sensor is flat on this joint says current = friction, sensor = 0: it
+            # would pull N·K toward 0 (Kinova Trajectory1: every sensor flat; 0.50 -> 1.0 on joint 1)
+            notes.append(f"{joint}: runs {[r for r in range(len(segments)) if r not in live]} left out (its sensor "
+                         f"reads less than {DEAD_SENSOR_NM} N·m peak to peak there)")
+        use = np.isin(run_of, live)
+        offsets = (run_of[use][:, None] == np.asarray(live)[None, :]).astype(float)  # one offset per run
+        s = coulomb_shape(f["v"][use, j], coulomb_eps)
+        nuisance = np.column_stack([-f["a"][use, j], -f["v"][use, j], -s, -offsets])
+        x = np.column_stack([f["i"][use, j], nuisance])
+        y = f["t"][use, j]
+        if model_torque is None:
+            coef, *_ = np.linalg.lstsq(x, y, rcond=None)
+            bread = np.linalg.pinv(x.T @ x)
+            res = y - x @ coef
+            cov_unit = bread
+        else:  # just-identified IV: the model torque stands in for the current as its instrument
+            z = np.column_stack([f["m"][use, j], nuisance])
+            zx = z.T @ x
+            coef = np.linalg.solve(zx, z.T @ y)
+            res = y - x @ coef
+            zx_inv = np.linalg.inv(zx)
+            cov_unit = zx_inv @ (z.T @ z) @ zx_inv.T
         dof = max(len(y) - x.shape[1], 1)
         sigma2 = float(res @ res) / dof
-        cov = sigma2 * np.linalg.pinv(x.T @ x)
-        std = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        rmse = float(np.sqrt(np.mean((raw_t[:, j] - x @ coef) ** 2)))
+        std = np.sqrt(np.maximum(np.diag(sigma2 * cov_unit), 0.0))
+        rmse = float(np.sqrt(np.mean((raw_t[use, j] - x @ coef) ** 2)))
         names = ("Ia", "fv", "fc")
         friction = {**{k: float(c) for k, c in zip(names, coef[1:4])},
                     **{f"{k}_std": float(s_) for k, s_ in zip(names, std[1:4])},
-                    "fo_per_run": coef[4:].tolist()}
+                    "fo_per_run": coef[4:].tolist(), "runs": live}
         if not (coef[0] > 0 and std[0] < _MAX_REL_STD * coef[0]):
             reason = (f"{joint}: current does not explain the sensor torque (N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A); "
                       "excite the joint more or check the sensor's sign")
             notes.append(reason)
             out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
             continue
-        rev = np.linalg.lstsq(np.column_stack([y, -x[:, 1:]]), x[:, 0], rcond=None)[0][0]
+        if nom and not (1.0 / _MAX_RATIO < coef[0] / nom < _MAX_RATIO):
+            reason = (f"{joint}: the sensor gives N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A, {coef[0] / nom:.2f} times "
+                      f"the motors file's {nom:.3g}: the sensor does not read this joint's torque at the current's "
+                      "scale (check its calibration); drive gain not fitted")
+            notes.append(reason)
+            out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
+            continue
+        rev = np.linalg.lstsq(np.column_stack([y, -nuisance]), x[:, 0], rcond=None)[0][0]
         reverse = float(1.0 / rev) if rev > 0 else None
-        if reverse is None or reverse > _DISAGREE * coef[0]:
+        fwd = float(np.linalg.lstsq(x, y, rcond=None)[0][0])
+        if model_torque is None and (reverse is None or reverse > _DISAGREE * coef[0]):
             notes.append(f"{joint}: forward and reverse regressions give N·K {coef[0]:.3g} and "
                          f"{'-' if reverse is None else f'{reverse:.3g}'} N·m/A: current and sensor both carry torque "
                          "the model does not explain; K lies between, the std describe neither")
-        out.append(JointGain(joint, float(coef[0]), float(std[0]), nom, gear, friction, rmse, reverse=reverse))
+        out.append(JointGain(joint, float(coef[0]), float(std[0]), nom, gear, friction, rmse, reverse=reverse,
+                             forward=fwd))
     return DriveGains("sensor", tuple(out), int(len(f["i"])), tuple(notes))
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-__all__ = ["KINOVA_DT", "kinova_dir", "load_kinova", "require_kinova"]
+__all__ = ["KINOVA_DT", "kinova_dir", "load_kinova", "require_kinova", "urdf_torque"]
 
 #: Sample time [s]: ``Time`` is a sample index; position differences over velocity give 0.9864 ms.
 KINOVA_DT: float = 0.0009864
@@ -45,3 +45,16 @@ def load_kinova(name: str) -> dict[str, np.ndarray]:
         return rows[:, [col[f"{prefix}{k}"] for k in range(1, 8)]]
 
     return {"q": block("Position"), "dq": block("Velocity"), "current": block("Cur"), "torque": block("Torque")}
+
+
+def urdf_torque():
+    """``(q, dq, ddq) -> (M, 7)`` joint torques [N·m] of gen3_7dof.urdf (pinocchio's RNEA)."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(str(require_kinova() / "gen3_7dof.urdf"))
+    data = model.createData()
+
+    def torque(q, dq, ddq):
+        return np.stack([pin.rnea(model, data, a, b, c) for a, b, c in zip(q, dq, ddq)])
+
+    return torque

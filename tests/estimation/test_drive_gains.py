@@ -22,7 +22,7 @@ from sysid.regressor import Regressor
 from sysid.regressor.friction import FrictionModel
 from sysid.signals import Preprocessing
 
-from tests.estimation.kinova_logs import KINOVA_DT, load_kinova, require_kinova
+from tests.estimation.kinova_logs import KINOVA_DT, load_kinova, require_kinova, urdf_torque
 
 SPREAD = 0.15  # the issue's ±15 % true-gain range
 #: Log rate [Hz] of the global-method runs: at 100 Hz the gains are within 3σ but their std is up
@@ -111,11 +111,11 @@ KINOVA_RUNS = ("RunTrajectory1", "Trajectory1", "RecordTrajectory_quadratic",
 def kinova_sensor_gains():
     """The sensor method on every Kinova identification run (the README's table)."""
     logs = [load_kinova(name) for name in KINOVA_RUNS]
-    cat = {k: np.concatenate([log[k] for log in logs]) for k in ("current", "torque", "dq")}
+    cat = {k: np.concatenate([log[k] for log in logs]) for k in ("q", "current", "torque", "dq")}
     nominal = np.array([9.13] * 4 + [5.85] * 3)  # the controller's TorqueCur factor (README of the logs)
     return gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
                              [f"joint_{k}" for k in range(1, 8)], nominal=nominal,
-                             segments=[len(log["q"]) for log in logs])
+                             segments=[len(log["q"]) for log in logs], q=cat["q"], model_torque=urdf_torque())
 
 
 def test_kinova_gains_from_the_torque_sensors():
