@@ -78,8 +78,8 @@ def fit(
     arm_params: Annotated[Path | None, typer.Option(
         "--params", help="The arm's params.json (held fixed, its covariance propagated) for --payload.")] = None,
     drive_gains: Annotated[str | None, typer.Option(
-        "--drive-gains", help="global: identify each joint's N·K from these runs (without the load) and --loaded "
-        "runs with --known-payload, then the arm with them.")] = None,
+        "--drive-gains", help="Identify each joint's N·K, then the arm with them: global (these runs without the "
+        "load, --loaded runs with --known-payload) or sensor (logs with a joint-torque channel, --joint-torque).")] = None,
     loaded: Annotated[list[Path] | None, typer.Option(
         "--loaded", help="Run with the known payload attached (repeatable), for --drive-gains global.")] = None,
     known_payload: Annotated[str | None, typer.Option(
@@ -118,19 +118,25 @@ def fit(
         return
     if drive_gains is not None:  # issue 18
         from sysid.errors import InputError
-        from sysid.estimation.drive_gains_run import run_drive_gain_fit
+        from sysid.estimation.drive_gains_run import run_drive_gain_fit, run_sensor_gain_fit
         from sysid.model.bundled import bundled_names, robot_dir
         from sysid.model.payload import parse_payload
 
-        if drive_gains != "global":
-            raise InputError(f"--drive-gains {drive_gains!r}: sysid fit supports 'global' (a run with a known "
-                             "payload); the sensor method needs a joint-torque channel, see README")
-        if known_payload is None:
-            raise InputError("--drive-gains global: give the load of the --loaded runs as --known-payload MASS@LINK")
+        if drive_gains not in ("global", "sensor"):
+            raise InputError(f"--drive-gains {drive_gains!r}: expected 'global' (runs without and with a known "
+                             "payload) or 'sensor' (logs with a joint-torque channel)")
         source = motors if motors is not None else (robot_dir(robot) / "motors.yaml"
                                                     if robot in bundled_names() else None)
-        summary = run_drive_gain_fit(spec, datasets, loaded or [], parse_payload(known_payload), output, settings,
-                                     source, motors_out)
+        if drive_gains == "sensor":
+            if loaded or known_payload:
+                raise InputError("--drive-gains sensor: --loaded and --known-payload belong to --drive-gains global")
+            summary = run_sensor_gain_fit(spec, datasets, output, settings, source, motors_out)
+        else:
+            if known_payload is None:
+                raise InputError("--drive-gains global: give the load of the --loaded runs as --known-payload "
+                                 "MASS@LINK")
+            summary = run_drive_gain_fit(spec, datasets, loaded or [], parse_payload(known_payload), output,
+                                         settings, source, motors_out)
         if json_out:
             print_json({k: v for k, v in summary.items() if k != "text"})
         else:

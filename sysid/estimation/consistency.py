@@ -139,7 +139,13 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
     n_in = 10 * n_links
     scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
     margins = [_margin_phi(start[10 * k: 10 * k + 10]) for k in range(n_links)]
-    theta0 = np.concatenate([_theta_of_phi(_inside(start[10 * k: 10 * k + 10], margins[k])) for k in range(n_links)])
+    try:
+        theta0 = np.concatenate([_theta_of_phi(_inside(start[10 * k: 10 * k + 10], margins[k]))
+                                 for k in range(n_links)])
+    except np.linalg.LinAlgError:  # a start link that is not physically consistent (a URDF's bad inertia)
+        bad = [k for k in range(n_links) if np.linalg.eigvalsh(pseudo_inertia(start[10 * k: 10 * k + 10]))[0] <= 0]
+        raise SolverError(f"LMI fit: the start (nominal, clipped to the bounds) of link(s) {bad} is not physically "
+                          "consistent; fix the URDF's inertias (sysid check) or fit without --consistency lmi") from None
     th = ca.SX.sym("theta", n_in)
     rest = ca.SX.sym("rest", p - n_in)
     phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) + ca.DM(margins[k]) for k in range(n_links)], rest)

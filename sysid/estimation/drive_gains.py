@@ -150,7 +150,7 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
                       cutoff_hz: float = 10.0, coulomb_eps: float = DEFAULT_COULOMB_EPS,
                       segments: Sequence[int] | None = None, q: np.ndarray | None = None,
                       model_torque: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
-                      ) -> DriveGains:
+                      run_names: Sequence[str] | None = None) -> DriveGains:
     """Per-joint N·K from current and a link-side torque sensor (method (i), module docstring).
 
     Args:
@@ -166,6 +166,7 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
         model_torque: ``(q, dq, ddq) -> (M, n)`` joint torques [N·m] of a nominal model (the
             URDF's); given, N·K is the instrumental-variable estimate with that torque as the
             instrument of the current (module docstring), else the forward least squares.
+        run_names: one name per run, for the notes (default: run indices).
 
     Raises:
         InputError: mismatched shapes or too few samples.
@@ -218,8 +219,9 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
         if len(live) < len(segments):
             # a run whose sensor is flat on this joint says current = friction, sensor = 0: it
             # would pull N·K toward 0 (Kinova Trajectory1: every sensor flat; 0.50 -> 1.0 on joint 1)
-            notes.append(f"{joint}: runs {[r for r in range(len(segments)) if r not in live]} left out (its sensor "
-                         f"reads less than {DEAD_SENSOR_NM} N·m peak to peak there)")
+            names = list(run_names) if run_names is not None else [str(r) for r in range(len(segments))]
+            notes.append(f"{joint}: runs {[names[r] for r in range(len(segments)) if r not in live]} left out (its "
+                         f"sensor reads less than {DEAD_SENSOR_NM} N·m peak to peak there)")
         use = np.isin(run_of, live)
         offsets = (run_of[use][:, None] == np.asarray(live)[None, :]).astype(float)  # one offset per run
         s = coulomb_shape(f["v"][use, j], coulomb_eps)
@@ -246,16 +248,16 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
         friction = {**{k: float(c) for k, c in zip(names, coef[1:4])},
                     **{f"{k}_std": float(s_) for k, s_ in zip(names, std[1:4])},
                     "fo_per_run": coef[4:].tolist(), "runs": live}
-        if not (coef[0] > 0 and std[0] < _MAX_REL_STD * coef[0]):
-            reason = (f"{joint}: current does not explain the sensor torque (N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A); "
-                      "excite the joint more or check the sensor's sign")
-            notes.append(reason)
-            out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
-            continue
-        if nom and not (1.0 / _MAX_RATIO < coef[0] / nom < _MAX_RATIO):
+        if nom and coef[0] > 0 and not (1.0 / _MAX_RATIO < coef[0] / nom < _MAX_RATIO):
             reason = (f"{joint}: the sensor gives N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A, {coef[0] / nom:.2f} times "
                       f"the motors file's {nom:.3g}: the sensor does not read this joint's torque at the current's "
                       "scale (check its calibration); drive gain not fitted")
+            notes.append(reason)
+            out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
+            continue
+        if not (coef[0] > 0 and std[0] < _MAX_REL_STD * coef[0]):
+            reason = (f"{joint}: current does not explain the sensor torque (N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A); "
+                      "excite the joint more or check the sensor's sign")
             notes.append(reason)
             out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
             continue

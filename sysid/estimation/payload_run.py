@@ -54,7 +54,8 @@ def log_normal_equations(regressor: Regressor, paths: Sequence[Path], settings: 
 
     total, inputs = None, []
     for path in paths:
-        blocks = iter_dataset_chunks(path, BLOCK_SAMPLES)
+        blocks = (settings.source.chunks(path, BLOCK_SAMPLES) if settings.source is not None  # CSV logs too
+                  else iter_dataset_chunks(path, BLOCK_SAMPLES))
         first = next(blocks, None)
         if first is None or first.n_samples < 2:
             raise InputError(f"{path}: fewer than 2 samples; record longer")

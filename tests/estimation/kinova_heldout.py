@@ -7,7 +7,9 @@ joint a constant, by least squares with a weak ridge toward the URDF's inertias 
 * **sensor**: the link-side torque sensors, ``τ_s = Y φ + o``;
 * **current, nominal K**: ``N·K·I`` with the controller's factor (9.13 / 5.85 N·m/A), with
   motor-side friction and rotor inertia columns ``[q̈, q̇, s(q̇)]``;
-* **current, identified K**: the same with each joint's N·K from :func:`gains_from_sensor`.
+* **current, identified K**: the same with each joint's N·K from :func:`gains_from_sensor`
+  (instrumented by the URDF's inverse dynamics; joints it refuses keep the controller's factor),
+  and for comparison with the forward and the reverse regressions' N·K.
 
 Each is judged on the validation runs (opti_traj_testing1/2) by the RMSE of its link-side
 prediction ``Y φ + o`` (the motor-side friction terms dropped) against the torque sensors.
@@ -20,7 +22,7 @@ import numpy as np
 from sysid.estimation.drive_gains import gains_from_sensor
 from sysid.regressor.friction import coulomb_shape
 
-from tests.estimation.kinova_logs import KINOVA_DT, kinova_dir, load_kinova
+from tests.estimation.kinova_logs import KINOVA_DT, kinova_dir, load_kinova, urdf_torque
 
 __all__ = ["TRAIN", "VALIDATE", "heldout_comparison"]
 
@@ -86,10 +88,10 @@ def heldout_comparison() -> dict:
     model = pin.buildModelFromUrdf(str(kinova_dir() / "gen3_7dof.urdf"))
     nominal = np.concatenate([model.inertias[k].toDynamicParameters() for k in range(1, model.njoints)])
     ident = [load_kinova(n) for n in TRAIN + tuple(f"joint_{k}_trapez" for k in range(1, 8))]
-    cat = {k: np.concatenate([log[k] for log in ident]) for k in ("current", "torque", "dq")}
+    cat = {k: np.concatenate([log[k] for log in ident]) for k in ("q", "current", "torque", "dq")}
     gains = gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
                               [f"joint_{k}" for k in range(1, 8)], nominal=NOMINAL,
-                              segments=[len(log["q"]) for log in ident])
+                              segments=[len(log["q"]) for log in ident], q=cat["q"], model_torque=urdf_torque())
     nk_id = np.array([g.torque_per_amp if g.torque_per_amp is not None else NOMINAL[k]
                       for k, g in enumerate(gains.joints)])
     train = [_states(load_kinova(n)) for n in TRAIN]
@@ -97,9 +99,12 @@ def heldout_comparison() -> dict:
     y_train = [_rigid(model, s) for s in train]
     y_val = [_rigid(model, s) for s in val]
     nk_rev = np.array([g.reverse if g.reverse is not None else NOMINAL[k] for k, g in enumerate(gains.joints)])
-    out = {"gains": nk_id[:FITTED].tolist(), "gains_reverse": nk_rev[:FITTED].tolist()}
+    nk_fwd = np.array([g.forward if g.forward is not None else NOMINAL[k] for k, g in enumerate(gains.joints)])
+    out = {"gains": nk_id[:FITTED].tolist(), "gains_reverse": nk_rev[:FITTED].tolist(),
+           "gains_forward": nk_fwd[:FITTED].tolist()}
     for label, target, motor in (("sensor", None, False), ("current_nominal_K", NOMINAL, True),
-                                 ("current_identified_K", nk_id, True), ("current_reverse_K", nk_rev, True)):
+                                 ("current_identified_K", nk_id, True), ("current_forward_K", nk_fwd, True),
+                                 ("current_reverse_K", nk_rev, True)):
         rows = np.concatenate([_design(y, s, motor).reshape(-1, _design(y, s, motor).shape[2])
                                for y, s in zip(y_train, train)])
         rhs = np.concatenate([(s["torque"] if target is None else s["current"] * target)[:, :FITTED].reshape(-1)

@@ -108,26 +108,38 @@ KINOVA_RUNS = ("RunTrajectory1", "Trajectory1", "RecordTrajectory_quadratic",
                *(f"joint_{k}_trapez" for k in range(1, 8)))
 
 
-def kinova_sensor_gains():
-    """The sensor method on every Kinova identification run (the README's table)."""
-    logs = [load_kinova(name) for name in KINOVA_RUNS]
+def kinova_sensor_gains(runs=KINOVA_RUNS):
+    """The sensor method on Kinova identification runs (all of them: the README's table)."""
+    logs = [load_kinova(name) for name in runs]
     cat = {k: np.concatenate([log[k] for log in logs]) for k in ("q", "current", "torque", "dq")}
     nominal = np.array([9.13] * 4 + [5.85] * 3)  # the controller's TorqueCur factor (README of the logs)
     return gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
                              [f"joint_{k}" for k in range(1, 8)], nominal=nominal,
-                             segments=[len(log["q"]) for log in logs], q=cat["q"], model_torque=urdf_torque())
+                             segments=[len(log["q"]) for log in logs], q=cat["q"], model_torque=urdf_torque(),
+                             run_names=list(runs))
 
 
 def test_kinova_gains_from_the_torque_sensors():
+    """The README's table: IV estimates inside the forward/reverse bracket; joints 1 and 7 refused."""
     require_kinova()
     gains = kinova_sensor_gains()
     for g in gains.joints:
-        print(g.joint, g.torque_per_amp, g.std, g.rmse, g.refused)
+        print(g.joint, g.torque_per_amp, g.std, g.rmse, g.forward, g.reverse, g.refused)
+    for note in gains.notes:
+        print(note)
     dead = gains.gain("joint_7")
     assert dead.torque_per_amp is None and "dead channel" in dead.refused and "\n" not in dead.refused
-    fitted = [g for g in gains.joints if g.joint != "joint_7"]
-    assert all(g.torque_per_amp is not None and g.torque_per_amp > 0 for g in fitted)
-    assert all(g.std < 0.1 * g.torque_per_amp for g in fitted[1:])  # joints 2-6: std below 10 %
+    # joint 1's sensor reads about 1/8 of what the current and the URDF's inertia say: refused
+    assert gains.gain("joint_1").torque_per_amp is None and "calibration" in gains.gain("joint_1").refused
+    # Trajectory1 (every sensor flat) is left out of every joint's fit, not averaged in as zeros
+    assert all("Trajectory1" in n for n in gains.notes if "left out" in n)
+    fitted = [gains.gain(f"joint_{k}") for k in range(2, 7)]
+    for g in fitted:
+        assert g.torque_per_amp is not None and g.std < 0.1 * g.torque_per_amp  # std below 10 %
+        # errors in both signals: the forward slope is pulled low, the reverse high; the
+        # instrumented estimate lies between them (it would not if the instrument were biased)
+        assert g.forward < g.torque_per_amp < g.reverse
+        assert 0.5 < g.torque_per_amp / g.nominal < 2.0
 
 
 @pytest.mark.slow
