@@ -52,6 +52,8 @@ _DISAGREE: float = 1.2
 _MAX_REL_STD: float = 0.2
 #: A sensor-method N·K more than this factor off the motors file's is refused (a sensor at another scale).
 _MAX_RATIO: float = 2.0
+#: A joint whose velocity spans less than this [rad/s] in a run is still there (no friction columns of its own).
+_STILL: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -150,7 +152,7 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
                       cutoff_hz: float = 10.0, coulomb_eps: float = DEFAULT_COULOMB_EPS,
                       segments: Sequence[int] | None = None, q: np.ndarray | None = None,
                       model_torque: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
-                      run_names: Sequence[str] | None = None) -> DriveGains:
+                      run_names: Sequence[str] | None = None, friction_per_run: bool = True) -> DriveGains:
     """Per-joint N·K from current and a link-side torque sensor (method (i), module docstring).
 
     Args:
@@ -167,6 +169,8 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
             URDF's); given, N·K is the instrumental-variable estimate with that torque as the
             instrument of the current (module docstring), else the forward least squares.
         run_names: one name per run, for the notes (default: run indices).
+        friction_per_run: viscous and Coulomb terms of each run (friction drifts with the
+            actuator's temperature between runs) instead of one pair; ``Ia`` stays shared.
 
     Raises:
         InputError: mismatched shapes or too few samples.
@@ -225,7 +229,13 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
         use = np.isin(run_of, live)
         offsets = (run_of[use][:, None] == np.asarray(live)[None, :]).astype(float)  # one offset per run
         s = coulomb_shape(f["v"][use, j], coulomb_eps)
-        nuisance = np.column_stack([-f["a"][use, j], -f["v"][use, j], -s, -offsets])
+        if friction_per_run:  # fv, fc of each run the joint moves in (temperature); Ia shared
+            moving = offsets[:, [k for k, r in enumerate(live) if np.ptp(dq[bounds[r]:bounds[r + 1], j]) > _STILL]]
+            terms = [-f["a"][use, j], *(-f["v"][use, j][:, None] * moving).T, *(-s[:, None] * moving).T]
+        else:
+            terms = [-f["a"][use, j], -f["v"][use, j], -s]
+        nuisance = np.column_stack([*terms, -offsets])
+        n_fr = len(terms)
         x = np.column_stack([f["i"][use, j], nuisance])
         y = f["t"][use, j]
         if model_torque is None:
@@ -244,10 +254,17 @@ def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarra
         sigma2 = float(res @ res) / dof
         std = np.sqrt(np.maximum(np.diag(sigma2 * cov_unit), 0.0))
         rmse = float(np.sqrt(np.mean((raw_t[use, j] - x @ coef) ** 2)))
-        names = ("Ia", "fv", "fc")
-        friction = {**{k: float(c) for k, c in zip(names, coef[1:4])},
-                    **{f"{k}_std": float(s_) for k, s_ in zip(names, std[1:4])},
-                    "fo_per_run": coef[4:].tolist(), "runs": live}
+        r_n = (n_fr - 1) // 2
+        if friction_per_run:
+            friction = {"Ia": float(coef[1]), "Ia_std": float(std[1]),
+                        "fv_per_run": coef[2:2 + r_n].tolist(), "fv_std_per_run": std[2:2 + r_n].tolist(),
+                        "fc_per_run": coef[2 + r_n:2 + 2 * r_n].tolist(),
+                        "fc_std_per_run": std[2 + r_n:2 + 2 * r_n].tolist()}
+        else:
+            names = ("Ia", "fv", "fc")
+            friction = {**{k: float(c) for k, c in zip(names, coef[1:4])},
+                        **{f"{k}_std": float(s_) for k, s_ in zip(names, std[1:4])}}
+        friction.update(fo_per_run=coef[1 + n_fr:].tolist(), runs=live)
         if nom and coef[0] > 0 and not (1.0 / _MAX_RATIO < coef[0] / nom < _MAX_RATIO):
             reason = (f"{joint}: the sensor gives N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A, {coef[0] / nom:.2f} times "
                       f"the motors file's {nom:.3g}: the sensor does not read this joint's torque at the current's "

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sysid.estimation.drive_gains import gains_from_sensor
+from sysid.estimation.drive_gains import DEAD_SENSOR_NM, gains_from_sensor
 from sysid.regressor.friction import coulomb_shape
 
 from tests.estimation.kinova_logs import KINOVA_DT, kinova_dir, load_kinova, urdf_torque
@@ -91,7 +91,7 @@ def heldout_comparison() -> dict:
     cat = {k: np.concatenate([log[k] for log in ident]) for k in ("q", "current", "torque", "dq")}
     gains = gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
                               [f"joint_{k}" for k in range(1, 8)], nominal=NOMINAL,
-                              segments=[len(log["q"]) for log in ident], q=cat["q"], model_torque=urdf_torque())
+                              segments=[len(log["q"]) for log in ident], q=cat["q"], model_torque=urdf_torque(), run_names=list(TRAIN + tuple(f"joint_{k}_trapez" for k in range(1, 8))))
     nk_id = np.array([g.torque_per_amp if g.torque_per_amp is not None else NOMINAL[k]
                       for k, g in enumerate(gains.joints)])
     train = [_states(load_kinova(n)) for n in TRAIN]
@@ -109,6 +109,10 @@ def heldout_comparison() -> dict:
                                for y, s in zip(y_train, train)])
         rhs = np.concatenate([(s["torque"] if target is None else s["current"] * target)[:, :FITTED].reshape(-1)
                               for s in train])
+        if target is None:  # the sensor as target: leave out each run's flat (dead) channels, as the gains do
+            live = np.concatenate([np.broadcast_to(np.ptp(s["torque"][:, :FITTED], axis=0) >= DEAD_SENSOR_NM,
+                                                   s["torque"][:, :FITTED].shape).reshape(-1) for s in train])
+            rows, rhs = rows[live], rhs[live]
         prior = np.zeros(rows.shape[1])
         prior[:70] = nominal
         theta = _ridge(rows, rhs, prior)

@@ -101,14 +101,14 @@ def test_sensor_gains_recover_a_synthetic_drive():
     print(f"synthetic: N·K {g.torque_per_amp:.5f} ± {g.std:.5f} (true {nk})")
     assert abs(g.torque_per_amp - nk) < 3 * g.std  # unbiased with the std it reports
     assert g.std < 0.01 * nk  # and a 20 s run pins it well below 1 %
-    assert abs(g.friction["fv"] - fv) < 4 * g.friction["fv_std"] + 1e-3
+    assert abs(g.friction["fv_per_run"][0] - fv) < 4 * g.friction["fv_std_per_run"][0] + 1e-3
 
 
 KINOVA_RUNS = ("RunTrajectory1", "Trajectory1", "RecordTrajectory_quadratic",
                *(f"joint_{k}_trapez" for k in range(1, 8)))
 
 
-def kinova_sensor_gains(runs=KINOVA_RUNS):
+def kinova_sensor_gains(runs=KINOVA_RUNS, per_run=True):
     """The sensor method on Kinova identification runs (all of them: the README's table)."""
     logs = [load_kinova(name) for name in runs]
     cat = {k: np.concatenate([log[k] for log in logs]) for k in ("q", "current", "torque", "dq")}
@@ -116,7 +116,7 @@ def kinova_sensor_gains(runs=KINOVA_RUNS):
     return gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
                              [f"joint_{k}" for k in range(1, 8)], nominal=nominal,
                              segments=[len(log["q"]) for log in logs], q=cat["q"], model_torque=urdf_torque(),
-                             run_names=list(runs))
+                             run_names=list(runs), friction_per_run=per_run)
 
 
 def test_kinova_gains_from_the_torque_sensors():

@@ -22,6 +22,7 @@ from sysid.dataset import read_dataset, write_dataset
 from sysid.excitation.design import design_excitation
 from sysid.model import load_robot
 from sysid.model.bundled import robot_dir
+from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
 from tests.estimation.kinova_logs import require_kinova
 from tests.helpers import assert_one_line_error, run_cli
@@ -44,7 +45,8 @@ def sensor_log(tmp_path_factory):
     traj = _trajectory(design_excitation(robot, "random", periods=2, seed=2).trajectory)
     ds = simulate(robot, traj, SimSettings(rate=1000.0, seed=1, truth_seed=TRUTH_SEED, true_gains=SPREAD)).dataset
     rng = np.random.default_rng(5)
-    sensor = ds.tau_motor_true - FV * ds.dq - FC * np.tanh(ds.dq / 0.01) + 0.05 * rng.standard_normal(ds.dq.shape)
+    motor_side = FV * ds.dq + FC * coulomb_shape(ds.dq, DEFAULT_COULOMB_EPS)  # the shape the fit assumes
+    sensor = ds.tau_motor_true - motor_side + 0.05 * rng.standard_normal(ds.dq.shape)
     folder = tmp_path_factory.mktemp("sensor")
     path = folder / "run.mcap"
     write_dataset(replace(ds, tau_sensor=sensor), path)
@@ -72,10 +74,11 @@ def test_sensor_drive_gains_cli(sensor_log, tmp_path):
     for joint, nk in zip(JOINTS, true):
         ident = params["motors"][joint]["identified"]
         err = ident["torque_per_amp"] - nk
-        print(joint, nk, ident["torque_per_amp"], ident["torque_per_amp_std"], ident["friction_motor_side"]["fv"])
+        print(joint, nk, ident["torque_per_amp"], ident["torque_per_amp_std"], ident["friction_motor_side"]["fv_per_run"][0])
         assert abs(err) < 3 * ident["torque_per_amp_std"]  # within 3 sigma of what it reports
-        assert ident["torque_per_amp_std"] < 0.01 * nk  # and that sigma is below 1 % on a 2-period run
-        assert abs(ident["friction_motor_side"]["fv"] - FV) < 0.1 * FV  # the motor-side friction separated
+        assert abs(err) < 0.01 * nk  # and the 1 % bar (measured 0.08-0.39 %, std 0.2-0.33 %)
+        fv, fv_std = ident["friction_motor_side"]["fv_per_run"][0], ident["friction_motor_side"]["fv_std_per_run"][0]
+        assert abs(fv - FV) < 4 * fv_std  # the motor-side friction separated, within what it reports
     again = load_robot(str(robot_dir("ever6") / "ever6.urdf"), motors=str(motors_out), joints=list(JOINTS))
     np.testing.assert_allclose(again.torque_per_amp(),
                                [params["motors"][j]["identified"]["torque_per_amp"] for j in JOINTS], rtol=1e-12)
