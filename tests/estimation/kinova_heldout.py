@@ -20,11 +20,11 @@ from __future__ import annotations
 import numpy as np
 
 from sysid.estimation.drive_gains import DEAD_SENSOR_NM, gains_from_sensor
-from sysid.regressor.friction import coulomb_shape
+from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
 from tests.estimation.kinova_logs import KINOVA_DT, kinova_dir, load_kinova, urdf_torque
 
-__all__ = ["TRAIN", "VALIDATE", "heldout_comparison"]
+__all__ = ["TRAIN", "VALIDATE", "drive_model_heldout", "heldout_comparison"]
 
 TRAIN = ("RunTrajectory1", "Trajectory1", "RecordTrajectory_quadratic")
 VALIDATE = ("opti_traj_testing1", "opti_traj_testing2")
@@ -50,6 +50,13 @@ def _rigid(model, s):
     data = model.createData()
     return np.stack([pin.computeJointTorqueRegressor(model, data, q, v, a)
                      for q, v, a in zip(s["q"], s["dq"], s["ddq"])])[:, :FITTED, :]  # (N, 6, 70)
+
+
+def _motor_side(s, terms: np.ndarray) -> np.ndarray:
+    """(N, 6) motor-side torque Ia·q̈ + fv·q̇ + fc·s(q̇) [N·m] with terms (7, 3) per joint."""
+    shape = coulomb_shape(s["dq"][:, :FITTED], DEFAULT_COULOMB_EPS)
+    t = terms[:FITTED]
+    return s["ddq"][:, :FITTED] * t[:, 0] + s["dq"][:, :FITTED] * t[:, 1] + shape * t[:, 2]
 
 
 def _design(y, s, motor_side: bool):
@@ -81,8 +88,12 @@ def _ridge(a: np.ndarray, b: np.ndarray, prior: np.ndarray) -> np.ndarray:
     return y * d
 
 
-def heldout_comparison() -> dict:
-    """The three fits and their validation RMSE against the torque sensors [N·m]."""
+def heldout_comparison(extra: dict[str, np.ndarray] | None = None) -> dict:
+    """The fits and their validation RMSE against the torque sensors [N·m].
+
+    Args:
+        extra: more current-based fits to run, label -> (7,) N·K [N·m/A].
+    """
     import pinocchio as pin
 
     model = pin.buildModelFromUrdf(str(kinova_dir() / "gen3_7dof.urdf"))
@@ -98,17 +109,29 @@ def heldout_comparison() -> dict:
     val = [_states(load_kinova(n)) for n in VALIDATE]
     y_train = [_rigid(model, s) for s in train]
     y_val = [_rigid(model, s) for s in val]
+    shared = gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
+                               [f"joint_{k}" for k in range(1, 8)], nominal=NOMINAL,
+                               segments=[len(log["q"]) for log in ident], q=cat["q"], model_torque=urdf_torque(),
+                               friction_per_run=False)
+    motor_fr = np.array([[g.friction[k] if g.torque_per_amp is not None else 0.0 for k in ("Ia", "fv", "fc")]
+                         for g in shared.joints])  # (7, 3): the sensor method's motor-side terms
+    nk_shared = np.array([g.torque_per_amp if g.torque_per_amp is not None else NOMINAL[k]
+                          for k, g in enumerate(shared.joints)])
     nk_rev = np.array([g.reverse if g.reverse is not None else NOMINAL[k] for k, g in enumerate(gains.joints)])
     nk_fwd = np.array([g.forward if g.forward is not None else NOMINAL[k] for k, g in enumerate(gains.joints)])
     out = {"gains": nk_id[:FITTED].tolist(), "gains_reverse": nk_rev[:FITTED].tolist(),
            "gains_forward": nk_fwd[:FITTED].tolist()}
     for label, target, motor in (("sensor", None, False), ("current_nominal_K", NOMINAL, True),
+                                 ("current_identified_K_and_motor_friction", nk_shared, False),
                                  ("current_identified_K", nk_id, True), ("current_forward_K", nk_fwd, True),
-                                 ("current_reverse_K", nk_rev, True)):
+                                 ("current_reverse_K", nk_rev, True),
+                                 *((k, np.asarray(v), True) for k, v in (extra or {}).items())):
         rows = np.concatenate([_design(y, s, motor).reshape(-1, _design(y, s, motor).shape[2])
                                for y, s in zip(y_train, train)])
         rhs = np.concatenate([(s["torque"] if target is None else s["current"] * target)[:, :FITTED].reshape(-1)
                               for s in train])
+        if target is not None and not motor:  # K and the motor-side terms from the sensor method, subtracted
+            rhs = rhs - np.concatenate([_motor_side(s, motor_fr).reshape(-1) for s in train])
         if target is None:  # the sensor as target: leave out each run's flat (dead) channels, as the gains do
             live = np.concatenate([np.broadcast_to(np.ptp(s["torque"][:, :FITTED], axis=0) >= DEAD_SENSOR_NM,
                                                    s["torque"][:, :FITTED].shape).reshape(-1) for s in train])
@@ -133,7 +156,57 @@ def heldout_comparison() -> dict:
     return out
 
 
+
+
+def drive_model_heldout(gains_sets: dict[str, np.ndarray] | None = None) -> dict:
+    """The drive model alone on the validation runs: the sensor predicted from the current.
+
+    For each N·K (controller's, identified, forward, reverse), ``τ_s = N·K·I − Ia·q̈ − fv·q̇ −
+    fc·s(q̇)`` with the motor-side terms refitted for that K (least squares on the identification
+    runs with a live sensor, one offset per run), judged on opti_traj_testing1/2 with each run's
+    mean error removed (the sensor's zero drifts between runs). No arm model is involved.
+
+    Returns:
+        label -> {"gains": (6,), "rmse_per_joint": (6,) [N·m] (joint 1's refused: its sensor
+        under-reads), "rmse_joints_2_6": float}.
+    """
+    ident = [load_kinova(n) for n in TRAIN + tuple(f"joint_{k}_trapez" for k in range(1, 8))]
+    cat = {k: np.concatenate([log[k] for log in ident]) for k in ("q", "current", "torque", "dq")}
+    gains = gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
+                              [f"joint_{k}" for k in range(1, 8)], nominal=NOMINAL,
+                              segments=[len(log["q"]) for log in ident], q=cat["q"], model_torque=urdf_torque())
+    pick = {"identified": lambda g: g.torque_per_amp, "forward": lambda g: g.forward, "reverse": lambda g: g.reverse}
+    sets = {"controller": NOMINAL, **{k: np.array([f(g) if f(g) is not None else NOMINAL[i]
+                                                   for i, g in enumerate(gains.joints)]) for k, f in pick.items()},
+            **(gains_sets or {})}
+    train = [_states(log) for log in ident]
+    val = [_states(load_kinova(n)) for n in VALIDATE]
+    out = {}
+    for label, nk in sets.items():
+        rmse = []
+        for j in range(FITTED):
+            live = [s for s in train if np.ptp(s["torque"][:, j]) >= DEAD_SENSOR_NM]
+            x, y = [], []
+            for k, s in enumerate(live):
+                onehot = np.zeros((len(s["dq"]), len(live)))
+                onehot[:, k] = 1.0
+                x.append(np.column_stack([s["ddq"][:, j], s["dq"][:, j], coulomb_shape(s["dq"][:, j],
+                                                                                       DEFAULT_COULOMB_EPS), onehot]))
+                y.append(nk[j] * s["current"][:, j] - s["torque"][:, j])
+            c = np.linalg.lstsq(np.vstack(x), np.concatenate(y), rcond=None)[0][:3]
+            err = []
+            for s in val:
+                pred = nk[j] * s["current"][:, j] - np.column_stack(
+                    [s["ddq"][:, j], s["dq"][:, j], coulomb_shape(s["dq"][:, j], DEFAULT_COULOMB_EPS)]) @ c
+                e = pred - s["torque"][:, j]
+                err.append(e - e.mean())
+            rmse.append(float(np.sqrt(np.mean(np.concatenate(err) ** 2))))
+        out[label] = {"gains": nk[:FITTED].tolist(), "rmse_per_joint": rmse,
+                      "rmse_joints_2_6": float(np.sqrt(np.mean(np.square(rmse[1:]))))}
+    return out
+
+
 if __name__ == "__main__":
     import json
 
-    print(json.dumps(heldout_comparison(), indent=1))
+    print(json.dumps({"arm": heldout_comparison(), "drive_model": drive_model_heldout()}, indent=1))
