@@ -14,7 +14,7 @@
 
 ``sensor`` (logs with a joint-torque channel, ``tau_sensor``: ``sysid import --joint-torque``):
 per joint N·K from the current against the sensor
-(:func:`sysid.estimation.drive_gains.gains_from_sensor`, the robot's nominal inverse dynamics
+(:func:`sysid.estimation.sensor_gains.gains_from_sensor`, the robot's nominal inverse dynamics
 as the instrument), then steps 2 and 3 on the same logs. Joints the sensor method refuses (a
 dead channel) keep the motors file's K; when every joint is refused nothing is written.
 """
@@ -29,7 +29,8 @@ import numpy as np
 
 from sysid.errors import InputError
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction
-from sysid.estimation.drive_gains import DriveGains, gains_from_sensor, global_gains, motors_yaml_text
+from sysid.estimation.drive_gains import DriveGains, global_gains, motors_yaml_text
+from sysid.estimation.sensor_gains import gains_from_sensor
 from sysid.estimation.payload_run import log_normal_equations
 from sysid.estimation.pipeline import FitSettings, expand_inputs
 from sysid.model.payload import Payload

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sysid.estimation.drive_gains import DEAD_SENSOR_NM, gains_from_sensor
+from sysid.estimation.sensor_gains import DEAD_SENSOR_NM, gains_from_sensor
 from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
 from tests.estimation.kinova_logs import KINOVA_DT, kinova_dir, load_kinova, urdf_torque

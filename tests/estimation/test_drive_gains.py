@@ -14,7 +14,8 @@ import pytest
 from sysid.acquisition.loads import draw_gain_factors
 from sysid.acquisition.simulate import SimSettings, simulate
 from sysid.estimation import dataset_normal_equations
-from sysid.estimation.drive_gains import gains_from_sensor, global_gains
+from sysid.estimation.drive_gains import global_gains
+from sysid.estimation.sensor_gains import gains_from_sensor
 from sysid.excitation.design import design_excitation
 from sysid.model import load_robot
 from sysid.model.payload import Payload
