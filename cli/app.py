@@ -19,6 +19,17 @@ from sysid_cli import runtime_cmds
 
 __all__ = ["app", "main", "run"]
 
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"sysid {version('sysid')}")
+        except PackageNotFoundError:  # running from a source tree that was never installed
+            typer.echo("sysid (not installed)")
+        raise typer.Exit(0)
+
+
 app = typer.Typer(
     name="sysid",
     help="Robot system identification from motor current: excite, record/import, fit, export, replay, report.",
@@ -29,6 +40,14 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 # One line per command module, in pipeline order; each module's register() adds its commands.
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Robot system identification from motor current: excite, record/import, fit, export, replay, report."""
+
+
 model_cmds.register(app)
 excite_cmds.register(app)
 record_cmds.register(app)
@@ -39,6 +58,11 @@ runtime_cmds.register(app)
 report_cmds.register(app)
 reach_cmds.register(app)
 bench_cmds.register(app)
+
+
+# typer ships its own click: find its exception classes through a public one
+_USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+_CLICK_EXCEPTION = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,13 +76,32 @@ def main(argv: list[str] | None = None) -> int:
 
     warnings.showwarning = one_line_warning
     try:
-        app(args=argv, prog_name="sysid", standalone_mode=True)
+        rc = app(args=argv, prog_name="sysid", standalone_mode=False)
+    except _USAGE_ERROR as exc:  # a bad flag or value: one line too, not click's framed box
+        if exc.ctx is not None and type(exc).__name__ == "NoArgsIsHelpError":
+            sys.stderr.write(exc.ctx.get_help() + "\n")
+            return 2
+        where = exc.ctx.command_path if exc.ctx is not None else "sysid"
+        sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split()).rstrip('.')}; see `{where} --help`\n")
+        return 2
+    except typer.Abort:  # Ctrl-C outside a command's own handling
+        sys.stderr.write("sysid: interrupted\n")
+        return 130
+    except _CLICK_EXCEPTION as exc:
+        sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split())}\n")
+        return exc.exit_code if exc.exit_code != 1 else 2
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
     except SysidError as exc:
-        sys.stderr.write(f"sysid: error: {exc}\n")
+        sys.stderr.write(f"sysid: error: {' '.join(str(exc).split())}\n")
+        return 2
+    except OSError as exc:  # the file system refused (full disk, permissions changed mid-run): one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"sysid: error: {where}{exc.strerror or exc}; check the path and free space\n")
         return 2
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 1
-    return 0
+    return rc if isinstance(rc, int) else 0
 
 
 def run() -> None:

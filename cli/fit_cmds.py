@@ -13,7 +13,7 @@ from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, Cur
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
                                    TimeUnitOpt, TopicOpt, TorqueOpt, JointTorqueOpt, log_mapping_from_cli)
 
-__all__ = ["register"]
+__all__ = ["default_export_path", "register", "warn_partials"]
 
 
 def fit(
@@ -25,14 +25,18 @@ def fit(
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
-    bounds: Annotated[str, typer.Option(help="Bounds: a fraction around nominal (30%) or a YAML/JSON bounds file.")] = "30%",
+    bounds: Annotated[str, typer.Option(help="Bounds: none (friction and armature >= 0 only), a box around nominal "
+                                             "(30%) or a YAML/JSON bounds file.")] = "none",
+    prior: Annotated[str, typer.Option(help="Prior toward the nominal model: auto (weight by cross-validation on "
+                                            "the training data), 0 (none) or a weight.")] = "auto",
     solver: Annotated[str, typer.Option(help="QP solver: qpoases, osqp, proxqp, daqp, highs.")] = "qpoases",
     weighting: Annotated[str, typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
-    consistency: Annotated[str, typer.Option(help="none or lmi (every link physically consistent).")] = "none",
+    consistency: Annotated[str, typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
     friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]; "
                                                "or JOINT=terms;JOINT=terms.")] = "viscous,coulomb",
-    cutoff: Annotated[float | None, typer.Option(help="Low-pass cut-off [Hz] (default by rate: 20 Hz at 100 Hz, "
-                                                      "40 Hz at 1 kHz).")] = None,
+    cutoff: Annotated[str, typer.Option(help="Low-pass cut-off [Hz], auto (chosen by cross-validation over time "
+                                             "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
+                                             "1 kHz).")] = "auto",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[str | None, typer.Option(help="differentiate (from position) or measured.")] = None,
     torque_filter: Annotated[str | None, typer.Option("--torque-filter",
@@ -43,7 +47,7 @@ def fit(
                                               "core; one process for a one-window log) or a number.")] = "auto",
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
-                                                       "needs the [dask] extra.")] = None,
+                                                       "needs the \\[dask] extra.")] = None,
     # --- Inputs: CSV logs and bags read directly, with the options of `sysid import` (or --mapping FILE) ---
     mapping: MappingOpt = None,
     fmt: FormatOpt = None,
@@ -93,14 +97,19 @@ def fit(
     import sys
 
     from sysid.acquisition.import_source import LogSource
-    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, run_fit
+    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, parse_number_or, run_fit
 
+    from sysid.atomic import check_output
+
+    warn_partials(list(datasets) + list(validate or ()))
+    check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
     log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
-        bounds=bounds, friction=parse_friction_option(friction, spec.joints), cutoff_hz=cutoff, decimate=decimate,
+        bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
+        cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
         source=source,
     )
@@ -165,7 +174,10 @@ def _workers(text: str, scheduler: str | None) -> int:
 def export(
     params: Annotated[Path, typer.Argument(help="params.json written by sysid fit.")],
     fmt: Annotated[str, typer.Option("--format", help="json, yaml, urdf or mjcf (MuJoCo).")] = "json",
-    output: Annotated[Path, typer.Option("-o", "--output", help="File to write.")] = Path("params.out"),
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="File to write (default: beside PARAMS, "
+                                                 "named for the format: params.yaml, params_identified.urdf, "
+                                                 "params_identified.xml, params_export.json).")]
+    = None,
     allow_inconsistent: Annotated[bool, typer.Option("--allow-inconsistent", help="urdf/mjcf: write links that are "
                                                      "not physically consistent as identified (warned).")] = False,
     merge: Annotated[Path | None, typer.Option("--merge", help="mjcf: an existing MJCF whose geometry is kept and "
@@ -173,8 +185,12 @@ def export(
     json_out: JsonOpt = False,
 ) -> None:
     """Export identified parameters as JSON, YAML, an identified URDF or a MuJoCo MJCF."""
+    from sysid.atomic import check_output
     from sysid.export import export_params
 
+    inputs = (params,) if merge is None else (params, merge)
+    output = check_output(default_export_path(params, fmt) if output is None else output, inputs=inputs,
+                          example=default_export_path(params, fmt).name)
     summary = export_params(params, fmt, output, allow_inconsistent=allow_inconsistent, merge=merge)
     if json_out:
         print_json(summary)
@@ -182,6 +198,29 @@ def export(
         typer.echo(f"wrote {summary['output']} ({summary['format']})")
         for line in summary.get("not_expressible", []):
             typer.echo(f"  not expressible in MuJoCo: {line}")
+
+
+def warn_partials(paths: list[Path]) -> None:
+    """One warning per killed recording (``.partial``) in the given folders: it is not fitted."""
+    import sys
+
+    from sysid.dataset import find_partials
+
+    for folder in paths:
+        if folder.is_dir():
+            for partial in find_partials(folder):
+                name = partial.name.removesuffix(".partial")
+                sys.stderr.write(f"sysid: warning: {partial} is a killed recording, not fitted; save it with "
+                                 f"`sysid recover {partial} -o {partial.with_name(name)}`\n")
+
+
+def default_export_path(params: Path, fmt: str) -> Path:
+    """Where ``sysid export`` writes without ``-o``: beside the params file, named for the format."""
+    name = {"yaml": f"{params.stem}.yaml", "urdf": f"{params.stem}_identified.urdf",
+            "mjcf": f"{params.stem}_identified.xml"}.get(fmt, f"{params.stem}.json")
+    if name == params.name:  # never the input itself (params.json -> json, params.yaml -> yaml)
+        name = f"{params.stem}_export{params.suffix}"
+    return params.with_name(name)
 
 
 def register(app: typer.Typer) -> None:

@@ -34,8 +34,12 @@ The problem (Swevers et al. 1997, Gautier & Khalil 1992), solved with CasADi + I
   exact gradient from coal's closest points and pinocchio's joint Jacobians.
 * **Safety.** The result is re-checked on the export grid against the real limits and, if a
   sample slipped between grid points, shrunk by :func:`sysid.excitation.presets.shrink_to_limits`.
-  IPOPT runs under a wall-time limit; the best iterate with satisfied constraints is kept,
-  and the result is never worse than the (feasible) initial series.
+  The best iterate with satisfied constraints is kept, and the result is never worse than the
+  (feasible) initial series.
+* **Stopping rule.** IPOPT stops on ``max_iter`` or its tolerance, so a design is the same on
+  every machine and every run. The wall-time limit is only a safety cut: when it stops the
+  solver first, or the whole design overruns it, a warning says so (the result then depends on
+  the machine's speed).
 
 CasADi is imported when :func:`optimize_series` runs.
 """
@@ -44,6 +48,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,7 +74,8 @@ class OptimizationOptions:
     """Settings of the optimisation.
 
     Attributes:
-        time_limit_s: wall-time budget for the whole optimisation (build, solve, check) [s].
+        time_limit_s: wall-time safety limit of the whole optimisation (build, solve, check) [s]; it
+            cuts the solve short with a warning (the stopping rule is ``max_iter`` and IPOPT's tolerance).
         margin: fraction of every limit kept free on the optimisation grid (0 <= margin < 0.5).
         samples_per_harmonic: grid samples per period of the highest harmonic (>= 8).
         optimize_offsets: also choose the offsets q0 (else keep the initial ones).
@@ -156,6 +162,10 @@ class OptimizationReport:
                 "improvement_factor": self.initial.condition_number / self.final.condition_number,
                 "shrink_scale": self.shrink_scale, "kept_initial": self.kept_initial,
                 "n_variables": self.n_variables, "n_grid": self.n_grid}
+
+
+class _NoTime(Exception):
+    """The time limit ran out during the set-up: no solve, the initial series is kept (with a warning)."""
 
 
 def optimization_grid(timing: Timing, n_harmonics: int, per_harmonic: int) -> tuple[np.ndarray, np.ndarray]:
@@ -289,11 +299,11 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         "iteration_callback": iterations,
     })
     build_s = time.perf_counter() - start
-    if time.perf_counter() > deadline - 1.0:
-        raise SolverError(f"time limit {options.time_limit_s:g} s leaves no time to solve after {build_s:.1f} s "
-                          "of set-up; raise --time-limit")
     solve_start = time.perf_counter()
+    status, n_iter = "time limit reached", 0  # the safety cut before the solve keeps the initial series
     try:
+        if time.perf_counter() > deadline - 1.0:
+            raise _NoTime
         solution = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
@@ -303,6 +313,8 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         fx, gx = probe(solution["x"])
         history.append((float(fx), violation(np.array(gx).ravel()), np.array(solution["x"]).ravel(),
                         time.perf_counter() - start))
+    except _NoTime:
+        pass
     except RuntimeError as exc:  # IPOPT errors surface as RuntimeError
         status, n_iter = f"error: {str(exc).splitlines()[0]}", len(history)
     solve_s = time.perf_counter() - solve_start
@@ -326,6 +338,13 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
             )
         final_quality = excitation_quality(regressor, base, trajectory)
     total_s = time.perf_counter() - start
+    if status == "time limit reached":
+        warnings.warn(f"excitation optimisation cut short by the {options.time_limit_s:g} s time limit after {n_iter} "
+                      f"of {options.max_iter} iterations: the result depends on this machine's speed; raise "
+                      "--time-limit (or lower --max-iter) for a reproducible design", stacklevel=2)
+    if total_s > options.time_limit_s:
+        warnings.warn(f"excitation optimisation took {total_s:.1f} s, over its {options.time_limit_s:g} s time "
+                      "limit (the last iteration and the final limit checks)", stacklevel=2)
     return safe, OptimizationReport(
         status=status, iterations=n_iter, time_limit_s=options.time_limit_s, build_s=build_s, solve_s=solve_s,
         total_s=total_s, initial=initial_quality, final=final_quality, shrink_scale=scale,

@@ -53,12 +53,12 @@ def test_quick_json_prints_every_key():
     assert report["details"]["qp"]["max_scaled_difference"] < 1e-6
 
 
-def test_text_output_lists_keys():
-    result = _bench_cli("--quick", "--repeats", "1")
-    assert result.returncode == 0, result.stderr
+def test_text_output_lists_keys(tmp_path):
+    # the text `sysid bench` prints is BenchReport.text(); the CLI run is covered by the JSON test above
+    text = run_bench(quick=True, sizes=TINY, workdir=tmp_path).text()
     for key in KEYS:
-        assert key in result.stdout
-    assert "skipped" in result.stdout
+        assert key in text
+    assert "skipped" in text
 
 
 def test_bad_scale_is_one_line_error():
@@ -79,6 +79,15 @@ def test_run_child_reports_that_childs_peak():
     run = run_child([sys.executable, "-c", script])
     assert run.stdout.strip() == "True"
     assert 200.0 < run.peak_rss_mb < 400.0  # 200 MB of array plus the interpreter and numpy
+
+
+def test_run_child_peak_is_the_childs_own_not_the_callers():
+    """Linux keeps a process's pre-exec high-water mark: started directly from a caller holding 300 MB, a
+    20 MB child reported at least 300 MB. The launcher makes the figure the child's own."""
+    held = np.ones(300 * 2**20 // 8)  # 300 MB touched in this process
+    run = run_child([sys.executable, "-c", "import numpy as np; a = np.ones(20 * 2**20 // 8); print(a.sum() > 0)"])
+    assert held.sum() > 0 and run.stdout.strip() == "True"
+    assert run.peak_rss_mb < 200.0  # 20 MB of array plus the interpreter and numpy (~30 MB), far below 300
 
 
 def test_run_child_failure_is_bench_error():
