@@ -28,11 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import InputError
-from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction
 from sysid.estimation.drive_gains import DriveGains, global_gains, motors_yaml_text
 from sysid.estimation.sensor_gains import gains_from_sensor
 from sysid.estimation.payload_run import log_normal_equations
 from sysid.estimation.pipeline import FitSettings, expand_inputs
+from sysid.estimation.pipeline import _bounds as fit_bounds
 from sysid.model.payload import Payload
 from sysid.regressor.friction import FrictionModel
 from sysid.regressor.normal_equations import NormalEquations
@@ -178,10 +178,7 @@ def _refit_and_write(robot, gains: DriveGains, inputs: list[dict], arm_logs: Seq
                     else FrictionModel.uniform(robot.joints, friction))
     ne, _ = log_normal_equations(reg, arm_logs, settings)
     ne = rescale(ne, g)
-    if settings.bounds.strip().endswith("%") or settings.bounds.replace(".", "", 1).isdigit():
-        bounds = default_bounds(reg.names, reg.nominal(), parse_fraction(settings.bounds))
-    else:
-        bounds = apply_bounds_file(default_bounds(reg.names, reg.nominal(), 0.3), settings.bounds)
+    bounds = fit_bounds(reg, settings.bounds)  # what `sysid fit` uses for --bounds (none, 30%, a file)
     result = fit_normal_equations(reg, ne, bounds, settings.options, base=reg.base)
     content = params_dict(result, {"inputs": inputs, "drive_gains": gains.to_dict(),
                                    "torque_rescaled_by_identified_gains": dict(zip(robot.joints, g.tolist()))})
