@@ -80,8 +80,7 @@ class LogSource:
             ds = self._import(path)
         for start in range(0, ds.n_samples, max_samples):
             stop = min(start + max_samples, ds.n_samples)
-            yield type(ds)(ds.t[start:stop], ds.q[start:stop], ds.dq[start:stop], ds.current[start:stop],
-                           ds.tau[start:stop], names=ds.names, metadata=ds.metadata)
+            yield ds.slice_rows(start, stop)  # every channel, the joint-torque sensor's too
 
     def _import(self, path: Path):
         """Import one log (once: the fit's cross-validation reads its inputs several times)."""

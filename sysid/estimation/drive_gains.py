@@ -3,19 +3,7 @@
 sysid turns current into torque with ``τ = N·K·I`` (eq. 6) and the motors file's K; data
 sheets are off by 10–20 %. Two identifications from the literature:
 
-**(i) From a joint-torque sensor** (:func:`gains_from_sensor`). A link-side sensor sees the
-torque after the gear; the current also pays the motor-side friction and the rotor's inertia::
-
-    N·K·I = τ_sensor + Ia·q̈ + fv·q̇ + fc·s(q̇) + fo_r
-
-so per joint the linear fit of τ_sensor on ``[I, −q̈, −q̇, −s(q̇), −1_r]`` gives N·K with the
-motor-side friction separated; the offset fo_r is one per run r (a torque sensor's zero
-drifts between runs, and so does friction with temperature). The reverse regression (current
-on the sensor torque and the same terms) is reported beside it: what either signal carries
-beyond the model pulls its own fit's N·K low (attenuation), so the two bracket K. Signals are low-passed (zero phase) first and the fit's
-covariance uses every ``decimate``-th sample (about two per cut-off period: residuals of
-filtered signals are correlated; thinned to the filter's bandwidth they are nearly white). A
-sensor that reports nothing (peak to peak below :data:`DEAD_SENSOR_NM`) is refused, not fitted.
+**(i) From a joint-torque sensor**: :mod:`sysid.estimation.sensor_gains` (:func:`~sysid.estimation.sensor_gains.gains_from_sensor`).
 
 **(ii) Global identification with a known payload** (:func:`global_gains`; Gautier & Briot,
 "Global identification of joint drive gains and dynamic parameters of robots", 2014). With the
@@ -39,15 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
-from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 from sysid.regressor.normal_equations import NormalEquations
 
-__all__ = ["DEAD_SENSOR_NM", "JointGain", "DriveGains", "gains_from_sensor", "global_gains", "motors_yaml_text"]
+__all__ = ["JointGain", "DriveGains", "global_gains", "motors_yaml_text"]
 
-#: A torque sensor whose reading spans less than this [N·m] over a run is taken as dead.
-DEAD_SENSOR_NM: float = 0.05
-#: Ratio of the reverse to the forward regression's N·K above which a note says K is uncertain.
-_DISAGREE: float = 1.2
 #: Relative std above which an identified gain is reported as not identified.
 _MAX_REL_STD: float = 0.2
 
@@ -68,6 +51,7 @@ class JointGain:
         reverse: (sensor method) N·K of the reverse regression, current on the sensor torque
             [N·m/A]: the forward fit is pulled low by what the current carries beyond the model,
             the reverse one high by what the sensor does; far apart, K lies between them.
+        forward: (sensor method) N·K of the forward regression, sensor torque on the current.
     """
 
     joint: str
@@ -79,6 +63,7 @@ class JointGain:
     rmse: float | None = None
     refused: str | None = None
     reverse: float | None = None
+    forward: float | None = None
 
     @property
     def torque_constant(self) -> float | None:
@@ -95,7 +80,8 @@ class JointGain:
                 "nominal_torque_per_amp": self.nominal, "ratio_to_nominal":
                     None if self.torque_per_amp is None or not self.nominal else self.torque_per_amp / self.nominal,
                 "friction_motor_side": self.friction, "rmse_Nm": self.rmse, "refused": self.refused,
-                "torque_per_amp_reverse_regression": self.reverse}
+                "torque_per_amp_reverse_regression": self.reverse,
+                "torque_per_amp_forward_regression": self.forward}
 
 
 @dataclass(frozen=True)
@@ -125,98 +111,6 @@ class DriveGains:
         """JSON-friendly form: method, notes, per joint entries."""
         return {"method": self.method, "n_samples": self.n_samples, "notes": list(self.notes),
                 "joints": {g.joint: g.to_dict() for g in self.joints}}
-
-
-def _lowpass(x: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
-    from scipy.signal import butter, sosfiltfilt
-
-    sos = butter(4, cutoff_hz, fs=1.0 / dt, output="sos")
-    return sosfiltfilt(sos, x, axis=0)
-
-
-def gains_from_sensor(current: np.ndarray, tau_sensor: np.ndarray, dq: np.ndarray, dt: float,
-                      joints: Sequence[str], nominal: np.ndarray | None = None, gear_ratio: np.ndarray | None = None,
-                      cutoff_hz: float = 10.0, coulomb_eps: float = DEFAULT_COULOMB_EPS,
-                      segments: Sequence[int] | None = None) -> DriveGains:
-    """Per-joint N·K from current and a link-side torque sensor (method (i), module docstring).
-
-    Args:
-        current: (N, n) motor current [A]; tau_sensor: (N, n) joint torque sensor [N·m];
-            dq: (N, n) joint velocity [rad/s]; dt: sample time [s].
-        joints: n names. nominal: (n,) the motors file's N·K [N·m/A] or None; gear_ratio: (n,) N.
-        cutoff_hz: zero-phase low-pass applied to current, sensor and velocity (q̈ is the
-            derivative of the filtered velocity).
-        coulomb_eps: velocity scale of the smooth Coulomb shape [rad/s].
-        segments: lengths of the consecutive runs stacked in the arrays (each filtered on
-            its own); None for one run.
-
-    Raises:
-        InputError: mismatched shapes or too few samples.
-    """
-    current, tau_sensor, dq = (np.asarray(x, dtype=float) for x in (current, tau_sensor, dq))
-    n = len(joints)
-    if not (current.shape == tau_sensor.shape == dq.shape and current.ndim == 2 and current.shape[1] == n):
-        raise InputError(f"drive gains: current, sensor torque and velocity must all be (N, {n}), got "
-                         f"{current.shape}, {tau_sensor.shape}, {dq.shape}")
-    segments = [current.shape[0]] if segments is None else list(segments)
-    if sum(segments) != current.shape[0] or min(segments) < 50:
-        raise InputError(f"drive gains: segments {segments} must be >= 50 samples each and sum to {current.shape[0]}")
-    bounds = np.concatenate([[0], np.cumsum(segments)])
-    filt = {k: [] for k in ("i", "t", "v", "a")}
-    keep = []
-    decimate = max(1, int(round(1.0 / (2.0 * cutoff_hz * dt))))
-    edge = int(round(0.1 / dt))  # the filter's start-up at each run's ends
-    for lo, hi in zip(bounds[:-1], bounds[1:]):
-        v = _lowpass(dq[lo:hi], dt, cutoff_hz)
-        filt["i"].append(_lowpass(current[lo:hi], dt, cutoff_hz))
-        filt["t"].append(_lowpass(tau_sensor[lo:hi], dt, cutoff_hz))
-        filt["v"].append(v)
-        filt["a"].append(np.gradient(v, dt, axis=0))
-        idx = np.arange(min(edge, (hi - lo) // 4), hi - lo - min(edge, (hi - lo) // 4), decimate)
-        keep.append(lo + idx)
-    f = {k: np.concatenate(v)[np.concatenate(keep)] for k, v in filt.items()}
-    run_of = np.concatenate([np.full(len(k), r) for r, k in enumerate(keep)])
-    offsets = (run_of[:, None] == np.arange(len(segments))[None, :]).astype(float)  # one offset per run
-    raw_t = tau_sensor[np.concatenate(keep)]
-    out, notes = [], []
-    for j, joint in enumerate(joints):
-        nom = None if nominal is None else float(nominal[j])
-        gear = None if gear_ratio is None else float(gear_ratio[j])
-        span = float(np.ptp(tau_sensor[:, j]))
-        if span < DEAD_SENSOR_NM:
-            reason = (f"{joint}: torque sensor reads a flat {span:.3g} N·m peak to peak while the current varies by "
-                      f"{np.std(current[:, j]):.3g} A (std): dead channel, drive gain not fitted")
-            notes.append(reason)
-            out.append(JointGain(joint, None, None, nom, gear, refused=reason))
-            continue
-        s = coulomb_shape(f["v"][:, j], coulomb_eps)
-        x = np.column_stack([f["i"][:, j], -f["a"][:, j], -f["v"][:, j], -s, -offsets])
-        y = f["t"][:, j]
-        coef, *_ = np.linalg.lstsq(x, y, rcond=None)
-        res = y - x @ coef
-        dof = max(len(y) - x.shape[1], 1)
-        sigma2 = float(res @ res) / dof
-        cov = sigma2 * np.linalg.pinv(x.T @ x)
-        std = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        rmse = float(np.sqrt(np.mean((raw_t[:, j] - x @ coef) ** 2)))
-        names = ("Ia", "fv", "fc")
-        friction = {**{k: float(c) for k, c in zip(names, coef[1:4])},
-                    **{f"{k}_std": float(s_) for k, s_ in zip(names, std[1:4])},
-                    "fo_per_run": coef[4:].tolist()}
-        if not (coef[0] > 0 and std[0] < _MAX_REL_STD * coef[0]):
-            reason = (f"{joint}: current does not explain the sensor torque (N·K {coef[0]:.3g} ± {std[0]:.2g} N·m/A); "
-                      "excite the joint more or check the sensor's sign")
-            notes.append(reason)
-            out.append(JointGain(joint, None, None, nom, gear, friction, rmse, reason))
-            continue
-        rev = np.linalg.lstsq(np.column_stack([y, -x[:, 1:]]), x[:, 0], rcond=None)[0][0]
-        reverse = float(1.0 / rev) if rev > 0 else None
-        if reverse is None or reverse > _DISAGREE * coef[0]:
-            notes.append(f"{joint}: forward and reverse regressions give N·K {coef[0]:.3g} and "
-                         f"{'-' if reverse is None else f'{reverse:.3g}'} N·m/A: current and sensor both carry torque "
-                         "the model does not explain; K lies between, the std describe neither")
-        out.append(JointGain(joint, float(coef[0]), float(std[0]), nom, gear, friction, rmse, reverse=reverse))
-    return DriveGains("sensor", tuple(out), int(len(f["i"])), tuple(notes))
 
 
 def _augmented(ne: NormalEquations, load: np.ndarray | None, raw: bool) -> tuple[np.ndarray, np.ndarray, float]:

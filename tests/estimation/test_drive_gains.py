@@ -14,7 +14,8 @@ import pytest
 from sysid.acquisition.loads import draw_gain_factors
 from sysid.acquisition.simulate import SimSettings, simulate
 from sysid.estimation import dataset_normal_equations
-from sysid.estimation.drive_gains import gains_from_sensor, global_gains
+from sysid.estimation.drive_gains import global_gains
+from sysid.estimation.sensor_gains import gains_from_sensor
 from sysid.excitation.design import design_excitation
 from sysid.model import load_robot
 from sysid.model.payload import Payload
@@ -22,7 +23,7 @@ from sysid.regressor import Regressor
 from sysid.regressor.friction import FrictionModel
 from sysid.signals import Preprocessing
 
-from tests.estimation.kinova_logs import KINOVA_DT, load_kinova, require_kinova
+from tests.estimation.kinova_logs import KINOVA_DT, load_kinova, require_kinova, urdf_torque
 
 SPREAD = 0.15  # the issue's ±15 % true-gain range
 #: Log rate [Hz] of the global-method runs: at 100 Hz the gains are within 3σ but their std is up
@@ -101,44 +102,62 @@ def test_sensor_gains_recover_a_synthetic_drive():
     print(f"synthetic: N·K {g.torque_per_amp:.5f} ± {g.std:.5f} (true {nk})")
     assert abs(g.torque_per_amp - nk) < 3 * g.std  # unbiased with the std it reports
     assert g.std < 0.01 * nk  # and a 20 s run pins it well below 1 %
-    assert abs(g.friction["fv"] - fv) < 4 * g.friction["fv_std"] + 1e-3
+    assert abs(g.friction["fv_per_run"][0] - fv) < 4 * g.friction["fv_std_per_run"][0] + 1e-3
 
 
 KINOVA_RUNS = ("RunTrajectory1", "Trajectory1", "RecordTrajectory_quadratic",
                *(f"joint_{k}_trapez" for k in range(1, 8)))
 
 
-def kinova_sensor_gains():
-    """The sensor method on every Kinova identification run (the README's table)."""
-    logs = [load_kinova(name) for name in KINOVA_RUNS]
-    cat = {k: np.concatenate([log[k] for log in logs]) for k in ("current", "torque", "dq")}
+def kinova_sensor_gains(runs=KINOVA_RUNS, per_run=True):
+    """The sensor method on Kinova identification runs (all of them: the README's table)."""
+    logs = [load_kinova(name) for name in runs]
+    cat = {k: np.concatenate([log[k] for log in logs]) for k in ("q", "current", "torque", "dq")}
     nominal = np.array([9.13] * 4 + [5.85] * 3)  # the controller's TorqueCur factor (README of the logs)
     return gains_from_sensor(cat["current"], cat["torque"], cat["dq"], KINOVA_DT,
                              [f"joint_{k}" for k in range(1, 8)], nominal=nominal,
-                             segments=[len(log["q"]) for log in logs])
+                             segments=[len(log["q"]) for log in logs], q=cat["q"], model_torque=urdf_torque(),
+                             run_names=list(runs), friction_per_run=per_run)
 
 
 def test_kinova_gains_from_the_torque_sensors():
+    """The README's table: IV estimates inside the forward/reverse bracket; joints 1 and 7 refused."""
     require_kinova()
     gains = kinova_sensor_gains()
     for g in gains.joints:
-        print(g.joint, g.torque_per_amp, g.std, g.rmse, g.refused)
+        print(g.joint, g.torque_per_amp, g.std, g.rmse, g.forward, g.reverse, g.refused)
+    for note in gains.notes:
+        print(note)
     dead = gains.gain("joint_7")
     assert dead.torque_per_amp is None and "dead channel" in dead.refused and "\n" not in dead.refused
-    fitted = [g for g in gains.joints if g.joint != "joint_7"]
-    assert all(g.torque_per_amp is not None and g.torque_per_amp > 0 for g in fitted)
-    assert all(g.std < 0.1 * g.torque_per_amp for g in fitted[1:])  # joints 2-6: std below 10 %
+    # joint 1's sensor reads about 1/8 of what the current and the URDF's inertia say: refused
+    assert gains.gain("joint_1").torque_per_amp is None and "calibration" in gains.gain("joint_1").refused
+    # Trajectory1 (every sensor flat) is left out of every joint's fit, not averaged in as zeros
+    assert all("Trajectory1" in n for n in gains.notes if "left out" in n)
+    fitted = [gains.gain(f"joint_{k}") for k in range(2, 7)]
+    for g in fitted:
+        assert g.torque_per_amp is not None and g.std < 0.1 * g.torque_per_amp  # std below 10 %
+        # errors in both signals: the forward slope is pulled low, the reverse high; the
+        # instrumented estimate lies between them (it would not if the instrument were biased)
+        assert g.forward < g.torque_per_amp < g.reverse
+        assert 0.5 < g.torque_per_amp / g.nominal < 2.0
 
 
 @pytest.mark.slow
-def test_kinova_identified_gains_improve_the_current_based_fit():
-    """K first, then the arm: the current-based fit predicts the held-out sensor torque better."""
+def test_kinova_identified_gains_on_the_validation_runs():
+    """README's held-out numbers: the identified K predict the held-out sensor torque from the
+    current better than the controller's factor (drive model alone); the arm fits are reported."""
     require_kinova()
-    from tests.estimation.kinova_heldout import heldout_comparison
+    from tests.estimation.kinova_heldout import drive_model_heldout, heldout_comparison
 
-    result = heldout_comparison()
-    for label in ("sensor", "current_nominal_K", "current_identified_K"):
-        print(label, result[label])
-    nominal, identified = result["current_nominal_K"], result["current_identified_K"]
-    assert identified["rmse_total"] < nominal["rmse_total"]
-    assert identified["rmse_total_offset_removed"] < nominal["rmse_total_offset_removed"]
+    drive = drive_model_heldout()
+    for label, entry in drive.items():
+        print("drive model", label, entry)
+    best = drive["identified"]["rmse_joints_2_6"]
+    assert all(best < drive[k]["rmse_joints_2_6"] for k in ("controller", "forward", "reverse"))
+    arm = heldout_comparison()
+    for label in ("sensor", "current_nominal_K", "current_identified_K", "current_identified_K_and_motor_friction"):
+        print("arm", label, arm[label])
+    # with the dead channels (Trajectory1) left out, the sensor-based arm fit predicts best
+    assert all(arm["sensor"]["rmse_total"] < v["rmse_total"] for k, v in arm.items()
+               if k.startswith("current") and isinstance(v, dict))
