@@ -11,6 +11,7 @@ comes from processes, at most one per usable core (:func:`usable_cores`).
 from __future__ import annotations
 
 import contextlib
+import threading
 import os
 from collections.abc import Iterator
 
@@ -39,13 +40,33 @@ def resolve_workers(workers: int | str) -> int:
     return int(workers)
 
 
+_cap_lock = threading.Lock()
+_cap_state: dict = {"depth": 0, "limits": None}
+
+
 @contextlib.contextmanager
 def blas_threads(n: int = 1) -> Iterator[None]:
-    """Cap the BLAS thread pools of this process at ``n`` threads for the block (restored after)."""
+    """Cap the BLAS thread pools of this process at ``n`` threads for the block (restored after).
+
+    The cap is process-wide, and windows may run in several threads at once (a threaded Dask
+    worker): the first block to enter sets it and the last to leave restores it. Nested
+    ``threadpool_limits`` contexts left in another order than they were entered restored the
+    wrong value and left the process at one BLAS thread after the fit.
+    """
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # not installed: nothing to cap with (the runtime dependency is declared)
         yield
         return
-    with threadpool_limits(limits=n, user_api="blas"):
+    with _cap_lock:
+        if _cap_state["depth"] == 0:
+            _cap_state["limits"] = threadpool_limits(limits=n, user_api="blas")
+        _cap_state["depth"] += 1
+    try:
         yield
+    finally:
+        with _cap_lock:
+            _cap_state["depth"] -= 1
+            if _cap_state["depth"] == 0:
+                _cap_state["limits"].restore_original_limits()
+                _cap_state["limits"] = None

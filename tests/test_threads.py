@@ -20,6 +20,39 @@ def test_blas_is_capped_inside_and_restored_after() -> None:
     assert blas_threads_now() == before
 
 
+def test_overlapping_caps_from_threads_restore_the_original_count() -> None:
+    """Two windows in two threads (a threaded Dask worker) leave their caps in crossed order."""
+    import threading
+
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+
+    def blas_threads_now() -> list[int]:
+        return [p["num_threads"] for p in threadpoolctl.threadpool_info() if p["user_api"] == "blas"]
+
+    before = blas_threads_now()
+    a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+
+    def first() -> None:  # enters first, leaves first
+        with blas_threads(1):
+            a_in.set()
+            b_in.wait(5)
+        a_out.set()
+
+    def second() -> None:  # enters second, leaves last
+        a_in.wait(5)
+        with blas_threads(1):
+            b_in.set()
+            a_out.wait(5)
+            assert set(blas_threads_now()) == {1}  # still capped while this window runs
+
+    threads = [threading.Thread(target=first), threading.Thread(target=second)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(10)
+    assert blas_threads_now() == before
+
+
 def test_workers_auto_is_the_usable_cores() -> None:
     assert resolve_workers("auto") == usable_cores() >= 1
     assert resolve_workers("3") == 3

@@ -133,15 +133,19 @@ def _augmented(ne: NormalEquations, load: np.ndarray | None, raw: bool) -> tuple
     return g, h, const
 
 
-def _gauss_newton(runs, loads, phi, g, n: int, p: int, iterations: int = 30):
+def _gauss_newton(runs, loads, phi, g, n: int, p: int, iterations: int = 30, fixed: np.ndarray | None = None):
     """Maximum likelihood with the noise where it is, in the measured torque::
 
         τ_j = h_j · Y_j (φ + φ_L),   h_j = 1 / g_j
 
     solved by Gauss–Newton from the linear solution; returns φ, h, JᵀJ (p+n square, filtered
-    sums), the residual sum of squares on the raw sums, and the rank used.
+    sums), the residual sum of squares on the raw sums, and the rank used. ``fixed`` (n,) bool:
+    joints whose h stays where it starts (the load does not reach them: their scale is free).
     """
     h = 1.0 / np.where(np.abs(g) > 1e-6, g, 1.0)
+    free = np.ones(p + n, dtype=bool)
+    if fixed is not None:
+        free[p:] = ~np.asarray(fixed, dtype=bool)
     rank = p + n
     for _ in range(iterations):
         jtj = np.zeros((p + n, p + n))
@@ -157,11 +161,13 @@ def _gauss_newton(runs, loads, phi, g, n: int, p: int, iterations: int = 30):
                 jtj[p + j, p + j] += phi_l @ a_phi
                 jtr[:p] += h[j] * (b - h[j] * a_phi)
                 jtr[p + j] += phi_l @ b - h[j] * (phi_l @ a_phi)
-        d = 1.0 / np.sqrt(np.maximum(np.diag(jtj), 1e-300))
-        e, v = np.linalg.eigh(jtj * np.outer(d, d))
+        sub = jtj[np.ix_(free, free)]
+        d = 1.0 / np.sqrt(np.maximum(np.diag(sub), 1e-300))
+        e, v = np.linalg.eigh(sub * np.outer(d, d))
         keep = e > 1e-10 * e[-1]
         rank = int(keep.sum())
-        step = d * ((v[:, keep] / e[keep]) @ (v[:, keep].T @ (d * jtr)))
+        step = np.zeros(p + n)
+        step[free] = d * ((v[:, keep] / e[keep]) @ (v[:, keep].T @ (d * jtr[free])))
         phi, h = phi + step[:p], h + step[p:]
         if np.max(np.abs(step[p:]) / np.maximum(np.abs(h), 1e-300)) < 1e-12:
             break
@@ -206,6 +212,19 @@ def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEqu
         total[0] += g
         total[1] += h
         total[2] += c
+    # Whether the known load reaches joint j is structural: its torque on the joint, Σ‖Y_j φ_L‖²
+    # over the loaded runs, against the joint's own torque energy. A joint it does not reach has
+    # a free scale (g_j against its arm's φ): its g is held at the file's value during the fit
+    # and the joint refused. (Leaving that scale to the pseudo-inverse made the other joints'
+    # gains depend on the BLAS thread count.)
+    reach = np.zeros(n)
+    energy = np.zeros(n)
+    for ne in loaded:
+        reach += np.einsum("i,jik,k->j", load_phi, ne.yty_raw, load_phi)
+        energy += ne.ttt_raw
+    # 1e-12 of the torque energy: zero up to round-off for a joint on another chain, while a
+    # load that moves the torque by 1e-6 of its RMS already passes
+    unreached = ~(reach > 1e-12 * np.maximum(energy, 1e-300))
     gram, h, _ = total
     d = 1.0 / np.sqrt(np.maximum(np.diag(gram), 1e-300))
     gn = gram * np.outer(d, d)
@@ -213,8 +232,9 @@ def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEqu
     keep = eig > 1e-10 * eig[-1]
     inv = (vec[:, keep] / eig[keep]) @ vec[:, keep].T * np.outer(d, d)
     theta = -inv @ h  # the linear start: biased toward 0 by the noise in τ (errors in variables)
+    theta[p:][unreached] = 1.0
     loads = [None] * len(unloaded) + [load_phi] * len(loaded)
-    phi, hh, jtj, ssr, rank = _gauss_newton(runs, loads, theta[:p], theta[p:], n, p)
+    phi, hh, jtj, ssr, rank = _gauss_newton(runs, loads, theta[:p], theta[p:], n, p, fixed=unreached)
     rows = sum(ne.n_samples for ne in runs) * n
     sigma2 = max(ssr, 0.0) / max(rows - rank, 1)
     dj = 1.0 / np.sqrt(np.maximum(np.diag(jtj), 1e-300))
@@ -225,14 +245,12 @@ def global_gains(unloaded: Sequence[NormalEquations], loaded: Sequence[NormalEqu
     # g = 1/h: var(g) = var(h) / h⁴
     cov = np.zeros_like(cov_h)
     cov[p:, p:] = cov_h[p:, p:] / np.outer(hh**2, hh**2)
-    vec, d = vj, dj
-    null = vec[:, ~keep] / d[:, None]
     notes = []
     out = []
     for j, joint in enumerate(joints):
         gj, sj = float(theta[p + j]), float(math.sqrt(max(cov[p + j, p + j], 0.0)))
         gear = None if gear_ratio is None else float(gear_ratio[j])
-        touches = null.size and np.max(np.abs(null[p + j])) > 1e-6 * np.max(np.abs(null))
+        touches = bool(unreached[j])
         rmse = float(math.sqrt(max(ssr, 0.0) / max(rows, 1)))
         # a joint the load does not reach: its rows are homogeneous, the least squares sends
         # its φ and g toward 0 together (or leaves a free scale); a real gain is near nominal
