@@ -72,7 +72,8 @@ def _mujoco_torque(model, joints, q, dq, ddq, eps: float) -> np.ndarray:
     return out + COULOMB * np.tanh(dq / eps)
 
 
-def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, heldout_s: float = 20.0) -> dict:
+def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, noise: float = NOISE_NM,
+                  heldout_s: float = 20.0) -> dict:
     """Generate, fit with defaults, evaluate; the numbers of the comparison."""
     robot = robot_from_urdf(erd_robots() / ERD_ARMS["ur5"], VENDOR_MOTORS)
     regressor = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc")))
@@ -95,7 +96,7 @@ def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, heldout_s: flo
     for i, joint in enumerate(robot.joints):
         truth[regressor.names.index(f"{joint}.fv")] = VISCOUS[i]
         truth[regressor.names.index(f"{joint}.fc")] = COULOMB[i]
-    train = run("train", train_s, 1, NOISE_NM)
+    train = run("train", train_s, 1, noise)
     heldout = run("heldout_noise_free", heldout_s, 2, 0.0)
     result, extra = identify(robot, [train], [heldout], FitSettings())
     # the held-out file's processing exactly as the fit applied it, to evaluate the truth on the same samples
@@ -105,7 +106,7 @@ def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, heldout_s: flo
     ne = dataset_normal_equations(regressor, iter_dataset_chunks(heldout, BLOCK_SAMPLES), spec,
                                   pre["sample_time_s"])
     identified, reference = metrics_of(ne, result.phi), metrics_of(ne, truth)
-    print(f"\nUR5 from MuJoCo, {rate_hz:g} Hz, {train_s:g} s train (noise {NOISE_NM} N·m), {heldout_s:g} s held-out: "
+    print(f"\nUR5 from MuJoCo, {rate_hz:g} Hz, {train_s:g} s train (noise {noise} N·m), {heldout_s:g} s held-out: "
           f"cut-off {pre['cutoff_hz']:g} Hz, prior {extra['selection'].get('prior')}; held-out RMSE against "
           f"the noise-free torque: sysid defaults {identified.rmse_total:.4g} N·m, true parameters "
           f"{reference.rmse_total:.4g} N·m, ratio {identified.rmse_total / reference.rmse_total:.3f}")
@@ -132,10 +133,23 @@ def test_ur5_from_mujoco_defaults_within_1_3x_of_truth(tmp_path):
     assert out["identified"].rmse_total <= RATIO_BAR * out["reference"].rmse_total
 
 
+def test_ur5_from_mujoco_1khz_noise_free_processing_loses_nothing(tmp_path):
+    """1 kHz, 10 s noise-free training: no estimation variance, so what is left is what the processing
+    and the fit lose. Measured: defaults 9.4e-5 N·m against the truth's 2.7e-4 (ratio 0.35); at 100 Hz,
+    30 s, 0.0085 against 0.0266 (0.32)."""
+    out = _cross_engine(tmp_path, 1000.0, 10.0, noise=0.0)
+    _check_same_processing(out)
+    # without noise the defaults must do at least as well as the truth on the processed samples: the fit
+    # minimises that very residual (filtered regressor against raw torque) on another trajectory of the
+    # same band, so anything above 1.0 would be lost by sysid's processing or solver, not by noise
+    assert out["identified"].rmse_total <= 1.0 * out["reference"].rmse_total
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="not met (measured ratio 26.6): at 1 kHz the processing loses almost "
-                   "nothing (true parameters 2.7e-4 N·m), so the bar compares the estimate's variance "
-                   "(7.3e-3 N·m, 1.5 % of the 0.5 N·m noise) with ~0")
+                   "nothing (true parameters 2.7e-4 N·m on the held-out samples), so the bar compares the "
+                   "estimate's variance (7.3e-3 N·m, 1.5 % of the 0.5 N·m noise; 3.8e-3 with 60 s, ~1/sqrt(T)) "
+                   "with ~0; the noise-free test above shows nothing else is lost")
 def test_ur5_from_mujoco_1khz(tmp_path):
     out = _cross_engine(tmp_path, 1000.0, 20.0)
     _check_same_processing(out)
