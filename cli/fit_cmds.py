@@ -97,9 +97,9 @@ def fit(
     import sys
 
     from sysid.acquisition.import_source import LogSource
-    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, parse_number_or, run_fit
-
     from sysid.atomic import check_output
+    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, parse_number_or
+    from sysid.estimation.run import motors_file_of, run_fit_job
 
     warn_partials(list(datasets) + list(validate or ()))
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
@@ -113,47 +113,13 @@ def fit(
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
         source=source,
     )
-    if payload is not None or arm_params is not None:  # issue 18
-        from sysid.errors import InputError
-        from sysid.estimation.payload_run import run_payload_fit
-
-        if payload is None or arm_params is None:
-            raise InputError("--payload LINK and --params arm.json go together: the payload is fitted on a known arm")
-        summary = run_payload_fit(spec, datasets, payload, arm_params, output, settings)
-        if json_out:
-            print_json({k: v for k, v in summary.items() if k != "text"})
-        else:
-            typer.echo(summary["text"])
-        return
-    if drive_gains is not None:  # issue 18
-        from sysid.errors import InputError
-        from sysid.estimation.drive_gains_run import run_drive_gain_fit, run_sensor_gain_fit
-        from sysid.model.bundled import bundled_names, robot_dir
-        from sysid.model.payload import parse_payload
-
-        if drive_gains not in ("global", "sensor"):
-            raise InputError(f"--drive-gains {drive_gains!r}: expected 'global' (runs without and with a known "
-                             "payload) or 'sensor' (logs with a joint-torque channel)")
-        source = motors if motors is not None else (robot_dir(robot) / "motors.yaml"
-                                                    if robot in bundled_names() else None)
-        if drive_gains == "sensor":
-            if loaded or known_payload:
-                raise InputError("--drive-gains sensor: --loaded and --known-payload belong to --drive-gains global")
-            summary = run_sensor_gain_fit(spec, datasets, output, settings, source, motors_out)
-        else:
-            if known_payload is None:
-                raise InputError("--drive-gains global: give the load of the --loaded runs as --known-payload "
-                                 "MASS@LINK")
-            summary = run_drive_gain_fit(spec, datasets, loaded or [], parse_payload(known_payload), output,
-                                         settings, source, motors_out)
-        if json_out:
-            print_json({k: v for k, v in summary.items() if k != "text"})
-        else:
-            typer.echo(summary["text"])
-        return
-    summary = run_fit(spec, datasets, validate or [], settings, output, progress=not json_out)
+    summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
+                          payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],
+                          known_payload=known_payload, motors_out=motors_out, progress=not json_out)
     if json_out:
-        print_json(summary)
+        # the arm fit's JSON keeps its text (as before); the payload and drive-gain summaries do not
+        plain = payload is None and arm_params is None and drive_gains is None
+        print_json(summary if plain else {k: v for k, v in summary.items() if k != "text"})
     else:
         typer.echo(summary["text"])
 

@@ -10,7 +10,7 @@ from sysid.estimation.accumulate import stderr_progress
 from sysid.estimation.pipeline import FitSettings, identify
 from sysid.regressor.friction import TERMS
 
-__all__ = ["parse_friction_option", "parse_number_or", "run_fit", "fit_summary"]
+__all__ = ["parse_friction_option", "parse_number_or", "run_fit", "run_fit_job", "motors_file_of", "fit_summary"]
 
 _LONG = {"viscous": "fv", "coulomb": "fc", "offset": "fo", "armature": "Ia"}
 
@@ -103,3 +103,52 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
     write_params(params_dict(result, extra), output, "yaml" if output.suffix in (".yaml", ".yml") else "json")
     summary = fit_summary(result, extra, output)
     return summary
+
+
+def motors_file_of(robot: str, motors: str | Path | None) -> Path | None:
+    """The motors YAML behind a robot argument: the one given, else a bundled robot's own."""
+    from sysid.model.bundled import bundled_names, robot_dir
+
+    if motors is not None:
+        return Path(motors)
+    return robot_dir(robot) / "motors.yaml" if robot in bundled_names() else None
+
+
+def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Path], settings: FitSettings,
+                output: str | Path, *, motors_file: Path | None = None, payload: str | None = None,
+                arm_params: str | Path | None = None, drive_gains: str | None = None,
+                loaded: Sequence[str | Path] = (), known_payload: str | None = None,
+                motors_out: str | Path | None = None, progress: bool = True) -> dict:
+    """What ``sysid fit`` runs, one of three jobs, and its summary (human text under ``"text"``):
+
+    * the arm (:func:`run_fit`);
+    * a payload on a known arm (``payload`` LINK with ``arm_params``, :mod:`.payload_run`);
+    * drive gains, then the arm on the rescaled torque (``drive_gains`` ``global`` with ``loaded``
+      runs and their ``known_payload``, or ``sensor`` on logs with a joint-torque channel;
+      ``motors_file`` is the file whose K the logs were converted with, :mod:`.drive_gains_run`).
+
+    Raises:
+        InputError: options of two jobs mixed, or one job's options incomplete.
+    """
+    if payload is not None or arm_params is not None:
+        from sysid.estimation.payload_run import run_payload_fit
+
+        if payload is None or arm_params is None:
+            raise InputError("--payload LINK and --params arm.json go together: the payload is fitted on a known arm")
+        return run_payload_fit(robot, train, payload, arm_params, output, settings)
+    if drive_gains is not None:
+        from sysid.estimation.drive_gains_run import run_drive_gain_fit, run_sensor_gain_fit
+        from sysid.model.payload import parse_payload
+
+        if drive_gains == "sensor":
+            if loaded or known_payload:
+                raise InputError("--drive-gains sensor: --loaded and --known-payload belong to --drive-gains global")
+            return run_sensor_gain_fit(robot, train, output, settings, motors_file, motors_out)
+        if drive_gains != "global":
+            raise InputError(f"--drive-gains {drive_gains!r}: expected 'global' (runs without and with a known "
+                             "payload) or 'sensor' (logs with a joint-torque channel)")
+        if known_payload is None:
+            raise InputError("--drive-gains global: give the load of the --loaded runs as --known-payload MASS@LINK")
+        return run_drive_gain_fit(robot, train, list(loaded), parse_payload(known_payload), output, settings,
+                                  motors_file, motors_out)
+    return run_fit(robot, train, validate, settings, output, progress=progress)
