@@ -30,6 +30,8 @@ def test_argv_corpus(tmp_path: Path, case: Path) -> None:
     if argv[0] in OUTPUT:
         outputs = [tmp_path / OUTPUT[argv[0]]]
         argv = [*argv, "-o", str(outputs[0])]
+    elif argv[0] == "demo":  # a folder of outputs: in the test's folder, never the working directory
+        argv = [*argv, "-o", str(tmp_path / "demo")]
     result = check_cli("corpus", argv, outputs, goal_exit=argv[0] == "reach")
     assert result.rc == spec.get("expect", 2)  # most are bad inputs, refused in one line
 
