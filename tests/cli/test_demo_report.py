@@ -22,6 +22,7 @@ import pytest
 from sysid.report import FIGURE_IDS, MANIFEST
 
 from tests.helpers import assert_one_line_error, run_cli
+from tests.params_digest import params_digest
 
 ROOT = Path(__file__).resolve().parents[2]
 MCAPS = ["train", "validation", "observer_test", "replay", "scenario_alpha_on", "scenario_alpha_off",
@@ -80,6 +81,21 @@ def test_demo_writes_every_output(demo):
     assert not list(folder.parent.glob(".run.previous-*")) and not list(folder.glob(".*.tmp"))
     manifest = json.loads((folder / MANIFEST).read_text())
     assert manifest["schema"] == "sysid.demo/1" and len(manifest["stages"]) == 15
+
+
+# The digest of the quick demo's params.json (every number, option and warning; not the creation time,
+# paths or log hashes). Pinned before the issue-15 refactor: a change that is meant to keep the
+# numerics must keep it; a change that is meant to alter them updates it here and says why in its
+# commit. Measured on this project's CI machine (x86-64, numpy's OpenBLAS): another BLAS may round
+# differently, so the pin is skipped off CI unless SYSID_PIN_DIGEST=1.
+DEMO_PARAMS_DIGEST = "9f64c8e4e0e749e398a4625c5cc819caa2a2e6533f208226d84dd14e7b772ddd"
+
+
+@pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
+                    reason="digest pinned for the CI machine's BLAS")
+def test_demo_params_are_bit_identical_to_the_pinned_run(demo):
+    folder, _, _, _ = demo
+    assert params_digest(folder / "params.json") == DEMO_PARAMS_DIGEST
 
 
 def test_progress_is_one_line_per_stage_without_carriage_returns(demo):
