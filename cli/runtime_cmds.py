@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli,
+                              print_json)
+from sysid_cli.scenario_command import ScenarioCommand
 
 __all__ = ["format_figures", "register"]
 
@@ -87,38 +90,46 @@ def replay(
 
 
 def scenario(
-    name: Annotated[str, typer.Argument(help="alpha, handshake or hug.")],
+    ctx: typer.Context,
+    name: Annotated[str, typer.Argument(help="The scenario (the registry's names).")],
     robot: Annotated[str, typer.Argument(help="Bundled robot (ever6).")] = "ever6",
     params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
     model: Annotated[str | None, typer.Option(help="Observer model: params (default with --params), nominal or "
                                                    "truth (the simulated robot's own).")] = None,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the run as MCAP.")] = None,
-    alpha: Annotated[bool, typer.Option("--alpha/--no-alpha", help="alpha: apply eq. 20.")] = True,
-    reference: Annotated[str, typer.Option(help="handshake: variable (eq. 22) or fixed.")] = "variable",
-    target_width: Annotated[float, typer.Option("--target-width", help="hug: body width in metres.")] = 0.5,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s].")] = 50.0,
     duration: Annotated[float | None, typer.Option(help="Run time in seconds (default: the scenario's).")] = None,
     seed: Annotated[int, typer.Option(help="Measurement-noise seed.")] = 0,
     force: Annotated[bool, typer.Option("--force", help="Write the run even if the arms collide.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Simulate the paper's experiments: range switching (alpha), handshake, hug."""
+    """Simulate an interaction scenario of the registry (the paper's: range switching, handshake, hug).
+
+    Exit code 3 when the run misses its goal (its figures are printed and the file is written first).
+    """
     from sysid.atomic import check_output
-    from sysid.validation import ScenarioSpec, run_scenario_command
+    from sysid.scenarios import ScenarioSpec, run_scenario_command
+    from sysid_cli.scenario_command import OPTIONS_KEY
 
     if output is not None:
         check_output(output, example=f"{name}.mcap")
     spec = ScenarioSpec(name=name, robot=robot, model=model or "params", params=str(params) if params else None,
-                        alpha=alpha, reference=reference, target_width=target_width, observer_gain=gain,
-                        duration=duration, seed=seed)
+                        observer_gain=gain, duration=duration, seed=seed, options=ctx.meta.get(OPTIONS_KEY, {}))
     summary = run_scenario_command(spec, output, force=force)
     if json_out:
         print_json(summary)
-        return
-    typer.echo(format_figures(summary))
+    else:
+        typer.echo(format_figures({k: v for k, v in summary.items() if k != "goal"}))
+    goal = summary.get("goal")
+    if goal is not None and not goal["met"]:  # a run that missed its goal is never reported as success
+        sys.stderr.write(f"sysid: error: scenario {name} missed its goal: {goal['what']} {goal['value']:.4g}, "
+                         f"wanted {goal['sense']} {goal['limit']:g} ({goal['why']})\n")
+        raise typer.Exit(GOAL_MISSED)
+    if goal is not None and not json_out:
+        typer.echo(f"goal met: {goal['what']} {goal['value']:.4g} {goal['sense']} {goal['limit']:g}")
 
 
 def register(app: typer.Typer) -> None:
     """Add the runtime commands."""
     app.command("replay")(replay)
-    app.command("scenario")(scenario)
+    app.command("scenario", cls=ScenarioCommand)(scenario)

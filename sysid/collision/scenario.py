@@ -12,6 +12,7 @@ checked like any trajectory. Every scenario's measured joint positions are check
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -32,21 +33,18 @@ def body_shape(width: float, depth: float, center_x: float, name: str = "body") 
                  points=np.array([[center_x, 0.0, 0.0]]))
 
 
-def scenario_clearance(result: Any) -> ClearanceReport | None:
-    """The clearance of a :class:`sysid.validation.scenarios.ScenarioResult` (None without its robot).
+def scenario_clearance(result: Any, environment: Sequence[Shape] = (), intended: Sequence[str] = ()
+                       ) -> ClearanceReport | None:
+    """The clearance of a :class:`sysid.scenarios.ScenarioResult` (None without its robot).
 
-    The hug adds its body (intended contact); its parameters are those the scenario ran with.
+    Args:
+        result: the run (its robot, log and spec).
+        environment: shapes the scenario adds (the hug's body, :func:`body_shape`).
+        intended: names of the environment shapes the arms are meant to touch.
     """
     robot = getattr(result, "robot", None)
     if robot is None:
         return None
-    env, intended = [], []
-    if result.spec.name == "hug":
-        from sysid.runtime.human import BodyContact
-
-        defaults = BodyContact.__dataclass_fields__
-        env = [body_shape(result.spec.target_width, defaults["depth"].default, defaults["center_x"].default)]
-        intended = ["body"]
-    geometry = collision_geometry(robot, env, intended=intended)
+    geometry = collision_geometry(robot, list(environment), intended=list(intended))
     log = result.log
     return check_clearance(geometry, log.t, log.q, log.dq)

@@ -36,23 +36,16 @@ from typing import Any
 
 from sysid.errors import InputError
 from sysid.report.progress import StageProgress, StageTiming
+from sysid.scenarios.registry import demo_runs as _scenario_demo_runs
 
 __all__ = ["DEMO_SCHEMA", "MANIFEST", "DemoSpec", "DemoResult", "run_demo", "SCENARIO_RUNS"]
 
 DEMO_SCHEMA = "sysid.demo/1"
 #: The manifest a demo folder holds (and what marks a folder as a demo's).
 MANIFEST = "demo.json"
-#: (file stem, scenario name, spec overrides) of the six scenario runs.
-SCENARIO_RUNS: tuple[tuple[str, str, dict[str, Any]], ...] = (
-    ("scenario_alpha_on", "alpha", {"alpha": True}),
-    ("scenario_alpha_off", "alpha", {"alpha": False}),
-    ("scenario_handshake_variable", "handshake", {"reference": "variable"}),
-    ("scenario_handshake_fixed", "handshake", {"reference": "fixed"}),
-    ("scenario_hug_0.5", "hug", {"target_width": 0.5}),
-    ("scenario_hug_0.3", "hug", {"target_width": 0.3}),
-)
-_QUICK_DURATION_S = {"alpha": 6.0, "handshake": 12.0, "hug": 6.0}
-
+#: (file stem, scenario name, spec overrides) of the built-in scenarios' demo runs (the demo itself
+#: runs :func:`sysid.scenarios.demo_runs` of the registry as it is when it runs).
+SCENARIO_RUNS: tuple[tuple[str, str, dict[str, Any]], ...] = _scenario_demo_runs()
 
 @dataclass(frozen=True)
 class DemoSpec:
@@ -197,7 +190,7 @@ def run_demo(spec: DemoSpec = DemoSpec(), progress: StageProgress | None = None)
         SysidError: a stage failed (the folder is removed, a previous demo restored).
     """
     progress = progress or StageProgress(total=0, stream=None)
-    progress.total = len(SCENARIO_RUNS) + 8 + int(spec.report)
+    progress.total = len(_scenario_demo_runs()) + 8 + int(spec.report)
     backup = _prepare_folder(spec.output)
     started = time.perf_counter()
     try:
@@ -221,7 +214,8 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     from sysid.export import export_params
     from sysid.model import load_robot
     from sysid.report.scenario_runs import admittance_csv_path, write_admittance_csv
-    from sysid.validation import ScenarioSpec, run_replay, run_scenario, scenario_dataset
+    from sysid.scenarios import ScenarioSpec, get_scenario, run_scenario, scenario_dataset
+    from sysid.validation import run_replay
 
     out = spec.output.resolve()
     robot = load_robot("ever6")
@@ -290,9 +284,9 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
         figures.update(replay_tracking_rmse=replay["tracking_rmse"], replay_delay_s=replay["delay_s"])
     progress.finish(f"tracking RMSE {replay.get('tracking_rmse', math.nan):.4f} N·m")
 
-    for stem, name, overrides in SCENARIO_RUNS:
+    for stem, name, overrides in _scenario_demo_runs():
         progress.start(stem, f"scenario {stem.removeprefix('scenario_').replace('_', ' ')}")
-        duration = _QUICK_DURATION_S[name] if spec.quick else None
+        duration = get_scenario(name).quick_duration_s if spec.quick else None
         sspec = ScenarioSpec(name=name, model="params", params=str(params), observer_gain=spec.observer_gain,
                              duration=duration, **overrides)
         result = run_scenario(sspec)
@@ -301,8 +295,11 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
         write_admittance_csv(result, admittance_csv_path(path))
         files[stem] = str(path)
         figures[stem] = {k: v for k, v in result.metrics.items() if not k.startswith("phase")}
+        figures[stem]["goal"] = None if result.goal is None else result.goal.to_dict()
         warnings.extend(f"{stem}: {w}" for w in result.warnings)
-        progress.finish()
+        if result.goal is not None and not result.goal.met:  # a missed goal is never reported as success
+            warnings.append(f"{stem}: missed its goal ({result.goal.text()})")
+        progress.finish("" if result.goal is None else result.goal.text())
 
     manifest = {
         "schema": DEMO_SCHEMA, "robot": robot.name, "created_utc": datetime.now(timezone.utc).isoformat(),

@@ -12,27 +12,29 @@ import numpy as np
 from sysid.report.fig_common import TAU, TAU_HAT, new_figure
 from sysid.report.scenario_runs import ScenarioRun
 
-__all__ = ["ARM_FRAMES", "hand_paths", "plot_hug", "plot_hug_compare"]
+__all__ = ["hand_paths", "plot_hug", "plot_hug_compare"]
 
 _ARM_COLORS = {"l": "tab:blue", "r": "tab:orange"}
 
 
-#: The arm drawn at the final pose: shoulder, elbow, wrist, hand of each side.
-ARM_FRAMES: tuple[str, ...] = tuple(f"{s}_{f}" for s in "lr" for f in ("link1", "link4", "link5", "hand"))
+def _hug_joints(run: ScenarioRun):
+    from sysid.scenarios.robot_joints import scenario_joints
+
+    return scenario_joints(run.spec.get("robot", "ever6"), "hug")
 
 
 def hand_paths(run: ScenarioRun, frames: Sequence[str] = ("l_hand", "r_hand")) -> dict[str, np.ndarray]:
     """Positions (K, 3) [m] of frames over a hug run, base frame, by forward kinematics.
 
-    The robot is the run's (bundled ever6) with joint 3 of both arms locked at Table 5's
-    angle, as the hug scenario runs it.
+    The robot is the run's (bundled ever6) with the joints the hug locks
+    (:mod:`sysid.scenarios.robot_joints`: joint 3 of both arms at Table 5's angle), as the hug
+    scenario runs it.
     """
     import pinocchio as pin
 
     from sysid.model import load_robot
-    from sysid.runtime.presets import TABLE5_INITIAL_DEG
 
-    locked = {f"{s}_joint3": math.radians(TABLE5_INITIAL_DEG["joint3"]) for s in "lr"}
+    locked = {n: math.radians(v) for n, v in _hug_joints(run).locked_deg.items()}
     robot = load_robot(run.spec.get("robot", "ever6")).select(joints=run.joints, locked=locked)
     model = robot.model
     data = model.createData()
@@ -100,12 +102,13 @@ def plot_hug_compare(runs: Mapping[str, ScenarioRun], paths: Mapping[str, Mappin
         ax_xy.plot(body_center_x + 0.5 * body_depth * np.cos(s), 0.5 * width * np.sin(s), color=color, lw=0.8,
                    ls="--", alpha=0.8)
         given = (paths or {}).get(label)
-        frames = given if given is not None else hand_paths(run, ("l_hand", "r_hand") + ARM_FRAMES)
+        arm_frames = _hug_joints(run).arm_frames  # shoulder, elbow, wrist, hand of each side
+        frames = given if given is not None else hand_paths(run, ("l_hand", "r_hand") + arm_frames)
         for side in "lr":
             hand = frames[f"{side}_hand"]
             ax_xy.plot(hand[:, 0], hand[:, 1], color=color, lw=1.0, ls=":",
                        label=f"{label}: hand path" if side == "l" else None)
-            chain = [frames[f][-1] for f in ARM_FRAMES if f.startswith(side) and f in frames]
+            chain = [frames[f][-1] for f in arm_frames if f.startswith(side) and f in frames]
             if len(chain) > 1:
                 arm = np.array(chain)
                 ax_xy.plot(arm[:, 0], arm[:, 1], "-o", color=color, lw=2.0, ms=3,

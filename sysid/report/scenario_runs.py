@@ -8,8 +8,9 @@ channels, so the demo writes them beside the MCAP file as ``<run>.admittance.csv
 <joint>.damping [N·m·s/rad]`` for each admitted joint. :func:`load_scenario_run` reads both;
 without the CSV the figures show θ_m only.
 
-Scenario keys name what the paper compares: ``alpha_on``/``alpha_off`` (Fig. 9),
-``handshake_variable``/``handshake_fixed`` (Fig. 11-16), ``hug_0.5``/``hug_0.3`` (Fig. 18-20).
+Scenario keys name what the paper compares, as each registered scenario defines them
+(:mod:`sysid.scenarios`): ``alpha_on``/``alpha_off`` (Fig. 9), ``handshake_variable``/``handshake_fixed``
+(Fig. 11-16), ``hug_0.5``/``hug_0.3`` (Fig. 18-20).
 """
 
 from __future__ import annotations
@@ -32,19 +33,21 @@ _KINDS = ("theta_d", "alpha", "damping")
 
 
 def scenario_key(spec: dict[str, Any]) -> str:
-    """The comparison key of a scenario spec (a :class:`~sysid.validation.ScenarioSpec` as a dict).
+    """The comparison key of a scenario spec (a :class:`~sysid.scenarios.ScenarioSpec` as a dict), as its
+    registered scenario defines it (:meth:`sysid.scenarios.Scenario.key_of`).
 
     >>> scenario_key({"name": "hug", "target_width": 0.3})
     'hug_0.3'
+
+    Raises:
+        InputError: the spec names no registered scenario.
     """
+    from sysid.scenarios.registry import get_scenario, scenario_names
+
     name = spec.get("name")
-    if name == "alpha":
-        return "alpha_on" if spec.get("alpha", True) else "alpha_off"
-    if name == "handshake":
-        return f"handshake_{spec.get('reference', 'variable')}"
-    if name == "hug":
-        return f"hug_{float(spec.get('target_width', 0.5)):g}"
-    raise InputError(f"unknown scenario {name!r} in a scenario log; expected alpha, handshake or hug")
+    if name not in scenario_names():
+        raise InputError(f"unknown scenario {name!r} in a scenario log; expected one of {list(scenario_names())}")
+    return get_scenario(name).key_of(spec)
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +68,8 @@ class ScenarioRun:
         alpha: (K, m) switching coefficient of eq. 20, or None.
         damping: (K, m) damping B_v [N·m·s/rad], or None.
         source: where the run came from (file path or ``memory``).
+        goal: the run's goal as a dict (``met``, ``what``, ``value``, ``limit``, ``sense``), or None
+            when the run has none (or its file predates goals).
     """
 
     key: str
@@ -82,6 +87,7 @@ class ScenarioRun:
     alpha: np.ndarray | None = None
     damping: np.ndarray | None = None
     source: str = "memory"
+    goal: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         k, n = self.q.shape
@@ -99,14 +105,13 @@ class ScenarioRun:
 
 
 def scenario_run_from_result(result) -> ScenarioRun:
-    """The run of a :class:`sysid.validation.ScenarioResult` (in memory, e.g. in a notebook)."""
-    from dataclasses import asdict
-
+    """The run of a :class:`sysid.scenarios.ScenarioResult` (in memory, e.g. in a notebook)."""
     log = result.log
-    spec = asdict(result.spec)
+    spec = result.spec.as_dict()
+    goal = None if result.goal is None else result.goal.to_dict()
     return ScenarioRun(scenario_key(spec), spec, dict(result.metrics), tuple(result.joints),
                        tuple(result.joints[i] for i in log.admitted), log.t - log.t[0], log.q, log.dq, log.q_cmd,
-                       log.tau_ext_est, log.tau_ext_true, log.theta_d, log.alpha, log.damping)
+                       log.tau_ext_est, log.tau_ext_true, log.theta_d, log.alpha, log.damping, goal=goal)
 
 
 def admittance_csv_path(mcap_path: str | Path) -> Path:
@@ -116,7 +121,7 @@ def admittance_csv_path(mcap_path: str | Path) -> Path:
 
 
 def write_admittance_csv(result, path: str | Path) -> Path:
-    """Write θ_d, α and B_v of a :class:`sysid.validation.ScenarioResult` as CSV, atomically."""
+    """Write θ_d, α and B_v of a :class:`sysid.scenarios.ScenarioResult` as CSV, atomically."""
     from sysid.atomic import atomic_write_text
 
     log = result.log
@@ -173,7 +178,7 @@ def load_scenario_run(mcap_path: str | Path, dataset=None) -> ScenarioRun:
     return ScenarioRun(scenario_key(spec), spec, metrics, tuple(dataset.names), admitted, np.asarray(dataset.t),
                        np.asarray(dataset.q), np.asarray(dataset.dq), np.asarray(dataset.q_ref),
                        np.asarray(dataset.tau_ext_est), np.asarray(dataset.tau_ext_true), extra["theta_d"],
-                       extra["alpha"], extra["damping"], str(path))
+                       extra["alpha"], extra["damping"], str(path), meta.get("goal"))
 
 
 def chatter(run: ScenarioRun, window_s: float = 1.0) -> dict[str, tuple[float, float]]:

@@ -20,16 +20,16 @@ import numpy as np
 from sysid.report.analysis import FittedModel, TorqueComparison, compare_torque, fitted_model, true_parameters
 from sysid.report.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
+from sysid.scenarios.registry import figure_ids as scenario_figure_ids
 
 __all__ = ["FIGURE_IDS", "Context", "cards_html", "excitation_section", "kv", "provenance_section", "summary_section"]
 
-#: The figures of a complete run (the demo's), in report order.
+#: The figures of a complete run (the demo's), in report order: the stages', then each registered
+#: scenario's (:func:`sysid.scenarios.figure_ids`, the built-in scenarios at import).
 FIGURE_IDS: tuple[str, ...] = (
     "fig-excitation", "fig-excitation-spectrum", "fig-clearance", "fig-closest-pose", "fig-torque-train", "fig-torque-validation", "fig-residuals",
-    "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay", "fig-alpha", "fig-handshake",
-    "fig-handshake-phase", "fig-handshake-variable", "fig-handshake-fixed", "fig-handshake-phase-change",
-    "fig-hug-500mm", "fig-hug-300mm", "fig-hug-compare",
-)
+    "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay",
+) + scenario_figure_ids()
 
 
 class Context:

@@ -61,7 +61,7 @@ def test_figures_and_defaults_match_the_code(pattern, value):
     from sysid.excitation.excite import MAX_CONDITION_NUMBER, MIN_RANGE_DEG
     from sysid.excitation.optimize import OptimizationOptions
     from sysid.report.demo import DemoSpec
-    from sysid.validation.scenarios import MAX_DURATION_S, MIN_DURATION_S
+    from sysid.scenarios import MAX_DURATION_S, get_scenario
 
     match = re.search(pattern, README)
     assert match, pattern
@@ -78,7 +78,7 @@ def test_figures_and_defaults_match_the_code(pattern, value):
         "demo:time_limit": [DemoSpec().time_limit_s],
         "kappa": [],
         "range": [MIN_RANGE_DEG],
-        "duration": [MIN_DURATION_S["alpha"], MAX_DURATION_S, MIN_DURATION_S["handshake"]],
+        "duration": [get_scenario("alpha").min_duration_s, MAX_DURATION_S, get_scenario("handshake").min_duration_s],
     }[value]
     assert got == expected
     if value == "kappa":

@@ -5,12 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from sysid.collision.scenario import scenario_clearance
-from sysid.validation.scenarios import ScenarioSpec, run_scenario
+from sysid.scenarios import ScenarioSpec, run_scenario
+from sysid.scenarios.hug import environment
 
 
 def test_hug_arms_touch_the_body_and_nothing_else():
-    result = run_scenario(ScenarioSpec(name="hug", robot="ever6", model="nominal", target_width=0.5, duration=5.0))
-    report = scenario_clearance(result)
+    spec = ScenarioSpec(name="hug", robot="ever6", model="nominal", target_width=0.5, duration=5.0)
+    result = run_scenario(spec)
+    report = scenario_clearance(result, *environment(spec))
     assert report.ok, report.lines()[:1]  # arms against each other, chest and head: clear
     assert report.min_clearance > 0.03  # the closest, upper arm to chest at rest, keeps 45 mm
     assert report.contacts and all(c.pair.endswith("| body") for c in report.contacts)

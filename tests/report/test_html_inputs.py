@@ -11,7 +11,7 @@ from sysid.dataset import write_dataset
 from sysid.errors import InputError
 from sysid.report import build_report, collect_run, write_report
 from sysid.report.html import fmt, table
-from sysid.validation import scenario_dataset
+from sysid.scenarios import scenario_dataset
 
 from tests.report.test_scenario_runs import _result
 

@@ -10,7 +10,7 @@ from sysid.errors import DatasetError, InputError
 from sysid.report import (CHATTER_LIMIT_DEG_S, admittance_csv_path, chatter, load_scenario_run, scenario_key,
                           scenario_run_from_result, write_admittance_csv)
 from sysid.runtime.loop import InteractionLog
-from sysid.validation import ScenarioResult, ScenarioSpec, scenario_dataset
+from sysid.scenarios import ScenarioResult, ScenarioSpec, scenario_dataset
 
 
 def _result(k: int = 200, alternate: float = 0.0) -> ScenarioResult:

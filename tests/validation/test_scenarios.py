@@ -15,7 +15,8 @@ from sysid.runtime.admittance import AdmittanceJoint, VariableAdmittance
 from sysid.runtime.dynamics import RigidBodyModel
 from sysid.runtime.loop import run_interaction
 from sysid.runtime.observer import MomentumObserver, ObserverGains
-from sysid.validation import ScenarioSpec, run_replay, run_scenario
+from sysid.scenarios import ScenarioSpec, run_scenario
+from sysid.validation import run_replay
 from sysid_cli.app import main
 
 
