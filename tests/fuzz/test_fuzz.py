@@ -318,7 +318,8 @@ def _options_property(tmp_path: Path, argv: list[str]) -> None:
         name = {"scenario": "s.mcap", "excite": "t.csv", "fit": "p.json", "demo": "demo"}[argv[0]]
         out = folder / name
         argv = [*argv, "-o", str(out)]
-        check_cli(f"options ({argv[0]})", argv, [] if argv[0] == "demo" else [out])
+        # a scenario that runs but misses its goal (a 0.05 s hug never touches the body) exits 3
+        check_cli(f"options ({argv[0]})", argv, [] if argv[0] == "demo" else [out], goal_exit=argv[0] == "scenario")
         if argv[0] == "demo":
             assert not out.exists()
     else:

@@ -2,13 +2,13 @@
 run time, runs through the registry, is a choice of ``sysid scenario`` with its own flag, gets a
 report section and a demo run, with no edit anywhere else; a run that misses its goal exits 3.
 
-Places touched to add a scenario (counted as the files a new scenario has to edit): before this
-registry 7 (validation/scenarios.py: SCENARIOS, MIN_DURATION_S, ScenarioSpec fields and checks,
-the dispatch dict; validation/scenario_io is generic; report/scenario_runs.scenario_key;
-report/sections_runtime.scenario_sections; report/sections.FIGURE_IDS; report/demo.SCENARIO_RUNS
-and _QUICK_DURATION_S; cli/runtime_cmds options and help; collision/scenario for an environment);
-now 2: the scenario's module and one line of ``registry._BUILTIN`` (0 for one registered at run
-time, as here).
+Places touched to add a scenario, counted as the files (and edit sites) outside the scenario's own
+code, figures and tests: on main 7 files, 14 sites — validation/scenarios.py (SCENARIOS,
+MIN_DURATION_S, the ScenarioSpec field and its check, the dispatch dict), report/scenario_runs.py
+(scenario_key), report/sections_runtime.py (scenario_sections), report/sections.py (FIGURE_IDS),
+report/demo.py (SCENARIO_RUNS, _QUICK_DURATION_S), cli/runtime_cmds.py (the flag, the NAME help,
+the ScenarioSpec call) and collision/scenario.py (its environment). Now 1 file, 1 site: the line
+in ``registry._BUILTIN`` beside the new module; 0 for a scenario registered at run time, as here.
 """
 
 from __future__ import annotations
