@@ -198,6 +198,13 @@ class ScenarioSpec:
     def __repr__(self) -> str:
         return "ScenarioSpec(" + ", ".join(f"{k}={v!r}" for k, v in self.as_dict().items()) + ")"
 
+    def __reduce__(self) -> tuple:  # copy and pickle rebuild through the checks
+        return (_spec_from_dict, (self.as_dict(),))
+
+
+def _spec_from_dict(content: dict[str, Any]) -> ScenarioSpec:
+    return ScenarioSpec(**content)
+
 
 @dataclass(frozen=True)
 class ScenarioResult:
@@ -274,6 +281,9 @@ class Scenario:
         names = [o.name for o in self.options]
         if len(set(names)) != len(names):
             raise InputError(f"scenario {self.name}: option names repeat: {names}")
+        taken = sorted(set(names) & set(ScenarioSpec.__slots__))
+        if taken:
+            raise InputError(f"scenario {self.name}: options {taken} would shadow ScenarioSpec fields; rename them")
         if not (2 * PERIOD <= self.min_duration_s <= min(self.default_duration_s, MAX_DURATION_S)):
             raise InputError(f"scenario {self.name}: min_duration_s {self.min_duration_s} must be within "
                              f"{2 * PERIOD:g}..{self.default_duration_s:g} s (its default length)")

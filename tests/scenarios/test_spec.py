@@ -48,6 +48,14 @@ def test_bad_specs_are_refused_naming_the_flag(kwargs, fragment):
     assert fragment in str(info.value)
 
 
+def test_specs_copy_and_pickle_through_their_checks():
+    import copy
+    import pickle
+
+    spec = ScenarioSpec(name="hug", model="nominal", target_width=0.3, seed=4)
+    assert copy.deepcopy(spec) == spec == pickle.loads(pickle.dumps(spec))
+
+
 def test_params_model_needs_a_file():
     with pytest.raises(InputError, match="--params params.json"):
         ScenarioSpec(name="alpha")
@@ -67,3 +75,9 @@ def test_option_declarations_are_checked():
     with pytest.raises(InputError, match="not among"):
         ScenarioOption("mode", "choice", "c", "x", choices=("a", "b"))
     assert ScenarioOption("push_nm", "float", 1.0, "x").flag == "--push-nm"
+    import dataclasses
+
+    from sysid.scenarios import get_scenario
+
+    with pytest.raises(InputError, match="shadow ScenarioSpec fields"):
+        dataclasses.replace(get_scenario("alpha"), options=(ScenarioOption("seed", "float", 1.0, "x"),))
