@@ -40,7 +40,10 @@ def test_every_command_and_option_named_exists():
     commands = _click_commands()
     for name in set(re.findall(r"`sysid ([a-z]+)", README)):
         assert name in commands, name
-    options = {opt for cmd in commands.values() for p in cmd.params for opt in p.opts + p.secondary_opts}
+    # get_params: `sysid scenario` adds the registry's scenario flags when it parses (sysid_cli.scenario_command)
+    options = {opt for name, cmd in commands.items() for p in cmd.get_params(cmd.make_context(name, ["--help"],
+                                                                                            resilient_parsing=True))
+               for opt in p.opts + p.secondary_opts}
     options |= {"--version", "--help"}
     pytest_flags = {"-m", "-q", "-s", "-x"}
     named = set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]+)", README)) - pytest_flags
