@@ -103,7 +103,7 @@ def scenario(
     force: Annotated[bool, typer.Option("--force", help="Write the run even if the arms collide.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
-    """Simulate an interaction scenario of the registry (the paper's: range switching, handshake, hug).
+    """Simulate an interaction scenario of the registry (listed below) with the observer and the admittance.
 
     Exit code 3 when the run misses its goal (its figures are printed and the file is written first).
     """

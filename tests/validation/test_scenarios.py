@@ -1,5 +1,5 @@
 """The paper's experiments in simulation: qualitative results of Fig. 9, 14 vs 15 and 20, the
-closed loop's timing, and observer replays (sysid.validation)."""
+closed loop's timing and the scenarios' goals (sysid.scenarios), and observer replays (sysid.validation)."""
 
 from __future__ import annotations
 
@@ -38,8 +38,10 @@ def _spec(folder, **kw):
 
 
 def test_fig9_alpha_stops_the_arm_near_the_bounds(identified):
-    on = run_scenario(_spec(identified, name="alpha", alpha=True)).metrics
-    off = run_scenario(_spec(identified, name="alpha", alpha=False)).metrics
+    on_run = run_scenario(_spec(identified, name="alpha", alpha=True))
+    off_run = run_scenario(_spec(identified, name="alpha", alpha=False))
+    on, off = on_run.metrics, off_run.metrics
+    assert on_run.goal.met and off_run.goal is None  # without α it is the comparison run
     print(f"overshoot with α {on['overshoot_upper_deg']:.1f}/{on['overshoot_lower_deg']:.1f} deg, "
           f"without {off['overshoot_upper_deg']:.1f}/{off['overshoot_lower_deg']:.1f} deg (upper/lower)")
     assert on["overshoot_upper_deg"] < 0.5 * off["overshoot_upper_deg"]
@@ -48,8 +50,11 @@ def test_fig9_alpha_stops_the_arm_near_the_bounds(identified):
 
 
 def test_fig14_vs_15_variable_reference_lowers_the_torque(identified):
-    variable = run_scenario(_spec(identified, name="handshake", reference="variable")).metrics
-    fixed = run_scenario(_spec(identified, name="handshake", reference="fixed")).metrics
+    variable_run = run_scenario(_spec(identified, name="handshake", reference="variable"))
+    fixed_run = run_scenario(_spec(identified, name="handshake", reference="fixed"))
+    variable, fixed = variable_run.metrics, fixed_run.metrics
+    print("handshake goal:", variable_run.goal.text())
+    assert variable_run.goal.met and fixed_run.goal is None
     v, f = variable["mean_abs_tau_ext_after_pose_change"], fixed["mean_abs_tau_ext_after_pose_change"]
     print(f"mean |tau_ext| after the pose change: variable {v:.3f} N·m, fixed {f:.3f} N·m")
     assert v < 0.95 * f
@@ -59,8 +64,11 @@ def test_fig14_vs_15_variable_reference_lowers_the_torque(identified):
 
 
 def test_fig20_larger_target_larger_modification(identified):
-    wide = run_scenario(_spec(identified, name="hug", target_width=0.5)).metrics["final_modification_deg"]
-    narrow = run_scenario(_spec(identified, name="hug", target_width=0.3)).metrics["final_modification_deg"]
+    wide_run = run_scenario(_spec(identified, name="hug", target_width=0.5))
+    narrow_run = run_scenario(_spec(identified, name="hug", target_width=0.3))
+    assert wide_run.goal.met and narrow_run.goal.met, (wide_run.goal.text(), narrow_run.goal.text())
+    wide = wide_run.metrics["final_modification_deg"]
+    narrow = narrow_run.metrics["final_modification_deg"]
     print("final modification [deg] 0.5 m:", {k: round(v, 1) for k, v in wide.items()})
     print("final modification [deg] 0.3 m:", {k: round(v, 1) for k, v in narrow.items()})
     assert sum(wide.values()) > 1.5 * sum(narrow.values())
