@@ -40,7 +40,10 @@ def test_every_command_and_option_named_exists():
     commands = _click_commands()
     for name in set(re.findall(r"`sysid ([a-z]+)", README)):
         assert name in commands, name
-    options = {opt for cmd in commands.values() for p in cmd.params for opt in p.opts + p.secondary_opts}
+    # get_params: `sysid scenario` adds the registry's scenario flags when it parses (sysid_cli.scenario_command)
+    options = {opt for name, cmd in commands.items() for p in cmd.get_params(cmd.make_context(name, ["--help"],
+                                                                                            resilient_parsing=True))
+               for opt in p.opts + p.secondary_opts}
     options |= {"--version", "--help"}
     pytest_flags = {"-m", "-q", "-s", "-x"}
     named = set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]+)", README)) - pytest_flags
@@ -61,7 +64,7 @@ def test_figures_and_defaults_match_the_code(pattern, value):
     from sysid.excitation.excite import MAX_CONDITION_NUMBER, MIN_RANGE_DEG
     from sysid.excitation.optimize import OptimizationOptions
     from sysid.report.demo import DemoSpec
-    from sysid.validation.scenarios import MAX_DURATION_S, MIN_DURATION_S
+    from sysid.scenarios import MAX_DURATION_S, get_scenario
 
     match = re.search(pattern, README)
     assert match, pattern
@@ -78,7 +81,7 @@ def test_figures_and_defaults_match_the_code(pattern, value):
         "demo:time_limit": [DemoSpec().time_limit_s],
         "kappa": [],
         "range": [MIN_RANGE_DEG],
-        "duration": [MIN_DURATION_S["alpha"], MAX_DURATION_S, MIN_DURATION_S["handshake"]],
+        "duration": [get_scenario("alpha").min_duration_s, MAX_DURATION_S, get_scenario("handshake").min_duration_s],
     }[value]
     assert got == expected
     if value == "kappa":
