@@ -98,8 +98,8 @@ def fit(
 
     from sysid.acquisition.import_source import LogSource
     from sysid.atomic import check_output
-    from sysid.estimation import FitOptions, FitSettings, parse_friction_option, parse_number_or
-    from sysid.estimation.run import motors_file_of, run_fit_job
+    from sysid.estimation import FitOptions, FitSettings
+    from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
 
     warn_partials(list(datasets) + list(validate or ()))
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")

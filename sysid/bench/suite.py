@@ -312,7 +312,8 @@ def _sim(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
 
 
 def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict]:
-    from sysid.estimation import FitSettings, run_fit
+    from sysid.estimation import FitSettings
+    from sysid.pipeline import run_fit
 
     log = SyntheticLog(seconds, _RATE, seed=1)
     start = time.perf_counter()

@@ -168,7 +168,7 @@ def _refit_and_write(robot, gains: DriveGains, inputs: list[dict], arm_logs: Seq
     """Steps 2 and 3 of the module docstring; the ``--json`` summary."""
     from sysid.atomic import atomic_write_text
     from sysid.estimation.fit import fit_normal_equations
-    from sysid.export.params import params_dict, write_params
+    from sysid.estimation.identified import identified_model
 
     if motors_out is not None and motors_source is None:
         raise InputError("--motors-out: the robot's motors file is unknown; give --motors FILE")
@@ -180,13 +180,11 @@ def _refit_and_write(robot, gains: DriveGains, inputs: list[dict], arm_logs: Seq
     ne = rescale(ne, g)
     bounds = fit_bounds(reg, settings.bounds)  # what `sysid fit` uses for --bounds (none, 30%, a file)
     result = fit_normal_equations(reg, ne, bounds, settings.options, base=reg.base)
-    content = params_dict(result, {"inputs": inputs, "drive_gains": gains.to_dict(),
-                                   "torque_rescaled_by_identified_gains": dict(zip(robot.joints, g.tolist()))})
-    for entry in gains.joints:
-        if content["motors"].get(entry.joint) is not None:
-            content["motors"][entry.joint]["identified"] = entry.to_dict()
+    model = identified_model(result, {"inputs": inputs, "drive_gains": gains.to_dict(),
+                                      "torque_rescaled_by_identified_gains": dict(zip(robot.joints, g.tolist()))})
+    model = model.with_motor_entries("identified", {entry.joint: entry.to_dict() for entry in gains.joints})
     output = Path(output)
-    write_params(content, output, "yaml" if output.suffix in (".yaml", ".yml") else "json")
+    model.save(output)
     if motors_out is not None:
         import yaml
 

@@ -111,7 +111,7 @@ def metrics_of(ne: NormalEquations, phi: np.ndarray) -> Metrics:
 
 @dataclass(frozen=True)
 class FitResult:
-    """Everything a fit produced; :mod:`sysid.export.params` writes it as params.json.
+    """Everything a fit produced; :func:`sysid.estimation.identified_model` makes it the identified model.
 
     Attributes:
         regressor: the regressor (robot, parameter names, friction model).

@@ -9,7 +9,6 @@ input file is never modified).
 
 from __future__ import annotations
 
-import copy
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,14 +18,14 @@ import numpy as np
 from sysid.errors import InputError, JointMismatchError
 from sysid.estimation.payload import PayloadFit, fit_payload
 from sysid.estimation.pipeline import FitSettings, expand_inputs, sha256_of
-from sysid.regressor.friction import FrictionModel
+from sysid.model.identified import IdentifiedModel
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["arm_regressor", "identify_payload", "log_normal_equations", "run_payload_fit"]
 
 
-def arm_regressor(robot, params) -> tuple[Regressor, np.ndarray]:
+def arm_regressor(robot, params: IdentifiedModel) -> tuple[Regressor, np.ndarray]:
     """The regressor of the arm's params (its friction terms) and φ_arm in its order.
 
     Raises:
@@ -35,9 +34,7 @@ def arm_regressor(robot, params) -> tuple[Regressor, np.ndarray]:
     if tuple(robot.joints) != params.joints:
         raise JointMismatchError(f"--params: fitted for joints {list(params.joints)}, the robot has "
                                  f"{list(robot.joints)}; load the robot with the same --joints")
-    model = params.content["friction_model"]
-    friction = FrictionModel.per_joint(robot.joints, model["terms"], coulomb_eps=float(model["coulomb_eps"]))
-    reg = Regressor(robot, friction)
+    reg = Regressor(robot, params.friction_model())
     if reg.names != params.names:
         raise InputError("--params: parameter names differ from this robot's regressor; re-run sysid fit on it")
     return reg, np.array(params.values, dtype=float)
@@ -70,7 +67,7 @@ def log_normal_equations(regressor: Regressor, paths: Sequence[Path], settings: 
     return total, inputs
 
 
-def identify_payload(robot, logs: Sequence[str | Path], link: str, params, settings: FitSettings = FitSettings(),
+def identify_payload(robot, logs: Sequence[str | Path], link: str, params: IdentifiedModel, settings: FitSettings = FitSettings(),
                      consistency: str = "lmi", progress=None) -> tuple[PayloadFit, list[dict], list[str]]:
     """Fit the payload on ``link`` from logs, the arm fixed at ``params``.
 
@@ -81,13 +78,13 @@ def identify_payload(robot, logs: Sequence[str | Path], link: str, params, setti
     if not files:
         raise InputError("--payload: no log given; pass the payload run's .mcap")
     reg, phi_arm = arm_regressor(robot, params)
-    base = params.content.get("base_parameters", {})
+    base = params.base
     warnings = []
     arm_cov = arm_e = None
-    if base.get("cov") is not None and base.get("E") is not None:
-        arm_cov, arm_e = np.array(base["cov"], dtype=float), np.array(base["E"], dtype=float)
-    elif base.get("std") is not None and base.get("E") is not None:
-        arm_cov, arm_e = np.diag(np.array(base["std"], dtype=float) ** 2), np.array(base["E"], dtype=float)
+    if base.cov is not None:
+        arm_cov, arm_e = base.cov, base.E
+    elif np.isfinite(base.std).all():
+        arm_cov, arm_e = np.diag(base.std ** 2), base.E
         warnings.append("--params holds the arm's base std but not their covariance: correlations are ignored in "
                         "the payload's std")
     else:
@@ -107,20 +104,17 @@ def run_payload_fit(robot, logs: Sequence[str | Path], link: str, params_path: s
     Raises:
         InputError: output is the input params file, or any input problem.
     """
-    from sysid.export.params import load_params, write_params
-
     params_path, output = Path(params_path), Path(output)
-    params = load_params(params_path)
+    params = IdentifiedModel.load(params_path)
     if output.exists() and os.path.samefile(output, params_path):
         raise InputError(f"-o {output}: is the --params input; inputs are never overwritten, choose another name")
     from sysid.estimation.accumulate import stderr_progress
 
     fit, inputs, warnings = identify_payload(robot, logs, link, params, settings, consistency,
                                              progress=stderr_progress("accumulating the payload log"))
-    content = copy.deepcopy(params.content)
-    content["payload"] = {**fit.to_dict(tuple(robot.joints)), "arm_params": str(params_path),
-                          "arm_params_sha256": sha256_of(params_path), "inputs": inputs, "warnings": warnings}
-    write_params(content, output, "yaml" if output.suffix in (".yaml", ".yml") else "json")
+    payload = {**fit.to_dict(tuple(robot.joints)), "arm_params": str(params_path),
+               "arm_params_sha256": sha256_of(params_path), "inputs": inputs, "warnings": warnings}
+    params.with_payload(payload).save(output)
     p = fit.payload
     lines = [f"payload on {link}: mass {p.mass:.4f} ± {fit.std['mass']:.2g} kg, COM "
              + ", ".join(f"{c:.4f} ± {s:.2g}" for c, s in zip(p.com, fit.std["com"])) + " m",
@@ -129,4 +123,4 @@ def run_payload_fit(robot, logs: Sequence[str | Path], link: str, params_path: s
              f"  RMSE arm alone {np.sqrt(np.mean(fit.rmse_arm ** 2)):.4f} N·m, with the payload "
              f"{np.sqrt(np.mean(fit.rmse_fit ** 2)):.4f} N·m"]
     lines += [f"  warning: {w}" for w in warnings] + [f"wrote {output}"]
-    return {"output": str(output), "payload": content["payload"], "text": "\n".join(lines)}
+    return {"output": str(output), "payload": payload, "text": "\n".join(lines)}

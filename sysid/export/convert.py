@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 
 from sysid.errors import InputError
-from sysid.export.params import load_params, write_params
+from sysid.model.identified import IdentifiedModel
 
 __all__ = ["export_params", "FORMATS"]
 
@@ -38,12 +38,12 @@ def export_params(params_path: str | Path, fmt: str, output: str | Path, allow_i
         raise InputError(f"--format {fmt!r}: choose one of {', '.join(FORMATS)}")
     if merge is not None and fmt != "mjcf":
         raise InputError(f"--merge {merge}: merging works with --format mjcf only")
-    params = load_params(params_path)
-    summary = {"output": str(output), "format": fmt, "robot": params.content["robot"], "joints": list(params.joints)}
+    params = IdentifiedModel.load(params_path)
+    summary = {"output": str(output), "format": fmt, "robot": params.robot_name, "joints": list(params.joints)}
     if fmt in ("json", "yaml"):
-        write_params(params.content, output, fmt)
+        params.save(output, fmt)
         return summary
-    robot = params.robot()
+    robot = params.robot_spec()
     if fmt == "urdf":
         from sysid.export.urdf_export import write_identified_urdf
 

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from sysid.errors import InputError
 from sysid.estimation.consistency import link_consistency
-from sysid.export.params import IdentifiedParameters
+from sysid.model.identified import IdentifiedModel
 
 __all__ = ["EXPORT_MARGIN", "FRICTION_ROUNDOFF", "LinkInertia", "EngineDynamics", "engine_dynamics",
            "project_inertia"]
@@ -35,7 +35,6 @@ EXPORT_MARGIN: float = 1e-9
 #: A friction coefficient in [-FRICTION_ROUNDOFF, 0) is solver round-off and becomes 0; below
 #: that it was identified negative (bounds that allow it) and is not physical [N·m, N·m·s/rad].
 FRICTION_ROUNDOFF: float = 1e-6
-_LINK_KEYS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
 @dataclass(frozen=True)
@@ -113,7 +112,7 @@ def _sample_states(robot, count: int = 128, seed: int = 0) -> tuple[np.ndarray, 
     return q, dq, ddq
 
 
-def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: bool = False) -> EngineDynamics:
+def engine_dynamics(robot, params: IdentifiedModel, allow_inconsistent: bool = False) -> EngineDynamics:
     """The links and friction of ``params`` made loadable, or a refusal.
 
     The projection cost is the largest change of joint torque (inverse dynamics plus friction)
@@ -121,7 +120,7 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
     |q̇| ≤ 2 rad/s, |q̈| ≤ 10 rad/s² (or the limits when lower).
 
     Args:
-        robot: the :class:`sysid.model.RobotSpec` of the fit (``params.robot()``).
+        robot: the :class:`sysid.model.RobotSpec` of the fit (``params.robot_spec()``).
         params: the identified parameters.
         allow_inconsistent: write non-physical links and negative friction as identified
             (with a warning) instead of refusing.
@@ -130,8 +129,8 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
         InputError: a link has no positive mass; or a link is not physically consistent, or a
             friction coefficient is negative beyond round-off, and ``allow_inconsistent`` is False.
     """
-    model = params.model(robot)  # also checks the joints match
-    phi = np.concatenate([[params.value(f"{link}.{key}") for key in _LINK_KEYS] for link in params.links])
+    model = params.pinocchio_model(robot)  # also checks the joints match
+    phi = params.link_parameters()
     checks = link_consistency(params.links, phi)
     links, projected, inconsistent, warnings = [], [], [], []
     projected_model = model.copy()
@@ -151,7 +150,7 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
                 ic = new
                 projected_model.inertias[k + 1] = pin.Inertia(mass, com, ic)
         links.append(LinkInertia(link, mass, com, ic))
-    friction = {j: dict(terms) for j, terms in params.content["friction"].items()}
+    friction = {j: dict(terms) for j, terms in params.friction.items()}
     for joint in params.joints:
         for term in ("fv", "fc"):
             value = friction[joint].get(term, 0.0)
@@ -184,14 +183,14 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
                           tuple(warnings))
 
 
-def _projection_cost(robot, model: pin.Model, projected: pin.Model, params: IdentifiedParameters,
+def _projection_cost(robot, model: pin.Model, projected: pin.Model, params: IdentifiedModel,
                      friction: dict[str, dict[str, float]]) -> float:
     from sysid.regressor.friction import coulomb_shape
 
     q, dq, ddq = _sample_states(robot)
-    eps = params.content["friction_model"]["coulomb_eps"]
-    dfv = np.array([friction[j].get("fv", 0.0) - params.content["friction"][j].get("fv", 0.0) for j in params.joints])
-    dfc = np.array([friction[j].get("fc", 0.0) - params.content["friction"][j].get("fc", 0.0) for j in params.joints])
+    eps = params.coulomb_eps
+    dfv = np.array([friction[j].get("fv", 0.0) - params.friction[j].get("fv", 0.0) for j in params.joints])
+    dfc = np.array([friction[j].get("fc", 0.0) - params.friction[j].get("fc", 0.0) for j in params.joints])
     data_a, data_b = model.createData(), projected.createData()
     worst = 0.0
     for k in range(len(q)):

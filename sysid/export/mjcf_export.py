@@ -28,7 +28,7 @@ from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.export.engine_model import EngineDynamics, engine_dynamics
 from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folder
-from sysid.export.params import IdentifiedParameters
+from sysid.model.identified import IdentifiedModel
 from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
 from sysid.model.payload import PayloadLink, payload_link
@@ -48,9 +48,9 @@ def _pose(placement: pin.SE3) -> dict[str, str]:
     return {"pos": fmt(placement.translation), "quat": fmt([q.w, q.x, q.y, q.z])}
 
 
-def not_expressible(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[str]:
+def not_expressible(params: IdentifiedModel, dynamics: EngineDynamics) -> list[str]:
     """The identified friction and motor terms MuJoCo cannot express, one line each."""
-    eps = params.content["friction_model"]["coulomb_eps"]
+    eps = params.coulomb_eps
     out = []
     if any(t.get("fc", 0.0) for t in dynamics.friction.values()):
         out.append(f"Coulomb friction: sysid fits fc*tanh(dq/{eps:g} rad/s); MuJoCo's frictionloss is a dry-friction "
@@ -66,7 +66,7 @@ def not_expressible(params: IdentifiedParameters, dynamics: EngineDynamics) -> l
     return out
 
 
-def joint_dynamics_attributes(params: IdentifiedParameters, dynamics: EngineDynamics, robot) -> dict[str, dict]:
+def joint_dynamics_attributes(params: IdentifiedModel, dynamics: EngineDynamics, robot) -> dict[str, dict]:
     """Per identified joint the MJCF joint attributes (armature, damping, frictionloss, range)
     and the motor's ctrlrange (None when the current limit is unknown)."""
     lim = robot.limit_arrays()
@@ -78,7 +78,7 @@ def joint_dynamics_attributes(params: IdentifiedParameters, dynamics: EngineDyna
         if math.isfinite(lim["lower"][k]) and math.isfinite(lim["upper"][k]):
             attrs["range"] = fmt([lim["lower"][k], lim["upper"][k]])
             attrs["limited"] = "true"
-        motor = (params.content.get("motors") or {}).get(joint) or {}
+        motor = params.motors.get(joint) or {}
         current = motor.get("current_limit")
         ctrl = None
         if current is not None and motor.get("gear_ratio") and motor.get("torque_constant"):
@@ -145,12 +145,12 @@ def _payload_body(model, bodies: dict, link: PayloadLink) -> None:
                   diaginertia=fmt(link.principal_moments), quat=fmt([axes.w, axes.x, axes.y, axes.z]))
 
 
-def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: bool = False) -> tuple[str, dict]:
+def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = False) -> tuple[str, dict]:
     """MJCF text of the identified robot and a summary (projection, skipped geometry, what
     MuJoCo cannot express).
 
     Args:
-        robot: the :class:`sysid.model.RobotSpec` of the fit (``params.robot()``).
+        robot: the :class:`sysid.model.RobotSpec` of the fit (``params.robot_spec()``).
         params: the identified parameters.
         allow_inconsistent: write non-physical links as identified (MuJoCo will refuse them).
 
@@ -160,14 +160,14 @@ def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: boo
     dynamics = engine_dynamics(robot, params, allow_inconsistent)
     model = robot.model
     attrs = joint_dynamics_attributes(params, dynamics, robot)
-    root = ET.Element("mujoco", model=str(params.content.get("robot", "robot")))
+    root = ET.Element("mujoco", model=str(params.robot_name))
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
     ET.SubElement(root, "option", gravity=fmt(model.gravity.linear))
     assets = ET.SubElement(root, "asset")
     world = ET.SubElement(root, "worldbody")
     urdf = ET.fromstring(robot.urdf)
     urdf_links = {link.get("name"): link for link in urdf.findall("link")}
-    folder = source_folder(params.content.get("robot_source", ""))
+    folder = source_folder(params.robot_source or "")
     skipped: list[str] = []
     bodies = {0: world}
     by_joint = {name: k for k, name in enumerate(params.joints)}
@@ -189,7 +189,7 @@ def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: boo
         if frame.type == pin.FrameType.BODY and frame.name in urdf_links:
             for geom in _geometry(urdf_links[frame.name], frame.placement, folder, assets, skipped):
                 bodies[frame.parentJoint].append(geom)
-    payload = payload_from_params(params.content)
+    payload = payload_from_params(params)
     if payload is not None:  # issue 18: a fitted load as its own body, fixed to its link
         _payload_body(model, bodies, payload_link(payload))
     if len(assets) == 0:
@@ -215,7 +215,7 @@ def identified_mjcf(robot, params: IdentifiedParameters, allow_inconsistent: boo
     return ET.tostring(root, encoding="unicode"), summary
 
 
-def write_identified_mjcf(robot, params: IdentifiedParameters, path: str | Path,
+def write_identified_mjcf(robot, params: IdentifiedModel, path: str | Path,
                           allow_inconsistent: bool = False) -> dict:
     """Write :func:`identified_mjcf` atomically; returns its summary."""
     text, summary = identified_mjcf(robot, params, allow_inconsistent)

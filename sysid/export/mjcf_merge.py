@@ -26,7 +26,7 @@ from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.export.engine_model import engine_dynamics
 from sysid.export.mjcf_export import _AXES, fmt, joint_dynamics_attributes, not_expressible
-from sysid.export.params import IdentifiedParameters
+from sysid.model.identified import IdentifiedModel
 from sysid.export.urdf_export import provenance_lines
 
 __all__ = ["merge_mjcf", "FRAME_TOLERANCE"]
@@ -45,7 +45,7 @@ def _read(path: Path) -> ET.ElementTree:
         raise InputError(f"--merge {path}: not valid XML ({exc}); give an MJCF file") from None
 
 
-def merge_mjcf(robot, params: IdentifiedParameters, target: str | Path, output: str | Path,
+def merge_mjcf(robot, params: IdentifiedModel, target: str | Path, output: str | Path,
                allow_inconsistent: bool = False) -> dict:
     """Write ``target`` with the identified dynamics to ``output`` (atomically; target unchanged).
 
@@ -122,7 +122,7 @@ def merge_mjcf(robot, params: IdentifiedParameters, target: str | Path, output: 
             "warnings": list(dynamics.warnings)}
 
 
-def _check_frames(robot, params: IdentifiedParameters, text: str, target: Path) -> None:
+def _check_frames(robot, params: IdentifiedModel, text: str, target: Path) -> None:
     """Refuse a merge whose identified bodies are not at the URDF link frames."""
     try:
         import mujoco

@@ -15,18 +15,19 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.model.identified import IdentifiedModel
 from sysid.model.payload import Payload, PayloadLink, payload_link
 
 __all__ = ["payload_from_params", "merge_payload_urdf", "merged_urdf_of"]
 
 
-def payload_from_params(content: dict) -> Payload | None:
-    """The payload of a params.json content, or None when it has none.
+def payload_from_params(params: IdentifiedModel) -> Payload | None:
+    """The payload fitted on an identified arm, or None when it has none.
 
     Raises:
         InputError: a malformed ``payload`` object.
     """
-    entry = content.get("payload")
+    entry = params.payload
     if entry is None:
         return None
     try:
@@ -54,7 +55,7 @@ def merge_payload_urdf(urdf: str, link: PayloadLink) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def merged_urdf_of(urdf: str, content: dict) -> str:
+def merged_urdf_of(urdf: str, params: IdentifiedModel) -> str:
     """The URDF with the params' payload merged in (unchanged without one)."""
-    payload = payload_from_params(content)
+    payload = payload_from_params(params)
     return urdf if payload is None else merge_payload_urdf(urdf, payload_link(payload))

@@ -26,7 +26,7 @@ import pinocchio as pin
 from sysid.atomic import atomic_write_text
 from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
 from sysid.export.meshes import resolve_mesh, source_folder
-from sysid.export.params import IdentifiedParameters
+from sysid.model.identified import IdentifiedModel
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
 
@@ -65,12 +65,12 @@ def urdf_inertia_ok(inertial: ET.Element) -> bool:
     return mass >= 0 and moments[0] >= -1e-12 * scale and moments[0] + moments[1] >= moments[2] - 1e-12 * scale
 
 
-def provenance_lines(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[str]:
+def provenance_lines(params: IdentifiedModel, dynamics: EngineDynamics) -> list[str]:
     """The comment block of an exported model: provenance and what the format leaves out."""
-    c = params.content
-    fit = c.get("fit", {})
-    lines = [f"identified by sysid: robot {c.get('robot')} ({c.get('robot_source', '')}), joints {list(params.joints)}",
-             f"fit date {c.get('created', 'unknown (params file written before dates were kept)')}, "
+    fit = params.fit
+    created = params.created or "unknown (params file written before dates were kept)"
+    lines = [f"identified by sysid: robot {params.robot_name} ({params.robot_source or ''}), joints {list(params.joints)}",
+             f"fit date {created}, "
              f"consistency {fit.get('consistency_mode', '?')}, solver {fit.get('solver', {}).get('name', '?')} "
              f"({fit.get('solver', {}).get('status', '?')})"]
     for entry in fit.get("inputs", []):
@@ -90,8 +90,8 @@ def provenance_lines(params: IdentifiedParameters, dynamics: EngineDynamics) -> 
     return lines
 
 
-def _not_held(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[str]:
-    eps = params.content["friction_model"]["coulomb_eps"]
+def _not_held(params: IdentifiedModel, dynamics: EngineDynamics) -> list[str]:
+    eps = params.coulomb_eps
     arm = ", ".join(f"{j} {a:.6g}" for j, a in zip(params.joints, dynamics.armature))
     lines = [f"URDF cannot hold the armature (reflected rotor inertia, kg.m2, add it to the mass matrix diagonal): {arm}",
              f"friction is tau_f = damping * dq + friction * tanh(dq / {eps:g} rad/s); engines read <dynamics friction> "
@@ -118,7 +118,7 @@ def _mujoco_block(root: ET.Element) -> None:
                             "discardvisual": "true"})
 
 
-def identified_urdf(robot, params: IdentifiedParameters, allow_inconsistent: bool = False) -> tuple[str, EngineDynamics]:
+def identified_urdf(robot, params: IdentifiedModel, allow_inconsistent: bool = False) -> tuple[str, EngineDynamics]:
     """URDF text of the identified robot, and what was projected or refused.
 
     Args:
@@ -184,7 +184,7 @@ def identified_urdf(robot, params: IdentifiedParameters, allow_inconsistent: boo
         terms = dynamics.friction[name]
         ET.SubElement(joint, "dynamics", damping=repr(float(terms.get("fv", 0.0))),
                       friction=repr(float(terms.get("fc", 0.0))))
-    folder = source_folder(params.content.get("robot_source", ""))
+    folder = source_folder(params.robot_source or "")
     for mesh in root.iter("mesh"):
         path = resolve_mesh(mesh.get("filename", ""), folder)
         if path is not None:
@@ -198,12 +198,12 @@ def identified_urdf(robot, params: IdentifiedParameters, allow_inconsistent: boo
     return ET.tostring(root, encoding="unicode"), dynamics
 
 
-def write_identified_urdf(robot, params: IdentifiedParameters, path: str | Path,
+def write_identified_urdf(robot, params: IdentifiedModel, path: str | Path,
                           allow_inconsistent: bool = False) -> EngineDynamics:
     """Write :func:`identified_urdf` atomically (a fitted payload merged as a fixed link);
     returns what was projected or allowed."""
     from sysid.export.payload_export import merged_urdf_of  # issue 18: a fitted payload as a fixed link
 
     text, dynamics = identified_urdf(robot, params, allow_inconsistent)
-    atomic_write_text(path, '<?xml version="1.0"?>\n' + merged_urdf_of(text, params.content) + "\n")
+    atomic_write_text(path, '<?xml version="1.0"?>\n' + merged_urdf_of(text, params) + "\n")
     return dynamics

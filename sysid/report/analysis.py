@@ -1,8 +1,9 @@
 """The numbers behind the report's identification figures, from params.json and the recordings.
 
-* :func:`fitted_model` rebuilds the identified torque model of a params.json: the robot (the
-  bundled one with the file's joints and locks, so the known armature is the fit's), the
-  regressor with the file's friction terms, the standard parameters φ and the preprocessing.
+* :func:`fitted_model` is the identified torque model of an
+  :class:`~sysid.model.identified.IdentifiedModel` (or a params.json content): the robot (the
+  fit's own, else the bundled one with the file's joints and locks, so the known armature is the
+  fit's), the regressor with the model's friction terms, φ and the preprocessing.
 * :func:`compare_torque` is the paper's Fig. 2 for one recording: measured torque N·K·I
   against the model's torque at the same filtered states, on exactly the samples the fit
   used, so its RMSE equals the ``fit`` block's (a test pins it).
@@ -26,55 +27,50 @@ __all__ = ["BaseRow", "FittedModel", "ParameterRow", "TorqueComparison", "base_r
 
 @dataclass(frozen=True, eq=False)
 class FittedModel:
-    """The identified model of a params.json.
+    """The identified torque model of a fit, for the report's figures.
 
     Attributes:
         robot: the :class:`sysid.model.RobotSpec` it was fitted on.
-        regressor: the :class:`sysid.regressor.Regressor` with the file's friction terms.
+        regressor: the :class:`sysid.regressor.Regressor` with the fit's friction terms.
         phi: (p,) identified standard parameters (SI).
         preprocessing: the fit's :class:`sysid.signals.Preprocessing`.
-        params: the file's content.
+        identified: the :class:`~sysid.model.identified.IdentifiedModel` it comes from.
     """
 
     robot: Any
     regressor: Any
     phi: np.ndarray
     preprocessing: Any
-    params: dict[str, Any]
+    identified: Any
 
 
-def fitted_model(params: dict[str, Any]) -> FittedModel:
-    """Rebuild the model of a params.json content (see the module docstring).
+def fitted_model(params) -> FittedModel:
+    """The torque model of an :class:`~sysid.model.identified.IdentifiedModel` or a params.json
+    content (see the module docstring).
 
     Raises:
-        InputError: the file's parameter names differ from the rebuilt regressor's.
+        InputError: a malformed content, or parameter names that differ from the robot's regressor.
     """
     from sysid.model import load_robot
-    from sysid.regressor import FrictionModel, Regressor
+    from sysid.model.identified import IdentifiedModel
+    from sysid.regressor import Regressor
     from sysid.signals import Preprocessing
 
-    joints = tuple(params["joints"])
-    locked = {k: math.radians(v) for k, v in params.get("locked_joints_deg", {}).items()}
-    source = str(params.get("robot_source", ""))
-    if source.startswith("bundled:"):
-        robot = load_robot(source.split(":", 1)[1], joints=joints, locked=locked)
+    identified = params if isinstance(params, IdentifiedModel) else IdentifiedModel.from_dict(params, "params.json")
+    source = identified.robot_source or ""
+    if identified.robot is not None:
+        robot = identified.robot
+    elif source.startswith("bundled:"):
+        robot = load_robot(source.split(":", 1)[1], joints=identified.joints, locked=identified.locked_rad())
     else:
-        from sysid.export.params import IdentifiedParameters
-
-        names = tuple(p["name"] for p in params["parameters"])
-        values = np.array([p["value"] for p in params["parameters"]])
-        robot = IdentifiedParameters(params, names, values, joints, tuple(params["links"])).robot()
-    fm = params["friction_model"]
-    friction = FrictionModel(joints, tuple(tuple(fm["terms"][j]) for j in joints), float(fm["coulomb_eps"]))
-    regressor = Regressor(robot, friction)
-    names = tuple(p["name"] for p in params["parameters"])
-    if names != regressor.names:
+        robot = identified.rebuild_robot()
+    regressor = Regressor(robot, identified.friction_model())
+    if identified.names != regressor.names:
         raise InputError("params.json parameter names differ from the robot's regressor; was it fitted on another "
                          "model? re-run sysid fit")
-    phi = np.array([p["value"] for p in params["parameters"]], dtype=float)
-    pre = params["fit"]["preprocessing"]
+    pre = identified.fit["preprocessing"]
     spec = Preprocessing(**{k: pre[k] for k in ("cutoff_hz", "order", "decimate", "velocity", "trim_s", "torque")})
-    return FittedModel(robot, regressor, phi, spec, params)
+    return FittedModel(robot, regressor, np.array(identified.values), spec, identified)
 
 
 @dataclass(frozen=True, eq=False)

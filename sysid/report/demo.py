@@ -216,10 +216,11 @@ def run_demo(spec: DemoSpec = DemoSpec(), progress: StageProgress | None = None)
 def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> DemoResult:
     from sysid.acquisition import SimSettings, parse_tau_ext, read_trajectory, record_sim
     from sysid.dataset import write_dataset
-    from sysid.estimation import FitOptions, FitSettings, run_fit
+    from sysid.estimation import FitOptions, FitSettings
     from sysid.excitation import excite
     from sysid.export import export_params
     from sysid.model import load_robot
+    from sysid.pipeline.fit_job import run_fit  # until the demo itself moves to sysid/pipeline
     from sysid.report.scenario_runs import admittance_csv_path, write_admittance_csv
     from sysid.validation import ScenarioSpec, run_replay, run_scenario, scenario_dataset
 

@@ -225,15 +225,24 @@ class RigidBodyModel:
         return pin.rnea(self.model, self.data, q, dq, ddq) + self.friction(dq)
 
 
-def identified_dynamics(robot: RobotSpec, params_path) -> RigidBodyModel:
-    """The dynamics identified in a params.json, for the robot's identified joints."""
-    from sysid.export.params import load_params
+def identified_dynamics(robot: RobotSpec, params) -> RigidBodyModel:
+    """The identified dynamics for the robot's identified joints.
 
-    params = load_params(params_path)
-    model = params.model(robot)
-    fr = params.friction_arrays()
-    return RigidBodyModel(robot.joints, model, fr["fv"], fr["fc"], fr["fo"],
-                          float(params.content["friction_model"]["coulomb_eps"]), f"params:{params_path}")
+    Args:
+        robot: the robot the parameters were fitted on (same identified joints).
+        params: an :class:`~sysid.model.identified.IdentifiedModel`, or the path of a params.json.
+
+    Raises:
+        InputError: a missing or malformed params file.
+        JointMismatchError: parameters fitted on other joints.
+    """
+    from sysid.model.identified import IdentifiedModel
+
+    loaded = params if isinstance(params, IdentifiedModel) else IdentifiedModel.load(params)
+    fr = loaded.friction_arrays()
+    label = f"params:{params}" if not isinstance(params, IdentifiedModel) else "params"
+    return RigidBodyModel(robot.joints, loaded.pinocchio_model(robot), fr["fv"], fr["fc"], fr["fo"],
+                          float(loaded.coulomb_eps), label)
 
 
 def nominal_dynamics(robot: RobotSpec) -> RigidBodyModel:

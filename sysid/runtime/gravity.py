@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from sysid.errors import InputError, JointMismatchError
-from sysid.export.params import IdentifiedParameters, load_params
+from sysid.errors import InputError
+from sysid.model.identified import IdentifiedModel
 from sysid.model.robot import RobotSpec
 
 __all__ = ["GRAVITY_SOURCES", "GravityCompensation"]
@@ -74,11 +74,12 @@ class GravityCompensation:
                    np.array([f.offset for f in robot.friction], dtype=float), "nominal")
 
     @classmethod
-    def identified(cls, params: IdentifiedParameters | str | Path, robot: RobotSpec) -> GravityCompensation:
+    def identified(cls, params: IdentifiedModel | str | Path, robot: RobotSpec) -> GravityCompensation:
         """Compensation from identified parameters.
 
         Args:
-            params: a loaded params file, or the path of one (``sysid fit -o params.json``).
+            params: an identified model (in memory or loaded), or the path of a params file
+                (``sysid fit -o params.json``).
             robot: the robot the parameters were fitted on (same identified joints).
 
         Raises:
@@ -86,14 +87,9 @@ class GravityCompensation:
             JointMismatchError: the file was fitted on another robot or other joints.
         """
         label = str(params) if isinstance(params, (str, Path)) else "params"
-        loaded = load_params(params) if isinstance(params, (str, Path)) else params
-        if loaded.content.get("robot") != robot.name:
-            raise JointMismatchError(
-                f"{label}: parameters were fitted on robot {loaded.content.get('robot')!r}, not {robot.name!r}; "
-                "give the params.json of this robot"
-            )
-        model = loaded.model(robot)  # raises JointMismatchError on other joints
-        return cls("identified", robot.joints, model, loaded.friction_arrays()["fo"], label)
+        loaded = IdentifiedModel.load(params) if isinstance(params, (str, Path)) else params
+        loaded.check_robot(robot, label)
+        return cls("identified", robot.joints, loaded.pinocchio_model(robot), loaded.friction_arrays()["fo"], label)
 
     @property
     def n_joints(self) -> int:

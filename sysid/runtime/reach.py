@@ -30,6 +30,7 @@ from sysid.errors import InputError, JointMismatchError, LimitViolationError
 from sysid.kinematics.chain import ARMS, arm_chain, end_effector_position
 from sysid.kinematics.ik import IKSettings
 from sysid.kinematics.plan import PLAN_METHODS, ReachPlan, plan_reach
+from sysid.model.identified import IdentifiedModel
 from sysid.model.registry import load_robot
 from sysid.model.robot import RobotSpec
 from sysid.runtime.gravity import GravityCompensation
@@ -318,7 +319,8 @@ def run_reach(robot: RobotSpec, spec: ReachSpec, gravity: GravityCompensation | 
 
 
 def reach(
-    robot: str | Path, spec: ReachSpec, *, params: str | Path | None = None, nominal_gravity: bool = False,
+    robot: str | Path, spec: ReachSpec, *, params: IdentifiedModel | str | Path | None = None,
+    nominal_gravity: bool = False,
     motors: str | Path | None = None,
 ) -> ReachResult:
     """``sysid reach``: load the robot (and the params), choose the compensation, run the reach.
@@ -326,8 +328,8 @@ def reach(
     Args:
         robot: bundled robot name (``vsa_torso``).
         spec: target, timing, PID tuning, seeds.
-        params: params.json of ``sysid fit``: gravity compensation from the identified
-            parameters (the robot is loaded with the file's joints and lock angles).
+        params: an identified model or the params.json of ``sysid fit``: gravity compensation
+            from the identified parameters (the robot is loaded with the file's joints and lock angles).
         nominal_gravity: gravity compensation from the nominal model instead.
         motors: a motors YAML replacing the bundled one.
 
@@ -341,14 +343,11 @@ def reach(
         spec_robot = load_robot(robot, motors=motors, joints=[])
         gravity = GravityCompensation.nominal(spec_robot) if nominal_gravity else None
         return run_reach(spec_robot, spec, gravity)
-    from sysid.export.params import load_params
-
-    loaded = load_params(params)
+    loaded = params if isinstance(params, IdentifiedModel) else IdentifiedModel.load(params)
     name = load_robot(robot, motors=motors).name
-    if loaded.content.get("robot") != name:
-        raise JointMismatchError(f"{params}: parameters were fitted on robot {loaded.content.get('robot')!r}, not "
+    if loaded.robot_name != name:
+        raise JointMismatchError(f"{params}: parameters were fitted on robot {loaded.robot_name!r}, not "
                                  f"{name!r}; give the params.json of this robot")
-    locked = {k: math.radians(v) for k, v in loaded.content.get("locked_joints_deg", {}).items()}
-    spec_robot = load_robot(robot, motors=motors, joints=list(loaded.joints), locked=locked)
+    spec_robot = load_robot(robot, motors=motors, joints=list(loaded.joints), locked=loaded.locked_rad())
     gravity = GravityCompensation.identified(loaded, spec_robot)
     return run_reach(spec_robot, spec, gravity)

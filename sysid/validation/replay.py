@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.model.identified import IdentifiedModel
 from sysid.runtime.dynamics import RigidBodyModel, identified_dynamics, nominal_dynamics
 from sysid.runtime.observer import ObserverGains, replay_observer
 
@@ -59,7 +60,7 @@ def replay_dataset(dataset, dynamics: RigidBodyModel, gain: float) -> tuple[np.n
     return estimate, metrics
 
 
-def run_replay(robot, log_path: str | Path, params: str | Path | None, output: str | Path | None,
+def run_replay(robot, log_path: str | Path, params: IdentifiedModel | str | Path | None, output: str | Path | None,
                gain: float = 50.0, nominal: bool = False) -> dict:
     """What ``sysid replay`` runs: read, observe, write the log with ``/estimate/tau_ext``, summarise."""
     from sysid.dataset import read_dataset, write_dataset

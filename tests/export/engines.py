@@ -9,7 +9,8 @@ import numpy as np
 
 from sysid.dataset import write_dataset
 from sysid.estimation import FitOptions, FitSettings, identify
-from sysid.export import load_params, params_dict, write_params
+from sysid.estimation import identified_model
+from sysid.model import IdentifiedModel
 from sysid.regressor import FrictionModel, Regressor, coulomb_shape
 
 from tests.helpers import consistent_truth, synthetic_dataset
@@ -52,7 +53,7 @@ def fit_params(robot, folder: Path, consistency: str, seconds: float = 12.0, see
     write_dataset(synthetic_dataset(robot, truth, seconds=seconds, seed=seed + 1, friction=reg.friction, noise=noise), run)
     result, extra = identify(robot, [run], [], FitSettings(options=FitOptions(consistency=consistency),
                                                              friction=terms))
-    return write_params(params_dict(result, extra), folder / "params.json"), result
+    return identified_model(result, extra).save(folder / "params.json"), result
 
 
 def mujoco_inverse(mjcf: Path, joints, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
@@ -78,5 +79,5 @@ def mujoco_inverse(mjcf: Path, joints, q: np.ndarray, dq: np.ndarray, ddq: np.nd
 
 def friction_not_in_mujoco(params_path: Path, dq: np.ndarray) -> np.ndarray:
     """(N, n) the Coulomb (tanh) and offset torque sysid predicts, added to MuJoCo's inverse dynamics."""
-    fr = load_params(params_path).friction_arrays()
+    fr = IdentifiedModel.load(params_path).friction_arrays()
     return fr["fc"] * coulomb_shape(dq, fr["eps"][0]) + fr["fo"]

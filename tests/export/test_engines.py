@@ -10,7 +10,8 @@ import pinocchio as pin
 import pytest
 
 from sysid.errors import InputError
-from sysid.export import export_params, load_params
+from sysid.export import export_params
+from sysid.model import IdentifiedModel
 from sysid.model import load_robot, robot_from_urdf
 
 from tests.export.engines import ERD_ARMS, VENDOR_MOTORS, erd_robots, fit_params, friction_not_in_mujoco, mujoco_inverse
@@ -90,7 +91,7 @@ def test_exports_load_in_pinocchio_and_mujoco(case, consistency, tmp_path_factor
     assert export_params(path, "mjcf", mjcf)["format"] == "mjcf"
     mj = mujoco.MjModel.from_xml_path(str(mjcf))
     assert mj.nu == robot.dof and mj.njnt == robot.dof
-    params = load_params(path)
+    params = IdentifiedModel.load(path)
     arm = np.array([mj.dof_armature[mj.jnt_dofadr[mj.joint(j).id]] for j in robot.joints])
     np.testing.assert_allclose(arm, params.armature(), rtol=1e-15)  # written with 17 digits
     # the inverse-dynamics round trip on the fitted motion: MuJoCo (armature, damping) + the tanh Coulomb term
@@ -108,9 +109,9 @@ def test_ever6_mjcf_holds_the_dynamics(tmp_path_factory):
     out = folder / "dyn.xml"
     export_params(path, "mjcf", out)
     mj = mujoco.MjModel.from_xml_path(str(out))
-    params = load_params(path)
+    params = IdentifiedModel.load(path)
     fr = params.friction_arrays()
-    motors = params.content["motors"]
+    motors = params.motors
     for k, joint in enumerate(robot.joints):
         dof = mj.jnt_dofadr[mj.joint(joint).id]
         assert mj.dof_damping[dof] == max(fr["fv"][k], 0.0) and mj.dof_frictionloss[dof] == max(fr["fc"][k], 0.0)
@@ -131,7 +132,7 @@ def _simulate(mjcf, robot, log, params_path, coulomb: str) -> float:
     mj = mujoco.MjModel.from_xml_path(str(mjcf))
     mj.opt.timestep = 1e-3
     mj.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    fr = load_params(params_path).friction_arrays()
+    fr = IdentifiedModel.load(params_path).friction_arrays()
     if coulomb == "tanh":  # sysid's law instead of MuJoCo's frictionloss constraint
         mj.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
     data = mujoco.MjData(mj)

@@ -11,7 +11,9 @@ import yaml
 
 from sysid.dataset import write_dataset
 from sysid.estimation import FitOptions, FitSettings, identify
-from sysid.export import export_params, load_params, params_dict, write_params
+from sysid.estimation import identified_model
+from sysid.export import export_params
+from sysid.model import IdentifiedModel
 from sysid.model import load_robot
 from sysid.regressor import FrictionModel, Regressor, coulomb_shape
 
@@ -33,7 +35,7 @@ def fitted(request, tmp_path_factory):
     write_dataset(synthetic_dataset(robot, truth, seconds=30.0, seed=22, friction=reg.friction), folder / "run.mcap")
     result, extra = identify(robot, [folder / "run.mcap"], [], FitSettings(options=FitOptions(consistency="lmi"),
                                                                              friction=terms))
-    path = write_params(params_dict(result, extra), folder / "params.json")
+    path = identified_model(result, extra).save(folder / "params.json")
     return robot, result, path, folder
 
 
@@ -59,7 +61,7 @@ def test_identified_urdf_reproduces_the_fitted_prediction(fitted):
     export_params(path, "urdf", urdf)
     model = pin.buildModelFromUrdf(str(urdf))
     assert [model.names[i] for i in range(1, model.njoints)] == list(robot.joints)  # locked joints became fixed
-    params = load_params(path)
+    params = IdentifiedModel.load(path)
     fr = params.friction_arrays()
     _, q, dq, ddq = smooth_motion(robot, 2.0, 0.05, seed=3)
     data = model.createData()
@@ -76,13 +78,13 @@ def test_yaml_export_equals_json(fitted):
     _, _, path, folder = fitted
     export_params(path, "yaml", folder / "params.yaml")
     assert yaml.safe_load((folder / "params.yaml").read_text()) == json.loads(path.read_text())
-    assert load_params(folder / "params.yaml").names == load_params(path).names
+    assert IdentifiedModel.load(folder / "params.yaml").names == IdentifiedModel.load(path).names
 
 
 def test_runtime_model_from_params(fitted):
     robot, result, path, _ = fitted
-    params = load_params(path)
-    model = params.model(params.robot())
+    params = IdentifiedModel.load(path)
+    model = params.pinocchio_model(params.rebuild_robot())
     q = np.full(robot.dof, 0.3)
     dq = np.full(robot.dof, 0.1)
     ddq = np.full(robot.dof, -0.2)

@@ -9,7 +9,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from sysid.export import export_params, load_params, write_params
+from sysid.export import export_params
+from sysid.model import IdentifiedModel
 from sysid.model import robot_from_urdf
 
 from tests.export.engines import fit_params
@@ -32,7 +33,7 @@ def _edited(path, tmp_path, edit):
     content = json.loads(path.read_text())
     edit(content)
     out = tmp_path / "edited.json"
-    write_params(content, out)
+    IdentifiedModel.from_dict(content).save(out)
     return out
 
 
@@ -98,7 +99,7 @@ def test_limits_from_the_motors_file_are_kept(tmp_path):
                            "limits": {"lower_deg": -170, "upper_deg": 170}}}
     robot = robot_from_urdf(urdf, motors)
     path, _ = fit_params(robot, tmp_path, "lmi", seconds=6.0)
-    assert load_params(path).robot().limits[0].upper == pytest.approx(np.radians(170))
+    assert IdentifiedModel.load(path).rebuild_robot().limits[0].upper == pytest.approx(np.radians(170))
     mjcf = tmp_path / "k.xml"
     export_params(path, "mjcf", mjcf)
     mj = mujoco.MjModel.from_xml_path(str(mjcf))
@@ -119,7 +120,7 @@ def test_merge_keeps_geometry_and_replaces_dynamics(chain, tmp_path):
     assert summary["inconsistent"] == []
     merged = mujoco.MjModel.from_xml_path(str(out))
     assert merged.geom("paint").size[0] == pytest.approx(0.02) and user.read_text() == text  # input unchanged
-    params = load_params(path)
+    params = IdentifiedModel.load(path)
     fr = params.friction_arrays()
     for k, joint in enumerate(params.joints):
         dof = merged.jnt_dofadr[merged.joint(joint).id]

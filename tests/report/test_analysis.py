@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from sysid.dataset import write_dataset
-from sysid.estimation import FitSettings, identify
-from sysid.export import params_dict
+from sysid.estimation import FitSettings, identified_model, identify
 from sysid.model import load_robot
 from sysid.regressor import Regressor
 from sysid.report import base_rows, compare_torque, fitted_model, parameter_rows, true_parameters
@@ -29,7 +28,7 @@ def fit(tmp_path_factory):
         ds = synthetic_dataset(robot, truth, seconds=30.0, seed=seed)
         write_dataset(ds.with_metadata(**meta), folder / f"{name}.mcap")
     result, extra = identify(robot, [folder / "train.mcap"], [folder / "val.mcap"], FitSettings())
-    return folder, robot, truth, params_dict(result, extra)
+    return folder, robot, truth, identified_model(result, extra).to_dict()
 
 
 def test_torque_comparison_reproduces_the_fit_rmse(fit):

@@ -16,8 +16,7 @@ def fit_true_torso(folder: Path, seconds: float = 30.0) -> Path:
     """
     from sysid.acquisition import draw_true_robot
     from sysid.dataset import write_dataset
-    from sysid.estimation import FitSettings, identify
-    from sysid.export import params_dict, write_params
+    from sysid.estimation import FitSettings, identified_model, identify
     from sysid.model import load_robot
 
     from tests.helpers import synthetic_dataset
@@ -26,4 +25,4 @@ def fit_true_torso(folder: Path, seconds: float = 30.0) -> Path:
     truth = draw_true_robot(robot)
     write_dataset(synthetic_dataset(robot, truth.parameters, seconds=seconds, seed=7), folder / "run.mcap")
     result, extra = identify(robot, [folder / "run.mcap"], [], FitSettings())
-    return write_params(params_dict(result, extra), folder / "params.json")
+    return identified_model(result, extra).save(folder / "params.json")

@@ -1,4 +1,5 @@
-"""What ``sysid fit`` runs: :func:`identify`, params.json, and a summary for people and machines."""
+"""What ``sysid fit`` runs: :func:`~sysid.estimation.identify`, params.json (an
+:class:`~sysid.model.identified.IdentifiedModel` saved), and a summary for people and machines."""
 
 from __future__ import annotations
 
@@ -92,7 +93,7 @@ def fit_summary(result, extra: dict, output: Path) -> dict:
 def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], settings: FitSettings,
             output: str | Path, progress: bool = True) -> dict:
     """Fit, write params.json atomically (nothing is written when anything fails), summarise."""
-    from sysid.export.params import params_dict, write_params
+    from sysid.estimation.identified import identified_model
 
     report = None
     if progress:
@@ -100,7 +101,7 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
             stderr_progress(f"accumulating {label}")(done, total)
     result, extra = identify(robot, train, validate, settings, report)
     output = Path(output)
-    write_params(params_dict(result, extra), output, "yaml" if output.suffix in (".yaml", ".yml") else "json")
+    identified_model(result, extra).save(output)
     summary = fit_summary(result, extra, output)
     return summary
 
@@ -122,10 +123,10 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
     """What ``sysid fit`` runs, one of three jobs, and its summary (human text under ``"text"``):
 
     * the arm (:func:`run_fit`);
-    * a payload on a known arm (``payload`` LINK with ``arm_params``, :mod:`.payload_run`);
+    * a payload on a known arm (``payload`` LINK with ``arm_params``, :mod:`sysid.estimation.payload_run`);
     * drive gains, then the arm on the rescaled torque (``drive_gains`` ``global`` with ``loaded``
       runs and their ``known_payload``, or ``sensor`` on logs with a joint-torque channel;
-      ``motors_file`` is the file whose K the logs were converted with, :mod:`.drive_gains_run`).
+      ``motors_file`` is the file whose K the logs were converted with, :mod:`sysid.estimation.drive_gains_run`).
 
     Raises:
         InputError: options of two jobs mixed, or one job's options incomplete.
