@@ -14,13 +14,9 @@ from typing import Any
 import numpy as np
 
 from sysid.model.identified import BaseBlock, IdentifiedModel, StandardParameters
+from sysid.model.identified_io import finite_or_none
 
 __all__ = ["identified_model"]
-
-
-def _num(x: float) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _fit_block(result) -> dict[str, Any]:
@@ -67,7 +63,7 @@ def identified_model(result, extra_fit: dict | None = None) -> IdentifiedModel:
     for joint, motor, arm in zip(robot.joints, robot.motors, reg.armature_known()):
         motors[joint] = None if motor is None else {
             "gear_ratio": motor.gear_ratio, "torque_constant": motor.torque_constant,
-            "rotor_inertia": motor.rotor_inertia, "current_limit": _num(motor.current_limit),
+            "rotor_inertia": motor.rotor_inertia, "current_limit": finite_or_none(motor.current_limit),
             "armature_known": float(arm)}
     fit = _fit_block(result)
     fit.update(extra_fit or {})

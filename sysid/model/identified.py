@@ -78,7 +78,7 @@ class BaseBlock:
         names: (r,) base columns; combinations: (r,) each one's expression in standard parameters.
         values: (r,) identified β; std: (r,) standard deviations.
         cov: (r, r) covariance [SI units squared], or None (files written before it was kept).
-        rel_std_percent: (r,) 100·std/|β|, NaN where β is 0.
+        rel_std_percent: (r,) 100·std/|β|, NaN where β is 0 (set so here whatever is given).
         base_index: (r,) the standard parameter each base column stands on.
         E: (r, p) the standard→base map.
     """
@@ -98,9 +98,12 @@ class BaseBlock:
         object.__setattr__(self, "base_index", tuple(int(i) for i in self.base_index))
         r = len(self.names)
         for key in ("values", "std", "rel_std_percent"):
-            arr = _frozen(getattr(self, key))
+            arr = np.array(getattr(self, key), dtype=float)
             if arr.shape != (r,):
                 raise InputError(f"base parameters: {key} has shape {arr.shape}, expected ({r},) like the names")
+            if key == "rel_std_percent":  # undefined where the value is 0 (params.json writes null there)
+                arr = np.where(self.values == 0.0, np.nan, arr)
+            arr.setflags(write=False)
             object.__setattr__(self, key, arr)
         e = _frozen(self.E)
         if e.ndim != 2 or e.shape[0] != r:

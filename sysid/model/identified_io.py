@@ -24,21 +24,23 @@ from sysid.errors import InputError
 from sysid.jsonable import to_jsonable
 from sysid.model.identified import SCHEMA, BaseBlock, IdentifiedModel, StandardParameters
 
-__all__ = ["model_from_dict", "model_to_dict", "read_content", "rel_std_or_null", "write_content"]
+__all__ = ["finite_or_none", "model_from_dict", "model_to_dict", "read_content", "rel_std_or_null", "write_content"]
 
 #: Top-level keys this version reads; any other is kept in ``IdentifiedModel.extra``.
 _KNOWN = ("schema", "created", "robot", "robot_source", "robot_urdf", "joints", "links", "locked_joints_deg",
           "limits", "friction_model", "parameters", "base_parameters", "friction", "motors", "fit", "payload")
 
 
-def _num(x: float) -> float | None:
+def finite_or_none(x: float) -> float | None:
+    """``x`` as a float, None where it is not finite (what params.json writes as ``null``)."""
     x = float(x)
     return x if math.isfinite(x) else None
 
 
 def rel_std_or_null(values: np.ndarray, rel_std_percent: np.ndarray) -> dict[str, Any]:
     """``rel_std_percent`` with ``null`` where the value is 0 (was 1e300: std over a 1e-300 floor), and the reason."""
-    out: dict[str, Any] = {"rel_std_percent": [None if v == 0.0 else _num(r) for v, r in zip(values, rel_std_percent)]}
+    out: dict[str, Any] = {"rel_std_percent": [None if v == 0.0 else finite_or_none(r)
+                                               for v, r in zip(values, rel_std_percent)]}
     if (np.asarray(values) == 0.0).any():
         out["rel_std_percent_null"] = "null where the value is 0: a relative std is undefined, see std"
     return out
@@ -51,8 +53,8 @@ def _optional(key: str, value: Any) -> dict[str, Any]:
 def model_to_dict(model: IdentifiedModel) -> dict[str, Any]:
     """The params.json content of a model (keys in the file's order)."""
     s, b = model.standard, model.base
-    parameters = [{"name": n, "value": float(v), "nominal": float(nom), "lower": _num(lo), "upper": _num(hi),
-                   "std": _num(sd)}
+    num = finite_or_none
+    parameters = [{"name": n, "value": float(v), "nominal": float(nom), "lower": num(lo), "upper": num(hi), "std": num(sd)}
                   for n, v, nom, lo, hi, sd in zip(s.names, s.values, s.nominal, s.lower, s.upper, s.std)]
     base = {"names": list(b.names), "combinations": list(b.combinations), "values": b.values.tolist(),
             "std": b.std.tolist(),

@@ -175,20 +175,18 @@ class ParameterRow:
         return (self.value - self.lower) / width if math.isfinite(width) and width > 0 else math.nan
 
 
-def _f(value: Any, default: float) -> float:
-    return default if value is None else float(value)
-
-
-def parameter_rows(params: dict[str, Any], truth: np.ndarray | None = None, rel_tol: float = 1e-6) -> list[ParameterRow]:
-    """The standard-parameter table; a value within ``rel_tol`` of its bound width is at the bound."""
+def parameter_rows(standard, truth: np.ndarray | None = None, rel_tol: float = 1e-6) -> list[ParameterRow]:
+    """The standard-parameter table of an identified model's ``standard`` block
+    (:class:`~sysid.model.identified.StandardParameters`); a value within ``rel_tol`` of its
+    bound width is at the bound."""
     rows = []
-    for k, p in enumerate(params["parameters"]):
-        lo, hi = _f(p.get("lower"), -math.inf), _f(p.get("upper"), math.inf)
-        value = float(p["value"])
+    for k, name in enumerate(standard.names):
+        lo, hi = float(standard.lower[k]), float(standard.upper[k])
+        value = float(standard.values[k])
         width = hi - lo if math.isfinite(hi - lo) else abs(value) + 1.0
         tol = rel_tol * max(width, 1e-12)
         flag = "lower" if math.isfinite(lo) and value <= lo + tol else "upper" if math.isfinite(hi) and value >= hi - tol else ""
-        rows.append(ParameterRow(p["name"], float(p["nominal"]), value, lo, hi, _f(p.get("std"), math.nan),
+        rows.append(ParameterRow(name, float(standard.nominal[k]), value, lo, hi, float(standard.std[k]),
                                  math.nan if truth is None else float(truth[k]), flag))
     return rows
 
@@ -216,11 +214,11 @@ class BaseRow:
         return (self.value - self.true) / self.std if self.std > 0 and math.isfinite(self.true) else math.nan
 
 
-def base_rows(params: dict[str, Any], truth: np.ndarray | None = None) -> list[BaseRow]:
-    """The base-parameter table (true values from ``truth``, the standard vector, when given)."""
-    base = params["base_parameters"]
-    e = np.array(base["E"], dtype=float)
-    true = e @ truth if truth is not None else np.full(len(base["names"]), math.nan)
-    return [BaseRow(n, c, float(v), float(s), _f(r, math.nan), float(tv))
-            for n, c, v, s, r, tv in zip(base["names"], base["combinations"], base["values"], base["std"],
-                                         base["rel_std_percent"], true)]
+def base_rows(base, truth: np.ndarray | None = None) -> list[BaseRow]:
+    """The base-parameter table of an identified model's ``base`` block
+    (:class:`~sysid.model.identified.BaseBlock`; true values from ``truth``, the standard vector,
+    when given)."""
+    true = base.E @ truth if truth is not None else np.full(len(base.names), math.nan)
+    return [BaseRow(n, c, float(v), float(s), float(r), float(tv))
+            for n, c, v, s, r, tv in zip(base.names, base.combinations, base.values, base.std, base.rel_std_percent,
+                                         true)]

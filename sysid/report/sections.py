@@ -76,8 +76,9 @@ def summary_section(ctx: Context) -> Section:
     if p:
         val = fit.get("validation") or [{}]
         consistent = fit.get("physically_consistent")
-        cards += [("robot", p["robot"], ""), ("identified joints", str(len(p["joints"])), ""),
-                  ("base parameters", str(len(p["base_parameters"]["names"])), ""),
+        m = ctx.model.identified
+        cards += [("robot", m.robot_name, ""), ("identified joints", str(len(m.joints)), ""),
+                  ("base parameters", str(len(m.base.names)), ""),
                   ("condition number (fit)", fmt(fit.get("condition_number"), 3), ""),
                   ("RMSE train [N·m]", fmt(fit["train"]["rmse_total"], 3), ""),
                   ("RMSE validation [N·m]", fmt(val[0].get("rmse_total"), 3), ""),
@@ -93,13 +94,14 @@ def summary_section(ctx: Context) -> Section:
             cards.append(("observer tracking RMSE [N·m]", fmt(track, 3), ""))
     parts: list[str | ReportFigure] = [cards_html(cards)]
     if p:
-        locked = ", ".join(f"{k} = {v:g}°" for k, v in p.get("locked_joints_deg", {}).items()) or "none"
-        terms = sorted({",".join(v) for v in p["friction_model"]["terms"].values()})
-        parts.append(kv([("robot", f"{p['robot']} ({p.get('robot_source', '')})"),
-                          ("identified joints", ", ".join(p["joints"])), ("locked joints", locked),
-                          ("links", ", ".join(p["links"])),
-                          ("friction / motor terms", "; ".join(terms) + f" (Coulomb ε {p['friction_model']['coulomb_eps']:g} rad/s)"),
-                          ("standard / base parameters", f"{len(p['parameters'])} / {len(p['base_parameters']['names'])}")]))
+        m = ctx.model.identified
+        locked = ", ".join(f"{k} = {v:g}°" for k, v in (m.locked_joints_deg or {}).items()) or "none"
+        terms = sorted({",".join(v) for v in m.friction_terms.values()})
+        parts.append(kv([("robot", f"{m.robot_name} ({m.robot_source or ''})"),
+                          ("identified joints", ", ".join(m.joints)), ("locked joints", locked),
+                          ("links", ", ".join(m.links)),
+                          ("friction / motor terms", "; ".join(terms) + f" (Coulomb ε {m.coulomb_eps:g} rad/s)"),
+                          ("standard / base parameters", f"{len(m.names)} / {len(m.base.names)}")]))
     rows = []
     recorded = {i.get("sha256") for i in fit.get("inputs", []) + fit.get("validation_inputs", [])}
     for rec in ctx.inputs.recordings + ctx.inputs.replays:

@@ -98,7 +98,7 @@ def identification_sections(ctx: Context) -> list[Section]:
         parts.append(ctx.note("the fit's recordings are not in the folder: no torque figures"))
     identification = Section("identification", "Identification", tuple(parts))
 
-    rows = parameter_rows(p, ctx.truth)
+    rows = parameter_rows(ctx.model.identified.standard, ctx.truth)
     flagged = [r for r in rows if r.at_bound]
     cons = fit.get("consistency", [])
     bad = [c["link"] for c in cons if not c["consistent"]]
@@ -121,7 +121,7 @@ def identification_sections(ctx: Context) -> list[Section]:
             [(r.name, r.nominal, r.value, r.true, r.lower, r.upper, r.std, f"at {r.at_bound} bound" if r.at_bound
               else "") for r in rows], row_classes=["flag" if r.at_bound else "" for r in rows]) + "</div>",
     ]
-    brows = base_rows(p, ctx.truth)
+    brows = base_rows(ctx.model.identified.base, ctx.truth)
     pparts.append(ReportFigure("fig-base-parameters", "Base parameters: uncertainty and error",
                                "Relative standard deviation of each base parameter from σ²(WᵀW)⁻¹, and for simulated "
                                "data the error against the simulated robot's true combination in standard "

@@ -165,3 +165,29 @@ def test_no_module_outside_export_reads_a_model_through_sysid_export():
                 if names - {"export_params"}:
                     offenders.append(f"{path.relative_to(root)}: {sorted(names)}")
     assert not offenders, offenders
+
+
+def test_consumers_take_the_model_in_memory_or_from_file(fitted, tmp_path):
+    """Runtime, export and report read the same numbers from the fit's record and from its file."""
+    from sysid.export.engine_model import engine_dynamics
+    from sysid.report import fitted_model
+    from sysid.runtime.dynamics import identified_dynamics
+    from sysid.runtime.gravity import GravityCompensation
+
+    model, result, _ = fitted
+    path = model.save(tmp_path / "params.json")
+    robot = model.robot
+    rng = np.random.default_rng(1)
+    q, dq = rng.uniform(-1, 1, (2, 5, 3))
+    a, b = identified_dynamics(robot, model), identified_dynamics(robot, path)
+    for x, y in zip(a.momentum_terms_batch(q, dq), b.momentum_terms_batch(q, dq)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.friction(dq), model.friction_torque(dq))
+    np.testing.assert_array_equal(GravityCompensation.identified(model, robot).torque(q),
+                                  GravityCompensation.identified(path, robot).torque(q))
+    np.testing.assert_array_equal(engine_dynamics(robot, model, True).armature,
+                                  engine_dynamics(robot, IdentifiedModel.load(path), True).armature)
+    in_memory, from_file = fitted_model(model), fitted_model(json.loads(path.read_text()))
+    np.testing.assert_array_equal(in_memory.phi, from_file.phi)
+    assert in_memory.regressor.names == from_file.regressor.names == result.regressor.names
+    assert in_memory.preprocessing == from_file.preprocessing

@@ -10,6 +10,7 @@ import pytest
 from sysid.dataset import write_dataset
 from sysid.estimation import FitSettings, identified_model, identify
 from sysid.model import load_robot
+from sysid.model.identified import StandardParameters
 from sysid.regressor import Regressor
 from sysid.report import base_rows, compare_torque, fitted_model, parameter_rows, true_parameters
 
@@ -56,7 +57,7 @@ def test_true_base_parameters_are_recovered_within_their_uncertainty(fit):
     names = tuple(p["name"] for p in params["parameters"])
     true = true_parameters(read_dataset(folder / "train.mcap").metadata, names, robot.joints)
     np.testing.assert_array_equal(true, truth)
-    rows = base_rows(params, true)
+    rows = base_rows(fitted_model(params).identified.base, true)
     errors = np.array([r.error_sigma for r in rows])
     assert np.all(np.isfinite(errors))
     # errors in units of σ should look standard normal; a biased fit would push the median far out
@@ -64,11 +65,8 @@ def test_true_base_parameters_are_recovered_within_their_uncertainty(fit):
 
 
 def test_parameter_rows_flag_values_at_their_bounds():
-    params = {"parameters": [
-        {"name": "a", "value": 0.35, "nominal": 0.5, "lower": 0.35, "upper": 0.65, "std": None},
-        {"name": "b", "value": 0.65 - 1e-9, "nominal": 0.5, "lower": 0.35, "upper": 0.65, "std": 0.01},
-        {"name": "c", "value": 0.5, "nominal": 0.5, "lower": 0.35, "upper": 0.65, "std": None},
-        {"name": "d", "value": 2.0, "nominal": 1.0, "lower": 0.0, "upper": None, "std": 0.1}]}
+    params = StandardParameters(("a", "b", "c", "d"), [0.35, 0.65 - 1e-9, 0.5, 2.0], [0.5, 0.5, 0.5, 1.0],
+                                [0.35, 0.35, 0.35, 0.0], [0.65, 0.65, 0.65, math.inf], [math.nan, 0.01, math.nan, 0.1])
     rows = parameter_rows(params, np.array([0.4, 0.6, math.nan, 1.9]))
     assert [r.at_bound for r in rows] == ["lower", "upper", "", ""]
     assert rows[2].position == pytest.approx(0.5) and math.isnan(rows[3].position) and rows[3].upper == math.inf
