@@ -14,12 +14,12 @@ __all__ = ["export_params", "FORMATS"]
 FORMATS: tuple[str, ...] = ("json", "yaml", "urdf", "mjcf")
 
 
-def export_params(params_path: str | Path, fmt: str, output: str | Path, allow_inconsistent: bool = False,
+def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: str | Path, allow_inconsistent: bool = False,
                   merge: str | Path | None = None) -> dict:
     """Convert a params file.
 
     Args:
-        params_path: params.json (or .yaml) from ``sysid fit``.
+        params_path: params.json (or .yaml) from ``sysid fit``, or the identified model in memory.
         fmt: ``json``, ``yaml``, ``urdf`` or ``mjcf``.
         output: the file to write (atomically).
         allow_inconsistent: URDF/MJCF: write links that are not physically consistent (and
@@ -38,7 +38,7 @@ def export_params(params_path: str | Path, fmt: str, output: str | Path, allow_i
         raise InputError(f"--format {fmt!r}: choose one of {', '.join(FORMATS)}")
     if merge is not None and fmt != "mjcf":
         raise InputError(f"--merge {merge}: merging works with --format mjcf only")
-    params = IdentifiedModel.load(params_path)
+    params = params_path if isinstance(params_path, IdentifiedModel) else IdentifiedModel.load(params_path)
     summary = {"output": str(output), "format": fmt, "robot": params.robot_name, "joints": list(params.joints)}
     if fmt in ("json", "yaml"):
         params.save(output, fmt)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import ast
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -159,11 +159,10 @@ def test_no_module_outside_export_reads_a_model_through_sysid_export():
     for path in root.rglob("*.py"):
         if path.parent.name == "export":
             continue
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("sysid.export"):
-                names = {a.name for a in node.names}
-                if names - {"export_params"}:
-                    offenders.append(f"{path.relative_to(root)}: {sorted(names)}")
+        for line in path.read_text(encoding="utf-8").splitlines():
+            found = re.match(r"\s*(from sysid\.export\S* import (.+)|import sysid\.export)", line)
+            if found and (found.group(2) or "").strip() != "export_params":
+                offenders.append(f"{path.relative_to(root)}: {line.strip()}")
     assert not offenders, offenders
 
 
@@ -191,3 +190,16 @@ def test_consumers_take_the_model_in_memory_or_from_file(fitted, tmp_path):
     np.testing.assert_array_equal(in_memory.phi, from_file.phi)
     assert in_memory.regressor.names == from_file.regressor.names == result.regressor.names
     assert in_memory.preprocessing == from_file.preprocessing
+
+
+def test_export_takes_the_model_in_memory(fitted, tmp_path):
+    from sysid.export import export_params
+
+    model, _, _ = fitted
+    path = model.save(tmp_path / "params.json")
+    for fmt in ("urdf", "mjcf", "yaml"):
+        export_params(model, fmt, tmp_path / f"memory.{fmt}", allow_inconsistent=True)
+        export_params(path, fmt, tmp_path / f"file.{fmt}", allow_inconsistent=True)
+    # the file holds the same model, so the exports agree but for the URDF's stored text (same kinematics)
+    assert (tmp_path / "memory.yaml").read_text() == (tmp_path / "file.yaml").read_text()
+    assert (tmp_path / "memory.mjcf").read_text() == (tmp_path / "file.mjcf").read_text()
