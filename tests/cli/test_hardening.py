@@ -81,12 +81,12 @@ def _commands(tmp_path: Path, out: str) -> dict[str, list[str]]:
                                      "recover"])
 def test_output_that_is_a_directory_is_one_line_before_any_work(capsys, tmp_path, monkeypatch, command):
     """Row 1: IsADirectoryError traceback, exit 1; `fit` failed only after the whole computation."""
-    import sysid.estimation
+    import sysid.pipeline.fit_job
 
     def never(*args, **kwargs):
         raise AssertionError("the fit ran before the output was checked")
 
-    monkeypatch.setattr(sysid.estimation, "run_fit", never)
+    monkeypatch.setattr(sysid.pipeline.fit_job, "run_fit_job", never)
     folder = tmp_path / "out"
     folder.mkdir()
     _one_line(*_run(capsys, *_commands(tmp_path, str(folder))[command]), "is a directory")
