@@ -26,7 +26,6 @@ import numpy as np
 
 from sysid.errors import InputError
 from sysid.kinematics.minjerk import minjerk_profile
-from sysid.model.identified import IdentifiedModel
 from sysid.model.registry import load_robot
 from sysid.runtime.admittance import VariableAdmittance, damping_ratio_check
 from sysid.runtime.dynamics import RigidBodyModel, identified_dynamics, nominal_dynamics
@@ -58,8 +57,7 @@ class ScenarioSpec:
         name: alpha, handshake or hug.
         robot: bundled robot name (ever6).
         model: ``params`` (an identified params.json, the default), ``nominal`` or ``truth``.
-        params: path of params.json (or an :class:`~sysid.model.identified.IdentifiedModel`)
-            when model == "params".
+        params: path of params.json when model == "params".
         alpha: apply eq. 20 (alpha scenario).
         reference: ``variable`` (eq. 22) or ``fixed`` (handshake).
         target_width: body width [m] (hug).
@@ -71,7 +69,7 @@ class ScenarioSpec:
     name: str
     robot: str = "ever6"
     model: str = "params"
-    params: str | IdentifiedModel | None = None
+    params: str | None = None
     alpha: bool = True
     reference: str = "variable"
     target_width: float = 0.5
