@@ -32,8 +32,13 @@ def fit(
     solver: Annotated[str, typer.Option(help="QP solver: qpoases, osqp, proxqp, daqp, highs.")] = "qpoases",
     weighting: Annotated[str, typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
     consistency: Annotated[str, typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
-    friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]; "
-                                               "or JOINT=terms;JOINT=terms.")] = "viscous,coulomb",
+    friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]"
+                                               "[,stribeck] or viscous,asymmetric (replaces coulomb and offset); "
+                                               "JOINT=terms;JOINT=terms; or auto[,armature] (each joint's set "
+                                               "chosen by cross-validation on the training data).")
+                        ] = "viscous,coulomb",
+    stribeck_velocity: Annotated[float | None, typer.Option(
+        "--stribeck-velocity", help="Stribeck velocity of the stribeck term [rad/s] (default 0.1).")] = None,
     cutoff: Annotated[str, typer.Option(help="Low-pass cut-off [Hz], auto (chosen by cross-validation over time "
                                              "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
                                              "1 kHz).")] = "auto",
@@ -111,7 +116,7 @@ def fit(
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
-        source=source,
+        source=source, **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
     summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
                           payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],

@@ -39,7 +39,7 @@ from sysid.acquisition.sensors import SensorModel
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TrueRobot, draw_true_robot
 from sysid.errors import InputError, ModelError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
+from sysid.regressor.friction import DEFAULT_COULOMB_EPS, FrictionLaw
 
 __all__ = ["PlantConfig", "Measurement", "TickTruth", "SimulatedRobot"]
 
@@ -194,14 +194,14 @@ class SimulatedRobot:
         self.gains = gains
         self._model = self.truth.model
         self._data = self._model.createData()
-        self._fv = self.truth.viscous.copy()
-        self._fc = self.truth.coulomb.copy()
         self._fo = self.truth.offset.copy()
         self._eps = self.config.coulomb_eps
+        law = self.truth.friction_law()
+        self._law = FrictionLaw(law.values, self._eps, law.stribeck_velocity)
         if self.config.substeps is None:
             m_true = pin.crba(self._model, self._data, q_tune)
             m_true = np.triu(m_true) + np.triu(m_true, 1).T
-            stiff = float(np.max(self._fv + self._fc / self._eps) / np.linalg.eigvalsh(m_true)[0])
+            stiff = float(np.max(self._law.slope()) / np.linalg.eigvalsh(m_true)[0])
             self.substeps = max(1, math.ceil(self.dt * stiff / 1.0))
         else:
             self.substeps = self.config.substeps
@@ -230,8 +230,8 @@ class SimulatedRobot:
         return row
 
     def friction(self, dq: np.ndarray) -> np.ndarray:
-        """True joint friction ``fv·dq + fc·s(dq) + fo`` [N·m], same shape as dq [rad/s]."""
-        return self._fv * dq + self._fc * coulomb_shape(dq, self._eps) + self._fo
+        """True joint friction ``fv·dq + fc·s(dq) + fo`` (+ the truth's other terms) [N·m], shape of dq [rad/s]."""
+        return self._law.torque(dq)
 
     def _accel(self, q: np.ndarray, v: np.ndarray, drive: np.ndarray) -> np.ndarray:
         return pin.aba(self._model, self._data, q, v, drive - self.friction(v))

@@ -36,6 +36,7 @@ import pinocchio as pin
 from sysid.errors import InputError, ModelError
 from sysid.estimation.consistency import pseudo_inertia
 from sysid.model.robot import RobotSpec
+from sysid.regressor.friction import TERM_BY_NAME, TERMS, FrictionLaw, FrictionModel
 from sysid.regressor.regressor import Regressor
 
 __all__ = [
@@ -116,7 +117,8 @@ class TrueRobot:
     Attributes:
         robot: the nominal robot it perturbs.
         parameters: (p,) true standard parameters, order ``names`` (SI).
-        names: the Regressor's parameter names (per link 10 inertial, per joint fv, fc).
+        names: the Regressor's parameter names (per link 10 inertial, per joint its friction terms:
+            fv, fc by default, those of ``friction`` when given).
         offset: (n,) friction offsets [N·m] (nominal).
         armature: (n,) reflected rotor inertia [kg·m²] (nominal).
         seed: truth seed it was drawn from (None when built from parameters).
@@ -124,6 +126,8 @@ class TrueRobot:
         gain_factor: (n,) true torque constant over the motors file's, K_true / K (None: the
             motors file is exact, the default; see :mod:`sysid.acquisition.loads`).
         payload: the load fixed to a link, already added to ``parameters`` (None: no load).
+        friction: the true friction terms (None: viscous + Coulomb on every joint); it may not
+            hold ``fo`` or ``Ia`` (the offset and armature above are the truth's).
         model: reduced pinocchio model with the true inertias and the armature.
     """
 
@@ -136,10 +140,15 @@ class TrueRobot:
     perturbation: TruthPerturbation | None = None
     gain_factor: np.ndarray | None = None
     payload: object | None = None  # sysid.model.payload.Payload
+    friction: FrictionModel | None = None
     model: pin.Model = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        reg = Regressor(self.robot)
+        if self.friction is not None and any(TERM_BY_NAME[t].in_mass_matrix or t == "fo"
+                                             for terms in self.friction.terms for t in terms):
+            raise InputError("true friction: the offset and armature are given separately (offset=, armature=); "
+                             "drop fo and Ia from the friction model")
+        reg = Regressor(self.robot, self.friction)
         phi = np.array(self.parameters, dtype=float)
         if tuple(self.names) != reg.names or phi.shape != (reg.n_params,) or not np.isfinite(phi).all():
             raise InputError(
@@ -169,24 +178,38 @@ class TrueRobot:
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "model", model)
 
+    def friction_law(self) -> FrictionLaw:
+        """The true friction force law: its terms' values, the offset, and the model's shapes."""
+        model = self.friction or FrictionModel.uniform(self.robot.joints)
+        values = {j: {t: float(self.parameters[self.names.index(f"{j}.{t}")]) for t in terms}
+                  for j, terms in zip(model.joints, model.terms)}
+        for j, offset in zip(model.joints, self.offset):
+            values[j]["fo"] = float(offset)
+        with_offset = FrictionModel(model.joints, tuple(tuple(t for t in TERMS if t in terms or t == "fo")
+                                                        for terms in model.terms),
+                                    model.coulomb_eps, model.stribeck_velocity)
+        return with_offset.law(values)
+
     @property
     def viscous(self) -> np.ndarray:
-        """(n,) true viscous coefficients [N·m·s/rad]."""
-        return self.parameters[-2 * self.robot.dof::2]
+        """(n,) true viscous coefficients [N·m·s/rad] (0 where a joint has none)."""
+        return self.friction_law().values.get("fv", np.zeros(self.robot.dof))
 
     @property
     def coulomb(self) -> np.ndarray:
-        """(n,) true Coulomb levels [N·m]."""
-        return self.parameters[-2 * self.robot.dof + 1::2]
+        """(n,) true Coulomb levels [N·m] (0 where a joint has none)."""
+        return self.friction_law().values.get("fc", np.zeros(self.robot.dof))
 
     def metadata(self) -> dict:
         """JSON-friendly record: the standard vector with names, nominal values and settings."""
-        reg = Regressor(self.robot)
+        reg = Regressor(self.robot, self.friction)
         extra = {}  # only when set: a default recording stays byte-identical
         if self.gain_factor is not None:
             extra["torque_constant_true"] = {
                 j: float(m.torque_constant * g) for j, m, g in zip(self.robot.joints, self.robot.motors,
                                                                    self.gain_factor)}
+        if self.friction is not None:
+            extra["friction_model"] = self.friction.to_dict()
         if self.payload is not None:
             extra["payload"] = {**self.payload.to_dict(), "phi": self.payload.phi().tolist(),
                                 "note": "included in parameters (added to the link's ten)"}

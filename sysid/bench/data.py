@@ -26,7 +26,7 @@ import pinocchio as pin
 from sysid.dataset import Dataset, DatasetWriter
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
+from sysid.regressor.friction import DEFAULT_COULOMB_EPS, DEFAULT_TERMS, FRICTION_TERMS, FrictionLaw
 
 __all__ = ["SyntheticLog", "iter_synthetic_blocks", "synthetic_dataset", "write_synthetic_log"]
 
@@ -75,10 +75,9 @@ def _nominal_torque(robot: RobotSpec, q: np.ndarray, dq: np.ndarray, ddq: np.nda
     tau = np.empty_like(q)
     for k in range(q.shape[0]):
         tau[k] = pin.rnea(model, data, q[k], dq[k], ddq[k])
-    fv = np.array([f.viscous for f in robot.friction])
-    fc = np.array([f.coulomb for f in robot.friction])
-    fo = np.array([f.offset for f in robot.friction])
-    return tau + fv * dq + fc * coulomb_shape(dq, DEFAULT_COULOMB_EPS) + fo
+    law = FrictionLaw({t.name: np.array([t.nominal(f, 0.0) for f in robot.friction]) for t in FRICTION_TERMS
+                       if t.name in DEFAULT_TERMS + ("fo",)}, DEFAULT_COULOMB_EPS)
+    return tau + law.torque(dq)
 
 
 def iter_synthetic_blocks(robot: RobotSpec, log: SyntheticLog) -> Iterator[Dataset]:

@@ -30,6 +30,7 @@ import numpy as np
 import yaml
 
 from sysid.errors import InputError
+from sysid.regressor.friction import TERM_BY_NAME
 
 __all__ = ["Bounds", "default_bounds", "physical_bounds", "prior_sigma", "parameter_kind", "parse_fraction",
            "apply_bounds_file"]
@@ -124,16 +125,19 @@ def default_bounds(names: tuple[str, ...], nominal: np.ndarray, fraction: float 
         elif kind == "inertia":
             half = fraction * max(abs(value), link["Ixx"], link["Iyy"], link["Izz"])
             lower[i], upper[i] = value - half, value + half
-        elif kind in ("fv", "fc"):
-            lower[i] = 0.0
-        elif kind == "Ia":
-            lower[i], upper[i] = value * (1 - fraction), value * (1 + fraction)
+        elif kind in TERM_BY_NAME:  # friction/motor terms: the table's sign and box rules
+            term = TERM_BY_NAME[kind]
+            if term.box_relative:
+                lower[i], upper[i] = value * (1 - fraction), value * (1 + fraction)
+            elif term.nonnegative:
+                lower[i] = 0.0
     return Bounds(tuple(names), lower, upper, f"default: {fraction:.0%} around nominal (see sysid.estimation.bounds)")
 
 
 def physical_bounds(names: tuple[str, ...]) -> Bounds:
     """No box: viscous, Coulomb (and every other dissipative friction term) and armature >= 0, the rest free."""
-    lower = np.array([0.0 if parameter_kind(n) in ("fv", "fc", "Ia") else -np.inf for n in names])
+    lower = np.array([TERM_BY_NAME[k].lower_bound() if (k := parameter_kind(n)) in TERM_BY_NAME else -np.inf
+                      for n in names])
     return Bounds(tuple(names), lower, np.full(len(names), np.inf),
                   "none: friction and armature >= 0, inertial parameters free (consistency from --consistency lmi)")
 

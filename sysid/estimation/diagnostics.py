@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.regressor.friction import TERM_BY_NAME
 
 __all__ = ["LogStats", "diagnose", "MOVE_VELOCITY", "STILL_RANGE", "FRICTION_VELOCITY_FACTOR"]
 
@@ -128,11 +129,14 @@ def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
             continue
         if min(pos, neg) < 0.01 * n:
             way = "positive" if pos > neg else "negative"
-            names = "Coulomb and offset" if "fo" in terms else "Coulomb friction and a constant torque"
+            unseen = [f"{TERM_BY_NAME[t].label} ({t})" for t in terms
+                      if TERM_BY_NAME[t].direction == (-1 if pos > neg else 1)]
+            names = (f"Coulomb and offset of {joint} are not separable" if "fo" in terms else
+                     f"{' and '.join(unseen)} of {joint} is not identifiable (the base parameters drop it)" if unseen
+                     else f"Coulomb friction and a constant torque of {joint} are not separable")
             warnings.append(
                 f"one-way: {joint} moves in the {way} direction only (|q̇| > {MOVE_VELOCITY} rad/s the other way on "
-                f"{100 * min(pos, neg) / n:.1f} % of samples): {names} of {joint} are not separable; "
-                "record motion both ways")
+                f"{100 * min(pos, neg) / n:.1f} % of samples): {names}; record motion both ways")
         eps = friction.coulomb_eps
         if "fc" in terms and "fv" in terms and eps > 0 and vmax < FRICTION_VELOCITY_FACTOR * eps:
             warnings.append(f"slow: {joint} never exceeds {vmax:.3g} rad/s (< {FRICTION_VELOCITY_FACTOR:g} x the "

@@ -35,8 +35,7 @@ def arm_regressor(robot, params) -> tuple[Regressor, np.ndarray]:
     if tuple(robot.joints) != params.joints:
         raise JointMismatchError(f"--params: fitted for joints {list(params.joints)}, the robot has "
                                  f"{list(robot.joints)}; load the robot with the same --joints")
-    model = params.content["friction_model"]
-    friction = FrictionModel.per_joint(robot.joints, model["terms"], coulomb_eps=float(model["coulomb_eps"]))
+    friction = FrictionModel.from_dict(params.content["friction_model"], robot.joints)
     reg = Regressor(robot, friction)
     if reg.names != params.names:
         raise InputError("--params: parameter names differ from this robot's regressor; re-run sysid fit on it")

@@ -19,7 +19,9 @@ from sysid.estimation.diagnostics import LogStats, diagnose
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, choose, cutoff_candidates, cv_score
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import DEFAULT_TERMS, FrictionModel
+from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, choose_friction, is_auto, set_label, \
+    wide_model
+from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
@@ -56,7 +58,10 @@ class FitSettings:
             applied over the ``none`` default.
         prior: ``"auto"`` (default: the weight of the prior toward nominal chosen by
             cross-validation over time blocks of the training data) or a weight >= 0.
-        friction: per-joint terms; a tuple of terms for every joint, or a dict joint -> terms.
+        friction: per-joint terms; a tuple of terms for every joint, or a dict joint -> terms; a
+            tuple holding ``"auto"`` chooses each joint's set by cross-validation
+            (:mod:`sysid.estimation.friction_select`; other terms in it, e.g. Ia, go into every set).
+        stribeck_velocity: Stribeck velocity of the ``fs`` term [rad/s].
         cutoff_hz: ``"auto"`` (default: chosen by cross-validation, :mod:`sysid.estimation.select`),
             a frequency [Hz], or None (the rate's fixed default, :meth:`Preprocessing.default_for`).
         order, decimate, velocity, torque, trim_s: preprocessing overrides (None keeps the
@@ -76,6 +81,7 @@ class FitSettings:
     friction: tuple[str, ...] | dict[str, tuple[str, ...]] = DEFAULT_TERMS
     cutoff_hz: float | str | None = "auto"
     prior: float | str = "auto"
+    stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
     order: int | None = None
     decimate: int | None = None
     velocity: str | None = None
@@ -137,11 +143,13 @@ def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
     return out
 
 
-def _regressor(robot: RobotSpec, friction) -> Regressor:
-    if isinstance(friction, dict):
-        model = FrictionModel.per_joint(robot.joints, friction)
+def _regressor(robot: RobotSpec, friction, stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY) -> Regressor:
+    if is_auto(friction):  # the wide model, accumulated once; the fit's regressor is chosen later
+        model = wide_model(robot.joints, auto_extras(friction), stribeck_velocity=stribeck_velocity)
+    elif isinstance(friction, dict):
+        model = FrictionModel.per_joint(robot.joints, friction, stribeck_velocity=stribeck_velocity)
     else:
-        model = FrictionModel.uniform(robot.joints, friction)
+        model = FrictionModel.uniform(robot.joints, friction, stribeck_velocity=stribeck_velocity)
     return Regressor(robot, model)
 
 
@@ -164,7 +172,7 @@ def identify(
     Returns:
         The fit, and the extra ``fit`` block of params.json (preprocessing, inputs, validation).
     """
-    regressor = _regressor(robot, settings.friction)
+    regressor = _regressor(robot, settings.friction, settings.stribeck_velocity)
     train_files = expand_inputs(train)
     validate_files = expand_inputs(validate) if validate else []
     if not train_files:
@@ -242,13 +250,22 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         workers = 1 if executor is not None or first.n_samples < BLOCK_SAMPLES else settings.workers
         if stats is not None:
             stream = stats.watch(stream)
-        ne = dataset_normal_equations(regressor, counted.wrap(stream), spec, dt,
+        ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
                                       chunk, workers, report,
                                       where=str(path), executor=executor, parts=parts)
         info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
                 **(source.describe(path) if source is not None else {})}  # type: ignore[attr-defined]
         return ne, info
+
+    accumulated = regressor  # the columns the data are summed for (the wide model under --friction auto)
+    if is_auto(settings.friction):
+        regressor = Regressor(robot, FrictionModel.uniform(
+            robot.joints, FRICTION_CANDIDATES[0] + auto_extras(settings.friction),
+            stribeck_velocity=settings.stribeck_velocity))
+
+    def view(ne: NormalEquations) -> NormalEquations:
+        return ne if regressor is accumulated else ne.select(regressor.names)
 
     bounds = _bounds(regressor, settings.bounds)
     base = regressor.base
@@ -280,7 +297,6 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         _, info = normal_equations(path, candidates[0] if candidates else None, parts, stat, common_trim)
         first_parts.append(parts)
         first_inputs.append(info)
-    diagnostics = diagnose(stats, robot, regressor.friction)
 
     selection: dict = {}
     by_cutoff = {candidates[0] if candidates else None: (first_parts, first_inputs)}
@@ -311,7 +327,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     if n_folds >= 2 and len(pairs) > 1:
         def score(index: float) -> float:
             c, w = pairs[int(index)]
-            return cv_score(regressor, folds(by_cutoff[c][0]), bounds, replace(cv_options, prior=w), base)
+            return cv_score(regressor, [view(f) for f in folds(by_cutoff[c][0])], bounds, replace(cv_options, prior=w),
+                            base)
 
         joint = choose("index", range(len(pairs)), score)
         cutoff, prior = pairs[int(joint.value)]
@@ -333,6 +350,20 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,
                      "reason": "too few files or samples for cross-validation: the first candidate"}
     chosen_parts, chosen_inputs = by_cutoff[cutoff]
+    if is_auto(settings.friction):
+        if n_folds >= 2:
+            model, choice = choose_friction(robot, accumulated.friction, folds(chosen_parts),
+                                            lambda reg: _bounds(reg, settings.bounds),
+                                            replace(cv_options, prior=prior), auto_extras(settings.friction))
+            regressor = Regressor(robot, model)
+            bounds, base = _bounds(regressor, settings.bounds), regressor.base
+            _say(f"friction chosen by cross-validation over {n_folds} held-out folds: "
+                 + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}", progress)
+        else:
+            choice = {"chosen": {j: set_label(t) for j, t in zip(robot.joints, regressor.friction.terms)},
+                      "reason": "too few files or samples for cross-validation: the default set"}
+        selection["friction"] = choice
+    diagnostics = diagnose(stats, robot, regressor.friction)
     if settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts):
         # the fit itself on the default windows: the cross-validation blocks differ from the whole
         # record's processing by ~1e-5 relative (measured, not yet explained), the report recomputes
@@ -342,6 +373,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     total = flat[0]
     for part in flat[1:]:
         total = total + part
+    total = view(total)
     options = replace(settings.options, prior=prior)
     result = fit_normal_equations(regressor, total, bounds, options, base=base)
     result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
@@ -350,7 +382,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation_inputs = []
     for path in validate_files:
         ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
-        validation.append((str(path), metrics_of(ne, result.phi)))
+        validation.append((str(path), metrics_of(view(ne), result.phi)))
         validation_inputs.append(info)
     result = replace(result, validation=tuple(validation))
     inputs = [{k: v for k, v in info.items() if k != "dt"} for info in chosen_inputs]

@@ -8,19 +8,13 @@ from pathlib import Path
 from sysid.errors import InputError
 from sysid.estimation.accumulate import stderr_progress
 from sysid.estimation.pipeline import FitSettings, identify
-from sysid.regressor.friction import TERMS
+from sysid.regressor.friction import resolve_terms
 
 __all__ = ["parse_friction_option", "parse_number_or", "run_fit", "run_fit_job", "motors_file_of", "fit_summary"]
 
-_LONG = {"viscous": "fv", "coulomb": "fc", "offset": "fo", "armature": "Ia"}
-
 
 def _terms(text: str, where: str) -> tuple[str, ...]:
-    terms = tuple(_LONG.get(t.strip(), t.strip()) for t in text.split(",") if t.strip())
-    unknown = [t for t in terms if t not in TERMS]
-    if unknown:
-        raise InputError(f"--friction {where!r}: unknown term(s) {unknown}; use viscous, coulomb, offset, armature")
-    return terms
+    return resolve_terms(text.split(","), f"--friction {where!r}")
 
 
 def parse_number_or(option: str, text: str, word: str) -> float | str:
@@ -38,8 +32,14 @@ def parse_number_or(option: str, text: str, word: str) -> float | str:
 
 
 def parse_friction_option(text: str, joints: Sequence[str]) -> tuple[str, ...] | dict[str, tuple[str, ...]]:
-    """``"viscous,coulomb"`` (every joint) or ``"j1=viscous;j2=viscous,coulomb,armature"`` (per joint,
-    the others keep viscous + Coulomb)."""
+    """``"viscous,coulomb"`` (every joint), ``"j1=viscous;j2=viscous,coulomb,armature"`` (per joint,
+    the others keep viscous + Coulomb) or ``"auto"`` / ``"auto,armature"`` (each joint's set chosen by
+    cross-validation, :mod:`sysid.estimation.friction_select`: ``("auto", *extra terms)``)."""
+    words = [w.strip() for w in text.replace(";", ",").replace("=", ",").split(",")]
+    if "auto" in words:
+        if "=" in text:
+            raise InputError(f"--friction {text!r}: auto chooses every joint's set; give auto[,armature] alone")
+        return ("auto",) + _terms(",".join(w for w in words if w != "auto"), text)
     if "=" not in text:
         return _terms(text, text)
     out: dict[str, tuple[str, ...]] = {}

@@ -30,7 +30,8 @@ from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cutoff_candidates", "choose"]
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_joint_rmse", "cutoff_candidates",
+           "choose"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
@@ -95,6 +96,32 @@ def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bou
     if count == 0:
         raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
     return math.sqrt(ssr / count)
+
+
+def cv_joint_rmse(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+                  base: BaseParameters) -> np.ndarray:
+    """:func:`cv_score` joint by joint: (n,) leave-one-block-out RMSE [N·m] of each joint's raw torque.
+
+    Raises:
+        InputError: fewer than 2 blocks, or no fold with enough equations.
+        SolverError: a fold's QP failed.
+    """
+    if len(parts) < 2:
+        raise InputError("cross-validation needs at least 2 time blocks")
+    ssr = np.zeros(regressor.n_joints)
+    count = 0
+    for k, held in enumerate(parts):
+        train = None
+        for i, part in enumerate(parts):
+            if i != k:
+                train = part if train is None else train + part
+        if train.n_samples * regressor.n_joints <= base.rank:
+            continue
+        ssr += held.ssr(qp_estimate(regressor, train, bounds, options, base), raw=True)
+        count += held.n_samples
+    if count == 0:
+        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
+    return np.sqrt(ssr / count)
 
 
 def choose(name: str, candidates: Sequence[float], score) -> Choice:

@@ -17,7 +17,7 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.excitation.trajectory import Trajectory
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import coulomb_shape
+from sysid.regressor.friction import TERM_BY_NAME
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["Violation", "LimitReport", "check_limits", "nominal_torque", "nominal_torque_partials", "QUANTITIES"]
@@ -148,23 +148,17 @@ def nominal_torque_partials(regressor: Regressor, q: np.ndarray, dq: np.ndarray,
         upper = np.triu(data.M)  # pinocchio fills the upper triangle of dτ/dq̈ = M(q) + armature
         ja[k] = upper + np.triu(upper, 1).T
     phi = regressor.nominal()[regressor.n_inertial:]
-    eps = regressor.friction.coulomb_eps
+    model = regressor.friction
     col = 0
-    for i, terms in enumerate(regressor.friction.terms):
-        for term in terms:
+    for i, terms in enumerate(model.terms):
+        for name in terms:
             value = phi[col]
             col += 1
-            if term == "fv":
-                tau[:, i] += value * dq[:, i]
-                jv[:, i, i] += value
-            elif term == "fc":
-                shape = coulomb_shape(dq[:, i], eps)
-                tau[:, i] += value * shape
-                if eps > 0.0:
-                    jv[:, i, i] += value * (1.0 - shape**2) / eps
-            elif term == "fo":
-                tau[:, i] += value
-            # "Ia": the armature is already in pinocchio's RNEA (model.armature)
+            term = TERM_BY_NAME[name]
+            if term.in_mass_matrix:  # the armature is already in pinocchio's RNEA (model.armature)
+                continue
+            tau[:, i] += value * term.column(np, dq[:, i], ddq[:, i], model)
+            jv[:, i, i] += term.force_slope(value, dq[:, i], model)
     return tau, jq, jv, ja
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from sysid.errors import InputError
 from sysid.export.params import load_params, write_params
+from sysid.regressor.friction import FRICTION_TERMS
 
 __all__ = ["export_params", "FORMATS"]
 
@@ -49,7 +50,8 @@ def export_params(params_path: str | Path, fmt: str, output: str | Path, allow_i
 
         dynamics = write_identified_urdf(robot, params, output, allow_inconsistent)
         details = {**dynamics.summary(), "warnings": list(dynamics.warnings),
-                   "not_in_urdf": ["armature", "torque offset", "Coulomb tanh smoothing"]}
+                   "not_in_urdf": [t.label for t in FRICTION_TERMS if t.urdf is None or t.urdf[1] != 1.0]
+                   + ["Coulomb tanh smoothing"]}
     elif merge is not None:
         from sysid.export.mjcf_merge import merge_mjcf
 

@@ -24,6 +24,7 @@ import pinocchio as pin
 from sysid.errors import InputError
 from sysid.estimation.consistency import link_consistency
 from sysid.export.params import IdentifiedParameters
+from sysid.regressor.friction import FRICTION_TERMS
 
 __all__ = ["EXPORT_MARGIN", "FRICTION_ROUNDOFF", "LinkInertia", "EngineDynamics", "engine_dynamics",
            "project_inertia"]
@@ -152,9 +153,10 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
                 projected_model.inertias[k + 1] = pin.Inertia(mass, com, ic)
         links.append(LinkInertia(link, mass, com, ic))
     friction = {j: dict(terms) for j, terms in params.content["friction"].items()}
+    dissipative = [t.name for t in FRICTION_TERMS if t.nonnegative and not t.in_mass_matrix]
     for joint in params.joints:
-        for term in ("fv", "fc"):
-            value = friction[joint].get(term, 0.0)
+        for term in (t for t in dissipative if t in friction[joint]):
+            value = friction[joint][term]
             if value >= 0:
                 continue
             if value >= -FRICTION_ROUNDOFF:
@@ -186,16 +188,17 @@ def engine_dynamics(robot, params: IdentifiedParameters, allow_inconsistent: boo
 
 def _projection_cost(robot, model: pin.Model, projected: pin.Model, params: IdentifiedParameters,
                      friction: dict[str, dict[str, float]]) -> float:
-    from sysid.regressor.friction import coulomb_shape
+    from sysid.regressor.friction import FrictionModel
 
     q, dq, ddq = _sample_states(robot)
-    eps = params.content["friction_model"]["coulomb_eps"]
-    dfv = np.array([friction[j].get("fv", 0.0) - params.content["friction"][j].get("fv", 0.0) for j in params.joints])
-    dfc = np.array([friction[j].get("fc", 0.0) - params.content["friction"][j].get("fc", 0.0) for j in params.joints])
+    fm = FrictionModel.from_dict(params.content["friction_model"], params.joints)
+    change = {j: {t: friction[j].get(t, 0.0) - v for t, v in params.content["friction"][j].items()}
+              for j in params.joints}
+    law = fm.law(change)
     data_a, data_b = model.createData(), projected.createData()
     worst = 0.0
     for k in range(len(q)):
         delta = pin.rnea(projected, data_b, q[k], dq[k], ddq[k]) - pin.rnea(model, data_a, q[k], dq[k], ddq[k])
-        delta = delta + dfv * dq[k] + dfc * coulomb_shape(dq[k], eps)
+        delta = delta + law.torque(dq[k])
         worst = max(worst, float(np.max(np.abs(delta))))
     return worst

@@ -32,6 +32,7 @@ from sysid.export.params import IdentifiedParameters
 from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
 from sysid.model.payload import PayloadLink, payload_link
+from sysid.regressor.friction import export_values, not_exported
 
 __all__ = ["identified_mjcf", "write_identified_mjcf", "not_expressible", "joint_dynamics_attributes", "fmt"]
 
@@ -55,15 +56,7 @@ def not_expressible(params: IdentifiedParameters, dynamics: EngineDynamics) -> l
     if any(t.get("fc", 0.0) for t in dynamics.friction.values()):
         out.append(f"Coulomb friction: sysid fits fc*tanh(dq/{eps:g} rad/s); MuJoCo's frictionloss is a dry-friction "
                    "constraint (soft, solreffriction), equal only once |dq| >> eps")
-    offsets = {j: t["fo"] for j, t in dynamics.friction.items() if t.get("fo")}
-    if offsets:
-        out.append("torque offset fo has no MJCF element (apply it as qfrc_applied): "
-                   + ", ".join(f"{j} {v:.6g} N.m" for j, v in offsets.items()))
-    other = sorted({f"{j}.{t}" for j, terms in dynamics.friction.items() for t in terms if t not in ("fv", "fc", "fo",
-                                                                                                   "Ia")})
-    if other:
-        out.append(f"friction terms with no MJCF element: {other}")
-    return out
+    return out + not_exported("mjcf", dynamics.friction)
 
 
 def joint_dynamics_attributes(params: IdentifiedParameters, dynamics: EngineDynamics, robot) -> dict[str, dict]:
@@ -72,9 +65,9 @@ def joint_dynamics_attributes(params: IdentifiedParameters, dynamics: EngineDyna
     lim = robot.limit_arrays()
     out = {}
     for k, joint in enumerate(params.joints):
-        terms = dynamics.friction[joint]
-        attrs = {"armature": fmt(dynamics.armature[k]), "damping": fmt(terms.get("fv", 0.0)),
-                 "frictionloss": fmt(terms.get("fc", 0.0))}
+        attrs = {"armature": fmt(dynamics.armature[k])}  # known + identified (the table's Ia is part of it)
+        attrs.update({key: fmt(v) for key, v in export_values("mjcf", dynamics.friction[joint]).items()
+                      if key != "armature"})
         if math.isfinite(lim["lower"][k]) and math.isfinite(lim["upper"][k]):
             attrs["range"] = fmt([lim["lower"][k], lim["upper"][k]])
             attrs["limited"] = "true"

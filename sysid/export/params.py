@@ -24,6 +24,7 @@ import pinocchio as pin
 from sysid.errors import InputError, JointMismatchError
 from sysid.atomic import atomic_write_text
 from sysid.jsonable import to_jsonable
+from sysid.regressor.friction import TERMS
 
 __all__ = ["SCHEMA", "params_dict", "write_params", "load_params", "IdentifiedParameters"]
 
@@ -103,8 +104,7 @@ def params_dict(result, extra_fit: dict | None = None) -> dict[str, Any]:
         "links": list(robot.link_names),
         "locked_joints_deg": {k: math.degrees(v) for k, v in robot.locked.items()},
         "limits": {j: robot.drives[j].limits.as_dict() for j in robot.movable},
-        "friction_model": {"terms": dict(zip(robot.joints, map(list, reg.friction.terms))),
-                           "coulomb_eps": reg.friction.coulomb_eps},
+        "friction_model": reg.friction.to_dict(),
         "parameters": parameters,
         "base_parameters": {
             "names": list(base.names), "combinations": list(base.combinations()),
@@ -155,9 +155,8 @@ class IdentifiedParameters:
         return float(self.values[self.names.index(name)])
 
     def friction_arrays(self) -> dict[str, np.ndarray]:
-        """Per-joint friction terms as (n,) arrays ``fv, fc, fo, Ia`` (0 where absent) and ``eps``."""
-        out = {t: np.array([self.content["friction"][j].get(t, 0.0) for j in self.joints]) for t in ("fv", "fc", "fo",
-                                                                                                      "Ia")}
+        """Per-joint friction terms as (n,) arrays, one per term of the table (0 where absent), and ``eps``."""
+        out = {t: np.array([self.content["friction"][j].get(t, 0.0) for j in self.joints]) for t in TERMS}
         out["eps"] = np.full(len(self.joints), self.content["friction_model"]["coulomb_eps"])
         return out
 

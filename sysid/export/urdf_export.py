@@ -27,6 +27,7 @@ from sysid.atomic import atomic_write_text
 from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
 from sysid.export.meshes import resolve_mesh, source_folder
 from sysid.export.params import IdentifiedParameters
+from sysid.regressor.friction import export_values, not_exported
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
 
@@ -96,13 +97,7 @@ def _not_held(params: IdentifiedParameters, dynamics: EngineDynamics) -> list[st
     lines = [f"URDF cannot hold the armature (reflected rotor inertia, kg.m2, add it to the mass matrix diagonal): {arm}",
              f"friction is tau_f = damping * dq + friction * tanh(dq / {eps:g} rad/s); engines read <dynamics friction> "
              "as their own dry friction"]
-    offsets = {j: t["fo"] for j, t in dynamics.friction.items() if t.get("fo")}
-    if offsets:
-        lines.append("torque offsets (N.m, not in URDF): " + ", ".join(f"{j} {v:.6g}" for j, v in offsets.items()))
-    other = sorted({f"{j}.{t}" for j, terms in dynamics.friction.items() for t in terms if t not in ("fv", "fc", "fo",
-                                                                                                   "Ia")})
-    if other:
-        lines.append(f"friction terms URDF cannot express: {other}")
+    lines += not_exported("urdf", dynamics.friction)
     lines.append("all of it is in params.json; the MJCF export (sysid export, format mjcf) holds the armature")
     return lines
 
@@ -181,9 +176,8 @@ def identified_urdf(robot, params: IdentifiedParameters, allow_inconsistent: boo
         joint = joints[name]
         for element in joint.findall("dynamics"):
             joint.remove(element)
-        terms = dynamics.friction[name]
-        ET.SubElement(joint, "dynamics", damping=repr(float(terms.get("fv", 0.0))),
-                      friction=repr(float(terms.get("fc", 0.0))))
+        ET.SubElement(joint, "dynamics", **{key: repr(float(v)) for key, v in
+                                            export_values("urdf", dynamics.friction[name]).items()})
     folder = source_folder(params.content.get("robot_source", ""))
     for mesh in root.iter("mesh"):
         path = resolve_mesh(mesh.get("filename", ""), folder)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +37,7 @@ __all__ = ["JointDrive", "load_motors", "parse_motors"]
 
 _MOTOR_KEYS = {"gear_ratio", "torque_constant", "rotor_inertia", "current_limit", "friction", "limits"}
 _LIMIT_KEYS = {"lower", "upper", "lower_deg", "upper_deg", "velocity", "acceleration", "torque"}
-_FRICTION_KEYS = {"viscous", "coulomb", "offset"}
+_FRICTION_KEYS = {f.name for f in fields(FrictionSpec)}  # the friction table's motors_key values
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -193,8 +193,7 @@ class RobotSpec:
                     "rotor_inertia": motor.rotor_inertia,
                     "current_limit": motor.current_limit if math.isfinite(motor.current_limit) else None,
                     "armature": motor.armature},
-                "friction": {"viscous": drive.friction.viscous, "coulomb": drive.friction.coulomb,
-                             "offset": drive.friction.offset},
+                "friction": asdict(drive.friction),
             })
         return out
 

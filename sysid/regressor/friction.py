@@ -1,54 +1,280 @@
-"""Joint friction and motor terms that sit beside the rigid-body regressor.
+"""Joint friction and motor terms that sit beside the rigid-body regressor: one table.
 
-Per joint, eq. 2 of the EveR6 paper with optional extras::
+Per joint, eq. 2 of the EveR6 paper with optional extras, each a linear term ``θ·c(q̇, q̈)``::
 
-    tau_f = fv * dq + fc * s(dq) + fo + Ia * ddq
+    tau_f = fv*dq + fc*s(dq) + fo + Ia*ddq + fs*s(dq)*exp(-(dq/vs)^2) + fcp*s+(dq) + fcn*s-(dq)
 
-``fv`` viscous [N·m·s/rad], ``fc`` Coulomb [N·m], ``fo`` a constant offset [N·m] (current
-sensor bias, unbalanced cabling), ``Ia`` the armature [kg·m²] (rotor inertia through the gear,
-N²·J_rotor). The Coulomb shape ``s`` is ``sign`` in the paper; sysid uses the smooth
-``tanh(dq / eps)`` (``eps`` = ``coulomb_eps`` rad/s, 0 gives ``sign``), the same function in
-the regressor and in the simulated robot, so the model has no kink for an integrator to trip on.
+Every term is one :class:`FrictionTerm` of :data:`FRICTION_TERMS`: its parameter suffix
+(``joint2.fv``), its regressor column (the same function in the numeric regressor, the CasADi
+one, the simulated robot, the runtime models and the export's cost check), its sign rule, its
+nominal value, its URDF/MJCF mapping (or why the format cannot hold it) and its report label.
+Every site iterates over the table; adding a term is one entry here plus its tests.
 
-The default eps = 0.05 rad/s (≈ 3°/s; 96 % of the Coulomb level at 0.1 rad/s) stands for the
-pre-sliding regime in which gear friction builds up over a small velocity range rather than
-switching at once. It also matters for identification at the paper's 100 Hz: a sharper switch
-makes the arm's acceleration jump at every velocity reversal faster than 100 Hz samples can
-resolve, and that unresolvable content shows up as model error (measured: validation RMSE
-13 % above the current-noise floor with eps = 0.01, 2 % with eps = 0.05, ever6 paper preset).
+* ``fv`` viscous [N·m·s/rad]; ``fc`` Coulomb [N·m]; ``fo`` a constant offset [N·m] (current
+  sensor bias, unbalanced cabling); ``Ia`` the armature [kg·m²] (rotor inertia through the
+  gear, N²·J_rotor: applied through the mass matrix, not as a friction force).
+* ``fs`` **Stribeck** [N·m]: the breakaway excess over the Coulomb level, an exponential bump
+  ``s(q̇)·exp(-(q̇/vs)²)`` (Armstrong's Gaussian form; with ``fc`` the static level is
+  ``fc + fs``). The Stribeck velocity ``vs`` is fixed, not fitted (the model stays linear):
+  default :data:`DEFAULT_STRIBECK_VELOCITY` = 0.1 rad/s, twice the Coulomb smoothing ε so the
+  bump is not swallowed by the tanh, and within the 0.01–0.1 rad/s range reported for geared
+  joints; set it per run (``--stribeck-velocity``).
+* ``fcp``/``fcn`` **asymmetric Coulomb** [N·m]: separate levels for positive and negative
+  motion, ``fcp·max(s, 0) + fcn·min(s, 0)`` (both ≥ 0). Since ``max(s,0) + min(s,0) = s`` the
+  pair spans Coulomb, and at speed it spans Coulomb + offset: it *replaces* them (a joint
+  carrying it may not carry ``fc`` or ``fo``, :attr:`FrictionTerm.excludes`), so the set stays
+  identifiable. A joint that moves one way only leaves one of the pair unidentified; the data
+  diagnostics say so.
+
+The Coulomb shape ``s`` is ``sign`` in the paper; sysid uses the smooth ``tanh(dq / eps)``
+(``eps`` = ``coulomb_eps`` rad/s, 0 gives ``sign``), the same function in the regressor and in
+the simulated robot, so the model has no kink for an integrator to trip on. The default eps =
+0.05 rad/s (≈ 3°/s; 96 % of the Coulomb level at 0.1 rad/s) stands for the pre-sliding regime
+in which gear friction builds up over a small velocity range rather than switching at once.
+It also matters for identification at the paper's 100 Hz: a sharper switch makes the arm's
+acceleration jump at every velocity reversal faster than 100 Hz samples can resolve, and that
+unresolvable content shows up as model error (measured: validation RMSE 13 % above the
+current-noise floor with eps = 0.01, 2 % with eps = 0.05, ever6 paper preset).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from sysid.errors import InputError
 
-__all__ = ["FrictionModel", "TERMS", "DEFAULT_TERMS", "DEFAULT_COULOMB_EPS", "coulomb_shape"]
+__all__ = ["FrictionTerm", "FRICTION_TERMS", "TERM_BY_NAME", "FrictionModel", "FrictionLaw", "TERMS",
+           "DEFAULT_TERMS", "DEFAULT_COULOMB_EPS", "DEFAULT_STRIBECK_VELOCITY", "coulomb_shape", "resolve_terms",
+           "term_options", "export_values", "not_exported"]
 
-#: Friction/motor terms in column order; the suffix of their parameter names (``joint2.fv``).
-TERMS: tuple[str, ...] = ("fv", "fc", "fo", "Ia")
-#: The default per-joint model: viscous and Coulomb, as in the paper.
-DEFAULT_TERMS: tuple[str, ...] = ("fv", "fc")
 #: Default velocity scale of the smooth Coulomb shape [rad/s].
 DEFAULT_COULOMB_EPS: float = 0.05
+#: Default Stribeck velocity vs [rad/s] (see the module docstring).
+DEFAULT_STRIBECK_VELOCITY: float = 0.1
 
-_ALIASES = {"viscous": "fv", "coulomb": "fc", "offset": "fo", "armature": "Ia"}
 
-
-def coulomb_shape(dq: np.ndarray, eps: float = DEFAULT_COULOMB_EPS) -> np.ndarray:
+def coulomb_shape(dq: np.ndarray, eps: float = DEFAULT_COULOMB_EPS, ops: Any = np) -> np.ndarray:
     """The Coulomb friction shape s(dq): ``tanh(dq/eps)``, or ``sign(dq)`` when eps == 0.
 
     Args:
-        dq: joint velocities [rad/s], any shape.
+        dq: joint velocities [rad/s], any shape (or a CasADi expression with ``ops=casadi``).
         eps: velocity scale [rad/s] (>= 0).
+        ops: the math module (numpy, or casadi for the symbolic regressor).
     """
-    dq = np.asarray(dq, dtype=float)
-    return np.sign(dq) if eps == 0.0 else np.tanh(dq / eps)
+    if ops is np:
+        dq = np.asarray(dq, dtype=float)
+    return ops.sign(dq) if eps == 0.0 else ops.tanh(dq / eps)
+
+
+@dataclass(frozen=True)
+class FrictionTerm:
+    """One friction/motor term of a joint: ``tau_i += value · column(q̇_i, q̈_i)``.
+
+    Attributes:
+        name: parameter suffix (``joint2.fv``), also its key in params.json.
+        option: the ``--friction`` word selecting it (several terms may share one word).
+        label: report label; unit: the parameter's SI unit.
+        column: ``column(ops, dq, ddq, model) -> c`` of one joint's samples (N,) [rad/s, rad/s²]
+            (a scalar broadcasts); ``ops`` is numpy or casadi, ``model`` the :class:`FrictionModel`.
+        slope: ``slope(value, model)``: largest ``|d(value·c)/dq̇|`` [N·m·s/rad] (the simulator's step size).
+        force_slope: ``force_slope(value, dq, model)``: ``d(value·c)/dq̇`` [N·m·s/rad] at velocities
+            dq (numpy), for the excitation's Jacobians.
+        in_mass_matrix: the term acts through the mass matrix (armature), not as a friction force.
+        nonnegative: the sign rule: the value is >= 0 (dissipative), else free.
+        box_relative: a ``--bounds F%`` box is ``nominal·(1 ± F)`` (else only the sign rule applies).
+        motors_key: the motors file's ``friction:`` key of its nominal value (None: nominal 0 or
+            from ``nominal_from``).
+        nominal_from: a motors-file key whose value is this term's nominal (asymmetric from coulomb).
+        urdf: ``(attribute, weight)`` of ``<dynamics>`` it adds to, or None; mjcf: the same for
+            the MJCF joint (``damping``, ``frictionloss``, ``armature``).
+        not_exported: what URDF/MJCF lack for it, completing "<format> has ..." (listed in an export's
+            provenance), or "".
+        excludes: terms a joint carrying this one may not carry (their columns are collinear).
+        direction: +1/-1 for a term seen only in positive/negative motion (0: both).
+    """
+
+    name: str
+    option: str
+    label: str
+    unit: str
+    column: Callable[[Any, Any, Any, FrictionModel], Any]
+    slope: Callable[[np.ndarray, FrictionModel], np.ndarray]
+    force_slope: Callable[[Any, np.ndarray, FrictionModel], Any]
+    in_mass_matrix: bool = False
+    nonnegative: bool = True
+    box_relative: bool = False
+    motors_key: str | None = None
+    nominal_from: str | None = None
+    urdf: tuple[str, float] | None = None
+    mjcf: tuple[str, float] | None = None
+    not_exported: str = ""
+    excludes: tuple[str, ...] = ()
+    direction: int = 0
+
+    def nominal(self, spec: Any, armature: float) -> float:
+        """Nominal value from a joint's :class:`sysid.model.drives.FrictionSpec` and armature [kg·m²]."""
+        if self.in_mass_matrix:
+            return float(armature)
+        key = self.motors_key or self.nominal_from
+        return float(getattr(spec, key)) if key else 0.0
+
+    def lower_bound(self) -> float:
+        """The sign rule as a lower bound: 0 or -inf."""
+        return 0.0 if self.nonnegative else -math.inf
+
+
+def _shape(ops: Any, dq: Any, model: FrictionModel) -> Any:
+    return coulomb_shape(dq, model.coulomb_eps, ops)
+
+
+def _coulomb_slope(value: np.ndarray, model: FrictionModel) -> np.ndarray:
+    return value / model.coulomb_eps if model.coulomb_eps > 0 else value * math.inf
+
+
+def _shape_slope(value: Any, dq: np.ndarray, model: FrictionModel) -> Any:
+    """d(value·s)/dq̇ (0 for sign)."""
+    eps = model.coulomb_eps
+    return value * (1.0 - coulomb_shape(dq, eps) ** 2) / eps if eps > 0.0 else 0.0 * dq
+
+
+def _stribeck_slope(value: Any, dq: np.ndarray, model: FrictionModel) -> Any:
+    bump = np.exp(-(dq / model.stribeck_velocity) ** 2)
+    return _shape_slope(value, dq, model) * bump - value * coulomb_shape(dq, model.coulomb_eps) * bump * 2.0 * dq \
+        / model.stribeck_velocity**2
+
+
+def _side_slope(sign: float) -> Callable[[Any, np.ndarray, FrictionModel], Any]:
+    def slope(value: Any, dq: np.ndarray, model: FrictionModel) -> Any:
+        return 0.5 * (1.0 + sign * np.sign(dq)) * _shape_slope(value, dq, model)
+    return slope
+
+
+#: The table, in column order (the order of a joint's terms and of params.json's friction block).
+FRICTION_TERMS: tuple[FrictionTerm, ...] = (
+    FrictionTerm("fv", "viscous", "viscous friction", "N·m·s/rad",
+                 column=lambda ops, dq, ddq, m: dq, slope=lambda v, m: v, force_slope=lambda v, dq, m: v,
+                 motors_key="viscous", urdf=("damping", 1.0), mjcf=("damping", 1.0)),
+    FrictionTerm("fc", "coulomb", "Coulomb friction", "N·m",
+                 column=lambda ops, dq, ddq, m: _shape(ops, dq, m), slope=_coulomb_slope, force_slope=_shape_slope,
+                 motors_key="coulomb", urdf=("friction", 1.0), mjcf=("frictionloss", 1.0)),
+    FrictionTerm("fo", "offset", "torque offset", "N·m",
+                 column=lambda ops, dq, ddq, m: 1.0, slope=lambda v, m: 0.0 * v, force_slope=lambda v, dq, m: 0.0,
+                 nonnegative=False, motors_key="offset",
+                 not_exported="no element (apply it as a constant joint torque, MuJoCo's qfrc_applied)"),
+    FrictionTerm("Ia", "armature", "armature", "kg·m²",
+                 column=lambda ops, dq, ddq, m: ddq, slope=lambda v, m: 0.0 * v, force_slope=lambda v, dq, m: 0.0,
+                 in_mass_matrix=True, box_relative=True, mjcf=("armature", 1.0),
+                 not_exported="no URDF element (add it to the mass matrix diagonal)"),
+    FrictionTerm("fs", "stribeck", "Stribeck breakaway", "N·m",
+                 column=lambda ops, dq, ddq, m: _shape(ops, dq, m) * ops.exp(-(dq / m.stribeck_velocity) ** 2),
+                 slope=_coulomb_slope, force_slope=_stribeck_slope,
+                 not_exported="no element for the breakaway bump fs*s(dq)*exp(-(dq/vs)^2): dropped"),
+    FrictionTerm("fcp", "asymmetric", "Coulomb, positive motion", "N·m",
+                 column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) + abs(_shape(ops, dq, m))),
+                 slope=_coulomb_slope, force_slope=_side_slope(1.0), nominal_from="coulomb", urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
+                 not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
+                 excludes=("fc", "fo"), direction=1),
+    FrictionTerm("fcn", "asymmetric", "Coulomb, negative motion", "N·m",
+                 column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) - abs(_shape(ops, dq, m))),
+                 slope=_coulomb_slope, force_slope=_side_slope(-1.0), nominal_from="coulomb", urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
+                 not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
+                 excludes=("fc", "fo"), direction=-1),
+)
+#: Term by parameter suffix.
+TERM_BY_NAME: dict[str, FrictionTerm] = {t.name: t for t in FRICTION_TERMS}
+#: Friction/motor terms in column order; the suffix of their parameter names (``joint2.fv``).
+TERMS: tuple[str, ...] = tuple(t.name for t in FRICTION_TERMS)
+#: The default per-joint model: viscous and Coulomb, as in the paper.
+DEFAULT_TERMS: tuple[str, ...] = ("fv", "fc")
+
+
+def export_values(target: str, values: Mapping[str, float]) -> dict[str, float]:
+    """One joint's friction terms as the attributes of an engine format.
+
+    Args:
+        target: ``"urdf"`` (``<dynamics damping friction>``) or ``"mjcf"`` (joint ``damping``,
+            ``frictionloss``, ``armature``).
+        values: term -> value of the joint (SI).
+
+    Returns:
+        attribute -> value, every attribute the format takes (0 where no term maps to it).
+    """
+    out: dict[str, float] = {}
+    for term in FRICTION_TERMS:
+        mapping = getattr(term, target)
+        if mapping is not None:
+            out[mapping[0]] = out.get(mapping[0], 0.0) + mapping[1] * float(values.get(term.name, 0.0))
+    return out
+
+
+def not_exported(target: str, friction: Mapping[str, Mapping[str, float]], unit_dot: bool = True) -> list[str]:
+    """What an engine format loses of the identified friction, one line per term (for the provenance).
+
+    Args:
+        target: ``"urdf"`` or ``"mjcf"``.
+        friction: joint -> {term: value}.
+        unit_dot: write units with a dot (N.m) rather than a middle dot.
+
+    Returns:
+        Lines ``"<label> <name>: <why>: <joint value unit>, ..."`` for the terms that are non-zero
+        somewhere and that the format holds partly (weight != 1) or not at all; mass-matrix terms
+        in URDF are left to the caller (it reports the whole armature).
+    """
+    lines = []
+    for term in FRICTION_TERMS:
+        mapping = getattr(term, target)
+        if (mapping is not None and mapping[1] == 1.0) or (term.in_mass_matrix and target == "urdf"):
+            continue
+        held = {j: v[term.name] for j, v in friction.items() if v.get(term.name)}
+        if held:
+            unit = term.unit.replace("·", ".") if unit_dot else term.unit
+            lines.append(f"{term.label} {term.name}: {target.upper()} has {term.not_exported}: "
+                         + ", ".join(f"{j} {v:.6g} {unit}" for j, v in held.items()))
+    return lines
+
+
+def term_options() -> dict[str, tuple[str, ...]]:
+    """``--friction`` word -> the terms it selects (``asymmetric`` -> fcp, fcn)."""
+    out: dict[str, tuple[str, ...]] = {}
+    for term in FRICTION_TERMS:
+        out[term.option] = out.get(term.option, ()) + (term.name,)
+    return out
+
+
+def resolve_terms(words: Iterable[str], where: str = "friction") -> tuple[str, ...]:
+    """Terms from ``--friction`` words or suffixes, in table order.
+
+    Raises:
+        InputError: an unknown word, or terms that exclude each other (asymmetric with coulomb).
+    """
+    options = term_options()
+    chosen: set[str] = set()
+    unknown = []
+    for word in (w.strip() for w in words):
+        if word in options:
+            chosen.update(options[word])
+        elif word in TERM_BY_NAME:
+            chosen.add(word)
+        elif word:
+            unknown.append(word)
+    if unknown:
+        raise InputError(f"{where}: unknown term(s) {unknown}; use {', '.join(options)}")
+    return tuple(t for t in TERMS if t in chosen)
+
+
+def _clash(terms: Iterable[str]) -> str | None:
+    terms = tuple(terms)
+    for t in terms:
+        bad = [x for x in TERM_BY_NAME[t].excludes if x in terms]
+        if bad:
+            return (f"{TERM_BY_NAME[t].option} ({t}) replaces {', '.join(TERM_BY_NAME[x].option for x in bad)}: "
+                    "their columns are collinear; drop one")
+    return None
 
 
 @dataclass(frozen=True)
@@ -59,11 +285,16 @@ class FrictionModel:
         joints: joint names, in the robot's order.
         terms: per joint, a tuple of terms from :data:`TERMS` (in that order).
         coulomb_eps: velocity scale of the smooth Coulomb shape [rad/s].
+        stribeck_velocity: Stribeck velocity vs of the ``fs`` term [rad/s] (> 0).
+        exclusive: refuse terms that exclude each other (False only for the wide model that
+            ``--friction auto`` accumulates once and selects candidates from).
     """
 
     joints: tuple[str, ...]
     terms: tuple[tuple[str, ...], ...]
     coulomb_eps: float = DEFAULT_COULOMB_EPS
+    stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
+    exclusive: bool = True
 
     def __post_init__(self) -> None:
         if len(self.joints) != len(self.terms):
@@ -74,31 +305,49 @@ class FrictionModel:
                 raise InputError(f"friction model of {joint}: unknown term(s) {unknown}; choose from {list(TERMS)}")
             if tuple(t for t in TERMS if t in terms) != tuple(terms):
                 raise InputError(f"friction model of {joint}: terms {list(terms)} must be unique and in order {TERMS}")
+            clash = _clash(terms) if self.exclusive else None
+            if clash:
+                raise InputError(f"friction model of {joint}: {clash}")
         if not (math.isfinite(self.coulomb_eps) and self.coulomb_eps >= 0.0):
             raise InputError(f"coulomb_eps must be >= 0 rad/s, got {self.coulomb_eps!r}")
+        if not (math.isfinite(self.stribeck_velocity) and self.stribeck_velocity > 0.0):
+            raise InputError(f"--stribeck-velocity must be > 0 rad/s, got {self.stribeck_velocity!r}")
 
     @classmethod
     def uniform(cls, joints: Iterable[str], terms: Iterable[str] = DEFAULT_TERMS,
-                coulomb_eps: float = DEFAULT_COULOMB_EPS) -> FrictionModel:
-        """The same terms on every joint. Accepts long names (viscous, coulomb, offset, armature)."""
+                coulomb_eps: float = DEFAULT_COULOMB_EPS,
+                stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY) -> FrictionModel:
+        """The same terms on every joint. Accepts the ``--friction`` words (viscous, coulomb, ...)."""
         joints = tuple(joints)
-        chosen = {_ALIASES.get(t, t) for t in terms}
-        ordered = tuple(t for t in TERMS if t in chosen) + tuple(sorted(chosen - set(TERMS)))
-        return cls(joints, tuple(ordered for _ in joints), coulomb_eps)
+        ordered = resolve_terms(terms)
+        return cls(joints, tuple(ordered for _ in joints), coulomb_eps, stribeck_velocity)
 
     @classmethod
     def per_joint(cls, joints: Iterable[str], terms: Mapping[str, Iterable[str]],
-                  default: Iterable[str] = DEFAULT_TERMS, coulomb_eps: float = DEFAULT_COULOMB_EPS) -> FrictionModel:
+                  default: Iterable[str] = DEFAULT_TERMS, coulomb_eps: float = DEFAULT_COULOMB_EPS,
+                  stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY) -> FrictionModel:
         """Terms chosen joint by joint; joints not in ``terms`` get ``default``."""
         joints = tuple(joints)
         unknown = sorted(set(terms) - set(joints))
         if unknown:
             raise InputError(f"friction model names unknown joint(s) {unknown}; the joints are {list(joints)}")
-        out = []
-        for joint in joints:
-            chosen = {_ALIASES.get(t, t) for t in terms.get(joint, default)}
-            out.append(tuple(t for t in TERMS if t in chosen) + tuple(sorted(chosen - set(TERMS))))
-        return cls(joints, tuple(out), coulomb_eps)
+        default = tuple(default)
+        out = tuple(resolve_terms(terms.get(joint, default)) for joint in joints)
+        return cls(joints, out, coulomb_eps, stribeck_velocity)
+
+    def to_dict(self) -> dict:
+        """params.json's ``friction_model`` block (``stribeck_velocity`` only where a joint uses it)."""
+        out = {"terms": dict(zip(self.joints, map(list, self.terms))), "coulomb_eps": self.coulomb_eps}
+        if any("fs" in terms for terms in self.terms):
+            out["stribeck_velocity"] = self.stribeck_velocity
+        return out
+
+    @classmethod
+    def from_dict(cls, block: Mapping, joints: Iterable[str]) -> FrictionModel:
+        """The model of a params.json ``friction_model`` block."""
+        joints = tuple(joints)
+        return cls(joints, tuple(tuple(block["terms"][j]) for j in joints), float(block["coulomb_eps"]),
+                   float(block.get("stribeck_velocity", DEFAULT_STRIBECK_VELOCITY)))
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -108,6 +357,18 @@ class FrictionModel:
     def has(self, joint_index: int, term: str) -> bool:
         """Whether joint ``joint_index`` carries ``term``."""
         return term in self.terms[joint_index]
+
+    def values(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """Per friction column c, its value on its own joint's row, (N, n_f).
+
+        Args:
+            dq: (N, n) joint velocities [rad/s]; ddq: (N, n) joint accelerations [rad/s²].
+        """
+        dq = np.atleast_2d(np.asarray(dq, dtype=float))
+        ddq = np.atleast_2d(np.asarray(ddq, dtype=float))
+        cols = [np.broadcast_to(TERM_BY_NAME[t].column(np, dq[:, i], ddq[:, i], self), dq.shape[:1])
+                for i, terms in enumerate(self.terms) for t in terms]
+        return np.stack(cols, axis=1) if cols else np.empty((dq.shape[0], 0))
 
     def columns(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """The friction block of the regressor.
@@ -119,21 +380,61 @@ class FrictionModel:
         Returns:
             (N, n, n_f) with joint i's torque depending only on joint i's columns.
         """
-        dq = np.atleast_2d(np.asarray(dq, dtype=float))
-        ddq = np.atleast_2d(np.asarray(ddq, dtype=float))
-        n = len(self.joints)
-        out = np.zeros((dq.shape[0], n, len(self.names)))
-        col = 0
-        shape = coulomb_shape(dq, self.coulomb_eps)
-        for i, terms in enumerate(self.terms):
-            for term in terms:
-                if term == "fv":
-                    out[:, i, col] = dq[:, i]
-                elif term == "fc":
-                    out[:, i, col] = shape[:, i]
-                elif term == "fo":
-                    out[:, i, col] = 1.0
-                else:  # "Ia"
-                    out[:, i, col] = ddq[:, i]
-                col += 1
+        values = self.values(dq, ddq)
+        out = np.zeros((values.shape[0], len(self.joints), values.shape[1]))
+        rows = [i for i, terms in enumerate(self.terms) for _ in terms]
+        out[:, rows, np.arange(len(rows))] = values
         return out
+
+    def law(self, values: Mapping[str, Mapping[str, float]]) -> FrictionLaw:
+        """The force law of per-joint values ``{joint: {term: value}}`` (missing terms: 0)."""
+        present = [t for t in TERMS if any(t in terms for terms in self.terms)]
+        return FrictionLaw({t: np.array([float(values.get(j, {}).get(t, 0.0)) for j in self.joints])
+                            for t in present}, self.coulomb_eps, self.stribeck_velocity)
+
+
+@dataclass(frozen=True)
+class FrictionLaw:
+    """Per-joint friction force with known values: what the simulator and the runtime apply.
+
+    Attributes:
+        values: term -> (n,) values (0 where a joint lacks the term), terms of :data:`TERMS`.
+        coulomb_eps: velocity scale of the Coulomb shape [rad/s].
+        stribeck_velocity: Stribeck velocity [rad/s].
+    """
+
+    values: Mapping[str, np.ndarray]
+    coulomb_eps: float = DEFAULT_COULOMB_EPS
+    stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.values) - set(TERMS))
+        if unknown:
+            raise InputError(f"friction law: unknown term(s) {unknown}; choose from {list(TERMS)}")
+        object.__setattr__(self, "values", {t: np.asarray(self.values[t], dtype=float) for t in TERMS
+                                            if t in self.values})
+
+    def torque(self, dq: np.ndarray, ddq: np.ndarray | None = None) -> np.ndarray:
+        """τ_f [N·m] of the friction terms (mass-matrix terms excluded), shape of dq (..., n) [rad/s].
+
+        Sums the table's terms in order (``fv·dq + fc·s(dq) + fo + ...``).
+        """
+        dq = np.asarray(dq, dtype=float)
+        total = None
+        for name, value in self.values.items():
+            term = TERM_BY_NAME[name]
+            if term.in_mass_matrix:
+                continue
+            part = value * term.column(np, dq, ddq, self)
+            total = part if total is None else total + part
+        if total is None:
+            return np.zeros_like(dq)
+        return total if np.shape(total) == dq.shape else np.broadcast_to(total, dq.shape).copy()
+
+    def slope(self) -> np.ndarray:
+        """(n,) a bound on |dτ_f/dq̇| per joint [N·m·s/rad] (the simulator's stiffness)."""
+        total = None
+        for name, value in self.values.items():
+            part = TERM_BY_NAME[name].slope(np.abs(value), self)
+            total = part if total is None else total + part
+        return total

@@ -166,8 +166,9 @@ def _build(source: str) -> Path:
 
 def _key(regressor: Regressor) -> str:
     robot, friction = regressor.robot, regressor.friction
+    stribeck = [repr(friction.stribeck_velocity)] if any("fs" in t for t in friction.terms) else []
     parts = [robot.urdf, repr(robot.joints), repr(sorted(robot.locked.items())), repr(friction.terms),
-             repr(friction.coulomb_eps), regressor.layout.flat.tobytes().hex()]
+             repr(friction.coulomb_eps), *stribeck, regressor.layout.flat.tobytes().hex()]
     return hashlib.sha256("\x00".join(parts).encode()).hexdigest()
 
 

@@ -74,6 +74,20 @@ class NormalEquations:
                                self.ttt + other.ttt, self.yty_raw + other.yty_raw, self.ytt_raw + other.ytt_raw, self.ttt_raw + other.ttt_raw,
                                self.sum_raw + other.sum_raw, self.n_samples + other.n_samples)
 
+    def select(self, names: tuple[str, ...]) -> NormalEquations:
+        """The sums of a regressor made of some of these columns (a friction candidate of a wider model).
+
+        Raises:
+            InputError: a name that is not a column here.
+        """
+        missing = [n for n in names if n not in self.names]
+        if missing:
+            raise InputError(f"normal equations hold no column {missing[:3]}; accumulate with a model that has them")
+        idx = np.array([self.names.index(n) for n in names], dtype=int)
+        grid = np.ix_(np.arange(len(self.joints)), idx, idx)
+        return NormalEquations(tuple(names), self.joints, self.yty[grid], self.ytt[:, idx], self.ttt,
+                               self.yty_raw[grid], self.ytt_raw[:, idx], self.ttt_raw, self.sum_raw, self.n_samples)
+
     def weighted(self, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
         """Total ``(A, b, c)`` with per-joint weights w (n,) (ones when None): Σ w_j A_j, ..."""
         w = np.ones(len(self.joints)) if weights is None else np.asarray(weights, dtype=float)

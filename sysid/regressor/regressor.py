@@ -30,7 +30,7 @@ import pinocchio as pin
 
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import FrictionModel, coulomb_shape
+from sysid.regressor.friction import TERM_BY_NAME, FrictionModel
 
 __all__ = ["Regressor", "RegressorLayout", "INERTIAL_NAMES"]
 
@@ -138,18 +138,15 @@ class Regressor:
         """Standard parameters of the nominal model, shape (p,), SI units."""
         model = self.robot.model
         inertial = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
-        values = {"fo": lambda i: self.robot.friction[i].offset,
-                  "fv": lambda i: self.robot.friction[i].viscous,
-                  "fc": lambda i: self.robot.friction[i].coulomb,
-                  "Ia": lambda i: float(model.armature[i])}
-        fr = [values[t](i) for i, terms in enumerate(self.friction.terms) for t in terms]
+        fr = [TERM_BY_NAME[t].nominal(self.robot.friction[i], model.armature[i])
+              for i, terms in enumerate(self.friction.terms) for t in terms]
         return np.concatenate([inertial, np.array(fr, dtype=float)])
 
     def armature_known(self) -> np.ndarray:
         """Armature [kg·m²] treated as known (joints without an ``Ia`` column), shape (n,)."""
         arm = np.array(self.robot.model.armature, dtype=float).copy()
         for i in range(self.n_joints):
-            if self.friction.has(i, "Ia"):
+            if any(TERM_BY_NAME[t].in_mass_matrix for t in self.friction.terms[i]):
                 arm[i] = 0.0
         return arm
 
@@ -225,10 +222,7 @@ class Regressor:
 
     def _friction_values(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """Per friction column c, its value on its own joint's row, (N, n_f) (see FrictionModel.columns)."""
-        shape = coulomb_shape(dq, self.friction.coulomb_eps)
-        values = {"fv": dq, "fc": shape, "fo": np.ones_like(dq), "Ia": ddq}
-        cols = [values[t][:, i] for i, terms in enumerate(self.friction.terms) for t in terms]
-        return np.stack(cols, axis=1) if cols else np.empty((dq.shape[0], 0))
+        return self.friction.values(dq, ddq)
 
     def compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, backend: str | None = None) -> np.ndarray:
         """The layout's entries of the regressor for a batch of samples (see :attr:`layout`).

@@ -33,7 +33,7 @@ import numpy as np
 
 from sysid.errors import InputError, ModelError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import FrictionModel
+from sysid.regressor.friction import TERM_BY_NAME, FrictionModel
 from sysid.regressor.regressor import Regressor
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -219,19 +219,11 @@ class SymbolicRegressor:
         import casadi as ca
 
         n = self.n_joints
-        eps = self.friction.coulomb_eps
         cols = []
         for i, terms in enumerate(self.friction.terms):
             for term in terms:
                 col = ca.SX.zeros(n, 1)
-                if term == "fv":
-                    col[i] = dq[i]
-                elif term == "fc":
-                    col[i] = ca.sign(dq[i]) if eps == 0.0 else ca.tanh(dq[i] / eps)
-                elif term == "fo":
-                    col[i] = 1.0
-                else:  # "Ia"
-                    col[i] = ddq[i]
+                col[i] = TERM_BY_NAME[term].column(ca, dq[i], ddq[i], self.friction)
                 cols.append(col)
         return ca.horzcat(*cols) if cols else ca.SX.zeros(n, 0)
 

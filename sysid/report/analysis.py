@@ -64,8 +64,7 @@ def fitted_model(params: dict[str, Any]) -> FittedModel:
         names = tuple(p["name"] for p in params["parameters"])
         values = np.array([p["value"] for p in params["parameters"]])
         robot = IdentifiedParameters(params, names, values, joints, tuple(params["links"])).robot()
-    fm = params["friction_model"]
-    friction = FrictionModel(joints, tuple(tuple(fm["terms"][j]) for j in joints), float(fm["coulomb_eps"]))
+    friction = FrictionModel.from_dict(params["friction_model"], joints)
     regressor = Regressor(robot, friction)
     names = tuple(p["name"] for p in params["parameters"])
     if names != regressor.names:

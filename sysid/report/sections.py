@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from sysid.regressor.friction import TERM_BY_NAME
 from sysid.report.analysis import FittedModel, TorqueComparison, compare_torque, fitted_model, true_parameters
 from sysid.report.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
@@ -94,11 +95,15 @@ def summary_section(ctx: Context) -> Section:
     parts: list[str | ReportFigure] = [cards_html(cards)]
     if p:
         locked = ", ".join(f"{k} = {v:g}°" for k, v in p.get("locked_joints_deg", {}).items()) or "none"
-        terms = sorted({",".join(v) for v in p["friction_model"]["terms"].values()})
+        fm = p["friction_model"]
+        terms = sorted({", ".join(f"{TERM_BY_NAME[t].label} {t} [{TERM_BY_NAME[t].unit}]" for t in v)
+                        for v in fm["terms"].values()})
+        shapes = f"Coulomb ε {fm['coulomb_eps']:g} rad/s" + (f", Stribeck vs {fm['stribeck_velocity']:g} rad/s"
+                                                            if "stribeck_velocity" in fm else "")
         parts.append(kv([("robot", f"{p['robot']} ({p.get('robot_source', '')})"),
                           ("identified joints", ", ".join(p["joints"])), ("locked joints", locked),
                           ("links", ", ".join(p["links"])),
-                          ("friction / motor terms", "; ".join(terms) + f" (Coulomb ε {p['friction_model']['coulomb_eps']:g} rad/s)"),
+                          ("friction / motor terms", "; ".join(terms) + f" ({shapes})"),
                           ("standard / base parameters", f"{len(p['parameters'])} / {len(p['base_parameters']['names'])}")]))
     rows = []
     recorded = {i.get("sha256") for i in fit.get("inputs", []) + fit.get("validation_inputs", [])}

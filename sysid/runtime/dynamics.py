@@ -10,6 +10,7 @@ it from a params file, :func:`nominal_dynamics` only when asked for by name.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,8 @@ import pinocchio as pin
 
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
+from sysid.regressor.friction import (DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELOCITY, TERM_BY_NAME, TERMS,
+                                     FrictionLaw, FrictionModel)
 
 __all__ = ["RigidBodyModel", "identified_dynamics", "nominal_dynamics"]
 
@@ -154,6 +156,8 @@ class RigidBodyModel:
         fv, fc, fo: (n,) viscous [N·m·s/rad], Coulomb [N·m] and offset [N·m] friction.
         coulomb_eps: velocity scale of the smooth Coulomb shape [rad/s].
         source: ``params:<file>``, ``nominal`` or ``truth``.
+        others: the other friction terms of the table (``fs``, ``fcp``, ...): term -> (n,) values.
+        stribeck_velocity: Stribeck velocity of ``fs`` [rad/s].
     """
 
     joints: tuple[str, ...]
@@ -163,7 +167,10 @@ class RigidBodyModel:
     fo: np.ndarray
     coulomb_eps: float = DEFAULT_COULOMB_EPS
     source: str = ""
+    others: Mapping[str, np.ndarray] = field(default_factory=dict)
+    stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
     data: pin.Data = field(init=False, repr=False, compare=False)
+    law: FrictionLaw = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.joints)
@@ -175,10 +182,14 @@ class RigidBodyModel:
                 raise InputError(f"friction {name} must have shape ({n},), got {value.shape}")
             object.__setattr__(self, name, value)
         object.__setattr__(self, "data", self.model.createData())
+        values = {"fv": self.fv, "fc": self.fc, "fo": self.fo, **self.others}
+        if any(TERM_BY_NAME[t].in_mass_matrix for t in values):
+            raise InputError("RigidBodyModel: the armature belongs in model.armature, not in the friction terms")
+        object.__setattr__(self, "law", FrictionLaw(values, self.coulomb_eps, self.stribeck_velocity))
 
     def friction(self, dq: np.ndarray) -> np.ndarray:
         """τ_f(q̇) [N·m], any leading shape (..., n)."""
-        return self.fv * dq + self.fc * coulomb_shape(dq, self.coulomb_eps) + self.fo
+        return self.law.torque(dq)
 
     def momentum_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Generalised momentum p = M(q)q̇ and h = Cᵀ(q, q̇)q̇ − G(q), each (n,), for one sample."""
@@ -232,8 +243,11 @@ def identified_dynamics(robot: RobotSpec, params_path) -> RigidBodyModel:
     params = load_params(params_path)
     model = params.model(robot)
     fr = params.friction_arrays()
-    return RigidBodyModel(robot.joints, model, fr["fv"], fr["fc"], fr["fo"],
-                          float(params.content["friction_model"]["coulomb_eps"]), f"params:{params_path}")
+    fm = FrictionModel.from_dict(params.content["friction_model"], params.joints)
+    others = {t: fr[t] for t in TERMS if t not in ("fv", "fc", "fo") and not TERM_BY_NAME[t].in_mass_matrix
+              and np.any(fr[t])}
+    return RigidBodyModel(robot.joints, model, fr["fv"], fr["fc"], fr["fo"], fm.coulomb_eps, f"params:{params_path}",
+                          others, fm.stribeck_velocity)
 
 
 def nominal_dynamics(robot: RobotSpec) -> RigidBodyModel:

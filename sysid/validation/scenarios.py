@@ -118,8 +118,10 @@ def _dynamics(spec: ScenarioSpec, robot, plant) -> RigidBodyModel:
     if spec.model == "nominal":
         return nominal_dynamics(robot)
     truth = plant.truth
+    law = truth.friction_law()
+    others = {t: v for t, v in law.values.items() if t not in ("fv", "fc", "fo")}
     return RigidBodyModel(robot.joints, truth.model.copy(), truth.viscous, truth.coulomb, truth.offset,
-                          plant.config.coulomb_eps, "truth")
+                          plant.config.coulomb_eps, "truth", others, law.stribeck_velocity)
 
 
 def _deg(names: tuple[str, ...], values: np.ndarray) -> dict[str, float]:

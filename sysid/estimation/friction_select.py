@@ -1,0 +1,143 @@
+"""``--friction auto``: each joint's friction set chosen by cross-validation on the training data.
+
+The fit accumulates its normal equations once, for a *wide* model holding every term of every
+candidate (:func:`wide_model`; its columns are collinear on purpose, it is never fitted); a
+candidate's sums are a selection of those columns (:meth:`NormalEquations.select`), so trying
+a set costs QPs, not passes over the data.
+
+The choice (:func:`choose_friction`), on the folds and with the prior of
+:mod:`sysid.estimation.select` (whole training files when there are several, else time
+blocks; validation files are never seen):
+
+1. every candidate of :data:`FRICTION_CANDIDATES` on every joint at once, scored joint by joint:
+   the held-out RMSE of each joint's raw torque (a joint's friction enters its own row only);
+2. each joint takes the candidate with its smallest held-out RMSE;
+3. that mixed model is scored as a whole and kept only when its total held-out RMSE is no
+   worse than the best uniform candidate's (the inertial parameters are shared: choices made
+   joint by joint could interact), else the best uniform candidate is kept.
+
+Every score goes to params.json (``fit.selection.friction``), stderr and the report.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from sysid.errors import SolverError
+from sysid.estimation.bounds import Bounds
+from sysid.estimation.fit import FitOptions
+from sysid.estimation.select import cv_joint_rmse
+from sysid.model.robot import RobotSpec
+from sysid.regressor.friction import (DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, TERM_BY_NAME,
+                                      TERMS, FrictionModel, resolve_terms)
+from sysid.regressor.normal_equations import NormalEquations
+from sysid.regressor.regressor import Regressor
+
+__all__ = ["FRICTION_CANDIDATES", "AUTO", "is_auto", "auto_extras", "wide_model", "set_label", "choose_friction"]
+
+#: The word that asks for the choice.
+AUTO = "auto"
+#: Friction sets ``--friction auto`` chooses from, per joint (the first is the default model).
+FRICTION_CANDIDATES: tuple[tuple[str, ...], ...] = (
+    DEFAULT_TERMS,              # viscous + Coulomb (the paper's)
+    ("fv", "fc", "fo"),         # + a constant offset (sensor bias, cabling)
+    ("fv", "fcp", "fcn"),       # asymmetric Coulomb (replaces Coulomb + offset)
+    ("fv", "fc", "fs"),         # + Stribeck breakaway
+)
+
+
+def is_auto(friction: object) -> bool:
+    """Whether a FitSettings.friction value asks for ``--friction auto``."""
+    return isinstance(friction, tuple) and AUTO in friction
+
+
+def auto_extras(friction: tuple[str, ...]) -> tuple[str, ...]:
+    """Terms added to every candidate (``auto,armature`` -> Ia)."""
+    return resolve_terms([t for t in friction if t != AUTO], "--friction auto")
+
+
+def wide_model(joints: Sequence[str], extras: tuple[str, ...] = (), coulomb_eps: float = DEFAULT_COULOMB_EPS,
+               stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY) -> FrictionModel:
+    """Every candidate's terms on every joint (collinear: for accumulation and selection only)."""
+    every = {t for c in FRICTION_CANDIDATES for t in c} | set(extras)
+    terms = tuple(t for t in TERMS if t in every)
+    return FrictionModel(tuple(joints), tuple(terms for _ in joints), coulomb_eps, stribeck_velocity, exclusive=False)
+
+
+def set_label(terms: Sequence[str]) -> str:
+    """``viscous,coulomb``-style name of a set (its ``--friction`` words)."""
+    words: list[str] = []
+    for t in terms:
+        if TERM_BY_NAME[t].option not in words:
+            words.append(TERM_BY_NAME[t].option)
+    return ",".join(words)
+
+
+def _score(robot: RobotSpec, model: FrictionModel, folds: Sequence[NormalEquations],
+           make_bounds: Callable[[Regressor], Bounds], options: FitOptions) -> np.ndarray | None:
+    reg = Regressor(robot, model)
+    try:
+        return cv_joint_rmse(reg, [f.select(reg.names) for f in folds], make_bounds(reg), options, reg.base)
+    except SolverError:
+        return None
+
+
+def _total(rmse: np.ndarray) -> float:
+    return math.sqrt(float(np.mean(rmse**2)))  # every joint has the same held-out sample count
+
+
+def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[NormalEquations],
+                    make_bounds: Callable[[Regressor], Bounds], options: FitOptions,
+                    extras: tuple[str, ...] = ()) -> tuple[FrictionModel, dict]:
+    """Each joint's friction set by cross-validated held-out error (see the module docstring).
+
+    Args:
+        robot: the robot being fitted.
+        wide: the model the folds were accumulated with (:func:`wide_model`).
+        folds: the held-out blocks' normal equations (>= 2), of the wide model's columns.
+        make_bounds: the fit's bounds of a candidate's regressor.
+        options: the QP settings of the cross-validation (the prior already chosen).
+        extras: terms added to every candidate (armature).
+
+    Returns:
+        The chosen model, and the ``fit.selection.friction`` block: ``chosen`` (joint -> set),
+        ``scores_rmse_Nm`` (joint -> set -> held-out RMSE [N·m], None where a fit failed),
+        ``total_rmse_Nm`` (set or ``per-joint`` -> total), ``folds`` and ``reason``.
+
+    Raises:
+        SolverError: every candidate's fit failed.
+    """
+    joints = robot.joints
+    kw = {"coulomb_eps": wide.coulomb_eps, "stribeck_velocity": wide.stribeck_velocity}
+    sets = [tuple(t for t in TERMS if t in set(c) | set(extras)) for c in FRICTION_CANDIDATES]
+    labels = [set_label(c) for c in sets]
+    scores = [_score(robot, FrictionModel(joints, tuple(c for _ in joints), **kw), folds, make_bounds, options)
+              for c in sets]
+    ok = [k for k, s in enumerate(scores) if s is not None]
+    if not ok:
+        raise SolverError("--friction auto: every candidate's cross-validation fit failed; give --friction terms")
+    totals = {labels[k]: _total(scores[k]) for k in ok}
+    best_uniform = min(ok, key=lambda k: totals[labels[k]])
+    pick = [min(ok, key=lambda k: scores[k][i]) for i in range(len(joints))]
+    chosen = FrictionModel(joints, tuple(sets[k] for k in pick), **kw)
+    how = "per joint"
+    if len(set(pick)) > 1:
+        mixed = _score(robot, chosen, folds, make_bounds, options)
+        totals["per-joint"] = None if mixed is None else _total(mixed)
+        if mixed is None or totals["per-joint"] > totals[labels[best_uniform]]:
+            chosen = FrictionModel(joints, tuple(sets[best_uniform] for _ in joints), **kw)
+            how = (f"uniform {labels[best_uniform]} (the per-joint mix scored "
+                   f"{'a failed fit' if mixed is None else format(totals['per-joint'], '.4g') + ' N·m'}, worse)")
+    else:
+        how = f"{labels[pick[0]]} on every joint"
+    per_joint = {j: {labels[k]: (None if scores[k] is None else float(scores[k][i])) for k in range(len(sets))}
+                 for i, j in enumerate(joints)}
+    final = totals.get("per-joint") if how == "per joint" else totals[set_label(chosen.terms[0])]
+    block = {"chosen": {j: set_label(t) for j, t in zip(joints, chosen.terms)},
+             "scores_rmse_Nm": per_joint, "total_rmse_Nm": totals, "folds": len(folds),
+             "reason": f"{how}: cross-validated RMSE {final:.4g} N·m (default {labels[0]}: "
+                       + (f"{totals[labels[0]]:.4g} N·m)" if labels[0] in totals else "failed)")}
+    return chosen, block
