@@ -187,7 +187,7 @@ class TrueRobot:
             values[j]["fo"] = float(offset)
         with_offset = FrictionModel(model.joints, tuple(tuple(t for t in TERMS if t in terms or t == "fo")
                                                         for terms in model.terms),
-                                    model.coulomb_eps, model.stribeck_velocity)
+                                    model.coulomb_eps, model.stribeck_velocity, exclusive=False)
         return with_offset.law(values)
 
     @property

@@ -27,10 +27,12 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.regressor.friction import TERM_BY_NAME
 
-__all__ = ["LogStats", "diagnose", "MOVE_VELOCITY", "STILL_RANGE", "FRICTION_VELOCITY_FACTOR"]
+__all__ = ["LogStats", "diagnose", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE", "FRICTION_VELOCITY_FACTOR"]
 
 #: |q̇| [rad/s] above which a sample counts as moving in its direction.
 MOVE_VELOCITY: float = 0.05
+#: Fraction of samples moving the other way below which a joint counts as moving one way only.
+ONE_WAY_FRACTION: float = 0.01
 #: Position span [rad] below which a joint counts as still.
 STILL_RANGE: float = 0.02
 #: Viscous and Coulomb separate only when |q̇| reaches this many Coulomb velocity scales.
@@ -96,6 +98,16 @@ def _combined(stats: Sequence[LogStats], joint: str) -> tuple[float, float, floa
     return n, pos, neg, vmax, span
 
 
+def one_way_joints(stats: Sequence[LogStats], joints: Sequence[str]) -> set[str]:
+    """The joints that move in one direction only in the training data (the ``one-way`` warning's test)."""
+    out = set()
+    for joint in joints:
+        n, pos, neg, _, _ = _combined(stats, joint)
+        if n and min(pos, neg) < ONE_WAY_FRACTION * n:
+            out.add(joint)
+    return out
+
+
 def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
     """Named warnings about the training logs; raises for data no fit can use.
 
@@ -127,12 +139,12 @@ def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
             warnings.append(f"still: {joint} moves {span:.3g} rad in the training data: its parameters come from "
                             "the prior alone")
             continue
-        if min(pos, neg) < 0.01 * n:
+        if min(pos, neg) < ONE_WAY_FRACTION * n:
             way = "positive" if pos > neg else "negative"
             unseen = [f"{TERM_BY_NAME[t].label} ({t})" for t in terms
                       if TERM_BY_NAME[t].direction == (-1 if pos > neg else 1)]
             names = (f"Coulomb and offset of {joint} are not separable" if "fo" in terms else
-                     f"{' and '.join(unseen)} of {joint} is not identifiable (the base parameters drop it)" if unseen
+                     f"{' and '.join(unseen)} of {joint} is not identifiable from these data" if unseen
                      else f"Coulomb friction and a constant torque of {joint} are not separable")
             warnings.append(
                 f"one-way: {joint} moves in the {way} direction only (|q̇| > {MOVE_VELOCITY} rad/s the other way on "

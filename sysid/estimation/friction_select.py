@@ -89,9 +89,14 @@ def _total(rmse: np.ndarray) -> float:
     return math.sqrt(float(np.mean(rmse**2)))  # every joint has the same held-out sample count
 
 
+def _offered(terms: Sequence[str], one_way: bool) -> bool:
+    """A set is tried on a joint unless it holds two dry terms and the joint moves one way only."""
+    return not (one_way and sum(TERM_BY_NAME[t].dry for t in terms) > 1)
+
+
 def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[NormalEquations],
                     make_bounds: Callable[[Regressor], Bounds], options: FitOptions,
-                    extras: tuple[str, ...] = ()) -> tuple[FrictionModel, dict]:
+                    extras: tuple[str, ...] = (), one_way: Sequence[str] = ()) -> tuple[FrictionModel, dict]:
     """Each joint's friction set by cross-validated held-out error (see the module docstring).
 
     Args:
@@ -101,11 +106,17 @@ def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[Norma
         make_bounds: the fit's bounds of a candidate's regressor.
         options: the QP settings of the cross-validation (the prior already chosen).
         extras: terms added to every candidate (armature).
+        one_way: joints that move one way only in the training data: sets with two dry terms
+            (Coulomb + offset, asymmetric) are not offered to them: the training data cannot
+            separate those terms, and every fold is one-way too, so cross-validation cannot see
+            the error they make on motion the other way (measured on the Kinova torque-sensor
+            logs: asymmetric chosen on two joints, held-out error 1e7 times the torque).
 
     Returns:
         The chosen model, and the ``fit.selection.friction`` block: ``chosen`` (joint -> set),
-        ``scores_rmse_Nm`` (joint -> set -> held-out RMSE [N·m], None where a fit failed),
-        ``total_rmse_Nm`` (set or ``per-joint`` -> total), ``folds`` and ``reason``.
+        ``scores_rmse_Nm`` (joint -> set -> held-out RMSE [N·m], None where a fit failed or the
+        set was not offered), ``not_offered`` (joint -> sets), ``total_rmse_Nm`` (set, the set
+        where offered and the default elsewhere, or ``per-joint`` -> total), ``folds``, ``reason``.
 
     Raises:
         SolverError: every candidate's fit failed.
@@ -114,30 +125,40 @@ def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[Norma
     kw = {"coulomb_eps": wide.coulomb_eps, "stribeck_velocity": wide.stribeck_velocity}
     sets = [tuple(t for t in TERMS if t in set(c) | set(extras)) for c in FRICTION_CANDIDATES]
     labels = [set_label(c) for c in sets]
-    scores = [_score(robot, FrictionModel(joints, tuple(c for _ in joints), **kw), folds, make_bounds, options)
-              for c in sets]
-    ok = [k for k, s in enumerate(scores) if s is not None]
+    offered = [[_offered(c, j in one_way) for c in sets] for j in joints]
+
+    def model(pick: Sequence[int]) -> FrictionModel:
+        return FrictionModel(joints, tuple(sets[k] for k in pick), **kw)
+
+    uniform = [[k if offered[i][k] else 0 for i in range(len(joints))] for k in range(len(sets))]
+    scores = [_score(robot, model(pick), folds, make_bounds, options) for pick in uniform]
+    ok = [k for k, sc in enumerate(scores) if sc is not None]
     if not ok:
         raise SolverError("--friction auto: every candidate's cross-validation fit failed; give --friction terms")
     totals = {labels[k]: _total(scores[k]) for k in ok}
     best_uniform = min(ok, key=lambda k: totals[labels[k]])
-    pick = [min(ok, key=lambda k: scores[k][i]) for i in range(len(joints))]
-    chosen = FrictionModel(joints, tuple(sets[k] for k in pick), **kw)
-    how = "per joint"
-    if len(set(pick)) > 1:
-        mixed = _score(robot, chosen, folds, make_bounds, options)
-        totals["per-joint"] = None if mixed is None else _total(mixed)
-        if mixed is None or totals["per-joint"] > totals[labels[best_uniform]]:
-            chosen = FrictionModel(joints, tuple(sets[best_uniform] for _ in joints), **kw)
-            how = (f"uniform {labels[best_uniform]} (the per-joint mix scored "
-                   f"{'a failed fit' if mixed is None else format(totals['per-joint'], '.4g') + ' N·m'}, worse)")
+    pick = [min((k for k in ok if offered[i][k]), key=lambda k: scores[k][i], default=0) for i in range(len(joints))]
+    if pick == uniform[best_uniform]:
+        how, final = f"{labels[best_uniform]} (where offered)", totals[labels[best_uniform]]
     else:
-        how = f"{labels[pick[0]]} on every joint"
-    per_joint = {j: {labels[k]: (None if scores[k] is None else float(scores[k][i])) for k in range(len(sets))}
-                 for i, j in enumerate(joints)}
-    final = totals.get("per-joint") if how == "per joint" else totals[set_label(chosen.terms[0])]
+        mixed = _score(robot, model(pick), folds, make_bounds, options)
+        totals["per-joint"] = None if mixed is None else _total(mixed)
+        if mixed is not None and totals["per-joint"] <= totals[labels[best_uniform]]:
+            how, final = "per joint", totals["per-joint"]
+        else:
+            pick = uniform[best_uniform]
+            how = (f"{labels[best_uniform]} (where offered; the per-joint mix scored "
+                   f"{'a failed fit' if mixed is None else format(totals['per-joint'], '.4g') + ' N·m'}, worse)")
+            final = totals[labels[best_uniform]]
+    chosen = model(pick)
+    per_joint = {j: {labels[k]: (None if scores[k] is None or not offered[i][k] else float(scores[k][i]))
+                     for k in range(len(sets))} for i, j in enumerate(joints)}
+    not_offered = {j: [labels[k] for k in range(len(sets)) if not offered[i][k]] for i, j in enumerate(joints)
+                   if not all(offered[i])}
+    default = f"{totals[labels[0]]:.4g} N·m" if labels[0] in totals else "failed"
     block = {"chosen": {j: set_label(t) for j, t in zip(joints, chosen.terms)},
-             "scores_rmse_Nm": per_joint, "total_rmse_Nm": totals, "folds": len(folds),
-             "reason": f"{how}: cross-validated RMSE {final:.4g} N·m (default {labels[0]}: "
-                       + (f"{totals[labels[0]]:.4g} N·m)" if labels[0] in totals else "failed)")}
+             "scores_rmse_Nm": per_joint, "not_offered": not_offered, "total_rmse_Nm": totals, "folds": len(folds),
+             "reason": f"{how}: cross-validated RMSE {final:.4g} N·m (default {labels[0]}: {default})"
+                       + (f"; not offered to the one-way joints {sorted(not_offered)}: sets with two dry terms"
+                          if not_offered else "")}
     return chosen, block

@@ -15,7 +15,7 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
-from sysid.estimation.diagnostics import LogStats, diagnose
+from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, choose, cutoff_candidates, cv_score
 from sysid.model.robot import RobotSpec
@@ -354,7 +354,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if n_folds >= 2:
             model, choice = choose_friction(robot, accumulated.friction, folds(chosen_parts),
                                             lambda reg: _bounds(reg, settings.bounds),
-                                            replace(cv_options, prior=prior), auto_extras(settings.friction))
+                                            replace(cv_options, prior=prior), auto_extras(settings.friction),
+                                            one_way_joints(stats, robot.joints))
             regressor = Regressor(robot, model)
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
             _say(f"friction chosen by cross-validation over {n_folds} held-out folds: "

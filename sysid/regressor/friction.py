@@ -96,6 +96,8 @@ class FrictionTerm:
             provenance), or "".
         excludes: terms a joint carrying this one may not carry (their columns are collinear).
         direction: +1/-1 for a term seen only in positive/negative motion (0: both).
+        dry: the column is a constant once |q̇| ≫ ε (Coulomb, offset, each asymmetric level): in
+            motion one way only, two dry terms of a joint are not separable.
     """
 
     name: str
@@ -115,6 +117,7 @@ class FrictionTerm:
     not_exported: str = ""
     excludes: tuple[str, ...] = ()
     direction: int = 0
+    dry: bool = False
 
     def nominal(self, spec: Any, armature: float) -> float:
         """Nominal value from a joint's :class:`sysid.model.drives.FrictionSpec` and armature [kg·m²]."""
@@ -161,10 +164,10 @@ FRICTION_TERMS: tuple[FrictionTerm, ...] = (
                  motors_key="viscous", urdf=("damping", 1.0), mjcf=("damping", 1.0)),
     FrictionTerm("fc", "coulomb", "Coulomb friction", "N·m",
                  column=lambda ops, dq, ddq, m: _shape(ops, dq, m), slope=_coulomb_slope, force_slope=_shape_slope,
-                 motors_key="coulomb", urdf=("friction", 1.0), mjcf=("frictionloss", 1.0)),
+                 motors_key="coulomb", urdf=("friction", 1.0), mjcf=("frictionloss", 1.0), dry=True),
     FrictionTerm("fo", "offset", "torque offset", "N·m",
                  column=lambda ops, dq, ddq, m: 1.0, slope=lambda v, m: 0.0 * v, force_slope=lambda v, dq, m: 0.0,
-                 nonnegative=False, motors_key="offset",
+                 nonnegative=False, motors_key="offset", dry=True,
                  not_exported="no element (apply it as a constant joint torque, MuJoCo's qfrc_applied)"),
     FrictionTerm("Ia", "armature", "armature", "kg·m²",
                  column=lambda ops, dq, ddq, m: ddq, slope=lambda v, m: 0.0 * v, force_slope=lambda v, dq, m: 0.0,
@@ -178,12 +181,12 @@ FRICTION_TERMS: tuple[FrictionTerm, ...] = (
                  column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) + abs(_shape(ops, dq, m))),
                  slope=_coulomb_slope, force_slope=_side_slope(1.0), nominal_from="coulomb", urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
                  not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
-                 excludes=("fc", "fo"), direction=1),
+                 excludes=("fc", "fo"), direction=1, dry=True),
     FrictionTerm("fcn", "asymmetric", "Coulomb, negative motion", "N·m",
                  column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) - abs(_shape(ops, dq, m))),
                  slope=_coulomb_slope, force_slope=_side_slope(-1.0), nominal_from="coulomb", urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
                  not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
-                 excludes=("fc", "fo"), direction=-1),
+                 excludes=("fc", "fo"), direction=-1, dry=True),
 )
 #: Term by parameter suffix.
 TERM_BY_NAME: dict[str, FrictionTerm] = {t.name: t for t in FRICTION_TERMS}

@@ -1,0 +1,44 @@
+"""Kinova Gen3 real logs: ``--friction auto`` against the default friction (viscous + Coulomb).
+
+``python -m tests.kinova_friction`` prints, for the current-based (A, 7 joints) and the
+torque-sensor-based (B, joints 1-6) fits, the held-out relative torque error averaged over the
+two validation runs (the measure of :mod:`tests.kinova_grid`: same trimmed samples whatever the
+cut-off), and the friction set ``--friction auto`` chose per joint with its scores.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+from tests.kinova import real_dir
+from tests.kinova_grid import VALIDATION_TRIM_S, _normal_equations, _relative, setup
+
+__all__ = ["compare"]
+
+
+def compare(kind: str, folder: Path) -> dict:
+    """Defaults vs ``--friction auto`` on one kind (current or sensor): errors and the choice."""
+    from sysid.estimation import FitSettings, identify
+
+    robot, train, validate = setup(kind, folder)
+    out = {}
+    for label, friction in (("default", ("fv", "fc")), ("auto", ("auto",))):
+        result, extra = identify(robot, train, validate, FitSettings(friction=friction))
+        va = _normal_equations(result.regressor, validate, extra["preprocessing"]["cutoff_hz"], VALIDATION_TRIM_S)
+        out[label] = {"heldout_relative": _relative(va, result.phi),
+                      "cutoff_hz": extra["preprocessing"]["cutoff_hz"], "prior": extra["selection"].get("prior"),
+                      "friction": extra["selection"].get("friction")}
+        print(kind, label, json.dumps(out[label], default=str), file=sys.stderr, flush=True)
+    return out
+
+
+if __name__ == "__main__":
+    if real_dir() is None:
+        sys.exit("no Kinova logs (set SYSID_REAL_DIR)")
+    kinds = sys.argv[1:] or ["current", "sensor"]
+    with tempfile.TemporaryDirectory() as tmp:
+        table = {kind: compare(kind, Path(tmp)) for kind in kinds}
+    print(json.dumps(table, indent=1, default=str))
