@@ -19,13 +19,15 @@ from tests.kinova_grid import VALIDATION_TRIM_S, _normal_equations, _relative, s
 __all__ = ["compare"]
 
 
-def compare(kind: str, folder: Path) -> dict:
+def compare(kind: str, folder: Path, which: tuple[str, ...] = ("default", "auto")) -> dict:
     """Defaults vs ``--friction auto`` on one kind (current or sensor): errors and the choice."""
     from sysid.estimation import FitSettings, identify
 
     robot, train, validate = setup(kind, folder)
     out = {}
     for label, friction in (("default", ("fv", "fc")), ("auto", ("auto",))):
+        if label not in which:
+            continue
         result, extra = identify(robot, train, validate, FitSettings(friction=friction))
         va = _normal_equations(result.regressor, validate, extra["preprocessing"]["cutoff_hz"], VALIDATION_TRIM_S)
         out[label] = {"heldout_relative": _relative(va, result.phi),
@@ -38,7 +40,9 @@ def compare(kind: str, folder: Path) -> dict:
 if __name__ == "__main__":
     if real_dir() is None:
         sys.exit("no Kinova logs (set SYSID_REAL_DIR)")
-    kinds = sys.argv[1:] or ["current", "sensor"]
+    args = sys.argv[1:]
+    which = ("auto",) if "--auto-only" in args else ("default", "auto")
+    kinds = [a for a in args if not a.startswith("--")] or ["current", "sensor"]
     with tempfile.TemporaryDirectory() as tmp:
-        table = {kind: compare(kind, Path(tmp)) for kind in kinds}
+        table = {kind: compare(kind, Path(tmp), which) for kind in kinds}
     print(json.dumps(table, indent=1, default=str))

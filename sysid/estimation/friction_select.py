@@ -11,7 +11,8 @@ blocks; validation files are never seen):
 
 1. every candidate of :data:`FRICTION_CANDIDATES` on every joint at once, scored joint by joint:
    the held-out RMSE of each joint's raw torque (a joint's friction enters its own row only);
-2. each joint takes the candidate with its smallest held-out RMSE;
+2. each joint takes the candidate with its smallest held-out RMSE — or, among those within
+   :data:`PARSIMONY` (1 %) of it, the one with the fewest terms (the default first);
 3. that mixed model is scored as a whole and kept only when its total held-out RMSE is no
    worse than the best uniform candidate's (the inertial parameters are shared: choices made
    joint by joint could interact), else the best uniform candidate is kept.
@@ -36,7 +37,7 @@ from sysid.regressor.friction import (DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELO
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["FRICTION_CANDIDATES", "AUTO", "is_auto", "auto_extras", "wide_model", "set_label", "choose_friction"]
+__all__ = ["FRICTION_CANDIDATES", "PARSIMONY", "AUTO", "is_auto", "auto_extras", "wide_model", "set_label", "choose_friction"]
 
 #: The word that asks for the choice.
 AUTO = "auto"
@@ -47,6 +48,11 @@ FRICTION_CANDIDATES: tuple[tuple[str, ...], ...] = (
     ("fv", "fcp", "fcn"),       # asymmetric Coulomb (replaces Coulomb + offset)
     ("fv", "fc", "fs"),         # + Stribeck breakaway
 )
+#: A richer set must lower the held-out RMSE by more than this fraction to replace a smaller one.
+#: Measured on simulated ever6 (true friction: viscous + Coulomb, quick demo recordings): without
+#: a margin the richer sets won on 3 of 6 joints by 0.001-0.05 % of the RMSE, and the held-out
+#: error of that choice was 0.04 % worse than the default's: differences that small are noise.
+PARSIMONY: float = 0.01
 
 
 def is_auto(friction: object) -> bool:
@@ -87,6 +93,15 @@ def _score(robot: RobotSpec, model: FrictionModel, folds: Sequence[NormalEquatio
 
 def _total(rmse: np.ndarray) -> float:
     return math.sqrt(float(np.mean(rmse**2)))  # every joint has the same held-out sample count
+
+
+def _parsimonious(candidates: Sequence[int], score: Callable[[int], float], sets: Sequence[tuple]) -> int:
+    """The candidate with the fewest terms among those within :data:`PARSIMONY` of the best (0 if none)."""
+    if not candidates:
+        return 0
+    best = min(score(k) for k in candidates)
+    near = [k for k in candidates if score(k) <= (1.0 + PARSIMONY) * best]
+    return min(near, key=lambda k: (len(sets[k]), score(k)))
 
 
 def _offered(terms: Sequence[str], one_way: bool) -> bool:
@@ -136,8 +151,8 @@ def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[Norma
     if not ok:
         raise SolverError("--friction auto: every candidate's cross-validation fit failed; give --friction terms")
     totals = {labels[k]: _total(scores[k]) for k in ok}
-    best_uniform = min(ok, key=lambda k: totals[labels[k]])
-    pick = [min((k for k in ok if offered[i][k]), key=lambda k: scores[k][i], default=0) for i in range(len(joints))]
+    best_uniform = _parsimonious(ok, lambda k: totals[labels[k]], sets)
+    pick = [_parsimonious([k for k in ok if offered[i][k]], lambda k: scores[k][i], sets) for i in range(len(joints))]
     if pick == uniform[best_uniform]:
         how, final = f"{labels[best_uniform]} (where offered)", totals[labels[best_uniform]]
     else:

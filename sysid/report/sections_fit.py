@@ -69,6 +69,13 @@ def identification_sections(ctx: Context) -> list[Section]:
                           f"trim {pre.get('trim_samples_each_end')} samples each end"),
     ])
     parts: list[str | ReportFigure] = [settings]
+    choice = fit.get("selection", {}).get("friction")
+    if choice and "scores_rmse_Nm" in choice:  # --friction auto: the set per joint and every candidate's score
+        sets = list(next(iter(choice["scores_rmse_Nm"].values())))
+        parts.append(f"<h3>Friction chosen by cross-validation ({choice['folds']} folds)</h3><p>{choice['reason']}</p>")
+        parts.append(table(["joint", "chosen"] + [f"{s} [N·m]" for s in sets],
+                           [[j, choice["chosen"][j]] + [math.nan if v is None else v for v in scores.values()]
+                            for j, scores in choice["scores_rmse_Nm"].items()]))
     comps = ctx.comparisons
     joints = tuple(p["joints"])
     if comps:
