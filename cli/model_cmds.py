@@ -28,7 +28,8 @@ def inspect(
     joints: JointsOpt = None,
     lock: LockOpt = None,
     friction: Annotated[
-        str, typer.Option(help="Friction/motor terms per joint: comma list of viscous, coulomb, offset, armature.")
+        str, typer.Option(help="Friction/motor terms per joint: comma list of viscous, coulomb, offset, armature, "
+                               "stribeck, asymmetric.")
     ] = "viscous,coulomb",
     base: Annotated[bool, typer.Option("--base", help="List the base parameters as combinations.")] = False,
     json_out: JsonOpt = False,

@@ -11,8 +11,10 @@ a fraction f and a link of nominal mass m, first moment m·c and inertia I (abou
 * first moments: ``v ± f · max(|v|, m · r)``, r the link's radius of gyration about its origin
   (so a first moment that is nominally zero may still move by a physical amount);
 * inertia entries: ``v ± f · max(|v|, max diag I)``;
-* viscous and Coulomb friction: ``[0, ∞)`` (non-negative, as friction dissipates);
-* torque offset: free; armature: ``Ia (1 ± f)`` around the motors file's value.
+* friction and motor terms: the rules of their entry in the friction table
+  (:data:`sysid.regressor.friction.FRICTION_TERMS`): viscous, Coulomb, Stribeck and the
+  asymmetric Coulomb levels ``[0, ∞)`` (non-negative, as friction dissipates); torque offset
+  free; armature ``Ia (1 ± f)`` around the motors file's value.
 
 A bounds file (YAML or JSON) overrides any of these: ``{NAME_OR_GLOB: [lower, upper]}``,
 with ``null`` for an infinite side, e.g. ``{"r_link3.m": [0.8, 1.2], "*.fc": [0, 3]}``.

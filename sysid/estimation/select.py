@@ -76,13 +76,21 @@ def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bou
         InputError: fewer than 2 blocks.
         SolverError: a fold's QP failed.
     """
-    if len(parts) < 2:
-        raise InputError("cross-validation needs at least 2 time blocks")
-    total = parts[0]
-    for part in parts[1:]:
-        total = total + part
     ssr = 0.0
     count = 0
+    for held, phi in _fold_fits(regressor, parts, bounds, options, base):
+        ssr += float(np.sum(held.ssr(phi, raw=True)))
+        count += held.n_samples * regressor.n_joints
+    if count == 0:
+        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
+    return math.sqrt(ssr / count)
+
+
+def _fold_fits(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+               base: BaseParameters):
+    """Each held-out block with the parameters fitted on the others (folds too small to fit skipped)."""
+    if len(parts) < 2:
+        raise InputError("cross-validation needs at least 2 time blocks")
     for k, held in enumerate(parts):
         train = None
         for i, part in enumerate(parts):
@@ -90,12 +98,7 @@ def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bou
                 train = part if train is None else train + part
         if train.n_samples * regressor.n_joints <= base.rank:
             continue
-        phi = qp_estimate(regressor, train, bounds, options, base)
-        ssr += float(np.sum(held.ssr(phi, raw=True)))
-        count += held.n_samples * regressor.n_joints
-    if count == 0:
-        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
-    return math.sqrt(ssr / count)
+        yield held, qp_estimate(regressor, train, bounds, options, base)
 
 
 def cv_joint_rmse(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
@@ -106,18 +109,10 @@ def cv_joint_rmse(regressor: Regressor, parts: Sequence[NormalEquations], bounds
         InputError: fewer than 2 blocks, or no fold with enough equations.
         SolverError: a fold's QP failed.
     """
-    if len(parts) < 2:
-        raise InputError("cross-validation needs at least 2 time blocks")
     ssr = np.zeros(regressor.n_joints)
     count = 0
-    for k, held in enumerate(parts):
-        train = None
-        for i, part in enumerate(parts):
-            if i != k:
-                train = part if train is None else train + part
-        if train.n_samples * regressor.n_joints <= base.rank:
-            continue
-        ssr += held.ssr(qp_estimate(regressor, train, bounds, options, base), raw=True)
+    for held, phi in _fold_fits(regressor, parts, bounds, options, base):
+        ssr += held.ssr(phi, raw=True)
         count += held.n_samples
     if count == 0:
         raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
