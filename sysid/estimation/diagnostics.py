@@ -27,7 +27,8 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.regressor.friction import TERM_BY_NAME
 
-__all__ = ["LogStats", "diagnose", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE", "FRICTION_VELOCITY_FACTOR"]
+__all__ = ["LogStats", "diagnose", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
+           "FRICTION_VELOCITY_FACTOR"]
 
 #: |q̇| [rad/s] above which a sample counts as moving in its direction.
 MOVE_VELOCITY: float = 0.05

@@ -37,7 +37,8 @@ from sysid.regressor.friction import (DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELO
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["FRICTION_CANDIDATES", "PARSIMONY", "AUTO", "is_auto", "auto_extras", "wide_model", "set_label", "choose_friction"]
+__all__ = ["FRICTION_CANDIDATES", "PARSIMONY", "AUTO", "is_auto", "auto_extras", "wide_model", "set_label",
+           "choose_friction", "auto_friction"]
 
 #: The word that asks for the choice.
 AUTO = "auto"
@@ -177,3 +178,20 @@ def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[Norma
                        + (f"; not offered to the one-way joints {sorted(not_offered)}: sets with two dry terms"
                           if not_offered else "")}
     return chosen, block
+
+
+def auto_friction(robot: RobotSpec, default: Regressor, wide: FrictionModel, folds: Sequence[NormalEquations],
+                  make_bounds: Callable[[Regressor], Bounds], options: FitOptions, extras: tuple[str, ...] = (),
+                  one_way: Sequence[str] = ()) -> tuple[Regressor, dict]:
+    """The fit's regressor under ``--friction auto`` and the ``fit.selection.friction`` block.
+
+    Args:
+        robot, wide, make_bounds, options, extras, one_way: as :func:`choose_friction`.
+        default: the default set's regressor, kept when there are fewer than 2 folds.
+        folds: the held-out blocks (empty or one: no cross-validation possible).
+    """
+    if len(folds) < 2:
+        return default, {"chosen": {j: set_label(t) for j, t in zip(robot.joints, default.friction.terms)},
+                         "reason": "too few files or samples for cross-validation: the default set"}
+    model, block = choose_friction(robot, wide, folds, make_bounds, options, extras, one_way)
+    return (default if model.terms == default.friction.terms else Regressor(robot, model)), block

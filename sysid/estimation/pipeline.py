@@ -19,8 +19,7 @@ from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, choose, cutoff_candidates, cv_score
 from sysid.model.robot import RobotSpec
-from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, choose_friction, is_auto, set_label, \
-    wide_model
+from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
@@ -351,19 +350,17 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
                      "reason": "too few files or samples for cross-validation: the first candidate"}
     chosen_parts, chosen_inputs = by_cutoff[cutoff]
     if is_auto(settings.friction):
-        if n_folds >= 2:
-            model, choice = choose_friction(robot, accumulated.friction, folds(chosen_parts),
-                                            lambda reg: _bounds(reg, settings.bounds),
-                                            replace(cv_options, prior=prior), auto_extras(settings.friction),
-                                            one_way_joints(stats, robot.joints))
-            regressor = Regressor(robot, model)
+        default = regressor
+        regressor, choice = auto_friction(
+            robot, default, accumulated.friction, folds(chosen_parts) if n_folds >= 2 else [],
+            lambda reg: _bounds(reg, settings.bounds), replace(cv_options, prior=prior),
+            auto_extras(settings.friction), one_way_joints(stats, robot.joints))
+        if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-            _say(f"friction chosen by cross-validation over {n_folds} held-out folds: "
-                 + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}", progress)
-        else:
-            choice = {"chosen": {j: set_label(t) for j, t in zip(robot.joints, regressor.friction.terms)},
-                      "reason": "too few files or samples for cross-validation: the default set"}
         selection["friction"] = choice
+        _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
+              "friction: ") + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}",
+             progress)
     diagnostics = diagnose(stats, robot, regressor.friction)
     if settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts):
         # the fit itself on the default windows: the cross-validation blocks differ from the whole

@@ -27,12 +27,12 @@ import pinocchio as pin
 from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.export.engine_model import EngineDynamics, engine_dynamics
+from sysid.export.friction_export import export_values, not_exported
 from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folder
 from sysid.export.params import IdentifiedParameters
 from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
 from sysid.model.payload import PayloadLink, payload_link
-from sysid.regressor.friction import export_values, not_exported
 
 __all__ = ["identified_mjcf", "write_identified_mjcf", "not_expressible", "joint_dynamics_attributes", "fmt"]
 

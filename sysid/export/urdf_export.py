@@ -25,9 +25,9 @@ import pinocchio as pin
 
 from sysid.atomic import atomic_write_text
 from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
+from sysid.export.friction_export import export_values, not_exported
 from sysid.export.meshes import resolve_mesh, source_folder
 from sysid.export.params import IdentifiedParameters
-from sysid.regressor.friction import export_values, not_exported
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
 

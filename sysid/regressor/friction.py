@@ -50,7 +50,7 @@ from sysid.errors import InputError
 
 __all__ = ["FrictionTerm", "FRICTION_TERMS", "TERM_BY_NAME", "FrictionModel", "FrictionLaw", "TERMS",
            "DEFAULT_TERMS", "DEFAULT_COULOMB_EPS", "DEFAULT_STRIBECK_VELOCITY", "coulomb_shape", "resolve_terms",
-           "term_options", "export_values", "not_exported"]
+           "term_options"]
 
 #: Default velocity scale of the smooth Coulomb shape [rad/s].
 DEFAULT_COULOMB_EPS: float = 0.05
@@ -179,12 +179,14 @@ FRICTION_TERMS: tuple[FrictionTerm, ...] = (
                  not_exported="no element for the breakaway bump fs*s(dq)*exp(-(dq/vs)^2): dropped"),
     FrictionTerm("fcp", "asymmetric", "Coulomb, positive motion", "N·m",
                  column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) + abs(_shape(ops, dq, m))),
-                 slope=_coulomb_slope, force_slope=_side_slope(1.0), nominal_from="coulomb", urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
+                 slope=_coulomb_slope, force_slope=_side_slope(1.0), nominal_from="coulomb",
+                 urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
                  not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
                  excludes=("fc", "fo"), direction=1, dry=True),
     FrictionTerm("fcn", "asymmetric", "Coulomb, negative motion", "N·m",
                  column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) - abs(_shape(ops, dq, m))),
-                 slope=_coulomb_slope, force_slope=_side_slope(-1.0), nominal_from="coulomb", urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
+                 slope=_coulomb_slope, force_slope=_side_slope(-1.0), nominal_from="coulomb",
+                 urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
                  not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
                  excludes=("fc", "fo"), direction=-1, dry=True),
 )
@@ -194,51 +196,6 @@ TERM_BY_NAME: dict[str, FrictionTerm] = {t.name: t for t in FRICTION_TERMS}
 TERMS: tuple[str, ...] = tuple(t.name for t in FRICTION_TERMS)
 #: The default per-joint model: viscous and Coulomb, as in the paper.
 DEFAULT_TERMS: tuple[str, ...] = ("fv", "fc")
-
-
-def export_values(target: str, values: Mapping[str, float]) -> dict[str, float]:
-    """One joint's friction terms as the attributes of an engine format.
-
-    Args:
-        target: ``"urdf"`` (``<dynamics damping friction>``) or ``"mjcf"`` (joint ``damping``,
-            ``frictionloss``, ``armature``).
-        values: term -> value of the joint (SI).
-
-    Returns:
-        attribute -> value, every attribute the format takes (0 where no term maps to it).
-    """
-    out: dict[str, float] = {}
-    for term in FRICTION_TERMS:
-        mapping = getattr(term, target)
-        if mapping is not None:
-            out[mapping[0]] = out.get(mapping[0], 0.0) + mapping[1] * float(values.get(term.name, 0.0))
-    return out
-
-
-def not_exported(target: str, friction: Mapping[str, Mapping[str, float]], unit_dot: bool = True) -> list[str]:
-    """What an engine format loses of the identified friction, one line per term (for the provenance).
-
-    Args:
-        target: ``"urdf"`` or ``"mjcf"``.
-        friction: joint -> {term: value}.
-        unit_dot: write units with a dot (N.m) rather than a middle dot.
-
-    Returns:
-        Lines ``"<label> <name>: <why>: <joint value unit>, ..."`` for the terms that are non-zero
-        somewhere and that the format holds partly (weight != 1) or not at all; mass-matrix terms
-        in URDF are left to the caller (it reports the whole armature).
-    """
-    lines = []
-    for term in FRICTION_TERMS:
-        mapping = getattr(term, target)
-        if (mapping is not None and mapping[1] == 1.0) or (term.in_mass_matrix and target == "urdf"):
-            continue
-        held = {j: v[term.name] for j, v in friction.items() if v.get(term.name)}
-        if held:
-            unit = term.unit.replace("·", ".") if unit_dot else term.unit
-            lines.append(f"{term.label} {term.name}: {target.upper()} has {term.not_exported}: "
-                         + ", ".join(f"{j} {v:.6g} {unit}" for j, v in held.items()))
-    return lines
 
 
 def term_options() -> dict[str, tuple[str, ...]]:

@@ -18,8 +18,9 @@ from sysid.acquisition.truth import TrueRobot
 from sysid.errors import InputError
 from sysid.model.drives import FrictionSpec
 from sysid.regressor import Regressor
-from sysid.regressor.friction import (FRICTION_TERMS, TERM_BY_NAME, FrictionLaw, FrictionModel, export_values,
-                                      not_exported, resolve_terms, term_options)
+from sysid.export.friction_export import export_values, not_exported
+from sysid.regressor.friction import (FRICTION_TERMS, TERM_BY_NAME, FrictionLaw, FrictionModel, resolve_terms,
+                                      term_options)
 from sysid.runtime.dynamics import RigidBodyModel
 
 FORCE_TERMS = [t.name for t in FRICTION_TERMS if not t.in_mass_matrix and t.name != "fo"]
@@ -41,7 +42,8 @@ def _truth(robot, terms: tuple[str, ...], seed: int) -> TrueRobot:
 @pytest.fixture(scope="module")
 def plants(ever6):
     """One simulated robot per force term (that term alone on every joint)."""
-    return {name: SimulatedRobot(ever6, _truth(ever6, (name,), 7), PlantConfig(sensors=_PERFECT)) for name in FORCE_TERMS}
+    return {name: SimulatedRobot(ever6, _truth(ever6, (name,), 7), PlantConfig(sensors=_PERFECT))
+            for name in FORCE_TERMS}
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
