@@ -24,12 +24,14 @@ def recordings(tmp_path_factory):
     return folder
 
 
-def test_auto_says_what_it_chose_and_why(recordings, tmp_path):
+def test_auto_says_what_it_chose_and_why(recordings, tmp_path, capsys):
+    from sysid_cli.app import main
+
     out = tmp_path / "params.json"
-    result = run_cli("fit", "ever6", str(recordings / "train.mcap"), "--validate", str(recordings / "val.mcap"),
-                     "-o", str(out), "--friction", "auto", "--cutoff", "rate", "--prior", "0")
-    assert result.returncode == 0, result.stderr
-    assert "friction chosen by cross-validation" in result.stderr
+    code = main(["fit", "ever6", str(recordings / "train.mcap"), "--validate", str(recordings / "val.mcap"),
+                 "-o", str(out), "--friction", "auto", "--cutoff", "rate", "--prior", "0"])
+    assert code == 0
+    assert "friction chosen by cross-validation" in capsys.readouterr().err
     params = json.loads(out.read_text())
     choice = params["fit"]["selection"]["friction"]
     joints = params["joints"]
@@ -43,6 +45,7 @@ def test_auto_says_what_it_chose_and_why(recordings, tmp_path):
             == choice["chosen"][joint]
 
 
+@pytest.mark.slow
 def test_new_terms_fit_and_export(recordings, tmp_path):
     out = tmp_path / "params.json"
     result = run_cli("fit", "ever6", str(recordings / "train.mcap"), "-o", str(out), "--cutoff", "rate",
@@ -72,8 +75,11 @@ def test_new_terms_fit_and_export(recordings, tmp_path):
     assert any("mean of fcp and fcn" in line for line in lines)
 
 
-def test_clashing_terms_are_one_line(recordings, tmp_path):
-    result = run_cli("fit", "ever6", str(recordings / "train.mcap"), "-o", str(tmp_path / "p.json"),
-                     "--friction", "viscous,coulomb,asymmetric")
-    assert result.returncode == 2 and "collinear" in result.stderr and "Traceback" not in result.stderr
+def test_clashing_terms_are_one_line(recordings, tmp_path, capsys):
+    from sysid_cli.app import main
+
+    code = main(["fit", "ever6", str(recordings / "train.mcap"), "-o", str(tmp_path / "p.json"),
+                 "--friction", "viscous,coulomb,asymmetric"])
+    err = capsys.readouterr().err
+    assert code == 2 and "collinear" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "p.json").exists()

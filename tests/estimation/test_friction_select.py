@@ -24,7 +24,17 @@ _PERFECT = SensorModel(current_noise=0.0, current_resolution=0.0, encoder_counts
 TRUE = {"fv": 0.4, "fc": 0.8, "fs": 1.2, "fcp": 1.5, "fcn": 0.3}  # N·m·s/rad, N·m
 
 
+_RUNS: dict = {}
+
+
 def _run(robot, terms: tuple[str, ...], seconds: float = 8.0):
+    """:func:`_simulate`, once per term set (the Stribeck run serves two tests)."""
+    if terms not in _RUNS:
+        _RUNS[terms] = _simulate(robot, terms, seconds)
+    return _RUNS[terms]
+
+
+def _simulate(robot, terms: tuple[str, ...], seconds: float):
     """True states and motor torque of a slow multi-sine motion, friction ``terms`` at TRUE values."""
     fm = FrictionModel.uniform(robot.joints, terms)
     reg = Regressor(robot, fm)

@@ -51,3 +51,22 @@ def test_defaults_beat_cad_and_plain_least_squares(tmp_path, kind):
     # see the README; the bar is only the ordering, which any honest default must keep
     assert err < ref["cad"] and err < ref["ols"] and err < ref20["ols"]
     assert np.all(np.abs(result.phi) < 1e6 * np.maximum(np.abs(result.nominal), 1.0))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["current", "sensor"])
+def test_friction_auto_is_safe_on_one_way_logs(tmp_path, kind):
+    """``--friction auto`` on the real logs (every joint moves one way in the training runs).
+
+    Measured (README, `python -m tests.kinova_friction`): current default 30.13 %, auto 30.45 %;
+    sensor default 21.94 %, auto 22.07 %. Before one-way joints were denied the sets with two dry
+    terms, auto chose asymmetric Coulomb on two sensor joints and the held-out error was 1e7.
+    """
+    from tests.kinova_friction import compare
+
+    out = compare(kind, tmp_path)
+    choice = out["auto"]["friction"]
+    assert all(sets == ["viscous,coulomb,offset", "viscous,asymmetric"] for sets in choice["not_offered"].values())
+    assert choice["not_offered"]  # the training runs are one-way: the rule is exercised
+    # no blow-up: within 5 % (relative) of the default's held-out error
+    assert out["auto"]["heldout_relative"] < 1.05 * out["default"]["heldout_relative"]
