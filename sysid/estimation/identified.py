@@ -72,6 +72,7 @@ def identified_model(result, extra_fit: dict | None = None) -> IdentifiedModel:
         links=tuple(robot.link_names), locked_joints_deg={k: math.degrees(v) for k, v in robot.locked.items()},
         limits={j: robot.drives[j].limits.as_dict() for j in robot.movable},
         friction_terms=dict(zip(robot.joints, map(tuple, reg.friction.terms))), coulomb_eps=reg.friction.coulomb_eps,
+        stribeck_velocity=reg.friction.to_dict().get("stribeck_velocity"),
         standard=StandardParameters(reg.names, result.phi, result.nominal, result.bounds.lower, result.bounds.upper,
                                     std_of_standard),
         base=BaseBlock(base.names, base.combinations(), result.beta, result.beta_std, result.beta_cov,

@@ -30,7 +30,8 @@ from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cutoff_candidates", "choose"]
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_joint_rmse", "cutoff_candidates",
+           "choose"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
@@ -75,13 +76,21 @@ def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bou
         InputError: fewer than 2 blocks.
         SolverError: a fold's QP failed.
     """
-    if len(parts) < 2:
-        raise InputError("cross-validation needs at least 2 time blocks")
-    total = parts[0]
-    for part in parts[1:]:
-        total = total + part
     ssr = 0.0
     count = 0
+    for held, phi in _fold_fits(regressor, parts, bounds, options, base):
+        ssr += float(np.sum(held.ssr(phi, raw=True)))
+        count += held.n_samples * regressor.n_joints
+    if count == 0:
+        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
+    return math.sqrt(ssr / count)
+
+
+def _fold_fits(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+               base: BaseParameters):
+    """Each held-out block with the parameters fitted on the others (folds too small to fit skipped)."""
+    if len(parts) < 2:
+        raise InputError("cross-validation needs at least 2 time blocks")
     for k, held in enumerate(parts):
         train = None
         for i, part in enumerate(parts):
@@ -89,12 +98,25 @@ def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bou
                 train = part if train is None else train + part
         if train.n_samples * regressor.n_joints <= base.rank:
             continue
-        phi = qp_estimate(regressor, train, bounds, options, base)
-        ssr += float(np.sum(held.ssr(phi, raw=True)))
-        count += held.n_samples * regressor.n_joints
+        yield held, qp_estimate(regressor, train, bounds, options, base)
+
+
+def cv_joint_rmse(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+                  base: BaseParameters) -> np.ndarray:
+    """:func:`cv_score` joint by joint: (n,) leave-one-block-out RMSE [N·m] of each joint's raw torque.
+
+    Raises:
+        InputError: fewer than 2 blocks, or no fold with enough equations.
+        SolverError: a fold's QP failed.
+    """
+    ssr = np.zeros(regressor.n_joints)
+    count = 0
+    for held, phi in _fold_fits(regressor, parts, bounds, options, base):
+        ssr += held.ssr(phi, raw=True)
+        count += held.n_samples
     if count == 0:
         raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
-    return math.sqrt(ssr / count)
+    return np.sqrt(ssr / count)
 
 
 def choose(name: str, candidates: Sequence[float], score) -> Choice:

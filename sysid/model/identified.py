@@ -142,6 +142,8 @@ class IdentifiedModel:
         robot: the :class:`sysid.model.RobotSpec` the fit ran on, when built in memory (None
             when loaded from a file: :meth:`robot_spec` rebuilds it).
         extra: top-level entries of a file this version does not know, kept as they were.
+        stribeck_velocity: the Stribeck velocity [rad/s] of the fit's ``fs`` terms (None: no
+            joint has one; params.json then holds none).
     """
 
     robot_name: str
@@ -162,6 +164,7 @@ class IdentifiedModel:
     created: str | None = None
     robot: Any = field(default=None, repr=False)
     extra: Mapping[str, Any] = field(default_factory=dict)
+    stribeck_velocity: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -217,20 +220,23 @@ class IdentifiedModel:
 
     # --- friction and motors ------------------------------------------------------------------
     def friction_model(self):
-        """The fit's :class:`sysid.regressor.FrictionModel` (its terms per joint and Coulomb eps)."""
-        from sysid.regressor.friction import FrictionModel
+        """The fit's :class:`sysid.regressor.FrictionModel` (its terms per joint, Coulomb eps, Stribeck velocity)."""
+        from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, FrictionModel
 
-        return FrictionModel(self.joints, tuple(self.friction_terms[j] for j in self.joints), float(self.coulomb_eps))
+        velocity = DEFAULT_STRIBECK_VELOCITY if self.stribeck_velocity is None else float(self.stribeck_velocity)
+        return FrictionModel(self.joints, tuple(self.friction_terms[j] for j in self.joints), float(self.coulomb_eps),
+                             velocity)
 
     def friction_arrays(self) -> dict[str, np.ndarray]:
-        """Per-joint friction terms as (n,) arrays ``fv, fc, fo, Ia`` (0 where absent) and ``eps``."""
-        out = {t: np.array([self.friction.get(j, {}).get(t, 0.0) for j in self.joints], dtype=float)
-               for t in ("fv", "fc", "fo", "Ia")}
+        """Per-joint friction terms as (n,) arrays, one per term of the table (0 where absent), and ``eps``."""
+        from sysid.regressor.friction import TERMS
+
+        out = {t: np.array([self.friction.get(j, {}).get(t, 0.0) for j in self.joints], dtype=float) for t in TERMS}
         out["eps"] = np.full(len(self.joints), float(self.coulomb_eps))
         return out
 
     def friction_torque(self, dq: np.ndarray) -> np.ndarray:
-        """τ_f = fv q̇ + fc s(q̇) + fo [N·m] of the identified terms (armature excluded).
+        """τ_f [N·m] of the identified friction terms (the table's laws: fv q̇ + fc s(q̇) + fo + ...; armature excluded).
 
         Args:
             dq: (..., n) joint velocities [rad/s].
@@ -238,11 +244,7 @@ class IdentifiedModel:
         Returns:
             (..., n) friction torque [N·m].
         """
-        from sysid.regressor.friction import coulomb_shape
-
-        fr = self.friction_arrays()
-        dq = np.asarray(dq, dtype=float)
-        return fr["fv"] * dq + fr["fc"] * coulomb_shape(dq, float(self.coulomb_eps)) + fr["fo"]
+        return self.friction_model().law(self.friction).torque(np.asarray(dq, dtype=float))
 
     def armature_known(self) -> np.ndarray:
         """(n,) the armature [kg·m²] the fit took as known (motors block; 0 without a motor)."""

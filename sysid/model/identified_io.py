@@ -72,7 +72,9 @@ def model_to_dict(model: IdentifiedModel) -> dict[str, Any]:
         **_optional("locked_joints_deg", None if model.locked_joints_deg is None else dict(model.locked_joints_deg)),
         **_optional("limits", None if model.limits is None else {j: dict(v) for j, v in model.limits.items()}),
         "friction_model": {"terms": {j: list(model.friction_terms[j]) for j in model.joints},
-                           "coulomb_eps": model.coulomb_eps},
+                           "coulomb_eps": model.coulomb_eps,
+                           **({} if model.stribeck_velocity is None else
+                              {"stribeck_velocity": model.stribeck_velocity})},
         "parameters": parameters,
         "base_parameters": base,
         "friction": {j: dict(terms) for j, terms in model.friction.items()},
@@ -118,7 +120,8 @@ def model_from_dict(content: Mapping[str, Any], where: str = "params") -> Identi
             coulomb_eps=fm["coulomb_eps"], standard=standard, base=base,
             friction={j: {t: float(v) for t, v in terms.items()} for j, terms in content["friction"].items()},
             motors=dict(content["motors"]), fit=dict(content["fit"]), payload=content.get("payload"),
-            created=content.get("created"), extra={k: v for k, v in content.items() if k not in _KNOWN})
+            created=content.get("created"), extra={k: v for k, v in content.items() if k not in _KNOWN},
+            stribeck_velocity=None if fm.get("stribeck_velocity") is None else float(fm["stribeck_velocity"]))
     except KeyError as exc:
         raise InputError(f"{where}: malformed params file (missing {exc}); re-run sysid fit") from None
     except (TypeError, ValueError, AttributeError) as exc:

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from sysid.regressor.friction import TERM_BY_NAME
 from sysid.report.analysis import FittedModel, TorqueComparison, compare_torque, fitted_model, true_parameters
 from sysid.report.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
@@ -96,11 +97,14 @@ def summary_section(ctx: Context) -> Section:
     if p:
         m = ctx.model.identified
         locked = ", ".join(f"{k} = {v:g}°" for k, v in (m.locked_joints_deg or {}).items()) or "none"
-        terms = sorted({",".join(v) for v in m.friction_terms.values()})
+        terms = sorted({", ".join(f"{TERM_BY_NAME[t].label} {t} [{TERM_BY_NAME[t].unit}]" for t in v)
+                        for v in m.friction_terms.values()})
+        shapes = f"Coulomb ε {m.coulomb_eps:g} rad/s" + (f", Stribeck vs {m.stribeck_velocity:g} rad/s"
+                                                       if m.stribeck_velocity is not None else "")
         parts.append(kv([("robot", f"{m.robot_name} ({m.robot_source or ''})"),
                           ("identified joints", ", ".join(m.joints)), ("locked joints", locked),
                           ("links", ", ".join(m.links)),
-                          ("friction / motor terms", "; ".join(terms) + f" (Coulomb ε {m.coulomb_eps:g} rad/s)"),
+                          ("friction / motor terms", "; ".join(terms) + f" ({shapes})"),
                           ("standard / base parameters", f"{len(m.names)} / {len(m.base.names)}")]))
     rows = []
     recorded = {i.get("sha256") for i in fit.get("inputs", []) + fit.get("validation_inputs", [])}
