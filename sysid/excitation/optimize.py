@@ -54,17 +54,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sysid.errors import InputError, SolverError
-from sysid.excitation.callbacks import iteration_recorder, objective_callback, torque_constraint
-from sysid.excitation.clearance_constraint import ClearanceConstraint, clearance_callback
+from sysid.excitation.clearance_constraint import ClearanceConstraint
+from sysid.excitation.compiled_criterion import compiled_criterion
 from sysid.excitation.criteria import ExcitationQuality, excitation_quality
 from sysid.excitation.fourier import FourierSeries
-from sysid.excitation.limits import nominal_torque_partials
-from sysid.excitation.presets import shrink_to_limits
+from sysid.excitation.nlp import GridProblem, StartResult, solve_start
+from sysid.excitation.presets import random_series, shrink_to_limits
 from sysid.excitation.trajectory import build_trajectory
 from sysid.excitation.window import Timing, trajectory_basis
 from sysid.model.robot import RobotSpec
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.regressor import Regressor
+from sysid.threads import blas_threads, usable_cores
 
 __all__ = ["OptimizationOptions", "OptimizationReport", "optimize_series", "optimization_grid"]
 
@@ -80,7 +81,12 @@ class OptimizationOptions:
         samples_per_harmonic: grid samples per period of the highest harmonic (>= 8).
         optimize_offsets: also choose the offsets q0 (else keep the initial ones).
         sharpness: exponent p of the smooth spectral surrogate of log κ (>= 1).
-        max_iter: IPOPT iteration limit.
+        max_iter: IPOPT iterations of the main stage of each start (with the tolerance, the stopping rule).
+        polish_iter: IPOPT iterations of the polish on a sharper surrogate (capped at ``max_iter``; 0: none).
+        polish_sharpness: p of the polish (> sharpness; ``inf``: log κ itself).
+        starts: starting points (the initial series, then seeded blends with random series; >= 1).
+        seed: seed of the extra starts.
+        workers: processes for the starts (None: the usable cores); the result does not depend on it.
     """
 
     time_limit_s: float = 60.0
@@ -89,6 +95,11 @@ class OptimizationOptions:
     optimize_offsets: bool = True
     sharpness: float = 12.0
     max_iter: int = 500
+    polish_iter: int = 40
+    polish_sharpness: float = 48.0
+    starts: int = 2
+    seed: int = 0
+    workers: int | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0.0):
@@ -101,6 +112,14 @@ class OptimizationOptions:
             raise InputError(f"sharpness must be >= 1, got {self.sharpness!r}")
         if int(self.max_iter) != self.max_iter or self.max_iter < 1:
             raise InputError(f"max_iter must be a whole number >= 1, got {self.max_iter!r}")
+        if int(self.polish_iter) != self.polish_iter or self.polish_iter < 0:
+            raise InputError(f"polish_iter must be a whole number >= 0, got {self.polish_iter!r}")
+        if not (self.polish_sharpness > self.sharpness):
+            raise InputError(f"polish_sharpness must exceed sharpness {self.sharpness!r}, got {self.polish_sharpness!r}")
+        if int(self.starts) != self.starts or not 1 <= self.starts <= 64:
+            raise InputError(f"starts must be a whole number in 1..64, got {self.starts!r}; pass e.g. --starts 2")
+        if self.workers is not None and (int(self.workers) != self.workers or self.workers < 1):
+            raise InputError(f"workers must be a whole number >= 1, got {self.workers!r}; pass e.g. --workers 2")
 
 
 @dataclass(frozen=True)
@@ -120,7 +139,11 @@ class OptimizationReport:
         kept_initial: True when the optimised series was not better than the initial one.
         n_variables: number of decision variables.
         n_grid: samples of the optimisation grid.
-        objective_history: surrogate objective (≈ log κ, an upper bound) at each IPOPT iteration.
+        starts: starting points optimised.
+        chosen_start: index of the start whose result is returned (0: the initial series).
+        start_condition_numbers: κ on the grid of each start's result.
+        objective_history: surrogate objective (≈ log κ, an upper bound) at each IPOPT iteration of
+            the chosen start (main stage, then polish).
         history_times_s: time since the start [s] of each entry of ``objective_history``.
     """
 
@@ -136,6 +159,9 @@ class OptimizationReport:
     kept_initial: bool
     n_variables: int
     n_grid: int
+    starts: int = 1
+    chosen_start: int = 0
+    start_condition_numbers: tuple[float, ...] = ()
     objective_history: tuple[float, ...] = field(default=(), repr=False)
     history_times_s: tuple[float, ...] = field(default=(), repr=False)
 
@@ -152,7 +178,7 @@ class OptimizationReport:
         """JSON-friendly summary; with ``history`` also exp(surrogate) per iteration (≈ κ, an upper bound)."""
         extra = {"kappa_surrogate_per_iteration": [math.exp(v) for v in self.objective_history],
                  "iteration_times_s": list(self.history_times_s)} if history else {}
-        return {**extra, "solver": "ipopt (casadi)", "status": self.status, "iterations": self.iterations,
+        return {**extra, "solver": "ipopt (casadi), compiled criterion and torque kernels", "status": self.status, "iterations": self.iterations,
                 "hit_time_limit": self.hit_time_limit, "time_limit_s": self.time_limit_s,
                 "build_s": self.build_s, "solve_s": self.solve_s, "total_s": self.total_s,
                 "initial_condition_number": self.initial.condition_number,
@@ -161,11 +187,9 @@ class OptimizationReport:
                 "final_log_det_information": self.final.log_det,
                 "improvement_factor": self.initial.condition_number / self.final.condition_number,
                 "shrink_scale": self.shrink_scale, "kept_initial": self.kept_initial,
-                "n_variables": self.n_variables, "n_grid": self.n_grid}
-
-
-class _NoTime(Exception):
-    """The time limit ran out during the set-up: no solve, the initial series is kept (with a warning)."""
+                "n_variables": self.n_variables, "n_grid": self.n_grid,
+                "starts": self.starts, "chosen_start": self.chosen_start,
+                "start_condition_numbers_grid": list(self.start_condition_numbers)}
 
 
 def optimization_grid(timing: Timing, n_harmonics: int, per_harmonic: int) -> tuple[np.ndarray, np.ndarray]:
@@ -192,6 +216,47 @@ def optimization_grid(timing: Timing, n_harmonics: int, per_harmonic: int) -> tu
     return np.concatenate([t1, t2, t3]), w
 
 
+def _starts(robot: RobotSpec, timing: Timing, initial: FourierSeries, regressor: Regressor, count: int,
+            seed: int) -> list[np.ndarray]:
+    """The starting points: the initial series, then blends of it with seeded random series (same offsets).
+
+    Start k >= 1 is ``½·initial + ½·random(seed + k)`` (amplitudes; the initial's offsets), shrunk
+    into the limits, so every start is safe and the set is the same on every run.
+    """
+    out = [initial.vector().reshape(-1)]
+    for k in range(1, count):
+        other = random_series(robot, initial.n_harmonics, initial.omega_f, seed=seed + k)
+        mixed = FourierSeries(initial.omega_f, 0.5 * (initial.a + other.a), 0.5 * (initial.b + other.b), initial.q0)
+        out.append(shrink_to_limits(robot, mixed, timing, regressor)[0].vector().reshape(-1))
+    return out
+
+
+_TASK: dict = {}  # what forked worker processes inherit: the problem and the stage settings
+
+
+def _run_start(index: int) -> StartResult:
+    task = _TASK
+    with blas_threads(1):  # the same sums in every process: bit-identical results, no over-subscription
+        return solve_start(task["problem"], task["starts"][index], *task["settings"])
+
+
+def _run_starts(problem: GridProblem, starts: list[np.ndarray], settings: tuple, workers: int) -> list[StartResult]:
+    """Every start, in ``workers`` forked processes where the platform forks, else one after the other.
+
+    Each start is deterministic and independent, so the results do not depend on ``workers``.
+    """
+    import multiprocessing as mp
+
+    _TASK.update(problem=problem, starts=starts, settings=settings)
+    try:
+        if workers > 1 and len(starts) > 1 and "fork" in mp.get_all_start_methods():
+            with mp.get_context("fork").Pool(min(workers, len(starts))) as pool:
+                return pool.map(_run_start, range(len(starts)), chunksize=1)
+        return [_run_start(i) for i in range(len(starts))]
+    finally:
+        _TASK.clear()
+
+
 def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, regressor: Regressor,
                     base: BaseParameters, options: OptimizationOptions | None = None,
                     started_at: float | None = None,
@@ -201,7 +266,9 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
     Args:
         robot: the robot; its identified joints are the series' joints.
         timing: the time layout (ω_f, periods, window, rate) — kept fixed.
-        initial: starting series (its N and ω_f are kept); should respect the limits.
+        initial: starting series (its N and ω_f are kept); should respect the limits. It is the
+            first start (the warm start, e.g. the paper preset); ``options.starts - 1`` more are
+            blends of it with seeded random series.
         regressor: the robot's standard regressor (its friction model is used).
         base: the base parameters of that regressor.
         options: settings; defaults when None.
@@ -214,118 +281,49 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         The optimised series and the report. The series respects every limit on the export grid.
 
     Raises:
-        SolverError: IPOPT failed without producing any usable iterate, or no safe series was found.
+        SolverError: no safe series was found.
     """
-    import casadi as ca
-
-    from sysid.regressor.symbolic import SymbolicRegressor
-
     options = options or OptimizationOptions()
     start = time.perf_counter() if started_at is None else float(started_at)
     n, n_h = robot.dof, initial.n_harmonics
-    n_c = 2 * n_h + 1
     if initial.n_joints != n or abs(initial.omega_f - timing.omega_f) > 1e-12 * timing.omega_f:
         raise InputError(f"initial series has {initial.n_joints} joints at {initial.omega_f:g} rad/s; the robot has "
                          f"{n} joints and the timing {timing.omega_f:g} rad/s")
     initial_quality = excitation_quality(regressor, base, build_trajectory(initial, timing, robot.joints))
 
     t, weight = optimization_grid(timing, n_h, int(options.samples_per_harmonic))
-    m = t.size
-    bq, bdq, bddq = (ca.DM(b) for b in trajectory_basis(timing, n_h, t))
-    x = ca.MX.sym("x", n_c * n)
-    c = ca.reshape(x, n_c, n)  # column i: joint i's [a, b, q0]
-    q, dq, ddq = bq @ c, bdq @ c, bddq @ c  # (M, n)
-
-    sym = SymbolicRegressor(robot, regressor.friction)
-    qs, dqs, ddqs = (ca.SX.sym(s, n) for s in ("q", "dq", "ddq"))
-    ws = ca.SX.sym("w")
-    y_full = ca.horzcat(sym.inertial(qs, dqs, ddqs), sym.friction_columns(dqs, ddqs))
-    y_base = y_full[:, [int(k) for k in base.base_index]]
-    sample = ca.Function("sample", [qs, dqs, ddqs, ws], [ca.sqrt(ws) * y_base.T])
-    wt = sample.map(m)(q.T, dq.T, ddq.T, ca.DM(weight).T)  # (r, n·M); serial map: "thread" measured slower
-    info = wt @ wt.T
-    d = 1.0 / ca.sqrt(ca.diag(info))
-    info_n = info * (d @ d.T)
-    objective = objective_callback(ca, base.rank, options.sharpness)
-    f = objective(info_n)
-    phi = regressor.nominal()
-    torque = torque_constraint(ca, lambda *s: regressor.torque(*s, phi),
-                               lambda *s: nominal_torque_partials(regressor, *s), trajectory_basis(timing, n_h, t), n)
-
     lim = robot.limit_arrays()
     keep = 1.0 - options.margin
     centre = 0.5 * (lim["lower"] + lim["upper"])
     half = 0.5 * (lim["upper"] - lim["lower"])
     lo_q = np.where(np.isfinite(half), centre - keep * half, -np.inf)
     hi_q = np.where(np.isfinite(half), centre + keep * half, np.inf)
-    g = ca.vertcat(ca.vec(q), ca.vec(dq), ca.vec(ddq), torque(x))
-    rep = lambda v: np.repeat(np.asarray(v, dtype=float), m)  # noqa: E731 - column-major (M, n) vec
-    lbg = np.concatenate([rep(lo_q), rep(-keep * lim["velocity"]), rep(-keep * lim["acceleration"]),
-                          rep(-keep * lim["torque"])])
-    ubg = np.concatenate([rep(hi_q), rep(keep * lim["velocity"]), rep(keep * lim["acceleration"]),
-                          rep(keep * lim["torque"])])
-    clearance_fn = None
-    if clearance is not None and clearance.model.n_pairs:
-        clearance_fn = clearance_callback(ca, robot, clearance, trajectory_basis(timing, n_h, t)[0])
-        g = ca.vertcat(g, clearance_fn(x))
-        lbg = np.concatenate([lbg, np.full(m, clearance.margin)])
-        ubg = np.concatenate([ubg, np.full(m, np.inf)])
-    x0 = initial.vector().reshape(-1)  # row-major (n, n_c) == column-major (n_c, n)
-    lbx, ubx = np.full(x.numel(), -np.inf), np.full(x.numel(), np.inf)
-    if not options.optimize_offsets:
-        fixed = np.arange(n) * n_c + (n_c - 1)
-        lbx[fixed] = ubx[fixed] = x0[fixed]
-
-    history: list[tuple[float, float, np.ndarray, float]] = []  # (objective, violation, x, time) per iteration
-    probe = ca.Function("probe", [x], [f, g])
+    upper = np.column_stack([hi_q] + [keep * lim[k] for k in ("velocity", "acceleration", "torque")])
+    lower = np.column_stack([lo_q] + [-keep * lim[k] for k in ("velocity", "acceleration", "torque")])
+    with blas_threads(1):
+        kernels = compiled_criterion(regressor, base)
+    problem = GridProblem(robot, kernels, trajectory_basis(timing, n_h, t), weight, lower, upper, options.margin,
+                          not options.optimize_offsets,
+                          clearance if clearance is not None and clearance.model.n_pairs else None)
+    starts = _starts(robot, timing, initial, regressor, int(options.starts), int(options.seed))
     reserve = max(0.5, min(0.08 * options.time_limit_s, 3.0))  # for the final checks on the export grid
     deadline = start + options.time_limit_s - reserve
-
-    # constraint violation relative to each bound's size (units differ: rad, rad/s, N·m)
-    size = np.maximum(np.where(np.isfinite(lbg), np.abs(lbg), 0.0), np.where(np.isfinite(ubg), np.abs(ubg), 0.0))
-    size = np.where(size > 0.0, size, 1.0)
-
-    def violation(gv: np.ndarray) -> float:
-        return float(max(np.max((lbg - gv) / size, initial=0.0), np.max((gv - ubg) / size, initial=0.0)))
-
-    iterations = iteration_recorder(ca, x.numel(), g.numel(), history, violation, start, deadline)
-    solver = ca.nlpsol("excite", "ipopt", {"x": x, "f": f, "g": g}, {
-        "ipopt.hessian_approximation": "limited-memory",
-        "ipopt.max_wall_time": max(1.0, deadline - time.perf_counter()),
-        "ipopt.max_iter": int(options.max_iter),
-        "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-        "ipopt.tol": 1e-6, "ipopt.acceptable_tol": 1e-4,
-        "ipopt.mu_strategy": "adaptive",
-        "iteration_callback": iterations,
-    })
+    polish = min(int(options.polish_iter), int(options.max_iter))
+    settings = (options.sharpness, int(options.max_iter), options.polish_sharpness, polish, start, deadline)
     build_s = time.perf_counter() - start
-    solve_start = time.perf_counter()
-    status, n_iter = "time limit reached", 0  # the safety cut before the solve keeps the initial series
-    try:
-        if time.perf_counter() > deadline - 1.0:
-            raise _NoTime
-        solution = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        stats = solver.stats()
-        status = str(stats.get("return_status", "unknown"))
-        if iterations.stopped or status == "Maximum_WallTime_Exceeded":
-            status = "time limit reached"
-        n_iter = int(stats.get("iter_count", len(history)))
-        fx, gx = probe(solution["x"])
-        history.append((float(fx), violation(np.array(gx).ravel()), np.array(solution["x"]).ravel(),
-                        time.perf_counter() - start))
-    except _NoTime:
-        pass
-    except RuntimeError as exc:  # IPOPT errors surface as RuntimeError
-        status, n_iter = f"error: {str(exc).splitlines()[0]}", len(history)
-    solve_s = time.perf_counter() - solve_start
+    solve_start_t = time.perf_counter()
+    workers = usable_cores() if options.workers is None else int(options.workers)
+    results = _run_starts(problem, starts, settings, workers)
+    solve_s = time.perf_counter() - solve_start_t
+    # the best start by exact κ on the grid (ties: the earlier start), feasible ones first
+    order = sorted(range(len(results)), key=lambda i: (not results[i].feasible, results[i].log_kappa, i))
+    chosen = results[order[0]]
+    n_iter = sum(r.iterations for r in results)
+    status = ("time limit reached" if any(r.status == "time limit reached" for r in results) else chosen.status)
+    history = [(v, at, None) for v, at in chosen.history]
 
-    # best iterate within the grid limits; a violation up to a quarter of the margin is still
-    # inside the real limits (IPOPT's iterates satisfy inequalities only up to its tolerance)
-    feasible = [h for h in history if h[1] <= 0.25 * options.margin]
-    best_series = initial
-    if feasible:
-        best = min(feasible, key=lambda h: h[0])
-        best_series = FourierSeries.from_vector(timing.omega_f, best[2].reshape(n, n_c))
+    best_series = (FourierSeries.from_vector(timing.omega_f, chosen.x.reshape(n, 2 * n_h + 1)) if chosen.feasible
+                   else initial)
     safe, trajectory, report, scale = shrink_to_limits(robot, best_series, timing, regressor)
     final_quality = excitation_quality(regressor, base, trajectory) if report.ok else None
     kept_initial = final_quality is None or not (final_quality.condition_number < initial_quality.condition_number)
@@ -348,6 +346,7 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
     return safe, OptimizationReport(
         status=status, iterations=n_iter, time_limit_s=options.time_limit_s, build_s=build_s, solve_s=solve_s,
         total_s=total_s, initial=initial_quality, final=final_quality, shrink_scale=scale,
-        kept_initial=kept_initial, n_variables=int(x.numel()), n_grid=m,
-        objective_history=tuple(h[0] for h in history), history_times_s=tuple(h[3] for h in history),
+        kept_initial=kept_initial, n_variables=problem.n_variables, n_grid=problem.n_grid,
+        starts=len(results), chosen_start=order[0], start_condition_numbers=tuple(math.exp(r.log_kappa) for r in results),
+        objective_history=tuple(h[0] for h in history), history_times_s=tuple(h[1] for h in history),
     )

@@ -40,7 +40,7 @@ from sysid.errors import InputError, ModelError
 if TYPE_CHECKING:  # pragma: no cover
     from sysid.regressor.regressor import Regressor
 
-__all__ = ["Kernel", "backend_setting", "compiled_kernel", "kernel_cache_dir"]
+__all__ = ["Kernel", "backend_setting", "build_shared_library", "compiled_kernel", "kernel_cache_dir"]
 
 #: Largest error of a kernel against pinocchio on the probe states, relative to max |Y|.
 _CHECK_TOL = 1e-9
@@ -162,6 +162,15 @@ def _build(source: str) -> Path:
             raise ModelError(f"C compiler {compiler} could not build the regressor kernel: {last}")
         os.replace(so_file, target)
     return target
+
+
+def build_shared_library(source: str) -> Path:
+    """Compile a C source into a shared library, cached by its hash (see the module docstring).
+
+    Raises:
+        ModelError: no C compiler, or it failed.
+    """
+    return _build(source)
 
 
 def _key(regressor: Regressor) -> str:
