@@ -30,12 +30,18 @@ def excite(
     = None,
     seed: Annotated[int, typer.Option(help="Seed of the random preset and of the optimiser's random start.")] = 0,
     time_limit: Annotated[float, typer.Option(
-        "--time-limit", help="Wall-time safety limit in s of the optimized preset, set-up included: cuts the "
-                             "optimisation short with a warning (the result then depends on the machine).")]
+        "--time-limit", help="Wall-time safety cap in s of the optimized preset, set-up included: only cuts the "
+                             "optimisation short, with a warning (the result then depends on the machine).")]
     = 60.0,
     max_iter: Annotated[int | None, typer.Option(
-        "--max-iter", help="Optimizer iterations of the optimized preset (default 500); with the tolerance, "
-                           "the stopping rule: the same design on every machine.")] = None,
+        "--max-iter", help="Optimizer iterations per start and stage of the optimized preset (default 60; the "
+                           "polish takes at most 30): the stopping rule, the same design on every machine.")] = None,
+    starts: Annotated[int | None, typer.Option(
+        "--starts", help="Starting points of the optimized preset (default 2): the paper preset (or the random "
+                         "one), then seeded blends of it with random series; the best result is kept.")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Processes for the starts (default: the usable cores); the design does not depend on it.")]
+    = None,
     force: Annotated[bool, typer.Option("--force", help="Write even a trajectory that violates a limit.")] = False,
     plot: Annotated[Path | None, typer.Option(help="Also draw position/velocity/acceleration per joint to this PNG.")]
     = None,
@@ -86,7 +92,8 @@ def excite(
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
     try:
         result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
-                            window_s=window, seed=seed, time_limit_s=time_limit, max_iter=max_iter, force=force,
+                            window_s=window, seed=seed, time_limit_s=time_limit, max_iter=max_iter, starts=starts,
+                            workers=workers, force=force,
                             plot=plot, clearance=clearance, environment=environment)
     except LimitViolationError as exc:  # one line per violation, then the error line (exit 2)
         for line in getattr(exc, "violations", ()):

@@ -80,8 +80,8 @@ def _loop(name: str, in_sizes: list[int], out_sizes: list[int]) -> str:
             .replace("N_IN", str(len(in_sizes))).replace("N_OUT", str(len(out_sizes))).replace("NAME", name))
 
 
-def _source(regressor: Regressor, base: BaseParameters) -> str:
-    """C source of the three per-sample functions and their loops."""
+def _functions(regressor: Regressor, base: BaseParameters) -> list:
+    """The three per-sample CasADi Functions (SX inside)."""
     import casadi as ca
 
     from sysid.regressor.symbolic import SymbolicRegressor
@@ -95,11 +95,19 @@ def _source(regressor: Regressor, base: BaseParameters) -> str:
     y_bar = ca.SX.sym("ybar", n, r)
     adjoint = ca.gradient(ca.sum1(ca.sum2(y_base * y_bar)), state)
     tau = y_full @ ca.DM(regressor.nominal()) + ca.DM(regressor.armature_known()) * ddq
+    return [ca.Function("exc_y", [q, dq, ddq], [ca.densify(y_base)]),
+            ca.Function("exc_ybar", [q, dq, ddq, y_bar], [ca.densify(adjoint)]),
+            ca.Function("exc_tau", [q, dq, ddq], [ca.densify(tau), ca.densify(ca.jacobian(tau, state))])]
+
+
+def _source(functions: list, n: int, r: int) -> str:
+    """C source of the three per-sample functions and their loops."""
+    import casadi as ca
+
     gen = ca.CodeGenerator("sysid_excite.c", {"with_header": False, "casadi_real": "double",
                                               "casadi_int": "long long"})
-    gen.add(ca.Function("exc_y", [q, dq, ddq], [ca.densify(y_base)]))
-    gen.add(ca.Function("exc_ybar", [q, dq, ddq, y_bar], [ca.densify(adjoint)]))
-    gen.add(ca.Function("exc_tau", [q, dq, ddq], [ca.densify(tau), ca.densify(ca.jacobian(tau, state))]))
+    for fn in functions:
+        gen.add(fn)
     return ("#include <stdlib.h>\n" + gen.dump() + _loop("exc_y", [n, n, n], [n * r])
             + _loop("exc_ybar", [n, n, n, n * r], [3 * n]) + _loop("exc_tau", [n, n, n], [n, 3 * n * n]))
 
@@ -116,11 +124,21 @@ class CompiledCriterion:
 
     n_joints: int
     rank: int
-    library: ctypes.CDLL
+    library: ctypes.CDLL | None
+    functions: dict | None = None
 
     def _call(self, name: str, inputs: list[np.ndarray], out_widths: list[int]) -> list[np.ndarray]:
         count = inputs[0].shape[0]
         args = [np.ascontiguousarray(a, dtype=np.float64) for a in inputs]
+        if self.library is None:  # no C compiler: CasADi's virtual machine, same expressions, slower
+            fn = self.functions[name]
+            # per sample a column-major (rows, cols) block; map() lays the samples side by side
+            mats = [a.reshape(count, fn.size_in(i)[1], fn.size_in(i)[0]).transpose(2, 0, 1)
+                    .reshape(fn.size_in(i)[0], -1) for i, a in enumerate(args)]
+            outs = fn.map(count)(*mats)
+            outs = outs if isinstance(outs, (list, tuple)) else [outs]
+            return [np.array(o).reshape(fn.size_out(i)[0], count, fn.size_out(i)[1]).transpose(1, 2, 0)
+                    .reshape(count, -1) for i, o in enumerate(outs)]
         outs = [np.empty((count, w)) for w in out_widths]
         fn = getattr(self.library, f"{name}_batch")
         fn.restype = ctypes.c_int
@@ -153,14 +171,30 @@ class CompiledCriterion:
 def compiled_criterion(regressor: Regressor, base: BaseParameters) -> CompiledCriterion:
     """Build (or load from the cache) the kernels of a regressor and its base, checked against pinocchio.
 
+    ``SYSID_REGRESSOR_KERNEL`` (:mod:`sysid.regressor.kernel`) applies: ``auto`` compiles when a C
+    compiler works and otherwise evaluates the same CasADi expressions in CasADi's virtual
+    machine (slower, same numbers to rounding); ``pinocchio`` never compiles; ``compiled`` fails
+    without a compiler.
+
     Raises:
-        ModelError: no C compiler, a failed build, or a kernel that disagrees with pinocchio.
+        ModelError: with ``compiled``, no kernel; or a kernel that disagrees with pinocchio.
     """
     from sysid.regressor.base import random_states
-    from sysid.regressor.kernel import build_shared_library
+    from sysid.regressor.kernel import backend_setting, build_shared_library
 
-    path = build_shared_library(_source(regressor, base))
-    kernels = CompiledCriterion(regressor.n_joints, base.rank, ctypes.CDLL(str(path)))
+    functions = _functions(regressor, base)
+    if backend_setting() == "pinocchio":  # the user asked for no compiled code
+        kernels, name = CompiledCriterion(regressor.n_joints, base.rank, None, {f.name(): f for f in functions}), "casadi"
+    else:
+        try:
+            path = build_shared_library(_source(functions, regressor.n_joints, base.rank))
+        except ModelError:
+            if backend_setting() == "compiled":
+                raise
+            path = None
+        kernels = CompiledCriterion(regressor.n_joints, base.rank, None if path is None else ctypes.CDLL(str(path)),
+                                    {f.name(): f for f in functions})
+        name = "casadi" if path is None else path.name
     q, dq, ddq = random_states(regressor, 8, seed=4243)
     want = base.reduce(regressor.matrix(q, dq, ddq))
     got = kernels.base_regressor(q, dq, ddq)
@@ -169,7 +203,7 @@ def compiled_criterion(regressor: Regressor, base: BaseParameters) -> CompiledCr
     tau_want = regressor.torque(q, dq, ddq, regressor.nominal())
     if not (np.max(np.abs(got - want)) <= _CHECK_TOL * scale
             and np.max(np.abs(tau - tau_want)) <= _CHECK_TOL * max(float(np.max(np.abs(tau_want))), 1e-300)):
-        raise ModelError(f"compiled excitation kernel {path.name} disagrees with pinocchio; "
+        raise ModelError(f"excitation kernel {name} disagrees with pinocchio; "
                          "set SYSID_REGRESSOR_KERNEL=pinocchio")
     return kernels
 

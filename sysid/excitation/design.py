@@ -38,6 +38,7 @@ from sysid.excitation.window import Timing
 from sysid.model.robot import RobotSpec
 from sysid.regressor.base import base_parameters
 from sysid.regressor.regressor import Regressor
+from sysid.threads import blas_threads
 
 __all__ = ["PRESETS", "ExcitationResult", "design_excitation", "DEFAULT_PERIODS", "DEFAULT_RATE_HZ"]
 
@@ -181,6 +182,8 @@ def design_excitation(
     clearance: float | None = DEFAULT_CLEARANCE_M,
     collision: CollisionGeometry | None = None,
     max_iter: int | None = None,
+    starts: int | None = None,
+    workers: int | None = None,
 ) -> ExcitationResult:
     """Design an excitation trajectory for a robot's identified joints.
 
@@ -198,7 +201,9 @@ def design_excitation(
         clearance: clearance [m] the optimiser keeps between the checked collision pairs
             (``optimized``); None: no collision constraint (the result is still checked).
         collision: the robot's collision geometry (default :func:`sysid.collision.collision_geometry`).
-        max_iter: optimiser iterations (``optimized``; default :class:`OptimizationOptions`' 500).
+        max_iter: optimiser iterations per start and stage (``optimized``; default :class:`OptimizationOptions`').
+        starts: starting points of the optimiser (``optimized``; default :class:`OptimizationOptions`').
+        workers: processes for the starts (default: the usable cores); the design does not depend on it.
 
     Returns:
         The design; check ``result.limits.ok`` before sending it to a robot.
@@ -208,7 +213,10 @@ def design_excitation(
         SolverError: the optimiser found no safe series.
     """
     started = time.perf_counter()
-    options = OptimizationOptions(time_limit_s=time_limit_s, **({} if max_iter is None else {"max_iter": max_iter}))
+    options = OptimizationOptions(time_limit_s=time_limit_s, seed=int(seed),
+                                  **({} if max_iter is None else {"max_iter": max_iter}),
+                                  **({} if starts is None else {"starts": starts}),
+                                  **({} if workers is None else {"workers": workers}))
     geometry = collision if collision is not None else collision_geometry(robot)
     cmodel = ClearanceModel(geometry)
     constraint = None if clearance is None else ClearanceConstraint(cmodel, float(clearance))
@@ -245,10 +253,12 @@ def design_excitation(
         else:
             initial = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing, regressor)[0]
             started_from = "random"
-        base = base_parameters(regressor)
-        # the time limit covers the whole design, set-up included
-        series, optimization = optimize_series(robot, timing, initial, regressor, base,
-                                               options, started_at=started, clearance=constraint)
+        # the time limit covers the whole design, set-up included; one BLAS thread: small
+        # matrices, several processes (the starts), a shared machine (issue 16: never over-subscribed)
+        with blas_threads(1):
+            base = base_parameters(regressor)
+            series, optimization = optimize_series(robot, timing, initial, regressor, base,
+                                                   options, started_at=started, clearance=constraint)
         trajectory = build_trajectory(series, timing, robot.joints)
         report = check_limits(robot, trajectory, regressor)
     # optimization.final is excitation_quality() of this very trajectory: one function for every preset

@@ -51,6 +51,8 @@ def excite(
     seed: int = 0,
     time_limit_s: float = 60.0,
     max_iter: int | None = None,
+    starts: int | None = None,
+    workers: int | None = None,
     force: bool = False,
     plot: str | Path | None = None,
     clearance: float | None = DEFAULT_CLEARANCE_M,
@@ -83,6 +85,7 @@ def excite(
     geometry = collision_geometry(robot, shapes, intended=intended)
     result = design_excitation(robot, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
                                window_s=window_s, seed=seed, time_limit_s=time_limit_s, max_iter=max_iter,
+                               starts=starts, workers=workers,
                                clearance=clearance, collision=geometry)
     failures = excitation_failures(result)
     if failures and not force:
@@ -121,7 +124,8 @@ def format_summary(result: ExcitationResult) -> str:
         o = result.optimization
         lines.append(
             f"optimized from {result.started_from}: {o.initial.condition_number:.4g} -> {o.final.condition_number:.4g} "
-            f"in {o.total_s:.1f} s ({o.iterations} IPOPT iterations, {o.status}; limit {o.time_limit_s:g} s)"
+            f"in {o.total_s:.1f} s ({o.iterations} iterations over {o.starts} starts, {o.status}; "
+            f"limit {o.time_limit_s:g} s)"
         )
     lines.append(f"{'joint':<12} {'q range [deg]':>17} {'pos':>5} {'vel':>5} {'acc':>5} {'torque':>6}"
                  "  (share of limit)")

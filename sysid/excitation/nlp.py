@@ -1,6 +1,6 @@
-"""One start of the excitation optimiser: the IPOPT problem on the grid, solved from a given point.
+"""One start of the excitation optimiser: the problem on the grid, solved by SLSQP from a given point.
 
-The problem (Swevers et al. 1997, Gautier & Khalil 1992) in the decision vector x (per joint
+The problem (see :mod:`sysid.excitation.optimize`) in the decision vector x (per joint
 ``[a_1..a_N, b_1..b_N, q0]``, joint-major)::
 
     min_x  F(A_n(x))      (smooth surrogate of log κ, :func:`sysid.excitation.callbacks.spectral_objective`)
@@ -10,15 +10,19 @@ The problem (Swevers et al. 1997, Gautier & Khalil 1992) in the decision vector 
 
 on the grid of :func:`sysid.excitation.optimize.optimization_grid`. The objective, its gradient,
 the torques and their Jacobian come from the compiled kernels of
-:mod:`sysid.excitation.compiled_criterion` (about 2 ms per objective + gradient for ever6's six
-paper joints, 0.2 ms per torque Jacobian); IPOPT (limited-memory Hessian, MUMPS) sees them as
-CasADi callbacks. Every iterate is recorded; the best one within the constraints is returned.
+:mod:`sysid.excitation.compiled_criterion`. The limit rows of 8 consecutive grid samples enter
+SLSQP as one soft-maximum row (:class:`_Blocks`): SLSQP's work per iteration grows with its
+rows. Every iterate is recorded with its violation of every (per-sample) row; the best one
+within the constraints is returned.
 
-**Stopping rule.** ``max_iter`` iterations or IPOPT's tolerance: the same result on every machine
-and every run (single-threaded BLAS inside). The deadline only cuts a solve short (then the
-caller warns that the result depends on the machine).
+**Clearance by constraint generation.** The clearance costs ~100x the rest per evaluation
+(distances and their gradients for every pair and sample), so a stage is first solved without
+it; only when its result misses the clearance on the grid is the stage solved again with the
+constraint, from that result (the polish then keeps it).
 
-CasADi is imported by :func:`solve_start`.
+**Stopping rule.** ``max_iter`` iterations or SLSQP's tolerance: the same result on every machine
+and every run (one BLAS thread inside). The deadline only cuts a solve short (the caller warns
+that the result then depends on the machine).
 """
 
 from __future__ import annotations
@@ -106,8 +110,8 @@ class StartResult:
     Attributes:
         x: (n·(2N + 1),) the best recorded iterate within the constraints (the start itself if none).
         log_kappa: exact log κ on the grid at x.
-        status: IPOPT's status of the last stage (``time limit reached`` when the deadline cut it).
-        iterations: IPOPT iterations over all stages.
+        status: SLSQP's message of the last stage (``time limit reached`` when the deadline cut it).
+        iterations: SLSQP iterations over all stages.
         feasible: whether x is within the constraints (up to a quarter of the margin).
         history: (surrogate objective, seconds since the optimisation started) per iteration.
     """
@@ -200,7 +204,7 @@ def _stage(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter: int
     if problem.fixed_offsets:
         free[np.arange(n) * n_c + (n_c - 1)] = False
     base_x = np.asarray(x0, dtype=float).copy()
-    g_free = g_lin[:, free]
+    g_neg = -g_lin[:, free]
     caches: dict[str, tuple] = {}
 
     def full(z: np.ndarray) -> np.ndarray:
@@ -220,12 +224,12 @@ def _stage(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter: int
         return objective_and_gradient(problem.kernels, problem.bases, problem.weight, x, sharpness)
 
     def torque(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """τ/τ_max per limited row (R,) and its Jacobian (R, free)."""
         tau, jac = problem.kernels.torque(*problem.states(x))  # (M, n), (M, n, 3n)
         jq, jv, ja = jac[:, :, :n], jac[:, :, n:2 * n], jac[:, :, 2 * n:]
         d = (np.einsum("kij,kc->ikjc", jq, bq) + np.einsum("kij,kc->ikjc", jv, bdq)
              + np.einsum("kij,kc->ikjc", ja, bddq)).reshape(n * problem.n_grid, n * n_c)
-        u, du = tau.T.reshape(-1)[torque_rows] / scale, d[torque_rows][:, free] / scale[:, None]
-        return np.concatenate([1.0 - u, 1.0 + u]), np.vstack([-du, du])
+        return tau.T.reshape(-1)[torque_rows] / scale, d[torque_rows][:, free] / scale[:, None]
 
     def clearance(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s, grad = problem.clearance.values_and_gradients(problem.robot, problem.states(x)[0])  # (M,), (M, n)
@@ -233,7 +237,8 @@ def _stage(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter: int
         return (s - problem.clearance.margin) / _CLEARANCE_UNIT_M, jac / _CLEARANCE_UNIT_M
 
     def values(z: np.ndarray) -> list[np.ndarray]:
-        out = [h_lin - g_lin @ full(z), cached("tau", z, torque)[0]]
+        u = cached("tau", z, torque)[0]
+        out = [h_lin - g_lin @ full(z), 1.0 - u, 1.0 + u]
         if with_clearance:
             out.append(cached("clear", z, clearance)[0])
         return out
@@ -247,8 +252,9 @@ def _stage(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter: int
     groups = _Blocks(problem.n_grid, _BLOCK)
 
     def limits(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        tau_c, tau_j = cached("tau", x[free], torque)
-        return groups.reduce(np.concatenate([h_lin - g_lin @ x, tau_c]), np.vstack([-g_free, tau_j]))
+        u, du = cached("tau", x[free], torque)
+        parts = [groups.reduce(h_lin - g_lin @ x, g_neg), groups.reduce(1.0 - u, -du), groups.reduce(1.0 + u, du)]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
     constraints = [{"type": "ineq", "fun": lambda v: cached("lim", v, limits)[0],
                     "jac": lambda v: cached("lim", v, limits)[1]}]
@@ -272,18 +278,18 @@ def solve_start(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter
     """Optimise from x0: the surrogate for ``max_iter`` iterations, then a polish with a sharper one.
 
     Without a clearance constraint in the problem, or when the result keeps the clearance on the
-    grid anyway, the clearance is never evaluated inside IPOPT (it costs ~100x the rest). When
-    the unconstrained result violates it, the stage is solved again with the constraint, from
-    that result (constraint generation: the answer is one that satisfies every constraint).
+    grid anyway, the clearance is never evaluated inside SLSQP (it costs ~100x the rest). When
+    the unconstrained result misses it, the stage is solved again with the constraint, from
+    that result (constraint generation: the answer satisfies every constraint).
 
     Args:
         problem: the grid problem.
         x0: (n·(2N + 1),) starting point.
         sharpness: p of the main stage's surrogate.
-        max_iter: IPOPT iterations of the main stage.
+        max_iter: SLSQP iterations of the main stage.
         polish_sharpness: p of the polish (``math.inf``: log κ itself); the polish keeps an iterate
             only when its exact κ is lower.
-        polish_iter: IPOPT iterations of the polish (0: none).
+        polish_iter: SLSQP iterations of the polish (0: none).
         start: ``time.perf_counter()`` of the optimisation's start (times in the history).
         deadline: ``time.perf_counter()`` value at which a solve is cut short.
     """

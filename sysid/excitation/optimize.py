@@ -1,47 +1,42 @@
 """Optimised excitation: Fourier coefficients minimising the base-regressor condition number.
 
-The problem (Swevers et al. 1997, Gautier & Khalil 1992), solved with CasADi + IPOPT::
+The problem (Swevers et al. 1997, Gautier & Khalil 1992)::
 
     min_{a, b, q0}  log κ(W_n(a, b, q0))
     s.t.            position, velocity, acceleration within (1 − margin)·limits
                     |τ_nominal(q, q̇, q̈)| ≤ (1 − margin)·τ_max          on a time grid
+                    (optionally) the collision clearance on the same grid
 
 * **Trajectory.** The windowed series of :mod:`sysid.excitation.window`, on a grid with
   ``samples_per_harmonic`` samples per period of the highest harmonic, over the start blend,
   one period (weighted P times: whole periods repeat exactly) and the end blend. Positions,
   velocities and accelerations are linear in the decision variables.
-* **Regressor.** The CasADi-symbolic regressor :class:`sysid.regressor.symbolic.SymbolicRegressor`
-  (exact derivatives), restricted to the base columns and mapped over the grid. Why not a
-  ``casadi.Callback`` around pinocchio with finite differences — measured for ever6 (66
-  variables, 241 grid samples, one core): one pinocchio sweep of W and τ takes 2.8 ms, so a
-  forward-difference gradient plus constraint Jacobian costs 67 sweeps ≈ 185 ms per
-  iteration, with step-size-dependent error; the symbolic route takes ≈ 14 ms for the exact
-  gradient (reverse AD) and ≈ 53 ms for the exact constraint Jacobian, and it matches
-  pinocchio to round-off (tests: 1e-10).
-* **Torque constraints.** A Callback (:func:`sysid.excitation.callbacks.torque_constraint`)
-  whose Jacobian is the chain rule through pinocchio's analytic RNEA derivatives plus the
-  friction terms — exact, and ~1 ms per Jacobian instead of CasADi differentiating the symbolic
-  torque with respect to all variables (~0.5 s for a 6-DOF chain).
-* **Objective.** κ(W_n) = sqrt(λ_max/λ_min) of the normalised information matrix
-  A_n = W_nᵀW_n (:mod:`sysid.excitation.criteria`). ``log κ`` is not differentiable where
-  the extreme eigenvalues are multiple — typical near an optimum — so IPOPT minimises a
-  smooth spectral surrogate: ``½[(1/p) log Σ λ_k^p + (1/p) log Σ λ_k^{−p}]``, an upper bound
-  of log κ tight to ``(log r)/p``. A small ``casadi.Callback`` evaluates it and its exact
-  gradient ``Σ_k w_k v_k v_kᵀ/λ_k`` from an eigen-decomposition of the r × r matrix A_n
-  (CasADi has no symbolic eigensolver for r = 46); CasADi chains it to the coefficients.
-* **Clearance.** Optionally, one soft-minimum distance constraint per grid sample over the
-  robot's checked collision pairs (:mod:`sysid.excitation.clearance_constraint`), with its
-  exact gradient from coal's closest points and pinocchio's joint Jacobians.
+* **Objective and gradient.** κ(W_n) = sqrt(λ_max/λ_min) of the normalised information matrix
+  A_n = W_nᵀW_n (:mod:`sysid.excitation.criteria`). ``log κ`` is not differentiable where the
+  extreme eigenvalues are multiple — typical near an optimum — so the solver minimises a smooth
+  spectral surrogate ``½[(1/p) log Σ λ_k^p + (1/p) log Σ λ_k^{−p}]`` (an upper bound of log κ
+  tight to ``(log r)/p``, :func:`sysid.excitation.callbacks.spectral_objective`), with p = 12 and
+  then, in a short **polish**, p = 48 (kept only where the exact κ improves). Value and exact
+  gradient come from compiled kernels of the CasADi-symbolic regressor (one forward and one
+  reverse sweep over the grid, :mod:`sysid.excitation.compiled_criterion`): ~2 ms for ever6's
+  six paper joints, where the former CasADi graph took ~14 ms for the gradient alone.
+* **Solver.** SLSQP (SciPy; dense SQP with BFGS): with 66–132 variables a dense method beats
+  IPOPT's sparse KKT solves, which the dense torque rows made cost ~0.4 s per iteration
+  (measured on ever6; 32–41 s per design before). One problem start is :mod:`sysid.excitation.nlp`.
+* **Starts.** The initial series (the warm start: the paper preset where it exists) and
+  ``starts − 1`` seeded blends of it with random series, optimised in forked worker processes
+  (as many as usable cores), each with one BLAS thread. The best result by exact κ on the grid
+  wins (ties: the earlier start), so the design does not depend on the number of workers.
 * **Safety.** The result is re-checked on the export grid against the real limits and, if a
   sample slipped between grid points, shrunk by :func:`sysid.excitation.presets.shrink_to_limits`.
   The best iterate with satisfied constraints is kept, and the result is never worse than the
   (feasible) initial series.
-* **Stopping rule.** IPOPT stops on ``max_iter`` or its tolerance, so a design is the same on
-  every machine and every run. The wall-time limit is only a safety cut: when it stops the
-  solver first, or the whole design overruns it, a warning says so (the result then depends on
-  the machine's speed).
+* **Stopping rule.** ``max_iter`` iterations per start and stage (or SLSQP's tolerance), so a
+  design is the same on every machine and every run (bit for bit: fixed seeds, one BLAS thread,
+  deterministic kernels). The wall-time limit is only a safety cap: when it stops a start, or the
+  whole design overruns it, a warning says so (the result then depends on the machine's speed).
 
-CasADi is imported when :func:`optimize_series` runs.
+CasADi is imported when :func:`optimize_series` first builds a robot's kernels.
 """
 
 from __future__ import annotations
@@ -76,13 +71,13 @@ class OptimizationOptions:
 
     Attributes:
         time_limit_s: wall-time safety limit of the whole optimisation (build, solve, check) [s]; it
-            cuts the solve short with a warning (the stopping rule is ``max_iter`` and IPOPT's tolerance).
+            cuts the solve short with a warning (the stopping rule is ``max_iter`` and the solver's tolerance).
         margin: fraction of every limit kept free on the optimisation grid (0 <= margin < 0.5).
         samples_per_harmonic: grid samples per period of the highest harmonic (>= 8).
         optimize_offsets: also choose the offsets q0 (else keep the initial ones).
         sharpness: exponent p of the smooth spectral surrogate of log κ (>= 1).
-        max_iter: IPOPT iterations of the main stage of each start (with the tolerance, the stopping rule).
-        polish_iter: IPOPT iterations of the polish on a sharper surrogate (capped at ``max_iter``; 0: none).
+        max_iter: solver iterations of the main stage of each start (with the tolerance, the stopping rule).
+        polish_iter: solver iterations of the polish on a sharper surrogate (capped at ``max_iter``; 0: none).
         polish_sharpness: p of the polish (> sharpness; ``inf``: log κ itself).
         starts: starting points (the initial series, then seeded blends with random series; >= 1).
         seed: seed of the extra starts.
@@ -94,8 +89,8 @@ class OptimizationOptions:
     samples_per_harmonic: int = 24
     optimize_offsets: bool = True
     sharpness: float = 12.0
-    max_iter: int = 500
-    polish_iter: int = 40
+    max_iter: int = 60
+    polish_iter: int = 30
     polish_sharpness: float = 48.0
     starts: int = 2
     seed: int = 0
@@ -127,11 +122,11 @@ class OptimizationReport:
     """How the optimisation went.
 
     Attributes:
-        status: IPOPT's return status (e.g. ``Solve_Succeeded``, ``Maximum_WallTime_Exceeded``).
-        iterations: IPOPT iterations done.
+        status: the solver's message for the chosen start (``time limit reached`` when the cap cut any start).
+        iterations: solver iterations done, over all starts and stages.
         time_limit_s: the budget [s].
         build_s: time to build the problem [s].
-        solve_s: time in IPOPT [s].
+        solve_s: time in the starts [s] (wall time, processes in parallel).
         total_s: total time including the final checks [s].
         initial: excitation figures of the initial series (export grid).
         final: excitation figures of the returned series (export grid).
@@ -142,7 +137,7 @@ class OptimizationReport:
         starts: starting points optimised.
         chosen_start: index of the start whose result is returned (0: the initial series).
         start_condition_numbers: κ on the grid of each start's result.
-        objective_history: surrogate objective (≈ log κ, an upper bound) at each IPOPT iteration of
+        objective_history: surrogate objective (≈ log κ, an upper bound) at each solver iteration of
             the chosen start (main stage, then polish).
         history_times_s: time since the start [s] of each entry of ``objective_history``.
     """
@@ -178,7 +173,7 @@ class OptimizationReport:
         """JSON-friendly summary; with ``history`` also exp(surrogate) per iteration (≈ κ, an upper bound)."""
         extra = {"kappa_surrogate_per_iteration": [math.exp(v) for v in self.objective_history],
                  "iteration_times_s": list(self.history_times_s)} if history else {}
-        return {**extra, "solver": "ipopt (casadi), compiled criterion and torque kernels", "status": self.status, "iterations": self.iterations,
+        return {**extra, "solver": "slsqp (scipy), compiled criterion and torque kernels", "status": self.status, "iterations": self.iterations,
                 "hit_time_limit": self.hit_time_limit, "time_limit_s": self.time_limit_s,
                 "build_s": self.build_s, "solve_s": self.solve_s, "total_s": self.total_s,
                 "initial_condition_number": self.initial.condition_number,
@@ -246,6 +241,8 @@ def _run_starts(problem: GridProblem, starts: list[np.ndarray], settings: tuple,
     Each start is deterministic and independent, so the results do not depend on ``workers``.
     """
     import multiprocessing as mp
+
+    import scipy.optimize  # noqa: F401 - imported once here, not in every forked worker (~0.5 s each)
 
     _TASK.update(problem=problem, starts=starts, settings=settings)
     try:
