@@ -63,24 +63,25 @@ def _compare_with_paper(time_limit: float, max_iter: int | None = None) -> tuple
 
 
 def test_optimized_beats_the_paper_preset_quickly():
-    """8 iterations show the result in the default run (the slow test uses the default 500). The
-    stopping rule is the iteration count, not the clock (issue 14), so the result is the same on a
-    loaded machine; the time limit is a safety cut far above what 8 iterations take."""
+    """8 iterations per start and stage show the result in the default run (the slow test uses the
+    defaults). The stopping rule is the iteration count, not the clock (issue 14), so the result is
+    the same on a loaded machine; the time limit is a safety cut far above what 8 iterations take."""
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a cut by the clock warns: it must not happen here
         paper, optimized, result = _compare_with_paper(time_limit=600.0, max_iter=8)
     assert optimized < paper
-    assert optimized < 0.1 * paper  # 6 iterations measured 8.3 against 532.5; 10x leaves room
+    assert optimized < 0.02 * paper  # 2 starts x (8 + 8 polish) measured 4.08 against 532.5; 2.4x leaves room
     assert result.quality.log_det > design_excitation(load_robot("ever6"), "paper").quality.log_det  # D-opt too
-    assert result.optimization.iterations <= 8 and not result.optimization.hit_time_limit
+    report = result.optimization
+    assert report.iterations <= report.starts * (8 + 8) and not report.hit_time_limit
 
 
 @pytest.mark.slow
 def test_optimized_beats_the_paper_preset_with_the_default_budget():
     paper, optimized, result = _compare_with_paper(time_limit=60.0)
-    assert optimized < 0.05 * paper
+    assert optimized < 4.0  # issue 16: kappa <= 4 (measured 3.51 with the defaults)
     assert result.optimization.total_s <= 60.0 + 2.0
 
 
