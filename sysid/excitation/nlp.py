@@ -18,7 +18,7 @@ within the constraints is returned.
 **Clearance by constraint generation.** The clearance costs ~100x the rest per evaluation
 (distances and their gradients for every pair and sample), so a stage is first solved without
 it; only when its result misses the clearance on the grid is the stage solved again with the
-constraint, from that result (the polish then keeps it).
+constraint, from that result shrunk until it keeps the clearance (the polish then keeps it).
 
 **Stopping rule.** ``max_iter`` iterations or SLSQP's tolerance: the same result on every machine
 and every run (one BLAS thread inside). The deadline only cuts a solve short (the caller warns
@@ -231,16 +231,22 @@ def _stage(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter: int
              + np.einsum("kij,kc->ikjc", ja, bddq)).reshape(n * problem.n_grid, n * n_c)
         return tau.T.reshape(-1)[torque_rows] / scale, d[torque_rows][:, free] / scale[:, None]
 
-    def clearance(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s, grad = problem.clearance.values_and_gradients(problem.robot, problem.states(x)[0])  # (M,), (M, n)
+    def clearance(x: np.ndarray) -> np.ndarray:
+        """Rows (M,): the soft-min clearance above the margin, in 1 cm (values only: ~4x cheaper)."""
+        return (problem.clearance.values(problem.robot, problem.states(x)[0]) - problem.clearance.margin) \
+            / _CLEARANCE_UNIT_M
+
+    def clearance_jacobian(x: np.ndarray) -> np.ndarray:
+        """∂rows/∂x (M, free) from the distances' exact gradients (SLSQP asks at accepted points only)."""
+        _, grad = problem.clearance.values_and_gradients(problem.robot, problem.states(x)[0])  # (M, n)
         jac = np.einsum("kj,kc->kjc", grad, bq).reshape(problem.n_grid, n * n_c)[:, free]
-        return (s - problem.clearance.margin) / _CLEARANCE_UNIT_M, jac / _CLEARANCE_UNIT_M
+        return jac / _CLEARANCE_UNIT_M
 
     def values(z: np.ndarray) -> list[np.ndarray]:
         u = cached("tau", z, torque)[0]
         out = [h_lin - g_lin @ full(z), 1.0 - u, 1.0 + u]
         if with_clearance:
-            out.append(cached("clear", z, clearance)[0])
+            out.append(cached("clear", z, clearance))
         return out
 
     def violation(z: np.ndarray) -> float:
@@ -259,8 +265,8 @@ def _stage(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter: int
     constraints = [{"type": "ineq", "fun": lambda v: cached("lim", v, limits)[0],
                     "jac": lambda v: cached("lim", v, limits)[1]}]
     if with_clearance:
-        constraints.append({"type": "ineq", "fun": lambda v: cached("clear", v, clearance)[0],
-                            "jac": lambda v: cached("clear", v, clearance)[1]})
+        constraints.append({"type": "ineq", "fun": lambda v: cached("clear", v, clearance),
+                            "jac": lambda v: cached("clear_jac", v, clearance_jacobian)})
     z = base_x[free]
     try:
         record(z)
@@ -279,8 +285,9 @@ def solve_start(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter
 
     Without a clearance constraint in the problem, or when the result keeps the clearance on the
     grid anyway, the clearance is never evaluated inside SLSQP (it costs ~100x the rest). When
-    the unconstrained result misses it, the stage is solved again with the constraint, from
-    that result (constraint generation: the answer satisfies every constraint).
+    the unconstrained result misses it, the stage is solved again with the constraint, from that
+    result shrunk towards its offsets until it keeps the clearance (constraint generation: the
+    answer satisfies every constraint).
 
     Args:
         problem: the grid problem.
@@ -306,8 +313,12 @@ def solve_start(problem: GridProblem, x0: np.ndarray, sharpness: float, max_iter
         status, n_iter = _stage(problem, best_x, p, iters, constrained, start, deadline, history)
         candidate = _best(history, slack)
         if checks and not constrained and candidate is not None and not _keeps_clearance(problem, candidate):
-            constrained, history = True, []  # constraint generation: solve again with the clearance
-            status, more = _stage(problem, candidate, p, iters, True, start, deadline, history)
+            # constraint generation: solve the stage again with the clearance, from its result shrunk
+            # towards the offsets until it keeps the clearance (SLSQP measured stuck from the colliding
+            # result; the shrunk one is itself a safe candidate, recorded first)
+            constrained, history = True, []
+            status, more = _stage(problem, _shrunk_to_clearance(problem, candidate), p, iters, True, start, deadline,
+                                  history)
             n_iter += more
             candidate = _best(history, slack)
         statuses.append(status)
@@ -333,3 +344,16 @@ def _keeps_clearance(problem: GridProblem, x: np.ndarray) -> bool:
     """Whether x keeps the clearance margin at every grid sample (soft minimum over the pairs)."""
     values = problem.clearance.values(problem.robot, problem.states(x)[0])
     return bool(np.min(values) >= problem.clearance.margin)
+
+
+def _shrunk_to_clearance(problem: GridProblem, x: np.ndarray, steps: int = 20) -> np.ndarray:
+    """x with its amplitudes scaled by 0.85 per step (offsets kept) until it keeps the clearance on the grid."""
+    n_c = problem.n_coefficients
+    amplitudes = np.ones(x.size, dtype=bool)
+    amplitudes[np.arange(problem.robot.dof) * n_c + (n_c - 1)] = False
+    out = np.asarray(x, dtype=float).copy()
+    for _ in range(steps):
+        if _keeps_clearance(problem, out):
+            break
+        out[amplitudes] *= 0.85
+    return out

@@ -335,8 +335,9 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
     total_s = time.perf_counter() - start
     if status == "time limit reached":
         warnings.warn(f"excitation optimisation cut short by the {options.time_limit_s:g} s time limit after {n_iter} "
-                      f"of {options.max_iter} iterations: the result depends on this machine's speed; raise "
-                      "--time-limit (or lower --max-iter) for a reproducible design", stacklevel=2)
+                      f"iterations over {len(results)} starts (limit {options.max_iter} per start and stage): the "
+                      "result depends on this machine's speed; raise --time-limit (or lower --max-iter) for a "
+                      "reproducible design", stacklevel=2)
     if total_s > options.time_limit_s:
         warnings.warn(f"excitation optimisation took {total_s:.1f} s, over its {options.time_limit_s:g} s time "
                       "limit (the last iteration and the final limit checks)", stacklevel=2)

@@ -14,9 +14,10 @@ from sysid.excitation.presets import shrink_to_limits
 from sysid.model import load_robot
 from sysid.regressor import Regressor, base_parameters
 
-# A shelf 0.32 m above the torso frame in front of the right arm: the paper-range motion passes
-# under it; an excitation pushing joint 1 (shoulder pitch) and 4 (elbow) to their ranges hits it.
-SHELF = {"name": "shelf", "box": {"size": [0.3, 0.6, 0.02], "center": [0.45, -0.2, 0.32]}}
+# A shelf 0.28 m above the torso frame in front of the right arm: the paper-range motion passes
+# under it; an excitation pushing joint 1 (shoulder pitch) and 4 (elbow) to their ranges hits it
+# (the SLSQP optimiser of issue 16 reaches 4 mm under a shelf at 0.30 m and 16 mm into one at 0.28 m).
+SHELF = {"name": "shelf", "box": {"size": [0.3, 0.6, 0.02], "center": [0.45, -0.2, 0.28]}}
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +55,7 @@ def test_constraint_jacobian_matches_finite_differences(small):
 
 def test_small_optimisation_collides_unconstrained_and_not_constrained(small):
     robot, geometry, timing, regressor, base, initial = small
-    options = OptimizationOptions(time_limit_s=1e4, samples_per_harmonic=8, max_iter=20)
+    options = OptimizationOptions(time_limit_s=1e4, samples_per_harmonic=8, max_iter=20, starts=1)
     model = ClearanceModel(geometry)
     start = check_clearance(geometry, *_samples(initial, timing, robot), model=model)
     assert start.ok, start.lines()[:1]  # the start is collision-free: any collision below is the optimiser's

@@ -87,7 +87,10 @@ def test_optimized_beats_the_paper_preset_with_the_default_budget():
 
 def test_optimized_works_without_a_paper_preset():
     robot = load_robot("vsa_torso", joints=["r_joint1", "r_joint2", "r_joint3"])
-    result = design_excitation(robot, "optimized", periods=2, time_limit_s=6.0, seed=3)
+    # the clearance constraint is covered by tests/collision/test_constraint.py; here it would cost
+    # ~100x the rest of the design (distances and gradients per pair and sample)
+    result = design_excitation(robot, "optimized", periods=2, time_limit_s=600.0, max_iter=10, seed=3,
+                               clearance=None)
     assert result.started_from == "random" and result.limits.ok
     report = result.optimization
     print(f"\nvsa_torso right arm 3 joints: random start {report.initial.condition_number:.4g} -> "
