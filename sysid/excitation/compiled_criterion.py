@@ -184,7 +184,8 @@ def compiled_criterion(regressor: Regressor, base: BaseParameters) -> CompiledCr
 
     functions = _functions(regressor, base)
     if backend_setting() == "pinocchio":  # the user asked for no compiled code
-        kernels, name = CompiledCriterion(regressor.n_joints, base.rank, None, {f.name(): f for f in functions}), "casadi"
+        kernels = CompiledCriterion(regressor.n_joints, base.rank, None, {f.name(): f for f in functions})
+        name = "casadi"
     else:
         try:
             path = build_shared_library(_source(functions, regressor.n_joints, base.rank))

@@ -129,7 +129,8 @@ class _Blocks:
 
     The limit rows come in runs of M (one joint, one quantity, one side, along the grid). Each run
     is cut into blocks of ``size`` samples and each block's rows ``c_r ≥ 0`` (c in units of the
-    bound) become one row ``1 − LSE_β(1 − c_r) ≥ 0`` with ``LSE_β(u) = max u + (1/β) log Σ e^{β(u − max u)}``,
+    bound) become one row ``1 − LSE_β(1 − c_r) ≥ 0`` with
+    ``LSE_β(u) = max u + (1/β) log Σ e^{β(u − max u)}``,
     an upper bound of the block's largest use of its bound, within ``log(size)/β`` (0.5 % of the
     bound for 8 samples and β = 400: a quarter of the default 2 % margin). SLSQP's work per
     iteration grows with its rows (measured ~6x faster for ever6), and the gradient stays exact:

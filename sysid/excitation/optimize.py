@@ -173,7 +173,8 @@ class OptimizationReport:
         """JSON-friendly summary; with ``history`` also exp(surrogate) per iteration (≈ κ, an upper bound)."""
         extra = {"kappa_surrogate_per_iteration": [math.exp(v) for v in self.objective_history],
                  "iteration_times_s": list(self.history_times_s)} if history else {}
-        return {**extra, "solver": "slsqp (scipy), compiled criterion and torque kernels", "status": self.status, "iterations": self.iterations,
+        return {**extra, "solver": "slsqp (scipy), compiled criterion and torque kernels", "status": self.status,
+                "iterations": self.iterations,
                 "hit_time_limit": self.hit_time_limit, "time_limit_s": self.time_limit_s,
                 "build_s": self.build_s, "solve_s": self.solve_s, "total_s": self.total_s,
                 "initial_condition_number": self.initial.condition_number,
@@ -345,6 +346,7 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
         status=status, iterations=n_iter, time_limit_s=options.time_limit_s, build_s=build_s, solve_s=solve_s,
         total_s=total_s, initial=initial_quality, final=final_quality, shrink_scale=scale,
         kept_initial=kept_initial, n_variables=problem.n_variables, n_grid=problem.n_grid,
-        starts=len(results), chosen_start=order[0], start_condition_numbers=tuple(math.exp(r.log_kappa) for r in results),
+        starts=len(results), chosen_start=order[0],
+        start_condition_numbers=tuple(math.exp(r.log_kappa) for r in results),
         objective_history=tuple(h[0] for h in history), history_times_s=tuple(h[1] for h in history),
     )

@@ -167,7 +167,8 @@ def test_bench_ever6_all_joints_beats_the_paper_preset():
     report = result.optimization
     print(f"\never6 all joints ({robot.dof}), load {_load()}: start ({result.started_from}) κ "
           f"{report.initial.condition_number:.4g} -> {result.quality.condition_number:.4g} in {wall:.1f} s wall "
-          f"({cpu:.1f} s CPU with the workers; {report.iterations} iterations, {report.status}); paper preset κ {paper:.4g}, "
+          f"({cpu:.1f} s CPU with the workers; {report.iterations} iterations, {report.status}); "
+          f"paper preset κ {paper:.4g}, "
           f"ratio {result.quality.condition_number / paper:.4f}")
     assert result.limits.ok and result.clearance.ok
     assert result.quality.condition_number < paper
