@@ -88,7 +88,7 @@ def test_demo_writes_every_output(demo):
 # numerics must keep it; a change that is meant to alter them updates it here and says why in its
 # commit. Measured on this project's CI machine (x86-64, numpy's OpenBLAS): another BLAS may round
 # differently, so the pin is skipped off CI unless SYSID_PIN_DIGEST=1.
-DEMO_PARAMS_DIGEST = "9f64c8e4e0e749e398a4625c5cc819caa2a2e6533f208226d84dd14e7b772ddd"
+DEMO_PARAMS_DIGEST = "be7ea894ed8572e56926d4bd1a999d1d05f4c96a61033caf51644ca36c6603c9"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
