@@ -30,7 +30,8 @@ def demo(
 ) -> None:
     """Run the whole pipeline on the bundled ever6: excite, record, fit, export, replay, scenarios, report."""
     from sysid.atomic import check_output
-    from sysid.report import DemoSpec, StageProgress, run_demo
+    from sysid.pipeline.demo import DemoSpec, run_demo
+    from sysid.report import StageProgress
 
     check_output(output, folder=True)
     spec = DemoSpec(output=output, time_limit_s=time_limit, max_iter=max_iter, periods=periods, quick=quick, observer_gain=gain, pdf=pdf)

@@ -1,6 +1,5 @@
-"""Report: figures of every stage (matplotlib Figures), the self-contained HTML report, ``sysid demo``.
+"""Report: figures of every stage (matplotlib Figures) and the self-contained HTML report.
 
-* :mod:`~sysid.report.demo` — :func:`run_demo`, the whole pipeline on ever6 into one folder;
 * :mod:`~sysid.report.report` — :func:`build_report` / :func:`write_report` (HTML, optional PDF);
 * :mod:`~sysid.report.sections`, :mod:`~sysid.report.sections_fit`, :mod:`~sysid.report.sections_runtime` — the
   report's sections; :mod:`~sysid.report.html` — the page;
@@ -21,7 +20,6 @@ from __future__ import annotations
 
 from sysid.report.analysis import (BaseRow, FittedModel, ParameterRow, TorqueComparison, base_rows, compare_torque,
                                    fitted_model, parameter_rows, true_parameters)
-from sysid.report.demo import DEMO_SCHEMA, MANIFEST, SCENARIO_RUNS, DemoResult, DemoSpec, run_demo
 from sysid.report.fig_common import figure_png, figure_svg
 from sysid.report.fig_excitation import amplitude_spectrum, plot_excitation, plot_excitation_spectrum
 from sysid.report.fig_fit import plot_base_parameters, plot_parameters, plot_residuals, plot_rmse_noise, plot_torque_fit
@@ -36,12 +34,12 @@ from sysid.report.scenario_runs import (CHATTER_LIMIT_DEG_S, ScenarioRun, admitt
                                         write_admittance_csv)
 
 __all__ = [
-    "BaseRow", "CHATTER_LIMIT_DEG_S", "DEMO_SCHEMA", "DemoResult", "DemoSpec", "ExcitationFile", "FIGURE_IDS", "FittedModel", "MANIFEST",
-    "ParameterRow", "RecordingFile", "Report", "ReportWritten", "RunInputs", "SCENARIO_RUNS", "ScenarioRun",
+    "BaseRow", "CHATTER_LIMIT_DEG_S", "ExcitationFile", "FIGURE_IDS", "FittedModel",
+    "ParameterRow", "RecordingFile", "Report", "ReportWritten", "RunInputs", "ScenarioRun",
     "StageProgress", "StageTiming", "TorqueComparison", "admittance_csv_path", "amplitude_spectrum", "base_rows", "build_report",
     "chatter", "collect_run", "compare_torque", "figure_png", "figure_svg", "fitted_model", "hand_paths", "load_scenario_run",
     "parameter_rows", "plot_alpha", "plot_base_parameters", "plot_excitation", "plot_excitation_spectrum",
     "plot_handshake", "plot_handshake_phase", "plot_hug", "plot_hug_compare", "plot_observer_replay",
-    "plot_parameters", "plot_phase_change", "plot_reach", "plot_residuals", "plot_rmse_noise", "plot_torque_fit", "run_demo",
+    "plot_parameters", "plot_phase_change", "plot_reach", "plot_residuals", "plot_rmse_noise", "plot_torque_fit",
     "scenario_key", "scenario_run_from_result", "true_parameters", "write_admittance_csv", "write_pdf", "write_report",
 ]

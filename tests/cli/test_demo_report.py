@@ -19,7 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from sysid.report import FIGURE_IDS, MANIFEST
+from sysid.pipeline.demo import MANIFEST
+from sysid.report import FIGURE_IDS
 
 from tests.helpers import assert_one_line_error, run_cli
 from tests.params_digest import params_digest
@@ -182,7 +183,7 @@ def test_demo_refuses_a_folder_it_did_not_write(tmp_path):
 def test_a_failed_demo_removes_its_folder_and_restores_the_previous_one(tmp_path, monkeypatch):
     import sysid.excitation
     from sysid.errors import SolverError
-    from sysid.report import DemoSpec, run_demo
+    from sysid.pipeline.demo import DemoSpec, run_demo
 
     previous = tmp_path / "run"
     previous.mkdir()

@@ -60,7 +60,7 @@ def test_every_command_and_option_named_exists():
 def test_figures_and_defaults_match_the_code(pattern, value):
     from sysid.excitation.excite import MAX_CONDITION_NUMBER, MIN_RANGE_DEG
     from sysid.excitation.optimize import OptimizationOptions
-    from sysid.report.demo import DemoSpec
+    from sysid.pipeline.demo import DemoSpec
     from sysid.validation.scenarios import MAX_DURATION_S, MIN_DURATION_S
 
     match = re.search(pattern, README)
