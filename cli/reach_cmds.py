@@ -29,7 +29,7 @@ def _start_angles(items: list[str] | None) -> dict[str, float]:
 
 
 def format_reach(summary: dict) -> str:
-    """Human text of a reach summary (the dict of :meth:`sysid.runtime.ReachResult.summary`)."""
+    """Human text of a reach summary (the dict of :meth:`sysid.pipeline.reach_run.ReachResult.summary`)."""
     target = ", ".join(f"{v:.3f}" for v in summary["target"])
     settle = summary["settling_time_s"]
     band = 1e3 * summary["settle_tolerance_m"]
@@ -78,8 +78,9 @@ def reach(
 ) -> None:
     """Reach a target with one arm in simulation: minimum-jerk plan, joint PID at 8 ms, gravity compensation."""
     from sysid.acquisition.truth import DEFAULT_TRUTH_SEED
-    from sysid.runtime import DEFAULT_BANDWIDTH_HZ, DEFAULT_INTEGRAL_TIME_S, ReachSpec
-    from sysid.runtime import reach as run
+    from sysid.pipeline.reach_run import ReachSpec
+    from sysid.pipeline.reach_run import reach as run
+    from sysid.runtime import DEFAULT_BANDWIDTH_HZ, DEFAULT_INTEGRAL_TIME_S
 
     spec = ReachSpec(
         arm=arm, target=target, tmove_s=tmove, hold_s=hold, dt=period_ms / 1e3, plan=plan,

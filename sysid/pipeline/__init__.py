@@ -2,7 +2,8 @@
 
 A stage (``acquisition``, ``estimation``, ``runtime``, ...) never imports a sibling stage; work
 that chains stages lives here: :mod:`~sysid.pipeline.demo` (``sysid demo``, the whole pipeline
-into one folder). Import the modules themselves (``from sysid.pipeline.demo import run_demo``).
+into one folder) and :mod:`~sysid.pipeline.reach_run` (``sysid reach``, seed 001's reach run on
+the simulated robot). Import the modules themselves (``from sysid.pipeline.demo import run_demo``).
 """
 
-__all__ = ["demo"]
+__all__ = ["demo", "reach_run"]

@@ -58,7 +58,7 @@ def plot_reach(results: Mapping[str, Any]) -> Any:
     (b) distance of the tool from the planned path at the same instant [mm]: the lag while moving.
 
     Args:
-        results: label → :class:`sysid.runtime.ReachResult` (same target), e.g.
+        results: label → :class:`sysid.pipeline.reach_run.ReachResult` (same target), e.g.
             ``{"no compensation": ..., "nominal": ..., "identified": ...}``.
     """
     fig = new_figure(11, 4.2)

@@ -6,8 +6,8 @@
 run on), :mod:`~sysid.runtime.human` (person models), :mod:`~sysid.runtime.loop` (the 10 ms
 interaction tick),
 :mod:`~sysid.runtime.pid` (joint PID with saturation and anti-windup, seed 001 §3.2),
-:mod:`~sysid.runtime.gravity` (gravity compensation from identified or nominal parameters),
-:mod:`~sysid.runtime.reach` (seed 001's reaching task on the simulated robot).
+:mod:`~sysid.runtime.gravity` (gravity compensation from identified or nominal parameters).
+Seed 001's reaching task on the simulated robot is :mod:`sysid.pipeline.reach_run`.
 """
 
 from __future__ import annotations
@@ -27,13 +27,11 @@ from sysid.runtime.pid import (
     PIDGains,
     PIDTerms,
 )
-from sysid.runtime.reach import REST_POSE_DEG, ReachResult, ReachSpec, reach, run_reach, settling_time
 
 __all__ = [
     "AdmittanceJoint", "BodyContact", "HandCoupling", "InteractionLog", "MomentumObserver", "ObserverGains",
     "PRESETS", "RigidBodyModel", "VariableAdmittance", "damping_ratio_check", "identified_dynamics",
     "nominal_dynamics", "preset", "replay_observer", "run_interaction", "switching_coefficient",
     "CONTROL_PERIOD_S", "DEFAULT_BANDWIDTH_HZ", "DEFAULT_INTEGRAL_TIME_S", "GRAVITY_SOURCES", "GravityCompensation",
-    "JointPID", "PIDGains", "PIDTerms", "REST_POSE_DEG", "ReachResult", "ReachSpec", "reach", "run_reach",
-    "settling_time",
+    "JointPID", "PIDGains", "PIDTerms",
 ]

@@ -80,7 +80,7 @@ def test_a_joint_over_its_velocity_limit_is_a_failure():
 
     import numpy as np
 
-    from sysid.runtime import ReachSpec, reach
+    from sysid.pipeline.reach_run import ReachSpec, reach
 
     result = reach("vsa_torso", ReachSpec(arm="right", target=(0.2, 0.1, -0.05), hold_s=2.0,
                                           settle_tolerance_m=5e-3))

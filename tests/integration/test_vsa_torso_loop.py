@@ -16,7 +16,8 @@ import pytest
 
 from sysid.acquisition import draw_true_robot
 from sysid.model import load_robot
-from sysid.runtime import GravityCompensation, ReachSpec, run_reach
+from sysid.pipeline.reach_run import ReachSpec, run_reach
+from sysid.runtime import GravityCompensation
 from sysid_cli.app import main
 
 from tests.helpers import run_cli

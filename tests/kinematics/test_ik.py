@@ -17,7 +17,7 @@ from sysid.kinematics import (
     position_jacobian,
     solve_ik,
 )
-from sysid.runtime import REST_POSE_DEG
+from sysid.pipeline.reach_run import REST_POSE_DEG
 
 
 @pytest.mark.parametrize("arm", ARMS)

@@ -10,7 +10,8 @@ import pytest
 from sysid.acquisition import PlantConfig, SimulatedRobot, draw_true_robot
 from sysid.errors import InputError
 from sysid.model import load_robot
-from sysid.runtime import CONTROL_PERIOD_S, GravityCompensation, JointPID, PIDGains, ReachSpec, run_reach
+from sysid.pipeline.reach_run import ReachSpec, run_reach
+from sysid.runtime import CONTROL_PERIOD_S, GravityCompensation, JointPID, PIDGains
 
 
 def _pid(n: int = 2, *, kp=10.0, ki=5.0, kd=0.5, limit=2.0, e_max=math.inf, lower=None, upper=None, ff=None,

@@ -1,4 +1,4 @@
-"""The reaching task of seed 001 on the simulated robot: plan, PID at 8 ms, gravity feed-forward.
+"""The reaching task of seed 001 run on the simulated robot: plan, PID at 8 ms, gravity feed-forward.
 
 :func:`run_reach` plans the reach of one arm (:func:`~sysid.kinematics.plan_reach`), then
 runs it tick by tick on :class:`~sysid.acquisition.SimulatedRobot` — the true robot of the

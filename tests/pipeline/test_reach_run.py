@@ -8,7 +8,7 @@ import pytest
 from sysid.errors import InputError, JointMismatchError, LimitViolationError
 from sysid.kinematics import UnreachableTargetError
 from sysid.model import load_robot
-from sysid.runtime import ReachSpec, run_reach, settling_time
+from sysid.pipeline.reach_run import ReachSpec, run_reach, settling_time
 
 
 @pytest.fixture(scope="module")
