@@ -52,7 +52,6 @@ _EXPORTS: dict[str, str] = {
     "n_samples": "sysid.acquisition.simulate",
     "parse_tau_ext": "sysid.acquisition.external",
     "physically_consistent": "sysid.acquisition.truth",
-    "pseudo_inertia": "sysid.acquisition.truth",
     "read_tau_ext_csv": "sysid.acquisition.external",
     "read_trajectory": "sysid.acquisition.trajectory_csv",
     "record_sim": "sysid.acquisition.recorder",
@@ -68,7 +67,7 @@ __all__ = [
     "RecordSummary", "SensorModel", "SimBlock", "SimSettings", "SimulatedRobot", "Simulation", "TickTruth",
     "TorqueEvent", "TorqueTable", "Trajectory", "TrueRobot", "TruthPerturbation", "check_trajectory",
     "draw_true_robot", "file_sha256", "iter_simulation", "make_plant", "match_robot", "motor_metadata",
-    "n_samples", "parse_tau_ext", "physically_consistent", "pseudo_inertia", "read_tau_ext_csv",
+    "n_samples", "parse_tau_ext", "physically_consistent", "read_tau_ext_csv",
     "read_trajectory", "record_sim", "sim_metadata", "simulate", "sine_trajectory", "torque_from_current",
     "write_trajectory",
 ]

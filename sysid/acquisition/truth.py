@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, ModelError
-from sysid.estimation.consistency import pseudo_inertia
+from sysid.model.physical import pseudo_inertia
 from sysid.model.robot import RobotSpec
 from sysid.regressor.regressor import Regressor
 
@@ -43,7 +43,6 @@ __all__ = [
     "TruthPerturbation",
     "TrueRobot",
     "draw_true_robot",
-    "pseudo_inertia",
     "physically_consistent",
 ]
 

@@ -6,11 +6,12 @@ from sysid.estimation.accumulate import (check_dataset, chunk_normal_equations, 
                                          stderr_progress, uniform_dt)
 from sysid.estimation.bounds import (Bounds, apply_bounds_file, default_bounds, parameter_kind, parse_fraction,
                                      physical_bounds, prior_sigma)
-from sysid.estimation.consistency import LinkConsistency, link_consistency, pseudo_inertia, solve_lmi
+from sysid.estimation.consistency import solve_lmi
 from sysid.estimation.fit import FitOptions, FitResult, Metrics, fit_normal_equations, metrics_of
 from sysid.estimation.pipeline import FitSettings, expand_inputs, identify, sha256_of
 from sysid.estimation.run import fit_summary, parse_friction_option, parse_number_or, run_fit
 from sysid.estimation.qp import SOLVERS, QPProblem, QPSolution, solve_bvls, solve_qp
+from sysid.model.physical import LinkConsistency, link_consistency, pseudo_inertia  # the fit reports them
 
 __all__ = [
     "Bounds", "FitOptions", "FitSettings", "FitResult", "LinkConsistency", "Metrics", "QPProblem", "QPSolution", "SOLVERS",

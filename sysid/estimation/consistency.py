@@ -1,7 +1,8 @@
 """Physical consistency of link parameters, and a fit that enforces it.
 
 A link's ten parameters are physically consistent when some mass distribution has them:
-exactly when its pseudo-inertia matrix (Wensing, Kim & Slotine 2017)::
+exactly when its pseudo-inertia matrix (Wensing, Kim & Slotine 2017;
+:func:`sysid.model.physical.pseudo_inertia`, checked by :func:`sysid.model.physical.link_consistency`)::
 
     J = [[Σ, h], [hᵀ, m]],   Σ = ½ tr(I)·𝟙 − I,   h = m·c
 
@@ -15,19 +16,13 @@ minimises the same objective as the QP, with the box bounds as constraints on φ
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from sysid.errors import SolverError
+from sysid.model.physical import pseudo_inertia
 from sysid.quiet import captured_fds
 
-__all__ = ["pseudo_inertia", "link_consistency", "LinkConsistency", "nearest_consistent", "solve_lmi", "LMI_MARGIN"]
-
-#: A link is called consistent when the smallest eigenvalue of J is above minus this fraction of
-#: the largest: positive semi-definite up to round-off. The boundary (a flat or thin body) is
-#: physically realisable, and the LMI fit lands on it when the data pull outside the cone.
-CONSISTENCY_RTOL: float = 1e-10
+__all__ = ["nearest_consistent", "solve_lmi", "LMI_MARGIN"]
 
 #: ``--consistency lmi`` keeps every link strictly inside the cone: ``J ⪰ J_min`` with
 #: ``J_min = LMI_MARGIN · diag(tr(Σ₀)/3 · 𝟙₃, m₀)`` from the starting (nominal) link. Without it
@@ -36,41 +31,6 @@ CONSISTENCY_RTOL: float = 1e-10
 #: 1e-7 of the nominal scale is 1e5 times MuJoCo's measured round-off (1e-12 of the trace) and
 #: changed the training RMSE of the README by-hand fit by 1.6e-12 N·m.
 LMI_MARGIN: float = 1e-7
-
-
-def pseudo_inertia(phi10: np.ndarray) -> np.ndarray:
-    """(4, 4) pseudo-inertia of one link's ``[m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]``."""
-    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = np.asarray(phi10, dtype=float)
-    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-    j = np.zeros((4, 4))
-    j[:3, :3] = sigma
-    j[:3, 3] = j[3, :3] = (hx, hy, hz)
-    j[3, 3] = m
-    return j
-
-
-@dataclass(frozen=True)
-class LinkConsistency:
-    """Consistency of one link: the extreme eigenvalues of its pseudo-inertia."""
-
-    link: str
-    min_eigenvalue: float
-    max_eigenvalue: float
-
-    @property
-    def consistent(self) -> bool:
-        """Whether the pseudo-inertia is positive semi-definite (relative tolerance CONSISTENCY_RTOL)."""
-        return self.max_eigenvalue > 0 and self.min_eigenvalue >= -CONSISTENCY_RTOL * self.max_eigenvalue
-
-
-def link_consistency(links: tuple[str, ...], phi: np.ndarray) -> list[LinkConsistency]:
-    """Per-link consistency of the first 10·len(links) entries of phi."""
-    out = []
-    for k, link in enumerate(links):
-        eig = np.linalg.eigvalsh(pseudo_inertia(phi[10 * k: 10 * k + 10]))
-        out.append(LinkConsistency(link, float(eig[0]), float(eig[-1])))
-    return out
 
 
 def _margin_phi(phi10: np.ndarray) -> np.ndarray:

@@ -18,8 +18,9 @@ import numpy as np
 
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
-from sysid.estimation.consistency import LinkConsistency, link_consistency, solve_lmi
+from sysid.estimation.consistency import solve_lmi
 from sysid.estimation.qp import QPProblem, QPSolution, solve_verified
+from sysid.model.physical import LinkConsistency, link_consistency
 from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor

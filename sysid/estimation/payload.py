@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
-from sysid.estimation.consistency import link_consistency, solve_lmi
+from sysid.estimation.consistency import solve_lmi
 from sysid.model.payload import DEFAULT_RADIUS, Payload
+from sysid.model.physical import link_consistency
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import INERTIAL_NAMES, Regressor
 

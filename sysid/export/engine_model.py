@@ -1,7 +1,7 @@
 """What a physics engine gets from a fit: every identified link strictly physical, friction ≥ 0.
 
 A fit's links are *consistent* when their pseudo-inertia is positive semi-definite up to
-round-off (:data:`sysid.estimation.consistency.CONSISTENCY_RTOL`). Engines are stricter:
+round-off (:data:`sysid.model.physical.CONSISTENCY_RTOL`). Engines are stricter:
 MuJoCo recomputes the principal moments A, B, C of each body and refuses it when
 ``A + B < C`` by any amount — a link on the boundary of the cone (a flat body, where the LMI
 fit lands) fails by round-off. Before writing, each consistent link is therefore moved just
@@ -22,8 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError
-from sysid.estimation.consistency import link_consistency
 from sysid.export.params import IdentifiedParameters
+from sysid.model.physical import link_consistency
 
 __all__ = ["EXPORT_MARGIN", "FRICTION_ROUNDOFF", "LinkInertia", "EngineDynamics", "engine_dynamics",
            "project_inertia"]

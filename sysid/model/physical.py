@@ -7,6 +7,11 @@ permutations) — equivalently its pseudo-inertia J = [[Σ, h], [hᵀ, m]] about
 dry friction and armature are ≥ 0. The check reads URDF inertials as written (no engine in
 between) and MJCF through MuJoCo's compiler (its refusal is reported as the finding). Values
 are judged with a relative round-off tolerance of ``ROUNDOFF`` of the link's scale.
+
+The same criterion on a link's ten standard parameters ``[m, mx, my, mz, Ixx, Ixy, Iyy, Ixz,
+Iyz, Izz]`` (inertia about the link origin, Wensing, Kim & Slotine 2017) is
+:func:`pseudo_inertia` and :func:`link_consistency`: what the fit reports, the simulator's true
+robot is drawn inside and the export checks before writing.
 """
 
 from __future__ import annotations
@@ -20,10 +25,52 @@ import numpy as np
 
 from sysid.errors import ModelError
 
-__all__ = ["ROUNDOFF", "LinkCheck", "JointCheck", "ModelCheck", "check_model", "link_check"]
+__all__ = ["CONSISTENCY_RTOL", "ROUNDOFF", "LinkCheck", "LinkConsistency", "JointCheck", "ModelCheck", "check_model",
+           "link_check", "link_consistency", "pseudo_inertia"]
 
 #: Relative tolerance on principal moments, triangle inequalities and pseudo-inertia eigenvalues.
 ROUNDOFF: float = 1e-12
+
+#: A link is called consistent when the smallest eigenvalue of J is above minus this fraction of
+#: the largest: positive semi-definite up to round-off. The boundary (a flat or thin body) is
+#: physically realisable, and the LMI fit lands on it when the data pull outside the cone.
+CONSISTENCY_RTOL: float = 1e-10
+
+
+def pseudo_inertia(phi10: np.ndarray) -> np.ndarray:
+    """(4, 4) pseudo-inertia ``J = [[Σ, h], [hᵀ, m]]`` (``Σ = ½ tr(I)·𝟙 − I``, ``h = m·c``) of one
+    link's ``[m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`` (SI, inertia about the link origin)."""
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = np.asarray(phi10, dtype=float)
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    j = np.zeros((4, 4))
+    j[:3, :3] = sigma
+    j[:3, 3] = j[3, :3] = (hx, hy, hz)
+    j[3, 3] = m
+    return j
+
+
+@dataclass(frozen=True)
+class LinkConsistency:
+    """Consistency of one link: the extreme eigenvalues of its pseudo-inertia."""
+
+    link: str
+    min_eigenvalue: float
+    max_eigenvalue: float
+
+    @property
+    def consistent(self) -> bool:
+        """Whether the pseudo-inertia is positive semi-definite (relative tolerance CONSISTENCY_RTOL)."""
+        return self.max_eigenvalue > 0 and self.min_eigenvalue >= -CONSISTENCY_RTOL * self.max_eigenvalue
+
+
+def link_consistency(links: tuple[str, ...], phi: np.ndarray) -> list[LinkConsistency]:
+    """Per-link consistency of the first 10·len(links) entries of phi (10 standard parameters per link)."""
+    out = []
+    for k, link in enumerate(links):
+        eig = np.linalg.eigvalsh(pseudo_inertia(phi[10 * k: 10 * k + 10]))
+        out.append(LinkConsistency(link, float(eig[0]), float(eig[-1])))
+    return out
 
 
 @dataclass(frozen=True)

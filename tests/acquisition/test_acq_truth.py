@@ -16,9 +16,9 @@ from sysid.acquisition import (
     TruthPerturbation,
     draw_true_robot,
     physically_consistent,
-    pseudo_inertia,
 )
 from sysid.errors import InputError, ModelError
+from sysid.model.physical import pseudo_inertia
 from sysid.regressor import Regressor, coulomb_shape, random_states
 
 

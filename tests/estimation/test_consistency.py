@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sysid.estimation import FitOptions, dataset_normal_equations, default_bounds, fit_normal_equations
-from sysid.estimation.consistency import _theta_of_phi, link_consistency, pseudo_inertia
+from sysid.estimation.consistency import _theta_of_phi
+from sysid.model.physical import link_consistency, pseudo_inertia
 from sysid.regressor import Regressor
 from sysid.signals import Preprocessing
 
