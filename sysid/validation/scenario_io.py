@@ -28,11 +28,11 @@ def run_scenario_command(spec: ScenarioSpec, output: str | Path | None, force: b
     """What ``sysid scenario`` runs: simulate, check the clearance, write the MCAP, return the metrics.
 
     Raises:
-        LimitViolationError: the arms collide (sysid.collision.scenario_clearance) and ``force``
+        LimitViolationError: the arms collide (sysid.validation.scenario_clearance) and ``force``
             is False; nothing is written.
     """
     from sysid.collision.clearance import clearance_refusal
-    from sysid.collision.scenario import scenario_clearance
+    from sysid.validation.scenario_clearance import scenario_clearance
     from sysid.dataset import write_dataset
 
     result = run_scenario(spec)

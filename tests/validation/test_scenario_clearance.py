@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sysid.collision.scenario import scenario_clearance
+from sysid.validation.scenario_clearance import scenario_clearance
 from sysid.validation.scenarios import ScenarioSpec, run_scenario
 
 
