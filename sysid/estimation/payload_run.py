@@ -49,7 +49,7 @@ def log_normal_equations(regressor: Regressor, paths: Sequence[Path], settings: 
     import itertools
 
     from sysid.dataset import iter_dataset_chunks
-    from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
+    from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
     from sysid.estimation.pipeline import BLOCK_SAMPLES
 
     total, inputs = None, []
@@ -59,7 +59,6 @@ def log_normal_equations(regressor: Regressor, paths: Sequence[Path], settings: 
         first = next(blocks, None)
         if first is None or first.n_samples < 2:
             raise InputError(f"{path}: fewer than 2 samples; record longer")
-        check_dataset(first, regressor.robot.joints, str(path))
         dt = uniform_dt(first.t, str(path))
         spec = settings.preprocessing(dt)
         ne = dataset_normal_equations(regressor, itertools.chain([first], blocks), spec, dt, settings.chunk,

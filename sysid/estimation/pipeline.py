@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import InputError
-from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
+from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
@@ -223,7 +223,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         first = next(blocks, None)
         if first is None or first.n_samples < 2:
             raise InputError(f"{path}: fewer than 2 samples; record longer")
-        check_dataset(first, robot.joints, str(path))
+        # joints and finite values of every block, this one too, are checked once, where the
+        # windows are cut (accumulate.iter_window_tasks)
         if first.n_samples < BLOCK_SAMPLES:  # the whole log is this one block: keep it for the next pass
             whole[path] = first
         dt = uniform_dt(first.t, str(path))
