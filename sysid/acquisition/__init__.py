@@ -58,7 +58,6 @@ _EXPORTS: dict[str, str] = {
     "sim_metadata": "sysid.acquisition.metadata",
     "simulate": "sysid.acquisition.simulate",
     "sine_trajectory": "sysid.acquisition.trajectory",
-    "torque_from_current": "sysid.acquisition.sensors",
     "write_trajectory": "sysid.acquisition.trajectory_csv",
 }
 
@@ -68,7 +67,7 @@ __all__ = [
     "TorqueEvent", "TorqueTable", "Trajectory", "TrueRobot", "TruthPerturbation", "check_trajectory",
     "draw_true_robot", "file_sha256", "iter_simulation", "make_plant", "match_robot", "motor_metadata",
     "n_samples", "parse_tau_ext", "physically_consistent", "read_tau_ext_csv",
-    "read_trajectory", "record_sim", "sim_metadata", "simulate", "sine_trajectory", "torque_from_current",
+    "read_trajectory", "record_sim", "sim_metadata", "simulate", "sine_trajectory",
     "write_trajectory",
 ]
 

@@ -34,6 +34,7 @@ from sysid.acquisition.metadata import metadata_header
 from sysid.acquisition.resample import CleanOptions, Resampled
 from sysid.dataset import Dataset
 from sysid.errors import InputError, JointMismatchError
+from sysid.model.drives import current_from_torque, torque_from_current
 from sysid.model.robot import RobotSpec
 
 __all__ = [
@@ -281,11 +282,11 @@ def build_dataset(
     ch = resampled.channels
     if measured == "current":
         current = ch["current"]
-        tau = current * nk
+        tau = torque_from_current(current, nk)
         how = "N*K*I (eq. 6) from the logged motor current"
     else:
         tau = ch["tau"]
-        current = tau / nk
+        current = current_from_torque(tau, nk)
         how = "logged joint torque; current = tau / (N*K) (eq. 6 inverted)"
     record = {**import_record, "joints": match.as_dict(), "cleaning": resampled.report,
               "start_time_source_s": resampled.start_ns * 1e-9, "start_time_source_ns": resampled.start_ns}

@@ -38,6 +38,7 @@ from sysid.acquisition.controller import ControllerGains, PositionController
 from sysid.acquisition.sensors import SensorModel
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TrueRobot, draw_true_robot
 from sysid.errors import InputError, ModelError
+from sysid.model.drives import current_from_torque
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
@@ -307,7 +308,7 @@ class SimulatedRobot:
         dq_meas = (enc - self._enc_prev) / self.dt
         self._enc_prev = enc
         tau_m, saturated = self._controller.command(q_ref, dq_ref, ddq_ref, enc, dq_meas)
-        current = tau_m / self._true_torque_per_amp + self._next_noise()
+        current = current_from_torque(tau_m, self._true_torque_per_amp) + self._next_noise()
         res = self.config.sensors.current_resolution
         if res > 0.0:
             current = np.round(current / res) * res

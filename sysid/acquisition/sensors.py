@@ -11,7 +11,7 @@ differentiated from it, and the motor current. The simulated sensors model:
 * **Current**: the true motor current ``I = τ_motor / (N·K)`` plus white Gaussian noise of
   standard deviation ``current_noise`` [A], rounded to ``current_resolution`` [A].
 
-Torque from current is eq. 6 of the paper, ``τ = N·K·I`` (:func:`torque_from_current`). With
+Torque from current is eq. 6 of the paper, ``τ = N·K·I`` (:func:`sysid.model.drives.torque_from_current`). With
 these sensors the torque noise floor of joint i is ``N_i·K_i·σ_eff`` with
 ``σ_eff = sqrt(σ_I² + Δ_I²/12)`` (Δ_I²/12 is the rounding variance), which a fit's RMSE on
 simulated data should approach (:meth:`SensorModel.torque_noise_floor`).
@@ -24,10 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import InputError, JointMismatchError
+from sysid.errors import InputError
+from sysid.model.drives import torque_from_current
 from sysid.model.robot import RobotSpec
 
-__all__ = ["SensorModel", "torque_from_current"]
+__all__ = ["SensorModel"]
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,7 @@ class SensorModel:
 
     def torque_noise_floor(self, torque_per_amp: np.ndarray) -> np.ndarray:
         """Torque noise floor N·K·σ_eff [N·m], shape (n,), from N·K [N·m/A] of shape (n,)."""
-        return np.asarray(torque_per_amp, dtype=float) * self.current_std_effective
+        return torque_from_current(self.current_std_effective, torque_per_amp)
 
     def as_dict(self, robot: RobotSpec | None = None) -> dict:
         """JSON-friendly description; with a robot, the per-joint resolutions and noise floor."""
@@ -91,26 +92,3 @@ class SensorModel:
             out["torque_noise_floor_note"] = "N*K*sqrt(sigma_I^2 + resolution^2/12) per joint"
         return out
 
-
-def torque_from_current(robot: RobotSpec, current: np.ndarray) -> np.ndarray:
-    """Eq. 6: motor-side joint torque ``τ = N·K·I``.
-
-    Args:
-        robot: the robot (its identified joints' motors give N·K).
-        current: (N, n) or (n,) motor currents [A], joints in ``robot.joints`` order.
-
-    Returns:
-        Joint torques [N·m], the shape of ``current``.
-
-    Raises:
-        InputError: a joint has no motor.
-        JointMismatchError: the last axis is not n long.
-    """
-    current = np.asarray(current, dtype=float)
-    nk = robot.torque_per_amp()
-    if current.shape[-1:] != nk.shape:
-        raise JointMismatchError(
-            f"current has {current.shape[-1] if current.ndim else 0} columns, the robot {robot.name!r} "
-            f"identifies {nk.size} joints; give one column per joint of {list(robot.joints)}"
-        )
-    return current * nk

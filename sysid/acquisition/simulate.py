@@ -24,12 +24,12 @@ from sysid.acquisition.external import ExternalTorque
 from sysid.acquisition.loads import draw_gain_factors, with_load
 from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.plant import PlantConfig, SimulatedRobot
-from sysid.acquisition.sensors import torque_from_current
 from sysid.acquisition.trajectory import Trajectory
 from sysid.acquisition.trajectory_csv import match_robot
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TruthPerturbation, draw_true_robot
 from sysid.dataset import Dataset
 from sysid.errors import InputError, LimitViolationError
+from sysid.model.drives import torque_from_current
 from sysid.model.payload import Payload
 from sysid.model.robot import RobotSpec
 
@@ -214,7 +214,7 @@ def iter_simulation(
                 out["q_true"][k], out["dq_true"][k], out["ddq_true"][k] = truth.q, truth.dq, truth.ddq
                 out["tau_motor_true"][k], out["tau_ext_true"][k] = truth.tau_motor, truth.tau_ext
         yield SimBlock(
-            t=t_run[::m], tau=torque_from_current(plant.robot, out["current"]), q_ref=q_ref[::m], dq_ref=dq_ref[::m],
+            t=t_run[::m], tau=torque_from_current(out["current"], plant.torque_per_amp), q_ref=q_ref[::m], dq_ref=dq_ref[::m],
             saturated=saturated, **out,
         )
 

@@ -25,6 +25,7 @@ import pinocchio as pin
 
 from sysid.dataset import Dataset, DatasetWriter
 from sysid.errors import InputError
+from sysid.model.drives import current_from_torque, torque_from_current
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
@@ -101,9 +102,11 @@ def iter_synthetic_blocks(robot: RobotSpec, log: SyntheticLog) -> Iterator[Datas
         t = np.arange(start, min(start + step, total)) / log.rate_hz
         q, dq, ddq = series.evaluate(t)
         tau = _nominal_torque(robot, q, dq, ddq)
-        current = tau / per_amp + rng.normal(0.0, log.current_noise, tau.shape) if log.current_noise else tau / per_amp
+        current = current_from_torque(tau, per_amp)
+        if log.current_noise:
+            current = current + rng.normal(0.0, log.current_noise, tau.shape)
         yield Dataset(t=t, q=q + rng.normal(0.0, log.q_noise, q.shape), dq=dq + rng.normal(0.0, log.dq_noise, dq.shape),
-                      current=current, tau=current * per_amp, names=robot.joints, metadata=metadata)
+                      current=current, tau=torque_from_current(current, per_amp), names=robot.joints, metadata=metadata)
 
 
 def synthetic_dataset(robot: RobotSpec, log: SyntheticLog) -> Dataset:

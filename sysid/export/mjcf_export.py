@@ -31,6 +31,7 @@ from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folde
 from sysid.export.params import IdentifiedParameters
 from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
+from sysid.model.drives import torque_from_current
 from sysid.model.payload import PayloadLink, payload_link
 
 __all__ = ["identified_mjcf", "write_identified_mjcf", "not_expressible", "joint_dynamics_attributes", "fmt"]
@@ -82,7 +83,7 @@ def joint_dynamics_attributes(params: IdentifiedParameters, dynamics: EngineDyna
         current = motor.get("current_limit")
         ctrl = None
         if current is not None and motor.get("gear_ratio") and motor.get("torque_constant"):
-            ctrl = float(current) * float(motor["gear_ratio"]) * float(motor["torque_constant"])
+            ctrl = float(torque_from_current(float(current), float(motor["gear_ratio"]) * float(motor["torque_constant"])))
         out[joint] = {"joint": attrs, "ctrl": ctrl}
     return out
 

@@ -5,7 +5,9 @@ drives it (gear ratio N, torque constant K, rotor inertia, current limit), the n
 friction of its gearing, and the limits a trajectory must respect. These are the values the
 motors YAML holds; :mod:`sysid.model.motors_yaml` reads them.
 
-Joint torque from motor current is eq. 6 of the EveR6 paper: ``tau = N * K * I``.
+Joint torque from motor current is eq. 6 of the EveR6 paper, ``tau = N * K * I``: the one
+implementation is :func:`torque_from_current` (and its inverse :func:`current_from_torque`), with
+``N·K`` from :attr:`MotorSpec.torque_per_amp`; every conversion in sysid goes through them.
 """
 
 from __future__ import annotations
@@ -15,9 +17,49 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import MotorSpecError
+from sysid.errors import JointMismatchError, MotorSpecError
 
-__all__ = ["MotorSpec", "FrictionSpec", "JointLimits"]
+__all__ = ["MotorSpec", "FrictionSpec", "JointLimits", "torque_from_current", "current_from_torque"]
+
+
+def _gains(values: np.ndarray, torque_per_amp: np.ndarray | float) -> np.ndarray:
+    nk = np.asarray(torque_per_amp, dtype=float)
+    if nk.ndim == 1 and values.ndim >= 1 and values.shape[-1] != nk.shape[0]:
+        raise JointMismatchError(f"{values.shape[-1]} columns for {nk.shape[0]} joints' N·K; give one column "
+                                 "per identified joint, in the robot's joint order")
+    return nk
+
+
+def torque_from_current(current: np.ndarray | float, torque_per_amp: np.ndarray | float) -> np.ndarray:
+    """Eq. 6: motor-side joint torque ``τ = N·K·I`` [N·m].
+
+    Args:
+        current: motor currents I [A]: (N, n) samples, (n,) one tick, or a scalar.
+        torque_per_amp: N·K [N·m/A]: (n,) per joint (:meth:`sysid.model.RobotSpec.torque_per_amp`)
+            or a scalar (:attr:`MotorSpec.torque_per_amp`).
+
+    Returns:
+        τ [N·m], the broadcast shape of the two.
+
+    Raises:
+        JointMismatchError: the last axis of ``current`` is not one per joint.
+    """
+    current = np.asarray(current, dtype=float)
+    return current * _gains(current, torque_per_amp)
+
+
+def current_from_torque(torque: np.ndarray | float, torque_per_amp: np.ndarray | float) -> np.ndarray:
+    """Eq. 6 inverted: the motor current ``I = τ / (N·K)`` [A] that gives joint torque τ.
+
+    Args:
+        torque: joint torques τ [N·m]: (N, n), (n,) or a scalar.
+        torque_per_amp: N·K [N·m/A], (n,) or a scalar (see :func:`torque_from_current`).
+
+    Raises:
+        JointMismatchError: the last axis of ``torque`` is not one per joint.
+    """
+    torque = np.asarray(torque, dtype=float)
+    return torque / _gains(torque, torque_per_amp)
 
 
 def _finite_positive(value: float, what: str, where: str) -> None:
@@ -69,15 +111,7 @@ class MotorSpec:
     @property
     def torque_limit(self) -> float:
         """Joint torque at the current limit, N·K·I_max [N·m] (inf if unlimited)."""
-        return self.torque_per_amp * self.current_limit
-
-    def torque_from_current(self, current: np.ndarray | float) -> np.ndarray:
-        """Joint torque [N·m] from motor current [A], eq. 6 (any shape)."""
-        return np.asarray(current, dtype=float) * self.torque_per_amp
-
-    def current_from_torque(self, torque: np.ndarray | float) -> np.ndarray:
-        """Motor current [A] that gives the joint torque [N·m] (any shape)."""
-        return np.asarray(torque, dtype=float) / self.torque_per_amp
+        return float(torque_from_current(self.current_limit, self.torque_per_amp))
 
 
 @dataclass(frozen=True)

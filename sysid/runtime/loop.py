@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.model.drives import torque_from_current
 from sysid.runtime.admittance import VariableAdmittance
 from sysid.runtime.observer import MomentumObserver
 
@@ -108,8 +109,8 @@ def run_interaction(
     mean_current = reading.current  # unused by the observer's first step
     for k in range(steps):
         # the runtime's tick: all blocks on the latest report, no sample lost between them
-        tau_motor = reading.current * plant.torque_per_amp
-        tau_hat = observer.step(reading.q, reading.dq, tau_motor, mean_current * plant.torque_per_amp)
+        tau_motor = torque_from_current(reading.current, plant.torque_per_amp)
+        tau_hat = observer.step(reading.q, reading.dq, tau_motor, torque_from_current(mean_current, plant.torque_per_amp))
         theta0 = dtheta0 = ddtheta0 = None
         if plan is not None:
             theta0, dtheta0, ddtheta0 = plan(reading.t + period)

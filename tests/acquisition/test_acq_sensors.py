@@ -1,4 +1,4 @@
-"""Sensors and eq. 6: resolution, noise floor, τ = N·K·I."""
+"""Sensors: resolution and noise floor (eq. 6 itself: tests/model/test_drives_and_motors.py)."""
 
 from __future__ import annotations
 
@@ -7,17 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from sysid.acquisition import SensorModel, torque_from_current
-from sysid.errors import InputError, JointMismatchError
-
-
-def test_torque_from_current_is_eq6(ever6):
-    current = np.array([[1.0, -2.0, 0.5, 0.0, 3.0, -1.0]])
-    nk = np.array([m.gear_ratio * m.torque_constant for m in ever6.motors])
-    np.testing.assert_array_equal(torque_from_current(ever6, current), current * nk)
-    assert nk[0] == pytest.approx(100 * 0.0369)  # EveR6 joint 1: N = 100, K = 0.0369 N·m/A
-    with pytest.raises(JointMismatchError):
-        torque_from_current(ever6, np.zeros((2, 3)))
+from sysid.acquisition import SensorModel
+from sysid.errors import InputError
 
 
 def test_noise_floor_and_resolutions(ever6):

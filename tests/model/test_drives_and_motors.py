@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import ast
 import math
+from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from sysid.errors import MotorSpecError, SysidError
+from sysid.errors import JointMismatchError, MotorSpecError, SysidError
 from sysid.model import MotorSpec, load_robot, parse_motors, robot_from_urdf
+from sysid.model.drives import current_from_torque, torque_from_current
 from sysid.model.urdf import parse_urdf
 
 from tests.helpers import random_chain_urdf
@@ -25,8 +31,60 @@ def test_motor_spec_derived_values():
     assert m.torque_per_amp == pytest.approx(3.69)
     assert m.armature == pytest.approx(0.18)
     assert m.torque_limit == pytest.approx(29.52)
-    assert float(m.torque_from_current(2.0)) == pytest.approx(7.38)  # eq. 6: N*K*I
-    assert float(m.current_from_torque(m.torque_from_current(1.234))) == pytest.approx(1.234)
+    assert float(torque_from_current(2.0, m.torque_per_amp)) == pytest.approx(7.38)  # eq. 6: N*K*I
+    assert m.torque_limit == float(torque_from_current(m.current_limit, m.torque_per_amp))  # the same function
+
+
+def test_torque_from_current_is_eq6_per_joint(ever6):
+    current = np.array([[1.0, -2.0, 0.5, 0.0, 3.0, -1.0]])
+    nk = np.array([m.gear_ratio * m.torque_constant for m in ever6.motors])
+    np.testing.assert_array_equal(torque_from_current(current, ever6.torque_per_amp()), current * nk)
+    assert nk[0] == pytest.approx(100 * 0.0369)  # EveR6 joint 1: N = 100, K = 0.0369 N·m/A
+    with pytest.raises(JointMismatchError, match="3 columns for 6 joints"):
+        torque_from_current(np.zeros((2, 3)), ever6.torque_per_amp())
+    with pytest.raises(JointMismatchError):
+        current_from_torque(np.zeros(5), ever6.torque_per_amp())
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-50.0, 50.0), min_size=1, max_size=7), st.floats(1.0, 500.0), st.floats(1e-3, 1.0))
+def test_current_from_torque_inverts_eq6(current, gear, k):
+    nk = np.full(len(current), gear * k)
+    back = current_from_torque(torque_from_current(current, nk), nk)
+    np.testing.assert_allclose(back, current, rtol=1e-15, atol=1e-12)  # one multiply and one divide: ~1 ulp each
+
+
+_GAIN_NAMES = {"torque_per_amp", "_true_torque_per_amp", "nk", "per_amp"}
+_SIGNAL_WORDS = ("current", "tau", "torque")
+
+
+def _mentions(node: ast.AST) -> tuple[bool, bool]:
+    """(mentions an N·K gain, mentions a current or torque signal) anywhere inside an expression."""
+    gain = signal = False
+    for sub in ast.walk(node):
+        name = sub.id if isinstance(sub, ast.Name) else sub.attr if isinstance(sub, ast.Attribute) else None
+        if name is None:
+            continue
+        if name in _GAIN_NAMES:
+            gain = True
+        elif any(w in name.lower() for w in _SIGNAL_WORDS):
+            signal = True
+    return gain, signal
+
+
+def test_eq6_is_computed_only_in_sysid_model_drives():
+    """A product or quotient of a current/torque with an N·K gain anywhere else is eq. 6 done inline."""
+    root = Path(__file__).resolve().parents[2] / "sysid"
+    inline = []
+    for path in sorted(root.rglob("*.py")):
+        if path == root / "model" / "drives.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Mult, ast.Div)):
+                (g1, s1), (g2, s2) = _mentions(node.left), _mentions(node.right)
+                if (g1 and s2 and not g2) or (g2 and s1 and not g1):
+                    inline.append(f"sysid/{path.relative_to(root).as_posix()}:{node.lineno}")
+    assert not inline, f"eq. 6 inline (call sysid.model.drives.torque_from_current / current_from_torque): {inline}"
 
 
 @pytest.mark.parametrize("field,value", [("gear_ratio", 0), ("gear_ratio", -100), ("torque_constant", 0.0),
