@@ -16,13 +16,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
-from sysid.errors import InputError
+from sysid.errors import OutputPathError
 
-__all__ = ["OutputPathError", "atomic_write", "atomic_write_text", "check_output", "umask_mode", "write_temporary"]
-
-
-class OutputPathError(InputError):
-    """An output path that cannot be written: a directory, a missing parent folder, no write access."""
+__all__ = ["atomic_write", "atomic_write_text", "check_output", "umask_mode", "write_temporary"]
 
 
 def check_output(path: str | os.PathLike[str], *, option: str = "-o", folder: bool = False,

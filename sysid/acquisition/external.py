@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError, JointMismatchError
+from sysid.errors import FileFormatError, InputError, JointMismatchError
 
 __all__ = ["TorqueEvent", "TorqueTable", "ExternalTorque", "parse_tau_ext", "read_tau_ext_csv"]
 
@@ -83,9 +83,9 @@ class TorqueTable:
         t = np.asarray(self.t, dtype=float)
         v = np.asarray(self.values, dtype=float)
         if t.ndim != 1 or t.size < 1 or v.shape != (t.size, len(self.joints)):
-            raise InputError(f"{self.source}: expected t (M,) and one column per joint, got {t.shape}, {v.shape}")
+            raise FileFormatError(f"{self.source}: expected t (M,) and one column per joint, got {t.shape}, {v.shape}")
         if not (np.isfinite(t).all() and np.isfinite(v).all()) or (np.diff(t) <= 0.0).any():
-            raise InputError(f"{self.source}: expected finite values and strictly increasing t; repair the file")
+            raise FileFormatError(f"{self.source}: expected finite values and strictly increasing t; repair the file")
 
 
 @dataclass(frozen=True)
@@ -151,25 +151,25 @@ def read_tau_ext_csv(path: str | os.PathLike[str]) -> TorqueTable:
     """Read an external-torque CSV: header ``t,<joint>,...``, rows in SI (s, N·m).
 
     Raises:
-        InputError: missing file, no ``t`` column, non-numeric or non-finite values, fewer
+        FileFormatError: missing file, no ``t`` column, non-numeric or non-finite values, fewer
             than one row, times not increasing.
     """
     path = Path(path)
     try:
         lines = [ln for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
     except FileNotFoundError:
-        raise InputError(f"--tau-ext {path}: file not found; give a CSV t,<joint>,... or step:/pulse: spec") from None
+        raise FileFormatError(f"--tau-ext {path}: file not found; give a CSV t,<joint>,... or step:/pulse: spec") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"--tau-ext {path}: cannot read it ({exc}); give a readable UTF-8 CSV") from None
+        raise FileFormatError(f"--tau-ext {path}: cannot read it ({exc}); give a readable UTF-8 CSV") from None
     header = [h.strip() for h in lines[0].split(",")] if lines else []
     if not header or header[0] != "t" or len(header) < 2 or len(lines) < 2:
-        raise InputError(f"--tau-ext {path}: expected a header 't,<joint>,...' and at least one row of [s, N·m]")
+        raise FileFormatError(f"--tau-ext {path}: expected a header 't,<joint>,...' and at least one row of [s, N·m]")
     try:
         data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]], dtype=float)
     except ValueError:
-        raise InputError(f"--tau-ext {path}: non-numeric value; expected numbers in s and N·m") from None
+        raise FileFormatError(f"--tau-ext {path}: non-numeric value; expected numbers in s and N·m") from None
     if data.ndim != 2 or data.shape[1] != len(header):
-        raise InputError(f"--tau-ext {path}: rows must have {len(header)} fields like the header")
+        raise FileFormatError(f"--tau-ext {path}: rows must have {len(header)} fields like the header")
     return TorqueTable(data[:, 0], data[:, 1:], tuple(header[1:]), source=str(path))
 
 

@@ -33,7 +33,7 @@ from sysid.acquisition.import_common import (
 )
 from sysid.acquisition.resample import Stream, resample_streams
 from sysid.dataset.ros2_bag import BagTopic, read_joint_state_topics
-from sysid.errors import DatasetError, InputError, JointMismatchError
+from sysid.errors import DatasetError, InputError, JointMismatchError, UnitError
 from sysid.model.robot import RobotSpec
 
 __all__ = ["BagOptions", "import_bag"]
@@ -59,7 +59,7 @@ class BagOptions:
 
     def __post_init__(self) -> None:
         if self.effort_unit not in ("A", "mA", "Nm"):
-            raise InputError(f"--effort-unit: expected 'A', 'mA' (current) or 'Nm' (torque), got {self.effort_unit!r}")
+            raise UnitError(f"--effort-unit: expected 'A', 'mA' (current) or 'Nm' (torque), got {self.effort_unit!r}")
         if not self.topic.startswith("/"):
             raise InputError(f"--topic {self.topic!r}: expected a topic name such as /joint_states")
         if self.current_from != "effort" and not self.current_from.startswith("/"):

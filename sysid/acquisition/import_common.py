@@ -33,7 +33,7 @@ from typing import Any, Literal
 from sysid.acquisition.metadata import metadata_header
 from sysid.acquisition.resample import CleanOptions, Resampled
 from sysid.dataset import Dataset
-from sysid.errors import InputError, JointMismatchError
+from sysid.errors import JointMismatchError, OutputPathError
 from sysid.model.drives import current_from_torque, torque_from_current
 from sysid.model.robot import RobotSpec
 
@@ -59,15 +59,15 @@ def parse_joint_map(items: Iterable[str] | None) -> dict[str, str]:
     """``["shoulder=l_joint1", ...]`` -> ``{"shoulder": "l_joint1"}`` (log name -> model name).
 
     Raises:
-        InputError: an item is not ``LOG_NAME=MODEL_NAME`` or a log name is mapped twice.
+        JointMismatchError: an item is not ``LOG_NAME=MODEL_NAME`` or a log name is mapped twice.
     """
     out: dict[str, str] = {}
     for item in items or ():
         log_name, sep, model_name = (part.strip() for part in item.partition("="))
         if not sep or not log_name or not model_name:
-            raise InputError(f"--map {item!r}: expected LOG_NAME=MODEL_NAME, e.g. --map shoulder_pan=l_joint1")
+            raise JointMismatchError(f"--map {item!r}: expected LOG_NAME=MODEL_NAME, e.g. --map shoulder_pan=l_joint1")
         if log_name in out:
-            raise InputError(f"--map: {log_name!r} is mapped twice ({out[log_name]!r}, {model_name!r}); map it once")
+            raise JointMismatchError(f"--map: {log_name!r} is mapped twice ({out[log_name]!r}, {model_name!r}); map it once")
         out[log_name] = model_name
     return out
 
@@ -91,7 +91,7 @@ class ImportOptions:
         targets = list(self.joint_map.values())
         dup = sorted({x for x in targets if targets.count(x) > 1})
         if dup:
-            raise InputError(f"--map: model joint(s) {dup} are the target of several log names; map one to each")
+            raise JointMismatchError(f"--map: model joint(s) {dup} are the target of several log names; map one to each")
 
 
 @dataclass(frozen=True)
@@ -309,13 +309,13 @@ def check_output(output: str | os.PathLike[str], inputs: Iterable[Path]) -> Path
     """The output path, refusing to overwrite an input (inputs are never modified).
 
     Raises:
-        InputError: the output is one of the input files or inside the input bag.
+        OutputPathError: the output is one of the input files or inside the input bag.
     """
     out = Path(output)
     target = out.resolve()
     for src in inputs:
         src = src.resolve()
         if target == src or src in target.parents:
-            raise InputError(f"-o {out}: that would overwrite the input {src.name}; write the dataset elsewhere")
+            raise OutputPathError(f"-o {out}: that would overwrite the input {src.name}; write the dataset elsewhere")
     return out
 

@@ -46,7 +46,7 @@ from sysid.acquisition.import_common import (
     source_digest,
 )
 from sysid.acquisition.resample import Stream, resample_streams
-from sysid.errors import DatasetError, InputError
+from sysid.errors import DatasetError, FileFormatError, InputError, UnitError
 from sysid.model.robot import RobotSpec
 
 __all__ = ["TIME_SCALE", "TIME_UNITS", "CsvOptions", "import_csv", "load_column_map"]
@@ -97,11 +97,11 @@ class CsvOptions:
 
     def __post_init__(self) -> None:
         if self.time_unit not in TIME_UNITS:
-            raise InputError(f"--time-unit: expected one of {list(TIME_UNITS)}, got {self.time_unit!r}")
+            raise UnitError(f"--time-unit: expected one of {list(TIME_UNITS)}, got {self.time_unit!r}")
         if self.angle_unit not in ("rad", "deg"):
-            raise InputError(f"--angle-unit: expected 'rad' or 'deg', got {self.angle_unit!r}")
+            raise UnitError(f"--angle-unit: expected 'rad' or 'deg', got {self.angle_unit!r}")
         if self.current_unit not in CURRENT_SCALE:
-            raise InputError(f"--current-unit: expected one of {list(CURRENT_SCALE)}, got {self.current_unit!r}")
+            raise UnitError(f"--current-unit: expected one of {list(CURRENT_SCALE)}, got {self.current_unit!r}")
         if self.current is not None and self.torque is not None:
             raise InputError("--current and --torque: give one of them (the log carries current or torque)")
         for flag, template in (("--position", self.position), ("--velocity", self.velocity),
@@ -121,29 +121,29 @@ def load_column_map(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read and check a column map file (YAML or JSON; see the module docstring).
 
     Raises:
-        InputError: unreadable file, or a map without ``time`` and ``joints`` entries of the
+        FileFormatError: unreadable file, or a map without ``time`` and ``joints`` entries of the
             right form.
     """
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise InputError(
+        raise FileFormatError(
             f"--columns {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file"
         ) from None
     example = "e.g. {time: 0, joints: {j1: {position: 1, velocity: 2, current: 3}}}"
     joints = data.get("joints") if isinstance(data, dict) else None
     if not isinstance(joints, dict) or not joints or "time" not in data:
-        raise InputError(f"--columns {path}: expected a 'time' column and a non-empty 'joints' mapping, {example}")
+        raise FileFormatError(f"--columns {path}: expected a 'time' column and a non-empty 'joints' mapping, {example}")
     for joint, spec in data["joints"].items():
         keys = set(spec) if isinstance(spec, dict) else set()
         if not isinstance(spec, dict) or "position" not in keys or keys - set(_QUANTITIES) or \
                 ("current" in keys) == ("torque" in keys):
-            raise InputError(f"--columns {path}: joint {joint!r} needs position, optional velocity and exactly one of "
+            raise FileFormatError(f"--columns {path}: joint {joint!r} needs position, optional velocity and exactly one of "
                              f"current or torque, got {sorted(keys)}; {example}")
     kinds = {"current" if "current" in s else "torque" for s in data["joints"].values()}
     if len(kinds) > 1:
-        raise InputError(f"--columns {path}: some joints give current and some torque; give the same for every joint")
+        raise FileFormatError(f"--columns {path}: some joints give current and some torque; give the same for every joint")
     return {"time": data["time"], "joints": {str(k): dict(v) for k, v in data["joints"].items()}}
 
 
@@ -367,7 +367,7 @@ def import_csv(
                            "repair or delete that line")
     if csv.time_unit == "samples":
         if options.clean.rate_hz is None:
-            raise InputError(f"{path}: --time-unit samples needs --rate HZ, the rate of the sample index "
+            raise UnitError(f"{path}: --time-unit samples needs --rate HZ, the rate of the sample index "
                              f"in {_describe(table, time_col)} (e.g. --rate 1000)")
         scale = 1e9 / options.clean.rate_hz
     else:

@@ -35,7 +35,7 @@ from sysid.acquisition.import_bag import BagOptions
 from sysid.acquisition.import_common import ImportOptions, parse_joint_map
 from sysid.acquisition.import_csv import CsvOptions, load_column_map
 from sysid.acquisition.resample import CleanOptions
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError, UnitError
 
 __all__ = ["BAG_KEYS", "CLEAN_KEYS", "CSV_KEYS", "LogMapping", "load_mapping_file", "log_mapping"]
 
@@ -93,7 +93,7 @@ class LogMapping:
                               header=not v.get("no-header"),
                               columns=load_column_map(columns) if columns else None)
         if v.get("effort-unit") is None:
-            raise InputError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm: say whether the effort field holds "
+            raise UnitError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm: say whether the effort field holds "
                              "a current (A, mA) or a joint torque (Nm)")
         given = {"topic": v.get("topic"), "current_from": v.get("current-from"), "stamp": v.get("stamp")}
         return BagOptions(str(v["effort-unit"]), **{k: x for k, x in given.items() if x is not None})  # type: ignore[arg-type]
@@ -110,20 +110,20 @@ def load_mapping_file(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a mapping file (YAML or JSON; see the module docstring) into ``{flag name: value}``.
 
     Raises:
-        InputError: unreadable file, not a mapping, or an unknown key.
+        FileFormatError: unreadable file, not a mapping, or an unknown key.
     """
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise InputError(f"--mapping {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file") from None
+        raise FileFormatError(f"--mapping {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file") from None
     if not isinstance(data, dict):
-        raise InputError(f"--mapping {path}: expected a mapping of option names to values, e.g. 'time-col: Time'")
+        raise FileFormatError(f"--mapping {path}: expected a mapping of option names to values, e.g. 'time-col: Time'")
     out: dict[str, Any] = {}
     for key, value in data.items():
         name = str(key).replace("_", "-")
         if name not in _ALL:
-            raise InputError(f"--mapping {path}: unknown key {key!r}; keys are {sorted(_ALL)}")
+            raise FileFormatError(f"--mapping {path}: unknown key {key!r}; keys are {sorted(_ALL)}")
         out[name] = value
     if isinstance(out.get("map"), dict):
         out["map"] = [f"{k}={v}" for k, v in out["map"].items()]

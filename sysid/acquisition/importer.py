@@ -16,7 +16,7 @@ from sysid.acquisition.import_bag import BagOptions, import_bag
 from sysid.acquisition.import_common import ImportOptions, ImportResult, check_output
 from sysid.acquisition.import_csv import CsvOptions, import_csv
 from sysid.dataset import write_dataset
-from sysid.errors import DatasetError, InputError
+from sysid.errors import DatasetError, InputError, UnitError
 
 if TYPE_CHECKING:
     from sysid.acquisition.import_mapping import LogMapping
@@ -90,7 +90,7 @@ def import_log(
         return import_csv(src, robot, csv, options)
     if kind == "bag":
         if bag is None:
-            raise InputError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm (what its effort field holds)")
+            raise UnitError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm (what its effort field holds)")
         return import_bag(src, robot, bag, options)
     raise InputError(f"--format: expected 'auto', 'csv' or 'bag', got {fmt!r}")
 

@@ -23,7 +23,7 @@ from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.simulate import SimSettings, check_trajectory, iter_simulation, make_plant, n_samples
 from sysid.acquisition.trajectory import Trajectory
 from sysid.dataset import DatasetWriter
-from sysid.errors import InputError
+from sysid.errors import InputError, OutputPathError
 from sysid.model.robot import RobotSpec
 
 __all__ = ["RecordSummary", "record_sim"]
@@ -104,14 +104,14 @@ class RecordSummary:
 
 def _check_output(output: Path, trajectory: Trajectory, tau_ext: ExternalTorque | None) -> None:
     if output.suffix != ".mcap":
-        raise InputError(f"-o {output}: a dataset is an .mcap file; name the output e.g. run.mcap")
+        raise OutputPathError(f"-o {output}: a dataset is an .mcap file; name the output e.g. run.mcap")
     if not output.parent.is_dir():
-        raise InputError(f"-o {output}: directory {output.parent} does not exist; create it first")
+        raise OutputPathError(f"-o {output}: directory {output.parent} does not exist; create it first")
     inputs = [trajectory.source] + ([tab.source for tab in tau_ext.tables] if tau_ext else [])
     if output.exists():
         for src in inputs:
             if src and Path(src).exists() and os.path.samefile(src, output):
-                raise InputError(f"-o {output}: is an input file; inputs are never overwritten, choose another name")
+                raise OutputPathError(f"-o {output}: is an input file; inputs are never overwritten, choose another name")
 
 
 def record_sim(

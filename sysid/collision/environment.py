@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from sysid.collision.shapes import Shape, parse_shape
-from sysid.errors import InputError
+from sysid.errors import FileFormatError
 
 __all__ = ["load_environment", "parse_environment"]
 
@@ -27,22 +27,22 @@ def parse_environment(data: object, where: str) -> tuple[list[Shape], list[str]]
     """Shapes and intended-contact names from parsed YAML (see the module docstring).
 
     Raises:
-        InputError: not a mapping with an ``environment`` list, a bad shape, duplicate names.
+        FileFormatError: not a mapping with an ``environment`` list, a bad shape, duplicate names.
     """
     if not isinstance(data, Mapping) or not isinstance(data.get("environment"), list):
-        raise InputError(f"{where}: expected a mapping with 'environment: [shapes]', e.g. "
+        raise FileFormatError(f"{where}: expected a mapping with 'environment: [shapes]', e.g. "
                          "environment: [{name: table, plane: {normal: [0, 0, 1], offset: -0.35}}]")
     unknown = sorted(set(data) - {"environment", "intended_contact"})
     if unknown:
-        raise InputError(f"{where}: unknown key(s) {unknown}; expected 'environment' and optional 'intended_contact'")
+        raise FileFormatError(f"{where}: unknown key(s) {unknown}; expected 'environment' and optional 'intended_contact'")
     shapes = [parse_shape(e, f"{where}: environment[{k}]", link=None, default_name=f"env{k}")
               for k, e in enumerate(data["environment"])]
     names = [s.name for s in shapes]
     if len(set(names)) != len(names):
-        raise InputError(f"{where}: environment shape names must be unique, got {names}")
+        raise FileFormatError(f"{where}: environment shape names must be unique, got {names}")
     intended = data.get("intended_contact") or []
     if not isinstance(intended, list) or not set(map(str, intended)) <= set(names):
-        raise InputError(f"{where}: intended_contact must list environment shape names among {names}, got {intended!r}")
+        raise FileFormatError(f"{where}: intended_contact must list environment shape names among {names}, got {intended!r}")
     return shapes, [str(n) for n in intended]
 
 
@@ -50,7 +50,7 @@ def load_environment(path: str | Path) -> tuple[list[Shape], list[str]]:
     """Read ``env.yaml``: (shapes, intended-contact names).
 
     Raises:
-        InputError: unreadable file, bad YAML or content (one line naming the entry).
+        FileFormatError: unreadable file, bad YAML or content (one line naming the entry).
     """
     from sysid.collision.geometry import _read_yaml
 

@@ -38,7 +38,7 @@ import pinocchio as pin
 import yaml
 
 from sysid.collision.shapes import Shape, parse_shape, rpy_matrix
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError
 from sysid.model.robot import RobotSpec
 
 __all__ = ["NEAR_M", "CollisionGeometry", "collision_geometry", "load_collision_yaml", "urdf_collision_shapes"]
@@ -53,16 +53,16 @@ def _read_yaml(path: str | Path, what: str) -> Any:
     try:
         return yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise InputError(f"{path}: cannot read the {what} ({exc.strerror or exc}); check the path") from None
+        raise FileFormatError(f"{path}: cannot read the {what} ({exc.strerror or exc}); check the path") from None
     except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML ({str(exc).splitlines()[0]}); fix the syntax") from None
+        raise FileFormatError(f"{path}: not valid YAML ({str(exc).splitlines()[0]}); fix the syntax") from None
 
 
 def _pairs(value: Any, where: str) -> list[tuple[str, str]]:
     if value is None:
         return []
     if not isinstance(value, list) or not all(isinstance(p, list) and len(p) == 2 for p in value):
-        raise InputError(f"{where}: 'allow' must be a list of [link_a, link_b] pairs, got {value!r}")
+        raise FileFormatError(f"{where}: 'allow' must be a list of [link_a, link_b] pairs, got {value!r}")
     return [(str(a), str(b)) for a, b in value]
 
 
@@ -70,18 +70,18 @@ def load_collision_yaml(path: str | Path) -> tuple[list[Shape], list[tuple[str, 
     """Robot shapes and allowed pairs from a collision YAML (``links: {LINK: [shapes]}, allow: [...]``).
 
     Raises:
-        InputError: unreadable file, bad structure or shape (one line naming the entry).
+        FileFormatError: unreadable file, bad structure or shape (one line naming the entry).
     """
     data = _read_yaml(path, "collision geometry")
     if not isinstance(data, Mapping) or not isinstance(data.get("links"), Mapping):
-        raise InputError(f"{path}: expected a mapping with 'links: {{LINK: [shapes]}}'")
+        raise FileFormatError(f"{path}: expected a mapping with 'links: {{LINK: [shapes]}}'")
     unknown = sorted(set(data) - {"links", "allow"})
     if unknown:
-        raise InputError(f"{path}: unknown key(s) {unknown}; expected 'links' and optional 'allow'")
+        raise FileFormatError(f"{path}: unknown key(s) {unknown}; expected 'links' and optional 'allow'")
     shapes = []
     for link, entries in data["links"].items():
         if not isinstance(entries, list):
-            raise InputError(f"{path}: links.{link} must be a list of shapes")
+            raise FileFormatError(f"{path}: links.{link} must be a list of shapes")
         for k, entry in enumerate(entries):
             shapes.append(parse_shape(entry, f"{path}: links.{link}[{k}]", link=str(link), default_name=f"shape{k}"))
     return shapes, _pairs(data.get("allow"), f"{path}")

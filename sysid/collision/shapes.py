@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError
 
 __all__ = ["KINDS", "Shape", "parse_shape", "rpy_matrix"]
 
@@ -156,7 +156,7 @@ def _vector(value: Any, n: int, what: str) -> np.ndarray:
     except (TypeError, ValueError):
         out = np.array([])
     if out.shape != (n,) or not np.all(np.isfinite(out)):
-        raise InputError(f"{what}: expected {n} numbers, got {value!r}")
+        raise FileFormatError(f"{what}: expected {n} numbers, got {value!r}")
     return out
 
 
@@ -166,7 +166,7 @@ def _number(value: Any, what: str) -> float:
     except (TypeError, ValueError):
         out = math.nan
     if not math.isfinite(out):
-        raise InputError(f"{what}: expected a number, got {value!r}")
+        raise FileFormatError(f"{what}: expected a number, got {value!r}")
     return out
 
 
@@ -183,21 +183,21 @@ def parse_shape(entry: Any, where: str, link: str | None = None, default_name: s
         InputError: not a mapping, no or several kinds, a missing or bad field.
     """
     if not isinstance(entry, Mapping):
-        raise InputError(f"{where}: a shape is a mapping like {{name: table, plane: {{normal: [0, 0, 1], "
+        raise FileFormatError(f"{where}: a shape is a mapping like {{name: table, plane: {{normal: [0, 0, 1], "
                          f"offset: 0}}}}, got {entry!r}")
     kinds = [k for k in entry if k in KINDS]
     unknown = sorted(set(entry) - set(KINDS) - {"name"})
     if unknown or len(kinds) != 1:
-        raise InputError(f"{where}: expected 'name' and exactly one of {list(KINDS)}, got keys {sorted(entry)}")
+        raise FileFormatError(f"{where}: expected 'name' and exactly one of {list(KINDS)}, got keys {sorted(entry)}")
     kind = kinds[0]
     spec = entry[kind]
     if not isinstance(spec, Mapping):
-        raise InputError(f"{where}: {kind} needs a mapping of {list(KINDS[kind])}")
+        raise FileFormatError(f"{where}: {kind} needs a mapping of {list(KINDS[kind])}")
     allowed = set(KINDS[kind]) | ({"rpy_deg"} if kind == "box" else set())
     missing = [k for k in KINDS[kind] if k not in spec]
     extra = sorted(set(spec) - allowed)
     if missing or extra:
-        raise InputError(f"{where}: {kind} needs {list(KINDS[kind])}" + (" (and optional rpy_deg)" if kind == "box"
+        raise FileFormatError(f"{where}: {kind} needs {list(KINDS[kind])}" + (" (and optional rpy_deg)" if kind == "box"
                          else "") + f"; missing {missing}, unknown {extra}")
     name = str(entry.get("name", default_name))
     if kind == "capsule":
@@ -216,5 +216,5 @@ def parse_shape(entry: Any, where: str, link: str | None = None, default_name: s
     normal = _vector(spec["normal"], 3, f"{where}: plane.normal")
     norm = float(np.linalg.norm(normal))
     if norm < 1e-12:
-        raise InputError(f"{where}: plane.normal must not be zero")
+        raise FileFormatError(f"{where}: plane.normal must not be zero")
     return Shape(name, kind, link, normal=normal / norm, offset=_number(spec["offset"], f"{where}: plane.offset") / norm)

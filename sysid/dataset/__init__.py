@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from sysid.dataset.mcap_chunks import iter_dataset_chunks
 from sysid.dataset.mcap_io import METADATA_NAME, SCHEMA_VERSION, TOPICS, DatasetWriter, write_dataset
-from sysid.dataset.mcap_reader import DatasetWarning, read_dataset
+from sysid.dataset.mcap_reader import read_dataset
 from sysid.dataset.recover import Recovery, find_partials, recover
 from sysid.dataset.record import OPTIONAL_CHANNELS, Dataset, canonical_time, time_to_ns
 from sysid.dataset.ros2_bag import read_joint_state_topics
+from sysid.errors import DatasetWarning  # what the readers warn with
 
 __all__ = [
     "Dataset",

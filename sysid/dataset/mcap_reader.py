@@ -28,16 +28,12 @@ from mcap.stream_reader import get_chunk_data_stream
 from sysid.dataset.mcap_io import METADATA_NAME, SCHEMA_VERSION, TOPICS
 from sysid.dataset.record import Dataset
 from sysid.dataset.ros2_schemas import JOINT_STATE, decode_joint_states
-from sysid.errors import DatasetError
+from sysid.errors import DatasetError, DatasetWarning
 
-__all__ = ["DatasetWarning", "read_dataset"]
+__all__ = ["read_dataset"]
 
 _MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
-
-
-class DatasetWarning(UserWarning):
-    """A dataset file was read only in part (truncated, or samples missing on some topic)."""
 
 
 @dataclass

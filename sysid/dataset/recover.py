@@ -83,7 +83,8 @@ def recover(partial: str | os.PathLike[str], output: str | os.PathLike[str] | No
     """
     from sysid.atomic import check_output
     from sysid.dataset.mcap_io import write_dataset
-    from sysid.dataset.mcap_reader import DatasetWarning, read_dataset
+    from sysid.dataset.mcap_reader import read_dataset
+    from sysid.errors import DatasetWarning
 
     partial = Path(partial)
     out = check_output(default_recovered_path(partial) if output is None else output, inputs=(partial,),

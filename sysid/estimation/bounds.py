@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError
 
 __all__ = ["Bounds", "default_bounds", "physical_bounds", "prior_sigma", "parameter_kind", "parse_fraction",
            "apply_bounds_file"]
@@ -164,28 +164,28 @@ def apply_bounds_file(bounds: Bounds, path: str | Path) -> Bounds:
     """Override bounds from a YAML/JSON file of ``{NAME_OR_GLOB: [lower, upper]}``.
 
     Raises:
-        InputError: missing or malformed file, a pattern matching no parameter, bad values.
+        FileFormatError: missing or malformed file, a pattern matching no parameter, bad values.
     """
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"{path}: bounds file not found")
+        raise FileFormatError(f"{path}: bounds file not found")
     try:
         text = path.read_text(encoding="utf-8")
         data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise InputError(f"{path}: cannot parse the bounds file ({type(exc).__name__}); fix its syntax") from None
+        raise FileFormatError(f"{path}: cannot parse the bounds file ({type(exc).__name__}); fix its syntax") from None
     if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a mapping NAME: [lower, upper]")
+        raise FileFormatError(f"{path}: expected a mapping NAME: [lower, upper]")
     lower, upper = bounds.lower.copy(), bounds.upper.copy()
     for pattern, pair in data.items():
         hits = [i for i, n in enumerate(bounds.names) if fnmatch.fnmatchcase(n, str(pattern))]
         if not hits:
-            raise InputError(f"{path}: {pattern!r} matches no parameter; names look like {bounds.names[0]!r}")
+            raise FileFormatError(f"{path}: {pattern!r} matches no parameter; names look like {bounds.names[0]!r}")
         if not (isinstance(pair, (list, tuple)) and len(pair) == 2):
-            raise InputError(f"{path}: {pattern!r} must map to [lower, upper], got {pair!r}")
+            raise FileFormatError(f"{path}: {pattern!r} must map to [lower, upper], got {pair!r}")
         lo = -np.inf if pair[0] is None else float(pair[0])
         hi = np.inf if pair[1] is None else float(pair[1])
         if lo > hi:
-            raise InputError(f"{path}: contradictory bounds for {pattern!r}: lower {lo:g} > upper {hi:g}")
+            raise FileFormatError(f"{path}: contradictory bounds for {pattern!r}: lower {lo:g} > upper {hi:g}")
         lower[hits], upper[hits] = lo, hi
     return Bounds(bounds.names, lower, upper, f"{bounds.description}; overridden by {path.name}")

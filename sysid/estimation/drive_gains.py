@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, JointMismatchError
 from sysid.regressor.normal_equations import NormalEquations
 
 __all__ = ["JointGain", "DriveGains", "global_gains", "motors_yaml_text"]
@@ -105,7 +105,7 @@ class DriveGains:
         for g in self.joints:
             if g.joint == joint:
                 return g
-        raise InputError(f"drive gains: no joint {joint!r}; the joints are {[g.joint for g in self.joints]}")
+        raise JointMismatchError(f"drive gains: no joint {joint!r}; the joints are {[g.joint for g in self.joints]}")
 
     def to_dict(self) -> dict:
         """JSON-friendly form: method, notes, per joint entries."""

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, JointMismatchError
 from sysid.estimation.drive_gains import DriveGains, global_gains, motors_yaml_text
 from sysid.estimation.sensor_gains import gains_from_sensor
 from sysid.estimation.payload_run import log_normal_equations
@@ -130,7 +130,7 @@ def identify_sensor_gains(robot, logs: Sequence[str | Path], settings: FitSettin
                              "with --joint-torque TEMPLATE (e.g. 'Torque{joint}'), or use --drive-gains global")
         missing = [j for j in robot.joints if j not in blocks[0].names]
         if missing:
-            raise InputError(f"{path}: the log lacks joint(s) {missing}; choose joints with --joints")
+            raise JointMismatchError(f"{path}: the log lacks joint(s) {missing}; choose joints with --joints")
         cols = [blocks[0].names.index(j) for j in robot.joints]
         run = {k: np.concatenate([getattr(b, k) for b in blocks])[:, cols] for k in ("q", "dq", "current", "tau_sensor")}
         t = np.concatenate([b.t for b in blocks])

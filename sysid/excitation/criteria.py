@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, JointMismatchError
 from sysid.excitation.trajectory import Trajectory
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.regressor import Regressor
@@ -109,7 +109,7 @@ def excitation_quality(regressor: Regressor, base: BaseParameters, trajectory: T
         trajectory: the samples; joints must match the regressor's.
     """
     if tuple(trajectory.joints) != tuple(regressor.robot.joints):
-        raise InputError(f"trajectory joints {list(trajectory.joints)} differ from the robot's "
+        raise JointMismatchError(f"trajectory joints {list(trajectory.joints)} differ from the robot's "
                          f"{list(regressor.robot.joints)}")
     w = base.reduce(regressor.stacked(trajectory.q, trajectory.dq, trajectory.ddq))
     kappa, logdet = spectrum_criteria(w)

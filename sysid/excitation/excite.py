@@ -74,9 +74,9 @@ def excite(
             False (nothing written).
     """
     if plot is not None and Path(plot).suffix.lower() != ".png":  # fail before the (long) design
-        from sysid.errors import InputError
+        from sysid.errors import OutputPathError
 
-        raise InputError(f"--plot {plot}: expected a .png path, e.g. --plot traj.png")
+        raise OutputPathError(f"--plot {plot}: expected a .png path, e.g. --plot traj.png")
     from sysid.collision import collision_geometry, load_environment
 
     shapes, intended = load_environment(environment) if environment is not None else ([], [])

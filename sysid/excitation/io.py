@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import DatasetError, InputError, LimitViolationError
+from sysid.errors import DatasetError, LimitViolationError, OutputPathError
 from sysid.excitation.design import ExcitationResult
 from sysid.excitation.trajectory import Trajectory
 from sysid.atomic import write_temporary
@@ -52,13 +52,13 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
         LimitViolationError: the trajectory violates a limit or collides (its clearance
             check) and ``force`` is False; nothing is written. Its one-line message names the first violation; its ``violations``
             attribute holds one line per violation.
-        InputError: the path does not end in ``.csv`` or its folder does not exist.
+        OutputPathError: the path does not end in ``.csv`` or its folder does not exist.
     """
     csv_path = Path(csv_path)
     if csv_path.suffix.lower() != ".csv":
-        raise InputError(f"-o {csv_path}: expected a .csv path (traj.json is written beside it), e.g. -o traj.csv")
+        raise OutputPathError(f"-o {csv_path}: expected a .csv path (traj.json is written beside it), e.g. -o traj.csv")
     if not csv_path.parent.is_dir():
-        raise InputError(f"-o {csv_path}: folder {csv_path.parent} does not exist; create it first")
+        raise OutputPathError(f"-o {csv_path}: folder {csv_path.parent} does not exist; create it first")
     if not result.limits.ok and not force:
         lines = result.limits.lines()
         error = LimitViolationError(
@@ -83,7 +83,7 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
         os.replace(temps[0], csv_path)
         os.replace(temps[1], json_file)
     except OSError as exc:
-        raise InputError(f"-o {csv_path}: cannot write ({exc.strerror or exc}); "
+        raise OutputPathError(f"-o {csv_path}: cannot write ({exc.strerror or exc}); "
                          "check the folder's permissions") from None
     finally:
         for temp in temps:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, JointMismatchError
 from sysid.excitation.trajectory import Trajectory
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import coulomb_shape
@@ -114,7 +114,7 @@ class LimitReport:
 def nominal_torque(robot: RobotSpec, trajectory: Trajectory, regressor: Regressor | None = None) -> np.ndarray:
     """Inverse dynamics of the nominal model with friction and armature [N·m], shape (M, n)."""
     if tuple(trajectory.joints) != tuple(robot.joints):
-        raise InputError(f"trajectory joints {list(trajectory.joints)} differ from the robot's {list(robot.joints)}")
+        raise JointMismatchError(f"trajectory joints {list(trajectory.joints)} differ from the robot's {list(robot.joints)}")
     reg = regressor or Regressor(robot)
     return reg.torque(trajectory.q, trajectory.dq, trajectory.ddq, reg.nominal())
 

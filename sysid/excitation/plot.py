@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import OutputPathError
 from sysid.excitation.design import ExcitationResult
 from sysid.atomic import atomic_write
 
@@ -64,13 +64,13 @@ def save_plot(result: ExcitationResult, path: str | Path) -> Path:
     """Draw :func:`plot_trajectory` into a PNG file (temporary file, then rename).
 
     Raises:
-        InputError: the path does not end in ``.png`` or its folder does not exist.
+        OutputPathError: the path does not end in ``.png`` or its folder does not exist.
     """
     path = Path(path)
     if path.suffix.lower() != ".png":
-        raise InputError(f"--plot {path}: expected a .png path, e.g. --plot traj.png")
+        raise OutputPathError(f"--plot {path}: expected a .png path, e.g. --plot traj.png")
     if not path.parent.is_dir():
-        raise InputError(f"--plot {path}: folder {path.parent} does not exist; create it first")
+        raise OutputPathError(f"--plot {path}: folder {path.parent} does not exist; create it first")
     fig = plot_trajectory(result)
     with atomic_write(path, "wb") as handle:
         fig.savefig(handle, dpi=100, format="png")

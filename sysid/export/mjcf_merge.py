@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.atomic import atomic_write_text
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError
 from sysid.export.engine_model import engine_dynamics
 from sysid.export.mjcf_export import _AXES, fmt, joint_dynamics_attributes, not_expressible
 from sysid.export.params import IdentifiedParameters
@@ -38,11 +38,11 @@ FRAME_TOLERANCE: float = 1e-4
 
 def _read(path: Path) -> ET.ElementTree:
     if not path.is_file():
-        raise InputError(f"--merge {path}: file not found; give the MJCF to merge the identified dynamics into")
+        raise FileFormatError(f"--merge {path}: file not found; give the MJCF to merge the identified dynamics into")
     try:
         return ET.parse(path)
     except ET.ParseError as exc:
-        raise InputError(f"--merge {path}: not valid XML ({exc}); give an MJCF file") from None
+        raise FileFormatError(f"--merge {path}: not valid XML ({exc}); give an MJCF file") from None
 
 
 def merge_mjcf(robot, params: IdentifiedParameters, target: str | Path, output: str | Path,
@@ -63,7 +63,7 @@ def merge_mjcf(robot, params: IdentifiedParameters, target: str | Path, output: 
     tree = _read(target)
     root = tree.getroot()
     if root.tag != "mujoco":
-        raise InputError(f"--merge {target}: root element is <{root.tag}>, expected <mujoco>; give an MJCF file")
+        raise FileFormatError(f"--merge {target}: root element is <{root.tag}>, expected <mujoco>; give an MJCF file")
     for compiler in root.iter("compiler"):
         if compiler.get("inertiafromgeom") == "true":
             raise InputError(f"--merge {target}: compiler inertiafromgeom=\"true\" overrides every <inertial>; set it "
@@ -74,7 +74,7 @@ def merge_mjcf(robot, params: IdentifiedParameters, target: str | Path, output: 
     joint_elements = {j.get("name"): j for j in root.iter("joint")}
     missing = [j for j in params.joints if j not in joint_elements]
     if missing:
-        raise InputError(f"--merge {target}: no joint named {missing}; the MJCF must name its joints as the URDF does")
+        raise FileFormatError(f"--merge {target}: no joint named {missing}; the MJCF must name its joints as the URDF does")
     zeroed = []
     for k, name in enumerate(params.joints):
         joint = joint_elements[name]

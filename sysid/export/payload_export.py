@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError
 from sysid.model.payload import Payload, PayloadLink, payload_link
 
 __all__ = ["payload_from_params", "merge_payload_urdf", "merged_urdf_of"]
@@ -33,7 +33,7 @@ def payload_from_params(content: dict) -> Payload | None:
         return Payload(entry["link"], float(entry["mass"]), np.array(entry["com"], dtype=float),
                        np.array(entry["inertia"], dtype=float))
     except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"params payload: malformed ({exc}); re-run sysid fit --payload") from None
+        raise FileFormatError(f"params payload: malformed ({exc}); re-run sysid fit --payload") from None
 
 
 def merge_payload_urdf(urdf: str, link: PayloadLink) -> str:

@@ -16,7 +16,8 @@ from sysid.kinematics.chain import (
     forward_kinematics,
     frame_origins_axes,
 )
-from sysid.kinematics.ik import IKResult, IKSettings, UnreachableTargetError, differential_ik_step, dls_step, solve_ik
+from sysid.errors import UnreachableTargetError
+from sysid.kinematics.ik import IKResult, IKSettings, differential_ik_step, dls_step, solve_ik
 from sysid.kinematics.jacobian import geometric_jacobian, position_jacobian, smallest_singular_value
 from sysid.kinematics.minjerk import MINJERK_PEAK_VELOCITY_FACTOR, minjerk_profile, minjerk_step
 from sysid.kinematics.plan import PLAN_METHODS, ReachPlan, plan_reach

@@ -23,15 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, UnreachableTargetError
 from sysid.kinematics.chain import ArmChain, end_effector_position
 from sysid.kinematics.jacobian import position_jacobian
 
-__all__ = ["UnreachableTargetError", "IKSettings", "IKResult", "dls_step", "differential_ik_step", "solve_ik"]
-
-
-class UnreachableTargetError(InputError):
-    """A Cartesian target the arm cannot reach within its joint limits."""
+__all__ = ["IKSettings", "IKResult", "dls_step", "differential_ik_step", "solve_ik"]
 
 
 @dataclass(frozen=True)

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, LimitViolationError, UnreachableTargetError
 from sysid.kinematics.chain import ArmChain, end_effector_position
-from sysid.kinematics.ik import IKSettings, UnreachableTargetError, differential_ik_step, solve_ik
+from sysid.kinematics.ik import IKSettings, differential_ik_step, solve_ik
 from sysid.kinematics.minjerk import minjerk_profile, minjerk_step
 
 __all__ = ["PLAN_METHODS", "ReachPlan", "plan_reach"]
@@ -96,7 +96,7 @@ def _check(chain: ArmChain, q0: np.ndarray, target: np.ndarray, tmove: float, ho
         raise InputError(f"reach: expected a hold time >= 0 s after the move, got {hold_s!r}")
     q0 = chain.check_q(q0)
     if q0.ndim != 1 or (q0 < chain.lower - 1e-9).any() or (q0 > chain.upper + 1e-9).any():
-        raise InputError(f"reach: start pose {np.degrees(q0).round(2).tolist()} deg is outside the {chain.name} "
+        raise LimitViolationError(f"reach: start pose {np.degrees(q0).round(2).tolist()} deg is outside the {chain.name} "
                          f"arm's joint limits; give a start within them")
     target = np.asarray(target, dtype=float).reshape(-1)
     if target.shape != (3,) or not np.isfinite(target).all():

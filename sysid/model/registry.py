@@ -10,7 +10,7 @@ import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from sysid.errors import InputError, UnknownRobotError
+from sysid.errors import FileFormatError, InputError, UnknownRobotError
 from sysid.model.bundled import BUNDLED, get_bundled
 from sysid.model.robot import RobotSpec, robot_from_urdf
 
@@ -70,5 +70,5 @@ def load_robot(
     if not Path(text).exists():
         if text in BUNDLED:
             raise UnknownRobotError(f"{text!r} is not a file")
-        raise InputError(f"{text}: URDF file not found; give an existing .urdf path or a bundled name ({list(BUNDLED)})")
+        raise FileFormatError(f"{text}: URDF file not found; give an existing .urdf path or a bundled name ({list(BUNDLED)})")
     return robot_from_urdf(text, motors, joints=joints, locked=locked)

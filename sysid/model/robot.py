@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from sysid.errors import InputError, JointMismatchError
+from sysid.errors import InputError, JointMismatchError, LimitViolationError
 from sysid.model.drives import FrictionSpec, JointLimits, MotorSpec
 from sysid.model.motors_yaml import JointDrive, load_motors, parse_motors
 from sysid.model.urdf import parse_urdf, read_urdf_text
@@ -83,7 +83,7 @@ class RobotSpec:
             limits = self.drives[name].limits
             angle = float(self.locked.get(name, _default_lock(limits)))
             if not (limits.lower - 1e-9 <= angle <= limits.upper + 1e-9) or not math.isfinite(angle):
-                raise InputError(
+                raise LimitViolationError(
                     f"robot {self.name!r}: lock angle of {name} is {math.degrees(angle):.3f} deg, outside its range "
                     f"[{math.degrees(limits.lower):.3f}, {math.degrees(limits.upper):.3f}] deg; choose an angle inside it"
                 )

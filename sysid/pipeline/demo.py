@@ -34,7 +34,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from sysid.errors import InputError
+from sysid.errors import InputError, OutputPathError
 from sysid.report.progress import StageProgress, StageTiming
 
 __all__ = ["DEMO_SCHEMA", "MANIFEST", "DemoSpec", "DemoResult", "run_demo", "SCENARIO_RUNS"]
@@ -154,13 +154,13 @@ class DemoResult:
 def _prepare_folder(output: Path) -> Path | None:
     """Create the output folder; set a previous demo aside (returned) so a failure can restore it."""
     if not output.parent.is_dir():
-        raise InputError(f"-o {output}: parent folder {output.parent} does not exist; create it first")
+        raise OutputPathError(f"-o {output}: parent folder {output.parent} does not exist; create it first")
     if output.exists() and not output.is_dir():
-        raise InputError(f"-o {output}: exists and is not a folder; choose a folder name")
+        raise OutputPathError(f"-o {output}: exists and is not a folder; choose a folder name")
     backup = None
     if output.is_dir() and any(output.iterdir()):
         if not (output / MANIFEST).is_file():
-            raise InputError(f"-o {output}: folder is not empty and holds no {MANIFEST} (not a sysid demo); "
+            raise OutputPathError(f"-o {output}: folder is not empty and holds no {MANIFEST} (not a sysid demo); "
                              "choose a new or empty folder")
         backup = output.with_name(f".{output.name}.previous-{os.getpid()}")
         output.rename(backup)

@@ -219,7 +219,7 @@ def _start_pose(robot: RobotSpec, start_deg: Mapping[str, float]) -> np.ndarray:
     q0 = np.array([math.radians(pose.get(j, 0.0)) for j in robot.joints])
     bad = [j for j, v, lo, hi in zip(robot.joints, q0, lim["lower"], lim["upper"]) if not lo - 1e-9 <= v <= hi + 1e-9]
     if bad:
-        raise InputError(f"start pose: {bad} outside the joint limits; give --start JOINT=DEG within them")
+        raise LimitViolationError(f"start pose: {bad} outside the joint limits; give --start JOINT=DEG within them")
     return q0
 
 

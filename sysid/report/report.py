@@ -19,7 +19,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from sysid.errors import InputError
+from sysid.errors import OutputPathError
 from sysid.report.html import ReportFigure, Section, page
 from sysid.report.inputs import RunInputs, collect_run
 from sysid.report.sections import FIGURE_IDS, Context, excitation_section, provenance_section, summary_section
@@ -94,9 +94,9 @@ def build_report(folder: str | Path) -> Report:
 
 def _check_output(output: Path, suffix: str, flag: str) -> None:
     if output.suffix.lower() != suffix:
-        raise InputError(f"{flag} {output}: expected a {suffix} file name, e.g. report{suffix}")
+        raise OutputPathError(f"{flag} {output}: expected a {suffix} file name, e.g. report{suffix}")
     if not output.parent.is_dir():
-        raise InputError(f"{flag} {output}: folder {output.parent} does not exist; create it first")
+        raise OutputPathError(f"{flag} {output}: folder {output.parent} does not exist; create it first")
 
 
 def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None = None, dpi: int = 100) -> ReportWritten:
@@ -109,7 +109,8 @@ def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None 
         dpi: PNG resolution of the embedded figures.
 
     Raises:
-        InputError: bad output names, or a folder without sysid outputs (nothing is written).
+        OutputPathError: bad output names (nothing is written).
+        InputError: a folder without sysid outputs (nothing is written).
     """
     from sysid.atomic import atomic_write_text
     from sysid.report.fig_common import figure_png

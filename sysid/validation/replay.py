@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, JointMismatchError
 from sysid.runtime.dynamics import RigidBodyModel, identified_dynamics, nominal_dynamics
 from sysid.runtime.observer import ObserverGains, replay_observer
 
@@ -44,7 +44,7 @@ def replay_dataset(dataset, dynamics: RigidBodyModel, gain: float) -> tuple[np.n
     """
     missing = [j for j in dynamics.joints if j not in dataset.names]
     if missing:
-        raise InputError(f"the log lacks joints {missing} of the model; replay the robot it was recorded on")
+        raise JointMismatchError(f"the log lacks joints {missing} of the model; replay the robot it was recorded on")
     ds = dataset.select(list(dynamics.joints))
     estimate = replay_observer(dynamics, ObserverGains(np.full(len(ds.names), gain)), ds.t, ds.q, ds.dq, ds.tau)
     settle = min(ds.n_samples - 1, int(np.ceil(5.0 / gain / ds.dt)))  # skip 5 time constants of start-up

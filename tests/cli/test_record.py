@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from sysid.acquisition import sine_trajectory, write_trajectory
-from sysid.dataset import DatasetWarning, read_dataset
+from sysid.dataset import read_dataset
+from sysid.errors import DatasetWarning
 from sysid.model import load_robot
 from sysid_cli.app import main
 from sysid_cli.record_cmds import Progress

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sysid.dataset import Dataset, DatasetWarning, DatasetWriter, iter_dataset_chunks, read_dataset, write_dataset
-from sysid.errors import DatasetError, InputError
+from sysid.dataset import Dataset, DatasetWriter, iter_dataset_chunks, read_dataset, write_dataset
+from sysid.errors import DatasetError, DatasetWarning, InputError
 
 NAMES = ("j1", "j2", "j3")
 

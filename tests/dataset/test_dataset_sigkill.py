@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sysid.dataset import DatasetWarning, read_dataset
+from sysid.dataset import read_dataset
+from sysid.errors import DatasetWarning
 
 RATE = 100.0  # Hz of log time, paced in real time by the child
 KILL_AFTER = 170  # samples the parent waits for (1.7 s of log time, between two flushes)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sysid.errors import InputError
-from sysid.kinematics import UnreachableTargetError, arm_chain, end_effector_position, plan_reach
+from sysid.errors import InputError, UnreachableTargetError
+from sysid.kinematics import arm_chain, end_effector_position, plan_reach
 from sysid.pipeline.reach_run import REST_POSE_DEG
 
 TARGETS = {"right": (0.2, 0.1, -0.05), "left": (0.2, 0.54, -0.05)}  # mirror images through y = 0.32 m

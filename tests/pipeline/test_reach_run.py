@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sysid.errors import InputError, JointMismatchError, LimitViolationError
-from sysid.kinematics import UnreachableTargetError
+from sysid.errors import InputError, JointMismatchError, LimitViolationError, UnreachableTargetError
 from sysid.model import load_robot
 from sysid.pipeline.reach_run import ReachSpec, run_reach, settling_time
 
