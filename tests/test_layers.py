@@ -15,7 +15,8 @@ The layers, low to high (an edge may only point down, never sideways or up)::
     excitation  acquisition  estimation          the stages that design, record and fit
     export                                       the identified parameters as files
     runtime                                      controllers that run on a robot
-    validation                                   runtime against the simulated robot
+    validation                                   observer replays against recorded logs
+    scenarios                                    the paper's experiments on the simulated robot, a registry
     report                                       figures and HTML of a run folder
     pipeline                                     what chains stages (demo, reach run, fit job)
     bench                                        measurements of everything above
@@ -41,9 +42,10 @@ LAYERS: dict[str, int] = {
     "export": 4,
     "runtime": 5,
     "validation": 6,
-    "report": 7,
-    "pipeline": 8,
-    "bench": 9,
+    "scenarios": 7,
+    "report": 8,
+    "pipeline": 9,
+    "bench": 10,
 }
 _STAGES = tuple(sorted(set(LAYERS) - {"pipeline", "bench"}))
 
@@ -68,12 +70,14 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("runtime", "model"): "controllers run on the robot model",
     ("runtime", "regressor"): "the identified dynamics use the regressor's friction law",
     ("runtime", "export"): "controllers read params.json through the params format",
-    ("validation", "model"): "scenarios load the robot",
-    ("validation", "kinematics"): "scenario motions are minimum-jerk profiles",
-    ("validation", "collision"): "a scenario's motion is checked for clearance",
-    ("validation", "dataset"): "replays and scenarios read and write datasets",
-    ("validation", "acquisition"): "scenarios run the runtime against the simulated robot",
-    ("validation", "runtime"): "replays and scenarios exercise the observer and admittance",
+    ("validation", "dataset"): "a replay reads a log and writes its result as a dataset",
+    ("validation", "runtime"): "replays run the observer on the identified dynamics",
+    ("scenarios", "model"): "a scenario loads its robot",
+    ("scenarios", "kinematics"): "scenario motions are minimum-jerk profiles",
+    ("scenarios", "collision"): "a scenario's motion is checked for clearance (the hug's body is a shape)",
+    ("scenarios", "dataset"): "a scenario run is written as a dataset",
+    ("scenarios", "acquisition"): "scenarios run the runtime against the simulated robot",
+    ("scenarios", "runtime"): "the 10 ms loop of observer and admittance is the scenario",
     ("report", "model"): "figures of a robot (the hug's arms, collision shapes)",
     ("report", "signals"): "measured torque is filtered as the fit filtered it",
     ("report", "dataset"): "the report reads the run folder's recordings",
@@ -82,8 +86,7 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("report", "excitation"): "the report reads traj.csv",
     ("report", "estimation"): "the report checks recordings (and hashes inputs) as the fit does",
     ("report", "export"): "the report reads params.json",
-    ("report", "runtime"): "the hug figure marks the paper's preset poses",
-    ("report", "validation"): "the scenarios' sections and figures",
+    ("report", "scenarios"): "the report iterates over the scenario registry for its sections and figures",
     **{("pipeline", s): "the pipeline chains the stages (and writes the report)" for s in _STAGES},
     **{("bench", s): "benchmarks time every stage and the pipeline" for s in (*_STAGES, "pipeline")},
 }
@@ -94,6 +97,12 @@ PENDING: dict[tuple[str, str], str] = {
     ("estimation/run.py", "export"): "fit runner, moves to sysid/pipeline/fit_job.py (issue 15, fit job)",
     ("estimation/payload_run.py", "export"): "fit runner writing params.json, belongs beside the fit job",
     ("estimation/drive_gains_run.py", "export"): "fit runner writing params.json, belongs beside the fit job",
+    # a scenario module builds its report section and figures with the report's helpers (html,
+    # fig_interaction/fig_hug, metric_table) while the report iterates over the registry: those
+    # helpers belong in the scenario modules or in a drawing layer below both
+    ("scenarios/alpha.py", "report"): "figures and section from sysid.report (upward)",
+    ("scenarios/handshake.py", "report"): "figures and section from sysid.report (upward)",
+    ("scenarios/hug.py", "report"): "figures and section from sysid.report (upward)",
 }
 
 _MODULE_NAME = re.compile(r"sysid(\.[A-Za-z_]\w*)+")
