@@ -69,7 +69,7 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("export", "regressor"): "the engine projection maps the friction law to engine terms",
     ("runtime", "model"): "controllers run on the robot model",
     ("runtime", "regressor"): "the identified dynamics use the regressor's friction law",
-    ("runtime", "export"): "controllers read params.json through the params format",
+    ("validation", "model"): "a replay runs on the robot and its identified model",
     ("validation", "dataset"): "a replay reads a log and writes its result as a dataset",
     ("validation", "runtime"): "replays run the observer on the identified dynamics",
     ("scenarios", "model"): "a scenario loads its robot",
@@ -85,7 +85,6 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("report", "collision"): "the clearance section and figure",
     ("report", "excitation"): "the report reads traj.csv",
     ("report", "estimation"): "the report checks recordings (and hashes inputs) as the fit does",
-    ("report", "export"): "the report reads params.json",
     ("report", "scenarios"): "the report iterates over the scenario registry for its sections and figures",
     **{("pipeline", s): "the pipeline chains the stages (and writes the report)" for s in _STAGES},
     **{("bench", s): "benchmarks time every stage and the pipeline" for s in (*_STAGES, "pipeline")},
@@ -94,15 +93,16 @@ ALLOWED: dict[tuple[str, str], str] = {
 #: Edges not yet mended, each pinned to the file that has it: the test fails when one of them
 #: disappears (delete the entry) as well as when a new one appears.
 PENDING: dict[tuple[str, str], str] = {
-    ("estimation/run.py", "export"): "fit runner, moves to sysid/pipeline/fit_job.py (issue 15, fit job)",
-    ("estimation/payload_run.py", "export"): "fit runner writing params.json, belongs beside the fit job",
-    ("estimation/drive_gains_run.py", "export"): "fit runner writing params.json, belongs beside the fit job",
     # a scenario module builds its report section and figures with the report's helpers (html,
     # fig_interaction/fig_hug, metric_table) while the report iterates over the registry: those
     # helpers belong in the scenario modules or in a drawing layer below both
     ("scenarios/alpha.py", "report"): "figures and section from sysid.report (upward)",
     ("scenarios/handshake.py", "report"): "figures and section from sysid.report (upward)",
     ("scenarios/hug.py", "report"): "figures and section from sysid.report (upward)",
+    # the identified model evaluates its friction with the regressor's friction law, while the
+    # regressor is built on the robot model: the law (regressor/friction.py needs no robot)
+    # belongs below both
+    ("model/identified.py", "regressor"): "FrictionModel and coulomb_shape from sysid.regressor.friction (upward)",
 }
 
 _MODULE_NAME = re.compile(r"sysid(\.[A-Za-z_]\w*)+")
