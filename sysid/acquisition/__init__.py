@@ -52,14 +52,12 @@ _EXPORTS: dict[str, str] = {
     "n_samples": "sysid.acquisition.simulate",
     "parse_tau_ext": "sysid.acquisition.external",
     "physically_consistent": "sysid.acquisition.truth",
-    "pseudo_inertia": "sysid.acquisition.truth",
     "read_tau_ext_csv": "sysid.acquisition.external",
     "read_trajectory": "sysid.acquisition.trajectory_csv",
     "record_sim": "sysid.acquisition.recorder",
     "sim_metadata": "sysid.acquisition.metadata",
     "simulate": "sysid.acquisition.simulate",
     "sine_trajectory": "sysid.acquisition.trajectory",
-    "torque_from_current": "sysid.acquisition.sensors",
     "write_trajectory": "sysid.acquisition.trajectory_csv",
 }
 
@@ -68,8 +66,8 @@ __all__ = [
     "RecordSummary", "SensorModel", "SimBlock", "SimSettings", "SimulatedRobot", "Simulation", "TickTruth",
     "TorqueEvent", "TorqueTable", "Trajectory", "TrueRobot", "TruthPerturbation", "check_trajectory",
     "draw_true_robot", "file_sha256", "iter_simulation", "make_plant", "match_robot", "motor_metadata",
-    "n_samples", "parse_tau_ext", "physically_consistent", "pseudo_inertia", "read_tau_ext_csv",
-    "read_trajectory", "record_sim", "sim_metadata", "simulate", "sine_trajectory", "torque_from_current",
+    "n_samples", "parse_tau_ext", "physically_consistent", "read_tau_ext_csv",
+    "read_trajectory", "record_sim", "sim_metadata", "simulate", "sine_trajectory",
     "write_trajectory",
 ]
 

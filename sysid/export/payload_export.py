@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import FileFormatError, InputError
 from sysid.model.identified import IdentifiedModel
 from sysid.model.payload import Payload, PayloadLink, payload_link
 
@@ -34,7 +34,7 @@ def payload_from_params(params: IdentifiedModel) -> Payload | None:
         return Payload(entry["link"], float(entry["mass"]), np.array(entry["com"], dtype=float),
                        np.array(entry["inertia"], dtype=float))
     except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"params payload: malformed ({exc}); re-run sysid fit --payload") from None
+        raise FileFormatError(f"params payload: malformed ({exc}); re-run sysid fit --payload") from None
 
 
 def merge_payload_urdf(urdf: str, link: PayloadLink) -> str:

@@ -1,6 +1,10 @@
-"""What runs several stages: the fit runner (arm, payload, drive-gain jobs) and, later, the demo.
+"""Pipeline: what runs several stages in a row, above every stage package.
 
-The pipeline layer sits above the stages: it may import any of them, none of them imports it.
+A stage (``acquisition``, ``estimation``, ``runtime``, ...) never imports a sibling stage; work
+that chains stages lives here: :mod:`~sysid.pipeline.fit_job` (``sysid fit``: the arm, payload
+and drive-gain jobs), :mod:`~sysid.pipeline.demo` (``sysid demo``, the whole pipeline into one
+folder) and :mod:`~sysid.pipeline.reach_run` (``sysid reach``, seed 001's reach run on the
+simulated robot). None of the stages imports it.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from sysid.acquisition.truth import TrueRobot
 from sysid.estimation.bounds import physical_bounds
 from sysid.estimation.fit import FitOptions
 from sysid.estimation.friction_select import choose_friction, set_label, wide_model
-from sysid.estimation.run import parse_friction_option
+from sysid.pipeline.fit_job import parse_friction_option
 from sysid.errors import InputError
 from sysid.regressor import Regressor
 from sysid.regressor.friction import FrictionModel

@@ -1,4 +1,4 @@
-"""The reaching task of seed 001 on the simulated robot: plan, PID at 8 ms, gravity feed-forward.
+"""The reaching task of seed 001 run on the simulated robot: plan, PID at 8 ms, gravity feed-forward.
 
 :func:`run_reach` plans the reach of one arm (:func:`~sysid.kinematics.plan_reach`), then
 runs it tick by tick on :class:`~sysid.acquisition.SimulatedRobot` — the true robot of the
@@ -220,7 +220,7 @@ def _start_pose(robot: RobotSpec, start_deg: Mapping[str, float]) -> np.ndarray:
     q0 = np.array([math.radians(pose.get(j, 0.0)) for j in robot.joints])
     bad = [j for j, v, lo, hi in zip(robot.joints, q0, lim["lower"], lim["upper"]) if not lo - 1e-9 <= v <= hi + 1e-9]
     if bad:
-        raise InputError(f"start pose: {bad} outside the joint limits; give --start JOINT=DEG within them")
+        raise LimitViolationError(f"start pose: {bad} outside the joint limits; give --start JOINT=DEG within them")
     return q0
 
 
