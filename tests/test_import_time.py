@@ -74,8 +74,10 @@ def test_fit_loads_no_plotting_or_bag_decoding(tmp_path: Path, ever6) -> None:
     src = _csv(tmp_path, ever6)
     modules, code, err = imported("fit", "ever6", str(src), "-o", str(tmp_path / "p.json"), "--json")
     assert code == 0, err
-    assert "casadi" in modules and "scipy.signal" in modules  # it solves and filters: those it needs
-    assert not modules & set(PLOTS_AND_BAGS), sorted(modules & set(PLOTS_AND_BAGS))
+    assert "casadi" in modules and "sysid.signals.iir" in modules  # it solves and filters: those it needs
+    # The filters are numpy's (sysid.signals.iir): scipy.signal's 1.5-4 s import is not paid.
+    banned = {"scipy.signal", *PLOTS_AND_BAGS}
+    assert not modules & banned, sorted(modules & banned)
 
 
 def _best_wall(cmd: list[str], repeats: int = 7) -> float:

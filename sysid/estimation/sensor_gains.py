@@ -54,10 +54,9 @@ _STILL: float = 0.01
 
 
 def _lowpass(x: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
-    from scipy.signal import butter, sosfiltfilt
+    from sysid.signals.iir import butter_lowpass_sos, sosfiltfilt
 
-    sos = butter(4, cutoff_hz, fs=1.0 / dt, output="sos")
-    return sosfiltfilt(sos, x, axis=0)
+    return sosfiltfilt(butter_lowpass_sos(4, cutoff_hz, 1.0 / dt), x)
 
 
 def _live_runs(tau_sensor: np.ndarray, bounds: np.ndarray, j: int) -> list[int]:

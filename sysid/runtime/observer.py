@@ -136,7 +136,7 @@ def replay_observer(dynamics: RigidBodyModel, gains: ObserverGains, t: np.ndarra
     Returns:
         (N, n) τ̂_ext [N·m]; the first row is zero.
     """
-    import scipy.signal
+    from sysid.signals.iir import SosFilter
 
     t = np.asarray(t, dtype=float)
     n_samples, n = np.shape(q)
@@ -160,5 +160,7 @@ def replay_observer(dynamics: RigidBodyModel, gains: ObserverGains, t: np.ndarra
     a = observer.gains.decay(dt)
     r = np.zeros((n_samples, n))
     for j in range(n):
-        r[1:, j] = scipy.signal.lfilter([1.0 - a[j]], [1.0, -a[j]], u[:, j])
+        # r_k = a·r_(k-1) + (1 − a)·u_k: a first-order section through the block recursion
+        section = np.array([[1.0 - a[j], 0.0, 0.0, 1.0, -a[j], 0.0]])
+        r[1:, j] = SosFilter.build(section, 64).lfilter(u[:, j:j + 1])[:, 0]
     return r

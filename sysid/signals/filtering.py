@@ -32,11 +32,15 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import scipy.signal
 
 from sysid.errors import InputError
+from sysid.signals.iir import butter_lowpass_sos, cached_filter, sos_poles
 
 __all__ = ["Preprocessing", "lowpass", "differentiate", "settle_samples"]
+
+#: Samples per block of :func:`lowpass`'s block recursion (:mod:`sysid.signals.iir`): as fast as
+#: scipy's ``sosfiltfilt`` from a dozen columns on (200k × 12 samples: 0.051 s against 0.056 s).
+_LOWPASS_BLOCK = 32
 
 
 @dataclass(frozen=True)
@@ -118,7 +122,7 @@ class Preprocessing:
 
 def _sos(spec: Preprocessing, dt: float) -> np.ndarray:
     spec.check_rate(dt)
-    return scipy.signal.butter(spec.order, spec.cutoff_hz, btype="low", output="sos", fs=1.0 / dt)
+    return butter_lowpass_sos(spec.order, spec.cutoff_hz, 1.0 / dt)
 
 
 def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> int:
@@ -129,8 +133,7 @@ def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> i
     to ``residual`` relative (used for chunked processing).
     """
     sos = _sos(spec, dt)
-    _, poles, _ = scipy.signal.sos2zpk(sos)
-    radius = float(np.max(np.abs(poles)))
+    radius = float(np.max(np.abs(sos_poles(sos))))
     return int(math.ceil(math.log(residual) / math.log(radius))) + 1
 
 
@@ -147,11 +150,10 @@ def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
         :class:`InputError`.
     """
     x = np.asarray(x, dtype=float)
-    sos = _sos(spec, dt)
-    padlen = 3 * (2 * len(sos) + 1)
-    if x.shape[0] <= padlen:
-        raise InputError(f"{x.shape[0]} samples are too few to filter (need more than {padlen}); record longer")
-    return scipy.signal.sosfiltfilt(sos, x, axis=0)
+    bf = cached_filter(_sos(spec, dt), _LOWPASS_BLOCK)
+    if x.shape[0] <= bf.padlen:
+        raise InputError(f"{x.shape[0]} samples are too few to filter (need more than {bf.padlen}); record longer")
+    return bf.filtfilt(x.reshape(x.shape[0], -1)).reshape(x.shape)
 
 
 def differentiate(x: np.ndarray, dt: float) -> np.ndarray:
