@@ -21,6 +21,7 @@ with ``null`` for an infinite side, e.g. ``{"r_link3.m": [0.8, 1.2], "*.fc": [0,
 from __future__ import annotations
 
 import fnmatch
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -139,6 +140,14 @@ def physical_bounds(names: tuple[str, ...]) -> Bounds:
 
 
 def prior_sigma(names: tuple[str, ...], nominal: np.ndarray) -> np.ndarray:
+    """(p,) the scale σ of the prior toward nominal (:func:`_prior_sigma`, computed once per model:
+    cross-validation asks for it per fold)."""
+    nominal = np.ascontiguousarray(nominal, dtype=float)
+    return _prior_sigma(tuple(names), nominal.tobytes()).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _prior_sigma(names: tuple[str, ...], raw: bytes) -> np.ndarray:
     """(p,) the scale σ of the prior toward nominal, in each parameter's unit; inf: no prior.
 
     Inertial parameters get the half-width of a 100 % box (:func:`default_bounds` with f = 1:
@@ -147,7 +156,7 @@ def prior_sigma(names: tuple[str, ...], nominal: np.ndarray) -> np.ndarray:
     armature get a prior only where the motors file gives a non-zero nominal (σ = |nominal|):
     an unknown value is identified, never pulled to zero.
     """
-    nominal = np.asarray(nominal, dtype=float)
+    nominal = np.frombuffer(raw, dtype=float)
     box = default_bounds(names, nominal, 1.0)
     half = 0.5 * (box.upper - box.lower)
     sigma = np.full(len(names), np.inf)

@@ -19,7 +19,7 @@ import numpy as np
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.consistency import LinkConsistency, link_consistency, solve_lmi
-from sysid.estimation.qp import QPProblem, QPSolution, solve_verified
+from sysid.estimation.qp import QPProblem, QPSolution, solve_inside_bounds, solve_verified
 from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
@@ -206,7 +206,7 @@ def prior_matrix(names: tuple[str, ...], nominal: np.ndarray, a: np.ndarray, wei
     return np.diag(np.where(has, lam / np.where(has, sigma, 1.0) ** 2, 0.0)), lam
 
 
-def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
+def _problem(ne, weights, nominal, bounds, options, scale, proj) -> tuple[QPProblem, float]:
     a, b, _ = ne.weighted(weights)
     a_s = a * np.outer(scale, scale)
     lam = options.regularization * float(np.max(np.diag(a_s))) if options.regularization > 0 else 0.0
@@ -214,7 +214,11 @@ def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
     prior, _ = prior_matrix(ne.names, nominal, a, options.prior)
     h = a + reg + prior
     g = -(b + (reg + prior) @ nominal)
-    problem = QPProblem(h, g, bounds.lower.copy(), bounds.upper.copy(), scale)
+    return QPProblem(h, g, bounds.lower.copy(), bounds.upper.copy(), scale), lam
+
+
+def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
+    problem, lam = _problem(ne, weights, nominal, bounds, options, scale, proj)
     return problem, solve_verified(problem, options.solver), lam
 
 
@@ -245,7 +249,8 @@ def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, optio
     nominal = regressor.nominal()
     scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
-    return _solve(ne, np.ones(regressor.n_joints), base, nominal, bounds, options, scale, proj)[1].x
+    problem, _ = _problem(ne, np.ones(regressor.n_joints), nominal, bounds, options, scale, proj)
+    return solve_inside_bounds(problem, options.solver)
 
 
 def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Bounds,

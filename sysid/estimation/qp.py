@@ -21,6 +21,7 @@ better verified answer under a named warning, or raises. A minimiser beyond
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -28,7 +29,8 @@ import numpy as np
 from sysid.errors import InputError, SolverError
 from sysid.quiet import captured_fds
 
-__all__ = ["QPProblem", "QPSolution", "SOLVERS", "UNBOUNDED_FACTOR", "solve_qp", "solve_verified", "solve_bvls"]
+__all__ = ["QPProblem", "QPSolution", "SOLVERS", "UNBOUNDED_FACTOR", "solve_qp", "solve_verified", "solve_bvls",
+           "solve_inside_bounds"]
 
 #: A solution with |x_i| above this many times parameter i's scale is reported unbounded.
 UNBOUNDED_FACTOR: float = 1e6
@@ -116,6 +118,19 @@ def _scaled(problem: QPProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     return h, problem.g * s, problem.lower / s, problem.upper / s
 
 
+@functools.lru_cache(maxsize=16)
+def _conic(solver: str, p: int, sparsity: tuple[tuple[int, ...], tuple[int, ...]] | None):
+    """A CasADi conic solver for p variables, built once per process (building it costs as much as
+    a solve: 3 ms of 7 for p = 70 with qpOASES). A conic call keeps no state between calls, so a
+    reused solver returns the same bits as a new one (a test checks it)."""
+    import casadi as ca
+
+    options, _ = SOLVERS[solver]
+    hs = ca.Sparsity.dense(p, p) if sparsity is None else ca.Sparsity.triplet(p, p, list(sparsity[0]), list(sparsity[1]))
+    with captured_fds(1, 2):
+        return ca.conic("sysid_qp", solver, {"h": hs}, dict(options))
+
+
 def solve_qp(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
     """Solve a bounded QP with a CasADi conic solver and verify the KKT conditions.
 
@@ -130,9 +145,9 @@ def solve_qp(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
     options, tolerance = SOLVERS[solver]
     h, g, lo, hi = _scaled(problem)
     p = len(g)
-    hs = ca.DM(h).sparsity() if solver != "qpoases" else ca.Sparsity.dense(p, p)
+    rows, cols = np.nonzero(h)
+    conic = _conic(solver, p, None if solver == "qpoases" else (tuple(rows.tolist()), tuple(cols.tolist())))
     with captured_fds(1, 2) as printed:
-        conic = ca.conic("sysid_qp", solver, {"h": hs}, dict(options))
         result = conic(h=ca.DM(h), g=ca.DM(g), lbx=ca.DM(lo), ubx=ca.DM(hi))
     stats = conic.stats()
     y = np.asarray(result["x"]).ravel()
@@ -202,6 +217,72 @@ def solve_verified(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
     note = (f"qp-status: solver {solver} did not succeed ({said}); kept the verified answer of {best.solver} "
             f"(objective {best.objective:.6g}, KKT residual {best.kkt_residual:.1e})")
     return replace(best, warning=note)
+
+
+def _box_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                    max_iter: int) -> np.ndarray | None:
+    """Minimise ½yᵀhy + gᵀy over lo ≤ y ≤ hi by a primal active set (h positive definite), or None.
+
+    From the unconstrained minimiser clipped to the box (the bounds it violates fixed): solve
+    for the free variables with the others at their bounds (one Cholesky); step toward that point until a bound blocks (fix it) or reach it;
+    there, release the fixed variable whose multiplier has the wrong sign, or stop: every
+    KKT condition holds. None when h is not positive definite on the free set or the
+    iterations run out (the caller solves the QP instead).
+    """
+    import scipy.linalg
+
+    p = len(g)
+    try:  # start from the unconstrained minimiser clipped, its violated bounds taken as active
+        target = scipy.linalg.cho_solve(scipy.linalg.cho_factor(h, check_finite=False), -g, check_finite=False)
+    except np.linalg.LinAlgError:
+        target = np.zeros(p)
+    fixed = (target <= lo) | (target >= hi)
+    y = np.clip(target, lo, hi)
+    for _ in range(max_iter):
+        free = ~fixed
+        if np.any(free):
+            rhs = -(g[free] + h[np.ix_(free, fixed)] @ y[fixed])
+            try:
+                factor = scipy.linalg.cho_factor(h[np.ix_(free, free)], check_finite=False)
+            except np.linalg.LinAlgError:
+                return None
+            target = scipy.linalg.cho_solve(factor, rhs, check_finite=False)
+            step = target - y[free]
+            lo_f, hi_f, y_f = lo[free], hi[free], y[free]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(step < 0, (lo_f - y_f) / step, np.where(step > 0, (hi_f - y_f) / step, np.inf))
+            alpha = float(np.min(ratio, initial=np.inf))
+            if alpha < 1.0:
+                k = int(np.argmin(ratio))
+                y[free] = y_f + alpha * step
+                index = np.flatnonzero(free)[k]
+                y[index] = lo[index] if step[k] < 0 else hi[index]
+                fixed[index] = True
+                continue
+            y[free] = target
+        grad = h @ y + g
+        wrong = np.where(fixed & (y <= lo), -grad, 0.0) + np.where(fixed & (y >= hi), grad, 0.0)
+        worst = int(np.argmax(wrong)) if p else 0
+        if not p or wrong[worst] <= 1e-12 * max(1.0, float(np.max(np.abs(g)))):
+            return y
+        fixed[worst] = False
+    return None
+
+
+def solve_inside_bounds(problem: QPProblem, solver: str = "qpoases") -> np.ndarray:
+    """(p,) the QP's minimiser by a small dense active set (:func:`_box_active_set`), else the QP solver.
+
+    The active set ends where the KKT conditions hold, so its answer is the bounded minimiser
+    the QP solver finds (to rounding: a test compares them), in a few Cholesky solves of at
+    most p × p instead of a conic solver's set-up and iterations. For the many small QPs of
+    cross-validation, whose answers are scored, not reported; when H is not positive definite
+    or the iterations run out, :func:`solve_verified` solves it.
+    """
+    h, g, lo, hi = _scaled(problem)
+    y = _box_active_set(h, g, lo, hi, max_iter=4 * len(g) + 10)
+    if y is None or not np.all(np.isfinite(y)) or np.max(np.abs(y), initial=0.0) > UNBOUNDED_FACTOR:
+        return solve_verified(problem, solver).x
+    return y * problem.scale
 
 
 def solve_bvls(problem: QPProblem) -> np.ndarray:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sysid.errors import InputError, SolverError
 from sysid.estimation import SOLVERS, QPProblem, default_bounds, solve_bvls, solve_qp
@@ -111,3 +113,52 @@ def test_solver_that_does_not_succeed_is_named_or_refused(monkeypatch):
     monkeypatch.setattr(qp_module, "solve_qp", broken)
     with pytest.raises(SolverError):
         qp_module.solve_verified(problem, "qpoases")
+
+
+def test_a_reused_conic_solver_returns_the_same_bits_as_a_new_one():
+    import sysid.estimation.qp as qp_module
+
+    for solver in ("qpoases", "daqp"):
+        problem = _problem(3)
+        qp_module._conic.cache_clear()
+        fresh = solve_qp(problem, solver)
+        reused = solve_qp(_problem(3), solver)
+        assert qp_module._conic.cache_info().hits >= 1
+        assert np.array_equal(fresh.x, reused.x) and fresh.status == reused.status
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**16), p=st.integers(1, 40), bounded=st.floats(0.0, 1.0))
+def test_active_set_finds_the_qp_solvers_minimiser(seed, p, bounded):
+    """The cross-validation fast path (solve_inside_bounds) against qpOASES on random convex QPs
+    with lower, upper and two-sided bounds, many of them active."""
+    from sysid.estimation.qp import solve_inside_bounds, solve_verified
+
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(2 * p + 3, p))
+    h = a.T @ a + 1e-6 * np.eye(p)
+    g = -h @ rng.normal(size=p) * 2.0
+    lower = np.where(rng.random(p) < bounded, rng.normal(size=p) * 0.5, -np.inf)
+    upper = np.where(rng.random(p) < bounded / 2, np.where(np.isfinite(lower), lower, 0.0) + rng.random(p), np.inf)
+    problem = QPProblem(h, g, lower, upper, np.exp(rng.normal(size=p)))
+    fast, reference = solve_inside_bounds(problem), solve_verified(problem).x
+    # Feasible: the solve runs in scaled coordinates y = x / scale, so a bound is met to the
+    # rounding of (bound / scale) · scale, 1 ulp-level: 1e-14 relative.
+    slack = 1e-14 * np.maximum(1.0, np.abs(fast))
+    assert np.all(fast >= lower - slack) and np.all(fast <= upper + slack)
+    # Both are the unique minimiser of a strictly convex QP: equal up to the conditioning of h
+    # (qpOASES stops at its own 1e-10-level KKT tolerance), and never a worse objective.
+    assert problem.objective(fast) <= problem.objective(reference) + 1e-9 * max(1.0, abs(problem.objective(reference)))
+    np.testing.assert_allclose(fast, reference, rtol=1e-6, atol=1e-6 * max(1.0, float(np.max(np.abs(reference)))))
+
+
+def test_active_set_hands_a_singular_problem_to_the_qp_solver(monkeypatch):
+    import sysid.estimation.qp as qp_module
+
+    calls = []
+    real = qp_module.solve_verified
+    monkeypatch.setattr(qp_module, "solve_verified", lambda problem, solver="qpoases": calls.append(solver) or real(problem, solver))
+    h = np.diag([1.0, 0.0])
+    problem = QPProblem(h, np.array([1.0, 0.0]), np.array([0.0, -1.0]), np.array([1.0, 1.0]), np.ones(2))
+    x = qp_module.solve_inside_bounds(problem)
+    assert calls == ["qpoases"] and x[0] == pytest.approx(0.0, abs=1e-9)
