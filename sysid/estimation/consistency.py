@@ -10,7 +10,7 @@ The paper's box bounds (eq. 7) do not guarantee it. ``--consistency lmi`` fits i
 log-Cholesky parameterisation of Rucker & Wensing (2022): ``J = U Uᵀ`` with U upper
 triangular, ``U = e^α [[e^d₁, s₁₂, s₁₃, t₁], [0, e^d₂, s₂₃, t₂], [0, 0, e^d₃, t₃], [0, 0, 0, 1]]``,
 so every value of the ten unconstrained numbers θ is a consistent link; CasADi's ipopt
-minimises the same objective as the QP, with the box bounds as constraints on φ(θ).
+minimises the same objective as the QP over (θ, φ) tied by φ = φ(θ), with the box bounds on φ.
 """
 
 from __future__ import annotations
@@ -173,26 +173,36 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
         margins.append(_margin_phi(link))
         links.append(_theta_of_phi(_inside(link, margins[-1])))
     theta0 = np.concatenate(links)
-    th = ca.SX.sym("theta", n_in)
-    rest = ca.SX.sym("rest", p - n_in)
-    phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) + ca.DM(margins[k]) for k in range(n_links)], rest)
+    # Lifted: the decision variables are θ and every scaled parameter y = φ / scale, tied by
+    # y_link = (φ(θ_link) + margin) / scale per link. The objective is then a constant
+    # quadratic in y and each constraint involves one link's 20 numbers, so CasADi's MX graph
+    # and the Lagrangian's Hessian stay small: building the solver takes 0.17 s for 7 links
+    # where the substituted SX form (φ(θ) inside the quadratic) took 1.5–1.9 s.
+    ts = ca.SX.sym("theta", 10)
+    link_map = ca.Function("phi_of_theta", [ts], [_phi_of_theta(ca, ts)])
+    x = ca.MX.sym("x", n_in + p)
+    th, ys = x[:n_in], x[n_in:]
+    ties = [ys[10 * k: 10 * k + 10] - (link_map(th[10 * k: 10 * k + 10]) + ca.DM(margins[k])) / ca.DM(scale[10 * k: 10 * k + 10])
+            for k in range(n_links)]
     hs = H * np.outer(scale, scale)
-    ys = phi / scale
     objective = 0.5 * ca.dot(ys, ca.mtimes(ca.DM(hs), ys)) + ca.dot(ca.DM(g * scale), ys)
     lb = np.where(np.isfinite(lower), lower / scale, -np.inf)
     ub = np.where(np.isfinite(upper), upper / scale, np.inf)
-    nlp = {"x": ca.vertcat(th, rest), "f": objective, "g": ys[:n_in]}
+    nlp = {"x": x, "f": objective, "g": ca.vertcat(*ties)}
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
                "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-9}
+    y_links = np.concatenate([(np.asarray(link_map(theta0[10 * k: 10 * k + 10])).ravel() + margins[k]) / scale[10 * k: 10 * k + 10]
+                              for k in range(n_links)]) if n_links else np.zeros(0)
+    y_rest = np.clip(start[n_in:], lower[n_in:], upper[n_in:]) / scale[n_in:]
     with captured_fds(1, 2):
         solver = ca.nlpsol("sysid_lmi", "ipopt", nlp, options)
-        x0 = np.concatenate([theta0, np.clip(start[n_in:], lower[n_in:], upper[n_in:])])
-        result = solver(x0=x0, lbg=lb[:n_in], ubg=ub[:n_in], lbx=np.concatenate([np.full(n_in, -np.inf), lower[n_in:]]),
-                        ubx=np.concatenate([np.full(n_in, np.inf), upper[n_in:]]))
+        x0 = np.concatenate([theta0, np.clip(y_links, lb[:n_in], ub[:n_in]), y_rest])
+        result = solver(x0=x0, lbg=0.0, ubg=0.0, lbx=np.concatenate([np.full(n_in, -np.inf), lb]),
+                        ubx=np.concatenate([np.full(n_in, np.inf), ub]))
     stats = solver.stats()
     if not stats.get("success", False) and stats.get("return_status") not in ("Solved_To_Acceptable_Level",):
         raise SolverError(f"consistent (LMI) fit did not converge: ipopt says {stats.get('return_status')}; "
                           "widen the bounds or drop --consistency lmi")
     x = np.asarray(result["x"]).ravel()
-    value = np.asarray(ca.Function("phi", [th, rest], [phi])(x[:n_in], x[n_in:])).ravel()
-    return value
+    links_out = [np.asarray(link_map(x[10 * k: 10 * k + 10])).ravel() + margins[k] for k in range(n_links)]
+    return np.concatenate(links_out + [x[2 * n_in:] * scale[n_in:]])
