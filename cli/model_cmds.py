@@ -11,10 +11,31 @@ from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, l
 __all__ = ["register"]
 
 
-def models(json_out: JsonOpt = False) -> None:
-    """List the bundled robots."""
+def models(
+    prepare: Annotated[list[str] | None, typer.Option(
+        "--prepare", metavar="ROBOT",
+        help="Build ROBOT's compiled regressor kernel now (bundled name or URDF; repeatable), so its first "
+             "fit does not pay for it; with --joints, --lock and --friction as the fit will use them.")] = None,
+    joints: JointsOpt = None,
+    lock: LockOpt = None,
+    friction: Annotated[str, typer.Option(help="Friction terms of the prepared kernel (as sysid fit's --friction).")
+                        ] = "viscous,coulomb",
+    json_out: JsonOpt = False,
+) -> None:
+    """List the bundled robots, or prepare robots' regressor kernels (--prepare)."""
     from sysid.model import BUNDLED
 
+    if prepare:
+        from sysid.regressor.kernel import prepare_robot_kernel
+
+        done = [prepare_robot_kernel(load_robot_from_cli(name, None, joints, lock), friction) | {"robot": name}
+                for name in prepare]
+        if json_out:
+            print_json({"prepared": done})
+        for row in done if not json_out else []:
+            typer.echo(f"{row['robot']}: {'already built' if row['cached'] else 'built'} in {row['seconds']} s "
+                       f"({row['library']})")
+        return
     if json_out:
         print_json({"robots": [{"name": e.name, "description": e.description} for e in BUNDLED.values()]})
         return

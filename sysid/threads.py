@@ -15,7 +15,31 @@ import threading
 import os
 from collections.abc import Iterator
 
-__all__ = ["blas_threads", "resolve_workers", "usable_cores"]
+__all__ = ["BLAS_ENV", "blas_threads", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
+
+#: The variables that size the BLAS/OpenMP pools numpy and scipy start when they load.
+BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread_by_default() -> bool:
+    """Before numpy loads, default its BLAS to one thread per process (a user's setting wins).
+
+    sysid's matrices are small (a regressor of a few thousand rows × a few hundred columns): one
+    thread is as fast on a quiet machine, and a second one spinning on a shared machine is
+    ruinous — scipy's pivoted QR of a 2400 × 168 matrix took 0.23 s with one OpenBLAS thread
+    and 4.2 s with two at load 10 on the 2-core machine. The CLI calls this first thing; a
+    library user keeps numpy's own default.
+
+    Returns:
+        Whether it took effect (False once numpy is imported: its pools are already sized).
+    """
+    import sys
+
+    if "numpy" in sys.modules:
+        return False
+    for name in BLAS_ENV:
+        os.environ.setdefault(name, "1")
+    return True
 
 
 def usable_cores() -> int:

@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
-import pytest
+import os
 
-from sysid.model import load_robot
+# One BLAS thread per test process, as the CLI runs (sysid.threads.one_blas_thread_by_default):
+# the suite runs two xdist workers on two cores, and their CLI subprocesses inherit this.
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import pytest  # noqa: E402
+
+from sysid.model import load_robot  # noqa: E402
 
 
 @pytest.fixture(scope="session")

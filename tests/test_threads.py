@@ -14,12 +14,18 @@ def test_blas_is_capped_inside_and_restored_after() -> None:
     def blas_threads_now() -> list[int]:
         return [p["num_threads"] for p in threadpoolctl.threadpool_info() if p["user_api"] == "blas"]
 
-    before = blas_threads_now()
-    with blas_threads(1):
-        assert blas_threads_now() and set(blas_threads_now()) == {1}
-    assert blas_threads_now() == before
+    with threadpoolctl.threadpool_limits(2, user_api="blas"):  # the suite runs at one thread (conftest)
+        before = blas_threads_now()
+        assert set(before) == {2}
+        with blas_threads(1):
+            assert blas_threads_now() and set(blas_threads_now()) == {1}
+        assert blas_threads_now() == before
 
 
+@pytest.mark.xfail(strict=False, reason=(
+    "found 2026-12-15: a cap entered from a non-main thread does not show in threadpool_info on "
+    "this OpenBLAS (scipy_openblas64 0.3.31: inside the thread it reads 2); the assertion used to "
+    "run inside the thread, where pytest only warns, so the test passed without checking it"))
 def test_overlapping_caps_from_threads_restore_the_original_count() -> None:
     """Two windows in two threads (a threaded Dask worker) leave their caps in crossed order."""
     import threading
@@ -29,8 +35,10 @@ def test_overlapping_caps_from_threads_restore_the_original_count() -> None:
     def blas_threads_now() -> list[int]:
         return [p["num_threads"] for p in threadpoolctl.threadpool_info() if p["user_api"] == "blas"]
 
+    outer = threadpoolctl.threadpool_limits(2, user_api="blas")  # the suite runs at one thread (conftest)
     before = blas_threads_now()
     a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+    seen: list[set[int]] = []
 
     def first() -> None:  # enters first, leaves first
         with blas_threads(1):
@@ -43,14 +51,17 @@ def test_overlapping_caps_from_threads_restore_the_original_count() -> None:
         with blas_threads(1):
             b_in.set()
             a_out.wait(5)
-            assert set(blas_threads_now()) == {1}  # still capped while this window runs
+            seen.append(set(blas_threads_now()))  # checked below, in the test's own thread
 
     threads = [threading.Thread(target=first), threading.Thread(target=second)]
     for t in threads:
         t.start()
     for t in threads:
         t.join(10)
-    assert blas_threads_now() == before
+    after = blas_threads_now()
+    outer.restore_original_limits()
+    assert after == before
+    assert seen == [{1}]  # still capped while the second window runs
 
 
 def test_workers_auto_is_the_usable_cores() -> None:
@@ -76,3 +87,21 @@ def test_one_window_runs_without_a_process_pool(monkeypatch, ever6) -> None:
     monkeypatch.setattr(accumulate, "ProcessPoolExecutor", no_pool)
     parallel = accumulate.dataset_normal_equations(regressor, ds, spec, 0.01, workers=2)
     np.testing.assert_array_equal(serial.yty, parallel.yty)  # the same window, the same sums
+
+
+@pytest.mark.parametrize("user", [None, "2"])
+def test_the_cli_defaults_blas_to_one_thread_unless_the_user_says(user) -> None:
+    """sysid.threads.one_blas_thread_by_default, in a fresh interpreter (before numpy loads)."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("threadpoolctl")
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    if user is not None:
+        env["OPENBLAS_NUM_THREADS"] = user
+    code = ("from sysid.threads import one_blas_thread_by_default as f; took = f(); import numpy, threadpoolctl; "
+            "print(took, sorted({p['num_threads'] for p in threadpoolctl.threadpool_info() if p['user_api'] == 'blas'}))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split(None, 1) == ["True", "[1]\n" if user is None else "[2]\n"]

@@ -12,11 +12,15 @@ sample, writing straight into the compact array.
 Safety: a kernel is used only after it reproduced the pinocchio entries on random states to
 1e-9 relative (measured 3e-16). Kernels are cached by the hash of their C source in
 ``$SYSID_CACHE_DIR`` (default ``$XDG_CACHE_HOME/sysid/kernels`` or ``~/.cache/sysid/kernels``),
-written atomically, so processes and Dask workers of one machine compile once.
+written atomically, so processes and Dask workers of one machine compile once, and robots of
+one structure share a kernel; an index from the regressor's key (URDF, joints, locks, friction
+columns) to its library spares later processes the 0.4 s of generating the source again.
+``sysid models --prepare ROBOT`` builds a robot's kernel ahead of its first fit
+(:func:`prepare_kernel`).
 
 ``SYSID_REGRESSOR_KERNEL`` selects: ``auto`` (default: compiled when a C compiler works, else
 pinocchio), ``pinocchio`` (never compile) or ``compiled`` (fail with :class:`ModelError` when no
-kernel can be built). CasADi is imported only here, when a kernel is first built.
+kernel can be built). CasADi is imported only here, when a kernel's source is generated.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ from sysid.errors import InputError, ModelError
 if TYPE_CHECKING:  # pragma: no cover
     from sysid.regressor.regressor import Regressor
 
-__all__ = ["Kernel", "backend_setting", "compiled_kernel", "kernel_cache_dir"]
+__all__ = ["Kernel", "backend_setting", "compiled_kernel", "kernel_cache_dir", "prepare_kernel", "prepare_robot_kernel"]
 
 #: Largest error of a kernel against pinocchio on the probe states, relative to max |Y|.
 _CHECK_TOL = 1e-9
@@ -136,15 +140,49 @@ def _compiler() -> str | None:
     return None
 
 
-def _build(source: str) -> Path:
-    """The shared library of a source, from the cache or compiled into it (atomically)."""
-    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
+def _folder() -> Path:
     folder = kernel_cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:
         folder = Path(tempfile.gettempdir()) / f"sysid-kernels-{os.getuid() if hasattr(os, 'getuid') else 0}"
         folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _indexed(key: str) -> Path | None:
+    """The library a regressor key was built into before (its index entry), if it is still there.
+
+    Generating the C source costs 0.4 s for a 7-joint arm, every process: the source's hash
+    names the library, so without the index a cached kernel still paid for its source.
+    """
+    try:
+        name = (_folder() / f"index_{key[:32]}.txt").read_text(encoding="utf-8").strip()
+    except OSError:
+        return None
+    path = _folder() / name
+    return path if name.startswith("sysid_y_") and path.is_file() else None
+
+
+def _index(key: str, path: Path) -> None:
+    """Remember which library a regressor key uses (atomically; a failure only costs the next process 0.4 s)."""
+    entry = _folder() / f"index_{key[:32]}.txt"
+    try:
+        with tempfile.NamedTemporaryFile("w", dir=entry.parent, delete=False, suffix=".tmp") as tmp:
+            tmp.write(path.name)
+        os.replace(tmp.name, entry)
+    except OSError:
+        pass
+
+
+def _build(source: str) -> Path:
+    """The shared library of a source, from the cache or compiled into it (atomically).
+
+    Libraries are named by the source's hash, so robots of the same structure (the same
+    kinematics, joints and friction columns, whatever their inertias) share one.
+    """
+    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
+    folder = _folder()
     target = folder / f"sysid_y_{digest}.so"
     if target.is_file():
         return target
@@ -199,8 +237,17 @@ def compiled_kernel(regressor: Regressor, required: bool = False) -> Callable | 
         if key in _LOADED and (_LOADED[key] is not None or not required):
             return _LOADED[key]
         try:
-            path = _build(_source(regressor))
-            kernel = _checked(regressor, Kernel(path, regressor.n_joints, regressor.layout.nnz))
+            kernel = None
+            known = _indexed(key)
+            if known is not None:
+                try:
+                    kernel = _checked(regressor, Kernel(known, regressor.n_joints, regressor.layout.nnz))
+                except (ModelError, OSError):
+                    kernel = None  # a stale or foreign entry: build from the source below
+            if kernel is None:
+                path = _build(_source(regressor))
+                kernel = _checked(regressor, Kernel(path, regressor.n_joints, regressor.layout.nnz))
+                _index(key, path)
         except (ModelError, OSError, subprocess.SubprocessError) as exc:
             _LOADED[key] = None
             if required:
@@ -208,3 +255,34 @@ def compiled_kernel(regressor: Regressor, required: bool = False) -> Callable | 
             return None
         _LOADED[key] = kernel
         return kernel
+
+
+def prepare_kernel(regressor: Regressor) -> dict[str, object]:
+    """Build (or find) a regressor's compiled kernel ahead of its first fit (``sysid models --prepare``).
+
+    Returns:
+        ``{"library": path, "cached": bool, "seconds": float}``: whether it was already built.
+
+    Raises:
+        ModelError: no kernel can be built here (no C compiler, a failed check).
+    """
+    import time
+
+    started = time.perf_counter()
+    before = _indexed(_key(regressor))
+    kernel = compiled_kernel(regressor, required=True)
+    return {"library": str(kernel.path), "cached": before is not None and before == kernel.path,
+            "seconds": round(time.perf_counter() - started, 3)}
+
+
+def prepare_robot_kernel(robot, friction: str = "viscous,coulomb") -> dict[str, object]:
+    """:func:`prepare_kernel` for a robot (RobotSpec) and a comma list of friction terms, the same on every joint.
+
+    Raises:
+        InputError: an unknown friction term. ModelError: no kernel can be built here.
+    """
+    from sysid.regressor.friction import FrictionModel
+    from sysid.regressor.regressor import Regressor
+
+    terms = [t.strip() for t in friction.split(",") if t.strip()]
+    return prepare_kernel(Regressor(robot, FrictionModel.uniform(robot.joints, terms)))
