@@ -20,16 +20,16 @@ import numpy as np
 from sysid.report.analysis import FittedModel, TorqueComparison, compare_torque, fitted_model, true_parameters
 from sysid.report.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
+from sysid.scenarios.registry import figure_ids as scenario_figure_ids
 
 __all__ = ["FIGURE_IDS", "Context", "cards_html", "excitation_section", "kv", "provenance_section", "summary_section"]
 
-#: The figures of a complete run (the demo's), in report order.
+#: The figures of a complete run (the demo's), in report order: the stages', then each registered
+#: scenario's (:func:`sysid.scenarios.figure_ids`, the built-in scenarios at import).
 FIGURE_IDS: tuple[str, ...] = (
     "fig-excitation", "fig-excitation-spectrum", "fig-clearance", "fig-closest-pose", "fig-torque-train", "fig-torque-validation", "fig-residuals",
-    "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay", "fig-alpha", "fig-handshake",
-    "fig-handshake-phase", "fig-handshake-variable", "fig-handshake-fixed", "fig-handshake-phase-change",
-    "fig-hug-500mm", "fig-hug-300mm", "fig-hug-compare",
-)
+    "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay",
+) + scenario_figure_ids()
 
 
 class Context:
@@ -76,8 +76,9 @@ def summary_section(ctx: Context) -> Section:
     if p:
         val = fit.get("validation") or [{}]
         consistent = fit.get("physically_consistent")
-        cards += [("robot", p["robot"], ""), ("identified joints", str(len(p["joints"])), ""),
-                  ("base parameters", str(len(p["base_parameters"]["names"])), ""),
+        m = ctx.model.identified
+        cards += [("robot", m.robot_name, ""), ("identified joints", str(len(m.joints)), ""),
+                  ("base parameters", str(len(m.base.names)), ""),
                   ("condition number (fit)", fmt(fit.get("condition_number"), 3), ""),
                   ("RMSE train [N·m]", fmt(fit["train"]["rmse_total"], 3), ""),
                   ("RMSE validation [N·m]", fmt(val[0].get("rmse_total"), 3), ""),
@@ -93,13 +94,14 @@ def summary_section(ctx: Context) -> Section:
             cards.append(("observer tracking RMSE [N·m]", fmt(track, 3), ""))
     parts: list[str | ReportFigure] = [cards_html(cards)]
     if p:
-        locked = ", ".join(f"{k} = {v:g}°" for k, v in p.get("locked_joints_deg", {}).items()) or "none"
-        terms = sorted({",".join(v) for v in p["friction_model"]["terms"].values()})
-        parts.append(kv([("robot", f"{p['robot']} ({p.get('robot_source', '')})"),
-                          ("identified joints", ", ".join(p["joints"])), ("locked joints", locked),
-                          ("links", ", ".join(p["links"])),
-                          ("friction / motor terms", "; ".join(terms) + f" (Coulomb ε {p['friction_model']['coulomb_eps']:g} rad/s)"),
-                          ("standard / base parameters", f"{len(p['parameters'])} / {len(p['base_parameters']['names'])}")]))
+        m = ctx.model.identified
+        locked = ", ".join(f"{k} = {v:g}°" for k, v in (m.locked_joints_deg or {}).items()) or "none"
+        terms = sorted({",".join(v) for v in m.friction_terms.values()})
+        parts.append(kv([("robot", f"{m.robot_name} ({m.robot_source or ''})"),
+                          ("identified joints", ", ".join(m.joints)), ("locked joints", locked),
+                          ("links", ", ".join(m.links)),
+                          ("friction / motor terms", "; ".join(terms) + f" (Coulomb ε {m.coulomb_eps:g} rad/s)"),
+                          ("standard / base parameters", f"{len(m.names)} / {len(m.base.names)}")]))
     rows = []
     recorded = {i.get("sha256") for i in fit.get("inputs", []) + fit.get("validation_inputs", [])}
     for rec in ctx.inputs.recordings + ctx.inputs.replays:
