@@ -198,6 +198,39 @@ def _say(line: str, progress) -> None:
         sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
+class _FoldGroups(list):
+    """A log's windows' normal equations, summed into at most ``2·CV_BLOCKS`` contiguous groups.
+
+    Cross-validation over the time blocks of one log needs a few folds, not one per window: a
+    1 h, 1 kHz log has hundreds of windows, and keeping each window's normal equations (with
+    their per-joint Gram products, 2.7 MB for 12-joint ever6) for every cut-off candidate held
+    5.7 GB, and leaving each out in turn made the cross-validation quadratic in the log's length
+    (a 5 min log: 263 s and 1.1 GB against 21 s and 0.48 GB without it). Windows are added to the
+    last group until it holds ``size`` of them; past the limit neighbouring groups are merged
+    pairwise and ``size`` doubles, so the groups stay contiguous and equal but for the last. A
+    log of at most ``2·CV_BLOCKS`` windows (every short log: :func:`_cv_chunk` makes CV_BLOCKS)
+    keeps one group per window.
+    """
+
+    def __init__(self, limit: int = 2 * CV_BLOCKS) -> None:
+        super().__init__()
+        self.limit, self.size, self.counts = limit, 1, []
+
+    def append(self, part) -> None:  # type: ignore[override]
+        if self.counts and self.counts[-1] < self.size:
+            self[-1] = self[-1] + part
+            self.counts[-1] += 1
+        else:
+            super().append(part)
+            self.counts.append(1)
+        if len(self) > self.limit:
+            pairs = range(0, len(self), 2)
+            merged = [self[i] + self[i + 1] if i + 1 < len(self) else self[i] for i in pairs]
+            self.counts = [sum(self.counts[i:i + 2]) for i in pairs]
+            self[:] = merged
+            self.size *= 2
+
+
 def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
     kept = max(n_samples - 2 * spec.trim_samples(dt), spec.decimate)
     chunk = int(math.ceil(kept / CV_BLOCKS))
@@ -276,7 +309,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     first_parts: list[list] = []
     first_inputs = []
     for path, stat in zip(train_files, stats):
-        parts: list = []
+        parts: list = _FoldGroups()
         _, info = normal_equations(path, candidates[0] if candidates else None, parts, stat, common_trim)
         first_parts.append(parts)
         first_inputs.append(info)
@@ -287,7 +320,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     for c in candidates[1:]:
         c_parts, c_inputs = [], []
         for path in train_files:
-            parts = []
+            parts = _FoldGroups()
             c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim)[1])
             c_parts.append(parts)
         by_cutoff[c] = (c_parts, c_inputs)
