@@ -69,6 +69,7 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("export", "regressor"): "the engine projection maps the friction law to engine terms",
     ("runtime", "model"): "controllers run on the robot model",
     ("runtime", "regressor"): "the identified dynamics use the regressor's friction law",
+    ("runtime", "signals"): "the observer's first-order filter of the replay runs through the signals' IIR recursion",
     ("validation", "model"): "a replay runs on the robot and its identified model",
     ("validation", "dataset"): "a replay reads a log and writes its result as a dataset",
     ("validation", "runtime"): "replays run the observer on the identified dynamics",

@@ -89,7 +89,12 @@ def test_demo_writes_every_output(demo):
 # numerics must keep it; a change that is meant to alter them updates it here and says why in its
 # commit. Measured on this project's CI machine (x86-64, numpy's OpenBLAS): another BLAS may round
 # differently, so the pin is skipped off CI unless SYSID_PIN_DIGEST=1.
-DEMO_PARAMS_DIGEST = "be7ea894ed8572e56926d4bd1a999d1d05f4c96a61033caf51644ca36c6603c9"
+# History: 9f64c8e4… before the refactor (kept through the identified model, friction table,
+# scenario registry and layers merges); be7ea894… the new excitation optimiser (κ 4.456 for
+# 14.68); ae60be2d… numpy filters, the active-set CV QPs and the lifted LMI (the same fit to
+# rounding: on the pre-refactor demo every parameter moved by at most 7e-12 of its std, with the
+# same chosen cut-off, prior and warnings).
+DEMO_PARAMS_DIGEST = "ae60be2d5aa9a88b2aff3ead46d57a893067cf462563320c755e3af3fc3f4938"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
