@@ -91,9 +91,10 @@ def test_demo_writes_every_output(demo):
 # differently, so the pin is skipped off CI unless SYSID_PIN_DIGEST=1.
 # History: 9f64c8e4… before the refactor (kept through the identified model, friction table,
 # scenario registry and layers merges); be7ea894… the new excitation optimiser (κ 4.456 for
-# 14.68); ae60be2d… numpy filters, the active-set CV QPs and the lifted LMI (the same fit to
-# rounding: on the pre-refactor demo every parameter moved by at most 7e-12 of its std, with the
-# same chosen cut-off, prior and warnings).
+# 14.68); ae60be2d… numpy filters, the active-set CV QPs and the lifted LMI, each the same
+# computation to rounding (on the pre-refactor demo the filters alone moved every parameter by
+# at most 7e-12 of its std, same choices and warnings; the active set moved the Panda bench's
+# CV scores by at most 6e-11 relative, the lifted LMI its training RMSE by 1.3e-9 relative).
 DEMO_PARAMS_DIGEST = "ae60be2d5aa9a88b2aff3ead46d57a893067cf462563320c755e3af3fc3f4938"
 
 
