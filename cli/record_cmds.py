@@ -125,7 +125,6 @@ def record(
         SimSettings,
         TruthPerturbation,
         parse_tau_ext,
-        read_trajectory,
         record_sim,
     )
     from sysid.errors import InputError
@@ -145,11 +144,10 @@ def record(
                           sensors=SensorModel(current_noise, current_resolution, encoder_counts)),
         payload=_payload(payload), true_gains=true_gains,  # issue 18
     )
-    traj = read_trajectory(trajectory)
     external = parse_tau_ext(tau_ext, spec.joints)
     progress = Progress(enabled=not quiet and sys.stderr.isatty())
     try:
-        summary = record_sim(spec, traj, output, settings, external, progress=progress, environment=environment)
+        summary = record_sim(spec, trajectory, output, settings, external, progress=progress, environment=environment)
     except KeyboardInterrupt:
         progress.close()
         sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial "

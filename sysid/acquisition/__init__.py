@@ -5,8 +5,9 @@ position-controlled "true" robot (parameters drawn near the nominal ones, physic
 consistent) with EPOS4-like drivers, and streams the measured dataset to MCAP. The plant
 steps one driver tick at a time, so closed-loop code (observer, admittance) can drive it.
 
-Modules: :mod:`~sysid.acquisition.trajectory` and :mod:`~sysid.acquisition.trajectory_csv`
-(the reference), :mod:`~sysid.acquisition.truth` (the true robot),
+The reference is a :class:`~sysid.model.trajectory.Trajectory` (re-exported here with its
+CSV reader and writer from :mod:`sysid.model.trajectory_csv`). Modules:
+:mod:`~sysid.acquisition.trajectory` (a smooth test trajectory), :mod:`~sysid.acquisition.truth` (the true robot),
 :mod:`~sysid.acquisition.controller` (position loop), :mod:`~sysid.acquisition.sensors`
 (encoder, velocity, current; τ = N·K·I), :mod:`~sysid.acquisition.external` (injected τ_ext),
 :mod:`~sysid.acquisition.plant` (the steppable plant), :mod:`~sysid.acquisition.simulate`
@@ -39,7 +40,7 @@ _EXPORTS: dict[str, str] = {
     "TickTruth": "sysid.acquisition.plant",
     "TorqueEvent": "sysid.acquisition.external",
     "TorqueTable": "sysid.acquisition.external",
-    "Trajectory": "sysid.acquisition.trajectory",
+    "Trajectory": "sysid.model.trajectory",
     "TrueRobot": "sysid.acquisition.truth",
     "TruthPerturbation": "sysid.acquisition.truth",
     "check_trajectory": "sysid.acquisition.simulate",
@@ -47,20 +48,20 @@ _EXPORTS: dict[str, str] = {
     "file_sha256": "sysid.acquisition.metadata",
     "iter_simulation": "sysid.acquisition.simulate",
     "make_plant": "sysid.acquisition.simulate",
-    "match_robot": "sysid.acquisition.trajectory_csv",
+    "match_robot": "sysid.model.trajectory_csv",
     "motor_metadata": "sysid.acquisition.metadata",
     "n_samples": "sysid.acquisition.simulate",
     "parse_tau_ext": "sysid.acquisition.external",
     "physically_consistent": "sysid.acquisition.truth",
     "pseudo_inertia": "sysid.acquisition.truth",
     "read_tau_ext_csv": "sysid.acquisition.external",
-    "read_trajectory": "sysid.acquisition.trajectory_csv",
+    "read_trajectory": "sysid.model.trajectory_csv",
     "record_sim": "sysid.acquisition.recorder",
     "sim_metadata": "sysid.acquisition.metadata",
     "simulate": "sysid.acquisition.simulate",
     "sine_trajectory": "sysid.acquisition.trajectory",
     "torque_from_current": "sysid.acquisition.sensors",
-    "write_trajectory": "sysid.acquisition.trajectory_csv",
+    "write_trajectory": "sysid.model.trajectory_csv",
 }
 
 __all__ = [

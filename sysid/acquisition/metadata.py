@@ -36,8 +36,8 @@ if TYPE_CHECKING:  # types only: the importers use this module without the simul
     from sysid.acquisition.external import ExternalTorque
     from sysid.acquisition.plant import SimulatedRobot
     from sysid.acquisition.simulate import SimSettings
-    from sysid.acquisition.trajectory import Trajectory
     from sysid.model.robot import RobotSpec
+    from sysid.model.trajectory import Trajectory
 
 __all__ = ["SIGN_CONVENTION", "file_sha256", "metadata_header", "motor_metadata", "sim_metadata"]
 
@@ -50,6 +50,16 @@ def file_sha256(path: str | Path) -> str | None:
             return hashlib.file_digest(stream, "sha256").hexdigest()
     except OSError:
         return None
+
+
+def _trajectory_sha256(trajectory: Trajectory) -> str:
+    """sha256 of the trajectory's source file, or of its canonical CSV text when it has none."""
+    digest = file_sha256(trajectory.source) if trajectory.source else None
+    if digest is None:
+        from sysid.model.trajectory_csv import trajectory_csv_text
+
+        digest = hashlib.sha256(trajectory_csv_text(trajectory).encode("utf-8")).hexdigest()
+    return digest
 
 
 def motor_metadata(robot: RobotSpec) -> dict[str, dict[str, Any]]:
@@ -110,7 +120,9 @@ def sim_metadata(
         robot: the nominal robot.
         plant: the simulated robot (truth, gains, integrator).
         settings: rate, seeds, perturbation.
-        trajectory: the reference; its source file is hashed when it exists.
+        trajectory: the reference; its source file is hashed when it exists, else (a design
+            handed over in memory) the CSV text sysid would write for it, so a recording from
+            memory and one from the ``traj.csv`` written for the same design carry the same hash.
         tau_ext: external torque, or None.
     """
     sensors = plant.config.sensors
@@ -126,7 +138,7 @@ def sim_metadata(
         "truth": plant.truth.metadata(),
         "trajectory": {
             "source": trajectory.source,
-            "sha256": file_sha256(trajectory.source) if trajectory.source else None,
+            "sha256": _trajectory_sha256(trajectory),
             "t0_s": float(trajectory.t[0]),
             "duration_s": trajectory.duration,
             "knots": int(trajectory.t.size),

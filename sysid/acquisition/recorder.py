@@ -1,5 +1,9 @@
 """``sysid record`` with the simulated backend: run a trajectory, stream the dataset to MCAP.
 
+The reference may be a ``traj.csv`` path or a design held in memory (a
+:class:`~sysid.model.trajectory.Trajectory` or an excitation design that carries one), so
+a notebook or the demo hands ``excite``'s result straight to :func:`record_sim`.
+
 :func:`record_sim` checks every input first (trajectory against the robot, rate, seeds,
 external torque, output path), so a bad input leaves no file behind. It then opens a
 :class:`~sysid.dataset.DatasetWriter` (``NAME.partial``, renamed to ``NAME`` at the end)
@@ -21,7 +25,7 @@ import numpy as np
 from sysid.acquisition.external import ExternalTorque
 from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.simulate import SimSettings, check_trajectory, iter_simulation, make_plant, n_samples
-from sysid.acquisition.trajectory import Trajectory
+from sysid.model.trajectory import Trajectory, TrajectoryLike, as_trajectory
 from sysid.dataset import DatasetWriter
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
@@ -116,7 +120,7 @@ def _check_output(output: Path, trajectory: Trajectory, tau_ext: ExternalTorque 
 
 def record_sim(
     robot: RobotSpec,
-    trajectory: Trajectory,
+    trajectory: TrajectoryLike,
     output: str | os.PathLike[str],
     settings: SimSettings | None = None,
     tau_ext: ExternalTorque | None = None,
@@ -128,7 +132,9 @@ def record_sim(
 
     Args:
         robot: the nominal robot (the true one is drawn from ``settings.truth_seed``).
-        trajectory: the reference (checked against the robot first).
+        trajectory: the reference (checked against the robot first): a
+            :class:`~sysid.model.trajectory.Trajectory`, a design made in memory that holds one
+            (``sysid.excitation.excite``'s result) or the path of a ``traj.csv``.
         output: the ``.mcap`` file to write (replaced if it exists).
         settings: rate, seeds, perturbation and plant; defaults when None.
         tau_ext: external torque to inject, or None.
@@ -144,7 +150,7 @@ def record_sim(
     """
     settings = settings or SimSettings()
     output = Path(output)
-    trajectory = check_trajectory(trajectory, robot, settings)
+    trajectory = check_trajectory(as_trajectory(trajectory), robot, settings)
     _check_output(output, trajectory, tau_ext)
     from sysid.collision.clearance import refuse_collisions  # the links must not hit each other
 

@@ -25,8 +25,8 @@ from sysid.acquisition.loads import draw_gain_factors, with_load
 from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.plant import PlantConfig, SimulatedRobot
 from sysid.acquisition.sensors import torque_from_current
-from sysid.acquisition.trajectory import Trajectory
-from sysid.acquisition.trajectory_csv import match_robot
+from sysid.model.trajectory import Trajectory
+from sysid.model.trajectory_csv import match_robot
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TruthPerturbation, draw_true_robot
 from sysid.dataset import Dataset
 from sysid.errors import InputError, LimitViolationError

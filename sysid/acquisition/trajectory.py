@@ -1,13 +1,8 @@
-"""The commanded joint trajectory a recording follows, and a smooth test trajectory.
+"""A smooth test trajectory for the recorder.
 
-A :class:`Trajectory` is what ``sysid excite`` writes (``traj.csv``, see
-:mod:`sysid.acquisition.trajectory_csv`): knots ``t`` with positions, velocities and
-accelerations per joint. The simulated drivers need the reference at their own rate (1 kHz),
-finer than the knots, so :meth:`Trajectory.sample` interpolates with quintic Hermite
-polynomials: each interval matches q, dq and ddq at both knots, so the interpolated
-position, velocity and acceleration stay consistent with one another (dq is the derivative
-of q, ddq of dq) and a trajectory sampled from a polynomial of degree <= 5 is reproduced
-exactly.
+The record itself, :class:`~sysid.model.trajectory.Trajectory`, and its CSV file
+(:mod:`sysid.model.trajectory_csv`) live in :mod:`sysid.model`, where both the excitation
+and the acquisition stage read them.
 
 :func:`sine_trajectory` builds a smooth multi-sine that starts and ends at rest inside the
 robot's limits: the test trajectory of the acquisition tests and a quick input for
@@ -17,119 +12,14 @@ robot's limits: the test trajectory of the acquisition tests and a quick input f
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
+from sysid.model.trajectory import Trajectory
 
-__all__ = ["Trajectory", "sine_trajectory"]
-
-
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, dtype=float, copy=True)
-    array.setflags(write=False)
-    return array
-
-
-@dataclass(frozen=True, eq=False)
-class Trajectory:
-    """A joint trajectory given at knots.
-
-    Attributes:
-        t: (K,) knot times [s], strictly increasing, K >= 2.
-        q: (K, n) positions [rad].
-        dq: (K, n) velocities [rad/s].
-        ddq: (K, n) accelerations [rad/s²].
-        names: n joint names, the column order of the arrays.
-        source: where the trajectory came from (file path or generator), for metadata.
-
-    Raises:
-        InputError: fewer than two knots, times not strictly increasing, shapes that do not
-            match the names, duplicate names, or non-finite values.
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    names: tuple[str, ...]
-    source: str = ""
-
-    def __post_init__(self) -> None:
-        names = tuple(self.names)
-        if not names or len(set(names)) != len(names):
-            raise InputError(f"trajectory: expected unique joint names, got {list(names)}; name each joint once")
-        t = np.asarray(self.t, dtype=float)
-        if t.ndim != 1 or t.shape[0] < 2:
-            raise InputError(
-                f"trajectory {self.source}: expected at least 2 samples, got "
-                f"{t.shape[0] if t.ndim == 1 else t.shape}; "
-                "give a longer trajectory (sysid excite writes one)"
-            )
-        shape = (t.shape[0], len(names))
-        for key in ("q", "dq", "ddq"):
-            value = np.asarray(getattr(self, key), dtype=float)
-            if value.shape != shape:
-                raise InputError(f"trajectory: {key} must have shape {shape} (samples, joints), got {value.shape}")
-            if not np.isfinite(value).all():
-                row = int(np.argwhere(~np.isfinite(value))[0][0])
-                raise InputError(
-                    f"trajectory {self.source}: non-finite {key} at sample {row} (t = {t[row]!r} s); "
-                    "repair or regenerate the trajectory"
-                )
-            object.__setattr__(self, key, _readonly(value))
-        if not np.isfinite(t).all() or (np.diff(t) <= 0.0).any():
-            raise InputError(
-                f"trajectory {self.source}: times must be finite and strictly increasing; "
-                "sort the rows and drop duplicates"
-            )
-        object.__setattr__(self, "t", _readonly(t))
-        object.__setattr__(self, "names", names)
-
-    @property
-    def n_joints(self) -> int:
-        """Number of joints n."""
-        return len(self.names)
-
-    @property
-    def duration(self) -> float:
-        """``t[-1] - t[0]`` [s]."""
-        return float(self.t[-1] - self.t[0])
-
-    def reorder(self, names: Sequence[str]) -> Trajectory:
-        """The same trajectory with columns in the given order (a permutation of ``names``)."""
-        cols = [self.names.index(x) for x in names]
-        return Trajectory(self.t, self.q[:, cols], self.dq[:, cols], self.ddq[:, cols], tuple(names), self.source)
-
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Quintic Hermite interpolation of the trajectory.
-
-        Args:
-            t: (M,) times [s]; values outside ``[t[0], t[-1]]`` are clamped to the ends.
-
-        Returns:
-            q (M, n) [rad], dq (M, n) [rad/s], ddq (M, n) [rad/s²] at the given times.
-        """
-        t = np.clip(np.asarray(t, dtype=float), self.t[0], self.t[-1])
-        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.shape[0] - 2)
-        h = (self.t[i + 1] - self.t[i])[:, None]
-        s = ((t - self.t[i]) / h[:, 0])[:, None]
-        p0, p1 = self.q[i], self.q[i + 1]
-        c1 = h * self.dq[i]
-        c2 = 0.5 * h**2 * self.ddq[i]
-        big_p = p1 - p0 - c1 - c2
-        big_v = h * self.dq[i + 1] - c1 - 2.0 * c2
-        big_a = h**2 * self.ddq[i + 1] - 2.0 * c2
-        c3 = 10.0 * big_p - 4.0 * big_v + 0.5 * big_a
-        c4 = -15.0 * big_p + 7.0 * big_v - big_a
-        c5 = 6.0 * big_p - 3.0 * big_v + 0.5 * big_a
-        q = p0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
-        dq = (c1 + s * (2.0 * c2 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5)))) / h
-        ddq = (2.0 * c2 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5))) / h**2
-        return q, dq, ddq
+__all__ = ["sine_trajectory"]
 
 
 def _window(t: np.ndarray, duration: float, ramp: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -33,7 +33,8 @@ from sysid.excitation.optimize import OptimizationOptions, OptimizationReport, o
 from sysid.excitation.presets import (
     DEFAULT_HARMONICS, DEFAULT_OMEGA_F, PAPER_HARMONICS, PAPER_OMEGA_F, paper_series, random_series, shrink_to_limits,
 )
-from sysid.excitation.trajectory import Trajectory, build_trajectory
+from sysid.excitation.trajectory import build_trajectory
+from sysid.model.trajectory import Trajectory
 from sysid.excitation.window import Timing
 from sysid.model.robot import RobotSpec
 from sysid.regressor.base import base_parameters

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 from sysid.excitation.clearance_constraint import DEFAULT_CLEARANCE_M
@@ -67,6 +68,10 @@ def excite(
         clearance: margin [m] the optimiser keeps between collision pairs (None: unconstrained).
         environment: an ``env.yaml`` of world shapes (:func:`sysid.collision.load_environment`).
 
+    Returns:
+        The design; its trajectory's ``source`` is the CSV written, so a recording made from the
+        design in memory (:func:`sysid.acquisition.record_sim`) names and hashes that file.
+
     Raises:
         LimitViolationError: the trajectory violates a limit or collides and ``force`` is False
             (nothing written).
@@ -93,7 +98,8 @@ def excite(
                           "write it anyway with --force")
     for line in failures:
         warnings.warn(f"written despite: {line}", stacklevel=2)
-    write_excitation(result, output, force=force)
+    csv_path, _ = write_excitation(result, output, force=force)
+    result = replace(result, trajectory=result.trajectory.with_source(str(csv_path)))
     if plot is not None:
         from sysid.excitation.plot import save_plot
 

@@ -1,7 +1,9 @@
 """Trajectory files: ``traj.csv`` (SI samples) and ``traj.json`` beside it, written atomically.
 
 CSV: a header ``t,<joint>.q,<joint>.dq,<joint>.ddq,...`` then one row per sample, SI units
-(s, rad, rad/s, rad/s²), 17 significant digits (lossless round trip). JSON: the design's
+(s, rad, rad/s, rad/s²), 17 significant digits (lossless round trip): the text of
+:func:`sysid.model.trajectory_csv.trajectory_csv_text`, read back by
+:func:`sysid.model.trajectory_csv.read_trajectory`. JSON: the design's
 :meth:`ExcitationResult.metadata` (coefficients, window, peaks against limits, condition
 number, D-optimality). Both are written to temporary files in the target folder and renamed
 into place only when both are complete, so a failure leaves nothing behind.
@@ -14,27 +16,18 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
-
-from sysid.errors import DatasetError, InputError, LimitViolationError
+from sysid.errors import InputError, LimitViolationError
 from sysid.excitation.design import ExcitationResult
-from sysid.excitation.trajectory import Trajectory
 from sysid.atomic import write_temporary
 from sysid.jsonable import to_jsonable
+from sysid.model.trajectory_csv import trajectory_csv_text
 
-__all__ = ["write_excitation", "read_trajectory_csv", "json_path_for", "format_trajectory_csv"]
+__all__ = ["write_excitation", "json_path_for"]
 
 
 def json_path_for(csv_path: str | Path) -> Path:
     """``traj.csv`` -> ``traj.json`` (same folder, same stem)."""
     return Path(csv_path).with_suffix(".json")
-
-
-def format_trajectory_csv(trajectory: Trajectory) -> str:
-    """The CSV text of a trajectory (header and rows)."""
-    rows = [",".join(trajectory.columns())]
-    rows.extend(",".join(f"{v:.17g}" for v in row) for row in trajectory.table())
-    return "\n".join(rows) + "\n"
 
 
 def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool = False) -> tuple[Path, Path]:
@@ -78,7 +71,7 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
             "forced": bool(force and (not result.limits.ok or collides))}
     temps: list[Path] = []
     try:
-        temps.append(write_temporary(csv_path, format_trajectory_csv(result.trajectory)))
+        temps.append(write_temporary(csv_path, trajectory_csv_text(result.trajectory)))
         temps.append(write_temporary(json_file, json.dumps(to_jsonable(meta), indent=2) + "\n"))
         os.replace(temps[0], csv_path)
         os.replace(temps[1], json_file)
@@ -90,29 +83,3 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
             with contextlib.suppress(OSError):
                 temp.unlink()
     return csv_path, json_file
-
-
-def read_trajectory_csv(path: str | Path) -> Trajectory:
-    """Read a ``traj.csv`` written by :func:`write_excitation`.
-
-    Raises:
-        DatasetError: the file is missing, empty or not numeric.
-        InputError: the header is not ``t, <joint>.q, <joint>.dq, <joint>.ddq ...``.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DatasetError(f"{path}: cannot read the trajectory ({exc}); give a traj.csv from `sysid excite`") from None
-    lines = text.splitlines()
-    if len(lines) < 3:
-        raise DatasetError(f"{path}: a trajectory needs a header and at least 2 samples, got {len(lines)} line(s)")
-    header = [h.strip() for h in lines[0].split(",")]
-    try:
-        table = np.array([[float(v) for v in line.split(",")] for line in lines[1:] if line.strip()])
-    except ValueError:
-        raise DatasetError(f"{path}: non-numeric value in the samples; "
-                           "the file must be written by `sysid excite`") from None
-    if table.ndim != 2 or table.shape[1] != len(header):
-        raise DatasetError(f"{path}: every row must have {len(header)} values like the header")
-    return Trajectory.from_table(header, table, where=str(path))

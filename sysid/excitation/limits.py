@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
-from sysid.excitation.trajectory import Trajectory
+from sysid.model.trajectory import Trajectory
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import coulomb_shape
 from sysid.regressor.regressor import Regressor

@@ -22,7 +22,8 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.excitation.fourier import FourierSeries
 from sysid.excitation.limits import LimitReport, check_limits
-from sysid.excitation.trajectory import Trajectory, build_trajectory
+from sysid.excitation.trajectory import build_trajectory
+from sysid.model.trajectory import Trajectory
 from sysid.excitation.window import Timing
 from sysid.model.robot import RobotSpec
 from sysid.regressor.regressor import Regressor

@@ -207,7 +207,7 @@ def run_demo(spec: DemoSpec = DemoSpec(), progress: StageProgress | None = None)
 
 
 def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> DemoResult:
-    from sysid.acquisition import SimSettings, parse_tau_ext, read_trajectory, record_sim
+    from sysid.acquisition import SimSettings, parse_tau_ext, record_sim
     from sysid.dataset import write_dataset
     from sysid.estimation import FitOptions, FitSettings
     from sysid.excitation import excite
@@ -241,7 +241,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     for role, (preset, seed) in recordings.items():
         progress.start(f"record_{role}", f"record {role}.mcap ({preset} trajectory, noise seed {seed})")
         path = out / f"{role}.mcap"
-        rec = record_sim(robot, read_trajectory(out / f"traj_{preset}.csv"), path, SimSettings(seed=seed))
+        rec = record_sim(robot, designs[preset], path, SimSettings(seed=seed))  # the design in memory
         files[role] = str(path)
         progress.finish(f"{rec.duration:.1f} s of data")
 
@@ -271,7 +271,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     progress.start("record_observer", "record observer_test.mcap (paper trajectory + torque pulses, seed 2)")
     duration = designs["paper"].timing.duration
     pulses = _observer_pulses(duration, robot.joints)
-    record_sim(robot, read_trajectory(out / "traj_paper.csv"), out / "observer_test.mcap", SimSettings(seed=2),
+    record_sim(robot, designs["paper"], out / "observer_test.mcap", SimSettings(seed=2),
                parse_tau_ext(pulses, robot.joints))
     files["observer_test"] = str(out / "observer_test.mcap")
     figures["observer_pulses"] = pulses

@@ -24,7 +24,7 @@ def plot_excitation(
     """Position and velocity of every joint, one colour per preset (degrees).
 
     Args:
-        trajectories: preset → :class:`sysid.excitation.Trajectory` (t (M,) [s], q and dq (M, n)
+        trajectories: preset → :class:`sysid.model.trajectory.Trajectory` (t (M,) [s], q and dq (M, n)
             [rad, rad/s]); all must drive the same joints.
         limits: joint → ``{lower, upper, velocity}`` [rad, rad/s] (as ``traj.json``'s
             ``limits_check.limits``), drawn as dashed red lines.
@@ -86,7 +86,7 @@ def plot_excitation_spectrum(
     """Amplitude spectrum of each preset's joint positions, harmonics l·ω_f/2π marked.
 
     Args:
-        trajectories: preset → :class:`sysid.excitation.Trajectory`.
+        trajectories: preset → :class:`sysid.model.trajectory.Trajectory`.
         omega_f: fundamental frequency [rad/s], per preset or shared.
         series: preset → (start, end) [s] of the periodic part (whole periods: the spectrum
             then has lines exactly at the harmonics); None uses the whole record.

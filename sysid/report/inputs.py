@@ -34,7 +34,7 @@ class ExcitationFile:
 
     Attributes:
         path: the CSV; meta: the ``traj.json`` content; trajectory: the samples
-            (:class:`sysid.excitation.Trajectory`).
+            (:class:`sysid.model.trajectory.Trajectory`).
     """
 
     path: Path
@@ -118,7 +118,7 @@ def collect_run(folder: str | Path) -> RunInputs:
     """
     from sysid.dataset import read_dataset
     from sysid.estimation import sha256_of
-    from sysid.excitation import read_trajectory_csv
+    from sysid.model.trajectory_csv import read_trajectory
 
     folder = Path(folder)
     if not folder.is_dir():
@@ -138,7 +138,7 @@ def collect_run(folder: str | Path) -> RunInputs:
             csv = path.with_suffix(".csv")
             try:
                 excitations.setdefault(str(content.get("preset")), ExcitationFile(csv, content,
-                                                                                  read_trajectory_csv(csv)))
+                                                                                  read_trajectory(csv)))
             except SysidError as exc:
                 notes.append(f"{csv.name}: trajectory not used ({exc})")
     roles = _roles(params)

@@ -55,3 +55,28 @@ def test_output_may_not_be_an_input(tmp_path, ever6, traj6):
     with pytest.raises(InputError, match="input file"):
         record_sim(ever6, traj6, path, tau_ext=ext)
     assert path.read_text().startswith("t,r_joint1")
+
+
+def test_a_design_in_memory_records_what_its_file_records(tmp_path, ever6):
+    """record_sim takes the design, the Trajectory or the traj.csv path: the same samples and hash."""
+    import hashlib
+
+    from sysid.excitation import excite
+
+    design = excite(ever6, tmp_path / "traj.csv", "paper", periods=1, rate=50)
+    bare = design.trajectory.with_source("")  # a design that never touched a file
+    runs = {}
+    for label, given in (("design", design), ("trajectory", bare), ("path", tmp_path / "traj.csv")):
+        out = tmp_path / f"{label}.mcap"
+        record_sim(ever6, given, out, SimSettings(seed=1))
+        runs[label] = read_dataset(out)
+    file_hash = hashlib.sha256((tmp_path / "traj.csv").read_bytes()).hexdigest()
+    for label, ds in runs.items():
+        for ch in ds.channels:
+            assert np.array_equal(getattr(ds, ch), getattr(runs["path"], ch)), (label, ch)
+        # the in-memory trajectory is hashed as the CSV text sysid writes for it: that file's hash
+        assert ds.metadata["trajectory"]["sha256"] == file_hash, label
+    assert runs["design"].metadata["trajectory"]["source"] == str(tmp_path / "traj.csv")  # excite names its file
+    assert runs["trajectory"].metadata["trajectory"]["source"] == ""
+    with pytest.raises(InputError, match="expected a trajectory"):
+        record_sim(ever6, object(), tmp_path / "x.mcap")

@@ -111,10 +111,10 @@ def test_rate_must_divide_the_driver_rate():
 def test_trajectory_checks(ever6, traj6):
     from sysid.acquisition import Trajectory
 
-    short = Trajectory(traj6.t[:2] * 0.01, traj6.q[:2], traj6.dq[:2], traj6.ddq[:2], traj6.names)
+    short = Trajectory(traj6.t[:2] * 0.01, traj6.q[:2], traj6.dq[:2], traj6.ddq[:2], traj6.joints)
     with pytest.raises(InputError, match="shorter than one log period"):
         simulate(ever6, short)
-    out = Trajectory(traj6.t, traj6.q + 3.0, traj6.dq, traj6.ddq, traj6.names)
+    out = Trajectory(traj6.t, traj6.q + 3.0, traj6.dq, traj6.ddq, traj6.joints)
     with pytest.raises(LimitViolationError, match="outside its range"):
         simulate(ever6, out)
 

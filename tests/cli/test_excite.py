@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from sysid.excitation import read_trajectory_csv
+from sysid.model.trajectory_csv import read_trajectory
 
 from tests.helpers import assert_one_line_error, random_chain_urdf, run_cli
 
@@ -26,7 +26,7 @@ def test_paper_preset_json_and_files(tmp_path):
     assert set(summary["peaks"]) == set(summary["joints"]) and len(summary["joints"]) == 6
     meta = json.loads((tmp_path / "traj.json").read_text())
     assert meta["condition_number"] == pytest.approx(summary["condition_number"], rel=1e-12)
-    traj = read_trajectory_csv(out)
+    traj = read_trajectory(out)
     assert traj.n_samples == round(summary["duration_s"] * 100) + 1  # 100 Hz default, both ends included
 
 
@@ -65,7 +65,7 @@ def test_urdf_with_motors_and_joints(tmp_path):
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["joints"] == ["j1", "j2", "j4"] and summary["n_harmonics"] == 3 and summary["omega_f"] == 1.0
-    traj = read_trajectory_csv(out)
+    traj = read_trajectory(out)
     np.testing.assert_allclose(traj.dq[[0, -1]], 0.0, atol=1e-12)  # starts and ends at rest (round-off)
 
 

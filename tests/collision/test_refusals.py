@@ -45,7 +45,7 @@ def test_the_paper_preset_reports_its_clearance():
 
 def test_record_refuses_a_colliding_trajectory(tmp_path):
     from sysid.acquisition import record_sim
-    from sysid.acquisition.trajectory_csv import Trajectory
+    from sysid.model.trajectory import Trajectory
 
     robot = load_robot("ever6", joints=parse_joint_list("all"))
     t = np.linspace(0.0, 1.0, 101)

@@ -33,9 +33,9 @@ RATE = 1000.0
 
 
 def _trajectory(traj):
-    from sysid.acquisition.trajectory import Trajectory
+    from sysid.model.trajectory import Trajectory
 
-    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, names=traj.joints)
+    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, joints=traj.joints)
 
 
 @pytest.mark.parametrize("name", ["ever6", pytest.param("vsa_torso", marks=pytest.mark.slow)])  # default cost

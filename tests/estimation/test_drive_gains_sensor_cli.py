@@ -33,9 +33,9 @@ FV, FC = 0.4, 0.3  # N·m·s/rad, N·m: motor-side friction the sensor does not 
 
 
 def _trajectory(traj):
-    from sysid.acquisition.trajectory import Trajectory
+    from sysid.model.trajectory import Trajectory
 
-    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, names=traj.joints)
+    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, joints=traj.joints)
 
 
 @pytest.fixture(scope="module")

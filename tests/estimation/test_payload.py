@@ -41,9 +41,9 @@ def _setup(name: str):
 
 
 def _trajectory(traj):
-    from sysid.acquisition.trajectory import Trajectory
+    from sysid.model.trajectory import Trajectory
 
-    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, names=traj.joints)
+    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, joints=traj.joints)
 
 
 def _errors(robot, link, reg, fit, trajectory, seed: int):

@@ -8,9 +8,10 @@ import os
 import numpy as np
 import pytest
 
-from sysid.errors import DatasetError, InputError
-from sysid.excitation import design_excitation, json_path_for, read_trajectory_csv, write_excitation
+from sysid.errors import InputError
+from sysid.excitation import design_excitation, json_path_for, write_excitation
 from sysid.excitation.plot import save_plot
+from sysid.model.trajectory_csv import read_trajectory, trajectory_csv_text
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +24,8 @@ def test_csv_round_trip_is_lossless_and_in_si(paper, tmp_path):
     assert meta_path == json_path_for(csv) == tmp_path / "traj.json"
     header = csv.read_text().splitlines()[0].split(",")
     assert header[:4] == ["t", "l_joint1.q", "l_joint1.dq", "l_joint1.ddq"] and len(header) == 1 + 3 * 6
-    back = read_trajectory_csv(csv)
+    assert csv.read_text() == trajectory_csv_text(paper.trajectory)  # the one writer's text
+    back = read_trajectory(csv)
     for name in ("t", "q", "dq", "ddq"):
         np.testing.assert_array_equal(getattr(back, name), getattr(paper.trajectory, name))  # 17 digits: exact
     assert back.q.max() < 2.0  # radians, not degrees
@@ -59,15 +61,9 @@ def test_bad_paths_and_files(paper, tmp_path):
         write_excitation(paper, tmp_path / "traj.txt")
     with pytest.raises(InputError, match="does not exist"):
         write_excitation(paper, tmp_path / "missing" / "traj.csv")
-    with pytest.raises(DatasetError, match="cannot read"):
-        read_trajectory_csv(tmp_path / "nope.csv")
-    bad = tmp_path / "bad.csv"
-    bad.write_text("t,a.q,a.dq\n0,1,2\n1,2,3\n")
-    with pytest.raises(InputError, match="header must be"):
-        read_trajectory_csv(bad)
-    bad.write_text("t,a.q,a.dq,a.ddq\n0,1,2,x\n1,2,3,4\n")
-    with pytest.raises(DatasetError, match="non-numeric"):
-        read_trajectory_csv(bad)
+    # reading is sysid.model.trajectory_csv's (tests/model/test_trajectory.py): one reader, InputError
+    with pytest.raises(InputError, match="not found"):
+        read_trajectory(tmp_path / "nope.csv")
 
 
 def test_plot_writes_a_png(paper, tmp_path):

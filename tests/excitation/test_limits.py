@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from sysid.errors import LimitViolationError, SysidError
-from sysid.excitation import Trajectory, check_limits, design_excitation, nominal_torque, write_excitation
+from sysid.excitation import check_limits, design_excitation, nominal_torque, write_excitation
 from sysid.model import load_robot
+from sysid.model.trajectory import Trajectory
 from sysid.regressor import Regressor
 
 
@@ -66,7 +67,7 @@ def test_position_and_torque_violations_are_found(ever6):
     q[70, 1] = lim["lower"][1] - 0.2  # below the lower limit once
     ddq = np.zeros((t.size, n))
     ddq[10:12, 2] = 0.9 * lim["acceleration"][2]  # within the acceleration limit
-    traj = Trajectory(ever6.joints, t, q, np.zeros((t.size, n)), ddq)
+    traj = Trajectory(t, q, np.zeros((t.size, n)), ddq, ever6.joints)
     report = check_limits(ever6, traj)
     pos = [v for v in report.violations if v.quantity == "position"]
     assert [(v.joint, v.n_samples) for v in pos] == [("l_joint1", 5), ("l_joint2", 1)]

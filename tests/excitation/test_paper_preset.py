@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from sysid.errors import InputError
-from sysid.excitation import FourierSeries, design_excitation, paper_series, read_trajectory_csv, write_excitation
+from sysid.excitation import FourierSeries, design_excitation, paper_series, write_excitation
+from sysid.model.trajectory_csv import read_trajectory
 
 # Tables 1-2 of the EveR6 paper, typed in again here (not imported) so the test is independent.
 OMEGA_F = 1.57  # rad/s
@@ -38,7 +39,7 @@ def test_paper_preset_equals_eq_8_to_10_away_from_the_windows(ever6, tmp_path):
     inside = (traj.t >= timing.series_offset) & (traj.t <= timing.series_end)
     assert inside.sum() > 0.9 * 3 * timing.period * timing.rate  # the unwindowed periods are there
     write_excitation(result, tmp_path / "traj.csv")
-    from_file = read_trajectory_csv(tmp_path / "traj.csv")
+    from_file = read_trajectory(tmp_path / "traj.csv")
     for source in (traj, from_file):
         tau = source.t[inside] - timing.series_offset
         for i, joint in enumerate(source.joints):

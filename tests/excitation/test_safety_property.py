@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from sysid.errors import LimitViolationError
 from sysid.excitation import FourierSeries, Timing, build_trajectory, check_limits, design_excitation
-from sysid.excitation import read_trajectory_csv, write_excitation
+from sysid.excitation import write_excitation
+from sysid.model.trajectory_csv import read_trajectory
 from sysid.excitation.design import ExcitationResult
 from sysid.excitation.criteria import ExcitationQuality
 from sysid.model import load_robot, robot_from_urdf
@@ -29,7 +30,7 @@ REST_ATOL = 1e-12  # the first and last samples are exact polynomial/series valu
 
 
 def _assert_safe_file(robot, path):
-    traj = read_trajectory_csv(path)
+    traj = read_trajectory(path)
     assert traj.joints == robot.joints
     for k in (0, -1):
         np.testing.assert_allclose(traj.dq[k], 0.0, rtol=0, atol=REST_ATOL)

@@ -1,4 +1,4 @@
-"""Reading and writing trajectory CSV files (``traj.csv`` of ``sysid excite``).
+"""The one reader and writer of trajectory CSV files (``traj.csv`` of ``sysid excite``).
 
 Format (DESIGN.md, "Trajectory"): one header row, then one row per knot, SI units::
 
@@ -6,24 +6,27 @@ Format (DESIGN.md, "Trajectory"): one header row, then one row per knot, SI unit
     0.0,0.1745,0.0,0.0,0.6981,...
 
 Columns may come in any order; every joint needs its ``.q``, ``.dq`` and ``.ddq``. Lines
-starting with ``#`` are comments. :func:`match_robot` checks the joints against a robot and
-puts the columns in the robot's order.
+starting with ``#`` are comments. Every problem with a file is an :class:`InputError` of one
+line. :func:`trajectory_csv_text` is the text sysid writes (header ``t`` then ``.q, .dq, .ddq``
+per joint, 17 significant digits, so reading gives back the same floats);
+:func:`write_trajectory` writes it atomically. :func:`match_robot` checks the joints against
+a robot and puts the columns in the robot's order.
 """
 
 from __future__ import annotations
 
 import csv
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from sysid.acquisition.trajectory import Trajectory
+from sysid.atomic import atomic_write_text
 from sysid.errors import InputError, JointMismatchError
 from sysid.model.robot import RobotSpec
+from sysid.model.trajectory import Trajectory
 
-__all__ = ["read_trajectory", "write_trajectory", "match_robot"]
+__all__ = ["match_robot", "read_trajectory", "trajectory_csv_text", "write_trajectory"]
 
 _KINDS = ("q", "dq", "ddq")
 
@@ -112,8 +115,8 @@ def match_robot(trajectory: Trajectory, robot: RobotSpec) -> Trajectory:
         JointMismatchError: joints missing from the trajectory or not identified joints of
             the robot.
     """
-    missing = [j for j in robot.joints if j not in trajectory.names]
-    extra = [j for j in trajectory.names if j not in robot.joints]
+    missing = [j for j in robot.joints if j not in trajectory.joints]
+    extra = [j for j in trajectory.joints if j not in robot.joints]
     if missing or extra:
         where = trajectory.source or "trajectory"
         what = []
@@ -128,30 +131,27 @@ def match_robot(trajectory: Trajectory, robot: RobotSpec) -> Trajectory:
     return trajectory.reorder(robot.joints)
 
 
-def write_trajectory(path: str | os.PathLike[str], trajectory: Trajectory) -> Path:
-    """Write a trajectory CSV atomically (temporary file beside the target, then rename).
+def trajectory_csv_text(trajectory: Trajectory) -> str:
+    """The CSV text of a trajectory: header ``t, <joint>.q, <joint>.dq, <joint>.ddq ...``, one row per knot.
 
-    Values are written with 17 significant digits, so reading gives back the same floats.
+    Values have 17 significant digits, so :func:`read_trajectory` gives back the same floats.
+    """
+    header = ["t"] + [f"{j}.{kind}" for j in trajectory.joints for kind in _KINDS]
+    data = np.empty((trajectory.n_samples, len(header)))
+    data[:, 0] = trajectory.t
+    data[:, 1::3], data[:, 2::3], data[:, 3::3] = trajectory.q, trajectory.dq, trajectory.ddq
+    rows = [",".join(header)]
+    rows.extend(",".join(f"{v:.17g}" for v in row) for row in data.tolist())
+    return "\n".join(rows) + "\n"
+
+
+def write_trajectory(path: str | os.PathLike[str], trajectory: Trajectory) -> Path:
+    """Write a trajectory CSV atomically (:func:`sysid.atomic.atomic_write_text`).
 
     Returns:
         The path written.
+
+    Raises:
+        OutputPathError: the path cannot be written (a directory, a missing folder, no access).
     """
-    path = Path(path)
-    header = ["t"] + [f"{j}.{kind}" for j in trajectory.names for kind in _KINDS]
-    data = np.empty((trajectory.t.size, len(header)))
-    data[:, 0] = trajectory.t
-    for i in range(trajectory.n_joints):
-        data[:, 1 + 3 * i] = trajectory.q[:, i]
-        data[:, 2 + 3 * i] = trajectory.dq[:, i]
-        data[:, 3 + 3 * i] = trajectory.ddq[:, i]
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a trajectory is an ordinary file
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as stream:
-            stream.write(",".join(header) + "\n")
-            np.savetxt(stream, data, fmt="%.17g", delimiter=",")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write_text(path, trajectory_csv_text(trajectory))

@@ -1,12 +1,21 @@
-"""Trajectories: quintic interpolation, the smooth test trajectory, CSV round trip and errors."""
+"""The one Trajectory record (sysid.model.trajectory) and traj.csv (sysid.model.trajectory_csv):
+quintic interpolation, validation, CSV round trip and errors, the smooth test trajectory."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from sysid.acquisition import Trajectory, match_robot, read_trajectory, sine_trajectory, write_trajectory
+from sysid.acquisition import sine_trajectory
 from sysid.errors import InputError, JointMismatchError
+from sysid.model.trajectory import Trajectory, as_trajectory
+from sysid.model.trajectory_csv import match_robot, read_trajectory, trajectory_csv_text, write_trajectory
+
+
+@pytest.fixture(scope="module")
+def traj6(ever6) -> Trajectory:
+    """6 s smooth multi-sine on ever6's identified joints, knots at 200 Hz, starting at rest."""
+    return sine_trajectory(ever6, 6.0, rate=200.0)
 
 
 def _poly_traj(t: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -47,16 +56,25 @@ def test_sine_trajectory_starts_and_ends_at_rest_inside_limits(ever6):
     # dq is the derivative of q: central differences agree to O(h²) = (2 ms)² · |q'''| ~ 1e-4
     mid = (traj.q[2:] - traj.q[:-2]) / (2 / 500.0)
     np.testing.assert_allclose(mid, traj.dq[1:-1], atol=2e-3)
-    assert traj.names == ever6.joints
+    assert traj.joints == ever6.joints
 
 
 def test_csv_round_trip_is_exact(tmp_path, traj6):
     path = write_trajectory(tmp_path / "traj.csv", traj6)
     back = read_trajectory(path)
-    assert back.names == traj6.names
+    assert back.joints == traj6.joints
     for key in ("t", "q", "dq", "ddq"):
         assert np.array_equal(getattr(back, key), getattr(traj6, key))  # %.17g round-trips floats
-    assert (path.stat().st_mode & 0o777) == 0o644
+    assert (path.stat().st_mode & 0o777) == 0o666 & ~_umask()  # an ordinary file, not mkstemp's 0600
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.csv"]  # the temporary was renamed
+
+
+def _umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def test_csv_columns_in_any_order_and_match_robot_reorders(tmp_path, ever6, traj6):
@@ -68,7 +86,7 @@ def test_csv_columns_in_any_order_and_match_robot_reorders(tmp_path, ever6, traj
     rows = np.column_stack([data[c] for c in cols])
     path.write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in rows) + "\n")
     back = match_robot(read_trajectory(path), ever6)
-    assert back.names == ever6.joints and np.array_equal(back.q, traj6.q)
+    assert back.joints == ever6.joints and np.array_equal(back.q, traj6.q)
 
 
 @pytest.mark.parametrize(
@@ -103,3 +121,64 @@ def test_match_robot_rejects_other_joints(ever6, vsa_torso, traj6):
         match_robot(traj6, vsa_torso)
     with pytest.raises(JointMismatchError, match="not identified"):
         match_robot(traj6, ever6.select(joints=ever6.joints[:3]))
+
+
+def test_csv_text_is_the_documented_format():
+    # DESIGN.md "Trajectory": t then <joint>.q, .dq, .ddq per joint, SI, 17 significant digits
+    traj = Trajectory(np.array([0.0, 0.1]), np.array([[0.1, -1.0], [0.2, 1 / 3]]), np.zeros((2, 2)),
+                      np.array([[1e-20, 0.0], [-0.0, 2.5]]), ("a", "b"))
+    assert trajectory_csv_text(traj) == (
+        "t,a.q,a.dq,a.ddq,b.q,b.dq,b.ddq\n"
+        "0,0.10000000000000001,0,9.9999999999999995e-21,-1,0,0\n"
+        "0.10000000000000001,0.20000000000000001,0,-0,0.33333333333333331,0,2.5\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"joints": ("a", "a")}, "unique joint names"),
+        ({"joints": ()}, "unique joint names"),
+        ({"t": np.array([0.0])}, "at least 2 samples"),
+        ({"t": np.array([0.0, 0.0])}, "strictly increasing"),
+        ({"t": np.array([0.0, np.inf])}, "strictly increasing"),
+        ({"q": np.zeros((2, 2))}, "shape (2, 1)"),
+        ({"dq": np.array([[0.0], [np.nan]])}, "non-finite dq at sample 1"),
+    ],
+)
+def test_the_record_refuses_bad_samples_in_one_line(kwargs, fragment):
+    args = {"t": np.array([0.0, 1.0]), "q": np.zeros((2, 1)), "dq": np.zeros((2, 1)), "ddq": np.zeros((2, 1)),
+            "joints": ("a",), **kwargs}
+    with pytest.raises(InputError) as info:
+        Trajectory(**args)
+    assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_record_is_frozen_and_copies_its_arrays():
+    q = np.zeros((2, 1))
+    traj = Trajectory(np.array([0.0, 1.0]), q, q, q, ("a",))
+    q[0, 0] = 5.0  # the caller's array changes; the record does not
+    assert traj.q[0, 0] == 0.0 and not traj.q.flags.writeable
+    with pytest.raises(AttributeError):
+        traj.joints = ("b",)  # type: ignore[misc]
+
+
+def test_as_trajectory_takes_the_record_a_design_or_a_path(tmp_path, traj6):
+    class Design:  # what an excitation design offers: a .trajectory
+        trajectory = traj6
+
+    path = write_trajectory(tmp_path / "traj.csv", traj6)
+    assert as_trajectory(traj6) is traj6 and as_trajectory(Design()) is traj6
+    for given in (path, str(path)):
+        back = as_trajectory(given)
+        assert back.source == str(path) and np.array_equal(back.q, traj6.q)
+    with pytest.raises(InputError, match="expected a trajectory"):
+        as_trajectory(42)
+
+
+def test_writing_into_a_missing_folder_is_one_line(tmp_path, traj6):
+    from sysid.atomic import OutputPathError
+
+    with pytest.raises(OutputPathError, match="does not exist"):
+        write_trajectory(tmp_path / "no" / "traj.csv", traj6)
+    assert not (tmp_path / "no").exists()
