@@ -17,7 +17,8 @@ def excite(
     robot: RobotArg,
     output: Annotated[Path, typer.Option("-o", "--output",
                                          help="Trajectory CSV (SI); traj.json is written beside it.")],
-    preset: Annotated[str, typer.Option(help="paper (EveR6 Tables 1-2, ever6 joints 1/2/4), optimized, or random.")]
+    preset: Annotated[str, typer.Option(help="paper (EveR6 Tables 1-2, for robots whose registry entry lists it), "
+                                          "optimized, or random.")]
     = "paper",
     periods: Annotated[int | None, typer.Option(
         help="Whole periods of the Fourier series between the rest windows (default 5; 2 with --payload).")] = None,

@@ -24,7 +24,7 @@ def _start_angles(items: list[str] | None) -> dict[str, float]:
                 raise ValueError
             out[name.strip()] = float(value)
         except ValueError:
-            raise InputError(f"--start {item!r}: expected JOINT=DEGREES, e.g. --start r_joint4=-45") from None
+            raise InputError(f"--start {item!r}: expected JOINT=DEGREES, e.g. --start joint4=-45") from None
     return out
 
 

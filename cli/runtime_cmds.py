@@ -92,7 +92,8 @@ def replay(
 def scenario(
     ctx: typer.Context,
     name: Annotated[str, typer.Argument(help="The scenario (the registry's names).")],
-    robot: Annotated[str, typer.Argument(help="Bundled robot (ever6).")] = "ever6",
+    robot: Annotated[str | None, typer.Argument(help="Bundled robot (default: the demo robot, see `sysid models`).",
+                                                show_default=False)] = None,
     params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
     model: Annotated[str | None, typer.Option(help="Observer model: params (default with --params), nominal or "
                                                    "truth (the simulated robot's own).")] = None,
@@ -108,12 +109,13 @@ def scenario(
     Exit code 3 when the run misses its goal (its figures are printed and the file is written first).
     """
     from sysid.atomic import check_output
+    from sysid.model.registry import DEMO_ROBOT
     from sysid.scenarios import ScenarioSpec, run_scenario_command
     from sysid_cli.scenario_command import OPTIONS_KEY
 
     if output is not None:
         check_output(output, example=f"{name}.mcap")
-    spec = ScenarioSpec(name=name, robot=robot, model=model or "params", params=str(params) if params else None,
+    spec = ScenarioSpec(name=name, robot=robot or DEMO_ROBOT, model=model or "params", params=str(params) if params else None,
                         observer_gain=gain, duration=duration, seed=seed, options=ctx.meta.get(OPTIONS_KEY, {}))
     summary = run_scenario_command(spec, output, force=force)
     if json_out:

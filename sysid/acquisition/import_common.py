@@ -64,7 +64,7 @@ def parse_joint_map(items: Iterable[str] | None) -> dict[str, str]:
     for item in items or ():
         log_name, sep, model_name = (part.strip() for part in item.partition("="))
         if not sep or not log_name or not model_name:
-            raise InputError(f"--map {item!r}: expected LOG_NAME=MODEL_NAME, e.g. --map shoulder_pan=l_joint1")
+            raise InputError(f"--map {item!r}: expected LOG_NAME=MODEL_NAME, e.g. --map shoulder_pan=joint1")
         if log_name in out:
             raise InputError(f"--map: {log_name!r} is mapped twice ({out[log_name]!r}, {model_name!r}); map it once")
         out[log_name] = model_name

@@ -56,8 +56,9 @@ def clearance_bench(seconds: float, repeats: int, rate: float = 100.0) -> tuple[
     from sysid.bench.floors import best_time
     from sysid.collision import ClearanceModel, check_clearance, collision_geometry
     from sysid.model import load_robot
+    from sysid.model.registry import DEMO_ROBOT
 
-    robot = load_robot("ever6", joints=[])
+    robot = load_robot(DEMO_ROBOT, joints=[])
     geometry = collision_geometry(robot)
     model = ClearanceModel(geometry)
     t, q, dq = _trajectory(robot, seconds, rate, seed=0)

@@ -149,7 +149,9 @@ class BenchReport:
         """The ``--json`` object: every key always present."""
         sizes = {k: getattr(self.sizes, k) for k in ("accumulate_s", "replay_s", "sim_s", "fit_s", "memory_s",
                                                        "repeats", "scale")}
-        return {"schema": SCHEMA, "sysid_version": __version__, "created": self.created, "robot": "ever6",
+        from sysid.model.registry import DEMO_ROBOT
+
+        return {"schema": SCHEMA, "sysid_version": __version__, "created": self.created, "robot": DEMO_ROBOT,
                 "joints": 12, "data": "synthetic: nominal-model torque on a random Fourier excitation plus noise, 1 kHz",
                 "quick": self.quick, "sizes": sizes, "machine": self.machine,
                 **{k: self.results.get(k) for k in KEYS}, "targets": self.targets(), "details": self.details}
@@ -336,12 +338,12 @@ def _memory(robot, seconds: float, workdir: Path) -> tuple[dict, dict]:
     start = time.perf_counter()
     path = write_synthetic_log(robot, log, workdir / "long.mcap")
     generate = time.perf_counter() - start
-    run = run_child(sysid_command("fit", "ever6", str(path), "--joints", "all", "-o", str(workdir / "long.json"),
+    run = run_child(sysid_command("fit", robot.name, str(path), "--joints", "all", "-o", str(workdir / "long.json"),
                                   "--json"))
     detail = {"log_s": seconds, "samples": log.n_samples, "file_mb": path.stat().st_size / 2**20,
               "generate_s": generate, "fit_s": run.seconds,
               "bench_process_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-              "how": "os.wait4 ru_maxrss of `python -m sysid_cli.app fit ever6 LOG --joints all`"}
+              "how": f"os.wait4 ru_maxrss of `python -m sysid_cli.app fit {robot.name} LOG --joints all`"}
     return {"fit_1h_peak_rss_mb": run.peak_rss_mb}, detail
 
 
@@ -356,10 +358,11 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         progress: called with the name of each step as it starts.
     """
     from sysid.model import load_robot
+    from sysid.model.registry import DEMO_ROBOT
 
     sizes = sizes or sizes_from_env()
     say = progress or (lambda step: None)
-    robot = load_robot("ever6", joints=[])
+    robot = load_robot(DEMO_ROBOT, joints=[])
     machine = machine_info()
     results: dict[str, float | None] = {k: None for k in KEYS}
     details: dict[str, dict] = {}

@@ -1,7 +1,8 @@
 """Coefficient presets: the paper's Tables 1–2 and seeded random safe series.
 
-* ``paper``: the EveR6 paper's excitation, for ever6's joints 1, 2 and 4 of either arm
-  (l_/r_joint1, 2, 4 — the same joint-space values on both arms): ω_f = 1.57 rad/s, N = 5,
+* ``paper``: the EveR6 paper's excitation, for the paper's joints 1, 2 and 4 of either arm
+  (the same joint-space values on both arms) of a robot whose registry entry lists the preset
+  and numbers its joints as the paper does (:class:`sysid.model.bundled.PaperArm`): ω_f = 1.57 rad/s, N = 5,
   a_l = b_l = [15, −10, 15, 15, −10] deg/s (unit chosen in :mod:`sysid.excitation.fourier`),
   q_i0 = 10°, 40°, 40° (Table 1).
 * ``random``: for any robot, amplitudes drawn from a seed (decaying as 1/l), offsets at the
@@ -15,7 +16,6 @@ within every limit; the random preset and the optimiser's final safeguard both u
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from sysid.excitation.limits import LimitReport, check_limits
 from sysid.excitation.trajectory import build_trajectory
 from sysid.model.trajectory import Trajectory
 from sysid.excitation.window import Timing
+from sysid.model.registry import robot_entry
 from sysid.model.robot import RobotSpec
 from sysid.regressor.regressor import Regressor
 
@@ -46,28 +47,31 @@ PAPER_Q0_DEG: dict[int, float] = {1: 10.0, 2: 40.0, 4: 40.0}
 DEFAULT_OMEGA_F: float = PAPER_OMEGA_F
 DEFAULT_HARMONICS: int = PAPER_HARMONICS
 
-_PAPER_JOINT = re.compile(r"^[lr]_joint([124])$")
-
-
 def paper_series(robot: RobotSpec) -> FourierSeries:
     """The paper's excitation (Tables 1–2) for the robot's identified joints.
 
     Raises:
-        InputError: the robot is not ever6, or an identified joint is not joint 1, 2 or 4.
+        InputError: the robot's registry entry does not list the preset, or an identified joint
+            does not play the paper's joint 1, 2 or 4.
     """
     fix = "use --preset optimized or --preset random"
-    if robot.name != "ever6":
-        raise InputError(f"preset 'paper' is defined for ever6 only (EveR6 paper, Tables 1-2), got robot "
+    entry = robot_entry(robot.name)
+    if entry is None or "paper" not in entry.excitation_presets:
+        from sysid.model.bundled import BUNDLED
+
+        able = ", ".join(sorted(n for n, e in BUNDLED.items() if "paper" in e.excitation_presets)) or "no robot"
+        raise InputError(f"preset 'paper' is defined for {able} only (EveR6 paper, Tables 1-2), got robot "
                          f"{robot.name!r}; {fix}")
-    numbers = [_PAPER_JOINT.match(j) for j in robot.joints]
-    others = [j for j, m in zip(robot.joints, numbers) if not m]
+    numbers = [entry.paper_number(j) for j in robot.joints]
+    paper = [entry.paper_arms[a].joints[k] for a in entry.paper_arms for k in sorted(PAPER_Q0_DEG)]
+    others = [j for j, k in zip(robot.joints, numbers) if k not in PAPER_Q0_DEG]
     if others:
-        raise InputError(f"preset 'paper' is defined for ever6's joints 1, 2 and 4 (l_/r_joint1,2,4) only, got "
-                         f"{others}; choose --joints among those or {fix}")
+        raise InputError(f"preset 'paper' is defined for {robot.name}'s joints 1, 2 and 4 ({', '.join(paper)}) only, "
+                         f"got {others}; choose --joints among those or {fix}")
     n = robot.dof
     a = np.tile(np.radians(PAPER_A_DEG_S), (n, 1))
     b = np.tile(np.radians(PAPER_B_DEG_S), (n, 1))
-    q0 = np.radians([PAPER_Q0_DEG[int(m.group(1))] for m in numbers])
+    q0 = np.radians([PAPER_Q0_DEG[k] for k in numbers])
     return FourierSeries(PAPER_OMEGA_F, a, b, q0)
 
 

@@ -21,14 +21,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import yaml
 
 from sysid.errors import InputError, ModelError
 from sysid.model.dh import DHRow, dh_chain_fk
 
 __all__ = ["ArmChain", "ARMS", "arm_chain", "forward_kinematics", "end_effector_position", "frame_origins_axes"]
 
-#: Arm names of the bundled torso.
+#: Arm names of a DH robot's tables.
 ARMS: tuple[str, ...] = ("right", "left")
 
 
@@ -176,29 +175,24 @@ def frame_origins_axes(chain: ArmChain, q: np.ndarray) -> tuple[np.ndarray, np.n
     return np.array([f[:3, 3] for f in frames]), np.array([f[:3, 2] for f in frames])
 
 
-def _torso_config() -> dict:
-    from sysid.model.bundled import robot_dir
-
-    path = robot_dir("vsa_torso") / "torso.yaml"
-    return yaml.safe_load(path.read_text(encoding="utf-8"))
-
-
-def arm_chain(arm: str, robot: str = "vsa_torso", config: dict | None = None) -> ArmChain:
-    """The DH chain of one arm of a bundled DH robot (only ``vsa_torso`` has DH tables).
+def arm_chain(arm: str, robot: str | None = None, config: dict | None = None) -> ArmChain:
+    """The DH chain of one arm of a robot whose registry entry has DH arm tables.
 
     Args:
         arm: ``"right"`` or ``"left"``.
-        robot: bundled robot name.
-        config: a parsed ``torso.yaml``; the bundled one when None.
+        robot: registered robot name; None: the first registry entry with DH tables
+            (:func:`sysid.model.registry.dh_arm_tables`).
+        config: parsed DH tables (the layout of the bundled ``torso.yaml``); the robot's own when None.
 
     Raises:
         InputError: an unknown arm, or a robot without DH tables.
     """
-    if robot != "vsa_torso":
-        raise InputError(f"robot {robot!r} has no DH arm tables; kinematics and reach support the bundled vsa_torso")
+    from sysid.model.registry import dh_arm_tables
+
+    tables = config if config is not None else dh_arm_tables(robot)[1]
     if arm not in ARMS:
         raise InputError(f"arm: expected one of {list(ARMS)}, got {arm!r}; use --arm right or --arm left")
-    spec = (config or _torso_config())["arms"][arm]
+    spec = tables["arms"][arm]
     base = np.eye(4)
     base[:3, :3] = np.array(spec["base_rotation"], dtype=float)
     base[:3, 3] = np.array(spec["base_position"], dtype=float)

@@ -1,7 +1,12 @@
-"""The robots that ship with sysid, and where their files live.
+"""The robots that ship with sysid, what sysid knows about each, and where their files live.
 
 Each bundled robot is a frozen :class:`BundledRobot` entry in a sorted registry; a test runs
-over every entry. Files are found in the installed package ``sysid_data`` (the repository's
+over every entry. Everything robot-specific the stages need lives on the entry, never as a
+robot's name in the stage: the default identified joints, which joints play the EveR6 paper's
+joints (:class:`PaperArm`, for the paper's excitation preset and interaction scenarios), the
+arms each scenario uses, the DH arm tables (kinematics, reach), and which robot the demo,
+the scenarios and the benchmarks run on (``demo``). A robot added at run time
+(:func:`sysid.model.registry.register_robot`) is an entry like these. Files are found in the installed package ``sysid_data`` (the repository's
 ``data/`` folder, mapped by pyproject) and, when sysid runs from a source tree without being
 installed, in that ``data/`` folder directly.
 """
@@ -9,9 +14,10 @@ installed, in that ``data/`` folder directly.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import yaml
@@ -20,7 +26,7 @@ from sysid.errors import ModelError, UnknownRobotError
 from sysid.model.dh import DHLink, DHRow, dh_chain_urdf
 from sysid.model.robot import RobotSpec, robot_from_urdf
 
-__all__ = ["BundledRobot", "BUNDLED", "bundled_names", "get_bundled", "robot_dir", "vsa_torso_urdf"]
+__all__ = ["BundledRobot", "BUNDLED", "PaperArm", "bundled_names", "get_bundled", "robot_dir", "vsa_torso_urdf"]
 
 
 def robot_dir(name: str) -> Path:
@@ -79,28 +85,96 @@ def _vsa_torso(joints: tuple[str, ...]) -> RobotSpec:
 
 
 @dataclass(frozen=True)
+class PaperArm:
+    """One arm of a robot, its joints numbered as the EveR6 paper numbers them (1 at the shoulder).
+
+    Attributes:
+        joints: paper joint number (1..6) -> the robot's joint name.
+        hand: the frame of the hand (the hug figure draws its path).
+        contact_frames: frames a hugged body touches, forearm to hand.
+        drawn_frames: shoulder to hand, the arm drawn at the hug's final pose.
+    """
+
+    joints: Mapping[int, str]
+    hand: str = ""
+    contact_frames: tuple[str, ...] = ()
+    drawn_frames: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.joints or len(set(self.joints.values())) != len(self.joints):
+            raise ValueError(f"a paper arm maps joint numbers to distinct joint names, got {dict(self.joints)}")
+        object.__setattr__(self, "joints", MappingProxyType(dict(self.joints)))
+
+    def joint(self, number: int) -> str:
+        """The robot's joint that plays the paper's joint ``number``.
+
+        Raises:
+            UnknownRobotError: the arm has no such joint.
+        """
+        if number not in self.joints:
+            raise UnknownRobotError(f"this arm has no joint playing the paper's joint {number} "
+                                    f"(it maps {sorted(self.joints)}); add it to the robot's registry entry")
+        return self.joints[number]
+
+
+def _paper_arm(prefix: str) -> PaperArm:
+    """An ever6 arm: joints ``<prefix>joint1..6``, links ``<prefix>link1..6`` and ``<prefix>hand``."""
+    return PaperArm({k: f"{prefix}joint{k}" for k in range(1, 7)}, f"{prefix}hand",
+                    tuple(f"{prefix}{f}" for f in ("link5", "link6", "hand")),
+                    tuple(f"{prefix}{f}" for f in ("link1", "link4", "link5", "hand")))
+
+
+def _frozen_map(value: Mapping) -> Mapping:
+    return MappingProxyType(dict(value))
+
+
+@dataclass(frozen=True)
 class BundledRobot:
-    """A registry entry.
+    """A registry entry: how to build the robot and what sysid knows about it.
 
     Attributes:
         name: the name users type (``sysid inspect NAME``).
         description: one line for ``sysid models``.
         default_joints: joints identified by default (empty: all movable joints).
         build: makes the :class:`RobotSpec` for a tuple of identified joints.
+        paper_arms: arm name -> :class:`PaperArm` (joints in the EveR6 paper's numbering).
+        scenario_arms: interaction scenario -> the arms it uses, in order (``{"hug": ("left", "right")}``).
+        excitation_presets: robot-specific excitation presets that apply (``("paper",)``: Tables 1-2).
+        dh_tables: file in the robot's folder with DH arm tables (:mod:`sysid.kinematics.chain`), or "".
+        demo: the robot ``sysid demo``, the scenarios and the benchmarks run on by default.
     """
 
     name: str
     description: str
     default_joints: tuple[str, ...]
     build: Callable[[tuple[str, ...]], RobotSpec]
+    paper_arms: Mapping[str, PaperArm] = field(default_factory=dict)
+    scenario_arms: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    excitation_presets: tuple[str, ...] = ()
+    dh_tables: str = ""
+    demo: bool = False
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
             raise ValueError(f"bundled robot name {self.name!r} must be an identifier")
+        unknown = {s: a for s, arms in self.scenario_arms.items() for a in arms if a not in self.paper_arms}
+        if unknown:
+            raise ValueError(f"{self.name}: scenario arms {unknown} are not among its paper arms {list(self.paper_arms)}")
+        object.__setattr__(self, "paper_arms", _frozen_map(self.paper_arms))
+        object.__setattr__(self, "scenario_arms", _frozen_map({k: tuple(v) for k, v in self.scenario_arms.items()}))
+        object.__setattr__(self, "excitation_presets", tuple(self.excitation_presets))
 
     def load(self, joints: tuple[str, ...] | None = None) -> RobotSpec:
         """The robot with the given identified joints (default: ``default_joints``)."""
         return self.build(tuple(joints) if joints is not None else self.default_joints)
+
+    def paper_number(self, joint: str) -> int | None:
+        """The EveR6 paper's number of a joint (1..6), or None when no paper arm holds it."""
+        for arm in self.paper_arms.values():
+            for number, name in arm.joints.items():
+                if name == joint:
+                    return number
+        return None
 
 
 BUNDLED: dict[str, BundledRobot] = dict(sorted({
@@ -109,19 +183,24 @@ BUNDLED: dict[str, BundledRobot] = dict(sorted({
         "EveR6-like dual-arm social robot, 2 x 6 DOF; the paper's joints 1, 2, 4 of both arms identified",
         ("l_joint1", "l_joint2", "l_joint4", "r_joint1", "r_joint2", "r_joint4"),
         _ever6,
+        paper_arms={"right": _paper_arm("r_"), "left": _paper_arm("l_")},
+        scenario_arms={"alpha": ("right",), "handshake": ("right",), "hug": ("left", "right")},
+        excitation_presets=("paper",),
+        demo=True,
     ),
     "vsa_torso": BundledRobot(
         "vsa_torso",
         "humanoid torso with variable stiffness actuators (seed 001), 2 x 4 DOF from DH tables",
         (),
         _vsa_torso,
+        dh_tables="torso.yaml",
     ),
 }.items()))
 
 
 def bundled_names() -> list[str]:
-    """Sorted names of the bundled robots."""
-    return list(BUNDLED)
+    """Sorted names of the bundled robots (and of those registered at run time)."""
+    return sorted(BUNDLED)
 
 
 def get_bundled(name: str) -> BundledRobot:

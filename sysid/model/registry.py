@@ -1,7 +1,12 @@
-"""One entry point for robots: a bundled name or a URDF path, plus joint selection.
+"""One entry point for robots: a bundled name or a URDF path, plus joint selection; and the
+questions the stages ask the registry instead of comparing robot names.
 
 ``load_robot("ever6")`` gives the bundled robot with its default identified joints;
 ``load_robot("arm.urdf", motors="motors.yaml", joints=[...], locked={...})`` any URDF.
+:func:`register_robot` adds an entry at run time (a third robot, with no edit elsewhere).
+:data:`DEMO_ROBOT` is the entry flagged ``demo``; :func:`robot_entry`, :func:`scenario_arms`
+and :func:`dh_arm_tables` answer what the excitation presets, the interaction scenarios and
+the kinematics need to know about a robot.
 """
 
 from __future__ import annotations
@@ -10,11 +15,74 @@ import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+import yaml
+
 from sysid.errors import InputError, UnknownRobotError
-from sysid.model.bundled import BUNDLED, get_bundled
+from sysid.model.bundled import BUNDLED, BundledRobot, PaperArm, get_bundled, robot_dir
 from sysid.model.robot import RobotSpec, robot_from_urdf
 
-__all__ = ["load_robot", "parse_joint_list", "parse_locks"]
+__all__ = [
+    "DEMO_ROBOT", "dh_arm_tables", "load_robot", "parse_joint_list", "parse_locks", "register_robot", "robot_entry",
+    "scenario_arms", "unregister_robot",
+]
+
+#: The robot ``sysid demo``, the interaction scenarios and the benchmarks run on: the entry flagged ``demo``.
+DEMO_ROBOT: str = next(name for name, entry in BUNDLED.items() if entry.demo)
+
+
+def register_robot(entry: BundledRobot, *, replace: bool = False) -> BundledRobot:
+    """Add a robot to the registry at run time: :func:`load_robot` and every command then know it.
+
+    Raises:
+        InputError: the name is taken (pass ``replace=True`` to replace it).
+    """
+    if entry.name in BUNDLED and not replace:
+        raise InputError(f"robot {entry.name!r} is already registered; choose another name or pass replace=True")
+    BUNDLED[entry.name] = entry
+    return entry
+
+
+def unregister_robot(name: str) -> None:
+    """Remove a robot added with :func:`register_robot` (unknown names are ignored)."""
+    BUNDLED.pop(name, None)
+
+
+def robot_entry(name: str) -> BundledRobot | None:
+    """The registry entry of a robot name, or None (a URDF loaded from a path has none)."""
+    return BUNDLED.get(name)
+
+
+def scenario_arms(robot: str, scenario: str) -> tuple[PaperArm, ...]:
+    """The arms an interaction scenario uses on a robot, in the order the scenario lists them.
+
+    Raises:
+        InputError: the robot's registry entry does not say which arms play the scenario.
+    """
+    entry = robot_entry(robot)
+    names = entry.scenario_arms.get(scenario) if entry is not None else None
+    if not names:
+        able = sorted(n for n, e in BUNDLED.items() if scenario in e.scenario_arms)
+        raise InputError(f"scenario {scenario} has no joint assignment for robot {robot!r} (its registry entry "
+                         f"lists no arms for it); it runs on {able}")
+    return tuple(entry.paper_arms[a] for a in names)
+
+
+def dh_arm_tables(robot: str | None = None) -> tuple[str, dict]:
+    """The DH arm tables of a robot: ``(name, parsed YAML)``; None picks the first entry that has them.
+
+    The entry's ``dh_tables`` is a file in the robot's bundled folder, or an absolute path (a
+    robot registered at run time).
+
+    Raises:
+        InputError: the robot has no DH arm tables.
+    """
+    with_tables = sorted(n for n, e in BUNDLED.items() if e.dh_tables)
+    name = robot if robot is not None else (with_tables[0] if with_tables else "")
+    entry = robot_entry(name)
+    if entry is None or not entry.dh_tables:
+        raise InputError(f"robot {name!r} has no DH arm tables; kinematics and reach support {with_tables}")
+    path = Path(entry.dh_tables) if Path(entry.dh_tables).is_absolute() else robot_dir(name) / entry.dh_tables
+    return name, yaml.safe_load(path.read_text(encoding="utf-8"))
 
 
 def parse_joint_list(text: str | None) -> list[str] | None:

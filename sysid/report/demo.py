@@ -213,13 +213,14 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     from sysid.excitation import excite
     from sysid.export import export_params
     from sysid.model import load_robot
+    from sysid.model.registry import DEMO_ROBOT
     from sysid.pipeline.fit_job import run_fit  # until the demo itself moves to sysid/pipeline
     from sysid.report.scenario_runs import admittance_csv_path, write_admittance_csv
     from sysid.scenarios import ScenarioSpec, get_scenario, run_scenario, scenario_dataset
     from sysid.validation import run_replay
 
     out = spec.output.resolve()
-    robot = load_robot("ever6")
+    robot = load_robot(DEMO_ROBOT)
     files: dict[str, str] = {}
     figures: dict[str, Any] = {}
     warnings: list[str] = []
@@ -262,7 +263,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     import pinocchio as pin
 
     export_params(params, "yaml", out / "params.yaml")
-    urdf = out / "ever6_identified.urdf"
+    urdf = out / f"{robot.name}_identified.urdf"
     export_params(params, "urdf", urdf)
     files.update(params_yaml=str(out / "params.yaml"), urdf=str(urdf))
     figures["urdf_nq"] = int(pin.buildModelFromUrdf(str(urdf)).nq)  # pinocchio loads it

@@ -17,25 +17,39 @@ __all__ = ["hand_paths", "plot_hug", "plot_hug_compare"]
 _ARM_COLORS = {"l": "tab:blue", "r": "tab:orange"}
 
 
+def _robot(run: ScenarioRun) -> str:
+    from sysid.model.registry import DEMO_ROBOT
+
+    return run.spec.get("robot", DEMO_ROBOT)
+
+
 def _hug_joints(run: ScenarioRun):
     from sysid.scenarios.robot_joints import scenario_joints
 
-    return scenario_joints(run.spec.get("robot", "ever6"), "hug")
+    return scenario_joints(_robot(run), "hug")
 
 
-def hand_paths(run: ScenarioRun, frames: Sequence[str] = ("l_hand", "r_hand")) -> dict[str, np.ndarray]:
+def _hug_arms(run: ScenarioRun):
+    """The hugging arms of the run's robot (its registry entry's: hand and drawn frames of each)."""
+    from sysid.model.registry import scenario_arms
+
+    return scenario_arms(_robot(run), "hug")
+
+
+def hand_paths(run: ScenarioRun, frames: Sequence[str] | None = None) -> dict[str, np.ndarray]:
     """Positions (K, 3) [m] of frames over a hug run, base frame, by forward kinematics.
 
-    The robot is the run's (bundled ever6) with the joints the hug locks
-    (:mod:`sysid.scenarios.robot_joints`: joint 3 of both arms at Table 5's angle), as the hug
-    scenario runs it.
+    The robot is the run's with the joints the hug locks (:mod:`sysid.scenarios.robot_joints`:
+    joint 3 of both arms at Table 5's angle), as the hug scenario runs it. ``frames`` defaults
+    to the hands of the hugging arms.
     """
     import pinocchio as pin
 
     from sysid.model import load_robot
 
+    frames = tuple(arm.hand for arm in _hug_arms(run)) if frames is None else frames
     locked = {n: math.radians(v) for n, v in _hug_joints(run).locked_deg.items()}
-    robot = load_robot(run.spec.get("robot", "ever6")).select(joints=run.joints, locked=locked)
+    robot = load_robot(_robot(run)).select(joints=run.joints, locked=locked)
     model = robot.model
     data = model.createData()
     ids = {f: model.getFrameId(f) for f in frames}
@@ -102,17 +116,18 @@ def plot_hug_compare(runs: Mapping[str, ScenarioRun], paths: Mapping[str, Mappin
         ax_xy.plot(body_center_x + 0.5 * body_depth * np.cos(s), 0.5 * width * np.sin(s), color=color, lw=0.8,
                    ls="--", alpha=0.8)
         given = (paths or {}).get(label)
-        arm_frames = _hug_joints(run).arm_frames  # shoulder, elbow, wrist, hand of each side
-        frames = given if given is not None else hand_paths(run, ("l_hand", "r_hand") + arm_frames)
-        for side in "lr":
-            hand = frames[f"{side}_hand"]
+        arms = _hug_arms(run)  # each arm's hand and its shoulder, elbow, wrist, hand frames
+        wanted = tuple(dict.fromkeys(f for arm in arms for f in (arm.hand, *arm.drawn_frames)))
+        frames = given if given is not None else hand_paths(run, wanted)
+        for side, arm in enumerate(arms):
+            hand = frames[arm.hand]
             ax_xy.plot(hand[:, 0], hand[:, 1], color=color, lw=1.0, ls=":",
-                       label=f"{label}: hand path" if side == "l" else None)
-            chain = [frames[f][-1] for f in arm_frames if f.startswith(side) and f in frames]
+                       label=f"{label}: hand path" if side == 0 else None)
+            chain = [frames[f][-1] for f in arm.drawn_frames if f in frames]
             if len(chain) > 1:
-                arm = np.array(chain)
-                ax_xy.plot(arm[:, 0], arm[:, 1], "-o", color=color, lw=2.0, ms=3,
-                           label=f"{label}: arm at the end" if side == "l" else None)
+                points = np.array(chain)
+                ax_xy.plot(points[:, 0], points[:, 1], "-o", color=color, lw=2.0, ms=3,
+                           label=f"{label}: arm at the end" if side == 0 else None)
             ax_xy.plot(hand[0, 0], hand[0, 1], "s", color="0.5", ms=4)
     ax_xy.set_aspect("equal", adjustable="datalim")
     ax_xy.set_xlabel("x [m] (forward)")

@@ -212,9 +212,8 @@ def _start_pose(robot: RobotSpec, start_deg: Mapping[str, float]) -> np.ndarray:
     if unknown:
         raise JointMismatchError(f"start pose: unknown joint(s) {unknown}; the robot's joints are {list(robot.joints)}")
     pose = {}
-    for arm, angles in REST_POSE_DEG.items():
-        for i, deg in enumerate(angles, start=1):
-            pose[f"{arm[0]}_joint{i}"] = deg
+    for arm, angles in REST_POSE_DEG.items():  # joint names from the robot's DH tables, not a naming rule
+        pose.update(zip(arm_chain(arm, robot.name).joints, angles))
     pose.update(start_deg)
     lim = robot.limit_arrays()
     q0 = np.array([math.radians(pose.get(j, 0.0)) for j in robot.joints])

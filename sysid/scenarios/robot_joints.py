@@ -1,20 +1,23 @@
-"""Which joints and frames each paper scenario uses on a robot: the one place with literal joint names.
+"""Which joints and frames each paper scenario uses on a robot, from the robot's registry entry.
 
 The paper's experiments name joints by number (joint 1 and 4 for the handshake, joints 2 and
-4 of both arms for the hug); a robot maps them to its own joint and frame names here. Only ever6
-(the paper's robot) has a mapping. A scenario reads its joints with :func:`scenario_joints`
-from the spec's robot, never by name in its code.
+4 of both arms for the hug). This module holds each scenario's recipe in that numbering; the
+robot's registry entry (:class:`sysid.model.bundled.PaperArm`, ``scenario_arms``) says which
+of its joints and frames play the paper's on which arm, so no robot's joint names appear
+here. A scenario reads its joints with :func:`scenario_joints` from the spec's robot.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from sysid.errors import InputError
+from sysid.model.bundled import PaperArm
+from sysid.model.registry import scenario_arms
 
-__all__ = ["SCENARIO_JOINTS", "ScenarioJoints", "scenario_joints"]
+__all__ = ["RECIPES", "ScenarioJoints", "scenario_joints"]
 
 
 @dataclass(frozen=True)
@@ -46,34 +49,38 @@ class ScenarioJoints:
         return [joint for joint, _ in self.admitted]
 
 
-def _ever6() -> dict[str, ScenarioJoints]:
+def _alpha(arms: Sequence[PaperArm]) -> ScenarioJoints:
+    (arm,) = arms  # §V-B: joint 4 of one arm, joints 1 and 2 held out of the way
+    return ScenarioJoints(admitted=((arm.joint(4), "joint4"),), hold_deg={arm.joint(1): 30.0, arm.joint(2): 10.0})
+
+
+def _handshake(arms: Sequence[PaperArm]) -> ScenarioJoints:
+    (arm,) = arms  # Table 4: joints 1 and 4 of the shaking arm
+    return ScenarioJoints(admitted=((arm.joint(1), "joint1"), (arm.joint(4), "joint4")), hold_deg={arm.joint(2): 10.0})
+
+
+def _hug(arms: Sequence[PaperArm]) -> ScenarioJoints:
     from sysid.runtime.presets import TABLE5_INITIAL_DEG  # the hug's Table 5 posture
 
-    return {
-        "alpha": ScenarioJoints(admitted=(("r_joint4", "joint4"),), hold_deg={"r_joint1": 30.0, "r_joint2": 10.0}),
-        "handshake": ScenarioJoints(admitted=(("r_joint1", "joint1"), ("r_joint4", "joint4")),
-                                    hold_deg={"r_joint2": 10.0}),
-        "hug": ScenarioJoints(
-            admitted=(("l_joint2", "joint2"), ("l_joint4", "joint4"), ("r_joint2", "joint2"), ("r_joint4", "joint4")),
-            hold_deg={"l_joint1": TABLE5_INITIAL_DEG["joint1"], "r_joint1": TABLE5_INITIAL_DEG["joint1"]},
-            locked_deg={"l_joint3": TABLE5_INITIAL_DEG["joint3"], "r_joint3": TABLE5_INITIAL_DEG["joint3"]},
-            contact_frames=("l_link5", "l_link6", "l_hand", "r_link5", "r_link6", "r_hand"),
-            arm_frames=("l_link1", "l_link4", "l_link5", "l_hand", "r_link1", "r_link4", "r_link5", "r_hand")),
-    }
+    return ScenarioJoints(  # Table 6: joints 2 and 4 of both arms; joint 1 held, joint 3 locked (Table 5)
+        admitted=tuple((arm.joint(k), f"joint{k}") for arm in arms for k in (2, 4)),
+        hold_deg={arm.joint(1): TABLE5_INITIAL_DEG["joint1"] for arm in arms},
+        locked_deg={arm.joint(3): TABLE5_INITIAL_DEG["joint3"] for arm in arms},
+        contact_frames=tuple(f for arm in arms for f in arm.contact_frames),
+        arm_frames=tuple(f for arm in arms for f in arm.drawn_frames))
 
 
-#: robot → builder of its scenario → joints table (built on use: Table 5 lives in sysid.runtime).
-SCENARIO_JOINTS: Mapping[str, Callable[[], dict[str, ScenarioJoints]]] = MappingProxyType({"ever6": _ever6})
+#: scenario → its recipe in the paper's joint numbering, applied to the arms the robot's entry lists.
+RECIPES: Mapping[str, Callable[[Sequence[PaperArm]], ScenarioJoints]] = MappingProxyType(
+    {"alpha": _alpha, "handshake": _handshake, "hug": _hug})
 
 
 def scenario_joints(robot: str, scenario: str) -> ScenarioJoints:
     """The joints ``scenario`` uses on ``robot``.
 
     Raises:
-        InputError: the robot has no assignment for it.
+        InputError: the scenario has no recipe, or the robot's registry entry lists no arms for it.
     """
-    table = SCENARIO_JOINTS[robot]() if robot in SCENARIO_JOINTS else {}
-    if scenario not in table:
-        runs_on = sorted(r for r, build in SCENARIO_JOINTS.items() if scenario in build())
-        raise InputError(f"scenario {scenario} has no joint assignment for robot {robot!r}; it runs on {runs_on}")
-    return table[scenario]
+    if scenario not in RECIPES:
+        raise InputError(f"scenario {scenario} has no joint recipe; add one to sysid.scenarios.robot_joints.RECIPES")
+    return RECIPES[scenario](scenario_arms(robot, scenario))

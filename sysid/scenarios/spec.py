@@ -129,7 +129,7 @@ class ScenarioSpec:
 
     Attributes:
         name: a registered scenario (:func:`sysid.scenarios.scenario_names`).
-        robot: bundled robot name (ever6).
+        robot: registered robot name (None: the registry's demo robot, ``DEMO_ROBOT``).
         model: ``params`` (an identified params.json, the default), ``nominal`` or ``truth``.
         params: path of params.json when model == "params".
         observer_gain: L [1/s] for every joint.
@@ -140,11 +140,13 @@ class ScenarioSpec:
 
     __slots__ = ("name", "robot", "model", "params", "observer_gain", "duration", "seed", "truth_seed", "options")
 
-    def __init__(self, name: str, robot: str = "ever6", model: str = "params", params: str | None = None,
+    def __init__(self, name: str, robot: str | None = None, model: str = "params", params: str | None = None,
                  observer_gain: float = 50.0, duration: float | None = None, seed: int = 0,
                  truth_seed: int | None = None, options: Mapping[str, Any] | None = None, **named: Any) -> None:
+        from sysid.model.registry import DEMO_ROBOT
         from sysid.scenarios.registry import get_scenario
 
+        robot = DEMO_ROBOT if robot is None else robot
         scenario = get_scenario(name)
         given = {**(options or {}), **named}
         declared = {o.name: o for o in scenario.options}
