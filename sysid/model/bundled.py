@@ -109,10 +109,10 @@ class PaperArm:
         """The robot's joint that plays the paper's joint ``number``.
 
         Raises:
-            UnknownRobotError: the arm has no such joint.
+            ModelError: the arm has no such joint.
         """
         if number not in self.joints:
-            raise UnknownRobotError(f"this arm has no joint playing the paper's joint {number} "
+            raise ModelError(f"this arm has no joint playing the paper's joint {number} "
                                     f"(it maps {sorted(self.joints)}); add it to the robot's registry entry")
         return self.joints[number]
 
