@@ -32,19 +32,13 @@ SPREAD = 0.15  # the issue's ±15 % true-gain range
 RATE = 1000.0
 
 
-def _trajectory(traj):
-    from sysid.model.trajectory import Trajectory
-
-    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, joints=traj.joints)
-
-
 @pytest.mark.parametrize("name", ["ever6", pytest.param("vsa_torso", marks=pytest.mark.slow)])  # default cost
 def test_global_gains_with_a_known_payload(name):
     full = load_robot(name)
     robot = full.select(full.joints[: full.dof // 2])  # one arm: the load acts on all its joints
     link = robot.link_names[-1]
     load = Payload(link, 1.0, np.array([0.05, 0.0, 0.05]))  # off every joint axis: it loads each joint
-    traj = _trajectory(design_excitation(robot, "random", periods=3, seed=2).trajectory)
+    traj = design_excitation(robot, "random", periods=3, seed=2).trajectory
     truth_seed = 7
     reg = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc", "Ia")))  # no known torque: see module
     nes = []
@@ -71,7 +65,7 @@ def test_global_gains_refuse_joints_the_load_does_not_carry():
     robot = load_robot("ever6")  # two arms, the load on the left one only
     link = robot.link_names[robot.dof // 2 - 1]
     reg = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc", "Ia")))
-    traj = _trajectory(design_excitation(robot, "random", periods=1, seed=2).trajectory)
+    traj = design_excitation(robot, "random", periods=1, seed=2).trajectory
     load = Payload(link, 1.0)
     nes = []
     for payload in (None, load):

@@ -32,17 +32,11 @@ SPREAD, TRUTH_SEED = 0.15, 7
 FV, FC = 0.4, 0.3  # N·m·s/rad, N·m: motor-side friction the sensor does not see
 
 
-def _trajectory(traj):
-    from sysid.model.trajectory import Trajectory
-
-    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, joints=traj.joints)
-
-
 @pytest.fixture(scope="module")
 def sensor_log(tmp_path_factory):
     """A 2-period simulated run at 1 kHz with a synthetic joint-torque channel."""
     robot = load_robot("ever6", joints=list(JOINTS))
-    traj = _trajectory(design_excitation(robot, "random", periods=2, seed=2).trajectory)
+    traj = design_excitation(robot, "random", periods=2, seed=2).trajectory
     ds = simulate(robot, traj, SimSettings(rate=1000.0, seed=1, truth_seed=TRUTH_SEED, true_gains=SPREAD)).dataset
     rng = np.random.default_rng(5)
     motor_side = FV * ds.dq + FC * coulomb_shape(ds.dq, DEFAULT_COULOMB_EPS)  # the shape the fit assumes

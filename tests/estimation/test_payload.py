@@ -31,19 +31,13 @@ def _setup(name: str):
     robot = load_robot(name)
     link = robot.link_names[robot.dof // 2 - 1]  # the last link of the first arm
     arm = design_excitation(robot, "random", periods=2, seed=1)
-    sim = simulate(robot, _trajectory(arm.trajectory), SimSettings(seed=100))
+    sim = simulate(robot, arm.trajectory, SimSettings(seed=100))
     ds = sim.dataset
     reg = Regressor(robot)
     ne = dataset_normal_equations(reg, ds, Preprocessing.default_for(ds.dt), ds.dt)
     fit = fit_normal_equations(reg, ne, default_bounds(reg.names, reg.nominal(), 0.3))
     pay = design_payload_excitation(robot, link, candidates=4)
-    return robot, link, reg, fit, _trajectory(pay.result.trajectory), pay
-
-
-def _trajectory(traj):
-    from sysid.model.trajectory import Trajectory
-
-    return Trajectory(t=traj.t, q=traj.q, dq=traj.dq, ddq=traj.ddq, joints=traj.joints)
+    return robot, link, reg, fit, pay.result.trajectory, pay
 
 
 def _errors(robot, link, reg, fit, trajectory, seed: int):
