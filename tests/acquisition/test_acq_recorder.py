@@ -63,7 +63,7 @@ def test_a_design_in_memory_records_what_its_file_records(tmp_path, ever6):
 
     from sysid.excitation import excite
 
-    design = excite(ever6, tmp_path / "traj.csv", "paper", periods=1, rate=50)
+    design = excite(ever6, tmp_path / "traj.csv", "random", periods=1, rate=50, omega_f=3.14)  # a 2 s period
     bare = design.trajectory.with_source("")  # a design that never touched a file
     runs = {}
     for label, given in (("design", design), ("trajectory", bare), ("path", tmp_path / "traj.csv")):
