@@ -40,7 +40,8 @@ def ur3():
 
 def test_a_registered_robot_runs_excite_record_fit(ur3, tmp_path):
     from sysid.acquisition import SimSettings, record_sim
-    from sysid.estimation import FitSettings, run_fit
+    from sysid.estimation import FitSettings
+    from sysid.pipeline.fit_job import run_fit
     from sysid.excitation import excite
 
     assert ur3.joints == JOINTS and NAME in bundled_names()  # the entry's default joints
