@@ -207,19 +207,20 @@ def run_demo(spec: DemoSpec = DemoSpec(), progress: StageProgress | None = None)
 
 
 def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> DemoResult:
-    from sysid.acquisition import SimSettings, parse_tau_ext, read_trajectory, record_sim
+    from sysid.acquisition import SimSettings, parse_tau_ext, record_sim
     from sysid.dataset import write_dataset
     from sysid.estimation import FitOptions, FitSettings
     from sysid.excitation import excite
     from sysid.export import export_params
     from sysid.model import load_robot
+    from sysid.model.registry import DEMO_ROBOT
     from sysid.pipeline.fit_job import run_fit  # until the demo itself moves to sysid/pipeline
     from sysid.report.scenario_runs import admittance_csv_path, write_admittance_csv
     from sysid.scenarios import ScenarioSpec, get_scenario, run_scenario, scenario_dataset
     from sysid.validation import run_replay
 
     out = spec.output.resolve()
-    robot = load_robot("ever6")
+    robot = load_robot(DEMO_ROBOT)
     files: dict[str, str] = {}
     figures: dict[str, Any] = {}
     warnings: list[str] = []
@@ -241,7 +242,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     for role, (preset, seed) in recordings.items():
         progress.start(f"record_{role}", f"record {role}.mcap ({preset} trajectory, noise seed {seed})")
         path = out / f"{role}.mcap"
-        rec = record_sim(robot, read_trajectory(out / f"traj_{preset}.csv"), path, SimSettings(seed=seed))
+        rec = record_sim(robot, designs[preset], path, SimSettings(seed=seed))  # the design in memory
         files[role] = str(path)
         progress.finish(f"{rec.duration:.1f} s of data")
 
@@ -262,7 +263,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     import pinocchio as pin
 
     export_params(params, "yaml", out / "params.yaml")
-    urdf = out / "ever6_identified.urdf"
+    urdf = out / f"{robot.name}_identified.urdf"
     export_params(params, "urdf", urdf)
     files.update(params_yaml=str(out / "params.yaml"), urdf=str(urdf))
     figures["urdf_nq"] = int(pin.buildModelFromUrdf(str(urdf)).nq)  # pinocchio loads it
@@ -271,7 +272,7 @@ def _run_stages(spec: DemoSpec, progress: StageProgress, started: float) -> Demo
     progress.start("record_observer", "record observer_test.mcap (paper trajectory + torque pulses, seed 2)")
     duration = designs["paper"].timing.duration
     pulses = _observer_pulses(duration, robot.joints)
-    record_sim(robot, read_trajectory(out / "traj_paper.csv"), out / "observer_test.mcap", SimSettings(seed=2),
+    record_sim(robot, designs["paper"], out / "observer_test.mcap", SimSettings(seed=2),
                parse_tau_ext(pulses, robot.joints))
     files["observer_test"] = str(out / "observer_test.mcap")
     figures["observer_pulses"] = pulses
