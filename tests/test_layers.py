@@ -9,7 +9,7 @@ the upper one. A failure names the importing file and line.
 
 The layers, low to high (an edge may only point down, never sideways or up)::
 
-    model  signals  dataset                      descriptions, filters, the log format
+    model  signals  dataset  render              descriptions, filters, the log format, figure/HTML blocks
     regressor  kinematics                        built on the robot model
     collision                                    shapes and clearance of the robot model
     excitation  acquisition  estimation          the stages that design, record and fit
@@ -35,7 +35,7 @@ SYSID = ROOT / "sysid"
 
 #: Layer of each subpackage (higher numbers may import lower ones, as listed in ALLOWED).
 LAYERS: dict[str, int] = {
-    "model": 0, "signals": 0, "dataset": 0,
+    "model": 0, "signals": 0, "dataset": 0, "render": 0,
     "regressor": 1, "kinematics": 1,
     "collision": 2,
     "excitation": 3, "acquisition": 3, "estimation": 3,
@@ -70,7 +70,8 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("runtime", "model"): "controllers run on the robot model",
     ("runtime", "regressor"): "the identified dynamics use the regressor's friction law",
     ("runtime", "signals"): "the observer's first-order filter of the replay runs through the signals' IIR recursion",
-    ("validation", "model"): "a replay runs on the robot and its identified model",
+    ("validation", "model"): "a replay runs on the robot model",
+    ("validation", "regressor"): "a replay runs on the identified model (sysid.regressor.identified)",
     ("validation", "dataset"): "a replay reads a log and writes its result as a dataset",
     ("validation", "runtime"): "replays run the observer on the identified dynamics",
     ("scenarios", "model"): "a scenario loads its robot",
@@ -87,24 +88,15 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("report", "excitation"): "the report reads traj.csv",
     ("report", "estimation"): "the report checks recordings (and hashes inputs) as the fit does",
     ("report", "scenarios"): "the report iterates over the scenario registry for its sections and figures",
+    ("report", "render"): "the report's figures and page are made of the render blocks",
+    ("scenarios", "render"): "a scenario module draws its own figures and report section with the render blocks",
     **{("pipeline", s): "the pipeline chains the stages (and writes the report)" for s in _STAGES},
     **{("bench", s): "benchmarks time every stage and the pipeline" for s in (*_STAGES, "pipeline")},
 }
 
 #: Edges not yet mended, each pinned to the file that has it: the test fails when one of them
 #: disappears (delete the entry) as well as when a new one appears.
-PENDING: dict[tuple[str, str], str] = {
-    # a scenario module builds its report section and figures with the report's helpers (html,
-    # fig_interaction/fig_hug, metric_table) while the report iterates over the registry: those
-    # helpers belong in the scenario modules or in a drawing layer below both
-    ("scenarios/alpha.py", "report"): "figures and section from sysid.report (upward)",
-    ("scenarios/handshake.py", "report"): "figures and section from sysid.report (upward)",
-    ("scenarios/hug.py", "report"): "figures and section from sysid.report (upward)",
-    # the identified model evaluates its friction with the regressor's friction law, while the
-    # regressor is built on the robot model: the law (regressor/friction.py needs no robot)
-    # belongs below both
-    ("model/identified.py", "regressor"): "FrictionModel and coulomb_shape from sysid.regressor.friction (upward)",
-}
+PENDING: dict[tuple[str, str], str] = {}
 
 _MODULE_NAME = re.compile(r"sysid(\.[A-Za-z_]\w*)+")
 

@@ -1,4 +1,4 @@
-"""A fit's :class:`~sysid.model.identified.IdentifiedModel`: built once, from the :class:`FitResult`.
+"""A fit's :class:`~sysid.regressor.identified.IdentifiedModel`: built once, from the :class:`FitResult`.
 
 Everything downstream (params.json, export, replay, scenarios, gravity compensation, the
 report) reads the identified model from this record, so the fit's numbers are converted in one
@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from sysid.model.identified import BaseBlock, IdentifiedModel, StandardParameters
-from sysid.model.identified_io import finite_or_none
+from sysid.regressor.identified import BaseBlock, IdentifiedModel, StandardParameters
+from sysid.regressor.identified_io import finite_or_none
 
 __all__ = ["identified_model"]
 

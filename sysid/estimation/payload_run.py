@@ -18,7 +18,7 @@ import numpy as np
 from sysid.errors import InputError, JointMismatchError
 from sysid.estimation.payload import PayloadFit, fit_payload
 from sysid.estimation.pipeline import FitSettings, expand_inputs, sha256_of
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 

@@ -1,4 +1,4 @@
-"""Export of an identified model (:class:`sysid.model.identified.IdentifiedModel`): params.json / YAML,
+"""Export of an identified model (:class:`sysid.regressor.identified.IdentifiedModel`): params.json / YAML,
 the identified URDF and MuJoCo MJCF."""
 
 from __future__ import annotations

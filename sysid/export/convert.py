@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 
 from sysid.errors import InputError
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.regressor.friction import FRICTION_TERMS
 
 __all__ = ["export_params", "FORMATS"]

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model.physical import link_consistency
 from sysid.regressor.friction import FRICTION_TERMS
 

@@ -29,7 +29,7 @@ from sysid.errors import InputError
 from sysid.export.engine_model import EngineDynamics, engine_dynamics
 from sysid.export.friction_export import export_values, not_exported
 from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folder
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
 from sysid.model.drives import torque_from_current

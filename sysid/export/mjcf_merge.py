@@ -26,7 +26,7 @@ from sysid.atomic import atomic_write_text
 from sysid.errors import FileFormatError, InputError
 from sysid.export.engine_model import engine_dynamics
 from sysid.export.mjcf_export import _AXES, fmt, joint_dynamics_attributes, not_expressible
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.export.urdf_export import provenance_lines
 
 __all__ = ["merge_mjcf", "FRAME_TOLERANCE"]

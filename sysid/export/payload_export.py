@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from sysid.errors import FileFormatError, InputError
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model.payload import Payload, PayloadLink, payload_link
 
 __all__ = ["payload_from_params", "merge_payload_urdf", "merged_urdf_of"]

@@ -27,7 +27,7 @@ from sysid.atomic import atomic_write_text
 from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
 from sysid.export.friction_export import export_values, not_exported
 from sysid.export.meshes import resolve_mesh, source_folder
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
 

@@ -1,5 +1,5 @@
 """What ``sysid fit`` runs: :func:`~sysid.estimation.identify`, params.json (an
-:class:`~sysid.model.identified.IdentifiedModel` saved), and a summary for people and machines."""
+:class:`~sysid.regressor.identified.IdentifiedModel` saved), and a summary for people and machines."""
 
 from __future__ import annotations
 

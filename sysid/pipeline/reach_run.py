@@ -30,7 +30,7 @@ from sysid.errors import InputError, JointMismatchError, LimitViolationError
 from sysid.kinematics.chain import ARMS, arm_chain, end_effector_position
 from sysid.kinematics.ik import IKSettings
 from sysid.kinematics.plan import PLAN_METHODS, ReachPlan, plan_reach
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model.registry import load_robot
 from sysid.model.robot import RobotSpec
 from sysid.runtime.gravity import GravityCompensation

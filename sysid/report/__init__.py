@@ -2,12 +2,12 @@
 
 * :mod:`~sysid.report.report` — :func:`build_report` / :func:`write_report` (HTML, optional PDF);
 * :mod:`~sysid.report.sections`, :mod:`~sysid.report.sections_fit`, :mod:`~sysid.report.sections_runtime` — the
-  report's sections; :mod:`~sysid.report.html` — the page;
+  report's sections; :mod:`~sysid.render.html` — the page;
 * :mod:`~sysid.report.inputs` — what a run folder holds, found by content;
 * :mod:`~sysid.report.analysis` — measured against estimated torque, parameter tables;
 * figures, one topic per module, each function returning a :class:`matplotlib.figure.Figure`:
   :mod:`~sysid.report.fig_excitation`, :mod:`~sysid.report.fig_fit`,
-  :mod:`~sysid.report.fig_interaction` (Fig. 9, 11-16), :mod:`~sysid.report.fig_hug` (Fig. 18-20),
+  :mod:`~sysid.scenarios.fig_interaction` (Fig. 9, 11-16), :mod:`~sysid.scenarios.fig_hug` (Fig. 18-20),
   :mod:`~sysid.report.fig_runtime` (observer replay, seed 001's reach);
 * :mod:`~sysid.report.scenario_runs` — a scenario run from memory or from its files.
 
@@ -20,11 +20,11 @@ from __future__ import annotations
 
 from sysid.report.analysis import (BaseRow, FittedModel, ParameterRow, TorqueComparison, base_rows, compare_torque,
                                    fitted_model, parameter_rows, true_parameters)
-from sysid.report.fig_common import figure_png, figure_svg
+from sysid.render.fig_common import figure_png, figure_svg
 from sysid.report.fig_excitation import amplitude_spectrum, plot_excitation, plot_excitation_spectrum
 from sysid.report.fig_fit import plot_base_parameters, plot_parameters, plot_residuals, plot_rmse_noise, plot_torque_fit
-from sysid.report.fig_hug import hand_paths, plot_hug, plot_hug_compare
-from sysid.report.fig_interaction import plot_alpha, plot_handshake, plot_handshake_phase, plot_phase_change
+from sysid.scenarios.fig_hug import hand_paths, plot_hug, plot_hug_compare
+from sysid.scenarios.fig_interaction import plot_alpha, plot_handshake, plot_handshake_phase, plot_phase_change
 from sysid.report.fig_runtime import plot_observer_replay, plot_reach
 from sysid.report.inputs import ExcitationFile, RecordingFile, RunInputs, collect_run
 from sysid.report.progress import StageProgress, StageTiming

@@ -1,7 +1,7 @@
 """The numbers behind the report's identification figures, from params.json and the recordings.
 
 * :func:`fitted_model` is the identified torque model of an
-  :class:`~sysid.model.identified.IdentifiedModel` (or a params.json content): the robot (the
+  :class:`~sysid.regressor.identified.IdentifiedModel` (or a params.json content): the robot (the
   fit's own, else the bundled one with the file's joints and locks, so the known armature is the
   fit's), the regressor with the model's friction terms, φ and the preprocessing.
 * :func:`compare_torque` is the paper's Fig. 2 for one recording: measured torque N·K·I
@@ -34,7 +34,7 @@ class FittedModel:
         regressor: the :class:`sysid.regressor.Regressor` with the fit's friction terms.
         phi: (p,) identified standard parameters (SI).
         preprocessing: the fit's :class:`sysid.signals.Preprocessing`.
-        identified: the :class:`~sysid.model.identified.IdentifiedModel` it comes from.
+        identified: the :class:`~sysid.regressor.identified.IdentifiedModel` it comes from.
     """
 
     robot: Any
@@ -45,14 +45,14 @@ class FittedModel:
 
 
 def fitted_model(params) -> FittedModel:
-    """The torque model of an :class:`~sysid.model.identified.IdentifiedModel` or a params.json
+    """The torque model of an :class:`~sysid.regressor.identified.IdentifiedModel` or a params.json
     content (see the module docstring).
 
     Raises:
         InputError: a malformed content, or parameter names that differ from the robot's regressor.
     """
     from sysid.model import load_robot
-    from sysid.model.identified import IdentifiedModel
+    from sysid.regressor.identified import IdentifiedModel
     from sysid.regressor import Regressor
     from sysid.signals import Preprocessing
 
@@ -177,7 +177,7 @@ class ParameterRow:
 
 def parameter_rows(standard, truth: np.ndarray | None = None, rel_tol: float = 1e-6) -> list[ParameterRow]:
     """The standard-parameter table of an identified model's ``standard`` block
-    (:class:`~sysid.model.identified.StandardParameters`); a value within ``rel_tol`` of its
+    (:class:`~sysid.regressor.identified.StandardParameters`); a value within ``rel_tol`` of its
     bound width is at the bound."""
     rows = []
     for k, name in enumerate(standard.names):
@@ -216,7 +216,7 @@ class BaseRow:
 
 def base_rows(base, truth: np.ndarray | None = None) -> list[BaseRow]:
     """The base-parameter table of an identified model's ``base`` block
-    (:class:`~sysid.model.identified.BaseBlock`; true values from ``truth``, the standard vector,
+    (:class:`~sysid.regressor.identified.BaseBlock`; true values from ``truth``, the standard vector,
     when given)."""
     true = base.E @ truth if truth is not None else np.full(len(base.names), math.nan)
     return [BaseRow(n, c, float(v), float(s), float(r), float(tv))

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from sysid.report.analysis import BaseRow, ParameterRow, TorqueComparison
-from sysid.report.fig_common import COLORS, new_figure
+from sysid.render.fig_common import COLORS, new_figure
 
 __all__ = ["plot_base_parameters", "plot_parameters", "plot_residuals", "plot_rmse_noise", "plot_torque_fit"]
 

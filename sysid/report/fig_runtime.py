@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sysid.report.fig_common import COLORS, new_figure
+from sysid.render.fig_common import COLORS, new_figure
 
 __all__ = ["plot_observer_replay", "plot_reach"]
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from sysid.errors import OutputPathError
-from sysid.report.html import ReportFigure, Section, page
+from sysid.render.html import ReportFigure, Section, page
 from sysid.report.inputs import RunInputs, collect_run
 from sysid.report.sections import FIGURE_IDS, Context, excitation_section, provenance_section, summary_section
 from sysid.report.sections_collision import collision_section
@@ -113,7 +113,7 @@ def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None 
         InputError: a folder without sysid outputs (nothing is written).
     """
     from sysid.atomic import atomic_write_text
-    from sysid.report.fig_common import figure_png
+    from sysid.render.fig_common import figure_png
 
     output = Path(output)
     _check_output(output, ".html", "-o")
@@ -130,7 +130,7 @@ def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None 
 
 def _summary_page(report: Report) -> Any:
     """Page 1 of the PDF: title, key figures, the list of figures, warnings (A4, monospace)."""
-    from sysid.report.fig_common import new_figure
+    from sysid.render.fig_common import new_figure
 
     fig = new_figure(8.27, 11.69)  # A4 portrait
     lines = [report.title, "", *textwrap.wrap(report.subtitle, 95), ""]

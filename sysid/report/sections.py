@@ -19,7 +19,7 @@ import numpy as np
 
 from sysid.regressor.friction import TERM_BY_NAME
 from sysid.report.analysis import FittedModel, TorqueComparison, compare_torque, fitted_model, true_parameters
-from sysid.report.html import ReportFigure, Section, fmt, table
+from sysid.render.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
 from sysid.scenarios.registry import figure_ids as scenario_figure_ids
 

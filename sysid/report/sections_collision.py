@@ -11,7 +11,7 @@ from __future__ import annotations
 import html
 import math
 
-from sysid.report.html import ReportFigure, Section, table
+from sysid.render.html import ReportFigure, Section, table
 from sysid.report.sections import Context
 
 __all__ = ["COLLISION_FIGURE_IDS", "collision_section"]

@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 from sysid.report.analysis import base_rows, parameter_rows
-from sysid.report.html import ReportFigure, Section, fmt, table
+from sysid.render.html import ReportFigure, Section, fmt, table
 from sysid.report.sections import Context, kv
 
 __all__ = ["identification_sections", "table_warnings"]

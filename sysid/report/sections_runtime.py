@@ -6,11 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from sysid.report.html import ReportFigure, Section, fmt, table
+from sysid.render.html import ReportFigure, Section, fmt, metric_table, table
 from sysid.report.scenario_runs import CHATTER_LIMIT_DEG_S, chatter
 from sysid.report.sections import Context, kv
 
-__all__ = ["default_section", "metric_table", "observer_section", "scenario_sections"]
+__all__ = ["default_section", "observer_section", "scenario_sections"]
 
 
 def observer_section(ctx: Context) -> Section:
@@ -43,36 +43,10 @@ def observer_section(ctx: Context) -> Section:
     return Section("observer", "Observer replay", tuple(parts))
 
 
-def metric_table(runs: dict[str, Any], keys: list[tuple[str, str]]) -> str:
-    """A table of metrics, one column per run (label → run), one row per (label, metric key), and the
-    runs' goals last (met, MISSED, or none for a comparison run)."""
-    rows = []
-    for label, key in keys:
-        rows.append([label] + [_metric(run.metrics, key) for run in runs.values()])
-    rows.append(["goal"] + [_goal_text(run.goal) for run in runs.values()])
-    return table(["metric"] + list(runs), rows)
-
-
-def _goal_text(goal: dict[str, Any] | None) -> str:
-    if not goal:
-        return "none (comparison run)"
-    return f"{'met' if goal.get('met') else 'MISSED'}: {goal.get('what')} {fmt(goal.get('value'))} " \
-           f"{goal.get('sense')} {fmt(goal.get('limit'))}"
-
-
-def _metric(metrics: dict[str, Any], key: str) -> str:
-    value = metrics.get(key)
-    if isinstance(value, dict):
-        return ", ".join(f"{k} {fmt(v, 3)}" for k, v in value.items())
-    if isinstance(value, list):
-        return ", ".join(fmt(v, 4) for v in value)
-    return fmt(value)
-
-
 def default_section(scenario: Any, ctx: Context, runs: dict[str, Any]) -> Section:
     """The section of a scenario that declares none: every scalar metric per run, and each run's
-    torques and angles (:func:`sysid.report.fig_interaction.plot_handshake` draws any admitted joints)."""
-    from sysid.report.fig_interaction import plot_handshake
+    torques and angles (:func:`sysid.scenarios.fig_interaction.plot_handshake` draws any admitted joints)."""
+    from sysid.scenarios.fig_interaction import plot_handshake
 
     if not runs:
         return Section(scenario.name, scenario.title, (ctx.note(f"no {scenario.name} runs in the folder"),))

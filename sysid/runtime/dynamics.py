@@ -241,13 +241,13 @@ def identified_dynamics(robot: RobotSpec, params) -> RigidBodyModel:
 
     Args:
         robot: the robot the parameters were fitted on (same identified joints).
-        params: an :class:`~sysid.model.identified.IdentifiedModel`, or the path of a params.json.
+        params: an :class:`~sysid.regressor.identified.IdentifiedModel`, or the path of a params.json.
 
     Raises:
         InputError: a missing or malformed params file.
         JointMismatchError: parameters fitted on other joints.
     """
-    from sysid.model.identified import IdentifiedModel
+    from sysid.regressor.identified import IdentifiedModel
 
     loaded = params if isinstance(params, IdentifiedModel) else IdentifiedModel.load(params)
     fr = loaded.friction_arrays()

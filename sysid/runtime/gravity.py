@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model.robot import RobotSpec
 
 __all__ = ["GRAVITY_SOURCES", "GravityCompensation"]

@@ -73,9 +73,8 @@ def key(spec: dict[str, Any]) -> str:
 
 def section(ctx: Any, runs: dict[str, Any]) -> Any:
     """Fig. 9: the two runs side by side, with their overshoot table."""
-    from sysid.report.fig_interaction import plot_alpha
-    from sysid.report.html import ReportFigure, Section
-    from sysid.report.sections_runtime import metric_table
+    from sysid.scenarios.fig_interaction import plot_alpha
+    from sysid.render.html import ReportFigure, Section, metric_table
 
     if "alpha_on" not in runs or "alpha_off" not in runs:
         return Section("alpha", SCENARIO.title, (ctx.note("alpha runs with and without α missing"),))

@@ -109,9 +109,8 @@ def key(spec: dict[str, Any]) -> str:
 
 def section(ctx: Any, runs: dict[str, Any]) -> Any:
     """Fig. 11, 12, 14, 15 and 16 from the variable and the fixed run."""
-    from sysid.report.fig_interaction import plot_handshake, plot_handshake_phase, plot_phase_change
-    from sysid.report.html import ReportFigure, Section
-    from sysid.report.sections_runtime import metric_table
+    from sysid.scenarios.fig_interaction import plot_handshake, plot_handshake_phase, plot_phase_change
+    from sysid.render.html import ReportFigure, Section, metric_table
 
     var, fix = runs.get("handshake_variable"), runs.get("handshake_fixed")
     if var is None or fix is None:

@@ -91,9 +91,8 @@ def _figure_id(width: float) -> str:
 
 def section(ctx: Any, runs: dict[str, Any]) -> Any:
     """Fig. 18-19 for each body (widest first) and Fig. 20 comparing them."""
-    from sysid.report.fig_hug import plot_hug, plot_hug_compare
-    from sysid.report.html import ReportFigure, Section
-    from sysid.report.sections_runtime import metric_table
+    from sysid.scenarios.fig_hug import plot_hug, plot_hug_compare
+    from sysid.render.html import ReportFigure, Section, metric_table
 
     hugs = {k: r for k, r in sorted(runs.items(), key=lambda kv: -kv[1].spec.get("target_width", 0))}
     if not hugs:

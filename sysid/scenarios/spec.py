@@ -257,7 +257,7 @@ class Scenario:
         key: spec dict → the run's comparison key (``alpha_on``); None: the name and the option values.
         figure_ids: the figures its section draws from the demo's runs, in page order.
         section: (report context, key → :class:`sysid.report.ScenarioRun` of this scenario) →
-            :class:`sysid.report.html.Section`; None: a table of the metrics and one figure per run.
+            :class:`sysid.render.html.Section`; None: a table of the metrics and one figure per run.
         environment: spec → (environment shapes, names of intended contacts) for the clearance check.
     """
 

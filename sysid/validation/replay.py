@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import InputError, JointMismatchError
-from sysid.model.identified import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.runtime.dynamics import RigidBodyModel, identified_dynamics, nominal_dynamics
 from sysid.runtime.observer import ObserverGains, replay_observer
 

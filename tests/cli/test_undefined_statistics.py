@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from sysid.estimation.fit import metrics_of
-from sysid.model.identified_io import rel_std_or_null
+from sysid.regressor.identified_io import rel_std_or_null
 
 
 class _Equations:

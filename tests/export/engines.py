@@ -10,7 +10,7 @@ import numpy as np
 from sysid.dataset import write_dataset
 from sysid.estimation import FitOptions, FitSettings, identify
 from sysid.estimation import identified_model
-from sysid.model import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.regressor import FrictionModel, Regressor, coulomb_shape
 
 from tests.helpers import consistent_truth, synthetic_dataset

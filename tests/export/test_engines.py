@@ -11,7 +11,7 @@ import pytest
 
 from sysid.errors import InputError
 from sysid.export import export_params
-from sysid.model import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model import load_robot, robot_from_urdf
 
 from tests.export.engines import ERD_ARMS, VENDOR_MOTORS, erd_robots, fit_params, friction_not_in_mujoco, mujoco_inverse

@@ -13,7 +13,7 @@ from sysid.dataset import write_dataset
 from sysid.estimation import FitOptions, FitSettings, identify
 from sysid.estimation import identified_model
 from sysid.export import export_params
-from sysid.model import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model import load_robot
 from sysid.regressor import FrictionModel, Regressor, coulomb_shape
 

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from sysid.export import export_params
-from sysid.model import IdentifiedModel
+from sysid.regressor.identified import IdentifiedModel
 from sysid.model import robot_from_urdf
 
 from tests.export.engines import fit_params

@@ -10,7 +10,7 @@ import pytest
 from sysid.dataset import write_dataset
 from sysid.estimation import FitSettings, identified_model, identify
 from sysid.model import load_robot
-from sysid.model.identified import StandardParameters
+from sysid.regressor.identified import StandardParameters
 from sysid.regressor import Regressor
 from sysid.report import base_rows, compare_torque, fitted_model, parameter_rows, true_parameters
 

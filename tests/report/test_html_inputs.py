@@ -10,7 +10,7 @@ import pytest
 from sysid.dataset import write_dataset
 from sysid.errors import InputError
 from sysid.report import build_report, collect_run, write_report
-from sysid.report.html import fmt, table
+from sysid.render.html import fmt, table
 from sysid.scenarios import scenario_dataset
 
 from tests.report.test_scenario_runs import _result

@@ -1,4 +1,4 @@
-"""The identified model (sysid.model.identified): built once by the fit, one params.json, read back the same."""
+"""The identified model (sysid.regressor.identified): built once by the fit, one params.json, read back the same."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ from sysid.dataset import write_dataset
 from sysid.errors import InputError, JointMismatchError
 from sysid.estimation import FitSettings, identified_model, identify
 from sysid.jsonable import to_jsonable
-from sysid.model import IdentifiedModel, robot_from_urdf
+from sysid.model import robot_from_urdf
+from sysid.regressor.identified import IdentifiedModel
 from sysid.regressor import FrictionModel, Regressor
 
 from tests.helpers import consistent_truth, random_chain_urdf, synthetic_dataset

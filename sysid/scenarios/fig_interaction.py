@@ -13,8 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from sysid.report.fig_common import COLORS, TAU_HAT, new_figure
-from sysid.report.scenario_runs import ScenarioRun
+from sysid.render.fig_common import COLORS, TAU_HAT, new_figure
+
+#: A loaded scenario run (:class:`sysid.report.scenario_runs.ScenarioRun`, the report's record of a
+#: run folder's log); typed loosely here, below the report layer.
+ScenarioRun = Any
 
 __all__ = ["plot_alpha", "plot_handshake", "plot_handshake_phase", "plot_phase_change"]
 

@@ -9,8 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from sysid.report.fig_common import TAU, TAU_HAT, new_figure
-from sysid.report.scenario_runs import ScenarioRun
+from sysid.render.fig_common import TAU, TAU_HAT, new_figure
+
+#: A loaded scenario run (:class:`sysid.report.scenario_runs.ScenarioRun`, the report's record of a
+#: run folder's log); typed loosely here, below the report layer.
+ScenarioRun = Any
 
 __all__ = ["hand_paths", "plot_hug", "plot_hug_compare"]
 

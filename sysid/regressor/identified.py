@@ -7,9 +7,11 @@ standard→base map E), the friction terms of each joint, the motors block (gear
 an identified drive gain), an optional payload and the fit's metadata (kept as data).
 
 ``sysid fit`` builds it from its result (:func:`sysid.estimation.identified_model`) and writes
-it as params.json (schema ``sysid.params/1``, :mod:`sysid.model.identified_io`); export,
+it as params.json (schema ``sysid.params/1``, :mod:`sysid.regressor.identified_io`); export,
 replay, scenarios, gravity compensation, reach and the report take it directly, in memory or
-through :meth:`IdentifiedModel.load`.
+through :meth:`IdentifiedModel.load`. It lives in the regressor layer, right above the robot
+model, because its parameters are the regressor's and its friction is evaluated with the
+friction-term table (:mod:`sysid.regressor.friction`); every stage may import it.
 """
 
 from __future__ import annotations
@@ -328,7 +330,7 @@ class IdentifiedModel:
 
     def to_dict(self) -> dict[str, Any]:
         """The params.json content (schema ``sysid.params/1``)."""
-        from sysid.model.identified_io import model_to_dict
+        from sysid.regressor.identified_io import model_to_dict
 
         return model_to_dict(self)
 
@@ -339,13 +341,13 @@ class IdentifiedModel:
         Raises:
             InputError: wrong schema or malformed content (``where`` names the source).
         """
-        from sysid.model.identified_io import model_from_dict
+        from sysid.regressor.identified_io import model_from_dict
 
         return model_from_dict(content, where)
 
     def save(self, path: str | Path, fmt: str | None = None) -> Path:
         """Write params.json (or YAML: ``fmt`` ``yaml``, default from the suffix) atomically."""
-        from sysid.model.identified_io import write_content
+        from sysid.regressor.identified_io import write_content
 
         path = Path(path)
         if fmt is None:
@@ -359,7 +361,7 @@ class IdentifiedModel:
         Raises:
             InputError: missing file, wrong schema, malformed content (one line naming the file).
         """
-        from sysid.model.identified_io import read_content
+        from sysid.regressor.identified_io import read_content
 
         path = Path(path)
         return cls.from_dict(read_content(path), str(path))

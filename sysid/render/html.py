@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ReportFigure", "Section", "fmt", "page", "table"]
+__all__ = ["ReportFigure", "Section", "fmt", "metric_table", "page", "table"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,7 +122,7 @@ def page(title: str, subtitle: str, sections: Sequence[Section], render: Any) ->
     Args:
         title, subtitle: page heading.
         sections: the content.
-        render: figure → PNG bytes (:func:`sysid.report.fig_common.figure_png`).
+        render: figure → PNG bytes (:func:`sysid.render.fig_common.figure_png`).
     """
     toc = "".join(f"<li><a href='#{html.escape(s.id)}'>{html.escape(s.title)}</a></li>" for s in sections)
     body = []
@@ -141,3 +141,29 @@ def page(title: str, subtitle: str, sections: Sequence[Section], render: Any) ->
             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body><main>"
             f"<h1>{html.escape(title)}</h1><p class='sub'>{html.escape(subtitle)}</p>"
             f"<nav><ol>{toc}</ol></nav>{''.join(body)}</main></body></html>\n")
+
+
+def metric_table(runs: dict[str, Any], keys: list[tuple[str, str]]) -> str:
+    """A table of metrics, one column per run (label → run), one row per (label, metric key), and the
+    runs' goals last (met, MISSED, or none for a comparison run)."""
+    rows = []
+    for label, key in keys:
+        rows.append([label] + [_metric(run.metrics, key) for run in runs.values()])
+    rows.append(["goal"] + [_goal_text(run.goal) for run in runs.values()])
+    return table(["metric"] + list(runs), rows)
+
+
+def _goal_text(goal: dict[str, Any] | None) -> str:
+    if not goal:
+        return "none (comparison run)"
+    return f"{'met' if goal.get('met') else 'MISSED'}: {goal.get('what')} {fmt(goal.get('value'))} " \
+           f"{goal.get('sense')} {fmt(goal.get('limit'))}"
+
+
+def _metric(metrics: dict[str, Any], key: str) -> str:
+    value = metrics.get(key)
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {fmt(v, 3)}" for k, v in value.items())
+    if isinstance(value, list):
+        return ", ".join(fmt(v, 4) for v in value)
+    return fmt(value)

@@ -1,4 +1,4 @@
-"""params.json (schema ``sysid.params/1``): the file form of :class:`~sysid.model.identified.IdentifiedModel`.
+"""params.json (schema ``sysid.params/1``): the file form of :class:`~sysid.regressor.identified.IdentifiedModel`.
 
 The file holds the robot and its identified joints, every standard parameter
 ``{name, value, nominal, lower, upper, std}``, the base parameters (names, combinations,
@@ -22,7 +22,7 @@ import numpy as np
 from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.jsonable import to_jsonable
-from sysid.model.identified import SCHEMA, BaseBlock, IdentifiedModel, StandardParameters
+from sysid.regressor.identified import SCHEMA, BaseBlock, IdentifiedModel, StandardParameters
 
 __all__ = ["finite_or_none", "model_from_dict", "model_to_dict", "read_content", "rel_std_or_null", "write_content"]
 
