@@ -187,8 +187,6 @@ def engine_dynamics(robot, params: IdentifiedModel, allow_inconsistent: bool = F
 
 def _projection_cost(robot, model: pin.Model, projected: pin.Model, params: IdentifiedModel,
                      friction: dict[str, dict[str, float]]) -> float:
-    from sysid.regressor.friction import FrictionModel
-
     q, dq, ddq = _sample_states(robot)
     fm = params.friction_model()
     change = {j: {t: friction[j].get(t, 0.0) - v for t, v in params.friction[j].items()}

@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ReportFigure", "Section", "fmt", "metric_table", "page", "table"]
+__all__ = ["ReportFigure", "Section", "fmt", "goal_text", "metric_table", "page", "table"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,11 +149,12 @@ def metric_table(runs: dict[str, Any], keys: list[tuple[str, str]]) -> str:
     rows = []
     for label, key in keys:
         rows.append([label] + [_metric(run.metrics, key) for run in runs.values()])
-    rows.append(["goal"] + [_goal_text(run.goal) for run in runs.values()])
+    rows.append(["goal"] + [goal_text(run.goal) for run in runs.values()])
     return table(["metric"] + list(runs), rows)
 
 
-def _goal_text(goal: dict[str, Any] | None) -> str:
+def goal_text(goal: dict[str, Any] | None) -> str:
+    """A run's goal as one line: met or MISSED, what, value, sense, limit (or none for a comparison run)."""
     if not goal:
         return "none (comparison run)"
     return f"{'met' if goal.get('met') else 'MISSED'}: {goal.get('what')} {fmt(goal.get('value'))} " \

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from sysid.render.html import ReportFigure, Section, fmt, metric_table, table
+from sysid.render.html import ReportFigure, Section, fmt, goal_text, metric_table, table
 from sysid.report.scenario_runs import CHATTER_LIMIT_DEG_S, chatter
 from sysid.report.sections import Context, kv
 
@@ -74,7 +74,7 @@ def scenario_sections(ctx: Context) -> list[Section]:
         out.append(build(ctx, runs) if build is not None else default_section(scenario, ctx, runs))
     for key, run in sorted(sc.items()):
         if run.goal and not run.goal.get("met"):
-            ctx.warnings.append(f"{key}: missed its goal ({_goal_text(run.goal)})")
+            ctx.warnings.append(f"{key}: missed its goal ({goal_text(run.goal)})")
     rows, flagged = [], []
     for key, run in sorted(sc.items()):
         for joint, (value, when) in chatter(run).items():

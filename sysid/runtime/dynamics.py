@@ -18,8 +18,7 @@ import pinocchio as pin
 
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import (DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELOCITY, TERM_BY_NAME, TERMS,
-                                     FrictionLaw, FrictionModel)
+from sysid.regressor.friction import DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELOCITY, TERM_BY_NAME, TERMS, FrictionLaw
 
 __all__ = ["RigidBodyModel", "identified_dynamics", "nominal_dynamics"]
 
