@@ -25,12 +25,17 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
 
 #: Samples read from a log at a time: the fit's memory does not grow with the log's length.
 BLOCK_SAMPLES = 50_000
 #: Contiguous time blocks per (short) training file for cross-validation.
 CV_BLOCKS = 4
+#: Samples of a long training file (one longer than a block) that the cross-validation passes
+#: read, from its start: choosing the cut-off, prior and friction terms needs minutes of data,
+#: not hours, and each candidate is a pass (a 1 h, 1 kHz, 12-joint log: 711 s with every
+#: candidate over the whole log). The diagnostics and the fit itself read the whole file.
+CV_HEAD_SAMPLES = 4 * BLOCK_SAMPLES
 
 
 class _Counter:
@@ -253,7 +258,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     whole: dict[Path, object] = {}  # logs shorter than one block, by path
 
     def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
-                         stats: LogStats | None = None, trim_s: float | None = None) -> tuple[NormalEquations, dict]:
+                         stats: LogStats | None = None, trim_s: float | None = None,
+                         head: bool = False) -> tuple[NormalEquations, dict]:
         source = settings.source
         if path in whole:  # read once, passed over again by each cut-off candidate
             blocks = iter([whole[path]])
@@ -276,6 +282,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         chunk = settings.chunk
         if chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
             chunk = _cv_chunk(first.n_samples, spec, dt)  # the whole file is in its first block
+        if head:  # the file's first CV_HEAD_SAMPLES, whole blocks (a shorter file is read whole)
+            blocks = itertools.islice(blocks, max(0, -(-CV_HEAD_SAMPLES // BLOCK_SAMPLES) - 1))
         stream = itertools.chain([first], blocks)
         # processes only for a log longer than one block: a shorter one accumulates in well under
         # a second here, less than starting a pool costs (measured: a 24 s, 100 Hz ever6 fit
@@ -323,11 +331,20 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     if not auto_cutoff or settings.trim_s is not None:
         common_trim = None
     stats = [LogStats(str(path)) for path in train_files]
+    # a long file (more than one block) is cross-validated on its head; its statistics (the
+    # data diagnostics) come from one plain read of the whole file
+    chooses = auto_cutoff or settings.prior == "auto" or is_auto(settings.friction)
+    read = settings.source.chunks if settings.source is not None else iter_dataset_chunks  # type: ignore[attr-defined]
+    long_files = {path for path in train_files if chooses and _file_head(path, read)[1] >= BLOCK_SAMPLES}
     first_parts: list[list] = []
     first_inputs = []
     for path, stat in zip(train_files, stats):
         parts: list = _FoldGroups()
-        _, info = normal_equations(path, candidates[0] if candidates else None, parts, stat, common_trim)
+        if path in long_files:
+            for _ in stat.watch(read(path, BLOCK_SAMPLES)):
+                pass
+        _, info = normal_equations(path, candidates[0] if candidates else None, parts,
+                                   None if path in long_files else stat, common_trim, head=path in long_files)
         first_parts.append(parts)
         first_inputs.append(info)
 
@@ -337,7 +354,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         c_parts, c_inputs = [], []
         for path in train_files:
             parts = _FoldGroups()
-            c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim)[1])
+            c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
             c_parts.append(parts)
         by_cutoff[c] = (c_parts, c_inputs)
 
@@ -396,11 +413,15 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
               "friction: ") + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}",
              progress)
     diagnostics = diagnose(stats, robot, regressor.friction)
-    if settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts):
+    if (settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts)) or long_files:
         # the fit itself on the default windows: the cross-validation blocks differ from the whole
         # record's processing by ~1e-5 relative (measured, not yet explained), the report recomputes
         # the whole record
-        chosen_parts = [[normal_equations(path, cutoff, trim_s=common_trim)[0]] for path in train_files]
+        whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
+        chosen_parts = [[ne] for ne, _ in whole_passes]
+        # a long file's cross-validation pass read its head only: its record is the whole pass
+        chosen_inputs = [info if path in long_files else kept
+                         for path, (_, info), kept in zip(train_files, whole_passes, chosen_inputs)]
     flat = [p for ps in chosen_parts for p in ps]
     total = flat[0]
     for part in flat[1:]:
