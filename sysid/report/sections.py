@@ -28,7 +28,7 @@ __all__ = ["FIGURE_IDS", "Context", "cards_html", "excitation_section", "kv", "p
 #: The figures of a complete run (the demo's), in report order: the stages', then each registered
 #: scenario's (:func:`sysid.scenarios.figure_ids`, the built-in scenarios at import).
 FIGURE_IDS: tuple[str, ...] = (
-    "fig-excitation", "fig-excitation-spectrum", "fig-clearance", "fig-closest-pose", "fig-torque-train", "fig-torque-validation", "fig-residuals",
+    "fig-excitation", "fig-excitation-spectrum", "fig-clearance", "fig-closest-pose", "fig-preprocessing", "fig-torque-train", "fig-torque-validation", "fig-residuals",
     "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay",
 ) + scenario_figure_ids()
 

@@ -76,6 +76,21 @@ def identification_sections(ctx: Context) -> list[Section]:
         parts.append(table(["joint", "chosen"] + [f"{s} [N·m]" for s in sets],
                            [[j, choice["chosen"][j]] + [math.nan if v is None else v for v in scores.values()]
                             for j, scores in choice["scores_rmse_Nm"].items()]))
+    train = ctx.inputs.by_role("train")
+    if train and getattr(train[0].dataset, "tau", None) is not None:
+        from sysid.report.fig_preprocessing import plot_preprocessing
+
+        ds = train[0].dataset
+        selection = fit.get("selection", {})
+        parts.append(ReportFigure(
+            "fig-preprocessing", "Preprocessing chosen from the data",
+            f"(a) Amplitude spectra of {train[0].path.name}: joint positions [deg] and measured torque "
+            "[N·m], the largest over joints; the excitation is the band where the positions stand "
+            "above their floor, the torque's flat tail is noise. Solid: the cut-off of the fit; dotted: "
+            "the other candidates. (b) Each candidate's cross-validated RMSE on held-out "
+            f"{selection.get('fold_kind', 'folds')} of the training data (its best prior), as in "
+            "params.json's fit.selection.",
+            plot_preprocessing(ds.t, ds.q, ds.tau, pre.get("cutoff_hz"), selection.get("scores_rmse_Nm"))))
     comps = ctx.comparisons
     joints = tuple(p["joints"])
     if comps:

@@ -104,3 +104,26 @@ def test_the_package_needs_no_pyplot_and_imports_matplotlib_only_to_draw():
     root = Path(__file__).resolve().parents[2]
     done = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+
+
+def test_cutoff_scores_take_each_cutoffs_best_prior():
+    from sysid.report.fig_preprocessing import cutoff_scores
+
+    table = {"5 Hz, prior 0": 0.30, "5 Hz, prior 0.1": 0.20, "12 Hz, prior 0": 0.25, "12 Hz, prior 1": None,
+             "prior 0.1": 0.1}  # the last: a fixed cut-off, no candidate
+    assert cutoff_scores(table) == {5.0: 0.20, 12.0: 0.25}
+
+
+def test_preprocessing_figure_marks_the_chosen_cutoff():
+    from sysid.report.fig_preprocessing import plot_preprocessing
+
+    t = np.arange(2000) * 0.01
+    q = np.column_stack([np.sin(2 * np.pi * 0.5 * t), np.cos(2 * np.pi * 0.25 * t)])
+    tau = q + 0.01 * np.random.default_rng(0).standard_normal(q.shape)
+    fig = plot_preprocessing(t, q, tau, 12.0, {"5 Hz, prior 0": 0.3, "12 Hz, prior 0": 0.2, "20 Hz, prior 0": 0.25})
+    spectra, scores = fig.axes
+    assert [round(line.get_xdata()[0], 6) for line in spectra.lines[2:]] == [5.0, 20.0, 12.0]  # dotted, dotted, chosen
+    chosen = scores.lines[-1]
+    assert list(chosen.get_xdata()) == [12.0] and list(chosen.get_ydata()) == [0.2]
+    assert len(plot_preprocessing(t, q, tau, None, None).axes) == 1  # no candidates: the spectra alone
+    assert figure_png(fig)[:8] == b"\x89PNG\r\n\x1a\n"
