@@ -142,8 +142,10 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
     link_map = ca.Function("phi_of_theta", [ts], [_phi_of_theta(ca, ts)])
     x = ca.MX.sym("x", n_in + p)
     th, ys = x[:n_in], x[n_in:]
-    ties = [ys[10 * k: 10 * k + 10] - (link_map(th[10 * k: 10 * k + 10]) + ca.DM(margins[k])) / ca.DM(scale[10 * k: 10 * k + 10])
-            for k in range(n_links)]
+    def link_y(theta, k):  # a link's scaled parameters from its θ (MX, or numbers for the start)
+        return (link_map(theta) + ca.DM(margins[k])) / ca.DM(scale[10 * k: 10 * k + 10])
+
+    ties = [ys[10 * k: 10 * k + 10] - link_y(th[10 * k: 10 * k + 10], k) for k in range(n_links)]
     hs = H * np.outer(scale, scale)
     objective = 0.5 * ca.dot(ys, ca.mtimes(ca.DM(hs), ys)) + ca.dot(ca.DM(g * scale), ys)
     lb = np.where(np.isfinite(lower), lower / scale, -np.inf)
@@ -151,8 +153,8 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
     nlp = {"x": x, "f": objective, "g": ca.vertcat(*ties)}
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
                "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-9}
-    y_links = np.concatenate([(np.asarray(link_map(theta0[10 * k: 10 * k + 10])).ravel() + margins[k]) / scale[10 * k: 10 * k + 10]
-                              for k in range(n_links)]) if n_links else np.zeros(0)
+    y_links = (np.concatenate([np.asarray(link_y(theta0[10 * k: 10 * k + 10], k)).ravel() for k in range(n_links)])
+               if n_links else np.zeros(0))
     y_rest = np.clip(start[n_in:], lower[n_in:], upper[n_in:]) / scale[n_in:]
     with captured_fds(1, 2):
         solver = ca.nlpsol("sysid_lmi", "ipopt", nlp, options)
