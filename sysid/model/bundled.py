@@ -142,6 +142,7 @@ class BundledRobot:
         excitation_presets: robot-specific excitation presets that apply (``("paper",)``: Tables 1-2).
         dh_tables: file in the robot's folder with DH arm tables (:mod:`sysid.kinematics.chain`), or "".
         demo: the robot ``sysid demo``, the scenarios and the benchmarks run on by default.
+        motors_file: its motors YAML ("": ``motors.yaml`` in its data folder, when it has one).
     """
 
     name: str
@@ -153,6 +154,7 @@ class BundledRobot:
     excitation_presets: tuple[str, ...] = ()
     dh_tables: str = ""
     demo: bool = False
+    motors_file: str = ""
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
@@ -163,6 +165,16 @@ class BundledRobot:
         object.__setattr__(self, "paper_arms", _frozen_map(self.paper_arms))
         object.__setattr__(self, "scenario_arms", _frozen_map({k: tuple(v) for k, v in self.scenario_arms.items()}))
         object.__setattr__(self, "excitation_presets", tuple(self.excitation_presets))
+
+    def motors_path(self) -> Path | None:
+        """Its motors YAML: ``motors_file``, else its data folder's ``motors.yaml``, else None."""
+        if self.motors_file:
+            return Path(self.motors_file)
+        try:
+            path = robot_dir(self.name) / "motors.yaml"
+        except ModelError:  # registered at run time, no data folder
+            return None
+        return path if path.is_file() else None
 
     def load(self, joints: tuple[str, ...] | None = None) -> RobotSpec:
         """The robot with the given identified joints (default: ``default_joints``)."""

@@ -107,12 +107,15 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
 
 
 def motors_file_of(robot: str, motors: str | Path | None) -> Path | None:
-    """The motors YAML behind a robot argument: the one given, else a bundled robot's own."""
-    from sysid.model.bundled import bundled_names, robot_dir
+    """The motors YAML behind a robot argument: the one given, else a registered robot's own
+    (:meth:`sysid.model.bundled.BundledRobot.motors_path`; None for one registered at run time
+    without a file, whose motors its ``build`` already holds)."""
+    from sysid.model.registry import robot_entry
 
     if motors is not None:
         return Path(motors)
-    return robot_dir(robot) / "motors.yaml" if robot in bundled_names() else None
+    entry = robot_entry(robot)
+    return entry.motors_path() if entry is not None else None
 
 
 def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Path], settings: FitSettings,

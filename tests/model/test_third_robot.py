@@ -59,6 +59,14 @@ def test_a_registered_robot_runs_excite_record_fit(ur3, tmp_path):
     # 20 % above it allows the low-pass processing and the tanh Coulomb model the truth draws from
     assert fit["rmse_total"] < 1.2 * floor, (fit["rmse_total"], floor)
 
+    # the command line knows it too (in this process): no motors file, its build holds the motors
+    from sysid.pipeline.fit_job import motors_file_of
+    from sysid_cli.app import main
+
+    assert motors_file_of(NAME, None) is None and motors_file_of("ever6", None).name == "motors.yaml"
+    assert main(["fit", NAME, str(tmp_path / "run.mcap"), "-o", str(tmp_path / "cli.json"), "--json"]) == 0
+    assert (tmp_path / "cli.json").is_file()
+
 
 def test_what_the_entry_does_not_declare_is_refused_in_one_line(ur3):
     from sysid.excitation import paper_series
