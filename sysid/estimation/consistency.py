@@ -120,8 +120,6 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
     """
     import casadi as ca
 
-    p = len(g)
-    n_in = 10 * n_links
     if scale is None:
         scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
     links, margins = [], []
@@ -133,38 +131,84 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
         margins.append(_margin_phi(link))
         links.append(_theta_of_phi(_inside(link, margins[-1])))
     theta0 = np.concatenate(links)
-    # Lifted: the decision variables are θ and every scaled parameter y = φ / scale, tied by
-    # y_link = (φ(θ_link) + margin) / scale per link. The objective is then a constant
-    # quadratic in y and each constraint involves one link's 20 numbers, so CasADi's MX graph
-    # and the Lagrangian's Hessian stay small: building the solver takes 0.17 s for 7 links
-    # where the substituted SX form (φ(θ) inside the quadratic) took 1.5–1.9 s.
+    lifted = _solve_lifted(ca, H, g, lower, upper, n_links, start, max_iter, scale, theta0, margins)
+    if lifted is not None:
+        return lifted
+    # Rarely (the Kinova torque-sensor fit at 12 Hz without a prior) the lifted problem runs out
+    # of iterations where the substituted one converges: that one is the reference.
+    return _solve_substituted(ca, H, g, lower, upper, n_links, start, max_iter, scale, theta0, margins)
+
+
+_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-12,
+          "ipopt.acceptable_tol": 1e-9}
+
+
+def _converged(solver) -> bool:
+    stats = solver.stats()
+    return bool(stats.get("success", False)) or stats.get("return_status") == "Solved_To_Acceptable_Level"
+
+
+def _solve_lifted(ca, H, g, lower, upper, n_links, start, max_iter, scale, theta0, margins) -> np.ndarray | None:
+    """The minimiser over (θ, y = φ / scale) tied per link, or None when ipopt did not converge.
+
+    The objective is then a constant quadratic in y and each constraint involves one link's 20
+    numbers, so CasADi's MX graph and the Lagrangian's Hessian stay small: building the solver
+    takes 0.17 s for 7 links where the substituted SX form (φ(θ) inside the quadratic) takes
+    1.5–1.9 s.
+    """
+    p, n_in = len(g), 10 * n_links
     ts = ca.SX.sym("theta", 10)
     link_map = ca.Function("phi_of_theta", [ts], [_phi_of_theta(ca, ts)])
-    x = ca.MX.sym("x", n_in + p)
-    th, ys = x[:n_in], x[n_in:]
+
     def link_y(theta, k):  # a link's scaled parameters from its θ (MX, or numbers for the start)
         return (link_map(theta) + ca.DM(margins[k])) / ca.DM(scale[10 * k: 10 * k + 10])
 
+    x = ca.MX.sym("x", n_in + p)
+    th, ys = x[:n_in], x[n_in:]
     ties = [ys[10 * k: 10 * k + 10] - link_y(th[10 * k: 10 * k + 10], k) for k in range(n_links)]
     hs = H * np.outer(scale, scale)
     objective = 0.5 * ca.dot(ys, ca.mtimes(ca.DM(hs), ys)) + ca.dot(ca.DM(g * scale), ys)
     lb = np.where(np.isfinite(lower), lower / scale, -np.inf)
     ub = np.where(np.isfinite(upper), upper / scale, np.inf)
-    nlp = {"x": x, "f": objective, "g": ca.vertcat(*ties)}
-    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
-               "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-9}
     y_links = (np.concatenate([np.asarray(link_y(theta0[10 * k: 10 * k + 10], k)).ravel() for k in range(n_links)])
                if n_links else np.zeros(0))
     y_rest = np.clip(start[n_in:], lower[n_in:], upper[n_in:]) / scale[n_in:]
     with captured_fds(1, 2):
-        solver = ca.nlpsol("sysid_lmi", "ipopt", nlp, options)
+        solver = ca.nlpsol("sysid_lmi", "ipopt", {"x": x, "f": objective, "g": ca.vertcat(*ties)},
+                           dict(_IPOPT, **{"ipopt.max_iter": max_iter}))
         x0 = np.concatenate([theta0, np.clip(y_links, lb[:n_in], ub[:n_in]), y_rest])
         result = solver(x0=x0, lbg=0.0, ubg=0.0, lbx=np.concatenate([np.full(n_in, -np.inf), lb]),
                         ubx=np.concatenate([np.full(n_in, np.inf), ub]))
-    stats = solver.stats()
-    if not stats.get("success", False) and stats.get("return_status") not in ("Solved_To_Acceptable_Level",):
-        raise SolverError(f"consistent (LMI) fit did not converge: ipopt says {stats.get('return_status')}; "
+    if not _converged(solver):
+        return None
+    out = np.asarray(result["x"]).ravel()
+    links_out = [np.asarray(link_map(out[10 * k: 10 * k + 10])).ravel() + margins[k] for k in range(n_links)]
+    return np.concatenate(links_out + [out[2 * n_in:] * scale[n_in:]])
+
+
+def _solve_substituted(ca, H, g, lower, upper, n_links, start, max_iter, scale, theta0, margins) -> np.ndarray:
+    """The minimiser over θ with φ(θ) substituted into the objective, the box on φ(θ) as constraints.
+
+    Raises:
+        SolverError: ipopt did not converge.
+    """
+    p, n_in = len(g), 10 * n_links
+    th = ca.SX.sym("theta", n_in)
+    rest = ca.SX.sym("rest", p - n_in)
+    phi = ca.vertcat(*[_phi_of_theta(ca, th[10 * k: 10 * k + 10]) + ca.DM(margins[k]) for k in range(n_links)], rest)
+    hs = H * np.outer(scale, scale)
+    ys = phi / scale
+    objective = 0.5 * ca.dot(ys, ca.mtimes(ca.DM(hs), ys)) + ca.dot(ca.DM(g * scale), ys)
+    lb = np.where(np.isfinite(lower), lower / scale, -np.inf)
+    ub = np.where(np.isfinite(upper), upper / scale, np.inf)
+    with captured_fds(1, 2):
+        solver = ca.nlpsol("sysid_lmi_substituted", "ipopt", {"x": ca.vertcat(th, rest), "f": objective, "g": ys[:n_in]},
+                           dict(_IPOPT, **{"ipopt.max_iter": max_iter}))
+        x0 = np.concatenate([theta0, np.clip(start[n_in:], lower[n_in:], upper[n_in:])])
+        result = solver(x0=x0, lbg=lb[:n_in], ubg=ub[:n_in], lbx=np.concatenate([np.full(n_in, -np.inf), lower[n_in:]]),
+                        ubx=np.concatenate([np.full(n_in, np.inf), upper[n_in:]]))
+    if not _converged(solver):
+        raise SolverError(f"consistent (LMI) fit did not converge: ipopt says {solver.stats().get('return_status')}; "
                           "widen the bounds or drop --consistency lmi")
     x = np.asarray(result["x"]).ravel()
-    links_out = [np.asarray(link_map(x[10 * k: 10 * k + 10])).ravel() + margins[k] for k in range(n_links)]
-    return np.concatenate(links_out + [x[2 * n_in:] * scale[n_in:]])
+    return np.asarray(ca.Function("phi", [th, rest], [phi])(x[:n_in], x[n_in:])).ravel()

@@ -89,3 +89,43 @@ def test_inconsistent_prior_does_not_crash_the_consistent_fit(tmp_path):
     assert any(w.startswith("prior-inconsistent") and "l2" in w for w in result.warnings)
     # the move from nominal is reported in prior sigmas for every inertial parameter
     assert set(result.prior["move_sigma"]) >= set(reg.names[: reg.n_inertial])
+
+
+def _two_link_problem(seed: int):
+    """A random least-squares problem over two links and two friction terms, pulled outside the cone."""
+    rng = np.random.default_rng(seed)
+    links = []
+    for _ in range(2):
+        m, c = rng.uniform(0.5, 3.0), rng.normal(scale=0.05, size=3)
+        inertia = np.diag(rng.uniform(0.01, 0.05, size=3))
+        links.append(np.r_[m, m * c, inertia[0, 0], 0.0, inertia[1, 1], 0.0, 0.0, inertia[2, 2]])
+    nominal = np.r_[links[0], links[1], 0.1, 0.2]
+    a = rng.normal(size=(80, 22))
+    h = a.T @ a
+    target = nominal + rng.normal(scale=0.3, size=22) * np.abs(nominal).clip(0.01)  # inconsistent, typically
+    lower = np.r_[np.full(20, -np.inf), 0.0, 0.0]
+    return h, -h @ target, lower, np.full(22, np.inf), nominal
+
+
+def test_the_lifted_lmi_and_the_substituted_one_find_the_same_minimiser(monkeypatch):
+    """solve_lmi tries the lifted problem (fast to build) and falls back on the substituted one
+    when ipopt runs out of iterations (found on the Kinova torque-sensor fit at 12 Hz, prior 0)."""
+    import sysid.estimation.consistency as cons
+
+    for seed in range(3):
+        h, g, lower, upper, nominal = _two_link_problem(seed)
+        lifted = cons.solve_lmi(h, g, lower, upper, 2, nominal)
+        with monkeypatch.context() as m:
+            m.setattr(cons, "_solve_lifted", lambda *args: None)  # as when it does not converge
+            substituted = cons.solve_lmi(h, g, lower, upper, 2, nominal)
+
+        def objective(x):
+            return 0.5 * x @ h @ x + g @ x
+
+        # one convex objective over the same (non-convex in θ) feasible set: ipopt's tolerances
+        # (1e-12, acceptable 1e-9) leave the two answers 1e-9-level apart in objective
+        scale = max(1.0, abs(objective(substituted)))
+        assert abs(objective(lifted) - objective(substituted)) <= 1e-7 * scale, seed
+        for k in range(2):  # both strictly inside the cone
+            assert np.linalg.eigvalsh(pseudo_inertia(lifted[10 * k:10 * k + 10]))[0] > 0
+            assert np.linalg.eigvalsh(pseudo_inertia(substituted[10 * k:10 * k + 10]))[0] > 0
