@@ -316,15 +316,22 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # first pass: the data diagnostics, and the first (or only) cut-off's blocks
     auto_cutoff = settings.cutoff_hz == "auto"
     candidates: tuple[float, ...] = ()
+    read = settings.source.chunks if settings.source is not None else iter_dataset_chunks  # type: ignore[attr-defined]
+    heads: dict[Path, tuple[float, int]] = {}  # path -> (dt, samples capped at one block), read once
+    if auto_cutoff or settings.prior == "auto" or is_auto(settings.friction):
+        for path in train_files:
+            first = _first_block(path, read)
+            if first.n_samples < BLOCK_SAMPLES:  # the whole file: every pass reuses this read
+                whole[path] = first
+            heads[path] = (uniform_dt(first.t, str(path)), first.n_samples)
     if auto_cutoff:
-        read = settings.source.chunks if settings.source is not None else iter_dataset_chunks  # type: ignore[attr-defined]
-        heads = [_file_head(path, read) for path in train_files]
-        candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads))
-                           if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in heads))
+        heads_list = list(heads.values())
+        candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads_list))
+                           if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in heads_list))
         if not candidates:  # too short to compare cut-offs: the rate's fixed default (params.json says so)
             auto_cutoff = False
         elif settings.trim_s is None:  # every candidate is scored on the same samples: the longest settling
-            common_trim = max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in heads
+            common_trim = max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in heads_list
                               for c in candidates)
     else:
         common_trim = None
@@ -334,8 +341,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # a long file (more than one block) is cross-validated on its head; its statistics (the
     # data diagnostics) come from one plain read of the whole file
     chooses = auto_cutoff or settings.prior == "auto" or is_auto(settings.friction)
-    read = settings.source.chunks if settings.source is not None else iter_dataset_chunks  # type: ignore[attr-defined]
-    long_files = {path for path in train_files if chooses and _file_head(path, read)[1] >= BLOCK_SAMPLES}
+    long_files = {path for path in train_files if chooses and heads[path][1] >= BLOCK_SAMPLES}
     first_parts: list[list] = []
     first_inputs = []
     for path, stat in zip(train_files, stats):
@@ -446,9 +452,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     return result, extra
 
 
-def _file_head(path: Path, iter_chunks) -> tuple[float, int]:
-    """Sample time [s] of a file and its sample count (capped at one block)."""
+def _first_block(path: Path, iter_chunks):
+    """A file's first block of at most :data:`BLOCK_SAMPLES` samples (the whole file when shorter)."""
     first = next(iter_chunks(path, BLOCK_SAMPLES), None)
     if first is None or first.n_samples < 2:
         raise InputError(f"{path}: fewer than 2 samples; record longer")
-    return uniform_dt(first.t, str(path)), first.n_samples
+    return first
