@@ -32,7 +32,8 @@ def models(
                 for name in prepare]
         if json_out:
             print_json({"prepared": done})
-        for row in done if not json_out else []:
+            return
+        for row in done:
             typer.echo(f"{row['robot']}: {'already built' if row['cached'] else 'built'} in {row['seconds']} s "
                        f"({row['library']})")
         return

@@ -71,3 +71,29 @@ def test_bad_motors_files(tmp_path):
     malformed = tmp_path / "broken.urdf"
     malformed.write_text("<robot name='x'><link name='a'/><link")
     assert_one_line_error(run_cli("inspect", str(malformed)), "broken.urdf", "malformed URDF")
+
+
+def test_prepare_builds_a_kernel_once_and_a_fit_then_finds_it(tmp_path, monkeypatch):
+    """`sysid models --prepare`: built into the cache, found there the next time (through the
+    index from the regressor's key), and used by the regressor of a fit of the same robot."""
+    monkeypatch.setenv("SYSID_CACHE_DIR", str(tmp_path / "cache"))
+    args = ("models", "--prepare", "ever6", "--joints", "r_joint1,r_joint2", "--json")
+    first, second = run_cli(*args), run_cli(*args)
+    assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
+    built, again = json.loads(first.stdout)["prepared"][0], json.loads(second.stdout)["prepared"][0]
+    assert not built["cached"] and again["cached"] and built["library"] == again["library"]
+    assert len(list((tmp_path / "cache").glob("index_*.txt"))) == 1
+
+    from sysid.model import load_robot
+    from sysid.regressor import Regressor
+    from sysid.regressor import kernel as kernel_module
+
+    kernel_module._LOADED.clear()
+    kernel = kernel_module.compiled_kernel(Regressor(load_robot("ever6", joints=["r_joint1", "r_joint2"])))
+    assert kernel is not None and str(kernel.path) == built["library"]
+
+
+def test_prepare_refuses_an_unknown_robot_or_term_in_one_line(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYSID_CACHE_DIR", str(tmp_path / "cache"))
+    assert_one_line_error(run_cli("models", "--prepare", "nosuch"), "nosuch")
+    assert_one_line_error(run_cli("models", "--prepare", "ever6", "--friction", "viscous,bogus"), "bogus")
