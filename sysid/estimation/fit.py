@@ -12,7 +12,8 @@ parameter's move from nominal is reported in those σ.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -25,7 +26,8 @@ from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix", "qp_estimate"]
+__all__ = ["FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix", "qp_estimate",
+           "qp_estimates"]
 
 
 @dataclass(frozen=True)
@@ -252,6 +254,31 @@ def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, optio
     proj = _null_projector(base, scale)
     problem, _ = _problem(ne, np.ones(regressor.n_joints), nominal, bounds, options, scale, proj)
     return solve_inside_bounds(problem, options.solver)
+
+
+def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, options: FitOptions,
+                 base: BaseParameters, priors: Sequence[float]) -> list[np.ndarray | None]:
+    """:func:`qp_estimate` for each prior weight of ``priors`` on the same normal equations.
+
+    The variable scales and the null-space projector depend on the data and the bounds, not on
+    the weight, so they are built once; each weight is then one small QP. Cross-validation
+    solves every fold for every candidate weight (:func:`sysid.estimation.select.cv_scores`).
+
+    Returns:
+        (p,) parameters per weight, in order; None where that QP failed.
+    """
+    nominal = regressor.nominal()
+    scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
+    proj = _null_projector(base, scale)
+    weights = np.ones(regressor.n_joints)
+    out: list[np.ndarray | None] = []
+    for w in priors:
+        problem, _ = _problem(ne, weights, nominal, bounds, replace(options, prior=float(w)), scale, proj)
+        try:
+            out.append(solve_inside_bounds(problem, options.solver))
+        except SolverError:
+            out.append(None)
+    return out
 
 
 def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Bounds,

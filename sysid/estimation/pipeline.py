@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, SolverError
 from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
-from sysid.estimation.select import PRIOR_CANDIDATES, choose, cutoff_candidates, cv_score
+from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
@@ -354,16 +354,6 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         first_parts.append(parts)
         first_inputs.append(info)
 
-    selection: dict = {}
-    by_cutoff = {candidates[0] if candidates else None: (first_parts, first_inputs)}
-    for c in candidates[1:]:
-        c_parts, c_inputs = [], []
-        for path in train_files:
-            parts = _FoldGroups()
-            c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
-            c_parts.append(parts)
-        by_cutoff[c] = (c_parts, c_inputs)
-
     def folds(parts_by_file: list[list]) -> list:
         # different trajectories are the honest test of what the fit must do (predict motion it
         # was not fitted on): whole files are the folds when there are several, else time blocks
@@ -379,33 +369,57 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
     n_folds = len(folds(first_parts))
-    pairs = [(c, w) for c in by_cutoff for w in priors]
-    if n_folds >= 2 and len(pairs) > 1:
-        def score(index: float) -> float:
-            c, w = pairs[int(index)]
-            return cv_score(regressor, [view(f) for f in folds(by_cutoff[c][0])], bounds, replace(cv_options, prior=w),
-                            base)
+    first_cutoff = candidates[0] if candidates else None
+    pairs = [(c, w) for c in (candidates or (None,)) for w in priors]
+    scoring = n_folds >= 2 and len(pairs) > 1
+    table: dict[tuple, float | None] = {}
+    # each cut-off is scored as soon as its blocks are accumulated, for every prior at once; only
+    # the best cut-off so far keeps its blocks (the friction choice and the fit need them), so
+    # memory holds two candidates' blocks, not all of them
+    kept: dict = {}
 
-        joint = choose("index", range(len(pairs)), score)
-        cutoff, prior = pairs[int(joint.value)]
-        table = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": joint.scores[i]
-                 for i, (c, w) in enumerate(pairs)}
-        kind = "files" if len(first_parts) >= 2 else "time blocks"
-        best = joint.scores[int(joint.value)]
-        selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": table,
+    def score_cutoff(c, parts_by_file: list[list], inputs: list) -> None:
+        if scoring:
+            scores = cv_scores(regressor, [view(f) for f in folds(parts_by_file)], bounds, cv_options, base, priors)
+            table.update({(c, w): v for w, v in scores.items()})
+        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
+            kept.update(cutoff=c, parts=parts_by_file, inputs=inputs)
+
+    score_cutoff(first_cutoff, first_parts, first_inputs)
+    del first_parts
+    for c in candidates[1:]:
+        c_parts, c_inputs = [], []
+        for path in train_files:
+            parts = _FoldGroups()
+            c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
+            c_parts.append(parts)
+        score_cutoff(c, c_parts, c_inputs)
+        del c_parts
+
+    if scoring:
+        ok = {k: v for k, v in table.items() if v is not None}
+        if not ok:
+            raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
+        cutoff, prior = min(ok, key=ok.get)
+        labels = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": table[(c, w)] for c, w in pairs}
+        kind = "files" if len(train_files) >= 2 else "time blocks"
+        best = ok[(cutoff, prior)]
+        selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": labels,
                      "cutoff_hz": cutoff, "prior": prior, "common_trim_s": common_trim,
                      "reason": f"smallest cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the "
                                "training data"}
         _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
              + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
              f"(RMSE {best:.4g} N·m); alternatives: "
-             + ", ".join(f"{k} {v:.4g}" for k, v in sorted(table.items(), key=lambda kv: kv[1] or 1e300)[:6]
+             + ", ".join(f"{k} {v:.4g}" for k, v in sorted(labels.items(), key=lambda kv: kv[1] or 1e300)[:6]
                          if v is not None), progress)
     else:
         cutoff, prior = pairs[0]
         selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,
                      "reason": "too few files or samples for cross-validation: the first candidate"}
-    chosen_parts, chosen_inputs = by_cutoff[cutoff]
+    if kept["cutoff"] != cutoff:  # cannot happen: the chosen pair's cut-off has the smallest score
+        raise SolverError(f"internal: cut-off {cutoff} chosen but the blocks of {kept['cutoff']} kept")
+    chosen_parts, chosen_inputs = kept["parts"], kept["inputs"]
     if is_auto(settings.friction):
         default = regressor
         regressor, choice = auto_friction(
@@ -419,15 +433,18 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
               "friction: ") + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}",
              progress)
     diagnostics = diagnose(stats, robot, regressor.friction)
-    if (settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts)) or long_files:
-        # the fit itself on the default windows: the cross-validation blocks differ from the whole
-        # record's processing by ~1e-5 relative (measured, not yet explained), the report recomputes
-        # the whole record
-        whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
+    several = settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts)
+    if several or long_files or common_trim is not None:
+        # the fit itself, on the default windows and with the chosen cut-off's own settling trim:
+        # the candidates were compared on the samples all of them keep (the longest settling),
+        # but the fit uses every sample its own filter leaves (on the Kinova torque-sensor logs,
+        # 1.9 s and 4.9 s long, the 12 Hz fit on its own trim has 9 % more samples and held-out
+        # error 12.9 % against 18.6 % on the common one); the cross-validation blocks also differ
+        # from the whole record's processing by ~1e-5 relative (measured, not yet explained),
+        # and a long file's cross-validation pass read its head only
+        whole_passes = [normal_equations(path, cutoff, trim_s=settings.trim_s) for path in train_files]
         chosen_parts = [[ne] for ne, _ in whole_passes]
-        # a long file's cross-validation pass read its head only: its record is the whole pass
-        chosen_inputs = [info if path in long_files else kept
-                         for path, (_, info), kept in zip(train_files, whole_passes, chosen_inputs)]
+        chosen_inputs = [info for _, info in whole_passes]
     flat = [p for ps in chosen_parts for p in ps]
     total = flat[0]
     for part in flat[1:]:
@@ -440,7 +457,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation = []
     validation_inputs = []
     for path in validate_files:
-        ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
+        ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=settings.trim_s)
         validation.append((str(path), metrics_of(view(ne), result.phi)))
         validation_inputs.append(info)
     result = replace(result, validation=tuple(validation))
@@ -450,6 +467,12 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
              "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
     return result, extra
+
+
+def _best_of(table: dict, cutoff) -> float:
+    """The smallest score of ``cutoff`` over its priors (inf when none succeeded or none scored)."""
+    scores = [v for (c, _), v in table.items() if c == cutoff and v is not None]
+    return min(scores, default=math.inf)
 
 
 def _first_block(path: Path, iter_chunks):

@@ -269,6 +269,37 @@ def _box_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray
     return None
 
 
+def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                        max_iter: int) -> np.ndarray | None:
+    """:func:`_box_active_set` with the unbounded variables eliminated first, or None.
+
+    A fit's box usually bounds a few variables only (friction and armature >= 0: 14 of 84 for a
+    7-joint arm). The others are solved for in closed form, ``y_u = -H_uu⁻¹(H_ub y_b + g_u)``,
+    and the active set runs on the Schur complement of the bounded ones: one Cholesky of H_uu
+    instead of one per active-set step on the whole matrix. Same minimiser (the problem is
+    strictly convex), to rounding.
+    """
+    bounded = np.isfinite(lo) | np.isfinite(hi)
+    if bounded.all() or not bounded.any():
+        return _box_active_set(h, g, lo, hi, max_iter)
+    u, b = np.flatnonzero(~bounded), np.flatnonzero(bounded)
+    try:
+        chol = np.linalg.cholesky(h[np.ix_(u, u)])
+    except np.linalg.LinAlgError:
+        return None
+    h_ub = h[np.ix_(u, b)]
+    sol = np.linalg.solve(chol.T, np.linalg.solve(chol, np.column_stack([h_ub, g[u]])))
+    k, m = sol[:, :-1], sol[:, -1]
+    h_red = h[np.ix_(b, b)] - h_ub.T @ k
+    y_b = _box_active_set(0.5 * (h_red + h_red.T), g[b] - h_ub.T @ m, lo[b], hi[b], max_iter)
+    if y_b is None:
+        return None
+    y = np.empty_like(g)
+    y[b] = y_b
+    y[u] = -(m + k @ y_b)
+    return y
+
+
 def solve_inside_bounds(problem: QPProblem, solver: str = "qpoases") -> np.ndarray:
     """(p,) the QP's minimiser by a small dense active set (:func:`_box_active_set`), else the QP solver.
 
@@ -279,7 +310,7 @@ def solve_inside_bounds(problem: QPProblem, solver: str = "qpoases") -> np.ndarr
     or the iterations run out, :func:`solve_verified` solves it.
     """
     h, g, lo, hi = _scaled(problem)
-    y = _box_active_set(h, g, lo, hi, max_iter=4 * len(g) + 10)
+    y = _reduced_active_set(h, g, lo, hi, max_iter=4 * len(g) + 10)
     if y is None or not np.all(np.isfinite(y)) or np.max(np.abs(y), initial=0.0) > UNBOUNDED_FACTOR:
         return solve_verified(problem, solver).x
     return y * problem.scale

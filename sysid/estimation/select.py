@@ -25,12 +25,12 @@ import numpy as np
 
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds
-from sysid.estimation.fit import FitOptions, qp_estimate
+from sysid.estimation.fit import FitOptions, qp_estimate, qp_estimates
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_joint_rmse", "cutoff_candidates",
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_scores", "cv_joint_rmse", "cutoff_candidates",
            "choose"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
@@ -86,9 +86,34 @@ def cv_score(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bou
     return math.sqrt(ssr / count)
 
 
-def _fold_fits(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
-               base: BaseParameters):
-    """Each held-out block with the parameters fitted on the others (folds too small to fit skipped)."""
+def cv_scores(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+              base: BaseParameters, priors: Sequence[float]) -> dict[float, float | None]:
+    """:func:`cv_score` of every prior weight in ``priors``: weight -> RMSE [N·m] (None: a fold's QP failed).
+
+    Each fold's training sum, scales and null-space projector are built once for all weights
+    (:func:`sysid.estimation.fit.qp_estimates`); the scores are those :func:`cv_score` gives
+    weight by weight (a test compares them).
+
+    Raises:
+        InputError: fewer than 2 blocks, or no fold with enough equations.
+    """
+    ssr = np.zeros(len(priors))
+    failed = np.zeros(len(priors), dtype=bool)
+    count = 0
+    for held, train in _folds(regressor, parts, base):
+        for k, phi in enumerate(qp_estimates(regressor, train, bounds, options, base, priors)):
+            if phi is None:
+                failed[k] = True
+            else:
+                ssr[k] += float(np.sum(held.ssr(phi, raw=True)))
+        count += held.n_samples * regressor.n_joints
+    if count == 0:
+        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
+    return {float(w): None if failed[k] else math.sqrt(ssr[k] / count) for k, w in enumerate(priors)}
+
+
+def _folds(regressor: Regressor, parts: Sequence[NormalEquations], base: BaseParameters):
+    """Each held-out block with the sum of the others (folds too small to fit skipped)."""
     if len(parts) < 2:
         raise InputError("cross-validation needs at least 2 time blocks")
     for k, held in enumerate(parts):
@@ -98,6 +123,13 @@ def _fold_fits(regressor: Regressor, parts: Sequence[NormalEquations], bounds: B
                 train = part if train is None else train + part
         if train.n_samples * regressor.n_joints <= base.rank:
             continue
+        yield held, train
+
+
+def _fold_fits(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+               base: BaseParameters):
+    """Each held-out block with the parameters fitted on the others (folds too small to fit skipped)."""
+    for held, train in _folds(regressor, parts, base):
         yield held, qp_estimate(regressor, train, bounds, options, base)
 
 

@@ -162,3 +162,17 @@ def test_active_set_hands_a_singular_problem_to_the_qp_solver(monkeypatch):
     problem = QPProblem(h, np.array([1.0, 0.0]), np.array([0.0, -1.0]), np.array([1.0, 1.0]), np.ones(2))
     x = qp_module.solve_inside_bounds(problem)
     assert calls == ["qpoases"] and x[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_active_set_hands_a_singular_free_block_to_the_qp_solver(monkeypatch):
+    """The unbounded variables are eliminated first (one Cholesky of their block): a block that
+    is not positive definite goes to the QP solver, as a singular whole problem does."""
+    import sysid.estimation.qp as qp_module
+
+    calls = []
+    real = qp_module.solve_verified
+    monkeypatch.setattr(qp_module, "solve_verified", lambda problem, solver="qpoases": calls.append(solver) or real(problem, solver))
+    h = np.diag([0.0, 1.0])
+    problem = QPProblem(h, np.array([0.0, 1.0]), np.array([-np.inf, 0.0]), np.array([np.inf, np.inf]), np.ones(2))
+    x = qp_module.solve_inside_bounds(problem)
+    assert calls == ["qpoases"] and x[1] == pytest.approx(0.0, abs=1e-9)
