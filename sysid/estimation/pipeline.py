@@ -31,6 +31,8 @@ __all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPL
 BLOCK_SAMPLES = 50_000
 #: Contiguous time blocks per (short) training file for cross-validation.
 CV_BLOCKS = 4
+#: Next-best prior weights tried when the cross-validated one's fit fails (see ``_identify``).
+MAX_PRIOR_FALLBACKS = 2
 #: Samples of a long training file (one longer than a block) that the cross-validation passes
 #: read, from its start: choosing the cut-off, prior and friction terms needs minutes of data,
 #: not hours, and each candidate is a pass (a 1 h, 1 kHz, 12-joint log: 711 s with every
@@ -450,9 +452,31 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     for part in flat[1:]:
         total = total + part
     total = view(total)
-    options = replace(settings.options, prior=prior)
-    result = fit_normal_equations(regressor, total, bounds, options, base=base)
-    result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
+    # a prior the user left to cross-validation whose fit fails (the LMI step runs out of
+    # iterations: met on the Kinova current logs at 12 Hz without a prior) falls back to the
+    # next-best weights at the same cut-off, said in a named warning; a given prior fails as asked
+    fallbacks = sorted((v, w) for (c, w), v in table.items() if c == cutoff and w != prior and v is not None) \
+        if scoring and settings.prior == "auto" else []
+    failures: list[str] = []
+    for w in [prior] + [w for _, w in fallbacks[:MAX_PRIOR_FALLBACKS]]:
+        try:
+            result = fit_normal_equations(regressor, total, bounds, replace(settings.options, prior=w), base=base)
+        except SolverError as exc:
+            if w == prior and not fallbacks:
+                raise
+            failures.append(f"prior {w:g}: {exc}")
+            continue
+        break
+    else:
+        raise SolverError(f"every prior tried at cut-off {cutoff:g} Hz failed; give --prior and --cutoff "
+                          f"({'; '.join(failures)})")
+    warned = result.warnings
+    if failures:
+        selection.update(prior=w, fallback=failures)
+        prior = w
+        warned = (f"fit-fallback: the cross-validated choice failed ({failures[0]}); fitted with the next-best "
+                  f"prior {w:g} instead",) + warned
+    result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + warned)
     chosen_cutoff = chosen_inputs[0]["preprocessing"]["cutoff_hz"]
     validation = []
     validation_inputs = []
