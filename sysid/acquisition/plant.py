@@ -3,7 +3,8 @@
 Physics of the true robot (:class:`~sysid.acquisition.truth.TrueRobot`), DESIGN.md's sign::
 
     M(q) q̈ + C(q, q̇) q̇ + G(q) + τ_f(q̇) = τ_motor + τ_ext
-    τ_f = fv·q̇ + fc·s(q̇) + fo,   s = sysid.regressor.coulomb_shape (tanh(q̇/eps))
+    τ_f = fv·q̇ + fc·s(q̇) + fo (+ the truth's other terms of the friction table),
+    s = sysid.regressor.coulomb_shape (tanh(q̇/eps))
 
 ``M`` includes the armature (reflected rotor inertia). q̈ comes from pinocchio's ABA.
 
@@ -198,7 +199,7 @@ class SimulatedRobot:
         self._fo = self.truth.offset.copy()
         self._eps = self.config.coulomb_eps
         law = self.truth.friction_law()
-        self._law = FrictionLaw(law.values, self._eps, law.stribeck_velocity)
+        self._law = FrictionLaw(law.values, self._eps, law.stribeck_velocity, law.gravity)
         if self.config.substeps is None:
             m_true = pin.crba(self._model, self._data, q_tune)
             m_true = np.triu(m_true) + np.triu(m_true, 1).T
@@ -230,12 +231,17 @@ class SimulatedRobot:
         self._noise_row += 1
         return row
 
-    def friction(self, dq: np.ndarray) -> np.ndarray:
-        """True joint friction ``fv·dq + fc·s(dq) + fo`` (+ the truth's other terms) [N·m], shape of dq [rad/s]."""
-        return self._law.torque(dq)
+    def friction(self, dq: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """True joint friction ``fv·dq + fc·s(dq) + fo`` (+ the truth's other terms) [N·m], shape of dq [rad/s].
+
+        Args:
+            dq: velocities [rad/s]; q: positions [rad] of the same shape, needed when the truth
+                has load-dependent Coulomb friction (it acts on the nominal gravity torque g(q)).
+        """
+        return self._law.torque(dq, q=q)
 
     def _accel(self, q: np.ndarray, v: np.ndarray, drive: np.ndarray) -> np.ndarray:
-        return pin.aba(self._model, self._data, q, v, drive - self.friction(v))
+        return pin.aba(self._model, self._data, q, v, drive - self.friction(v, q))
 
     def _encoder(self, q: np.ndarray) -> np.ndarray:
         res = self.encoder_resolution

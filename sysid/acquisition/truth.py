@@ -37,6 +37,7 @@ from sysid.errors import InputError, ModelError
 from sysid.model.physical import pseudo_inertia
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import TERM_BY_NAME, TERMS, FrictionLaw, FrictionModel
+from sysid.regressor.load import NominalGravity
 from sysid.regressor.regressor import Regressor
 
 __all__ = [
@@ -187,7 +188,8 @@ class TrueRobot:
         with_offset = FrictionModel(model.joints, tuple(tuple(t for t in TERMS if t in terms or t == "fo")
                                                         for terms in model.terms),
                                     model.coulomb_eps, model.stribeck_velocity, exclusive=False)
-        return with_offset.law(values)
+        # load-dependent Coulomb acts on the nominal model's gravity torque, as the regressor's column
+        return with_offset.law(values, NominalGravity(self.robot.model) if model.needs_gravity else None)
 
     @property
     def viscous(self) -> np.ndarray:

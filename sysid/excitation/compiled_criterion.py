@@ -90,7 +90,7 @@ def _functions(regressor: Regressor, base: BaseParameters) -> list:
     n, r = regressor.n_joints, base.rank
     q, dq, ddq = (ca.SX.sym(s, n) for s in ("q", "dq", "ddq"))
     state = ca.vertcat(q, dq, ddq)
-    y_full = ca.horzcat(sym.inertial(q, dq, ddq), sym.friction_columns(dq, ddq))
+    y_full = ca.horzcat(sym.inertial(q, dq, ddq), sym.friction_columns(q, dq, ddq))
     y_base = y_full[:, [int(k) for k in base.base_index]]
     y_bar = ca.SX.sym("ybar", n, r)
     adjoint = ca.gradient(ca.sum1(ca.sum2(y_base * y_bar)), state)

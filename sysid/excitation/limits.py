@@ -17,7 +17,7 @@ import numpy as np
 from sysid.errors import InputError, JointMismatchError
 from sysid.model.trajectory import Trajectory
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import TERM_BY_NAME
+from sysid.regressor.friction import TERM_BY_NAME, JointSamples
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["Violation", "LimitReport", "check_limits", "nominal_torque", "nominal_torque_partials", "QUANTITIES"]
@@ -149,16 +149,23 @@ def nominal_torque_partials(regressor: Regressor, q: np.ndarray, dq: np.ndarray,
         ja[k] = upper + np.triu(upper, 1).T
     phi = regressor.nominal()[regressor.n_inertial:]
     model = regressor.friction
+    gravity, dgravity = None, None
+    if model.needs_gravity:  # load-dependent Coulomb: the nominal g(q) and dg/dq (M, n, n)
+        gravity = regressor.nominal_gravity(q)
+        dgravity = np.array([regressor.nominal_gravity.jacobian(row) for row in q])
     col = 0
     for i, terms in enumerate(model.terms):
+        x = JointSamples(dq[:, i], ddq[:, i], None if gravity is None else gravity[:, i])
         for name in terms:
             value = phi[col]
             col += 1
             term = TERM_BY_NAME[name]
             if term.in_mass_matrix:  # the armature is already in pinocchio's RNEA (model.armature)
                 continue
-            tau[:, i] += value * term.column(np, dq[:, i], ddq[:, i], model)
-            jv[:, i, i] += term.force_slope(value, dq[:, i], model)
+            tau[:, i] += value * term.column(np, x, model)
+            jv[:, i, i] += term.force_slope(value, x, model)
+            if term.needs_gravity:
+                jq[:, i, :] += term.gravity_slope(value, x, model)[:, None] * dgravity[:, i, :]
     return tau, jq, jv, ja
 
 

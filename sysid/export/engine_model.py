@@ -25,6 +25,7 @@ from sysid.errors import InputError
 from sysid.regressor.identified import IdentifiedModel
 from sysid.model.physical import link_consistency
 from sysid.regressor.friction import FRICTION_TERMS
+from sysid.regressor.load import NominalGravity
 
 __all__ = ["EXPORT_MARGIN", "FRICTION_ROUNDOFF", "LinkInertia", "EngineDynamics", "engine_dynamics",
            "project_inertia"]
@@ -191,11 +192,11 @@ def _projection_cost(robot, model: pin.Model, projected: pin.Model, params: Iden
     fm = params.friction_model()
     change = {j: {t: friction[j].get(t, 0.0) - v for t, v in params.friction[j].items()}
               for j in params.joints}
-    law = fm.law(change)
+    law = fm.law(change, NominalGravity(robot.model) if fm.needs_gravity else None)
     data_a, data_b = model.createData(), projected.createData()
     worst = 0.0
     for k in range(len(q)):
         delta = pin.rnea(projected, data_b, q[k], dq[k], ddq[k]) - pin.rnea(model, data_a, q[k], dq[k], ddq[k])
-        delta = delta + law.torque(dq[k])
+        delta = delta + law.torque(dq[k], q=q[k])
         worst = max(worst, float(np.max(np.abs(delta))))
     return worst

@@ -116,20 +116,23 @@ class MotorSpec:
 
 @dataclass(frozen=True)
 class FrictionSpec:
-    """Nominal joint friction: ``tau_f = viscous*dq + coulomb*s(dq) + offset``.
+    """Nominal joint friction: ``tau_f = viscous*dq + coulomb*s(dq) + offset + load_coulomb*s(dq)*|g(q)|``.
 
     Attributes:
         viscous: viscous coefficient [N·m·s/rad] (>= 0).
         coulomb: Coulomb level [N·m] (>= 0).
         offset: constant torque offset [N·m] (any sign; current-sensor bias).
+        load_coulomb: load-dependent Coulomb coefficient [N·m/N·m] (>= 0), per N·m of the nominal
+            gravity torque (the ``fl`` term of :mod:`sysid.regressor.friction`).
     """
 
     viscous: float = 0.0
     coulomb: float = 0.0
     offset: float = 0.0
+    load_coulomb: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("viscous", "coulomb"):
+        for name in ("viscous", "coulomb", "load_coulomb"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise MotorSpecError(f"friction {name} must be a finite number >= 0, got {value!r}; fix the motors file")

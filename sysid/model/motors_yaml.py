@@ -166,5 +166,6 @@ def _drive(joint: UrdfJoint, raw: Any, defaults: Mapping[str, Any], where: str) 
         viscous=_number(fric, "viscous", entry_where, 0.0),
         coulomb=_number(fric, "coulomb", entry_where, 0.0),
         offset=_number(fric, "offset", entry_where, 0.0),
+        load_coulomb=_number(fric, "load_coulomb", entry_where, 0.0),
     )
     return JointDrive(motor, friction, _limits(joint, entry, motor, entry_where))

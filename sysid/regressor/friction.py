@@ -1,8 +1,9 @@
 """Joint friction and motor terms that sit beside the rigid-body regressor: one table.
 
-Per joint, eq. 2 of the EveR6 paper with optional extras, each a linear term ``θ·c(q̇, q̈)``::
+Per joint, eq. 2 of the EveR6 paper with optional extras, each a linear term ``θ·c(q̇, q̈, q)``::
 
     tau_f = fv*dq + fc*s(dq) + fo + Ia*ddq + fs*s(dq)*exp(-(dq/vs)^2) + fcp*s+(dq) + fcn*s-(dq)
+            + fl*s(dq)*|g(q)|
 
 Every term is one :class:`FrictionTerm` of :data:`FRICTION_TERMS`: its parameter suffix
 (``joint2.fv``), its regressor column (the same function in the numeric regressor, the CasADi
@@ -25,6 +26,21 @@ Every site iterates over the table; adding a term is one entry here plus its tes
   carrying it may not carry ``fc`` or ``fo``, :attr:`FrictionTerm.excludes`), so the set stays
   identifiable. A joint that moves one way only leaves one of the pair unidentified; the data
   diagnostics say so.
+* ``fl`` **load-dependent Coulomb** [N·m/N·m, dimensionless]: Coulomb friction growing with
+  the load the gears carry, ``s(q̇_i)·|g_i(q)|`` with ``g`` the generalized gravity torque of the
+  **nominal** (CAD) model (:class:`sysid.regressor.load.NominalGravity`). The load is the
+  gravity torque, not the full inertial one: it depends on q alone (measured to the encoder's
+  resolution), whereas ``M(q)q̈`` would bring the filtered, noisy q̈ into a column that
+  multiplies the dry-friction switch; on identification motions of real arms gravity carries
+  most of the joint torque. It is the nominal model's gravity so that the column is known
+  before the fit (linear in ``fl``) and the simulated robot applies the same law. A joint whose
+  nominal gravity torque is zero everywhere (a vertical first axis) has a zero column: the
+  base-parameter rank leaves ``fl`` unidentified there. No URDF/MJCF element holds it.
+
+A column sees one joint's samples as :class:`JointSamples`: its velocity and acceleration and,
+for terms that need it (:attr:`FrictionTerm.needs_gravity`), the nominal gravity torque of that
+joint, which the site computes once (numeric: :class:`~sysid.regressor.load.NominalGravity`;
+CasADi: the symbolic regressor's own gravity) only when a model holds such a term.
 
 The Coulomb shape ``s`` is ``sign`` in the paper; sysid uses the smooth ``tanh(dq / eps)``
 (``eps`` = ``coulomb_eps`` rad/s, 0 gives ``sign``), the same function in the regressor and in
@@ -48,7 +64,7 @@ import numpy as np
 
 from sysid.errors import InputError
 
-__all__ = ["FrictionTerm", "FRICTION_TERMS", "TERM_BY_NAME", "FrictionModel", "FrictionLaw", "TERMS",
+__all__ = ["JointSamples", "FrictionTerm", "FRICTION_TERMS", "TERM_BY_NAME", "FrictionModel", "FrictionLaw", "TERMS",
            "DEFAULT_TERMS", "DEFAULT_COULOMB_EPS", "DEFAULT_STRIBECK_VELOCITY", "coulomb_shape", "resolve_terms",
            "term_options"]
 
@@ -72,18 +88,50 @@ def coulomb_shape(dq: np.ndarray, eps: float = DEFAULT_COULOMB_EPS, ops: Any = n
 
 
 @dataclass(frozen=True)
+class JointSamples:
+    """What a friction column sees of a joint: elementwise samples, all of one shape.
+
+    Attributes:
+        dq: velocities [rad/s] ((N,) of one joint, (..., n) of every joint, or CasADi).
+        ddq: accelerations [rad/s²] (same shape, or a scalar).
+        gravity_torque: the nominal model's gravity torque g(q) [N·m] at the same samples, or
+            None where no term of the model needs it.
+    """
+
+    dq: Any
+    ddq: Any = 0.0
+    gravity_torque: Any = None
+
+    def gravity(self) -> Any:
+        """The nominal gravity torque [N·m].
+
+        Raises:
+            InputError: it was not given (a load-dependent term evaluated without positions).
+        """
+        if self.gravity_torque is None:
+            raise InputError("load-dependent Coulomb friction (fl) needs the joint positions and the nominal "
+                             "model's gravity torque; pass q (and the robot's nominal model)")
+        return self.gravity_torque
+
+
+@dataclass(frozen=True)
 class FrictionTerm:
-    """One friction/motor term of a joint: ``tau_i += value · column(q̇_i, q̈_i)``.
+    """One friction/motor term of a joint: ``tau_i += value · column(q̇_i, q̈_i, g_i(q))``.
 
     Attributes:
         name: parameter suffix (``joint2.fv``), also its key in params.json.
         option: the ``--friction`` word selecting it (several terms may share one word).
         label: report label; unit: the parameter's SI unit.
-        column: ``column(ops, dq, ddq, model) -> c`` of one joint's samples (N,) [rad/s, rad/s²]
-            (a scalar broadcasts); ``ops`` is numpy or casadi, ``model`` the :class:`FrictionModel`.
-        slope: ``slope(value, model)``: largest ``|d(value·c)/dq̇|`` [N·m·s/rad] (the simulator's step size).
-        force_slope: ``force_slope(value, dq, model)``: ``d(value·c)/dq̇`` [N·m·s/rad] at velocities
-            dq (numpy), for the excitation's Jacobians.
+        column: ``column(ops, x, model) -> c`` of a joint's samples ``x`` (:class:`JointSamples`;
+            a scalar broadcasts); ``ops`` is numpy or casadi, ``model`` the :class:`FrictionModel`
+            (or :class:`FrictionLaw`).
+        slope: ``slope(value, law)``: largest ``|d(value·c)/dq̇|`` [N·m·s/rad] over every state
+            (the simulator's step size; ``law`` a :class:`FrictionLaw`).
+        force_slope: ``force_slope(value, x, model)``: ``d(value·c)/dq̇`` [N·m·s/rad] at samples x
+            (numpy), for the excitation's Jacobians.
+        needs_gravity: the column reads the nominal gravity torque (``x.gravity()``).
+        gravity_slope: for such a term, ``gravity_slope(value, x, model)``: ``d(value·c)/dg``
+            (numpy), which the excitation's Jacobians chain with ``dg/dq``.
         in_mass_matrix: the term acts through the mass matrix (armature), not as a friction force.
         nonnegative: the sign rule: the value is >= 0 (dissipative), else free.
         box_relative: a ``--bounds F%`` box is ``nominal·(1 ± F)`` (else only the sign rule applies).
@@ -104,9 +152,11 @@ class FrictionTerm:
     option: str
     label: str
     unit: str
-    column: Callable[[Any, Any, Any, FrictionModel], Any]
-    slope: Callable[[np.ndarray, FrictionModel], np.ndarray]
-    force_slope: Callable[[Any, np.ndarray, FrictionModel], Any]
+    column: Callable[[Any, JointSamples, Any], Any]
+    slope: Callable[[np.ndarray, Any], np.ndarray]
+    force_slope: Callable[[Any, JointSamples, Any], Any]
+    needs_gravity: bool = False
+    gravity_slope: Callable[[Any, JointSamples, Any], Any] | None = None
     in_mass_matrix: bool = False
     nonnegative: bool = True
     box_relative: bool = False
@@ -151,44 +201,57 @@ def _stribeck_slope(value: Any, dq: np.ndarray, model: FrictionModel) -> Any:
         / model.stribeck_velocity**2
 
 
-def _side_slope(sign: float) -> Callable[[Any, np.ndarray, FrictionModel], Any]:
-    def slope(value: Any, dq: np.ndarray, model: FrictionModel) -> Any:
-        return 0.5 * (1.0 + sign * np.sign(dq)) * _shape_slope(value, dq, model)
+def _side_slope(sign: float) -> Callable[[Any, JointSamples, Any], Any]:
+    def slope(value: Any, x: JointSamples, model: Any) -> Any:
+        return 0.5 * (1.0 + sign * np.sign(x.dq)) * _shape_slope(value, x.dq, model)
     return slope
+
+
+def _load_slope(value: np.ndarray, law: Any) -> np.ndarray:
+    """Largest |d(fl·s·|g|)/dq̇|: the Coulomb slope times the bound of |g| over every configuration."""
+    return _coulomb_slope(value, law) * law.gravity_bound()
 
 
 #: The table, in column order (the order of a joint's terms and of params.json's friction block).
 FRICTION_TERMS: tuple[FrictionTerm, ...] = (
     FrictionTerm("fv", "viscous", "viscous friction", "N·m·s/rad",
-                 column=lambda ops, dq, ddq, m: dq, slope=lambda v, m: v, force_slope=lambda v, dq, m: v,
+                 column=lambda ops, x, m: x.dq, slope=lambda v, m: v, force_slope=lambda v, x, m: v,
                  motors_key="viscous", urdf=("damping", 1.0), mjcf=("damping", 1.0)),
     FrictionTerm("fc", "coulomb", "Coulomb friction", "N·m",
-                 column=lambda ops, dq, ddq, m: _shape(ops, dq, m), slope=_coulomb_slope, force_slope=_shape_slope,
+                 column=lambda ops, x, m: _shape(ops, x.dq, m), slope=_coulomb_slope,
+                 force_slope=lambda v, x, m: _shape_slope(v, x.dq, m),
                  motors_key="coulomb", urdf=("friction", 1.0), mjcf=("frictionloss", 1.0), dry=True),
     FrictionTerm("fo", "offset", "torque offset", "N·m",
-                 column=lambda ops, dq, ddq, m: 1.0, slope=lambda v, m: 0.0 * v, force_slope=lambda v, dq, m: 0.0,
+                 column=lambda ops, x, m: 1.0, slope=lambda v, m: 0.0 * v, force_slope=lambda v, x, m: 0.0,
                  nonnegative=False, motors_key="offset", dry=True,
                  not_exported="no element (apply it as a constant joint torque, MuJoCo's qfrc_applied)"),
     FrictionTerm("Ia", "armature", "armature", "kg·m²",
-                 column=lambda ops, dq, ddq, m: ddq, slope=lambda v, m: 0.0 * v, force_slope=lambda v, dq, m: 0.0,
+                 column=lambda ops, x, m: x.ddq, slope=lambda v, m: 0.0 * v, force_slope=lambda v, x, m: 0.0,
                  in_mass_matrix=True, box_relative=True, mjcf=("armature", 1.0),
                  not_exported="no URDF element (add it to the mass matrix diagonal)"),
     FrictionTerm("fs", "stribeck", "Stribeck breakaway", "N·m",
-                 column=lambda ops, dq, ddq, m: _shape(ops, dq, m) * ops.exp(-(dq / m.stribeck_velocity) ** 2),
-                 slope=_coulomb_slope, force_slope=_stribeck_slope,
+                 column=lambda ops, x, m: _shape(ops, x.dq, m) * ops.exp(-(x.dq / m.stribeck_velocity) ** 2),
+                 slope=_coulomb_slope, force_slope=lambda v, x, m: _stribeck_slope(v, x.dq, m),
                  not_exported="no element for the breakaway bump fs*s(dq)*exp(-(dq/vs)^2): dropped"),
     FrictionTerm("fcp", "asymmetric", "Coulomb, positive motion", "N·m",
-                 column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) + abs(_shape(ops, dq, m))),
+                 column=lambda ops, x, m: 0.5 * (_shape(ops, x.dq, m) + abs(_shape(ops, x.dq, m))),
                  slope=_coulomb_slope, force_slope=_side_slope(1.0), nominal_from="coulomb",
                  urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
                  not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
                  excludes=("fc", "fo"), direction=1, dry=True),
     FrictionTerm("fcn", "asymmetric", "Coulomb, negative motion", "N·m",
-                 column=lambda ops, dq, ddq, m: 0.5 * (_shape(ops, dq, m) - abs(_shape(ops, dq, m))),
+                 column=lambda ops, x, m: 0.5 * (_shape(ops, x.dq, m) - abs(_shape(ops, x.dq, m))),
                  slope=_coulomb_slope, force_slope=_side_slope(-1.0), nominal_from="coulomb",
                  urdf=("friction", 0.5), mjcf=("frictionloss", 0.5),
                  not_exported="one dry-friction level only: exported as the mean of fcp and fcn",
                  excludes=("fc", "fo"), direction=-1, dry=True),
+    FrictionTerm("fl", "load", "load-dependent Coulomb", "N·m/N·m",
+                 column=lambda ops, x, m: _shape(ops, x.dq, m) * abs(x.gravity()), slope=_load_slope,
+                 force_slope=lambda v, x, m: _shape_slope(v, x.dq, m) * np.abs(x.gravity()),
+                 needs_gravity=True, gravity_slope=lambda v, x, m: v * coulomb_shape(x.dq, m.coulomb_eps)
+                 * np.sign(x.gravity()), motors_key="load_coulomb",
+                 not_exported="no element for Coulomb friction proportional to the nominal gravity torque "
+                              "fl*s(dq)*|g(q)|: dropped"),
 )
 #: Term by parameter suffix.
 TERM_BY_NAME: dict[str, FrictionTerm] = {t.name: t for t in FRICTION_TERMS}
@@ -318,39 +381,56 @@ class FrictionModel:
         """Whether joint ``joint_index`` carries ``term``."""
         return term in self.terms[joint_index]
 
-    def values(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    @property
+    def needs_gravity(self) -> bool:
+        """Whether a joint carries a term whose column reads the nominal gravity torque (``fl``)."""
+        return any(TERM_BY_NAME[t].needs_gravity for terms in self.terms for t in terms)
+
+    def values(self, dq: np.ndarray, ddq: np.ndarray, gravity: np.ndarray | None = None) -> np.ndarray:
         """Per friction column c, its value on its own joint's row, (N, n_f).
 
         Args:
             dq: (N, n) joint velocities [rad/s]; ddq: (N, n) joint accelerations [rad/s²].
+            gravity: (N, n) the nominal model's gravity torque g(q) [N·m]; needed only when
+                :attr:`needs_gravity`.
         """
         dq = np.atleast_2d(np.asarray(dq, dtype=float))
         ddq = np.atleast_2d(np.asarray(ddq, dtype=float))
-        cols = [np.broadcast_to(TERM_BY_NAME[t].column(np, dq[:, i], ddq[:, i], self), dq.shape[:1])
+        g = None if gravity is None else np.atleast_2d(np.asarray(gravity, dtype=float))
+        cols = [np.broadcast_to(TERM_BY_NAME[t].column(np, JointSamples(dq[:, i], ddq[:, i],
+                                                                        None if g is None else g[:, i]), self),
+                                dq.shape[:1])
                 for i, terms in enumerate(self.terms) for t in terms]
         return np.stack(cols, axis=1) if cols else np.empty((dq.shape[0], 0))
 
-    def columns(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    def columns(self, dq: np.ndarray, ddq: np.ndarray, gravity: np.ndarray | None = None) -> np.ndarray:
         """The friction block of the regressor.
 
         Args:
             dq: (N, n) joint velocities [rad/s].
             ddq: (N, n) joint accelerations [rad/s²].
+            gravity: (N, n) nominal gravity torque [N·m] (see :meth:`values`).
 
         Returns:
             (N, n, n_f) with joint i's torque depending only on joint i's columns.
         """
-        values = self.values(dq, ddq)
+        values = self.values(dq, ddq, gravity)
         out = np.zeros((values.shape[0], len(self.joints), values.shape[1]))
         rows = [i for i, terms in enumerate(self.terms) for _ in terms]
         out[:, rows, np.arange(len(rows))] = values
         return out
 
-    def law(self, values: Mapping[str, Mapping[str, float]]) -> FrictionLaw:
-        """The force law of per-joint values ``{joint: {term: value}}`` (missing terms: 0)."""
+    def law(self, values: Mapping[str, Mapping[str, float]], gravity: Any = None) -> FrictionLaw:
+        """The force law of per-joint values ``{joint: {term: value}}`` (missing terms: 0).
+
+        Args:
+            values: joint -> term -> value (SI).
+            gravity: the nominal model's :class:`~sysid.regressor.load.NominalGravity`, needed
+                when :attr:`needs_gravity`.
+        """
         present = [t for t in TERMS if any(t in terms for terms in self.terms)]
         return FrictionLaw({t: np.array([float(values.get(j, {}).get(t, 0.0)) for j in self.joints])
-                            for t in present}, self.coulomb_eps, self.stribeck_velocity)
+                            for t in present}, self.coulomb_eps, self.stribeck_velocity, gravity)
 
 
 @dataclass(frozen=True)
@@ -361,11 +441,14 @@ class FrictionLaw:
         values: term -> (n,) values (0 where a joint lacks the term), terms of :data:`TERMS`.
         coulomb_eps: velocity scale of the Coulomb shape [rad/s].
         stribeck_velocity: Stribeck velocity [rad/s].
+        gravity: the nominal model's :class:`~sysid.regressor.load.NominalGravity` (g(q) and its
+            bound), required when a term needs it (``fl``).
     """
 
     values: Mapping[str, np.ndarray]
     coulomb_eps: float = DEFAULT_COULOMB_EPS
     stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
+    gravity: Any = None
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.values) - set(TERMS))
@@ -373,19 +456,46 @@ class FrictionLaw:
             raise InputError(f"friction law: unknown term(s) {unknown}; choose from {list(TERMS)}")
         object.__setattr__(self, "values", {t: np.asarray(self.values[t], dtype=float) for t in TERMS
                                             if t in self.values})
+        if self.needs_gravity and self.gravity is None:
+            raise InputError("friction law: load-dependent Coulomb (fl) needs the nominal model's gravity "
+                             "(gravity=NominalGravity(robot.model))")
 
-    def torque(self, dq: np.ndarray, ddq: np.ndarray | None = None) -> np.ndarray:
+    @property
+    def needs_gravity(self) -> bool:
+        """Whether a term of the law reads the nominal gravity torque (so :meth:`torque` needs q)."""
+        return any(TERM_BY_NAME[t].needs_gravity for t in self.values)
+
+    def gravity_bound(self) -> np.ndarray:
+        """(n,) bound on the nominal |g_i(q)| [N·m] over every configuration (computed once)."""
+        if "_bound" not in self.__dict__:
+            object.__setattr__(self, "_bound", self.gravity.bound())
+        return self.__dict__["_bound"]
+
+    def torque(self, dq: np.ndarray, ddq: np.ndarray | None = None, q: np.ndarray | None = None) -> np.ndarray:
         """τ_f [N·m] of the friction terms (mass-matrix terms excluded), shape of dq (..., n) [rad/s].
 
         Sums the table's terms in order (``fv·dq + fc·s(dq) + fo + ...``).
+
+        Args:
+            dq: (..., n) velocities [rad/s]; ddq: accelerations (unused by force terms);
+            q: (..., n) positions [rad], required when :attr:`needs_gravity`.
+
+        Raises:
+            InputError: a load-dependent term without q.
         """
         dq = np.asarray(dq, dtype=float)
+        g = None
+        if self.needs_gravity:
+            if q is None:
+                raise InputError("friction law: load-dependent Coulomb (fl) needs the joint positions q")
+            g = self.gravity(np.broadcast_to(np.asarray(q, dtype=float), dq.shape))
+        x = JointSamples(dq, ddq, g)
         total = None
         for name, value in self.values.items():
             term = TERM_BY_NAME[name]
             if term.in_mass_matrix:
                 continue
-            part = value * term.column(np, dq, ddq, self)
+            part = value * term.column(np, x, self)
             total = part if total is None else total + part
         if total is None:
             return np.zeros_like(dq)

@@ -237,16 +237,24 @@ class IdentifiedModel:
         out["eps"] = np.full(len(self.joints), float(self.coulomb_eps))
         return out
 
-    def friction_torque(self, dq: np.ndarray) -> np.ndarray:
+    def friction_torque(self, dq: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
         """τ_f [N·m] of the identified friction terms (the table's laws: fv q̇ + fc s(q̇) + fo + ...; armature excluded).
 
         Args:
             dq: (..., n) joint velocities [rad/s].
+            q: (..., n) positions [rad], needed for load-dependent Coulomb friction (it acts on
+                the gravity torque of the nominal model the fit ran on, :meth:`robot_spec`).
 
         Returns:
             (..., n) friction torque [N·m].
         """
-        return self.friction_model().law(self.friction).torque(np.asarray(dq, dtype=float))
+        model = self.friction_model()
+        gravity = None
+        if model.needs_gravity:
+            from sysid.regressor.load import NominalGravity
+
+            gravity = NominalGravity(self.robot_spec().model)
+        return model.law(self.friction, gravity).torque(np.asarray(dq, dtype=float), q=q)
 
     def armature_known(self) -> np.ndarray:
         """(n,) the armature [kg·m²] the fit took as known (motors block; 0 without a motor)."""

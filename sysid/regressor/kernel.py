@@ -13,8 +13,10 @@ Safety: a kernel is used only after it reproduced the pinocchio entries on rando
 1e-9 relative (measured 3e-16). Kernels are cached by the hash of their C source in
 ``$SYSID_CACHE_DIR`` (default ``$XDG_CACHE_HOME/sysid/kernels`` or ``~/.cache/sysid/kernels``),
 written atomically, so processes and Dask workers of one machine compile once, and robots of
-one structure share a kernel; an index from the regressor's key (URDF, joints, locks, friction
-columns) to its library spares later processes the 0.4 s of generating the source again.
+one structure share a kernel (with load-dependent Coulomb friction the nominal inertias are
+constants of the source too); an index from the regressor's key (URDF, joints, locks, friction
+columns, and the nominal inertias when the load term is present) to its library spares later
+processes the 0.4 s of generating the source again.
 ``sysid models --prepare ROBOT`` builds a robot's kernel ahead of its first fit
 (:func:`prepare_kernel`).
 
@@ -126,7 +128,7 @@ def _source(regressor: Regressor) -> str:
     sym = SymbolicRegressor(regressor.robot, regressor.friction)
     n = regressor.n_joints
     q, dq, ddq = (ca.SX.sym(name, n) for name in ("q", "dq", "ddq"))
-    y = ca.horzcat(sym.inertial(q, dq, ddq), sym.friction_columns(dq, ddq))
+    y = ca.horzcat(sym.inertial(q, dq, ddq), sym.friction_columns(q, dq, ddq))
     lay = regressor.layout
     z = ca.vertcat(*[y[j, int(c)] for j in range(n) for c in lay.columns[j]])
     gen = ca.CodeGenerator("sysid_y.c", {"with_header": False, "casadi_real": "double", "casadi_int": "long long"})
@@ -215,8 +217,10 @@ def build_shared_library(source: str) -> Path:
 def _key(regressor: Regressor) -> str:
     robot, friction = regressor.robot, regressor.friction
     stribeck = [repr(friction.stribeck_velocity)] if any("fs" in t for t in friction.terms) else []
+    # load-dependent Coulomb: the nominal inertias are constants of the kernel's gravity torque
+    load = [regressor.nominal()[: regressor.n_inertial].tobytes().hex()] if friction.needs_gravity else []
     parts = [robot.urdf, repr(robot.joints), repr(sorted(robot.locked.items())), repr(friction.terms),
-             repr(friction.coulomb_eps), *stribeck, regressor.layout.flat.tobytes().hex()]
+             repr(friction.coulomb_eps), *stribeck, *load, regressor.layout.flat.tobytes().hex()]
     return hashlib.sha256("\x00".join(parts).encode()).hexdigest()
 
 

@@ -171,8 +171,19 @@ class Regressor:
         out = np.empty((q.shape[0], n, self.n_params))
         for k in range(q.shape[0]):
             out[k, :, : self.n_inertial] = pin.computeJointTorqueRegressor(model, data, q[k], dq[k], ddq[k])
-        out[:, :, self.n_inertial:] = self.friction.columns(dq, ddq)
+        out[:, :, self.n_inertial:] = self.friction.columns(dq, ddq, self._load(q))
         return out
+
+    @cached_property
+    def nominal_gravity(self):  # -> sysid.regressor.load.NominalGravity
+        """g(q) of the robot's nominal model: the load of load-dependent Coulomb friction (``fl``)."""
+        from sysid.regressor.load import NominalGravity
+
+        return NominalGravity(self.robot.model)
+
+    def _load(self, q: np.ndarray) -> np.ndarray | None:
+        """(N, n) nominal gravity torque [N·m] where the friction model needs it, else None."""
+        return self.nominal_gravity(q) if self.friction.needs_gravity else None
 
     @cached_property
     def base(self):  # -> sysid.regressor.base.BaseParameters (imported lazily: base imports this module)
@@ -220,9 +231,9 @@ class Regressor:
         """Per friction column, the joint (row) it acts on."""
         return np.array([i for i, terms in enumerate(self.friction.terms) for _ in terms], dtype=int)
 
-    def _friction_values(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    def _friction_values(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """Per friction column c, its value on its own joint's row, (N, n_f) (see FrictionModel.columns)."""
-        return self.friction.values(dq, ddq)
+        return self.friction.values(dq, ddq, self._load(q))
 
     def compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, backend: str | None = None) -> np.ndarray:
         """The layout's entries of the regressor for a batch of samples (see :attr:`layout`).
@@ -266,7 +277,7 @@ class Regressor:
         buf = np.empty((_GATHER_BLOCK, n_y + len(self._friction_rows)))
         inertial = buf[:, :n_y].reshape(_GATHER_BLOCK, n, ni)
         index = self._gather_index
-        friction = self._friction_values(dq, ddq)
+        friction = self._friction_values(q, dq, ddq)
         regressor = pin.computeJointTorqueRegressor
         for start in range(0, total, _GATHER_BLOCK):
             stop = min(start + _GATHER_BLOCK, total)

@@ -33,7 +33,7 @@ import numpy as np
 
 from sysid.errors import InputError, ModelError
 from sysid.model.robot import RobotSpec
-from sysid.regressor.friction import TERM_BY_NAME, FrictionModel
+from sysid.regressor.friction import TERM_BY_NAME, FrictionModel, JointSamples
 from sysid.regressor.regressor import Regressor
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -214,16 +214,26 @@ class SymbolicRegressor:
                 j = jk.parent
         return ca.vertcat(*[ca.horzcat(*row) for row in rows])
 
-    def friction_columns(self, dq: Any, ddq: Any) -> Any:
+    def gravity(self, q: Any) -> Any:
+        """The nominal model's gravity torque g(q) [N·m], (n, 1) SX: the inertial block at rest times
+        the nominal inertial parameters (the load of load-dependent Coulomb friction)."""
+        import casadi as ca
+
+        zero = ca.SX.zeros(self.n_joints, 1)
+        return self.inertial(q, zero, zero) @ ca.DM(self.numeric.nominal()[: self.numeric.n_inertial])
+
+    def friction_columns(self, q: Any, dq: Any, ddq: Any) -> Any:
         """The friction/motor block for one sample, (n, n_f) SX (see :class:`FrictionModel`)."""
         import casadi as ca
 
         n = self.n_joints
+        g = self.gravity(q) if self.friction.needs_gravity else None
         cols = []
         for i, terms in enumerate(self.friction.terms):
             for term in terms:
                 col = ca.SX.zeros(n, 1)
-                col[i] = TERM_BY_NAME[term].column(ca, dq[i], ddq[i], self.friction)
+                x = JointSamples(dq[i], ddq[i], None if g is None else g[i])
+                col[i] = TERM_BY_NAME[term].column(ca, x, self.friction)
                 cols.append(col)
         return ca.horzcat(*cols) if cols else ca.SX.zeros(n, 0)
 
@@ -237,7 +247,7 @@ class SymbolicRegressor:
 
         n = self.n_joints
         q, dq, ddq = (ca.SX.sym(s, n) for s in ("q", "dq", "ddq"))
-        y = ca.horzcat(self.inertial(q, dq, ddq), self.friction_columns(dq, ddq))
+        y = ca.horzcat(self.inertial(q, dq, ddq), self.friction_columns(q, dq, ddq))
         if columns is not None:
             y = y[:, [int(c) for c in np.asarray(columns)]]
         return ca.Function("Y", [q, dq, ddq], [y], ["q", "dq", "ddq"], ["Y"])
@@ -255,7 +265,7 @@ class SymbolicRegressor:
             raise InputError(f"phi must have shape ({self.n_params},), got {phi.shape}")
         n = self.n_joints
         q, dq, ddq = (ca.SX.sym(s, n) for s in ("q", "dq", "ddq"))
-        y = ca.horzcat(self.inertial(q, dq, ddq), self.friction_columns(dq, ddq))
+        y = ca.horzcat(self.inertial(q, dq, ddq), self.friction_columns(q, dq, ddq))
         tau = y @ ca.DM(phi) + ca.DM(self.numeric.armature_known()) * ddq
         return ca.Function("tau", [q, dq, ddq], [tau], ["q", "dq", "ddq"], ["tau"])
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -19,6 +20,7 @@ import pinocchio as pin
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import DEFAULT_COULOMB_EPS, DEFAULT_STRIBECK_VELOCITY, TERM_BY_NAME, TERMS, FrictionLaw
+from sysid.regressor.load import NominalGravity
 
 __all__ = ["RigidBodyModel", "identified_dynamics", "nominal_dynamics"]
 
@@ -157,6 +159,9 @@ class RigidBodyModel:
         source: ``params:<file>``, ``nominal`` or ``truth``.
         others: the other friction terms of the table (``fs``, ``fcp``, ...): term -> (n,) values.
         stribeck_velocity: Stribeck velocity of ``fs`` [rad/s].
+        nominal_gravity: the nominal model's :class:`~sysid.regressor.load.NominalGravity`, the load
+            of load-dependent Coulomb friction (``fl`` in ``others``; the identified model's own
+            gravity is not that load).
     """
 
     joints: tuple[str, ...]
@@ -168,6 +173,7 @@ class RigidBodyModel:
     source: str = ""
     others: Mapping[str, np.ndarray] = field(default_factory=dict)
     stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
+    nominal_gravity: Any = field(default=None, repr=False, compare=False)
     data: pin.Data = field(init=False, repr=False, compare=False)
     law: FrictionLaw = field(init=False, repr=False, compare=False)
 
@@ -184,11 +190,12 @@ class RigidBodyModel:
         values = {"fv": self.fv, "fc": self.fc, "fo": self.fo, **self.others}
         if any(TERM_BY_NAME[t].in_mass_matrix for t in values):
             raise InputError("RigidBodyModel: the armature belongs in model.armature, not in the friction terms")
-        object.__setattr__(self, "law", FrictionLaw(values, self.coulomb_eps, self.stribeck_velocity))
+        object.__setattr__(self, "law", FrictionLaw(values, self.coulomb_eps, self.stribeck_velocity,
+                                                    self.nominal_gravity))
 
-    def friction(self, dq: np.ndarray) -> np.ndarray:
-        """τ_f(q̇) [N·m], any leading shape (..., n)."""
-        return self.law.torque(dq)
+    def friction(self, dq: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """τ_f(q̇, q) [N·m], any leading shape (..., n); q [rad] is needed for load-dependent Coulomb."""
+        return self.law.torque(dq, q=q)
 
     def momentum_terms(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Generalised momentum p = M(q)q̇ and h = Cᵀ(q, q̇)q̇ − G(q), each (n,), for one sample."""
@@ -232,7 +239,7 @@ class RigidBodyModel:
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """M q̈ + C q̇ + G + τ_f [N·m] for one sample (n,)."""
-        return pin.rnea(self.model, self.data, q, dq, ddq) + self.friction(dq)
+        return pin.rnea(self.model, self.data, q, dq, ddq) + self.friction(dq, q)
 
 
 def identified_dynamics(robot: RobotSpec, params) -> RigidBodyModel:
@@ -254,8 +261,9 @@ def identified_dynamics(robot: RobotSpec, params) -> RigidBodyModel:
     others = {t: fr[t] for t in TERMS if t not in ("fv", "fc", "fo") and not TERM_BY_NAME[t].in_mass_matrix
               and np.any(fr[t])}
     label = f"params:{params}" if not isinstance(params, IdentifiedModel) else "params"
+    load = NominalGravity(robot.model) if any(TERM_BY_NAME[t].needs_gravity for t in others) else None
     return RigidBodyModel(robot.joints, loaded.pinocchio_model(robot), fr["fv"], fr["fc"], fr["fo"],
-                          float(fm.coulomb_eps), label, others, fm.stribeck_velocity)
+                          float(fm.coulomb_eps), label, others, fm.stribeck_velocity, load)
 
 
 def nominal_dynamics(robot: RobotSpec) -> RigidBodyModel:
@@ -263,4 +271,7 @@ def nominal_dynamics(robot: RobotSpec) -> RigidBodyModel:
     fv = np.array([f.viscous for f in robot.friction])
     fc = np.array([f.coulomb for f in robot.friction])
     fo = np.array([f.offset for f in robot.friction])
-    return RigidBodyModel(robot.joints, robot.model.copy(), fv, fc, fo, DEFAULT_COULOMB_EPS, "nominal")
+    fl = np.array([f.load_coulomb for f in robot.friction])
+    others, load = ({"fl": fl}, NominalGravity(robot.model)) if np.any(fl) else ({}, None)
+    return RigidBodyModel(robot.joints, robot.model.copy(), fv, fc, fo, DEFAULT_COULOMB_EPS, "nominal", others,
+                          nominal_gravity=load)

@@ -107,7 +107,7 @@ class MomentumObserver:
         dq = np.asarray(dq, dtype=float)
         tau_motor = np.asarray(tau_motor, dtype=float)
         p, h = self.dynamics.momentum_terms(q, dq)
-        passive = h - self.dynamics.friction(dq)  # β without the motor torque
+        passive = h - self.dynamics.friction(dq, q)  # β without the motor torque
         if self._p is None:
             self._r = np.zeros_like(p)
         else:
@@ -153,7 +153,7 @@ def replay_observer(dynamics: RigidBodyModel, gains: ObserverGains, t: np.ndarra
     p, h = dynamics.momentum_terms_batch(q, dq)  # the per-sample terms, vectorised over the log
     if drive not in ("trapezoid", "hold"):
         raise InputError(f"drive must be trapezoid or hold, got {drive!r}")
-    passive = h - dynamics.friction(dq)
+    passive = h - dynamics.friction(dq, q)
     tau_motor = np.asarray(tau_motor, dtype=float)
     held = tau_motor[:-1] if drive == "hold" else 0.5 * (tau_motor[1:] + tau_motor[:-1])
     u = (p[1:] - p[:-1]) / dt - held - 0.5 * (passive[1:] + passive[:-1])

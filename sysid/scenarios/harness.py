@@ -38,7 +38,7 @@ def _dynamics(spec: ScenarioSpec, robot: Any, plant: Any) -> Any:
     law = truth.friction_law()
     others = {t: v for t, v in law.values.items() if t not in ("fv", "fc", "fo")}
     return RigidBodyModel(robot.joints, truth.model.copy(), truth.viscous, truth.coulomb, truth.offset,
-                          plant.config.coulomb_eps, "truth", others, law.stribeck_velocity)
+                          plant.config.coulomb_eps, "truth", others, law.stribeck_velocity, law.gravity)
 
 
 def setup(spec: ScenarioSpec, locked: Mapping[str, float] | None = None) -> Setup:

@@ -19,8 +19,8 @@ from sysid.errors import InputError
 from sysid.model.drives import FrictionSpec
 from sysid.regressor import Regressor
 from sysid.export.friction_export import export_values, not_exported
-from sysid.regressor.friction import (FRICTION_TERMS, TERM_BY_NAME, FrictionLaw, FrictionModel, resolve_terms,
-                                      term_options)
+from sysid.regressor.friction import (FRICTION_TERMS, TERM_BY_NAME, FrictionLaw, FrictionModel, JointSamples,
+                                      resolve_terms, term_options)
 from sysid.runtime.dynamics import RigidBodyModel
 
 FORCE_TERMS = [t.name for t in FRICTION_TERMS if not t.in_mass_matrix and t.name != "fo"]
@@ -47,16 +47,17 @@ def plants(ever6):
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
-@given(st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6), st.sampled_from(FORCE_TERMS))
-def test_column_times_value_is_the_simulated_force(plants, ever6, dq_list, name):
-    """Regressor column × true value + offset == the simulator's friction force (all joints)."""
+@given(st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6), st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
+       st.sampled_from(FORCE_TERMS))
+def test_column_times_value_is_the_simulated_force(plants, ever6, dq_list, q_list, name):
+    """Regressor column × true value + offset == the simulator's friction force (all joints, any pose)."""
     plant = plants[name]
-    dq = np.array(dq_list)
+    dq, q = np.array(dq_list), np.array(q_list)
     reg = Regressor(ever6, plant.truth.friction)
-    y = reg.matrix(np.zeros((1, 6)), dq[None], np.zeros((1, 6)))[0, :, reg.n_inertial:]
+    y = reg.matrix(q[None], dq[None], np.zeros((1, 6)))[0, :, reg.n_inertial:]
     phi = plant.truth.parameters[reg.n_inertial:]
     # the same function evaluated twice (column, then force): agreement to rounding, 1e-12 N·m
-    np.testing.assert_allclose(y @ phi + plant.truth.offset, plant.friction(dq), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(y @ phi + plant.truth.offset, plant.friction(dq, q), rtol=0, atol=1e-12)
 
 
 def test_symbolic_column_is_the_numeric_one(ever6):
@@ -74,26 +75,84 @@ def test_symbolic_column_is_the_numeric_one(ever6):
 
 
 @pytest.mark.parametrize("name", FORCE_TERMS)
-def test_force_slope_is_the_derivative(name):
-    """force_slope (the excitation Jacobian) against central differences of value·column."""
+def test_force_slope_is_the_derivative(ever6, name):
+    """force_slope (the excitation Jacobian) against central differences of value·column, and its bound."""
     term = TERM_BY_NAME[name]
-    fm = FrictionModel(("j",), ((name,),))
+    fm = FrictionModel.uniform(ever6.joints, (name,))
+    law = fm.law({}, Regressor(ever6, fm).nominal_gravity)
     dq = np.linspace(-0.4, 0.4, 81) + 1e-3  # off zero: asymmetric terms have a kink there
+    g = np.linspace(-1.0, 1.0, 81)[:, None] * law.gravity.bound()  # nominal gravity torques up to the bound
     h = 1e-6
-    fd = (term.column(np, dq + h, 0.0, fm) - term.column(np, dq - h, 0.0, fm)) / (2 * h) * 1.7
-    # central differences of smooth functions with h = 1e-6: truncation ~h²·f''' ≈ 1e-6 relative
-    np.testing.assert_allclose(term.force_slope(1.7, dq, fm), fd, rtol=1e-5, atol=1e-5)
-    assert np.all(np.abs(term.force_slope(1.7, dq, fm)) <= term.slope(np.array(1.7), fm) * (1 + 1e-12))
+    for i in range(ever6.dof):
+        x = JointSamples(dq, 0.0, g[:, i])
+        up, down = (term.column(np, JointSamples(dq + d, 0.0, g[:, i]), fm) for d in (h, -h))
+        fd = (up - down) / (2 * h) * 1.7
+        # central differences of smooth functions with h = 1e-6: truncation ~h²·f''' ≈ 1e-6 relative
+        np.testing.assert_allclose(term.force_slope(1.7, x, fm), fd, rtol=1e-5, atol=1e-5)
+        bound = term.slope(np.full(ever6.dof, 1.7), law)
+        assert np.all(np.abs(term.force_slope(1.7, x, fm)) <= np.broadcast_to(bound, (ever6.dof,))[i] * (1 + 1e-12))
+
+
+def test_gravity_bound_holds_and_the_load_term_chains_to_q(ever6):
+    """|g_i(q)| <= NominalGravity.bound(); the excitation's d(fl·s(q̇)·|g(q)|)/dq = finite differences."""
+    from sysid.excitation.limits import nominal_torque_partials
+
+    reg = Regressor(ever6, FrictionModel.uniform(ever6.joints, ("fv", "fc", "fl")))
+    rng = np.random.default_rng(8)
+    q = rng.uniform(-np.pi, np.pi, (400, 6))
+    bound, g = reg.nominal_gravity.bound(), np.abs(reg.nominal_gravity(q))
+    assert np.all(g <= bound) and np.all(g.max(0) > 0.5 * bound)  # a bound, and not a loose one
+    load = [reg.names.index(f"{j}.fl") for j in ever6.joints]
+    phi = reg.nominal()
+    assert np.all(phi[load] == 0.0)  # nominal 0 without a motors-file load_coulomb
+    phi[load] = 0.3
+    dq, ddq = rng.normal(size=(2, 3, 6))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(Regressor, "nominal", lambda self: phi)
+        tau, jq, _, _ = nominal_torque_partials(reg, q[:3], dq, ddq)
+    np.testing.assert_allclose(tau, reg.torque(q[:3], dq, ddq, phi), atol=1e-10)
+    h = 1e-6
+    for j in range(6):
+        step = np.eye(6)[j] * h
+        fd = (reg.torque(q[:3] + step, dq, ddq, phi) - reg.torque(q[:3] - step, dq, ddq, phi)) / (2 * h)
+        # central differences of RNEA + fl·s·|g| (smooth away from g = 0) with h = 1e-6: ~1e-7 N·m/rad
+        np.testing.assert_allclose(jq[:, :, j], fd, atol=1e-5)
 
 
 def test_runtime_model_applies_the_same_law(ever6):
-    truth = _truth(ever6, ("fv", "fcp", "fcn", "fs"), 11)
+    truth = _truth(ever6, ("fv", "fcp", "fcn", "fs", "fl"), 11)
     law = truth.friction_law()
     others = {t: v for t, v in law.values.items() if t not in ("fv", "fc", "fo")}
     rb = RigidBodyModel(ever6.joints, truth.model, truth.viscous, truth.coulomb, truth.offset,
-                        law.coulomb_eps, "truth", others, law.stribeck_velocity)
-    dq = np.random.default_rng(0).normal(size=(40, 6))
-    np.testing.assert_array_equal(rb.friction(dq), law.torque(dq))  # the same function: bit for bit
+                        law.coulomb_eps, "truth", others, law.stribeck_velocity, law.gravity)
+    q, dq = np.random.default_rng(0).normal(size=(2, 40, 6))
+    np.testing.assert_array_equal(rb.friction(dq, q), law.torque(dq, q=q))  # the same function: bit for bit
+    with pytest.raises(InputError, match="positions"):
+        rb.friction(dq)  # the load term without q: one clear error, not a silent zero
+
+
+def test_identified_load_friction_acts_on_the_nominal_gravity(ever6):
+    """params' fl with the runtime model: fl·s(q̇)·|g_nominal(q)|, whatever the identified inertias."""
+    from sysid.runtime.dynamics import identified_dynamics
+
+    from tests.helpers import identified_model_of
+
+    fm = FrictionModel.uniform(ever6.joints, ("fv", "fc", "fl"))
+    reg = Regressor(ever6, fm)
+    phi = reg.nominal()
+    phi[: reg.n_inertial] *= 1.3  # identified inertias differ from the nominal ones
+    load = {j: 0.05 * (k + 1) for k, j in enumerate(ever6.joints)}
+    for j, v in load.items():
+        phi[reg.names.index(f"{j}.fl")] = v
+    model = identified_model_of(reg, phi)
+    rng = np.random.default_rng(2)
+    q, dq = rng.uniform(-2, 2, (2, 30, 6))
+    want = np.array(list(load.values())) * np.tanh(dq / fm.coulomb_eps) * np.abs(reg.nominal_gravity(q))
+    rb = identified_dynamics(ever6, model)
+    # the same terms evaluated in another order (law vs. this sum): rounding, 1e-12 N·m
+    np.testing.assert_allclose(rb.friction(dq, q) - RigidBodyModel(ever6.joints, rb.model, rb.fv, rb.fc, rb.fo)
+                               .friction(dq), want, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(model.friction_torque(dq, q), rb.friction(dq, q))
 
 
 def test_table_rules_are_consistent():
@@ -124,13 +183,16 @@ def test_asymmetric_replaces_coulomb_and_offset(ever6):
 
 
 def test_export_mapping_and_provenance():
-    values = {"fv": 0.5, "fcp": 1.0, "fcn": 3.0, "fs": 0.2, "fo": -0.1}
+    values = {"fv": 0.5, "fcp": 1.0, "fcn": 3.0, "fs": 0.2, "fo": -0.1, "fl": 0.04}
     assert export_values("urdf", values) == {"damping": 0.5, "friction": 2.0}
     assert export_values("mjcf", values) == {"damping": 0.5, "frictionloss": 2.0, "armature": 0.0}
     lines = not_exported("mjcf", {"j1": values})
     assert any(line.startswith("torque offset fo") for line in lines)
     assert any(line.startswith("Stribeck breakaway fs") for line in lines)
     assert any("mean of fcp and fcn" in line for line in lines)
+    for target in ("urdf", "mjcf"):  # no element holds it: dropped, with the reason, in both formats
+        assert any(line.startswith("load-dependent Coulomb fl") and "nominal gravity torque" in line
+                   and "dropped" in line for line in not_exported(target, {"j1": values}))
 
 
 def test_friction_law_rejects_unknown_terms():
