@@ -209,7 +209,7 @@ def _side_slope(sign: float) -> Callable[[Any, JointSamples, Any], Any]:
 
 def _load_slope(value: np.ndarray, law: Any) -> np.ndarray:
     """Largest |d(fl·s·|g|)/dq̇|: the Coulomb slope times the bound of |g| over every configuration."""
-    return _coulomb_slope(value, law) * law.gravity_bound()
+    return _coulomb_slope(value, law) * law.gravity_bound() if np.any(value) else 0.0 * value
 
 
 #: The table, in column order (the order of a joint's terms and of params.json's friction block).
@@ -462,8 +462,8 @@ class FrictionLaw:
 
     @property
     def needs_gravity(self) -> bool:
-        """Whether a term of the law reads the nominal gravity torque (so :meth:`torque` needs q)."""
-        return any(TERM_BY_NAME[t].needs_gravity for t in self.values)
+        """Whether a non-zero term of the law reads the nominal gravity torque (so :meth:`torque` needs q)."""
+        return any(TERM_BY_NAME[t].needs_gravity and np.any(v) for t, v in self.values.items())
 
     def gravity_bound(self) -> np.ndarray:
         """(n,) bound on the nominal |g_i(q)| [N·m] over every configuration (computed once)."""
@@ -493,7 +493,7 @@ class FrictionLaw:
         total = None
         for name, value in self.values.items():
             term = TERM_BY_NAME[name]
-            if term.in_mass_matrix:
+            if term.in_mass_matrix or (term.needs_gravity and g is None):  # in the mass matrix, or all zero
                 continue
             part = value * term.column(np, x, self)
             total = part if total is None else total + part

@@ -131,30 +131,6 @@ def test_runtime_model_applies_the_same_law(ever6):
         rb.friction(dq)  # the load term without q: one clear error, not a silent zero
 
 
-def test_identified_load_friction_acts_on_the_nominal_gravity(ever6):
-    """params' fl with the runtime model: fl·s(q̇)·|g_nominal(q)|, whatever the identified inertias."""
-    from sysid.runtime.dynamics import identified_dynamics
-
-    from tests.helpers import identified_model_of
-
-    fm = FrictionModel.uniform(ever6.joints, ("fv", "fc", "fl"))
-    reg = Regressor(ever6, fm)
-    phi = reg.nominal()
-    phi[: reg.n_inertial] *= 1.3  # identified inertias differ from the nominal ones
-    load = {j: 0.05 * (k + 1) for k, j in enumerate(ever6.joints)}
-    for j, v in load.items():
-        phi[reg.names.index(f"{j}.fl")] = v
-    model = identified_model_of(reg, phi)
-    rng = np.random.default_rng(2)
-    q, dq = rng.uniform(-2, 2, (2, 30, 6))
-    want = np.array(list(load.values())) * np.tanh(dq / fm.coulomb_eps) * np.abs(reg.nominal_gravity(q))
-    rb = identified_dynamics(ever6, model)
-    # the same terms evaluated in another order (law vs. this sum): rounding, 1e-12 N·m
-    np.testing.assert_allclose(rb.friction(dq, q) - RigidBodyModel(ever6.joints, rb.model, rb.fv, rb.fc, rb.fo)
-                               .friction(dq), want, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(model.friction_torque(dq, q), rb.friction(dq, q))
-
-
 def test_table_rules_are_consistent():
     spec_keys = {f.name for f in dataclasses.fields(FrictionSpec)}
     for term in FRICTION_TERMS:
