@@ -33,7 +33,8 @@ def fit(
     weighting: Annotated[str, typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
     consistency: Annotated[str, typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
     friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]"
-                                               "[,stribeck] or viscous,asymmetric (replaces coulomb and offset); "
+                                               "[,stribeck][,load] (load: Coulomb friction proportional to the nominal "
+                                               "gravity torque) or viscous,asymmetric (replaces coulomb and offset); "
                                                "JOINT=terms;JOINT=terms; or auto[,armature] (each joint's set "
                                                "chosen by cross-validation on the training data).")
                         ] = "viscous,coulomb",

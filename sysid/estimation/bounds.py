@@ -12,8 +12,8 @@ a fraction f and a link of nominal mass m, first moment m·c and inertia I (abou
   (so a first moment that is nominally zero may still move by a physical amount);
 * inertia entries: ``v ± f · max(|v|, max diag I)``;
 * friction and motor terms: the rules of their entry in the friction table
-  (:data:`sysid.regressor.friction.FRICTION_TERMS`): viscous, Coulomb, Stribeck and the
-  asymmetric Coulomb levels ``[0, ∞)`` (non-negative, as friction dissipates); torque offset
+  (:data:`sysid.regressor.friction.FRICTION_TERMS`): viscous, Coulomb, Stribeck, the
+  asymmetric Coulomb levels and the load-dependent Coulomb coefficient ``[0, ∞)`` (non-negative, as friction dissipates); torque offset
   free; armature ``Ia (1 ± f)`` around the motors file's value.
 
 A bounds file (YAML or JSON) overrides any of these: ``{NAME_OR_GLOB: [lower, upper]}``,

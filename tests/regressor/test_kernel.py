@@ -66,3 +66,18 @@ def test_backend_setting(monkeypatch):
     monkeypatch.setenv("SYSID_REGRESSOR_KERNEL", "gpu")
     with pytest.raises(InputError, match="SYSID_REGRESSOR_KERNEL"):
         kernel_mod.backend_setting()
+
+
+@needs_cc
+def test_load_dependent_coulomb_has_its_own_kernel(fresh):
+    """fl's column holds the nominal gravity (inertias as constants): its own key and library, = pinocchio."""
+    robot = load_robot("ever6")
+    plain = Regressor(robot)
+    load = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc", "fl")))
+    assert kernel_mod._key(load) != kernel_mod._key(plain)
+    kernel = kernel_mod.compiled_kernel(load, required=True)
+    q, dq, ddq = random_states(load, 200, seed=3)
+    want = load.compact(q, dq, ddq, backend="pinocchio")
+    # the same algebra as pinocchio's regressor and gravity in another operation order: ~1e-15 relative
+    np.testing.assert_allclose(kernel(q, dq, ddq, np.empty_like(want)), want, rtol=0, atol=1e-13 * np.max(np.abs(want)))
+    assert kernel_mod.compiled_kernel(plain, required=True).path != kernel.path
