@@ -9,7 +9,9 @@ The choice (:func:`choose_friction`), on the folds and with the prior of
 :mod:`sysid.estimation.select` (whole training files when there are several, else time
 blocks; validation files are never seen):
 
-1. every candidate of :data:`FRICTION_CANDIDATES` on every joint at once, scored joint by joint:
+1. every candidate of :data:`FRICTION_CANDIDATES` on every joint at once, scored joint by joint
+   (a joint moving one way only is not offered sets with two dry terms, load-dependent Coulomb
+   among them, see :func:`choose_friction`):
    the held-out RMSE of each joint's raw torque (a joint's friction enters its own row only);
 2. each joint takes the candidate with its smallest held-out RMSE — or, among those within
    :data:`PARSIMONY` (1 %) of it, the one with the fewest terms (the default first);
@@ -48,6 +50,7 @@ FRICTION_CANDIDATES: tuple[tuple[str, ...], ...] = (
     ("fv", "fc", "fo"),         # + a constant offset (sensor bias, cabling)
     ("fv", "fcp", "fcn"),       # asymmetric Coulomb (replaces Coulomb + offset)
     ("fv", "fc", "fs"),         # + Stribeck breakaway
+    ("fv", "fc", "fl"),         # + load-dependent Coulomb (not offered to one-way joints: two dry terms)
 )
 #: A richer set must lower the held-out RMSE by more than this fraction to replace a smaller one.
 #: Measured on simulated ever6 (true friction: viscous + Coulomb, quick demo recordings): without
@@ -123,10 +126,11 @@ def choose_friction(robot: RobotSpec, wide: FrictionModel, folds: Sequence[Norma
         options: the QP settings of the cross-validation (the prior already chosen).
         extras: terms added to every candidate (armature).
         one_way: joints that move one way only in the training data: sets with two dry terms
-            (Coulomb + offset, asymmetric) are not offered to them: the training data cannot
-            separate those terms, and every fold is one-way too, so cross-validation cannot see
-            the error they make on motion the other way (measured on the Kinova torque-sensor
-            logs: asymmetric chosen on two joints, held-out error 1e7 times the torque).
+            (Coulomb + offset, asymmetric, Coulomb + load) are not offered to them: the training
+            data cannot separate those terms, and every fold is one-way too, so cross-validation
+            cannot see the error they make on motion the other way (measured on the Kinova
+            torque-sensor logs: asymmetric chosen on two joints, held-out error 1e7 times the
+            torque; ``viscous,coulomb,load`` on every joint: held-out 23.5 % against 21.9 %).
 
     Returns:
         The chosen model, and the ``fit.selection.friction`` block: ``chosen`` (joint -> set),

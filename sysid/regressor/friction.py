@@ -144,8 +144,10 @@ class FrictionTerm:
             provenance), or "".
         excludes: terms a joint carrying this one may not carry (their columns are collinear).
         direction: +1/-1 for a term seen only in positive/negative motion (0: both).
-        dry: the column is a constant once |q̇| ≫ ε (Coulomb, offset, each asymmetric level): in
-            motion one way only, two dry terms of a joint are not separable.
+        dry: the column is a constant once |q̇| ≫ ε (Coulomb, offset, each asymmetric level), or,
+            for the load term, ``±|g(q)|``, a multiple of the nominal gravity torque wherever g
+            keeps its sign, which the links' masses and first moments absorb: in motion one way
+            only, two dry terms of a joint are not separable.
     """
 
     name: str
@@ -249,7 +251,7 @@ FRICTION_TERMS: tuple[FrictionTerm, ...] = (
                  column=lambda ops, x, m: _shape(ops, x.dq, m) * abs(x.gravity()), slope=_load_slope,
                  force_slope=lambda v, x, m: _shape_slope(v, x.dq, m) * np.abs(x.gravity()),
                  needs_gravity=True, gravity_slope=lambda v, x, m: v * coulomb_shape(x.dq, m.coulomb_eps)
-                 * np.sign(x.gravity()), motors_key="load_coulomb",
+                 * np.sign(x.gravity()), motors_key="load_coulomb", dry=True,
                  not_exported="no element for Coulomb friction proportional to the nominal gravity torque "
                               "fl*s(dq)*|g(q)|: dropped"),
 )

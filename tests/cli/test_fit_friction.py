@@ -41,7 +41,8 @@ def test_auto_says_what_it_chose_and_why(recordings, tmp_path, capsys):
     for joint in joints:
         terms = params["friction_model"]["terms"][joint]
         assert ",".join(dict.fromkeys({"fv": "viscous", "fc": "coulomb", "fo": "offset", "fs": "stribeck",
-                                       "fcp": "asymmetric", "fcn": "asymmetric"}[t] for t in terms)) \
+                                       "fcp": "asymmetric", "fcn": "asymmetric", "fl": "load"}[t]
+                                       for t in terms)) \
             == choice["chosen"][joint]
 
 

@@ -86,7 +86,8 @@ def test_auto_picks_stribeck_where_the_robot_has_it(ever6):
     one_way = [ever6.joints[0]]  # as if it moved one way only: no set with two dry terms for it
     chosen, block = choose_friction(ever6, wide.friction, folds, lambda r: physical_bounds(r.names),
                                     FitOptions(consistency="none", prior=0.0), one_way=one_way)
-    assert block["not_offered"] == {one_way[0]: ["viscous,coulomb,offset", "viscous,asymmetric"]}
+    assert block["not_offered"] == {one_way[0]: ["viscous,coulomb,offset", "viscous,asymmetric",
+                                                 "viscous,coulomb,load"]}
     assert block["scores_rmse_Nm"][one_way[0]]["viscous,asymmetric"] is None
     assert all(v == "viscous,coulomb,stribeck" for v in block["chosen"].values()), block["chosen"]
     assert chosen.terms == tuple(("fv", "fc", "fs") for _ in ever6.joints)
@@ -94,7 +95,8 @@ def test_auto_picks_stribeck_where_the_robot_has_it(ever6):
     # the default set cannot express the breakaway: its held-out error is well above the chosen one's
     assert scores["viscous,coulomb"] > 1.5 * scores["viscous,coulomb,stribeck"]
     assert set(block["scores_rmse_Nm"][ever6.joints[1]]) == {"viscous,coulomb", "viscous,coulomb,offset",
-                                                             "viscous,asymmetric", "viscous,coulomb,stribeck"}
+                                                             "viscous,asymmetric", "viscous,coulomb,stribeck",
+                                                             "viscous,coulomb,load"}
 
 
 def test_friction_option_parses_auto():

@@ -52,7 +52,7 @@ def _record(robot, truth: TrueRobot, trajectory, seed: int, path) -> None:
 
 @pytest.fixture(scope="module")
 def fits(ever6, tmp_path_factory):
-    """The log fitted with and without the load term: {terms: (result, model)}, and the truth."""
+    """The log fitted with and without the load term: {words: (result, model)}, and the logs' folder."""
     folder = tmp_path_factory.mktemp("load_friction")
     truth = _truth(ever6)
     _record(ever6, truth, sine_trajectory(ever6, 20.0, amplitude=0.6, base_frequency=0.2), 1, folder / "train.mcap")
@@ -62,7 +62,7 @@ def fits(ever6, tmp_path_factory):
         terms = parse_friction_option(words, ever6.joints)  # what `sysid fit --friction WORDS` fits
         result, extra = identify(ever6, [folder / "train.mcap"], [folder / "val.mcap"], FitSettings(friction=terms))
         out[words] = result, identified_model(result, extra)
-    return out, truth
+    return out, folder
 
 
 def test_the_coefficient_is_recovered_within_its_std(fits, ever6):
@@ -109,3 +109,15 @@ def test_runtime_and_export_of_the_identified_load_term(fits, ever6):
     urdf, mjcf = identified_urdf(ever6, model)[0], identified_mjcf(ever6, model)[1]["not_expressible"]
     for text in (urdf, "\n".join(mjcf)):
         assert "load-dependent Coulomb fl" in text and "dropped" in text and f"{fl[0]:.6g}" in text
+
+
+@pytest.mark.slow  # one more fit with five candidate sets cross-validated: ~15 s of CPU
+def test_auto_picks_the_load_term_where_the_robot_has_it(fits, ever6):
+    folder = fits[1]
+    result, extra = identify(ever6, [folder / "train.mcap"], [folder / "val.mcap"], FitSettings(friction=("auto",)))
+    block = extra["selection"]["friction"]
+    assert set(block["chosen"].values()) == {"viscous,coulomb,load"}, block["chosen"]
+    # measured: cross-validated 0.096 N·m against 0.128 for the default set; held-out as the fit with the term
+    assert block["total_rmse_Nm"]["viscous,coulomb"] > 1.2 * block["total_rmse_Nm"]["viscous,coulomb,load"]
+    fixed = fits[0]["viscous,coulomb,load"][0].validation[0][1].rmse_total
+    assert result.validation[0][1].rmse_total == pytest.approx(fixed, rel=0.02)  # the same model, other prior/cut-off CV
