@@ -140,3 +140,16 @@ def test_bundled_robot_accepts_replacement_motors(tmp_path):
     robot = load_robot("ever6", motors=motors)
     assert all(m.gear_ratio == 50 for m in robot.motors)
     assert isinstance(MotorSpecError("x"), SysidError) and isinstance(MotorSpecError("x"), ValueError)
+
+
+def test_load_coulomb_is_the_nominal_of_the_load_term(chain):
+    """The motors file's friction.load_coulomb is fl's nominal (0 when absent); negative is refused."""
+    from sysid.regressor import FrictionModel, Regressor
+
+    text, joints = chain
+    robot = robot_from_urdf(text, {"joints": {"j2": {"friction": {"coulomb": 0.5, "load_coulomb": 0.02}}}})
+    reg = Regressor(robot, FrictionModel.uniform(robot.joints, ("fc", "fl")))
+    nominal = dict(zip(reg.names, reg.nominal()))
+    assert nominal["j2.fl"] == 0.02 and nominal["j1.fl"] == 0.0 and nominal["j2.fc"] == 0.5
+    with pytest.raises(MotorSpecError, match="load_coulomb"):
+        parse_motors({"joints": {"j1": {"friction": {"load_coulomb": -0.1}}}}, joints, where="m.yaml")
