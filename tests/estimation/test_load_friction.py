@@ -120,4 +120,6 @@ def test_auto_picks_the_load_term_where_the_robot_has_it(fits, ever6):
     # measured: cross-validated 0.096 N·m against 0.128 for the default set; held-out as the fit with the term
     assert block["total_rmse_Nm"]["viscous,coulomb"] > 1.2 * block["total_rmse_Nm"]["viscous,coulomb,load"]
     fixed = fits[0]["viscous,coulomb,load"][0].validation[0][1].rmse_total
-    assert result.validation[0][1].rmse_total == pytest.approx(fixed, rel=0.02)  # the same model, other prior/cut-off CV
+    # the same model as the explicit fit; the prior and cut-off are cross-validated with it in
+    # the selection, so they may differ a little (measured 0.1017 against 0.1011 N·m)
+    assert result.validation[0][1].rmse_total == pytest.approx(fixed, rel=0.02)
