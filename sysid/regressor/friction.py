@@ -58,7 +58,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -87,9 +87,9 @@ def coulomb_shape(dq: np.ndarray, eps: float = DEFAULT_COULOMB_EPS, ops: Any = n
     return ops.sign(dq) if eps == 0.0 else ops.tanh(dq / eps)
 
 
-@dataclass(frozen=True)
-class JointSamples:
-    """What a friction column sees of a joint: elementwise samples, all of one shape.
+class JointSamples(NamedTuple):
+    """What a friction column sees of a joint: elementwise samples, all of one shape (a named
+    tuple: built once per column evaluation, also in the simulator's inner loop).
 
     Attributes:
         dq: velocities [rad/s] ((N,) of one joint, (..., n) of every joint, or CasADi).

@@ -45,6 +45,8 @@ class FrictionLaw:
             raise InputError(f"friction law: unknown term(s) {unknown}; choose from {list(TERMS)}")
         object.__setattr__(self, "values", {t: np.asarray(self.values[t], dtype=float) for t in TERMS
                                             if t in self.values})
+        object.__setattr__(self, "_needs_gravity", any(TERM_BY_NAME[t].needs_gravity and np.any(v)
+                                                       for t, v in self.values.items()))
         if self.needs_gravity and self.gravity is None:
             raise InputError("friction law: load-dependent Coulomb (fl) needs the nominal model's gravity "
                              "(gravity=NominalGravity(robot.model))")
@@ -52,7 +54,7 @@ class FrictionLaw:
     @property
     def needs_gravity(self) -> bool:
         """Whether a non-zero term of the law reads the nominal gravity torque (so :meth:`torque` needs q)."""
-        return any(TERM_BY_NAME[t].needs_gravity and np.any(v) for t, v in self.values.items())
+        return self.__dict__["_needs_gravity"]
 
     def gravity_bound(self) -> np.ndarray:
         """(n,) bound on the nominal |g_i(q)| [N·m] over every configuration (computed once)."""
