@@ -144,10 +144,10 @@ class FrictionTerm:
             provenance), or "".
         excludes: terms a joint carrying this one may not carry (their columns are collinear).
         direction: +1/-1 for a term seen only in positive/negative motion (0: both).
-        dry: the column is a constant once |q̇| ≫ ε (Coulomb, offset, each asymmetric level), or,
-            for the load term, ``±|g(q)|``, a multiple of the nominal gravity torque wherever g
-            keeps its sign, which the links' masses and first moments absorb: in motion one way
-            only, two dry terms of a joint are not separable.
+        dry: once |q̇| ≫ ε the column is a constant (Coulomb, offset, each asymmetric level) or,
+            for the load term, ``±|g(q)|``: the nominal gravity torque up to its sign wherever g
+            keeps it, which the links' masses and first moments absorb. In motion one way only,
+            two dry terms of a joint are not separable.
     """
 
     name: str
