@@ -440,8 +440,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         # the fit itself, on the default windows and with the chosen cut-off's own settling trim:
         # the candidates were compared on the samples all of them keep (the longest settling),
         # but the fit uses every sample its own filter leaves (on the Kinova torque-sensor logs,
-        # 1.9 s and 4.9 s long, the 12 Hz fit on its own trim has 9 % more samples and held-out
-        # error 12.9 % against 18.6 % on the common one); the cross-validation blocks also differ
+        # 1.9 s and 4.9 s long, the 12 Hz, prior 0.001 fit on its own trim has 9 % more samples
+        # and held-out error 12.9 % against 18.6 % on the common one); the cross-validation
+        # blocks also differ
         # from the whole record's processing by ~1e-5 relative (measured, not yet explained),
         # and a long file's cross-validation pass read its head only
         whole_passes = [normal_equations(path, cutoff, trim_s=settings.trim_s) for path in train_files]

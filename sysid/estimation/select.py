@@ -6,10 +6,12 @@ of the one file (the accumulation's windows, see
 :func:`sysid.estimation.accumulate.dataset_normal_equations`). Each fold in turn is held out,
 the others fitted (the QP alone: no consistency step, which is the costly part) and the held-out
 torque predicted; :mod:`sysid.estimation.pipeline` scores every (cut-off, prior) pair on the
-same samples (one trim: the longest candidate's settling). The score is the RMSE against the RAW measured torque over all
-held-out samples, so every candidate is judged on the same target: a cut-off that smooths away
-the arm's motion loses what the raw torque still holds, one that lets noise into q̈ biases the
-fit. Validation files are never seen.
+same samples (one trim: the longest candidate's settling; the fit afterwards keeps its own
+cut-off's). The score is the RMSE against the RAW measured torque over all held-out samples,
+so every candidate is judged on the same target: a cut-off that smooths away the arm's motion
+loses what the raw torque still holds, one that lets noise into q̈ biases the fit. Validation
+files are never seen. :func:`cv_scores` scores every prior weight of a cut-off at once (one
+set-up per fold).
 
 Candidates (:data:`CUTOFF_CANDIDATES`, :data:`PRIOR_CANDIDATES`) are fixed lists; the one with
 the smallest score wins. Every score goes to params.json (``fit.selection``) and stderr.
@@ -30,8 +32,8 @@ from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_scores", "cv_joint_rmse", "cutoff_candidates",
-           "choose"]
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_scores", "cv_joint_rmse",
+           "cutoff_candidates", "choose"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
