@@ -37,9 +37,10 @@ def test_defaults_beat_cad_and_least_squares(measured):
     assert err < ref["cad"] and err < ref["ols"]
 
 
-@pytest.mark.xfail(strict=False, reason="not met yet (issue 12): defaults 1.10x (current) and 1.77x (sensor) the "
+@pytest.mark.xfail(strict=False, reason="not met (issue 12): defaults 1.10x (current) and 1.65x (sensor) the "
                                         "grid's validation-chosen best; the cross-validation over 2-3 training "
-                                        "files does not find the oracle's cut-off and prior")
+                                        "files does not find the oracle's cut-off and prior, and the oracle's "
+                                        "own error moves by more than 5 % with 8 % fewer training samples")
 def test_defaults_within_5_percent_of_the_grids_best(measured):
     _, err, _, best = measured
     assert err <= 1.05 * best["error"]  # the issue's bar: 5 % relative
