@@ -20,7 +20,7 @@ import numpy as np
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.consistency import solve_lmi
-from sysid.estimation.qp import QPProblem, QPSolution, solve_inside_bounds, solve_verified
+from sysid.estimation.qp import QPProblem, QPSolution, active_bounds, solve_inside_bounds, solve_verified
 from sysid.model.physical import LinkConsistency, link_consistency
 from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
@@ -272,12 +272,16 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
     proj = _null_projector(base, scale)
     weights = np.ones(regressor.n_joints)
     out: list[np.ndarray | None] = []
+    guess = None  # the previous weight's active bounds: neighbouring weights mostly share them
     for w in priors:
         problem, _ = _problem(ne, weights, nominal, bounds, replace(options, prior=float(w)), scale, proj)
         try:
-            out.append(solve_inside_bounds(problem, options.solver))
+            x = solve_inside_bounds(problem, options.solver, guess=guess)
         except SolverError:
             out.append(None)
+            continue
+        out.append(x)
+        guess = active_bounds(problem, x)
     return out
 
 

@@ -30,7 +30,7 @@ from sysid.errors import InputError, SolverError
 from sysid.quiet import captured_fds
 
 __all__ = ["QPProblem", "QPSolution", "SOLVERS", "UNBOUNDED_FACTOR", "solve_qp", "solve_verified", "solve_bvls",
-           "solve_inside_bounds"]
+           "solve_inside_bounds", "active_bounds"]
 
 #: A solution with |x_i| above this many times parameter i's scale is reported unbounded.
 UNBOUNDED_FACTOR: float = 1e6
@@ -269,8 +269,43 @@ def _box_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray
     return None
 
 
+def _kkt_at(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, guess: np.ndarray) -> np.ndarray | None:
+    """The minimiser of ``½yᵀhy + gᵀy`` over the box if ``guess`` is its active set, else None.
+
+    ``guess`` (k,) is -1 for a variable at its lower bound, +1 at its upper, 0 free (e.g. the
+    previous prior weight's answer). The free variables are solved for with the others at their
+    bounds; the point is returned only where it is feasible and every multiplier has the right
+    sign, with :func:`_box_active_set`'s own tolerance: the same KKT point that routine stops at.
+    """
+    at_lo, at_hi = guess < 0, guess > 0
+    fixed = at_lo | at_hi
+    y = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
+    if not np.all(np.isfinite(y)):
+        return None
+    free = ~fixed
+    if np.any(free):
+        try:
+            y[free] = np.linalg.solve(h[np.ix_(free, free)], -(g[free] + h[np.ix_(free, fixed)] @ y[fixed]))
+        except np.linalg.LinAlgError:
+            return None
+        if np.any(y[free] < lo[free]) or np.any(y[free] > hi[free]):
+            return None
+    grad = h @ y + g
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(g), initial=0.0)))
+    if np.any(grad[at_lo] < -tol) or np.any(grad[at_hi] > tol):
+        return None
+    return y
+
+
+def active_bounds(problem: QPProblem, x: np.ndarray) -> np.ndarray:
+    """(p,) int8: -1 where x (p,) sits on its lower bound, +1 on its upper, 0 inside; the
+    ``guess`` of a next :func:`solve_inside_bounds` on a neighbouring problem."""
+    tol = 1e-12 * np.maximum(1.0, np.abs(x))
+    return np.where(x <= problem.lower + tol, -1, np.where(x >= problem.upper - tol, 1, 0)).astype(np.int8)
+
+
 def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                        max_iter: int) -> np.ndarray | None:
+                        max_iter: int, guess: np.ndarray | None = None) -> np.ndarray | None:
     """:func:`_box_active_set` with the unbounded variables eliminated first, or None.
 
     A fit's box usually bounds a few variables only (friction and armature >= 0: 14 of 84 for a
@@ -281,7 +316,8 @@ def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.nda
     """
     bounded = np.isfinite(lo) | np.isfinite(hi)
     if bounded.all() or not bounded.any():
-        return _box_active_set(h, g, lo, hi, max_iter)
+        y = _kkt_at(h, g, lo, hi, guess) if guess is not None else None
+        return y if y is not None else _box_active_set(h, g, lo, hi, max_iter)
     u, b = np.flatnonzero(~bounded), np.flatnonzero(bounded)
     try:
         chol = np.linalg.cholesky(h[np.ix_(u, u)])
@@ -291,7 +327,10 @@ def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.nda
     sol = np.linalg.solve(chol.T, np.linalg.solve(chol, np.column_stack([h_ub, g[u]])))
     k, m = sol[:, :-1], sol[:, -1]
     h_red = h[np.ix_(b, b)] - h_ub.T @ k
-    y_b = _box_active_set(0.5 * (h_red + h_red.T), g[b] - h_ub.T @ m, lo[b], hi[b], max_iter)
+    h_red, g_red = 0.5 * (h_red + h_red.T), g[b] - h_ub.T @ m
+    y_b = _kkt_at(h_red, g_red, lo[b], hi[b], guess[b]) if guess is not None else None
+    if y_b is None:
+        y_b = _box_active_set(h_red, g_red, lo[b], hi[b], max_iter)
     if y_b is None:
         return None
     y = np.empty_like(g)
@@ -300,17 +339,18 @@ def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.nda
     return y
 
 
-def solve_inside_bounds(problem: QPProblem, solver: str = "qpoases") -> np.ndarray:
+def solve_inside_bounds(problem: QPProblem, solver: str = "qpoases", guess: np.ndarray | None = None) -> np.ndarray:
     """(p,) the QP's minimiser by a small dense active set (:func:`_box_active_set`), else the QP solver.
 
     The active set ends where the KKT conditions hold, so its answer is the bounded minimiser
     the QP solver finds (to rounding: a test compares them), in a few Cholesky solves of at
     most p × p instead of a conic solver's set-up and iterations. For the many small QPs of
     cross-validation, whose answers are scored, not reported; when H is not positive definite
-    or the iterations run out, :func:`solve_verified` solves it.
+    or the iterations run out, :func:`solve_verified` solves it. ``guess`` (p,), an active set
+    from :func:`active_bounds` of a neighbouring problem, is tried first (checked by KKT).
     """
     h, g, lo, hi = _scaled(problem)
-    y = _reduced_active_set(h, g, lo, hi, max_iter=4 * len(g) + 10)
+    y = _reduced_active_set(h, g, lo, hi, max_iter=4 * len(g) + 10, guess=guess)
     if y is None or not np.all(np.isfinite(y)) or np.max(np.abs(y), initial=0.0) > UNBOUNDED_FACTOR:
         return solve_verified(problem, solver).x
     return y * problem.scale

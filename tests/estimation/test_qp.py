@@ -150,6 +150,33 @@ def test_active_set_finds_the_qp_solvers_minimiser(seed, p, bounded):
     # (qpOASES stops at its own 1e-10-level KKT tolerance), and never a worse objective.
     assert problem.objective(fast) <= problem.objective(reference) + 1e-9 * max(1.0, abs(problem.objective(reference)))
     np.testing.assert_allclose(fast, reference, rtol=1e-6, atol=1e-6 * max(1.0, float(np.max(np.abs(reference)))))
+    # a guessed active set (cross-validation passes the previous prior weight's) is only a
+    # shortcut: the right one, a wrong one and none give the same minimiser, to the rounding of
+    # two different sequences of solves on h (1e-9 relative: h's condition is up to ~1e6 here)
+    from sysid.estimation.qp import active_bounds
+
+    scale_x = max(1.0, float(np.max(np.abs(fast))))
+    right = solve_inside_bounds(problem, guess=active_bounds(problem, fast))
+    wrong = solve_inside_bounds(problem, guess=rng.integers(-1, 2, p).astype(np.int8))
+    np.testing.assert_allclose(right, fast, rtol=1e-9, atol=1e-9 * scale_x)
+    np.testing.assert_allclose(wrong, fast, rtol=1e-9, atol=1e-9 * scale_x)
+
+
+def test_a_right_guess_skips_the_active_set_iterations(monkeypatch):
+    """With the right active set guessed, the answer comes from one KKT check, no iteration."""
+    import sysid.estimation.qp as qp_module
+
+    rng = np.random.default_rng(3)
+    p = 12
+    a = rng.normal(size=(30, p))
+    h = a.T @ a + 1e-6 * np.eye(p)
+    problem = QPProblem(h, -h @ rng.normal(size=p) * 2.0, np.where(np.arange(p) < 6, 0.0, -np.inf),
+                        np.full(p, np.inf), np.ones(p))
+    x = qp_module.solve_inside_bounds(problem)
+    guess = qp_module.active_bounds(problem, x)
+    assert np.any(guess != 0)  # some bounds are active: the test exercises the shortcut
+    monkeypatch.setattr(qp_module, "_box_active_set", lambda *a, **k: pytest.fail("iterated despite a right guess"))
+    np.testing.assert_allclose(qp_module.solve_inside_bounds(problem, guess=guess), x, rtol=1e-10, atol=1e-10)
 
 
 def test_active_set_hands_a_singular_problem_to_the_qp_solver(monkeypatch):
