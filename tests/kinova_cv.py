@@ -60,12 +60,15 @@ def table(kind: str, folder: Path) -> list[dict]:
                     row["heldout_" + ("qp" if cons == "none" else cons)] = math.inf
             for name, folds in (("cv_own", own), ("cv_common", com)):
                 ssr = count = 0.0
-                for k in range(len(folds)):
-                    phi = qp_estimate(reg, _sum([f for i, f in enumerate(folds) if i != k]), bounds,
-                                      FitOptions(prior=w), base)
-                    ssr += float(np.sum(com[k].ssr(phi, raw=True)))
-                    count += com[k].n_samples * reg.n_joints
-                row[name] = math.sqrt(ssr / count)
+                try:
+                    for k in range(len(folds)):
+                        phi = qp_estimate(reg, _sum([f for i, f in enumerate(folds) if i != k]), bounds,
+                                          FitOptions(prior=w), base)
+                        ssr += float(np.sum(com[k].ssr(phi, raw=True)))
+                        count += com[k].n_samples * reg.n_joints
+                    row[name] = math.sqrt(ssr / count)
+                except SysidError:  # a fold unbounded without a prior: what sysid fit scores as failed
+                    row[name] = math.inf
             rows.append(row)
     return rows
 
