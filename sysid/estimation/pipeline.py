@@ -442,9 +442,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         # but the fit uses every sample its own filter leaves (on the Kinova torque-sensor logs,
         # 1.9 s and 4.9 s long, the 12 Hz, prior 0.001 fit on its own trim has 9 % more samples
         # and held-out error 12.9 % against 18.6 % on the common one); the cross-validation
-        # blocks also differ
-        # from the whole record's processing by ~1e-5 relative (measured, not yet explained),
-        # and a long file's cross-validation pass read its head only
+        # blocks also differ from the whole record's processing by ~1e-5 relative (measured, not
+        # yet explained), and a long file's cross-validation pass read its head only
         whole_passes = [normal_equations(path, cutoff, trim_s=settings.trim_s) for path in train_files]
         chosen_parts = [[ne] for ne, _ in whole_passes]
         chosen_inputs = [info for _, info in whole_passes]
@@ -469,7 +468,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
             continue
         break
     else:
-        raise SolverError(f"every prior tried at cut-off {cutoff:g} Hz failed; give --prior and --cutoff "
+        where = f" at cut-off {cutoff:g} Hz" if cutoff is not None else ""
+        raise SolverError(f"every prior tried{where} failed; give --prior (and --cutoff) or drop --consistency lmi "
                           f"({'; '.join(failures)})")
     warned = result.warnings
     if failures:

@@ -54,6 +54,10 @@ def test_every_prior_failing_is_an_error_and_a_given_prior_is_not_replaced(ever6
         identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none")))
     assert len(tried) == 1 + pipeline.MAX_PRIOR_FALLBACKS
     tried.clear()
+    with pytest.raises(SolverError, match="every prior tried failed"):  # a given cut-off: the prior alone chosen
+        identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), cutoff_hz=8.0))
+    assert len(tried) == 1 + pipeline.MAX_PRIOR_FALLBACKS
+    tried.clear()
     with pytest.raises(SolverError, match="did not converge"):
         identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), prior=0.01))
     assert tried == [0.01]
