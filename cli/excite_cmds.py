@@ -35,8 +35,9 @@ def excite(
                              "optimisation short, with a warning (the result then depends on the machine).")]
     = 60.0,
     max_iter: Annotated[int | None, typer.Option(
-        "--max-iter", help="Optimizer iterations per start and stage of the optimized preset (default 60; the "
-                           "polish takes at most 30): the stopping rule, the same design on every machine.")] = None,
+        "--max-iter", help="Optimizer iterations per start and stage of the optimized preset (default 60 up to 6 "
+                           "joints, 360/joints beyond, at least 15; the polish takes at most 30): the stopping rule, "
+                           "the same design on every machine.")] = None,
     starts: Annotated[int | None, typer.Option(
         "--starts", help="Starting points of the optimized preset (default 2): the paper preset (or the random "
                          "one), then seeded blends of it with random series; the best result is kept.")] = None,

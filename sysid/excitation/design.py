@@ -29,7 +29,7 @@ from sysid.excitation.clearance_constraint import DEFAULT_CLEARANCE_M, Clearance
 from sysid.excitation.criteria import ExcitationQuality, excitation_quality
 from sysid.excitation.fourier import FourierSeries
 from sysid.excitation.limits import LimitReport, check_limits
-from sysid.excitation.optimize import OptimizationOptions, OptimizationReport, optimize_series
+from sysid.excitation.optimize import OptimizationOptions, OptimizationReport, default_max_iter, optimize_series
 from sysid.excitation.presets import (
     DEFAULT_HARMONICS, DEFAULT_OMEGA_F, PAPER_HARMONICS, PAPER_OMEGA_F, paper_series, random_series, shrink_to_limits,
 )
@@ -202,7 +202,8 @@ def design_excitation(
         clearance: clearance [m] the optimiser keeps between the checked collision pairs
             (``optimized``); None: no collision constraint (the result is still checked).
         collision: the robot's collision geometry (default :func:`sysid.collision.collision_geometry`).
-        max_iter: optimiser iterations per start and stage (``optimized``; default :class:`OptimizationOptions`').
+        max_iter: optimiser iterations per start and stage (``optimized``; default
+            :func:`sysid.excitation.optimize.default_max_iter`: 60 up to 6 joints, 30 for 12).
         starts: starting points of the optimiser (``optimized``; default :class:`OptimizationOptions`').
         workers: processes for the starts (default: the usable cores); the design does not depend on it.
 
@@ -215,7 +216,7 @@ def design_excitation(
     """
     started = time.perf_counter()
     options = OptimizationOptions(time_limit_s=time_limit_s, seed=int(seed),
-                                  **({} if max_iter is None else {"max_iter": max_iter}),
+                                  max_iter=default_max_iter(robot.dof) if max_iter is None else max_iter,
                                   **({} if starts is None else {"starts": starts}),
                                   **({} if workers is None else {"workers": workers}))
     geometry = collision if collision is not None else collision_geometry(robot)

@@ -62,7 +62,24 @@ from sysid.regressor.base import BaseParameters
 from sysid.regressor.regressor import Regressor
 from sysid.threads import blas_threads, usable_cores
 
-__all__ = ["OptimizationOptions", "OptimizationReport", "optimize_series", "optimization_grid"]
+__all__ = ["OptimizationOptions", "OptimizationReport", "optimize_series", "optimization_grid", "default_max_iter",
+           "ITERATION_BUDGET"]
+
+#: Joint-iterations per start and stage of the default optimisation (:func:`default_max_iter`).
+ITERATION_BUDGET = 360
+
+
+def default_max_iter(dof: int) -> int:
+    """Default iterations per start and stage for a robot of ``dof`` joints: 60 up to 6 joints,
+    ``ITERATION_BUDGET // dof`` beyond (30 for 12), at least 15.
+
+    An SLSQP iteration's cost grows with the series' size (11 variables per joint), so a fixed
+    count made a 12-joint ever6 design run into the 60 s safety cap (58 s at 60 iterations:
+    the cap, not the stopping rule, ended it, and the design depended on the machine). Measured
+    on 2 cores at load 2.5: 30 iterations take 32 s for κ 4.62, 15 take 12 s for κ 4.99 (the
+    paper preset's κ is 532.5); 6 joints keep the 60 iterations their designs were pinned with.
+    """
+    return int(min(60, max(15, ITERATION_BUDGET // max(int(dof), 1))))
 
 
 @dataclass(frozen=True)
@@ -76,7 +93,8 @@ class OptimizationOptions:
         samples_per_harmonic: grid samples per period of the highest harmonic (>= 8).
         optimize_offsets: also choose the offsets q0 (else keep the initial ones).
         sharpness: exponent p of the smooth spectral surrogate of log κ (>= 1).
-        max_iter: solver iterations of the main stage of each start (with the tolerance, the stopping rule).
+        max_iter: solver iterations of the main stage of each start (with the tolerance, the stopping
+            rule); :func:`sysid.excitation.design.design_excitation` passes :func:`default_max_iter`.
         polish_iter: solver iterations of the polish on a sharper surrogate (capped at ``max_iter``; 0: none).
         polish_sharpness: p of the polish (> sharpness; ``inf``: log κ itself).
         starts: starting points (the initial series, then seeded blends with random series; >= 1).

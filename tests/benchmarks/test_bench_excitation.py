@@ -160,16 +160,21 @@ def test_bench_ever6_paper_joints_in_seconds():
 @pytest.mark.benchmark
 def test_bench_ever6_all_joints_beats_the_paper_preset():
     """Issue 16: all 12 joints of ever6 (random start: the paper has no values for joints 3, 5, 6)
-    below the paper preset's κ (532.5, on its own joints) within the default 60 s cap."""
+    below the paper preset's κ (532.5, on its own joints) within 60 s, ended by the iteration
+    limit (30 per start and stage for 12 joints, :func:`default_max_iter`), not by the cap: two
+    runs give the same design bit for bit."""
     paper = design_excitation(load_robot("ever6"), "paper").quality.condition_number
     robot = load_robot("ever6", joints=[f"{side}_joint{i}" for side in "lr" for i in range(1, 7)])
     result, wall, cpu = _timed_design(robot, time_limit_s=60.0)
+    again, wall_2, _ = _timed_design(robot, time_limit_s=60.0)
     report = result.optimization
     print(f"\never6 all joints ({robot.dof}), load {_load()}: start ({result.started_from}) κ "
-          f"{report.initial.condition_number:.4g} -> {result.quality.condition_number:.4g} in {wall:.1f} s wall "
-          f"({cpu:.1f} s CPU with the workers; {report.iterations} iterations, {report.status}); "
+          f"{report.initial.condition_number:.4g} -> {result.quality.condition_number:.4g} in {wall:.1f} s and "
+          f"{wall_2:.1f} s wall ({cpu:.1f} s CPU with the workers; {report.iterations} iterations, {report.status}); "
           f"paper preset κ {paper:.4g}, "
           f"ratio {result.quality.condition_number / paper:.4f}")
     assert result.limits.ok and result.clearance.ok
     assert result.quality.condition_number < paper
-    assert wall <= 60.0 + 2.0  # the cap plus the last evaluation and the final checks
+    assert not report.hit_time_limit and not again.optimization.hit_time_limit
+    assert np.array_equal(result.series.vector(), again.series.vector())  # bit-identical
+    assert max(wall, wall_2) <= 60.0

@@ -113,3 +113,11 @@ def test_option_validation():
         OptimizationOptions(margin=0.7)
     with pytest.raises(InputError, match="time limit"):
         design_excitation(load_robot("ever6"), "optimized", time_limit_s=-1.0)
+
+
+def test_default_iterations_shrink_with_the_number_of_joints():
+    """60 per start and stage up to 6 joints (the pinned designs), fewer beyond so a 12-joint
+    design ends on its iteration limit well inside the 60 s cap, never below 15."""
+    from sysid.excitation.optimize import default_max_iter
+
+    assert [default_max_iter(n) for n in (1, 6, 7, 12, 24, 100)] == [60, 60, 51, 30, 15, 15]
