@@ -13,9 +13,9 @@ from __future__ import annotations
 import contextlib
 import threading
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 
-__all__ = ["BLAS_ENV", "blas_threads", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
+__all__ = ["BLAS_ENV", "blas_threads", "fork_map", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
 
 #: The variables that size the BLAS/OpenMP pools numpy and scipy start when they load.
 BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -94,3 +94,33 @@ def blas_threads(n: int = 1) -> Iterator[None]:
             if _cap_state["depth"] == 0:
                 _cap_state["limits"].restore_original_limits()
                 _cap_state["limits"] = None
+
+
+_FORK_TASK: dict = {}
+
+
+def _fork_call(index: int):
+    return _FORK_TASK["fn"](_FORK_TASK["items"][index])
+
+
+def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[], None] | None = None) -> list:
+    """``[fn(x) for x in items]``, in up to ``workers`` forked processes where the platform forks.
+
+    ``fn`` may be a closure: forked children inherit it (nothing is pickled but the results), and
+    a fork costs milliseconds where a spawned interpreter re-imports sysid (0.7 s). One item, one
+    worker or no ``fork`` (Windows, macOS's default) runs in this process, in order. The order of
+    the results is the items'; an exception in a child is raised here. ``in_child`` runs first in
+    each child (e.g. to silence progress lines the parent prints).
+    """
+    import multiprocessing as mp
+
+    items = list(items)
+    if workers <= 1 or len(items) <= 1 or "fork" not in mp.get_all_start_methods():
+        return [fn(x) for x in items]
+    _FORK_TASK.update(fn=fn, items=items)
+    try:
+        with mp.get_context("fork").Pool(min(workers, len(items)), initializer=in_child) as pool:
+            return pool.map(_fork_call, range(len(items)), chunksize=1)
+    finally:
+        _FORK_TASK.clear()
+

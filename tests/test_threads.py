@@ -105,3 +105,43 @@ def test_the_cli_defaults_blas_to_one_thread_unless_the_user_says(user) -> None:
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split(None, 1) == ["True", "[1]\n" if user is None else "[2]\n"]
+
+
+def _pid_and_square(x: int) -> tuple[int, int, bool]:
+    import os
+
+    return os.getpid(), x * x, _CHILD_FLAG.get("set", False)
+
+
+_CHILD_FLAG: dict = {}
+
+
+def test_fork_map_runs_closures_in_children_in_order() -> None:
+    import multiprocessing as mp
+    import os
+
+    from sysid.threads import fork_map
+
+    offset = 7  # a closure: forked children inherit it, nothing but the result is pickled
+    out = fork_map(lambda x: (*_pid_and_square(x)[:2], offset, _CHILD_FLAG.get("set", False)), range(5), 2,
+                   in_child=lambda: _CHILD_FLAG.update(set=True))
+    assert [r[1] for r in out] == [0, 1, 4, 9, 16] and all(r[2] == offset for r in out)
+    if "fork" in mp.get_all_start_methods():
+        assert all(r[0] != os.getpid() and r[3] for r in out)  # computed in children, each initialised
+    assert not _CHILD_FLAG  # the initialiser ran in the children only
+    # one worker or one item: in this process, in order, no initialiser
+    assert [r[0] for r in fork_map(_pid_and_square, range(3), 1)] == [os.getpid()] * 3
+    assert fork_map(_pid_and_square, [4], 2)[0][:2] == (os.getpid(), 16)
+
+
+def test_fork_map_raises_a_childs_error_here() -> None:
+    from sysid.errors import InputError
+    from sysid.threads import fork_map
+
+    def bad(x: int) -> int:
+        if x == 2:
+            raise InputError("item 2 is bad")
+        return x
+
+    with pytest.raises(InputError, match="item 2 is bad"):
+        fork_map(bad, range(4), 2)

@@ -254,10 +254,13 @@ def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor) -> tuple[FitResult, dict]:
     import itertools
+    import threading
 
     from sysid.dataset import iter_dataset_chunks
+    from sysid.threads import fork_map, usable_cores
 
     whole: dict[Path, object] = {}  # logs shorter than one block, by path
+    quiet = threading.Event()  # set in forked candidate workers: the parent alone reports progress
 
     def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
                          stats: LogStats | None = None, trim_s: float | None = None,
@@ -279,7 +282,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         spec = settings.preprocessing(dt, cutoff)
         if trim_s is not None:
             spec = replace(spec, trim_s=trim_s)
-        report = None if progress is None else (lambda d, t: progress(path.name, d, t))
+        report = None if progress is None or quiet.is_set() else (lambda d, t: progress(path.name, d, t))
         counted = _Counter()
         chunk = settings.chunk
         if chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
@@ -379,24 +382,38 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # the best cut-off so far keeps its blocks (the friction choice and the fit need them), so
     # memory holds two candidates' blocks, not all of them
     kept: dict = {}
+    # the fit re-reads the chosen cut-off's whole record (below) unless a trim is given: then only
+    # --friction auto needs the chosen candidate's blocks themselves
+    keep_parts = is_auto(settings.friction) or common_trim is None
 
-    def score_cutoff(c, parts_by_file: list[list], inputs: list) -> None:
-        if scoring:
-            scores = cv_scores(regressor, [view(f) for f in folds(parts_by_file)], bounds, cv_options, base, priors)
-            table.update({(c, w): v for w, v in scores.items()})
+    def scores_of(c, parts_by_file: list[list]) -> dict:
+        if not scoring:
+            return {}
+        return cv_scores(regressor, [view(f) for f in folds(parts_by_file)], bounds, cv_options, base, priors)
+
+    def keep(c, scores: dict, parts_by_file: list, inputs: list) -> None:
+        table.update({(c, w): v for w, v in scores.items()})
         if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
             kept.update(cutoff=c, parts=parts_by_file, inputs=inputs)
 
-    score_cutoff(first_cutoff, first_parts, first_inputs)
-    del first_parts
-    for c in candidates[1:]:
+    def candidate(c) -> tuple[dict, list, list]:
+        """One cut-off's pass and scores (in a forked worker when there are cores to spare)."""
         c_parts, c_inputs = [], []
         for path in train_files:
             parts = _FoldGroups()
             c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
             c_parts.append(parts)
-        score_cutoff(c, c_parts, c_inputs)
-        del c_parts
+        return scores_of(c, c_parts), c_inputs, c_parts if keep_parts else [[None] * len(ps) for ps in c_parts]
+
+    keep(first_cutoff, scores_of(first_cutoff, first_parts), first_parts, first_inputs)
+    del first_parts
+    # the other candidates are independent passes: one per forked worker (one per usable core by
+    # default), each returning its scores, not its blocks; the same numbers as one after the
+    # other. Not with a Dask executor (it has its own workers)
+    workers = 1 if executor is not None else min(settings.workers, usable_cores())
+    for c, (scores, c_inputs, c_parts) in zip(candidates[1:], fork_map(candidate, candidates[1:], workers,
+                                                                        in_child=quiet.set)):
+        keep(c, scores, c_parts, c_inputs)
 
     if scoring:
         ok = {k: v for k, v in table.items() if v is not None}

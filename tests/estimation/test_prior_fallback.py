@@ -61,3 +61,4 @@ def test_every_prior_failing_is_an_error_and_a_given_prior_is_not_replaced(ever6
     with pytest.raises(SolverError, match="did not converge"):
         identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), prior=0.01))
     assert tried == [0.01]
+
