@@ -260,6 +260,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     from sysid.threads import fork_map, usable_cores
 
     whole: dict[Path, object] = {}  # logs shorter than one block, by path
+    hashes: dict[Path, str] = {}  # sha256 of each input, by path
     quiet = threading.Event()  # set in forked candidate workers: the parent alone reports progress
 
     def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
@@ -299,7 +300,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
                                       chunk, workers, report,
                                       where=str(path), executor=executor, parts=parts)
-        info = {"path": str(path), "sha256": sha256_of(path), "samples_raw": counted.samples,
+        if path not in hashes:  # once per file, not per pass (a 1 h, 1 kHz log is gigabytes)
+            hashes[path] = sha256_of(path)
+        info = {"path": str(path), "sha256": hashes[path], "samples_raw": counted.samples,
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
                 **(source.describe(path) if source is not None else {})}  # type: ignore[attr-defined]
         return ne, info
