@@ -84,7 +84,9 @@ def test_one_window_runs_without_a_process_pool(monkeypatch, ever6) -> None:
     regressor = Regressor(ever6)
     spec = Preprocessing.default_for(0.01)
     serial = accumulate.dataset_normal_equations(regressor, ds, spec, 0.01, workers=1)
-    monkeypatch.setattr(accumulate, "ProcessPoolExecutor", no_pool)
+    import concurrent.futures  # accumulate imports the pool class from it when it starts one
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", no_pool)
     parallel = accumulate.dataset_normal_equations(regressor, ds, spec, 0.01, workers=2)
     np.testing.assert_array_equal(serial.yty, parallel.yty)  # the same window, the same sums
 

@@ -17,10 +17,7 @@ CSV reader and writer from :mod:`sysid.model.trajectory_csv`). Modules:
 
 from __future__ import annotations
 
-import importlib
-import sys
-import types
-from typing import Any
+from sysid.lazy import lazy_exports
 
 # Loaded on first use (PEP 562): importing one acquisition module (the CSV importer, say) does not
 # pull in the simulator and, through it, the estimation stack and scipy.signal.
@@ -73,31 +70,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'sysid.acquisition' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
-
-
-class _Package(types.ModuleType):
-    """This package, keeping exported functions that share a submodule's name (``simulate``).
-
-    Importing ``sysid.acquisition.simulate`` sets the package attribute ``simulate`` to the
-    submodule; the eager ``from ... import simulate`` used to override it with the function,
-    and this keeps it so: the exported name stays the function, however imports happen.
-    """
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if isinstance(value, types.ModuleType) and _EXPORTS.get(name) == value.__name__ and hasattr(value, name):
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -32,9 +32,11 @@ from sysid.acquisition.import_common import (
     source_digest,
 )
 from sysid.acquisition.resample import Stream, resample_streams
-from sysid.dataset.ros2_bag import BagTopic, read_joint_state_topics
 from sysid.errors import DatasetError, InputError, JointMismatchError, UnitError
 from sysid.model.robot import RobotSpec
+
+if TYPE_CHECKING:
+    from sysid.dataset.ros2_bag import BagTopic
 
 __all__ = ["BagOptions", "import_bag"]
 
@@ -113,6 +115,8 @@ def import_bag(
         JointMismatchError: joints missing (or unknown with ``strict``).
         InputError: bad options, or a joint without a motor spec.
     """
+    from sysid.dataset.ros2_bag import read_joint_state_topics  # mcap: only when a bag is read
+
     path = Path(path)
     options = options or ImportOptions()
     separate = bag.current_from not in ("effort", bag.topic)

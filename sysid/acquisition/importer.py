@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING, Literal
 from sysid.acquisition.import_bag import BagOptions, import_bag
 from sysid.acquisition.import_common import ImportOptions, ImportResult, check_output
 from sysid.acquisition.import_csv import CsvOptions, import_csv
-from sysid.dataset import write_dataset
 from sysid.errors import DatasetError, InputError, UnitError
 
 if TYPE_CHECKING:
@@ -114,4 +113,6 @@ def import_to_file(
     """
     out = check_output(output, [Path(src)])
     result = import_log(src, robot, fmt=fmt, csv=csv, bag=bag, options=options, mapping=mapping)
+    from sysid.dataset import write_dataset  # mcap: only when a dataset file is written
+
     return replace(result, output=write_dataset(result.dataset, out))

@@ -48,6 +48,7 @@ import numpy as np
 
 from sysid.acquisition.import_checks import check_plausible, constant_columns, refill_stale, stale_positions
 from sysid.errors import DatasetError, InputError
+from sysid.median import median as _median
 
 __all__ = ["CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
 
@@ -255,7 +256,7 @@ def grid_step_ns(t_ns: np.ndarray, rate_hz: float | None) -> tuple[int, str]:
     if rate_hz is not None:
         return int(round(1e9 / rate_hz)), "--rate"
     steps = np.diff(t_ns)
-    median = float(np.median(steps))
+    median = _median(steps)
     if np.max(np.abs(steps - median)) > 0.01 * median:
         rounded = _round_rate(1e9 / median)
         if rounded is not None:
@@ -377,7 +378,7 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
         if clean.report["nonfinite_dropped"]:
             notes.append(f"{clean.stream.label}: dropped {clean.report['nonfinite_dropped']} "
                          f"{clean.stream.row_word}s holding NaN/inf (--drop-nonfinite)")
-    median_ns = float(np.median(np.diff(main.t_ns)))
+    median_ns = _median(np.diff(main.t_ns))
     if dt_ns > _GAP_FACTOR * median_ns:
         notes.append(f"--rate {1e9 / dt_ns:g} Hz is below the log's {1e9 / median_ns:g} Hz: resampled "
                      "without anti-alias filtering; filter the log first if it holds fast content")

@@ -14,13 +14,34 @@ Only this package imports ``mcap``; nothing here needs a robot model.
 
 from __future__ import annotations
 
-from sysid.dataset.mcap_chunks import iter_dataset_chunks
-from sysid.dataset.mcap_io import METADATA_NAME, SCHEMA_VERSION, TOPICS, DatasetWriter, write_dataset
-from sysid.dataset.mcap_reader import read_dataset
-from sysid.dataset.recover import Recovery, find_partials, recover
-from sysid.dataset.record import OPTIONAL_CHANNELS, Dataset, canonical_time, time_to_ns
-from sysid.dataset.ros2_bag import read_joint_state_topics
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
+
 from sysid.errors import DatasetWarning  # what the readers warn with
+from sysid.lazy import lazy_exports
+
+if TYPE_CHECKING:
+    import os
+
+    from sysid.dataset.record import Dataset
+
+# Loaded on first use: a CSV fit needs the Dataset record, not mcap (40-70 ms of imports).
+_EXPORTS: dict[str, str] = {
+    "Dataset": "sysid.dataset.record",
+    "DatasetWriter": "sysid.dataset.mcap_io",
+    "METADATA_NAME": "sysid.dataset.mcap_io",
+    "OPTIONAL_CHANNELS": "sysid.dataset.record",
+    "Recovery": "sysid.dataset.recover",
+    "SCHEMA_VERSION": "sysid.dataset.mcap_io",
+    "TOPICS": "sysid.dataset.mcap_io",
+    "canonical_time": "sysid.dataset.record",
+    "find_partials": "sysid.dataset.recover",
+    "read_dataset": "sysid.dataset.mcap_reader",
+    "read_joint_state_topics": "sysid.dataset.ros2_bag",
+    "recover": "sysid.dataset.recover",
+    "time_to_ns": "sysid.dataset.record",
+    "write_dataset": "sysid.dataset.mcap_io",
+}
 
 __all__ = [
     "Dataset",
@@ -40,3 +61,15 @@ __all__ = [
     "time_to_ns",
     "write_dataset",
 ]
+
+
+
+def iter_dataset_chunks(path: str | os.PathLike[str], max_samples: int) -> Iterator[Dataset]:
+    """:func:`sysid.dataset.mcap_chunks.iter_dataset_chunks`, imported when first called: a fit
+    names it for its inputs, and a fit of CSV logs never reads an MCAP file."""
+    from sysid.dataset.mcap_chunks import iter_dataset_chunks as chunks
+
+    return chunks(path, max_samples)
+
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from sysid.errors import DatasetError, JointMismatchError
+from sysid.median import median
 
 __all__ = ["Dataset", "OPTIONAL_CHANNELS", "canonical_time", "time_to_ns"]
 
@@ -206,7 +207,7 @@ class Dataset:
     @property
     def dt(self) -> float:
         """Median sample step [s]; 0.0 for a single sample."""
-        return float(np.median(np.diff(self.t))) if self.n_samples > 1 else 0.0
+        return median(np.diff(self.t)) if self.n_samples > 1 else 0.0
 
     @property
     def duration(self) -> float:

@@ -13,12 +13,12 @@ import contextlib
 import itertools
 import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from sysid.errors import DatasetError, InputError, JointMismatchError
 from sysid.estimation.blockfilter import parallel_lowpass
+from sysid.median import median
 from sysid.regressor.normal_equations import NormalEquations, compact_normal_equations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing, settle_samples
@@ -37,7 +37,7 @@ def uniform_dt(t: np.ndarray, where: str) -> float:
     steps = np.diff(t)
     if steps.size == 0:
         raise DatasetError(f"{where}: a single sample cannot be fitted; record longer")
-    dt = float(np.median(steps))
+    dt = median(steps)
     if np.max(np.abs(steps - dt)) > 0.01 * dt:
         k = int(np.argmax(np.abs(steps - dt)))
         raise DatasetError(
@@ -230,6 +230,8 @@ def dataset_normal_equations(
         return total
     with contextlib.ExitStack() as stack:
         if executor is None:
+            from concurrent.futures import ProcessPoolExecutor  # multiprocessing: only with workers
+
             executor = stack.enter_context(ProcessPoolExecutor(max_workers=workers))
             in_flight = 2 * workers
             queued = itertools.chain(head, local)

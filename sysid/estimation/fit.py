@@ -20,6 +20,7 @@ from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.consistency import solve_lmi
 from sysid.estimation.qp import QPProblem, QPSolution, solve_inside_bounds, solve_verified
+from sysid.median import median
 from sysid.model.physical import LinkConsistency, link_consistency
 from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
@@ -184,7 +185,7 @@ def _scales(names: tuple[str, ...], nominal: np.ndarray, bounds: Bounds, a: np.n
     scale = np.where(np.isfinite(width) & (width > 0), 0.5 * width, np.where(np.isfinite(sigma), sigma, 0.0))
     diag = np.maximum(np.diag(a), 0.0)
     known = (scale > 0) & (diag > 0)
-    level = float(np.median(diag[known] * scale[known] ** 2)) if np.any(known) else 1.0
+    level = median(diag[known] * scale[known] ** 2) if np.any(known) else 1.0
     jacobi = np.sqrt(level / np.where(diag > 0, diag, np.inf))
     scale = np.where(scale > 0, scale, jacobi)
     return np.where(scale > 0, scale, 1.0)

@@ -219,6 +219,20 @@ def solve_verified(problem: QPProblem, solver: str = "qpoases") -> QPSolution:
     return replace(best, warning=note)
 
 
+def _spd_solve(h: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k,) the solution of h x = b for a symmetric positive definite (k, k) h, in numpy.
+
+    The Cholesky factorisation tests definiteness (numpy raises LinAlgError otherwise, as scipy's
+    cho_factor did); the solve is LAPACK's gesv, backward stable on a definite h (numpy has no
+    triangular solve, and scipy.linalg's import costs the fit's process 0.15-0.3 s).
+
+    Raises:
+        numpy.linalg.LinAlgError: h is not positive definite.
+    """
+    np.linalg.cholesky(h)
+    return np.linalg.solve(h, b)
+
+
 def _box_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                     max_iter: int) -> np.ndarray | None:
     """Minimise ½yᵀhy + gᵀy over lo ≤ y ≤ hi by a primal active set (h positive definite), or None.
@@ -229,11 +243,9 @@ def _box_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray
     KKT condition holds. None when h is not positive definite on the free set or the
     iterations run out (the caller solves the QP instead).
     """
-    import scipy.linalg
-
     p = len(g)
     try:  # start from the unconstrained minimiser clipped, its violated bounds taken as active
-        target = scipy.linalg.cho_solve(scipy.linalg.cho_factor(h, check_finite=False), -g, check_finite=False)
+        target = _spd_solve(h, -g)
     except np.linalg.LinAlgError:
         target = np.zeros(p)
     fixed = (target <= lo) | (target >= hi)
@@ -243,10 +255,9 @@ def _box_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray
         if np.any(free):
             rhs = -(g[free] + h[np.ix_(free, fixed)] @ y[fixed])
             try:
-                factor = scipy.linalg.cho_factor(h[np.ix_(free, free)], check_finite=False)
+                target = _spd_solve(h[np.ix_(free, free)], rhs)
             except np.linalg.LinAlgError:
                 return None
-            target = scipy.linalg.cho_solve(factor, rhs, check_finite=False)
             step = target - y[free]
             lo_f, hi_f, y_f = lo[free], hi[free], y[free]
             with np.errstate(divide="ignore", invalid="ignore"):

@@ -18,9 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from sysid.errors import InputError
+from sysid.regressor.pivoted_qr import pivoted_qr
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["BaseParameters", "base_parameters", "random_states", "RANK_TOL", "ZERO_COLUMN_RTOL"]
@@ -134,11 +134,13 @@ def base_parameters(regressor: Regressor, n_samples: int | None = None, seed: in
     nonzero = scale > ZERO_COLUMN_RTOL * float(np.max(scale, initial=0.0))
     wn = np.zeros_like(w)
     wn[:, nonzero] = w[:, nonzero] / scale[nonzero]
-    _, r_mat, perm = scipy.linalg.qr(wn, mode="economic", pivoting=True)
-    diag = np.abs(np.diag(r_mat))
+    diag, perm = pivoted_qr(wn)  # LAPACK's geqp3 pivots, in numpy (no scipy import on the fit path)
+    diag = np.abs(diag)
     rank = int(np.sum(diag > RANK_TOL * diag[0]))
     base = np.sort(perm[:rank])
-    dependent = np.setdiff1d(np.arange(p), base)
+    others = np.ones(p, dtype=bool)
+    others[base] = False
+    dependent = np.flatnonzero(others)  # setdiff1d, without its np.unique pulling in numpy.ma (15-40 ms)
     w_base = w[:, base]
     k_mat, *_ = np.linalg.lstsq(w_base, w[:, dependent], rcond=None)
     k_mat[np.abs(k_mat) < _SHOW_TOL] = 0.0
