@@ -7,6 +7,7 @@ them; the benchmark measures the start-up times against their absolute targets.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -54,12 +55,16 @@ def test_help_loads_no_library(argv: list[str]) -> None:
         sorted(m for m in modules if m.startswith("sysid."))
 
 
-def _csv(tmp_path: Path, ever6) -> Path:
+def _csv_table(ever6, phase: float = 0.0) -> tuple[list[str], np.ndarray]:
     t = np.arange(300) / 100.0
-    q, dq = motion(t, ever6.dof)
-    current = np.cos(t)[:, None] + np.arange(ever6.dof)
+    q, dq = motion(t + phase, ever6.dof)
+    current = np.cos(t + phase)[:, None] + np.arange(ever6.dof)
     header = ["t"] + [f"{j}.{k}" for k in ("q", "dq", "i") for j in ever6.joints]
-    return write_csv(tmp_path / "log.csv", header, np.column_stack([t, q, dq, current]))
+    return header, np.column_stack([t, q, dq, current])
+
+
+def _csv(tmp_path: Path, ever6) -> Path:
+    return write_csv(tmp_path / "log.csv", *_csv_table(ever6))
 
 
 def test_csv_import_does_not_pull_the_estimation_stack(tmp_path: Path, ever6) -> None:
@@ -71,14 +76,50 @@ def test_csv_import_does_not_pull_the_estimation_stack(tmp_path: Path, ever6) ->
     assert not modules & banned, sorted(modules & banned)
 
 
+#: Packages the CSV fit (``sysid fit ROBOT log.csv --validate val.csv -o params.json``, the whole job of
+#: ``sysid bench --whole-job``) must not import, with what each cost it (issue 16): scipy 0.15-0.3 s
+#: (scipy.linalg for one pivoted QR and the active set's Cholesky: numpy now), mcap and the MCAP
+#: reader/writer 40-75 ms (a CSV is read, no MCAP), matplotlib and the bag decoders (plots, bags only),
+#: numpy.ma 15-40 ms (np.median's masked-array check: sysid.median), multiprocessing 15-55 ms
+#: (a process pool, started only with workers).
+CSV_FIT_BANNED = ("scipy", "mcap", "mcap_ros2", "rosbags", "matplotlib", "mujoco", "pydantic", "numpy.ma",
+                  "multiprocessing", "sysid.dataset.mcap_io", "sysid.dataset.mcap_reader",
+                  "sysid.dataset.mcap_chunks", "sysid.dataset.ros2_bag")
+
+
+def _banned(modules: set[str], packages: tuple[str, ...]) -> list[str]:
+    """The modules that are one of ``packages`` or inside one."""
+    return sorted(m for m in modules if any(m == p or m.startswith(p + ".") for p in packages))
+
+
 def test_fit_loads_no_plotting_or_bag_decoding(tmp_path: Path, ever6) -> None:
     src = _csv(tmp_path, ever6)
-    modules, code, err = imported("fit", "ever6", str(src), "-o", str(tmp_path / "p.json"), "--json")
+    val = write_csv(tmp_path / "val.csv", *_csv_table(ever6, 1))
+    modules, code, err = imported("fit", "ever6", str(src), "--validate", str(val), "-o", str(tmp_path / "p.json"),
+                                  "--json")
     assert code == 0, err
     assert "casadi" in modules and "sysid.signals.iir" in modules  # it solves and filters: those it needs
-    # The filters are numpy's (sysid.signals.iir): scipy.signal's 1.5-4 s import is not paid.
-    banned = {"scipy.signal", *PLOTS_AND_BAGS}
-    assert not modules & banned, sorted(modules & banned)
+    assert "sysid.acquisition.import_csv" in modules  # and it did read the CSV logs
+    # The filters are numpy's (sysid.signals.iir): scipy.signal's 1.5-4 s import is not paid; the base
+    # parameters' pivoted QR and the active set's solves are numpy's: no scipy at all.
+    assert not _banned(modules, CSV_FIT_BANNED), _banned(modules, CSV_FIT_BANNED)
+
+
+def test_the_csv_fit_modules_import_nothing_heavy() -> None:
+    """The modules the CSV fit path imports, in a fresh interpreter: sys.modules holds none of the banned."""
+    code = ("import json, sys\n"
+            "import sysid_cli.app, sysid_cli.fit_cmds\n"
+            "import sysid.pipeline.fit_job, sysid.acquisition.import_source, sysid.acquisition.importer\n"
+            "import sysid.acquisition.import_csv, sysid.acquisition.import_bag, sysid.acquisition.import_mapping\n"
+            "import sysid.estimation, sysid.estimation.pipeline, sysid.estimation.select, sysid.estimation.qp\n"
+            "import sysid.regressor.base, sysid.regressor.kernel, sysid.dataset, sysid.model.registry\n"
+            "from sysid.dataset import Dataset, iter_dataset_chunks\n"
+            "print(json.dumps(sorted(sys.modules)))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    modules = set(json.loads(run.stdout))
+    assert "pinocchio" in modules and "sysid.dataset.record" in modules  # what it does need is there
+    assert not _banned(modules, CSV_FIT_BANNED), _banned(modules, CSV_FIT_BANNED)
 
 
 def _best_wall(cmd: list[str], repeats: int = 7) -> float:

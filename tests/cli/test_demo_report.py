@@ -94,8 +94,11 @@ def test_demo_writes_every_output(demo):
 # 14.68); ae60be2d… numpy filters, the active-set CV QPs and the lifted LMI, each the same
 # computation to rounding (on the pre-refactor demo the filters alone moved every parameter by
 # at most 7e-12 of its std, same choices and warnings; the active set moved the Panda bench's
-# CV scores by at most 6e-11 relative, the lifted LMI its training RMSE by 1.3e-9 relative).
-DEMO_PARAMS_DIGEST = "ae60be2d5aa9a88b2aff3ead46d57a893067cf462563320c755e3af3fc3f4938"
+# CV scores by at most 6e-11 relative, the lifted LMI its training RMSE by 1.3e-9 relative);
+# ec9cd96a… the active set's solves in numpy instead of scipy.linalg's cho_solve (issue 16: the CSV fit
+# imports no scipy): the 56 CV scores moved by at most 4.6e-13 relative, nothing else (same choice,
+# parameters, warnings; with scipy's solves the numpy pivoted QR and lazy imports give ae60be2d… exactly).
+DEMO_PARAMS_DIGEST = "ec9cd96aac613deabcfb6e79afb77fb6c61681bc32da0707fdec28eb516b6c78"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
