@@ -200,7 +200,7 @@ def _child(cmd: list[str], what: str) -> float:
     return seconds
 
 
-_WATCHED = ("scipy.signal", "scipy.interpolate", "casadi", "pinocchio", "numpy", "sysid_cli", "sysid.estimation",
+_WATCHED = ("scipy", "scipy.signal", "scipy.interpolate", "casadi", "pinocchio", "numpy", "sysid_cli", "sysid.estimation",
             "sysid.acquisition.importer", "mcap", "yaml")
 
 

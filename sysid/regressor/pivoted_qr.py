@@ -63,6 +63,7 @@ def pivoted_qr(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vn1 = np.sqrt(np.sum(np.square(a.astype(np.longdouble)), axis=0)).astype(float)  # partial norms
     vn2 = vn1.copy()  # the norms they were last computed at
     diag = np.zeros(k)
+    work = np.empty_like(a)
     for i in range(k):
         pvt = i + int(np.argmax(vn1[i:]))  # first maximum, as idamax
         if pvt != i:
@@ -92,7 +93,9 @@ def pivoted_qr(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             if last_c:
                 c = block[:, :last_c]
                 w = c.T @ v[:last_v]
-                c -= np.outer(v[:last_v], tau * w)
+                update = work[:last_v, :last_c]  # v (τw)ᵀ, in a buffer laid out like a (no allocation per step)
+                np.multiply(v[:last_v, None], (tau * w)[None, :], out=update)
+                c -= update
         j = i + 1 + np.flatnonzero(vn1[i + 1:] != 0.0)  # downdate the partial norms (LAWN 176)
         temp = np.maximum(1.0 - (np.abs(a[i, j]) / vn1[j]) ** 2, 0.0)
         temp2 = temp * (vn1[j] / vn2[j]) ** 2

@@ -114,10 +114,10 @@ def test_every_robot_and_friction_set() -> None:
     """Bundled robots and every example-robot-data arm, each friction set and the wide auto model
     (about 2 min). Measured: 129 of 150 exact, the others ties (README, Performance)."""
     outcomes = {}
-    for robot in _all_robots():
+    for i, robot in enumerate(_all_robots()):
         models = [FrictionModel.uniform(robot.joints, t) for t in SETS] + [wide_model(robot.joints)]
         for k, model in enumerate(models):
-            outcomes[(robot.name, k)] = compare(_scaled(Regressor(robot, model)))
+            outcomes[(i, robot.name, robot.dof, k)] = compare(_scaled(Regressor(robot, model)))
     exact = sum(v == "exact" for v in outcomes.values())
     print(f"{exact} of {len(outcomes)} exact; ties: {[k for k, v in outcomes.items() if v != 'exact']}")
     assert exact >= 0.75 * len(outcomes)
