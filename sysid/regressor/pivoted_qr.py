@@ -14,9 +14,15 @@ rounding), so that it chooses the same pivots:
   loses more than half the digits (``temp2 <= sqrt(eps)``);
 * norms summed in extended precision (``np.longdouble``), as OpenBLAS's x86-64 ``dnrm2``
   accumulates in the x87 registers. This matters: the base-parameter regressor's columns are
-  scaled to unit norm, so the first pivot is chosen among norms equal to within rounding.
+  scaled to unit norm, so the first pivot is chosen among norms equal to within rounding
+  (where ``np.longdouble`` is plain double, as on Windows or Apple silicon, the sums are too,
+  and that platform's BLAS rounds differently as well: its first pivot may differ from x86-64's).
 
-The agreement is exact wherever LAPACK's choice is not a tie: where two candidate columns have
+``dlarfg``'s rescaling of reflectors below the underflow threshold is left out (the columns
+here are of unit norm).
+
+Measured, the base columns agree wherever LAPACK's choice is not a tie (125 of 150 robot ×
+friction-set models, single-threaded OpenBLAS 0.3.30 on x86-64): where two candidate columns have
 residual norms equal to the last bits (columns whose remainders are collinear, e.g. two links'
 first moments about one axis), either choice spans the same space and LAPACK's own choice
 depends on its BLAS kernel's rounding (it changes with the BLAS thread count on some robots).
