@@ -80,11 +80,12 @@ def test_csv_import_does_not_pull_the_estimation_stack(tmp_path: Path, ever6) ->
 #: ``sysid bench --whole-job``) must not import, with what each cost it (issue 16): scipy 0.15-0.3 s
 #: (scipy.linalg for one pivoted QR and the active set's Cholesky: numpy now), mcap and the MCAP
 #: reader/writer 40-75 ms (a CSV is read, no MCAP), matplotlib and the bag decoders (plots, bags only),
-#: numpy.ma 15-40 ms (np.median's masked-array check: sysid.median), multiprocessing 15-55 ms
-#: (a process pool, started only with workers).
+#: numpy.ma 15-40 ms (np.median's masked-array check: sysid.median).
 CSV_FIT_BANNED = ("scipy", "mcap", "mcap_ros2", "rosbags", "matplotlib", "mujoco", "pydantic", "numpy.ma",
-                  "multiprocessing", "sysid.dataset.mcap_io", "sysid.dataset.mcap_reader",
-                  "sysid.dataset.mcap_chunks", "sysid.dataset.ros2_bag")
+                  "sysid.dataset.mcap_io", "sysid.dataset.mcap_reader", "sysid.dataset.mcap_chunks",
+                  "sysid.dataset.ros2_bag")
+#: Loaded by a run only when it starts worker processes (15-55 ms): not by importing the fit's modules.
+WORKERS = ("multiprocessing", "concurrent.futures.process")
 
 
 def _banned(modules: set[str], packages: tuple[str, ...]) -> list[str]:
@@ -119,7 +120,7 @@ def test_the_csv_fit_modules_import_nothing_heavy() -> None:
     assert run.returncode == 0, run.stderr
     modules = set(json.loads(run.stdout))
     assert "pinocchio" in modules and "sysid.dataset.record" in modules  # what it does need is there
-    assert not _banned(modules, CSV_FIT_BANNED), _banned(modules, CSV_FIT_BANNED)
+    assert not _banned(modules, CSV_FIT_BANNED + WORKERS), _banned(modules, CSV_FIT_BANNED + WORKERS)
 
 
 def _best_wall(cmd: list[str], repeats: int = 7) -> float:
