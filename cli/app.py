@@ -78,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"sysid: warning: {' '.join(str(message).split())}\n")
 
     warnings.showwarning = one_line_warning
+    everything = app.registered_commands
+    app.registered_commands = _invoked(everything, sys.argv[1:] if argv is None else argv)
     try:
         rc = app(args=argv, prog_name="sysid", standalone_mode=False)
     except _USAGE_ERROR as exc:  # a bad flag or value: one line too, not click's framed box
@@ -104,7 +106,22 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 1
+    finally:
+        app.registered_commands = everything
     return rc if isinstance(rc, int) else 0
+
+
+def _invoked(commands: list, argv: list[str]) -> list:
+    """The one command ``argv`` names, when it names one, else all of them.
+
+    Typer builds a click command from every registered function's signature at each start (0.1 s
+    for sysid's 15 commands, most of a `sysid fit`'s CLI overhead); a run needs only the one it
+    invokes. ``sysid --help``, no command, or a misspelt one keep every command (the help lists
+    them, click suggests the nearest).
+    """
+    name = next((a for a in argv if not a.startswith("-")), None)
+    chosen = [c for c in commands if (c.name or c.callback.__name__) == name]
+    return chosen if len(chosen) == 1 else commands
 
 
 def run() -> None:

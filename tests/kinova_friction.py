@@ -4,7 +4,7 @@
 torque-sensor-based (B, joints 1-6) fits, the held-out relative torque error averaged over the
 two validation runs (the measure of :mod:`tests.kinova_grid`: same trimmed samples whatever the
 cut-off), and the friction set ``--friction auto`` chose per joint with its scores; ``load`` is
-``--friction viscous,coulomb,load``. ``--which default,load`` runs only those.
+``--friction viscous,coulomb,load``. ``which=default,load`` (or ``--which=``) runs only those.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     which = ("auto",) if "--auto-only" in args else ("default", "auto")
     for arg in args:
-        if arg.startswith("--which="):
+        if arg.startswith(("--which=", "which=")):
             which = tuple(arg.split("=", 1)[1].split(","))
     kinds = [a for a in args if not a.startswith("--")] or ["current", "sensor"]
     with tempfile.TemporaryDirectory() as tmp:

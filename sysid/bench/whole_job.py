@@ -229,6 +229,28 @@ def _import_breakdown(cmd: list[str]) -> dict[str, float]:
     return out
 
 
+def compile_sysid() -> bool:
+    """Byte-compile sysid and its CLI where they are installed, as ``pip install`` does.
+
+    An editable install on a machine that sets ``PYTHONDONTWRITEBYTECODE`` (this project's does)
+    recompiles every sysid module at each start: 0.2–0.3 s of a 1–2 s job that a user's install,
+    whose bytecode pip wrote, never pays; numpy, pinocchio and FIGAROH are compiled already.
+
+    Returns:
+        Whether every module compiled (False: some folder was not writable; the timing then
+        includes the compilation, as before).
+    """
+    import compileall
+
+    import sysid
+    import sysid_cli
+
+    ok = True
+    for package in (sysid, sysid_cli):
+        ok &= bool(compileall.compile_dir(str(Path(package.__file__).parent), quiet=2))
+    return ok
+
+
 def run_whole_job(repeats: int = 3, workdir: str | Path | None = None, seconds: float = 30.0,
                   progress: Callable[[str], None] | None = None) -> dict:
     """Measure the whole job against the OLS floor (and FIGAROH when installed).
@@ -245,6 +267,8 @@ def run_whole_job(repeats: int = 3, workdir: str | Path | None = None, seconds: 
     if repeats < 1:
         raise BenchError(f"--repeats must be >= 1, got {repeats}")
     say = progress or (lambda label: None)
+    say("byte-compiling sysid (as pip does at install)")
+    compiled = compile_sysid()
     with tempfile.TemporaryDirectory(prefix="sysid-whole-job-") as tmp:
         folder = Path(workdir) if workdir is not None else Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
@@ -279,7 +303,7 @@ def run_whole_job(repeats: int = 3, workdir: str | Path | None = None, seconds: 
         "schema": WHOLE_JOB_SCHEMA,
         "job": {"robot": "example-robot-data panda (7 arm joints, fingers locked)", "log_s": seconds,
                 "rate_hz": 100.0, "files": "train.csv + val.csv (t, {joint}.q, .dq, .i; N*K = 1)",
-                "blas_threads": 1, "repeats": repeats},
+                "blas_threads": 1, "repeats": repeats, "sysid_bytecode_compiled": compiled},
         "sysid_seconds": median["sysid"],
         "sysid_cold_seconds": times["sysid"][0],
         "ols_floor_seconds": median["ols_floor"],
