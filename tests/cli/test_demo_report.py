@@ -97,8 +97,13 @@ def test_demo_writes_every_output(demo):
 # CV scores by at most 6e-11 relative, the lifted LMI its training RMSE by 1.3e-9 relative);
 # ec9cd96a… the active set's solves in numpy instead of scipy.linalg's cho_solve (issue 16: the CSV fit
 # imports no scipy): the 56 CV scores moved by at most 4.6e-13 relative, nothing else (same choice,
-# parameters, warnings; with scipy's solves the numpy pivoted QR and lazy imports give ae60be2d… exactly).
-DEMO_PARAMS_DIGEST = "ec9cd96aac613deabcfb6e79afb77fb6c61681bc32da0707fdec28eb516b6c78"
+# parameters, warnings; with scipy's solves the numpy pivoted QR and lazy imports give ae60be2d… exactly);
+# 1207152f… meant to change numbers: the fit keeps its chosen cut-off's own settling trim instead of the
+# candidates' common one (40 Hz chosen as before, prior 0.001: 0.32 s trimmed at each end instead of
+# 1.45 s, 1138 validation samples instead of 912; every parameter moved by at most 0.80 of its std,
+# median 0.24; validation RMSE 0.08390 N·m against 0.08386), and the CV QPs share their set-up per
+# fold (scores to rounding).
+DEMO_PARAMS_DIGEST = "1207152f1111a6d92e9a9fcccebf0bbdec07efa2d2af02ec235e59f8d8c17d6c"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
