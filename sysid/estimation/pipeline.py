@@ -385,9 +385,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # the best cut-off so far keeps its blocks (the friction choice and the fit need them), so
     # memory holds two candidates' blocks, not all of them
     kept: dict = {}
-    # the fit re-reads the chosen cut-off's whole record (below) unless a trim is given: then only
-    # --friction auto needs the chosen candidate's blocks themselves
-    keep_parts = is_auto(settings.friction) or common_trim is None
+    # a forked candidate returns its blocks only where they are used: by --friction auto, or as
+    # the fit's own data when windows are given (--chunk); else the fit re-reads the chosen
+    # cut-off's record (below), and the blocks of every candidate at once would cost the parent
+    # their memory (16 groups of 4 MB per candidate for a 12-joint arm)
+    keep_parts = is_auto(settings.friction) or settings.chunk is not None
 
     def scores_of(c, parts_by_file: list[list]) -> dict:
         if not scoring:
@@ -456,15 +458,16 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
              progress)
     diagnostics = diagnose(stats, robot, regressor.friction)
     several = settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts)
-    if several or long_files or common_trim is not None:
-        # the fit itself, on the default windows and with the chosen cut-off's own settling trim:
-        # the candidates were compared on the samples all of them keep (the longest settling),
-        # but the fit uses every sample its own filter leaves (on the Kinova torque-sensor logs,
-        # 1.9 s and 4.9 s long, the 12 Hz, prior 0.001 fit on its own trim has 9 % more samples
-        # and held-out error 12.9 % against 18.6 % on the common one); the cross-validation
-        # blocks also differ from the whole record's processing by ~1e-5 relative (measured, not
-        # yet explained), and a long file's cross-validation pass read its head only
-        whole_passes = [normal_equations(path, cutoff, trim_s=settings.trim_s) for path in train_files]
+    returned = all(p is not None for ps in chosen_parts for p in ps)  # not kept by a forked candidate
+    if several or long_files or not returned:
+        # the fit itself on the default windows: the cross-validation blocks differ from the whole
+        # record's processing by ~1e-5 relative (measured, not yet explained), and a long file's
+        # cross-validation pass read its head only. The same samples as the candidates were
+        # compared on (the longest settling): on the Kinova torque-sensor logs the chosen cut-off's
+        # own, shorter trim gave 20.4 % held out against 21.9 %, but on noise-free 1 kHz MuJoCo
+        # logs its edge samples cost 1.4x the true parameters' processing error (0.35x with this
+        # trim), and the Kinova gain is within what 8 % more or fewer samples move those logs
+        whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
         chosen_parts = [[ne] for ne, _ in whole_passes]
         chosen_inputs = [info for _, info in whole_passes]
     flat = [p for ps in chosen_parts for p in ps]
@@ -502,7 +505,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation = []
     validation_inputs = []
     for path in validate_files:
-        ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=settings.trim_s)
+        ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
         validation.append((str(path), metrics_of(view(ne), result.phi)))
         validation_inputs.append(info)
     result = replace(result, validation=tuple(validation))

@@ -37,7 +37,7 @@ def test_defaults_beat_cad_and_least_squares(measured):
     assert err < ref["cad"] and err < ref["ols"]
 
 
-@pytest.mark.xfail(strict=False, reason="not met (issue 12): defaults 1.10x (current) and 1.65x (sensor) the "
+@pytest.mark.xfail(strict=False, reason="not met (issue 12): defaults 1.10x (current) and 1.77x (sensor) the "
                                         "grid's validation-chosen best; the cross-validation over 2-3 training "
                                         "files does not find the oracle's cut-off and prior, and the oracle's "
                                         "own error moves by more than 5 % with 8 % fewer training samples")

@@ -51,7 +51,7 @@ def test_candidates_read_the_head_and_the_fit_reads_the_whole_log(ever6, long_lo
     # the reported fit is the whole log's with the chosen options: the same as asking for them
     selection = extra["selection"]
     chosen = FitSettings(options=FitOptions(consistency="none"), chunk=100, cutoff_hz=selection["cutoff_hz"],
-                         prior=selection["prior"])  # the fit keeps its cut-off's own settling trim
+                         prior=selection["prior"], trim_s=selection["common_trim_s"])
     again, _ = identify(ever6, [long_log], [], chosen)
     # Same samples, windows, options and solver. Not the same bits: measured 1.6e-11 relative
     # (3.8e-15 absolute), not explained (two explicit runs agree bit for bit); 1e-9 is far below

@@ -59,7 +59,7 @@ def test_friction_auto_is_safe_on_one_way_logs(tmp_path, kind):
     """``--friction auto`` on the real logs (every joint moves one way in the training runs).
 
     Measured (README, `python -m tests.kinova_friction`): current default 30.13 %, auto 30.45 %;
-    sensor default 20.38 %, auto 21.26 %. Before one-way joints were denied the sets with two dry
+    sensor default 21.94 %, auto 22.07 %. Before one-way joints were denied the sets with two dry
     terms, auto chose asymmetric Coulomb on two sensor joints and the held-out error was 1e7.
     """
     from tests.kinova_friction import compare
