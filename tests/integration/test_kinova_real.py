@@ -66,7 +66,9 @@ def test_friction_auto_is_safe_on_one_way_logs(tmp_path, kind):
 
     out = compare(kind, tmp_path)
     choice = out["auto"]["friction"]
-    assert all(sets == ["viscous,coulomb,offset", "viscous,asymmetric"] for sets in choice["not_offered"].values())
+    # every set with two dry terms (load-dependent Coulomb is one too: one-way, |g| keeps its sign)
+    assert all(sets == ["viscous,coulomb,offset", "viscous,asymmetric", "viscous,coulomb,load"]
+               for sets in choice["not_offered"].values())
     assert choice["not_offered"]  # the training runs are one-way: the rule is exercised
     # no blow-up: within 5 % (relative) of the default's held-out error
     assert out["auto"]["heldout_relative"] < 1.05 * out["default"]["heldout_relative"]
