@@ -98,12 +98,10 @@ def test_demo_writes_every_output(demo):
 # ec9cd96a… the active set's solves in numpy instead of scipy.linalg's cho_solve (issue 16: the CSV fit
 # imports no scipy): the 56 CV scores moved by at most 4.6e-13 relative, nothing else (same choice,
 # parameters, warnings; with scipy's solves the numpy pivoted QR and lazy imports give ae60be2d… exactly);
-# 1207152f… meant to change numbers: the fit keeps its chosen cut-off's own settling trim instead of the
-# candidates' common one (40 Hz chosen as before, prior 0.001: 0.32 s trimmed at each end instead of
-# 1.45 s, 1138 validation samples instead of 912; every parameter moved by at most 0.80 of its std,
-# median 0.24; validation RMSE 0.08390 N·m against 0.08386), and the CV QPs share their set-up per
-# fold (scores to rounding).
-DEMO_PARAMS_DIGEST = "1207152f1111a6d92e9a9fcccebf0bbdec07efa2d2af02ec235e59f8d8c17d6c"
+# 4c3b2486… the CV QPs share their set-up per fold (scales, projector), eliminate the unbounded
+# variables before the active set and try the previous weight's active bounds: against ae60be2d… only
+# the 56 CV scores moved, by at most 2.9e-13 relative (same choice, parameters, warnings).
+DEMO_PARAMS_DIGEST = "4c3b24861bbbdc0b779e967fc03716ca47b779e187ee4f2c7ca22cd141a901f4"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
