@@ -241,13 +241,15 @@ def compile_sysid() -> bool:
         includes the compilation, as before).
     """
     import compileall
-
-    import sysid
-    import sysid_cli
+    import importlib.util
 
     ok = True
-    for package in (sysid, sysid_cli):
-        ok &= bool(compileall.compile_dir(str(Path(package.__file__).parent), quiet=2))
+    for name in ("sysid", "sysid_cli"):  # found, not imported (the CLI sits above the library)
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            ok = False
+            continue
+        ok &= bool(compileall.compile_dir(str(Path(spec.origin).parent), quiet=2))
     return ok
 
 

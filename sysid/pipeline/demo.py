@@ -36,6 +36,7 @@ from typing import Any
 
 from sysid.errors import InputError, OutputPathError
 from sysid.report.progress import StageProgress, StageTiming
+from sysid.runtime.observer import MIN_OBSERVER_GAIN
 from sysid.scenarios.registry import demo_runs as _scenario_demo_runs
 
 __all__ = ["DEMO_SCHEMA", "MANIFEST", "DemoSpec", "DemoResult", "run_demo", "SCENARIO_RUNS"]
@@ -82,8 +83,9 @@ class DemoSpec:
             raise InputError(f"--max-iter must be a whole number 1..500, got {self.max_iter!r}")
         if isinstance(self.periods, bool) or int(self.periods) != self.periods or not 1 <= self.periods <= 50:
             raise InputError(f"periods must be a whole number 1..50, got {self.periods!r}")
-        if not (math.isfinite(self.observer_gain) and self.observer_gain > 0):
-            raise InputError(f"observer gain must be > 0 1/s, got {self.observer_gain!r}")
+        if not (math.isfinite(self.observer_gain) and self.observer_gain >= MIN_OBSERVER_GAIN):
+            raise InputError(f"observer gain must be >= {MIN_OBSERVER_GAIN:g} 1/s, got {self.observer_gain!r}; "
+                             "typical: 20-100")
 
     @property
     def effective_periods(self) -> int:

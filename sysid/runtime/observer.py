@@ -39,19 +39,26 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.runtime.dynamics import RigidBodyModel
 
-__all__ = ["ObserverGains", "MomentumObserver", "replay_observer"]
+__all__ = ["ObserverGains", "MomentumObserver", "replay_observer", "MIN_OBSERVER_GAIN"]
+
+#: Smallest observer gain L [1/s] (a 17 min time constant). Below it the estimate never responds
+#: within any record, and far below it (L·dt under ~1e-16) the discrete filter's pole exp(−L·dt)
+#: rounds to 1 and its steady state is singular (found by the fuzz test: ``--gain 6e-291``).
+MIN_OBSERVER_GAIN = 1e-3
 
 
 @dataclass(frozen=True)
 class ObserverGains:
-    """Per-joint observer gains L [1/s] (> 0): the estimate's bandwidth; time constant 1/L."""
+    """Per-joint observer gains L [1/s] (>= :data:`MIN_OBSERVER_GAIN`): the estimate's bandwidth;
+    time constant 1/L."""
 
     L: np.ndarray
 
     def __post_init__(self) -> None:
         gains = np.atleast_1d(np.asarray(self.L, dtype=float))
-        if gains.ndim != 1 or not np.all(np.isfinite(gains) & (gains > 0)):
-            raise InputError(f"observer gains L must be positive numbers [1/s], got {self.L!r}")
+        if gains.ndim != 1 or not np.all(np.isfinite(gains) & (gains >= MIN_OBSERVER_GAIN)):
+            raise InputError(f"observer gains L must be numbers >= {MIN_OBSERVER_GAIN:g} 1/s (a time constant of at "
+                             f"most {1 / MIN_OBSERVER_GAIN / 60:.0f} min), got {self.L!r}; typical: 20-100")
         object.__setattr__(self, "L", gains)
 
     def decay(self, dt: float) -> np.ndarray:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sysid.errors import InputError
+from sysid.runtime.observer import MIN_OBSERVER_GAIN
 
 __all__ = ["MAX_DURATION_S", "PERIOD", "Goal", "Scenario", "ScenarioOption", "ScenarioResult", "ScenarioSpec"]
 
@@ -173,8 +174,9 @@ class ScenarioSpec:
             raise InputError(f"--duration must be {low:g}..{MAX_DURATION_S:g} s for {self.name} "
                              f"({scenario.min_duration_why}), got {self.duration!r}; omit it for the scenario's "
                              "own length")
-        if not (math.isfinite(self.observer_gain) and self.observer_gain > 0.0):
-            raise InputError(f"--gain must be a finite observer gain > 0 1/s, got {self.observer_gain!r}")
+        if not (math.isfinite(self.observer_gain) and self.observer_gain >= MIN_OBSERVER_GAIN):
+            raise InputError(f"--gain must be a finite observer gain >= {MIN_OBSERVER_GAIN:g} 1/s, got "
+                             f"{self.observer_gain!r}; typical: 20-100")
 
     def __setattr__(self, key: str, value: Any) -> None:
         raise AttributeError(f"ScenarioSpec is immutable; build a new one (cannot set {key})")

@@ -319,9 +319,10 @@ def _options_property(tmp_path: Path, argv: list[str]) -> None:
         out = folder / name
         argv = [*argv, "-o", str(out)]
         # a scenario that runs but misses its goal (a 0.05 s hug never touches the body) exits 3
-        check_cli(f"options ({argv[0]})", argv, [] if argv[0] == "demo" else [out], goal_exit=argv[0] == "scenario")
-        if argv[0] == "demo":
-            assert not out.exists()
+        result = check_cli(f"options ({argv[0]})", argv, [] if argv[0] == "demo" else [out],
+                           goal_exit=argv[0] == "scenario")
+        if argv[0] == "demo":  # a drawn float can be a valid value ("1.0" for --gain): then the demo ran
+            assert out.exists() == (result.rc == 0), (result.rc, argv)
     else:
         check_cli(f"options ({argv[0]})", argv, goal_exit=argv[0] == "reach")
 

@@ -86,8 +86,11 @@ def test_exact_discretisation_is_stable_where_euler_is_not(plant_and_truth):
 
 def test_bad_gains_and_shapes(plant_and_truth):
     _, _, truth = plant_and_truth
-    with pytest.raises(InputError, match="positive"):
+    with pytest.raises(InputError, match=">= 0.001 1/s"):
         ObserverGains(np.array([10.0, -1.0]))
+    # a positive gain too small for the discrete filter (its pole rounds to 1: found by the fuzz test)
+    with pytest.raises(InputError, match=">= 0.001 1/s"):
+        ObserverGains(np.array([10.0, 6e-291]))
     with pytest.raises(InputError, match="one per joint"):
         MomentumObserver(truth, ObserverGains(np.array([1.0, 2.0])), 0.01)
     with pytest.raises(InputError, match="uniformly"):
