@@ -232,8 +232,6 @@ def test_full_demo_runs_in_under_three_minutes(tmp_path):
 def test_two_demos_give_the_same_params_json(tmp_path):
     """Issue 14: the optimiser stopped on wall-clock time, so two demos differed (κ 3.889 vs 3.951).
     It now stops on iterations; the wall-time limit is only a safety cut (and says so)."""
-    import hashlib
-
     runs = []
     for _ in range(2):  # the same folder both times (params.json records its input paths)
         result = run_cli("demo", "-o", str(tmp_path / "run"), "--quick", "--json", timeout=900)
@@ -243,8 +241,15 @@ def test_two_demos_give_the_same_params_json(tmp_path):
     first, second = (json.loads(r["params.json"]) for r in runs)
     differ = sorted(k for k in set(first) | set(second) if first.get(k) != second.get(k))
     assert runs[0]["traj_optimized.csv"] == runs[1]["traj_optimized.csv"]
-    assert hashlib.sha256(runs[0]["params.json"]).hexdigest() == hashlib.sha256(runs[1]["params.json"]).hexdigest(), \
-        differ
+    # every number, option and warning the same; only the creation time and the hashes of the
+    # MCAP logs (which carry their own write times) may differ: tests/params_digest.py drops those
+    assert set(differ) <= {"created", "fit"}, differ
+    digests = []
+    for k, r in enumerate(runs):
+        path = tmp_path / f"params{k}.json"
+        path.write_bytes(r["params.json"])
+        digests.append(params_digest(path))
+    assert digests[0] == digests[1], differ
 
 
 @pytest.mark.slow
