@@ -15,7 +15,7 @@ __all__ = ["register"]
 
 
 def bench(
-    quick: Annotated[bool, typer.Option("--quick", help="Skip the peak-memory fit of a 1 h log (takes minutes).")] = False,
+    quick: Annotated[bool, typer.Option("--quick", help="Skip the peak-memory fits of a 1 h and a 4 h log (take minutes).")] = False,
     repeats: Annotated[int, typer.Option(help="Timings per measurement; the minimum is reported.")] = 3,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Also write the JSON report to this file.")] = None,
     workdir: Annotated[Path | None, typer.Option(help="Keep the generated logs here (default: a temporary folder).")] = None,

@@ -15,6 +15,8 @@ qp_speedup_vs_bvls              scipy BVLS time over the CasADi QP time, same pr
 sim_realtime_factor             simulated seconds per wall second of ``sysid record`` (1 kHz drivers/log)
 fit_60s_seconds                 wall time of ``sysid fit`` (library call) on a 60 s log
 fit_1h_peak_rss_mb              peak RSS of ``sysid fit`` in a child process on a 1 h log (not with quick)
+fit_rss_growth_ratio            the same on a 4 h log over the 1 h figure, both in this run (not with
+                                quick); the details give the growth in MB per hour of log
 clearance_ratio                 ``check_clearance`` per sample (12-joint ever6, 100 Hz) over the bare
                                 ``coal.distance`` calls of its pairs (:mod:`.clearance`)
 =============================== =====================================================================
@@ -49,16 +51,18 @@ from sysid.bench.floors import aba_floor, best_time, observer_floor, regressor_f
 from sysid.bench.memory import run_child, sysid_command
 from sysid.errors import InputError
 
-__all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "run_bench", "sizes_from_env"]
+__all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "fit_peak_memory", "run_bench", "sizes_from_env"]
 
 SCHEMA = "sysid.bench/1"
 #: The headline figures, in report order.
 KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
-                         "sim_realtime_factor", "fit_60s_seconds", "clearance_ratio", "fit_1h_peak_rss_mb")
-#: Issue 9's targets for ever6 on a 2-core machine: key -> (comparison, value).
+                         "sim_realtime_factor", "fit_60s_seconds", "clearance_ratio", "fit_1h_peak_rss_mb",
+                         "fit_rss_growth_ratio")
+#: Issue 9's targets for ever6 on a 2-core machine (the peak memory's: issue 16): key -> (comparison, value).
 TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
                                          "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 10.0),
-                                         "fit_1h_peak_rss_mb": ("<=", 1000.0), "clearance_ratio": ("<=", 1.5)}
+                                         "fit_1h_peak_rss_mb": ("<=", 300.0), "fit_rss_growth_ratio": ("<=", 1.1),
+                                         "clearance_ratio": ("<=", 1.5)}
 _RATE = 1000.0  # Hz, every benchmark log
 
 
@@ -72,6 +76,7 @@ class BenchSizes:
         sim_s: simulated time (>= 2.5 s: the reference ramps up and down over 1 s).
         fit_s: log for the fit time (60 s at scale 1).
         memory_s: log for the peak-memory fit (1 h at scale 1).
+        memory_long_s: the longer log its growth is measured on (4 h at scale 1).
         repeats: timings per measurement (the minimum is kept).
         scale: the factor these sizes were scaled by (1 = the documented sizes).
     """
@@ -81,15 +86,18 @@ class BenchSizes:
     sim_s: float = 5.0
     fit_s: float = 60.0
     memory_s: float = 3600.0
+    memory_long_s: float = 14400.0
     repeats: int = 3
     scale: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("accumulate_s", "replay_s", "fit_s", "memory_s"):
+        for name in ("accumulate_s", "replay_s", "fit_s", "memory_s", "memory_long_s"):
             if not (getattr(self, name) >= 1.0):
                 raise InputError(f"bench size {name} must be >= 1 s, got {getattr(self, name)!r}")
         if not self.sim_s >= 2.5:
             raise InputError(f"bench size sim_s must be >= 2.5 s, got {self.sim_s!r}")
+        if not self.memory_long_s > self.memory_s:
+            raise InputError(f"bench size memory_long_s ({self.memory_long_s!r}) must exceed memory_s ({self.memory_s!r})")
         if int(self.repeats) < 1:
             raise InputError(f"--repeats must be >= 1, got {self.repeats!r}")
 
@@ -99,7 +107,8 @@ class BenchSizes:
             raise InputError(f"SYSID_BENCH_SCALE must be in (0, 1], got {factor!r}")
         return replace(self, accumulate_s=max(1.0, self.accumulate_s * factor), replay_s=max(1.0, self.replay_s * factor),
                        sim_s=max(2.5, self.sim_s * factor), fit_s=max(1.0, self.fit_s * factor),
-                       memory_s=max(1.0, self.memory_s * factor), scale=self.scale * factor)
+                       memory_s=max(1.0, self.memory_s * factor),
+                       memory_long_s=max(4.0, self.memory_long_s * factor), scale=self.scale * factor)
 
 
 def sizes_from_env(repeats: int = 3) -> BenchSizes:
@@ -124,7 +133,7 @@ class BenchReport:
         details: per measurement, the raw timings [s], per-sample costs [µs] and floors.
         machine: CPU, cores, memory, load and library versions.
         sizes: the sizes used.
-        quick: whether the peak-memory run was skipped.
+        quick: whether the peak-memory runs were skipped.
         created: UTC time of the run (ISO 8601).
     """
 
@@ -148,7 +157,7 @@ class BenchReport:
     def to_dict(self) -> dict:
         """The ``--json`` object: every key always present."""
         sizes = {k: getattr(self.sizes, k) for k in ("accumulate_s", "replay_s", "sim_s", "fit_s", "memory_s",
-                                                       "repeats", "scale")}
+                                                       "memory_long_s", "repeats", "scale")}
         from sysid.model.registry import DEMO_ROBOT
 
         return {"schema": SCHEMA, "sysid_version": __version__, "created": self.created, "robot": DEMO_ROBOT,
@@ -333,18 +342,31 @@ def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
     return {"fit_60s_seconds": min(times)}, detail
 
 
-def _memory(robot, seconds: float, workdir: Path) -> tuple[dict, dict]:
+def _peak_rss(robot, seconds: float, workdir: Path, name: str) -> tuple[dict, Path]:
+    """Peak RSS of ``sysid fit`` (default options, a child process) on a synthetic log of ``seconds``."""
     log = SyntheticLog(seconds, _RATE, seed=2)
     start = time.perf_counter()
-    path = write_synthetic_log(robot, log, workdir / "long.mcap")
+    path = write_synthetic_log(robot, log, workdir / f"{name}.mcap")
     generate = time.perf_counter() - start
-    run = run_child(sysid_command("fit", robot.name, str(path), "--joints", "all", "-o", str(workdir / "long.json"),
-                                  "--json"))
+    run = run_child(sysid_command("fit", robot.name, str(path), "--joints", "all", "-o", str(workdir / f"{name}.json"),
+                                  "--json"), timeout_s=max(3600.0, 0.5 * seconds))
     detail = {"log_s": seconds, "samples": log.n_samples, "file_mb": path.stat().st_size / 2**20,
-              "generate_s": generate, "fit_s": run.seconds,
+              "generate_s": generate, "fit_s": run.seconds, "peak_rss_mb": run.peak_rss_mb}
+    return detail, path
+
+
+def fit_peak_memory(robot, seconds: float, long_seconds: float, workdir: Path) -> tuple[dict, dict]:
+    """Peak RSS of the fit of a ``seconds`` log and its growth to a ``long_seconds`` one, in one run."""
+    short, short_path = _peak_rss(robot, seconds, workdir, "long")
+    short_path.unlink()  # 1.4 GB per hour of log: one log on disk at a time (the longer one is kept)
+    long, _ = _peak_rss(robot, long_seconds, workdir, "longer")
+    growth = (long["peak_rss_mb"] - short["peak_rss_mb"]) / ((long_seconds - seconds) / 3600.0)
+    detail = {**short, "long": long, "growth_mb_per_hour": growth,
               "bench_process_peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-              "how": f"os.wait4 ru_maxrss of `python -m sysid_cli.app fit {robot.name} LOG --joints all`"}
-    return {"fit_1h_peak_rss_mb": run.peak_rss_mb}, detail
+              "how": f"os.wait4 ru_maxrss of `python -m sysid_cli.app fit {robot.name} LOG --joints all`, "
+                     "the short log then the long one (same seed: the long log starts with the short one)"}
+    return {"fit_1h_peak_rss_mb": short["peak_rss_mb"],
+            "fit_rss_growth_ratio": long["peak_rss_mb"] / short["peak_rss_mb"]}, detail
 
 
 def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str | Path | None = None,
@@ -352,7 +374,7 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
     """Run every measurement and return the report.
 
     Args:
-        quick: skip the peak-memory fit on the long log.
+        quick: skip the peak-memory fits of the long logs.
         sizes: data sizes and repeats (default :func:`sizes_from_env`).
         workdir: folder for the generated logs (a temporary folder, removed after, when None).
         progress: called with the name of each step as it starts.
@@ -394,7 +416,7 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         found, details["clearance"] = clearance_bench(max(1.0, 20.0 * sizes.scale), sizes.repeats)
         results.update(found)
         if not quick:
-            say("peak memory of the fit of the long log")
-            found, details["memory"] = _memory(robot, sizes.memory_s, folder)
+            say(f"peak memory of the fits of a {sizes.memory_s / 3600:g} h and a {sizes.memory_long_s / 3600:g} h log")
+            found, details["memory"] = fit_peak_memory(robot, sizes.memory_s, sizes.memory_long_s, folder)
             results.update(found)
     return BenchReport(results, details, machine, sizes, quick)

@@ -22,7 +22,7 @@ from sysid.errors import InputError
 from sysid.model import load_robot
 from sysid.regressor.regressor import Regressor
 
-TINY = BenchSizes(accumulate_s=1.0, replay_s=1.0, sim_s=2.5, fit_s=2.0, memory_s=4.0, repeats=1, scale=1e-3)
+TINY = BenchSizes(accumulate_s=1.0, replay_s=1.0, sim_s=2.5, fit_s=2.0, memory_s=4.0, memory_long_s=8.0, repeats=1, scale=1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -47,8 +47,8 @@ def test_quick_run_prints_every_key_as_text_and_json(tmp_path):
     assert report["schema"] == SCHEMA and report["quick"] is True
     for key in KEYS:
         assert key in report, key
-    assert report["fit_1h_peak_rss_mb"] is None  # skipped with --quick
-    for key in KEYS[:-1]:
+    assert report["fit_1h_peak_rss_mb"] is None and report["fit_rss_growth_ratio"] is None  # skipped with --quick
+    for key in KEYS[:-2]:
         assert isinstance(report[key], float) and math.isfinite(report[key]) and report[key] > 0, (key, report[key])
     assert report["sizes"]["scale"] == pytest.approx(0.03)
     assert set(report["targets"]) <= set(KEYS)
@@ -67,8 +67,12 @@ def test_bad_scale_is_one_line_error():
 def test_full_run_measures_peak_memory_of_a_child(tmp_path):
     report = run_bench(quick=False, sizes=TINY, workdir=tmp_path).to_dict()
     assert report["fit_1h_peak_rss_mb"] > 50.0  # an interpreter with numpy, scipy, pinocchio, casadi
-    assert (tmp_path / "long.mcap").is_file() and (tmp_path / "long.json").is_file()
-    assert report["details"]["memory"]["samples"] == 4000
+    memory = report["details"]["memory"]
+    assert memory["samples"] == 4000 and memory["long"]["samples"] == 8000
+    # the ratio is the two children's own figures, whatever they are
+    assert report["fit_rss_growth_ratio"] == pytest.approx(memory["long"]["peak_rss_mb"] / memory["peak_rss_mb"])
+    assert (tmp_path / "longer.mcap").is_file() and (tmp_path / "long.json").is_file()
+    assert not (tmp_path / "long.mcap").exists()  # the shorter log is removed before the longer one is written
 
 
 def test_run_child_reports_that_childs_peak():
@@ -95,7 +99,8 @@ def test_run_child_failure_is_bench_error():
 def test_sizes_from_env(monkeypatch):
     monkeypatch.setenv("SYSID_BENCH_SCALE", "0.5")
     sizes = sizes_from_env(2)
-    assert sizes.fit_s == 30.0 and sizes.memory_s == 1800.0 and sizes.repeats == 2 and sizes.scale == 0.5
+    assert sizes.fit_s == 30.0 and sizes.memory_s == 1800.0 and sizes.memory_long_s == 7200.0
+    assert sizes.repeats == 2 and sizes.scale == 0.5
     monkeypatch.setenv("SYSID_BENCH_SCALE", "x")
     with pytest.raises(InputError, match="SYSID_BENCH_SCALE"):
         sizes_from_env()
@@ -137,3 +142,8 @@ def test_targets_are_judged_at_full_scale_only():
     shrunk = BenchReport(results, {}, {}, BenchSizes().scaled(0.1), quick=True).targets()
     assert all(t["met"] is None for t in shrunk.values())
     assert shrunk["regressor_ratio"]["target"] == "<= 1.5"
+
+
+def test_memory_long_log_must_be_longer():
+    with pytest.raises(InputError, match="memory_long_s"):
+        BenchSizes(memory_s=3600.0, memory_long_s=3600.0)
