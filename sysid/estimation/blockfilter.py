@@ -6,6 +6,13 @@ recursion (BLAS products over all columns at once, ~5 ns per column and sample f
 310 columns, where a scalar recursion per column costs ~20 ns). Here its blocks are a
 multiple of the decimation step, so the backward pass evaluates only the kept samples; the
 output equals ``lowpass`` to rounding (relative 1e-13, a test checks it).
+
+Columns go through the filter :data:`COLUMN_GROUP` at a time: the forward pass's output spans
+the whole window (plus its padding), so for all 310 columns of a 28 000-sample window (a 2 Hz
+cut-off's margins at 1 kHz) it was another 70 MB beside the regressor itself; a group of 64
+needs 14 MB. Groups start at multiples of 64, so each column meets the BLAS kernels at the
+same alignment as in one product over all columns and the numbers are the same bits (checked
+by a test; a group starting off that grid rounds differently, at 1e-12 relative).
 """
 
 from __future__ import annotations
@@ -17,7 +24,10 @@ import numpy as np
 from sysid.signals.filtering import Preprocessing, lowpass
 from sysid.signals.iir import SosFilter
 
-__all__ = ["parallel_lowpass"]
+__all__ = ["COLUMN_GROUP", "parallel_lowpass"]
+
+#: Columns filtered together (a multiple of every BLAS kernel's column unrolling).
+COLUMN_GROUP = 64
 
 
 @functools.lru_cache(maxsize=16)
@@ -49,4 +59,11 @@ def parallel_lowpass(x: np.ndarray, spec: Preprocessing, dt: float, keep: np.nda
     step = int(keep[1] - keep[0]) if len(keep) > 1 else bf.P
     if bf.P % step or np.any(np.diff(keep) != step):
         return bf.filtfilt(x)[keep]
-    return bf.filtfilt(x, int(keep[0]), step)[: len(keep)]
+    columns = x.shape[1]
+    if columns <= COLUMN_GROUP:
+        return bf.filtfilt(x, int(keep[0]), step)[: len(keep)]
+    out = np.empty((len(keep), columns))
+    for lo in range(0, columns, COLUMN_GROUP):  # the forward pass's (W + 2·padlen, group) at a time
+        hi = min(lo + COLUMN_GROUP, columns)
+        out[:, lo:hi] = bf.filtfilt(x[:, lo:hi], int(keep[0]), step)[: len(keep)]
+    return out

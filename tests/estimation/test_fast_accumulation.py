@@ -62,6 +62,24 @@ def test_block_filter_equals_sosfiltfilt(dt, width):
         np.testing.assert_allclose(parallel_lowpass(x, spec, dt, keep), ref[keep], rtol=0, atol=1e-13 * scale)
 
 
+def test_block_filter_in_column_groups_is_one_product_over_all_columns():
+    """Many columns are filtered COLUMN_GROUP at a time (bounded memory): the same bits as one
+    pass over all of them (single-threaded BLAS, groups on the 64-column grid), and lowpass to rounding."""
+    from sysid.estimation.blockfilter import COLUMN_GROUP, _block_filter
+    from sysid.threads import blas_threads
+
+    spec, dt = Preprocessing.default_for(1e-3), 1e-3
+    columns = 2 * COLUMN_GROUP + 22  # two whole groups and a narrow last one, like 310 = 4·64 + 54
+    x = np.cumsum(np.random.default_rng(5).standard_normal((3000, columns)), axis=0)
+    keep = np.arange(400, 2600, spec.decimate)
+    with blas_threads(1):
+        grouped = parallel_lowpass(x, spec, dt, keep)
+        whole = _block_filter(spec, dt).filtfilt(x, int(keep[0]), spec.decimate)[: len(keep)]
+    assert np.array_equal(grouped, whole)
+    ref = lowpass(x, spec, dt)[keep]
+    np.testing.assert_allclose(grouped, ref, rtol=0, atol=1e-13 * np.max(np.abs(ref)))  # as the test above
+
+
 def test_block_filter_refuses_too_short_input_like_lowpass():
     spec = Preprocessing.default_for(1e-3)
     with pytest.raises(InputError, match="too few to filter"):
