@@ -8,7 +8,8 @@ parser and checks, so concatenating the blocks gives exactly what ``read_dataset
 for complete and truncated files alike, with the same :class:`DatasetWarning` at the end.
 
 Memory is bounded by the block size plus one MCAP chunk (sysid writers close a chunk every
-4096 samples, 0.25 s or 1 MiB), not by the file size. This needs the layout sysid writes:
+4096 samples, 0.25 s or 1 MiB), not by the file size: the blocks handed out are the only
+references to their samples. This needs the layout sysid writes:
 the ``sysid`` metadata record and the channels before the samples, samples in time order, and
 every topic of a sample in the same chunk. A file that breaks these rules (not written by
 sysid) raises a :class:`~sysid.errors.DatasetError` saying to use ``read_dataset``; one whose
@@ -242,9 +243,9 @@ def _blocks(state: _State, max_samples: int, final: bool) -> Iterator[Dataset]:
             raise DatasetError(f"{state.path}: {exc}") from None
         start = stop
         yield block
-    if start < len(t_all):
-        state.t_blocks = [t_all[start:]]
-        state.channel_blocks = [{c: v[start:] for c, v in arrays.items()}]
+    if start < len(t_all):  # copies: a view would keep this whole concatenation alive with the next one
+        state.t_blocks = [t_all[start:].copy()]
+        state.channel_blocks = [{c: v[start:].copy() for c, v in arrays.items()}]
         state.buffered = len(t_all) - start
 
 

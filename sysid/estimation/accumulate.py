@@ -60,7 +60,8 @@ def check_dataset(dataset, robot_joints: Sequence[str], where: str):
             f"{where}: joints {missing} of the robot are not in the dataset (it has {list(dataset.names)}); "
             "choose --joints among the dataset's joints or fit the robot it was recorded on"
         )
-    selected = dataset.select(list(robot_joints))
+    # the robot's joints in the dataset's order: the dataset itself (select copies every channel)
+    selected = dataset if tuple(dataset.names) == tuple(robot_joints) else dataset.select(list(robot_joints))
     for name in ("q", "dq", "tau"):
         values = getattr(selected, name)
         if not np.all(np.isfinite(values)):
@@ -134,7 +135,30 @@ def iter_window_tasks(blocks: Iterable, joints: Sequence[str], spec: Preprocessi
     last_t = None
 
     def take(lo: int, hi: int) -> tuple[np.ndarray, ...]:
-        return tuple(np.concatenate(b)[lo - start:hi - start] for b in buffers)
+        # only the buffered pieces the window overlaps are copied (concatenating the whole
+        # buffer, a block and more, and slicing it kept that copy alive with the window)
+        out = []
+        for pieces in buffers:
+            parts, at = [], start
+            for piece in pieces:
+                a, b = max(lo - at, 0), min(hi - at, len(piece))
+                if a < b:
+                    parts.append(piece[a:b])
+                at += len(piece)
+            out.append(np.concatenate(parts))
+        return tuple(out)
+
+    def drop_before(index: int) -> list[list[np.ndarray]]:
+        # whole pieces before ``index`` go, the first kept one is sliced (a view): no copy
+        kept = []
+        for pieces in buffers:
+            at, rest = start, []
+            for piece in pieces:
+                if at + len(piece) > index:
+                    rest.append(piece[max(index - at, 0):])
+                at += len(piece)
+            kept.append(rest)
+        return kept
 
     for block in blocks:
         ds = check_dataset(block, joints, where)
@@ -155,8 +179,7 @@ def iter_window_tasks(blocks: Iterable, joints: Sequence[str], spec: Preprocessi
             keep_lo = keep_hi
             drop = max(keep_lo - margin, 0) - start
             if drop > 0:
-                merged = [np.concatenate(b)[drop:] for b in buffers]
-                buffers = [[m] for m in merged]
+                buffers = drop_before(start + drop)
                 start += drop
     if end == 0:
         raise DatasetError(f"{where}: no samples; record or import a log first")
