@@ -70,9 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     import warnings
 
     from sysid.errors import SysidError
+    from sysid.heap import release_large_arrays
     from sysid.threads import one_blas_thread_by_default
 
     one_blas_thread_by_default()
+    release_large_arrays()
 
     def one_line_warning(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001
         sys.stderr.write(f"sysid: warning: {' '.join(str(message).split())}\n")
