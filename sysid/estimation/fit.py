@@ -250,7 +250,7 @@ def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, optio
     nominal = regressor.nominal()
     scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
-    problem, _ = _problem(ne, np.ones(regressor.n_joints), nominal, bounds, options, scale, proj)
+    problem, _ = _problem(ne, np.ones(len(ne.joints)), nominal, bounds, options, scale, proj)  # rows: n, or 1 pooled
     return solve_inside_bounds(problem, options.solver)
 
 

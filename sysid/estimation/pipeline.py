@@ -222,13 +222,19 @@ class _FoldGroups(list):
     pairwise and ``size`` doubles, so the groups stay contiguous and equal but for the last. A
     log of at most ``2·CV_BLOCKS`` windows (every short log: :func:`_cv_chunk` makes CV_BLOCKS)
     keeps one group per window.
+
+    With ``pooled`` each window's sums are kept over all joints (:meth:`NormalEquations.pooled`,
+    1/n of the memory): for folds that are only scored in total (:func:`cv_score`), and whose
+    fit is not made from them (a long file's fit reads the whole file again).
     """
 
-    def __init__(self, limit: int = 2 * CV_BLOCKS) -> None:
+    def __init__(self, limit: int = 2 * CV_BLOCKS, pooled: bool = False) -> None:
         super().__init__()
-        self.limit, self.size, self.counts = limit, 1, []
+        self.limit, self.size, self.counts, self.pooled = limit, 1, [], pooled
 
     def append(self, part) -> None:  # type: ignore[override]
+        if self.pooled:
+            part = part.pooled()
         if self.counts and self.counts[-1] < self.size:
             self[-1] = self[-1] + part
             self.counts[-1] += 1
@@ -344,8 +350,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     long_files = {path for path in train_files if chooses and heads[path][1] >= BLOCK_SAMPLES}
     first_parts: list[list] = []
     first_inputs = []
+    # with a long file, the folds are only scored in total (the fit reads every file again);
+    # --friction auto scores them joint by joint
+    pool = bool(long_files) and not is_auto(settings.friction)
     for path, stat in zip(train_files, stats):
-        parts: list = _FoldGroups()
+        parts: list = _FoldGroups(pooled=pool)
         if path in long_files:
             for _ in stat.watch(read(path, BLOCK_SAMPLES)):
                 pass
@@ -359,7 +368,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     for c in candidates[1:]:
         c_parts, c_inputs = [], []
         for path in train_files:
-            parts = _FoldGroups()
+            parts = _FoldGroups(pooled=pool)
             c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
             c_parts.append(parts)
         by_cutoff[c] = (c_parts, c_inputs)

@@ -22,7 +22,10 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.regressor.regressor import RegressorLayout
 
-__all__ = ["NormalEquations", "compact_normal_equations", "normal_equations_of"]
+__all__ = ["POOLED", "NormalEquations", "compact_normal_equations", "normal_equations_of"]
+
+#: The joint name of :meth:`NormalEquations.pooled` sums.
+POOLED = "(all joints)"
 
 
 @dataclass(frozen=True)
@@ -70,8 +73,11 @@ class NormalEquations:
     def __add__(self, other: NormalEquations) -> NormalEquations:
         if (self.names, self.joints) != (other.names, other.joints):
             raise InputError("cannot add normal equations of different parameters or joints")
-        return NormalEquations(self.names, self.joints, self.yty + other.yty, self.ytt + other.ytt,
-                               self.ttt + other.ttt, self.yty_raw + other.yty_raw, self.ytt_raw + other.ytt_raw, self.ttt_raw + other.ttt_raw,
+        yty = self.yty + other.yty
+        shared = self.yty_raw is self.yty and other.yty_raw is other.yty  # unfiltered regression: one Gram, kept once
+        return NormalEquations(self.names, self.joints, yty, self.ytt + other.ytt,
+                               self.ttt + other.ttt, yty if shared else self.yty_raw + other.yty_raw,
+                               self.ytt_raw + other.ytt_raw, self.ttt_raw + other.ttt_raw,
                                self.sum_raw + other.sum_raw, self.n_samples + other.n_samples)
 
     def select(self, names: tuple[str, ...]) -> NormalEquations:
@@ -87,6 +93,22 @@ class NormalEquations:
         grid = np.ix_(np.arange(len(self.joints)), idx, idx)
         return NormalEquations(tuple(names), self.joints, self.yty[grid], self.ytt[:, idx], self.ttt,
                                self.yty_raw[grid], self.ytt_raw[:, idx], self.ttt_raw, self.sum_raw, self.n_samples)
+
+    def pooled(self) -> NormalEquations:
+        """The sums over all joints as one row (joint ``POOLED``): what a total residual needs.
+
+        ``ssr(phi).sum()``, ``weighted()`` (unit weights) and :meth:`select` of the result equal
+        those of ``self`` to rounding, in 1/n of the memory (12-joint ever6: 0.32 MB against
+        3.8 MB). Cross-validation folds that are only scored in total keep this form; per-joint
+        noise weights, RMSEs and :func:`sysid.estimation.select.cv_joint_rmse` need the rows.
+        """
+        def total(x: np.ndarray) -> np.ndarray:
+            return np.sum(x, axis=0, keepdims=True)
+
+        yty = total(self.yty)
+        yty_raw = yty if self.yty_raw is self.yty else total(self.yty_raw)
+        return NormalEquations(self.names, (POOLED,), yty, total(self.ytt), total(self.ttt), yty_raw,
+                               total(self.ytt_raw), total(self.ttt_raw), total(self.sum_raw), self.n_samples)
 
     def weighted(self, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
         """Total ``(A, b, c)`` with per-joint weights w (n,) (ones when None): Σ w_j A_j, ..."""

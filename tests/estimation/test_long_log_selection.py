@@ -68,3 +68,21 @@ def test_fold_groups_stay_contiguous_and_bounded():
     starts = np.cumsum([0] + groups.counts[:-1])
     for group, start, count in zip(groups, starts, groups.counts):
         assert float(group[0]) == sum(range(start, start + count))
+
+
+def test_pooled_folds_score_as_the_per_joint_ones(ever6, long_log, monkeypatch):
+    """A long log's folds are kept pooled over joints (1/n of the memory): the same scores to
+    rounding, hence the same choice, as folds kept joint by joint."""
+    from sysid.regressor.normal_equations import NormalEquations
+
+    settings = FitSettings(options=FitOptions(consistency="none"), chunk=100)
+    _, pooled = identify(ever6, [long_log], [], settings)
+    monkeypatch.setattr(NormalEquations, "pooled", lambda self: self)  # keep the rows
+    _, rows = identify(ever6, [long_log], [], settings)
+    a, b = pooled["selection"], rows["selection"]
+    assert (a["cutoff_hz"], a["prior"]) == (b["cutoff_hz"], b["prior"])
+    assert a["scores_rmse_Nm"].keys() == b["scores_rmse_Nm"].keys()
+    for key, score in a["scores_rmse_Nm"].items():
+        # the same sums added in another order (joints first): 1e-9 relative is far above the
+        # rounding that changes in the QP solutions and far below any real difference of a fold
+        assert score == pytest.approx(b["scores_rmse_Nm"][key], rel=1e-9), key

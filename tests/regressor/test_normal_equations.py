@@ -73,3 +73,28 @@ def test_streamed_blocks_equal_the_whole_record(ever6, tmp_path):
             ref = getattr(whole, key)
             # identical windows; the only difference is the order of floating-point sums
             np.testing.assert_allclose(getattr(other, key), ref, rtol=1e-10, atol=1e-10 * np.max(np.abs(ref)))
+
+
+def test_pooled_sums_score_like_the_rows(ever6):
+    """Pooled over joints, the sums give the same total residual, totals and column selection to
+    rounding (they are summed in another order), as one row, and add like the rows."""
+    from sysid.regressor.normal_equations import POOLED
+
+    reg = Regressor(ever6)
+    ds = synthetic_dataset(ever6, reg.nominal(), seconds=6.0, seed=8)
+    spec = Preprocessing.default_for(0.01)
+    parts: list = []
+    dataset_normal_equations(reg, ds, spec, 0.01, chunk=200, parts=parts)
+    rows = parts[0] + parts[1]
+    pooled = parts[0].pooled() + parts[1].pooled()
+    assert pooled.joints == (POOLED,) and pooled.yty.shape == (1, len(reg.names), len(reg.names))
+    assert pooled.n_samples == rows.n_samples
+    phi = reg.nominal() * 1.1
+    for raw in (False, True):
+        # one sum of squares of ~1e3 N²m², summed in another order: relative 1e-12
+        np.testing.assert_allclose(pooled.ssr(phi, raw).sum(), rows.ssr(phi, raw).sum(), rtol=1e-12)
+    for got, ref in zip(pooled.weighted(), rows.weighted()):
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.max(np.abs(ref)))
+    names = reg.names[:10]
+    np.testing.assert_allclose(pooled.select(names).yty[0], rows.select(names).weighted()[0], rtol=1e-12,
+                               atol=1e-12 * np.max(np.abs(rows.yty)))
