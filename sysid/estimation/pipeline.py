@@ -291,10 +291,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if head:  # the file's first CV_HEAD_SAMPLES, whole blocks (a shorter file is read whole)
             blocks = itertools.islice(blocks, max(0, -(-CV_HEAD_SAMPLES // BLOCK_SAMPLES) - 1))
         stream = itertools.chain([first], blocks)
+        n_first, first = first.n_samples, None  # the stream holds the block until it is cut (not the whole pass)
         # processes only for a log longer than one block: a shorter one accumulates in well under
         # a second here, less than starting a pool costs (measured: a 24 s, 100 Hz ever6 fit
         # waited 2.4 s of 7.6 s on pools started for its cross-validation passes)
-        workers = 1 if executor is not None or first.n_samples < BLOCK_SAMPLES else settings.workers
+        workers = 1 if executor is not None or n_first < BLOCK_SAMPLES else settings.workers
         if stats is not None:
             stream = stats.watch(stream)
         ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
@@ -330,6 +331,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
             if first.n_samples < BLOCK_SAMPLES:  # the whole file: every pass reuses this read
                 whole[path] = first
             heads[path] = (uniform_dt(first.t, str(path)), first.n_samples)
+            del first  # a long file's first block (19 MB for 12 joints) is not kept through the fit
     if auto_cutoff:
         heads_list = list(heads.values())
         candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads_list))
