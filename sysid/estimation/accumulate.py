@@ -213,7 +213,7 @@ def dataset_normal_equations(
             (:func:`sysid.dataset.iter_dataset_chunks`).
         spec: preprocessing settings; dt: its sample time [s].
         chunk: kept samples per window (default :func:`default_chunk`).
-        workers: processes (1 runs in this process); at most 2·workers windows are in flight.
+        workers: processes (1 runs in this process); at most workers + 1 windows are in flight.
         progress: called with (windows done, 0) as windows finish (the total is not known
             while streaming).
         where: file name for messages.
@@ -254,7 +254,7 @@ def dataset_normal_equations(
     with contextlib.ExitStack() as stack:
         if executor is None:
             executor = stack.enter_context(ProcessPoolExecutor(max_workers=workers))
-            in_flight = 2 * workers
+            in_flight = workers + 1  # one queued beside the running ones: each is a window's samples (8 MB)
             queued = itertools.chain(head, local)
         else:
             in_flight = int(getattr(executor, "in_flight", 2))
