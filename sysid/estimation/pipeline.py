@@ -224,13 +224,19 @@ class _FoldGroups(list):
     pairwise and ``size`` doubles, so the groups stay contiguous and equal but for the last. A
     log of at most ``2·CV_BLOCKS`` windows (every short log: :func:`_cv_chunk` makes CV_BLOCKS)
     keeps one group per window.
+
+    With ``pooled`` each window's sums are kept over all joints (:meth:`NormalEquations.pooled`,
+    1/n of the memory): for folds that are only scored in total (:func:`cv_score`), and whose
+    fit is not made from them (a long file's fit reads the whole file again).
     """
 
-    def __init__(self, limit: int = 2 * CV_BLOCKS) -> None:
+    def __init__(self, limit: int = 2 * CV_BLOCKS, pooled: bool = False) -> None:
         super().__init__()
-        self.limit, self.size, self.counts = limit, 1, []
+        self.limit, self.size, self.counts, self.pooled = limit, 1, [], pooled
 
     def append(self, part) -> None:  # type: ignore[override]
+        if self.pooled:
+            part = part.pooled()
         if self.counts and self.counts[-1] < self.size:
             self[-1] = self[-1] + part
             self.counts[-1] += 1
@@ -291,10 +297,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if head:  # the file's first CV_HEAD_SAMPLES, whole blocks (a shorter file is read whole)
             blocks = itertools.islice(blocks, max(0, -(-CV_HEAD_SAMPLES // BLOCK_SAMPLES) - 1))
         stream = itertools.chain([first], blocks)
+        n_first, first = first.n_samples, None  # the stream holds the block until it is cut (not the whole pass)
         # processes only for a log longer than one block: a shorter one accumulates in well under
         # a second here, less than starting a pool costs (measured: a 24 s, 100 Hz ever6 fit
         # waited 2.4 s of 7.6 s on pools started for its cross-validation passes)
-        workers = 1 if executor is not None or first.n_samples < BLOCK_SAMPLES else settings.workers
+        workers = 1 if executor is not None or n_first < BLOCK_SAMPLES else settings.workers
         if stats is not None:
             stream = stats.watch(stream)
         ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
@@ -332,6 +339,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
             if first.n_samples < BLOCK_SAMPLES:  # the whole file: every pass reuses this read
                 whole[path] = first
             heads[path] = (uniform_dt(first.t, str(path)), first.n_samples)
+            del first  # a long file's first block (19 MB for 12 joints) is not kept through the fit
     if auto_cutoff:
         heads_list = list(heads.values())
         candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads_list))
@@ -352,8 +360,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     long_files = {path for path in train_files if chooses and heads[path][1] >= BLOCK_SAMPLES}
     first_parts: list[list] = []
     first_inputs = []
+    # with a long file, the folds are only scored in total (the fit reads every file again);
+    # --friction auto scores them joint by joint
+    pool = bool(long_files) and not is_auto(settings.friction)
     for path, stat in zip(train_files, stats):
-        parts: list = _FoldGroups()
+        parts: list = _FoldGroups(pooled=pool)
         if path in long_files:
             for _ in stat.watch(read(path, BLOCK_SAMPLES)):
                 pass
@@ -405,7 +416,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         """One cut-off's pass and scores (in a forked worker when there are cores to spare)."""
         c_parts, c_inputs = [], []
         for path in train_files:
-            parts = _FoldGroups()
+            parts = _FoldGroups(pooled=pool)
             c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
             c_parts.append(parts)
         return scores_of(c, c_parts), c_inputs, c_parts if keep_parts else [[None] * len(ps) for ps in c_parts]
@@ -414,8 +425,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     del first_parts
     # the other candidates are independent passes: one per forked worker (one per usable core by
     # default), each returning its scores, not its blocks; the same numbers as one after the
-    # other. Not with a Dask executor (it has its own workers)
-    workers = 1 if executor is not None else min(settings.workers, usable_cores())
+    # other. Not with a Dask executor (it has its own workers), nor with a long file, whose
+    # passes already spread their windows over the workers (nested pools would multiply them)
+    workers = 1 if executor is not None or long_files else min(settings.workers, usable_cores())
     for c, (scores, c_inputs, c_parts) in zip(candidates[1:], fork_map(candidate, candidates[1:], workers,
                                                                         in_child=quiet.set)):
         keep(c, scores, c_parts, c_inputs)
