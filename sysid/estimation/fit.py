@@ -271,7 +271,7 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
     nominal = regressor.nominal()
     scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
-    weights = np.ones(regressor.n_joints)
+    weights = np.ones(len(ne.joints))  # the rows the sums have (one for folds pooled over joints)
     out: list[np.ndarray | None] = []
     guess = None  # the previous weight's active bounds: neighbouring weights mostly share them
     for w in priors:
