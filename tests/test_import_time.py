@@ -50,8 +50,10 @@ def test_help_loads_no_library(argv: list[str]) -> None:
     modules, code, err = imported(*argv)
     assert code == 0, err
     assert not modules & set(HEAVY), sorted(modules & set(HEAVY))
-    # sysid.threads: the CLI defaults BLAS to one thread before anything loads numpy (os and threading only)
-    assert not any(m.startswith("sysid.") and m not in ("sysid.errors", "sysid.threads") for m in modules), \
+    # sysid.threads: the CLI defaults BLAS to one thread before anything loads numpy (os and threading only);
+    # sysid.heap: it fixes glibc's mmap threshold first thing (ctypes only)
+    light = ("sysid.errors", "sysid.threads", "sysid.heap")
+    assert not any(m.startswith("sysid.") and m not in light for m in modules), \
         sorted(m for m in modules if m.startswith("sysid."))
 
 
