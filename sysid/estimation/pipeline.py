@@ -428,8 +428,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # other. Not with a Dask executor (it has its own workers), nor with a long file, whose
     # passes already spread their windows over the workers (nested pools would multiply them)
     workers = 1 if executor is not None or long_files else min(settings.workers, usable_cores())
-    for c, (scores, c_inputs, c_parts) in zip(candidates[1:], fork_map(candidate, candidates[1:], workers,
-                                                                        in_child=quiet.set)):
+    if workers > 1:  # short logs only: at most 8 candidates' few blocks come back at once
+        results = iter(fork_map(candidate, candidates[1:], workers, in_child=quiet.set))
+    else:  # one after the other, each dropped unless it is the best so far
+        results = (candidate(c) for c in candidates[1:])
+    for c, (scores, c_inputs, c_parts) in zip(candidates[1:], results):
         keep(c, scores, c_parts, c_inputs)
 
     if scoring:
