@@ -295,8 +295,8 @@ def _kkt_at(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, guess:
         return None
     free = ~fixed
     if np.any(free):
-        try:
-            y[free] = np.linalg.solve(h[np.ix_(free, free)], -(g[free] + h[np.ix_(free, fixed)] @ y[fixed]))
+        try:  # definite on the free set, as the active set requires (else the QP solver decides)
+            y[free] = _spd_solve(h[np.ix_(free, free)], -(g[free] + h[np.ix_(free, fixed)] @ y[fixed]))
         except np.linalg.LinAlgError:
             return None
         if np.any(y[free] < lo[free]) or np.any(y[free] > hi[free]):
