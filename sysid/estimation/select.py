@@ -21,48 +21,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from sysid.errors import InputError, SolverError
+from sysid.errors import InputError
 from sysid.estimation.bounds import Bounds
 from sysid.estimation.fit import FitOptions, qp_estimate, qp_estimates
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "Choice", "cv_score", "cv_scores", "cv_joint_rmse",
-           "cutoff_candidates", "choose"]
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "cv_score", "cv_scores", "cv_joint_rmse",
+           "cutoff_candidates"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
 #: Relative prior weights tried by ``--prior auto`` (0: no prior).
 PRIOR_CANDIDATES: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
-
-
-@dataclass(frozen=True)
-class Choice:
-    """One setting chosen by cross-validation.
-
-    Attributes:
-        name: the option (``cutoff_hz``, ``prior``).
-        value: the chosen value.
-        scores: candidate -> cross-validated RMSE [N·m] (None: its fit failed).
-        folds: number of held-out blocks.
-        reason: one line for people.
-    """
-
-    name: str
-    value: float
-    scores: dict = field(default_factory=dict)
-    folds: int = 0
-    reason: str = ""
-
-    def to_dict(self) -> dict:
-        """JSON-friendly form."""
-        return {"value": self.value, "folds": self.folds, "reason": self.reason,
-                "scores_rmse_Nm": {repr(float(k)): v for k, v in self.scores.items()}}
 
 
 def cutoff_candidates(dt: float) -> tuple[float, ...]:
@@ -151,27 +126,3 @@ def cv_joint_rmse(regressor: Regressor, parts: Sequence[NormalEquations], bounds
     if count == 0:
         raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
     return np.sqrt(ssr / count)
-
-
-def choose(name: str, candidates: Sequence[float], score) -> Choice:
-    """Score every candidate (``score(value) -> RMSE``) and keep the smallest.
-
-    Raises:
-        SolverError: every candidate failed.
-    """
-    scores: dict = {}
-    for value in candidates:
-        try:
-            scores[value] = score(value)
-        except SolverError:
-            scores[value] = None
-    ok = {k: v for k, v in scores.items() if v is not None}
-    if not ok:
-        raise SolverError(f"--{name.replace('_hz', '').replace('_', '-')} auto: every candidate's fit failed; "
-                          "give a value")
-    best = min(ok, key=ok.get)
-    ranked = sorted(ok, key=ok.get)
-    runner = ranked[1] if len(ranked) > 1 else None
-    reason = (f"{name} {best:g}: cross-validated RMSE {ok[best]:.4g} N·m"
-              + (f" (next best {runner:g}: {ok[runner]:.4g} N·m)" if runner is not None else ""))
-    return Choice(name, float(best), scores, 0, reason)
