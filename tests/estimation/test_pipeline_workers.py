@@ -3,25 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
-from sysid.dataset import write_dataset
 from sysid.estimation import FitOptions, FitSettings, identify
-from sysid.regressor import Regressor
-
-from tests.helpers import synthetic_dataset
 
 
-@pytest.fixture()
-def log(ever6, tmp_path):
-    path = tmp_path / "train.mcap"
-    write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=12.0, seed=4), path)
-    return path
-
-
-def test_candidates_in_forked_workers_give_the_same_fit(ever6, log):
+def test_candidates_in_forked_workers_give_the_same_fit(ever6, short_log):
     """The cut-off candidates' passes run one per worker: the same scores and parameters, bit for bit."""
-    one, extra_one = identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), workers=1))
-    two, extra_two = identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), workers=2))
+    one, extra_one = identify(ever6, [short_log], [], FitSettings(options=FitOptions(consistency="none"), workers=1))
+    two, extra_two = identify(ever6, [short_log], [], FitSettings(options=FitOptions(consistency="none"), workers=2))
     assert extra_one["selection"] == extra_two["selection"]
     assert np.array_equal(one.phi, two.phi)

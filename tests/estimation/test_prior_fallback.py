@@ -4,19 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from sysid.dataset import write_dataset
 from sysid.errors import SolverError
 from sysid.estimation import FitOptions, FitSettings, identify, pipeline
-from sysid.regressor import Regressor
-
-from tests.helpers import synthetic_dataset
-
-
-@pytest.fixture()
-def log(ever6, tmp_path):
-    path = tmp_path / "train.mcap"
-    write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=12.0, seed=4), path)
-    return path
 
 
 def _failing_for(weights, monkeypatch):
@@ -33,12 +22,12 @@ def _failing_for(weights, monkeypatch):
     return tried
 
 
-def test_a_failed_chosen_prior_falls_back_to_the_next_best(ever6, log, monkeypatch):
+def test_a_failed_chosen_prior_falls_back_to_the_next_best(ever6, short_log, monkeypatch):
     settings = FitSettings(options=FitOptions(consistency="none"))
-    _, first = identify(ever6, [log], [], settings)
+    _, first = identify(ever6, [short_log], [], settings)
     chosen = first["selection"]["prior"]
     tried = _failing_for({chosen}, monkeypatch)
-    result, extra = identify(ever6, [log], [], settings)
+    result, extra = identify(ever6, [short_log], [], settings)
     selection = extra["selection"]
     cutoff = selection["cutoff_hz"]
     scores = {w: selection["scores_rmse_Nm"][f"{cutoff:g} Hz, prior {w:g}"] for w in pipeline.PRIOR_CANDIDATES}
@@ -48,17 +37,17 @@ def test_a_failed_chosen_prior_falls_back_to_the_next_best(ever6, log, monkeypat
     assert any(w.startswith("fit-fallback:") and f"prior {runner:g}" in w for w in result.warnings)
 
 
-def test_every_prior_failing_is_an_error_and_a_given_prior_is_not_replaced(ever6, log, monkeypatch):
+def test_every_prior_failing_is_an_error_and_a_given_prior_is_not_replaced(ever6, short_log, monkeypatch):
     tried = _failing_for({"all"}, monkeypatch)
     with pytest.raises(SolverError, match="every prior tried"):
-        identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none")))
+        identify(ever6, [short_log], [], FitSettings(options=FitOptions(consistency="none")))
     assert len(tried) == 1 + pipeline.MAX_PRIOR_FALLBACKS
     tried.clear()
     with pytest.raises(SolverError, match="every prior tried failed"):  # a given cut-off: the prior alone chosen
-        identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), cutoff_hz=8.0))
+        identify(ever6, [short_log], [], FitSettings(options=FitOptions(consistency="none"), cutoff_hz=8.0))
     assert len(tried) == 1 + pipeline.MAX_PRIOR_FALLBACKS
     tried.clear()
     with pytest.raises(SolverError, match="did not converge"):
-        identify(ever6, [log], [], FitSettings(options=FitOptions(consistency="none"), prior=0.01))
+        identify(ever6, [short_log], [], FitSettings(options=FitOptions(consistency="none"), prior=0.01))
     assert tried == [0.01]
 
