@@ -24,7 +24,7 @@ from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing, settle_samples
 from sysid.signals.windows import Window, plan_windows, process_window
 
-__all__ = ["check_dataset", "chunk_normal_equations", "dataset_normal_equations", "default_chunk", "iter_window_tasks",
+__all__ = ["check_dataset", "chunk_normal_equations", "chunk_parts", "dataset_normal_equations", "default_chunk", "iter_window_tasks",
            "stderr_progress", "uniform_dt"]
 
 
@@ -79,6 +79,22 @@ def chunk_normal_equations(regressor: Regressor, t: np.ndarray, q: np.ndarray, d
     torque before the kept samples are taken. Only the entries of :attr:`Regressor.layout`
     are evaluated, filtered and summed (same numbers as the whole regressor to rounding).
     """
+    return chunk_parts(regressor, t, q, dq, tau, spec, dt, window, trim)[0][1]
+
+
+def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
+                spec: Preprocessing, dt: float, window: Window, trim: int,
+                part_size: int | None = None) -> list[tuple[int, NormalEquations]]:
+    """:func:`chunk_normal_equations` cut into the time blocks the window's kept samples fall in.
+
+    Block ``k`` holds the record's samples ``[trim + k·part_size, trim + (k+1)·part_size)``
+    (global indices): cross-validation's folds, cut from the very samples the fit sums, so
+    the sum of the blocks is the fit's data (to rounding). Without ``part_size`` the window
+    is one block, numbered 0.
+
+    Returns:
+        ``[(k, normal equations of the window's kept samples in block k), ...]`` in time order.
+    """
     s = process_window(t, q, dq, tau, spec, dt, window, trim)
     z = regressor.compact(s.q, s.dq, s.ddq)  # (W, nnz)
     known = regressor.known_torque(s.ddq)
@@ -93,15 +109,24 @@ def chunk_normal_equations(regressor: Regressor, t: np.ndarray, q: np.ndarray, d
     else:
         z_fit = z_raw
         fit = s.tau[keep] - known[keep]
-    return compact_normal_equations(tuple(regressor.names), tuple(regressor.robot.joints), regressor.layout, z_fit, fit,
-                                    z_raw, raw)
+    names, joints = tuple(regressor.names), tuple(regressor.robot.joints)
+    if part_size is None:
+        return [(0, compact_normal_equations(names, joints, regressor.layout, z_fit, fit, z_raw, raw))]
+    block = (window.lo + keep - trim) // int(part_size)  # (M,) the block of each kept sample, non-decreasing
+    cuts = np.flatnonzero(np.diff(block)) + 1
+    out = []
+    for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, len(keep)]):
+        rows = slice(int(lo), int(hi))
+        out.append((int(block[lo]), compact_normal_equations(names, joints, regressor.layout, z_fit[rows], fit[rows],
+                                                             z_raw[rows], raw[rows])))
+    return out
 
 
-def _run(args: tuple) -> NormalEquations:
+def _run(args: tuple) -> list[tuple[int, NormalEquations]]:
     from sysid.threads import blas_threads
 
     with blas_threads(1):  # one BLAS thread per window: parallelism comes from processes, never over-subscribed
-        return chunk_normal_equations(*args)
+        return chunk_parts(*args)
 
 
 def default_chunk(regressor: Regressor) -> int:
@@ -204,6 +229,7 @@ def dataset_normal_equations(
     where: str = "dataset",
     executor=None,
     parts: list | None = None,
+    part_size: int | None = None,
 ) -> NormalEquations:
     """Normal equations of a whole record, window by window, in bounded memory.
 
@@ -220,66 +246,75 @@ def dataset_normal_equations(
         executor: where windows run instead of ``workers``: any object with
             ``submit(fn, *args) -> future`` (``future.result()``), an ``in_flight`` bound and
             optionally ``share(value)`` (e.g. :class:`sysid.estimation.distributed.DaskExecutor`).
-        parts: a list to which each window's normal equations are appended in window order
-            (contiguous time blocks, for cross-validation); their sum is the return value.
+        parts: a list to which contiguous time blocks' normal equations are appended in time
+            order (for cross-validation): each window's, or with ``part_size`` each block of
+            that many samples (:func:`chunk_parts`: the windows stay those of ``chunk``, so the
+            blocks are cut from the fit's own processing); their sum is the return value.
+        part_size: samples per block of ``parts`` (a multiple of the decimation step), or None.
 
     Window results are added in window order whatever runs them, so every backend gives the
     same sums.
     """
     if workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
+    if part_size is not None and (part_size < 1 or part_size % spec.decimate):
+        raise InputError(f"part_size must be a positive multiple of the decimation {spec.decimate}, got {part_size}")
     blocks = [dataset] if hasattr(dataset, "names") else dataset
     chunk = chunk or default_chunk(regressor)
     trim = spec.trim_samples(dt)
 
     def tasks(shared) -> Iterator[tuple]:
         for t, q, dq, tau, w in iter_window_tasks(blocks, regressor.robot.joints, spec, dt, chunk, where):
-            yield (shared, t, q, dq, tau, spec, dt, w, trim)
+            yield (shared, t, q, dq, tau, spec, dt, w, trim, part_size)
 
     total = NormalEquations.zeros(tuple(regressor.names), tuple(regressor.robot.joints))
     done = 0
+    block: list = []  # [k, sums] of the block being filled (part_size: it may span windows)
+
+    def collect(pieces: list[tuple[int, NormalEquations]]) -> None:
+        nonlocal total, done
+        for k, part in pieces:
+            total = total + part
+            if parts is None:
+                continue
+            if part_size is None:
+                parts.append(part)
+            elif block and block[0] == k:
+                block[1] = block[1] + part
+            else:
+                if block:
+                    parts.append(block[1])
+                block[:] = [k, part]
+        done += 1
+        if progress is not None:
+            progress(done, 0)
+
     local = tasks(regressor)
     # A pool starts only for a second window: a one-window log would pay its start-up for nothing.
     head = list(itertools.islice(local, 2)) if executor is None and workers > 1 else []
     if executor is None and (workers == 1 or len(head) < 2):
         for task in itertools.chain(head, local):
-            part = _run(task)
-            if parts is not None:
-                parts.append(part)
-            total = total + part
-            done += 1
-            if progress is not None:
-                progress(done, 0)
-        return total
-    with contextlib.ExitStack() as stack:
-        if executor is None:
-            from concurrent.futures import ProcessPoolExecutor  # multiprocessing: only with workers
+            collect(_run(task))
+    else:
+        with contextlib.ExitStack() as stack:
+            if executor is None:
+                from concurrent.futures import ProcessPoolExecutor  # multiprocessing: only with workers
 
-            executor = stack.enter_context(ProcessPoolExecutor(max_workers=workers))
-            in_flight = workers + 1  # one queued beside the running ones: each is a window's samples (8 MB)
-            queued = itertools.chain(head, local)
-        else:
-            in_flight = int(getattr(executor, "in_flight", 2))
-            queued = tasks(executor.share(regressor) if hasattr(executor, "share") else regressor)
-        pending: collections.deque = collections.deque()
-        for task in queued:
-            pending.append(executor.submit(_run, task))
-            while len(pending) >= in_flight:
-                part = pending.popleft().result()
-                if parts is not None:
-                    parts.append(part)
-                total = total + part
-                done += 1
-                if progress is not None:
-                    progress(done, 0)
-        while pending:
-            part = pending.popleft().result()
-            if parts is not None:
-                parts.append(part)
-            total = total + part
-            done += 1
-            if progress is not None:
-                progress(done, 0)
+                executor = stack.enter_context(ProcessPoolExecutor(max_workers=workers))
+                in_flight = workers + 1  # one queued beside the running ones: each is a window's samples (8 MB)
+                queued = itertools.chain(head, local)
+            else:
+                in_flight = int(getattr(executor, "in_flight", 2))
+                queued = tasks(executor.share(regressor) if hasattr(executor, "share") else regressor)
+            pending: collections.deque = collections.deque()
+            for task in queued:
+                pending.append(executor.submit(_run, task))
+                while len(pending) >= in_flight:
+                    collect(pending.popleft().result())
+            while pending:
+                collect(pending.popleft().result())
+    if block:
+        parts.append(block[1])  # type: ignore[union-attr]
     return total
 
 

@@ -12,6 +12,9 @@ log-Cholesky parameterisation of Rucker & Wensing (2022): ``J = U Uᵀ`` with U 
 triangular, ``U = e^α [[e^d₁, s₁₂, s₁₃, t₁], [0, e^d₂, s₂₃, t₂], [0, 0, e^d₃, t₃], [0, 0, 0, 1]]``,
 so every value of the ten unconstrained numbers θ is a consistent link; CasADi's ipopt
 minimises the same objective as the QP over (θ, φ) tied by φ = φ(θ), with the box bounds on φ.
+The problem is convex in φ (one LMI per link), so a log-barrier interior-point method in numpy
+(:mod:`sysid.estimation.lmi_barrier`) solves it first, in a tenth of ipopt's time; ipopt is the
+fallback when that one cannot start or does not reach its certified gap.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from sysid.errors import SolverError
+from sysid.estimation.lmi_barrier import solve_lmi_barrier
 from sysid.model.physical import pseudo_inertia
 from sysid.quiet import captured_fds
 
@@ -115,22 +119,33 @@ def solve_lmi(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray
     Returns:
         (p,) the minimiser.
 
-    Raises:
-        SolverError: ipopt did not converge.
-    """
-    import casadi as ca
+    The barrier method of :mod:`sysid.estimation.lmi_barrier` solves it first (strictly
+    feasible, its gap certified); CasADi's ipopt on the log-Cholesky form is the fallback when
+    that one cannot start or stalls.
 
+    Raises:
+        SolverError: neither converged.
+    """
     if scale is None:
         scale = np.where(np.isfinite(upper - lower) & (upper > lower), upper - lower, np.maximum(np.abs(start), 1.0))
-    links, margins = [], []
+    links, margins, inside = [], [], []
     for k in range(n_links):
         link = np.asarray(start[10 * k: 10 * k + 10], dtype=float)
         eig = np.linalg.eigvalsh(pseudo_inertia(link))
         if not eig[0] > 1e-9 * abs(eig[-1]):
             link = nearest_consistent(link)
         margins.append(_margin_phi(link))
-        links.append(_theta_of_phi(_inside(link, margins[-1])))
+        inside.append(_inside(link, margins[-1]))
+        links.append(_theta_of_phi(inside[-1]))
     theta0 = np.concatenate(links)
+    begin = np.concatenate([x + m for x, m in zip(inside, margins)]
+                           + [np.clip(start[10 * n_links:], lower[10 * n_links:], upper[10 * n_links:])])
+    found = solve_lmi_barrier(H, g, lower, upper, n_links, begin, margins, scale)
+    if found is not None:
+        return found
+    # the barrier method could not start (a link's start outside its box) or stalled: ipopt
+    import casadi as ca
+
     lifted = _solve_lifted(ca, H, g, lower, upper, n_links, start, max_iter, scale, theta0, margins)
     if lifted is not None:
         return lifted

@@ -20,6 +20,7 @@ import numpy as np
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.consistency import solve_lmi
+from sysid.estimation.prior_path import solve_prior_path
 from sysid.estimation.qp import QPProblem, QPSolution, active_bounds, solve_inside_bounds, solve_verified
 from sysid.median import median
 from sysid.model.physical import LinkConsistency, link_consistency
@@ -262,8 +263,10 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
     """:func:`qp_estimate` for each prior weight of ``priors`` on the same normal equations.
 
     The variable scales and the null-space projector depend on the data and the bounds, not on
-    the weight, so they are built once; each weight is then one small QP. Cross-validation
-    solves every fold for every candidate weight (:func:`sysid.estimation.select.cv_scores`).
+    the weight, so they are built once; the weights share one eigen-decomposition of the
+    unbounded block (:func:`sysid.estimation.prior_path.solve_prior_path`), and a weight it
+    cannot solve is one small QP of its own. Cross-validation solves every fold for every
+    candidate weight (:func:`sysid.estimation.select.cv_scores`).
 
     Returns:
         (p,) parameters per weight, in order; None where that QP failed.
@@ -272,9 +275,17 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
     scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
     weights = np.ones(len(ne.joints))  # the rows the sums have (one for folds pooled over joints)
+    # H(w) = H₀ + w·D with D the unit-weight prior (diagonal): one eigen-decomposition for all weights
+    base_problem, _ = _problem(ne, weights, nominal, bounds, replace(options, prior=0.0), scale, proj)
+    d = np.diag(prior_matrix(ne.names, nominal, ne.weighted(weights)[0], 1.0)[0])
+    path = solve_prior_path(base_problem.H, base_problem.g, d, -d * nominal, bounds.lower, bounds.upper, scale,
+                            [float(w) for w in priors])
     out: list[np.ndarray | None] = []
     guess = None  # the previous weight's active bounds: neighbouring weights mostly share them
-    for w in priors:
+    for k, w in enumerate(priors):
+        if path is not None and path[k] is not None:
+            out.append(path[k])
+            continue
         problem, _ = _problem(ne, weights, nominal, bounds, replace(options, prior=float(w)), scale, proj)
         try:
             x = solve_inside_bounds(problem, options.solver, guess=guess)

@@ -291,9 +291,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
             spec = replace(spec, trim_s=trim_s)
         report = None if progress is None or quiet.is_set() else (lambda d, t: progress(path.name, d, t))
         counted = _Counter()
-        chunk = settings.chunk
-        if chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
-            chunk = _cv_chunk(first.n_samples, spec, dt)  # the whole file is in its first block
+        part_size = None
+        if settings.chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
+            # the whole file is in its first block: CV_BLOCKS time blocks cut from the fit's own
+            # windows, so the chosen candidate's blocks sum to the fit's data (no second pass)
+            part_size = _cv_chunk(first.n_samples, spec, dt)
         if head:  # the file's first CV_HEAD_SAMPLES, whole blocks (a shorter file is read whole)
             blocks = itertools.islice(blocks, max(0, -(-CV_HEAD_SAMPLES // BLOCK_SAMPLES) - 1))
         stream = itertools.chain([first], blocks)
@@ -305,8 +307,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if stats is not None:
             stream = stats.watch(stream)
         ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
-                                      chunk, workers, report,
-                                      where=str(path), executor=executor, parts=parts)
+                                      settings.chunk, workers, report,
+                                      where=str(path), executor=executor, parts=parts, part_size=part_size)
         if path not in hashes:  # once per file, not per pass (a 1 h, 1 kHz log is gigabytes)
             hashes[path] = sha256_of(path)
         info = {"path": str(path), "sha256": hashes[path], "samples_raw": counted.samples,
@@ -358,20 +360,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # data diagnostics) come from one plain read of the whole file
     chooses = auto_cutoff or settings.prior == "auto" or is_auto(settings.friction)
     long_files = {path for path in train_files if chooses and heads[path][1] >= BLOCK_SAMPLES}
-    first_parts: list[list] = []
-    first_inputs = []
     # with a long file, the folds are only scored in total (the fit reads every file again);
     # --friction auto scores them joint by joint
     pool = bool(long_files) and not is_auto(settings.friction)
-    for path, stat in zip(train_files, stats):
-        parts: list = _FoldGroups(pooled=pool)
-        if path in long_files:
-            for _ in stat.watch(read(path, BLOCK_SAMPLES)):
-                pass
-        _, info = normal_equations(path, candidates[0] if candidates else None, parts,
-                                   None if path in long_files else stat, common_trim, head=path in long_files)
-        first_parts.append(parts)
-        first_inputs.append(info)
 
     def folds(parts_by_file: list[list]) -> list:
         # different trajectories are the honest test of what the fit must do (predict motion it
@@ -387,53 +378,61 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         return list(parts_by_file[0])
 
     priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
-    n_folds = len(folds(first_parts))
-    first_cutoff = candidates[0] if candidates else None
     pairs = [(c, w) for c in (candidates or (None,)) for w in priors]
-    scoring = n_folds >= 2 and len(pairs) > 1
     table: dict[tuple, float | None] = {}
     # each cut-off is scored as soon as its blocks are accumulated, for every prior at once; only
     # the best cut-off so far keeps its blocks (the friction choice and the fit need them), so
     # memory holds two candidates' blocks, not all of them
     kept: dict = {}
-    # a forked candidate returns its blocks only where they are used: by --friction auto, or as
-    # the fit's own data when windows are given (--chunk); else the fit re-reads the chosen
-    # cut-off's record (below), and the blocks of every candidate at once would cost the parent
-    # their memory (16 groups of 4 MB per candidate for a 12-joint arm)
-    keep_parts = is_auto(settings.friction) or settings.chunk is not None
-
-    def scores_of(c, parts_by_file: list[list]) -> dict:
-        if not scoring:
-            return {}
-        return cv_scores(regressor, [view(f) for f in folds(parts_by_file)], bounds, cv_options, base, priors)
+    # a candidate returns its blocks only where they are used, by --friction auto; else each
+    # file's sum (the fit's data: the blocks are cut from the fit's own windows), as the blocks of
+    # every forked candidate at once would cost the parent their memory (16 groups of 4 MB per
+    # candidate for a 12-joint arm)
+    keep_parts = is_auto(settings.friction)
 
     def keep(c, scores: dict, parts_by_file: list, inputs: list) -> None:
         table.update({(c, w): v for w, v in scores.items()})
         if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
             kept.update(cutoff=c, parts=parts_by_file, inputs=inputs)
 
-    def candidate(c) -> tuple[dict, list, list]:
-        """One cut-off's pass and scores (in a forked worker when there are cores to spare)."""
-        c_parts, c_inputs = [], []
-        for path in train_files:
+    def candidate(c, watch: Sequence[LogStats | None] | None = None) -> tuple[dict, list, list, int]:
+        """One cut-off's pass and scores (in a forked worker when there are cores to spare), and
+        its number of folds; ``watch`` collects the files' statistics on the way."""
+        c_parts, c_inputs, c_sums = [], [], []
+        for k, path in enumerate(train_files):
             parts = _FoldGroups(pooled=pool)
-            c_inputs.append(normal_equations(path, c, parts, trim_s=common_trim, head=path in long_files)[1])
+            ne, info = normal_equations(path, c, parts, None if watch is None else watch[k], trim_s=common_trim,
+                                        head=path in long_files)
+            c_inputs.append(info)
             c_parts.append(parts)
-        return scores_of(c, c_parts), c_inputs, c_parts if keep_parts else [[None] * len(ps) for ps in c_parts]
+            c_sums.append([ne])
+        n = len(folds(c_parts))
+        scores = (cv_scores(regressor, [view(f) for f in folds(c_parts)], bounds, cv_options, base, priors)
+                  if n >= 2 and len(pairs) > 1 else {})
+        return scores, c_inputs, c_parts if keep_parts else c_sums, n
 
-    keep(first_cutoff, scores_of(first_cutoff, first_parts), first_parts, first_inputs)
-    del first_parts
-    # the other candidates are independent passes: one per forked worker (one per usable core by
-    # default), each returning its scores, not its blocks; the same numbers as one after the
-    # other. Not with a Dask executor (it has its own workers), nor with a long file, whose
+    for path, stat in zip(train_files, stats):  # a long file's statistics: one plain read of the whole file
+        if path in long_files:
+            for _ in stat.watch(read(path, BLOCK_SAMPLES)):
+                pass
+    # the candidates are independent passes: one per forked worker (one per usable core by
+    # default), each returning its scores and sums, not its blocks; the same numbers as one after
+    # the other. Not with a Dask executor (it has its own workers), nor with a long file, whose
     # passes already spread their windows over the workers (nested pools would multiply them)
     workers = 1 if executor is not None or long_files else min(settings.workers, usable_cores())
-    if workers > 1:  # short logs only: at most 8 candidates' few blocks come back at once
-        results = iter(fork_map(candidate, candidates[1:], workers, in_child=quiet.set))
-    else:  # one after the other, each dropped unless it is the best so far
-        results = (candidate(c) for c in candidates[1:])
-    for c, (scores, c_inputs, c_parts) in zip(candidates[1:], results):
+    cutoffs = candidates or (None,)
+    if workers > 1 and len(cutoffs) > 1:  # short logs only: at most 8 candidates' sums come back at once
+        for path, stat in zip(train_files, stats):  # each file is one block, read already
+            for _ in stat.watch(iter([whole[path]])):
+                pass
+        results = iter(fork_map(candidate, cutoffs, workers, in_child=quiet.set))
+    else:  # one after the other, each dropped unless it is the best so far; the first collects the statistics
+        watch = [None if path in long_files else stat for path, stat in zip(train_files, stats)]
+        results = (candidate(c, watch if k == 0 else None) for k, c in enumerate(cutoffs))
+    n_folds = 0
+    for c, (scores, c_inputs, c_parts, n_folds) in zip(cutoffs, results):
         keep(c, scores, c_parts, c_inputs)
+    scoring = n_folds >= 2 and len(pairs) > 1
 
     if scoring:
         ok = {k: v for k, v in table.items() if v is not None}
@@ -472,16 +471,14 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
               "friction: ") + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}",
              progress)
     diagnostics = diagnose(stats, robot, regressor.friction)
-    several = settings.chunk is None and any(len(ps) > 1 for ps in chosen_parts)
-    returned = all(p is not None for ps in chosen_parts for p in ps)  # not kept by a forked candidate
-    if several or long_files or not returned:
-        # the fit itself on the default windows: the cross-validation blocks differ from the whole
-        # record's processing by ~1e-5 relative (measured, not yet explained), and a long file's
-        # cross-validation pass read its head only. The same samples as the candidates were
-        # compared on (the longest settling): on the Kinova torque-sensor logs the chosen cut-off's
-        # own, shorter trim gave 20.4 % held out against 21.9 %, but on noise-free 1 kHz MuJoCo
-        # logs its edge samples cost 1.4x the true parameters' processing error (0.35x with this
-        # trim), and the Kinova gain is within what 8 % more or fewer samples move those logs
+    if long_files:
+        # a long file's cross-validation pass read its head only: the fit reads every file again
+        # (a short file's blocks were cut from the fit's own windows: their sum is its data). The
+        # same samples as the candidates were compared on (the longest settling): on the Kinova
+        # torque-sensor logs the chosen cut-off's own, shorter trim gave 20.4 % held out against
+        # 21.9 %, but on noise-free 1 kHz MuJoCo logs its edge samples cost 1.4x the true
+        # parameters' processing error (0.35x with this trim), and the Kinova gain is within what
+        # 8 % more or fewer samples move those logs
         whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
         chosen_parts = [[ne] for ne, _ in whole_passes]
         chosen_inputs = [info for _, info in whole_passes]

@@ -134,7 +134,7 @@ def base_parameters(regressor: Regressor, n_samples: int | None = None, seed: in
     nonzero = scale > ZERO_COLUMN_RTOL * float(np.max(scale, initial=0.0))
     wn = np.zeros_like(w)
     wn[:, nonzero] = w[:, nonzero] / scale[nonzero]
-    diag, perm = pivoted_qr(wn)  # LAPACK's geqp3 pivots, in numpy (no scipy import on the fit path)
+    diag, perm = _cached_pivoted_qr(wn)  # LAPACK's geqp3 pivots, in numpy (no scipy import on the fit path)
     diag = np.abs(diag)
     rank = int(np.sum(diag > RANK_TOL * diag[0]))
     base = np.sort(perm[:rank])
@@ -149,3 +149,42 @@ def base_parameters(regressor: Regressor, n_samples: int | None = None, seed: in
     e_mat[:, dependent] = k_mat
     cond = float(np.linalg.cond(w_base / np.linalg.norm(w_base, axis=0)))
     return BaseParameters(tuple(regressor.names), base, dependent, k_mat, e_mat, cond)
+
+
+def _cached_pivoted_qr(wn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pivoted_qr` of ``wn``, kept in the kernel cache under the hash of its bytes.
+
+    The factorisation is a Python loop over the columns (30-40 ms for a 7-joint arm, 4 % of a
+    whole CSV-to-params job); its result depends only on ``wn``, the regressor at the seeded
+    random states, so an entry named by ``wn``'s sha256 is exact for any robot, URDF or friction
+    set that gives the same matrix, and stale for none. A cache that cannot be read or written
+    costs the factorisation, nothing else.
+    """
+    import hashlib
+    import json
+    import os
+    import tempfile
+
+    from sysid.regressor.kernel import cache_folder
+
+    wn = np.ascontiguousarray(wn, dtype=float)
+    digest = hashlib.sha256(repr(wn.shape).encode() + wn.tobytes()).hexdigest()[:32]
+    try:
+        entry = cache_folder() / f"pivots_{digest}.json"
+    except OSError:
+        return pivoted_qr(wn)
+    try:
+        saved = json.loads(entry.read_text(encoding="utf-8"))
+        diag, perm = np.array(saved["diag"], dtype=float), np.array(saved["perm"], dtype=np.intp)
+        if diag.shape == (min(wn.shape),) and sorted(perm.tolist()) == list(range(wn.shape[1])):
+            return diag, perm
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    diag, perm = pivoted_qr(wn)
+    try:
+        with tempfile.NamedTemporaryFile("w", dir=entry.parent, delete=False, suffix=".tmp") as tmp:
+            json.dump({"diag": diag.tolist(), "perm": perm.tolist()}, tmp)  # repr of floats: exact
+        os.replace(tmp.name, entry)
+    except OSError:
+        pass
+    return diag, perm

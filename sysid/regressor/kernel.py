@@ -46,7 +46,7 @@ from sysid.errors import InputError, ModelError
 if TYPE_CHECKING:  # pragma: no cover
     from sysid.regressor.regressor import Regressor
 
-__all__ = ["Kernel", "backend_setting", "build_shared_library", "compiled_kernel", "kernel_cache_dir", "prepare_kernel",
+__all__ = ["Kernel", "backend_setting", "build_shared_library", "cache_folder", "compiled_kernel", "kernel_cache_dir", "prepare_kernel",
            "prepare_robot_kernel"]
 
 #: Largest error of a kernel against pinocchio on the probe states, relative to max |Y|.
@@ -143,7 +143,8 @@ def _compiler() -> str | None:
     return None
 
 
-def _folder() -> Path:
+def cache_folder() -> Path:
+    """The cache folder, created (:func:`kernel_cache_dir`, else a per-user temporary one when that is not writable)."""
     folder = kernel_cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -160,16 +161,16 @@ def _indexed(key: str) -> Path | None:
     names the library, so without the index a cached kernel still paid for its source.
     """
     try:
-        name = (_folder() / f"index_{key[:32]}.txt").read_text(encoding="utf-8").strip()
+        name = (cache_folder() / f"index_{key[:32]}.txt").read_text(encoding="utf-8").strip()
     except OSError:
         return None
-    path = _folder() / name
+    path = cache_folder() / name
     return path if name.startswith("sysid_y_") and path.is_file() else None
 
 
 def _index(key: str, path: Path) -> None:
     """Remember which library a regressor key uses (atomically; a failure only costs the next process 0.4 s)."""
-    entry = _folder() / f"index_{key[:32]}.txt"
+    entry = cache_folder() / f"index_{key[:32]}.txt"
     try:
         with tempfile.NamedTemporaryFile("w", dir=entry.parent, delete=False, suffix=".tmp") as tmp:
             tmp.write(path.name)
@@ -185,7 +186,7 @@ def _build(source: str) -> Path:
     kinematics, joints and friction columns, whatever their inertias) share one.
     """
     digest = hashlib.sha256(source.encode()).hexdigest()[:24]
-    folder = _folder()
+    folder = cache_folder()
     target = folder / f"sysid_y_{digest}.so"
     if target.is_file():
         return target

@@ -100,8 +100,12 @@ def test_demo_writes_every_output(demo):
 # parameters, warnings; with scipy's solves the numpy pivoted QR and lazy imports give ae60be2d… exactly);
 # 4c3b2486… the CV QPs share their set-up per fold (scales, projector), eliminate the unbounded
 # variables before the active set and try the previous weight's active bounds: against ae60be2d… only
-# the 56 CV scores moved, by at most 2.9e-13 relative (same choice, parameters, warnings).
-DEMO_PARAMS_DIGEST = "4c3b24861bbbdc0b779e967fc03716ca47b779e187ee4f2c7ca22cd141a901f4"
+# the 56 CV scores moved, by at most 2.9e-13 relative (same choice, parameters, warnings);
+# e951a7b3… the CV blocks cut from the fit's own windows (the fit sums them), the LMI step by the
+# numpy barrier method (ipopt the fallback) and the CV priors along one eigen-decomposition per
+# fold: against 4c3b2486… the parameters moved by at most 1.7e-10 of their std, the CV scores by
+# 3.8e-13 relative, the RMSEs by 3.9e-13 (same choice, warnings).
+DEMO_PARAMS_DIGEST = "e951a7b382aae88d554a76dd40ab5d641b106bc2fffbdf8433a23072781c4ba9"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),

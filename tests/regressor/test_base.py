@@ -67,3 +67,30 @@ def test_combinations_are_readable(ever6):
     # the classic grouping: link 1's inertia about its axis absorbs link 2's inertia about joint 2's axis
     assert any(c.startswith("r_link1.Iyy") and "r_link2.Izz" in c for c in combos)
     assert base.E.shape == (14, 24) and set(base.to_dict()) == {"names", "combinations", "base_index", "E"}
+
+
+def test_cached_pivots_give_the_same_base_parameters_and_survive_a_bad_entry(tmp_path, monkeypatch):
+    """The pivoted QR is kept in the cache under its input's hash: a second call reads it and
+    gives the same base parameters bit for bit; an entry that does not parse is recomputed."""
+    import sysid.regressor.base as base_mod
+
+    monkeypatch.setenv("SYSID_CACHE_DIR", str(tmp_path / "cache"))
+    reg = Regressor(load_robot("ever6"))
+    first = base_parameters(reg)  # computes and writes the entry
+    entries = list((tmp_path / "cache").glob("pivots_*.json"))
+    assert len(entries) == 1
+
+    def not_again(a):
+        raise AssertionError("the cached pivots were not used")
+
+    monkeypatch.setattr(base_mod, "pivoted_qr", not_again)
+    second = base_parameters(reg)  # from the entry: the factorisation is not run
+    for a, b in ((first.E, second.E), (first.base_index, second.base_index), (first.K, second.K)):
+        assert np.array_equal(a, b)
+    assert first.condition_number == second.condition_number
+    entries[0].write_text("{not json", encoding="utf-8")
+    monkeypatch.undo()
+    monkeypatch.setenv("SYSID_CACHE_DIR", str(tmp_path / "cache"))
+    third = base_parameters(reg)
+    assert np.array_equal(third.E, first.E)
+    assert entries[0].read_text(encoding="utf-8").startswith("{\"diag\"")  # rewritten
