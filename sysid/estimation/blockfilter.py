@@ -7,12 +7,15 @@ recursion (BLAS products over all columns at once, ~5 ns per column and sample f
 multiple of the decimation step, so the backward pass evaluates only the kept samples; the
 output equals ``lowpass`` to rounding (relative 1e-13, a test checks it).
 
-Columns go through the filter :data:`COLUMN_GROUP` at a time: the forward pass's output spans
-the whole window (plus its padding), so for all 310 columns of a 28 000-sample window (a 2 Hz
-cut-off's margins at 1 kHz) it was another 70 MB beside the regressor itself; a group of 64
-needs 14 MB. Groups start at multiples of 64, so each column meets the BLAS kernels at the
-same alignment as in one product over all columns and the numbers are the same bits (checked
-by a test; a group starting off that grid rounds differently, at 1e-12 relative).
+Columns go through the filter in groups of at most :data:`GROUP_ELEMENTS` samples × columns:
+the forward pass's output spans the whole window (plus its padding), so for all 310 columns of
+a 28 000-sample window (a 2 Hz cut-off's margins at 1 kHz) it was another 70 MB beside the
+regressor itself; a group of 64 needs 14 MB. A short window takes every column in one group
+(the Python loops of a pass run once, not once per 64 columns: 30 % of a 3000-sample pass of
+202 columns). Groups are multiples of :data:`COLUMN_GROUP` wide and start on that grid, so
+each column meets the BLAS kernels at the same alignment as in one product over all columns
+and the numbers are the same bits (checked by a test; a group starting off that grid rounds
+differently, at 1e-12 relative).
 """
 
 from __future__ import annotations
@@ -24,10 +27,12 @@ import numpy as np
 from sysid.signals.filtering import Preprocessing, lowpass
 from sysid.signals.iir import SosFilter
 
-__all__ = ["COLUMN_GROUP", "parallel_lowpass"]
+__all__ = ["COLUMN_GROUP", "GROUP_ELEMENTS", "parallel_lowpass"]
 
-#: Columns filtered together (a multiple of every BLAS kernel's column unrolling).
+#: Column groups are multiples of this wide (a multiple of every BLAS kernel's column unrolling).
 COLUMN_GROUP = 64
+#: Samples × columns of one group's forward pass, at most (14 MB; one group is never narrower than COLUMN_GROUP).
+GROUP_ELEMENTS = 28_000 * COLUMN_GROUP
 
 
 @functools.lru_cache(maxsize=16)
@@ -60,10 +65,11 @@ def parallel_lowpass(x: np.ndarray, spec: Preprocessing, dt: float, keep: np.nda
     if bf.P % step or np.any(np.diff(keep) != step):
         return bf.filtfilt(x)[keep]
     columns = x.shape[1]
-    if columns <= COLUMN_GROUP:
+    width = COLUMN_GROUP * max(1, GROUP_ELEMENTS // (COLUMN_GROUP * (x.shape[0] + 2 * bf.padlen)))
+    if columns <= width:
         return bf.filtfilt(x, int(keep[0]), step)[: len(keep)]
     out = np.empty((len(keep), columns))
-    for lo in range(0, columns, COLUMN_GROUP):  # the forward pass's (W + 2·padlen, group) at a time
-        hi = min(lo + COLUMN_GROUP, columns)
+    for lo in range(0, columns, width):  # the forward pass's (W + 2·padlen, group) at a time
+        hi = min(lo + width, columns)
         out[:, lo:hi] = bf.filtfilt(x[:, lo:hi], int(keep[0]), step)[: len(keep)]
     return out

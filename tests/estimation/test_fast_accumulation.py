@@ -62,18 +62,27 @@ def test_block_filter_equals_sosfiltfilt(dt, width):
         np.testing.assert_allclose(parallel_lowpass(x, spec, dt, keep), ref[keep], rtol=0, atol=1e-13 * scale)
 
 
-def test_block_filter_in_column_groups_is_one_product_over_all_columns():
-    """Many columns are filtered COLUMN_GROUP at a time (bounded memory): the same bits as one
-    pass over all of them (single-threaded BLAS, groups on the 64-column grid), and lowpass to rounding."""
+@pytest.mark.parametrize("groups_of", [1, 2])
+def test_block_filter_in_column_groups_is_one_product_over_all_columns(monkeypatch, groups_of):
+    """Many columns of a long window are filtered in groups (bounded memory: GROUP_ELEMENTS),
+    one or several COLUMN_GROUPs wide: the same bits as one pass over all of them
+    (single-threaded BLAS, groups on the 64-column grid), and lowpass to rounding."""
+    import sysid.estimation.blockfilter as blockfilter
     from sysid.estimation.blockfilter import COLUMN_GROUP, _block_filter
     from sysid.threads import blas_threads
 
     spec, dt = Preprocessing.default_for(1e-3), 1e-3
     columns = 2 * COLUMN_GROUP + 22  # two whole groups and a narrow last one, like 310 = 4·64 + 54
     x = np.cumsum(np.random.default_rng(5).standard_normal((3000, columns)), axis=0)
+    # this window as if it were long: groups of groups_of·64 columns
+    monkeypatch.setattr(blockfilter, "GROUP_ELEMENTS", groups_of * COLUMN_GROUP * (3000 + 2 * _block_filter(spec, dt).padlen))
+    calls = []
+    real = blockfilter.SosFilter.filtfilt
+    monkeypatch.setattr(blockfilter.SosFilter, "filtfilt", lambda self, v, *a: calls.append(v.shape[1]) or real(self, v, *a))
     keep = np.arange(400, 2600, spec.decimate)
     with blas_threads(1):
         grouped = parallel_lowpass(x, spec, dt, keep)
+        assert calls == [groups_of * COLUMN_GROUP] * (2 // groups_of) + [columns % (groups_of * COLUMN_GROUP)]
         whole = _block_filter(spec, dt).filtfilt(x, int(keep[0]), spec.decimate)[: len(keep)]
     assert np.array_equal(grouped, whole)
     ref = lowpass(x, spec, dt)[keep]
