@@ -4,8 +4,9 @@ The accumulation runs one window per process; a multi-threaded BLAS inside each 
 starts one thread per core) over-subscribes the machine as soon as several processes, or
 other jobs, share it: the issue measured accumulation 3-10x slower under load. The window
 work therefore runs with the BLAS pools capped at one thread (:func:`blas_threads`, through
-``threadpoolctl``, which reaches the BLAS numpy and scipy actually loaded), and parallelism
-comes from processes, at most one per usable core (:func:`usable_cores`).
+``threadpoolctl``, which reaches the BLAS numpy and scipy actually loaded; not needed where the
+environment started them at one thread, as the CLI does), and parallelism comes from
+processes, at most one per usable core (:func:`usable_cores`).
 """
 
 from __future__ import annotations
@@ -64,6 +65,19 @@ def resolve_workers(workers: int | str) -> int:
     return int(workers)
 
 
+def _env_pins_one_thread() -> bool:
+    """Whether the environment sizes OpenBLAS's and MKL's pools at one thread (each reads its own
+    variable, else ``OMP_NUM_THREADS``), as :func:`one_blas_thread_by_default` leaves it for the CLI.
+
+    The pools are sized when numpy loads, so a value changed later does not count; a process that
+    sets these after importing numpy is capped as if they were unset only if it also unsets them.
+    Importing ``threadpoolctl`` and its first scan of the loaded libraries cost 30-40 ms, in each
+    forked worker too: 8 % of a whole 30 s CSV fit (issue 16), for a cap that changes nothing here.
+    """
+    omp = os.environ.get("OMP_NUM_THREADS")
+    return all(os.environ.get(name, omp) == "1" for name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"))
+
+
 _cap_lock = threading.Lock()
 _cap_state: dict = {"depth": 0, "limits": None}
 
@@ -77,6 +91,9 @@ def blas_threads(n: int = 1) -> Iterator[None]:
     ``threadpool_limits`` contexts left in another order than they were entered restored the
     wrong value and left the process at one BLAS thread after the fit.
     """
+    if n == 1 and _env_pins_one_thread():  # the pools started at one thread: nothing to cap
+        yield
+        return
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # not installed: nothing to cap with (the runtime dependency is declared)

@@ -8,8 +8,10 @@ import pytest
 from sysid.threads import blas_threads, resolve_workers, usable_cores
 
 
-def test_blas_is_capped_inside_and_restored_after() -> None:
+def test_blas_is_capped_inside_and_restored_after(monkeypatch) -> None:
     threadpoolctl = pytest.importorskip("threadpoolctl")
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):  # as for a library user
+        monkeypatch.delenv(name, raising=False)
 
     def blas_threads_now() -> list[int]:
         return [p["num_threads"] for p in threadpoolctl.threadpool_info() if p["user_api"] == "blas"]
@@ -22,15 +24,40 @@ def test_blas_is_capped_inside_and_restored_after() -> None:
         assert blas_threads_now() == before
 
 
+def test_an_environment_that_pins_one_thread_needs_no_cap(monkeypatch) -> None:
+    """The CLI starts numpy with one BLAS thread (OPENBLAS/OMP/MKL_NUM_THREADS=1): blas_threads
+    then leaves threadpoolctl alone (30-40 ms of import and library scan per process); a
+    variable asking for more threads brings the cap back."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    calls = []
+    real = threadpoolctl.threadpool_limits
+    monkeypatch.setattr(threadpoolctl, "threadpool_limits", lambda *a, **k: calls.append(a) or real(*a, **k))
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.setenv(name, "1")
+    with blas_threads(1):
+        pass
+    assert calls == []
+    monkeypatch.setenv("MKL_NUM_THREADS", "4")
+    with blas_threads(1):
+        pass
+    assert len(calls) == 1
+    monkeypatch.delenv("MKL_NUM_THREADS")  # MKL then reads OMP_NUM_THREADS, which says 1
+    with blas_threads(1):
+        pass
+    assert len(calls) == 1
+
+
 @pytest.mark.xfail(strict=False, reason=(
     "found 2026-12-15: a cap entered from a non-main thread does not show in threadpool_info on "
     "this OpenBLAS (scipy_openblas64 0.3.31: inside the thread it reads 2); the assertion used to "
     "run inside the thread, where pytest only warns, so the test passed without checking it"))
-def test_overlapping_caps_from_threads_restore_the_original_count() -> None:
+def test_overlapping_caps_from_threads_restore_the_original_count(monkeypatch) -> None:
     """Two windows in two threads (a threaded Dask worker) leave their caps in crossed order."""
     import threading
 
     threadpoolctl = pytest.importorskip("threadpoolctl")
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):  # the threadpoolctl path
+        monkeypatch.delenv(name, raising=False)
 
     def blas_threads_now() -> list[int]:
         return [p["num_threads"] for p in threadpoolctl.threadpool_info() if p["user_api"] == "blas"]

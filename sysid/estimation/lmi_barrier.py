@@ -37,8 +37,9 @@ BARRIER_GAP_RTOL: float = 1e-14
 #: number of 2.5e13 on the Kinova current logs: Newton stalls at t ~ 1e11), the last centred
 #: point is returned if its certified gap is below this fraction (as ipopt's acceptable level).
 BARRIER_ACCEPTABLE_RTOL: float = 1e-12
-#: The barrier weight grows by this factor per centring (10–50 cost about the same here).
-_MU: float = 20.0
+#: The barrier weight grows by this factor per centring (100: 18 ms on the Panda bench, 30 ms on
+#: the Kinova logs, against 21 and 30–90 ms with 20, same minimisers to 1e-14 |f|).
+_MU: float = 100.0
 #: Newton steps per centring and in all, at most (a run needs 30–60 in all).
 _MAX_INNER, _MAX_TOTAL = 60, 400
 #: Centred when the Newton decrement λ² is below this (the barrier is then within λ²/2 of its
