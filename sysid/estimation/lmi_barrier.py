@@ -10,15 +10,19 @@ solves it in a few tens of 84 × 84 linear solves:
 
 for increasing t, with ``y = φ / scale``, ``S_k = J(φ_k) − J_min,k`` and the finite bounds only.
 Each centring step is a damped Newton step with a backtracking line search that keeps every
-``S_k`` positive definite and every bound slack positive. On the central path the duality gap
-is exactly ``m / t`` (m: 4 per link plus one per finite bound; the barrier's dual point
-``Z_k = S_k⁻¹ / t`` certifies it), so the loop stops at a gap it can vouch for, not at an
-iteration count.
+``S_k`` positive definite and every bound slack positive; a centring that fails (the Hessian's
+condition grows with t) is retried from the last centred point with a smaller increase of t.
+On the central path the duality gap is exactly ``m / t`` (m: 4 per link plus one per finite
+bound; the barrier's dual point ``Z_k = S_k⁻¹ / t`` certifies it), so the loop stops at a gap
+it can vouch for, not at an iteration count.
 
-What the caller gets is the same minimiser CasADi's ipopt finds (the reference, kept as the
-fallback): CasADi spent 0.12 s of a 1.1 s whole job building and running ipopt for the Panda,
-this takes ~10 ms. When it cannot start (a start point outside the box, a Hessian that is not
-positive definite) or does not reach its gap, it returns None and the caller runs ipopt.
+CasADi's ipopt on the log-Cholesky form (the reference, kept as the fallback) spent 0.12 s of
+a 1.1 s whole job on the Panda bench building and running its solver; this takes ~20 ms. On the
+180 LMI problems of the Kinova cross-validation table (``python -m tests.kinova_lmi``) its
+minimum is never above ipopt's by more than 3e-13 |f|, it is below in 12 (ipopt stopped short,
+by up to 3e-4 |f|, reporting success), and it converged where ipopt failed twice. When it
+cannot start (a start point outside the box, a Hessian that is not positive definite) or
+reaches no acceptable gap, it returns None and the caller runs ipopt.
 """
 
 from __future__ import annotations
@@ -37,11 +41,13 @@ BARRIER_GAP_RTOL: float = 1e-14
 #: number of 2.5e13 on the Kinova current logs: Newton stalls at t ~ 1e11), the last centred
 #: point is returned if its certified gap is below this fraction (as ipopt's acceptable level).
 BARRIER_ACCEPTABLE_RTOL: float = 1e-12
-#: The barrier weight grows by this factor per centring (100: 18 ms on the Panda bench, 30 ms on
-#: the Kinova logs, against 21 and 30–90 ms with 20, same minimisers to 1e-14 |f|).
+#: The barrier weight grows by this factor per centring (a failed centring retries with its
+#: square root). Measured on the Panda bench and the 180 Kinova LMI problems: 100 takes 19 ms
+#: and 37–52 ms (median), 20 takes 33 and 49 ms; the same minimisers to 1e-14 |f|.
 _MU: float = 100.0
-#: Newton steps per centring and in all, at most (a run needs 30–60 in all).
-_MAX_INNER, _MAX_TOTAL = 60, 400
+#: Newton steps per centring and in all, at most (a run needs 30–80 in all); per centring once
+#: an acceptable point is in hand.
+_MAX_INNER, _MAX_TOTAL, _MAX_INNER_ACCEPTABLE = 60, 400, 12
 #: Centred when the Newton decrement λ² is below this (the barrier is then within λ²/2 of its
 #: minimum along the path, a fraction of the gap m/t it certifies). Below _STALLED, a step that
 #: no longer halves λ² or whose line search finds no decrease is at the rounding floor of t·f
@@ -121,7 +127,8 @@ def solve_lmi_barrier(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np
     gap_tol = BARRIER_GAP_RTOL * (1.0 + abs(f0))
     t = m / max(f0 - f_min, gap_tol)
 
-    def change(y: np.ndarray, step: np.ndarray, slope: float, curve: float, alpha: float) -> float | None:
+    def change(y: np.ndarray, step: np.ndarray, t: float, slope: float, curve: float, alpha: float,
+               logdet_now: np.ndarray | None) -> float | None:
         """The barrier at y + α·step minus at y, from differences (no cancellation of t·f at large t)."""
         trial = y + alpha * step
         if np.any(has_lo & (trial <= lo)) or np.any(has_hi & (trial >= hi)):
@@ -136,19 +143,10 @@ def solve_lmi_barrier(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np
         value -= float(np.sum(np.log1p(-alpha * step[has_hi] / (hi[has_hi] - y[has_hi]))))
         return value
 
-    steps = 0
-    acceptable = BARRIER_ACCEPTABLE_RTOL * (1.0 + abs(f0))
-    centred = None  # the last centred point, if its gap is acceptable
-
-    def give_up() -> np.ndarray | None:
-        return None if centred is None else centred * scale
-
-    while True:
+    def centre(y: np.ndarray, t: float, budget: int) -> tuple[np.ndarray | None, int]:
+        """Newton's method on the barrier at weight t from y: (the centred point or None, steps used)."""
         previous = np.inf
-        for _ in range(_MAX_INNER):
-            steps += 1
-            if steps > _MAX_TOTAL:
-                return give_up()
+        for used in range(1, budget + 1):
             grad = t * (hs @ y + gs)
             hess = t * hs
             d_lo = np.where(has_lo, y - lo, np.inf)
@@ -164,32 +162,51 @@ def solve_lmi_barrier(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np
             try:
                 step = -d * np.linalg.solve(hess * np.outer(d, d), d * grad)
             except np.linalg.LinAlgError:
-                return give_up()
+                return None, used
             decrement = float(-grad @ step)  # λ², the Newton decrement squared
             if not np.isfinite(decrement):
-                return give_up()
+                return None, used
             if decrement <= _CENTRED or (decrement <= _STALLED and decrement > 0.5 * previous):
-                break  # centred, or at the rounding floor of this t (Newton no longer halves λ²)
+                return y, used  # centred, or at the rounding floor of this t (Newton no longer halves λ²)
             previous = decrement
             slope, curve = float(step @ (hs @ y + gs)), float(step @ hs @ step)
             logdet_now = _logdet(cones(y)) if n_links else None
             alpha = 1.0
-            while True:
-                value = change(y, step, slope, curve, alpha)
+            while alpha >= 1e-10:
+                value = change(y, step, t, slope, curve, alpha, logdet_now)
                 if value is not None and value <= -0.25 * alpha * decrement:
                     break
                 alpha *= 0.5
-                if alpha < 1e-10:
-                    break
             if alpha < 1e-10:  # no decrease left to find: centred to rounding, or stuck
-                if decrement <= _STALLED:
-                    break
-                return give_up()
+                return (y if decrement <= _STALLED else None), used
             y = y + alpha * step
-        else:
-            return give_up()
-        if m / t <= gap_tol:
-            return y * scale
-        if m / t <= acceptable:
-            centred = y.copy()
-        t *= _MU
+        return None, budget
+
+    # Path following: centre, certify, raise t. A centring that fails (the Newton direction is
+    # no longer accurate enough: the Hessian's condition grows with t) is retried from the last
+    # centred point with a smaller growth factor; once a point's gap is acceptable, a failure
+    # ends the run with it, after a short budget (the rounding floor is not worth 60 steps).
+    steps, factor = 0, _MU
+    acceptable = BARRIER_ACCEPTABLE_RTOL * (1.0 + abs(f0))
+    good: np.ndarray | None = None  # the last centred point whose gap is acceptable
+    last: tuple[np.ndarray, float] | None = None  # the last centred point and its t
+    while steps < _MAX_TOTAL:
+        budget = min(_MAX_INNER if good is None else _MAX_INNER_ACCEPTABLE, _MAX_TOTAL - steps)
+        found, used = centre(y, t, budget)
+        steps += used
+        if found is not None:
+            y = found
+            if m / t <= gap_tol:
+                return y * scale
+            if m / t <= acceptable:
+                good = y.copy()
+            last = (y.copy(), t)
+            t *= factor
+            continue
+        if good is not None:
+            return good * scale
+        if last is None or factor < 2.0:
+            return None
+        factor = float(np.sqrt(factor))
+        y, t = last[0].copy(), last[1] * factor
+    return None if good is None else good * scale
