@@ -16,7 +16,7 @@ import threading
 import os
 from collections.abc import Callable, Iterable, Iterator
 
-__all__ = ["BLAS_ENV", "blas_threads", "fork_map", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
+__all__ = ["BLAS_ENV", "Background", "blas_threads", "fork_background", "fork_map", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
 
 #: The variables that size the BLAS/OpenMP pools numpy and scipy start when they load.
 BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -141,3 +141,53 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     finally:
         _FORK_TASK.clear()
 
+
+
+def _fork_background_call():
+    return _FORK_TASK["background"]()
+
+
+class Background:
+    """A call running in a forked process (:func:`fork_background`), or deferred to :meth:`result`."""
+
+    def __init__(self, fn: Callable, pool=None, pending=None) -> None:
+        self._fn, self._pool, self._pending = fn, pool, pending
+
+    def result(self):
+        """The call's return value (its exception raised here); the process is gone after."""
+        if self._pool is None:
+            return self._fn()
+        try:
+            return self._pending.get()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """End the process, finished or not (nothing happens for a deferred call)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def __enter__(self) -> Background:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def fork_background(fn: Callable[[], object], workers: int, in_child: Callable[[], None] | None = None) -> Background:
+    """``fn()`` in a forked process while this one goes on (e.g. the validation pass beside the
+    fit), where the platform forks and ``workers`` > 1; else deferred to ``result()``, in this
+    process. ``fn`` may be a closure (the child inherits it; only the result is pickled).
+    """
+    import multiprocessing as mp
+
+    if workers <= 1 or "fork" not in mp.get_all_start_methods():
+        return Background(fn)
+    _FORK_TASK["background"] = fn
+    try:  # the worker is forked here, with the task in its copy of the globals
+        pool = mp.get_context("fork").Pool(1, initializer=in_child)
+    finally:
+        _FORK_TASK.pop("background", None)
+    return Background(fn, pool, pool.apply_async(_fork_background_call))

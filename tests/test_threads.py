@@ -174,3 +174,27 @@ def test_fork_map_raises_a_childs_error_here() -> None:
 
     with pytest.raises(InputError, match="item 2 is bad"):
         fork_map(bad, range(4), 2)
+
+
+def test_fork_background_runs_a_closure_beside_the_caller_and_raises_its_error() -> None:
+    import os
+
+    from sysid.errors import InputError
+    from sysid.threads import fork_background
+
+    here = os.getpid()
+    data = np.arange(5.0)
+
+    def work():
+        return os.getpid(), float(data.sum())  # a closure over this process's array
+
+    with fork_background(work, workers=2) as later:
+        pid, total = later.result()
+    assert total == 10.0 and pid != here  # computed in another process
+    assert fork_background(work, workers=1).result() == (here, 10.0)  # deferred, in this process
+
+    def fails():
+        raise InputError("val.csv: joints ['j7'] are missing; choose --joints among the dataset's")
+
+    with pytest.raises(InputError, match="j7"), fork_background(fails, workers=2) as later:
+        later.result()

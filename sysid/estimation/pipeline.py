@@ -263,7 +263,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     import threading
 
     from sysid.dataset import iter_dataset_chunks
-    from sysid.threads import fork_map, usable_cores
+    from sysid.threads import fork_background, fork_map, usable_cores
 
     whole: dict[Path, object] = {}  # logs shorter than one block, by path
     hashes: dict[Path, str] = {}  # sha256 of each input, by path
@@ -482,6 +482,39 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
         chosen_parts = [[ne] for ne, _ in whole_passes]
         chosen_inputs = [info for _, info in whole_passes]
+    chosen_cutoff = chosen_inputs[0]["preprocessing"]["cutoff_hz"]
+
+    def validation_passes() -> list:
+        return [normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
+                for path in validate_files]
+
+    # the validation files' passes do not depend on the fit: in a forked worker meanwhile
+    with fork_background(validation_passes, workers if validate_files else 1, in_child=quiet.set) as later:
+        result, selection, prior = _fit_with_fallbacks(regressor, chosen_parts, view, bounds, base, settings, table,
+                                                       cutoff, prior, scoring, selection)
+        passes = later.result()
+    result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
+    validation = []
+    validation_inputs = []
+    for path, (ne, info) in zip(validate_files, passes):
+        validation.append((str(path), metrics_of(view(ne), result.phi)))
+        validation_inputs.append(info)
+    result = replace(result, validation=tuple(validation))
+    inputs = [{k: v for k, v in info.items() if k != "dt"} for info in chosen_inputs]
+    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for info in validation_inputs]
+    extra = {"inputs": inputs, "validation_inputs": validation_inputs,
+             "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
+             "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
+    return result, extra
+
+
+def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bounds, base, settings: FitSettings,
+                        table: dict, cutoff, prior: float, scoring: bool, selection: dict):
+    """The fit of the chosen candidate's sums, and (selection, prior) as updated by a fallback.
+
+    Raises:
+        SolverError: the fit failed, and so did every fallback prior (when the prior was chosen).
+    """
     flat = [p for ps in chosen_parts for p in ps]
     total = flat[0]
     for part in flat[1:]:
@@ -506,27 +539,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         where = f" at cut-off {cutoff:g} Hz" if cutoff is not None else ""
         raise SolverError(f"every prior tried{where} failed; give --prior (and --cutoff) or drop --consistency lmi "
                           f"({'; '.join(failures)})")
-    warned = result.warnings
     if failures:
-        selection.update(prior=w, fallback=failures)
-        prior = w
-        warned = (f"fit-fallback: the cross-validated choice failed ({failures[0]}); fitted with the next-best "
-                  f"prior {w:g} instead",) + warned
-    result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + warned)
-    chosen_cutoff = chosen_inputs[0]["preprocessing"]["cutoff_hz"]
-    validation = []
-    validation_inputs = []
-    for path in validate_files:
-        ne, info = normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
-        validation.append((str(path), metrics_of(view(ne), result.phi)))
-        validation_inputs.append(info)
-    result = replace(result, validation=tuple(validation))
-    inputs = [{k: v for k, v in info.items() if k != "dt"} for info in chosen_inputs]
-    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for info in validation_inputs]
-    extra = {"inputs": inputs, "validation_inputs": validation_inputs,
-             "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
-             "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
-    return result, extra
+        selection = {**selection, "prior": w, "fallback": failures}
+        result = replace(result, warnings=(f"fit-fallback: the cross-validated choice failed ({failures[0]}); fitted "
+                                           f"with the next-best prior {w:g} instead",) + result.warnings)
+    return result, selection, w
 
 
 def _best_of(table: dict, cutoff) -> float:
