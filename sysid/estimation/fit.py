@@ -259,7 +259,8 @@ def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, optio
 
 
 def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, options: FitOptions,
-                 base: BaseParameters, priors: Sequence[float]) -> list[np.ndarray | None]:
+                 base: BaseParameters, priors: Sequence[float],
+                 active: dict[int, np.ndarray] | None = None) -> list[np.ndarray | None]:
     """:func:`qp_estimate` for each prior weight of ``priors`` on the same normal equations.
 
     The variable scales and the null-space projector depend on the data and the bounds, not on
@@ -267,6 +268,9 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
     unbounded block (:func:`sysid.estimation.prior_path.solve_prior_path`), and a weight it
     cannot solve is one small QP of its own. Cross-validation solves every fold for every
     candidate weight (:func:`sysid.estimation.select.cv_scores`).
+
+    ``active`` carries each weight's active bounds from one call to the next (the folds of one
+    cross-validation: neighbouring problems mostly share them; each is checked by KKT).
 
     Returns:
         (p,) parameters per weight, in order; None where that QP failed.
@@ -279,7 +283,7 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
     base_problem, _ = _problem(ne, weights, nominal, bounds, replace(options, prior=0.0), scale, proj)
     d = np.diag(prior_matrix(ne.names, nominal, ne.weighted(weights)[0], 1.0)[0])
     path = solve_prior_path(base_problem.H, base_problem.g, d, -d * nominal, bounds.lower, bounds.upper, scale,
-                            [float(w) for w in priors])
+                            [float(w) for w in priors], active)
     out: list[np.ndarray | None] = []
     guess = None  # the previous weight's active bounds: neighbouring weights mostly share them
     for k, w in enumerate(priors):

@@ -31,7 +31,8 @@ __all__ = ["solve_prior_path"]
 
 
 def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarray, lower: np.ndarray,
-                     upper: np.ndarray, scale: np.ndarray, weights: Sequence[float]) -> list[np.ndarray | None] | None:
+                     upper: np.ndarray, scale: np.ndarray, weights: Sequence[float],
+                     active: dict[int, np.ndarray] | None = None) -> list[np.ndarray | None] | None:
     """The minimiser for each weight w of ``weights`` (module docstring), in the caller's units.
 
     Args:
@@ -39,6 +40,9 @@ def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarr
         d: (p,) the prior's diagonal per unit weight (>= 0); dg: (p,) its linear term per unit weight.
         lower, upper: (p,) bounds (±inf where none); scale: (p,) positive variable scales.
         weights: prior weights (>= 0).
+        active: weight index -> active set (-1, 0, +1 per bounded variable) of a neighbouring
+            problem (the previous cross-validation fold's), tried first with the previous
+            weight's, and replaced by this problem's; None: the previous weight's only.
 
     Returns:
         (p,) per weight, None for a weight whose reduced problem failed (not definite, an
@@ -65,7 +69,7 @@ def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarr
     h_bb = h[np.ix_(b, b)]
     out: list[np.ndarray | None] = []
     guess = None
-    for w in weights:
+    for k, w in enumerate(weights):
         inv = 1.0 / (lam + w)
         if not np.all(np.isfinite(inv)) or np.any(inv <= 0):
             out.append(None)
@@ -75,7 +79,9 @@ def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarr
         h_red = 0.5 * (h_red + h_red.T)
         rhs = c0 + w * c1
         g_red = g0s[b] + w * dgs[b] - c.T @ (inv * rhs)
-        y_b = box_minimiser(h_red, g_red, lo[b], hi[b], 4 * len(b) + 10, guess)
+        hint = active.get(k) if active is not None else None
+        hint = hint if hint is not None and hint.shape == (len(b),) else None
+        y_b = box_minimiser(h_red, g_red, lo[b], hi[b], 4 * len(b) + 10, (hint, guess))
         if y_b is None:
             out.append(None)
             guess = None
@@ -90,4 +96,6 @@ def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarr
         out.append(y * s)
         tol = 1e-12 * np.maximum(1.0, np.abs(y_b))
         guess = np.where(y_b <= lo[b] + tol, -1, np.where(y_b >= hi[b] - tol, 1, 0)).astype(np.int8)
+        if active is not None:
+            active[k] = guess
     return out

@@ -309,16 +309,23 @@ def _kkt_at(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, guess:
 
 
 def box_minimiser(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int,
-                  guess: np.ndarray | None = None) -> np.ndarray | None:
+                  guesses: tuple[np.ndarray | None, ...] = ()) -> np.ndarray | None:
     """The minimiser of ``½yᵀhy + gᵀy`` over ``lo ≤ y ≤ hi`` (h (k, k) positive definite), or None.
 
-    ``guess`` (k,), an active set (-1 lower, +1 upper, 0 free) of a neighbouring problem, is
-    tried first (:func:`_kkt_at`: accepted only where every KKT condition holds); else the
-    primal active set (:func:`_box_active_set`). None: h not definite on a free set, or the
-    iterations ran out.
+    Each of ``guesses`` (k,), an active set (-1 lower, +1 upper, 0 free) of a neighbouring
+    problem, is tried in turn (:func:`_kkt_at`: accepted only where every KKT condition holds);
+    else the primal active set (:func:`_box_active_set`). None: h not definite on a free set,
+    or the iterations ran out.
     """
-    y = _kkt_at(h, g, lo, hi, guess) if guess is not None else None
-    return y if y is not None else _box_active_set(h, g, lo, hi, max_iter)
+    tried: list[bytes] = []
+    for guess in guesses:
+        if guess is None or guess.tobytes() in tried:
+            continue
+        tried.append(guess.tobytes())
+        y = _kkt_at(h, g, lo, hi, guess)
+        if y is not None:
+            return y
+    return _box_active_set(h, g, lo, hi, max_iter)
 
 
 def active_bounds(problem: QPProblem, x: np.ndarray) -> np.ndarray:
@@ -340,7 +347,7 @@ def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.nda
     """
     bounded = np.isfinite(lo) | np.isfinite(hi)
     if bounded.all() or not bounded.any():
-        return box_minimiser(h, g, lo, hi, max_iter, guess)
+        return box_minimiser(h, g, lo, hi, max_iter, (guess,))
     u, b = np.flatnonzero(~bounded), np.flatnonzero(bounded)
     try:
         chol = np.linalg.cholesky(h[np.ix_(u, u)])
@@ -351,7 +358,7 @@ def _reduced_active_set(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.nda
     k, m = sol[:, :-1], sol[:, -1]
     h_red = h[np.ix_(b, b)] - h_ub.T @ k
     h_red, g_red = 0.5 * (h_red + h_red.T), g[b] - h_ub.T @ m
-    y_b = box_minimiser(h_red, g_red, lo[b], hi[b], max_iter, guess[b] if guess is not None else None)
+    y_b = box_minimiser(h_red, g_red, lo[b], hi[b], max_iter, (guess[b] if guess is not None else None,))
     if y_b is None:
         return None
     y = np.empty_like(g)

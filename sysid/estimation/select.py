@@ -77,12 +77,13 @@ def cv_scores(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bo
     ssr = np.zeros(len(priors))
     failed = np.zeros(len(priors), dtype=bool)
     count = 0
+    active: dict[int, np.ndarray] = {}  # each weight's active bounds, from one fold to the next
     for held, train in _folds(regressor, parts, base):
-        for k, phi in enumerate(qp_estimates(regressor, train, bounds, options, base, priors)):
-            if phi is None:
-                failed[k] = True
-            else:
-                ssr[k] += float(np.sum(held.ssr(phi, raw=True)))
+        estimates = qp_estimates(regressor, train, bounds, options, base, priors, active)
+        done = [k for k, phi in enumerate(estimates) if phi is not None]
+        failed[[k for k in range(len(priors)) if estimates[k] is None]] = True
+        if done:  # every weight's held-out residual in one product per joint
+            ssr[done] += np.sum(held.ssr_many(np.stack([estimates[k] for k in done]), raw=True), axis=1)
         count += held.n_samples * regressor.n_joints
     if count == 0:
         raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")

@@ -122,6 +122,13 @@ class NormalEquations:
         quad = np.einsum("p,jpq,q->j", phi, a, phi)
         return np.maximum(c - 2.0 * b @ phi + quad, 0.0)
 
+    def ssr_many(self, phis: np.ndarray, raw: bool = False) -> np.ndarray:
+        """:meth:`ssr` of each row of phis (W, p) at once (one product per joint), shape (W, n)."""
+        phis = np.atleast_2d(np.asarray(phis, dtype=float))
+        a, b, c = (self.yty_raw, self.ytt_raw, self.ttt_raw) if raw else (self.yty, self.ytt, self.ttt)
+        quad = np.einsum("wp,jpw->wj", phis, np.matmul(a, phis.T))
+        return np.maximum(c[None, :] - 2.0 * phis @ b.T + quad, 0.0)
+
     def rmse(self, phi: np.ndarray, raw: bool = True) -> np.ndarray:
         """Per-joint torque RMSE [N·m], shape (n,); against the raw measured torque by default."""
         if self.n_samples == 0:

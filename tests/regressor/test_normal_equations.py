@@ -98,3 +98,19 @@ def test_pooled_sums_score_like_the_rows(ever6):
     names = reg.names[:10]
     np.testing.assert_allclose(pooled.select(names).yty[0], rows.select(names).weighted()[0], rtol=1e-12,
                                atol=1e-12 * np.max(np.abs(rows.yty)))
+
+
+def test_ssr_of_many_parameter_vectors_is_each_ones_ssr(ever6):
+    """ssr_many (cross-validation scores every prior weight of a fold at once) equals ssr row by
+    row, fitted and raw, to rounding of the summation order."""
+    reg = Regressor(ever6)
+    rng = np.random.default_rng(3)
+    y = rng.standard_normal((200, ever6.dof, reg.n_params))
+    tau = rng.standard_normal((200, ever6.dof))
+    ne = normal_equations_of(reg.names, ever6.joints, y, tau, 0.5 * y, tau + 0.1)
+    phis = rng.standard_normal((5, reg.n_params))
+    for raw in (False, True):
+        many = ne.ssr_many(phis, raw=raw)
+        one = np.stack([ne.ssr(phi, raw=raw) for phi in phis])
+        assert many.shape == (5, ever6.dof)
+        np.testing.assert_allclose(many, one, rtol=1e-12)  # each residual is O(1e2): summation order only
