@@ -9,19 +9,32 @@ threshold climbs and the heap keeps what every pass left: measured on a 12-joint
 at the end against 189 MB. :func:`release_large_arrays` fixes the threshold (``mallopt``); the
 CLI calls it first thing. A user's ``MALLOC_MMAP_THRESHOLD_`` wins, and other C libraries (macOS,
 musl) are left alone.
+
+A short log is the other way round: its few passes allocate the same few-MB arrays again and
+again, and a freshly mapped block faults its pages in on every pass (a 30 s, 100 Hz Panda job:
+15-20 ms more for each of a worker's first two passes, 0.61 s against 0.75 s for the whole
+CSV-to-params job). :func:`reuse_freed_arrays` lets such work keep its freed blocks in the heap
+for the next pass, and gives them back when it ends (``malloc_trim``); the fit uses it only
+when every training file is short (one block), where the heap holds a few passes' arrays at most.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import sys
+from collections.abc import Iterator
 
-__all__ = ["MMAP_THRESHOLD_BYTES", "release_large_arrays"]
+__all__ = ["MMAP_THRESHOLD_BYTES", "REUSE_THRESHOLD_BYTES", "release_large_arrays", "reuse_freed_arrays"]
 
 #: Allocations from this size up are mapped, and unmapped when freed [bytes].
 MMAP_THRESHOLD_BYTES = 1 << 20
-_M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter number
+#: Inside :func:`reuse_freed_arrays`: blocks up to this size come from the heap, and the heap is
+#: trimmed only past twice as much free at its top [bytes] (glibc's own dynamic limit).
+REUSE_THRESHOLD_BYTES = 32 << 20
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameter numbers
+_STATE: dict = {"threshold": None}  # the threshold release_large_arrays fixed (None: not this process's)
 
 
 def release_large_arrays(threshold: int = MMAP_THRESHOLD_BYTES) -> bool:
@@ -37,4 +50,35 @@ def release_large_arrays(threshold: int = MMAP_THRESHOLD_BYTES) -> bool:
     except (OSError, AttributeError):  # not glibc
         return False
     mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
-    return bool(mallopt(_M_MMAP_THRESHOLD, int(threshold)))
+    took = bool(mallopt(_M_MMAP_THRESHOLD, int(threshold)))
+    if took:
+        _STATE["threshold"] = int(threshold)
+    return took
+
+
+@contextlib.contextmanager
+def reuse_freed_arrays(threshold: int = REUSE_THRESHOLD_BYTES) -> Iterator[bool]:
+    """Within the block, freed blocks up to ``threshold`` bytes stay in the heap for reuse; after
+    it, :func:`release_large_arrays`'s threshold again and the free heap returned to the system.
+
+    Only where this process fixed the threshold itself (the CLI): a library user's allocator is
+    never changed. Forked workers started inside the block inherit it.
+
+    Yields:
+        Whether it took effect.
+    """
+    fixed = _STATE["threshold"]
+    if fixed is None:
+        yield False
+        return
+    libc = ctypes.CDLL(None)
+    libc.mallopt.argtypes, libc.mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+    libc.mallopt(_M_TRIM_THRESHOLD, 2 * int(threshold))
+    libc.mallopt(_M_MMAP_THRESHOLD, int(threshold))
+    try:
+        yield True
+    finally:
+        libc.mallopt(_M_MMAP_THRESHOLD, fixed)
+        libc.mallopt(_M_TRIM_THRESHOLD, 128 << 10)  # glibc's default trim threshold
+        libc.malloc_trim.argtypes, libc.malloc_trim.restype = (ctypes.c_size_t,), ctypes.c_int
+        libc.malloc_trim(0)

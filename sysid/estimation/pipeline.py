@@ -18,6 +18,7 @@ from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fra
 from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
+from sysid.heap import reuse_freed_arrays
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
@@ -190,7 +191,7 @@ def identify(
             from sysid.estimation.distributed import dask_executor
 
             executor = stack.enter_context(dask_executor(settings.scheduler, settings.workers))
-        result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor)
+        result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack)
     extra["accumulation"] = (executor.describe() if executor is not None
                              else {"backend": "local", "workers": settings.workers})
     return result, extra
@@ -258,7 +259,7 @@ def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
 
 
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
-              settings: FitSettings, progress, executor) -> tuple[FitResult, dict]:
+              settings: FitSettings, progress, executor, stack: contextlib.ExitStack) -> tuple[FitResult, dict]:
     import itertools
     import threading
 
@@ -411,6 +412,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
                   if n >= 2 and len(pairs) > 1 else {})
         return scores, c_inputs, c_parts if keep_parts else c_sums, n
 
+    if chooses and not long_files:  # short files only: each pass reuses the last one's freed arrays
+        stack.enter_context(reuse_freed_arrays())
     for path, stat in zip(train_files, stats):  # a long file's statistics: one plain read of the whole file
         if path in long_files:
             for _ in stat.watch(read(path, BLOCK_SAMPLES)):
