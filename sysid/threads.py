@@ -116,31 +116,89 @@ def blas_threads(n: int = 1) -> Iterator[None]:
 _FORK_TASK: dict = {}
 
 
-def _fork_call(index: int):
-    return _FORK_TASK["fn"](_FORK_TASK["items"][index])
+def _take_items(fn: Callable, items: list, counter) -> list[tuple[int, bool, object]]:
+    """Items taken one at a time from the shared counter until none is left: [(index, ok, result or error)]."""
+    out = []
+    while True:
+        with counter.get_lock():
+            k = counter.value
+            counter.value = k + 1
+        if k >= len(items):
+            return out
+        try:
+            out.append((k, True, fn(items[k])))
+        except Exception as exc:  # handed to the caller, which raises it; the others stop taking items
+            with counter.get_lock():
+                counter.value = len(items)
+            out.append((k, False, exc))
+            return out
+
+
+def _child_loop(fn: Callable, items: list, counter, conn, in_child: Callable[[], None] | None) -> None:
+    try:
+        if in_child is not None:
+            in_child()
+        conn.send(_take_items(fn, items, counter))
+    except BaseException as exc:  # the initialiser, or a result that does not pickle
+        conn.send([(-1, False, exc)])
+    finally:
+        conn.close()
 
 
 def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[], None] | None = None) -> list:
-    """``[fn(x) for x in items]``, in up to ``workers`` forked processes where the platform forks.
+    """``[fn(x) for x in items]`` over ``workers`` processes, this one among them, where the platform forks.
 
-    ``fn`` may be a closure: forked children inherit it (nothing is pickled but the results), and
-    a fork costs milliseconds where a spawned interpreter re-imports sysid (0.7 s). One item, one
-    worker or no ``fork`` (Windows, macOS's default) runs in this process, in order. The order of
-    the results is the items'; an exception in a child is raised here. ``in_child`` runs first in
-    each child (e.g. to silence progress lines the parent prints).
+    ``workers - 1`` children are forked; they and this process take the items one at a time
+    from a shared counter until none is left, so the load balances itself and this process,
+    whose heap and caches are warm, does its share (a forked child's first items cost up to
+    twice its later ones: its new pages fault in). ``fn`` may be a closure: children inherit
+    it (nothing is pickled but the results), and a fork costs milliseconds where a spawned
+    interpreter re-imports sysid (0.7 s). One item, one worker or no ``fork`` (Windows,
+    macOS's default) runs in this process, in order. The order of the results is the items',
+    whoever computed each; an exception in any is raised here. ``in_child`` runs first in each
+    child (e.g. to silence progress lines this process prints).
     """
     import multiprocessing as mp
 
     items = list(items)
     if workers <= 1 or len(items) <= 1 or "fork" not in mp.get_all_start_methods():
         return [fn(x) for x in items]
-    _FORK_TASK.update(fn=fn, items=items)
-    try:
-        with mp.get_context("fork").Pool(min(workers, len(items)), initializer=in_child) as pool:
-            return pool.map(_fork_call, range(len(items)), chunksize=1)
-    finally:
-        _FORK_TASK.clear()
+    import gc
 
+    ctx = mp.get_context("fork")
+    counter = ctx.Value("l", 0)
+    children = []
+    # while the children live, no collection (theirs or this process's) writes to the objects they
+    # share: every page written on either side is copied (copy-on-write)
+    gc.freeze()
+    try:
+        for _ in range(min(workers, len(items)) - 1):
+            receive, send = ctx.Pipe(duplex=False)
+            child = ctx.Process(target=_child_loop, args=(fn, items, counter, send, in_child), daemon=True)
+            child.start()
+            send.close()
+            children.append((child, receive))
+        done = _take_items(fn, items, counter)
+        for child, receive in children:
+            try:
+                done += receive.recv()
+            except EOFError:
+                child.join()
+                raise RuntimeError(f"a forked worker died (exit code {child.exitcode}) before returning its "
+                                   "results") from None
+    finally:  # normally every child has sent and is ending; after an error here, none is left behind
+        for child, receive in children:
+            receive.close()
+            child.join(timeout=5.0)
+            if child.is_alive():
+                child.terminate()
+                child.join()
+        gc.unfreeze()
+    failed = sorted((k, value) for k, ok, value in done if not ok)
+    if failed:
+        raise failed[0][1]
+    results = dict((k, value) for k, ok, value in done)
+    return [results[k] for k in range(len(items))]
 
 
 def _fork_background_call():

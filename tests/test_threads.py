@@ -145,18 +145,26 @@ def _pid_and_square(x: int) -> tuple[int, int, bool]:
 _CHILD_FLAG: dict = {}
 
 
-def test_fork_map_runs_closures_in_children_in_order() -> None:
+def test_fork_map_runs_closures_in_children_and_here_in_order() -> None:
     import multiprocessing as mp
     import os
+    import time
 
     from sysid.threads import fork_map
 
     offset = 7  # a closure: forked children inherit it, nothing but the result is pickled
-    out = fork_map(lambda x: (*_pid_and_square(x)[:2], offset, _CHILD_FLAG.get("set", False)), range(5), 2,
-                   in_child=lambda: _CHILD_FLAG.update(set=True))
-    assert [r[1] for r in out] == [0, 1, 4, 9, 16] and all(r[2] == offset for r in out)
+
+    def slow(x: int):
+        time.sleep(0.05)  # long enough that both processes take items
+        return (*_pid_and_square(x)[:2], offset, _CHILD_FLAG.get("set", False))
+
+    out = fork_map(slow, range(6), 2, in_child=lambda: _CHILD_FLAG.update(set=True))
+    assert [r[1] for r in out] == [0, 1, 4, 9, 16, 25] and all(r[2] == offset for r in out)
     if "fork" in mp.get_all_start_methods():
-        assert all(r[0] != os.getpid() and r[3] for r in out)  # computed in children, each initialised
+        here = [r for r in out if r[0] == os.getpid()]
+        there = [r for r in out if r[0] != os.getpid()]
+        assert here and there  # this process took its share, the child its own
+        assert not any(r[3] for r in here) and all(r[3] for r in there)  # only the child was initialised
     assert not _CHILD_FLAG  # the initialiser ran in the children only
     # one worker or one item: in this process, in order, no initialiser
     assert [r[0] for r in fork_map(_pid_and_square, range(3), 1)] == [os.getpid()] * 3
