@@ -104,8 +104,10 @@ def test_demo_writes_every_output(demo):
 # e951a7b3… the CV blocks cut from the fit's own windows (the fit sums them), the LMI step by the
 # numpy barrier method (ipopt the fallback) and the CV priors along one eigen-decomposition per
 # fold: against 4c3b2486… the parameters moved by at most 1.7e-10 of their std, the CV scores by
-# 3.8e-13 relative, the RMSEs by 3.9e-13 (same choice, warnings).
-DEMO_PARAMS_DIGEST = "e951a7b382aae88d554a76dd40ab5d641b106bc2fffbdf8433a23072781c4ba9"
+# 3.8e-13 relative, the RMSEs by 3.9e-13 (same choice, warnings); 0b65e94b… the barrier's t grown 100x
+# per centring and the CV residuals of all weights in one product: against 4c3b2486… the parameters
+# moved by at most 1.8e-9 of their std, the CV scores by 4.2e-13, the RMSEs by 1.2e-12 (same choice, warnings).
+DEMO_PARAMS_DIGEST = "0b65e94b49cff6adf12306e4995b980638c4588ba86dc9889728a9ab6cfce906"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
