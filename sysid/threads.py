@@ -113,8 +113,6 @@ def blas_threads(n: int = 1) -> Iterator[None]:
                 _cap_state["limits"] = None
 
 
-_FORK_TASK: dict = {}
-
 
 def _take_items(fn: Callable, items: list, counter) -> list[tuple[int, bool, object]]:
     """Items taken one at a time from the shared counter until none is left: [(index, ok, result or error)]."""
@@ -201,31 +199,48 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     return [results[k] for k in range(len(items))]
 
 
-def _fork_background_call():
-    return _FORK_TASK["background"]()
+def _background_main(fn: Callable[[], object], conn, in_child: Callable[[], None] | None) -> None:
+    try:
+        if in_child is not None:
+            in_child()
+        conn.send((True, fn()))
+    except BaseException as exc:  # raised by result() in the parent
+        conn.send((False, exc))
+    finally:
+        conn.close()
 
 
 class Background:
     """A call running in a forked process (:func:`fork_background`), or deferred to :meth:`result`."""
 
-    def __init__(self, fn: Callable, pool=None, pending=None) -> None:
-        self._fn, self._pool, self._pending = fn, pool, pending
+    def __init__(self, fn: Callable, process=None, conn=None) -> None:
+        self._fn, self._process, self._conn = fn, process, conn
 
     def result(self):
         """The call's return value (its exception raised here); the process is gone after."""
-        if self._pool is None:
+        if self._process is None:
             return self._fn()
         try:
-            return self._pending.get()
+            ok, value = self._conn.recv()
+        except EOFError:
+            self._process.join()
+            raise RuntimeError(f"the forked worker died (exit code {self._process.exitcode}) before returning "
+                               "its result") from None
         finally:
             self.close()
+        if not ok:
+            raise value
+        return value
 
     def close(self) -> None:
         """End the process, finished or not (nothing happens for a deferred call)."""
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
+        if self._process is not None:
+            self._conn.close()
+            self._process.join(timeout=5.0)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join()
+            self._process = None
 
     def __enter__(self) -> Background:
         return self
@@ -237,15 +252,17 @@ class Background:
 def fork_background(fn: Callable[[], object], workers: int, in_child: Callable[[], None] | None = None) -> Background:
     """``fn()`` in a forked process while this one goes on (e.g. the validation pass beside the
     fit), where the platform forks and ``workers`` > 1; else deferred to ``result()``, in this
-    process. ``fn`` may be a closure (the child inherits it; only the result is pickled).
+    process. ``fn`` may be a closure (the child inherits it; only the result is pickled). The
+    child is not a daemon: ``fn`` may start worker processes of its own (a long validation
+    file's windows).
     """
     import multiprocessing as mp
 
     if workers <= 1 or "fork" not in mp.get_all_start_methods():
         return Background(fn)
-    _FORK_TASK["background"] = fn
-    try:  # the worker is forked here, with the task in its copy of the globals
-        pool = mp.get_context("fork").Pool(1, initializer=in_child)
-    finally:
-        _FORK_TASK.pop("background", None)
-    return Background(fn, pool, pool.apply_async(_fork_background_call))
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    process = ctx.Process(target=_background_main, args=(fn, send, in_child))
+    process.start()
+    send.close()
+    return Background(fn, process, receive)

@@ -25,3 +25,21 @@ def test_candidates_in_forked_workers_give_the_same_fit(ever6, short_log, tmp_pa
     assert np.array_equal(one.phi, two.phi)
     (_, m1), (_, m2) = one.validation[0], two.validation[0]
     assert m1.rmse_total == m2.rmse_total and np.array_equal(m1.rmse_per_joint, m2.rmse_per_joint)
+
+
+def test_a_long_validation_file_beside_the_fit_may_start_its_own_workers(ever6, tmp_path, monkeypatch):
+    """The validation pass runs in a forked process that is not a daemon: a long validation file
+    (here: longer than a block shrunk to 1000 samples) spreads its windows over worker processes
+    from there, and gives what the serial fit gives."""
+    import sysid.estimation.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "BLOCK_SAMPLES", 1000)
+    train, val = tmp_path / "train.mcap", tmp_path / "val.mcap"
+    write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=9.0, seed=4), train)  # one block
+    write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=25.0, seed=9), val)  # three
+    settings = FitSettings(options=FitOptions(consistency="none"), chunk=600)
+    one, _ = identify(ever6, [train], [val], FitSettings(**{**settings.__dict__, "workers": 1}))
+    two, _ = identify(ever6, [train], [val], FitSettings(**{**settings.__dict__, "workers": 2}))
+    (_, m1), (_, m2) = one.validation[0], two.validation[0]
+    assert m1.n_samples == m2.n_samples > 2000
+    assert m1.rmse_total == m2.rmse_total
