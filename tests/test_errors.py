@@ -69,6 +69,12 @@ def test_a_malformed_input_file_is_a_file_format_error(tmp_path):
         apply_bounds_file(bounds, tmp_path / "b.yaml")
     with pytest.raises(FileFormatError, match="bounds file not found"):
         apply_bounds_file(bounds, tmp_path / "missing.yaml")
+    # found by the long fuzz run: an empty string (or a NaN) where a bound goes raised ValueError
+    for text, what in (("'*': ['', 0.0]\n", "two numbers"), ("'*': [0.0, '']\n", "two numbers"),
+                       ("'*': [.nan, 1.0]\n", "NaN bound")):
+        (tmp_path / "b.yaml").write_text(text)
+        with pytest.raises(FileFormatError, match=what):
+            apply_bounds_file(bounds, tmp_path / "b.yaml")
     (tmp_path / "env.yaml").write_text("tables: []\n")
     with pytest.raises(FileFormatError, match="environment"):
         load_environment(tmp_path / "env.yaml")

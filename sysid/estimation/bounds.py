@@ -198,8 +198,14 @@ def apply_bounds_file(bounds: Bounds, path: str | Path) -> Bounds:
             raise FileFormatError(f"{path}: {pattern!r} matches no parameter; names look like {bounds.names[0]!r}")
         if not (isinstance(pair, (list, tuple)) and len(pair) == 2):
             raise FileFormatError(f"{path}: {pattern!r} must map to [lower, upper], got {pair!r}")
-        lo = -np.inf if pair[0] is None else float(pair[0])
-        hi = np.inf if pair[1] is None else float(pair[1])
+        try:
+            lo = -np.inf if pair[0] is None else float(pair[0])
+            hi = np.inf if pair[1] is None else float(pair[1])
+        except (TypeError, ValueError):
+            raise FileFormatError(f"{path}: {pattern!r} must map to two numbers [lower, upper] (null: none), got "
+                                  f"{pair!r}") from None
+        if np.isnan(lo) or np.isnan(hi):
+            raise FileFormatError(f"{path}: {pattern!r} has a NaN bound {pair!r}; give numbers, or null for none")
         if lo > hi:
             raise FileFormatError(f"{path}: contradictory bounds for {pattern!r}: lower {lo:g} > upper {hi:g}")
         lower[hits], upper[hits] = lo, hi
