@@ -16,7 +16,8 @@ import threading
 import os
 from collections.abc import Callable, Iterable, Iterator
 
-__all__ = ["BLAS_ENV", "Background", "blas_threads", "fork_background", "fork_map", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
+__all__ = ["BLAS_ENV", "Background", "blas_threads", "fork_background", "fork_map", "one_blas_thread_by_default",
+           "resolve_workers", "usable_cores"]
 
 #: The variables that size the BLAS/OpenMP pools numpy and scipy start when they load.
 BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")

@@ -24,8 +24,8 @@ from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing, settle_samples
 from sysid.signals.windows import Window, plan_windows, process_window
 
-__all__ = ["check_dataset", "chunk_normal_equations", "chunk_parts", "dataset_normal_equations", "default_chunk", "iter_window_tasks",
-           "stderr_progress", "uniform_dt"]
+__all__ = ["check_dataset", "chunk_normal_equations", "chunk_parts", "dataset_normal_equations", "default_chunk",
+           "iter_window_tasks", "stderr_progress", "uniform_dt"]
 
 
 def uniform_dt(t: np.ndarray, where: str) -> float:

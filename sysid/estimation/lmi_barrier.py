@@ -106,7 +106,8 @@ def solve_lmi_barrier(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np
     rest = np.arange(n_in, p)
     width = np.where(has_lo[rest] & has_hi[rest], hi[rest] - lo[rest], np.inf)
     pad = np.minimum(1e-2, 0.25 * width)
-    y[rest] = np.clip(y[rest], np.where(has_lo[rest], lo[rest] + pad, -np.inf), np.where(has_hi[rest], hi[rest] - pad, np.inf))
+    y[rest] = np.clip(y[rest], np.where(has_lo[rest], lo[rest] + pad, -np.inf),
+                      np.where(has_hi[rest], hi[rest] - pad, np.inf))
     if np.any(has_lo & (y <= lo)) or np.any(has_hi & (y >= hi)):
         return None  # a link's start outside its box: ipopt's business
     c = (_BASIS[None] * scale[:n_in].reshape(n_links, 10)[:, :, None, None])  # (L, 10, 4, 4): ∂S_k/∂y_k,i

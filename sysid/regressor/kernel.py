@@ -46,8 +46,8 @@ from sysid.errors import InputError, ModelError
 if TYPE_CHECKING:  # pragma: no cover
     from sysid.regressor.regressor import Regressor
 
-__all__ = ["Kernel", "backend_setting", "build_shared_library", "cache_folder", "compiled_kernel", "kernel_cache_dir", "prepare_kernel",
-           "prepare_robot_kernel"]
+__all__ = ["Kernel", "backend_setting", "build_shared_library", "cache_folder", "compiled_kernel", "kernel_cache_dir",
+           "prepare_kernel", "prepare_robot_kernel"]
 
 #: Largest error of a kernel against pinocchio on the probe states, relative to max |Y|.
 _CHECK_TOL = 1e-9
