@@ -162,9 +162,9 @@ def _cached_pivoted_qr(wn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     import hashlib
     import json
-    import os
-    import tempfile
 
+    from sysid.atomic import atomic_write_text
+    from sysid.errors import SysidError
     from sysid.regressor.kernel import cache_folder
 
     wn = np.ascontiguousarray(wn, dtype=float)
@@ -181,10 +181,8 @@ def _cached_pivoted_qr(wn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     except (OSError, ValueError, KeyError, TypeError):
         pass
     diag, perm = pivoted_qr(wn)
-    try:
-        with tempfile.NamedTemporaryFile("w", dir=entry.parent, delete=False, suffix=".tmp") as tmp:
-            json.dump({"diag": diag.tolist(), "perm": perm.tolist()}, tmp)  # repr of floats: exact
-        os.replace(tmp.name, entry)
-    except OSError:
+    try:  # floats as their repr: exact
+        atomic_write_text(entry, json.dumps({"diag": diag.tolist(), "perm": perm.tolist()}))
+    except (OSError, SysidError):
         pass
     return diag, perm
