@@ -114,7 +114,6 @@ def blas_threads(n: int = 1) -> Iterator[None]:
                 _cap_state["limits"] = None
 
 
-
 def _take_items(fn: Callable, items: list, counter) -> list[tuple[int, bool, object]]:
     """Items taken one at a time from the shared counter until none is left: [(index, ok, result or error)]."""
     out = []
@@ -193,9 +192,9 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
                 child.terminate()
                 child.join()
         gc.unfreeze()
-    failed = sorted((k, value) for k, ok, value in done if not ok)
+    failed = [(k, value) for k, ok, value in done if not ok]
     if failed:
-        raise failed[0][1]
+        raise min(failed, key=lambda kv: kv[0])[1]  # the first item's error (a child's start-up: -1)
     results = dict((k, value) for k, ok, value in done)
     return [results[k] for k in range(len(items))]
 
