@@ -223,8 +223,8 @@ class _FoldGroups(list):
     (a 5 min log: 263 s and 1.1 GB against 21 s and 0.48 GB without it). Windows are added to the
     last group until it holds ``size`` of them; past the limit neighbouring groups are merged
     pairwise and ``size`` doubles, so the groups stay contiguous and equal but for the last. A
-    log of at most ``2·CV_BLOCKS`` windows (every short log: :func:`_cv_chunk` makes CV_BLOCKS)
-    keeps one group per window.
+    log of at most ``2·CV_BLOCKS`` parts keeps one group per part (every short log: its
+    CV_BLOCKS time blocks of :func:`_cv_chunk` samples, cut from the fit's own windows).
 
     With ``pooled`` each window's sums are kept over all joints (:meth:`NormalEquations.pooled`,
     1/n of the memory): for folds that are only scored in total (:func:`cv_score`), and whose
