@@ -2,16 +2,16 @@
 
 The folds are the training files when there are several (different trajectories: the honest
 test of what a fit must do, predict motion it was not fitted on), else contiguous time blocks
-of the one file (the accumulation's windows, see
+of the one file (cut from the fit's own windows, see
 :func:`sysid.estimation.accumulate.dataset_normal_equations`). Each fold in turn is held out,
 the others fitted (the QP alone: no consistency step, which is the costly part) and the held-out
 torque predicted; :mod:`sysid.estimation.pipeline` scores every (cut-off, prior) pair on the
-same samples (one trim: the longest candidate's settling; the fit afterwards keeps its own
-cut-off's). The score is the RMSE against the RAW measured torque over all held-out samples,
+same samples (one trim: the longest candidate's settling, which the fit then keeps too). The
+score is the RMSE against the RAW measured torque over all held-out samples,
 so every candidate is judged on the same target: a cut-off that smooths away the arm's motion
 loses what the raw torque still holds, one that lets noise into q̈ biases the fit. Validation
 files are never seen. :func:`cv_scores` scores every prior weight of a cut-off at once (one
-set-up per fold).
+set-up and one eigen-decomposition per fold, :mod:`sysid.estimation.prior_path`).
 
 Candidates (:data:`CUTOFF_CANDIDATES`, :data:`PRIOR_CANDIDATES`) are fixed lists; the one with
 the smallest score wins. Every score goes to params.json (``fit.selection``) and stderr.
