@@ -11,9 +11,10 @@ CLI calls it first thing. A user's ``MALLOC_MMAP_THRESHOLD_`` wins, and other C 
 musl) are left alone.
 
 A short log is the other way round: its few passes allocate the same few-MB arrays again and
-again, and a freshly mapped block faults its pages in on every pass (a 30 s, 100 Hz Panda job:
-15-20 ms more for each of a worker's first two passes, 0.61 s against 0.75 s for the whole
-CSV-to-params job). :func:`reuse_freed_arrays` lets such work keep its freed blocks in the heap
+again, and a freshly mapped block faults its pages in on every pass (a 30 s, 100 Hz Panda job
+with these thresholds set through glibc's own variables for the whole process: a worker's
+second pass 18 ms against 38 ms; set by this module from the candidates on, the whole job's
+gain is within the bench's noise, ~1 %). :func:`reuse_freed_arrays` lets such work keep its freed blocks in the heap
 for the next pass, and gives them back when it ends (``malloc_trim``); the fit uses it only
 when every training file is short (one block), where the heap holds a few passes' arrays at most.
 """
@@ -45,12 +46,10 @@ def release_large_arrays(threshold: int = MMAP_THRESHOLD_BYTES) -> bool:
     """
     if not sys.platform.startswith("linux") or "MALLOC_MMAP_THRESHOLD_" in os.environ:
         return False
-    try:
-        mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):  # not glibc
+    libc = _glibc()
+    if libc is None:
         return False
-    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
-    took = bool(mallopt(_M_MMAP_THRESHOLD, int(threshold)))
+    took = bool(libc.mallopt(_M_MMAP_THRESHOLD, int(threshold)))
     if took:
         _STATE["threshold"] = int(threshold)
     return took
@@ -71,8 +70,7 @@ def reuse_freed_arrays(threshold: int = REUSE_THRESHOLD_BYTES) -> Iterator[bool]
     if fixed is None:
         yield False
         return
-    libc = ctypes.CDLL(None)
-    libc.mallopt.argtypes, libc.mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+    libc = _glibc()  # not None: release_large_arrays found it
     libc.mallopt(_M_TRIM_THRESHOLD, 2 * int(threshold))
     libc.mallopt(_M_MMAP_THRESHOLD, int(threshold))
     try:
@@ -80,5 +78,15 @@ def reuse_freed_arrays(threshold: int = REUSE_THRESHOLD_BYTES) -> Iterator[bool]
     finally:
         libc.mallopt(_M_MMAP_THRESHOLD, fixed)
         libc.mallopt(_M_TRIM_THRESHOLD, 128 << 10)  # glibc's default trim threshold
-        libc.malloc_trim.argtypes, libc.malloc_trim.restype = (ctypes.c_size_t,), ctypes.c_int
         libc.malloc_trim(0)
+
+
+def _glibc():
+    """This process's C library with ``mallopt`` and ``malloc_trim`` typed, or None (not glibc)."""
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallopt.argtypes, libc.mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
+        libc.malloc_trim.argtypes, libc.malloc_trim.restype = (ctypes.c_size_t,), ctypes.c_int
+    except (OSError, AttributeError):
+        return None
+    return libc
