@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 import typer
+from typer.core import TyperCommand
 
 from sysid_cli import bench_cmds
 from sysid_cli import check_cmds
@@ -16,6 +17,7 @@ from sysid_cli import reach_cmds
 from sysid_cli import report_cmds
 from sysid_cli import record_cmds
 from sysid_cli import runtime_cmds
+from sysid_cli.help_format import SUMMARIES, PanelCommand
 
 __all__ = ["app", "main", "run"]
 
@@ -38,6 +40,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     # Plain click help: rendering it with rich costs 0.3-0.4 s of imports on every `--help`.
     rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 # One line per command module, in pipeline order; each module's register() adds its commands.
 
@@ -58,6 +61,9 @@ runtime_cmds.register(app)
 report_cmds.register(app)
 reach_cmds.register(app)
 bench_cmds.register(app)
+for _command in app.registered_commands:  # plain help in panels; one-line summaries in `sysid --help`
+    _command.cls = PanelCommand if _command.cls in (None, TyperCommand) else _command.cls
+    _command.short_help = _command.short_help or SUMMARIES.get(_command.name or "")
 
 
 # typer ships its own click: find its exception classes through a public one

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -17,7 +17,7 @@ def excite(
     robot: RobotArg,
     output: Annotated[Path, typer.Option("-o", "--output",
                                          help="Trajectory CSV (SI); traj.json is written beside it.")],
-    preset: Annotated[str, typer.Option(help="paper (EveR6 Tables 1-2, for robots whose registry entry lists it), "
+    preset: Annotated[Literal["paper", "optimized", "random"], typer.Option(help="paper (EveR6 Tables 1-2, for robots whose registry entry lists it), "
                                           "optimized, or random.")]
     = "paper",
     periods: Annotated[int | None, typer.Option(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -29,9 +29,9 @@ def fit(
                                              "(30%) or a YAML/JSON bounds file.")] = "none",
     prior: Annotated[str, typer.Option(help="Prior toward the nominal model: auto (weight by cross-validation on "
                                             "the training data), 0 (none) or a weight.")] = "auto",
-    solver: Annotated[str, typer.Option(help="QP solver: qpoases, osqp, proxqp, daqp, highs.")] = "qpoases",
-    weighting: Annotated[str, typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
-    consistency: Annotated[str, typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
+    solver: Annotated[Literal["qpoases", "osqp", "proxqp", "daqp", "highs"], typer.Option(help="QP solver.")] = "qpoases",
+    weighting: Annotated[Literal["none", "wls"], typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
+    consistency: Annotated[Literal["lmi", "none"], typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
     friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]"
                                                "[,stribeck][,load] (load: Coulomb friction proportional to the nominal "
                                                "gravity torque) or viscous,asymmetric (replaces coulomb and offset); "
@@ -44,16 +44,16 @@ def fit(
                                              "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
                                              "1 kHz).")] = "auto",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
-    velocity: Annotated[str | None, typer.Option(help="differentiate (from position) or measured.")] = None,
-    torque_filter: Annotated[str | None, typer.Option("--torque-filter",
-                                                      help="parallel (default), direct or none.")] = None,
+    velocity: Annotated[Literal["differentiate", "measured"] | None, typer.Option(help="differentiate (from position, default) or measured.")] = None,
+    torque_filter: Annotated[Literal["parallel", "direct", "none"] | None, typer.Option(
+        "--torque-filter", help="Torque filtering: parallel (default; as the regressor), direct or none.")] = None,
     regularization: Annotated[float, typer.Option(help="Pull toward nominal of unidentifiable directions "
                                                        "(relative).")] = 1e-6,
     workers: Annotated[str, typer.Option(help="Processes for the regressor accumulation: 'auto' (one per usable "
                                               "core; one process for a one-window log) or a number.")] = "auto",
     scheduler: Annotated[str | None, typer.Option(help="Accumulate on Dask: 'local' (a LocalCluster of --workers "
                                                        "processes) or a scheduler address tcp://HOST:PORT; "
-                                                       "needs the \\[dask] extra.")] = None,
+                                                       "needs the [dask] extra.")] = None,
     # --- Inputs: CSV logs and bags read directly, with the options of `sysid import` (or --mapping FILE) ---
     mapping: MappingOpt = None,
     fmt: FormatOpt = None,
@@ -68,7 +68,7 @@ def fit(
     angle_unit: AngleUnitOpt = None,
     position: PositionOpt = None,
     log_velocity: Annotated[str | None, typer.Option(
-        "--log-velocity", rich_help_panel="Log mapping",
+        "--log-velocity", rich_help_panel="Import (how a log maps onto the robot)",
         help="CSV: velocity column template (import's --velocity; fit's --velocity picks the preprocessing).")] = None,
     current: CurrentOpt = None,
     torque: TorqueOpt = None,
@@ -87,7 +87,7 @@ def fit(
         "--payload", help="Identify a rigid load on this LINK instead of the arm; needs --params.")] = None,
     arm_params: Annotated[Path | None, typer.Option(
         "--params", help="The arm's params.json (held fixed, its covariance propagated) for --payload.")] = None,
-    drive_gains: Annotated[str | None, typer.Option(
+    drive_gains: Annotated[Literal["global", "sensor"] | None, typer.Option(
         "--drive-gains", help="Identify each joint's N·K, then the arm with them: global (these runs without the "
         "load, --loaded runs with --known-payload) or sensor (logs with a joint-torque channel, --joint-torque).")] = None,
     loaded: Annotated[list[Path] | None, typer.Option(
@@ -145,7 +145,7 @@ def _workers(text: str, scheduler: str | None) -> int:
 
 def export(
     params: Annotated[Path, typer.Argument(help="params.json written by sysid fit.")],
-    fmt: Annotated[str, typer.Option("--format", help="json, yaml, urdf or mjcf (MuJoCo).")] = "json",
+    fmt: Annotated[Literal["json", "yaml", "urdf", "mjcf"], typer.Option("--format", help="Output format (mjcf: MuJoCo).")] = "json",
     output: Annotated[Path | None, typer.Option("-o", "--output", help="File to write (default: beside PARAMS, "
                                                  "named for the format: params.yaml, params_identified.urdf, "
                                                  "params_identified.xml, params_export.json).")]

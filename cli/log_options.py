@@ -8,7 +8,7 @@ Each is an ``Annotated`` alias so both commands declare the same flags with the 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import typer
 
@@ -19,12 +19,12 @@ __all__ = [
     "log_mapping_from_cli",
 ]
 
-_P = "Log mapping"  # help panel of these options
+_P = "Import (how a log maps onto the robot)"  # help panel of these options
 
 MappingOpt = Annotated[Path | None, typer.Option("--mapping", rich_help_panel=_P, help=(
     "YAML/JSON file holding the options below once (keys: the flag names, e.g. 'time-col: Time'); "
     "flags override it."))]
-FormatOpt = Annotated[str | None, typer.Option("--format", rich_help_panel=_P,
+FormatOpt = Annotated[Literal["auto", "csv", "bag"] | None, typer.Option("--format", rich_help_panel=_P,
                                                help="auto (by suffix and content), csv or bag.")]
 JointMapOpt = Annotated[list[str] | None, typer.Option("--map", rich_help_panel=_P,
                                                        help="Rename a log joint: LOG_NAME=MODEL_NAME (repeatable).")]
@@ -34,15 +34,15 @@ RateOpt = Annotated[float | None, typer.Option("--rate", rich_help_panel=_P, hel
     "Grid rate [Hz] (default: the median step's, a round rate within 2 % for irregular logs)."))]
 MaxGapOpt = Annotated[float | None, typer.Option("--max-gap", rich_help_panel=_P,
                                                  help="Longest step interpolated across, in s (default 0.1).")]
-InterpOpt = Annotated[str | None, typer.Option("--interp", rich_help_panel=_P,
+InterpOpt = Annotated[Literal["cubic", "linear"] | None, typer.Option("--interp", rich_help_panel=_P,
                                                help="Position interpolation: cubic (default) or linear.")]
 DropNonfiniteOpt = Annotated[bool, typer.Option("--drop-nonfinite", rich_help_panel=_P,
                                                 help="Drop samples holding NaN/inf instead of failing.")]
 TimeColOpt = Annotated[str | None, typer.Option("--time-col", rich_help_panel=_P,
                                                 help="CSV: time column name or index (default: t).")]
-TimeUnitOpt = Annotated[str | None, typer.Option("--time-unit", rich_help_panel=_P, help=(
+TimeUnitOpt = Annotated[Literal["s", "ms", "us", "ns", "samples"] | None, typer.Option("--time-unit", rich_help_panel=_P, help=(
     "CSV: s, ms, us, ns, or samples (a sample index; give --rate) (default: s)."))]
-AngleUnitOpt = Annotated[str | None, typer.Option("--angle-unit", rich_help_panel=_P,
+AngleUnitOpt = Annotated[Literal["rad", "deg"] | None, typer.Option("--angle-unit", rich_help_panel=_P,
                                                   help="CSV: rad or deg, also for velocities (default: rad).")]
 PositionOpt = Annotated[str | None, typer.Option("--position", rich_help_panel=_P,
                                                  help="CSV: position column template (default: '{joint}.q').")]
@@ -55,7 +55,7 @@ TorqueOpt = Annotated[str | None, typer.Option("--torque", rich_help_panel=_P,
 JointTorqueOpt = Annotated[str | None, typer.Option("--joint-torque", rich_help_panel=_P, help=(
     "CSV: joint-torque sensor template (N·m) beside --current, e.g. 'Torque{joint}' (kept as the "
     "dataset's tau_sensor; fit --drive-gains sensor uses it)."))]
-CurrentUnitOpt = Annotated[str | None, typer.Option("--current-unit", rich_help_panel=_P,
+CurrentUnitOpt = Annotated[Literal["A", "mA"] | None, typer.Option("--current-unit", rich_help_panel=_P,
                                                     help="CSV: A or mA (default: A).")]
 NoHeaderOpt = Annotated[bool, typer.Option("--no-header", rich_help_panel=_P,
                                            help="CSV: no header line (needs --columns).")]
@@ -68,9 +68,9 @@ TopicOpt = Annotated[str | None, typer.Option("--topic", rich_help_panel=_P, hel
     "Bag: JointState topic with the positions (default: /joint_states)."))]
 CurrentFromOpt = Annotated[str | None, typer.Option("--current-from", rich_help_panel=_P, help=(
     "Bag: 'effort' of --topic (default), or another JointState TOPIC."))]
-EffortUnitOpt = Annotated[str | None, typer.Option("--effort-unit", rich_help_panel=_P, help=(
+EffortUnitOpt = Annotated[Literal["A", "mA", "Nm"] | None, typer.Option("--effort-unit", rich_help_panel=_P, help=(
     "Bag (required): the effort holds a current in A or mA, or a torque in Nm."))]
-StampOpt = Annotated[str | None, typer.Option("--stamp", rich_help_panel=_P,
+StampOpt = Annotated[Literal["header", "log"] | None, typer.Option("--stamp", rich_help_panel=_P,
                                               help="Bag: header stamps or log (receive) times (default: header).")]
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -52,7 +52,7 @@ def reach(
     target: Annotated[tuple[float, float, float], typer.Option(
         "--target", help="Tool target X Y Z in metres, global base frame (x forward, y left, z up; origin at the right "
                          "arm's frame 0).")],
-    arm: Annotated[str, typer.Option(help="right or left.")] = "right",
+    arm: Annotated[Literal["right", "left"], typer.Option(help="The arm that reaches.")] = "right",
     params: Annotated[Path | None, typer.Option(
         "--params", help="params.json from `sysid fit`: gravity compensation from the identified parameters.")] = None,
     nominal_gravity: Annotated[bool, typer.Option(
@@ -60,7 +60,7 @@ def reach(
     tmove: Annotated[float, typer.Option("--tmove", help="Duration of the minimum-jerk move, s.")] = 2.0,
     hold: Annotated[float, typer.Option("--hold", help="Run time after the move, s.")] = 3.0,
     period_ms: Annotated[float, typer.Option("--period-ms", help="Control period, ms; 8 = the report's.")] = 8.0,
-    plan: Annotated[str, typer.Option(
+    plan: Annotated[Literal["cartesian", "joint"], typer.Option(
         help="cartesian (straight minimum-jerk path + differential IK, the report's) or joint (IK once, "
              "minimum jerk per joint).")] = "cartesian",
     start: Annotated[list[str] | None, typer.Option(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import typer
 
@@ -55,7 +55,7 @@ def replay(
     params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the log with /estimate/tau_ext.")] = None,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s] for every joint.")] = 50.0,
-    model: Annotated[str | None, typer.Option(help="Observer model: params (default with --params) or nominal "
+    model: Annotated[Literal["params", "nominal"] | None, typer.Option(help="Observer model: params (default with --params) or nominal "
                                                    "(the URDF's).")] = None,
     nominal: Annotated[bool, typer.Option("--nominal", hidden=True, help="Old spelling of --model nominal.")] = False,
     motors: MotorsOpt = None,
@@ -95,7 +95,7 @@ def scenario(
     robot: Annotated[str | None, typer.Argument(help="Bundled robot (default: the demo robot, see `sysid models`).",
                                                 show_default=False)] = None,
     params: Annotated[Path | None, typer.Option(help="params.json from sysid fit (the observer's model).")] = None,
-    model: Annotated[str | None, typer.Option(help="Observer model: params (default with --params), nominal or "
+    model: Annotated[Literal["params", "nominal", "truth"] | None, typer.Option(help="Observer model: params (default with --params), nominal or "
                                                    "truth (the simulated robot's own).")] = None,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the run as MCAP.")] = None,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s].")] = 50.0,

@@ -114,6 +114,13 @@ def _pct(value: float) -> str:
     return "  -" if not math.isfinite(value) else f"{100 * value:3.0f}%"
 
 
+def _limited(usage: dict[str, float], limits: dict[str, float]) -> dict[str, float]:
+    """A joint's usage fractions, NaN (printed "-") for a quantity without a finite limit."""
+    bound = {"position": limits["upper"] - limits["lower"], "velocity": limits["velocity"],
+             "acceleration": limits["acceleration"], "torque": limits["torque"]}
+    return {k: v if math.isfinite(bound[k]) else math.nan for k, v in usage.items()}
+
+
 def format_summary(result: ExcitationResult) -> str:
     """Human-readable text: timing, figures, per-joint peaks as a share of their limits."""
     s, tm = result.series, result.timing
@@ -133,12 +140,13 @@ def format_summary(result: ExcitationResult) -> str:
             f"in {o.total_s:.1f} s ({o.iterations} iterations over {o.starts} starts, {o.status}; "
             f"limit {o.time_limit_s:g} s)"
         )
-    lines.append(f"{'joint':<12} {'q range [deg]':>17} {'pos':>5} {'vel':>5} {'acc':>5} {'torque':>6}"
-                 "  (share of limit)")
+    width = max([5, *map(len, result.joints)])
+    lines.append(f"{'joint':<{width}} {'q range [deg]':>17} {'pos':>5} {'vel':>5} {'acc':>5} {'torque':>6}"
+                 "  (share of limit; - where there is none)")
     usage = result.limits.usage()
     for joint in result.joints:
-        p, u = result.limits.peaks[joint], usage[joint]
-        lines.append(f"{joint:<12} {math.degrees(p['q_min']):8.1f},{math.degrees(p['q_max']):8.1f} "
+        p, u = result.limits.peaks[joint], _limited(usage[joint], result.limits.limits[joint])
+        lines.append(f"{joint:<{width}} {math.degrees(p['q_min']):8.1f},{math.degrees(p['q_max']):8.1f} "
                      f"{_pct(u['position']):>5} {_pct(u['velocity']):>5} {_pct(u['acceleration']):>5} "
                      f"{_pct(u['torque']):>6}")
     lines.append("limits: ok" if result.limits.ok else f"limits: {len(result.limits.violations)} violation(s)")

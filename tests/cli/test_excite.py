@@ -88,7 +88,7 @@ def test_violation_is_refused_line_by_line_unless_forced(tmp_path):
 
 
 @pytest.mark.parametrize("args,fragments", [
-    (["--preset", "best"], ["unknown preset", "optimized"]),
+    (["--preset", "best"], ["--preset", "not one of", "optimized"]),  # a typed choice: click names the choices
     (["--rate", "0"], ["rate"]),
     (["--periods", "0"], ["periods"]),
     (["--harmonics", "3"], ["preset 'paper' fixes --harmonics"]),
