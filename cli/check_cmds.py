@@ -25,18 +25,22 @@ def check(
         print_json(result.to_dict())
     else:
         typer.echo(f"{result.model} ({result.format}): {len(result.links)} links with mass, {len(result.joints)} joints")
-        typer.echo(f"{'link':24s} {'mass':>10s} {'com [m]':>30s} {'principal moments [kg m2]':>36s} {'triangle':>9s}"
+        lw = max([4, *(len(c.link) for c in result.links)])
+        jw = max([1, *(len(j.joint) for j in result.joints)])
+        typer.echo(f"{'link':{lw}s} {'mass':>10s} {'com [m]':>30s} {'principal moments [kg m2]':>36s} {'triangle':>9s}"
                    f" {'min eig J':>10s}")
         for c in result.links:
             com = " ".join(f"{v:9.4f}" for v in c.com)
             moments = " ".join(f"{v:11.4g}" for v in c.principal_moments)
             flag = "" if c.physical else "  NOT PHYSICAL"
-            typer.echo(f"{c.link:24s} {c.mass:10.4g} {com:>30s} {moments:>36s} {c.triangle_margin:9.2g}"
+            typer.echo(f"{c.link:{lw}s} {c.mass:10.4g} {com:>30s} {moments:>36s} {c.triangle_margin:9.2g}"
                        f" {c.pseudo_inertia_eigenvalues[0]:10.3g}{flag}")
         for j in result.joints:
             arm = "not in format" if j.armature is None else f"{j.armature:.4g}"
             flag = "" if not j.problems else "  NOT PHYSICAL"
-            typer.echo(f"joint {j.joint:18s} damping {j.damping:.4g}  friction {j.friction:.4g}  armature {arm}{flag}")
+            typer.echo(f"joint {j.joint:{jw}s} damping {j.damping:.4g}  friction {j.friction:.4g}  armature {arm}{flag}")
+        verdict = "physical" if result.physical else f"NOT physical ({len(result.problems)} problem(s))"
+        typer.echo(f"verdict: {verdict}: {len(result.links)} links and {len(result.joints)} joints checked")
     if not result.physical:
         problems = result.problems
         more = f" (+{len(problems) - 3} more)" if len(problems) > 3 else ""

@@ -62,6 +62,7 @@ def excite(
         "chain move, the candidate with the best-conditioned payload columns is kept (--periods default 2).")]
     = None,
     # --- end issue 18 ---
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Design an excitation trajectory that starts and ends at rest within the robot's limits."""
@@ -90,7 +91,7 @@ def excite(
         typer.echo(f"wrote {output} and {output.with_suffix('.json')}")
         return
     periods = 5 if periods is None else periods
-    if preset == "optimized":
+    if preset == "optimized" and not (quiet or json_out):
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
     try:
         result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,

@@ -97,6 +97,7 @@ def fit(
     motors_out: Annotated[Path | None, typer.Option(
         "--motors-out", help="Also write the motors YAML with the identified torque constants.")] = None,
     # --- end issue 18 ---
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -111,7 +112,7 @@ def fit(
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
     log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
-    source = LogSource(spec, log, None if json_out else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
+    source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
         options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
@@ -121,7 +122,7 @@ def fit(
     )
     summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
                           payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],
-                          known_payload=known_payload, motors_out=motors_out, progress=not json_out)
+                          known_payload=known_payload, motors_out=motors_out, progress=not (json_out or quiet))
     if json_out:
         # the arm fit's JSON keeps its text (as before); the payload and drive-gain summaries do not
         plain = payload is None and arm_params is None and drive_gains is None

@@ -26,6 +26,7 @@ def demo(
                                                         "short scenarios.")] = False,
     gain: Annotated[float, typer.Option(help="Observer gain L [1/s] of the replay and the scenarios.")] = 50.0,
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write report.pdf (the report's figures).")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Run the whole pipeline on the bundled ever6: excite, record, fit, export, replay, scenarios, report."""
@@ -35,7 +36,7 @@ def demo(
 
     check_output(output, folder=True)
     spec = DemoSpec(output=output, time_limit_s=time_limit, max_iter=max_iter, periods=periods, quick=quick, observer_gain=gain, pdf=pdf)
-    result = run_demo(spec, StageProgress(total=0, stream=sys.stderr))
+    result = run_demo(spec, StageProgress(total=0, stream=None if quiet else sys.stderr))
     if json_out:
         print_json(result.summary())
     else:

@@ -26,7 +26,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES", "selection_table"]
 
 #: Samples read from a log at a time: the fit's memory does not grow with the log's length.
 BLOCK_SAMPLES = 50_000
@@ -206,6 +206,23 @@ def _bounds(regressor: Regressor, text: str):
         floor = physical_bounds(regressor.names).lower  # friction and armature stay >= 0 in any box
         return replace(box, lower=np.maximum(box.lower, floor))
     return apply_bounds_file(physical_bounds(regressor.names), text)
+
+
+def selection_table(scores: dict[tuple[float | None, float], float | None], chosen: tuple[float | None, float],
+                    rows: int = 6) -> str:
+    """The best candidates of a cross-validated choice as a small aligned table, the chosen one marked.
+
+    Args:
+        scores: (cut-off [Hz] or None, prior weight) -> cross-validated torque RMSE [N·m] (None: failed).
+        chosen: the (cut-off, prior) pair kept.
+        rows: how many candidates to list, best first.
+    """
+    ranked = sorted(((k, v) for k, v in scores.items() if v is not None), key=lambda kv: kv[1])[:rows]
+    lines = [f"  {'cut-off [Hz]':>12} {'prior':>10} {'CV RMSE [N·m]':>14}"]
+    for (c, w), v in ranked:
+        cut = "-" if c is None else f"{c:g}"
+        lines.append(f"  {cut:>12} {w:>10.4g} {v:>14.4g}" + ("  <- chosen" if (c, w) == chosen else ""))
+    return "\n".join(lines)
 
 
 def _say(line: str, progress) -> None:
@@ -449,11 +466,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
                      "cutoff_hz": cutoff, "prior": prior, "common_trim_s": common_trim,
                      "reason": f"smallest cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the "
                                "training data"}
-        _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
-             + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
-             f"(RMSE {best:.4g} N·m); alternatives: "
-             + ", ".join(f"{k} {v:.4g}" for k, v in sorted(labels.items(), key=lambda kv: kv[1] or 1e300)[:6]
-                         if v is not None), progress)
+        _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}:\n"
+             + selection_table(table, (cutoff, prior)), progress)
     else:
         cutoff, prior = pairs[0]
         selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,

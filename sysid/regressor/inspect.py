@@ -39,18 +39,20 @@ def _deg(value: float | None) -> str:
 
 def format_inspection(info: dict, show_base: bool = False) -> str:
     """Human-readable text of :func:`inspect_robot`'s result."""
+    jw = max([5, *(len(j["name"]) for j in info["joints"])])
+    lw = max([4, *(len(j["link"]) for j in info["joints"])])
     lines = [
         f"robot {info['robot']} ({info['source']}): {info['dof']} identified of "
         f"{len(info['movable_joints'])} movable joints",
-        f"{'joint':<12} {'link':<12} {'range [deg]':>17} {'vel':>6} {'acc':>6} {'torque':>7}"
+        f"{'joint':<{jw}} {'link':<{lw}} {'range [deg]':>17} {'vel':>6} {'acc':>6} {'torque':>7}"
         f" {'N':>5} {'K':>7} {'I_max':>6} {'Ia':>7} {'fv':>6} {'fc':>6}",
     ]
     for j in info["joints"]:
         lim, mot, fr = j["limits"], j["motor"] or {}, j["friction"]
         def num(v, fmt):
-            return "-" if v is None else format(v, fmt)
+            return "-".rjust(int(fmt.split(".")[0])) if v is None else format(v, fmt)
         lines.append(
-            f"{j['name']:<12} {j['link']:<12} {_deg(lim['lower']):>8},{_deg(lim['upper']):>8} "
+            f"{j['name']:<{jw}} {j['link']:<{lw}} {_deg(lim['lower']):>8},{_deg(lim['upper']):>8} "
             f"{num(lim['velocity'], '6.2f')} {num(lim['acceleration'], '6.1f')} {num(lim['torque'], '7.2f')} "
             f"{num(mot.get('gear_ratio'), '5.0f')} {num(mot.get('torque_constant'), '7.4f')} "
             f"{num(mot.get('current_limit'), '6.2f')} {num(mot.get('armature'), '7.4f')} "

@@ -57,7 +57,7 @@ def test_left_arm_text_output(capsys):
     (TARGET + ["--nominal-gravity", "--params", "p.json"], "exclude each other"),
     (TARGET + ["--params", "missing.json"], "params file not found"),
     (TARGET + ["--start", "r_joint4"], "JOINT=DEGREES"),
-    (TARGET + ["--arm", "middle"], "--arm right or --arm left"),
+    (TARGET + ["--arm", "middle"], "'--arm': 'middle' is not one of 'right', 'left'"),
     (TARGET + ["--tmove", "0.2"], "use --tmove"),
 ])
 def test_errors_are_one_line(capsys, tmp_path, args, fragment):
