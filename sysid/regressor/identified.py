@@ -20,12 +20,15 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, JointMismatchError
+
+if TYPE_CHECKING:  # annotations only: the model layer is imported where a robot is built
+    from sysid.model import RobotSpec
 
 __all__ = ["SCHEMA", "BaseBlock", "IdentifiedModel", "StandardParameters"]
 
@@ -307,7 +310,7 @@ class IdentifiedModel:
                 "load the robot with the same --joints"
             )
 
-    def pinocchio_model(self, robot=None) -> pin.Model:
+    def pinocchio_model(self, robot: RobotSpec | None = None) -> pin.Model:
         """A copy of the robot's pinocchio model with the identified link inertias and armature.
 
         Args:
