@@ -5,6 +5,7 @@ site_dir: site
 strict: true
 theme:
   name: material
+  font: false          # system fonts: the site reads offline and asks no third party
   features:
     - navigation.sections
     - navigation.top

@@ -19,11 +19,12 @@ def _by_hand_commands(readme: str) -> list[str]:
 
 @pytest.mark.slow
 def test_readme_by_hand_pipeline_never_writes_negative_inertia(tmp_path):
-    """The README's by-hand run, verbatim: its URDF loads in MuJoCo, or export refuses with the one-line reason."""
+    """The docs' by-hand run (Getting started), verbatim: its URDF loads in MuJoCo, or export refuses with the
+    one-line reason."""
     from pathlib import Path
 
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    commands = _by_hand_commands(readme)
+    page = (Path(__file__).resolve().parents[2] / "docs" / "getting-started.md").read_text()
+    commands = _by_hand_commands(page)
     assert any("export" in c and "urdf" in c for c in commands)
     for command in commands:
         args = command.split()[1:]
