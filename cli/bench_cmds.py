@@ -22,6 +22,7 @@ def bench(
     whole_job: Annotated[bool, typer.Option("--whole-job", help=(
         "Only the whole job: CSV -> params.json for a 7-DOF example-robot-data arm (30 s at 100 Hz) in one "
         "`sysid fit` process, against the bare pinocchio + lstsq OLS floor (and FIGAROH when installed)."))] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Measure regressor accumulation, observer replay, QP, simulator and fit against their floors."""
@@ -35,7 +36,7 @@ def bench(
         check_output(output, example="bench.json")
 
     def progress(step: str) -> None:
-        if sys.stderr.isatty() and not json_out:
+        if sys.stderr.isatty() and not (json_out or quiet):
             sys.stderr.write(f"bench: {step}...\n")
 
     if whole_job:

@@ -85,7 +85,7 @@ def test_help_has_no_markup_escapes(capsys) -> None:
     assert "\\[" not in out and "[dask] extra" in out
 
 
-@pytest.mark.parametrize("command", ["fit", "excite", "import", "record", "demo"])
+@pytest.mark.parametrize("command", ["fit", "excite", "import", "record", "demo", "bench"])
 def test_commands_that_print_progress_take_quiet(capsys, command: str) -> None:
     assert re.search(r"-q, --quiet|--quiet, -q", _run(capsys, command, "--help")[1])
 
