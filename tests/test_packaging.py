@@ -41,3 +41,8 @@ def test_non_editable_install_runs_from_another_directory(tmp_path):
     where = subprocess.run([sys.executable, "-c", "import sysid, sysid_data; print(sysid.__file__, sysid_data.__file__)"],
                            cwd=elsewhere, env=env, capture_output=True, text=True).stdout
     assert str(target) in where and str(ROOT) not in where
+    # the real-data tutorial's files ship with it, the licence beside the logs
+    real = target / "sysid_data" / "real" / "kinova_gen3"
+    for name in ("RunTrajectory1.csv.gz", "Trajectory1.csv.gz", "gen3_7dof.urdf", "motors.yaml", "mapping.yaml",
+                 "README.md", "LICENSE"):
+        assert (real / name).is_file(), name

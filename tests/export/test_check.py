@@ -14,7 +14,7 @@ from sysid.model.physical import check_model, link_check
 from tests.export.engines import ERD_ARMS, erd_robots
 from tests.helpers import assert_one_line_error, random_chain_urdf, random_rotation, run_cli
 
-#: What `sysid check` finds in example-robot-data 6.0.0 (the README's table): every arm's URDF is physical.
+#: What `sysid check` finds in example-robot-data 6.0.0 (the table of docs/stages/export-check.md): every arm's URDF is physical.
 NOT_PHYSICAL_ARMS: set[str] = set()
 #: The Kinova Gen3 URDFs beside the real logs are not (README of /work/shared/real/kinova_gen3).
 GEN3 = "/work/shared/real/kinova_gen3/gen3_7dof.urdf"
@@ -32,7 +32,7 @@ def test_every_example_robot_data_arm():
     for name, rel in ERD_ARMS.items():
         result = check_model(erd_robots() / rel)
         rows.append((name, result.physical, result.problems[:1]))
-        print(f"| {name} | {'yes' if result.physical else 'no'} | {result.problems[:1]} |")  # the README table (-s)
+        print(f"| {name} | {'yes' if result.physical else 'no'} | {result.problems[:1]} |")  # the docs' table (-s)
     assert {name for name, physical, _ in rows if not physical} == NOT_PHYSICAL_ARMS
 
 
@@ -53,7 +53,7 @@ def test_hand_broken_urdf_exits_2(tmp_path):
     start = text.index('<link name="l2">')
     izz_at = text.index('izz="', start) + len('izz="')
     end = text.index('"', izz_at)
-    broken.write_text(text[:izz_at] + "-0.0114" + text[end:])  # the README run's r_link2 before this change
+    broken.write_text(text[:izz_at] + "-0.0114" + text[end:])  # a by-hand run's r_link2 (negative izz)
     result = run_cli("check", str(broken), "--json")
     assert result.returncode == 2
     report = json.loads(result.stdout)

@@ -47,7 +47,7 @@ def test_defaults_beat_cad_and_plain_least_squares(tmp_path, kind):
           f"(same cut-off), OLS at 20 Hz {100 * ref20['ols']:.1f} %")
     assert result.physically_consistent
     assert math.isfinite(err)
-    # measured (README "Real robots"): current 30.1 % vs CAD 73 % and OLS 42-75 %; torque sensors
+    # measured (docs/accuracy-speed.md, Kinova Gen3): current 30.1 % vs CAD 73 % and OLS 42-75 %; torque sensors
     # see the README; the bar is only the ordering, which any honest default must keep
     assert err < ref["cad"] and err < ref["ols"] and err < ref20["ols"]
     assert np.all(np.abs(result.phi) < 1e6 * np.maximum(np.abs(result.nominal), 1.0))
@@ -58,7 +58,7 @@ def test_defaults_beat_cad_and_plain_least_squares(tmp_path, kind):
 def test_friction_auto_is_safe_on_one_way_logs(tmp_path, kind):
     """``--friction auto`` on the real logs (every joint moves one way in the training runs).
 
-    Measured (README, `python -m tests.kinova_friction`): current default 30.13 %, auto 30.45 %;
+    Measured (docs/stages/fit.md, `python -m tests.kinova_friction`): current default 30.13 %, auto 30.45 %;
     sensor default 21.94 %, auto 22.07 %. Before one-way joints were denied the sets with two dry
     terms, auto chose asymmetric Coulomb on two sensor joints and the held-out error was 1e7.
     """

@@ -112,7 +112,7 @@ def _all_robots():
 @pytest.mark.slow
 def test_every_robot_and_friction_set() -> None:
     """Bundled robots and every example-robot-data arm, each friction set and the wide auto model
-    (about 2 min). Measured: 129 of 150 exact, the others ties (README, Performance)."""
+    (about 2 min). Measured: 129 of 150 exact, the others ties (docs/methods.md, base parameters)."""
     outcomes = {}
     for i, robot in enumerate(_all_robots()):
         models = [FrictionModel.uniform(robot.joints, t) for t in SETS] + [wide_model(robot.joints)]
