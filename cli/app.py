@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import typer
@@ -81,6 +82,10 @@ def main(argv: list[str] | None = None) -> int:
 
     one_blas_thread_by_default()
     release_large_arrays()
+    if "_SYSID_COMPLETE" in os.environ:  # shell completion (docs: Getting started); costs nothing otherwise
+        from typer.completion import completion_init
+
+        completion_init()
 
     def one_line_warning(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001
         sys.stderr.write(f"sysid: warning: {' '.join(str(message).split())}\n")

@@ -123,3 +123,16 @@ def test_inspect_aligns_long_names(capsys) -> None:
         row_ends = [m.end() for m in re.finditer(r"\S+", row)]
         # "range [deg]" spans two numbers; from its upper bound on, every column is right-aligned under its header
         assert row_ends[3:] == ends[3:], (header, row)
+
+
+@pytest.mark.parametrize("words, offered", [
+    ("sysid excite ever6 --preset ", ["paper", "optimized", "random"]),
+    ("sysid export p.json --format ", ["json", "yaml", "urdf", "mjcf"]),
+])
+def test_shell_completion_offers_the_choices(capsys, monkeypatch, words: str, offered: list[str]) -> None:
+    """`eval "$(_SYSID_COMPLETE=source_bash sysid)"` installs it; bash then asks like this."""
+    monkeypatch.setenv("_SYSID_COMPLETE", "complete_bash")
+    monkeypatch.setenv("COMP_WORDS", words)
+    monkeypatch.setenv("COMP_CWORD", str(len(words.split())))
+    rc, out, _ = _run(capsys)
+    assert rc == 0 and out.split() == offered
