@@ -91,7 +91,7 @@ def excite(
         typer.echo(f"wrote {output} and {output.with_suffix('.json')}")
         return
     periods = 5 if periods is None else periods
-    if preset == "optimized" and not (quiet or json_out):
+    if preset == "optimized" and not quiet:  # stderr: --json keeps stdout one object
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
     try:
         result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
