@@ -112,3 +112,11 @@ def test_mkdocs_build_strict(tmp_path):
     assert run.returncode == 0, run.stderr[-3000:]
     assert (tmp_path / "site" / "index.html").is_file() and (tmp_path / "site" / "tutorials" / "kinova" / "index.html").is_file()
     shutil.rmtree(tmp_path / "site")
+
+
+@pytest.mark.parametrize("name", sorted(n for n in PAGES if n != "reference/cli.md"))
+def test_every_measured_paragraph_of_the_docs_has_its_date(name):
+    """"Measured (...)" on any page says when (the commands are beside the figures)."""
+    for paragraph in re.split(r"\n\s*\n", PAGES[name]):
+        if re.search(r"\bMeasured \(", paragraph):
+            assert DATE.search(paragraph), (name, paragraph[:100])
