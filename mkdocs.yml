@@ -66,3 +66,5 @@ validation:
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn
+extra_css:
+  - stylesheets/extra.css
