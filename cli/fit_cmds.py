@@ -121,7 +121,8 @@ def fit(
     )
     summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
                           payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],
-                          known_payload=known_payload, motors_out=motors_out, progress=not json_out)
+                          known_payload=known_payload, motors_out=motors_out, progress=not json_out,
+                          motors_given=motors is not None)
     if json_out:
         # the arm fit's JSON keeps its text (as before); the payload and drive-gain summaries do not
         plain = payload is None and arm_params is None and drive_gains is None

@@ -78,7 +78,7 @@ def replay(
         raise InputError(f"--model {chosen!r}: a replay's observer model is params or nominal (truth exists only "
                          "for simulated scenarios)")
     spec = load_robot_from_cli(robot, motors, joints, lock)
-    summary = run_replay(spec, log, params, output, gain, chosen == "nominal")
+    summary = run_replay(spec, log, params, output, gain, chosen == "nominal", motors_given=motors is not None)
     if json_out:
         print_json(summary)
         return

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from sysid.regressor.identified import BaseBlock, IdentifiedModel, StandardParameters
+from sysid.regressor.identified_drives import drives_block
 from sysid.regressor.identified_io import finite_or_none
 
 __all__ = ["identified_model"]
@@ -77,5 +78,5 @@ def identified_model(result, extra_fit: dict | None = None) -> IdentifiedModel:
                                     std_of_standard),
         base=BaseBlock(base.names, base.combinations(), result.beta, result.beta_std, result.beta_cov,
                        result.beta_rel_std, base.base_index, base.E),
-        friction=friction, motors=motors, fit=fit,
+        friction=friction, motors=motors, fit=fit, drives=drives_block(robot),
         created=datetime.now(timezone.utc).isoformat(timespec="seconds"), robot=robot)

@@ -62,8 +62,11 @@ def scenario_arms(robot: str, scenario: str) -> tuple[PaperArm, ...]:
     names = entry.scenario_arms.get(scenario) if entry is not None else None
     if not names:
         able = sorted(n for n, e in BUNDLED.items() if scenario in e.scenario_arms)
-        raise InputError(f"scenario {scenario} has no joint assignment for robot {robot!r} (its registry entry "
-                         f"lists no arms for it); it runs on {able}")
+        why = ("it has no registry entry (a URDF given by path has none)" if entry is None
+               else "its registry entry lists no arms for it")
+        raise InputError(f"scenario {scenario} has no joint assignment for robot {robot!r}: {why}; scenarios need a "
+                         "robot whose registry entry maps the EveR6 paper's arm joints (paper_arms and scenario_arms "
+                         f"of sysid.model.registry.register_robot); it runs on {able}")
     return tuple(entry.paper_arms[a] for a in names)
 
 

@@ -106,6 +106,17 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
     return summary
 
 
+def _warn_missing_motors(robot) -> None:
+    """One warning line when identified joints have no motor (what the fit then assumes)."""
+    import warnings
+
+    from sysid.regressor.identified_drives import no_motors_message
+
+    missing = [j for j, m in zip(robot.joints, robot.motors) if m is None]
+    if missing:
+        warnings.warn(no_motors_message(missing, f"fit of {robot.name}"), stacklevel=3)
+
+
 def motors_file_of(robot: str, motors: str | Path | None) -> Path | None:
     """The motors YAML behind a robot argument: the one given, else a registered robot's own
     (:meth:`sysid.model.bundled.BundledRobot.motors_path`; None for one registered at run time
@@ -122,7 +133,7 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
                 output: str | Path, *, motors_file: Path | None = None, payload: str | None = None,
                 arm_params: str | Path | None = None, drive_gains: str | None = None,
                 loaded: Sequence[str | Path] = (), known_payload: str | None = None,
-                motors_out: str | Path | None = None, progress: bool = True) -> dict:
+                motors_out: str | Path | None = None, progress: bool = True, motors_given: bool = True) -> dict:
     """What ``sysid fit`` runs, one of three jobs, and its summary (human text under ``"text"``):
 
     * the arm (:func:`run_fit`);
@@ -131,15 +142,24 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
       runs and their ``known_payload``, or ``sensor`` on logs with a joint-torque channel;
       ``motors_file`` is the file whose K the logs were converted with, :mod:`sysid.estimation.drive_gains_run`).
 
+    A payload fit takes the arm's drives from its params.json unless ``motors_given`` (then they
+    are checked against it). A robot without motors on identified joints gets one warning
+    saying what is assumed.
+
     Raises:
         InputError: options of two jobs mixed, or one job's options incomplete.
+        MotorSpecError: a payload fit's ``--motors`` disagrees with the arm's params.json.
     """
     if payload is not None or arm_params is not None:
         from sysid.estimation.payload_run import run_payload_fit
+        from sysid.regressor.identified import IdentifiedModel
 
         if payload is None or arm_params is None:
             raise InputError("--payload LINK and --params arm.json go together: the payload is fitted on a known arm")
+        robot = IdentifiedModel.load(arm_params).robot_with_drives(robot, motors_given, str(arm_params))
+        _warn_missing_motors(robot)
         return run_payload_fit(robot, train, payload, arm_params, output, settings)
+    _warn_missing_motors(robot)
     if drive_gains is not None:
         from sysid.estimation.drive_gains_run import run_drive_gain_fit, run_sensor_gain_fit
         from sysid.model.payload import parse_payload

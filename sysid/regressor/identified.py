@@ -7,11 +7,16 @@ standard→base map E), the friction terms of each joint, the motors block (gear
 an identified drive gain), an optional payload and the fit's metadata (kept as data).
 
 ``sysid fit`` builds it from its result (:func:`sysid.estimation.identified_model`) and writes
-it as params.json (schema ``sysid.params/1``, :mod:`sysid.regressor.identified_io`); export,
+it as params.json (schema ``sysid.params/2``, :mod:`sysid.regressor.identified_io`); export,
 replay, scenarios, gravity compensation, reach and the report take it directly, in memory or
 through :meth:`IdentifiedModel.load`. It lives in the regressor layer, right above the robot
 model, because its parameters are the regressor's and its friction is evaluated with the
 friction-term table (:mod:`sysid.regressor.friction`); every stage may import it.
+
+The model is self-contained: its ``drives`` (:mod:`sysid.regressor.identified_drives`) are the
+motors file the fit used, so :meth:`IdentifiedModel.rebuild_robot` gives the robot with its
+motors, and :meth:`IdentifiedModel.robot_with_drives` puts them on a robot a command loaded
+(or checks a ``--motors`` given again against them).
 """
 
 from __future__ import annotations
@@ -26,10 +31,13 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, JointMismatchError
+from sysid.regressor.identified_drives import check_drives, drives_data
 
-__all__ = ["SCHEMA", "BaseBlock", "IdentifiedModel", "StandardParameters"]
+__all__ = ["READABLE_SCHEMAS", "SCHEMA", "BaseBlock", "IdentifiedModel", "StandardParameters"]
 
-SCHEMA = "sysid.params/1"
+SCHEMA = "sysid.params/2"
+#: Every schema this version reads (``sysid.params/1``: no ``drives`` block, rebuilt from the others).
+READABLE_SCHEMAS = ("sysid.params/1", SCHEMA)
 
 #: The ten inertial parameters of a link, in the order of ``pin.Inertia.FromDynamicParameters``.
 _LINK_KEYS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -146,6 +154,8 @@ class IdentifiedModel:
         extra: top-level entries of a file this version does not know, kept as they were.
         stribeck_velocity: the Stribeck velocity [rad/s] of the fit's ``fs`` terms (None: no
             joint has one; params.json then holds none).
+        drives: per movable joint the motors-file entry the fit used (motor, nominal friction,
+            limits; :mod:`sysid.regressor.identified_drives`), None in ``sysid.params/1`` files.
     """
 
     robot_name: str
@@ -167,6 +177,7 @@ class IdentifiedModel:
     robot: Any = field(default=None, repr=False)
     extra: Mapping[str, Any] = field(default_factory=dict)
     stribeck_velocity: float | None = None
+    drives: Mapping[str, Mapping[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -189,6 +200,12 @@ class IdentifiedModel:
         if unknown:
             raise InputError(f"identified model: friction or motors of joint(s) {unknown}, which are not identified "
                              f"(joints {list(self.joints)})")
+        if self.drives is not None:
+            if not isinstance(self.drives, Mapping) or not all(isinstance(v, Mapping) for v in self.drives.values()):
+                raise InputError("identified model: drives must map each joint to its motors-file entry; re-run sysid fit")
+            lacking = sorted(set(self.joints) - set(self.drives))
+            if lacking:
+                raise InputError(f"identified model: drives lack the identified joint(s) {lacking}; re-run sysid fit")
         if self.robot is not None and tuple(self.robot.joints) != self.joints:
             raise JointMismatchError(f"identified model: the robot has joints {list(self.robot.joints)}, the "
                                      f"parameters {list(self.joints)}")
@@ -276,14 +293,45 @@ class IdentifiedModel:
         """Lock angle [rad] of every locked joint."""
         return {k: math.radians(v) for k, v in (self.locked_joints_deg or {}).items()}
 
+    def missing_motors(self) -> tuple[str, ...]:
+        """The identified joints the fit had no motor for (gear 1, K 1, no rotor inertia assumed)."""
+        joints = drives_data(self)["joints"]
+        return tuple(j for j in self.joints if "gear_ratio" not in joints.get(j, {}))
+
     def rebuild_robot(self):
         """The :class:`sysid.model.RobotSpec` rebuilt from the record: kinematics from the stored
-        URDF, identified joints and lock angles, the joint limits the fit used (a motors file may
-        have given them where the URDF has none); no motors."""
+        URDF, identified joints and lock angles, and the drives the fit used (motors, nominal
+        friction, joint limits)."""
         from sysid.model.robot import robot_from_urdf
 
-        return robot_from_urdf(self.robot_urdf, self.limits_as_motors(), joints=self.joints, locked=self.locked_rad(),
+        return robot_from_urdf(self.robot_urdf, drives_data(self), joints=self.joints, locked=self.locked_rad(),
                                name=self.robot_name, source=self.robot_source or "")
+
+    def robot_with_drives(self, robot, motors_given: bool, where: str = "params"):
+        """The robot a command loaded, with the drives this model was fitted with.
+
+        Args:
+            robot: the :class:`sysid.model.RobotSpec` the command loaded (same identified joints).
+            motors_given: whether the user gave ``--motors`` now: then its drives are checked
+                against the fit's and kept; else the fit's replace the robot's own.
+            where: the params file, for messages.
+
+        Raises:
+            MotorSpecError: ``--motors`` disagrees with the fit's (one line naming field and joint).
+            JointMismatchError: the robot's identified joints differ from the model's.
+        """
+        from sysid.model.motors_yaml import parse_motors
+        from sysid.model.urdf import parse_urdf
+
+        self._check_joints(robot)
+        _, urdf_joints = parse_urdf(robot.urdf, robot.source or robot.name)
+        data = drives_data(self)["joints"]
+        fitted = parse_motors({"joints": {j: e for j, e in data.items() if j in robot.drives}}, urdf_joints, where)
+        fitted = {j: d for j, d in fitted.items() if j in data}
+        if motors_given:
+            check_drives(robot.drives, fitted, self.joints, where)
+            return robot
+        return replace(robot, drives={**robot.drives, **fitted})
 
     def robot_spec(self):
         """The robot the fit ran on: the one held in memory, else :meth:`rebuild_robot`."""
@@ -337,7 +385,7 @@ class IdentifiedModel:
         return replace(self, motors=motors)
 
     def to_dict(self) -> dict[str, Any]:
-        """The params.json content (schema ``sysid.params/1``)."""
+        """The params.json content (schema ``sysid.params/2``)."""
         from sysid.regressor.identified_io import model_to_dict
 
         return model_to_dict(self)

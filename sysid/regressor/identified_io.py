@@ -1,8 +1,11 @@
-"""params.json (schema ``sysid.params/1``): the file form of :class:`~sysid.regressor.identified.IdentifiedModel`.
+"""params.json (schema ``sysid.params/2``): the file form of :class:`~sysid.regressor.identified.IdentifiedModel`.
 
 The file holds the robot and its identified joints, every standard parameter
 ``{name, value, nominal, lower, upper, std}``, the base parameters (names, combinations,
-values, std, covariance, relative std, the standard→base map), friction and motor terms, a
+values, std, covariance, relative std, the standard→base map), friction and motor terms, the
+drives the fit used (``drives``: every movable joint's motors-file entry,
+:mod:`sysid.regressor.identified_drives`; files of schema ``sysid.params/1`` lack it and are
+still read), a
 ``fit`` block with the figures a reviewer checks (RMSE per joint and in total on training and
 validation data, condition number, solver status, consistency, preprocessing, inputs' sha256)
 and, after ``sysid fit --payload``, a ``payload`` object. Non-finite numbers are written as
@@ -22,13 +25,13 @@ import numpy as np
 from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.jsonable import to_jsonable
-from sysid.regressor.identified import SCHEMA, BaseBlock, IdentifiedModel, StandardParameters
+from sysid.regressor.identified import READABLE_SCHEMAS, SCHEMA, BaseBlock, IdentifiedModel, StandardParameters
 
 __all__ = ["finite_or_none", "model_from_dict", "model_to_dict", "read_content", "rel_std_or_null", "write_content"]
 
 #: Top-level keys this version reads; any other is kept in ``IdentifiedModel.extra``.
 _KNOWN = ("schema", "created", "robot", "robot_source", "robot_urdf", "joints", "links", "locked_joints_deg",
-          "limits", "friction_model", "parameters", "base_parameters", "friction", "motors", "fit", "payload")
+          "limits", "drives", "friction_model", "parameters", "base_parameters", "friction", "motors", "fit", "payload")
 
 
 def finite_or_none(x: float) -> float | None:
@@ -71,6 +74,7 @@ def model_to_dict(model: IdentifiedModel) -> dict[str, Any]:
         "links": list(model.links),
         **_optional("locked_joints_deg", None if model.locked_joints_deg is None else dict(model.locked_joints_deg)),
         **_optional("limits", None if model.limits is None else {j: dict(v) for j, v in model.limits.items()}),
+        **_optional("drives", None if model.drives is None else {j: dict(v) for j, v in model.drives.items()}),
         "friction_model": {"terms": {j: list(model.friction_terms[j]) for j in model.joints},
                            "coulomb_eps": model.coulomb_eps,
                            **({} if model.stribeck_velocity is None else
@@ -95,9 +99,10 @@ def model_from_dict(content: Mapping[str, Any], where: str = "params") -> Identi
     Raises:
         InputError: wrong schema or malformed content, naming ``where``.
     """
-    if not isinstance(content, Mapping) or content.get("schema") != SCHEMA:
+    if not isinstance(content, Mapping) or content.get("schema") not in READABLE_SCHEMAS:
         raise InputError(f"{where}: schema is {content.get('schema') if isinstance(content, Mapping) else None!r}, "
-                         f"expected {SCHEMA!r}; give a params file written by sysid fit")
+                         f"expected {SCHEMA!r} (or an older {', '.join(READABLE_SCHEMAS[:-1])}); give a params file "
+                         "written by sysid fit")
     try:
         joints = tuple(content["joints"])
         params = content["parameters"]
@@ -121,7 +126,8 @@ def model_from_dict(content: Mapping[str, Any], where: str = "params") -> Identi
             friction={j: {t: float(v) for t, v in terms.items()} for j, terms in content["friction"].items()},
             motors=dict(content["motors"]), fit=dict(content["fit"]), payload=content.get("payload"),
             created=content.get("created"), extra={k: v for k, v in content.items() if k not in _KNOWN},
-            stribeck_velocity=None if fm.get("stribeck_velocity") is None else float(fm["stribeck_velocity"]))
+            stribeck_velocity=None if fm.get("stribeck_velocity") is None else float(fm["stribeck_velocity"]),
+            drives=content.get("drives"))
     except KeyError as exc:
         raise InputError(f"{where}: malformed params file (missing {exc}); re-run sysid fit") from None
     except (TypeError, ValueError, AttributeError) as exc:

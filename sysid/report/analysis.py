@@ -2,8 +2,8 @@
 
 * :func:`fitted_model` is the identified torque model of an
   :class:`~sysid.regressor.identified.IdentifiedModel` (or a params.json content): the robot (the
-  fit's own, else the bundled one with the file's joints and locks, so the known armature is the
-  fit's), the regressor with the model's friction terms, φ and the preprocessing.
+  fit's own, else the one params.json records with the drives the fit used, so the known armature
+  is the fit's), the regressor with the model's friction terms, φ and the preprocessing.
 * :func:`compare_torque` is the paper's Fig. 2 for one recording: measured torque N·K·I
   against the model's torque at the same filtered states, on exactly the samples the fit
   used, so its RMSE equals the ``fit`` block's (a test pins it).
@@ -51,19 +51,14 @@ def fitted_model(params) -> FittedModel:
     Raises:
         InputError: a malformed content, or parameter names that differ from the robot's regressor.
     """
-    from sysid.model import load_robot
     from sysid.regressor.identified import IdentifiedModel
     from sysid.regressor import Regressor
     from sysid.signals import Preprocessing
 
     identified = params if isinstance(params, IdentifiedModel) else IdentifiedModel.from_dict(params, "params.json")
-    source = identified.robot_source or ""
-    if identified.robot is not None:
-        robot = identified.robot
-    elif source.startswith("bundled:"):
-        robot = load_robot(source.split(":", 1)[1], joints=identified.joints, locked=identified.locked_rad())
-    else:
-        robot = identified.rebuild_robot()
+    # the fit's own robot, else the one it records: its URDF, joints, locks and drives (so the
+    # known armature and the current-to-torque gains are the fit's, whatever robot it was)
+    robot = identified.robot if identified.robot is not None else identified.rebuild_robot()
     regressor = Regressor(robot, identified.friction_model())
     if identified.names != regressor.names:
         raise InputError("params.json parameter names differ from the robot's regressor; was it fitted on another "

@@ -2,7 +2,7 @@
 
 :func:`collect_run` reads every file it recognises in a folder:
 
-* ``params.json`` (or any ``*.json`` with schema ``sysid.params/1``): the fit;
+* ``params.json`` (or any ``*.json`` with a params schema, ``sysid.params/2`` or older): the fit;
 * ``*.json`` with schema ``sysid.trajectory/1`` and the CSV beside it: excitations;
 * ``*.mcap`` datasets, told apart by their metadata: simulated or imported recordings
   (their role — training or validation — from the sha256 params.json records for its
@@ -119,6 +119,7 @@ def collect_run(folder: str | Path) -> RunInputs:
     from sysid.dataset import read_dataset
     from sysid.estimation import sha256_of
     from sysid.model.trajectory_csv import read_trajectory
+    from sysid.regressor.identified import READABLE_SCHEMAS
 
     folder = Path(folder)
     if not folder.is_dir():
@@ -132,7 +133,7 @@ def collect_run(folder: str | Path) -> RunInputs:
     for path in preferred:
         content = _read_json(path)
         schema = (content or {}).get("schema")
-        if schema == "sysid.params/1" and params is None:
+        if schema in READABLE_SCHEMAS and params is None:
             params_path, params = path, content
         elif schema == "sysid.trajectory/1":
             csv = path.with_suffix(".csv")

@@ -42,14 +42,31 @@ def _dynamics(spec: ScenarioSpec, robot: Any, plant: Any) -> Any:
 
 
 def setup(spec: ScenarioSpec, locked: Mapping[str, float] | None = None) -> Setup:
-    """Load the spec's robot (joints locked at ``locked`` [rad]), its simulated plant and the observer."""
+    """Load the spec's robot (joints locked at ``locked`` [rad]), its simulated plant and the observer.
+
+    The robot must be one whose registry entry says which of its joints play the paper's arm
+    joints for this scenario; with a params.json it takes the drives the fit used.
+
+    Raises:
+        InputError: the robot has no arms for the scenario (a URDF loaded from a path has none).
+    """
+    import warnings
+
     from sysid.acquisition import SimulatedRobot
     from sysid.acquisition.truth import DEFAULT_TRUTH_SEED
-    from sysid.model.registry import load_robot
-    from sysid.runtime.observer import MomentumObserver, ObserverGains
+    from sysid.model.registry import load_robot, scenario_arms
+    from sysid.regressor.identified_drives import no_motors_message
 
+    scenario_arms(spec.robot, spec.name)  # the real limit first: scenarios need the robot's paper arms
     robot = load_robot(spec.robot)
+    if spec.params is not None and spec.model in ("params", "nominal"):
+        from sysid.regressor.identified import IdentifiedModel
+
+        robot = IdentifiedModel.load(spec.params).robot_with_drives(robot, False, str(spec.params))
     robot = robot.select(locked=dict(locked)) if locked else robot
+    missing = [j for j, m in zip(robot.joints, robot.motors) if m is None]
+    if missing:
+        warnings.warn(no_motors_message(missing, f"scenario {spec.name} on {robot.name}"), stacklevel=2)
     plant = SimulatedRobot(robot, seed=spec.seed, truth_seed=spec.truth_seed or DEFAULT_TRUTH_SEED)
     dynamics = _dynamics(spec, robot, plant)
     observer = MomentumObserver(dynamics, ObserverGains(np.full(robot.dof, spec.observer_gain)), PERIOD)

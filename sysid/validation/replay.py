@@ -61,13 +61,34 @@ def replay_dataset(dataset, dynamics: RigidBodyModel, gain: float) -> tuple[np.n
 
 
 def run_replay(robot, log_path: str | Path, params: IdentifiedModel | str | Path | None, output: str | Path | None,
-               gain: float = 50.0, nominal: bool = False) -> dict:
-    """What ``sysid replay`` runs: read, observe, write the log with ``/estimate/tau_ext``, summarise."""
+               gain: float = 50.0, nominal: bool = False, motors_given: bool = True) -> dict:
+    """What ``sysid replay`` runs: read, observe, write the log with ``/estimate/tau_ext``, summarise.
+
+    With ``params``, the robot takes the drives the fit used (rotor inertia, nominal friction,
+    limits) unless ``motors_given`` (a ``--motors`` given now, checked against them instead), so
+    a replay without ``--motors`` equals one with them. ``nominal`` observes with the URDF's
+    inertias and those drives; otherwise with the identified model.
+
+    Raises:
+        MotorSpecError: ``--motors`` disagrees with the motors params.json was fitted with.
+    """
+    import warnings
+
     from sysid.dataset import read_dataset, write_dataset
+    from sysid.regressor.identified_drives import no_motors_message
 
     if params is None and not nominal:
         raise InputError("the observer needs identified parameters: give --params params.json (or --model nominal)")
-    dynamics = nominal_dynamics(robot) if params is None else identified_dynamics(robot, params)
+    loaded = None
+    if params is not None:
+        loaded = params if isinstance(params, IdentifiedModel) else IdentifiedModel.load(params)
+        robot = loaded.robot_with_drives(robot, motors_given, str(params) if loaded is not params else "params")
+    missing = [j for j, m in zip(robot.joints, robot.motors) if m is None]
+    if missing:
+        warnings.warn(no_motors_message(missing, f"replay on {robot.name}"), stacklevel=2)
+    dynamics = nominal_dynamics(robot) if nominal else identified_dynamics(robot, loaded)
+    if not nominal and not isinstance(params, IdentifiedModel):
+        dynamics = replace(dynamics, source=f"params:{params}")
     dataset = read_dataset(log_path)
     estimate, metrics = replay_dataset(dataset, dynamics, gain)
     if output is not None:

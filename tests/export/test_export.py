@@ -42,7 +42,7 @@ def fitted(request, tmp_path_factory):
 def test_params_file_has_the_design_keys(fitted):
     robot, result, path, _ = fitted
     content = json.loads(path.read_text())
-    assert content["schema"] == "sysid.params/1" and content["joints"] == list(robot.joints)
+    assert content["schema"] == "sysid.params/2" and content["joints"] == list(robot.joints)
     fit = content["fit"]
     for key in ("condition_number", "train", "validation", "solver", "bounds", "n_samples", "physically_consistent",
                 "inputs", "preprocessing"):

@@ -116,7 +116,7 @@ def _content(model) -> dict:
 
 @pytest.mark.parametrize("edit, fragment", [
     (lambda c: c.pop("parameters"), "missing 'parameters'"),
-    (lambda c: c.update(schema="sysid.params/0"), "expected 'sysid.params/1'"),
+    (lambda c: c.update(schema="sysid.params/0"), "expected 'sysid.params/2'"),
     (lambda c: c.update(links=c["links"][:1]), "3 joints but 1 links"),
     (lambda c: c["base_parameters"].update(E=[[1.0]]), "E has shape"),
     (lambda c: c["friction_model"]["terms"].pop(c["joints"][0]), "missing"),
