@@ -39,6 +39,8 @@ class Report:
         sections: content in order.
         inputs: what the folder held.
         warnings: missing pieces and unreadable files.
+        rmse: per recording the fit compared (train, validation) its torque RMSE [N·m] as the
+            report shows it: ``{"file", "role", "rmse_total", "rmse_per_joint": {joint: value}}``.
     """
 
     title: str
@@ -46,6 +48,7 @@ class Report:
     sections: tuple[Section, ...]
     inputs: RunInputs
     warnings: tuple[str, ...] = field(default=())
+    rmse: tuple[dict[str, Any], ...] = field(default=())
 
     @property
     def figures(self) -> tuple[ReportFigure, ...]:
@@ -66,13 +69,14 @@ class ReportWritten:
     pdf: Path | None
     figure_ids: tuple[str, ...]
     warnings: tuple[str, ...]
+    rmse: tuple[dict[str, Any], ...] = ()
 
     def summary(self) -> dict:
-        """What ``sysid report --json`` prints."""
+        """What ``sysid report --json`` prints (``rmse``: the torque RMSE of each compared recording)."""
         return {"output": str(self.html), "pdf": None if self.pdf is None else str(self.pdf),
                 "figures": list(self.figure_ids), "n_figures": len(self.figure_ids),
                 "missing_figures": [f for f in FIGURE_IDS if f not in self.figure_ids],
-                "warnings": list(self.warnings)}
+                "rmse": [dict(r) for r in self.rmse], "warnings": list(self.warnings)}
 
 
 def build_report(folder: str | Path) -> Report:
@@ -89,7 +93,10 @@ def build_report(folder: str | Path) -> Report:
     robot = (inputs.params or {}).get("robot") or next((r.spec.get("robot") for r in inputs.scenarios.values()), "run")
     subtitle = (f"{Path(folder).resolve().name}/ — excitation, identification (eq. 7), momentum observer "
                 f"(eq. 11-16) and variable admittance (eq. 17-22); generated {generated}")
-    return Report(f"sysid identification report: {robot}", subtitle, tuple(sections), inputs, tuple(ctx.warnings))
+    rmse = tuple({"file": c.label, "role": c.role, "rmse_total": c.rmse_total,
+                  "rmse_per_joint": dict(zip(c.joints, map(float, c.rmse)))} for c in ctx.comparisons)
+    return Report(f"sysid identification report: {robot}", subtitle, tuple(sections), inputs, tuple(ctx.warnings),
+                  rmse)
 
 
 def _check_output(output: Path, suffix: str, flag: str) -> None:
@@ -125,7 +132,7 @@ def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None 
     if pdf is not None:
         write_pdf(report, pdf)
     atomic_write_text(output, text)
-    return ReportWritten(output, pdf, report.figure_ids, report.warnings)
+    return ReportWritten(output, pdf, report.figure_ids, report.warnings, report.rmse)
 
 
 def _summary_page(report: Report) -> Any:
