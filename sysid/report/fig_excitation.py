@@ -10,11 +10,25 @@ import numpy as np
 
 from sysid.render.fig_common import COLORS, new_figure
 
-__all__ = ["plot_excitation", "plot_excitation_spectrum", "amplitude_spectrum"]
+__all__ = ["plot_excitation", "plot_excitation_spectrum", "amplitude_spectrum", "preset_colors"]
+
+#: Colours for presets the figure style does not name, in order (matplotlib's tab10 without the
+#: named ones' blue, purple and red).
+_SPARE = ("tab:green", "tab:brown", "tab:olive", "tab:cyan", "tab:pink", "tab:gray", "tab:orange")
 
 
-def _color(preset: str, k: int) -> str:
-    return COLORS.get(preset, f"C{k}")
+def preset_colors(labels) -> dict[str, str]:
+    """One distinct colour per excitation label: the preset's own where the style names it and no
+    earlier label took it (``optimized (traj_env)`` is a preset ``optimized``), else the next spare one."""
+    used: set[str] = set()
+    out: dict[str, str] = {}
+    for label in labels:
+        named = COLORS.get(str(label).split(" (")[0])
+        color = named if named is not None and named not in used else next(
+            (c for c in _SPARE if c not in used), f"C{len(used) % 10}")
+        used.add(color)
+        out[label] = color
+    return out
 
 
 def plot_excitation(
@@ -36,11 +50,12 @@ def plot_excitation(
     joints = tuple(first.joints)
     fig = new_figure(11, 1.45 * len(joints) + 0.8)
     axes = fig.subplots(len(joints), 2, sharex=True, squeeze=False)
-    for k, (preset, traj) in enumerate(trajectories.items()):
+    colors = preset_colors(trajectories)
+    for preset, traj in trajectories.items():
         for i, joint in enumerate(joints):
             col = traj.joints.index(joint)
             for c, values in enumerate((traj.q[:, col], traj.dq[:, col])):
-                axes[i, c].plot(traj.t, np.degrees(values), lw=0.9, color=_color(preset, k),
+                axes[i, c].plot(traj.t, np.degrees(values), lw=0.9, color=colors[preset],
                                 label=preset if i == 0 else None)
     for i, joint in enumerate(joints):
         lim = (limits or {}).get(joint, {})

@@ -3,7 +3,9 @@
 :func:`collect_run` reads every file it recognises in a folder:
 
 * ``params.json`` (or any ``*.json`` with a params schema, ``sysid.params/2`` or older): the fit;
-* ``*.json`` with schema ``sysid.trajectory/1`` and the CSV beside it: excitations;
+* ``*.json`` with schema ``sysid.trajectory/1`` and the CSV beside it: excitations, each
+  matched to the recordings made from it by the CSV's sha256 (the recordings' metadata keeps it),
+  never by its name or age;
 * ``*.mcap`` datasets, told apart by their metadata: simulated or imported recordings
   (their role — training or validation — from the sha256 params.json records for its
   inputs), observer replays (``replay`` metadata, a ``tau_ext_est`` channel) and scenario
@@ -34,12 +36,13 @@ class ExcitationFile:
 
     Attributes:
         path: the CSV; meta: the ``traj.json`` content; trajectory: the samples
-            (:class:`sysid.model.trajectory.Trajectory`).
+            (:class:`sysid.model.trajectory.Trajectory`); sha256: the CSV's digest.
     """
 
     path: Path
     meta: dict[str, Any]
     trajectory: Any
+    sha256: str = ""
 
     @property
     def preset(self) -> str:
@@ -69,7 +72,8 @@ class RunInputs:
     Attributes:
         folder: the folder.
         params_path, params: the fit (None when absent).
-        excitations: by preset.
+        excitations: by label (the preset, with the file's stem where two files share one), the
+            trajectory of the training recordings first.
         recordings: training, validation and other recordings, in that order.
         replays: observer replays.
         scenarios: by key (:func:`sysid.report.scenario_runs.scenario_key`).
@@ -90,6 +94,24 @@ class RunInputs:
     def by_role(self, role: str) -> tuple[RecordingFile, ...]:
         """Recordings of one role (``train``, ``validation``, ``recording``)."""
         return tuple(r for r in self.recordings if r.role == role)
+
+    def recorded_from(self, excitation: ExcitationFile) -> tuple[RecordingFile, ...]:
+        """The recordings whose metadata names this trajectory's sha256."""
+        return tuple(r for r in self.recordings if excitation.sha256 and _trajectory_digest(r) == excitation.sha256)
+
+
+def _trajectory_digest(recording: RecordingFile) -> str | None:
+    return ((recording.dataset.metadata or {}).get("trajectory") or {}).get("sha256")
+
+
+def _labelled(found: list[ExcitationFile], recordings: list[RecordingFile]) -> dict[str, ExcitationFile]:
+    """Excitations by label, those the recordings came from first (training before validation)."""
+    rank = {}
+    for k, rec in enumerate(recordings):
+        rank.setdefault(_trajectory_digest(rec), k)
+    found = sorted(found, key=lambda e: (rank.get(e.sha256, len(recordings)), e.path.name))
+    presets = [e.preset for e in found]
+    return {(e.preset if presets.count(e.preset) == 1 else f"{e.preset} ({e.path.stem})"): e for e in found}
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:
@@ -127,7 +149,7 @@ def collect_run(folder: str | Path) -> RunInputs:
     notes: list[str] = []
     manifest = _read_json(folder / "demo.json") if (folder / "demo.json").is_file() else None
     params_path, params = None, None
-    excitations: dict[str, ExcitationFile] = {}
+    found: list[ExcitationFile] = []
     jsons = sorted(folder.glob("*.json"))
     preferred = [p for p in jsons if p.name == "params.json"] + [p for p in jsons if p.name != "params.json"]
     for path in preferred:
@@ -138,8 +160,7 @@ def collect_run(folder: str | Path) -> RunInputs:
         elif schema == "sysid.trajectory/1":
             csv = path.with_suffix(".csv")
             try:
-                excitations.setdefault(str(content.get("preset")), ExcitationFile(csv, content,
-                                                                                  read_trajectory(csv)))
+                found.append(ExcitationFile(csv, content, read_trajectory(csv), sha256_of(csv)))
             except SysidError as exc:
                 notes.append(f"{csv.name}: trajectory not used ({exc})")
     roles = _roles(params)
@@ -174,6 +195,7 @@ def collect_run(folder: str | Path) -> RunInputs:
             recordings.append(RecordingFile(path, digest, dataset, roles.get(digest, "recording")))
     order = {"train": 0, "validation": 1, "recording": 2}
     recordings.sort(key=lambda r: (order[r.role], r.path.name))
+    excitations = _labelled(found, recordings)
     if params is not None:
         found = {r.sha256 for r in recordings}
         for info in params["fit"].get("inputs", []) + params["fit"].get("validation_inputs", []):

@@ -149,7 +149,8 @@ def excitation_section(ctx: Context) -> Section:
                      fmt(m["coefficients"]["omega_f"]), m["coefficients"]["n_harmonics"],
                      f"{100 * worst:.0f} %", "yes" if m.get("limits_ok") else "no",
                      f"{opt.get('status', '–')}" + (f", {opt.get('iterations')} it., {opt.get('total_s', 0):.1f} s"
-                                                    if opt else "")))
+                                                    if opt else ""),
+                     e.path.name, ", ".join(r.path.name for r in ctx.inputs.recorded_from(e)) or "–"))
     first = next(iter(ex.values()))
     limits = first.meta.get("limits_check", {}).get("limits", {})
     trajectories = {p: e.trajectory for p, e in ex.items()}
@@ -158,7 +159,7 @@ def excitation_section(ctx: Context) -> Section:
     nh = {p: e.meta["coefficients"]["n_harmonics"] for p, e in ex.items()}
     return Section("excitation", "Excitation", (
         table(["preset", "condition number", "log det info", "duration [s]", "periods", "ω_f [rad/s]", "N",
-               "peak share of a limit", "limits ok", "optimiser"], rows),
+               "peak share of a limit", "limits ok", "optimiser", "file", "recorded as (sha256 match)"], rows),
         ReportFigure("fig-excitation", "Excitation trajectories",
                      "Position and velocity of each identified joint for every preset, in degrees; dashed red: "
                      "the joint's position and velocity limits. Both start and end at rest (quintic blends).",

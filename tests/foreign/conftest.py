@@ -1,8 +1,9 @@
 """The foreign-arms tier's fixture: one own-arm run per arm, shared by every test function.
 
 ``own_arm`` is the run of :func:`tests.foreign.own_arm.run_own_arm` in a scratch folder:
-the UR5 at one period in the default suite (the cheapest arm, ~15 s), and the UR5, the Panda
-and the xArm 7 at three periods marked ``slow``. A test of the tier takes ``own_arm`` and
+the UR5 at one period with its shoulder and elbow identified (wrists locked) in the default
+suite (the cheapest run: ~10 s of CPU, most of it the report's figures), and the UR5, the
+Panda and the xArm 7 with every arm joint at three periods, marked ``slow``. A test of the tier takes ``own_arm`` and
 judges the steps it needs; tests added later (mesh clearance, unit refusals) take it the same way.
 """
 
@@ -10,14 +11,16 @@ from __future__ import annotations
 
 import pytest
 
+from dataclasses import replace
+
 from tests.foreign.own_arm import ARMS, OwnArmRun, run_own_arm
 
-#: (arm, periods, optimiser iterations) per fixture parameter.
+#: (arm, periods, optimiser iterations, identified joints or None for the arm's) per fixture parameter.
 RUNS = {
-    "ur5-short": ("ur5", 1, 10),
-    "ur5": ("ur5", 3, 30),
-    "panda": ("panda", 3, 30),
-    "xarm7": ("xarm7", 3, 30),
+    "ur5-short": ("ur5", 1, 10, ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint")),
+    "ur5": ("ur5", 3, 30, None),
+    "panda": ("panda", 3, 30, None),
+    "xarm7": ("xarm7", 3, 30, None),
 }
 
 
@@ -25,5 +28,6 @@ RUNS = {
                                         *(pytest.param(k, marks=pytest.mark.slow) for k in ("ur5", "panda", "xarm7"))])
 def own_arm(request, tmp_path_factory) -> OwnArmRun:
     """The own-arm path of one arm, run once per module (see the module docstring)."""
-    name, periods, max_iter = RUNS[request.param]
-    return run_own_arm(ARMS[name], tmp_path_factory.mktemp(request.param), periods=periods, max_iter=max_iter)
+    name, periods, max_iter, joints = RUNS[request.param]
+    arm = ARMS[name] if joints is None else replace(ARMS[name], joints=joints)
+    return run_own_arm(arm, tmp_path_factory.mktemp(request.param), periods=periods, max_iter=max_iter)
