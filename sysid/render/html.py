@@ -104,6 +104,7 @@ figcaption{font-size:.9em;color:#333;margin-top:.35em}figcaption b{color:#000}
 .card{border:1px solid #dfe3ec;border-radius:6px;padding:.5em .9em;min-width:11em;background:#fbfcfe}
 .card .v{font-size:1.35em;font-weight:650}.card .k{font-size:.8em;color:#555}
 ul.warn li{color:#8a4b00}code{font-size:.9em;background:#f3f4f8;padding:0 .2em}
+.warnbox{border:1px solid #f0c36d;background:#fff8e6;border-radius:6px;padding:.5em .9em;margin:1em 0}
 .note{color:#555;font-size:.9em}
 @media print{nav{display:none}main{max-width:none}.scroll{max-height:none;overflow:visible;display:block}.wide{overflow:visible}tr{break-inside:avoid}thead{display:table-header-group}}
 """

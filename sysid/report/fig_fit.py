@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -12,7 +13,8 @@ import numpy as np
 from sysid.report.analysis import BaseRow, ParameterRow, TorqueComparison
 from sysid.render.fig_common import COLORS, new_figure
 
-__all__ = ["plot_base_parameters", "plot_parameters", "plot_residuals", "plot_rmse_noise", "plot_torque_fit"]
+__all__ = ["NEAR_ZERO_NOMINAL", "ParameterGroups", "parameter_groups", "plot_base_parameters", "plot_parameters",
+           "plot_residuals", "plot_rmse_noise", "plot_torque_fit"]
 
 
 def _grid(fig: Any, n: int, cols: int, **kw: Any) -> list[Any]:
@@ -101,19 +103,57 @@ def plot_rmse_noise(comparisons: Sequence[TorqueComparison]) -> Any:
     return fig
 
 
-def plot_parameters(rows: Sequence[ParameterRow]) -> Any:
-    """Where the standard parameters landed.
+#: A nominal below this magnitude (SI) has no ratio worth drawing: value/nominal would blow up
+#: (1e18 on a nominal of 1e-18); such parameters are left out of panel (b) and counted.
+NEAR_ZERO_NOMINAL = 1e-6
 
-    (a) Parameters with two finite bounds (the inertial ones), placed in their bounds (0 =
-    lower, 1 = upper); (b) parameters with a one-sided bound (friction), as value/nominal with
-    ±2σ bars. Dots: identified (red when at a bound); grey: nominal; crosses: the simulated
-    robot's true value when known (outside the frame: clipped to it).
+
+@dataclass(frozen=True)
+class ParameterGroups:
+    """What :func:`plot_parameters` draws of the standard parameters, and what it leaves out.
+
+    Attributes:
+        boxed: parameters between two finite bounds (drawn in their bounds).
+        one_sided: parameters with one finite bound and a nominal to compare with (value/nominal).
+        left_out: one line per kind of parameter not drawn, and why.
     """
+
+    boxed: tuple[ParameterRow, ...]
+    one_sided: tuple[ParameterRow, ...]
+    left_out: tuple[str, ...]
+
+
+def parameter_groups(rows: Sequence[ParameterRow]) -> ParameterGroups:
+    """Sort the standard parameters into the panels of :func:`plot_parameters`."""
     boxed = [r for r in rows if math.isfinite(r.upper - r.lower) and r.upper > r.lower]
-    open_ = [r for r in rows if r not in boxed and r.nominal != 0]
+    one = [r for r in rows if math.isfinite(r.lower) != math.isfinite(r.upper)]
+    unbounded = [r for r in rows if not math.isfinite(r.lower) and not math.isfinite(r.upper)]
+    near_zero = [r for r in one if abs(r.nominal) < NEAR_ZERO_NOMINAL]
+    notes = []
+    if unbounded:
+        notes.append(f"{len(unbounded)} parameter(s) without bounds (the fit's --bounds none): no position in "
+                     "bounds to draw; the table gives their values")
+    if near_zero:
+        notes.append(f"{len(near_zero)} one-sided parameter(s) with a zero nominal: no value/nominal to draw")
+    return ParameterGroups(tuple(boxed), tuple(r for r in one if r not in near_zero), tuple(notes))
+
+
+def plot_parameters(rows: Sequence[ParameterRow]) -> Any | None:
+    """Where the standard parameters landed (None when no parameter has anything to draw).
+
+    (a) Parameters with two finite bounds, placed in their bounds (0 = lower, 1 = upper);
+    (b) parameters with a one-sided bound (friction, armature), as value/nominal with ±2σ
+    bars. Dots: identified (red when at a bound); grey: nominal; crosses: the simulated robot's
+    true value when known (outside the frame: clipped to it). What is left out, and why, is
+    :func:`parameter_groups`' ``left_out``; a panel with nothing to show is not drawn.
+    """
+    groups = parameter_groups(rows)
+    boxed, open_ = list(groups.boxed), list(groups.one_sided)
+    if not boxed and not open_:
+        return None
     # at most PER_ROW names per panel row, so the tick labels stay readable (72 names at 5 px
     # were not): long lists are split into stacked rows, friction gets a row of its own
-    chunks = [boxed[i:i + PER_ROW] for i in range(0, len(boxed), PER_ROW)] or [[]]
+    chunks = [boxed[i:i + PER_ROW] for i in range(0, len(boxed), PER_ROW)]
     n_rows = len(chunks) + int(bool(open_))
     fig = new_figure(11, 2.6 * n_rows + 0.4)
     axes = fig.subplots(n_rows, 1, squeeze=False)[:, 0]
@@ -134,7 +174,7 @@ def plot_parameters(rows: Sequence[ParameterRow]) -> Any:
         bx.set_xticks(x, [r.name for r in open_], rotation=90, fontsize=TICK_FONT)
         bx.set_xlim(-1, max(len(open_), PER_ROW // 2))
         bx.set_ylabel("value / nominal")
-        bx.set_title("(b) one-sided bounds (friction)", fontsize=9, loc="left")
+        bx.set_title(f"({'b' if boxed else 'a'}) one-sided bounds (friction, armature)", fontsize=9, loc="left")
         bx.legend(fontsize=7, loc="best")
     return fig
 

@@ -14,7 +14,7 @@ nobody); the PDF is for printing and archiving the figures.
 from __future__ import annotations
 
 import textwrap
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,8 @@ from typing import Any
 from sysid.errors import OutputPathError
 from sysid.render.html import ReportFigure, Section, page
 from sysid.report.inputs import RunInputs, collect_run
-from sysid.report.sections import FIGURE_IDS, Context, excitation_section, provenance_section, summary_section
+from sysid.report.sections import (FIGURE_IDS, Context, excitation_section, provenance_section, summary_section,
+                                   warnings_summary)
 from sysid.report.sections_collision import collision_section
 from sysid.report.sections_fit import identification_sections
 from sysid.report.sections_runtime import observer_section, scenario_sections
@@ -41,6 +42,7 @@ class Report:
         warnings: missing pieces and unreadable files.
         rmse: per recording the fit compared (train, validation) its torque RMSE [N·m] as the
             report shows it: ``{"file", "role", "rmse_total", "rmse_per_joint": {joint: value}}``.
+        omitted: figure id → why it was left out (it had nothing to show).
     """
 
     title: str
@@ -49,6 +51,7 @@ class Report:
     inputs: RunInputs
     warnings: tuple[str, ...] = field(default=())
     rmse: tuple[dict[str, Any], ...] = field(default=())
+    omitted: dict[str, str] = field(default_factory=dict)
 
     @property
     def figures(self) -> tuple[ReportFigure, ...]:
@@ -70,13 +73,15 @@ class ReportWritten:
     figure_ids: tuple[str, ...]
     warnings: tuple[str, ...]
     rmse: tuple[dict[str, Any], ...] = ()
+    omitted: dict[str, str] = field(default_factory=dict)
 
     def summary(self) -> dict:
         """What ``sysid report --json`` prints (``rmse``: the torque RMSE of each compared recording)."""
         return {"output": str(self.html), "pdf": None if self.pdf is None else str(self.pdf),
                 "figures": list(self.figure_ids), "n_figures": len(self.figure_ids),
                 "missing_figures": [f for f in FIGURE_IDS if f not in self.figure_ids],
-                "rmse": [dict(r) for r in self.rmse], "warnings": list(self.warnings)}
+                "omitted_figures": dict(self.omitted), "rmse": [dict(r) for r in self.rmse],
+                "warnings": list(self.warnings)}
 
 
 def build_report(folder: str | Path) -> Report:
@@ -90,13 +95,19 @@ def build_report(folder: str | Path) -> Report:
     generated = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     sections = [summary_section(ctx), excitation_section(ctx), collision_section(ctx), *identification_sections(ctx),
                 observer_section(ctx), *scenario_sections(ctx), provenance_section(ctx, generated)]
+    # the warnings at the top, once every section has added its own
+    sections[0] = replace(sections[0], parts=(warnings_summary(ctx), *sections[0].parts))
     robot = (inputs.params or {}).get("robot") or next((r.spec.get("robot") for r in inputs.scenarios.values()), "run")
-    subtitle = (f"{Path(folder).resolve().name}/ — excitation, identification (eq. 7), momentum observer "
-                f"(eq. 11-16) and variable admittance (eq. 17-22); generated {generated}")
+    stages = ["excitation", "identification (eq. 7)"]
+    if inputs.replays or inputs.scenarios:
+        stages.append("momentum observer (eq. 11-16)")
+    if inputs.scenarios:
+        stages.append("variable admittance (eq. 17-22)")
+    subtitle = (f"{Path(folder).resolve().name}/ — {', '.join(stages[:-1])} and {stages[-1]}; generated {generated}")
     rmse = tuple({"file": c.label, "role": c.role, "rmse_total": c.rmse_total,
                   "rmse_per_joint": dict(zip(c.joints, map(float, c.rmse)))} for c in ctx.comparisons)
     return Report(f"sysid identification report: {robot}", subtitle, tuple(sections), inputs, tuple(ctx.warnings),
-                  rmse)
+                  rmse, dict(ctx.omitted_figures))
 
 
 def _check_output(output: Path, suffix: str, flag: str) -> None:
@@ -132,7 +143,7 @@ def write_report(folder: str | Path, output: str | Path, pdf: str | Path | None 
     if pdf is not None:
         write_pdf(report, pdf)
     atomic_write_text(output, text)
-    return ReportWritten(output, pdf, report.figure_ids, report.warnings, report.rmse)
+    return ReportWritten(output, pdf, report.figure_ids, report.warnings, report.rmse, report.omitted)
 
 
 def _summary_page(report: Report) -> Any:

@@ -23,7 +23,8 @@ from sysid.render.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
 from sysid.scenarios.registry import figure_ids as scenario_figure_ids
 
-__all__ = ["FIGURE_IDS", "Context", "cards_html", "excitation_section", "kv", "provenance_section", "summary_section"]
+__all__ = ["FIGURE_IDS", "Context", "all_warnings", "cards_html", "excitation_section", "kv", "provenance_section",
+           "summary_section", "warnings_html", "warnings_summary"]
 
 #: The figures of a complete run (the demo's), in report order: the stages', then each registered
 #: scenario's (:func:`sysid.scenarios.figure_ids`, the built-in scenarios at import).
@@ -39,6 +40,7 @@ class Context:
     def __init__(self, inputs: RunInputs) -> None:
         self.inputs = inputs
         self.warnings: list[str] = list(inputs.warnings)
+        self.omitted_figures: dict[str, str] = {}
         self.model: FittedModel | None = None
         self.comparisons: list[TorqueComparison] = []
         self.truth: np.ndarray | None = None
@@ -56,6 +58,12 @@ class Context:
         """A 'missing' note in the page, also listed among the warnings."""
         self.warnings.append(text)
         return f"<p class='note'>{html.escape(text)}</p>"
+
+    def omitted(self, figure_id: str, reason: str) -> str:
+        """A figure left out because it has nothing to show: one line in its place saying why (not a
+        warning: nothing is missing). Listed in :attr:`omitted_figures`."""
+        self.omitted_figures[figure_id] = reason
+        return f"<p class='note' id='{html.escape(figure_id)}-omitted'>Figure left out: {html.escape(reason)}.</p>"
 
 
 def cards_html(items: list[tuple[str, str, str]]) -> str:
@@ -197,9 +205,32 @@ def provenance_section(ctx: Context, generated: str) -> Section:
             [(k, str(v)) for k, v in env.get("versions", {}).items()] +
             [("platform", str(env.get("platform"))), ("CPUs", str(env.get("cpu_count"))),
              ("run created (UTC)", str(man.get("created_utc")))]))
-    parts.append(f"<p class='note'>Report generated {generated} from {ctx.inputs.folder.name}/.</p>")
-    stage_warnings = [w for w in (man or {}).get("warnings", []) if not w.startswith(("fit:", "report:"))]
-    all_warnings = [f"fit: {w}" for w in fit.get("warnings", [])] + stage_warnings + ctx.warnings
-    parts.append("<h3>Warnings</h3>" + ("<ul class='warn'>" + "".join(f"<li>{html.escape(w)}</li>" for w in all_warnings) + "</ul>"
-                                        if all_warnings else "<p class='ok'>none</p>"))
+    parts.append(f"<p class='note'>Report generated {generated} from {html.escape(str(ctx.inputs.folder.resolve()))}"
+                 "/.</p>")
+    parts.append("<h3>Warnings</h3>" + warnings_html(all_warnings(ctx)))
     return Section("provenance", "Settings, provenance and warnings", tuple(parts))
+
+
+def all_warnings(ctx: Context) -> list[str]:
+    """Every warning of the run: the fit's, the demo stages', the report's own."""
+    fit = (ctx.inputs.params or {}).get("fit", {})
+    stage = [w for w in (ctx.inputs.manifest or {}).get("warnings", []) if not w.startswith(("fit:", "report:"))]
+    return [f"fit: {w}" for w in fit.get("warnings", [])] + stage + ctx.warnings
+
+
+def warnings_html(warnings: list[str]) -> str:
+    """The warnings as a list, or 'none'."""
+    if not warnings:
+        return "<p class='ok'>none</p>"
+    return "<ul class='warn'>" + "".join(f"<li>{html.escape(w)}</li>" for w in warnings) + "</ul>"
+
+
+def warnings_summary(ctx: Context) -> str:
+    """The box at the top of the report: how many warnings, the first few, a link to all of them."""
+    warnings = all_warnings(ctx)
+    if not warnings:
+        return "<p class='ok'>No warnings.</p>"
+    head = warnings[:5]
+    more = (f" <a href='#provenance'>{len(warnings) - len(head)} more under Warnings below</a>."
+            if len(warnings) > len(head) else "")
+    return (f"<div class='warnbox'><b>{len(warnings)} warning(s)</b>{more}" + warnings_html(head) + "</div>")

@@ -17,13 +17,23 @@ def _names(items: list[str], most: int = 6) -> str:
     return ", ".join(items[:most]) + (f" and {len(items) - most} more" if len(items) > most else "")
 
 
-def table_warnings(at_bound: list, base: list, inconsistent: list[str]) -> list[str]:
+def _richer(used_presets: set[str]) -> str:
+    """What narrows poorly identified parameters, not recommending the preset already used."""
+    if "optimized" in used_presets:
+        return ("the training data already came from the optimized preset: a longer recording (sysid excite "
+                "--periods), more recordings fitted together, or more optimiser iterations (--max-iter) narrow them")
+    return "a richer excitation (sysid excite --preset optimized) or a longer recording narrows them"
+
+
+def table_warnings(at_bound: list, base: list, inconsistent: list[str], used_presets: set[str] = frozenset()) -> list[str]:
     """One warning per kind of flag the parameter tables raise, so the warnings box never says
     'none' beside a red row (issue 14: 4 rows off by > 3σ and ~10 with std > 100 % under 'none').
 
     Args:
         at_bound: standard-parameter rows at a bound. base: every base-parameter row.
         inconsistent: links that are not physically consistent.
+        used_presets: the excitation presets the training recordings came from (the hint does
+            not recommend one of them).
     """
     out = []
     if at_bound:
@@ -32,7 +42,7 @@ def table_warnings(at_bound: list, base: list, inconsistent: list[str]) -> list[
     poor = [b for b in base if b.rel_std_percent > 100]
     if poor:
         out.append(f"{len(poor)} base parameter(s) poorly identified (rel. std > 100 %): {_names([b.name for b in poor])}; "
-                   "a richer excitation (sysid excite --preset optimized) or a longer recording narrows them")
+                   + _richer(set(used_presets)))
     off = sorted((b for b in base if abs(b.error_sigma) > 3), key=lambda b: -abs(b.error_sigma))
     if off:
         out.append(f"{len(off)} base parameter(s) more than 3σ from the simulated truth (largest "
@@ -43,10 +53,33 @@ def table_warnings(at_bound: list, base: list, inconsistent: list[str]) -> list[
     return out
 
 
+def _parameter_figure(ctx: Context, rows: list, flagged: list) -> ReportFigure | str:
+    """Figure 11: the panels that have something to show; what is left out said in the caption,
+    or in one line instead of the figure when nothing is left."""
+    from sysid.report.fig_fit import parameter_groups, plot_parameters
+
+    groups = parameter_groups(rows)
+    figure = plot_parameters(rows)
+    if figure is None:
+        return ctx.omitted("fig-parameters", "Standard parameters within their bounds: "
+                           + "; ".join(groups.left_out or ("no parameter to draw",)))
+    panels = []
+    if groups.boxed:
+        panels.append(f"each parameter between two bounds placed in them (0 lower, 1 upper); {len(flagged)} at a "
+                      "bound (red); crosses: the simulated robot's true value. Standard parameters are not all "
+                      "identifiable: only the base combinations below are, the rest is pulled toward nominal, so "
+                      "dots at 0.5 far from their cross are expected")
+    if groups.one_sided:
+        panels.append("parameters bounded on one side only (friction, armature) as value/nominal with ±2σ")
+    caption = " ".join(f"({'ab'[k]}) {text}." for k, text in enumerate(panels))
+    if groups.left_out:
+        caption += " Not drawn: " + "; ".join(groups.left_out) + "."
+    return ReportFigure("fig-parameters", "Standard parameters within their bounds", caption, figure)
+
+
 def identification_sections(ctx: Context) -> list[Section]:
     """The fit: settings, Fig. 2 per recording, residuals, RMSE against noise, the parameter tables."""
-    from sysid.report.fig_fit import (plot_base_parameters, plot_parameters, plot_residuals, plot_rmse_noise,
-                                      plot_torque_fit)
+    from sysid.report.fig_fit import plot_base_parameters, plot_residuals, plot_rmse_noise, plot_torque_fit
 
     p = ctx.inputs.params
     if p is None:
@@ -132,12 +165,7 @@ def identification_sections(ctx: Context) -> list[Section]:
         f"<p class='{'bad' if bad else 'ok'}'>" + (f"Not physically consistent: {', '.join(bad)} "
                                                     "(refit with --consistency lmi)." if bad else
                                                     "Every link is physically consistent.") + "</p>",
-        ReportFigure("fig-parameters", "Standard parameters within their bounds",
-                     f"(a) Each inertial parameter's identified value placed in its bounds (0 lower, 1 upper); "
-                     f"{len(flagged)} at a bound (red); crosses: the simulated robot's true value. Standard "
-                     "parameters are not all identifiable: only the base combinations below are, the rest is pulled "
-                     "toward nominal, so dots at 0.5 far from their cross are expected. (b) Friction (bounded below "
-                     "only) as value/nominal with ±2σ.", plot_parameters(rows)),
+        _parameter_figure(ctx, rows, flagged),
         "<h3>Standard parameters</h3><div class='scroll'>" + table(
             ["parameter", "nominal", "identified", "true (sim)", "lower", "upper", "std", "flag"],
             [(r.name, r.nominal, r.value, r.true, r.lower, r.upper, r.std, f"at {r.at_bound} bound" if r.at_bound
@@ -150,7 +178,9 @@ def identification_sections(ctx: Context) -> list[Section]:
                                "deviations.", plot_base_parameters(brows)))
     flags = [", ".join(f for f, on in (("poorly identified (rel. std > 100 %)", b.rel_std_percent > 100),
                                        ("error > 3σ", abs(b.error_sigma) > 3)) if on) for b in brows]
-    ctx.warnings.extend(table_warnings(flagged, brows, bad))
+    used = {e.preset for e in ctx.inputs.excitations.values()
+            if any(r.role == "train" for r in ctx.inputs.recorded_from(e))}
+    ctx.warnings.extend(table_warnings(flagged, brows, bad, used))
     pparts.append("<h3>Base parameters</h3><div class='scroll'>" + table(
         ["base parameter", "combination", "identified", "std", "rel. std [%]", "true (sim)", "error / σ", "flag"],
         [(b.name, b.combination, b.value, b.std, b.rel_std_percent, b.true, b.error_sigma, f)

@@ -10,7 +10,7 @@ from sysid.render.html import ReportFigure, Section, fmt, goal_text, metric_tabl
 from sysid.report.scenario_runs import CHATTER_LIMIT_DEG_S, chatter
 from sysid.report.sections import Context, kv
 
-__all__ = ["default_section", "observer_section", "scenario_sections"]
+__all__ = ["default_section", "observer_section", "runs_scenario", "scenario_sections"]
 
 
 def observer_section(ctx: Context) -> Section:
@@ -32,11 +32,14 @@ def observer_section(ctx: Context) -> Section:
                           ("delay [ms]", fmt(1e3 * meta["delay_s"]) if "delay_s" in meta else "–"),
                           ("injected torque", "; ".join(f"{e.get('kind')} {e.get('joint')} {fmt(e.get('amplitude_Nm'))} "
                                                         f"N·m at {fmt(e.get('t0_s'))} s" for e in events) or "none")]))
+        caption = ("The momentum observer (eq. 11-16) with the identified model over a recording with known torque "
+                   "pulses: away from the pulses τ̂ₑₓₜ is the model's residual, on them it should follow the injected "
+                   "torque with a lag of about 1/L." if events else
+                   "The momentum observer (eq. 11-16) with the identified model over a recording without external "
+                   "torque: τ̂ₑₓₜ is the model's residual (what the observer would report with nobody touching the "
+                   "arm); the smaller, the better the model.")
         parts.append(ReportFigure("fig-observer-replay" if k == 0 else f"fig-observer-replay-{rep.path.stem}",
-                                  f"Observer replay ({rep.path.name})",
-                                  "The momentum observer (eq. 11-16) with the identified model over a recording "
-                                  "with known torque pulses: away from the pulses τ̂ₑₓₜ is the model's residual, "
-                                  "on them it should follow the injected torque with a lag of about 1/L.",
+                                  f"Observer replay ({rep.path.name})", caption,
                                   plot_observer_replay(rep.dataset, title=f"observer replay of "
                                                        f"{Path(str(meta.get('source', '?'))).name}: model {model}, "
                                                        f"L = {fmt(meta.get('observer_gain'))} 1/s")))
@@ -61,15 +64,33 @@ def default_section(scenario: Any, ctx: Context, runs: dict[str, Any]) -> Sectio
     return Section(scenario.name, scenario.title, tuple(parts))
 
 
+def runs_scenario(robot: str | None, scenario: str) -> bool:
+    """Whether ``robot`` can run ``scenario``: its registry entry lists arms for it (for a scenario
+    played by paper arms), or any registry robot for one that needs none; unknown robot: yes."""
+    from sysid.model.registry import BUNDLED, robot_entry
+
+    if robot is None:
+        return True
+    entry = robot_entry(robot)
+    if entry is None:
+        return False
+    played_by_arms = any(scenario in e.scenario_arms for e in BUNDLED.values())
+    return not played_by_arms or scenario in entry.scenario_arms
+
+
 def scenario_sections(ctx: Context) -> list[Section]:
-    """One section per registered scenario (:mod:`sysid.scenarios.registry`, in its order), then the
-    tick-to-tick roughness check of every run; a missed goal is a warning."""
+    """One section per registered scenario (:mod:`sysid.scenarios.registry`, in its order) that has runs
+    in the folder or that the fit's robot can run (a robot without scenarios gets none, and no
+    'runs missing' warning), then the tick-to-tick roughness check of every run; a missed goal is a warning."""
     from sysid.scenarios.registry import registered
 
     sc = ctx.inputs.scenarios
+    robot = (ctx.inputs.params or {}).get("robot")
     out = []
     for scenario in registered():
         runs = {k: r for k, r in sc.items() if r.spec.get("name") == scenario.name}
+        if not runs and not runs_scenario(robot, scenario.name):
+            continue
         build = scenario.section
         out.append(build(ctx, runs) if build is not None else default_section(scenario, ctx, runs))
     for key, run in sorted(sc.items()):
