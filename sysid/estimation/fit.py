@@ -19,6 +19,7 @@ import numpy as np
 
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
+from sysid.estimation.poor_fit import noise_floor_estimate, poor_fit_warnings
 from sysid.estimation.consistency import solve_lmi
 from sysid.estimation.prior_path import solve_prior_path
 from sysid.estimation.qp import QPProblem, QPSolution, active_bounds, solve_inside_bounds, solve_verified
@@ -141,6 +142,8 @@ class FitResult:
             and the move (φ − φ0)/σ.
         warnings: human-readable warnings (parameters at bounds, barely excited joints, ...).
         options: the estimation settings.
+        noise_floor: (n,) the torque noise floor estimated from the training sums [N·m]
+            (:mod:`sysid.estimation.poor_fit`), None when the torque was not filtered.
     """
 
     regressor: Regressor
@@ -164,6 +167,7 @@ class FitResult:
     options: FitOptions
     validation: tuple[tuple[str, Metrics], ...] = field(default=())
     prior: dict = field(default_factory=dict)
+    noise_floor: np.ndarray | None = None
 
     @property
     def physically_consistent(self) -> bool:
@@ -302,8 +306,15 @@ def qp_estimates(regressor: Regressor, ne: NormalEquations, bounds: Bounds, opti
 
 
 def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Bounds,
-                         options: FitOptions = FitOptions(), base: BaseParameters | None = None) -> FitResult:
+                         options: FitOptions = FitOptions(), base: BaseParameters | None = None,
+                         noise_kept: float | None = None) -> FitResult:
     """Identify the parameters from accumulated normal equations.
+
+    Args:
+        noise_kept: the fraction of white noise's variance the torque filter of ``ne`` keeps
+            (:func:`sysid.signals.filtering.noise_pass_fraction`), for the noise floor estimate
+            the ``poor-fit`` warning judges the residual against (:mod:`sysid.estimation.poor_fit`);
+            None: not filtered, the torque's spread is the reference.
 
     Raises:
         InputError: fewer samples than base parameters.
@@ -380,15 +391,8 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
     if at:
         warnings.append(f"at-bound: {len(at)} parameter(s) end at a bound of {bounds.description.split(':')[0]!r}: "
                         f"{', '.join(at[:8])}{' ...' if len(at) > 8 else ''}; the box, not the data, sets them")
-    for j, joint in enumerate(regressor.robot.joints):
-        std, res = ne.raw_std()[j], train.rmse_per_joint[j]
-        if std < 3.0 * res:
-            explained = max(0.0, 1.0 - (res / max(std, 1e-300)) ** 2)
-            warnings.append(
-                f"poor-fit: the model explains {100 * explained:.0f} % of joint {joint}'s torque variance "
-                f"(residual {res:.3g} N·m against a spread of {std:.3g} N·m): what it lacks (friction terms, "
-                "a cut-off that removes its motion, sensor noise) dominates; see the data diagnostics and "
-                "compare --cutoff / --friction")
+    floor = noise_floor_estimate(ne, phi, noise_kept)
+    warnings.extend(poor_fit_warnings(regressor.robot.joints, train.rmse_per_joint, ne.raw_std(), floor))
     inconsistent = [c.link for c in consistency if not c.consistent]
     if inconsistent:
         warnings.append(f"links {inconsistent} are not physically consistent; use --consistency lmi")
@@ -408,5 +412,5 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
         consistency=consistency, consistency_cost=cost,
         regularization={"weight": lam, "relative": options.regularization,
                         "directions": int(regressor.n_params - base.rank)},
-        warnings=tuple(warnings), options=options, prior=prior,
+        warnings=tuple(warnings), options=options, prior=prior, noise_floor=floor,
     )

@@ -39,6 +39,8 @@ def _fit_block(result) -> dict[str, Any]:
         "weighting": result.options.weighting,
         "weights": dict(zip(robot.joints, map(float, result.weights))),
         "sigma_per_joint": dict(zip(robot.joints, map(float, result.sigma))),
+        **({} if result.noise_floor is None else
+           {"noise_floor_estimate_Nm": dict(zip(robot.joints, map(float, result.noise_floor)))}),
         "regularization": result.regularization,
         "warnings": list(result.warnings),
     }

@@ -494,7 +494,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # the validation files' passes do not depend on the fit: in a forked worker meanwhile
     with fork_background(validation_passes, workers if validate_files else 1, in_child=quiet.set) as later:
         result, selection, prior = _fit_with_fallbacks(regressor, chosen_parts, view, bounds, base, settings, table,
-                                                       cutoff, prior, scoring, selection)
+                                                       cutoff, prior, scoring, selection, _noise_kept(chosen_inputs))
         passes = later.result()
     result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
     validation = []
@@ -511,8 +511,24 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     return result, extra
 
 
+def _noise_kept(inputs: list[dict]) -> float | None:
+    """The fraction of white noise the training files' torque filter keeps (None: not filtered, or
+    files at different rates), for the fit's noise floor estimate."""
+    from sysid.signals.filtering import noise_pass_fraction
+
+    specs = {(info["dt"], *(info["preprocessing"].get(k) for k in ("cutoff_hz", "order", "torque"))) for info in inputs}
+    if len(specs) != 1:
+        return None
+    pre, dt = inputs[0]["preprocessing"], inputs[0]["dt"]
+    if pre.get("torque") == "none":
+        return None
+    spec = Preprocessing(**{k: pre[k] for k in ("cutoff_hz", "order", "decimate", "velocity", "trim_s", "torque")})
+    return noise_pass_fraction(spec, dt)
+
+
 def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bounds, base, settings: FitSettings,
-                        table: dict, cutoff, prior: float, scoring: bool, selection: dict):
+                        table: dict, cutoff, prior: float, scoring: bool, selection: dict,
+                        noise_kept: float | None = None):
     """The fit of the chosen candidate's sums, and (selection, prior) as updated by a fallback.
 
     Raises:
@@ -531,7 +547,8 @@ def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bo
     failures: list[str] = []
     for w in [prior] + [w for _, w in fallbacks[:MAX_PRIOR_FALLBACKS]]:
         try:
-            result = fit_normal_equations(regressor, total, bounds, replace(settings.options, prior=w), base=base)
+            result = fit_normal_equations(regressor, total, bounds, replace(settings.options, prior=w), base=base,
+                                          noise_kept=noise_kept)
         except SolverError as exc:
             if w == prior and not fallbacks:
                 raise

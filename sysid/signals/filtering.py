@@ -36,7 +36,7 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.signals.iir import butter_lowpass_sos, cached_filter, sos_poles
 
-__all__ = ["Preprocessing", "lowpass", "differentiate", "settle_samples"]
+__all__ = ["Preprocessing", "lowpass", "differentiate", "noise_pass_fraction", "settle_samples"]
 
 #: Samples per block of :func:`lowpass`'s block recursion (:mod:`sysid.signals.iir`): as fast as
 #: scipy's ``sosfiltfilt`` from a dozen columns on (200k × 12 samples: 0.051 s against 0.056 s).
@@ -135,6 +135,25 @@ def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> i
     sos = _sos(spec, dt)
     radius = float(np.max(np.abs(sos_poles(sos))))
     return int(math.ceil(math.log(residual) / math.log(radius))) + 1
+
+
+def noise_pass_fraction(spec: Preprocessing, dt: float, points: int = 4096) -> float:
+    """The fraction of white noise's variance the zero-phase low-pass keeps.
+
+    The forward-backward filter's power gain is ``|H(e^{jω})|⁴``; for white noise its mean over
+    ``[0, π]`` is the kept fraction (0.36 for the 4th-order filter at 20 Hz on 100 Hz data).
+    The fit uses it to tell the sensor noise from the model's error: the filter removes
+    ``1 − fraction`` of the noise and nothing of the band the motion lives in.
+
+    Args:
+        spec: filter settings; dt: sample time [s]; points: frequency grid size (midpoints).
+    """
+    sos = _sos(spec, dt)
+    z = np.exp(-1j * np.pi * (np.arange(points) + 0.5) / points)  # z^-1 on the unit circle
+    gain = np.ones(points)
+    for b0, b1, b2, _, a1, a2 in sos:
+        gain *= np.abs((b0 + b1 * z + b2 * z * z) / (1.0 + a1 * z + a2 * z * z)) ** 2
+    return float(np.mean(gain**2))
 
 
 def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
