@@ -44,8 +44,9 @@ def _dynamics(spec: ScenarioSpec, robot: Any, plant: Any) -> Any:
 def setup(spec: ScenarioSpec, locked: Mapping[str, float] | None = None) -> Setup:
     """Load the spec's robot (joints locked at ``locked`` [rad]), its simulated plant and the observer.
 
-    The robot must be one whose registry entry says which of its joints play the paper's arm
-    joints for this scenario; with a params.json it takes the drives the fit used.
+    A scenario played by the paper's arms (one some registry entry lists arms for) needs a robot
+    whose entry says which of its joints play them; with a params.json the robot takes the
+    drives the fit used.
 
     Raises:
         InputError: the robot has no arms for the scenario (a URDF loaded from a path has none).
@@ -54,10 +55,12 @@ def setup(spec: ScenarioSpec, locked: Mapping[str, float] | None = None) -> Setu
 
     from sysid.acquisition import SimulatedRobot
     from sysid.acquisition.truth import DEFAULT_TRUTH_SEED
-    from sysid.model.registry import load_robot, scenario_arms
+    from sysid.model.registry import BUNDLED, load_robot, scenario_arms
     from sysid.regressor.identified_drives import no_motors_message
+    from sysid.runtime.observer import MomentumObserver, ObserverGains
 
-    scenario_arms(spec.robot, spec.name)  # the real limit first: scenarios need the robot's paper arms
+    if any(spec.name in entry.scenario_arms for entry in BUNDLED.values()):
+        scenario_arms(spec.robot, spec.name)  # the real limit first: a paper-arm scenario needs the robot's arms
     robot = load_robot(spec.robot)
     if spec.params is not None and spec.model in ("params", "nominal"):
         from sysid.regressor.identified import IdentifiedModel
