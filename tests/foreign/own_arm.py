@@ -3,8 +3,8 @@
 :func:`prepare_arm` does what the README asks of such a user: copy the arm's URDF (here from
 example-robot-data) into an empty folder and write a motors.yaml beside it. :func:`run_own_arm`
 then runs, with the CLI's own entry point (in-process, so the test pays the imports once),
-excite (``--preset optimized``) → record → fit → report → export URDF and MJCF → check → replay
-with and without ``--motors``, and keeps every step's exit code, stdout and stderr in an
+excite (``--preset optimized``) → record → fit → replay (``-o replay.mcap``) → report → export
+URDF and MJCF → check → replay again with ``--motors`` and with the nominal model, and keeps every step's exit code, stdout and stderr in an
 :class:`OwnArmRun` for the test functions to judge. Nothing here asserts: a step that fails is
 recorded as it failed.
 
@@ -172,6 +172,9 @@ def run_own_arm(arm: Arm, folder: Path, periods: int = 1, max_iter: int = 10) ->
             str(max_iter), "--starts", "1", "--workers", "1", "-o", run.path("traj.csv"), "--json")
     run.run("record", "record", *robot, run.path("traj.csv"), "-o", run.path("train.mcap"), "-q", "--json")
     run.run("fit", "fit", *robot, run.path("train.mcap"), "-o", run.path("params.json"), "--workers", "1", "--json")
+    bare = [run.urdf, *arm.joint_args()]
+    log = [run.path("train.mcap"), "--params", run.path("params.json"), "--json"]
+    run.run("replay", "replay", *bare, *log, "-o", run.path("replay.mcap"))
     run.run("report", "report", folder, "-o", run.path("report.html"), "--json")
     run.run("export_urdf", "export", run.path("params.json"), "--format", "urdf", "-o", run.path("identified.urdf"),
             "--json")
@@ -179,9 +182,6 @@ def run_own_arm(arm: Arm, folder: Path, periods: int = 1, max_iter: int = 10) ->
             "--json")
     run.run("check_urdf", "check", run.path("identified.urdf"), "--json")
     run.run("check_mjcf", "check", run.path("identified.xml"), "--json")
-    bare = [run.urdf, *arm.joint_args()]
-    log = [run.path("train.mcap"), "--params", run.path("params.json"), "--json"]
-    run.run("replay", "replay", *bare, *log)
     run.run("replay_motors", "replay", *robot, *log)
     run.run("replay_nominal", "replay", *bare, *log, "--model", "nominal")
     run.run("replay_nominal_motors", "replay", *robot, *log, "--model", "nominal")

@@ -102,3 +102,39 @@ def test_the_exports_load_and_pass_check(own_arm: OwnArmRun):
     assert mj.nu == 0 or mj.nu >= len(params.joints)
     armature = np.array([mj.dof_armature[mj.jnt_dofadr[mj.joint(j).id]] for j in params.joints])
     np.testing.assert_allclose(armature, params.armature(), rtol=1e-6)  # the rotor inertias reach MuJoCo
+
+
+def test_the_report_is_right_for_a_robot_without_scenarios(own_arm: OwnArmRun):
+    """No scenario sections or 'runs missing' warnings, no pulses in the observer caption, the
+    trajectory matched to the recording by sha256, warnings at the top, the folder named in the footer."""
+    report = own_arm.steps["report"].json
+    assert not [w for w in report["warnings"] if any(k in w for k in ("alpha", "handshake", "hug"))], report
+    text = own_arm.path("report.html").read_text(encoding="utf-8")
+    for section in ("id='alpha'", "id='handshake'", "id='hug'", "variable admittance"):
+        assert section not in text, section
+    assert "fig-observer-replay" in report["figures"] and "known torque pulses" not in text
+    assert "<td>traj.csv</td><td>train.mcap</td>" in text  # the excitation row names what was recorded from it
+    assert text.index("warning(s)</b>" if report["warnings"] else "No warnings.") < text.index("<figure")
+    assert f"from {own_arm.folder.resolve()}/." in text
+
+
+def test_figure_11_draws_only_what_its_panels_say(own_arm: OwnArmRun):
+    """Under the default --bounds none the inertial parameters have no bounds: not drawn, and said so."""
+    report = own_arm.steps["report"].json
+    text = own_arm.path("report.html").read_text(encoding="utf-8")
+    if "fig-parameters" in report["figures"]:
+        figure = text[text.index("id='fig-parameters'"):]
+        caption = figure[figure.index("<figcaption"):figure.index("</figcaption>")]
+        assert "parameters bounded on one side only" in caption and "without bounds" in caption
+    else:
+        assert "fig-parameters" in report["omitted_figures"]
+
+
+def test_a_scenario_names_its_real_limit(own_arm: OwnArmRun, tmp_path):
+    """Scenarios need a robot whose registry entry maps the paper's arm joints; a URDF has none."""
+    step = sysid("scenario", "handshake", own_arm.urdf, "--params", own_arm.path("params.json"), "-o",
+                 tmp_path / "handshake.mcap")
+    errors = [line for line in step.stderr.splitlines() if line.startswith("sysid: error:")]
+    assert step.rc == 2 and len(errors) == 1, step.stderr
+    assert "registry entry" in errors[0] and "motors file" not in errors[0]
+    assert not (tmp_path / "handshake.mcap").exists()
