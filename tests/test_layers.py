@@ -80,6 +80,7 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("scenarios", "dataset"): "a scenario run is written as a dataset",
     ("scenarios", "acquisition"): "scenarios run the runtime against the simulated robot",
     ("scenarios", "runtime"): "the 10 ms loop of observer and admittance is the scenario",
+    ("scenarios", "regressor"): "a scenario's robot takes the drives its params.json carries (IdentifiedModel)",
     ("report", "model"): "figures of a robot (the hug's arms, collision shapes)",
     ("report", "signals"): "measured torque is filtered as the fit filtered it",
     ("report", "dataset"): "the report reads the run folder's recordings",
