@@ -106,8 +106,10 @@ def test_demo_writes_every_output(demo):
 # fold: against 4c3b2486… the parameters moved by at most 1.7e-10 of their std, the CV scores by
 # 3.8e-13 relative, the RMSEs by 3.9e-13 (same choice, warnings); 0b65e94b… the barrier's t grown 100x
 # per centring and the CV residuals of all weights in one product: against 4c3b2486… the parameters
-# moved by at most 1.8e-9 of their std, the CV scores by 4.2e-13, the RMSEs by 1.2e-12 (same choice, warnings).
-DEMO_PARAMS_DIGEST = "0b65e94b49cff6adf12306e4995b980638c4588ba86dc9889728a9ab6cfce906"
+# moved by at most 1.8e-9 of their std, the CV scores by 4.2e-13, the RMSEs by 1.2e-12 (same choice, warnings);
+# cc97ce71… schema sysid.params/2 with its drives block and fit.noise_floor_estimate_Nm: without those
+# three keys the file hashes to 0b65e94b… exactly (every number and warning the same).
+DEMO_PARAMS_DIGEST = "cc97ce719d58620dc1f222dd1e094780feef2ba5c3f5576b190c202d777bd0c1"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
