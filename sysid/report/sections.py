@@ -48,6 +48,11 @@ class Context:
             self.warnings.append("no params.json in the folder: identification sections are empty")
             return
         self.model = fitted_model(inputs.params)
+        missing = self.model.identified.missing_motors()
+        if missing:
+            from sysid.regressor.identified_drives import no_motors_message
+
+            self.warnings.append(no_motors_message(missing, "params.json (the fit)"))
         for rec in inputs.by_role("train") + inputs.by_role("validation"):
             self.comparisons.append(compare_torque(self.model, rec.dataset, rec.path.name, rec.role))
             if self.truth is None:
