@@ -93,8 +93,7 @@ def no_motors_message(joints, where: str) -> str:
     """The one warning line for joints without a motor: what is assumed and how to give them."""
     return (f"{where}: no motors for joint(s) {list(joints)}: sysid assumes gear ratio 1 and torque constant "
             "1 N·m/A (the logs' torque is taken as is) and no rotor inertia; give them with --motors motors.yaml "
-            "(gear_ratio, torque_constant, rotor_inertia, current_limit per joint: see `sysid inspect --help` and "
-            "the README's motors file section)")
+            "(gear_ratio, torque_constant, rotor_inertia, current_limit per joint; format: README, 'The motors file')")
 
 
 def _same(a: float, b: float) -> bool:
