@@ -138,3 +138,22 @@ def test_a_scenario_names_its_real_limit(own_arm: OwnArmRun, tmp_path):
     assert step.rc == 2 and len(errors) == 1, step.stderr
     assert "registry entry" in errors[0] and "motors file" not in errors[0]
     assert not (tmp_path / "handshake.mcap").exists()
+
+
+def test_a_payload_fit_takes_the_arms_motors_from_its_params(own_arm: OwnArmRun, tmp_path):
+    """Without --motors the payload fit runs on the arm's drives (no 'no motors' warning); a disagreeing
+    --motors is refused in one line before anything is read."""
+    params = json.loads(own_arm.path("params.json").read_text())
+    link, joints = params["links"][-1], own_arm.arm.joint_args()
+    log = [own_arm.path("train.mcap"), "--payload", link, "--params", own_arm.path("params.json")]
+    step = sysid("fit", own_arm.urdf, *joints, *log, "-o", tmp_path / "with_payload.json", "--json")
+    assert step.rc == 0, step.stderr
+    assert not [w for w in step.warnings() if "no motors" in w], step.stderr
+    motors = yaml.safe_load(own_arm.motors.read_text())
+    joint = params["joints"][-1]
+    motors["joints"][joint]["rotor_inertia"] *= 2
+    (tmp_path / "other.yaml").write_text(yaml.safe_dump(motors))
+    step = sysid("fit", own_arm.urdf, "--motors", tmp_path / "other.yaml", *joints, *log, "-o", tmp_path / "no.json")
+    errors = [line for line in step.stderr.splitlines() if line.startswith("sysid: error:")]
+    assert step.rc == 2 and len(errors) == 1 and f"joint {joint} rotor_inertia" in errors[0], step.stderr
+    assert not (tmp_path / "no.json").exists()
