@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, JointMismatchError
-from sysid.regressor.identified_drives import check_drives, drives_data
+from sysid.regressor.identified_drives import drives_data, robot_with_drives
 
 __all__ = ["READABLE_SCHEMAS", "SCHEMA", "BaseBlock", "IdentifiedModel", "StandardParameters"]
 
@@ -200,12 +200,10 @@ class IdentifiedModel:
         if unknown:
             raise InputError(f"identified model: friction or motors of joint(s) {unknown}, which are not identified "
                              f"(joints {list(self.joints)})")
-        if self.drives is not None:
-            if not isinstance(self.drives, Mapping) or not all(isinstance(v, Mapping) for v in self.drives.values()):
-                raise InputError("identified model: drives must map each joint to its motors-file entry; re-run sysid fit")
-            lacking = sorted(set(self.joints) - set(self.drives))
-            if lacking:
-                raise InputError(f"identified model: drives lack the identified joint(s) {lacking}; re-run sysid fit")
+        if self.drives is not None and not (isinstance(self.drives, Mapping) and set(self.joints) <= set(self.drives)
+                                            and all(isinstance(v, Mapping) for v in self.drives.values())):
+            raise InputError(f"identified model: drives must give a motors-file entry for every identified joint "
+                             f"{list(self.joints)}; re-run sysid fit")
         if self.robot is not None and tuple(self.robot.joints) != self.joints:
             raise JointMismatchError(f"identified model: the robot has joints {list(self.robot.joints)}, the "
                                      f"parameters {list(self.joints)}")
@@ -282,13 +280,6 @@ class IdentifiedModel:
         return self.armature_known() + self.friction_arrays()["Ia"]
 
     # --- the robot and its pinocchio model ----------------------------------------------------
-    def limits_as_motors(self) -> dict[str, Any] | None:
-        """The stored joint limits as motors-file data (None for files written before they were kept)."""
-        if not isinstance(self.limits, Mapping):
-            return None
-        return {"joints": {joint: {"limits": {k: v for k, v in entry.items() if v is not None}}
-                           for joint, entry in self.limits.items()}}
-
     def locked_rad(self) -> dict[str, float]:
         """Lock angle [rad] of every locked joint."""
         return {k: math.radians(v) for k, v in (self.locked_joints_deg or {}).items()}
@@ -308,30 +299,16 @@ class IdentifiedModel:
                                name=self.robot_name, source=self.robot_source or "")
 
     def robot_with_drives(self, robot, motors_given: bool, where: str = "params"):
-        """The robot a command loaded, with the drives this model was fitted with.
-
-        Args:
-            robot: the :class:`sysid.model.RobotSpec` the command loaded (same identified joints).
-            motors_given: whether the user gave ``--motors`` now: then its drives are checked
-                against the fit's and kept; else the fit's replace the robot's own.
-            where: the params file, for messages.
+        """The robot a command loaded with the drives this model was fitted with, or, when the user
+        gave ``--motors`` again (``motors_given``), that robot after checking its drives agree
+        (:func:`sysid.regressor.identified_drives.robot_with_drives`).
 
         Raises:
             MotorSpecError: ``--motors`` disagrees with the fit's (one line naming field and joint).
             JointMismatchError: the robot's identified joints differ from the model's.
         """
-        from sysid.model.motors_yaml import parse_motors
-        from sysid.model.urdf import parse_urdf
-
         self._check_joints(robot)
-        _, urdf_joints = parse_urdf(robot.urdf, robot.source or robot.name)
-        data = drives_data(self)["joints"]
-        fitted = parse_motors({"joints": {j: e for j, e in data.items() if j in robot.drives}}, urdf_joints, where)
-        fitted = {j: d for j, d in fitted.items() if j in data}
-        if motors_given:
-            check_drives(robot.drives, fitted, self.joints, where)
-            return robot
-        return replace(robot, drives={**robot.drives, **fitted})
+        return robot_with_drives(self, robot, motors_given, where)
 
     def robot_spec(self):
         """The robot the fit ran on: the one held in memory, else :meth:`rebuild_robot`."""

@@ -26,7 +26,7 @@ from typing import Any
 
 from sysid.errors import MotorSpecError
 
-__all__ = ["MOTOR_FIELDS", "check_drives", "drives_block", "drives_data", "no_motors_message"]
+__all__ = ["MOTOR_FIELDS", "check_drives", "drives_block", "drives_data", "no_motors_message", "robot_with_drives"]
 
 #: The motor fields of a drive entry, in the motors file's order.
 MOTOR_FIELDS = ("gear_ratio", "torque_constant", "rotor_inertia", "current_limit")
@@ -139,3 +139,29 @@ def check_drives(given: Mapping[str, Any], fitted: Mapping[str, Any], joints, wh
         raise MotorSpecError(f"--motors disagrees with the motors {where} was fitted with: {problems[0]}{more}; "
                              "leave --motors out (params.json carries the fit's motors) or re-run sysid fit with "
                              "this file")
+
+
+def robot_with_drives(model, robot, motors_given: bool, where: str = "params"):
+    """``robot`` (a :class:`sysid.model.RobotSpec` a command loaded, the model's identified joints)
+    with the drives ``model`` was fitted with, or itself when ``motors_given`` and its drives agree.
+
+    Args:
+        model: the :class:`~sysid.regressor.identified.IdentifiedModel`.
+        robot: the robot; motors_given: the user gave ``--motors`` now; where: the params file.
+
+    Raises:
+        MotorSpecError: ``--motors`` disagrees with the fit's drives (:func:`check_drives`).
+    """
+    from dataclasses import replace
+
+    from sysid.model.motors_yaml import parse_motors
+    from sysid.model.urdf import parse_urdf
+
+    _, urdf_joints = parse_urdf(robot.urdf, robot.source or robot.name)
+    data = drives_data(model)["joints"]
+    fitted = parse_motors({"joints": {j: e for j, e in data.items() if j in robot.drives}}, urdf_joints, where)
+    fitted = {j: d for j, d in fitted.items() if j in data}
+    if motors_given:
+        check_drives(robot.drives, fitted, model.joints, where)
+        return robot
+    return replace(robot, drives={**robot.drives, **fitted})

@@ -149,7 +149,7 @@ def test_older_files_without_optional_blocks_still_load(fitted):
         content.pop(key)
     content["base_parameters"].pop("cov")
     loaded = IdentifiedModel.from_dict(content)
-    assert loaded.base.cov is None and loaded.limits_as_motors() is None and loaded.locked_rad() == {}
+    assert loaded.base.cov is None and loaded.limits is None and loaded.locked_rad() == {}
     assert to_jsonable(loaded.to_dict()) == content  # nothing invented on the way back
 
 
