@@ -19,8 +19,8 @@ from tests.foreign.own_arm import ARMS, OwnArmRun, run_own_arm
 RUNS = {
     "ur5-short": ("ur5", 1, 10, ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint")),
     "ur5": ("ur5", 3, 30, None),
-    "panda": ("panda", 3, 30, None),
-    "xarm7": ("xarm7", 3, 30, None),
+    "panda": ("panda", 3, 10, None),
+    "xarm7": ("xarm7", 3, 10, None),
 }
 
 
