@@ -109,15 +109,22 @@ def sysid(*args: str | Path) -> Step:
     """Run ``sysid ARGS`` through the CLI's entry point in this process, output captured.
 
     Every warning is shown (not once per process) and the warning display the CLI installs is
-    put back afterwards.
+    put back afterwards. A crash (an exception the CLI does not turn into its one line) is kept
+    as a process would show it: exit code 1 and the traceback on stderr, and the run goes on.
     """
+    import traceback
+
     from sysid_cli.app import main
 
     argv = tuple(str(a) for a in args)
     out, err = io.StringIO(), io.StringIO()
     with warnings.catch_warnings(), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         warnings.simplefilter("always")
-        rc = main(list(argv))
+        try:
+            rc = main(list(argv))
+        except Exception:  # noqa: BLE001 - a crash is a result the tests judge, not the fixture's failure
+            traceback.print_exc()
+            rc = 1
     return Step(argv, rc, out.getvalue(), err.getvalue())
 
 
