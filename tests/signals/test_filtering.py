@@ -67,3 +67,15 @@ def test_record_shorter_than_its_trim_is_refused():
     spec = Preprocessing(10.0)
     with pytest.raises(InputError, match="shorter than"):
         plan_windows(20, 0.01, spec)
+
+
+@pytest.mark.parametrize("cutoff, dt, order", [(20.0, 0.01, 4), (5.0, 0.01, 2), (40.0, 0.001, 4)])
+def test_noise_pass_fraction_is_what_the_filter_keeps_of_white_noise(cutoff, dt, order):
+    from sysid.signals.filtering import noise_pass_fraction
+
+    spec = Preprocessing(cutoff_hz=cutoff, order=order)
+    x = np.random.default_rng(1).standard_normal((100_000, 1))
+    kept = float(np.var(lowpass(x, spec, dt)[2000:-2000]))
+    # the filtered noise is correlated over ~1/(2 fc) s: 1e5 samples hold ~1e4 independent ones at the
+    # lowest cut-off (5 Hz of a 50 Hz band), so the variance is known to sqrt(2/1e4) = 1.4 %; 5 % is 3.5σ
+    assert kept == pytest.approx(noise_pass_fraction(spec, dt), rel=0.05)
