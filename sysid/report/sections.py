@@ -125,7 +125,7 @@ def summary_section(ctx: Context) -> Section:
         ds, meta = rec.dataset, rec.dataset.metadata
         rows.append((rec.path.name, rec.role, ds.n_samples, f"{ds.duration:.2f}", f"{1 / ds.dt:g}",
                      f"{meta.get('source', '?')}, {fmt(meta.get('seed'))} / {fmt(meta.get('truth_seed'))}",
-                     Path(str((meta.get("trajectory") or {}).get("source") or "–")).name,
+                     _trajectory_of(ctx, rec),
                      str(len(meta.get("tau_ext") or [])), rec.sha256[:12] + "…",
                      "yes" if rec.sha256 in recorded else "–"))
     if rows:
@@ -142,6 +142,17 @@ def summary_section(ctx: Context) -> Section:
               fmt(r.spec.get("observer_gain")), fmt(r.spec.get("seed")), "yes" if r.theta_d is not None else "no")
              for key, r in runs]))
     return Section("summary", "Robot and data", tuple(parts))
+
+
+def _trajectory_of(ctx: Context, rec) -> str:
+    """The folder's trajectory a recording was made from (matched by sha256), else the name it was
+    recorded from and that it is not in the folder."""
+    recorded = rec.dataset.metadata.get("trajectory") or {}
+    matched = [e.path.name for e in ctx.inputs.excitations.values() if e.sha256 and e.sha256 == recorded.get("sha256")]
+    if matched:
+        return matched[0]
+    source = recorded.get("source")
+    return f"{Path(str(source)).name} (not in the folder)" if source else "–"
 
 
 def excitation_section(ctx: Context) -> Section:
