@@ -3,8 +3,12 @@
 ``own_arm`` is the run of :func:`tests.foreign.own_arm.run_own_arm` in a scratch folder:
 the UR5 at one period with its shoulder and elbow identified (wrists locked) in the default
 suite (the cheapest run: ~10 s of CPU, most of it the report's figures), and the UR5, the
-Panda and the xArm 7 with every arm joint at three periods, marked ``slow``. A test of the tier takes ``own_arm`` and
-judges the steps it needs; tests added later (mesh clearance, unit refusals) take it the same way.
+Panda and the xArm 7 with every arm joint at three periods, marked ``slow``. A test of the tier
+takes ``own_arm`` and judges the steps it needs (``own_arm.steps["excite"].json`` is excite's
+``--json`` summary, ``own_arm.path("train.mcap")`` the recording, ...); a test that needs one more
+command runs it with :func:`tests.foreign.own_arm.sysid` on the run's files into its own
+``tmp_path`` (as the mesh-clearance and unit-refusal checks will), leaving the shared folder as
+the path wrote it.
 """
 
 from __future__ import annotations
