@@ -13,9 +13,9 @@ the path wrote it.
 
 from __future__ import annotations
 
-import pytest
-
 from dataclasses import replace
+
+import pytest
 
 from tests.foreign.own_arm import ARMS, OwnArmRun, run_own_arm
 
