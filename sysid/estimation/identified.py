@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from sysid.regressor.identified import BaseBlock, IdentifiedModel, StandardParameters
+from sysid.regressor.identified_drives import drives_block
 from sysid.regressor.identified_io import finite_or_none
 
 __all__ = ["identified_model"]
@@ -38,6 +39,8 @@ def _fit_block(result) -> dict[str, Any]:
         "weighting": result.options.weighting,
         "weights": dict(zip(robot.joints, map(float, result.weights))),
         "sigma_per_joint": dict(zip(robot.joints, map(float, result.sigma))),
+        **({} if result.noise_floor is None else
+           {"noise_floor_estimate_Nm": dict(zip(robot.joints, map(float, result.noise_floor)))}),
         "regularization": result.regularization,
         "warnings": list(result.warnings),
     }
@@ -77,5 +80,5 @@ def identified_model(result, extra_fit: dict | None = None) -> IdentifiedModel:
                                     std_of_standard),
         base=BaseBlock(base.names, base.combinations(), result.beta, result.beta_std, result.beta_cov,
                        result.beta_rel_std, base.base_index, base.E),
-        friction=friction, motors=motors, fit=fit,
+        friction=friction, motors=motors, fit=fit, drives=drives_block(robot),
         created=datetime.now(timezone.utc).isoformat(timespec="seconds"), robot=robot)

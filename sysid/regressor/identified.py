@@ -7,11 +7,16 @@ standard→base map E), the friction terms of each joint, the motors block (gear
 an identified drive gain), an optional payload and the fit's metadata (kept as data).
 
 ``sysid fit`` builds it from its result (:func:`sysid.estimation.identified_model`) and writes
-it as params.json (schema ``sysid.params/1``, :mod:`sysid.regressor.identified_io`); export,
+it as params.json (schema ``sysid.params/2``, :mod:`sysid.regressor.identified_io`); export,
 replay, scenarios, gravity compensation, reach and the report take it directly, in memory or
 through :meth:`IdentifiedModel.load`. It lives in the regressor layer, right above the robot
 model, because its parameters are the regressor's and its friction is evaluated with the
 friction-term table (:mod:`sysid.regressor.friction`); every stage may import it.
+
+The model is self-contained: its ``drives`` (:mod:`sysid.regressor.identified_drives`) are the
+motors file the fit used, so :meth:`IdentifiedModel.rebuild_robot` gives the robot with its
+motors, and :meth:`IdentifiedModel.robot_with_drives` puts them on a robot a command loaded
+(or checks a ``--motors`` given again against them).
 """
 
 from __future__ import annotations
@@ -26,13 +31,16 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.errors import InputError, JointMismatchError
+from sysid.regressor.identified_drives import drives_data, robot_with_drives
 
 if TYPE_CHECKING:  # annotations only: the model layer is imported where a robot is built
     from sysid.model import RobotSpec
 
-__all__ = ["SCHEMA", "BaseBlock", "IdentifiedModel", "StandardParameters"]
+__all__ = ["READABLE_SCHEMAS", "SCHEMA", "BaseBlock", "IdentifiedModel", "StandardParameters"]
 
-SCHEMA = "sysid.params/1"
+SCHEMA = "sysid.params/2"
+#: Every schema this version reads (``sysid.params/1``: no ``drives`` block, rebuilt from the others).
+READABLE_SCHEMAS = ("sysid.params/1", SCHEMA)
 
 #: The ten inertial parameters of a link, in the order of ``pin.Inertia.FromDynamicParameters``.
 _LINK_KEYS = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -149,6 +157,8 @@ class IdentifiedModel:
         extra: top-level entries of a file this version does not know, kept as they were.
         stribeck_velocity: the Stribeck velocity [rad/s] of the fit's ``fs`` terms (None: no
             joint has one; params.json then holds none).
+        drives: per movable joint the motors-file entry the fit used (motor, nominal friction,
+            limits; :mod:`sysid.regressor.identified_drives`), None in ``sysid.params/1`` files.
     """
 
     robot_name: str
@@ -170,6 +180,7 @@ class IdentifiedModel:
     robot: Any = field(default=None, repr=False)
     extra: Mapping[str, Any] = field(default_factory=dict)
     stribeck_velocity: float | None = None
+    drives: Mapping[str, Mapping[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -192,6 +203,10 @@ class IdentifiedModel:
         if unknown:
             raise InputError(f"identified model: friction or motors of joint(s) {unknown}, which are not identified "
                              f"(joints {list(self.joints)})")
+        if self.drives is not None and not (isinstance(self.drives, Mapping) and set(self.joints) <= set(self.drives)
+                                            and all(isinstance(v, Mapping) for v in self.drives.values())):
+            raise InputError(f"identified model: drives must give a motors-file entry for every identified joint "
+                             f"{list(self.joints)}; re-run sysid fit")
         if self.robot is not None and tuple(self.robot.joints) != self.joints:
             raise JointMismatchError(f"identified model: the robot has joints {list(self.robot.joints)}, the "
                                      f"parameters {list(self.joints)}")
@@ -268,25 +283,35 @@ class IdentifiedModel:
         return self.armature_known() + self.friction_arrays()["Ia"]
 
     # --- the robot and its pinocchio model ----------------------------------------------------
-    def limits_as_motors(self) -> dict[str, Any] | None:
-        """The stored joint limits as motors-file data (None for files written before they were kept)."""
-        if not isinstance(self.limits, Mapping):
-            return None
-        return {"joints": {joint: {"limits": {k: v for k, v in entry.items() if v is not None}}
-                           for joint, entry in self.limits.items()}}
-
     def locked_rad(self) -> dict[str, float]:
         """Lock angle [rad] of every locked joint."""
         return {k: math.radians(v) for k, v in (self.locked_joints_deg or {}).items()}
 
+    def missing_motors(self) -> tuple[str, ...]:
+        """The identified joints the fit had no motor for (gear 1, K 1, no rotor inertia assumed)."""
+        joints = drives_data(self)["joints"]
+        return tuple(j for j in self.joints if "gear_ratio" not in joints.get(j, {}))
+
     def rebuild_robot(self):
         """The :class:`sysid.model.RobotSpec` rebuilt from the record: kinematics from the stored
-        URDF, identified joints and lock angles, the joint limits the fit used (a motors file may
-        have given them where the URDF has none); no motors."""
+        URDF, identified joints and lock angles, and the drives the fit used (motors, nominal
+        friction, joint limits)."""
         from sysid.model.robot import robot_from_urdf
 
-        return robot_from_urdf(self.robot_urdf, self.limits_as_motors(), joints=self.joints, locked=self.locked_rad(),
+        return robot_from_urdf(self.robot_urdf, drives_data(self), joints=self.joints, locked=self.locked_rad(),
                                name=self.robot_name, source=self.robot_source or "")
+
+    def robot_with_drives(self, robot, motors_given: bool, where: str = "params"):
+        """The robot a command loaded with the drives this model was fitted with, or, when the user
+        gave ``--motors`` again (``motors_given``), that robot after checking its drives agree
+        (:func:`sysid.regressor.identified_drives.robot_with_drives`).
+
+        Raises:
+            MotorSpecError: ``--motors`` disagrees with the fit's (one line naming field and joint).
+            JointMismatchError: the robot's identified joints differ from the model's.
+        """
+        self._check_joints(robot)
+        return robot_with_drives(self, robot, motors_given, where)
 
     def robot_spec(self):
         """The robot the fit ran on: the one held in memory, else :meth:`rebuild_robot`."""
@@ -340,7 +365,7 @@ class IdentifiedModel:
         return replace(self, motors=motors)
 
     def to_dict(self) -> dict[str, Any]:
-        """The params.json content (schema ``sysid.params/1``)."""
+        """The params.json content (schema ``sysid.params/2``)."""
         from sysid.regressor.identified_io import model_to_dict
 
         return model_to_dict(self)

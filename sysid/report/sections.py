@@ -23,7 +23,8 @@ from sysid.render.html import ReportFigure, Section, fmt, table
 from sysid.report.inputs import RunInputs
 from sysid.scenarios.registry import figure_ids as scenario_figure_ids
 
-__all__ = ["FIGURE_IDS", "Context", "cards_html", "excitation_section", "kv", "provenance_section", "summary_section"]
+__all__ = ["FIGURE_IDS", "Context", "all_warnings", "cards_html", "excitation_section", "kv", "provenance_section",
+           "summary_section", "warnings_html", "warnings_summary"]
 
 #: The figures of a complete run (the demo's), in report order: the stages', then each registered
 #: scenario's (:func:`sysid.scenarios.figure_ids`, the built-in scenarios at import).
@@ -39,6 +40,7 @@ class Context:
     def __init__(self, inputs: RunInputs) -> None:
         self.inputs = inputs
         self.warnings: list[str] = list(inputs.warnings)
+        self.omitted_figures: dict[str, str] = {}
         self.model: FittedModel | None = None
         self.comparisons: list[TorqueComparison] = []
         self.truth: np.ndarray | None = None
@@ -46,6 +48,11 @@ class Context:
             self.warnings.append("no params.json in the folder: identification sections are empty")
             return
         self.model = fitted_model(inputs.params)
+        missing = self.model.identified.missing_motors()
+        if missing:
+            from sysid.regressor.identified_drives import no_motors_message
+
+            self.warnings.append(no_motors_message(missing, "params.json (the fit)"))
         for rec in inputs.by_role("train") + inputs.by_role("validation"):
             self.comparisons.append(compare_torque(self.model, rec.dataset, rec.path.name, rec.role))
             if self.truth is None:
@@ -56,6 +63,12 @@ class Context:
         """A 'missing' note in the page, also listed among the warnings."""
         self.warnings.append(text)
         return f"<p class='note'>{html.escape(text)}</p>"
+
+    def omitted(self, figure_id: str, reason: str) -> str:
+        """A figure left out because it has nothing to show: one line in its place saying why (not a
+        warning: nothing is missing). Listed in :attr:`omitted_figures`."""
+        self.omitted_figures[figure_id] = reason
+        return f"<p class='note' id='{html.escape(figure_id)}-omitted'>Figure left out: {html.escape(reason)}.</p>"
 
 
 def cards_html(items: list[tuple[str, str, str]]) -> str:
@@ -112,7 +125,7 @@ def summary_section(ctx: Context) -> Section:
         ds, meta = rec.dataset, rec.dataset.metadata
         rows.append((rec.path.name, rec.role, ds.n_samples, f"{ds.duration:.2f}", f"{1 / ds.dt:g}",
                      f"{meta.get('source', '?')}, {fmt(meta.get('seed'))} / {fmt(meta.get('truth_seed'))}",
-                     Path(str((meta.get("trajectory") or {}).get("source") or "–")).name,
+                     _trajectory_of(ctx, rec),
                      str(len(meta.get("tau_ext") or [])), rec.sha256[:12] + "…",
                      "yes" if rec.sha256 in recorded else "–"))
     if rows:
@@ -129,6 +142,17 @@ def summary_section(ctx: Context) -> Section:
               fmt(r.spec.get("observer_gain")), fmt(r.spec.get("seed")), "yes" if r.theta_d is not None else "no")
              for key, r in runs]))
     return Section("summary", "Robot and data", tuple(parts))
+
+
+def _trajectory_of(ctx: Context, rec) -> str:
+    """The folder's trajectory a recording was made from (matched by sha256), else the name it was
+    recorded from and that it is not in the folder."""
+    recorded = rec.dataset.metadata.get("trajectory") or {}
+    matched = [e.path.name for e in ctx.inputs.excitations.values() if e.sha256 and e.sha256 == recorded.get("sha256")]
+    if matched:
+        return matched[0]
+    source = recorded.get("source")
+    return f"{Path(str(source)).name} (not in the folder)" if source else "–"
 
 
 def excitation_section(ctx: Context) -> Section:
@@ -149,7 +173,8 @@ def excitation_section(ctx: Context) -> Section:
                      fmt(m["coefficients"]["omega_f"]), m["coefficients"]["n_harmonics"],
                      f"{100 * worst:.0f} %", "yes" if m.get("limits_ok") else "no",
                      f"{opt.get('status', '–')}" + (f", {opt.get('iterations')} it., {opt.get('total_s', 0):.1f} s"
-                                                    if opt else "")))
+                                                    if opt else ""),
+                     e.path.name, ", ".join(r.path.name for r in ctx.inputs.recorded_from(e)) or "–"))
     first = next(iter(ex.values()))
     limits = first.meta.get("limits_check", {}).get("limits", {})
     trajectories = {p: e.trajectory for p, e in ex.items()}
@@ -158,7 +183,7 @@ def excitation_section(ctx: Context) -> Section:
     nh = {p: e.meta["coefficients"]["n_harmonics"] for p, e in ex.items()}
     return Section("excitation", "Excitation", (
         table(["preset", "condition number", "log det info", "duration [s]", "periods", "ω_f [rad/s]", "N",
-               "peak share of a limit", "limits ok", "optimiser"], rows),
+               "peak share of a limit", "limits ok", "optimiser", "file", "recorded as (sha256 match)"], rows),
         ReportFigure("fig-excitation", "Excitation trajectories",
                      "Position and velocity of each identified joint for every preset, in degrees; dashed red: "
                      "the joint's position and velocity limits. Both start and end at rest (quintic blends).",
@@ -196,9 +221,32 @@ def provenance_section(ctx: Context, generated: str) -> Section:
             [(k, str(v)) for k, v in env.get("versions", {}).items()] +
             [("platform", str(env.get("platform"))), ("CPUs", str(env.get("cpu_count"))),
              ("run created (UTC)", str(man.get("created_utc")))]))
-    parts.append(f"<p class='note'>Report generated {generated} from {ctx.inputs.folder.name}/.</p>")
-    stage_warnings = [w for w in (man or {}).get("warnings", []) if not w.startswith(("fit:", "report:"))]
-    all_warnings = [f"fit: {w}" for w in fit.get("warnings", [])] + stage_warnings + ctx.warnings
-    parts.append("<h3>Warnings</h3>" + ("<ul class='warn'>" + "".join(f"<li>{html.escape(w)}</li>" for w in all_warnings) + "</ul>"
-                                        if all_warnings else "<p class='ok'>none</p>"))
+    parts.append(f"<p class='note'>Report generated {generated} from {html.escape(str(ctx.inputs.folder.resolve()))}"
+                 "/.</p>")
+    parts.append("<h3>Warnings</h3>" + warnings_html(all_warnings(ctx)))
     return Section("provenance", "Settings, provenance and warnings", tuple(parts))
+
+
+def all_warnings(ctx: Context) -> list[str]:
+    """Every warning of the run: the fit's, the demo stages', the report's own."""
+    fit = (ctx.inputs.params or {}).get("fit", {})
+    stage = [w for w in (ctx.inputs.manifest or {}).get("warnings", []) if not w.startswith(("fit:", "report:"))]
+    return [f"fit: {w}" for w in fit.get("warnings", [])] + stage + ctx.warnings
+
+
+def warnings_html(warnings: list[str]) -> str:
+    """The warnings as a list, or 'none'."""
+    if not warnings:
+        return "<p class='ok'>none</p>"
+    return "<ul class='warn'>" + "".join(f"<li>{html.escape(w)}</li>" for w in warnings) + "</ul>"
+
+
+def warnings_summary(ctx: Context) -> str:
+    """The box at the top of the report: how many warnings, the first few, a link to all of them."""
+    warnings = all_warnings(ctx)
+    if not warnings:
+        return "<p class='ok'>No warnings.</p>"
+    head = warnings[:5]
+    more = (f" <a href='#provenance'>{len(warnings) - len(head)} more under Warnings below</a>."
+            if len(warnings) > len(head) else "")
+    return (f"<div class='warnbox'><b>{len(warnings)} warning(s)</b>{more}" + warnings_html(head) + "</div>")

@@ -42,14 +42,34 @@ def _dynamics(spec: ScenarioSpec, robot: Any, plant: Any) -> Any:
 
 
 def setup(spec: ScenarioSpec, locked: Mapping[str, float] | None = None) -> Setup:
-    """Load the spec's robot (joints locked at ``locked`` [rad]), its simulated plant and the observer."""
+    """Load the spec's robot (joints locked at ``locked`` [rad]), its simulated plant and the observer.
+
+    A scenario played by the paper's arms (one some registry entry lists arms for) needs a robot
+    whose entry says which of its joints play them; with a params.json the robot takes the
+    drives the fit used.
+
+    Raises:
+        InputError: the robot has no arms for the scenario (a URDF loaded from a path has none).
+    """
+    import warnings
+
     from sysid.acquisition import SimulatedRobot
     from sysid.acquisition.truth import DEFAULT_TRUTH_SEED
-    from sysid.model.registry import load_robot
+    from sysid.model.registry import BUNDLED, load_robot, scenario_arms
+    from sysid.regressor.identified_drives import no_motors_message
     from sysid.runtime.observer import MomentumObserver, ObserverGains
 
+    if any(spec.name in entry.scenario_arms for entry in BUNDLED.values()):
+        scenario_arms(spec.robot, spec.name)  # the real limit first: a paper-arm scenario needs the robot's arms
     robot = load_robot(spec.robot)
+    if spec.params is not None and spec.model in ("params", "nominal"):
+        from sysid.regressor.identified import IdentifiedModel
+
+        robot = IdentifiedModel.load(spec.params).robot_with_drives(robot, False, str(spec.params))
     robot = robot.select(locked=dict(locked)) if locked else robot
+    missing = [j for j, m in zip(robot.joints, robot.motors) if m is None]
+    if missing:
+        warnings.warn(no_motors_message(missing, f"scenario {spec.name} on {robot.name}"), stacklevel=2)
     plant = SimulatedRobot(robot, seed=spec.seed, truth_seed=spec.truth_seed or DEFAULT_TRUTH_SEED)
     dynamics = _dynamics(spec, robot, plant)
     observer = MomentumObserver(dynamics, ObserverGains(np.full(robot.dof, spec.observer_gain)), PERIOD)

@@ -116,7 +116,7 @@ def _content(model) -> dict:
 
 @pytest.mark.parametrize("edit, fragment", [
     (lambda c: c.pop("parameters"), "missing 'parameters'"),
-    (lambda c: c.update(schema="sysid.params/0"), "expected 'sysid.params/1'"),
+    (lambda c: c.update(schema="sysid.params/0"), "expected 'sysid.params/2'"),
     (lambda c: c.update(links=c["links"][:1]), "3 joints but 1 links"),
     (lambda c: c["base_parameters"].update(E=[[1.0]]), "E has shape"),
     (lambda c: c["friction_model"]["terms"].pop(c["joints"][0]), "missing"),
@@ -149,7 +149,7 @@ def test_older_files_without_optional_blocks_still_load(fitted):
         content.pop(key)
     content["base_parameters"].pop("cov")
     loaded = IdentifiedModel.from_dict(content)
-    assert loaded.base.cov is None and loaded.limits_as_motors() is None and loaded.locked_rad() == {}
+    assert loaded.base.cov is None and loaded.limits is None and loaded.locked_rad() == {}
     assert to_jsonable(loaded.to_dict()) == content  # nothing invented on the way back
 
 
