@@ -69,12 +69,13 @@ def excite(
     from sysid.excitation import excite as run_excite
     from sysid.excitation import format_summary
 
-    from sysid.atomic import check_output
+    from sysid.atomic import check_output, check_outputs, check_sidecar
 
     check_output(output, example="traj.csv")
-    check_output(output.with_suffix(".json"))
-    if plot is not None:
-        check_output(plot, option="--plot", example="traj.png")
+    inputs = (Path(robot), motors, environment)
+    check_outputs({"-o": output, f"-o {output.name}'s sidecar": output.with_suffix(".json"), "--plot": plot},
+                  inputs=inputs)
+    check_sidecar(output.with_suffix(".json"), "sysid.trajectory/1", written_for=f"-o {output}")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     if payload is not None:  # issue 18
         from sysid.excitation.payload_excitation import excite_payload

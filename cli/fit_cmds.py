@@ -103,12 +103,15 @@ def fit(
     import sys
 
     from sysid.acquisition.import_source import LogSource
-    from sysid.atomic import check_output
+    from sysid.atomic import check_output, check_outputs
     from sysid.estimation import FitOptions, FitSettings
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
 
     warn_partials(list(datasets) + list(validate or ()))
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
+    check_outputs({"-o": output, "--motors-out": motors_out},
+                  inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
+                          columns, Path(bounds)))
     log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out else (lambda line: sys.stderr.write(f"sysid: {line}\n")))

@@ -55,9 +55,10 @@ def import_(
     onto a uniform grid, τ = N·K·I."""
     from sysid.acquisition.importer import import_to_file
 
-    from sysid.atomic import check_output
+    from sysid.atomic import check_output, check_outputs
 
     check_output(output, inputs=(src,), example="dataset.mcap")
+    check_outputs({"-o": output}, inputs=(src, Path(robot), motors, mapping, columns))
     log = log_mapping_from_cli(locals(), velocity_param="velocity")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     result = import_to_file(src, output, spec, mapping=log)

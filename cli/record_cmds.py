@@ -133,9 +133,11 @@ def record(
         raise InputError(
             f"--backend {backend!r}: the only recorder backend is 'sim'; logs from a robot go through sysid import"
         )
-    from sysid.atomic import check_output
+    from sysid.atomic import check_output, check_outputs
 
     check_output(output, inputs=(trajectory,), example="run.mcap")
+    check_outputs({"-o": output, f"-o {output.name}'s recording": output.with_name(output.name + ".partial")},
+                  inputs=(trajectory, Path(robot), motors, environment))
     spec = load_robot_from_cli(robot, motors, joints, lock)
     settings = SimSettings(
         rate=rate, seed=seed, truth_seed=DEFAULT_TRUTH_SEED if truth_seed is None else truth_seed,

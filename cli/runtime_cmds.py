@@ -68,7 +68,7 @@ def replay(
     from sysid.validation import run_replay
 
     if output is not None:
-        check_output(output, inputs=(log,), example="replay.mcap")
+        check_output(output, inputs=(log, params, motors, Path(robot)), example="replay.mcap")
     from sysid.errors import InputError
 
     if nominal and model not in (None, "nominal"):

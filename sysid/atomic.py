@@ -18,7 +18,8 @@ from typing import IO
 
 from sysid.errors import OutputPathError
 
-__all__ = ["atomic_write", "atomic_write_text", "check_output", "umask_mode", "write_temporary"]
+__all__ = ["atomic_write", "atomic_write_text", "check_output", "check_outputs", "check_sidecar", "umask_mode",
+           "write_temporary"]
 
 
 def check_output(path: str | os.PathLike[str], *, option: str = "-o", folder: bool = False,
@@ -29,7 +30,7 @@ def check_output(path: str | os.PathLike[str], *, option: str = "-o", folder: bo
         path: the output file (or, with ``folder``, the output folder).
         option: the option that named it, for the message (``-o``, ``--plot``, ...).
         folder: the output is a folder (it may exist as one; it may not be a file).
-        inputs: input files the output may not replace.
+        inputs: input files the output may not replace (None entries are skipped).
         example: a file name for the hint when ``path`` is a directory (``params.json``).
 
     Raises:
@@ -58,11 +59,71 @@ def check_output(path: str | os.PathLike[str], *, option: str = "-o", folder: bo
     os.close(fd)
     os.unlink(probe)
     for given in inputs:
+        if given is None:
+            continue
         with contextlib.suppress(OSError):
             if Path(given).exists() and path.exists() and os.path.samefile(given, path):
                 raise OutputPathError(f"{where}: would overwrite the input {given} (inputs are never modified); "
                                       "choose another output name")
     return path
+
+
+def check_outputs(outputs: dict[str, str | os.PathLike[str] | None], *,
+                  inputs: tuple[str | os.PathLike[str] | None, ...] = ()) -> None:
+    """:func:`check_output` for every file a command writes, sidecars included.
+
+    Each output is checked against every input (a given path that is ``None`` or not a file is
+    skipped) and against the other outputs: two options naming one file would have the second
+    write replace the first.
+
+    Args:
+        outputs: option (``-o``, ``--plot``, ``sidecar``) -> the file it writes (None: not written).
+        inputs: every file the command reads.
+
+    Raises:
+        OutputPathError: an output is an input, two outputs are one file, or :func:`check_output`
+            refuses one.
+    """
+    given = tuple(str(i) for i in inputs if i is not None and Path(i).is_file())
+    seen: dict[str, str] = {}
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        check_output(path, option=option, inputs=given)
+        key = os.path.abspath(path)
+        if key in seen:
+            raise OutputPathError(f"{option} {path}: is also the file of {seen[key]}; give each output its own name")
+        seen[key] = option
+
+
+def check_sidecar(path: str | os.PathLike[str], schema: str, *, written_for: str) -> None:
+    """Refuse to replace an existing file that is not a sidecar of the ``schema`` kind.
+
+    A command writing ``traj.csv`` also writes ``traj.json`` beside it; a ``traj.json`` that is
+    something else (a params file, an environment) is never silently replaced.
+
+    Args:
+        path: the sidecar file.
+        schema: the ``"schema"`` value of the JSON sidecars it may replace (``sysid.trajectory/1``).
+        written_for: the option and file the sidecar belongs to, for the message (``-o traj.csv``).
+
+    Raises:
+        OutputPathError: ``path`` exists and is not a JSON object with that schema.
+    """
+    import json
+
+    path = Path(path)
+    if not path.exists() or path.is_dir():
+        return  # a directory is check_output's refusal
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(64 << 20)  # a trajectory sidecar is kilobytes; anything larger is not one
+        ok = json.loads(head.decode("utf-8")).get("schema") == schema
+    except (OSError, ValueError, UnicodeDecodeError, AttributeError):
+        ok = False
+    if not ok:
+        raise OutputPathError(f"{written_for}: its sidecar {path} exists and is not a {schema} file, so it is never "
+                              "replaced; move that file or choose another output name")
 
 
 def _temporary(target: Path) -> tuple[int, str]:

@@ -189,12 +189,23 @@ def _read_table(path: Path, options: CsvOptions) -> _Table:
         if len(header) < 2:
             raise DatasetError(f"{path}: the header {header} has one column with delimiter {options.delimiter!r}; "
                                "give the right --delimiter")
+        _check_unique(path, header)
     if not keep:
         raise DatasetError(f"{path}: no data rows{' after the header' if header else ''}; export the log again")
     lines = [all_lines[i] for i in keep]
     n_fields = len(header) if header is not None else lines[0].count(options.delimiter) + 1
     return _Table(path, header, lines, np.asarray(keep, dtype=np.int64) + 1, n_fields,
                   text.endswith(("\n", "\r")))
+
+
+def _check_unique(path: Path, header: list[str]) -> None:
+    """Refuse a header naming one column twice: which copy is the joint's would be a guess."""
+    first: dict[str, int] = {}
+    for k, name in enumerate(header):
+        if name and name in first:
+            raise DatasetError(f"{path}: the header names column {name!r} twice (columns {first[name]} and {k}, "
+                               "0-based); rename or drop one copy")
+        first.setdefault(name, k)
 
 
 def _column_index(table: _Table, ref: Any, what: str) -> int:
