@@ -97,6 +97,9 @@ def fit(
     motors_out: Annotated[Path | None, typer.Option(
         "--motors-out", help="Also write the motors YAML with the identified torque constants.")] = None,
     # --- end issue 18 ---
+    allow_other_robot: Annotated[bool, typer.Option(
+        "--allow-other-robot", help="Fit recordings whose metadata names another robot or other motors (refused "
+                                    "by default).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -120,7 +123,7 @@ def fit(
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
-        source=source, **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
+        source=source, allow_other_robot=allow_other_robot, **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
     summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
                           payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],

@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
 __all__ = ["register", "Progress"]
 
@@ -161,6 +161,13 @@ def record(
         print_json(summary.as_dict())
     else:
         typer.echo(summary.text())
+    if summary.limit_violations:  # a run that left the limits is kept (it is evidence) but never a success
+        for line in summary.limit_violations[1:]:
+            sys.stderr.write(f"sysid: warning: measured motion outside the limits: {line}\n")
+        sys.stderr.write(f"sysid: error: the measured motion left the joint limits ({summary.limit_violations[0]}); "
+                         f"{output} is kept for inspection, and sysid fit flags it; lower the external torque or "
+                         "payload, or raise --bandwidth\n")
+        raise typer.Exit(GOAL_MISSED)
 
 
 def recover(

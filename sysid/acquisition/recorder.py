@@ -28,6 +28,7 @@ from sysid.acquisition.simulate import SimSettings, check_trajectory, iter_simul
 from sysid.model.trajectory import Trajectory, TrajectoryLike, as_trajectory
 from sysid.dataset import DatasetWriter
 from sysid.errors import InputError, OutputPathError
+from sysid.model.motion_limits import motion_violations
 from sysid.model.robot import RobotSpec
 
 __all__ = ["RecordSummary", "record_sim"]
@@ -48,6 +49,8 @@ class RecordSummary:
         saturated_fraction: (n,) fraction of logged periods with the motor torque at its limit.
         torque_noise_floor: (n,) N·K·σ_eff [N·m].
         seed: noise seed. truth_seed: truth seed.
+        limit_violations: one line per joint whose measured motion left its limits
+            (:func:`sysid.model.motion_limits.motion_violations`); empty for a good run.
     """
 
     path: Path
@@ -61,6 +64,7 @@ class RecordSummary:
     torque_noise_floor: np.ndarray
     seed: int
     truth_seed: int
+    limit_violations: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.n_samples < 1 or not self.rate > 0:
@@ -87,6 +91,8 @@ class RecordSummary:
             "max_tracking_error_deg": dict(zip(self.joints, np.degrees(self.max_tracking_error).tolist())),
             "saturated_fraction": dict(zip(self.joints, self.saturated_fraction.tolist())),
             "torque_noise_floor_Nm": dict(zip(self.joints, self.torque_noise_floor.tolist())),
+            "limit_violations": list(self.limit_violations),
+            "within_limits": not self.limit_violations,
         }
 
     def text(self) -> str:
@@ -100,6 +106,8 @@ class RecordSummary:
             "torque noise floor N·K·σ [N·m]: "
             + ", ".join(f"{j} {v:.3f}" for j, v in zip(self.joints, self.torque_noise_floor)),
         ]
+        if self.limit_violations:
+            lines.append("outside the limits: " + "; ".join(self.limit_violations))
         sat = self.saturated_fraction
         if sat.any():
             lines.append("saturated: " + ", ".join(f"{j} {100 * v:.1f}%" for j, v in zip(self.joints, sat) if v > 0))
@@ -162,6 +170,7 @@ def record_sim(
     total = n_samples(trajectory, settings)
     n = robot.dof
     max_err = np.zeros(n)
+    q_min, q_max, speed = np.full(n, np.inf), np.full(n, -np.inf), np.zeros(n)
     sat_count = np.zeros(n)
     done = 0
     start = time.perf_counter()
@@ -171,6 +180,9 @@ def record_sim(
                           dq_ref=block.dq_ref, tau_ext_true=block.tau_ext_true, tau_motor_true=block.tau_motor_true)
             max_err = np.maximum(max_err, np.abs(block.q_ref - block.q_true).max(axis=0))
             sat_count += block.saturated.sum(axis=0)
+            q_min = np.fmin(q_min, np.min(block.q, axis=0, initial=np.inf))  # NaN only where every sample is
+            q_max = np.fmax(q_max, np.max(block.q, axis=0, initial=-np.inf))
+            speed = np.fmax(speed, np.max(np.abs(block.dq), axis=0, initial=0.0))
             done += block.t.size
             if progress is not None:
                 progress(done, total)
@@ -181,4 +193,5 @@ def record_sim(
         saturated_fraction=sat_count / done,
         torque_noise_floor=plant.config.sensors.torque_noise_floor(plant.torque_per_amp),
         seed=settings.seed, truth_seed=settings.truth_seed,
+        limit_violations=tuple(motion_violations(robot.joints, robot.limits, q_min, q_max, speed)),
     )

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.model.motion_limits import motion_violations
 from sysid.regressor.friction import TERM_BY_NAME
 
 __all__ = ["LogStats", "diagnose", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
@@ -109,6 +110,23 @@ def one_way_joints(stats: Sequence[LogStats], joints: Sequence[str]) -> set[str]
     return out
 
 
+def _outside_limits(stats: Sequence[LogStats], robot) -> list[str]:
+    """``limits:`` warnings: a training file whose measured motion left the joint limits."""
+    out = []
+    for s in stats:
+        if s.pos is None:
+            continue
+        idx = [(j, s.names.index(j), lim) for j, lim in zip(robot.joints, robot.limits) if j in s.names]
+        lines = motion_violations([j for j, _, _ in idx], [lim for _, _, lim in idx],
+                                  np.array([s.qmin[k] for _, k, _ in idx]), np.array([s.qmax[k] for _, k, _ in idx]),
+                                  np.array([s.vmax[k] for _, k, _ in idx]))
+        if lines:
+            out.append(f"limits: {s.where}: the measured motion left the joint limits ({'; '.join(lines)}): a run "
+                       "that went wrong (an external torque, a payload, a controller that could not track); drop it "
+                       "or record it again")
+    return out
+
+
 def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
     """Named warnings about the training logs; raises for data no fit can use.
 
@@ -131,6 +149,7 @@ def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
                     raise InputError(
                         f"{s.where}: the torque of {joint} is constant ({s.tmin[k]:.6g} N·m over {s.n} samples): "
                         "a dead or unconnected sensor; drop this file from the fit or record the torque")
+    warnings.extend(_outside_limits(stats, robot))
     for i, joint in enumerate(robot.joints):
         n, pos, neg, vmax, span = _combined(stats, joint)
         if n == 0:

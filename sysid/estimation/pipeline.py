@@ -6,16 +6,18 @@ import contextlib
 import hashlib
 import math
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError, SolverError
+from sysid.errors import DatasetWarning, InputError, SolverError
 from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
+from sysid.estimation.fit_inputs import check_recordings, snapshot_inputs
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
 from sysid.heap import reuse_freed_arrays
@@ -81,6 +83,8 @@ class FitSettings:
         source: what reads the inputs: None reads dataset MCAP files only; a
             :class:`sysid.acquisition.import_source.LogSource` also takes CSV logs and ROS 2
             bags directly (``chunks(path, n)`` and ``describe(path)``).
+        allow_other_robot: fit recordings whose metadata names another robot, or other motors
+            (:func:`sysid.estimation.fit_inputs.check_recording`), instead of refusing them.
     """
 
     options: FitOptions = FitOptions(consistency="lmi")
@@ -98,6 +102,7 @@ class FitSettings:
     workers: int = 1
     scheduler: str | None = None
     source: object | None = None
+    allow_other_robot: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
@@ -184,6 +189,12 @@ def identify(
     validate_files = expand_inputs(validate) if validate else []
     if not train_files:
         raise InputError("no training dataset given; pass at least one .mcap file")
+    snapshot = snapshot_inputs(train_files, validate_files)  # the hashes params.json records
+    read = settings.source.chunks if settings.source is not None else None  # type: ignore[attr-defined]
+    if read is None:
+        from sysid.dataset import iter_dataset_chunks as read
+    if not settings.allow_other_robot:
+        check_recordings(robot, [*train_files, *validate_files], read)
 
     with contextlib.ExitStack() as stack:
         executor = None
@@ -191,10 +202,38 @@ def identify(
             from sysid.estimation.distributed import dask_executor
 
             executor = stack.enter_context(dask_executor(settings.scheduler, settings.workers))
-        result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack)
+        said = stack.enter_context(_dataset_warnings())
+        for path in validate_files:  # read to its end here when short: a truncated one is said in params.json too
+            _first_block(path, read)
+        result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack,
+                                  dict(snapshot.sha256))
+    snapshot.verify()  # nothing replaced meanwhile: the hashes are of the bytes the fit read
+    if said:  # a truncated input, samples dropped: in params.json too, not only on stderr
+        result = replace(result, warnings=tuple(f"data: {w}" for w in said) + result.warnings)
     extra["accumulation"] = (executor.describe() if executor is not None
                              else {"backend": "local", "workers": settings.workers})
     return result, extra
+
+
+@contextlib.contextmanager
+def _dataset_warnings():
+    """Collect the distinct :class:`~sysid.errors.DatasetWarning` texts raised inside the block
+    (in order), each still shown once, as it is raised; other warnings pass through untouched."""
+    said: list[str] = []
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001 - the warnings hook
+        if issubclass(category, DatasetWarning):
+            text = " ".join(str(message).split())
+            if text in said:
+                return
+            said.append(text)
+        shown(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DatasetWarning)
+        warnings.showwarning = show
+        yield said
 
 
 def _bounds(regressor: Regressor, text: str):
@@ -259,7 +298,8 @@ def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
 
 
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
-              settings: FitSettings, progress, executor, stack: contextlib.ExitStack) -> tuple[FitResult, dict]:
+              settings: FitSettings, progress, executor, stack: contextlib.ExitStack,
+              hashes: dict[Path, str]) -> tuple[FitResult, dict]:
     import itertools
     import threading
 
@@ -267,7 +307,6 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     from sysid.threads import fork_background, fork_map, usable_cores
 
     whole: dict[Path, object] = {}  # logs shorter than one block, by path
-    hashes: dict[Path, str] = {}  # sha256 of each input, by path
     quiet = threading.Event()  # set in forked candidate workers: the parent alone reports progress
 
     def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
@@ -310,8 +349,6 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
                                       settings.chunk, workers, report,
                                       where=str(path), executor=executor, parts=parts, part_size=part_size)
-        if path not in hashes:  # once per file, not per pass (a 1 h, 1 kHz log is gigabytes)
-            hashes[path] = sha256_of(path)
         info = {"path": str(path), "sha256": hashes[path], "samples_raw": counted.samples,
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
                 **(source.describe(path) if source is not None else {})}  # type: ignore[attr-defined]
@@ -556,8 +593,17 @@ def _best_of(table: dict, cutoff) -> float:
 
 
 def _first_block(path: Path, iter_chunks):
-    """A file's first block of at most :data:`BLOCK_SAMPLES` samples (the whole file when shorter)."""
-    first = next(iter_chunks(path, BLOCK_SAMPLES), None)
+    """A file's first block of at most :data:`BLOCK_SAMPLES` samples (the whole file when shorter).
+
+    A shorter file is read to its end here, so that what the reader says there (a truncated
+    file, samples dropped: a :class:`~sysid.errors.DatasetWarning`) is said although every later
+    pass reuses this block instead of reading the file again.
+    """
+    blocks = iter_chunks(path, BLOCK_SAMPLES)
+    first = next(blocks, None)
     if first is None or first.n_samples < 2:
         raise InputError(f"{path}: fewer than 2 samples; record longer")
+    if first.n_samples < BLOCK_SAMPLES:
+        for _ in blocks:  # nothing more but the reader's end-of-file checks and warnings
+            pass
     return first
