@@ -14,15 +14,20 @@ __all__ = ["register"]
 
 def check(
     model: Annotated[str, typer.Argument(help="URDF or MJCF file, or a bundled robot name.")],
+    allow_implausible: Annotated[bool, typer.Option(
+        "--allow-implausible", help="Pass an export whose link mass or inertia is more than 3x off its nominal "
+                                    "(refused by default: a unit mistake in the fitted log).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Check every link's mass, COM, principal moments, triangle inequality and pseudo-inertia, and every joint's
     friction and armature; exit 2 when something is not physical."""
     from sysid.model.physical import check_model
+    from sysid.model.plausibility import FACTOR, implausible_model
 
     result = check_model(model)
+    implausible = implausible_model(model, result)
     if json_out:
-        print_json(result.to_dict())
+        print_json({**result.to_dict(), "implausible": implausible})
     else:
         typer.echo(f"{result.model} ({result.format}): {len(result.links)} links with mass, {len(result.joints)} joints")
         typer.echo(f"{'link':24s} {'mass':>10s} {'com [m]':>30s} {'principal moments [kg m2]':>36s} {'triangle':>9s}"
@@ -43,6 +48,15 @@ def check(
         sys.stderr.write(f"sysid: error: {result.model}: not physical: {'; '.join(problems[:3])}{more}; fix the "
                          "inertias or identify them (sysid fit --consistency lmi)\n")
         raise typer.Exit(2)
+    if implausible and not allow_implausible:
+        for line in implausible[1:]:
+            sys.stderr.write(f"sysid: warning: implausible: {line}\n")
+        sys.stderr.write(f"sysid: error: {result.model}: implausible against its nominal: {implausible[0]} (more "
+                         f"than {FACTOR:g}x off: a unit mistake in the fitted log, mA as A?); fit again, or pass "
+                         "--allow-implausible\n")
+        raise typer.Exit(2)
+    for line in implausible:  # allowed: still said
+        sys.stderr.write(f"sysid: warning: implausible: {line}\n")
 
 
 def register(app: typer.Typer) -> None:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Literal
 from sysid.acquisition.import_bag import BagOptions, import_bag
 from sysid.acquisition.import_common import ImportOptions, ImportResult, check_output
 from sysid.acquisition.import_csv import CsvOptions, import_csv
+from sysid.acquisition.import_limits import check_against_limits
 from sysid.errors import DatasetError, InputError, UnitError
 
 if TYPE_CHECKING:
@@ -75,6 +76,8 @@ def import_log(
 
     Raises:
         InputError: a bag without ``bag`` options, or an unknown ``fmt``.
+        UnitError: a current or torque beyond its limit by more than
+            :data:`sysid.acquisition.import_limits.LIMIT_FACTOR` (a unit mistake).
         DatasetError, JointMismatchError: see :func:`import_csv` and :func:`import_bag`.
     """
     if mapping is not None:
@@ -86,12 +89,15 @@ def import_log(
             bag = mapping.for_kind("bag", src)  # type: ignore[assignment]
     kind = detect_format(src) if fmt == "auto" else fmt
     if kind == "csv":
-        return import_csv(src, robot, csv, options)
-    if kind == "bag":
+        result = import_csv(src, robot, csv, options)
+    elif kind == "bag":
         if bag is None:
             raise UnitError(f"{src}: a ROS 2 bag needs --effort-unit A|mA|Nm (what its effort field holds)")
-        return import_bag(src, robot, bag, options)
-    raise InputError(f"--format: expected 'auto', 'csv' or 'bag', got {fmt!r}")
+        result = import_bag(src, robot, bag, options)
+    else:
+        raise InputError(f"--format: expected 'auto', 'csv' or 'bag', got {fmt!r}")
+    check_against_limits(result.dataset, robot, str(src))  # mA read as A: refused, not fitted to nonsense
+    return result
 
 
 def import_to_file(

@@ -112,11 +112,12 @@ def one_way_joints(stats: Sequence[LogStats], joints: Sequence[str]) -> set[str]
 
 def _outside_limits(stats: Sequence[LogStats], robot) -> list[str]:
     """``limits:`` warnings: a training file whose measured motion left the joint limits."""
-    out = []
-    for s in stats:
+    out: list[str] = []
+    limits = getattr(robot, "limits", None)
+    for s in stats if limits is not None else ():
         if s.pos is None:
             continue
-        idx = [(j, s.names.index(j), lim) for j, lim in zip(robot.joints, robot.limits) if j in s.names]
+        idx = [(j, s.names.index(j), lim) for j, lim in zip(robot.joints, limits) if j in s.names]
         lines = motion_violations([j for j, _, _ in idx], [lim for _, _, lim in idx],
                                   np.array([s.qmin[k] for _, k, _ in idx]), np.array([s.qmax[k] for _, k, _ in idx]),
                                   np.array([s.vmax[k] for _, k, _ in idx]))

@@ -28,7 +28,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
+__all__ = ["FitSettings", "identify", "implausible_warnings", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
 
 #: Samples read from a log at a time: the fit's memory does not grow with the log's length.
 BLOCK_SAMPLES = 50_000
@@ -210,9 +210,24 @@ def identify(
     snapshot.verify()  # nothing replaced meanwhile: the hashes are of the bytes the fit read
     if said:  # a truncated input, samples dropped: in params.json too, not only on stderr
         result = replace(result, warnings=tuple(f"data: {w}" for w in said) + result.warnings)
+    result = replace(result, warnings=result.warnings + tuple(implausible_warnings(result)))
     extra["accumulation"] = (executor.describe() if executor is not None
                              else {"backend": "local", "workers": settings.workers})
     return result, extra
+
+
+def implausible_warnings(result: FitResult) -> list[str]:
+    """``implausible:`` warnings: identified links more than :data:`sysid.model.plausibility.FACTOR`
+    times off their nominal mass or inertia (the rule ``sysid check`` applies to the export)."""
+    from sysid.model.plausibility import FACTOR, implausible_links, link_masses
+
+    reg = result.regressor
+    links = list(reg.robot.link_names)
+    lines = implausible_links(links, link_masses(links, reg.names, result.phi),
+                              link_masses(links, reg.names, reg.nominal()))
+    return [f"implausible: {line} (more than {FACTOR:g}x off: a unit mistake in the logs, mA as A or N·mm as N·m, "
+            "or the wrong motors file?); sysid check of the export fails unless --allow-implausible"
+            for line in lines]
 
 
 @contextlib.contextmanager

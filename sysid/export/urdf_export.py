@@ -27,6 +27,7 @@ from sysid.atomic import atomic_write_text
 from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
 from sysid.export.friction_export import export_values, not_exported
 from sysid.export.meshes import resolve_mesh, source_folder
+from sysid.model.plausibility import link_masses, nominal_line
 from sysid.regressor.identified import IdentifiedModel
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
@@ -81,6 +82,9 @@ def provenance_lines(params: IdentifiedModel, dynamics: EngineDynamics) -> list[
         lines.append(f"training RMSE {train['rmse_total']:.6g} N.m")
     for entry in fit.get("validation", []):
         lines.append(f"validation {entry.get('dataset')} RMSE {entry.get('rmse_total', float('nan')):.6g} N.m")
+    links = list(params.links)
+    standard = params.standard
+    lines.append(nominal_line(links, link_masses(links, standard.names, standard.nominal)))
     lines.append(f"every identified link is inside the physical cone with margin {EXPORT_MARGIN:g}: "
                  "B + C - A >= margin (A + B + C) for its principal moments")
     if dynamics.projected:

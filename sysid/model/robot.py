@@ -22,6 +22,7 @@ from sysid.errors import InputError, JointMismatchError, LimitViolationError
 from sysid.model.drives import FrictionSpec, JointLimits, MotorSpec
 from sysid.model.motors_yaml import JointDrive, load_motors, parse_motors
 from sysid.model.urdf import parse_urdf, read_urdf_text
+from sysid.model.urdf_checks import mimic_joints
 
 __all__ = ["RobotSpec", "robot_from_urdf"]
 
@@ -39,7 +40,8 @@ class RobotSpec:
         name: robot name (bundled name or the URDF's robot name).
         urdf: the URDF XML text (kept so exports can rewrite it).
         drives: motor, nominal friction and limits of every movable joint of the full model.
-        joints: the identified (moving) joints, in model order. Empty means all movable joints.
+        joints: the identified (moving) joints, in model order. Empty means all movable joints
+            but the URDF's ``<mimic>`` joints (locked: sysid identifies independent joints only).
         locked: angle [rad] of every other movable joint; missing ones default to 0 (or the
             nearest limit when 0 is out of range).
         source: where the robot came from (file path or ``bundled:NAME``), for metadata.
@@ -62,7 +64,13 @@ class RobotSpec:
         missing = sorted(set(movable) - set(self.drives))
         if missing:
             raise JointMismatchError(f"robot {self.name!r}: no drive data for joint(s) {missing}")
-        requested = tuple(self.joints) or movable
+        mimics = {k: v for k, v in mimic_joints(self.urdf).items() if k in movable}
+        follower = sorted(set(self.joints) & set(mimics))
+        if follower:
+            raise JointMismatchError(
+                f"robot {self.name!r}: joint {follower[0]} mimics {mimics[follower[0]]} in the URDF; sysid identifies "
+                "independent joints only: leave it out of --joints (it is then locked; --lock sets its angle)")
+        requested = tuple(self.joints) or tuple(j for j in movable if j not in mimics)
         unknown = sorted(set(requested) - set(movable))
         if unknown:
             raise JointMismatchError(

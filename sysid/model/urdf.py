@@ -15,6 +15,7 @@ from pathlib import Path
 import pinocchio as pin
 
 from sysid.errors import ModelError
+from sysid.model.urdf_checks import check_inertials
 from sysid.quiet import captured_fds
 
 __all__ = ["UrdfJoint", "parse_urdf", "read_urdf_text"]
@@ -76,10 +77,12 @@ def parse_urdf(text: str, where: str = "<urdf>") -> tuple[pin.Model, tuple[UrdfJ
         joints in model order with their URDF limits.
 
     Raises:
-        ModelError: malformed XML, no movable joint, or an unsupported joint type.
+        ModelError: malformed XML, no movable joint, an unsupported joint type, or a link whose
+            inertial is not finite (:func:`sysid.model.urdf_checks.check_inertials`).
     """
     if "<robot" not in text:
         raise ModelError(f"{where}: not a URDF (no <robot> element); give a URDF file")
+    check_inertials(text, where)  # urdfdom would drop a non-finite inertial: a massless link
     model = None
     with captured_fds(2) as captured:
         try:

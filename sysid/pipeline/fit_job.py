@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -100,6 +101,9 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
         def report(label: str, done: int, total: int) -> None:
             stderr_progress(f"accumulating {label}")(done, total)
     result, extra = identify(robot, train, validate, settings, report)
+    for line in result.warnings:  # in params.json and the summary, and said where a script sees it
+        if line.startswith(("implausible:", "data: limits:")):
+            sys.stderr.write(f"sysid: warning: {line}\n")
     output = Path(output)
     identified_model(result, extra).save(output)
     summary = fit_summary(result, extra, output)

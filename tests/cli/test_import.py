@@ -207,11 +207,13 @@ def test_mapping_file_gives_the_flags_once(tmp_path: Path, capsys: pytest.Captur
     a, b = read_dataset(by_flags), read_dataset(by_file)
     np.testing.assert_array_equal(a.q, b.q)
     np.testing.assert_array_equal(a.current, b.current)
-    # A flag overrides the file: milliamps read as amps scale the current by 1000.
+    # A flag overrides the file: milliamps read as amps are 1000x the current, beyond the motors'
+    # current limit, and refused as the unit mistake they are (nothing written)
     again = tmp_path / "amps.mcap"
+    capsys.readouterr()
     assert main(["import", str(src), "-o", str(again), "--robot", "ever6", "--mapping", str(mapping),
-                 "--current-unit", "A"]) == 0
-    np.testing.assert_allclose(read_dataset(again).current, 1e3 * b.current, rtol=1e-15)
+                 "--current-unit", "A"]) == 2
+    assert "pass --current-unit mA" in capsys.readouterr().err and not again.exists()
     mapping.write_text("time-col: stamp\nwhatever: 1\n")
     capsys.readouterr()
     assert main(["import", str(src), "-o", str(tmp_path / "x.mcap"), "--robot", "ever6", "--mapping", str(mapping)]) == 2
