@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write(exc.ctx.get_help() + "\n")
             return 2
         where = exc.ctx.command_path if exc.ctx is not None else "sysid"
-        sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split()).rstrip('.')}; see `{where} --help`\n")
+        text = SysidError.shorten(' '.join(exc.format_message().split()).rstrip('.'))
+        sys.stderr.write(f"sysid: error: {text}; see `{where} --help`\n")
         return 2
     except typer.Abort:  # Ctrl-C outside a command's own handling
         sys.stderr.write("sysid: interrupted\n")

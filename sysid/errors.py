@@ -27,6 +27,8 @@ What the user gave is an :class:`InputError`; its subclasses say what kind of in
 
 from __future__ import annotations
 
+import re
+
 __all__ = [
     "SysidError",
     "InputError",
@@ -47,7 +49,23 @@ __all__ = [
 
 
 class SysidError(Exception):
-    """Base of every error sysid raises on purpose."""
+    """Base of every error sysid raises on purpose.
+
+    Its text shortens any number of more than ``MAX_DIGITS`` digits the user gave (a
+    300-digit ``--starts``): the message says what came, not all of it (:meth:`shorten`).
+    """
+
+    #: Runs of more digits than this are shortened in messages.
+    MAX_DIGITS = 20
+
+    def __str__(self) -> str:
+        return self.shorten(super().__str__())
+
+    @staticmethod
+    def shorten(text: str) -> str:
+        """``text`` with each run of more than ``MAX_DIGITS`` digits cut to its first 12 and its length."""
+        return re.sub(r"\d{%d,}" % (SysidError.MAX_DIGITS + 1),
+                      lambda m: f"{m.group()[:12]}...({len(m.group())} digits)", text)
 
 
 class InputError(SysidError, ValueError):

@@ -50,7 +50,10 @@ from sysid.acquisition.import_checks import check_plausible, constant_columns, r
 from sysid.errors import DatasetError, InputError
 from sysid.median import median as _median
 
-__all__ = ["CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
+#: The highest rate [Hz] a log may be resampled at, given (``--rate``) or detected from its time steps.
+MAX_RATE_HZ = 1e6
+
+__all__ = ["MAX_RATE_HZ", "CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
 
 PositionInterp = Literal["cubic", "linear"]
 _GAP_FACTOR = 1.5  # a step longer than this many nominal steps counts as a gap
@@ -125,8 +128,8 @@ class CleanOptions:
     drop_nonfinite: bool = False
 
     def __post_init__(self) -> None:
-        if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and 0.0 < self.rate_hz <= 1e6):
-            raise InputError(f"--rate: expected a rate in (0, 1e6] Hz, got {self.rate_hz!r}; e.g. --rate 100")
+        if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and 0.0 < self.rate_hz <= MAX_RATE_HZ):
+            raise InputError(f"--rate: expected a rate in (0, {MAX_RATE_HZ:g}] Hz, got {self.rate_hz!r}; e.g. --rate 100")
         if not (np.isfinite(self.max_gap_s) and self.max_gap_s > 0.0):
             raise InputError(f"--max-gap: expected a duration > 0 s, got {self.max_gap_s!r}; e.g. --max-gap 0.1")
         if self.position_interp not in ("cubic", "linear"):
@@ -324,6 +327,11 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
     cleaned = [_clean(s, options) for s in streams]
     main = cleaned[0]
     dt_ns, rate_from = grid_step_ns(main.t_ns, options.rate_hz)
+    if options.rate_hz is None and not 1e9 / max(dt_ns, 1) <= MAX_RATE_HZ:  # the bound --rate has
+        raise DatasetError(
+            f"{main.stream.label}: its median time step is {dt_ns if dt_ns > 0 else 0} ns, a rate of "
+            f"{1e9 / max(dt_ns, 1):.3g} Hz, beyond {MAX_RATE_HZ:g} Hz: the time column is not in the unit given? "
+            "check --time-unit (s, ms, us, ns), or give --rate")
     tol_ns = max(min(_SNAP_NS, dt_ns // 100), 0)
     for clean in cleaned:
         _check_steps(clean, dt_ns, tol_ns, options)

@@ -84,7 +84,9 @@ class _State:
     buffered: int = 0
 
     def fail(self, what: str) -> DatasetError:
-        return DatasetError(f"{self.path}: {what}; read the file whole with read_dataset")
+        fixed = self.path.with_name(f"{self.path.name.split('.')[0]}_rewritten.mcap")
+        return DatasetError(f"{self.path}: {what}, which this reader does not stream; rewrite it in the order sysid "
+                            f"writes with `sysid recover {self.path} -o {fixed}` and give that file")
 
 
 def _read_records(path: Path, stream: IO[bytes], state: _State) -> Iterator[None]:

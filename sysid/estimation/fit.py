@@ -28,7 +28,11 @@ from sysid.regressor.base import BaseParameters, base_parameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix", "qp_estimate",
+#: The largest prior weight: relative to the data's own scale, beyond it the data weigh less than
+#: double precision resolves (and larger weights overflow the QP's matrices).
+MAX_PRIOR = 1e12
+
+__all__ = ["MAX_PRIOR", "FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix", "qp_estimate",
            "qp_estimates"]
 
 
@@ -62,8 +66,9 @@ class FitOptions:
             raise InputError(f"--consistency must be none or lmi, got {self.consistency!r}")
         if not (self.regularization >= 0 and math.isfinite(self.regularization)):
             raise InputError(f"regularization must be >= 0, got {self.regularization!r}")
-        if not (self.prior >= 0 and math.isfinite(self.prior)):
-            raise InputError(f"--prior must be auto or a weight >= 0, got {self.prior!r}")
+        if not (0 <= self.prior <= MAX_PRIOR):
+            raise InputError(f"--prior {self.prior:.6g}: expected auto or a weight in [0, {MAX_PRIOR:g}] (relative to "
+                             "the data: 1e6 already means the nominal model); e.g. --prior 0.01")
 
 
 @dataclass(frozen=True)

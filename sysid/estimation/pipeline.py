@@ -18,7 +18,7 @@ from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit_inputs import check_recordings, snapshot_inputs
-from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
+from sysid.estimation.fit import MAX_PRIOR, FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
 from sysid.heap import reuse_freed_arrays
 from sysid.model.robot import RobotSpec
@@ -109,8 +109,9 @@ class FitSettings:
             raise InputError(f"--cutoff must be auto or a frequency in Hz, got {self.cutoff_hz!r}")
         if isinstance(self.prior, str) and self.prior != "auto":
             raise InputError(f"--prior must be auto, 0 or a weight, got {self.prior!r}")
-        if not isinstance(self.prior, str) and not (self.prior >= 0 and math.isfinite(self.prior)):
-            raise InputError(f"--prior must be auto or a weight >= 0, got {self.prior!r}")
+        if not isinstance(self.prior, str) and not (0 <= self.prior <= MAX_PRIOR):
+            raise InputError(f"--prior {self.prior:.6g}: expected auto or a weight in [0, {MAX_PRIOR:g}] (relative to "
+                             "the data: 1e6 already means the nominal model); e.g. --prior 0.01")
 
     def preprocessing(self, dt: float, cutoff_hz: float | None = None) -> Preprocessing:
         """The preprocessing for data sampled every dt [s] (with ``cutoff_hz`` when given)."""

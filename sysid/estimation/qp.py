@@ -69,7 +69,8 @@ class QPProblem:
         if self.H.shape != (p, p) or self.lower.shape != (p,) or self.upper.shape != (p,):
             raise InputError(f"QP shapes: H {self.H.shape}, g {self.g.shape}, bounds {self.lower.shape}")
         if not (np.all(np.isfinite(self.H)) and np.all(np.isfinite(self.g))):
-            raise InputError("QP data holds NaN or inf; check the dataset for non-finite samples")
+            raise InputError("QP data holds NaN or inf (an overflow); check the dataset for non-finite samples, and "
+                             "--prior and the --bounds file for huge values")
         if np.any(self.lower > self.upper):
             i = int(np.flatnonzero(self.lower > self.upper)[0])
             raise SolverError(f"infeasible bounds: parameter {i} has lower {self.lower[i]:g} > upper {self.upper[i]:g}")
