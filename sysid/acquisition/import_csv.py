@@ -36,6 +36,7 @@ from typing import Any, Literal
 import numpy as np
 import yaml
 
+from sysid import yaml12
 from sysid.acquisition.import_common import (
     CURRENT_SCALE,
     ImportOptions,
@@ -126,7 +127,7 @@ def load_column_map(path: str | os.PathLike[str]) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml12.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise FileFormatError(
             f"--columns {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file"

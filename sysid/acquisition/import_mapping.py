@@ -31,6 +31,7 @@ from typing import Any, Literal
 
 import yaml
 
+from sysid import yaml12
 from sysid.acquisition.import_bag import BagOptions
 from sysid.acquisition.import_common import ImportOptions, parse_joint_map
 from sysid.acquisition.import_csv import CsvOptions, load_column_map
@@ -114,7 +115,7 @@ def load_mapping_file(path: str | os.PathLike[str]) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml12.safe_load(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise FileFormatError(f"--mapping {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file") from None
     if not isinstance(data, dict):

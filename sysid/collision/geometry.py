@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from sysid import yaml12
 from sysid.collision.shapes import Shape, parse_shape, rpy_matrix
 from sysid.errors import FileFormatError, InputError
 from sysid.model.robot import RobotSpec
@@ -51,7 +52,7 @@ NEAR_M: float = 0.03
 def _read_yaml(path: str | Path, what: str) -> Any:
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
+        return yaml12.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot read the {what} ({exc.strerror or exc}); check the path") from None
     except yaml.YAMLError as exc:

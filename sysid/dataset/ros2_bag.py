@@ -213,6 +213,20 @@ class _Collector:
         return BagTopic(self.topic, log[order], stamps[order], self.names, *(a[order] for a in arrays))
 
 
+def _check_float64(file: Path, topic: str, schema: Schema) -> None:
+    """Refuse a JointState whose schema declares other than ``float64[]`` values (not damage: another message)."""
+    import re
+
+    text = bytes(schema.data or b"").decode("utf-8", errors="replace")
+    for line in text.splitlines():
+        m = re.match(r"\s*(\w+)\[\]\s+(position|velocity|effort)\b", line)
+        if m and m.group(1) != "float64":
+            raise DatasetError(
+                f"{file}: topic {topic} declares {m.group(1)}[] {m.group(2)} in its JointState definition; the standard "
+                f"{JOINT_STATE} (float64[] position, velocity, effort) is expected; convert the bag to it, or export "
+                "the log as CSV and import that")
+
+
 def _read_file(file: Path, collectors: dict[str, _Collector], types: dict[str, str]) -> None:
     """Feed the messages of the requested topics in one .mcap file to their collectors."""
     _check_head(file)
@@ -240,6 +254,8 @@ def _read_file(file: Path, collectors: dict[str, _Collector], types: dict[str, s
                             f"{file}: topic {record.topic} holds {types[record.topic]} in "
                             f"{record.message_encoding!r}; expected {JOINT_STATE} in 'cdr'; pick another --topic"
                         )
+                    if record.topic in collectors and schema is not None:
+                        _check_float64(file, record.topic, schema)
     except EndOfFile:
         raise DatasetError(
             f"{file}: the file is truncated ({count} whole messages of the requested topics before "

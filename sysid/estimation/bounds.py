@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from sysid import yaml12
 from sysid.errors import FileFormatError, InputError
 from sysid.regressor.friction import TERM_BY_NAME
 
@@ -186,7 +187,7 @@ def apply_bounds_file(bounds: Bounds, path: str | Path) -> Bounds:
         raise FileFormatError(f"{path}: bounds file not found")
     try:
         text = path.read_text(encoding="utf-8")
-        data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
+        data = json.loads(text) if path.suffix == ".json" else yaml12.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
         raise FileFormatError(f"{path}: cannot parse the bounds file ({type(exc).__name__}); fix its syntax") from None
     if not isinstance(data, dict):

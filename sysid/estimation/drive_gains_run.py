@@ -186,9 +186,9 @@ def _refit_and_write(robot, gains: DriveGains, inputs: list[dict], arm_logs: Seq
     output = Path(output)
     model.save(output)
     if motors_out is not None:
-        import yaml
+        from sysid.yaml12 import safe_load as safe_load_yaml
 
-        atomic_write_text(motors_out, motors_yaml_text(gains, yaml.safe_load(Path(motors_source).read_text())))
+        atomic_write_text(motors_out, motors_yaml_text(gains, safe_load_yaml(Path(motors_source).read_text())))
     lines = [f"drive gains ({gains.method}): " + ", ".join(
         f"{j.joint} N·K {j.torque_per_amp:.4f} ± {j.std:.2g} N·m/A ({100 * (j.torque_per_amp / j.nominal - 1):+.1f} %)"
         if j.torque_per_amp is not None else f"{j.joint} refused" for j in gains.joints)]

@@ -29,6 +29,7 @@ from typing import Any
 
 import yaml
 
+from sysid import yaml12
 from sysid.errors import MotorSpecError
 from sysid.model.drives import FrictionSpec, JointLimits, MotorSpec
 from sysid.model.urdf import UrdfJoint
@@ -72,7 +73,7 @@ def load_motors(path: str | Path, joints: Iterable[UrdfJoint]) -> dict[str, Join
     if not path.is_file():
         raise MotorSpecError(f"{path}: motors file not found; give --motors PATH to an existing YAML file")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml12.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f" at line {mark.line + 1}" if mark is not None else ""

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 
+from sysid import yaml12
 from sysid.errors import FileFormatError, InputError, UnknownRobotError
 from sysid.model.bundled import BUNDLED, BundledRobot, PaperArm, get_bundled, robot_dir
 from sysid.model.robot import RobotSpec, robot_from_urdf
@@ -82,16 +83,27 @@ def dh_arm_tables(robot: str | None = None) -> tuple[str, dict]:
     if entry is None or not entry.dh_tables:
         raise InputError(f"robot {name!r} has no DH arm tables; kinematics and reach support {with_tables}")
     path = Path(entry.dh_tables) if Path(entry.dh_tables).is_absolute() else robot_dir(name) / entry.dh_tables
-    return name, yaml.safe_load(path.read_text(encoding="utf-8"))
+    return name, yaml12.safe_load(path.read_text(encoding="utf-8"))
 
 
 def parse_joint_list(text: str | None) -> list[str] | None:
-    """``"a,b,c"`` -> ``["a", "b", "c"]``; None or ``""`` -> None; ``"all"`` -> ``[]`` (every joint)."""
-    if text is None or not text.strip():
+    """``"a,b,c"`` -> ``["a", "b", "c"]``; None (no ``--joints``) -> None (the default set);
+    ``"all"`` -> ``[]`` (every joint).
+
+    Raises:
+        InputError: the text names no joint (``""``, ``","``, blanks) or leaves a name empty
+            (``"a,,b"``): one refusal for each, never a silent choice between "all" and "default".
+    """
+    if text is None:
         return None
     if text.strip() == "all":
         return []
-    return [part.strip() for part in text.split(",") if part.strip()]
+    parts = [part.strip() for part in text.split(",")]
+    if not any(parts) or not all(parts):
+        what = "names no joint" if not any(parts) else "has an empty name between commas"
+        raise InputError(f"--joints {text[:60]!r}: {what}; give comma-separated joint names, 'all', or leave the "
+                         "flag out for the robot's default set")
+    return parts
 
 
 def parse_locks(items: Iterable[str] | None) -> dict[str, float]:

@@ -138,6 +138,9 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
     Raises:
         InputError: options of two jobs mixed, or one job's options incomplete.
     """
+    if motors_out is not None and drive_gains is None:
+        raise InputError(f"--motors-out {motors_out}: only --drive-gains identifies torque constants to write; add "
+                         "--drive-gains global|sensor, or drop --motors-out")
     if payload is not None or arm_params is not None:
         from sysid.estimation.payload_run import run_payload_fit
 

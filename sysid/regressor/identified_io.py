@@ -155,9 +155,9 @@ def read_content(path: Path) -> Any:
     try:
         text = path.read_text(encoding="utf-8")
         if path.suffix in (".yaml", ".yml"):
-            import yaml
+            from sysid.yaml12 import safe_load as safe_load_yaml
 
-            return yaml.safe_load(text)
+            return safe_load_yaml(text)
         return json.loads(text)
     except Exception as exc:  # json/yaml errors
         raise InputError(f"{path}: cannot parse ({type(exc).__name__}); give a params file written by sysid fit") from None

@@ -100,6 +100,23 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     return content if isinstance(content, dict) else None
 
 
+def _check_params(path: Path, content: dict[str, Any] | None) -> None:
+    """Refuse a params file the report cannot read, in one line.
+
+    Raises:
+        InputError: not JSON, not a ``sysid.params/1`` object, or malformed content.
+    """
+    from sysid.regressor.identified import IdentifiedModel
+
+    if content is None:
+        raise InputError(f"{path}: not readable as JSON; it is not the params.json sysid fit writes: fit again, or "
+                         "move the file out of the folder")
+    if content.get("schema") != "sysid.params/1":
+        raise InputError(f"{path}: schema {str(content.get('schema'))[:40]!r}, expected 'sysid.params/1'; fit again, or "
+                         "move the file out of the folder")
+    IdentifiedModel.from_dict(content, str(path))
+
+
 def _roles(params: dict[str, Any] | None) -> dict[str, str]:
     """sha256 → role from params.json's inputs."""
     if not params:
@@ -132,6 +149,8 @@ def collect_run(folder: str | Path) -> RunInputs:
     for path in preferred:
         content = _read_json(path)
         schema = (content or {}).get("schema")
+        if path.name == "params.json" or schema == "sysid.params/1":
+            _check_params(path, content)  # a corrupt fit is an error, never "nothing identified"
         if schema == "sysid.params/1" and params is None:
             params_path, params = path, content
         elif schema == "sysid.trajectory/1":
