@@ -289,6 +289,9 @@ def check_model(model: str | Path) -> ModelCheck:
     except (ET.ParseError, OSError) as exc:
         raise ModelError(f"{path}: not readable XML ({exc}); give a URDF or MJCF file") from None
     if root.tag == "robot":
+        from sysid.model.urdf_checks import check_inertials
+
+        check_inertials(path.read_text(encoding="utf-8", errors="replace"), label)  # a NaN mass: one line
         return _check_urdf(root, label)
     if root.tag == "mujoco":
         return _check_mjcf(path, "", label)

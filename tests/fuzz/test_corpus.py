@@ -2,8 +2,11 @@
 
 ``corpus/argv/*.json``: ``{"argv": [...], "found": "how it failed before the fix"}`` (optional
 ``"expect"``: the exit code, default 2; ``"slow": true`` for a case that runs a whole demo);
-``corpus/mcap/*``: damaged files given to ``sysid recover`` and ``sysid fit``. Outputs go to a
-temporary folder; inputs are read only.
+``corpus/mcap/*``: damaged files given to ``sysid recover`` and ``sysid fit``;
+``corpus/files/<case>/``: inputs a command must never overwrite or misread (``case.json``:
+``{"argv": [...], "found": ...}`` with ``{dir}`` standing for a copy of the folder; optional
+``"expect"``, default 2), replayed on a copy: the inputs keep their bytes and nothing new appears
+after a refusal. Outputs go to a temporary folder; inputs are read only.
 """
 
 from __future__ import annotations
@@ -48,5 +51,23 @@ def test_mcap_corpus(tmp_path: Path, case: Path) -> None:
         check_library("corpus", lambda: sum(b.n_samples for b in iter_dataset_chunks(case, 50)))
 
 
+FILES = sorted(p.parent for p in (CORPUS / "files").glob("*/case.json"))
+
+
+@pytest.mark.parametrize("case", FILES, ids=[p.name for p in FILES])
+def test_files_corpus(tmp_path: Path, case: Path) -> None:
+    import hashlib
+    import shutil
+
+    folder = shutil.copytree(case, tmp_path / case.name)
+    spec = json.loads((folder / "case.json").read_text())
+    before = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.iterdir()}
+    argv = [a.replace("{dir}", str(folder)) for a in spec["argv"]]
+    result = check_cli("corpus", argv)
+    assert result.rc == spec.get("expect", 2), result.err
+    after = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.iterdir()}
+    assert after == before, "an input was modified, or a refused command wrote a file"
+
+
 def test_the_corpus_is_not_empty() -> None:
-    assert len(ARGV) >= 5 and len(MCAP) >= 3
+    assert len(ARGV) >= 5 and len(MCAP) >= 3 and len(FILES) >= 3
