@@ -16,7 +16,8 @@ __all__ = ["register"]
 def excite(
     robot: RobotArg,
     output: Annotated[Path, typer.Option("-o", "--output",
-                                         help="Trajectory CSV (SI); traj.json is written beside it.")],
+                                         help="Trajectory CSV (SI); traj.json is written beside it (an existing "
+                                              "traj.json that is not a trajectory sidecar is never replaced: refused).")],
     preset: Annotated[str, typer.Option(help="paper (EveR6 Tables 1-2, for robots whose registry entry lists it), "
                                           "optimized, or random.")]
     = "paper",

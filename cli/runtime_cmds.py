@@ -114,7 +114,7 @@ def scenario(
     from sysid_cli.scenario_command import OPTIONS_KEY
 
     if output is not None:
-        check_output(output, example=f"{name}.mcap")
+        check_output(output, inputs=(params, Path(robot) if robot else None), example=f"{name}.mcap")
     spec = ScenarioSpec(name=name, robot=robot or DEMO_ROBOT, model=model or "params", params=str(params) if params else None,
                         observer_gain=gain, duration=duration, seed=seed, options=ctx.meta.get(OPTIONS_KEY, {}))
     summary = run_scenario_command(spec, output, force=force)

@@ -29,3 +29,13 @@ def test_current_far_beyond_the_limit_is_a_unit_mistake(ever6) -> None:
         check_against_limits(_log(ever6, 1000.0, "current", None), ever6, "log.csv")
     with pytest.raises(UnitError, match="check --current-unit"):  # beyond the factor, not a 1000x mistake
         check_against_limits(_log(ever6, 2 * LIMIT_FACTOR, "current", "A"), ever6, "log.csv")
+
+
+def test_torque_far_beyond_the_joint_limit_is_a_unit_mistake(ever6) -> None:
+    limits = np.array([lim.torque for lim in ever6.limits])  # 30.2 and 14.6 N·m (from the motors file)
+    log = _log(ever6, 1.0, "torque", "Nm")
+    tau = 1000.0 * limits * np.sin(np.arange(log.n_samples))[:, None]  # N·mm read as N·m
+    log = Dataset(t=log.t, q=log.q, dq=log.dq, current=log.current, tau=tau, names=log.names,
+                  metadata={"measured": "torque", "import": {"effort_unit": "Nm"}})
+    with pytest.raises(UnitError, match="N·mm read as N·m"):
+        check_against_limits(log, ever6, "bag")
