@@ -115,6 +115,17 @@ def _with_metadata(name: str, **entries):
     return setup
 
 
+def _outside_limits(folder: Path) -> None:
+    """rec.mcap with r_joint1 moved 3 rad up: past its 80° limit, as --tau-ext step:r_joint1:50:1 took it."""
+    from sysid.dataset import Dataset, read_dataset, write_dataset
+
+    ds = read_dataset(_cached("rec.mcap"))
+    q = ds.q.copy()
+    q[:, list(ds.names).index("r_joint1")] += 3.0
+    write_dataset(Dataset(t=ds.t, q=q, dq=ds.dq, current=ds.current, tau=ds.tau, names=ds.names,
+                          metadata=dict(ds.metadata)), folder / "out.mcap")
+
+
 def _repeated_column(folder: Path) -> None:
     """log.csv with a second l_joint1_pos column holding a constant 9.9 (the probe's input)."""
     lines = _cached("log.csv").read_text().splitlines()
@@ -211,6 +222,13 @@ PROBES: list[Probe] = [
     Probe("fit-folder-with-truncated", _fit("{tmp}/d"), _then(_truncated("d/cut.mcap"), _copy("rec.mcap")),
           exit_code=0, stderr_has=("cut.mcap", "truncated after byte"), outputs=("p.json",),
           check=_params_warns("truncated after byte"), slow=True),
+    Probe("fit-validate-truncated", _fit("{tmp}/rec.mcap", "--validate", "{tmp}/cut.mcap"),
+          _then(_copy("rec.mcap"), _truncated("cut.mcap", keep=0.5)), exit_code=0,
+          stderr_has=("cut.mcap", "truncated after byte"), outputs=("p.json",),
+          check=_params_warns("truncated after byte"), slow=True),
+    Probe("fit-flags-outside-limits", _fit("{tmp}/out.mcap"), _outside_limits, exit_code=0,
+          stderr_has=("limits:", "r_joint1 reached"), outputs=("p.json",), check=_params_warns("limits: "),
+          slow=True),
     # --- recordings know their robot ---
     Probe("fit-other-robot", _fit("{tmp}/other.mcap"), _with_metadata("other.mcap", robot="vsa_torso"),
           stderr_has=("vsa_torso", "--allow-other-robot"), outputs=("p.json",)),
