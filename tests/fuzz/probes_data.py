@@ -195,7 +195,7 @@ CSV_FLAGS = ("--time-col", "stamp", "--time-unit", "ms", "--angle-unit", "deg", 
 PROBES: list[Probe] = [
     # --- data loss (the default suite replays these from tests/fuzz/corpus/files/) ---
     Probe("excite-sidecar-is-environment", ("excite", ROBOT, "-o", "{tmp}/env.csv", "--environment", "{tmp}/env.json"),
-          _write("env.json", '{"shapes": []}\n'), stderr_has=("env.json", "input"), outputs=("env.csv",),
+          _write("env.json", '{"environment": []}\n'), stderr_has=("env.json", "input"), outputs=("env.csv",),
           unchanged=("env.json",), slow=True),
     Probe("excite-sidecar-is-params", ("excite", ROBOT, "-o", "{tmp}/run.csv"),
           _write("run.json", '{"schema": "sysid.params/1"}\n'), stderr_has=("run.json", "sidecar"),
