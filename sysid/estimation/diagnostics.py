@@ -14,7 +14,12 @@ refusal (:class:`sysid.errors.InputError`, exit 2) where the fit cannot be meani
 * ``constant-torque`` (refusal): an identified joint's torque is constant in a file (a dead or
   unconnected sensor: all zeros, say): fitting it would fit the sensor's silence;
 * ``locked-moves``: a joint the model locks moves by more than :data:`STILL_RANGE` in the log:
-  the model is wrong wherever it does.
+  the model is wrong wherever it does;
+* ``limits``: a file's measured motion left the joint limits
+  (:func:`sysid.model.motion_limits.motion_violations`): a run that went wrong.
+
+After the fit, :func:`implausible_warnings` names the links whose identified mass or inertia is
+implausible against the nominal (:mod:`sysid.model.plausibility`).
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from sysid.errors import InputError
 from sysid.model.motion_limits import motion_violations
 from sysid.regressor.friction import TERM_BY_NAME
 
-__all__ = ["LogStats", "diagnose", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
+__all__ = ["LogStats", "diagnose", "implausible_warnings", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
            "FRICTION_VELOCITY_FACTOR"]
 
 #: |q̇| [rad/s] above which a sample counts as moving in its direction.
@@ -182,3 +187,18 @@ def diagnose(stats: Sequence[LogStats], robot, friction) -> list[str]:
                             "in the training data: the model is wrong wherever it moves; identify it (--joints) "
                             "or hold it still")
     return warnings
+
+
+def implausible_warnings(result) -> list[str]:
+    """``implausible:`` warnings of a :class:`sysid.estimation.fit.FitResult`: identified links more
+    than :data:`sysid.model.plausibility.FACTOR` times off their nominal mass or inertia (the rule
+    ``sysid check`` applies to the export)."""
+    from sysid.model.plausibility import FACTOR, implausible_links, link_masses
+
+    reg = result.regressor
+    links = list(reg.robot.link_names)
+    lines = implausible_links(links, link_masses(links, reg.names, result.phi),
+                              link_masses(links, reg.names, reg.nominal()))
+    return [f"implausible: {line} (more than {FACTOR:g}x off: a unit mistake in the logs, mA as A or N·mm as N·m, "
+            "or the wrong motors file?); sysid check of the export fails unless --allow-implausible"
+            for line in lines]

@@ -7,21 +7,26 @@ while fitted on), and checks each recording's metadata against the robot being f
 (:func:`check_recording`: its robot, and the gear ratio and torque constant its τ = N·K·I was
 computed with). After the fit, :meth:`InputSnapshot.verify` refuses a file that was replaced
 or rewritten meanwhile, so ``fit.inputs[].sha256`` is the hash of the bytes the fit read.
+:func:`dataset_warnings` collects what the readers said on the way (a truncated file), for
+params.json's ``fit.warnings``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sysid.errors import InputError, JointMismatchError
+from sysid.errors import DatasetWarning, InputError, JointMismatchError
 
-__all__ = ["InputSnapshot", "OTHER_ROBOT_FLAG", "check_recording", "check_recordings", "snapshot_inputs"]
+__all__ = ["InputSnapshot", "OTHER_ROBOT_FLAG", "check_recording", "check_recordings", "dataset_warnings",
+           "snapshot_inputs"]
 
 #: The fit option that accepts a recording of another robot or made with other motors.
 OTHER_ROBOT_FLAG = "--allow-other-robot"
@@ -170,3 +175,24 @@ def check_recordings(robot, files: Sequence[Path], read: Callable[[Path, int], I
                 close()
         if head is not None:
             check_recording(robot, path, dict(head.metadata))
+
+
+@contextlib.contextmanager
+def dataset_warnings() -> Iterator[list[str]]:
+    """Collect the distinct :class:`~sysid.errors.DatasetWarning` texts raised inside the block
+    (in order), each still shown once, as it is raised; other warnings pass through untouched."""
+    said: list[str] = []
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001 - the warnings hook
+        if issubclass(category, DatasetWarning):
+            text = " ".join(str(message).split())
+            if text in said:
+                return
+            said.append(text)
+        shown(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DatasetWarning)
+        warnings.showwarning = show
+        yield said

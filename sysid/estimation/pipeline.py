@@ -6,18 +6,17 @@ import contextlib
 import hashlib
 import math
 import sys
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import DatasetWarning, InputError, SolverError
+from sysid.errors import InputError, SolverError
 from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
-from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
-from sysid.estimation.fit_inputs import check_recordings, snapshot_inputs
+from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints
+from sysid.estimation.fit_inputs import check_recordings, dataset_warnings, snapshot_inputs
 from sysid.estimation.fit import MAX_PRIOR, FitOptions, FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
 from sysid.heap import reuse_freed_arrays
@@ -28,7 +27,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "implausible_warnings", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
 
 #: Samples read from a log at a time: the fit's memory does not grow with the log's length.
 BLOCK_SAMPLES = 50_000
@@ -203,7 +202,7 @@ def identify(
             from sysid.estimation.distributed import dask_executor
 
             executor = stack.enter_context(dask_executor(settings.scheduler, settings.workers))
-        said = stack.enter_context(_dataset_warnings())
+        said = stack.enter_context(dataset_warnings())
         for path in validate_files:  # read to its end here when short: a truncated one is said in params.json too
             _first_block(path, read)
         result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack,
@@ -215,41 +214,6 @@ def identify(
     extra["accumulation"] = (executor.describe() if executor is not None
                              else {"backend": "local", "workers": settings.workers})
     return result, extra
-
-
-def implausible_warnings(result: FitResult) -> list[str]:
-    """``implausible:`` warnings: identified links more than :data:`sysid.model.plausibility.FACTOR`
-    times off their nominal mass or inertia (the rule ``sysid check`` applies to the export)."""
-    from sysid.model.plausibility import FACTOR, implausible_links, link_masses
-
-    reg = result.regressor
-    links = list(reg.robot.link_names)
-    lines = implausible_links(links, link_masses(links, reg.names, result.phi),
-                              link_masses(links, reg.names, reg.nominal()))
-    return [f"implausible: {line} (more than {FACTOR:g}x off: a unit mistake in the logs, mA as A or N·mm as N·m, "
-            "or the wrong motors file?); sysid check of the export fails unless --allow-implausible"
-            for line in lines]
-
-
-@contextlib.contextmanager
-def _dataset_warnings():
-    """Collect the distinct :class:`~sysid.errors.DatasetWarning` texts raised inside the block
-    (in order), each still shown once, as it is raised; other warnings pass through untouched."""
-    said: list[str] = []
-    shown = warnings.showwarning
-
-    def show(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001 - the warnings hook
-        if issubclass(category, DatasetWarning):
-            text = " ".join(str(message).split())
-            if text in said:
-                return
-            said.append(text)
-        shown(message, category, filename, lineno, file, line)
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", DatasetWarning)
-        warnings.showwarning = show
-        yield said
 
 
 def _bounds(regressor: Regressor, text: str):
