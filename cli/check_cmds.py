@@ -15,7 +15,7 @@ __all__ = ["register"]
 def check(
     model: Annotated[str, typer.Argument(help="URDF or MJCF file, or a bundled robot name.")],
     allow_implausible: Annotated[bool, typer.Option(
-        "--allow-implausible", help="Pass an export whose link mass or inertia is more than 3x off its nominal "
+        "--allow-implausible", help="Pass an export whose link mass or inertia is more than 4x off its nominal "
                                     "(refused by default: a unit mistake in the fitted log).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
@@ -52,8 +52,8 @@ def check(
         for line in implausible[1:]:
             sys.stderr.write(f"sysid: warning: implausible: {line}\n")
         sys.stderr.write(f"sysid: error: {result.model}: implausible against its nominal: {implausible[0]} (more "
-                         f"than {FACTOR:g}x off: a unit mistake in the fitted log, mA as A?); fit again, or pass "
-                         "--allow-implausible\n")
+                         f"than {FACTOR:g}x off: a unit mistake in the fitted log, mA as A, or a payload the URDF "
+                         "lacks?); fit again, or pass --allow-implausible if the value is right\n")
         raise typer.Exit(2)
     for line in implausible:  # allowed: still said
         sys.stderr.write(f"sysid: warning: implausible: {line}\n")

@@ -200,5 +200,5 @@ def implausible_warnings(result) -> list[str]:
     lines = implausible_links(links, link_masses(links, reg.names, result.phi),
                               link_masses(links, reg.names, reg.nominal()))
     return [f"implausible: {line} (more than {FACTOR:g}x off: a unit mistake in the logs, mA as A or N·mm as N·m, "
-            "or the wrong motors file?); sysid check of the export fails unless --allow-implausible"
-            for line in lines]
+            "a wrong motors file, or a payload the URDF lacks?); sysid check of the export fails unless "
+            "--allow-implausible" for line in lines]

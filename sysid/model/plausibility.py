@@ -24,8 +24,11 @@ __all__ = ["FACTOR", "INERTIA_FLOOR_KGM2", "MASS_FLOOR_KG", "NOMINAL_MARKER", "i
 NOMINAL_MARKER = "sysid nominal inertials (kg, kg.m2 about the COM):"
 _SUFFIXES = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
-#: An identified mass or inertia more than this many times its nominal value (or less than its inverse) is implausible.
-FACTOR = 3.0
+#: An identified mass or inertia more than this many times its nominal value (or less than its
+#: inverse) is implausible. A unit mistake is a factor of 1000; the real Kinova Gen3 logs (an
+#: unknown payload on the wrist) fit its bracelet link at 3.3x the URDF's 0.5 kg, a right answer
+#: this factor leaves alone; a link made 5x heavier is flagged.
+FACTOR = 4.0
 #: Mass differences below this [kg] are never flagged.
 MASS_FLOOR_KG = 0.1
 #: Differences of the inertia's trace about the centre of mass below this [kg·m²] are never flagged.
