@@ -123,7 +123,8 @@ def fit(
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
-        source=source, allow_other_robot=allow_other_robot, **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
+        source=source, allow_other_robot=allow_other_robot,
+        **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
     summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
                           payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],

@@ -129,7 +129,8 @@ class CleanOptions:
 
     def __post_init__(self) -> None:
         if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and 0.0 < self.rate_hz <= MAX_RATE_HZ):
-            raise InputError(f"--rate: expected a rate in (0, {MAX_RATE_HZ:g}] Hz, got {self.rate_hz!r}; e.g. --rate 100")
+            raise InputError(f"--rate: expected a rate in (0, {MAX_RATE_HZ:g}] Hz, got {self.rate_hz!r}; "
+                             "e.g. --rate 100")
         if not (np.isfinite(self.max_gap_s) and self.max_gap_s > 0.0):
             raise InputError(f"--max-gap: expected a duration > 0 s, got {self.max_gap_s!r}; e.g. --max-gap 0.1")
         if self.position_interp not in ("cubic", "linear"):

@@ -33,7 +33,8 @@ from sysid.errors import InputError
 from sysid.model.motion_limits import motion_violations
 from sysid.regressor.friction import TERM_BY_NAME
 
-__all__ = ["LogStats", "diagnose", "implausible_warnings", "one_way_joints", "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
+__all__ = ["LogStats", "diagnose", "implausible_warnings", "one_way_joints",
+           "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
            "FRICTION_VELOCITY_FACTOR"]
 
 #: |q̇| [rad/s] above which a sample counts as moving in its direction.

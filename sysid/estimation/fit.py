@@ -32,7 +32,8 @@ from sysid.regressor.regressor import Regressor
 #: double precision resolves (and larger weights overflow the QP's matrices).
 MAX_PRIOR = 1e12
 
-__all__ = ["MAX_PRIOR", "FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix", "qp_estimate",
+__all__ = ["MAX_PRIOR", "FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix",
+           "qp_estimate",
            "qp_estimates"]
 
 
