@@ -98,18 +98,24 @@ def fit(
         "--motors-out", help="Also write the motors YAML with the identified torque constants.")] = None,
     # --- end issue 18 ---
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
+    allow_other_robot: Annotated[bool, typer.Option(
+        "--allow-other-robot", help="Fit recordings whose metadata names another robot or other motors (refused "
+                                    "by default).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
     import sys
 
     from sysid.acquisition.import_source import LogSource
-    from sysid.atomic import check_output
+    from sysid.atomic import check_output, check_outputs
     from sysid.estimation import FitOptions, FitSettings
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
 
     warn_partials(list(datasets) + list(validate or ()))
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
+    check_outputs({"-o": output, "--motors-out": motors_out},
+                  inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
+                          columns, Path(bounds)))
     log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
@@ -118,7 +124,8 @@ def fit(
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
-        source=source, **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
+        source=source, allow_other_robot=allow_other_robot,
+        **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
     summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
                           payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],

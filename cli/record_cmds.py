@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
 __all__ = ["register", "Progress"]
 
@@ -133,9 +133,11 @@ def record(
         raise InputError(
             f"--backend {backend!r}: the only recorder backend is 'sim'; logs from a robot go through sysid import"
         )
-    from sysid.atomic import check_output
+    from sysid.atomic import check_output, check_outputs
 
     check_output(output, inputs=(trajectory,), example="run.mcap")
+    check_outputs({"-o": output, f"-o {output.name}'s recording": output.with_name(output.name + ".partial")},
+                  inputs=(trajectory, Path(robot), motors, environment))
     spec = load_robot_from_cli(robot, motors, joints, lock)
     settings = SimSettings(
         rate=rate, seed=seed, truth_seed=DEFAULT_TRUTH_SEED if truth_seed is None else truth_seed,
@@ -159,6 +161,13 @@ def record(
         print_json(summary.as_dict())
     else:
         typer.echo(summary.text())
+    if summary.limit_violations:  # a run that left the limits is kept (it is evidence) but never a success
+        for line in summary.limit_violations[1:]:
+            sys.stderr.write(f"sysid: warning: measured motion outside the limits: {line}\n")
+        sys.stderr.write(f"sysid: error: the measured motion left the joint limits ({summary.limit_violations[0]}); "
+                         f"{output} is kept for inspection, and sysid fit flags it; lower the external torque or "
+                         "payload, or raise --bandwidth\n")
+        raise typer.Exit(GOAL_MISSED)
 
 
 def recover(

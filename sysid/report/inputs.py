@@ -122,6 +122,24 @@ def _read_json(path: Path) -> dict[str, Any] | None:
     return content if isinstance(content, dict) else None
 
 
+def _check_params(path: Path, content: dict[str, Any] | None) -> None:
+    """Refuse a params file the report cannot read, in one line.
+
+    Raises:
+        InputError: not JSON, not a ``sysid.params`` object of a readable schema, or malformed content.
+    """
+    from sysid.regressor.identified import IdentifiedModel
+
+    if content is None:
+        raise InputError(f"{path}: not readable as JSON; it is not the params.json sysid fit writes: fit again, or "
+                         "move the file out of the folder")
+    if content.get("schema") not in READABLE_SCHEMAS:
+        raise InputError(f"{path}: schema {str(content.get('schema'))[:40]!r}, expected one of "
+                         f"{', '.join(READABLE_SCHEMAS)}; fit again, or "
+                         "move the file out of the folder")
+    IdentifiedModel.from_dict(content, str(path))
+
+
 def _roles(params: dict[str, Any] | None) -> dict[str, str]:
     """sha256 → role from params.json's inputs."""
     if not params:
@@ -155,6 +173,8 @@ def collect_run(folder: str | Path) -> RunInputs:
     for path in preferred:
         content = _read_json(path)
         schema = (content or {}).get("schema")
+        if path.name == "params.json" or schema in READABLE_SCHEMAS:
+            _check_params(path, content)  # a corrupt fit is an error, never "nothing identified"
         if schema in READABLE_SCHEMAS and params is None:
             params_path, params = path, content
         elif schema == "sysid.trajectory/1":
