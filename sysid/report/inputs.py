@@ -128,7 +128,7 @@ def _check_params(path: Path, content: dict[str, Any] | None) -> None:
     Raises:
         InputError: not JSON, not a ``sysid.params`` object of a readable schema, or malformed content.
     """
-    from sysid.regressor.identified import IdentifiedModel
+    from sysid.regressor.identified import READABLE_SCHEMAS, IdentifiedModel
 
     if content is None:
         raise InputError(f"{path}: not readable as JSON; it is not the params.json sysid fit writes: fit again, or "
