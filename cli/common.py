@@ -14,7 +14,7 @@ from typing import Annotated, Any
 
 import typer
 
-__all__ = ["GOAL_MISSED", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
+__all__ = ["GOAL_MISSED", "CollisionOpt", "PackageDirOpt", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
 
 # Exit code of a command that ran but whose result misses its own goal (a reach that never
 # settled, ...): its figures are printed, then one error line; 2 stays bad input, 1 a bug.
@@ -34,6 +34,16 @@ LockOpt = Annotated[
     typer.Option("--lock", help="Lock a non-identified joint: NAME=DEGREES (repeatable)."),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of text.")]
+CollisionOpt = Annotated[
+    Path | None,
+    typer.Option("--collision", help="Collision YAML (links: {LINK: [shapes]}, allow, mode: replace|extend) "
+                                     "replacing or extending the robot's own collision geometry."),
+]
+PackageDirOpt = Annotated[
+    list[Path] | None,
+    typer.Option("--package-dir", help="Folder holding the ROS packages that package:// mesh URIs name "
+                                       "(repeatable; searched before ROS_PACKAGE_PATH)."),
+]
 
 
 def load_robot_from_cli(robot: str, motors: Path | None, joints: str | None, lock: list[str] | None):

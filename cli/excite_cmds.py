@@ -8,7 +8,8 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import (GOAL_MISSED, CollisionOpt, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt,
+                              RobotArg, load_robot_from_cli, print_json)
 
 __all__ = ["register"]
 
@@ -17,9 +18,10 @@ def excite(
     robot: RobotArg,
     output: Annotated[Path, typer.Option("-o", "--output",
                                          help="Trajectory CSV (SI); traj.json is written beside it.")],
-    preset: Annotated[str, typer.Option(help="paper (EveR6 Tables 1-2, for robots whose registry entry lists it), "
-                                          "optimized, or random.")]
-    = "paper",
+    preset: Annotated[str | None, typer.Option(help="paper (EveR6 Tables 1-2, for robots whose registry entry "
+                                                 "lists it), optimized, or random. Default: paper where the "
+                                                 "registry lists it, else optimized.")]
+    = None,
     periods: Annotated[int | None, typer.Option(
         help="Whole periods of the Fourier series between the rest windows (default 5; 2 with --payload).")] = None,
     rate: Annotated[float, typer.Option(help="Sample rate in Hz; 100 = the paper's 10 ms loop.")] = 100.0,
@@ -48,11 +50,14 @@ def excite(
     plot: Annotated[Path | None, typer.Option(help="Also draw position/velocity/acceleration per joint to this PNG.")]
     = None,
     clearance: Annotated[float, typer.Option(
-        "--clearance", help="Clearance in m the optimized preset keeps between links and to the environment.")]
+        "--clearance", help="Clearance in m the optimized preset keeps between links and to the environment, "
+                            "and the threshold every preset's result is checked against (exit 3 when missed).")]
     = 0.03,
     environment: Annotated[Path | None, typer.Option(
         "--environment", help="YAML of environment shapes (table plane, boxes) checked against the links.")]
     = None,
+    collision: CollisionOpt = None,
+    package_dir: PackageDirOpt = None,
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
@@ -90,13 +95,18 @@ def excite(
         typer.echo(f"wrote {output} and {output.with_suffix('.json')}")
         return
     periods = 5 if periods is None else periods
+    if preset is None:
+        from sysid.excitation.presets import default_preset
+
+        preset = default_preset(spec)
     if preset == "optimized":
         sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
     try:
         result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
                             window_s=window, seed=seed, time_limit_s=time_limit, max_iter=max_iter, starts=starts,
                             workers=workers, force=force,
-                            plot=plot, clearance=clearance, environment=environment)
+                            plot=plot, clearance=clearance, environment=environment, collision=collision,
+                            package_dirs=tuple(package_dir or ()))
     except LimitViolationError as exc:  # one line per violation, then the error line (exit 2)
         for line in getattr(exc, "violations", ()):
             sys.stderr.write(f"sysid: warning: {getattr(exc, 'kind', 'limit violation')}: {line}\n")
@@ -105,12 +115,20 @@ def excite(
         sys.stderr.write(f"sysid: warning: written despite {line}\n")
     for line in result.clearance.lines() if result.clearance is not None else ():  # only with --force
         sys.stderr.write(f"sysid: warning: written despite collision {line}\n")
+    c = result.clearance
+    for line in c.unchecked if c is not None else ():
+        sys.stderr.write(f"sysid: warning: clearance: not checked: {line}\n")
     if json_out:
         print_json({**result.summary(), "output": str(output), "json": str(output.with_suffix(".json")),
                     "plot": None if plot is None else str(plot)})
-        return
-    typer.echo(format_summary(result))
-    typer.echo(f"wrote {output} and {output.with_suffix('.json')}" + (f" and {plot}" if plot else ""))
+    else:
+        typer.echo(format_summary(result))
+        typer.echo(f"wrote {output} and {output.with_suffix('.json')}" + (f" and {plot}" if plot else ""))
+    if c is not None and c.status == "missed":  # written (no contact), but closer than asked: the goal is missed
+        sys.stderr.write(f"sysid: error: the trajectory misses its clearance: min {1000 * c.min_clearance:.1f} mm "
+                         f"against {1000 * c.threshold:.0f} mm required ({c.violations[0].line()}); lower "
+                         "--clearance, or re-run with more --starts or another --seed\n")
+        raise typer.Exit(GOAL_MISSED)
 
 
 def register(app: typer.Typer) -> None:

@@ -75,6 +75,8 @@ class ClearanceReport:
         intended: (P,) True for intended-contact pairs.
         refined_intervals: intervals the rate bound sent to refinement.
         source: where the shapes came from.
+        unchecked: ``"link/element: reason"`` of every collision element not checked (never "ok").
+        n_shapes: robot and environment shapes the pairs were drawn from.
     """
 
     pairs: tuple[str, ...]
@@ -86,15 +88,45 @@ class ClearanceReport:
     intended: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool), repr=False)
     refined_intervals: int = 0
     source: str = ""
+    unchecked: tuple[str, ...] = ()
+    n_shapes: int = 0
 
     def __post_init__(self) -> None:
         if self.distances.shape != (self.t.size, len(self.pairs)):
             raise InputError(f"clearance report: distances must be (M, P) = ({self.t.size}, {len(self.pairs)})")
 
     @property
+    def collides(self) -> bool:
+        """True when a checked (non-intended) pair touches or penetrates (signed distance < 0)."""
+        return any(v.distance < 0 for v in self.violations)
+
+    @property
+    def status(self) -> str:
+        """One word: ``collision`` (a pair in contact), ``missed`` (closer than the threshold),
+        ``unchecked`` (no shape checked at all), ``partial`` (clear, but some elements not
+        checked) or ``ok`` (every element checked, every pair at least the threshold apart)."""
+        if self.collides:
+            return "collision"
+        if self.violations:
+            return "missed"
+        if not self.n_shapes or (self.unchecked and not self.pairs):
+            return "unchecked"
+        return "partial" if self.unchecked else "ok"
+
+    @property
     def ok(self) -> bool:
-        """True when no checked (non-intended) pair comes closer than the threshold."""
-        return not self.violations
+        """True only when every element was checked and no checked pair comes closer than the threshold."""
+        return self.status == "ok"
+
+    def verdict(self) -> str:
+        """The status for a summary line, with its threshold and what was not checked."""
+        need = f"{self.threshold * 1000:.0f} mm required"
+        missing = f"{len(self.unchecked)} collision element(s) NOT checked"
+        return {"collision": f"{len(self.violations)} collision(s)",
+                "missed": f"MISSED: {len(self.violations)} run(s) closer than {need}",
+                "unchecked": f"NOT CHECKED ({missing if self.unchecked else 'no collision geometry'})",
+                "partial": f"clear of {need} on the checked pairs, but {missing}",
+                "ok": f"ok ({need}, every element checked)"}[self.status]
 
     def _checked(self) -> np.ndarray:
         return ~self.intended if self.intended.size else np.ones(len(self.pairs), dtype=bool)
@@ -126,7 +158,9 @@ class ClearanceReport:
     def to_dict(self, series: bool = False) -> dict:
         """JSON-friendly; with ``series`` also the per-pair minimum over time of the closest pairs."""
         pair, when = self.closest
-        out = {"ok": self.ok, "threshold_m": self.threshold, "min_clearance_m": self.min_clearance,
+        out = {"ok": self.ok, "status": self.status, "threshold_m": self.threshold,
+               "min_clearance_m": self.min_clearance, "n_unchecked": len(self.unchecked),
+               "unchecked": list(self.unchecked), "n_shapes": self.n_shapes,
                "min_clearance_pair": pair, "min_clearance_time_s": when, "n_pairs": len(self.pairs),
                "source": self.source, "refined_intervals": self.refined_intervals,
                "per_pair_min_m": self.per_pair_min(),
@@ -170,7 +204,8 @@ def check_clearance(geometry: CollisionGeometry, t: np.ndarray, q: np.ndarray, d
         model: a :class:`ClearanceModel` to reuse (default: built here).
 
     Returns:
-        The report (``ok`` False when a checked pair comes closer than the threshold).
+        The report (``ok`` False when a checked pair comes closer than the threshold or an element
+        was not checked; ``collides`` True when a pair touches).
     """
     robot = geometry.robot
     t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
@@ -224,7 +259,7 @@ def check_clearance(geometry: CollisionGeometry, t: np.ndarray, q: np.ndarray, d
         (contacts if intended[p] else violations).extend(sorted(found[p], key=lambda v: v.time))
     violations.sort(key=lambda v: (v.distance, v.time))
     return ClearanceReport(names, t, distances, float(threshold), tuple(violations), tuple(contacts), intended,
-                           refined, geometry.source)
+                           refined, geometry.source, geometry.unchecked, len(geometry.shapes))
 
 
 def _velocity_columns(robot) -> np.ndarray:
@@ -252,7 +287,8 @@ def clearance_refusal(report: ClearanceReport, what: str, fix: str) -> LimitViol
 
 
 def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None, ddq: np.ndarray | None,
-                      what: str, fix: str, environment=None) -> ClearanceReport:
+                      what: str, fix: str, environment=None, collision=None,
+                      package_dirs=()) -> ClearanceReport:
     """Check a trajectory of ``robot`` (its own collision geometry) and raise when it collides.
 
     Args:
@@ -260,6 +296,8 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
         t, q, dq, ddq: as for :func:`check_clearance`.
         what, fix: the refusal's wording (see :func:`clearance_refusal`).
         environment: path of an ``env.yaml`` (:func:`sysid.collision.load_environment`), or None.
+        collision: a collision YAML replacing or extending the robot's shapes (``--collision``), or None.
+        package_dirs: folders holding the packages of ``package://`` mesh URIs (``--package-dir``).
 
     Returns:
         The report, when nothing collides.
@@ -271,7 +309,8 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
     from sysid.collision.geometry import collision_geometry
 
     shapes, intended = load_environment(environment) if environment is not None else ([], [])
-    report = check_clearance(collision_geometry(robot, shapes, intended=intended), t, q, dq, ddq, 0.0)
-    if not report.ok:
+    geometry = collision_geometry(robot, shapes, collision, intended=intended, package_dirs=package_dirs)
+    report = check_clearance(geometry, t, q, dq, ddq, 0.0)
+    if report.collides:
         raise clearance_refusal(report, what, fix)
     return report

@@ -52,6 +52,6 @@ def load_environment(path: str | Path) -> tuple[list[Shape], list[str]]:
     Raises:
         FileFormatError: unreadable file, bad YAML or content (one line naming the entry).
     """
-    from sysid.collision.geometry import _read_yaml
+    from sysid.collision.sources import read_yaml
 
-    return parse_environment(_read_yaml(path, "environment"), str(path))
+    return parse_environment(read_yaml(path, "environment"), str(path))

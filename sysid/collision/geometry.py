@@ -1,24 +1,26 @@
 """A robot's collision geometry: shapes per link, environment shapes, and the pairs that are checked.
 
-Where the shapes come from:
+Where the shapes come from (:mod:`sysid.collision.sources`): a bundled robot's
+``collision.yaml``; any other URDF's ``<collision>`` elements, meshes as their convex hulls
+(``package://`` found through ``--package-dir``, ``ROS_PACKAGE_PATH`` or the folders above the
+URDF); either replaced or extended per link by ``--collision FILE``; plus environment shapes
+(:mod:`sysid.collision.environment`). Elements that cannot be checked are listed in
+:attr:`CollisionGeometry.unchecked` and counted by every summary.
 
-* a bundled robot: ``data/robots/<name>/collision.yaml`` (capsules from the link dimensions
-  its README assumes);
-* any other URDF: its ``<collision>`` elements (box, sphere, cylinder — as the capsule that
-  contains it — and capsule); meshes are not checked, and the geometry's ``source`` says so;
-* either can be replaced by a collision YAML (``links: {LINK: [shapes]}, allow: [[A, B]]``)
-  and extended by environment shapes (:mod:`sysid.collision.environment`).
+Which pairs are checked (the allowed-pairs rule, SRDF-like: adjacent links and links in
+contact at a reference pose are disabled, documented in README.md):
 
-Which pairs are checked (the allowed-pairs rule, documented in README.md):
-
-1. shapes on the same rigid body (same pinocchio joint) never;
-2. links one joint apart (parent and child) never — they meet at their joint by construction;
+1. shapes on the same rigid body (same pinocchio joint: fixed joints merge links) never;
+2. links one joint apart (parent and child) never: they meet at their joint by construction;
 3. links two joints apart only if their clearance at the reference pose (every joint at 0, or
    at the nearest limit) is at least :data:`NEAR_M` (the default margin, 3 cm): the link between
    them holds such a pair together (an elbow housing makes upper arm and forearm touch at every
    pose, ever6's shoulder housing stays 2.8 cm from its upper arm at every pose);
-4. pairs listed under ``allow:`` never;
-5. every other pair of robot links, and every environment shape against every moving link.
+4. links farther apart that touch or overlap at the reference pose (signed distance <=
+   :data:`CONTACT_M`) never: a vendor mesh that overlaps another at rest is a modelling
+   artefact, as an SRDF's "Default" disabled pairs are;
+5. pairs listed under ``allow:`` never;
+6. every other pair of robot links, and every environment shape against every moving link.
 
 Everything is computed on the robot's full model (locked joints at their lock angles), so a
 locked joint's links are still where they are.
@@ -27,116 +29,27 @@ locked joint's links are still where they are.
 from __future__ import annotations
 
 import itertools
-import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
-from sysid.collision.shapes import Shape, parse_shape, rpy_matrix
-from sysid.errors import FileFormatError, InputError
+from sysid.collision.shapes import Shape
+from sysid.collision.sources import load_collision_yaml, robot_shapes, urdf_collision_shapes
+from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
 
-__all__ = ["NEAR_M", "CollisionGeometry", "collision_geometry", "load_collision_yaml", "urdf_collision_shapes"]
+__all__ = ["CONTACT_M", "NEAR_M", "CollisionGeometry", "collision_geometry", "load_collision_yaml", "urdf_collision_shapes"]
 
 
 #: Rule 3's threshold [m]: links two joints apart closer than this at the reference pose are not checked.
 NEAR_M: float = 0.03
 
-
-def _read_yaml(path: str | Path, what: str) -> Any:
-    path = Path(path)
-    try:
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot read the {what} ({exc.strerror or exc}); check the path") from None
-    except yaml.YAMLError as exc:
-        raise FileFormatError(f"{path}: not valid YAML ({str(exc).splitlines()[0]}); fix the syntax") from None
-
-
-def _pairs(value: Any, where: str) -> list[tuple[str, str]]:
-    if value is None:
-        return []
-    if not isinstance(value, list) or not all(isinstance(p, list) and len(p) == 2 for p in value):
-        raise FileFormatError(f"{where}: 'allow' must be a list of [link_a, link_b] pairs, got {value!r}")
-    return [(str(a), str(b)) for a, b in value]
-
-
-def load_collision_yaml(path: str | Path) -> tuple[list[Shape], list[tuple[str, str]]]:
-    """Robot shapes and allowed pairs from a collision YAML (``links: {LINK: [shapes]}, allow: [...]``).
-
-    Raises:
-        FileFormatError: unreadable file, bad structure or shape (one line naming the entry).
-    """
-    data = _read_yaml(path, "collision geometry")
-    if not isinstance(data, Mapping) or not isinstance(data.get("links"), Mapping):
-        raise FileFormatError(f"{path}: expected a mapping with 'links: {{LINK: [shapes]}}'")
-    unknown = sorted(set(data) - {"links", "allow"})
-    if unknown:
-        raise FileFormatError(f"{path}: unknown key(s) {unknown}; expected 'links' and optional 'allow'")
-    shapes = []
-    for link, entries in data["links"].items():
-        if not isinstance(entries, list):
-            raise FileFormatError(f"{path}: links.{link} must be a list of shapes")
-        for k, entry in enumerate(entries):
-            shapes.append(parse_shape(entry, f"{path}: links.{link}[{k}]", link=str(link), default_name=f"shape{k}"))
-    return shapes, _pairs(data.get("allow"), f"{path}")
-
-
-def _origin(element: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
-    if element is None:
-        return np.eye(3), np.zeros(3)
-    xyz = np.array([float(v) for v in element.get("xyz", "0 0 0").split()])
-    rpy = np.array([float(v) for v in element.get("rpy", "0 0 0").split()])
-    return rpy_matrix(rpy), xyz
-
-
-def urdf_collision_shapes(urdf: str, where: str = "URDF", skipped: list[str] | None = None) -> list[Shape]:
-    """The ``<collision>`` elements of a URDF as shapes (link frames).
-
-    A cylinder becomes the capsule of the same radius and axis segment, which contains it (its
-    caps add one radius beyond each end face: conservative).
-
-    Args:
-        urdf: the URDF text.
-        where: its name, for messages.
-        skipped: when given, meshes and unknown geometries are listed here instead of refused.
-
-    Raises:
-        InputError: a mesh or an unknown geometry and ``skipped`` is None (give a collision YAML instead).
-    """
-    root = ET.fromstring(urdf)
-    shapes: list[Shape] = []
-    for link in root.iter("link"):
-        for k, col in enumerate(link.findall("collision")):
-            name = col.get("name") or f"collision{k}"
-            rot, xyz = _origin(col.find("origin"))
-            geom = col.find("geometry")
-            child = None if geom is None else next(iter(geom), None)
-            tag = None if child is None else child.tag
-            label = f"{where}: link {link.get('name')} collision {name}"
-            if tag == "box":
-                size = np.array([float(v) for v in child.get("size", "").split()])
-                shapes.append(Shape(name, "box", link.get("name"), size=size, points=xyz[None, :], rotation=rot))
-            elif tag == "sphere":
-                shapes.append(Shape(name, "sphere", link.get("name"), radius=float(child.get("radius", "nan")),
-                                    points=xyz[None, :]))
-            elif tag in ("cylinder", "capsule"):
-                radius, length = float(child.get("radius", "nan")), float(child.get("length", "nan"))
-                half = 0.5 * length
-                axis = rot[:, 2]
-                pts = np.vstack([xyz - half * axis, xyz + half * axis])
-                shapes.append(Shape(name, "capsule", link.get("name"), radius=radius, points=pts))
-            elif skipped is not None:
-                skipped.append(f"{link.get('name')}/{name} ({tag})")
-            else:
-                raise InputError(f"{label}: geometry {tag!r} is not supported (box, sphere, cylinder, capsule); "
-                                 "describe the link with capsules in a collision YAML")
-    return shapes
+#: Rule 4's threshold [m]: links farther apart in contact (closer than this) at the reference pose are not checked.
+CONTACT_M: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +63,8 @@ class CollisionGeometry:
         allowed: (link_a, link_b, reason) of every pair of links not checked and why.
         intended: names of environment shapes whose contact is expected (reported, never refused).
         source: where the robot shapes came from.
+        unchecked: ``"link/element: reason"`` of every collision element not checked (a mesh not
+            found, an unknown geometry): counted in every summary, never "ok".
     """
 
     robot: RobotSpec
@@ -158,6 +73,7 @@ class CollisionGeometry:
     allowed: tuple[tuple[str, str, str], ...]
     intended: frozenset[str] = frozenset()
     source: str = ""
+    unchecked: tuple[str, ...] = ()
     geom_model: Any = field(init=False, repr=False)
     joint_of: np.ndarray = field(init=False, repr=False)
 
@@ -215,7 +131,8 @@ class CollisionGeometry:
 
     def to_dict(self) -> dict:
         """JSON-friendly: source, shapes, checked pairs, allowed pairs with reasons."""
-        return {"source": self.source, "shapes": [s.to_dict() for s in self.shapes], "pairs": self.pair_names(),
+        return {"source": self.source, "unchecked": list(self.unchecked), "n_unchecked": len(self.unchecked),
+                "shapes": [s.to_dict() for s in self.shapes], "pairs": self.pair_names(),
                 "allowed": [{"a": a, "b": b, "reason": r} for a, b, r in self.allowed],
                 "intended_contact": sorted(self.intended)}
 
@@ -241,84 +158,84 @@ def _reference_q(robot: RobotSpec) -> np.ndarray:
     return np.minimum(np.maximum(q, model.lowerPositionLimit), model.upperPositionLimit)
 
 
+def _reference_distance(gm: Any, gd: Any, i: int, j: int) -> float:
+    """Signed distance [m] of shapes i and j at the placements in ``gd`` (the reference pose)."""
+    import coal
+
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    return float(coal.distance(gm.geometryObjects[i].geometry, gd.oMg[i], gm.geometryObjects[j].geometry, gd.oMg[j],
+                               req, coal.DistanceResult()))
+
+
+def _exclusion(model: pin.Model, shapes: list[Shape], joint_of: np.ndarray, i: int, j: int,
+               user: set[frozenset[str]], at_reference: Any) -> str | None:
+    """Why pair (i, j) is not checked (rules 1-5 of the module docstring), or None: it is checked."""
+    si, sj = shapes[i], shapes[j]
+    li, lj = si.link or si.name, sj.link or sj.name
+    if si.link is None and sj.link is None:
+        return "two environment shapes"
+    if joint_of[i] == joint_of[j]:
+        return "same rigid body"
+    if frozenset((li, lj)) in user or frozenset((si.name, sj.name)) in user:
+        return "listed under allow"
+    if si.link is None or sj.link is None:
+        return None
+    gap = _joint_distance(model, int(joint_of[i]), int(joint_of[j]))
+    if gap == 1:
+        return "parent and child"
+    d = at_reference(i, j)
+    if gap == 2 and d < NEAR_M:
+        return f"two joints apart, {d:.3f} m at the reference pose (< {NEAR_M:g} m)"
+    if d <= CONTACT_M:
+        return f"in contact at the reference pose ({d:.3f} m)"
+    return None
+
+
 def collision_geometry(robot: RobotSpec, environment: Iterable[Shape] = (), collision: str | Path | None = None,
-                       allow: Iterable[tuple[str, str]] = (), intended: Iterable[str] = ()) -> CollisionGeometry:
+                       allow: Iterable[tuple[str, str]] = (), intended: Iterable[str] = (),
+                       package_dirs: Iterable[str | Path] = ()) -> CollisionGeometry:
     """The collision geometry of a robot (see the module docstring for sources and the pair rule).
 
     Args:
         robot: the robot.
         environment: world-fixed shapes (``link`` None), e.g. from :func:`load_environment`.
-        collision: a collision YAML replacing the robot's own shapes.
+        collision: a collision YAML replacing or extending the robot's own shapes (``--collision``).
         allow: further (link or shape name, link or shape name) pairs not to check.
         intended: environment shape names whose contact is expected (reported, not refused).
+        package_dirs: folders holding the packages ``package://`` mesh URIs name (``--package-dir``).
 
     Raises:
         InputError: a bad file or shape, a shape on an unknown link.
     """
-    allowed_links: list[tuple[str, str]] = list(allow)
-    if collision is not None:
-        shapes, extra = load_collision_yaml(collision)
-        source = str(collision)
-    elif robot.source.startswith("bundled:"):
-        from sysid.model.bundled import robot_dir
-
-        path = robot_dir(robot.source.split(":", 1)[1]) / "collision.yaml"
-        shapes, extra = load_collision_yaml(path) if path.is_file() else ([], [])
-        source = f"{robot.source}/collision.yaml" if path.is_file() else "none"
-    else:
-        skipped: list[str] = []
-        shapes, extra = urdf_collision_shapes(robot.urdf, robot.source or robot.name, skipped), []
-        source = f"{robot.source or robot.name} <collision>" if shapes else "none"
-        if skipped:  # meshes: not checked, and the source says so (every report and summary shows it)
-            source += f"; {len(skipped)} mesh/unsupported element(s) NOT checked: {', '.join(skipped[:3])}" + (
-                ", ..." if len(skipped) > 3 else "")
-    allowed_links += extra
-    robot_shapes = [Shape(**{**s.__dict__, "name": f"{s.link}/{s.name}"}) for s in shapes]
+    own = robot_shapes(robot, collision, tuple(Path(p) for p in package_dirs))
+    named = [Shape(**{**s.__dict__, "name": f"{s.link}/{s.name}"}) for s in own.shapes]
     env = list(environment)
     for s in env:
         if s.link is not None:
             raise InputError(f"environment shape {s.name!r} is attached to link {s.link!r}; environment shapes "
                              "are fixed in the world")
-    all_shapes = robot_shapes + env
+    all_shapes = named + env
     model = robot.full_model
     provisional = CollisionGeometry(robot, tuple(all_shapes), np.zeros((0, 2), dtype=int), ())
-    joint_of = provisional.joint_of
-    # distances at the reference pose, for rule 3
     gm, gd = provisional.geom_model, provisional.create_data()
-    data = model.createData()
-    pin.updateGeometryPlacements(model, data, gm, gd, _reference_q(robot))
-    import coal
-
-    user = {frozenset(p) for p in allowed_links}
+    pin.updateGeometryPlacements(model, model.createData(), gm, gd, _reference_q(robot))
+    user = {frozenset(p) for p in [*allow, *own.allow]}
     pairs, allowed = [], {}
     for i, j in itertools.combinations(range(len(all_shapes)), 2):
-        si, sj = all_shapes[i], all_shapes[j]
-        li, lj = si.link or si.name, sj.link or sj.name
-        key = tuple(sorted((li, lj)))
-        if si.link is None and sj.link is None:
-            continue  # two environment shapes
-        if joint_of[i] == joint_of[j]:
-            if si.link is not None and sj.link is not None and li != lj:
-                allowed[key] = "same rigid body"
-            continue
-        if frozenset((li, lj)) in user or frozenset((si.name, sj.name)) in user:
-            allowed[key] = "listed under allow"
-            continue
-        if si.link is not None and sj.link is not None:
-            gap = _joint_distance(model, int(joint_of[i]), int(joint_of[j]))
-            if gap == 1:
-                allowed[key] = "parent and child"
-                continue
-            if gap == 2:
-                res = coal.DistanceResult()
-                d = coal.distance(gm.geometryObjects[i].geometry, gd.oMg[i], gm.geometryObjects[j].geometry,
-                                  gd.oMg[j], coal.DistanceRequest(), res)
-                if d < NEAR_M:
-                    allowed[key] = f"two joints apart, {d:.3f} m at the reference pose (< {NEAR_M:g} m)"
-                    continue
-        pairs.append((i, j))
+        why = _exclusion(model, all_shapes, provisional.joint_of, i, j, user,
+                         lambda a, b: _reference_distance(gm, gd, a, b))
+        if why is None:
+            pairs.append((i, j))
+        elif why != "two environment shapes" and not (why == "same rigid body" and all_shapes[i].link ==
+                                                      all_shapes[j].link):
+            allowed[_link_key(all_shapes[i], all_shapes[j])] = why
     for a, b in pairs:  # a link pair with one checked shape pair is not "allowed"
-        allowed.pop(tuple(sorted((all_shapes[a].link or all_shapes[a].name, all_shapes[b].link or all_shapes[b].name))),
-                    None)
+        allowed.pop(_link_key(all_shapes[a], all_shapes[b]), None)
     return CollisionGeometry(robot, tuple(all_shapes), np.array(pairs, dtype=int).reshape(-1, 2),
-                             tuple((a, b, r) for (a, b), r in sorted(allowed.items())), frozenset(intended), source)
+                             tuple((a, b, r) for (a, b), r in sorted(allowed.items())), frozenset(intended),
+                             own.source, own.unchecked)
+
+
+def _link_key(a: Shape, b: Shape) -> tuple[str, str]:
+    return tuple(sorted((a.link or a.name, b.link or b.name)))  # type: ignore[return-value]

@@ -141,4 +141,6 @@ def _shape_radius(shape: Any) -> float:
         return 0.5 * float(np.linalg.norm(shape.size))
     if shape.kind == "ellipsoid":
         return float(np.max(shape.size))
+    if shape.kind == "convex":  # vertices in the parent frame, placed at its origin
+        return float(np.max(np.linalg.norm(shape.points, axis=1)))
     return math.inf

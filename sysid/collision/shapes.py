@@ -1,4 +1,4 @@
-"""Collision shapes: capsules, spheres, boxes and half-spaces, read from a small YAML mapping.
+"""Collision shapes: capsules, spheres, boxes, half-spaces and convex hulls, read from a small YAML mapping.
 
 A shape is attached to a link of the robot (its pose in the link frame) or, for an
 environment shape, to the world (the robot's base frame). The YAML forms, lengths in metres,
@@ -9,6 +9,14 @@ angles in degrees::
     {name: chest, box: {size: [0.2, 0.26, 0.5], center: [0, 0, 0.2], rpy_deg: [0, 0, 0]}}
     {name: table, plane: {normal: [0, 0, 1], offset: -0.3}}     # solid where normal·x <= offset
     {name: body, ellipsoid: {radii: [0.15, 0.25, 2.0], center: [0.4, 0, 0]}}   # semi-axes along x, y, z
+    {name: forearm, mesh: {file: meshes/forearm.stl, scale: [1, 1, 1], center: [0, 0, 0], rpy_deg: [0, 0, 0]}}
+    {name: tool, convex: {points: [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]}}
+
+A ``mesh`` is checked as its convex hull (coal's qhull), from its file (STL, OBJ, DAE: what
+coal's assimp reads) found as a URDF mesh is (:class:`sysid.model.meshes.MeshResolver`:
+``package://``, relative to the YAML or URDF, ``file://``); ``scale`` multiplies the file's
+coordinates, ``center`` and ``rpy_deg`` place it in the link frame. A ``convex`` is the hull of
+the points given. Both become a shape of kind ``convex`` holding the hull's vertices.
 
 A capsule is the set of points within ``radius`` of the segment ``from → to``; the plane is a
 half-space (everything on the side opposite the normal is solid). :meth:`Shape.coal_geometry`
@@ -17,21 +25,28 @@ and :meth:`Shape.placement` give what coal and pinocchio need.
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from sysid.errors import FileFormatError, InputError
 
-__all__ = ["KINDS", "Shape", "parse_shape", "rpy_matrix"]
+__all__ = ["KINDS", "OPTIONAL", "Shape", "convex_hull", "mesh_hull", "parse_shape", "rpy_matrix"]
 
 #: The shape kinds and their required keys.
 KINDS: dict[str, tuple[str, ...]] = {"capsule": ("radius", "from", "to"), "sphere": ("radius", "center"),
                                      "box": ("size", "center"), "plane": ("normal", "offset"),
-                                     "ellipsoid": ("radii", "center")}
+                                     "ellipsoid": ("radii", "center"), "convex": ("points",),
+                                     "mesh": ("file",)}
+
+#: Optional keys per kind.
+OPTIONAL: dict[str, frozenset[str]] = {"box": frozenset({"rpy_deg"}),
+                                       "mesh": frozenset({"scale", "center", "rpy_deg"})}
 
 
 def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -41,6 +56,46 @@ def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                      [-sp, cp * sr, cp * cr]])
+
+
+def convex_hull(points: np.ndarray) -> Any:
+    """The coal ``Convex`` hull of points (K, 3) [m] (qhull; coal's GJK then walks its vertex graph)."""
+    import coal
+
+    return coal.Convex.convexHull([np.asarray(p, dtype=float) for p in points], False, "Qt")
+
+
+@functools.lru_cache(maxsize=64)
+def _hull_vertices(path: str, mtime_ns: int, scale: tuple[float, float, float]) -> np.ndarray:
+    import coal
+
+    try:
+        mesh = coal.MeshLoader().load(path, np.array(scale, dtype=float))
+    except Exception as exc:  # coal/assimp raise plain RuntimeErrors for unreadable files
+        raise FileFormatError(f"{path}: coal cannot read this mesh ({str(exc).splitlines()[0][:120]}); "
+                              "give an STL, OBJ or DAE file, or describe the link with shapes") from None
+    if mesh.num_vertices < 4:
+        raise FileFormatError(f"{path}: the mesh has {mesh.num_vertices} vertices, a convex hull needs 4; "
+                              "describe the link with shapes instead")
+    mesh.buildConvexHull(False, "Qt")
+    hull = np.array(mesh.convex.points(), dtype=float)
+    hull.setflags(write=False)
+    return hull
+
+
+def mesh_hull(path: str | Path, scale: np.ndarray | None = None, rotation: np.ndarray | None = None,
+              translation: np.ndarray | None = None) -> np.ndarray:
+    """Vertices (K, 3) [m] of a mesh file's convex hull, scaled, then placed by ``rotation·v + translation``.
+
+    Raises:
+        FileFormatError: coal cannot read the file, or it has fewer than 4 vertices.
+    """
+    path = Path(path)
+    sc = (1.0, 1.0, 1.0) if scale is None else tuple(float(v) for v in scale)
+    hull = _hull_vertices(str(path.resolve()), path.stat().st_mtime_ns, sc)  # cached: one qhull per file and scale
+    rot = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+    xyz = np.zeros(3) if translation is None else np.asarray(translation, dtype=float)
+    return hull @ rot.T + xyz
 
 
 def _axis_rotation(axis: np.ndarray) -> np.ndarray:
@@ -61,10 +116,12 @@ class Shape:
         kind: one of :data:`KINDS`.
         link: the link it is rigidly attached to; None for an environment shape (world frame).
         radius: capsule or sphere radius [m].
-        points: capsule end points ``from``, ``to`` (2, 3) [m]; a sphere's or box's centre (1, 3) [m].
+        points: capsule end points ``from``, ``to`` (2, 3) [m]; a sphere's or box's centre (1, 3) [m];
+            a convex hull's vertices (K, 3) [m] in the parent frame.
         size: box edge lengths, or ellipsoid semi-axes (3,) [m].
         rotation: box orientation (3, 3) in its frame.
         normal: plane unit normal (3,); offset: plane offset [m] (solid where normal·x <= offset).
+        file: the mesh file a convex hull was computed from ("" for the other kinds).
     """
 
     name: str
@@ -76,9 +133,10 @@ class Shape:
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     offset: float = 0.0
+    file: str = ""
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
+        if self.kind not in KINDS or self.kind == "mesh":
             raise InputError(f"shape {self.name!r}: kind must be one of {list(KINDS)}, got {self.kind!r}")
         if self.kind in ("capsule", "sphere") and not (math.isfinite(self.radius) and self.radius > 0):
             raise InputError(f"shape {self.name!r}: radius must be > 0 m, got {self.radius!r}")
@@ -86,6 +144,10 @@ class Shape:
             raise InputError(f"shape {self.name!r}: box size must be 3 lengths > 0 m, got {list(self.size)}")
         if self.kind == "plane" and not (abs(np.linalg.norm(self.normal) - 1.0) < 1e-9 and math.isfinite(self.offset)):
             raise InputError(f"shape {self.name!r}: plane needs a unit normal and a finite offset")
+        if self.kind == "convex" and (np.ndim(self.points) != 2 or np.shape(self.points)[0] < 4
+                                      or np.shape(self.points)[1] != 3):
+            raise InputError(f"shape {self.name!r}: a convex hull needs at least 4 points (K, 3), got "
+                             f"shape {np.shape(self.points)}")
         if not np.all(np.isfinite(self.points)):
             raise InputError(f"shape {self.name!r}: non-finite position")
 
@@ -119,6 +181,8 @@ class Shape:
             return coal.Box(*map(float, self.size))
         if self.kind == "ellipsoid":
             return coal.Ellipsoid(*map(float, self.size))
+        if self.kind == "convex":
+            return convex_hull(self.points)
         return coal.Halfspace(np.asarray(self.normal, dtype=float), float(self.offset))
 
     def extent(self) -> float:
@@ -131,6 +195,8 @@ class Shape:
             return float(np.linalg.norm(self.points[0]) + 0.5 * np.linalg.norm(self.size))
         if self.kind == "ellipsoid":
             return float(np.linalg.norm(self.points[0]) + np.max(self.size))
+        if self.kind == "convex":
+            return float(np.max(np.linalg.norm(self.points, axis=1)))
         return math.inf
 
     def to_dict(self) -> dict:
@@ -145,6 +211,8 @@ class Shape:
         elif self.kind == "box":
             out.update(size=list(map(float, self.size)), center=self.points[0].tolist(),
                        rotation=np.asarray(self.rotation).tolist())
+        elif self.kind == "convex":
+            out.update(file=self.file, n_vertices=int(len(self.points)))
         else:
             out.update(normal=list(map(float, self.normal)), offset=self.offset)
         return out
@@ -170,7 +238,8 @@ def _number(value: Any, what: str) -> float:
     return out
 
 
-def parse_shape(entry: Any, where: str, link: str | None = None, default_name: str = "shape") -> Shape:
+def parse_shape(entry: Any, where: str, link: str | None = None, default_name: str = "shape",
+                resolve: Callable[[str], Path | None] | None = None) -> Shape:
     """One shape from its YAML mapping (see the module docstring).
 
     Args:
@@ -178,9 +247,10 @@ def parse_shape(entry: Any, where: str, link: str | None = None, default_name: s
         where: file and position for messages (e.g. ``env.yaml: environment[2]``).
         link: the link it is attached to (None: the world).
         default_name: name when the entry has none.
+        resolve: finds a ``mesh`` entry's file (``MeshResolver.resolve``); None: meshes are refused.
 
     Raises:
-        InputError: not a mapping, no or several kinds, a missing or bad field.
+        InputError: not a mapping, no or several kinds, a missing or bad field, a mesh not found.
     """
     if not isinstance(entry, Mapping):
         raise FileFormatError(f"{where}: a shape is a mapping like {{name: table, plane: {{normal: [0, 0, 1], "
@@ -193,13 +263,15 @@ def parse_shape(entry: Any, where: str, link: str | None = None, default_name: s
     spec = entry[kind]
     if not isinstance(spec, Mapping):
         raise FileFormatError(f"{where}: {kind} needs a mapping of {list(KINDS[kind])}")
-    allowed = set(KINDS[kind]) | ({"rpy_deg"} if kind == "box" else set())
+    optional = OPTIONAL.get(kind, frozenset())
     missing = [k for k in KINDS[kind] if k not in spec]
-    extra = sorted(set(spec) - allowed)
+    extra = sorted(set(spec) - set(KINDS[kind]) - optional)
     if missing or extra:
-        raise FileFormatError(f"{where}: {kind} needs {list(KINDS[kind])}" + (" (and optional rpy_deg)" if kind == "box"
-                         else "") + f"; missing {missing}, unknown {extra}")
+        raise FileFormatError(f"{where}: {kind} needs {list(KINDS[kind])}" + (f" (and optional {sorted(optional)})"
+                              if optional else "") + f"; missing {missing}, unknown {extra}")
     name = str(entry.get("name", default_name))
+    if kind in ("mesh", "convex"):
+        return _parse_hull(kind, spec, name, where, link, resolve)
     if kind == "capsule":
         pts = np.vstack([_vector(spec["from"], 3, f"{where}: capsule.from"), _vector(spec["to"], 3, f"{where}: capsule.to")])
         return Shape(name, kind, link, radius=_number(spec["radius"], f"{where}: capsule.radius"), points=pts)
@@ -218,3 +290,26 @@ def parse_shape(entry: Any, where: str, link: str | None = None, default_name: s
     if norm < 1e-12:
         raise FileFormatError(f"{where}: plane.normal must not be zero")
     return Shape(name, kind, link, normal=normal / norm, offset=_number(spec["offset"], f"{where}: plane.offset") / norm)
+
+
+def _parse_hull(kind: str, spec: Mapping, name: str, where: str, link: str | None,
+                resolve: Callable[[str], Path | None] | None) -> Shape:
+    """A ``convex`` (points given) or ``mesh`` (the hull of a file) entry as a shape of kind ``convex``."""
+    if kind == "convex":
+        try:
+            pts = np.array(spec["points"], dtype=float)
+        except (TypeError, ValueError):
+            pts = np.zeros((0, 0))
+        if pts.ndim != 2 or pts.shape[1:] != (3,) or len(pts) < 4 or not np.all(np.isfinite(pts)):
+            raise FileFormatError(f"{where}: convex.points must be at least 4 points [x, y, z] in m, got "
+                                  f"{spec['points']!r}"[:300])
+        return Shape(name, "convex", link, points=np.array(convex_hull(pts).points(), dtype=float))
+    filename = str(spec["file"])
+    path = None if resolve is None else resolve(filename)
+    if path is None:
+        raise FileFormatError(f"{where}: mesh file {filename!r} not found (relative paths start at the YAML's "
+                              "folder; package:// needs --package-dir or ROS_PACKAGE_PATH)")
+    scale = _vector(spec.get("scale", [1, 1, 1]), 3, f"{where}: mesh.scale")
+    rot = rpy_matrix(np.radians(_vector(spec.get("rpy_deg", [0, 0, 0]), 3, f"{where}: mesh.rpy_deg")))
+    center = _vector(spec.get("center", [0, 0, 0]), 3, f"{where}: mesh.center")
+    return Shape(name, "convex", link, points=mesh_hull(path, scale, rot, center), file=str(path))

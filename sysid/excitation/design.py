@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import Any
 
 from sysid.errors import InputError
 from sysid.collision.clearance import ClearanceReport, check_clearance
@@ -69,6 +70,8 @@ class ExcitationResult:
         started_from: the optimiser's initial preset (``paper`` or ``random``), else None.
         clearance: the collision check of those samples (:func:`sysid.collision.check_clearance`), or None.
         clearance_margin: the clearance the optimiser kept [m] (None: not constrained).
+        geometry_inputs: what the collision geometry was built from beyond the robot
+            (``collision``: a collision YAML, ``package_dirs``, ``environment``), for the report.
     """
 
     robot: str
@@ -84,6 +87,7 @@ class ExcitationResult:
     started_from: str | None = None
     clearance: ClearanceReport | None = None
     clearance_margin: float | None = None
+    geometry_inputs: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
@@ -112,10 +116,12 @@ class ExcitationResult:
             out["optimization"] = {**self.optimization.to_dict(), "started_from": self.started_from}
         if self.clearance is not None:
             pair, when = self.clearance.closest
-            out.update(min_clearance_m=self.clearance.min_clearance, min_clearance_pair=pair,
-                       min_clearance_time_s=when, clearance_ok=self.clearance.ok,
-                       clearance_margin_m=self.clearance_margin, collisions=self.clearance.lines(),
-                       clearance_source=self.clearance.source)
+            c = self.clearance
+            out.update(min_clearance_m=c.min_clearance, min_clearance_pair=pair, min_clearance_time_s=when,
+                       clearance_ok=c.ok, clearance_status=c.status, clearance_threshold_m=c.threshold,
+                       clearance_margin_m=self.clearance_margin, clearance_pairs=len(c.pairs),
+                       clearance_unchecked=len(c.unchecked), clearance_unchecked_elements=list(c.unchecked),
+                       collisions=c.lines(), clearance_source=c.source)
         return out
 
     def metadata(self) -> dict:
@@ -138,22 +144,31 @@ class ExcitationResult:
             "log_det_information": self.quality.log_det,
             "optimization": None if self.optimization is None else self.optimization.to_dict(history=True),
             "clearance_check": None if self.clearance is None else {**self.clearance.to_dict(),
-                                                                    "margin_m": self.clearance_margin},
+                                                                    "margin_m": self.clearance_margin,
+                                                                    **dict(self.geometry_inputs)},
         }
 
 
+#: Amplitude factor per step of :func:`_shrink_to_clearance` and the number of steps (0.97^60 ≈ 0.16).
+SHRINK_FACTOR, SHRINK_STEPS = 0.97, 60
+
+
 def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing, regressor: Regressor,
-                         geometry: CollisionGeometry, model: ClearanceModel, steps: int = 20):
-    """Scale the amplitudes by 0.85 per step until the trajectory collides nowhere (offsets kept).
+                         geometry: CollisionGeometry, model: ClearanceModel, threshold: float):
+    """Scale the amplitudes by :data:`SHRINK_FACTOR` per step until every pair keeps ``threshold`` [m] (offsets kept).
+
+    Small steps: the optimiser keeps the margin on its grid, so a design that misses it between
+    grid points misses it by millimetres and loses little excitation here.
 
     Returns (series, trajectory, limit report, clearance report) of the last try; the clearance
-    report still has violations when even the offsets' pose collides.
+    report still has violations when even the offsets' pose is closer than ``threshold``.
     """
-    for _ in range(steps):
-        series = series.scaled(0.85)
+    for _ in range(SHRINK_STEPS):
+        series = series.scaled(SHRINK_FACTOR)
         trajectory = build_trajectory(series, timing, robot.joints)
-        collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, 0.0, model)
-        if collisions.ok:
+        collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, threshold,
+                                     model)
+        if not collisions.violations:
             break
     return series, trajectory, check_limits(robot, trajectory, regressor), collisions
 
@@ -200,7 +215,8 @@ def design_excitation(
         time_limit_s: optimiser wall-time safety limit [s] (``optimized``): it only cuts the
             optimisation short, with a warning; the optimiser stops on ``max_iter`` or its tolerance.
         clearance: clearance [m] the optimiser keeps between the checked collision pairs
-            (``optimized``); None: no collision constraint (the result is still checked).
+            (``optimized``) and the threshold every preset's result is checked against (the same
+            number); None: no collision constraint, the result is checked for contact only.
         collision: the robot's collision geometry (default :func:`sysid.collision.collision_geometry`).
         max_iter: optimiser iterations per start and stage (``optimized``; default
             :func:`sysid.excitation.optimize.default_max_iter`: 60 up to 6 joints, 30 for 12).
@@ -266,12 +282,15 @@ def design_excitation(
     # optimization.final is excitation_quality() of this very trajectory: one function for every preset
     quality = (optimization.final if optimization is not None
                else excitation_quality(regressor, base_parameters(regressor), trajectory))
-    # every preset's samples are checked for collisions (contact of the modelled shapes is refused);
-    # random and optimised series (not the paper's) are shrunk towards their offsets until clear
-    collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, 0.0, cmodel)
-    if not collisions.ok and preset != "paper" and clearance is not None:
+    # every preset's samples are checked against the clearance asked for (the optimiser's margin:
+    # one number); random and optimised series (not the paper's) are shrunk towards their offsets
+    # until they keep it. Contact is refused at writing; a clearance missed is reported as missed.
+    threshold = 0.0 if clearance is None else float(clearance)
+    collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, threshold,
+                                 cmodel)
+    if collisions.violations and preset != "paper" and clearance is not None:
         series, trajectory, report, collisions = _shrink_to_clearance(robot, series, timing, regressor, geometry,
-                                                                      cmodel)
+                                                                      cmodel, threshold)
         quality = excitation_quality(regressor, base_parameters(regressor), trajectory)
         if optimization is not None:
             optimization = replace(optimization, final=quality)

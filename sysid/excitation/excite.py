@@ -12,7 +12,8 @@ from sysid.excitation.design import DEFAULT_PERIODS, DEFAULT_RATE_HZ, Excitation
 from sysid.excitation.io import write_excitation
 from sysid.model.robot import RobotSpec
 
-__all__ = ["MAX_CONDITION_NUMBER", "MIN_RANGE_DEG", "excite", "excitation_failures", "format_summary"]
+__all__ = ["MAX_CONDITION_NUMBER", "MIN_RANGE_DEG", "clearance_line", "excite", "excitation_failures",
+           "format_summary"]
 
 # A trajectory that does not excite is refused, not written with "limits: ok". The paper's
 # preset on ever6 has κ 532 and the presets 20-100; a κ of 1e4 leaves a base direction 1e4
@@ -42,7 +43,7 @@ def excitation_failures(result: ExcitationResult) -> list[str]:
 def excite(
     robot: RobotSpec,
     output: str | Path,
-    preset: str = "paper",
+    preset: str | None = None,
     *,
     periods: int = DEFAULT_PERIODS,
     rate: float = DEFAULT_RATE_HZ,
@@ -58,17 +59,23 @@ def excite(
     plot: str | Path | None = None,
     clearance: float | None = DEFAULT_CLEARANCE_M,
     environment: str | Path | None = None,
+    collision: str | Path | None = None,
+    package_dirs: tuple[str | Path, ...] = (),
 ) -> ExcitationResult:
     """Design an excitation and write ``output`` (CSV) and the JSON beside it; optionally a PNG.
 
     Arguments are those of :func:`sysid.excitation.design_excitation`, plus:
 
     Args:
+        preset: ``paper``, ``optimized`` or ``random``; None: the robot's default
+            (:func:`sysid.excitation.presets.default_preset`: ``optimized`` without a paper preset).
         output: the CSV path (``traj.csv``; ``traj.json`` goes beside it).
         force: write even a trajectory that violates a limit or does not excite.
         plot: optional PNG path for :func:`sysid.excitation.plot.save_plot` (drawn after writing).
         clearance: margin [m] the optimiser keeps between collision pairs (None: unconstrained).
         environment: an ``env.yaml`` of world shapes (:func:`sysid.collision.load_environment`).
+        collision: a collision YAML replacing or extending the robot's own shapes (``--collision``).
+        package_dirs: folders holding the packages ``package://`` mesh URIs name (``--package-dir``).
 
     Returns:
         The design; its trajectory's ``source`` is the CSV written, so a recording made from the
@@ -86,12 +93,19 @@ def excite(
         raise OutputPathError(f"--plot {plot}: expected a .png path, e.g. --plot traj.png")
     from sysid.collision import collision_geometry, load_environment
 
+    from sysid.excitation.presets import default_preset
+
+    preset = default_preset(robot) if preset is None else preset
     shapes, intended = load_environment(environment) if environment is not None else ([], [])
-    geometry = collision_geometry(robot, shapes, intended=intended)
+    geometry = collision_geometry(robot, shapes, collision, intended=intended, package_dirs=package_dirs)
     result = design_excitation(robot, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
                                window_s=window_s, seed=seed, time_limit_s=time_limit_s, max_iter=max_iter,
                                starts=starts, workers=workers,
                                clearance=clearance, collision=geometry)
+    result = replace(result, geometry_inputs=(
+        ("collision_file", None if collision is None else str(Path(collision).resolve())),
+        ("package_dirs", [str(Path(d).resolve()) for d in package_dirs]),
+        ("environment_file", None if environment is None else str(Path(environment).resolve()))))
     failures = excitation_failures(result)
     if failures and not force:
         from sysid.errors import SolverError
@@ -143,10 +157,20 @@ def format_summary(result: ExcitationResult) -> str:
                      f"{_pct(u['torque']):>6}")
     lines.append("limits: ok" if result.limits.ok else f"limits: {len(result.limits.violations)} violation(s)")
     if result.clearance is not None:
-        c = result.clearance
-        pair, when = c.closest
-        margin = "" if result.clearance_margin is None else f", optimiser margin {1000 * result.clearance_margin:.0f} mm"
-        lines.append(f"clearance: min {1000 * c.min_clearance:.1f} mm ({pair} at t={when:.2f} s, {len(c.pairs)} pairs"
-                     f"{margin}): " + ("ok" if c.ok else f"{len(c.violations)} collision(s)") if pair else
-                     "clearance: no collision geometry")
+        lines.append(clearance_line(result))
     return "\n".join(lines)
+
+
+def clearance_line(result: ExcitationResult) -> str:
+    """The summary's clearance line: minimum, closest pair, pairs checked, the threshold and the verdict.
+
+    The threshold is the optimiser's margin (one number, ``--clearance``); what was not checked
+    is counted, and a geometry with nothing checked is never "ok".
+    """
+    c = result.clearance
+    if c is None:
+        return "clearance: not checked"
+    pair, when = c.closest
+    margin = "" if result.clearance_margin is None else f"optimiser margin = check threshold {1000 * c.threshold:.0f} mm, "
+    where = f"min {1000 * c.min_clearance:.1f} mm ({pair} at t={when:.2f} s, " if pair else "no pair checked ("
+    return f"clearance: {where}{len(c.pairs)} pairs, {margin}{len(c.unchecked)} unchecked): {c.verdict()}"

@@ -60,7 +60,7 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
         )
         error.violations = tuple(lines)  # type: ignore[attr-defined]  # one line per violation, for the CLI
         raise error
-    collides = result.clearance is not None and not result.clearance.ok
+    collides = result.clearance is not None and result.clearance.collides
     if collides and not force:
         from sysid.collision.clearance import clearance_refusal
 

@@ -31,7 +31,7 @@ from sysid.regressor.regressor import Regressor
 
 __all__ = [
     "PAPER_OMEGA_F", "PAPER_HARMONICS", "PAPER_A_DEG_S", "PAPER_B_DEG_S", "PAPER_Q0_DEG",
-    "paper_series", "random_series", "shrink_to_limits", "DEFAULT_OMEGA_F", "DEFAULT_HARMONICS",
+    "default_preset", "paper_series", "random_series", "shrink_to_limits", "DEFAULT_OMEGA_F", "DEFAULT_HARMONICS",
 ]
 
 #: Table 1: fundamental frequency [rad/s].
@@ -46,6 +46,19 @@ PAPER_Q0_DEG: dict[int, float] = {1: 10.0, 2: 40.0, 4: 40.0}
 #: Defaults of the other presets: the paper's frequency and harmonic count.
 DEFAULT_OMEGA_F: float = PAPER_OMEGA_F
 DEFAULT_HARMONICS: int = PAPER_HARMONICS
+
+def default_preset(robot: RobotSpec) -> str:
+    """The excitation preset ``sysid excite`` uses without ``--preset``: the robot's registry decides.
+
+    ``paper`` when the registry entry lists it and every identified joint plays one of the
+    paper's joints; ``optimized`` otherwise (any URDF, or a joint selection the paper does not cover).
+    """
+    try:
+        paper_series(robot)
+    except InputError:
+        return "optimized"
+    return "paper"
+
 
 def paper_series(robot: RobotSpec) -> FourierSeries:
     """The paper's excitation (Tables 1–2) for the robot's identified joints.

@@ -67,7 +67,7 @@ def run_scenario_command(spec: ScenarioSpec, output: str | Path | None, force: b
     clearance = scenario_clearance(result)
     if clearance is not None:
         summary["clearance"] = clearance.to_dict()
-        if not clearance.ok and not force and output is not None:
+        if clearance.collides and not force and output is not None:
             raise clearance_refusal(clearance, f"scenario {spec.name} on {spec.robot!r}", "pass --force to write it")
     if output is not None:
         write_dataset(scenario_dataset(result), output)
