@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import (JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg, load_robot_from_cli,
+                              print_json)
 from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
                                    DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
@@ -154,6 +155,11 @@ def export(
                                                      "not physically consistent as identified (warned).")] = False,
     merge: Annotated[Path | None, typer.Option("--merge", help="mjcf: an existing MJCF whose geometry is kept and "
                                                "whose dynamics are replaced.")] = None,
+    copy_meshes: Annotated[bool, typer.Option("--copy-meshes", help="urdf/mjcf: copy the meshes into "
+                                              "<output stem>_meshes/ beside the output, named relatively.")] = False,
+    package_dir: PackageDirOpt = None,
+    force: Annotated[bool, typer.Option("--force", help="urdf/mjcf: write the export even when MuJoCo does not "
+                                        "load it.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Export identified parameters as JSON, YAML, an identified URDF or a MuJoCo MJCF."""
@@ -163,13 +169,21 @@ def export(
     inputs = (params,) if merge is None else (params, merge)
     output = check_output(default_export_path(params, fmt) if output is None else output, inputs=inputs,
                           example=default_export_path(params, fmt).name)
-    summary = export_params(params, fmt, output, allow_inconsistent=allow_inconsistent, merge=merge)
+    summary = export_params(params, fmt, output, allow_inconsistent=allow_inconsistent, merge=merge,
+                            copy_meshes=copy_meshes, package_dirs=tuple(package_dir or ()), force=force)
     if json_out:
         print_json(summary)
     else:
         typer.echo(f"wrote {summary['output']} ({summary['format']})")
         for line in summary.get("not_expressible", []):
             typer.echo(f"  not expressible in MuJoCo: {line}")
+        for line in summary.get("dropped_lines", []):
+            typer.echo(f"  DROPPED {line}")
+        if summary.get("mesh_folder"):
+            typer.echo(f"  copied {len(summary['copied_meshes'])} mesh(es) into {summary['mesh_folder']}")
+        for load in summary.get("loads", []):
+            typer.echo(f"  loads in {load['engine']}: " + ", ".join(f"{v} {k}" for k, v in load["counts"].items())
+                       if load["ok"] else f"  DOES NOT LOAD in {load['engine']} (written with --force): {load['error']}")
 
 
 def warn_partials(paths: list[Path]) -> None:

@@ -276,8 +276,9 @@ def clearance_refusal(report: ClearanceReport, what: str, fix: str) -> LimitViol
         what: the refused thing, e.g. ``"trajectory for 'ever6' (preset optimized)"``.
         fix: what would fix it, e.g. ``"use --preset optimized or pass --force"``.
     """
-    lines = report.lines()
-    what_happens = ("collides" if report.threshold == 0 else
+    contact = [v.line() for v in report.violations if v.distance < 0]
+    lines = contact or report.lines()  # a refusal for contact lists the contacts (the worst first)
+    what_happens = ("collides" if contact or report.threshold == 0 else
                     f"comes closer than {report.threshold * 1000:.0f} mm between collision shapes")
     error = LimitViolationError(f"{what} {what_happens} ({len(lines)} violation(s)), first {lines[0]}; "
                                 f"nothing written; {fix}")

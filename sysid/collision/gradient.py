@@ -99,15 +99,18 @@ class ClearanceModel:
             out[k] = self.distances(qk)
         return out
 
-    def gradients(self, q: np.ndarray, which: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def gradients(self, q: np.ndarray, which: np.ndarray | None = None,
+                  distances: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Distances (P,) [m] and gradients (P, nv) [m/rad] at q (nq,); rows outside ``which`` are 0.
 
         Args:
             q: full configuration.
             which: indices of the pairs whose gradient is needed (default all).
+            distances: :meth:`distances` at this very q, just computed (its closest points are
+                reused); None: computed here.
         """
         model, data, gm, gd = self.model, self.data, self.gm, self.gd
-        d = self.distances(q)
+        d = self.distances(q) if distances is None else distances
         pin.computeJointJacobians(model, data, q)
         grad = np.zeros((self.n_pairs, model.nv))
         pairs = self.geometry.pairs
@@ -126,7 +129,9 @@ class ClearanceModel:
                     frames[j] = (jac[:3], jac[3:], np.asarray(data.oMi[j].translation))
                 jv, jw, origin = frames[j]
                 # v_p = v_o + ω × r, so nᵀ v_p = nᵀ J_v q̇ + (r × n)ᵀ J_ω q̇
-                row += sign * (n @ jv + np.cross(point - origin, n) @ jw)
+                r = point - origin
+                rxn = np.array([r[1] * n[2] - r[2] * n[1], r[2] * n[0] - r[0] * n[2], r[0] * n[1] - r[1] * n[0]])
+                row += sign * (n @ jv + rxn @ jw)  # np.cross costs 5x this on 3-vectors
             grad[p] = row
         return d, grad
 

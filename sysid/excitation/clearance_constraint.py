@@ -68,7 +68,7 @@ class ClearanceConstraint:
             d = self.model.distances(x)
             s[k], w = soft_min(d, self.beta)
             which = np.flatnonzero(w > 1e-9)
-            _, g = self.model.gradients(x, which)
+            _, g = self.model.gradients(x, which, d)  # the closest points of this very query
             grad[k] = (w[which] @ g[which])[cols]
         return s, grad
 

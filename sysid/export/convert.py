@@ -16,7 +16,8 @@ FORMATS: tuple[str, ...] = ("json", "yaml", "urdf", "mjcf")
 
 
 def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: str | Path, allow_inconsistent: bool = False,
-                  merge: str | Path | None = None) -> dict:
+                  merge: str | Path | None = None, *, copy_meshes: bool = False,
+                  package_dirs: tuple[str | Path, ...] = (), force: bool = False) -> dict:
     """Convert a params file.
 
     Args:
@@ -26,6 +27,10 @@ def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: s
         allow_inconsistent: URDF/MJCF: write links that are not physically consistent (and
             negative friction) as identified, with a warning, instead of refusing.
         merge: MJCF only: a user's MJCF whose geometry is kept and whose dynamics are replaced.
+        copy_meshes: URDF/MJCF: copy the meshes into ``<output stem>_meshes/`` beside the output
+            and name them relatively (default: absolute paths of the files found).
+        package_dirs: folders holding the packages ``package://`` mesh URIs name (``--package-dir``).
+        force: URDF/MJCF: write the export even when MuJoCo (or pinocchio) does not load it.
 
     Returns:
         A summary: output, format, robot, joints, and for URDF/MJCF what was projected,
@@ -45,11 +50,14 @@ def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: s
         params.save(output, fmt)
         return summary
     robot = params.robot_spec()
+    from sysid.export.meshes import MeshPlacer, MeshResolver
+
+    placer = MeshPlacer(MeshResolver.for_source(params.robot_source or "", package_dirs), Path(output), copy_meshes)
     if fmt == "urdf":
         from sysid.export.urdf_export import write_identified_urdf
 
-        dynamics = write_identified_urdf(robot, params, output, allow_inconsistent)
-        details = {**dynamics.summary(), "warnings": list(dynamics.warnings),
+        dynamics, loads = write_identified_urdf(robot, params, output, allow_inconsistent, placer, force)
+        details = {**dynamics.summary(), **loads, "warnings": list(dynamics.warnings),
                    "not_in_urdf": [t.label for t in FRICTION_TERMS if t.urdf is None or t.urdf[1] != 1.0]
                    + ["Coulomb tanh smoothing"]}
     elif merge is not None:
@@ -59,7 +67,7 @@ def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: s
     else:
         from sysid.export.mjcf_export import write_identified_mjcf
 
-        details = write_identified_mjcf(robot, params, output, allow_inconsistent)
+        details = write_identified_mjcf(robot, params, output, allow_inconsistent, placer, force)
     for message in details["warnings"]:
         warnings.warn(message, stacklevel=2)
     return {**summary, **details}

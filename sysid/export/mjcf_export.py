@@ -24,11 +24,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.export.engine_model import EngineDynamics, engine_dynamics
 from sysid.export.friction_export import export_values, not_exported
-from sysid.export.meshes import MUJOCO_MESH_SUFFIXES, resolve_mesh, source_folder
+from sysid.export.meshes import MeshPlacer, MeshResolver
 from sysid.regressor.identified import IdentifiedModel
 from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
@@ -81,7 +80,7 @@ def joint_dynamics_attributes(params: IdentifiedModel, dynamics: EngineDynamics,
     return out
 
 
-def _geometry(link: ET.Element, placement: pin.SE3, folder: Path | None, assets: ET.Element,
+def _geometry(link: ET.Element, placement: pin.SE3, placer: MeshPlacer, assets: ET.Element,
               skipped: list[str]) -> list[ET.Element]:
     """MJCF geoms of a URDF link's collision and visual elements, in the body frame."""
     from sysid.export.urdf_export import _origin  # same origin parsing
@@ -105,14 +104,13 @@ def _geometry(link: ET.Element, placement: pin.SE3, folder: Path | None, assets:
             elif shape.tag == "sphere":
                 attrs.update(type="sphere", size=fmt(float(shape.get("radius"))))
             elif shape.tag == "mesh":
-                name = shape.get("filename", "")
-                path = resolve_mesh(name, folder)
-                if path is None or path.suffix.lower() not in MUJOCO_MESH_SUFFIXES:
-                    skipped.append(f"{link.get('name')} {kind} mesh {name}"
-                                   + (" (not found)" if path is None else " (format MuJoCo does not read)"))
+                uri = shape.get("filename", "")
+                placed = placer.place(uri, f"{link.get('name')} {kind}", mujoco_only=True)
+                if placed is None:  # the placer says why (missing or unreadable)
+                    skipped.append(f"{link.get('name')} {kind} mesh {uri}")
                     continue
                 mesh_name = f"mesh_{len(assets)}"
-                mesh_attrs = {"name": mesh_name, "file": str(path.resolve())}
+                mesh_attrs = {"name": mesh_name, "file": placed}
                 if shape.get("scale"):
                     mesh_attrs["scale"] = shape.get("scale")
                 ET.SubElement(assets, "mesh", **mesh_attrs)
@@ -139,7 +137,8 @@ def _payload_body(model, bodies: dict, link: PayloadLink) -> None:
                   diaginertia=fmt(link.principal_moments), quat=fmt([axes.w, axes.x, axes.y, axes.z]))
 
 
-def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = False) -> tuple[str, dict]:
+def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = False,
+                    placer: MeshPlacer | None = None) -> tuple[str, dict]:
     """MJCF text of the identified robot and a summary (projection, skipped geometry, what
     MuJoCo cannot express).
 
@@ -147,6 +146,7 @@ def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
         robot: the :class:`sysid.model.RobotSpec` of the fit (``params.robot_spec()``).
         params: the identified parameters.
         allow_inconsistent: write non-physical links as identified (MuJoCo will refuse them).
+        placer: where the meshes go (default: absolute paths of the files found).
 
     Raises:
         InputError: a link is not physical (see :func:`sysid.export.engine_model.engine_dynamics`).
@@ -161,7 +161,7 @@ def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
     world = ET.SubElement(root, "worldbody")
     urdf = ET.fromstring(robot.urdf)
     urdf_links = {link.get("name"): link for link in urdf.findall("link")}
-    folder = source_folder(params.robot_source or "")
+    placer = placer or MeshPlacer(MeshResolver.for_source(params.robot_source or ""), Path("identified.xml"))
     skipped: list[str] = []
     bodies = {0: world}
     by_joint = {name: k for k, name in enumerate(params.joints)}
@@ -181,7 +181,7 @@ def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
         ET.SubElement(body, "joint", name=name, type=kind, axis=fmt(axis), **attrs[name]["joint"])
     for frame in model.frames:
         if frame.type == pin.FrameType.BODY and frame.name in urdf_links:
-            for geom in _geometry(urdf_links[frame.name], frame.placement, folder, assets, skipped):
+            for geom in _geometry(urdf_links[frame.name], frame.placement, placer, assets, skipped):
                 bodies[frame.parentJoint].append(geom)
     payload = payload_from_params(params)
     if payload is not None:  # issue 18: a fitted load as its own body, fixed to its link
@@ -209,9 +209,18 @@ def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
     return ET.tostring(root, encoding="unicode"), summary
 
 
-def write_identified_mjcf(robot, params: IdentifiedModel, path: str | Path,
-                          allow_inconsistent: bool = False) -> dict:
-    """Write :func:`identified_mjcf` atomically; returns its summary."""
-    text, summary = identified_mjcf(robot, params, allow_inconsistent)
-    atomic_write_text(path, text + "\n")
-    return summary
+def write_identified_mjcf(robot, params: IdentifiedModel, path: str | Path, allow_inconsistent: bool = False,
+                          placer: MeshPlacer | None = None, force: bool = False) -> dict:
+    """Write :func:`identified_mjcf` once MuJoCo loads it (:func:`sysid.export.loadable.write_loadable`).
+
+    Returns:
+        Its summary, with the load summary (engine, meshes dropped and copied).
+
+    Raises:
+        ModelError: MuJoCo does not load it and ``force`` is False (nothing written).
+    """
+    from sysid.export.loadable import write_loadable
+
+    placer = placer or MeshPlacer(MeshResolver.for_source(params.robot_source or ""), Path(path))
+    text, summary = identified_mjcf(robot, params, allow_inconsistent, placer)
+    return {**summary, **write_loadable(path, text + "\n", "mjcf", placer, force)}

@@ -12,7 +12,10 @@ inputs' sha256, RMSE) and what URDF cannot hold (armature, torque offset, the Co
 smoothing); params.json or the MJCF export carries those. A ``<mujoco><compiler>`` element
 (ignored by URDF parsers that do not know it) tells MuJoCo to keep the written inertias
 (``inertiafromgeom="false"``, no balancing), to read mesh paths as written and to skip visual
-meshes; mesh ``package://`` URIs are written as absolute paths where the file is found.
+meshes. Mesh references are rewritten so the export loads from where it is written (absolute
+paths, or copied beside it: :mod:`sysid.export.meshes`); a mesh that cannot be found is dropped
+and named. Elements left empty (a ``<gazebo>`` block, a ``<collision>`` whose mesh was dropped)
+are removed and the text is re-indented (no runs of blank lines).
 """
 
 from __future__ import annotations
@@ -23,10 +26,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from sysid.atomic import atomic_write_text
 from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dynamics
 from sysid.export.friction_export import export_values, not_exported
-from sysid.export.meshes import resolve_mesh, source_folder
+from sysid.export.meshes import MeshPlacer, MeshResolver
 from sysid.regressor.identified import IdentifiedModel
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
@@ -113,13 +115,53 @@ def _mujoco_block(root: ET.Element) -> None:
                             "discardvisual": "true"})
 
 
-def identified_urdf(robot, params: IdentifiedModel, allow_inconsistent: bool = False) -> tuple[str, EngineDynamics]:
+#: Container elements removed when nothing is left in them.
+EMPTY_REMOVED: tuple[str, ...] = ("gazebo", "transmission", "collision", "visual", "geometry", "mujoco")
+
+
+def _place_meshes(root: ET.Element, placer: MeshPlacer) -> None:
+    """Rewrite every ``<mesh filename>`` through ``placer``; drop the element holding a mesh it cannot place."""
+    for link in root.iter("link"):
+        for kind in ("collision", "visual"):
+            for element in link.findall(kind):
+                for mesh in element.iter("mesh"):
+                    placed = placer.place(mesh.get("filename", ""), f"{link.get('name')} {kind}")
+                    if placed is None:
+                        link.remove(element)
+                        break
+                    mesh.set("filename", placed)
+
+
+def _tidy(root: ET.Element) -> None:
+    """Remove emptied container elements (:data:`EMPTY_REMOVED`) and re-indent: no runs of blank lines."""
+    changed = True
+    while changed:
+        changed = False
+        for parent in root.iter():
+            for child in list(parent):
+                if (isinstance(child.tag, str) and child.tag in EMPTY_REMOVED and len(child) == 0
+                        and not (child.text or "").strip()):
+                    parent.remove(child)
+                    changed = True
+    for element in root.iter():
+        if element.text is not None and not element.text.strip():
+            element.text = None
+        if element.tail is not None and not element.tail.strip():
+            element.tail = None
+    ET.indent(root)
+
+
+def identified_urdf(robot, params: IdentifiedModel, allow_inconsistent: bool = False,
+                    placer: MeshPlacer | None = None) -> tuple[str, EngineDynamics]:
     """URDF text of the identified robot, and what was projected or refused.
 
     Args:
         robot: the :class:`sysid.model.RobotSpec` the parameters were fitted on.
         params: the identified parameters.
         allow_inconsistent: write non-physical links as identified (with a warning).
+        placer: where the meshes go (default: absolute paths of the files found from the
+            source URDF's folder, installed packages and ``ROS_PACKAGE_PATH``); its
+            ``dropped`` lists the meshes left out.
 
     Raises:
         InputError: a link is not physical (see :func:`sysid.export.engine_model.engine_dynamics`).
@@ -178,26 +220,41 @@ def identified_urdf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
             joint.remove(element)
         ET.SubElement(joint, "dynamics", **{key: repr(float(v)) for key, v in
                                             export_values("urdf", dynamics.friction[name]).items()})
-    folder = source_folder(params.robot_source or "")
-    for mesh in root.iter("mesh"):
-        path = resolve_mesh(mesh.get("filename", ""), folder)
-        if path is not None:
-            mesh.set("filename", str(path.resolve()))
+    if placer is None:
+        placer = MeshPlacer(MeshResolver.for_source(params.robot_source or ""), Path("identified.urdf"))
+    _place_meshes(root, placer)
     _mujoco_block(root)
     lines = provenance_lines(params, dynamics) + _not_held(params, dynamics)
     if dropped:
         lines.append(f"dropped the source's non-physical inertia of fixed-base link(s) {dropped} (no dynamics on a "
                      "fixed base)")
+    lines += [f"mesh dropped: {line}" for line in placer.dropped]
+    _tidy(root)
     root.insert(0, ET.Comment("\n  " + "\n  ".join(line.replace("--", "- -") for line in lines) + "\n"))
+    ET.indent(root)
     return ET.tostring(root, encoding="unicode"), dynamics
 
 
-def write_identified_urdf(robot, params: IdentifiedModel, path: str | Path,
-                          allow_inconsistent: bool = False) -> EngineDynamics:
-    """Write :func:`identified_urdf` atomically (a fitted payload merged as a fixed link);
-    returns what was projected or allowed."""
+def write_identified_urdf(robot, params: IdentifiedModel, path: str | Path, allow_inconsistent: bool = False,
+                          placer: MeshPlacer | None = None, force: bool = False) -> tuple[EngineDynamics, dict]:
+    """Write :func:`identified_urdf` (a fitted payload merged as a fixed link) once MuJoCo and
+    pinocchio load it (:func:`sysid.export.loadable.write_loadable`).
+
+    Args:
+        placer: where the meshes go (default: absolute paths, as :func:`identified_urdf`).
+        force: write it even when MuJoCo or pinocchio refuse it.
+
+    Returns:
+        What was projected or allowed, and the load summary (engines, meshes dropped and copied).
+
+    Raises:
+        ModelError: MuJoCo or pinocchio do not load it and ``force`` is False (nothing written).
+    """
+    from sysid.export.loadable import write_loadable
     from sysid.export.payload_export import merged_urdf_of  # issue 18: a fitted payload as a fixed link
 
-    text, dynamics = identified_urdf(robot, params, allow_inconsistent)
-    atomic_write_text(path, '<?xml version="1.0"?>\n' + merged_urdf_of(text, params) + "\n")
-    return dynamics
+    placer = placer or MeshPlacer(MeshResolver.for_source(params.robot_source or ""), Path(path))
+    text, dynamics = identified_urdf(robot, params, allow_inconsistent, placer)
+    loads = write_loadable(path, '<?xml version="1.0"?>\n' + merged_urdf_of(text, params) + "\n", "urdf", placer,
+                           force)
+    return dynamics, loads

@@ -67,14 +67,31 @@ def test_urdf_collision_elements(tmp_path):
     assert model.distances(q)[0] < model.distances(np.zeros(2))[0]
 
 
-def test_urdf_mesh_is_refused_or_listed_as_unchecked(tmp_path):
+def test_urdf_mesh_not_found_is_refused_or_listed_as_unchecked(tmp_path):
     text = URDF.replace('<sphere radius="0.03"/>', '<mesh filename="hand.stl"/>')
     with pytest.raises(InputError, match="collision YAML"):
         urdf_collision_shapes(text)
     path = tmp_path / "mesh.urdf"
     path.write_text(text)
     geometry = collision_geometry(load_robot(str(path)))
-    assert "1 mesh/unsupported element(s) NOT checked: l2/collision0 (mesh)" in geometry.source
+    assert geometry.unchecked == (f"l2/collision0: mesh hand.stl: no such file (relative paths start at {tmp_path})",)
+    assert "l2/collision0" not in [s.name for s in geometry.shapes]
+
+
+def test_urdf_mesh_found_is_checked_as_its_convex_hull(tmp_path):
+    # a unit-cube OBJ scaled to a 6 cm cube centred 0.15 m up l2 (where the sphere was): its hull
+    # has the 8 corners; base-l2 at q = 0 is then 0.17 - 0.03 - ... checked, nothing unchecked
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    faces = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+    (tmp_path / "cube.obj").write_text("".join(f"v {x} {y} {z}\n" for x, y, z in corners)
+                                       + "".join("f " + " ".join(map(str, f)) + "\n" for f in faces))
+    path = tmp_path / "mesh.urdf"
+    path.write_text(URDF.replace('<sphere radius="0.03"/>', '<mesh filename="cube.obj" scale="0.06 0.06 0.06"/>'))
+    geometry = collision_geometry(load_robot(str(path)))
+    hull = next(s for s in geometry.shapes if s.name == "l2/collision0")
+    assert geometry.unchecked == () and hull.kind == "convex"
+    assert np.allclose(np.sort(hull.points[:, 2]), np.sort([0.15 + 0.03 * s for s in (-1, 1) * 4]))
+    assert geometry.pair_names() == ["base/collision0 | l2/collision0"]
 
 
 @pytest.mark.parametrize("entry, match", [

@@ -1,0 +1,99 @@
+"""Does a URDF or MJCF file load in MuJoCo, meshes included? And what was in it.
+
+:func:`mujoco_load` compiles the file with ``mujoco.MjModel.from_xml_path`` (which opens every
+mesh file it names, relative paths from the file's folder) and reports the bodies, joints,
+geoms and meshes it holds, or the one-line reason MuJoCo gives for refusing it.
+:func:`pinocchio_load` builds the model and its collision geometry (meshes loaded by coal).
+Export (``sysid export``) and ``sysid check`` both ask these, so what they say was checked
+was really loaded.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["EngineLoad", "mujoco_load", "pinocchio_load"]
+
+
+@dataclass(frozen=True)
+class EngineLoad:
+    """The outcome of loading a model file in one engine.
+
+    Attributes:
+        engine: ``"mujoco 3.x.y"`` or ``"pinocchio 3.x"``.
+        path: the file loaded.
+        ok: it loaded.
+        error: MuJoCo's or pinocchio's reason, one line ("" when it loaded).
+        counts: what it holds (bodies, joints, geoms, meshes; for pinocchio joints and collision objects).
+        mesh_files: the mesh files it opened.
+    """
+
+    engine: str
+    path: str
+    ok: bool
+    error: str = ""
+    counts: dict[str, int] = field(default_factory=dict)
+    mesh_files: tuple[str, ...] = ()
+
+    def line(self) -> str:
+        """One line: what loaded, with its counts, or why not."""
+        if not self.ok:
+            return f"{self.path} does not load in {self.engine}: {self.error}"
+        what = ", ".join(f"{v} {k}" for k, v in self.counts.items())
+        return f"loads in {self.engine}: {what}"
+
+    def to_dict(self) -> dict:
+        """JSON-friendly."""
+        return {"engine": self.engine, "ok": self.ok, "error": self.error or None, "counts": dict(self.counts),
+                "mesh_files": list(self.mesh_files)}
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return (text[0] if text else type(exc).__name__)[:300]
+
+
+def _mesh_files(path: Path) -> tuple[str, ...]:
+    """Mesh file names an MJCF ``<mesh file>`` or URDF ``<mesh filename>`` gives (as written)."""
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return ()
+    names = [m.get("file") or m.get("filename") or "" for m in root.iter("mesh")]
+    return tuple(n for n in names if n)
+
+
+def mujoco_load(path: str | Path) -> EngineLoad:
+    """Load a URDF or MJCF in MuJoCo (never raises for a model MuJoCo refuses)."""
+    import mujoco
+
+    path = Path(path).resolve()
+    engine = f"mujoco {mujoco.__version__}"
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # MuJoCo raises ValueError (and others) with its compiler message
+        return EngineLoad(engine, str(path), False, _first_line(exc))
+    counts = {"bodies": int(model.nbody) - 1, "joints": int(model.njnt), "geoms": int(model.ngeom),
+              "meshes": int(model.nmesh)}
+    return EngineLoad(engine, str(path), True, "", counts, _mesh_files(path))
+
+
+def pinocchio_load(path: str | Path) -> EngineLoad:
+    """Build a URDF's pinocchio model and its collision geometry, meshes included (never raises).
+
+    Mesh file names must be absolute or relative to the URDF's folder (as ``sysid export`` writes them).
+    """
+    import pinocchio as pin
+
+    path = Path(path).resolve()
+    engine = f"pinocchio {pin.__version__}"
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+        geometry = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION,
+                                         package_dirs=[str(path.parent)])
+    except Exception as exc:  # pinocchio raises ValueError/RuntimeError with the parser's message
+        return EngineLoad(engine, str(path), False, _first_line(exc))
+    counts = {"joints": int(model.njoints) - 1, "collision objects": int(geometry.ngeoms)}
+    return EngineLoad(engine, str(path), True, "", counts, _mesh_files(path))
