@@ -113,8 +113,9 @@ def excite(
         raise
     for line in result.limits.lines():  # only reached with --force
         sys.stderr.write(f"sysid: warning: written despite {line}\n")
-    for line in result.clearance.lines() if result.clearance is not None else ():  # only with --force
-        sys.stderr.write(f"sysid: warning: written despite collision {line}\n")
+    for v in result.clearance.violations if result.clearance is not None else ():
+        if v.distance < 0:  # contact: only written with --force (a clearance missed is the exit-3 line below)
+            sys.stderr.write(f"sysid: warning: written despite collision {v.line()}\n")
     c = result.clearance
     for line in c.unchecked if c is not None else ():
         sys.stderr.write(f"sysid: warning: clearance: not checked: {line}\n")

@@ -40,17 +40,32 @@ def test_text_output_and_plot(tmp_path):
 
 
 def test_paper_preset_not_available_on_vsa_torso(tmp_path):
-    result = run_cli("excite", "vsa_torso", "-o", str(tmp_path / "t.csv"))
+    result = run_cli("excite", "vsa_torso", "--preset", "paper", "-o", str(tmp_path / "t.csv"))
     assert_one_line_error(result, "preset 'paper'", "--preset optimized")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_random_preset_on_vsa_torso(tmp_path):
+    # this random design comes 27.8 mm close to the torso box (r_link4) even shrunk 60 times by
+    # 3 % towards its offsets: it cannot keep the default 30 mm, so this run asks for 20 mm
     result = run_cli("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
-                     str(tmp_path / "t.csv"), "--json")
+                     str(tmp_path / "t.csv"), "--json", "--clearance", "0.02")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["limits_ok"] and len(summary["joints"]) == 8
+    assert summary["clearance_status"] == "ok" and summary["min_clearance_m"] >= 0.02
+
+
+def test_random_preset_missing_its_clearance_is_written_and_exits_3(tmp_path):
+    # the same design against the default 30 mm: written (nothing touches), reported as missed, exit 3
+    result = run_cli("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
+                     str(tmp_path / "t.csv"), "--json")
+    assert result.returncode == 3, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["clearance_status"] == "missed" and summary["clearance_ok"] is False
+    assert summary["clearance_threshold_m"] == 0.03 > summary["min_clearance_m"] > 0
+    assert "misses its clearance" in result.stderr and "written despite collision" not in result.stderr
+    assert (tmp_path / "t.csv").is_file()
 
 
 def test_urdf_with_motors_and_joints(tmp_path):
