@@ -17,12 +17,15 @@ def check(
     json_out: JsonOpt = False,
 ) -> None:
     """Check every link's mass, COM, principal moments, triangle inequality and pseudo-inertia, and every joint's
-    friction and armature; exit 2 when something is not physical."""
+    friction and armature; load the file in MuJoCo (and a URDF in pinocchio), meshes included; exit 2 when
+    something is not physical or does not load."""
+    from sysid.model.engine_load import load_everywhere
     from sysid.model.physical import check_model
 
     result = check_model(model)
+    loads = load_everywhere(model, result.format)
     if json_out:
-        print_json(result.to_dict())
+        print_json({**result.to_dict(), "loads": [load.to_dict() for load in loads]})
     else:
         typer.echo(f"{result.model} ({result.format}): {len(result.links)} links with mass, {len(result.joints)} joints")
         typer.echo(f"{'link':24s} {'mass':>10s} {'com [m]':>30s} {'principal moments [kg m2]':>36s} {'triangle':>9s}"
@@ -37,6 +40,12 @@ def check(
             arm = "not in format" if j.armature is None else f"{j.armature:.4g}"
             flag = "" if not j.problems else "  NOT PHYSICAL"
             typer.echo(f"joint {j.joint:18s} damping {j.damping:.4g}  friction {j.friction:.4g}  armature {arm}{flag}")
+        for load in loads:
+            typer.echo(load.line())
+    refused = [load for load in loads if not load.ok]
+    if refused:
+        sys.stderr.write(f"sysid: error: {refused[0].line()}; fix the file (mesh paths are read from its folder)\n")
+        raise typer.Exit(2)
     if not result.physical:
         problems = result.problems
         more = f" (+{len(problems) - 3} more)" if len(problems) > 3 else ""

@@ -126,9 +126,12 @@ def excite(
         typer.echo(format_summary(result))
         typer.echo(f"wrote {output} and {output.with_suffix('.json')}" + (f" and {plot}" if plot else ""))
     if c is not None and c.status == "missed":  # written (no contact), but closer than asked: the goal is missed
+        fix = ("use --preset optimized (it keeps --clearance) or lower --clearance" if result.preset == "paper" else
+               "lower --clearance (a pair the robot's structure holds closer cannot keep it), or try more --starts "
+               "or another --seed")
         sys.stderr.write(f"sysid: error: the trajectory misses its clearance: min {1000 * c.min_clearance:.1f} mm "
-                         f"against {1000 * c.threshold:.0f} mm required ({c.violations[0].line()}); lower "
-                         "--clearance, or re-run with more --starts or another --seed\n")
+                         f"against {1000 * c.threshold:.0f} mm required ({c.violations[0].line()}); written, but "
+                         f"do not run it as a {1000 * c.threshold:.0f} mm design; {fix}\n")
         raise typer.Exit(GOAL_MISSED)
 
 

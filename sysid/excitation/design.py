@@ -160,9 +160,11 @@ def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing
     Small steps: the optimiser keeps the margin on its grid, so a design that misses it between
     grid points misses it by millimetres and loses little excitation here.
 
-    Returns (series, trajectory, limit report, clearance report) of the last try; the clearance
-    report still has violations when even the offsets' pose is closer than ``threshold``.
+    Returns (series, trajectory, limit report, clearance report) of the first try that keeps
+    ``threshold``; when none does (the offsets' pose itself is closer), the least shrunk try
+    that touches nothing (the clearance reported as missed, the excitation kept), else the last.
     """
+    fallback = None
     for _ in range(SHRINK_STEPS):
         series = series.scaled(SHRINK_FACTOR)
         trajectory = build_trajectory(series, timing, robot.joints)
@@ -170,6 +172,11 @@ def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing
                                      model)
         if not collisions.violations:
             break
+        if fallback is None and not collisions.collides:
+            fallback = (series, trajectory, collisions)
+    else:
+        if fallback is not None:
+            series, trajectory, collisions = fallback
     return series, trajectory, check_limits(robot, trajectory, regressor), collisions
 
 

@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["EngineLoad", "mujoco_load", "pinocchio_load"]
+__all__ = ["EngineLoad", "load_everywhere", "mujoco_load", "pinocchio_load"]
 
 
 @dataclass(frozen=True)
@@ -97,3 +97,16 @@ def pinocchio_load(path: str | Path) -> EngineLoad:
         return EngineLoad(engine, str(path), False, _first_line(exc))
     counts = {"joints": int(model.njoints) - 1, "collision objects": int(geometry.ngeoms)}
     return EngineLoad(engine, str(path), True, "", counts, _mesh_files(path))
+
+
+def load_everywhere(model: str | Path, fmt: str) -> list[EngineLoad]:
+    """Every engine load :command:`sysid check` runs on a file: MuJoCo, and pinocchio for a URDF.
+
+    Args:
+        model: the file (a bundled robot name is not a file: nothing is loaded, empty list).
+        fmt: the format :func:`sysid.model.physical.check_model` found (``"urdf"`` or ``"mjcf"``).
+    """
+    path = Path(model)
+    if not path.is_file():
+        return []
+    return [mujoco_load(path)] + ([pinocchio_load(path)] if fmt.lower() == "urdf" else [])

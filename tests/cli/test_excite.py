@@ -46,8 +46,8 @@ def test_paper_preset_not_available_on_vsa_torso(tmp_path):
 
 
 def test_random_preset_on_vsa_torso(tmp_path):
-    # this random design comes 27.8 mm close to the torso box (r_link4) even shrunk 60 times by
-    # 3 % towards its offsets: it cannot keep the default 30 mm, so this run asks for 20 mm
+    # this random design comes 27.8 mm close to the torso box (r_link4) however far it is shrunk
+    # towards its offsets: it cannot keep the default 30 mm, so this run asks for 20 mm
     result = run_cli("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
                      str(tmp_path / "t.csv"), "--json", "--clearance", "0.02")
     assert result.returncode == 0, result.stderr
