@@ -2,8 +2,8 @@
 
 Both return a matplotlib Figure (Agg). The 3-D picture draws every shape of the robot's
 collision geometry at one configuration — capsules as a cylinder with spherical ends, spheres
-and ellipsoids as surfaces, boxes as their edges — with the closest pair in red and the
-segment between its closest points.
+and ellipsoids as surfaces, boxes as their edges, convex hulls of meshes as their faces — with
+the closest pair in red and the segment between its closest points.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def plot_clearance(t: np.ndarray, distances: np.ndarray, pairs: list[str], thres
         ax.plot(t, 1000 * distances[:, p], lw=1.0, label=f"{pairs[p]} (min {1000 * distances[:, p].min():.1f} mm)")
     ax.axhline(1000 * threshold, color="red", lw=1.0, label="contact" if threshold == 0 else "refused below")
     if margin is not None:
-        ax.axhline(1000 * margin, color="grey", ls="--", lw=1.0, label=f"optimiser margin {1000 * margin:.0f} mm")
+        ax.axhline(1000 * margin, color="grey", ls="--", lw=1.0, label=f"asked for {1000 * margin:.0f} mm")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("distance [mm]")
     ax.set_title(title or "Minimum clearance over time (closest pairs)")
@@ -79,6 +79,25 @@ def _box(ax: Any, center: np.ndarray, rot: np.ndarray, size: np.ndarray, color: 
                 ax.plot(*world[[i, j]].T, color=color, lw=1.0)
 
 
+def _hull(ax: Any, points: np.ndarray, color: str) -> None:
+    """A convex hull (K, 3) [m] in the world frame as its translucent faces."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    from scipy.spatial import ConvexHull
+
+    faces = points[ConvexHull(points).simplices]
+    ax.add_collection3d(Poly3DCollection(faces, facecolor=color, edgecolor=color, linewidths=0.1, alpha=0.25))
+
+
+def _view(ax: Any, points: np.ndarray) -> None:
+    """Equal axes around the robot's shapes (hull vertices, other shapes' centres): half-width the
+    farthest point plus 10 cm (a capsule's or sphere's size)."""
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    lim = max(0.2, float(np.max(np.abs(points - centre))) + 0.1)
+    ax.set_xlim(centre[0] - lim, centre[0] + lim)
+    ax.set_ylim(centre[1] - lim, centre[1] + lim)
+    ax.set_zlim(centre[2] - lim, centre[2] + lim)
+
+
 def plot_closest_pose(geometry: Any, q_full: np.ndarray, title: str = "") -> Any:
     """Every collision shape at configuration q_full (nq,), the closest checked pair in red.
 
@@ -97,6 +116,7 @@ def plot_closest_pose(geometry: Any, q_full: np.ndarray, title: str = "") -> Any
     hot = set(map(int, geometry.pairs[closest])) if closest >= 0 else set()
     fig = Figure(figsize=(6.4, 6.0), layout="constrained")
     ax = fig.add_subplot(projection="3d")
+    reach: list[np.ndarray] = []
     for k, shape in enumerate(geometry.shapes):
         m = model.gd.oMg[k]
         rot, pos = np.asarray(m.rotation), np.asarray(m.translation)
@@ -110,6 +130,11 @@ def plot_closest_pose(geometry: Any, q_full: np.ndarray, title: str = "") -> Any
             _sphere(ax, pos, np.minimum(shape.size, [1.0, 1.0, 0.4]), color, rot)
         elif shape.kind == "box":
             _box(ax, pos, rot, np.asarray(shape.size), color)
+        elif shape.kind == "convex":
+            _hull(ax, np.asarray(shape.points) @ rot.T + pos, color)
+        if shape.link is not None:
+            extent = np.asarray(shape.points) @ rot.T + pos if shape.kind == "convex" else pos[None, :]
+            reach.append(extent)
     if closest >= 0:
         res = model.gd.distanceResults[closest]
         p1, p2 = np.asarray(res.getNearestPoint1()), np.asarray(res.getNearestPoint2())
@@ -119,10 +144,5 @@ def plot_closest_pose(geometry: Any, q_full: np.ndarray, title: str = "") -> Any
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_box_aspect((1, 1, 1))
-    lim = 0.7
-    centre = np.mean([np.asarray(model.gd.oMg[k].translation) for k in range(len(geometry.shapes))
-                      if geometry.shapes[k].link is not None], axis=0)
-    ax.set_xlim(centre[0] - lim, centre[0] + lim)
-    ax.set_ylim(centre[1] - lim, centre[1] + lim)
-    ax.set_zlim(centre[2] - lim, centre[2] + lim)
+    _view(ax, np.vstack(reach) if reach else np.zeros((1, 3)))
     return fig
