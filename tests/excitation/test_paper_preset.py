@@ -91,3 +91,16 @@ def test_series_validation_and_vector_round_trip():
     with pytest.raises(InputError, match="finite"):
         FourierSeries(1.0, np.full((1, 1), np.nan), np.ones((1, 1)), np.zeros(1))
     assert not s.a.flags.writeable  # frozen dataclass holds read-only arrays
+
+
+def test_default_preset_is_the_registrys_paper_else_optimized(vsa_torso, ever6, tmp_path):
+    from sysid.excitation.presets import default_preset
+    from sysid.model import load_robot
+
+    from tests.collision.mesh_checks import mesh_urdf
+
+    assert default_preset(ever6) == "paper"  # its registry entry lists the paper's Tables 1-2
+    assert default_preset(vsa_torso) == "optimized"  # registered, but with no paper preset
+    assert default_preset(ever6.select(["r_joint1", "r_joint3"])) == "optimized"  # r_joint3 plays no paper joint
+    arm = load_robot(str(mesh_urdf(tmp_path / "arm.urdf", "hand.stl")))
+    assert default_preset(arm) == "optimized"  # any URDF
