@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import GOAL_MISSED, JsonOpt, MotorsOpt, RobotArg, print_json
+from sysid_cli.common import GOAL_MISSED, CollisionOpt, JsonOpt, MotorsOpt, RobotArg, print_json
 
 __all__ = ["register", "format_reach"]
 
@@ -74,6 +74,7 @@ def reach(
     = None,
     seed: Annotated[int, typer.Option(help="Seed of the measurement noise.")] = 0,
     motors: MotorsOpt = None,
+    collision: CollisionOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Reach a target with one arm in simulation: minimum-jerk plan, joint PID at 8 ms, gravity compensation."""
@@ -88,6 +89,7 @@ def reach(
         bandwidth_hz=DEFAULT_BANDWIDTH_HZ if bandwidth is None else bandwidth,
         integral_time_s=DEFAULT_INTEGRAL_TIME_S if integral_time is None else integral_time,
         truth_seed=DEFAULT_TRUTH_SEED if truth_seed is None else truth_seed, seed=seed,
+        collision=None if collision is None else str(collision),
     )
     result = run(robot, spec, params=params, nominal_gravity=nominal_gravity, motors=motors)
     summary = result.summary()

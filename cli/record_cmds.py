@@ -9,7 +9,8 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import (CollisionOpt, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg,
+                              load_robot_from_cli, print_json)
 
 __all__ = ["register", "Progress"]
 
@@ -112,6 +113,8 @@ def record(
     tau_ext: TauExtOpt = None,
     environment: Annotated[Path | None, typer.Option(
         "--environment", help="YAML of environment shapes the links must not touch (see sysid excite).")] = None,
+    collision: CollisionOpt = None,
+    package_dir: PackageDirOpt = None,
     payload: PayloadOpt = None,
     true_gains: TrueGainsOpt = 0.0,
     quiet: QuietOpt = False,
@@ -147,7 +150,8 @@ def record(
     external = parse_tau_ext(tau_ext, spec.joints)
     progress = Progress(enabled=not quiet and sys.stderr.isatty())
     try:
-        summary = record_sim(spec, trajectory, output, settings, external, progress=progress, environment=environment)
+        summary = record_sim(spec, trajectory, output, settings, external, progress=progress, environment=environment,
+                             collision=collision, package_dirs=tuple(package_dir or ()))
     except KeyboardInterrupt:
         progress.close()
         sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial "

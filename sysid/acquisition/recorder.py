@@ -127,6 +127,8 @@ def record_sim(
     *,
     progress: Callable[[int, int], None] | None = None,
     environment: str | os.PathLike[str] | None = None,
+    collision: str | os.PathLike[str] | None = None,
+    package_dirs: tuple[str | os.PathLike[str], ...] = (),
 ) -> RecordSummary:
     """Record a trajectory on the simulated robot into a dataset MCAP file.
 
@@ -141,6 +143,8 @@ def record_sim(
         progress: called with (samples written, total) after each block.
         environment: an ``env.yaml`` of world shapes the links must not touch (the robot's own
             collision shapes are always checked, :mod:`sysid.collision`).
+        collision: a collision YAML replacing or extending the robot's shapes (``--collision``).
+        package_dirs: folders holding the packages of ``package://`` mesh URIs (``--package-dir``).
 
     Returns:
         The summary of the run.
@@ -156,7 +160,7 @@ def record_sim(
 
     refuse_collisions(robot, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq,
                       f"{trajectory.source or 'trajectory'}", "regenerate it with `sysid excite` (it checks clearance)",
-                      environment)
+                      environment, collision, package_dirs)
     plant = make_plant(robot, settings)
     meta = sim_metadata(robot, plant, settings, trajectory, tau_ext)
     total = n_samples(trajectory, settings)

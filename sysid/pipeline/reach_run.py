@@ -64,6 +64,7 @@ class ReachSpec:
         gains: explicit PID gains for every robot joint; None tunes them from the nominal
             inertia at the start pose.
         truth_seed: seed of the true robot. seed: seed of the measurement noise.
+        collision: a collision YAML replacing or extending the robot's shapes (``--collision``), or None.
 
     Raises:
         InputError: an unknown arm or plan, a bad target, period or tolerance.
@@ -82,6 +83,7 @@ class ReachSpec:
     gains: PIDGains | None = None
     truth_seed: int = DEFAULT_TRUTH_SEED
     seed: int = 0
+    collision: str | None = None
 
     def __post_init__(self) -> None:
         if self.arm not in ARMS:
@@ -279,7 +281,7 @@ def run_reach(robot: RobotSpec, spec: ReachSpec, gravity: GravityCompensation | 
     rates = [np.zeros_like(q_plan), np.zeros_like(q_plan)]
     rates[0][:, arm_idx], rates[1][:, arm_idx] = plan.dq, plan.ddq
     refuse_collisions(robot, plan.t, q_plan, rates[0], rates[1], f"the reach plan to {list(spec.target)}",
-                      "choose another target or start pose")
+                      "choose another target or start pose", collision=spec.collision)
     if spec.gains is None:
         inertia = np.diag(pin.crba(robot.model, robot.model.createData(), q0)).copy()
         gains = PIDGains.tuned(inertia, spec.bandwidth_hz, spec.integral_time_s)

@@ -44,6 +44,15 @@ def _ur5_meshes_checked(folder: Path) -> None:
     assert c["n_unchecked"] == 0 and c["n_pairs"] == 17 and c["min_clearance_m"] >= 0.03 and c["ok"], c
 
 
+def _paper_and_huge_hand(folder: Path) -> None:
+    from sysid.excitation import excite
+    from sysid.model import load_robot
+
+    excite(load_robot("ever6"), folder / "e.csv")  # the paper trajectory: clear of the bundled capsules
+    (folder / "big.yaml").write_text("mode: extend\nlinks:\n  r_link6:\n"
+                                     "    - {name: huge, sphere: {radius: 0.5, center: [0, 0, 0]}}\n")
+
+
 PROBES: list[Probe] = [
     # the paper trajectory (kept unchanged by `--preset optimized --clearance 0.05`, kappa 532.5) keeps
     # 45.0 mm between the chest and the upper-arm head: against 50 mm it is missed, not "ok"
@@ -69,4 +78,9 @@ PROBES: list[Probe] = [
           setup=lambda f: (f / "c.yaml").write_text("links:\n  r_link3:\n    - {name: arm, mesh: {file: arm.stl}}\n"),
           exit_code=2, stderr_has=("mesh file 'arm.stl' not found",), outputs=("t.csv", "t.json"),
           unchanged=("c.yaml",)),
+    # record checks the geometry --collision gives (extended: a 0.5 m sphere on the right hand)
+    Probe("record-collision-yaml-extends-the-geometry", ("record", "ever6", "{tmp}/e.csv", "-o", "{tmp}/r.mcap",
+                                                         "--collision", "{tmp}/big.yaml"),
+          setup=_paper_and_huge_hand, exit_code=2, stderr_has=("collides", "r_link6/huge"),
+          outputs=("r.mcap", "r.mcap.partial"), unchanged=("e.csv", "big.yaml"), slow=True),
 ]
