@@ -42,15 +42,15 @@ def check(
             typer.echo(f"joint {j.joint:18s} damping {j.damping:.4g}  friction {j.friction:.4g}  armature {arm}{flag}")
         for load in loads:
             typer.echo(load.line())
-    refused = [load for load in loads if not load.ok]
-    if refused:
-        sys.stderr.write(f"sysid: error: {refused[0].line()}; fix the file (mesh paths are read from its folder)\n")
-        raise typer.Exit(2)
-    if not result.physical:
+    if not result.physical:  # the physical problem first: it is also why MuJoCo refuses such a file
         problems = result.problems
         more = f" (+{len(problems) - 3} more)" if len(problems) > 3 else ""
         sys.stderr.write(f"sysid: error: {result.model}: not physical: {'; '.join(problems[:3])}{more}; fix the "
                          "inertias or identify them (sysid fit --consistency lmi)\n")
+        raise typer.Exit(2)
+    refused = [load for load in loads if not load.ok]
+    if refused:
+        sys.stderr.write(f"sysid: error: {refused[0].line()}; fix the file (mesh paths are read from its folder)\n")
         raise typer.Exit(2)
 
 

@@ -120,7 +120,7 @@ class ClearanceReport:
 
     def verdict(self) -> str:
         """The status for a summary line, with its threshold and what was not checked."""
-        need = f"{self.threshold * 1000:.0f} mm required"
+        need = "no contact required" if self.threshold == 0 else f"{self.threshold * 1000:.0f} mm required"
         missing = f"{len(self.unchecked)} collision element(s) NOT checked"
         return {"collision": f"{len(self.violations)} collision(s)",
                 "missed": f"MISSED: {len(self.violations)} run(s) closer than {need}",
