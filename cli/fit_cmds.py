@@ -183,7 +183,7 @@ def export(
             typer.echo(f"  copied {len(summary['copied_meshes'])} mesh(es) into {summary['mesh_folder']}")
         for load in summary.get("loads", []):
             typer.echo(f"  loads in {load['engine']}: " + ", ".join(f"{v} {k}" for k, v in load["counts"].items())
-                       if load["ok"] else f"  DOES NOT LOAD in {load['engine']} (written with --force): {load['error']}")
+                       if load["ok"] else f"  DOES NOT LOAD in {load['engine']} (written as asked): {load['error']}")
 
 
 def warn_partials(paths: list[Path]) -> None:

@@ -30,7 +30,9 @@ def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: s
         copy_meshes: URDF/MJCF: copy the meshes into ``<output stem>_meshes/`` beside the output
             and name them relatively (default: absolute paths of the files found).
         package_dirs: folders holding the packages ``package://`` mesh URIs name (``--package-dir``).
-        force: URDF/MJCF: write the export even when MuJoCo (or pinocchio) does not load it.
+        force: URDF/MJCF: write the export even when MuJoCo (or pinocchio) does not load it
+            (``allow_inconsistent`` implies it: non-physical links are written on request, and
+            MuJoCo refuses them; the summary says so).
 
     Returns:
         A summary: output, format, robot, joints, and for URDF/MJCF what was projected,
@@ -53,6 +55,7 @@ def export_params(params_path: IdentifiedModel | str | Path, fmt: str, output: s
     from sysid.export.meshes import MeshPlacer, MeshResolver
 
     placer = MeshPlacer(MeshResolver.for_source(params.robot_source or "", package_dirs), Path(output), copy_meshes)
+    force = force or allow_inconsistent
     if fmt == "urdf":
         from sysid.export.urdf_export import write_identified_urdf
 
