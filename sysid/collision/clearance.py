@@ -301,7 +301,7 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
         package_dirs: folders holding the packages of ``package://`` mesh URIs (``--package-dir``).
 
     Returns:
-        The report, when nothing collides.
+        The report, when nothing collides (a warning names the elements it could not check).
 
     Raises:
         LimitViolationError: a checked pair comes into contact; ``violations`` holds one line each.
@@ -314,4 +314,9 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
     report = check_clearance(geometry, t, q, dq, ddq, 0.0)
     if report.collides:
         raise clearance_refusal(report, what, fix)
+    if report.unchecked:  # never silently "clear": what was not checked is said
+        import warnings
+
+        warnings.warn(f"clearance of {what}: {len(report.unchecked)} collision element(s) not checked, first "
+                      f"{report.unchecked[0]}", stacklevel=2)
     return report
