@@ -9,10 +9,13 @@ Presets:
 * ``random``: a seeded random series scaled into the limits (any robot).
 
 Whatever the preset, the result carries the limit report and the collision check
-(:mod:`sysid.collision`) of the exported samples; writing a violating or colliding trajectory is
-refused unless forced (:func:`sysid.excitation.io.write_excitation`). A random or optimised
-series that collides is shrunk towards its offsets until it does not (the paper's is reported,
-never changed; ``clearance=None`` turns the shrinking off).
+(:mod:`sysid.collision`) of the exported samples against ``clearance``, the one number that is
+both the optimiser's margin and the check's threshold; writing a violating or colliding
+trajectory is refused unless forced (:func:`sysid.excitation.io.write_excitation`), and one that
+keeps clear of contact but misses ``clearance`` is written and reported as missed (its
+``status``; ``sysid excite`` exits 3). A random or optimised series that misses it is shrunk
+towards its offsets until it keeps it (the paper's is reported, never changed;
+``clearance=None`` checks contact only and turns the shrinking off).
 """
 
 from __future__ import annotations
