@@ -77,6 +77,7 @@ class ClearanceReport:
         source: where the shapes came from.
         unchecked: ``"link/element: reason"`` of every collision element not checked (never "ok").
         n_shapes: robot and environment shapes the pairs were drawn from.
+        n_mesh_hulls: how many of them are convex hulls of mesh files.
     """
 
     pairs: tuple[str, ...]
@@ -90,6 +91,7 @@ class ClearanceReport:
     source: str = ""
     unchecked: tuple[str, ...] = ()
     n_shapes: int = 0
+    n_mesh_hulls: int = 0
 
     def __post_init__(self) -> None:
         if self.distances.shape != (self.t.size, len(self.pairs)):
@@ -160,7 +162,7 @@ class ClearanceReport:
         pair, when = self.closest
         out = {"ok": self.ok, "status": self.status, "threshold_m": self.threshold,
                "min_clearance_m": self.min_clearance, "n_unchecked": len(self.unchecked),
-               "unchecked": list(self.unchecked), "n_shapes": self.n_shapes,
+               "unchecked": list(self.unchecked), "n_shapes": self.n_shapes, "n_mesh_hulls": self.n_mesh_hulls,
                "min_clearance_pair": pair, "min_clearance_time_s": when, "n_pairs": len(self.pairs),
                "source": self.source, "refined_intervals": self.refined_intervals,
                "per_pair_min_m": self.per_pair_min(),
@@ -259,7 +261,8 @@ def check_clearance(geometry: CollisionGeometry, t: np.ndarray, q: np.ndarray, d
         (contacts if intended[p] else violations).extend(sorted(found[p], key=lambda v: v.time))
     violations.sort(key=lambda v: (v.distance, v.time))
     return ClearanceReport(names, t, distances, float(threshold), tuple(violations), tuple(contacts), intended,
-                           refined, geometry.source, geometry.unchecked, len(geometry.shapes))
+                           refined, geometry.source, geometry.unchecked, len(geometry.shapes),
+                           sum(1 for s in geometry.shapes if s.kind == "convex" and s.file))
 
 
 def _velocity_columns(robot) -> np.ndarray:

@@ -123,6 +123,7 @@ class ExcitationResult:
             out.update(min_clearance_m=c.min_clearance, min_clearance_pair=pair, min_clearance_time_s=when,
                        clearance_ok=c.ok, clearance_status=c.status, clearance_threshold_m=c.threshold,
                        clearance_margin_m=self.clearance_margin, clearance_pairs=len(c.pairs),
+                       clearance_mesh_hulls=c.n_mesh_hulls,
                        clearance_unchecked=len(c.unchecked), clearance_unchecked_elements=list(c.unchecked),
                        collisions=c.lines(), clearance_source=c.source)
         return out

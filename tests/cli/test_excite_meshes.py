@@ -21,7 +21,7 @@ def test_ur5_optimized_excite_checks_its_meshes_and_the_report_shows_the_pairs(t
                      "-o", str(tmp_path / "traj.csv"), "--time-limit", "600")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
-    assert_mesh_clearance_finite(summary)
+    assert_mesh_clearance_finite(summary, mesh_elements=7)
     assert summary["clearance_pairs"] == 17 and summary["clearance_status"] == "ok"
     assert summary["min_clearance_m"] >= summary["clearance_threshold_m"] == summary["clearance_margin_m"] == 0.03
     report = run_cli("report", str(tmp_path), "-o", str(tmp_path / "report.html"))

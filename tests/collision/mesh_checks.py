@@ -16,13 +16,16 @@ from pathlib import Path
 __all__ = ["assert_exports_load", "assert_mesh_clearance_finite", "cube_obj", "mesh_urdf"]
 
 
-def assert_mesh_clearance_finite(excite_json: dict) -> None:
+def assert_mesh_clearance_finite(excite_json: dict, mesh_elements: int | None = None) -> None:
     """The clearance figures of ``sysid excite --json`` for an arm whose collision elements are meshes.
 
     Args:
         excite_json: the parsed stdout of ``sysid excite ... --json``.
+        mesh_elements: the number of ``<collision>`` meshes of the URDF (None: at least one).
     """
     d = excite_json
+    hulls = d["clearance_mesh_hulls"]
+    assert hulls >= 1 if mesh_elements is None else hulls == mesh_elements, (hulls, mesh_elements)
     assert d["clearance_unchecked"] == 0, d["clearance_unchecked_elements"]
     assert d["clearance_pairs"] > 0, "no pair checked"
     assert d["min_clearance_m"] is not None and math.isfinite(d["min_clearance_m"]), d["min_clearance_m"]

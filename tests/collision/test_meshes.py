@@ -70,7 +70,7 @@ def test_ur5_clearance_at_one_pose_is_finite_and_the_folded_elbow_collides(ur5):
     robot, geometry = ur5
     t = np.array([0.0, 0.01])
     report = check_clearance(geometry, t, np.zeros((2, 6)), np.zeros((2, 6)), np.zeros((2, 6)), 0.03)
-    assert report.status == "ok" and report.n_shapes == 8
+    assert report.status == "ok" and report.n_shapes == 8 and report.n_mesh_hulls == 7
     # at q = 0 the closest pair is wrist 1 against the ee_link box, 51.9 mm (coal GJK on the hull)
     assert report.closest[0] == "wrist_1_link/collision0 | ee_link/collision0"
     assert 0.045 < report.min_clearance < 0.06

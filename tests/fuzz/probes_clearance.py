@@ -41,7 +41,8 @@ def _ur5(folder: Path) -> None:
 
 def _ur5_meshes_checked(folder: Path) -> None:
     c = _clearance(folder)
-    assert c["n_unchecked"] == 0 and c["n_pairs"] == 17 and c["min_clearance_m"] >= 0.03 and c["ok"], c
+    assert c["n_unchecked"] == 0 and c["n_mesh_hulls"] == 7 and c["n_pairs"] == 17, c
+    assert c["min_clearance_m"] >= 0.03 and c["ok"], c
 
 
 def _paper_and_huge_hand(folder: Path) -> None:
