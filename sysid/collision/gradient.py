@@ -109,30 +109,31 @@ class ClearanceModel:
             distances: :meth:`distances` at this very q, just computed (its closest points are
                 reused); None: computed here.
         """
-        model, data, gm, gd = self.model, self.data, self.gm, self.gd
+        model, data = self.model, self.data
         d = self.distances(q) if distances is None else distances
         pin.computeJointJacobians(model, data, q)
         grad = np.zeros((self.n_pairs, model.nv))
-        pairs = self.geometry.pairs
-        frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # joint -> (J_v, J_ω, origin)
+        pairs, joint_of = self.geometry.pairs, self.geometry.joint_of
+        frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # joint -> (J (6, nv), origin)
+        w = np.empty(6)
         for p in range(self.n_pairs) if which is None else which:
             res = self._results[int(p)]
-            n = np.asarray(res.normal, dtype=float)
-            row = np.zeros(model.nv)
+            n = res.normal
+            w[:3] = n
+            row = grad[p]
             for shape, point, sign in ((pairs[p, 0], res.getNearestPoint1(), -1.0),
                                        (pairs[p, 1], res.getNearestPoint2(), 1.0)):
-                j = int(gm.geometryObjects[int(shape)].parentJoint)
+                j = int(joint_of[shape])
                 if j == 0:
                     continue
                 if j not in frames:
-                    jac = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-                    frames[j] = (jac[:3], jac[3:], np.asarray(data.oMi[j].translation))
-                jv, jw, origin = frames[j]
-                # v_p = v_o + ω × r, so nᵀ v_p = nᵀ J_v q̇ + (r × n)ᵀ J_ω q̇
+                    frames[j] = (pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED),
+                                 data.oMi[j].translation)
+                jac, origin = frames[j]
+                # v_p = v_o + ω × r, so nᵀ v_p = [n; r × n]ᵀ J q̇ (J = [J_v; J_ω], r = p − o)
                 r = point - origin
-                rxn = np.array([r[1] * n[2] - r[2] * n[1], r[2] * n[0] - r[0] * n[2], r[0] * n[1] - r[1] * n[0]])
-                row += sign * (n @ jv + rxn @ jw)  # np.cross costs 5x this on 3-vectors
-            grad[p] = row
+                w[3], w[4], w[5] = r[1] * n[2] - r[2] * n[1], r[2] * n[0] - r[0] * n[2], r[0] * n[1] - r[1] * n[0]
+                row += sign * (w @ jac)  # one (6,) x (6, nv) product; np.cross costs 5x this on 3-vectors
         return d, grad
 
 
