@@ -41,6 +41,7 @@ def test_ur5_meshes_are_checked_as_convex_hulls_with_nothing_unchecked(ur5):
     assert "parent and child" in reasons and "same rigid body" in reasons
 
 
+@pytest.mark.slow  # pinocchio builds the full meshes' BVHs (~1.5 s)
 def test_ur5_hull_vertices_are_mesh_vertices_at_their_pose(ur5):
     # pinocchio's own URDF geometry (the full meshes, placed by pinocchio) against sysid's hulls:
     # qhull keeps input points, so every hull vertex is a mesh vertex in the world frame

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from sysid.collision import collision_geometry
 from sysid.excitation import excite
@@ -30,6 +31,7 @@ def test_closest_pose_marks_the_closest_pair():
     assert len(fig.axes[0].lines) == 3 + 2  # three pairs, contact line, margin line
 
 
+@pytest.mark.slow  # a design, its check and two figures of a meshed arm (~3 s)
 def test_section_of_a_meshed_arm_shows_real_pairs_and_says_what_its_shapes_are(tmp_path):
     import shutil
 
