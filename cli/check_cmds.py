@@ -20,14 +20,17 @@ def check(
     json_out: JsonOpt = False,
 ) -> None:
     """Check every link's mass, COM, principal moments, triangle inequality and pseudo-inertia, and every joint's
-    friction and armature; exit 2 when something is not physical."""
+    friction and armature; load the file in MuJoCo (and a URDF in pinocchio), meshes included; exit 2 when
+    something is not physical or does not load."""
+    from sysid.model.engine_load import load_everywhere
     from sysid.model.physical import check_model
     from sysid.model.plausibility import FACTOR, implausible_model
 
     result = check_model(model)
     implausible = implausible_model(model, result)
+    loads = load_everywhere(model, result.format)
     if json_out:
-        print_json({**result.to_dict(), "implausible": implausible})
+        print_json({**result.to_dict(), "implausible": implausible, "loads": [load.to_dict() for load in loads]})
     else:
         typer.echo(f"{result.model} ({result.format}): {len(result.links)} links with mass, {len(result.joints)} joints")
         lw = max([4, *(len(c.link) for c in result.links)])
@@ -44,9 +47,11 @@ def check(
             arm = "not in format" if j.armature is None else f"{j.armature:.4g}"
             flag = "" if not j.problems else "  NOT PHYSICAL"
             typer.echo(f"joint {j.joint:{jw}s} damping {j.damping:.4g}  friction {j.friction:.4g}  armature {arm}{flag}")
-        verdict = "physical" if result.physical else f"NOT physical ({len(result.problems)} problem(s))"
-        typer.echo(f"verdict: {verdict}: {len(result.links)} links and {len(result.joints)} joints checked")
-    if not result.physical:
+        for load in loads:
+            typer.echo(load.line())
+        typer.echo(f"verdict: {_verdict(result, implausible, allow_implausible, loads)}: {len(result.links)} links "
+                   f"and {len(result.joints)} joints checked")
+    if not result.physical:  # the physical problem first: it is also why MuJoCo refuses such a file
         problems = result.problems
         more = f" (+{len(problems) - 3} more)" if len(problems) > 3 else ""
         sys.stderr.write(f"sysid: error: {result.model}: not physical: {'; '.join(problems[:3])}{more}; fix the "
@@ -61,6 +66,24 @@ def check(
         raise typer.Exit(2)
     for line in implausible:  # allowed: still said
         sys.stderr.write(f"sysid: warning: implausible: {line}\n")
+    refused = [load for load in loads if not load.ok]
+    if refused:
+        sys.stderr.write(f"sysid: error: {refused[0].line()}; fix the file (mesh paths are read from its folder)\n")
+        raise typer.Exit(2)
+
+
+def _verdict(result, implausible: list[str], allow_implausible: bool, loads) -> str:  # noqa: ANN001
+    """The last line's verdict: every check named, the first failed one first."""
+    if not result.physical:
+        return f"NOT physical ({len(result.problems)} problem(s))"
+    if implausible and not allow_implausible:
+        return f"physical, but IMPLAUSIBLE against its nominal ({len(implausible)} link(s))"
+    refused = [load.engine for load in loads if not load.ok]
+    if refused:
+        return f"physical, but does NOT load in {', '.join(refused)}"
+    engines = ", ".join(load.engine.split()[0] for load in loads)
+    plausible = " (implausible allowed)" if implausible else ""
+    return f"physical{plausible}, loads in {engines}" if engines else f"physical{plausible}"
 
 
 def register(app: typer.Typer) -> None:

@@ -99,35 +99,41 @@ class ClearanceModel:
             out[k] = self.distances(qk)
         return out
 
-    def gradients(self, q: np.ndarray, which: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def gradients(self, q: np.ndarray, which: np.ndarray | None = None,
+                  distances: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Distances (P,) [m] and gradients (P, nv) [m/rad] at q (nq,); rows outside ``which`` are 0.
 
         Args:
             q: full configuration.
             which: indices of the pairs whose gradient is needed (default all).
+            distances: :meth:`distances` at this very q, just computed (its closest points are
+                reused); None: computed here.
         """
-        model, data, gm, gd = self.model, self.data, self.gm, self.gd
-        d = self.distances(q)
+        model, data = self.model, self.data
+        d = self.distances(q) if distances is None else distances
         pin.computeJointJacobians(model, data, q)
         grad = np.zeros((self.n_pairs, model.nv))
-        pairs = self.geometry.pairs
-        frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # joint -> (J_v, J_ω, origin)
+        pairs, joint_of = self.geometry.pairs, self.geometry.joint_of
+        frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # joint -> (J (6, nv), origin)
+        w = np.empty(6)
         for p in range(self.n_pairs) if which is None else which:
             res = self._results[int(p)]
-            n = np.asarray(res.normal, dtype=float)
-            row = np.zeros(model.nv)
+            n = res.normal
+            w[:3] = n
+            row = grad[p]
             for shape, point, sign in ((pairs[p, 0], res.getNearestPoint1(), -1.0),
                                        (pairs[p, 1], res.getNearestPoint2(), 1.0)):
-                j = int(gm.geometryObjects[int(shape)].parentJoint)
+                j = int(joint_of[shape])
                 if j == 0:
                     continue
                 if j not in frames:
-                    jac = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-                    frames[j] = (jac[:3], jac[3:], np.asarray(data.oMi[j].translation))
-                jv, jw, origin = frames[j]
-                # v_p = v_o + ω × r, so nᵀ v_p = nᵀ J_v q̇ + (r × n)ᵀ J_ω q̇
-                row += sign * (n @ jv + np.cross(point - origin, n) @ jw)
-            grad[p] = row
+                    frames[j] = (pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED),
+                                 data.oMi[j].translation)
+                jac, origin = frames[j]
+                # v_p = v_o + ω × r, so nᵀ v_p = [n; r × n]ᵀ J q̇ (J = [J_v; J_ω], r = p − o)
+                r = point - origin
+                w[3], w[4], w[5] = r[1] * n[2] - r[2] * n[1], r[2] * n[0] - r[0] * n[2], r[0] * n[1] - r[1] * n[0]
+                row += sign * (w @ jac)  # one (6,) x (6, nv) product; np.cross costs 5x this on 3-vectors
         return d, grad
 
 
@@ -141,4 +147,6 @@ def _shape_radius(shape: Any) -> float:
         return 0.5 * float(np.linalg.norm(shape.size))
     if shape.kind == "ellipsoid":
         return float(np.max(shape.size))
+    if shape.kind == "convex":  # vertices in the parent frame, placed at its origin
+        return float(np.max(np.linalg.norm(shape.points, axis=1)))
     return math.inf
