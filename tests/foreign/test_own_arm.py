@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,3 +158,38 @@ def test_a_payload_fit_takes_the_arms_motors_from_its_params(own_arm: OwnArmRun,
     errors = [line for line in step.stderr.splitlines() if line.startswith("sysid: error:")]
     assert step.rc == 2 and len(errors) == 1 and f"joint {joint} rotor_inertia" in errors[0], step.stderr
     assert not (tmp_path / "no.json").exists()
+
+
+def _collision_meshes(urdf: Path) -> int:
+    """The ``<collision>`` elements of the user's URDF whose geometry is a mesh."""
+    import xml.etree.ElementTree as ET
+
+    return sum(1 for c in ET.parse(urdf).getroot().iter("collision") if c.find("geometry/mesh") is not None)
+
+
+def test_the_mesh_clearance_is_a_finite_number(own_arm: OwnArmRun):
+    """excite checked the arm's mesh collision elements (as hulls): a finite minimum, nothing unchecked, ok only at
+    or above the threshold asked for."""
+    from tests.collision.mesh_checks import assert_mesh_clearance_finite
+
+    meshes = _collision_meshes(own_arm.urdf)
+    assert meshes > 0, "every arm of the tier has mesh collision elements"
+    assert own_arm.steps["excite"].rc in (0, 3), own_arm.steps["excite"].stderr  # 3: a clearance missed, said so
+    assert_mesh_clearance_finite(own_arm.steps["excite"].json, mesh_elements=meshes)
+
+
+def test_the_exports_load_with_the_arms_meshes(own_arm: OwnArmRun):
+    """The identified URDF and MJCF, written beside the copied URDF, load in MuJoCo with every collision mesh."""
+    from tests.collision.mesh_checks import assert_exports_load
+
+    assert_exports_load([own_arm.path("identified.urdf"), own_arm.path("identified.xml")],
+                        _collision_meshes(own_arm.urdf))
+
+
+def test_a_current_logged_in_ma_is_refused(own_arm: OwnArmRun, tmp_path):
+    """A log whose current column holds mA, read without --current-unit mA: import and fit refuse it in one line
+    naming the column and the unit, and write nothing."""
+    from tests.foreign.checks_plausibility import check_ma_log_refused
+
+    line = check_ma_log_refused(own_arm.urdf, own_arm.motors, tmp_path, joints=own_arm.arm.joints)
+    assert "mA" in line
