@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -13,11 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import InputError, SolverError
-from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
+from sysid.estimation import cv_subset
+from sysid.estimation.cv_subset import CV_BLOCKS, file_budgets, plan_segments, segment_parts
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
-from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
+from sysid.estimation.passes import BLOCK_SAMPLES, FoldGroups, Passes, cv_chunk, sha256_of
+from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
 from sysid.heap import reuse_freed_arrays
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
@@ -26,31 +27,10 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
 
-#: Samples read from a log at a time: the fit's memory does not grow with the log's length.
-BLOCK_SAMPLES = 50_000
-#: Contiguous time blocks per (short) training file for cross-validation.
-CV_BLOCKS = 4
-#: Next-best prior weights tried when the cross-validated one's fit fails (see ``_identify``).
+#: Next-best prior weights tried when the cross-validated one's fit fails (see ``_fit_with_fallbacks``).
 MAX_PRIOR_FALLBACKS = 2
-#: Samples of a long training file (one longer than a block) that the cross-validation passes
-#: read, from its start: choosing the cut-off, prior and friction terms needs minutes of data,
-#: not hours, and each candidate is a pass (a 1 h, 1 kHz, 12-joint log: 711 s with every
-#: candidate over the whole log). The diagnostics and the fit itself read the whole file.
-CV_HEAD_SAMPLES = 4 * BLOCK_SAMPLES
-
-
-class _Counter:
-    """Counts the samples of blocks passing through."""
-
-    def __init__(self) -> None:
-        self.samples = 0
-
-    def wrap(self, blocks):
-        for block in blocks:
-            self.samples += block.n_samples
-            yield block
 
 
 @dataclass(frozen=True)
@@ -117,15 +97,6 @@ class FitSettings:
         spec = replace(spec, **overrides)
         spec.check_rate(dt)
         return spec
-
-
-def sha256_of(path: str | Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
@@ -213,110 +184,27 @@ def _say(line: str, progress) -> None:
         sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
-class _FoldGroups(list):
-    """A log's windows' normal equations, summed into at most ``2·CV_BLOCKS`` contiguous groups.
+@dataclass
+class _Choice:
+    """What the cross-validation chose: cut-off (None: the settings'), prior, the record of it,
+    every (cut-off, prior) score, whether scores decided, and the chosen cut-off's folds (for
+    ``--friction auto``, else empty)."""
 
-    Cross-validation over the time blocks of one log needs a few folds, not one per window: a
-    1 h, 1 kHz log has hundreds of windows, and keeping each window's normal equations (with
-    their per-joint Gram products, 2.7 MB for 12-joint ever6) for every cut-off candidate held
-    5.7 GB, and leaving each out in turn made the cross-validation quadratic in the log's length
-    (a 5 min log: 263 s and 1.1 GB against 21 s and 0.48 GB without it). Windows are added to the
-    last group until it holds ``size`` of them; past the limit neighbouring groups are merged
-    pairwise and ``size`` doubles, so the groups stay contiguous and equal but for the last. A
-    log of at most ``2·CV_BLOCKS`` parts keeps one group per part (every short log: its
-    CV_BLOCKS time blocks of :func:`_cv_chunk` samples, cut from the fit's own windows).
-
-    With ``pooled`` each window's sums are kept over all joints (:meth:`NormalEquations.pooled`,
-    1/n of the memory): for folds that are only scored in total (:func:`cv_score`), and whose
-    fit is not made from them (a long file's fit reads the whole file again).
-    """
-
-    def __init__(self, limit: int = 2 * CV_BLOCKS, pooled: bool = False) -> None:
-        super().__init__()
-        self.limit, self.size, self.counts, self.pooled = limit, 1, [], pooled
-
-    def append(self, part) -> None:  # type: ignore[override]
-        if self.pooled:
-            part = part.pooled()
-        if self.counts and self.counts[-1] < self.size:
-            self[-1] = self[-1] + part
-            self.counts[-1] += 1
-        else:
-            super().append(part)
-            self.counts.append(1)
-        if len(self) > self.limit:
-            pairs = range(0, len(self), 2)
-            merged = [self[i] + self[i + 1] if i + 1 < len(self) else self[i] for i in pairs]
-            self.counts = [sum(self.counts[i:i + 2]) for i in pairs]
-            self[:] = merged
-            self.size *= 2
-
-
-def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
-    kept = max(n_samples - 2 * spec.trim_samples(dt), spec.decimate)
-    chunk = int(math.ceil(kept / CV_BLOCKS))
-    return max(spec.decimate, chunk + (-chunk) % spec.decimate)
+    cutoff: float | None
+    prior: float
+    selection: dict
+    table: dict
+    scoring: bool
+    folds: list
 
 
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor, stack: contextlib.ExitStack) -> tuple[FitResult, dict]:
-    import itertools
-    import threading
+    from sysid.threads import fork_background, usable_cores
 
-    from sysid.dataset import iter_dataset_chunks
-    from sysid.threads import fork_background, fork_map, usable_cores
-
-    whole: dict[Path, object] = {}  # logs shorter than one block, by path
-    hashes: dict[Path, str] = {}  # sha256 of each input, by path
-    quiet = threading.Event()  # set in forked candidate workers: the parent alone reports progress
-
-    def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
-                         stats: LogStats | None = None, trim_s: float | None = None,
-                         head: bool = False) -> tuple[NormalEquations, dict]:
-        source = settings.source
-        if path in whole:  # read once, passed over again by each cut-off candidate
-            blocks = iter([whole[path]])
-        else:
-            blocks = (source.chunks(path, BLOCK_SAMPLES) if source is not None  # type: ignore[attr-defined]
-                      else iter_dataset_chunks(path, BLOCK_SAMPLES))  # bounded memory, however long the log
-        first = next(blocks, None)
-        if first is None or first.n_samples < 2:
-            raise InputError(f"{path}: fewer than 2 samples; record longer")
-        # joints and finite values of every block, this one too, are checked once, where the
-        # windows are cut (accumulate.iter_window_tasks)
-        if first.n_samples < BLOCK_SAMPLES:  # the whole log is this one block: keep it for the next pass
-            whole[path] = first
-        dt = uniform_dt(first.t, str(path))
-        spec = settings.preprocessing(dt, cutoff)
-        if trim_s is not None:
-            spec = replace(spec, trim_s=trim_s)
-        report = None if progress is None or quiet.is_set() else (lambda d, t: progress(path.name, d, t))
-        counted = _Counter()
-        part_size = None
-        if settings.chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
-            # the whole file is in its first block: CV_BLOCKS time blocks cut from the fit's own
-            # windows, so the chosen candidate's blocks sum to the fit's data (no second pass)
-            part_size = _cv_chunk(first.n_samples, spec, dt)
-        if head:  # the file's first CV_HEAD_SAMPLES, whole blocks (a shorter file is read whole)
-            blocks = itertools.islice(blocks, max(0, -(-CV_HEAD_SAMPLES // BLOCK_SAMPLES) - 1))
-        stream = itertools.chain([first], blocks)
-        n_first, first = first.n_samples, None  # the stream holds the block until it is cut (not the whole pass)
-        # processes only for a log longer than one block: a shorter one accumulates in well under
-        # a second here, less than starting a pool costs (measured: a 24 s, 100 Hz ever6 fit
-        # waited 2.4 s of 7.6 s on pools started for its cross-validation passes)
-        workers = 1 if executor is not None or n_first < BLOCK_SAMPLES else settings.workers
-        if stats is not None:
-            stream = stats.watch(stream)
-        ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
-                                      settings.chunk, workers, report,
-                                      where=str(path), executor=executor, parts=parts, part_size=part_size)
-        if path not in hashes:  # once per file, not per pass (a 1 h, 1 kHz log is gigabytes)
-            hashes[path] = sha256_of(path)
-        info = {"path": str(path), "sha256": hashes[path], "samples_raw": counted.samples,
-                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
-                **(source.describe(path) if source is not None else {})}  # type: ignore[attr-defined]
-        return ne, info
-
+    # processes never outnumber the cores this process may run on, whatever --workers says
+    workers = 1 if executor is not None else max(1, min(int(settings.workers), usable_cores()))
+    passes = Passes(settings, regressor, workers, executor, progress)
     accumulated = regressor  # the columns the data are summed for (the wide model under --friction auto)
     if is_auto(settings.friction):
         regressor = Regressor(robot, FrictionModel.uniform(
@@ -328,187 +216,162 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     bounds = _bounds(regressor, settings.bounds)
     base = regressor.base
-    fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
-    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
-
-    # first pass: the data diagnostics, and the first (or only) cut-off's blocks
-    auto_cutoff = settings.cutoff_hz == "auto"
-    candidates: tuple[float, ...] = ()
-    read = settings.source.chunks if settings.source is not None else iter_dataset_chunks  # type: ignore[attr-defined]
-    heads: dict[Path, tuple[float, int]] = {}  # path -> (dt, samples capped at one block), read once
-    if auto_cutoff or settings.prior == "auto" or is_auto(settings.friction):
-        for path in train_files:
-            first = _first_block(path, read)
-            if first.n_samples < BLOCK_SAMPLES:  # the whole file: every pass reuses this read
-                whole[path] = first
-            heads[path] = (uniform_dt(first.t, str(path)), first.n_samples)
-            del first  # a long file's first block (19 MB for 12 joints) is not kept through the fit
-    if auto_cutoff:
-        heads_list = list(heads.values())
-        candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads_list))
-                           if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in heads_list))
-        if not candidates:  # too short to compare cut-offs: the rate's fixed default (params.json says so)
-            auto_cutoff = False
-        elif settings.trim_s is None:  # every candidate is scored on the same samples: the longest settling
-            common_trim = max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in heads_list
-                              for c in candidates)
-    else:
-        common_trim = None
-    if not auto_cutoff or settings.trim_s is not None:
-        common_trim = None
     stats = [LogStats(str(path)) for path in train_files]
-    # a long file (more than one block) is cross-validated on its head; its statistics (the
-    # data diagnostics) come from one plain read of the whole file
-    chooses = auto_cutoff or settings.prior == "auto" or is_auto(settings.friction)
-    long_files = {path for path in train_files if chooses and heads[path][1] >= BLOCK_SAMPLES}
-    # with a long file, the folds are only scored in total (the fit reads every file again);
-    # --friction auto scores them joint by joint
-    pool = bool(long_files) and not is_auto(settings.friction)
-
-    def folds(parts_by_file: list[list]) -> list:
-        # different trajectories are the honest test of what the fit must do (predict motion it
-        # was not fitted on): whole files are the folds when there are several, else time blocks
-        if len(parts_by_file) >= 2:
-            out = []
-            for ps in parts_by_file:
-                total = ps[0]
-                for p in ps[1:]:
-                    total = total + p
-                out.append(total)
-            return out
-        return list(parts_by_file[0])
-
-    priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
-    pairs = [(c, w) for c in (candidates or (None,)) for w in priors]
-    table: dict[tuple, float | None] = {}
-    # each cut-off is scored as soon as its blocks are accumulated, for every prior at once; only
-    # the best cut-off so far keeps its blocks (the friction choice and the fit need them), so
-    # memory holds two candidates' blocks, not all of them
-    kept: dict = {}
-    # a candidate returns its blocks only where they are used, by --friction auto; else each
-    # file's sum (the fit's data: the blocks are cut from the fit's own windows), as the blocks of
-    # every forked candidate at once would cost the parent their memory (16 groups of 4 MB per
-    # candidate for a 12-joint arm)
-    keep_parts = is_auto(settings.friction)
-
-    def keep(c, scores: dict, parts_by_file: list, inputs: list) -> None:
-        table.update({(c, w): v for w, v in scores.items()})
-        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
-            kept.update(cutoff=c, parts=parts_by_file, inputs=inputs)
-
-    def candidate(c, watch: Sequence[LogStats | None] | None = None) -> tuple[dict, list, list, int]:
-        """One cut-off's pass and scores (in a forked worker when there are cores to spare), and
-        its number of folds; ``watch`` collects the files' statistics on the way."""
-        c_parts, c_inputs, c_sums = [], [], []
-        for k, path in enumerate(train_files):
-            parts = _FoldGroups(pooled=pool)
-            ne, info = normal_equations(path, c, parts, None if watch is None else watch[k], trim_s=common_trim,
-                                        head=path in long_files)
-            c_inputs.append(info)
-            c_parts.append(parts)
-            c_sums.append([ne])
-        n = len(folds(c_parts))
-        scores = (cv_scores(regressor, [view(f) for f in folds(c_parts)], bounds, cv_options, base, priors)
-                  if n >= 2 and len(pairs) > 1 else {})
-        return scores, c_inputs, c_parts if keep_parts else c_sums, n
-
-    if chooses and not long_files:  # short files only: each pass reuses the last one's freed arrays
-        stack.enter_context(reuse_freed_arrays())
-    for path, stat in zip(train_files, stats):  # a long file's statistics: one plain read of the whole file
-        if path in long_files:
-            for _ in stat.watch(read(path, BLOCK_SAMPLES)):
-                pass
-    # the candidates are independent passes: one per forked worker (one per usable core by
-    # default), each returning its scores and sums, not its blocks; the same numbers as one after
-    # the other. Not with a Dask executor (it has its own workers), nor with a long file, whose
-    # passes already spread their windows over the workers (nested pools would multiply them)
-    workers = 1 if executor is not None or long_files else min(settings.workers, usable_cores())
-    cutoffs = candidates or (None,)
-    if workers > 1 and len(cutoffs) > 1:  # short logs only: at most 8 candidates' sums come back at once
-        for path, stat in zip(train_files, stats):  # each file is one block, read already
-            for _ in stat.watch(iter([whole[path]])):
-                pass
-        results = iter(fork_map(candidate, cutoffs, workers, in_child=quiet.set))
-    else:  # one after the other, each dropped unless it is the best so far; the first collects the statistics
-        watch = [None if path in long_files else stat for path, stat in zip(train_files, stats)]
-        results = (candidate(c, watch if k == 0 else None) for k, c in enumerate(cutoffs))
-    n_folds = 0
-    for c, (scores, c_inputs, c_parts, n_folds) in zip(cutoffs, results):
-        keep(c, scores, c_parts, c_inputs)
-    scoring = n_folds >= 2 and len(pairs) > 1
-
-    if scoring:
-        ok = {k: v for k, v in table.items() if v is not None}
-        if not ok:
-            raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
-        cutoff, prior = min(ok, key=ok.get)
-        labels = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": table[(c, w)] for c, w in pairs}
-        kind = "files" if len(train_files) >= 2 else "time blocks"
-        best = ok[(cutoff, prior)]
-        selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": labels,
-                     "cutoff_hz": cutoff, "prior": prior, "common_trim_s": common_trim,
-                     "reason": f"smallest cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the "
-                               "training data"}
-        _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
-             + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
-             f"(RMSE {best:.4g} N·m); alternatives: "
-             + ", ".join(f"{k} {v:.4g}" for k, v in sorted(labels.items(), key=lambda kv: kv[1] or 1e300)[:6]
-                         if v is not None), progress)
+    chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+    if chooses:  # each file decoded once; every later pass reads the decoded samples back
+        stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
+        choice = _choose(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
     else:
-        cutoff, prior = pairs[0]
-        selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,
-                     "reason": "too few files or samples for cross-validation: the first candidate"}
-    if kept["cutoff"] != cutoff:  # cannot happen: the chosen pair's cut-off has the smallest score
-        raise SolverError(f"internal: cut-off {cutoff} chosen but the blocks of {kept['cutoff']} kept")
-    chosen_parts, chosen_inputs = kept["parts"], kept["inputs"]
+        stores = [None] * len(train_files)
+        fixed = float(settings.prior)  # type: ignore[arg-type]
+        choice = _Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
+                                       "reason": "cut-off and prior given"}, {}, False, [])
+    cutoff, prior, selection = choice.cutoff, choice.prior, choice.selection
     if is_auto(settings.friction):
         default = regressor
-        regressor, choice = auto_friction(
-            robot, default, accumulated.friction, folds(chosen_parts) if n_folds >= 2 else [],
-            lambda reg: _bounds(reg, settings.bounds), replace(cv_options, prior=prior),
+        n_folds = len(choice.folds)
+        regressor, friction = auto_friction(
+            robot, default, accumulated.friction, choice.folds if n_folds >= 2 else [],
+            lambda reg: _bounds(reg, settings.bounds), replace(settings.options, prior=prior, weighting="none"),
             auto_extras(settings.friction), one_way_joints(stats, robot.joints))
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-        selection["friction"] = choice
+        selection["friction"] = friction
         _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
-              "friction: ") + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}",
+              "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
              progress)
+    # the fit: one pass over each whole file with the chosen options, the pass a fit given those
+    # options makes (same preprocessing, trim and windows: the same samples and sums)
+    fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if chooses else stat)
+              for path, store, stat in zip(train_files, stores, stats)]
     diagnostics = diagnose(stats, robot, regressor.friction)
-    if long_files:
-        # a long file's cross-validation pass read its head only: the fit reads every file again
-        # (a short file's blocks were cut from the fit's own windows: their sum is its data). The
-        # same samples as the candidates were compared on (the longest settling): on the Kinova
-        # torque-sensor logs the chosen cut-off's own, shorter trim gave 20.4 % held out against
-        # 21.9 %, but on noise-free 1 kHz MuJoCo logs its edge samples cost 1.4x the true
-        # parameters' processing error (0.35x with this trim), and the Kinova gain is within what
-        # 8 % more or fewer samples move those logs
-        whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
-        chosen_parts = [[ne] for ne, _ in whole_passes]
-        chosen_inputs = [info for _, info in whole_passes]
-    chosen_cutoff = chosen_inputs[0]["preprocessing"]["cutoff_hz"]
 
     def validation_passes() -> list:
-        return [normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
-                for path in validate_files]
+        return [passes.normal_equations(path, cutoff, report=False) for path in validate_files]
 
     # the validation files' passes do not depend on the fit: in a forked worker meanwhile
-    with fork_background(validation_passes, workers if validate_files else 1, in_child=quiet.set) as later:
-        result, selection, prior = _fit_with_fallbacks(regressor, chosen_parts, view, bounds, base, settings, table,
-                                                       cutoff, prior, scoring, selection)
-        passes = later.result()
+    with fork_background(validation_passes, workers if validate_files else 1, in_child=passes.quiet.set) as later:
+        result, selection, prior = _fit_with_fallbacks(regressor, [[ne] for ne, _ in fitted], view, bounds, base,
+                                                       settings, choice.table, cutoff, prior, choice.scoring,
+                                                       selection)
+        validated = later.result()
     result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
-    validation = []
-    validation_inputs = []
-    for path, (ne, info) in zip(validate_files, passes):
-        validation.append((str(path), metrics_of(view(ne), result.phi)))
-        validation_inputs.append(info)
-    result = replace(result, validation=tuple(validation))
-    inputs = [{k: v for k, v in info.items() if k != "dt"} for info in chosen_inputs]
-    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for info in validation_inputs]
+    result = replace(result, validation=tuple((str(path), metrics_of(view(ne), result.phi))
+                                              for path, (ne, _) in zip(validate_files, validated)))
+    inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in fitted]
+    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in validated]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
              "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
     return result, extra
+
+
+def _candidates(settings: FitSettings, passes: Passes, files: list[Path], stores: list) -> tuple[tuple, float | None]:
+    """The cut-off candidates every file can take (empty: the settings' cut-off) and the common trim [s]."""
+    if settings.cutoff_hz != "auto":
+        return (), None
+    sizes = [(passes.dts[path], store.n_samples) for path, store in zip(files, stores)]
+    candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in sizes))
+                       if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in sizes))
+    if not candidates or settings.trim_s is not None:
+        return candidates, None
+    # every candidate is scored on the same samples: the longest settling
+    return candidates, max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in sizes for c in candidates)
+
+
+def _choose(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings: FitSettings,
+            passes: Passes, workers: int, stack: contextlib.ExitStack) -> _Choice:
+    """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`)."""
+    from sysid.threads import fork_map
+
+    candidates, common_trim = _candidates(settings, passes, files, stores)
+    auto_cutoff = bool(candidates)  # too short to compare cut-offs: the rate's fixed default (params.json says so)
+    fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
+    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
+    priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
+    cutoffs = candidates or (None,)
+    pairs = [(c, w) for c in cutoffs for w in priors]
+    first_spec = [passes.spec(path, cutoffs[0], common_trim) for path in files]
+    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(first_spec, files)]
+    plans = [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
+             for share, store, trim, spec in zip(file_budgets([s.n_samples - 2 * t for s, t in zip(stores, trims)], cv_subset.SCORE_SAMPLES),
+                                                 stores, trims, first_spec)]
+    keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
+
+    def candidate(c) -> tuple[dict, list, int]:
+        parts_by_file = []
+        for path, store, plan in zip(files, stores, plans):
+            spec, dt = passes.spec(path, c, common_trim), passes.dts[path]
+            if plan is None:  # the whole file, in CV_BLOCKS time blocks cut from the fit's own windows
+                parts = FoldGroups()
+                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False,
+                                        part_size=cv_chunk(store.n_samples, spec, dt) if settings.chunk is None
+                                        else None)
+            else:  # CV_BLOCKS segments spread over the whole file
+                parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt))
+            parts_by_file.append(parts)
+        folds = _folds(parts_by_file)
+        scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
+                  if len(folds) >= 2 and len(pairs) > 1 else {})
+        return scores, folds if keep_parts else [], len(folds)
+
+    if all(plan is None for plan in plans):  # short files only: each pass reuses the last one's freed arrays
+        stack.enter_context(reuse_freed_arrays())
+    # the candidates are independent passes: one per forked worker, each returning its scores (and
+    # folds under --friction auto); the same numbers as one after the other
+    go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
+    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
+        else (candidate(c) for c in cutoffs)
+    table: dict[tuple, float | None] = {}
+    kept: dict = {}
+    n_folds = 0
+    for c, (scores, folds, n_folds) in zip(cutoffs, results):
+        table.update({(c, w): v for w, v in scores.items()})
+        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
+            kept.update(cutoff=c, folds=folds)
+    scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
+                 for s, t, p in zip(stores, trims, plans))
+    how = {"common_trim_s": common_trim, "scored_samples": int(scored),
+           "segments": [None if p is None else [list(ab) for ab in p] for p in plans]}
+    if not (n_folds >= 2 and len(pairs) > 1):
+        cutoff, prior = pairs[0]
+        return _Choice(cutoff, prior, {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior, **how,
+                                       "reason": "too few files or samples for cross-validation: the first candidate"},
+                       table, False, kept["folds"])
+    ok = {k: v for k, v in table.items() if v is not None}
+    if not ok:
+        raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
+    cutoff, prior = choose(table)
+    if keep_parts and cutoff != kept["cutoff"]:  # --friction auto: the chosen cut-off's folds
+        kept["folds"] = candidate(cutoff)[1]
+    labels = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": table[(c, w)] for c, w in pairs}
+    kind = "files" if len(files) >= 2 else ("time blocks" if plans[0] is None else "segments spread over the log")
+    best, smallest = ok[(cutoff, prior)], min(ok.values())
+    selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": labels, "cutoff_hz": cutoff, "prior": prior,
+                 "tie_tolerance": TIE_TOLERANCE, **how,
+                 "reason": f"cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the training data: "
+                           f"the highest cut-off, then the largest prior, within {100 * TIE_TOLERANCE:g} % of the "
+                           f"smallest ({smallest:.4g} N·m)"}
+    _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
+         + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
+         f"(RMSE {best:.4g} N·m); alternatives: "
+         + ", ".join(f"{k} {v:.4g}" for k, v in sorted(labels.items(), key=lambda kv: kv[1] or 1e300)[:6]
+                     if v is not None), passes.progress)
+    return _Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"])
+
+
+def _folds(parts_by_file: list[list]) -> list:
+    """Whole files are the folds when there are several (different trajectories: the honest test of
+    what the fit must do, predict motion it was not fitted on), else the one file's time blocks."""
+    if len(parts_by_file) >= 2:
+        out = []
+        for ps in parts_by_file:
+            total = ps[0]
+            for p in ps[1:]:
+                total = total + p
+            out.append(total)
+        return out
+    return list(parts_by_file[0])
 
 
 def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bounds, base, settings: FitSettings,
@@ -553,11 +416,3 @@ def _best_of(table: dict, cutoff) -> float:
     """The smallest score of ``cutoff`` over its priors (inf when none succeeded or none scored)."""
     scores = [v for (c, _), v in table.items() if c == cutoff and v is not None]
     return min(scores, default=math.inf)
-
-
-def _first_block(path: Path, iter_chunks):
-    """A file's first block of at most :data:`BLOCK_SAMPLES` samples (the whole file when shorter)."""
-    first = next(iter_chunks(path, BLOCK_SAMPLES), None)
-    if first is None or first.n_samples < 2:
-        raise InputError(f"{path}: fewer than 2 samples; record longer")
-    return first

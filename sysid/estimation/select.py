@@ -13,8 +13,11 @@ loses what the raw torque still holds, one that lets noise into q̈ biases the f
 files are never seen. :func:`cv_scores` scores every prior weight of a cut-off at once (one
 set-up and one eigen-decomposition per fold, :mod:`sysid.estimation.prior_path`).
 
-Candidates (:data:`CUTOFF_CANDIDATES`, :data:`PRIOR_CANDIDATES`) are fixed lists; the one with
-the smallest score wins. Every score goes to params.json (``fit.selection``) and stderr.
+Candidates (:data:`CUTOFF_CANDIDATES`, :data:`PRIOR_CANDIDATES`) are fixed lists. Scores within
+:data:`TIE_TOLERANCE` of the smallest are ties the held-out data cannot break: of those,
+:func:`choose` keeps the highest cut-off (the least smoothing, the shortest settling trimmed),
+and at it the largest prior weight (the most regularised). Every score goes to params.json
+(``fit.selection``) and stderr.
 """
 
 from __future__ import annotations
@@ -31,13 +34,34 @@ from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "cv_score", "cv_scores", "cv_joint_rmse",
-           "cutoff_candidates"]
+__all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "TIE_TOLERANCE", "choose", "cv_score", "cv_scores",
+           "cv_joint_rmse", "cutoff_candidates"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
 #: Relative prior weights tried by ``--prior auto`` (0: no prior).
 PRIOR_CANDIDATES: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
+#: Relative score difference below which two candidates tie. Which held-out samples score the
+#: candidates moves their scores by about 5e-4 relative (a 300 s, 1 kHz ever6 log: 12 000 kept
+#: samples spread over it against all 300 000), so a closer difference says nothing; on the
+#: Kinova logs the best candidate leads the next by 0.9 % (current) and 2.8 % (torque sensor).
+TIE_TOLERANCE = 2e-3
+
+
+def choose(table: dict[tuple, float | None], tolerance: float = TIE_TOLERANCE) -> tuple:
+    """The (cut-off, prior) of ``table`` to fit with: among the scores within ``tolerance`` (relative)
+    of the smallest, the highest cut-off, then its largest prior (a cut-off of None ranks lowest).
+
+    Raises:
+        InputError: no candidate has a score.
+    """
+    ok = {k: v for k, v in table.items() if v is not None}
+    if not ok:
+        raise InputError("no cross-validation candidate has a score")
+    limit = min(ok.values()) * (1.0 + tolerance)
+    tied = [k for k, v in ok.items() if v <= limit]
+    top = max((c for c, _ in tied), key=lambda c: -math.inf if c is None else c)
+    return top, max(w for c, w in tied if c == top)
 
 
 def cutoff_candidates(dt: float) -> tuple[float, ...]:

@@ -1,0 +1,209 @@
+"""One pass over a training or validation log: its blocks in, its normal equations and description out.
+
+:class:`Passes` is what :func:`sysid.estimation.pipeline.identify` runs for every pass: over a
+file as it is read (the fit of given options, the validation files), or over the
+:class:`~sysid.estimation.raw_store.RawStore` the file was decoded into once (the candidates'
+passes and the fit of the chosen options: the same samples, bit for bit, without decoding
+the file again). Each file's sha256 is computed once, whatever the passes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import replace
+from pathlib import Path
+
+from sysid.errors import DatasetError, InputError
+from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
+from sysid.estimation.cv_subset import CV_BLOCKS
+from sysid.estimation.diagnostics import LogStats
+from sysid.estimation.raw_store import RawStore
+from sysid.regressor.normal_equations import NormalEquations
+from sysid.regressor.regressor import Regressor
+from sysid.signals.filtering import Preprocessing
+
+__all__ = ["BLOCK_SAMPLES", "FoldGroups", "Passes", "cv_chunk", "sha256_of"]
+
+#: Samples read from a log at a time: the fit's memory does not grow with the log's length.
+BLOCK_SAMPLES = 50_000
+
+
+def sha256_of(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+class _Counter:
+    """Counts the samples of blocks passing through."""
+
+    def __init__(self) -> None:
+        self.samples = 0
+
+    def wrap(self, blocks):
+        for block in blocks:
+            self.samples += block.n_samples
+            yield block
+
+
+class FoldGroups(list):
+    """A log's windows' normal equations, summed into at most ``2·CV_BLOCKS`` contiguous groups.
+
+    With the default windows a log's cross-validation parts are its CV_BLOCKS time blocks
+    (:func:`cv_chunk`); with a ``chunk`` of the user's each window is a part, and a log of
+    hundreds of windows needs a few folds, not one per window (each kept with its per-joint
+    Gram products, 2.7 MB for 12-joint ever6). Windows are added to the last group until it
+    holds ``size`` of them; past the limit neighbouring groups are merged pairwise and ``size``
+    doubles, so the groups stay contiguous and equal but for the last.
+    """
+
+    def __init__(self, limit: int = 2 * CV_BLOCKS) -> None:
+        super().__init__()
+        self.limit, self.size, self.counts = limit, 1, []
+
+    def append(self, part) -> None:  # type: ignore[override]
+        if self.counts and self.counts[-1] < self.size:
+            self[-1] = self[-1] + part
+            self.counts[-1] += 1
+        else:
+            super().append(part)
+            self.counts.append(1)
+        if len(self) > self.limit:
+            pairs = range(0, len(self), 2)
+            merged = [self[i] + self[i + 1] if i + 1 < len(self) else self[i] for i in pairs]
+            self.counts = [sum(self.counts[i:i + 2]) for i in pairs]
+            self[:] = merged
+            self.size *= 2
+
+
+def cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
+    """Samples per time block so that a log's kept samples make CV_BLOCKS blocks (a multiple of the decimation)."""
+    kept = max(n_samples - 2 * spec.trim_samples(dt), spec.decimate)
+    chunk = int(math.ceil(kept / CV_BLOCKS))
+    return max(spec.decimate, chunk + (-chunk) % spec.decimate)
+
+
+class Passes:
+    """Passes over logs with one fit's settings (:class:`sysid.estimation.pipeline.FitSettings`).
+
+    Args:
+        settings: the fit's settings (preprocessing overrides, chunk, source).
+        accumulated: the regressor whose columns are summed.
+        workers: processes for a pass over a log longer than one block (capped by the caller).
+        executor: a Dask executor, or None.
+        progress: called with (label, done, total) as windows finish, or None.
+    """
+
+    def __init__(self, settings, accumulated: Regressor, workers: int, executor=None,
+                 progress: Callable[[str, int, int], None] | None = None) -> None:
+        self.settings, self.accumulated, self.workers = settings, accumulated, workers
+        self.executor, self.progress = executor, progress
+        self.quiet = threading.Event()  # set in forked candidate workers: the parent alone reports progress
+        self.hashes: dict[Path, str] = {}
+        self.raw_samples: dict[Path, int] = {}
+        self.dts: dict[Path, float] = {}
+
+    def read(self, path: Path) -> Iterator:
+        """The file's blocks as read (a dataset MCAP, or what the settings' source reads)."""
+        source = self.settings.source
+        if source is not None:
+            return source.chunks(path, BLOCK_SAMPLES)  # type: ignore[attr-defined]
+        from sysid.dataset import iter_dataset_chunks
+
+        return iter_dataset_chunks(path, BLOCK_SAMPLES)
+
+    def store(self, path: Path, stats: LogStats) -> RawStore:
+        """Decode the file once into a :class:`RawStore` of the identified joints (``stats`` watch it).
+
+        Raises:
+            InputError: fewer than 2 samples. DatasetError: non-uniform or non-finite samples.
+        """
+        joints = tuple(self.accumulated.robot.joints)
+        counted = _Counter()
+        where = str(path)
+
+        def checked():
+            last_t = None
+            for block in stats.watch(counted.wrap(self.read(path))):
+                if block.n_samples == 0:
+                    continue
+                ds = check_dataset(block, joints, where)
+                if last_t is None and ds.n_samples >= 2:
+                    self.dts[path] = uniform_dt(ds.t, where)
+                dt = self.dts.get(path)
+                if dt is not None and last_t is not None and abs(float(ds.t[0]) - last_t - dt) > 0.01 * dt:
+                    raise DatasetError(f"{where}: sample times jump from {last_t:.6g} s to {ds.t[0]:.6g} s; "
+                                       "resample on import")
+                if ds.n_samples > 1:
+                    uniform_dt(ds.t, where)
+                last_t = float(ds.t[-1])
+                yield ds
+
+        store = RawStore(joints)
+        try:
+            store.fill(checked())
+        except BaseException:
+            store.close()
+            raise
+        if store.n_samples < 2 or path not in self.dts:
+            store.close()
+            raise InputError(f"{path}: fewer than 2 samples; record longer")
+        self.raw_samples[path] = counted.samples
+        return store
+
+    def spec(self, path: Path, cutoff: float | None, trim_s: float | None = None) -> Preprocessing:
+        """The preprocessing of a pass over ``path`` (decoded already) at ``cutoff`` (None: the settings')."""
+        spec = self.settings.preprocessing(self.dts[path], cutoff)
+        return replace(spec, trim_s=trim_s) if trim_s is not None else spec
+
+    def normal_equations(self, path: Path, cutoff: float | None = None, store: RawStore | None = None,
+                         stats: LogStats | None = None, trim_s: float | None = None, parts: list | None = None,
+                         part_size: int | None = None, report: bool = True) -> tuple[NormalEquations, dict]:
+        """One pass over ``path`` (from ``store`` when given): its normal equations and its ``inputs`` entry.
+
+        Raises:
+            InputError: fewer than 2 samples.
+        """
+        settings = self.settings
+        counted = _Counter()
+        if store is not None:
+            stream: Iterator = store.blocks(BLOCK_SAMPLES)
+            dt, n_first = self.dts[path], min(store.n_samples, BLOCK_SAMPLES)
+        else:
+            blocks = self.read(path)
+            first = next(blocks, None)
+            if first is None or first.n_samples < 2:
+                raise InputError(f"{path}: fewer than 2 samples; record longer")
+            dt = self.dts[path] = uniform_dt(first.t, str(path))
+            n_first = first.n_samples
+            stream = _chain(first, blocks)  # the stream holds the block until it is cut (not the whole pass)
+            del first
+            if stats is not None:
+                stream = stats.watch(stream)
+        spec = self.spec(path, cutoff, trim_s)
+        shown = report and self.progress is not None and not self.quiet.is_set()
+        progress = (lambda d, t: self.progress(path.name, d, t)) if shown else None  # type: ignore[misc]
+        # processes only for a log longer than one block: a shorter one accumulates in well under
+        # a second here, less than starting a pool costs
+        workers = 1 if self.executor is not None or n_first < BLOCK_SAMPLES else self.workers
+        ne = dataset_normal_equations(self.accumulated, counted.wrap(stream), spec, dt, settings.chunk, workers,
+                                      progress, where=str(path), executor=self.executor, parts=parts,
+                                      part_size=part_size)
+        if path not in self.hashes:  # once per file, not per pass (a 1 h, 1 kHz log is gigabytes)
+            self.hashes[path] = sha256_of(path)
+        raw = self.raw_samples.get(path, counted.samples) if store is not None else counted.samples
+        info = {"path": str(path), "sha256": self.hashes[path], "samples_raw": raw,
+                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
+                **(settings.source.describe(path) if settings.source is not None else {})}  # type: ignore[attr-defined]
+        return ne, info
+
+
+def _chain(first, rest: Iterator) -> Iterator:
+    yield first
+    yield from rest
