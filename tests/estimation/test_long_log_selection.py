@@ -1,7 +1,8 @@
-"""Cross-validation on a long log (more than one block): bounded folds, the head only, the fit on the whole.
+"""Choosing the cut-off and prior on a long log: a bounded subset spread over the whole log, one
+decode of the file, and a fit that is the explicit fit of the chosen options.
 
-The block sizes are shrunk for the test (a 20 s, 100 Hz log of 2000 samples is "long" with
-blocks of 400), so the path a 1 h, 1 kHz log takes runs in seconds.
+The scoring budget is shrunk for the tests (a 20 s, 100 Hz log of 2000 samples is "long" with a
+budget of 800 kept samples), so the path a 1 h, 1 kHz log takes runs in about a second.
 """
 
 from __future__ import annotations
@@ -10,57 +11,90 @@ import numpy as np
 import pytest
 
 from sysid.dataset import write_dataset
-from sysid.estimation import FitOptions, FitSettings, accumulate, identify, pipeline
+from sysid.errors import InputError
+from sysid.estimation import FitOptions, FitSettings, cv_subset, identify, passes
 from sysid.regressor import Regressor
 
 from tests.helpers import synthetic_dataset
 
+FAST = FitOptions(consistency="none")
 
-@pytest.fixture()
-def long_log(ever6, tmp_path, monkeypatch):
-    monkeypatch.setattr(pipeline, "BLOCK_SAMPLES", 400)
-    monkeypatch.setattr(pipeline, "CV_HEAD_SAMPLES", 800)
-    path = tmp_path / "long.mcap"
+
+@pytest.fixture(scope="module")
+def long_log(ever6, tmp_path_factory):
+    path = tmp_path_factory.mktemp("long") / "long.mcap"
     write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=20.0, seed=3), path)
     return path
 
 
-def test_candidates_read_the_head_and_the_fit_reads_the_whole_log(ever6, long_log, monkeypatch):
-    raw_per_pass: list[int] = []
-    real = accumulate.dataset_normal_equations
+@pytest.fixture(scope="module")
+def whole_choice(ever6, long_log):
+    """The defaults with a budget that holds the whole log: every candidate scored on all of it."""
+    return identify(ever6, [long_log], [], FitSettings(options=FAST))
 
-    def counted(regressor, blocks, *args, **kwargs):
-        def through():
-            n = 0
-            for block in blocks:
-                n += block.n_samples
-                yield block
-            raw_per_pass.append(n)
-        return real(regressor, through(), *args, **kwargs)
 
-    monkeypatch.setattr(pipeline, "dataset_normal_equations", counted)
-    settings = FitSettings(options=FitOptions(consistency="none"), chunk=100)
-    result, extra = identify(ever6, [long_log], [], settings)
-    candidates = len(extra["selection"]["scores_rmse_Nm"]) // len(pipeline.PRIOR_CANDIDATES)
-    # every cut-off candidate reads the head (two blocks of 400), the chosen one then the whole log
-    assert raw_per_pass == [800] * candidates + [2000]
-    assert extra["inputs"][0]["samples_raw"] == 2000  # params.json describes the whole record
-    # at most 2·CV_BLOCKS folds however many windows the head has (here 8 windows of 100)
-    assert 2 <= extra["selection"]["folds"] <= 2 * pipeline.CV_BLOCKS
+def test_candidates_score_segments_spread_over_the_whole_log_and_the_file_is_decoded_once(
+        ever6, long_log, whole_choice, monkeypatch):
+    decoded = []
+    real = passes.Passes.read
 
-    # the reported fit is the whole log's with the chosen options: the same as asking for them
+    def counted(self, path):
+        decoded.append(path)
+        return real(self, path)
+
+    monkeypatch.setattr(passes.Passes, "read", counted)
+    monkeypatch.setattr(cv_subset, "SCORE_SAMPLES", 800)
+    result, extra = identify(ever6, [long_log], [], FitSettings(options=FAST))
+    assert decoded == [long_log]  # every candidate's pass and the fit's read the decoded samples back
     selection = extra["selection"]
-    chosen = FitSettings(options=FitOptions(consistency="none"), chunk=100, cutoff_hz=selection["cutoff_hz"],
-                         prior=selection["prior"], trim_s=selection["common_trim_s"])
-    again, _ = identify(ever6, [long_log], [], chosen)
-    # Same samples, windows, options and solver. Not the same bits: measured 1.6e-11 relative
-    # (3.8e-15 absolute), not explained (two explicit runs agree bit for bit); 1e-9 is far below
-    # any parameter's std and far above that rounding.
+    (segments,) = selection["segments"]
+    trim = round(selection["common_trim_s"] / 0.01)
+    lengths = {b - a for a, b in segments}
+    assert len(segments) == cv_subset.CV_BLOCKS and lengths == {200} and selection["scored_samples"] == 800
+    # first to last: the first segment starts where the kept samples do, the last ends where they end
+    assert segments[0][0] == trim and segments[-1][1] == 2000 - trim
+    assert all(b <= c for (_, b), (c, _) in zip(segments, segments[1:]))  # in time order, not overlapping
+    assert extra["inputs"][0]["samples_raw"] == 2000  # params.json describes the whole record
+    # the choice on 800 spread samples is the choice on all 2000
+    whole = whole_choice[1]["selection"]
+    assert whole["segments"] == [None] and whole["scored_samples"] == 2000 - 2 * trim
+    assert (selection["cutoff_hz"], selection["prior"]) == (whole["cutoff_hz"], whole["prior"])
+
+
+def test_the_default_fit_is_the_explicit_fit_of_the_options_it_chose(ever6, long_log, whole_choice):
+    result, extra = whole_choice
+    selection = extra["selection"]
+    chosen = FitSettings(options=FAST, cutoff_hz=selection["cutoff_hz"], prior=selection["prior"])
+    again, extra_again = identify(ever6, [long_log], [], chosen)
+    assert extra["inputs"][0]["preprocessing"] == extra_again["inputs"][0]["preprocessing"]  # its own trim
+    assert result.train.n_samples == again.train.n_samples
+    # the same pass over the same samples (read back from the decoded copy: the same bits), the
+    # same QP: equal to rounding at most (1e-9 relative is far below any parameter's std)
     np.testing.assert_allclose(result.phi, again.phi, rtol=1e-9, atol=1e-12)
 
 
+def test_segments_are_spread_evenly_on_the_decimation_grid():
+    segments = cv_subset.plan_segments(100_000, trim=1438, decimate=5, budget=12_000)
+    assert len(segments) == cv_subset.CV_BLOCKS
+    assert {b - a for a, b in segments} == {3000}
+    assert all((a - 1438) % 5 == 0 for a, _ in segments)
+    assert segments[0][0] == 1438 and 100_000 - 1438 - 5 < segments[-1][1] <= 100_000 - 1438
+    gaps = np.diff([a for a, _ in segments])
+    assert gaps.max() - gaps.min() <= 5  # even, to one decimation step
+    with pytest.raises(InputError, match="score them whole"):
+        cv_subset.plan_segments(12_000, trim=1438, decimate=5, budget=12_000)
+
+
+def test_file_budgets_share_the_samples_by_length():
+    assert cv_subset.file_budgets([3000, 4000], budget=12_000) == [None, None]  # all fit: every file whole
+    shares = cv_subset.file_budgets([100_000, 300_000], budget=12_000)
+    assert shares == [3000, 9000] and sum(shares) <= 12_000
+    # a short file beside a long one is scored whole, the long one on its share
+    assert cv_subset.file_budgets([2000, 1_000_000], budget=12_000) == [None, 11976]
+
+
 def test_fold_groups_stay_contiguous_and_bounded():
-    groups = pipeline._FoldGroups(limit=4)
+    groups = passes.FoldGroups(limit=4)
     for k in range(11):
         groups.append(np.array([float(k)]))
     assert len(groups) <= 4 and sum(groups.counts) == 11
@@ -70,19 +104,22 @@ def test_fold_groups_stay_contiguous_and_bounded():
         assert float(group[0]) == sum(range(start, start + count))
 
 
-def test_pooled_folds_score_as_the_per_joint_ones(ever6, long_log, monkeypatch):
-    """A long log's folds are kept pooled over joints (1/n of the memory): the same scores to
-    rounding, hence the same choice, as folds kept joint by joint."""
-    from sysid.regressor.normal_equations import NormalEquations
+@pytest.mark.slow
+def test_kinova_choice_on_spread_segments_is_the_choice_on_the_whole_logs(monkeypatch, tmp_path):
+    """The Kinova Gen3 real logs (three current runs, two torque-sensor runs; files are the folds):
+    scored on 3000 kept samples spread over the files, the same cut-off and prior as on all of them."""
+    from tests.kinova import real_dir
+    from tests.kinova_grid import setup
 
-    settings = FitSettings(options=FitOptions(consistency="none"), chunk=100)
-    _, pooled = identify(ever6, [long_log], [], settings)
-    monkeypatch.setattr(NormalEquations, "pooled", lambda self: self)  # keep the rows
-    _, rows = identify(ever6, [long_log], [], settings)
-    a, b = pooled["selection"], rows["selection"]
-    assert (a["cutoff_hz"], a["prior"]) == (b["cutoff_hz"], b["prior"])
-    assert a["scores_rmse_Nm"].keys() == b["scores_rmse_Nm"].keys()
-    for key, score in a["scores_rmse_Nm"].items():
-        # the same sums added in another order (joints first): 1e-9 relative is far above the
-        # rounding that changes in the QP solutions and far below any real difference of a fold
-        assert score == pytest.approx(b["scores_rmse_Nm"][key], rel=1e-9), key
+    if real_dir() is None:
+        pytest.skip("Kinova Gen3 real logs not found (set SYSID_REAL_DIR to the folder holding kinova_gen3/)")
+    for kind in ("current", "sensor"):
+        (tmp_path / kind).mkdir()
+        robot, train, _ = setup(kind, tmp_path / kind)
+        _, whole = identify(robot, train, [], FitSettings())
+        monkeypatch.setattr(cv_subset, "SCORE_SAMPLES", 3000)
+        _, subset = identify(robot, train, [], FitSettings())
+        monkeypatch.undo()
+        a, b = whole["selection"], subset["selection"]
+        assert all(s is None for s in a["segments"]) and all(s is not None for s in b["segments"])
+        assert (a["cutoff_hz"], a["prior"]) == (b["cutoff_hz"], b["prior"]), kind

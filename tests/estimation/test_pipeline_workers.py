@@ -31,9 +31,9 @@ def test_a_long_validation_file_beside_the_fit_may_start_its_own_workers(ever6, 
     """The validation pass runs in a forked process that is not a daemon: a long validation file
     (here: longer than a block shrunk to 1000 samples) spreads its windows over worker processes
     from there, and gives what the serial fit gives."""
-    import sysid.estimation.pipeline as pipeline
+    import sysid.estimation.passes as passes
 
-    monkeypatch.setattr(pipeline, "BLOCK_SAMPLES", 1000)
+    monkeypatch.setattr(passes, "BLOCK_SAMPLES", 1000)
     train, val = tmp_path / "train.mcap", tmp_path / "val.mcap"
     write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=9.0, seed=4), train)  # one block
     write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=25.0, seed=9), val)  # three
