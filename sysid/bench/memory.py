@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 from sysid.errors import BenchError
 
-__all__ = ["ChildRun", "run_child", "sysid_command"]
+__all__ = ["ChildRun", "SampledRun", "run_child", "run_child_sampled", "sysid_command", "tree_pss_mb"]
 
 
 @dataclass(frozen=True)
@@ -89,3 +89,81 @@ def run_child(argv: Sequence[str], timeout_s: float = 3600.0) -> ChildRun:
         with open(peak_file) as handle:
             peak_kib = float(handle.read())
     return ChildRun(peak_kib / 1024.0, seconds, stdout)
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children", encoding="ascii") as handle:
+            return [int(x) for x in handle.read().split()]
+    except OSError:
+        return []
+
+
+def _pss_kib(pid: int) -> int:
+    try:
+        with open(f"/proc/{pid}/smaps_rollup", encoding="ascii") as handle:
+            return next((int(line.split()[1]) for line in handle if line.startswith("Pss:")), 0)
+    except (OSError, ValueError):
+        return 0
+
+
+def tree_pss_mb(pid: int, include_root: bool = True) -> tuple[float, int]:
+    """The summed proportional set size of a process and its descendants [MB], and how many there are.
+
+    PSS (``/proc/PID/smaps_rollup``) shares each page among the processes mapping it, so the sum
+    over a forked tree counts the pages the children share with their parent once (a sum of RSS
+    counts them once per process). 0 for processes that are gone or unreadable.
+    """
+    todo, seen, total = [pid], 0, 0
+    while todo:
+        current = todo.pop()
+        todo.extend(_children(current))
+        if current == pid and not include_root:
+            continue
+        total += _pss_kib(current)
+        seen += 1
+    return total / 1024.0, seen
+
+
+@dataclass(frozen=True)
+class SampledRun:
+    """A child run with its process tree watched.
+
+    Attributes:
+        run: peak RSS of the command itself, wall time and stdout (:class:`ChildRun`).
+        peak_tree_pss_mb: the largest summed PSS of the command and its descendants seen [MB].
+        peak_processes: the most processes of that tree seen at once (the command included).
+    """
+
+    run: ChildRun
+    peak_tree_pss_mb: float
+    peak_processes: int
+
+
+def run_child_sampled(argv: Sequence[str], timeout_s: float = 3600.0, every_s: float = 0.05) -> SampledRun:
+    """:func:`run_child`, the command's process tree's PSS sampled every ``every_s`` meanwhile.
+
+    Raises:
+        BenchError: as :func:`run_child`.
+    """
+    import threading
+
+    peak = {"pss": 0.0, "procs": 0}
+    done = threading.Event()
+    me = os.getpid()
+
+    def watch() -> None:
+        while not done.wait(every_s):
+            for launcher in _children(me):  # the launcher's tree: the command and its workers
+                pss, procs = tree_pss_mb(launcher, include_root=False)
+                if procs:
+                    peak["pss"], peak["procs"] = max(peak["pss"], pss), max(peak["procs"], procs)
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        run = run_child(argv, timeout_s)
+    finally:
+        done.set()
+        watcher.join()
+    return SampledRun(run, peak["pss"], peak["procs"])

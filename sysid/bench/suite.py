@@ -13,7 +13,11 @@ replay_ratio                    ``replay_observer`` per sample over the bare crb
 replay_realtime_factor_1khz     seconds of a 1 kHz log the observer replays per wall second
 qp_speedup_vs_bvls              scipy BVLS time over the CasADi QP time, same problem (the fit's)
 sim_realtime_factor             simulated seconds per wall second of ``sysid record`` (1 kHz drivers/log)
-fit_60s_seconds                 wall time of ``sysid fit`` (library call) on a 60 s log
+fit_60s_seconds                 wall time of ``sysid fit`` (library call, default options) on a 60 s log
+fit_default_over_explicit       the largest over 12 s, 60 s and 300 s logs (12 s only with quick) of
+                                ``sysid fit`` with defaults over the same fit given the cut-off and prior
+                                they chose, child processes, ``--workers auto`` (:mod:`.default_cost`;
+                                the details give each length, its samples, parameters and process tree)
 fit_1h_peak_rss_mb              peak RSS of ``sysid fit`` in a child process on a 1 h log (not with quick)
 fit_rss_growth_ratio            the same on a 4 h log over the 1 h figure, both in this run (not with
                                 quick); the details give the growth in MB per hour of log
@@ -33,6 +37,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import json
 import math
 import os
 import platform
@@ -56,11 +61,12 @@ __all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "fit_peak_m
 SCHEMA = "sysid.bench/1"
 #: The headline figures, in report order.
 KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
-                         "sim_realtime_factor", "fit_60s_seconds", "clearance_ratio", "fit_1h_peak_rss_mb",
-                         "fit_rss_growth_ratio")
-#: Issue 9's targets for ever6 on a 2-core machine (the peak memory's: issue 16): key -> (comparison, value).
+                         "sim_realtime_factor", "fit_60s_seconds", "fit_default_over_explicit", "clearance_ratio",
+                         "fit_1h_peak_rss_mb", "fit_rss_growth_ratio")
+#: The targets for ever6 on a 2-core machine: key -> (comparison, value).
 TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
-                                         "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 10.0),
+                                         "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 3.0),
+                                         "fit_default_over_explicit": ("<=", 1.3),
                                          "fit_1h_peak_rss_mb": ("<=", 300.0), "fit_rss_growth_ratio": ("<=", 1.1),
                                          "clearance_ratio": ("<=", 1.5)}
 _RATE = 1000.0  # Hz, every benchmark log
@@ -77,6 +83,7 @@ class BenchSizes:
         fit_s: log for the fit time (60 s at scale 1).
         memory_s: log for the peak-memory fit (1 h at scale 1).
         memory_long_s: the longer log its growth is measured on (4 h at scale 1).
+        choice_s: logs the defaults' cost is measured on (the first one only with quick).
         repeats: timings per measurement (the minimum is kept).
         scale: the factor these sizes were scaled by (1 = the documented sizes).
     """
@@ -87,6 +94,7 @@ class BenchSizes:
     fit_s: float = 60.0
     memory_s: float = 3600.0
     memory_long_s: float = 14400.0
+    choice_s: tuple[float, ...] = (12.0, 60.0, 300.0)
     repeats: int = 3
     scale: float = 1.0
 
@@ -108,7 +116,8 @@ class BenchSizes:
         return replace(self, accumulate_s=max(1.0, self.accumulate_s * factor), replay_s=max(1.0, self.replay_s * factor),
                        sim_s=max(2.5, self.sim_s * factor), fit_s=max(1.0, self.fit_s * factor),
                        memory_s=max(1.0, self.memory_s * factor),
-                       memory_long_s=max(4.0, self.memory_long_s * factor), scale=self.scale * factor)
+                       memory_long_s=max(4.0, self.memory_long_s * factor),
+                       choice_s=tuple(max(2.0, s * factor) for s in self.choice_s), scale=self.scale * factor)
 
 
 def sizes_from_env(repeats: int = 3) -> BenchSizes:
@@ -157,7 +166,7 @@ class BenchReport:
     def to_dict(self) -> dict:
         """The ``--json`` object: every key always present."""
         sizes = {k: getattr(self.sizes, k) for k in ("accumulate_s", "replay_s", "sim_s", "fit_s", "memory_s",
-                                                       "memory_long_s", "repeats", "scale")}
+                                                       "memory_long_s", "choice_s", "repeats", "scale")}
         from sysid.model.registry import DEMO_ROBOT
 
         return {"schema": SCHEMA, "sysid_version": __version__, "created": self.created, "robot": DEMO_ROBOT,
@@ -330,16 +339,34 @@ def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
     start = time.perf_counter()
     path = write_synthetic_log(robot, log, workdir / "fit.mcap")
     generate = time.perf_counter() - start
-    times = []
+    times, explicit_times = [], []
     summary: dict = {}
-    for _ in range(repeats):
+    params = workdir / "fit_params.json"
+    load = round(os.getloadavg()[0], 2)
+    for _ in range(repeats):  # the defaults, then the fit given the options they chose (its floor)
         start = time.perf_counter()
-        summary = run_fit(robot, [path], [], FitSettings(), workdir / "fit_params.json", progress=False)
+        summary = run_fit(robot, [path], [], FitSettings(), params, progress=False)
         times.append(time.perf_counter() - start)
+        fit = json.loads(params.read_text())["fit"]
+        chosen = FitSettings(cutoff_hz=fit["preprocessing"]["cutoff_hz"], prior=fit["selection"]["prior"])
+        start = time.perf_counter()
+        run_fit(robot, [path], [], chosen, workdir / "fit_explicit.json", progress=False)
+        explicit_times.append(time.perf_counter() - start)
     detail = {"log_s": seconds, "samples": log.n_samples, "fit_s": min(times), "generate_s": generate,
+              "explicit_fit_s": min(explicit_times), "cutoff_hz": fit["preprocessing"]["cutoff_hz"],
+              "prior": fit["selection"]["prior"], "load_average_before": load,
+              "load_average_after": round(os.getloadavg()[0], 2),
               "file_mb": path.stat().st_size / 2**20, "rmse_total": summary.get("rmse_total"),
               "n_base": summary.get("n_base")}
     return {"fit_60s_seconds": min(times)}, detail
+
+
+def _default_cost(robot, sizes: BenchSizes, workdir: Path, quick: bool) -> tuple[dict, dict]:
+    from sysid.bench.default_cost import default_over_explicit
+
+    lengths = sorted(set(sizes.choice_s[:1] if quick else sizes.choice_s))
+    runs = {f"{s:g}s": default_over_explicit(robot, s, workdir, sizes.repeats) for s in lengths}
+    return {"fit_default_over_explicit": max(r["ratio"] for r in runs.values())}, runs
 
 
 def _peak_rss(robot, seconds: float, workdir: Path, name: str) -> tuple[dict, Path]:
@@ -409,6 +436,9 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         results.update(found)
         say("fit of the short log")
         found, details["fit"] = _fit(robot, sizes.fit_s, folder, sizes.repeats)
+        results.update(found)
+        say("fit with defaults against the fit of the options they chose")
+        found, details["default_over_explicit"] = _default_cost(robot, sizes, folder, quick)
         results.update(found)
         say("clearance check against bare coal distances")
         from sysid.bench.clearance import clearance_bench

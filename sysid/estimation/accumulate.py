@@ -239,7 +239,8 @@ def dataset_normal_equations(
             (:func:`sysid.dataset.iter_dataset_chunks`).
         spec: preprocessing settings; dt: its sample time [s].
         chunk: kept samples per window (default :func:`default_chunk`).
-        workers: processes (1 runs in this process); at most workers + 1 windows are in flight.
+        workers: processes (1 runs in this process), at most the usable cores
+            (:func:`sysid.threads.usable_cores`); at most workers + 1 windows are in flight.
         progress: called with (windows done, 0) as windows finish (the total is not known
             while streaming).
         where: file name for messages.
@@ -259,6 +260,10 @@ def dataset_normal_equations(
         raise InputError(f"--workers must be >= 1, got {workers}")
     if part_size is not None and (part_size < 1 or part_size % spec.decimate):
         raise InputError(f"part_size must be a positive multiple of the decimation {spec.decimate}, got {part_size}")
+    if executor is None and workers > 1:
+        from sysid.threads import usable_cores
+
+        workers = min(workers, usable_cores())  # never more processes than cores to run them
     blocks = [dataset] if hasattr(dataset, "names") else dataset
     chunk = chunk or default_chunk(regressor)
     trim = spec.trim_samples(dt)

@@ -164,8 +164,11 @@ class Passes:
 
     def normal_equations(self, path: Path, cutoff: float | None = None, store: RawStore | None = None,
                          stats: LogStats | None = None, trim_s: float | None = None, parts: list | None = None,
-                         part_size: int | None = None, report: bool = True) -> tuple[NormalEquations, dict]:
+                         part_size: int | None = None, report: bool = True,
+                         pool: bool = True) -> tuple[NormalEquations, dict]:
         """One pass over ``path`` (from ``store`` when given): its normal equations and its ``inputs`` entry.
+
+        ``pool=False`` keeps the pass in this process (a candidate's, in a forked worker already).
 
         Raises:
             InputError: fewer than 2 samples.
@@ -191,7 +194,7 @@ class Passes:
         progress = (lambda d, t: self.progress(path.name, d, t)) if shown else None  # type: ignore[misc]
         # processes only for a log longer than one block: a shorter one accumulates in well under
         # a second here, less than starting a pool costs
-        workers = 1 if self.executor is not None or n_first < BLOCK_SAMPLES else self.workers
+        workers = 1 if self.executor is not None or n_first < BLOCK_SAMPLES or not pool else self.workers
         ne = dataset_normal_equations(self.accumulated, counted.wrap(stream), spec, dt, settings.chunk, workers,
                                       progress, where=str(path), executor=self.executor, parts=parts,
                                       part_size=part_size)

@@ -293,9 +293,9 @@ def _choose(regressor: Regressor, view, bounds, base, files: list[Path], stores:
     pairs = [(c, w) for c in cutoffs for w in priors]
     first_spec = [passes.spec(path, cutoffs[0], common_trim) for path in files]
     trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(first_spec, files)]
+    shares = file_budgets([s.n_samples - 2 * t for s, t in zip(stores, trims)], cv_subset.SCORE_SAMPLES)
     plans = [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
-             for share, store, trim, spec in zip(file_budgets([s.n_samples - 2 * t for s, t in zip(stores, trims)], cv_subset.SCORE_SAMPLES),
-                                                 stores, trims, first_spec)]
+             for share, store, trim, spec in zip(shares, stores, trims, first_spec)]
     keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
 
     def candidate(c) -> tuple[dict, list, int]:
@@ -304,7 +304,7 @@ def _choose(regressor: Regressor, view, bounds, base, files: list[Path], stores:
             spec, dt = passes.spec(path, c, common_trim), passes.dts[path]
             if plan is None:  # the whole file, in CV_BLOCKS time blocks cut from the fit's own windows
                 parts = FoldGroups()
-                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False,
+                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False, pool=False,
                                         part_size=cv_chunk(store.n_samples, spec, dt) if settings.chunk is None
                                         else None)
             else:  # CV_BLOCKS segments spread over the whole file

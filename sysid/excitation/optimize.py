@@ -266,7 +266,9 @@ def _run_starts(problem: GridProblem, starts: list[np.ndarray], settings: tuple,
     _TASK.update(problem=problem, starts=starts, settings=settings)
     try:
         if workers > 1 and len(starts) > 1 and "fork" in mp.get_all_start_methods():
-            with mp.get_context("fork").Pool(min(workers, len(starts))) as pool:
+            from sysid.threads import usable_cores
+
+            with mp.get_context("fork").Pool(min(workers, len(starts), usable_cores())) as pool:
                 return pool.map(_run_start, range(len(starts)), chunksize=1)
         return [_run_start(i) for i in range(len(starts))]
     finally:

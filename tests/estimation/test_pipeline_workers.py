@@ -43,3 +43,32 @@ def test_a_long_validation_file_beside_the_fit_may_start_its_own_workers(ever6, 
     (_, m1), (_, m2) = one.validation[0], two.validation[0]
     assert m1.n_samples == m2.n_samples > 2000
     assert m1.rmse_total == m2.rmse_total
+
+
+def test_workers_never_outnumber_the_usable_cores(ever6, tmp_path, monkeypatch):
+    """``--workers 64`` on a machine with 2 usable cores: the candidates' forked workers and the
+    fit pass's process pool are both capped at 2 (a long log's pass starts a pool)."""
+    import concurrent.futures
+
+    import sysid.estimation.passes as passes
+    import sysid.threads as threads
+
+    monkeypatch.setattr(passes, "BLOCK_SAMPLES", 400)  # the 9 s log is "long": its fit pass starts a pool
+    monkeypatch.setattr(threads, "usable_cores", lambda: 2)
+    asked: dict[str, list[int]] = {"fork_map": [], "pool": []}
+    real_fork_map, real_pool = threads.fork_map, concurrent.futures.ProcessPoolExecutor
+
+    def fork_map(fn, items, workers, in_child=None):
+        asked["fork_map"].append(workers)
+        return real_fork_map(fn, items, workers, in_child)
+
+    def pool(max_workers=None, **kwargs):
+        asked["pool"].append(max_workers)
+        return real_pool(max_workers=max_workers, **kwargs)
+
+    monkeypatch.setattr(threads, "fork_map", fork_map)
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", pool)
+    train = tmp_path / "train.mcap"
+    write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=9.0, seed=4), train)
+    identify(ever6, [train], [], FitSettings(options=FitOptions(consistency="none"), chunk=300, workers=64))
+    assert asked["fork_map"] == [2] and asked["pool"] == [2]
