@@ -311,6 +311,8 @@ def _choose(regressor: Regressor, view, bounds, base, files: list[Path], stores:
                 parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt))
             parts_by_file.append(parts)
         folds = _folds(parts_by_file)
+        if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
+            folds = [f.pooled() for f in folds]
         scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
                   if len(folds) >= 2 and len(pairs) > 1 else {})
         return scores, folds if keep_parts else [], len(folds)

@@ -51,3 +51,16 @@ def test_too_few_blocks_is_one_clear_error(ever6):
     reg, folds = _folds(ever6, 0, n_folds=1)
     with pytest.raises(InputError, match="at least 2"):
         cv_scores(reg, folds, physical_bounds(reg.names), FitOptions(), reg.base, (0.0, 1.0))
+
+
+def test_choose_breaks_ties_toward_the_highest_cutoff_then_the_largest_prior():
+    from sysid.estimation.select import TIE_TOLERANCE, choose
+
+    table = {(3.0, 10.0): 1.0, (5.0, 10.0): 1.0 + 1e-5, (12.0, 1.0): 1.0 + 0.5 * TIE_TOLERANCE,
+             (12.0, 10.0): 1.0 + 0.9 * TIE_TOLERANCE, (12.0, 0.1): 1.0 + 2 * TIE_TOLERANCE,
+             (20.0, 10.0): 1.0 + 3 * TIE_TOLERANCE, (40.0, 0.0): None}
+    assert choose(table) == (12.0, 10.0)  # 20 Hz is beyond the tolerance, 12 Hz's prior 10 within it
+    assert choose(table, tolerance=0.0) == (3.0, 10.0)  # no tolerance: the smallest score
+    # a clear winner stays the winner (the Kinova logs: leads of 0.9 % and 2.8 %)
+    assert choose({(8.0, 0.1): 2.536, (12.0, 0.1): 2.559, (12.0, 1.0): 2.594}) == (8.0, 0.1)
+    assert choose({(None, 0.0): 2.0, (None, 1.0): 2.0 * (1 + 1e-4)}) == (None, 1.0)  # the prior alone
