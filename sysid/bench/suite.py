@@ -13,7 +13,8 @@ replay_ratio                    ``replay_observer`` per sample over the bare crb
 replay_realtime_factor_1khz     seconds of a 1 kHz log the observer replays per wall second
 qp_speedup_vs_bvls              scipy BVLS time over the CasADi QP time, same problem (the fit's)
 sim_realtime_factor             simulated seconds per wall second of ``sysid record`` (1 kHz drivers/log)
-fit_60s_seconds                 wall time of ``sysid fit`` (library call, default options) on a 60 s log
+fit_60s_seconds                 wall time of ``sysid fit`` (library call, default options, ``--workers auto``)
+                                on a 60 s log; the details give its explicit twin (the options it chose)
 fit_default_over_explicit       the largest over 12 s, 60 s and 300 s logs (12 s only with quick) of
                                 ``sysid fit`` with defaults over the same fit given the cut-off and prior
                                 they chose, child processes, ``--workers auto`` (:mod:`.default_cost`;
@@ -53,7 +54,7 @@ import numpy as np
 from sysid import __version__
 from sysid.bench.data import SyntheticLog, synthetic_dataset, write_synthetic_log
 from sysid.bench.floors import aba_floor, best_time, observer_floor, regressor_floor
-from sysid.bench.memory import run_child, sysid_command
+from sysid.bench.memory import run_child_sampled, sysid_command
 from sysid.errors import InputError
 
 __all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "fit_peak_memory", "run_bench", "sizes_from_env"]
@@ -339,21 +340,25 @@ def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
     start = time.perf_counter()
     path = write_synthetic_log(robot, log, workdir / "fit.mcap")
     generate = time.perf_counter() - start
+    from sysid.threads import usable_cores
+
+    workers = usable_cores()  # what `sysid fit` does by default (--workers auto)
     times, explicit_times = [], []
     summary: dict = {}
     params = workdir / "fit_params.json"
     load = round(os.getloadavg()[0], 2)
     for _ in range(repeats):  # the defaults, then the fit given the options they chose (its floor)
         start = time.perf_counter()
-        summary = run_fit(robot, [path], [], FitSettings(), params, progress=False)
+        summary = run_fit(robot, [path], [], FitSettings(workers=workers), params, progress=False)
         times.append(time.perf_counter() - start)
         fit = json.loads(params.read_text())["fit"]
-        chosen = FitSettings(cutoff_hz=fit["preprocessing"]["cutoff_hz"], prior=fit["selection"]["prior"])
+        chosen = FitSettings(cutoff_hz=fit["preprocessing"]["cutoff_hz"], prior=fit["selection"]["prior"],
+                             workers=workers)
         start = time.perf_counter()
         run_fit(robot, [path], [], chosen, workdir / "fit_explicit.json", progress=False)
         explicit_times.append(time.perf_counter() - start)
     detail = {"log_s": seconds, "samples": log.n_samples, "fit_s": min(times), "generate_s": generate,
-              "explicit_fit_s": min(explicit_times), "cutoff_hz": fit["preprocessing"]["cutoff_hz"],
+              "explicit_fit_s": min(explicit_times), "workers": workers, "cutoff_hz": fit["preprocessing"]["cutoff_hz"],
               "prior": fit["selection"]["prior"], "load_average_before": load,
               "load_average_after": round(os.getloadavg()[0], 2),
               "file_mb": path.stat().st_size / 2**20, "rmse_total": summary.get("rmse_total"),
@@ -375,10 +380,14 @@ def _peak_rss(robot, seconds: float, workdir: Path, name: str) -> tuple[dict, Pa
     start = time.perf_counter()
     path = write_synthetic_log(robot, log, workdir / f"{name}.mcap")
     generate = time.perf_counter() - start
-    run = run_child(sysid_command("fit", robot.name, str(path), "--joints", "all", "-o", str(workdir / f"{name}.json"),
-                                  "--json"), timeout_s=max(3600.0, 0.5 * seconds))
+    sampled = run_child_sampled(sysid_command("fit", robot.name, str(path), "--joints", "all", "-o",
+                                              str(workdir / f"{name}.json"), "--json"),
+                                timeout_s=max(3600.0, 0.5 * seconds), every_s=0.5)
+    run = sampled.run
     detail = {"log_s": seconds, "samples": log.n_samples, "file_mb": path.stat().st_size / 2**20,
-              "generate_s": generate, "fit_s": run.seconds, "peak_rss_mb": run.peak_rss_mb}
+              "generate_s": generate, "fit_s": run.seconds, "peak_rss_mb": run.peak_rss_mb,
+              "peak_tree_pss_mb": sampled.peak_tree_pss_mb, "peak_processes": sampled.peak_processes,
+              "load_average_after": round(os.getloadavg()[0], 2)}
     return detail, path
 
 

@@ -12,14 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import InputError, SolverError
-from sysid.estimation import cv_subset
-from sysid.estimation.cv_subset import CV_BLOCKS, file_budgets, plan_segments, segment_parts
+from sysid.estimation.cv_subset import CV_BLOCKS
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, one_way_joints
 from sysid.estimation.fit import FitOptions, FitResult, fit_normal_equations, metrics_of
-from sysid.estimation.passes import BLOCK_SAMPLES, FoldGroups, Passes, cv_chunk, sha256_of
-from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
-from sysid.heap import reuse_freed_arrays
+from sysid.estimation.option_choice import Choice, choose_options
+from sysid.estimation.passes import BLOCK_SAMPLES, Passes, sha256_of
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
@@ -184,20 +182,6 @@ def _say(line: str, progress) -> None:
         sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
-@dataclass
-class _Choice:
-    """What the cross-validation chose: cut-off (None: the settings'), prior, the record of it,
-    every (cut-off, prior) score, whether scores decided, and the chosen cut-off's folds (for
-    ``--friction auto``, else empty)."""
-
-    cutoff: float | None
-    prior: float
-    selection: dict
-    table: dict
-    scoring: bool
-    folds: list
-
-
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor, stack: contextlib.ExitStack) -> tuple[FitResult, dict]:
     from sysid.threads import fork_background, usable_cores
@@ -220,11 +204,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
     if chooses:  # each file decoded once; every later pass reads the decoded samples back
         stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
-        choice = _choose(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
+        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
     else:
         stores = [None] * len(train_files)
         fixed = float(settings.prior)  # type: ignore[arg-type]
-        choice = _Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
+        choice = Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
                                        "reason": "cut-off and prior given"}, {}, False, [])
     cutoff, prior, selection = choice.cutoff, choice.prior, choice.selection
     if is_auto(settings.friction):
@@ -266,116 +250,6 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     return result, extra
 
 
-def _candidates(settings: FitSettings, passes: Passes, files: list[Path], stores: list) -> tuple[tuple, float | None]:
-    """The cut-off candidates every file can take (empty: the settings' cut-off) and the common trim [s]."""
-    if settings.cutoff_hz != "auto":
-        return (), None
-    sizes = [(passes.dts[path], store.n_samples) for path, store in zip(files, stores)]
-    candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in sizes))
-                       if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in sizes))
-    if not candidates or settings.trim_s is not None:
-        return candidates, None
-    # every candidate is scored on the same samples: the longest settling
-    return candidates, max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in sizes for c in candidates)
-
-
-def _choose(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings: FitSettings,
-            passes: Passes, workers: int, stack: contextlib.ExitStack) -> _Choice:
-    """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`)."""
-    from sysid.threads import fork_map
-
-    candidates, common_trim = _candidates(settings, passes, files, stores)
-    auto_cutoff = bool(candidates)  # too short to compare cut-offs: the rate's fixed default (params.json says so)
-    fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
-    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
-    priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
-    cutoffs = candidates or (None,)
-    pairs = [(c, w) for c in cutoffs for w in priors]
-    first_spec = [passes.spec(path, cutoffs[0], common_trim) for path in files]
-    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(first_spec, files)]
-    shares = file_budgets([s.n_samples - 2 * t for s, t in zip(stores, trims)], cv_subset.SCORE_SAMPLES)
-    plans = [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
-             for share, store, trim, spec in zip(shares, stores, trims, first_spec)]
-    keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
-
-    def candidate(c) -> tuple[dict, list, int]:
-        parts_by_file = []
-        for path, store, plan in zip(files, stores, plans):
-            spec, dt = passes.spec(path, c, common_trim), passes.dts[path]
-            if plan is None:  # the whole file, in CV_BLOCKS time blocks cut from the fit's own windows
-                parts = FoldGroups()
-                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False, pool=False,
-                                        part_size=cv_chunk(store.n_samples, spec, dt) if settings.chunk is None
-                                        else None)
-            else:  # CV_BLOCKS segments spread over the whole file
-                parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt))
-            parts_by_file.append(parts)
-        folds = _folds(parts_by_file)
-        if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
-            folds = [f.pooled() for f in folds]
-        scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
-                  if len(folds) >= 2 and len(pairs) > 1 else {})
-        return scores, folds if keep_parts else [], len(folds)
-
-    if all(plan is None for plan in plans):  # short files only: each pass reuses the last one's freed arrays
-        stack.enter_context(reuse_freed_arrays())
-    # the candidates are independent passes: one per forked worker, each returning its scores (and
-    # folds under --friction auto); the same numbers as one after the other
-    go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
-    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
-        else (candidate(c) for c in cutoffs)
-    table: dict[tuple, float | None] = {}
-    kept: dict = {}
-    n_folds = 0
-    for c, (scores, folds, n_folds) in zip(cutoffs, results):
-        table.update({(c, w): v for w, v in scores.items()})
-        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
-            kept.update(cutoff=c, folds=folds)
-    scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
-                 for s, t, p in zip(stores, trims, plans))
-    how = {"common_trim_s": common_trim, "scored_samples": int(scored),
-           "segments": [None if p is None else [list(ab) for ab in p] for p in plans]}
-    if not (n_folds >= 2 and len(pairs) > 1):
-        cutoff, prior = pairs[0]
-        return _Choice(cutoff, prior, {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior, **how,
-                                       "reason": "too few files or samples for cross-validation: the first candidate"},
-                       table, False, kept["folds"])
-    ok = {k: v for k, v in table.items() if v is not None}
-    if not ok:
-        raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
-    cutoff, prior = choose(table)
-    if keep_parts and cutoff != kept["cutoff"]:  # --friction auto: the chosen cut-off's folds
-        kept["folds"] = candidate(cutoff)[1]
-    labels = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": table[(c, w)] for c, w in pairs}
-    kind = "files" if len(files) >= 2 else ("time blocks" if plans[0] is None else "segments spread over the log")
-    best, smallest = ok[(cutoff, prior)], min(ok.values())
-    selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": labels, "cutoff_hz": cutoff, "prior": prior,
-                 "tie_tolerance": TIE_TOLERANCE, **how,
-                 "reason": f"cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the training data: "
-                           f"the highest cut-off, then the largest prior, within {100 * TIE_TOLERANCE:g} % of the "
-                           f"smallest ({smallest:.4g} N·m)"}
-    _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
-         + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
-         f"(RMSE {best:.4g} N·m); alternatives: "
-         + ", ".join(f"{k} {v:.4g}" for k, v in sorted(labels.items(), key=lambda kv: kv[1] or 1e300)[:6]
-                     if v is not None), passes.progress)
-    return _Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"])
-
-
-def _folds(parts_by_file: list[list]) -> list:
-    """Whole files are the folds when there are several (different trajectories: the honest test of
-    what the fit must do, predict motion it was not fitted on), else the one file's time blocks."""
-    if len(parts_by_file) >= 2:
-        out = []
-        for ps in parts_by_file:
-            total = ps[0]
-            for p in ps[1:]:
-                total = total + p
-            out.append(total)
-        return out
-    return list(parts_by_file[0])
-
-
 def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bounds, base, settings: FitSettings,
                         table: dict, cutoff, prior: float, scoring: bool, selection: dict):
     """The fit of the chosen candidate's sums, and (selection, prior) as updated by a fallback.
@@ -412,9 +286,3 @@ def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bo
         result = replace(result, warnings=(f"fit-fallback: the cross-validated choice failed ({failures[0]}); fitted "
                                            f"with the next-best prior {w:g} instead",) + result.warnings)
     return result, selection, w
-
-
-def _best_of(table: dict, cutoff) -> float:
-    """The smallest score of ``cutoff`` over its priors (inf when none succeeded or none scored)."""
-    scores = [v for (c, _), v in table.items() if c == cutoff and v is not None]
-    return min(scores, default=math.inf)

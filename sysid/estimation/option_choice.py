@@ -1,0 +1,163 @@
+"""The cut-off and prior of ``sysid fit`` chosen by cross-validation on the training data.
+
+Every (cut-off, prior) candidate is scored on the same kept samples of the training files
+(:mod:`sysid.estimation.cv_subset`: the whole file, or segments spread over a long one; the
+longest candidate's settling trimmed), each cut-off in one pass over the decoded copy of each
+file (:class:`sysid.estimation.raw_store.RawStore`), the cut-offs in forked workers when there are
+cores to spare; :func:`sysid.estimation.select.choose` picks the pair. The fit that follows is
+the pass an explicit fit of that pair makes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from sysid.errors import SolverError
+from sysid.estimation import cv_subset
+from sysid.estimation.cv_subset import file_budgets, plan_segments, segment_parts
+from sysid.estimation.friction_select import is_auto
+from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
+from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
+from sysid.heap import reuse_freed_arrays
+from sysid.regressor.regressor import Regressor
+
+__all__ = ["Choice", "choose_options"]
+
+
+def _say(line: str, progress) -> None:
+    if progress is not None:
+        sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
+
+
+@dataclass
+class Choice:
+    """What the cross-validation chose: cut-off (None: the settings'), prior, the record of it,
+    every (cut-off, prior) score, whether scores decided, and the chosen cut-off's folds (for
+    ``--friction auto``, else empty)."""
+
+    cutoff: float | None
+    prior: float
+    selection: dict
+    table: dict
+    scoring: bool
+    folds: list
+
+
+def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tuple[tuple, float | None]:
+    """The cut-off candidates every file can take (empty: the settings' cut-off) and the common trim [s]."""
+    if settings.cutoff_hz != "auto":
+        return (), None
+    sizes = [(passes.dts[path], store.n_samples) for path, store in zip(files, stores)]
+    candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in sizes))
+                       if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in sizes))
+    if not candidates or settings.trim_s is not None:
+        return candidates, None
+    # every candidate is scored on the same samples: the longest settling
+    return candidates, max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in sizes for c in candidates)
+
+
+def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings,
+                   passes: Passes, workers: int, stack: contextlib.ExitStack) -> Choice:
+    """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`)."""
+    from sysid.threads import fork_map
+
+    candidates, common_trim = _candidates(settings, passes, files, stores)
+    auto_cutoff = bool(candidates)  # too short to compare cut-offs: the rate's fixed default (params.json says so)
+    fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
+    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
+    priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
+    cutoffs = candidates or (None,)
+    pairs = [(c, w) for c in cutoffs for w in priors]
+    first_spec = [passes.spec(path, cutoffs[0], common_trim) for path in files]
+    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(first_spec, files)]
+    shares = file_budgets([s.n_samples - 2 * t for s, t in zip(stores, trims)], cv_subset.SCORE_SAMPLES)
+    plans = [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
+             for share, store, trim, spec in zip(shares, stores, trims, first_spec)]
+    keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
+
+    def candidate(c) -> tuple[dict, list, int]:
+        parts_by_file = []
+        for path, store, plan in zip(files, stores, plans):
+            spec, dt = passes.spec(path, c, common_trim), passes.dts[path]
+            if plan is None:  # the whole file, in CV_BLOCKS time blocks cut from the fit's own windows
+                parts = FoldGroups()
+                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False, pool=False,
+                                        part_size=cv_chunk(store.n_samples, spec, dt) if settings.chunk is None
+                                        else None)
+            else:  # CV_BLOCKS segments spread over the whole file
+                parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt))
+            parts_by_file.append(parts)
+        folds = _folds(parts_by_file)
+        if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
+            folds = [f.pooled() for f in folds]
+        scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
+                  if len(folds) >= 2 and len(pairs) > 1 else {})
+        return scores, folds if keep_parts else [], len(folds)
+
+    if all(plan is None for plan in plans):  # short files only: each pass reuses the last one's freed arrays
+        stack.enter_context(reuse_freed_arrays())
+    # the candidates are independent passes: one per forked worker, each returning its scores (and
+    # folds under --friction auto); the same numbers as one after the other
+    go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
+    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
+        else (candidate(c) for c in cutoffs)
+    table: dict[tuple, float | None] = {}
+    kept: dict = {}
+    n_folds = 0
+    for c, (scores, folds, n_folds) in zip(cutoffs, results):
+        table.update({(c, w): v for w, v in scores.items()})
+        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
+            kept.update(cutoff=c, folds=folds)
+    scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
+                 for s, t, p in zip(stores, trims, plans))
+    how = {"common_trim_s": common_trim, "scored_samples": int(scored),
+           "segments": [None if p is None else [list(ab) for ab in p] for p in plans]}
+    if not (n_folds >= 2 and len(pairs) > 1):
+        cutoff, prior = pairs[0]
+        return Choice(cutoff, prior, {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior, **how,
+                                       "reason": "too few files or samples for cross-validation: the first candidate"},
+                       table, False, kept["folds"])
+    ok = {k: v for k, v in table.items() if v is not None}
+    if not ok:
+        raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
+    cutoff, prior = choose(table)
+    if keep_parts and cutoff != kept["cutoff"]:  # --friction auto: the chosen cut-off's folds
+        kept["folds"] = candidate(cutoff)[1]
+    labels = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": table[(c, w)] for c, w in pairs}
+    kind = "files" if len(files) >= 2 else ("time blocks" if plans[0] is None else "segments spread over the log")
+    best, smallest = ok[(cutoff, prior)], min(ok.values())
+    selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": labels, "cutoff_hz": cutoff, "prior": prior,
+                 "tie_tolerance": TIE_TOLERANCE, **how,
+                 "reason": f"cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the training data: "
+                           f"the highest cut-off, then the largest prior, within {100 * TIE_TOLERANCE:g} % of the "
+                           f"smallest ({smallest:.4g} N·m)"}
+    _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}: "
+         + (f"cut-off {cutoff:g} Hz, " if cutoff is not None else "") + f"prior {prior:g} "
+         f"(RMSE {best:.4g} N·m); alternatives: "
+         + ", ".join(f"{k} {v:.4g}" for k, v in sorted(labels.items(), key=lambda kv: kv[1] or 1e300)[:6]
+                     if v is not None), passes.progress)
+    return Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"])
+
+
+def _folds(parts_by_file: list[list]) -> list:
+    """Whole files are the folds when there are several (different trajectories: the honest test of
+    what the fit must do, predict motion it was not fitted on), else the one file's time blocks."""
+    if len(parts_by_file) >= 2:
+        out = []
+        for ps in parts_by_file:
+            total = ps[0]
+            for p in ps[1:]:
+                total = total + p
+            out.append(total)
+        return out
+    return list(parts_by_file[0])
+
+
+def _best_of(table: dict, cutoff) -> float:
+    """The smallest score of ``cutoff`` over its priors (inf when none succeeded or none scored)."""
+    scores = [v for (c, _), v in table.items() if c == cutoff and v is not None]
+    return min(scores, default=math.inf)
