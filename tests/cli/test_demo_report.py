@@ -106,8 +106,12 @@ def test_demo_writes_every_output(demo):
 # fold: against 4c3b2486… the parameters moved by at most 1.7e-10 of their std, the CV scores by
 # 3.8e-13 relative, the RMSEs by 3.9e-13 (same choice, warnings); 0b65e94b… the barrier's t grown 100x
 # per centring and the CV residuals of all weights in one product: against 4c3b2486… the parameters
-# moved by at most 1.8e-9 of their std, the CV scores by 4.2e-13, the RMSEs by 1.2e-12 (same choice, warnings).
-DEMO_PARAMS_DIGEST = "0b65e94b49cff6adf12306e4995b980638c4588ba86dc9889728a9ab6cfce906"
+# moved by at most 1.8e-9 of their std, the CV scores by 4.2e-13, the RMSEs by 1.2e-12 (same choice, warnings);
+# a8a5d44c… the fit of the chosen options is the explicit fit of them (its own cut-off's trim, 32 samples
+# each end, not the longest candidate's 145: 1138 samples fitted instead of 912; same choice, 40 Hz and
+# prior 1e-3; training RMSE 0.08678 against 0.08744 N·m, validation 0.08390 against 0.08386 N·m) and
+# fit.selection says which samples scored the candidates (scored_samples, segments, tie_tolerance).
+DEMO_PARAMS_DIGEST = "a8a5d44c749c34545922c0e789d143cd9670c8e69f05da3d5878ab1e880ada7c"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
