@@ -31,35 +31,17 @@ __all__ = ["match_robot", "read_trajectory", "trajectory_csv_text", "write_traje
 _KINDS = ("q", "dq", "ddq")
 
 
-def _rows(path: Path) -> list[list[str]]:
+def _open(path: Path):
     try:
-        with open(path, newline="", encoding="utf-8") as stream:
-            return [row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#")]
+        return open(path, newline="", encoding="utf-8")
     except FileNotFoundError:
         raise InputError(f"{path}: trajectory file not found; give the CSV written by sysid excite") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
 
 
-def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
-    """Read a trajectory CSV.
-
-    Args:
-        path: the CSV file.
-
-    Returns:
-        The trajectory, joints in the order of their first column in the file.
-
-    Raises:
-        InputError: missing or unreadable file, no header, a column that is not ``t`` or
-            ``<joint>.q|dq|ddq``, a joint lacking one of them, non-numeric or non-finite
-            values, ragged rows, fewer than two rows, times not strictly increasing.
-    """
-    path = Path(path)
-    rows = _rows(path)
-    if not rows:
-        raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
-    header = [h.strip() for h in rows[0]]
+def _columns(path: Path, header: list[str]) -> tuple[list[str], dict[tuple[str, str], int]]:
+    """The joints (in the order of their first column) and each (joint, kind)'s column index."""
     if "t" not in header:
         raise InputError(f"{path}: no 't' column in the header {header[:4]}...; expected t,<joint>.q,<joint>.dq,...")
     if len(set(header)) != len(header):
@@ -81,17 +63,55 @@ def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
         missing = [f"{joint}.{kind}" for kind in _KINDS if (joint, kind) not in cols]
         if missing:
             raise InputError(f"{path}: missing column(s) {missing}; every joint needs .q, .dq and .ddq")
-    body = rows[1:]
-    if len(body) < 2:
-        raise InputError(f"{path}: {len(body)} data row(s); a trajectory needs at least 2 (sysid excite writes one)")
-    values = np.empty((len(body), len(header)))
-    for r, row in enumerate(body):
-        if len(row) != len(header):
-            raise InputError(f"{path}: line {r + 2} has {len(row)} fields, the header has {len(header)}; fix the row")
+    return names, cols
+
+
+def _values(path: Path, rows, width: int) -> np.ndarray:
+    """The data rows as floats (R, width), parsed row by row into blocks (no row kept as text)."""
+    blocks, block, filled, r = [], np.empty((4096, width)), 0, -1
+    for r, row in enumerate(rows):
+        if len(row) != width:
+            raise InputError(f"{path}: line {r + 2} has {len(row)} fields, the header has {width}; fix the row")
         try:
-            values[r] = [float(x) for x in row]
+            block[filled] = [float(x) for x in row]
         except ValueError:
             raise InputError(f"{path}: line {r + 2} holds a non-numeric value; expected numbers in SI units") from None
+        filled += 1
+        if filled == len(block):
+            blocks.append(block)
+            block, filled = np.empty((len(block), width)), 0
+    blocks.append(block[:filled])
+    return blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
+
+
+def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
+    """Read a trajectory CSV.
+
+    Args:
+        path: the CSV file.
+
+    Returns:
+        The trajectory, joints in the order of their first column in the file.
+
+    Raises:
+        InputError: missing or unreadable file, no header, a column that is not ``t`` or
+            ``<joint>.q|dq|ddq``, a joint lacking one of them, non-numeric or non-finite
+            values, ragged rows, fewer than two rows, times not strictly increasing.
+    """
+    path = Path(path)
+    with _open(path) as stream:
+        rows = (row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#"))
+        try:
+            first = next(rows, None)
+            if first is None:
+                raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
+            header = [h.strip() for h in first]
+            names, cols = _columns(path, header)
+            values = _values(path, rows, len(header))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
+    if len(values) < 2:
+        raise InputError(f"{path}: {len(values)} data row(s); a trajectory needs at least 2 (sysid excite writes one)")
     if not np.isfinite(values).all():
         r, c = np.argwhere(~np.isfinite(values))[0]
         raise InputError(f"{path}: non-finite value in column {header[c]!r} at line {r + 2}; repair the trajectory")

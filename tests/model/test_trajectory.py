@@ -69,6 +69,17 @@ def test_csv_round_trip_is_exact(tmp_path, traj6):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.csv"]  # the temporary was renamed
 
 
+def test_csv_longer_than_a_parse_block_round_trips(tmp_path):
+    """Rows are parsed into blocks of 4096 (no row kept as text: a 300 s, 1 kHz file held 1.2 GB of
+    strings): a file across several blocks reads back every float exactly, in order."""
+    t = np.arange(9000) * 1e-3
+    q = np.column_stack([np.sin(t), np.cos(3 * t)])
+    traj = Trajectory(t, q, np.gradient(q, t, axis=0), np.zeros_like(q), ("a", "b"))
+    back = read_trajectory(write_trajectory(tmp_path / "long.csv", traj))
+    for key in ("t", "q", "dq", "ddq"):
+        assert np.array_equal(getattr(back, key), getattr(traj, key))
+
+
 def _umask() -> int:
     import os
 
