@@ -6,6 +6,7 @@ import pytest
 
 from sysid.errors import SolverError
 from sysid.estimation import FitOptions, FitSettings, identify, pipeline
+from sysid.estimation.select import PRIOR_CANDIDATES
 
 
 def _failing_for(weights, monkeypatch):
@@ -30,7 +31,7 @@ def test_a_failed_chosen_prior_falls_back_to_the_next_best(ever6, short_log, mon
     result, extra = identify(ever6, [short_log], [], settings)
     selection = extra["selection"]
     cutoff = selection["cutoff_hz"]
-    scores = {w: selection["scores_rmse_Nm"][f"{cutoff:g} Hz, prior {w:g}"] for w in pipeline.PRIOR_CANDIDATES}
+    scores = {w: selection["scores_rmse_Nm"][f"{cutoff:g} Hz, prior {w:g}"] for w in PRIOR_CANDIDATES}
     runner = min((w for w in scores if w != chosen and scores[w] is not None), key=scores.get)
     assert tried == [chosen, runner]
     assert selection["prior"] == runner == result.options.prior
