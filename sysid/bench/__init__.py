@@ -2,7 +2,9 @@
 
 * :mod:`~sysid.bench.data` — synthetic 1 kHz logs from the nominal model, streamed to MCAP;
 * :mod:`~sysid.bench.floors` — the floors (bare pinocchio calls) and best-of-n timing;
-* :mod:`~sysid.bench.memory` — peak RSS and wall time of a command in a child process;
+* :mod:`~sysid.bench.memory` — peak RSS and wall time of a command in a child process (and the
+  summed PSS of its process tree);
+* :mod:`~sysid.bench.default_cost` — ``sysid fit`` with defaults against the fit given the options they chose;
 * :mod:`~sysid.bench.suite` — the measurements, the report and its stable JSON form;
 * :mod:`~sysid.bench.whole_job` — CSV to params.json in one process against the bare OLS floor.
 """
