@@ -11,8 +11,9 @@ training files. A file whose kept samples fit its share is scored whole, in
 of the cross-validation, processed as one window with :data:`MARGIN_RESIDUAL` settling at each
 side (or what the log holds there), so its samples are those of the whole log's processing to
 that residual. Every candidate is scored on the same kept samples. The cost of choosing is then
-bounded (eight passes over at most 12 000 kept samples and their margins), whatever the log's length; the fit itself is
-one pass over the whole log with the chosen options, the same pass an explicit fit makes.
+bounded (eight passes over at most 6 000 kept samples and their margins), whatever the log's
+length; the fit itself is one pass over the whole log with the chosen options, the same pass an
+explicit fit makes.
 """
 
 from __future__ import annotations
@@ -28,8 +29,11 @@ __all__ = ["CV_BLOCKS", "MARGIN_RESIDUAL", "SCORE_SAMPLES", "file_budgets", "pla
 
 #: Contiguous time blocks (or spread segments) per training file for cross-validation.
 CV_BLOCKS = 4
-#: Kept raw samples the candidates are scored on, at most, over all training files.
-SCORE_SAMPLES = 12_000
+#: Kept raw samples the candidates are scored on, at most, over all training files. Measured: the
+#: same cut-off and prior as on every sample for 60 s and 300 s synthetic and a 16 s recorded
+#: 1 kHz ever6 log (12 joints), and on the Kinova logs down to 3 000; 0.45 s less than 12 000
+#: on a 12 s log (of 3.2 s).
+SCORE_SAMPLES = 6_000
 #: Residual of the filter's impulse response at a segment's edges: its margin is the trim of a record
 #: (the settling the record's own edges get; the whole log's windows: 1e-12).
 MARGIN_RESIDUAL = 1e-3
