@@ -30,6 +30,7 @@ def long_log(ever6, tmp_path_factory):
 @pytest.fixture(scope="module")
 def whole_choice(ever6, long_log):
     """The defaults with a budget that holds the whole log: every candidate scored on all of it."""
+    assert cv_subset.SCORE_SAMPLES >= 2000  # the 20 s, 100 Hz log is within the default budget
     return identify(ever6, [long_log], [], FitSettings(options=FAST))
 
 
@@ -116,6 +117,7 @@ def test_kinova_choice_on_spread_segments_is_the_choice_on_the_whole_logs(monkey
     for kind in ("current", "sensor"):
         (tmp_path / kind).mkdir()
         robot, train, _ = setup(kind, tmp_path / kind)
+        monkeypatch.setattr(cv_subset, "SCORE_SAMPLES", 10**9)
         _, whole = identify(robot, train, [], FitSettings())
         monkeypatch.setattr(cv_subset, "SCORE_SAMPLES", 3000)
         _, subset = identify(robot, train, [], FitSettings())
