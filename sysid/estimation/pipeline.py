@@ -3,23 +3,23 @@
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import math
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError, SolverError
-from sysid.estimation.accumulate import dataset_normal_equations, uniform_dt
+from sysid.errors import DatasetWarning, InputError, SolverError
+from sysid.estimation.cv_subset import CV_BLOCKS
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints
 from sysid.estimation.fit_inputs import check_recordings, dataset_warnings, snapshot_inputs
 from sysid.estimation.fit import MAX_PRIOR, FitOptions, FitResult, fit_normal_equations, metrics_of
-from sysid.estimation.select import PRIOR_CANDIDATES, cutoff_candidates, cv_scores
-from sysid.heap import reuse_freed_arrays
+from sysid.estimation.option_choice import Choice, choose_options
+from sysid.estimation.passes import BLOCK_SAMPLES, Passes, sha256_of
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
@@ -27,31 +27,10 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS", "CV_HEAD_SAMPLES", "selection_table"]
+__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
 
-#: Samples read from a log at a time: the fit's memory does not grow with the log's length.
-BLOCK_SAMPLES = 50_000
-#: Contiguous time blocks per (short) training file for cross-validation.
-CV_BLOCKS = 4
-#: Next-best prior weights tried when the cross-validated one's fit fails (see ``_identify``).
+#: Next-best prior weights tried when the cross-validated one's fit fails (see ``_fit_with_fallbacks``).
 MAX_PRIOR_FALLBACKS = 2
-#: Samples of a long training file (one longer than a block) that the cross-validation passes
-#: read, from its start: choosing the cut-off, prior and friction terms needs minutes of data,
-#: not hours, and each candidate is a pass (a 1 h, 1 kHz, 12-joint log: 711 s with every
-#: candidate over the whole log). The diagnostics and the fit itself read the whole file.
-CV_HEAD_SAMPLES = 4 * BLOCK_SAMPLES
-
-
-class _Counter:
-    """Counts the samples of blocks passing through."""
-
-    def __init__(self) -> None:
-        self.samples = 0
-
-    def wrap(self, blocks):
-        for block in blocks:
-            self.samples += block.n_samples
-            yield block
 
 
 @dataclass(frozen=True)
@@ -124,15 +103,6 @@ class FitSettings:
         return spec
 
 
-def sha256_of(path: str | Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
     """Files as given (datasets, or logs a :class:`~sysid.acquisition.import_source.LogSource` reads),
     directories expanded to their ``*.mcap`` files (sorted).
@@ -203,8 +173,6 @@ def identify(
 
             executor = stack.enter_context(dask_executor(settings.scheduler, settings.workers))
         said = stack.enter_context(dataset_warnings())
-        for path in validate_files:  # read to its end here when short: a truncated one is said in params.json too
-            _first_block(path, read)
         result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack,
                                   dict(snapshot.sha256))
     snapshot.verify()  # nothing replaced meanwhile: the hashes are of the bytes the fit read
@@ -227,130 +195,20 @@ def _bounds(regressor: Regressor, text: str):
     return apply_bounds_file(physical_bounds(regressor.names), text)
 
 
-def selection_table(scores: dict[tuple[float | None, float], float | None], chosen: tuple[float | None, float],
-                    rows: int = 6) -> str:
-    """The best candidates of a cross-validated choice as a small aligned table, the chosen one marked.
-
-    Args:
-        scores: (cut-off [Hz] or None, prior weight) -> cross-validated torque RMSE [N·m] (None: failed).
-        chosen: the (cut-off, prior) pair kept.
-        rows: how many candidates to list, best first.
-    """
-    ranked = sorted(((k, v) for k, v in scores.items() if v is not None), key=lambda kv: kv[1])[:rows]
-    lines = [f"  {'cut-off [Hz]':>12} {'prior':>10} {'CV RMSE [N·m]':>14}"]
-    for (c, w), v in ranked:
-        cut = "-" if c is None else f"{c:g}"
-        lines.append(f"  {cut:>12} {w:>10.4g} {v:>14.4g}" + ("  <- chosen" if (c, w) == chosen else ""))
-    return "\n".join(lines)
-
-
 def _say(line: str, progress) -> None:
     if progress is not None:
         sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
-class _FoldGroups(list):
-    """A log's windows' normal equations, summed into at most ``2·CV_BLOCKS`` contiguous groups.
-
-    Cross-validation over the time blocks of one log needs a few folds, not one per window: a
-    1 h, 1 kHz log has hundreds of windows, and keeping each window's normal equations (with
-    their per-joint Gram products, 2.7 MB for 12-joint ever6) for every cut-off candidate held
-    5.7 GB, and leaving each out in turn made the cross-validation quadratic in the log's length
-    (a 5 min log: 263 s and 1.1 GB against 21 s and 0.48 GB without it). Windows are added to the
-    last group until it holds ``size`` of them; past the limit neighbouring groups are merged
-    pairwise and ``size`` doubles, so the groups stay contiguous and equal but for the last. A
-    log of at most ``2·CV_BLOCKS`` parts keeps one group per part (every short log: its
-    CV_BLOCKS time blocks of :func:`_cv_chunk` samples, cut from the fit's own windows).
-
-    With ``pooled`` each window's sums are kept over all joints (:meth:`NormalEquations.pooled`,
-    1/n of the memory): for folds that are only scored in total (:func:`cv_score`), and whose
-    fit is not made from them (a long file's fit reads the whole file again).
-    """
-
-    def __init__(self, limit: int = 2 * CV_BLOCKS, pooled: bool = False) -> None:
-        super().__init__()
-        self.limit, self.size, self.counts, self.pooled = limit, 1, [], pooled
-
-    def append(self, part) -> None:  # type: ignore[override]
-        if self.pooled:
-            part = part.pooled()
-        if self.counts and self.counts[-1] < self.size:
-            self[-1] = self[-1] + part
-            self.counts[-1] += 1
-        else:
-            super().append(part)
-            self.counts.append(1)
-        if len(self) > self.limit:
-            pairs = range(0, len(self), 2)
-            merged = [self[i] + self[i + 1] if i + 1 < len(self) else self[i] for i in pairs]
-            self.counts = [sum(self.counts[i:i + 2]) for i in pairs]
-            self[:] = merged
-            self.size *= 2
-
-
-def _cv_chunk(n_samples: int, spec: Preprocessing, dt: float) -> int:
-    kept = max(n_samples - 2 * spec.trim_samples(dt), spec.decimate)
-    chunk = int(math.ceil(kept / CV_BLOCKS))
-    return max(spec.decimate, chunk + (-chunk) % spec.decimate)
-
-
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor, stack: contextlib.ExitStack,
               hashes: dict[Path, str]) -> tuple[FitResult, dict]:
-    import itertools
-    import threading
+    from sysid.threads import fork_background, usable_cores
 
-    from sysid.dataset import iter_dataset_chunks
-    from sysid.threads import fork_background, fork_map, usable_cores
-
-    whole: dict[Path, object] = {}  # logs shorter than one block, by path
-    quiet = threading.Event()  # set in forked candidate workers: the parent alone reports progress
-
-    def normal_equations(path: Path, cutoff: float | None = None, parts: list | None = None,
-                         stats: LogStats | None = None, trim_s: float | None = None,
-                         head: bool = False) -> tuple[NormalEquations, dict]:
-        source = settings.source
-        if path in whole:  # read once, passed over again by each cut-off candidate
-            blocks = iter([whole[path]])
-        else:
-            blocks = (source.chunks(path, BLOCK_SAMPLES) if source is not None  # type: ignore[attr-defined]
-                      else iter_dataset_chunks(path, BLOCK_SAMPLES))  # bounded memory, however long the log
-        first = next(blocks, None)
-        if first is None or first.n_samples < 2:
-            raise InputError(f"{path}: fewer than 2 samples; record longer")
-        # joints and finite values of every block, this one too, are checked once, where the
-        # windows are cut (accumulate.iter_window_tasks)
-        if first.n_samples < BLOCK_SAMPLES:  # the whole log is this one block: keep it for the next pass
-            whole[path] = first
-        dt = uniform_dt(first.t, str(path))
-        spec = settings.preprocessing(dt, cutoff)
-        if trim_s is not None:
-            spec = replace(spec, trim_s=trim_s)
-        report = None if progress is None or quiet.is_set() else (lambda d, t: progress(path.name, d, t))
-        counted = _Counter()
-        part_size = None
-        if settings.chunk is None and parts is not None and first.n_samples < BLOCK_SAMPLES:
-            # the whole file is in its first block: CV_BLOCKS time blocks cut from the fit's own
-            # windows, so the chosen candidate's blocks sum to the fit's data (no second pass)
-            part_size = _cv_chunk(first.n_samples, spec, dt)
-        if head:  # the file's first CV_HEAD_SAMPLES, whole blocks (a shorter file is read whole)
-            blocks = itertools.islice(blocks, max(0, -(-CV_HEAD_SAMPLES // BLOCK_SAMPLES) - 1))
-        stream = itertools.chain([first], blocks)
-        n_first, first = first.n_samples, None  # the stream holds the block until it is cut (not the whole pass)
-        # processes only for a log longer than one block: a shorter one accumulates in well under
-        # a second here, less than starting a pool costs (measured: a 24 s, 100 Hz ever6 fit
-        # waited 2.4 s of 7.6 s on pools started for its cross-validation passes)
-        workers = 1 if executor is not None or n_first < BLOCK_SAMPLES else settings.workers
-        if stats is not None:
-            stream = stats.watch(stream)
-        ne = dataset_normal_equations(accumulated, counted.wrap(stream), spec, dt,
-                                      settings.chunk, workers, report,
-                                      where=str(path), executor=executor, parts=parts, part_size=part_size)
-        info = {"path": str(path), "sha256": hashes[path], "samples_raw": counted.samples,
-                "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
-                **(source.describe(path) if source is not None else {})}  # type: ignore[attr-defined]
-        return ne, info
-
+    # processes never outnumber the cores this process may run on, whatever --workers says
+    workers = 1 if executor is not None else max(1, min(int(settings.workers), usable_cores()))
+    passes = Passes(settings, regressor, workers, executor, progress)
+    passes.hashes.update(hashes)  # hashed before any read (sysid.estimation.fit_inputs.snapshot_inputs)
     accumulated = regressor  # the columns the data are summed for (the wide model under --friction auto)
     if is_auto(settings.friction):
         regressor = Regressor(robot, FrictionModel.uniform(
@@ -362,180 +220,57 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     bounds = _bounds(regressor, settings.bounds)
     base = regressor.base
-    fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
-    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
-
-    # first pass: the data diagnostics, and the first (or only) cut-off's blocks
-    auto_cutoff = settings.cutoff_hz == "auto"
-    candidates: tuple[float, ...] = ()
-    read = settings.source.chunks if settings.source is not None else iter_dataset_chunks  # type: ignore[attr-defined]
-    heads: dict[Path, tuple[float, int]] = {}  # path -> (dt, samples capped at one block), read once
-    if auto_cutoff or settings.prior == "auto" or is_auto(settings.friction):
-        for path in train_files:
-            first = _first_block(path, read)
-            if first.n_samples < BLOCK_SAMPLES:  # the whole file: every pass reuses this read
-                whole[path] = first
-            heads[path] = (uniform_dt(first.t, str(path)), first.n_samples)
-            del first  # a long file's first block (19 MB for 12 joints) is not kept through the fit
-    if auto_cutoff:
-        heads_list = list(heads.values())
-        candidates = tuple(c for c in cutoff_candidates(min(dt for dt, _ in heads_list))
-                           if all(4 * settings.preprocessing(dt, c).trim_samples(dt) <= n for dt, n in heads_list))
-        if not candidates:  # too short to compare cut-offs: the rate's fixed default (params.json says so)
-            auto_cutoff = False
-        elif settings.trim_s is None:  # every candidate is scored on the same samples: the longest settling
-            common_trim = max(settings.preprocessing(dt, c).trim_samples(dt) * dt for dt, _ in heads_list
-                              for c in candidates)
-    else:
-        common_trim = None
-    if not auto_cutoff or settings.trim_s is not None:
-        common_trim = None
     stats = [LogStats(str(path)) for path in train_files]
-    # a long file (more than one block) is cross-validated on its head; its statistics (the
-    # data diagnostics) come from one plain read of the whole file
-    chooses = auto_cutoff or settings.prior == "auto" or is_auto(settings.friction)
-    long_files = {path for path in train_files if chooses and heads[path][1] >= BLOCK_SAMPLES}
-    # with a long file, the folds are only scored in total (the fit reads every file again);
-    # --friction auto scores them joint by joint
-    pool = bool(long_files) and not is_auto(settings.friction)
-
-    def folds(parts_by_file: list[list]) -> list:
-        # different trajectories are the honest test of what the fit must do (predict motion it
-        # was not fitted on): whole files are the folds when there are several, else time blocks
-        if len(parts_by_file) >= 2:
-            out = []
-            for ps in parts_by_file:
-                total = ps[0]
-                for p in ps[1:]:
-                    total = total + p
-                out.append(total)
-            return out
-        return list(parts_by_file[0])
-
-    priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
-    pairs = [(c, w) for c in (candidates or (None,)) for w in priors]
-    table: dict[tuple, float | None] = {}
-    # each cut-off is scored as soon as its blocks are accumulated, for every prior at once; only
-    # the best cut-off so far keeps its blocks (the friction choice and the fit need them), so
-    # memory holds two candidates' blocks, not all of them
-    kept: dict = {}
-    # a candidate returns its blocks only where they are used, by --friction auto; else each
-    # file's sum (the fit's data: the blocks are cut from the fit's own windows), as the blocks of
-    # every forked candidate at once would cost the parent their memory (16 groups of 4 MB per
-    # candidate for a 12-joint arm)
-    keep_parts = is_auto(settings.friction)
-
-    def keep(c, scores: dict, parts_by_file: list, inputs: list) -> None:
-        table.update({(c, w): v for w, v in scores.items()})
-        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
-            kept.update(cutoff=c, parts=parts_by_file, inputs=inputs)
-
-    def candidate(c, watch: Sequence[LogStats | None] | None = None) -> tuple[dict, list, list, int]:
-        """One cut-off's pass and scores (in a forked worker when there are cores to spare), and
-        its number of folds; ``watch`` collects the files' statistics on the way."""
-        c_parts, c_inputs, c_sums = [], [], []
-        for k, path in enumerate(train_files):
-            parts = _FoldGroups(pooled=pool)
-            ne, info = normal_equations(path, c, parts, None if watch is None else watch[k], trim_s=common_trim,
-                                        head=path in long_files)
-            c_inputs.append(info)
-            c_parts.append(parts)
-            c_sums.append([ne])
-        n = len(folds(c_parts))
-        scores = (cv_scores(regressor, [view(f) for f in folds(c_parts)], bounds, cv_options, base, priors)
-                  if n >= 2 and len(pairs) > 1 else {})
-        return scores, c_inputs, c_parts if keep_parts else c_sums, n
-
-    if chooses and not long_files:  # short files only: each pass reuses the last one's freed arrays
-        stack.enter_context(reuse_freed_arrays())
-    for path, stat in zip(train_files, stats):  # a long file's statistics: one plain read of the whole file
-        if path in long_files:
-            for _ in stat.watch(read(path, BLOCK_SAMPLES)):
-                pass
-    # the candidates are independent passes: one per forked worker (one per usable core by
-    # default), each returning its scores and sums, not its blocks; the same numbers as one after
-    # the other. Not with a Dask executor (it has its own workers), nor with a long file, whose
-    # passes already spread their windows over the workers (nested pools would multiply them)
-    workers = 1 if executor is not None or long_files else min(settings.workers, usable_cores())
-    cutoffs = candidates or (None,)
-    if workers > 1 and len(cutoffs) > 1:  # short logs only: at most 8 candidates' sums come back at once
-        for path, stat in zip(train_files, stats):  # each file is one block, read already
-            for _ in stat.watch(iter([whole[path]])):
-                pass
-        results = iter(fork_map(candidate, cutoffs, workers, in_child=quiet.set))
-    else:  # one after the other, each dropped unless it is the best so far; the first collects the statistics
-        watch = [None if path in long_files else stat for path, stat in zip(train_files, stats)]
-        results = (candidate(c, watch if k == 0 else None) for k, c in enumerate(cutoffs))
-    n_folds = 0
-    for c, (scores, c_inputs, c_parts, n_folds) in zip(cutoffs, results):
-        keep(c, scores, c_parts, c_inputs)
-    scoring = n_folds >= 2 and len(pairs) > 1
-
-    if scoring:
-        ok = {k: v for k, v in table.items() if v is not None}
-        if not ok:
-            raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
-        cutoff, prior = min(ok, key=ok.get)
-        labels = {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": table[(c, w)] for c, w in pairs}
-        kind = "files" if len(train_files) >= 2 else "time blocks"
-        best = ok[(cutoff, prior)]
-        selection = {"folds": n_folds, "fold_kind": kind, "scores_rmse_Nm": labels,
-                     "cutoff_hz": cutoff, "prior": prior, "common_trim_s": common_trim,
-                     "reason": f"smallest cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the "
-                               "training data"}
-        _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}:\n"
-             + selection_table(table, (cutoff, prior)), progress)
+    chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+    if chooses:  # each file decoded once; every later pass reads the decoded samples back
+        stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
+        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
     else:
-        cutoff, prior = pairs[0]
-        selection = {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior,
-                     "reason": "too few files or samples for cross-validation: the first candidate"}
-    if kept["cutoff"] != cutoff:  # cannot happen: the chosen pair's cut-off has the smallest score
-        raise SolverError(f"internal: cut-off {cutoff} chosen but the blocks of {kept['cutoff']} kept")
-    chosen_parts, chosen_inputs = kept["parts"], kept["inputs"]
+        stores = [None] * len(train_files)
+        fixed = float(settings.prior)  # type: ignore[arg-type]
+        choice = Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
+                                       "reason": "cut-off and prior given"}, {}, False, [])
+    cutoff, prior, selection = choice.cutoff, choice.prior, choice.selection
     if is_auto(settings.friction):
         default = regressor
-        regressor, choice = auto_friction(
-            robot, default, accumulated.friction, folds(chosen_parts) if n_folds >= 2 else [],
-            lambda reg: _bounds(reg, settings.bounds), replace(cv_options, prior=prior),
+        n_folds = len(choice.folds)
+        regressor, friction = auto_friction(
+            robot, default, accumulated.friction, choice.folds if n_folds >= 2 else [],
+            lambda reg: _bounds(reg, settings.bounds), replace(settings.options, prior=prior, weighting="none"),
             auto_extras(settings.friction), one_way_joints(stats, robot.joints))
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-        selection["friction"] = choice
+        selection["friction"] = friction
         _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
-              "friction: ") + ", ".join(f"{j} {v}" for j, v in choice["chosen"].items()) + f"; {choice['reason']}",
+              "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
              progress)
+    # the fit: one pass over each whole file with the chosen options, the pass a fit given those
+    # options makes (same preprocessing, trim and windows: the same samples and sums)
+    fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if chooses else stat)
+              for path, store, stat in zip(train_files, stores, stats)]
     diagnostics = diagnose(stats, robot, regressor.friction)
-    if long_files:
-        # a long file's cross-validation pass read its head only: the fit reads every file again
-        # (a short file's blocks were cut from the fit's own windows: their sum is its data). The
-        # same samples as the candidates were compared on (the longest settling): on the Kinova
-        # torque-sensor logs the chosen cut-off's own, shorter trim gave 20.4 % held out against
-        # 21.9 %, but on noise-free 1 kHz MuJoCo logs its edge samples cost 1.4x the true
-        # parameters' processing error (0.35x with this trim), and the Kinova gain is within what
-        # 8 % more or fewer samples move those logs
-        whole_passes = [normal_equations(path, cutoff, trim_s=common_trim) for path in train_files]
-        chosen_parts = [[ne] for ne, _ in whole_passes]
-        chosen_inputs = [info for _, info in whole_passes]
-    chosen_cutoff = chosen_inputs[0]["preprocessing"]["cutoff_hz"]
 
-    def validation_passes() -> list:
-        return [normal_equations(path, chosen_cutoff if auto_cutoff else None, trim_s=common_trim)
-                for path in validate_files]
+    def validation_passes() -> tuple[list, list]:
+        # the warnings raised on the way (a truncated file: DatasetWarning) come back with the sums,
+        # to be said by this process, into params.json too, when the passes ran in a forked worker
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", DatasetWarning)
+            sums = [passes.normal_equations(path, cutoff, report=False) for path in validate_files]
+        return sums, [(str(w.message), w.category) for w in caught]
 
     # the validation files' passes do not depend on the fit: in a forked worker meanwhile
-    with fork_background(validation_passes, workers if validate_files else 1, in_child=quiet.set) as later:
-        result, selection, prior = _fit_with_fallbacks(regressor, chosen_parts, view, bounds, base, settings, table,
-                                                       cutoff, prior, scoring, selection, _noise_kept(chosen_inputs))
-        passes = later.result()
+    with fork_background(validation_passes, workers if validate_files else 1, in_child=passes.quiet.set) as later:
+        result, selection, prior = _fit_with_fallbacks(regressor, [[ne] for ne, _ in fitted], view, bounds, base,
+                                                       settings, choice.table, cutoff, prior, choice.scoring,
+                                                       selection, _noise_kept([info for _, info in fitted]))
+        validated, caught = later.result()
+    for message, category in caught:
+        warnings.warn(message, category, stacklevel=2)
     result = replace(result, warnings=tuple(f"data: {w}" for w in diagnostics) + result.warnings)
-    validation = []
-    validation_inputs = []
-    for path, (ne, info) in zip(validate_files, passes):
-        validation.append((str(path), metrics_of(view(ne), result.phi)))
-        validation_inputs.append(info)
-    result = replace(result, validation=tuple(validation))
-    inputs = [{k: v for k, v in info.items() if k != "dt"} for info in chosen_inputs]
-    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for info in validation_inputs]
+    result = replace(result, validation=tuple((str(path), metrics_of(view(ne), result.phi))
+                                              for path, (ne, _) in zip(validate_files, validated)))
+    inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in fitted]
+    validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in validated]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
              "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
@@ -595,26 +330,3 @@ def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bo
         result = replace(result, warnings=(f"fit-fallback: the cross-validated choice failed ({failures[0]}); fitted "
                                            f"with the next-best prior {w:g} instead",) + result.warnings)
     return result, selection, w
-
-
-def _best_of(table: dict, cutoff) -> float:
-    """The smallest score of ``cutoff`` over its priors (inf when none succeeded or none scored)."""
-    scores = [v for (c, _), v in table.items() if c == cutoff and v is not None]
-    return min(scores, default=math.inf)
-
-
-def _first_block(path: Path, iter_chunks):
-    """A file's first block of at most :data:`BLOCK_SAMPLES` samples (the whole file when shorter).
-
-    A shorter file is read to its end here, so that what the reader says there (a truncated
-    file, samples dropped: a :class:`~sysid.errors.DatasetWarning`) is said although every later
-    pass reuses this block instead of reading the file again.
-    """
-    blocks = iter_chunks(path, BLOCK_SAMPLES)
-    first = next(blocks, None)
-    if first is None or first.n_samples < 2:
-        raise InputError(f"{path}: fewer than 2 samples; record longer")
-    if first.n_samples < BLOCK_SAMPLES:
-        for _ in blocks:  # nothing more but the reader's end-of-file checks and warnings
-            pass
-    return first

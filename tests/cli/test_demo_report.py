@@ -109,7 +109,11 @@ def test_demo_writes_every_output(demo):
 # moved by at most 1.8e-9 of their std, the CV scores by 4.2e-13, the RMSEs by 1.2e-12 (same choice, warnings);
 # cc97ce71… schema sysid.params/2 with its drives block and fit.noise_floor_estimate_Nm: without those
 # three keys the file hashes to 0b65e94b… exactly (every number and warning the same).
-DEMO_PARAMS_DIGEST = "cc97ce719d58620dc1f222dd1e094780feef2ba5c3f5576b190c202d777bd0c1"
+# a8a5d44c… the fit of the chosen options is the explicit fit of them (its own cut-off's trim, 32 samples
+# each end, not the longest candidate's 145: 1138 samples fitted instead of 912; same choice, 40 Hz and
+# prior 1e-3; training RMSE 0.08678 against 0.08744 N·m, validation 0.08390 against 0.08386 N·m) and
+# fit.selection says which samples scored the candidates (scored_samples, segments, tie_tolerance).
+DEMO_PARAMS_DIGEST = "a8a5d44c749c34545922c0e789d143cd9670c8e69f05da3d5878ab1e880ada7c"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
