@@ -13,11 +13,11 @@ def _failing_for(weights, monkeypatch):
     real = pipeline.fit_normal_equations
     tried = []
 
-    def fit(regressor, ne, bounds, options, base=None):
+    def fit(regressor, ne, bounds, options, base=None, **kwargs):
         tried.append(options.prior)
         if options.prior in weights or "all" in weights:
             raise SolverError("consistent (LMI) fit did not converge: ipopt says Maximum_Iterations_Exceeded")
-        return real(regressor, ne, bounds, options, base=base)
+        return real(regressor, ne, bounds, options, base=base, **kwargs)
 
     monkeypatch.setattr(pipeline, "fit_normal_equations", fit)
     return tried
