@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 
 import typer
 
+from sysid_cli.common import STOP, stop_code
 from sysid_cli import bench_cmds
 from sysid_cli import check_cmds
 from sysid_cli import excite_cmds
@@ -65,8 +67,31 @@ _USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "Usag
 _CLICK_EXCEPTION = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 
+def _stop(signum: int, frame) -> None:  # noqa: ANN001
+    """SIGINT and SIGTERM (``timeout``, CI, a service manager) end a command alike: the command's
+    own clean-up runs (KeyboardInterrupt), then one line and exit code 130 or 143. A second signal
+    during that clean-up is ignored (it would escape the handlers as a traceback)."""
+    if STOP["signal"] is not None:
+        return
+    STOP["signal"] = signum
+    raise KeyboardInterrupt
+
+
+def _stopped() -> int:
+    """The one line (unless the command said its own) and exit code of a command stopped by a signal."""
+    code = stop_code()
+    if not STOP["said"]:
+        sys.stderr.write("sysid: terminated (SIGTERM)\n" if code == 143 else "sysid: interrupted\n")
+    return code
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2."""
+    """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2.
+
+    Ctrl-C (SIGINT) and SIGTERM stop a command with one line and exit code 130 or 143; outputs
+    are only ever renamed into place complete, so a stopped command leaves the old ones as they were.
+    """
+    import signal
     import warnings
 
     from sysid.errors import SysidError
@@ -80,6 +105,12 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"sysid: warning: {' '.join(str(message).split())}\n")
 
     warnings.showwarning = one_line_warning
+    STOP.update(signal=None, said=False)
+    previous = {}
+    with contextlib.suppress(ValueError):  # not the main thread (a test's runner): no handlers
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(signum) in (signal.default_int_handler, signal.SIG_DFL):
+                previous[signum] = signal.signal(signum, _stop)
     everything = app.registered_commands
     app.registered_commands = _invoked(everything, sys.argv[1:] if argv is None else argv)
     try:
@@ -91,14 +122,13 @@ def main(argv: list[str] | None = None) -> int:
         where = exc.ctx.command_path if exc.ctx is not None else "sysid"
         sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split()).rstrip('.')}; see `{where} --help`\n")
         return 2
-    except typer.Abort:  # Ctrl-C outside a command's own handling
-        sys.stderr.write("sysid: interrupted\n")
-        return 130
+    except (typer.Abort, KeyboardInterrupt):  # Ctrl-C or SIGTERM outside a command's own handling
+        return _stopped()
     except _CLICK_EXCEPTION as exc:
         sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split())}\n")
         return exc.exit_code if exc.exit_code != 1 else 2
     except typer.Exit as exc:
-        return int(exc.exit_code or 0)
+        return _stopped() if STOP["signal"] is not None else int(exc.exit_code or 0)
     except SysidError as exc:
         sys.stderr.write(f"sysid: error: {' '.join(str(exc).split())}\n")
         return 2
@@ -110,6 +140,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 1
     finally:
         app.registered_commands = everything
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    if STOP["signal"] is not None:  # typer turns a KeyboardInterrupt into a silent exit code 130
+        return _stopped()
     return rc if isinstance(rc, int) else 0
 
 

@@ -14,11 +14,23 @@ from typing import Annotated, Any
 
 import typer
 
-__all__ = ["GOAL_MISSED", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
+__all__ = ["GOAL_MISSED", "STOP", "stop_code", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "load_robot_from_cli", "print_json", "fail"]
 
 # Exit code of a command that ran but whose result misses its own goal (a reach that never
 # settled, ...): its figures are printed, then one error line; 2 stays bad input, 1 a bug.
 GOAL_MISSED = 3
+
+#: The signal that stopped the running command (set by the CLI's handler), and whether the
+#: command already printed its own line about it.
+STOP: dict[str, int | bool | None] = {"signal": None, "said": False}
+
+
+def stop_code() -> int:
+    """The exit code of a command stopped by a signal: 143 for SIGTERM, else 130 (Ctrl-C)."""
+    import signal
+
+    return 128 + int(STOP["signal"]) if STOP["signal"] == signal.SIGTERM else 130
+
 
 RobotArg = Annotated[str, typer.Argument(help="Bundled robot name (see `sysid models`) or path to a URDF file.")]
 MotorsOpt = Annotated[

@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import STOP, stop_code, JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
 __all__ = ["register", "Progress"]
 
@@ -152,7 +152,8 @@ def record(
         progress.close()
         sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial "
                          f"(save them with: sysid recover {output}.partial -o {output})\n")
-        raise typer.Exit(130) from None
+        STOP["said"] = True
+        raise typer.Exit(stop_code()) from None
     finally:
         progress.close()
     if json_out:

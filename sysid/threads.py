@@ -6,18 +6,26 @@ other jobs, share it: the issue measured accumulation 3-10x slower under load. T
 work therefore runs with the BLAS pools capped at one thread (:func:`blas_threads`, through
 ``threadpoolctl``, which reaches the BLAS numpy and scipy actually loaded; not needed where the
 environment started them at one thread, as the CLI does), and parallelism comes from
-processes, at most one per usable core (:func:`usable_cores`).
+processes, at most one per usable core (:func:`usable_cores`, every worker count through
+:func:`cap_workers`).
+
+Forked workers die with the process that forked them: each sets ``PR_SET_PDEATHSIG`` (Linux)
+and checks its parent is still the one that forked it, closes the pipe ends of its siblings
+(a sibling holding another worker's read end kept that worker blocked in a write after the
+parent was killed), and restores the default SIGTERM action. When the parent stops on an error
+or a signal, its workers are ended at once rather than waited for.
 """
 
 from __future__ import annotations
 
 import contextlib
-import threading
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterable, Iterator
 
-__all__ = ["BLAS_ENV", "Background", "blas_threads", "fork_background", "fork_map", "one_blas_thread_by_default",
-           "resolve_workers", "usable_cores"]
+__all__ = ["BLAS_ENV", "Background", "blas_threads", "cap_workers", "die_with_parent", "fork_background", "fork_map",
+           "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
 
 #: The variables that size the BLAS/OpenMP pools numpy and scipy start when they load.
 BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -49,6 +57,55 @@ def usable_cores() -> int:
     if hasattr(os, "sched_getaffinity"):
         return max(1, len(os.sched_getaffinity(0)))
     return max(1, os.cpu_count() or 1)
+
+
+def cap_workers(workers: int) -> int:
+    """A worker-process count at most :func:`usable_cores` (and at least 1): every path that
+    starts processes (forked workers, a local Dask cluster, the excitation starts) goes through it.
+
+    More processes than cores only contend for them, and each costs its memory: a local Dask
+    cluster of 1000 workers ran the machine out of memory before it started.
+    """
+    return max(1, min(int(workers), usable_cores()))
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """In a forked child: be killed (SIGKILL) when the thread that forked it ends, and end now if
+    ``parent_pid`` is already gone (it died between the fork and this call). Linux only; elsewhere
+    the child relies on its pipe to the parent closing.
+    """
+    import sys
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def _as_worker(parent_pid: int, others: list) -> None:
+    """What every forked worker does first: die with its parent, drop the pipe ends it inherited
+    from its siblings, and leave SIGTERM at its default (the CLI's handler is the parent's)."""
+    die_with_parent(parent_pid)
+    for conn in others:
+        with contextlib.suppress(OSError):
+            conn.close()
+    with contextlib.suppress(ValueError):  # not the main thread of the child: nothing to reset
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _end(process, wait_s: float) -> None:
+    """Join ``process`` for ``wait_s`` seconds, then kill it; it is gone after."""
+    process.join(timeout=wait_s)
+    if process.is_alive():
+        process.kill()
+        process.join()
 
 
 def resolve_workers(workers: int | str) -> int:
@@ -132,8 +189,10 @@ def _take_items(fn: Callable, items: list, counter) -> list[tuple[int, bool, obj
             return out
 
 
-def _child_loop(fn: Callable, items: list, counter, conn, in_child: Callable[[], None] | None) -> None:
+def _child_loop(fn: Callable, items: list, counter, conn, in_child: Callable[[], None] | None,
+                parent_pid: int, others: list) -> None:
     try:
+        _as_worker(parent_pid, others)
         if in_child is not None:
             in_child()
         conn.send(_take_items(fn, items, counter))
@@ -148,7 +207,7 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
 
     ``workers - 1`` children are forked; they and this process take the items one at a time
     from a shared counter until none is left, so the load balances itself and this process,
-    whose heap and caches are warm, does its share (a forked child's first items cost up to
+    whose heap and caches are warm, does its share (``workers`` is capped at the usable cores) (a forked child's first items cost up to
     twice its later ones: its new pages fault in). ``fn`` may be a closure: children inherit
     it (nothing is pickled but the results), and a fork costs milliseconds where a spawned
     interpreter re-imports sysid (0.7 s). One item, one worker or no ``fork`` (Windows,
@@ -159,6 +218,7 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     import multiprocessing as mp
 
     items = list(items)
+    workers = cap_workers(workers)
     if workers <= 1 or len(items) <= 1 or "fork" not in mp.get_all_start_methods():
         return [fn(x) for x in items]
     import gc
@@ -166,13 +226,17 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     ctx = mp.get_context("fork")
     counter = ctx.Value("l", 0)
     children = []
+    parent_pid = os.getpid()
+    finished = False
     # while the children live, no collection (theirs or this process's) writes to the objects they
     # share: every page written on either side is copied (copy-on-write)
     gc.freeze()
     try:
         for _ in range(min(workers, len(items)) - 1):
             receive, send = ctx.Pipe(duplex=False)
-            child = ctx.Process(target=_child_loop, args=(fn, items, counter, send, in_child), daemon=True)
+            others = [r for _, r in children]
+            child = ctx.Process(target=_child_loop, args=(fn, items, counter, send, in_child, parent_pid, others),
+                                daemon=True)
             child.start()
             send.close()
             children.append((child, receive))
@@ -184,13 +248,11 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
                 child.join()
                 raise RuntimeError(f"a forked worker died (exit code {child.exitcode}) before returning its "
                                    "results") from None
-    finally:  # normally every child has sent and is ending; after an error here, none is left behind
-        for child, receive in children:
+        finished = True
+    finally:  # normally every child has sent and is ending; after an error or a signal here, none is
+        for child, receive in children:  # left behind, and none is waited for
             receive.close()
-            child.join(timeout=5.0)
-            if child.is_alive():
-                child.terminate()
-                child.join()
+            _end(child, 5.0 if finished else 0.0)
         gc.unfreeze()
     failed = [(k, value) for k, ok, value in done if not ok]
     if failed:
@@ -199,8 +261,9 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     return [results[k] for k in range(len(items))]
 
 
-def _background_main(fn: Callable[[], object], conn, in_child: Callable[[], None] | None) -> None:
+def _background_main(fn: Callable[[], object], conn, in_child: Callable[[], None] | None, parent_pid: int) -> None:
     try:
+        _as_worker(parent_pid, [])
         if in_child is not None:
             in_child()
         conn.send((True, fn()))
@@ -220,26 +283,26 @@ class Background:
         """The call's return value (its exception raised here); the process is gone after."""
         if self._process is None:
             return self._fn()
+        received = False
         try:
             ok, value = self._conn.recv()
+            received = True
         except EOFError:
             self._process.join()
             raise RuntimeError(f"the forked worker died (exit code {self._process.exitcode}) before returning "
                                "its result") from None
         finally:
-            self.close()
+            self.close(wait_s=5.0 if received else 0.0)
         if not ok:
             raise value
         return value
 
-    def close(self) -> None:
-        """End the process, finished or not (nothing happens for a deferred call)."""
+    def close(self, wait_s: float = 0.0) -> None:
+        """End the process, finished or not, waiting ``wait_s`` seconds for it to end by itself
+        (nothing happens for a deferred call)."""
         if self._process is not None:
             self._conn.close()
-            self._process.join(timeout=5.0)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join()
+            _end(self._process, wait_s)
             self._process = None
 
     def __enter__(self) -> Background:
@@ -262,7 +325,7 @@ def fork_background(fn: Callable[[], object], workers: int, in_child: Callable[[
         return Background(fn)
     ctx = mp.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
-    process = ctx.Process(target=_background_main, args=(fn, send, in_child))
+    process = ctx.Process(target=_background_main, args=(fn, send, in_child, os.getpid()))
     process.start()
     send.close()
     return Background(fn, process, receive)

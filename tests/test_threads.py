@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -206,3 +208,52 @@ def test_fork_background_runs_a_closure_beside_the_caller_and_raises_its_error()
 
     with pytest.raises(InputError, match="j7"), fork_background(fails, workers=2) as later:
         later.result()
+
+
+def test_worker_counts_are_capped_at_the_usable_cores() -> None:
+    from sysid.threads import cap_workers
+
+    assert cap_workers(1000) == usable_cores()  # --workers 1000, on every path (Dask's local cluster too)
+    assert cap_workers(1) == 1 and cap_workers(0) == 1
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_forked_workers_die_with_their_parent(tmp_path) -> None:
+    """The parent killed (SIGKILL: no clean-up of its own) while its children work: they end too."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    pids = tmp_path / "pids"
+    script = (
+        "import os, sys, time\n"
+        "from sysid.threads import fork_background, fork_map\n"
+        f"out = open({str(pids)!r}, 'a')\n"
+        "def work(x):\n"
+        "    out.write(f'{os.getpid()}\\n'); out.flush(); time.sleep(60); return x\n"
+        "later = fork_background(lambda: work(-1), 2)\n"
+        "fork_map(work, range(4), 2)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.monotonic() + 20
+    while (not pids.exists() or len(set(pids.read_text().split())) < 3) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the parent, its fork_map child and the background child are all working
+    children = {int(p) for p in pids.read_text().split()} - {proc.pid}
+    assert len(children) == 2
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 5
+
+    def alive(pid: int) -> bool:
+        try:
+            return open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    while any(alive(p) for p in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = [p for p in children if alive(p)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"workers {left} outlived their parent"

@@ -82,7 +82,8 @@ def dask_executor(scheduler: str, workers: int = 1, timeout_s: float = CONNECT_T
 
     Args:
         scheduler: ``"local"`` or a scheduler address (``tcp://host:8786``).
-        workers: processes of the local cluster (one thread each); must be 1 with an address.
+        workers: processes of the local cluster (one thread each), at most one per usable core
+            (:func:`sysid.threads.cap_workers`); must be 1 with an address.
         timeout_s: how long to wait for a scheduler at an address [s].
 
     Raises:
@@ -98,7 +99,9 @@ def dask_executor(scheduler: str, workers: int = 1, timeout_s: float = CONNECT_T
     distributed = _import_distributed()
     with contextlib.ExitStack() as stack:
         if scheduler == "local":
-            cluster = stack.enter_context(distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+            from sysid.threads import cap_workers
+
+            cluster = stack.enter_context(distributed.LocalCluster(n_workers=cap_workers(workers), threads_per_worker=1,
                                                                    processes=True, dashboard_address=None))
             client = stack.enter_context(distributed.Client(cluster))
         else:

@@ -264,7 +264,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     import threading
 
     from sysid.dataset import iter_dataset_chunks
-    from sysid.threads import fork_background, fork_map, usable_cores
+    from sysid.threads import cap_workers, fork_background, fork_map
 
     whole: dict[Path, object] = {}  # logs shorter than one block, by path
     hashes: dict[Path, str] = {}  # sha256 of each input, by path
@@ -422,7 +422,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # default), each returning its scores and sums, not its blocks; the same numbers as one after
     # the other. Not with a Dask executor (it has its own workers), nor with a long file, whose
     # passes already spread their windows over the workers (nested pools would multiply them)
-    workers = 1 if executor is not None or long_files else min(settings.workers, usable_cores())
+    workers = 1 if executor is not None or long_files else cap_workers(settings.workers)
     cutoffs = candidates or (None,)
     if workers > 1 and len(cutoffs) > 1:  # short logs only: at most 8 candidates' sums come back at once
         for path, stat in zip(train_files, stats):  # each file is one block, read already

@@ -60,7 +60,7 @@ from sysid.excitation.window import Timing, trajectory_basis
 from sysid.model.robot import RobotSpec
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.regressor import Regressor
-from sysid.threads import blas_threads, usable_cores
+from sysid.threads import blas_threads, cap_workers, usable_cores
 
 __all__ = ["OptimizationOptions", "OptimizationReport", "optimize_series", "optimization_grid", "default_max_iter",
            "ITERATION_BUDGET"]
@@ -328,7 +328,7 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
     settings = (options.sharpness, int(options.max_iter), options.polish_sharpness, polish, start, deadline)
     build_s = time.perf_counter() - start
     solve_start_t = time.perf_counter()
-    workers = usable_cores() if options.workers is None else int(options.workers)
+    workers = usable_cores() if options.workers is None else cap_workers(options.workers)
     results = _run_starts(problem, starts, settings, workers)
     solve_s = time.perf_counter() - solve_start_t
     # the best start by exact κ on the grid (ties: the earlier start), feasible ones first

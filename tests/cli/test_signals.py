@@ -1,0 +1,113 @@
+"""A fit stopped by SIGINT, SIGTERM or SIGKILL, its output captured through pipes (cli/app.py, sysid/threads.py).
+
+What a script, CI job or ``timeout`` sees: ``communicate()`` returns (no forked worker keeps the
+dead command's stdout/stderr open), no process of the command is left after 5 s, the old
+``-o`` file is intact (or, when the fit finished before the signal, replaced by a complete one),
+and SIGINT/SIGTERM end with one line and exit code 130/143.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sysid.dataset import write_dataset
+from sysid.model import load_robot
+from sysid.regressor import Regressor
+
+from tests.helpers import consistent_truth, synthetic_dataset
+
+OLD = b'{"old": "params a stopped fit must not replace"}\n'
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("signals")
+    robot = load_robot("ever6")
+    truth = consistent_truth(Regressor(robot), seed=41)
+    write_dataset(synthetic_dataset(robot, truth, seconds=30.0, seed=42), folder / "train.mcap")
+    write_dataset(synthetic_dataset(robot, truth, seconds=20.0, seed=43), folder / "val.mcap")
+    return folder
+
+
+def _alive(session: int) -> list[str]:
+    """Processes of the session that are not zombies (a zombie is dead; only its parent's reaping is left)."""
+    alive = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # ended meanwhile
+            continue
+        if int(fields[3]) == session and fields[0] != "Z":  # fields: state, ppid, pgrp, session
+            alive.append(entry.name)
+    return alive
+
+
+def _stop_fit(folder: Path, signum: int, delay_s: float) -> tuple[int, str]:
+    """Start the fit with pipes, send ``signum`` after ``delay_s``; its exit code and stderr."""
+    out = folder / "old.json"
+    out.write_bytes(OLD)
+    argv = [sys.executable, "-m", "sysid_cli.app", "fit", "ever6", str(folder / "train.mcap"),
+            "--validate", str(folder / "val.mcap"), "-o", str(out)]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    time.sleep(delay_s)
+    proc.send_signal(signum)
+    try:  # a worker holding the pipes would keep communicate() waiting: the hang this guards against
+        _, err = proc.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise AssertionError(f"signal {signum} after {delay_s:.2f} s: the output pipes stayed open 20 s") from None
+    deadline = time.monotonic() + 5.0
+    while _alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = _alive(proc.pid)
+    if left:
+        os.killpg(proc.pid, signal.SIGKILL)
+    assert not left, f"signal {signum} after {delay_s:.2f} s: processes {left} alive 5 s later"
+    text = err.decode(errors="replace")
+    assert "Traceback" not in text, text
+    if proc.returncode == 0:  # finished before the signal: a complete new file
+        assert json.loads(out.read_text())["schema"].startswith("sysid.params/")
+    else:
+        assert out.read_bytes() == OLD, f"signal {signum} after {delay_s:.2f} s: the old output changed"
+    assert not list(folder.glob(".old.json.*")), "a temporary file was left"
+    return proc.returncode, text
+
+
+def _expect(signum: int, rc: int, err: str) -> None:
+    if rc == 0:
+        return
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith("sysid: warning:")]
+    if signum == signal.SIGKILL:
+        assert rc == -signal.SIGKILL
+    else:
+        assert rc == {signal.SIGINT: 130, signal.SIGTERM: 143}[signum], err
+        assert lines[-1] == {signal.SIGINT: "sysid: interrupted", signal.SIGTERM: "sysid: terminated (SIGTERM)"}[signum]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, pytest.param(signal.SIGKILL, marks=pytest.mark.slow)],
+                         ids=["SIGTERM", "SIGKILL"])
+def test_a_fit_stopped_while_its_workers_run_leaves_nothing_and_hangs_nothing(logs: Path, signum: int) -> None:
+    rc, err = _stop_fit(logs, signum, 1.2)  # ~1 s in: the candidates' and validation's workers are running
+    _expect(signum, rc, err)
+
+
+@pytest.mark.slow
+def test_sigterm_and_sigkill_at_20_random_instants_of_a_fit(logs: Path) -> None:
+    rng = random.Random(29)
+    for k in range(20):
+        signum = (signal.SIGTERM, signal.SIGKILL, signal.SIGINT)[k % 3] if k % 5 == 4 else \
+            (signal.SIGTERM, signal.SIGKILL)[k % 2]
+        rc, err = _stop_fit(logs, signum, rng.uniform(0.3, 2.5))  # start-up, reading, workers, writing
+        _expect(signum, rc, err)
