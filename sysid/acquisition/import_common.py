@@ -33,7 +33,7 @@ from typing import Any, Literal
 from sysid.acquisition.metadata import metadata_header
 from sysid.acquisition.resample import CleanOptions, Resampled
 from sysid.dataset import Dataset
-from sysid.errors import JointMismatchError, OutputPathError
+from sysid.errors import FileFormatError, JointMismatchError, OutputPathError
 from sysid.model.drives import current_from_torque, torque_from_current
 from sysid.model.robot import RobotSpec
 
@@ -312,9 +312,17 @@ def check_output(output: str | os.PathLike[str], inputs: Iterable[Path]) -> Path
         OutputPathError: the output is one of the input files or inside the input bag.
     """
     out = Path(output)
-    target = out.resolve()
+    try:
+        target = out.resolve()
+    except RuntimeError:  # a symbolic link that points to itself
+        raise OutputPathError(f"-o {out}: a symbolic link that points to itself (a loop); remove it or choose "
+                              "another output name") from None
     for src in inputs:
-        src = src.resolve()
+        try:
+            src = src.resolve()
+        except RuntimeError:
+            raise FileFormatError(f"{src}: a symbolic link that points to itself (a loop); give the file it "
+                                  "should point to") from None
         if target == src or src in target.parents:
             raise OutputPathError(f"-o {out}: that would overwrite the input {src.name}; write the dataset elsewhere")
     return out

@@ -18,15 +18,15 @@ Units: time in s, ms, us or ns, or ``samples`` for a sample-index time column (0
 with the rate given by ``--rate``) (``--time-unit``); angles in rad or deg (positions and
 velocities, ``--angle-unit``); current in A or mA; torque in N·m. Blank lines and lines
 starting with ``#`` are skipped; line numbers in messages are those of the file (1-based).
-A gzip-compressed file (``.csv.gz``, recognised by its magic bytes) is read directly.
+A gzip-compressed file (``.csv.gz``, recognised by its magic bytes) is read directly. The file must be a
+regular one within the input size limit, and may inflate to at most that limit
+(:mod:`sysid.paths`: ``SYSID_MAX_INPUT_BYTES``, default 1 GiB).
 """
 
 from __future__ import annotations
 
-import gzip
 import math
 import os
-import zlib
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -48,6 +48,7 @@ from sysid.acquisition.import_common import (
 from sysid.acquisition.resample import Stream, resample_streams
 from sysid.errors import DatasetError, FileFormatError, InputError, UnitError
 from sysid.model.robot import RobotSpec
+from sysid.paths import read_input_bytes, shown
 
 __all__ = ["TIME_SCALE", "TIME_UNITS", "CsvOptions", "import_csv", "load_column_map"]
 
@@ -160,20 +161,9 @@ class _Table:
 
 
 def _read_table(path: Path, options: CsvOptions) -> _Table:
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise DatasetError(f"{path}: no such file; check the path") from None
-    except OSError as exc:
-        raise DatasetError(f"{path}: cannot read the file ({exc.strerror}); check its permissions") from None
+    raw = read_input_bytes(path, what="log", gunzip=True)  # a regular file, within the size and inflation limit
     if not raw:
         raise DatasetError(f"{path}: the file is empty (0 bytes); export the log again")
-    if raw[:2] == b"\x1f\x8b":  # gzip magic: a .csv.gz
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError, zlib.error) as exc:
-            raise DatasetError(f"{path}: a damaged gzip file ({exc}); compress the log again or give it "
-                               "uncompressed") from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -187,8 +177,8 @@ def _read_table(path: Path, options: CsvOptions) -> _Table:
         header = [f.strip().strip('"').strip("'").strip() for f in all_lines[keep[0]].split(options.delimiter)]
         keep = keep[1:]
         if len(header) < 2:
-            raise DatasetError(f"{path}: the header {header} has one column with delimiter {options.delimiter!r}; "
-                               "give the right --delimiter")
+            raise DatasetError(f"{path}: the header {shown(header)} has one column with delimiter "
+                               f"{options.delimiter!r}; give the right --delimiter")
     if not keep:
         raise DatasetError(f"{path}: no data rows{' after the header' if header else ''}; export the log again")
     lines = [all_lines[i] for i in keep]
@@ -206,11 +196,11 @@ def _column_index(table: _Table, ref: Any, what: str) -> int:
         if 0 <= index < table.n_fields:
             return index
     have = table.header if table.header is not None else f"{table.n_fields} columns (0..{table.n_fields - 1})"
-    raise DatasetError(f"{table.path}: no column {ref!r} for {what}; the file has {have}; fix the flag or column map")
+    raise DatasetError(f"{table.path}: no column {shown(repr(ref))} for {what}; the file has {shown(have, 400)}; fix the flag or column map")
 
 
 def _describe(table: _Table, index: int) -> str:
-    return f"column {table.header[index]!r}" if table.header is not None else f"column {index}"
+    return f"column {shown(repr(table.header[index]))}" if table.header is not None else f"column {index}"
 
 
 def _template_columns(table: _Table, template: str) -> dict[str, int]:
@@ -233,7 +223,7 @@ def _layout(table: _Table, options: CsvOptions) -> tuple[int, dict[str, dict[str
     positions = _template_columns(table, options.position)
     if not positions:
         raise DatasetError(f"{table.path}: no column matches --position {options.position!r}; the header is "
-                           f"{table.header}; give the template of the position columns")
+                           f"{shown(table.header, 400)}; give the template of the position columns")
     templates: dict[str, str | None] = {"velocity": options.velocity}
     if options.velocity is None:
         found = _template_columns(table, "{joint}.dq")
@@ -245,7 +235,7 @@ def _layout(table: _Table, options: CsvOptions) -> tuple[int, dict[str, dict[str
                 break
         else:
             raise DatasetError(f"{table.path}: no current or torque columns ('{{joint}}.i' / '{{joint}}.tau' absent; "
-                               f"header {table.header}); give --current TEMPLATE or --torque TEMPLATE")
+                               f"header {shown(table.header, 400)}); give --current TEMPLATE or --torque TEMPLATE")
     else:
         templates["current" if options.current is not None else "torque"] = options.current or options.torque
     if options.joint_torque:
@@ -345,7 +335,7 @@ def import_csv(
                            "velocity column for every joint, or --velocity '' to derive all from positions")
     if csv.velocity and csv.columns is None and not with_velocity:
         raise DatasetError(f"{path}: no column matches --velocity {csv.velocity!r} for {list(log_names)}; the header "
-                           f"is {table.header}; fix the template or pass --velocity '' to derive from positions")
+                           f"is {shown(table.header, 400)}; fix the template or pass --velocity '' to derive from positions")
     present = ["velocity"] if with_velocity else []
     drive = "current" if measured == "current" else "torque"
     absent = [j for j in log_names if drive not in joints[j]]

@@ -25,6 +25,7 @@ from typing import Any
 
 from sysid.acquisition.import_mapping import BAG_KEYS, LogMapping
 from sysid.model.robot import RobotSpec
+from sysid.paths import check_input
 
 __all__ = ["LogSource", "is_dataset_file"]
 
@@ -32,8 +33,13 @@ _MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 def is_dataset_file(path: str | os.PathLike[str]) -> bool:
-    """True for an MCAP file (by suffix or magic bytes): a sysid dataset, read as it is."""
+    """True for an MCAP file (by suffix or magic bytes): a sysid dataset, read as it is.
+
+    Raises:
+        FileFormatError: missing, a pipe, FIFO, device or socket, or a symbolic-link loop.
+    """
     path = Path(path)
+    check_input(path, what="log", folder_ok=True)  # never opens a pipe or device (it would block or lose bytes)
     if path.is_dir():
         return False
     if path.suffix.lower() in (".mcap", ".partial"):

@@ -16,6 +16,7 @@ from sysid.acquisition.import_bag import BagOptions, import_bag
 from sysid.acquisition.import_common import ImportOptions, ImportResult, check_output
 from sysid.acquisition.import_csv import CsvOptions, import_csv
 from sysid.errors import DatasetError, InputError, UnitError
+from sysid.paths import check_input
 
 if TYPE_CHECKING:
     from sysid.acquisition.import_mapping import LogMapping
@@ -32,12 +33,15 @@ def detect_format(src: str | os.PathLike[str]) -> Literal["csv", "bag"]:
 
     Raises:
         DatasetError: the path does not exist.
+        FileFormatError: a pipe, FIFO, device or socket (:func:`sysid.paths.check_input`), or a
+            symbolic-link loop.
     """
     path = Path(src)
+    if not os.path.lexists(path):
+        raise DatasetError(f"{path}: no such file or directory; give a CSV log or a ROS 2 bag (.mcap or its directory)")
+    check_input(path, what="log", folder_ok=True)  # a pipe or device: refused before its first bytes are read
     if path.is_dir():
         return "bag"
-    if not path.exists():
-        raise DatasetError(f"{path}: no such file or directory; give a CSV log or a ROS 2 bag (.mcap or its directory)")
     if path.suffix.lower() == ".mcap":
         return "bag"
     try:

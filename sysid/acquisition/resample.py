@@ -49,12 +49,17 @@ import numpy as np
 from sysid.acquisition.import_checks import check_plausible, constant_columns, refill_stale, stale_positions
 from sysid.errors import DatasetError, InputError
 from sysid.median import median as _median
+from sysid.paths import check_allocation, shown
 
 __all__ = ["CleanOptions", "Resampled", "Stream", "grid_step_ns", "resample_streams"]
 
 PositionInterp = Literal["cubic", "linear"]
 _GAP_FACTOR = 1.5  # a step longer than this many nominal steps counts as a gap
 _SNAP_NS = 1000  # grid points this close to a sample [ns] (at most dt/100) take its values
+#: A grid may be at most this many times finer than the log's median step.
+MAX_UPSAMPLING = 100.0
+#: The lowest grid rate [Hz] (one sample per 1000 s): below it the step overflows nanoseconds.
+MIN_RATE_HZ = 1e-3
 _ROUND_MANTISSAS = (1.0, 1.25, 2.0, 2.5, 4.0, 5.0, 8.0)  # round rates: these x 10^k Hz
 _ROUND_TOLERANCE = 0.02  # an irregular log's median rate this close to a round rate takes it
 
@@ -125,8 +130,9 @@ class CleanOptions:
     drop_nonfinite: bool = False
 
     def __post_init__(self) -> None:
-        if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and 0.0 < self.rate_hz <= 1e6):
-            raise InputError(f"--rate: expected a rate in (0, 1e6] Hz, got {self.rate_hz!r}; e.g. --rate 100")
+        if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and MIN_RATE_HZ <= self.rate_hz <= 1e6):
+            raise InputError(f"--rate: expected a rate in [{MIN_RATE_HZ:g}, 1e6] Hz, got {shown(self.rate_hz)}; "
+                             "e.g. --rate 100")
         if not (np.isfinite(self.max_gap_s) and self.max_gap_s > 0.0):
             raise InputError(f"--max-gap: expected a duration > 0 s, got {self.max_gap_s!r}; e.g. --max-gap 0.1")
         if self.position_interp not in ("cubic", "linear"):
@@ -295,6 +301,21 @@ def _on_grid(clean: _Clean, grid_ns: np.ndarray, tol_ns: int) -> tuple[np.ndarra
     return np.abs(t[nearest] - grid_ns) <= tol_ns, nearest
 
 
+def _check_grid_size(m: int, dt_ns: int, main, channels: int, rate_from: str) -> None:
+    """Refuse, before allocating it, a grid finer than :data:`MAX_UPSAMPLING` times the log's own
+    rate (resampling adds no information) or whose channels exceed the memory budget
+    (:func:`sysid.paths.check_allocation`): ``--rate 1e6`` over a 24 s, 100 Hz log is 24 M samples."""
+    n = len(main.stream.names)
+    n_bytes = float(m) * 8.0 * (4 + 4 * channels * n)  # grid, time, flags; values, interpolation, the dataset
+    median_ns = _median(np.diff(main.t_ns)) if len(main.t_ns) > 1 else dt_ns
+    if median_ns > MAX_UPSAMPLING * dt_ns:
+        raise InputError(f"{rate_from} {1e9 / dt_ns:g} Hz is {median_ns / dt_ns:.3g} times the log's own rate "
+                         f"{1e9 / median_ns:.4g} Hz; resampling adds no information: give at most "
+                         f"{MAX_UPSAMPLING:g} times it (--rate {MAX_UPSAMPLING * 1e9 / median_ns:.4g}), or omit --rate")
+    check_allocation(n_bytes, f"{rate_from} {1e9 / dt_ns:g} Hz makes {m:,} samples of {n} joints",
+                     f"the log's own rate is {1e9 / median_ns:.4g} Hz; give a --rate near it")
+
+
 def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = None) -> Resampled:
     """Clean each stream and resample all of them onto one uniform grid.
 
@@ -338,6 +359,7 @@ def resample_streams(streams: Sequence[Stream], options: CleanOptions | None = N
             f"{max(stop - start, 0) * 1e-9:.6g} s, less than two {dt_ns * 1e-9:g} s steps; "
             "give streams that cover the same time span"
         )
+    _check_grid_size(k1 - k0 + 1, dt_ns, main, sum(len(s.channels) for s in streams) + 1, rate_from)
     grid_ns = origin + dt_ns * np.arange(k0, k1 + 1, dtype=np.int64)
     xg = (grid_ns - origin) * 1e-9
     out: dict[str, np.ndarray] = {}

@@ -32,6 +32,7 @@ from sysid.dataset.mcap_reader import _MAGIC, _metadata, _Scan, _topic_messages,
 from sysid.dataset.record import Dataset
 from sysid.dataset.ros2_schemas import decode_joint_states
 from sysid.errors import DatasetError, InputError
+from sysid.paths import check_input
 
 __all__ = ["iter_dataset_chunks"]
 
@@ -274,6 +275,8 @@ def iter_dataset_chunks(path: str | os.PathLike[str], max_samples: int) -> Itera
     if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 1:
         raise InputError(f"max_samples: expected an integer >= 1, got {max_samples!r}; pass e.g. 10000")
     path = Path(path)
+    if os.path.lexists(path):  # a pipe or device is refused before it is opened (it may block, or never end)
+        check_input(path, what="dataset")
     try:
         stream = open(path, "rb")
     except FileNotFoundError:

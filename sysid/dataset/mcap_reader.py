@@ -29,6 +29,7 @@ from sysid.dataset.mcap_io import METADATA_NAME, SCHEMA_VERSION, TOPICS
 from sysid.dataset.record import Dataset
 from sysid.dataset.ros2_schemas import JOINT_STATE, decode_joint_states
 from sysid.errors import DatasetError, DatasetWarning
+from sysid.paths import check_input
 
 __all__ = ["read_dataset"]
 
@@ -165,6 +166,8 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
             lacks their stamp (message names the file and how many samples were kept).
     """
     path = Path(path)
+    if os.path.lexists(path):  # a pipe or device is refused before it is opened (it may block, or never end)
+        check_input(path, what="dataset")
     try:
         data = path.read_bytes()
     except FileNotFoundError:

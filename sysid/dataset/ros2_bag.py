@@ -27,6 +27,7 @@ from mcap.stream_reader import StreamReader
 
 from sysid.dataset.ros2_schemas import JOINT_STATE, decode_joint_state, decode_joint_states
 from sysid.errors import DatasetError
+from sysid.paths import check_input, inside, read_input_bytes, shown
 
 __all__ = ["BagTopic", "BagContents", "bag_files", "read_joint_state_topics"]
 
@@ -94,6 +95,8 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
         DatasetError: no such path, a non-MCAP or compressed bag, or a directory without files.
     """
     path = Path(path)
+    if os.path.lexists(path):
+        check_input(path, what="bag", folder_ok=True)  # never a pipe, device or symlink loop
     if path.is_file():
         return (path,)
     if not path.is_dir():
@@ -101,7 +104,8 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
     meta = path / "metadata.yaml"
     if meta.is_file():
         try:
-            info = (yaml.safe_load(meta.read_text(encoding="utf-8")) or {}).get("rosbag2_bagfile_information", {})
+            text = read_input_bytes(meta, what="bag metadata").decode("utf-8")
+            info = (yaml.safe_load(text) or {}).get("rosbag2_bagfile_information", {})
         except (yaml.YAMLError, UnicodeDecodeError, AttributeError) as exc:
             raise DatasetError(f"{meta}: unreadable bag metadata ({type(exc).__name__}); repair or delete it") from None
         storage = info.get("storage_identifier", "mcap")
@@ -115,7 +119,7 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
                 f"{path}: the bag is compressed per {info['compression_mode']} "
                 f"({info.get('compression_format')}); decompress it first with `ros2 bag convert`"
             )
-        listed = [path / p for p in info.get("relative_file_paths") or []]
+        listed = [path / p for p in _contained(path, meta, info.get("relative_file_paths") or [])]
         missing = [p.name for p in listed if not p.is_file()]
         if missing:
             raise DatasetError(f"{path}: metadata.yaml lists {missing}, which are missing; copy the whole bag")
@@ -127,8 +131,25 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
     return found
 
 
+def _contained(bag: Path, meta: Path, listed: object) -> list[str]:
+    """The bag's ``relative_file_paths``, each a relative path inside the bag's folder.
+
+    Raises:
+        DatasetError: not a list of strings, or a path that leaves the folder (absolute, ``..``,
+            or a symbolic link pointing out): a bag names only its own files.
+    """
+    if not isinstance(listed, list) or not all(isinstance(p, str) for p in listed):
+        raise DatasetError(f"{meta}: relative_file_paths must be a list of file names; repair or delete metadata.yaml")
+    for name in listed:
+        if Path(name).is_absolute() or not inside(bag, name):
+            raise DatasetError(f"{meta}: relative_file_paths lists {shown(name)}, which is outside the bag folder; "
+                               "a bag names only its own files: repair metadata.yaml or delete it")
+    return listed
+
+
 def _check_head(file: Path) -> None:
     """Reject empty, sqlite3 and other non-MCAP files with a clear line."""
+    check_input(file, what="bag file")
     try:
         with open(file, "rb") as stream:
             head = stream.read(16)
@@ -143,7 +164,7 @@ def _check_head(file: Path) -> None:
     if len(head) < len(_MAGIC) and _MAGIC.startswith(head):
         raise DatasetError(f"{file}: truncated to {len(head)} bytes, no data; copy the bag again")
     if not head.startswith(_MAGIC):
-        raise DatasetError(f"{file}: not an MCAP file (starts with {head[:8]!r}); give a ROS 2 bag in MCAP format")
+        raise DatasetError(f"{file}: not an MCAP file (it does not start with the MCAP magic bytes); give a ROS 2 bag in MCAP format")
 
 
 class _Collector:
