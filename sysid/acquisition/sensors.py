@@ -28,7 +28,11 @@ from sysid.errors import InputError
 from sysid.model.drives import torque_from_current
 from sysid.model.robot import RobotSpec
 
-__all__ = ["SensorModel"]
+__all__ = ["MAX_CURRENT_A", "SensorModel"]
+
+
+#: The largest current noise or resolution [A] a sensor model accepts (no drive measures kA).
+MAX_CURRENT_A = 1e3
 
 
 @dataclass(frozen=True)
@@ -49,9 +53,10 @@ class SensorModel:
     def __post_init__(self) -> None:
         for name in ("current_noise", "current_resolution"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
+            if not (math.isfinite(value) and 0.0 <= value <= MAX_CURRENT_A):
                 raise InputError(
-                    f"{name}: expected a finite value >= 0 A, got {value!r}; use e.g. 0.025 (noise), 0.001"
+                    f"{name}: expected a value in [0, {MAX_CURRENT_A:g}] A, got {str(value)[:24]}; use e.g. 0.025 "
+                    "(noise), 0.001 (resolution)"
                 )
         counts = self.encoder_counts
         if isinstance(counts, bool) or not isinstance(counts, (int, np.integer)) or counts < 0:

@@ -36,7 +36,7 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.signals.iir import butter_lowpass_sos, cached_filter, sos_poles
 
-__all__ = ["Preprocessing", "lowpass", "differentiate", "settle_samples"]
+__all__ = ["MAX_DECIMATE", "MAX_SETTLE_SAMPLES", "Preprocessing", "lowpass", "differentiate", "settle_samples"]
 
 #: Samples per block of :func:`lowpass`'s block recursion (:mod:`sysid.signals.iir`): as fast as
 #: scipy's ``sosfiltfilt`` from a dozen columns on (200k × 12 samples: 0.051 s against 0.056 s).
@@ -74,8 +74,10 @@ class Preprocessing:
             raise InputError(f"filter cut-off must be a positive frequency in Hz, got {self.cutoff_hz!r}")
         if not (1 <= int(self.order) <= 10):
             raise InputError(f"filter order must be 1..10, got {self.order!r}")
-        if int(self.decimate) < 1:
-            raise InputError(f"decimation factor must be >= 1, got {self.decimate!r}")
+        if isinstance(self.decimate, bool) or not (1 <= self.decimate <= MAX_DECIMATE) or \
+                int(self.decimate) != self.decimate:
+            raise InputError(f"decimation factor must be an integer in 1..{MAX_DECIMATE}, got "
+                             f"{str(self.decimate)[:24]}; e.g. --decimate 2")
         if self.velocity not in ("differentiate", "measured"):
             raise InputError(f"velocity must be 'differentiate' or 'measured', got {self.velocity!r}")
         if self.torque not in ("parallel", "direct", "none"):
@@ -120,6 +122,12 @@ class Preprocessing:
         return out
 
 
+#: The largest decimation factor (one regression sample per this many samples).
+MAX_DECIMATE = 1000
+#: Beyond this many samples for the filter to settle, a cut-off is refused (too low for the rate).
+MAX_SETTLE_SAMPLES = 10**8
+
+
 def _sos(spec: Preprocessing, dt: float) -> np.ndarray:
     spec.check_rate(dt)
     return butter_lowpass_sos(spec.order, spec.cutoff_hz, 1.0 / dt)
@@ -134,7 +142,12 @@ def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> i
     """
     sos = _sos(spec, dt)
     radius = float(np.max(np.abs(sos_poles(sos))))
-    return int(math.ceil(math.log(residual) / math.log(radius))) + 1
+    samples = math.log(residual) / math.log(radius) if radius < 1.0 else math.inf
+    if not samples <= MAX_SETTLE_SAMPLES:  # a cut-off so low the filter never settles within any log
+        raise InputError(f"filter cut-off {spec.cutoff_hz:.3g} Hz is too low for {1 / dt:g} Hz data: the filter "
+                         f"would take more than {MAX_SETTLE_SAMPLES:.0e} samples to settle; choose --cutoff above "
+                         f"{1e4 / (dt * MAX_SETTLE_SAMPLES):.3g} Hz")
+    return int(math.ceil(samples)) + 1
 
 
 def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
