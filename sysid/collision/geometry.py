@@ -40,6 +40,7 @@ import yaml
 from sysid.collision.shapes import Shape, parse_shape, rpy_matrix
 from sysid.errors import FileFormatError, InputError
 from sysid.model.robot import RobotSpec
+from sysid.model.xml_text import parse_xml
 
 __all__ = ["NEAR_M", "CollisionGeometry", "collision_geometry", "load_collision_yaml", "urdf_collision_shapes"]
 
@@ -109,7 +110,7 @@ def urdf_collision_shapes(urdf: str, where: str = "URDF", skipped: list[str] | N
     Raises:
         InputError: a mesh or an unknown geometry and ``skipped`` is None (give a collision YAML instead).
     """
-    root = ET.fromstring(urdf)
+    root = parse_xml(urdf, where)
     shapes: list[Shape] = []
     for link in root.iter("link"):
         for k, col in enumerate(link.findall("collision")):

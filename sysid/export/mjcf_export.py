@@ -34,6 +34,7 @@ from sysid.export.payload_export import payload_from_params
 from sysid.export.urdf_export import provenance_lines
 from sysid.model.drives import torque_from_current
 from sysid.model.payload import PayloadLink, payload_link
+from sysid.model.xml_text import parse_xml
 
 __all__ = ["identified_mjcf", "write_identified_mjcf", "not_expressible", "joint_dynamics_attributes", "fmt"]
 
@@ -159,7 +160,7 @@ def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
     ET.SubElement(root, "option", gravity=fmt(model.gravity.linear))
     assets = ET.SubElement(root, "asset")
     world = ET.SubElement(root, "worldbody")
-    urdf = ET.fromstring(robot.urdf)
+    urdf = parse_xml(robot.urdf, robot.source or robot.name)
     urdf_links = {link.get("name"): link for link in urdf.findall("link")}
     folder = source_folder(params.robot_source or "")
     skipped: list[str] = []

@@ -28,6 +28,7 @@ from sysid.export.engine_model import engine_dynamics
 from sysid.export.mjcf_export import _AXES, fmt, joint_dynamics_attributes, not_expressible
 from sysid.regressor.identified import IdentifiedModel
 from sysid.export.urdf_export import provenance_lines
+from sysid.model.xml_text import parse_xml, read_xml_text
 
 __all__ = ["merge_mjcf", "FRAME_TOLERANCE"]
 
@@ -39,10 +40,7 @@ FRAME_TOLERANCE: float = 1e-4
 def _read(path: Path) -> ET.ElementTree:
     if not path.is_file():
         raise FileFormatError(f"--merge {path}: file not found; give the MJCF to merge the identified dynamics into")
-    try:
-        return ET.parse(path)
-    except ET.ParseError as exc:
-        raise FileFormatError(f"--merge {path}: not valid XML ({exc}); give an MJCF file") from None
+    return ET.ElementTree(parse_xml(read_xml_text(path, "--merge"), f"--merge {path}"))  # no entities
 
 
 def merge_mjcf(robot, params: IdentifiedModel, target: str | Path, output: str | Path,

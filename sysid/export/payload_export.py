@@ -17,6 +17,7 @@ import numpy as np
 from sysid.errors import FileFormatError, InputError
 from sysid.regressor.identified import IdentifiedModel
 from sysid.model.payload import Payload, PayloadLink, payload_link
+from sysid.model.xml_text import parse_xml
 
 __all__ = ["payload_from_params", "merge_payload_urdf", "merged_urdf_of"]
 
@@ -43,7 +44,7 @@ def merge_payload_urdf(urdf: str, link: PayloadLink) -> str:
     Raises:
         InputError: the parent link is not in the URDF, or the new name is taken.
     """
-    root = ET.fromstring(urdf)
+    root = parse_xml(urdf, "the robot's URDF")
     names = {e.get("name") for e in root.findall("link")}
     if link.parent not in names:
         raise InputError(f"payload: link {link.parent!r} is not in the robot's URDF; fit the payload on this robot")

@@ -28,6 +28,7 @@ from sysid.export.engine_model import EXPORT_MARGIN, EngineDynamics, engine_dyna
 from sysid.export.friction_export import export_values, not_exported
 from sysid.export.meshes import resolve_mesh, source_folder
 from sysid.regressor.identified import IdentifiedModel
+from sysid.model.xml_text import parse_xml
 
 __all__ = ["identified_urdf", "write_identified_urdf", "provenance_lines", "urdf_inertia_ok"]
 
@@ -126,7 +127,7 @@ def identified_urdf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
     """
     dynamics = engine_dynamics(robot, params, allow_inconsistent)
     written = {link.link: link for link in dynamics.links}
-    root = ET.fromstring(robot.urdf)
+    root = parse_xml(robot.urdf, robot.source or robot.name)
     joints = {j.get("name"): j for j in root.findall("joint")}
     links = {link.get("name"): link for link in root.findall("link")}
     parent_joint = {j.find("child").get("link"): j for j in joints.values()}

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import ModelError
+from sysid.model.xml_text import parse_xml, read_xml_text
 
 __all__ = ["CONSISTENCY_RTOL", "ROUNDOFF", "LinkCheck", "LinkConsistency", "JointCheck", "ModelCheck", "check_model",
            "link_check", "link_consistency", "pseudo_inertia"]
@@ -68,7 +69,11 @@ def link_consistency(links: tuple[str, ...], phi: np.ndarray) -> list[LinkConsis
     """Per-link consistency of the first 10·len(links) entries of phi (10 standard parameters per link)."""
     out = []
     for k, link in enumerate(links):
-        eig = np.linalg.eigvalsh(pseudo_inertia(phi[10 * k: 10 * k + 10]))
+        block = np.asarray(phi[10 * k: 10 * k + 10], dtype=float)
+        if not np.all(np.isfinite(block)):  # NaN or null in a params file: not consistent, not an eigen-solver error
+            out.append(LinkConsistency(link, math.nan, math.nan))
+            continue
+        eig = np.linalg.eigvalsh(pseudo_inertia(block))
         out.append(LinkConsistency(link, float(eig[0]), float(eig[-1])))
     return out
 
@@ -157,15 +162,19 @@ def link_check(name: str, mass: float, com: np.ndarray, inertia: np.ndarray) -> 
         inertia: (3, 3) inertia about the centre of mass, link-frame axes [kg·m²].
     """
     inertia = 0.5 * (inertia + inertia.T)
-    moments = np.linalg.eigvalsh(inertia)
+    finite = all(math.isfinite(v) for v in (mass, *com, *inertia.ravel()))
+    if finite:
+        moments = np.linalg.eigvalsh(inertia)
+        sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia + mass * np.outer(com, com)
+        pseudo = np.block([[sigma, (mass * com)[:, None]], [(mass * com)[None, :], np.array([[mass]])]])
+        eig = np.linalg.eigvalsh(pseudo)
+    else:  # NaN or inf (mass="nan" in a URDF): reported as such, not an eigen-solver error
+        moments, eig = np.full(3, math.nan), np.full(4, math.nan)
     scale = float(np.sum(np.abs(moments))) or 1.0
     a, b, c = moments
     margin = float(min(b + c - a, a + c - b, a + b - c) / scale)
-    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia + mass * np.outer(com, com)
-    pseudo = np.block([[sigma, (mass * com)[:, None]], [(mass * com)[None, :], np.array([[mass]])]])
-    eig = np.linalg.eigvalsh(pseudo)
     problems = []
-    if not all(math.isfinite(v) for v in (mass, *com, *inertia.ravel())):
+    if not finite:
         problems.append("non-finite mass, COM or inertia")
     if mass < 0:
         problems.append(f"negative mass {mass:.6g} kg")
@@ -281,13 +290,10 @@ def check_model(model: str | Path) -> ModelCheck:
         if label in bundled_names():
             from sysid.model.registry import load_robot
 
-            return _check_urdf(ET.fromstring(load_robot(label).urdf), f"bundled:{label}")
+            return _check_urdf(parse_xml(load_robot(label).urdf, label), f"bundled:{label}")
         raise ModelError(f"{model}: no such file or bundled robot; give a URDF or MJCF path or one of "
                          f"{', '.join(bundled_names())}")
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as exc:
-        raise ModelError(f"{path}: not readable XML ({exc}); give a URDF or MJCF file") from None
+    root = parse_xml(read_xml_text(path, "model"), str(path))  # a regular file, no entities; errors in one line
     if root.tag == "robot":
         return _check_urdf(root, label)
     if root.tag == "mujoco":

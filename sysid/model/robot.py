@@ -240,9 +240,9 @@ def robot_from_urdf(
     else:
         drives = load_motors(motors, urdf_joints)
     if name is None:
-        import xml.etree.ElementTree as ET
+        from sysid.model.xml_text import parse_xml
 
-        name = ET.fromstring(text).get("name", "robot")
+        name = parse_xml(text, where).get("name", "robot")
     return RobotSpec(name=name, urdf=text, drives=drives, joints=tuple(joints or ()),
                      locked=dict(locked or {}), source=source or where)
 

@@ -9,6 +9,7 @@ says what to change.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,7 +18,7 @@ import pinocchio as pin
 from sysid.errors import ModelError
 from sysid.quiet import captured_fds
 
-__all__ = ["UrdfJoint", "parse_urdf", "read_urdf_text"]
+__all__ = ["MAX_JOINTS", "UrdfJoint", "parse_urdf", "read_urdf_text"]
 
 _SUPPORTED = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
               "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
@@ -42,15 +43,19 @@ class UrdfJoint:
     effort: float
 
 
+#: The most joints (fixed ones included) a URDF may hold: far above any arm or humanoid, and
+#: below the sizes whose regressor and pinocchio data no longer fit in memory.
+MAX_JOINTS = 200
+
+
 def read_urdf_text(path: str | Path) -> str:
     """Read a URDF file, raising :class:`ModelError` with the path when it cannot be read."""
+    from sysid.model.xml_text import read_xml_text
+
     path = Path(path)
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise ModelError(f"{path}: URDF file not found; give the path of an existing .urdf file or a bundled robot name")
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{path}: cannot read the URDF ({exc}); check the file's permissions and encoding") from None
+    return read_xml_text(path, "URDF")  # a regular file within the size limit, without entities
 
 
 def _position_limit(value: float, default: float) -> float:
@@ -78,8 +83,14 @@ def parse_urdf(text: str, where: str = "<urdf>") -> tuple[pin.Model, tuple[UrdfJ
     Raises:
         ModelError: malformed XML, no movable joint, or an unsupported joint type.
     """
+    from sysid.model.xml_text import check_xml_text
+
     if "<robot" not in text:
         raise ModelError(f"{where}: not a URDF (no <robot> element); give a URDF file")
+    check_xml_text(text, where)  # no entity declarations: pinocchio and ElementTree see the same text
+    if text.count("<joint") > MAX_JOINTS:  # before pinocchio sizes its data for every one of them
+        raise ModelError(f"{where}: the URDF has {text.count('<joint'):,} joints, more than the {MAX_JOINTS} sysid "
+                         "identifies; lock or remove the joints that are not identified (a sub-tree of the robot)")
     model = None
     with captured_fds(2) as captured:
         try:

@@ -23,6 +23,7 @@ from sysid.atomic import atomic_write_text
 from sysid.errors import InputError
 from sysid.jsonable import to_jsonable
 from sysid.regressor.identified import SCHEMA, BaseBlock, IdentifiedModel, StandardParameters
+from sysid.paths import read_input_bytes, shown
 
 __all__ = ["finite_or_none", "model_from_dict", "model_to_dict", "read_content", "rel_std_or_null", "write_content"]
 
@@ -113,6 +114,10 @@ def model_from_dict(content: Mapping[str, Any], where: str = "params") -> Identi
                          None if b.get("cov") is None else np.array(b["cov"], dtype=float), rel,
                          tuple(b["base_index"]), np.array(b["E"], dtype=float))
         fm = content["friction_model"]
+        urdf = content["robot_urdf"]
+        if not isinstance(urdf, str) or "<robot" not in urdf:  # a path here would be followed anywhere
+            raise InputError(f"robot_urdf: expected the robot's URDF text (sysid fit stores it there), got "
+                             f"{shown(urdf)!r}; a params file does not point to other files: fit again")
         return IdentifiedModel(
             robot_name=content["robot"], robot_source=content.get("robot_source"), robot_urdf=content["robot_urdf"],
             joints=joints, links=tuple(content["links"]), locked_joints_deg=content.get("locked_joints_deg"),
@@ -152,8 +157,8 @@ def read_content(path: Path) -> Any:
     """
     if not path.is_file():
         raise InputError(f"{path}: params file not found; run sysid fit -o {path.name} first")
+    text = read_input_bytes(path, what="params file").decode("utf-8", errors="replace")  # within the size limit
     try:
-        text = path.read_text(encoding="utf-8")
         if path.suffix in (".yaml", ".yml"):
             import yaml
 
