@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import contextlib
 import hashlib
 import math
@@ -134,6 +136,7 @@ def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
 
     Raises:
         InputError: a path does not exist or a directory holds no MCAP file.
+        FileFormatError: a pipe, FIFO, device or symbolic-link loop (:func:`sysid.paths.check_input`).
     """
     out: list[Path] = []
     for item in paths:
@@ -146,6 +149,10 @@ def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
         elif path.is_file():
             out.append(path)
         else:
+            if os.path.lexists(path):  # a pipe, device or symlink loop: said as such
+                from sysid.paths import check_input
+
+                check_input(path, what="log")
             raise InputError(f"{path}: dataset not found; give an .mcap file or a directory of them")
     return out
 

@@ -33,6 +33,8 @@ class Probe:
         check: an extra assertion on the folder after the run (e.g. no stray process, a sidecar
             still holding its old bytes), or None.
         slow: true when the probe takes more than ~2 s (runs under ``-m slow`` only).
+        extra: options of the run: ``env`` (variables set for it, e.g. a lowered limit),
+            ``max_stderr`` (the most characters stderr may hold).
     """
 
     name: str

@@ -32,7 +32,9 @@ def _digest(path: Path) -> str:
 
 
 @pytest.mark.parametrize("probe", [_param(p) for p in _all_probes()])
-def test_probe(probe: Probe, tmp_path: Path) -> None:
+def test_probe(probe: Probe, tmp_path: Path, monkeypatch) -> None:
+    for name, value in probe.extra.get("env", {}).items():  # a limit lowered through its documented override
+        monkeypatch.setenv(name, value)
     folder = tmp_path / "probe"
     folder.mkdir()
     if probe.setup is not None:
@@ -43,6 +45,8 @@ def test_probe(probe: Probe, tmp_path: Path) -> None:
     result = check_cli(f"hostile {probe.name}", argv, outputs=outputs if probe.exit_code != 2 or outputs else (),
                        goal_exit=probe.exit_code == 3)
     assert result.rc == probe.exit_code, f"exit {result.rc}, expected {probe.exit_code}: {result.err}"
+    if "max_stderr" in probe.extra:  # an input echoed back is capped
+        assert len(result.err) <= probe.extra["max_stderr"], f"{len(result.err)} characters of stderr"
     for text in probe.stderr_has:
         assert text.lower() in result.err.lower(), f"stderr lacks {text!r}: {result.err}"
     if probe.exit_code == 2:
