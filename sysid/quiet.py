@@ -14,7 +14,7 @@ import sys
 import tempfile
 from collections.abc import Iterator
 
-__all__ = ["captured_fds"]
+__all__ = ["captured_fds", "log_file_kept_out"]
 
 
 def _flush_c_stdio() -> None:
@@ -49,3 +49,32 @@ def captured_fds(*fds: int) -> Iterator[list[str]]:
             sink.seek(0)
             text = sink.read().decode("utf-8", "replace")
             lines.extend(line.strip() for line in text.splitlines() if line.strip())
+
+
+@contextlib.contextmanager
+def log_file_kept_out(name: str = "MUJOCO_LOG.TXT") -> Iterator[list[str]]:
+    """Keep a library's log file (MuJoCo writes ``MUJOCO_LOG.TXT`` into the working directory on
+    a warning) out of the user's folder: what the block appended is taken back out and handed over
+    as lines in the yielded list; the file is removed if the block created it, else cut back to
+    its size before. sysid writes nothing it was not asked to write.
+    """
+    path = os.path.join(os.getcwd(), name)
+    try:
+        before = os.path.getsize(path)
+    except OSError:
+        before = None
+    lines: list[str] = []
+    try:
+        yield lines
+    finally:
+        with contextlib.suppress(OSError):
+            size = os.path.getsize(path)
+            if before is None or size > before:
+                with open(path, "rb") as stream:
+                    stream.seek(before or 0)
+                    lines.extend(line.strip() for line in stream.read(1 << 16).decode(errors="replace").splitlines()
+                                 if line.strip())
+                if before is None:
+                    os.unlink(path)
+                else:
+                    os.truncate(path, before)

@@ -251,10 +251,17 @@ def _check_mjcf(path: Path | None, text: str, label: str) -> ModelCheck:
         import mujoco
     except ImportError:
         raise ModelError(f"{label}: checking an MJCF needs MuJoCo (pip install mujoco)") from None
+    from sysid.quiet import log_file_kept_out
+
     try:
-        mj = mujoco.MjModel.from_xml_path(str(path)) if path is not None else mujoco.MjModel.from_xml_string(text)
+        with log_file_kept_out() as logged:  # MuJoCo's warnings: not a MUJOCO_LOG.TXT in the user's folder
+            mj = mujoco.MjModel.from_xml_path(str(path)) if path is not None else mujoco.MjModel.from_xml_string(text)
     except Exception as exc:  # MuJoCo's compiler error, multi-line
         return ModelCheck(label, "mjcf", (), (), refused=" ".join(str(exc).split()))
+    if logged:
+        import warnings
+
+        warnings.warn(f"{label}: MuJoCo warned: {' '.join(' '.join(logged).split())[:200]}", stacklevel=2)
     links, massless = [], []
     for b in range(1, mj.nbody):
         name = mj.body(b).name or f"body{b}"
