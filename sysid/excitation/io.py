@@ -25,6 +25,38 @@ from sysid.model.trajectory_csv import trajectory_csv_text
 __all__ = ["write_excitation", "json_path_for"]
 
 
+def _replace_both(temps: list[Path], targets: tuple[Path, Path]) -> None:
+    """Rename the two temporaries onto their targets: both are replaced, or neither (the first is
+    put back as it was when the second cannot be replaced).
+
+    Raises:
+        OSError: a rename failed (its ``filename`` is the target that could not be replaced).
+    """
+    first, second = targets
+    backup = None
+    if first.exists():
+        backup = first.with_name(f".{first.name}.{os.getpid()}.old")
+        try:
+            os.link(first, backup)  # the old file kept under a second name while the pair is replaced
+        except OSError:
+            backup = None
+    try:
+        os.replace(temps[0], first)
+        try:
+            os.replace(temps[1], second)
+        except OSError as exc:
+            if backup is not None:
+                os.replace(backup, first)
+                backup = None
+            else:
+                first.unlink()
+            raise OSError(exc.errno, exc.strerror, str(second)) from None
+    finally:
+        if backup is not None:
+            with contextlib.suppress(OSError):
+                backup.unlink()
+
+
 def json_path_for(csv_path: str | Path) -> Path:
     """``traj.csv`` -> ``traj.json`` (same folder, same stem)."""
     return Path(csv_path).with_suffix(".json")
@@ -73,11 +105,11 @@ def write_excitation(result: ExcitationResult, csv_path: str | Path, force: bool
     try:
         temps.append(write_temporary(csv_path, trajectory_csv_text(result.trajectory)))
         temps.append(write_temporary(json_file, json.dumps(to_jsonable(meta), indent=2) + "\n"))
-        os.replace(temps[0], csv_path)
-        os.replace(temps[1], json_file)
+        _replace_both(temps, (csv_path, json_file))
     except OSError as exc:
-        raise OutputPathError(f"-o {csv_path}: cannot write ({exc.strerror or exc}); "
-                         "check the folder's permissions") from None
+        which = exc.filename or csv_path  # _replace_both names the file it could not replace
+        raise OutputPathError(f"-o {csv_path}: cannot write {which} ({exc.strerror or exc}); neither file was "
+                              "replaced; check the folder's permissions") from None
     finally:
         for temp in temps:
             with contextlib.suppress(OSError):

@@ -72,3 +72,28 @@ def test_plot_writes_a_png(paper, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.png"]
     with pytest.raises(InputError, match=".png"):
         save_plot(paper, tmp_path / "traj.jpg")
+
+
+@pytest.mark.parametrize("existed", [True, False], ids=["old-pair", "new"])
+def test_a_sidecar_that_cannot_be_replaced_leaves_both_files_as_they_were(paper, tmp_path, monkeypatch, existed):
+    """traj.csv and traj.json are replaced both or neither: the CSV is put back when the JSON fails."""
+    from sysid.errors import OutputPathError
+
+    csv, sidecar = tmp_path / "x.csv", tmp_path / "x.json"
+    if existed:
+        csv.write_text("old csv\n")
+        sidecar.write_text("old json\n")
+    real = os.replace
+
+    def refuse_the_sidecar(src, dst):
+        if str(dst) == str(sidecar):
+            raise PermissionError(13, "Permission denied", str(dst))
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", refuse_the_sidecar)
+    with pytest.raises(OutputPathError, match="cannot write .*x.json.*neither file was replaced"):
+        write_excitation(paper, csv)
+    monkeypatch.setattr(os, "replace", real)
+    if existed:
+        assert csv.read_text() == "old csv\n" and sidecar.read_text() == "old json\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["x.csv", "x.json"] if existed else [])
