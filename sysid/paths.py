@@ -29,7 +29,7 @@ import os
 import stat
 from pathlib import Path
 
-from sysid.errors import FileFormatError, InputError
+from sysid.errors import FileFormatError, InputError, SysidError
 
 __all__ = ["DEFAULT_MAX_INPUT_BYTES", "check_allocation", "check_input", "inflate_gzip", "inside", "max_input_bytes",
            "memory_budget", "read_input_bytes", "shown"]
@@ -91,36 +91,37 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
-def check_input(path: str | os.PathLike[str], *, what: str = "input", folder_ok: bool = False) -> Path:
+def check_input(path: str | os.PathLike[str], *, what: str = "input", folder_ok: bool = False,
+                error: type[SysidError] = FileFormatError) -> Path:
     """Check that ``path`` is a regular file (or, with ``folder_ok``, a folder) without opening it.
 
     Args:
         path: the input.
         what: how the message names it (``--columns``, ``dataset``, ...).
         folder_ok: a directory is accepted too (a bag folder).
+        error: the class raised (a dataset reader raises :class:`sysid.errors.DatasetError`).
 
     Raises:
-        FileFormatError: missing, a symlink loop, a pipe/FIFO/device/socket, or a folder where a
-            file is expected.
+        FileFormatError: (or ``error``) missing, a symlink loop, a pipe/FIFO/device/socket, or a
+            folder where a file is expected.
     """
     path = Path(path)
     try:
         mode = os.stat(path).st_mode
     except FileNotFoundError:
-        raise FileFormatError(f"{what} {path}: no such file; check the path") from None
+        raise error(f"{what} {path}: no such file; check the path") from None
     except OSError as exc:
         if exc.errno == errno.ELOOP:
-            raise FileFormatError(f"{what} {path}: a symbolic link that points to itself (a loop); "
-                                  "give the file it should point to") from None
-        raise FileFormatError(f"{what} {path}: cannot read it ({exc.strerror}); check the path and its "
-                              "permissions") from None
+            raise error(f"{what} {path}: a symbolic link that points to itself (a loop); give the file it "
+                        "should point to") from None
+        raise error(f"{what} {path}: cannot read it ({exc.strerror}); check the path and its permissions") from None
     if stat.S_ISDIR(mode):
         if folder_ok:
             return path
-        raise FileFormatError(f"{what} {path}: is a folder; give a file")
+        raise error(f"{what} {path}: is a folder; give a file")
     if not stat.S_ISREG(mode):
-        raise FileFormatError(f"{what} {path}: is {_kind(mode)}, which can be read only once or never ends; "
-                              "save it to a regular file first and pass that")
+        raise error(f"{what} {path}: is {_kind(mode)}, which can be read only once or never ends; save it to a "
+                    "regular file first and pass that")
     return path
 
 

@@ -27,7 +27,7 @@ from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.simulate import SimSettings, check_trajectory, iter_simulation, make_plant, n_samples
 from sysid.model.trajectory import Trajectory, TrajectoryLike, as_trajectory
 from sysid.dataset import DatasetWriter
-from sysid.errors import InputError, OutputPathError
+from sysid.errors import DatasetError, InputError, OutputPathError
 from sysid.model.robot import RobotSpec
 
 __all__ = ["RecordSummary", "record_sim"]
@@ -118,6 +118,23 @@ def _check_output(output: Path, trajectory: Trajectory, tau_ext: ExternalTorque 
                 raise OutputPathError(f"-o {output}: is an input file; inputs are never overwritten, choose another name")
 
 
+def _check_finite(block, output: Path, writer, done: int) -> None:
+    """Refuse a block whose simulated state is not finite: the simulation diverged (a load the
+    robot cannot carry), which is not a damaged log to repair.
+
+    Raises:
+        DatasetError: naming the time, and what is kept (the samples before it) or not.
+    """
+    arrays = (block.q, block.dq, block.current, block.tau)
+    if all(np.isfinite(a).all() for a in arrays):
+        return
+    row = min(int(np.argmin(np.isfinite(a).all(axis=1))) for a in arrays if not np.isfinite(a).all())
+    kept = (f"the {done} samples before it are in {writer.partial_path} (save them with: sysid recover "
+            f"{writer.partial_path} -o {output})" if done else "nothing was written")
+    raise DatasetError(f"-o {output}: the simulation diverged at t = {float(block.t[row]):.3f} s (non-finite joint "
+                       f"state: a --tau-ext, --payload or gain the robot cannot follow); lower it; {kept}")
+
+
 def record_sim(
     robot: RobotSpec,
     trajectory: TrajectoryLike,
@@ -167,6 +184,7 @@ def record_sim(
     start = time.perf_counter()
     with DatasetWriter(output, robot.joints, meta) as writer:
         for block in iter_simulation(plant, trajectory, settings, tau_ext):
+            _check_finite(block, output, writer, done)
             writer.append(block.t, block.q, block.dq, block.current, block.tau, q_ref=block.q_ref,
                           dq_ref=block.dq_ref, tau_ext_true=block.tau_ext_true, tau_motor_true=block.tau_motor_true)
             max_err = np.maximum(max_err, np.abs(block.q_ref - block.q_true).max(axis=0))

@@ -275,8 +275,8 @@ def iter_dataset_chunks(path: str | os.PathLike[str], max_samples: int) -> Itera
     if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 1:
         raise InputError(f"max_samples: expected an integer >= 1, got {max_samples!r}; pass e.g. 10000")
     path = Path(path)
-    if os.path.lexists(path):  # a pipe or device is refused before it is opened (it may block, or never end)
-        check_input(path, what="dataset")
+    if os.path.lexists(path) and not path.is_dir():  # a pipe or device: refused before it is opened (it may block)
+        check_input(path, what="dataset", error=DatasetError)
     try:
         stream = open(path, "rb")
     except FileNotFoundError:

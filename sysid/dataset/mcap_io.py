@@ -25,6 +25,8 @@ Only whole samples go into a chunk, so every topic of a kept sample survives tog
 
 from __future__ import annotations
 
+import contextlib
+
 import json
 import os
 from collections.abc import Sequence
@@ -39,7 +41,7 @@ from sysid.dataset.mcap_writer import ChunkedMcapWriter, SampleLayout, sample_la
 from sysid.atomic import atomic_write, check_output
 from sysid.dataset.record import OPTIONAL_CHANNELS, Dataset, _as_float_array, time_to_ns
 from sysid.dataset.ros2_schemas import JOINT_STATE, JOINT_STATE_MSGDEF, joint_state_layout
-from sysid.errors import DatasetError, InputError
+from sysid.errors import DatasetError, DatasetWarning, InputError
 
 __all__ = ["SCHEMA_VERSION", "METADATA_NAME", "TOPICS", "DatasetWriter", "write_dataset"]
 
@@ -378,3 +380,12 @@ class DatasetWriter:
             self.close(keep_partial=True)
         except Exception:  # the original exception matters more; the partial file stays
             self._stream.close()
+        if self.n_samples == 0:  # nothing worth keeping: no .partial left behind
+            with contextlib.suppress(OSError):
+                os.unlink(self.partial_path)
+        elif not issubclass(exc_type, KeyboardInterrupt) and self.partial_path.name not in str(exc):
+            import warnings
+
+            warnings.warn(DatasetWarning(f"{self.partial_path}: the {self.n_samples} samples written before the error "
+                                         f"are kept there; save them with: sysid recover {self.partial_path} -o "
+                                         f"{self.path}"), stacklevel=2)

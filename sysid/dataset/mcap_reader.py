@@ -166,8 +166,8 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
             lacks their stamp (message names the file and how many samples were kept).
     """
     path = Path(path)
-    if os.path.lexists(path):  # a pipe or device is refused before it is opened (it may block, or never end)
-        check_input(path, what="dataset")
+    if os.path.lexists(path) and not path.is_dir():  # a pipe or device: refused before it is opened (it may block)
+        check_input(path, what="dataset", error=DatasetError)
     try:
         data = path.read_bytes()
     except FileNotFoundError:

@@ -96,7 +96,7 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, ...]:
     """
     path = Path(path)
     if os.path.lexists(path):
-        check_input(path, what="bag", folder_ok=True)  # never a pipe, device or symlink loop
+        check_input(path, what="bag", folder_ok=True, error=DatasetError)  # never a pipe, device or symlink loop
     if path.is_file():
         return (path,)
     if not path.is_dir():
@@ -149,7 +149,7 @@ def _contained(bag: Path, meta: Path, listed: object) -> list[str]:
 
 def _check_head(file: Path) -> None:
     """Reject empty, sqlite3 and other non-MCAP files with a clear line."""
-    check_input(file, what="bag file")
+    check_input(file, what="bag file", error=DatasetError)
     try:
         with open(file, "rb") as stream:
             head = stream.read(16)

@@ -175,9 +175,10 @@ def test_streaming_writer_single_samples_and_blocks(tmp_path: Path) -> None:
 def test_streaming_writer_keeps_partial_on_exception_and_flushes_while_open(tmp_path: Path) -> None:
     ds = make_dataset(100, optional=())
     path = tmp_path / "rec.mcap"
-    with pytest.raises(RuntimeError, match="recorder failed"):
-        with DatasetWriter(path, NAMES, ds.metadata, flush_period=0.1) as writer:
-            for i in range(100):
+    with pytest.raises(RuntimeError, match="recorder failed"), \
+            pytest.warns(DatasetWarning, match=r"rec.mcap.partial: the 100 samples .* sysid recover"):
+        with DatasetWriter(path, NAMES, ds.metadata, flush_period=0.1) as writer:  # the error names no .partial:
+            for i in range(100):  # a warning says where the samples are
                 writer.append(ds.t[i], ds.q[i], ds.dq[i], ds.current[i], ds.tau[i])
                 if i == 60:
                     # While recording, the bytes on disk already hold all but the last
@@ -188,6 +189,16 @@ def test_streaming_writer_keeps_partial_on_exception_and_flushes_while_open(tmp_
             raise RuntimeError("recorder failed")
     assert not path.exists()
     assert_same(ds, read_quietly(writer.partial_path))
+
+
+def test_a_recording_that_fails_before_its_first_sample_leaves_no_partial(tmp_path: Path) -> None:
+    """A full file system (ENOSPC) before anything was recorded: nothing worth keeping, nothing left."""
+    path = tmp_path / "r.mcap"
+    with pytest.raises(OSError, match="No space left"):
+        with DatasetWriter(path, NAMES, make_dataset(10, optional=()).metadata) as writer:
+            assert writer.partial_path.exists()
+            raise OSError(28, "No space left on device")
+    assert list(tmp_path.iterdir()) == []
 
 
 def write_file(path: Path, messages: list[tuple[str, dict[str, object], int]], schema: str = JOINT_STATE) -> Path:

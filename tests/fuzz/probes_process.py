@@ -146,6 +146,40 @@ def _traj(folder: Path) -> None:
     (folder / "t.csv").write_text("t\n0\n")  # never read: the flag is refused first
 
 
+def _rest(seconds: float):
+    """A trajectory of ever6 holding still for ``seconds`` (valid: inside the limits, at rest)."""
+    def setup(folder: Path) -> None:
+        import numpy as np
+
+        from sysid.model import load_robot
+
+        robot = load_robot("ever6")
+        t = np.arange(0.0, seconds, 0.01)
+        q0 = {"l_joint1": 0.1745, "l_joint2": 0.6981, "l_joint4": 0.6981, "r_joint1": 0.1745, "r_joint2": 0.6981,
+              "r_joint4": 0.6981}
+        cols, rows = ["t"], [t]
+        for joint in robot.joints:
+            cols += [f"{joint}.q", f"{joint}.dq", f"{joint}.ddq"]
+            rows += [np.full_like(t, q0[joint]), 0 * t, 0 * t]
+        np.savetxt(folder / "rest.csv", np.column_stack(rows), delimiter=",", header=",".join(cols), comments="",
+                   fmt="%.17g")
+    return setup
+
+
+def _partial_kept(folder: Path) -> None:
+    from sysid.dataset import read_dataset
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a .partial is read as recovered
+        assert read_dataset(folder / "o.mcap.partial").n_samples >= 100  # the samples before the divergence
+
+
+def _nothing_left(folder: Path) -> None:
+    assert sorted(p.name for p in folder.iterdir()) == ["rest.csv"], sorted(p.name for p in folder.iterdir())
+
+
 _LOG = ("--robot", "ever6")
 PROBES: list[Probe] = [
     # Hang: a FIFO without a writer, a pipe (process substitution), devices
@@ -191,6 +225,14 @@ PROBES: list[Probe] = [
                                 "99999999999999999999"), _dataset, stderr_has=("decimation",), outputs=("p.json",)),
     Probe("fit_decimate_100000", ("fit", "ever6", "{tmp}/train.mcap", "-o", "{tmp}/p.json", "--decimate", "100000"),
           _dataset, stderr_has=("decimation",), outputs=("p.json",)),
+    # left behind: a diverging simulation says what it kept, and keeps nothing empty
+    Probe("record_diverges_at_once", ("record", "ever6", "{tmp}/rest.csv", "-o", "{tmp}/o.mcap", "--tau-ext",
+                                      "step:r_joint1:1e300:0.2"), _rest(0.5),
+          stderr_has=("diverged", "nothing was written"), outputs=("o.mcap", "o.mcap.partial"), check=_nothing_left),
+    Probe("record_diverges_later", ("record", "ever6", "{tmp}/rest.csv", "-o", "{tmp}/o.mcap", "--tau-ext",
+                                    "step:r_joint1:1e300:1"), _rest(2.0),
+          stderr_has=("diverged", "o.mcap.partial", "sysid recover"), outputs=("o.mcap",), check=_partial_kept,
+          slow=True),
     # XML: billion laughs, XXE, a 1000-link chain, NaN masses
     Probe("billion_laughs_urdf", ("inspect", "{tmp}/laughs.urdf"), _write("laughs.urdf", _urdf(doctype=_LAUGHS,
                                                                                             name="&lol8;")),
