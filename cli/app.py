@@ -161,8 +161,21 @@ def _invoked(commands: list, argv: list[str]) -> list:
 
 
 def run() -> None:
-    """Console-script entry point."""
-    raise SystemExit(main())
+    """Console-script entry point.
+
+    A command stopped by a signal ends with ``os._exit`` once its streams are flushed: CPython
+    keeps a KeyboardInterrupt raised inside a nested evaluation (an extension module's) as
+    "unhandled" and, at interpreter exit, would replace exit code 130/143 by death by SIGINT.
+    """
+    code = main()
+    if STOP["signal"] is not None:
+        import os
+
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":

@@ -53,13 +53,31 @@ def _alive(session: int) -> list[str]:
     return alive
 
 
+def _handles_sigterm(pid: int) -> bool:
+    """Whether the process catches SIGTERM yet (the CLI installs its handler once it has started)."""
+    try:
+        caught = next(line for line in Path(f"/proc/{pid}/status").read_text().splitlines() if line.startswith("SigCgt"))
+    except (OSError, StopIteration):
+        return False
+    return bool(int(caught.split()[1], 16) & (1 << (signal.SIGTERM - 1)))
+
+
 def _stop_fit(folder: Path, signum: int, delay_s: float) -> tuple[int, str]:
-    """Start the fit with pipes, send ``signum`` after ``delay_s``; its exit code and stderr."""
+    """Start the fit with pipes, send ``signum`` ``delay_s`` after the CLI has started (its signal
+    handlers installed: before, Python is still importing, and SIGTERM's default action ends it
+    before it has started anything); its exit code and stderr."""
     out = folder / "old.json"
     out.write_bytes(OLD)
     argv = [sys.executable, "-m", "sysid_cli.app", "fit", "ever6", str(folder / "train.mcap"),
             "--validate", str(folder / "val.mcap"), "-o", str(out)]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 30
+    while not _handles_sigterm(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    if not _handles_sigterm(proc.pid):  # the fit ran (or ended) without ever catching SIGTERM
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise AssertionError("the CLI never installed its SIGTERM handler")
     time.sleep(delay_s)
     proc.send_signal(signum)
     try:  # a worker holding the pipes would keep communicate() waiting: the hang this guards against
@@ -77,10 +95,10 @@ def _stop_fit(folder: Path, signum: int, delay_s: float) -> tuple[int, str]:
     assert not left, f"signal {signum} after {delay_s:.2f} s: processes {left} alive 5 s later"
     text = err.decode(errors="replace")
     assert "Traceback" not in text, text
-    if proc.returncode == 0:  # finished before the signal: a complete new file
+    if out.read_bytes() != OLD:  # renamed into place before the signal (the fit had finished): complete
         assert json.loads(out.read_text())["schema"].startswith("sysid.params/")
     else:
-        assert out.read_bytes() == OLD, f"signal {signum} after {delay_s:.2f} s: the old output changed"
+        assert proc.returncode != 0, "exit 0 without writing the output"
     assert not list(folder.glob(".old.json.*")), "a temporary file was left"
     return proc.returncode, text
 
@@ -99,7 +117,7 @@ def _expect(signum: int, rc: int, err: str) -> None:
 @pytest.mark.parametrize("signum", [signal.SIGTERM, pytest.param(signal.SIGKILL, marks=pytest.mark.slow)],
                          ids=["SIGTERM", "SIGKILL"])
 def test_a_fit_stopped_while_its_workers_run_leaves_nothing_and_hangs_nothing(logs: Path, signum: int) -> None:
-    rc, err = _stop_fit(logs, signum, 1.2)  # ~1 s in: the candidates' and validation's workers are running
+    rc, err = _stop_fit(logs, signum, 0.6)  # the candidates' and validation's workers are running
     _expect(signum, rc, err)
 
 
@@ -109,5 +127,5 @@ def test_sigterm_and_sigkill_at_20_random_instants_of_a_fit(logs: Path) -> None:
     for k in range(20):
         signum = (signal.SIGTERM, signal.SIGKILL, signal.SIGINT)[k % 3] if k % 5 == 4 else \
             (signal.SIGTERM, signal.SIGKILL)[k % 2]
-        rc, err = _stop_fit(logs, signum, rng.uniform(0.3, 2.5))  # start-up, reading, workers, writing
+        rc, err = _stop_fit(logs, signum, rng.uniform(0.0, 2.0))  # start-up, reading, workers, writing
         _expect(signum, rc, err)
