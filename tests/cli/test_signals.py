@@ -28,9 +28,16 @@ from tests.helpers import consistent_truth, synthetic_dataset
 OLD = b'{"old": "params a stopped fit must not replace"}\n'
 
 
+__all__ = ["expect_stopped", "make_logs", "stop_fit"]
+
+
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("signals")
+    return make_logs(tmp_path_factory.mktemp("signals"))
+
+
+def make_logs(folder: Path) -> Path:
+    """train.mcap (30 s) and val.mcap (20 s) of ever6 in ``folder``."""
     robot = load_robot("ever6")
     truth = consistent_truth(Regressor(robot), seed=41)
     write_dataset(synthetic_dataset(robot, truth, seconds=30.0, seed=42), folder / "train.mcap")
@@ -62,14 +69,15 @@ def _handles_sigterm(pid: int) -> bool:
     return bool(int(caught.split()[1], 16) & (1 << (signal.SIGTERM - 1)))
 
 
-def _stop_fit(folder: Path, signum: int, delay_s: float) -> tuple[int, str]:
-    """Start the fit with pipes, send ``signum`` ``delay_s`` after the CLI has started (its signal
+def stop_fit(folder: Path, signum: int, delay_s: float, argv: list[str] | None = None) -> tuple[int, str]:
+    """Start the fit (``argv``: ``{train}``, ``{val}``, ``{out}`` replaced) with pipes, send ``signum`` ``delay_s`` after the CLI has started (its signal
     handlers installed: before, Python is still importing, and SIGTERM's default action ends it
     before it has started anything); its exit code and stderr."""
     out = folder / "old.json"
     out.write_bytes(OLD)
-    argv = [sys.executable, "-m", "sysid_cli.app", "fit", "ever6", str(folder / "train.mcap"),
-            "--validate", str(folder / "val.mcap"), "-o", str(out)]
+    argv = argv or ["fit", "ever6", "{train}", "--validate", "{val}", "-o", "{out}"]
+    argv = [sys.executable, "-m", "sysid_cli.app", *(a.format(train=folder / "train.mcap", val=folder / "val.mcap",
+                                                             out=out) for a in argv)]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 30
     while not _handles_sigterm(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
@@ -103,7 +111,7 @@ def _stop_fit(folder: Path, signum: int, delay_s: float) -> tuple[int, str]:
     return proc.returncode, text
 
 
-def _expect(signum: int, rc: int, err: str) -> None:
+def expect_stopped(signum: int, rc: int, err: str) -> None:
     if rc == 0:
         return
     lines = [line for line in err.splitlines() if line.strip() and not line.startswith("sysid: warning:")]
@@ -117,8 +125,8 @@ def _expect(signum: int, rc: int, err: str) -> None:
 @pytest.mark.parametrize("signum", [signal.SIGTERM, pytest.param(signal.SIGKILL, marks=pytest.mark.slow)],
                          ids=["SIGTERM", "SIGKILL"])
 def test_a_fit_stopped_while_its_workers_run_leaves_nothing_and_hangs_nothing(logs: Path, signum: int) -> None:
-    rc, err = _stop_fit(logs, signum, 0.6)  # the candidates' and validation's workers are running
-    _expect(signum, rc, err)
+    rc, err = stop_fit(logs, signum, 0.6)  # the candidates' and validation's workers are running
+    expect_stopped(signum, rc, err)
 
 
 @pytest.mark.slow
@@ -127,5 +135,5 @@ def test_sigterm_and_sigkill_at_20_random_instants_of_a_fit(logs: Path) -> None:
     for k in range(20):
         signum = (signal.SIGTERM, signal.SIGKILL, signal.SIGINT)[k % 3] if k % 5 == 4 else \
             (signal.SIGTERM, signal.SIGKILL)[k % 2]
-        rc, err = _stop_fit(logs, signum, rng.uniform(0.0, 2.0))  # start-up, reading, workers, writing
-        _expect(signum, rc, err)
+        rc, err = stop_fit(logs, signum, rng.uniform(0.0, 2.0))  # start-up, reading, workers, writing
+        expect_stopped(signum, rc, err)

@@ -2,7 +2,9 @@
 
 ``corpus/argv/*.json``: ``{"argv": [...], "found": "how it failed before the fix"}`` (optional
 ``"expect"``: the exit code, default 2; ``"slow": true`` for a case that runs a whole demo);
-``corpus/mcap/*``: damaged files given to ``sysid recover`` and ``sysid fit``. Outputs go to a
+``corpus/mcap/*``: damaged files given to ``sysid recover`` and ``sysid fit``;
+``corpus/signals/*.json``: ``{"argv": [...], "signal": "SIGTERM", "after_s": 0.6}``, a fit stopped by
+that signal with its output captured through pipes (slow: a subprocess each). Outputs go to a
 temporary folder; inputs are read only.
 """
 
@@ -46,6 +48,29 @@ def test_mcap_corpus(tmp_path: Path, case: Path) -> None:
         for argv, out in ((["recover", str(case)], folder / "r.mcap"), (["fit", "ever6", str(case)], folder / "p.json")):
             assert check_cli("corpus", [*argv, "-o", str(out)], [out]).rc == 2
         check_library("corpus", lambda: sum(b.n_samples for b in iter_dataset_chunks(case, 50)))
+
+
+SIGNALS = sorted((CORPUS / "signals").glob("*.json"))
+
+
+@pytest.fixture(scope="module")
+def signal_logs(tmp_path_factory) -> Path:
+    from tests.cli.test_signals import make_logs
+
+    return make_logs(tmp_path_factory.mktemp("signal_corpus"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", SIGNALS, ids=[p.stem for p in SIGNALS])
+def test_signal_corpus(signal_logs: Path, case: Path) -> None:
+    import signal
+
+    from tests.cli.test_signals import expect_stopped, stop_fit
+
+    spec = json.loads(case.read_text())
+    signum = getattr(signal, spec["signal"])
+    rc, err = stop_fit(signal_logs, signum, float(spec["after_s"]), spec["argv"])  # no hang, nothing left
+    expect_stopped(signum, rc, err)
 
 
 def test_the_corpus_is_not_empty() -> None:
