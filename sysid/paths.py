@@ -125,16 +125,17 @@ def check_input(path: str | os.PathLike[str], *, what: str = "input", folder_ok:
     return path
 
 
-def _too_big(what: str, path: Path, size: str, limit: int) -> FileFormatError:
-    return FileFormatError(f"{what} {path}: {size}, above the input limit of {limit:,} bytes; split the file, "
+def _too_big(what: str, path: Path, size: str, limit: int, error: type[SysidError] = FileFormatError) -> SysidError:
+    return error(f"{what} {path}: {size}, above the input limit of {limit:,} bytes; split the file, "
                            "or raise the limit with SYSID_MAX_INPUT_BYTES")
 
 
-def inflate_gzip(raw: bytes, path: Path, what: str = "input", limit: int | None = None) -> bytes:
+def inflate_gzip(raw: bytes, path: Path, what: str = "input", limit: int | None = None,
+                 error: type[SysidError] = FileFormatError) -> bytes:
     """The content of a gzip file, inflated in pieces and refused once it passes ``limit`` bytes.
 
     Raises:
-        FileFormatError: a damaged gzip stream, or more than ``limit`` bytes inflated.
+        FileFormatError: (or ``error``) a damaged gzip stream, or more than ``limit`` bytes inflated.
     """
     import zlib
 
@@ -146,43 +147,44 @@ def inflate_gzip(raw: bytes, path: Path, what: str = "input", limit: int | None 
             piece = inflater.decompress(data, 1 << 20)
             total += len(piece)
             if total > limit:
-                raise _too_big(what, path, f"it inflates to more than {limit:,} bytes", limit)
+                raise _too_big(what, path, f"it inflates to more than {limit:,} bytes", limit, error)
             pieces.append(piece)
             data = inflater.unconsumed_tail
             if inflater.eof:  # a second gzip member (concatenated files) starts afresh
                 data = inflater.unused_data
                 inflater = zlib.decompressobj(16 + zlib.MAX_WBITS) if data else inflater
         if not inflater.eof:
-            raise FileFormatError(f"{what} {path}: a damaged gzip file (it ends before its end marker); compress "
+            raise error(f"{what} {path}: a damaged gzip file (it ends before its end marker); compress "
                                   "the log again or give it uncompressed")
     except zlib.error as exc:
-        raise FileFormatError(f"{what} {path}: a damaged gzip file ({exc}); compress the log again or give it "
+        raise error(f"{what} {path}: a damaged gzip file ({exc}); compress the log again or give it "
                               "uncompressed") from None
     return b"".join(pieces)
 
 
-def read_input_bytes(path: str | os.PathLike[str], *, what: str = "input", gunzip: bool = False) -> bytes:
+def read_input_bytes(path: str | os.PathLike[str], *, what: str = "input", gunzip: bool = False,
+                     error: type[SysidError] = FileFormatError) -> bytes:
     """The bytes of a regular input file of at most :func:`max_input_bytes` (inflated, with ``gunzip``,
     when they are a gzip stream).
 
     Raises:
-        FileFormatError: see :func:`check_input`; larger than the limit; unreadable; or (with
+        FileFormatError: (or ``error``) see :func:`check_input`; larger than the limit; unreadable; or (with
             ``gunzip``) a damaged gzip stream or one inflating past the limit.
     """
-    path = check_input(path, what=what)
+    path = check_input(path, what=what, error=error)
     limit = max_input_bytes()
     try:
         with open(path, "rb") as stream:
             size = os.fstat(stream.fileno()).st_size
             if size > limit:
-                raise _too_big(what, path, f"{size:,} bytes", limit)
+                raise _too_big(what, path, f"{size:,} bytes", limit, error)
             raw = stream.read(limit + 1)
     except OSError as exc:
-        raise FileFormatError(f"{what} {path}: cannot read it ({exc.strerror}); check its permissions") from None
+        raise error(f"{what} {path}: cannot read it ({exc.strerror}); check its permissions") from None
     if len(raw) > limit:  # grew while being read
-        raise _too_big(what, path, f"more than {limit:,} bytes", limit)
+        raise _too_big(what, path, f"more than {limit:,} bytes", limit, error)
     if gunzip and raw[:2] == b"\x1f\x8b":
-        return inflate_gzip(raw, path, what, limit)
+        return inflate_gzip(raw, path, what, limit, error)
     return raw
 
 

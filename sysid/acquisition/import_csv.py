@@ -161,7 +161,7 @@ class _Table:
 
 
 def _read_table(path: Path, options: CsvOptions) -> _Table:
-    raw = read_input_bytes(path, what="log", gunzip=True)  # a regular file, within the size and inflation limit
+    raw = read_input_bytes(path, what="log", gunzip=True, error=DatasetError)  # a regular file, within the size and inflation limit
     if not raw:
         raise DatasetError(f"{path}: the file is empty (0 bytes); export the log again")
     try:
