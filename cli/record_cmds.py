@@ -150,8 +150,9 @@ def record(
         summary = record_sim(spec, trajectory, output, settings, external, progress=progress, environment=environment)
     except KeyboardInterrupt:
         progress.close()
-        sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial "
-                         f"(save them with: sysid recover {output}.partial -o {output})\n")
+        partial = output.with_name(output.name + ".partial")
+        sys.stderr.write(f"sysid: interrupted; the samples so far are in {partial} (save them with: sysid recover "
+                         f"{partial} -o {output})\n" if partial.exists() else "sysid: interrupted; nothing was recorded\n")
         STOP["said"] = True
         raise typer.Exit(stop_code()) from None
     finally:

@@ -1,7 +1,7 @@
 """Inputs read safely: regular files only, bounded in size and inflation, paths kept inside their folder.
 
 Every input sysid reads whole into memory (a CSV log, a URDF or MJCF, a YAML or JSON file) goes
-through :func:`read_input_bytes`, and every input it streams (an MCAP dataset or bag) through
+through :func:`read_input_bytes` (or :func:`read_input_text`), and every input it streams (an MCAP dataset or bag) through
 :func:`check_input` first:
 
 - **Regular files only.** A FIFO, a character device (``/dev/zero``, ``/dev/urandom``), a socket
@@ -32,7 +32,7 @@ from pathlib import Path
 from sysid.errors import FileFormatError, InputError, SysidError
 
 __all__ = ["DEFAULT_MAX_INPUT_BYTES", "check_allocation", "check_input", "inflate_gzip", "inside", "max_input_bytes",
-           "memory_budget", "read_input_bytes", "shown"]
+           "memory_budget", "read_input_bytes", "read_input_text", "shown"]
 
 #: The default size limit of a file read whole [bytes] (and of what a compressed one inflates to).
 DEFAULT_MAX_INPUT_BYTES = 1 << 30
@@ -186,6 +186,20 @@ def read_input_bytes(path: str | os.PathLike[str], *, what: str = "input", gunzi
     if gunzip and raw[:2] == b"\x1f\x8b":
         return inflate_gzip(raw, path, what, limit, error)
     return raw
+
+
+def read_input_text(path: str | os.PathLike[str], *, what: str = "input",
+                    error: type[SysidError] = FileFormatError) -> str:
+    """The UTF-8 text of a regular input file within the size limit (:func:`read_input_bytes`).
+
+    Raises:
+        FileFormatError: (or ``error``) see :func:`read_input_bytes`, or not UTF-8.
+    """
+    raw = read_input_bytes(path, what=what, error=error)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} {path}: not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
 
 
 def check_allocation(n_bytes: float, what: str, fix: str) -> None:

@@ -48,7 +48,7 @@ from sysid.acquisition.import_common import (
 from sysid.acquisition.resample import Stream, resample_streams
 from sysid.errors import DatasetError, FileFormatError, InputError, UnitError
 from sysid.model.robot import RobotSpec
-from sysid.paths import read_input_bytes, shown
+from sysid.paths import read_input_bytes, read_input_text, shown
 
 __all__ = ["TIME_SCALE", "TIME_UNITS", "CsvOptions", "import_csv", "load_column_map"]
 
@@ -126,9 +126,10 @@ def load_column_map(path: str | os.PathLike[str]) -> dict[str, Any]:
             right form.
     """
     path = Path(path)
+    text = read_input_text(path, what="--columns")  # a regular file within the size limit
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
         raise FileFormatError(
             f"--columns {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file"
         ) from None

@@ -36,6 +36,7 @@ from sysid.acquisition.import_common import ImportOptions, parse_joint_map
 from sysid.acquisition.import_csv import CsvOptions, load_column_map
 from sysid.acquisition.resample import CleanOptions
 from sysid.errors import FileFormatError, InputError, UnitError
+from sysid.paths import read_input_text
 
 __all__ = ["BAG_KEYS", "CLEAN_KEYS", "CSV_KEYS", "LogMapping", "load_mapping_file", "log_mapping"]
 
@@ -113,9 +114,10 @@ def load_mapping_file(path: str | os.PathLike[str]) -> dict[str, Any]:
         FileFormatError: unreadable file, not a mapping, or an unknown key.
     """
     path = Path(path)
+    text = read_input_text(path, what="--mapping")  # a regular file within the size limit
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
         raise FileFormatError(f"--mapping {path}: cannot read it as YAML/JSON ({type(exc).__name__}); fix the file") from None
     if not isinstance(data, dict):
         raise FileFormatError(f"--mapping {path}: expected a mapping of option names to values, e.g. 'time-col: Time'")

@@ -41,6 +41,7 @@ from sysid.collision.shapes import Shape, parse_shape, rpy_matrix
 from sysid.errors import FileFormatError, InputError
 from sysid.model.robot import RobotSpec
 from sysid.model.xml_text import parse_xml
+from sysid.paths import read_input_text
 
 __all__ = ["NEAR_M", "CollisionGeometry", "collision_geometry", "load_collision_yaml", "urdf_collision_shapes"]
 
@@ -52,7 +53,9 @@ NEAR_M: float = 0.03
 def _read_yaml(path: str | Path, what: str) -> Any:
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
+        if not path.exists():
+            raise FileNotFoundError(2, "No such file or directory", str(path))
+        return yaml.safe_load(read_input_text(path, what=what))  # a regular file within the size limit
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot read the {what} ({exc.strerror or exc}); check the path") from None
     except yaml.YAMLError as exc:

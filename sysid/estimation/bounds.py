@@ -34,6 +34,7 @@ import yaml
 
 from sysid.errors import FileFormatError, InputError
 from sysid.regressor.friction import TERM_BY_NAME
+from sysid.paths import read_input_text
 
 __all__ = ["Bounds", "default_bounds", "physical_bounds", "prior_sigma", "parameter_kind", "parse_fraction",
            "apply_bounds_file"]
@@ -184,8 +185,8 @@ def apply_bounds_file(bounds: Bounds, path: str | Path) -> Bounds:
     path = Path(path)
     if not path.is_file():
         raise FileFormatError(f"{path}: bounds file not found")
+    text = read_input_text(path, what="bounds file")  # a regular file within the size limit
     try:
-        text = path.read_text(encoding="utf-8")
         data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
         raise FileFormatError(f"{path}: cannot parse the bounds file ({type(exc).__name__}); fix its syntax") from None

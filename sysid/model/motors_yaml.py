@@ -32,6 +32,7 @@ import yaml
 from sysid.errors import MotorSpecError
 from sysid.model.drives import FrictionSpec, JointLimits, MotorSpec
 from sysid.model.urdf import UrdfJoint
+from sysid.paths import read_input_text
 
 __all__ = ["JointDrive", "load_motors", "parse_motors"]
 
@@ -71,8 +72,9 @@ def load_motors(path: str | Path, joints: Iterable[UrdfJoint]) -> dict[str, Join
     path = Path(path)
     if not path.is_file():
         raise MotorSpecError(f"{path}: motors file not found; give --motors PATH to an existing YAML file")
+    text = read_input_text(path, what="motors file", error=MotorSpecError)  # a regular file within the size limit
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f" at line {mark.line + 1}" if mark is not None else ""

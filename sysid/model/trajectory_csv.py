@@ -25,6 +25,7 @@ from sysid.atomic import atomic_write_text
 from sysid.errors import InputError, JointMismatchError
 from sysid.model.robot import RobotSpec
 from sysid.model.trajectory import Trajectory
+from sysid.paths import read_input_text
 
 __all__ = ["match_robot", "read_trajectory", "trajectory_csv_text", "write_trajectory"]
 
@@ -32,13 +33,12 @@ _KINDS = ("q", "dq", "ddq")
 
 
 def _rows(path: Path) -> list[list[str]]:
-    try:
-        with open(path, newline="", encoding="utf-8") as stream:
-            return [row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#")]
-    except FileNotFoundError:
-        raise InputError(f"{path}: trajectory file not found; give the CSV written by sysid excite") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
+    import io
+
+    if not os.path.lexists(path):
+        raise InputError(f"{path}: trajectory file not found; give the CSV written by sysid excite")
+    text = read_input_text(path, what="trajectory", error=InputError)  # a regular file within the size limit
+    return [row for row in csv.reader(io.StringIO(text, newline="")) if row and not row[0].lstrip().startswith("#")]
 
 
 def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
