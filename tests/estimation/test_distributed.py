@@ -104,3 +104,40 @@ def test_missing_dask_says_which_extra(monkeypatch):
     with pytest.raises(InputError, match=r"sysid\[dask\]"):
         with dask_executor("local"):
             pass
+
+
+def test_a_local_cluster_starts_at_most_one_worker_per_usable_core(monkeypatch):
+    """``--scheduler local --workers 1000`` started ~1000 Dask workers (out of memory); now the usable cores."""
+    from sysid.estimation import distributed as module
+    from sysid.threads import usable_cores
+
+    started = {}
+
+    class Cluster:  # stands in for distributed.LocalCluster: records its size, starts nothing
+        def __init__(self, n_workers, **kwargs):
+            started["n_workers"] = n_workers
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return None
+
+    class Client:
+        def __init__(self, cluster):
+            self.scheduler = type("S", (), {"address": "inproc://fake"})()
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return None
+
+        def scheduler_info(self):
+            return {"workers": {}}
+
+    fake = type("distributed", (), {"LocalCluster": Cluster, "Client": Client})
+    monkeypatch.setattr(module, "_import_distributed", lambda: fake)
+    with dask_executor("local", workers=1000):
+        pass
+    assert started["n_workers"] == usable_cores()

@@ -180,6 +180,13 @@ def _nothing_left(folder: Path) -> None:
     assert sorted(p.name for p in folder.iterdir()) == ["rest.csv"], sorted(p.name for p in folder.iterdir())
 
 
+def _cluster_capped(folder: Path) -> None:
+    from sysid.threads import usable_cores
+
+    accumulation = json.loads((folder / "p.json").read_text())["fit"]["accumulation"]
+    assert accumulation["backend"] == "dask" and accumulation["threads"] <= usable_cores(), accumulation
+
+
 _LOG = ("--robot", "ever6")
 PROBES: list[Probe] = [
     # Hang: a FIFO without a writer, a pipe (process substitution), devices
@@ -200,6 +207,10 @@ PROBES: list[Probe] = [
           lambda f: (_log_csv(f), _fifo(f)), stderr_has=("--mapping", "pipe or FIFO"), outputs=("o.mcap",)),
     Probe("dev_zero_environment", ("excite", "ever6", "-o", "{tmp}/x.csv", "--environment", "/dev/zero"),
           stderr_has=("device",), outputs=("x.csv", "x.json")),
+    # Hang: --workers 1000 on a local Dask cluster started ~1000 workers; capped at the usable cores
+    Probe("dask_local_workers_1000", ("fit", "ever6", "{tmp}/train.mcap", "-o", "{tmp}/p.json", "--scheduler",
+                                      "local", "--workers", "1000", "--cutoff", "10", "--prior", "0"), _dataset,
+          exit_code=0, outputs=("p.json",), check=_cluster_capped, slow=True),
     # Tracebacks: symlink loop, sparse, gzip bomb, NUL bytes
     Probe("symlink_loop_import", ("import", "{tmp}/loop.csv", "-o", "{tmp}/o.mcap", *_LOG), _symlink_loop,
           stderr_has=("loop",), outputs=("o.mcap",)),
