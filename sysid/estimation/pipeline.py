@@ -130,6 +130,13 @@ def sha256_of(path: str | Path) -> str:
     return digest.hexdigest()
 
 
+def _capped(workers: int) -> int:
+    """The worker processes a fit on this machine starts (at most the usable cores)."""
+    from sysid.threads import cap_workers
+
+    return cap_workers(workers)
+
+
 def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
     """Files as given (datasets, or logs a :class:`~sysid.acquisition.import_source.LogSource` reads),
     directories expanded to their ``*.mcap`` files (sorted).
@@ -200,7 +207,7 @@ def identify(
             executor = stack.enter_context(dask_executor(settings.scheduler, settings.workers))
         result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack)
     extra["accumulation"] = (executor.describe() if executor is not None
-                             else {"backend": "local", "workers": settings.workers})
+                             else {"backend": "local", "workers": _capped(settings.workers)})
     return result, extra
 
 
