@@ -34,7 +34,9 @@ class Probe:
             still holding its old bytes), or None.
         slow: true when the probe takes more than ~2 s (runs under ``-m slow`` only).
         extra: options of the run: ``env`` (variables set for it, e.g. a lowered limit),
-            ``max_stderr`` (the most characters stderr may hold).
+            ``max_stderr`` (the most characters stderr may hold), ``kept`` (files a refusal may
+            leave, e.g. a recording's ``.partial`` that its message names; any other new file in
+            the folder, which is also the working directory, fails a refused probe).
     """
 
     name: str

@@ -251,7 +251,7 @@ PROBES: list[Probe] = [
     Probe("record_diverges_later", ("record", "ever6", "{tmp}/rest.csv", "-o", "{tmp}/o.mcap", "--tau-ext",
                                     "step:r_joint1:1e300:1"), _rest(2.0),
           stderr_has=("diverged", "o.mcap.partial", "sysid recover"), outputs=("o.mcap",), check=_partial_kept,
-          slow=True),
+          slow=True, extra={"kept": ("o.mcap.partial",)}),
     # XML: billion laughs, XXE, a 1000-link chain, NaN masses
     Probe("billion_laughs_urdf", ("inspect", "{tmp}/laughs.urdf"), _write("laughs.urdf", _urdf(doctype=_LAUGHS,
                                                                                             name="&lol8;")),

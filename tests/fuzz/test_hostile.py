@@ -27,6 +27,10 @@ def _param(probe: Probe):
     return pytest.param(probe, id=probe.name, marks=[pytest.mark.slow] if probe.slow else [])
 
 
+def _files(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*") if not p.is_dir() or p.is_symlink()}
+
+
 def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -39,6 +43,8 @@ def test_probe(probe: Probe, tmp_path: Path, monkeypatch) -> None:
     folder.mkdir()
     if probe.setup is not None:
         probe.setup(folder)
+    monkeypatch.chdir(folder)  # whatever a command writes into its working directory is seen below
+    made = _files(folder)
     before = {rel: _digest(folder / rel) for rel in probe.unchanged}
     argv = [a.replace("{tmp}", str(folder)) for a in probe.argv]
     outputs = [folder / rel for rel in probe.outputs]
@@ -54,5 +60,8 @@ def test_probe(probe: Probe, tmp_path: Path, monkeypatch) -> None:
             assert not path.exists(), f"refused, yet {path.name} was written"
     for rel, digest in before.items():
         assert _digest(folder / rel) == digest, f"input {rel} was modified"
+    if probe.exit_code == 2:  # refused: nothing new anywhere, but what the probe says is kept (and said)
+        left = sorted(_files(folder) - made - set(probe.extra.get("kept", ())))
+        assert not left, f"refused, yet left {left}"
     if probe.check is not None:
         probe.check(folder)
