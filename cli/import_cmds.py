@@ -52,7 +52,11 @@ def import_(
     json_out: JsonOpt = False,
 ) -> None:
     """Import a ROS 2 bag or a CSV log: match joints, check plausibility, drop repeats and stale rows, resample
-    onto a uniform grid, τ = N·K·I."""
+    onto a uniform grid, τ = N·K·I.
+
+    SRC is a regular file or a bag folder (not a pipe or device). A CSV log, gzipped or not, may hold
+    (or inflate to) at most 1 GiB (SYSID_MAX_INPUT_BYTES overrides it); the resampled grid must fit in a
+    quarter of the free memory (SYSID_MEMORY_BUDGET_BYTES) and be at most 100 times the log's own rate."""
     from sysid.acquisition.importer import import_to_file
 
     from sysid.atomic import check_output
