@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.errors import FileFormatError, InputError, JointMismatchError
+from sysid.paths import check_input
 
 __all__ = ["TorqueEvent", "TorqueTable", "ExternalTorque", "parse_tau_ext", "read_tau_ext_csv"]
 
@@ -156,6 +157,8 @@ def read_tau_ext_csv(path: str | os.PathLike[str]) -> TorqueTable:
     """
     path = Path(path)
     try:
+        if path.exists():  # a regular file: a FIFO or device is one line, not a read that never ends
+            check_input(path, what="--tau-ext")
         lines = [ln for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
     except FileNotFoundError:
         raise FileFormatError(f"--tau-ext {path}: file not found; give a CSV t,<joint>,... or step:/pulse: spec") from None

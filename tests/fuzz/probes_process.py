@@ -205,6 +205,8 @@ PROBES: list[Probe] = [
           _log_csv, stderr_has=("--columns", "device"), outputs=("o.mcap",)),
     Probe("fifo_mapping", ("import", "{tmp}/log.csv", "-o", "{tmp}/o.mcap", *_LOG, "--mapping", "{tmp}/fifo.csv"),
           lambda f: (_log_csv(f), _fifo(f)), stderr_has=("--mapping", "pipe or FIFO"), outputs=("o.mcap",)),
+    Probe("dev_zero_tau_ext", ("record", "ever6", "{tmp}/rest.csv", "-o", "{tmp}/r.mcap", "--tau-ext", "/dev/zero"),
+          _rest(0.5), stderr_has=("--tau-ext", "device"), outputs=("r.mcap", "r.mcap.partial")),
     Probe("dev_zero_environment", ("excite", "ever6", "-o", "{tmp}/x.csv", "--environment", "/dev/zero"),
           stderr_has=("device",), outputs=("x.csv", "x.json")),
     # Hang: --workers 1000 on a local Dask cluster started ~1000 workers; capped at the usable cores
