@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 
 import typer
 from typer.core import TyperCommand
 
+from sysid_cli.common import STOP, stop_code
 from sysid_cli import bench_cmds
 from sysid_cli import check_cmds
 from sysid_cli import excite_cmds
@@ -72,8 +74,31 @@ _USAGE_ERROR = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "Usag
 _CLICK_EXCEPTION = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 
+def _stop(signum: int, frame) -> None:  # noqa: ANN001
+    """SIGINT and SIGTERM (``timeout``, CI, a service manager) end a command alike: the command's
+    own clean-up runs (KeyboardInterrupt), then one line and exit code 130 or 143. A second signal
+    during that clean-up is ignored (it would escape the handlers as a traceback)."""
+    if STOP["signal"] is not None:
+        return
+    STOP["signal"] = signum
+    raise KeyboardInterrupt
+
+
+def _stopped() -> int:
+    """The one line (unless the command said its own) and exit code of a command stopped by a signal."""
+    code = stop_code()
+    if not STOP["said"]:
+        sys.stderr.write("sysid: terminated (SIGTERM)\n" if code == 143 else "sysid: interrupted\n")
+    return code
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2."""
+    """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2.
+
+    Ctrl-C (SIGINT) and SIGTERM stop a command with one line and exit code 130 or 143; outputs
+    are only ever renamed into place complete, so a stopped command leaves the old ones as they were.
+    """
+    import signal
     import warnings
 
     from sysid.errors import SysidError
@@ -91,6 +116,12 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"sysid: warning: {' '.join(str(message).split())}\n")
 
     warnings.showwarning = one_line_warning
+    STOP.update(signal=None, said=False)
+    previous = {}
+    with contextlib.suppress(ValueError):  # not the main thread (a test's runner): no handlers
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(signum) in (signal.default_int_handler, signal.SIG_DFL):
+                previous[signum] = signal.signal(signum, _stop)
     everything = app.registered_commands
     app.registered_commands = _invoked(everything, sys.argv[1:] if argv is None else argv)
     try:
@@ -103,14 +134,13 @@ def main(argv: list[str] | None = None) -> int:
         text = SysidError.shorten(' '.join(exc.format_message().split()).rstrip('.'))
         sys.stderr.write(f"sysid: error: {text}; see `{where} --help`\n")
         return 2
-    except typer.Abort:  # Ctrl-C outside a command's own handling
-        sys.stderr.write("sysid: interrupted\n")
-        return 130
+    except (typer.Abort, KeyboardInterrupt):  # Ctrl-C or SIGTERM outside a command's own handling
+        return _stopped()
     except _CLICK_EXCEPTION as exc:
         sys.stderr.write(f"sysid: error: {' '.join(exc.format_message().split())}\n")
         return exc.exit_code if exc.exit_code != 1 else 2
     except typer.Exit as exc:
-        return int(exc.exit_code or 0)
+        return _stopped() if STOP["signal"] is not None else int(exc.exit_code or 0)
     except SysidError as exc:
         sys.stderr.write(f"sysid: error: {' '.join(str(exc).split())}\n")
         return 2
@@ -122,6 +152,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 1
     finally:
         app.registered_commands = everything
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    if STOP["signal"] is not None:  # typer turns a KeyboardInterrupt into a silent exit code 130
+        return _stopped()
     return rc if isinstance(rc, int) else 0
 
 
@@ -139,8 +173,21 @@ def _invoked(commands: list, argv: list[str]) -> list:
 
 
 def run() -> None:
-    """Console-script entry point."""
-    raise SystemExit(main())
+    """Console-script entry point.
+
+    A command stopped by a signal ends with ``os._exit`` once its streams are flushed: CPython
+    keeps a KeyboardInterrupt raised inside a nested evaluation (an extension module's) as
+    "unhandled" and, at interpreter exit, would replace exit code 130/143 by death by SIGINT.
+    """
+    code = main()
+    if STOP["signal"] is not None:
+        import os
+
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":

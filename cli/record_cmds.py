@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import (GOAL_MISSED, CollisionOpt, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg,
-                              load_robot_from_cli, print_json)
+from sysid_cli.common import (GOAL_MISSED, STOP, CollisionOpt, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt,
+                              RobotArg, load_robot_from_cli, print_json, stop_code)
 
 __all__ = ["register", "Progress"]
 
@@ -156,9 +156,11 @@ def record(
                              collision=collision, package_dirs=tuple(package_dir or ()))
     except KeyboardInterrupt:
         progress.close()
-        sys.stderr.write(f"sysid: interrupted; the samples so far are in {output}.partial "
-                         f"(save them with: sysid recover {output}.partial -o {output})\n")
-        raise typer.Exit(130) from None
+        partial = output.with_name(output.name + ".partial")
+        sys.stderr.write(f"sysid: interrupted; the samples so far are in {partial} (save them with: sysid recover "
+                         f"{partial} -o {output})\n" if partial.exists() else "sysid: interrupted; nothing was recorded\n")
+        STOP["said"] = True
+        raise typer.Exit(stop_code()) from None
     finally:
         progress.close()
     if json_out:

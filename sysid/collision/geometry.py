@@ -41,6 +41,8 @@ from sysid.collision.shapes import Shape
 from sysid.collision.sources import load_collision_yaml, robot_shapes, urdf_collision_shapes
 from sysid.errors import InputError
 from sysid.model.robot import RobotSpec
+from sysid.model.xml_text import parse_xml
+from sysid.paths import read_input_text
 
 __all__ = ["CONTACT_M", "NEAR_M", "CollisionGeometry", "collision_geometry", "load_collision_yaml", "urdf_collision_shapes"]
 

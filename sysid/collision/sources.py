@@ -34,6 +34,8 @@ from sysid import yaml12
 from sysid.collision.shapes import Shape, mesh_hull, parse_shape, rpy_matrix
 from sysid.errors import FileFormatError, InputError
 from sysid.model.meshes import MeshResolver
+from sysid.model.xml_text import parse_xml
+from sysid.paths import read_input_text
 
 __all__ = ["RobotShapes", "load_collision_yaml", "robot_shapes", "urdf_collision_shapes"]
 
@@ -62,7 +64,9 @@ def read_yaml(path: str | Path, what: str) -> Any:
     """Parsed YAML of a file; one line naming the file when it cannot be read or parsed."""
     path = Path(path)
     try:
-        return yaml12.safe_load(path.read_text(encoding="utf-8"))
+        if not path.exists():
+            raise FileNotFoundError(2, "No such file or directory", str(path))
+        return yaml12.safe_load(read_input_text(path, what=what))  # a regular file within the size limit
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot read the {what} ({exc.strerror or exc}); check the path") from None
     except yaml.YAMLError as exc:
@@ -147,7 +151,7 @@ def urdf_collision_shapes(urdf: str, where: str = "URDF", skipped: list[str] | N
     Raises:
         InputError: an element that cannot be checked and ``skipped`` is None.
     """
-    root = ET.fromstring(urdf)
+    root = parse_xml(urdf, where)
     shapes: list[Shape] = []
     for link in root.iter("link"):
         for k, col in enumerate(link.findall("collision")):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -109,6 +110,7 @@ def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
 
     Raises:
         InputError: a path does not exist or a directory holds no MCAP file.
+        FileFormatError: a pipe, FIFO, device or symbolic-link loop (:func:`sysid.paths.check_input`).
     """
     out: list[Path] = []
     for item in paths:
@@ -121,6 +123,10 @@ def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
         elif path.is_file():
             out.append(path)
         else:
+            if os.path.lexists(path):  # a pipe, device or symlink loop: said as such
+                from sysid.paths import check_input
+
+                check_input(path, what="log")
             raise InputError(f"{path}: dataset not found; give an .mcap file or a directory of them")
     return out
 
@@ -179,8 +185,10 @@ def identify(
     if said:  # a truncated input, samples dropped: in params.json too, not only on stderr
         result = replace(result, warnings=tuple(f"data: {w}" for w in said) + result.warnings)
     result = replace(result, warnings=result.warnings + tuple(implausible_warnings(result)))
+    from sysid.threads import cap_workers
+
     extra["accumulation"] = (executor.describe() if executor is not None
-                             else {"backend": "local", "workers": settings.workers})
+                             else {"backend": "local", "workers": cap_workers(settings.workers)})
     return result, extra
 
 
@@ -203,10 +211,10 @@ def _say(line: str, progress) -> None:
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor, stack: contextlib.ExitStack,
               hashes: dict[Path, str]) -> tuple[FitResult, dict]:
-    from sysid.threads import fork_background, usable_cores
+    from sysid.threads import cap_workers, fork_background
 
     # processes never outnumber the cores this process may run on, whatever --workers says
-    workers = 1 if executor is not None else max(1, min(int(settings.workers), usable_cores()))
+    workers = 1 if executor is not None else cap_workers(int(settings.workers))
     passes = Passes(settings, regressor, workers, executor, progress)
     passes.hashes.update(hashes)  # hashed before any read (sysid.estimation.fit_inputs.snapshot_inputs)
     accumulated = regressor  # the columns the data are summed for (the wide model under --friction auto)

@@ -10,7 +10,6 @@ was really loaded.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,9 +56,12 @@ def _first_line(exc: BaseException) -> str:
 
 def _mesh_files(path: Path) -> tuple[str, ...]:
     """Mesh file names an MJCF ``<mesh file>`` or URDF ``<mesh filename>`` gives (as written)."""
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError):
+    from sysid.errors import SysidError
+    from sysid.model.xml_text import parse_xml, read_xml_text
+
+    try:  # entities refused, size bounded (the file was checked already; this stays safe alone)
+        root = parse_xml(read_xml_text(path, "model file"), str(path))
+    except (SysidError, OSError):
         return ()
     names = [m.get("file") or m.get("filename") or "" for m in root.iter("mesh")]
     return tuple(n for n in names if n)

@@ -21,7 +21,6 @@ from __future__ import annotations
 import functools
 import os
 import sys
-import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,9 +47,12 @@ def _manifest_name(folder: Path) -> str | None:
     manifest = folder / "package.xml"
     if not manifest.is_file():
         return None
-    try:
-        return (ET.parse(manifest).getroot().findtext("name") or "").strip() or None
-    except (ET.ParseError, OSError):
+    from sysid.errors import SysidError
+    from sysid.model.xml_text import parse_xml, read_xml_text
+
+    try:  # entities refused, size bounded: a package.xml is an input too
+        return (parse_xml(read_xml_text(manifest, "package.xml"), str(manifest)).findtext("name") or "").strip() or None
+    except (SysidError, OSError):
         return None
 
 

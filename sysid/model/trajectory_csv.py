@@ -25,6 +25,7 @@ from sysid.atomic import atomic_write_text
 from sysid.errors import InputError, JointMismatchError
 from sysid.model.robot import RobotSpec
 from sysid.model.trajectory import Trajectory
+from sysid.paths import check_input, max_input_bytes
 
 __all__ = ["match_robot", "read_trajectory", "trajectory_csv_text", "write_trajectory"]
 
@@ -32,6 +33,14 @@ _KINDS = ("q", "dq", "ddq")
 
 
 def _open(path: Path):
+    """The file opened for streaming, once it is known to be a regular file within the size limit."""
+    if not os.path.lexists(path):
+        raise InputError(f"{path}: trajectory file not found; give the CSV written by sysid excite")
+    check_input(path, what="trajectory", error=InputError)  # never a FIFO or device: stat only
+    size, limit = path.stat().st_size, max_input_bytes()
+    if size > limit:
+        raise InputError(f"trajectory {path}: {size:,} bytes, more than the {limit:,}-byte input limit; give the CSV "
+                         "sysid excite writes, or raise SYSID_MAX_INPUT_BYTES")
     try:
         return open(path, newline="", encoding="utf-8")
     except FileNotFoundError:

@@ -6,7 +6,10 @@
 ``corpus/files/<case>/``: inputs a command must never overwrite or misread (``case.json``:
 ``{"argv": [...], "found": ...}`` with ``{dir}`` standing for a copy of the folder; optional
 ``"expect"``, default 2), replayed on a copy: the inputs keep their bytes and nothing new appears
-after a refusal. Outputs go to a temporary folder; inputs are read only.
+after a refusal.
+``corpus/signals/*.json``: ``{"argv": [...], "signal": "SIGTERM", "after_s": 0.6}``, a fit stopped by
+that signal with its output captured through pipes (slow: a subprocess each). Outputs go to a
+temporary folder; inputs are read only.
 """
 
 from __future__ import annotations
@@ -67,6 +70,27 @@ def test_files_corpus(tmp_path: Path, case: Path) -> None:
     assert result.rc == spec.get("expect", 2), result.err
     after = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.iterdir()}
     assert after == before, "an input was modified, or a refused command wrote a file"
+SIGNALS = sorted((CORPUS / "signals").glob("*.json"))
+
+
+@pytest.fixture(scope="module")
+def signal_logs(tmp_path_factory) -> Path:
+    from tests.cli.test_signals import make_logs
+
+    return make_logs(tmp_path_factory.mktemp("signal_corpus"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", SIGNALS, ids=[p.stem for p in SIGNALS])
+def test_signal_corpus(signal_logs: Path, case: Path) -> None:
+    import signal
+
+    from tests.cli.test_signals import expect_stopped, stop_fit
+
+    spec = json.loads(case.read_text())
+    signum = getattr(signal, spec["signal"])
+    rc, err = stop_fit(signal_logs, signum, float(spec["after_s"]), spec["argv"])  # no hang, nothing left
+    expect_stopped(signum, rc, err)
 
 
 def test_the_corpus_is_not_empty() -> None:
