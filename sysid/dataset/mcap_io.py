@@ -106,6 +106,15 @@ class _McapSink:
         self._layout = sample_layout(topics)
         self.sample_bytes = self._layout.size
 
+    def add_topic(self, topic: str, schema_name: str, msgdef: str) -> int:
+        """Register a topic of other fixed-size ``ros2msg`` messages; return its channel id."""
+        schema = self._writer.add_schema(schema_name, "ros2msg", msgdef.encode())
+        return self._writer.add_channel(topic, schema, "cdr", {"offered_qos_profiles": ""})
+
+    def write_messages(self, channel_id: int, stamps: np.ndarray, payloads: np.ndarray) -> None:
+        """Add M messages of a topic from :meth:`add_topic`: stamps (M,) int64 [ns], payloads (M, L) uint8."""
+        self._writer.add_messages(channel_id, stamps, payloads)
+
     def write_block(self, stamps: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
         """Add M samples: stamps (M,) int64 [ns], arrays channel -> (M, n) float64."""
         assert self._layout is not None
@@ -225,8 +234,38 @@ class DatasetWriter:
         self._flushed_ns: int | None = None
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []
         self._pending_bytes = 0
+        self._pending_messages: list[tuple[int, np.ndarray, np.ndarray]] = []
         self.n_samples = 0
         self.closed = False
+
+    def add_topic(self, topic: str, schema_name: str, msgdef: str) -> int:
+        """Add a topic of fixed-size messages other than JointState (e.g. raw CAN frames).
+
+        Args:
+            topic: the topic name (not one of :data:`TOPICS`).
+            schema_name: its ROS 2 message type, e.g. ``sysid_msgs/msg/CanFrame``.
+            msgdef: the ``ros2msg`` schema text.
+
+        Returns:
+            The handle for :meth:`append_messages`.
+        """
+        if topic in TOPICS:
+            raise InputError(f"{self.path}: topic {topic} carries dataset channels; name another topic")
+        return self._sink.add_topic(topic, schema_name, msgdef)
+
+    def append_messages(self, handle: int, t: np.ndarray, payloads: np.ndarray) -> None:
+        """Queue M messages of a topic from :meth:`add_topic`; they go out with the next flush.
+
+        Args:
+            handle: from :meth:`add_topic`.
+            t: (M,) non-decreasing times [s] (the samples' time base).
+            payloads: (M, L) uint8 CDR messages.
+        """
+        if self.closed:
+            raise InputError(f"{self.path}: append after close; open a new DatasetWriter")
+        stamps = np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
+        if len(stamps):
+            self._pending_messages.append((handle, stamps, np.ascontiguousarray(payloads, dtype=np.uint8)))
 
     def append(
         self,
@@ -328,6 +367,9 @@ class DatasetWriter:
         return time_to_ns(t_arr), np.stack(arrays)
 
     def _flush_pending(self) -> None:
+        for handle, stamps, payloads in self._pending_messages:
+            self._sink.write_messages(handle, stamps, payloads)
+        self._pending_messages = []
         if self._pending:
             stamps = np.concatenate([s for s, _ in self._pending])
             block = np.concatenate([b for _, b in self._pending], axis=1)

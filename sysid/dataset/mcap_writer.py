@@ -208,6 +208,38 @@ class ChunkedMcapWriter:
             lo, hi = min(lo, self._time_range[0]), max(hi, self._time_range[1])
         self._time_range = (lo, hi)
 
+    def add_messages(self, channel_id: int, stamps: np.ndarray, payloads: np.ndarray) -> None:
+        """Queue M messages of one fixed size on a channel for the current chunk.
+
+        Args:
+            channel_id: a channel of this writer.
+            stamps: (M,) int64 non-decreasing log times [ns].
+            payloads: (M, L) uint8 message data.
+        """
+        m, size = payloads.shape
+        if m == 0:
+            return
+        dtype = np.dtype({"names": ["head", "seq", "log", "pub", "data"],
+                          "formats": [("u1", (11,)), "<u4", "<u8", "<u8", ("u1", (size,))],
+                          "offsets": [0, 11, 15, 23, 31], "itemsize": 31 + size})
+        rec = np.zeros(m, dtype=dtype)
+        rec["head"] = np.frombuffer(_MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + size, channel_id, 0, 0, 0)[:11], np.uint8)
+        seen = self._counts.get(channel_id, 0)
+        rec["seq"] = (np.arange(m, dtype=np.int64) + seen) % 2**32
+        rec["log"] = stamps
+        rec["pub"] = stamps
+        rec["data"] = payloads
+        offsets = self._pending + dtype.itemsize * np.arange(m, dtype=np.uint64)
+        self._index.setdefault(channel_id, []).append(np.column_stack([stamps.astype(np.uint64), offsets]))
+        self._counts[channel_id] = seen + m
+        buf = rec.tobytes()
+        self._blocks.append(buf)
+        self._pending += len(buf)
+        lo, hi = int(stamps[0]), int(stamps[-1])
+        if self._time_range is not None:
+            lo, hi = min(lo, self._time_range[0]), max(hi, self._time_range[1])
+        self._time_range = (lo, hi)
+
     def _compress(self, data: bytes) -> bytes:
         if self._compression == "zstd":
             # Level 1: on float64 sensor data it compresses as well as the default level 3

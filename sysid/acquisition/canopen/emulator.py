@@ -1,0 +1,377 @@
+"""Emulated CiA 402 drives: one python-canopen ``LocalNode`` per joint around sysid's simulated plant.
+
+Each node holds the object dictionary of ``data/canopen/cia402_drive.eds`` and answers the
+master's SDO requests itself (python-canopen's SDO server), so identity, supported modes,
+PDO mapping and limits are read and written as on a real drive. At the NMT start the drive
+takes its PDO layout from its own object dictionary (whatever the master mapped). The
+physics is one :class:`~sysid.acquisition.plant.SimulatedRobot` for all joints (the joints
+are coupled), stepped at its driver rate on the bus's own clock:
+
+- at SYNC k (time t_k) the drive activates the target P_k received since SYNC k-1, runs its
+  first tick of the period and sends TPDO1/TPDO2 with the values measured at t_k;
+- over [t_k, t_k+1) its position reference moves linearly from P_k-1 to P_k (cyclic
+  synchronous position with linear interpolation: one period of delay, the master sends
+  targets one period ahead), with velocity and acceleration feed-forward from the slopes;
+- a quick stop (controlword 0x0002, acted on at reception) or a fault ramps the reference
+  to rest at the quick-stop deceleration 0x6085 and holds it; a following error beyond
+  0x6065 is a fault (statusword bit 13, EMCY 0x8611);
+- a drive not in "operation enabled" holds its joint as a brake would and reports 0 mA;
+- heartbeats (0x700 + id, period 0x1017) go out on the bus clock; a master heartbeat
+  silent for longer than 0x1016 quick-stops the drive.
+
+Injected faults (:class:`Injection`): ``fault`` (the drive faults at T, EMCY 0xFF00),
+``heartbeat-loss`` (the drive's heartbeat stops at T).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sysid.acquisition.canopen import cia402 as c
+from sysid.acquisition.canopen.cia402 import JointScale
+from sysid.acquisition.canopen.master import MASTER_ID
+from sysid.acquisition.plant import SimulatedRobot
+from sysid.errors import InputError
+from sysid.model.drives_yaml import DrivesSpec
+
+__all__ = ["Injection", "EmulatedDrives", "eds_path", "load_eds"]
+
+_FORMATS = {(8, True): "b", (8, False): "B", (16, True): "h", (16, False): "H", (32, True): "i", (32, False): "I"}
+
+
+def eds_path() -> Path:
+    """The shipped EDS of the CiA 402 subset (``sysid_data/canopen/cia402_drive.eds``)."""
+    from importlib.resources import files
+
+    return Path(str(files("sysid_data"))) / "canopen" / "cia402_drive.eds"
+
+
+_EDS_CACHE: dict[str, object] = {}
+
+
+def load_eds():
+    """The shipped EDS parsed once per process (python-canopen's ObjectDictionary; treat as read-only)."""
+    import canopen
+
+    key = str(eds_path())
+    if key not in _EDS_CACHE:
+        _EDS_CACHE[key] = canopen.import_od(key)
+    return _EDS_CACHE[key]
+
+
+@dataclass(frozen=True)
+class Injection:
+    """A fault injected into a rehearsal.
+
+    Attributes:
+        kind: ``fault``, ``heartbeat-loss`` (at a drive) or ``drop-sync`` (at the master).
+        time: trajectory time [s] (0 at the first knot) where it happens.
+        joint: the drive's joint (``fault``, ``heartbeat-loss``), "" for ``drop-sync``.
+        count: SYNC periods dropped (``drop-sync``), else 0.
+    """
+
+    kind: str
+    time: float
+    joint: str = ""
+    count: int = 0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("fault", "heartbeat-loss", "drop-sync"):
+            raise InputError(f"--inject {self.kind}: expected fault:JOINT@T, heartbeat-loss:JOINT@T or drop-sync:N[@T]")
+        if not (math.isfinite(self.time) and self.time >= 0):
+            raise InputError(f"--inject {self.kind}: expected a time T >= 0 s, got {self.time!r}")
+        if self.kind == "drop-sync" and self.count < 1:
+            raise InputError(f"--inject drop-sync:{self.count}: expected N >= 1 SYNC periods")
+
+
+class _Drive:
+    """One node: its object dictionary, CiA 402 state and process-data layout."""
+
+    def __init__(self, node, index: int) -> None:
+        self.node = node
+        self.index = index
+        self.state = "switch on disabled"
+        self.following_error = False
+        self.rx: list[tuple[int, int, struct.Struct]] = []  # (cob id, [(index, sub)], struct)
+        self.tx: list[tuple[int, list[tuple[int, int]], struct.Struct]] = []
+        self.operational = False
+        self.heartbeat_lost = False
+        self.next_heartbeat = math.inf
+
+    @property
+    def statusword(self) -> int:
+        base = {"switch on disabled": 0x0040, "ready to switch on": 0x0021, "switched on": 0x0023,
+                "operation enabled": 0x1027, "quick stop active": 0x0007, "fault": 0x0008}[self.state]
+        return base | 0x0200 | (c.SW_FOLLOWING_ERROR if self.following_error else 0)
+
+    def u32(self, index: int, sub: int = 0) -> int:
+        return int.from_bytes(self.node.get_data(index, sub), "little", signed=False)
+
+    def layouts(self, comm: int, mapping: int) -> list[tuple[int, list[tuple[int, int]], struct.Struct]]:
+        """The enabled PDOs of a direction: (COB-ID, mapped objects, struct)."""
+        od = self.node.object_dictionary
+        out = []
+        for k in range(2):
+            cob = self.u32(comm + k, 1)
+            count = int.from_bytes(self.node.get_data(mapping + k, 0), "little")
+            if cob & 0x80000000 or count == 0:
+                continue
+            objects, fmt = [], "<"
+            for s in range(1, count + 1):
+                entry = self.u32(mapping + k, s)
+                idx, sub, bits = entry >> 16, (entry >> 8) & 0xFF, entry & 0xFF
+                var = od[idx] if not hasattr(od[idx], "subindices") else od[idx][sub]
+                signed = var.data_type in (0x2, 0x3, 0x4)
+                fmt += _FORMATS[(bits, signed)]
+                objects.append((idx, sub))
+            out.append((cob & 0x7FF, objects, struct.Struct(fmt)))
+        return out
+
+
+class EmulatedDrives:
+    """n emulated drives on one network, driven by the bus clock.
+
+    Args:
+        plant: the simulated robot (its joints are the drives' joints, in order); reset here
+            to rest at ``q_start``.
+        drives: the drives spec (same joints as the plant).
+        scale: unit conversion of these drives.
+        q_start: (n,) pose [rad] the arm rests in before the run.
+        injections: drive faults to inject (``fault``, ``heartbeat-loss``).
+        t_zero: bus time [s] of trajectory time 0 (set by the master when known).
+    """
+
+    def __init__(self, plant: SimulatedRobot, drives: DrivesSpec, scale: JointScale, q_start: np.ndarray,
+                 injections: tuple[Injection, ...] = ()) -> None:
+        import canopen
+
+        self.plant = plant
+        self.spec = drives
+        self.scale = scale
+        self.n = plant.n
+        self.period = drives.sync_period
+        ratio = self.period / plant.dt
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise InputError(f"rehearsal: the SYNC period {1e3 * self.period:g} ms must be a multiple of the plant's "
+                             f"driver period {1e3 * plant.dt:g} ms; change sync_period_ms")
+        self.ticks_per_sync = int(round(ratio))
+        od = load_eds()  # one dictionary for every node: each LocalNode keeps its own values (data_store)
+        self.drives: list[_Drive] = []
+        for i, d in enumerate(drives.drives):
+            node = canopen.LocalNode(d.node_id, od)
+            node._write_callbacks.remove(node.nmt.on_write)  # heartbeats run on the bus clock, not a thread
+            node.set_data(0x1018, 4, struct.pack("<I", 0x1000 + d.node_id))
+            self.drives.append(_Drive(node, i))
+        self.injections = tuple(i for i in injections if i.kind != "drop-sync")
+        self.t_zero = math.inf
+        plant.reset(np.asarray(q_start, dtype=float), hold=True)
+        self.q_hold = np.asarray(q_start, dtype=float).copy()
+        self.r = self.q_hold.copy()  # reference now [rad]
+        self.v = np.zeros(self.n)  # reference velocity [rad/s]
+        self.a = np.zeros(self.n)
+        self.slope_prev = np.zeros(self.n)
+        self.decel = np.full(self.n, 1.0)  # [rad/s²] until the master writes 0x6085
+        self.window = np.full(self.n, np.inf)  # [rad] until the master writes 0x6065
+        self.enabled = np.zeros(self.n, dtype=bool)
+        self.stopping = np.zeros(self.n, dtype=bool)
+        self.p_prev = scale.counts(self.q_hold)
+        self.p_cur = self.p_prev.copy()
+        self.p_next = self.p_prev.copy()
+        self.t_act = 0.0
+        self.current_sum = np.zeros(self.n)
+        self.current_ticks = 0
+        self.last_master_heartbeat = math.inf
+        self.last_sync = math.inf
+        # a drive watches SYNC with the drives file's max_missed_sync (a real drive: its SYNC/RPDO timeout)
+        self.sync_timeout = drives.max_missed_sync * drives.sync_period + 0.5 * plant.dt
+        self.network = None
+
+    # ------------------------------------------------------------------ wiring
+    def attach(self, network) -> None:
+        """Add the nodes to ``network`` and subscribe to SYNC, NMT, RPDOs and the master heartbeat."""
+        self.network = network
+        for d in self.drives:
+            network.add_node(d.node)
+            network.subscribe(c.RPDO1 + d.node.id, self._on_rpdo)
+        network.subscribe(0, self._on_nmt)
+        network.subscribe(c.SYNC_ID, self._on_sync)
+        network.subscribe(c.HEARTBEAT + MASTER_ID, self._on_master_heartbeat)
+
+    def _on_nmt(self, can_id: int, data: bytes, timestamp: float) -> None:
+        command, target = data[0], data[1]
+        for d in self.drives:
+            if target not in (0, d.node.id):
+                continue
+            if command == 0x01 and not d.operational:  # start: PDO layouts take effect
+                d.rx = d.layouts(0x1400, 0x1600)
+                d.tx = d.layouts(0x1800, 0x1A00)
+                d.operational = True
+                producer = int.from_bytes(d.node.get_data(0x1017, 0), "little") * 1e-3
+                d.next_heartbeat = timestamp + producer if producer > 0 else math.inf
+            elif command in (0x02, 0x80, 0x81, 0x82):
+                d.operational = False
+
+    def _on_master_heartbeat(self, can_id: int, data: bytes, timestamp: float) -> None:
+        self.last_master_heartbeat = timestamp
+
+    # ------------------------------------------------------------------ state machine
+    def _controlword(self, d: _Drive, cw: int) -> None:
+        state = d.state
+        if state == "fault":
+            if cw & c.CW_FAULT_RESET:
+                d.state, d.following_error = "switch on disabled", False
+                self._refresh()
+            return
+        if cw & 0x02 == 0:  # disable voltage
+            d.state = "switch on disabled"
+        elif cw & 0x04 == 0:  # quick stop
+            if state == "operation enabled":
+                self._begin_stop(d, "quick stop active")
+            elif state != "quick stop active":
+                d.state = "switch on disabled"
+        elif state == "quick stop active":
+            return  # leaves only by disable voltage
+        elif cw & 0x0F == 0x06:
+            d.state = "ready to switch on"
+        elif cw & 0x0F == 0x07 and state in ("ready to switch on", "operation enabled"):
+            d.state = "switched on"
+        elif cw & 0x0F == 0x0F and state in ("ready to switch on", "switched on"):
+            i = d.index
+            held = self.scale.counts(self.r)[i]  # the reference the drive holds: no jump on enable
+            self.p_prev[i] = self.p_cur[i] = self.p_next[i] = held
+            self.v[i], self.a[i] = 0.0, 0.0
+            self.slope_prev[i] = 0.0
+            rpm_s = int.from_bytes(d.node.get_data(0x6085, 0), "little")
+            self.decel[i] = rpm_s * 2.0 * math.pi / 60.0 * 1000.0 / self.scale.k_vel[i]
+            self.window[i] = int.from_bytes(d.node.get_data(0x6065, 0), "little") / self.scale.k_pos[i]
+            d.state = "operation enabled"
+        self._refresh()
+
+    def _begin_stop(self, d: _Drive, state: str) -> None:
+        d.state = state
+        self._refresh()
+
+    def _fault(self, d: _Drive, code: int, following: bool = False) -> None:
+        if d.state == "fault":
+            return
+        d.state, d.following_error = "fault", following or d.following_error
+        self._refresh()
+        d.node.set_data(0x603F, 0, struct.pack("<H", code))
+        self.network.clock.at_least(self.plant.time)
+        d.node.emcy.send(code, 0x01)
+
+    def _on_rpdo(self, can_id: int, data: bytes, timestamp: float) -> None:
+        d = self.drives[[x.node.id for x in self.drives].index(can_id - c.RPDO1)]
+        for cob, objects, layout in d.rx:
+            if cob != can_id or len(data) < layout.size:
+                continue
+            for (idx, sub), value in zip(objects, layout.unpack(bytes(data[:layout.size]))):
+                if idx == 0x6040:
+                    self._controlword(d, value)
+                elif idx == 0x607A:
+                    self.p_next[d.index] = value
+
+    # ------------------------------------------------------------------ physics
+    def _reference(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        dt = self.plant.dt
+        t = self.plant.time
+        q0, q1 = self.scale.q(self.p_prev), self.scale.q(self.p_cur)
+        slope = (q1 - q0) / self.period
+        enabled, stopping = self.enabled, self.stopping
+        self.r = np.where(enabled, q0 + slope * (t - self.t_act), self.r)
+        self.a = np.where(enabled, (slope - self.slope_prev) / self.period, 0.0)
+        speed = np.maximum(np.abs(self.v) - self.decel * dt, 0.0)
+        v_stop = np.copysign(speed, self.v)
+        self.v = np.where(enabled, slope, np.where(stopping, v_stop, 0.0))
+        self.r = np.where(stopping, self.r + self.v * dt, self.r)
+        return self.r.copy(), self.v.copy(), self.a.copy()
+
+    def _refresh(self) -> None:
+        """The per-joint state masks after a state change."""
+        self.enabled = np.array([d.state == "operation enabled" for d in self.drives])
+        self.stopping = np.array([d.state in ("quick stop active", "fault") for d in self.drives])
+
+    def _tick(self):
+        self._inject(self.plant.time)
+        q_ref, dq_ref, ddq_ref = self._reference()
+        meas = self.plant.step(q_ref, dq_ref, ddq_ref)
+        self.current_sum += meas.current
+        self.current_ticks += 1
+        beyond = self.enabled & (np.abs(q_ref - meas.q) > self.window)
+        for i in np.flatnonzero(beyond):
+            self._fault(self.drives[i], 0x8611, following=True)
+        return meas
+
+    def _inject(self, t: float) -> None:
+        for inj in self.injections:
+            if t < self.t_zero + inj.time - 1e-12:
+                continue
+            d = self.drives[list(self.spec.joints).index(inj.joint)]
+            if inj.kind == "fault" and d.state not in ("fault",) and not getattr(d, "_injected", False):
+                d._injected = True
+                self._fault(d, 0xFF00)
+            elif inj.kind == "heartbeat-loss":
+                d.heartbeat_lost = True
+
+    def advance_to(self, t: float) -> None:
+        """Run the ticks before bus time ``t`` and send the heartbeats due by then."""
+        while self.plant.time < t - 1e-9:
+            self._heartbeats(self.plant.time)
+            self._tick()
+
+    def _heartbeats(self, t: float) -> None:
+        consumer = self.spec.heartbeat_consumer
+        for d in self.drives:
+            if d.operational and not d.heartbeat_lost and d.next_heartbeat < t - 1e-9:  # after a SYNC at t
+                self.network.clock.at_least(d.next_heartbeat)
+                self.network.send_message(c.HEARTBEAT + d.node.id, bytes([0x05]))
+                producer = int.from_bytes(d.node.get_data(0x1017, 0), "little") * 1e-3
+                d.next_heartbeat += producer
+            if (d.state == "operation enabled" and math.isfinite(self.last_master_heartbeat)
+                    and t - self.last_master_heartbeat > consumer):
+                self._own_stop(d, 0x8130)  # heartbeat of the master lost
+            if d.state == "operation enabled" and t - self.last_sync > self.sync_timeout:
+                self._own_stop(d, 0x8100)  # SYNC lost: communication error
+
+    def _own_stop(self, d: _Drive, code: int) -> None:
+        """The drive quick-stops by itself and says why (EMCY)."""
+        self._begin_stop(d, "quick stop active")
+        self.network.clock.at_least(self.plant.time)
+        d.node.emcy.send(code, 0x11)
+
+    def _on_sync(self, can_id: int, data: bytes, timestamp: float) -> None:
+        self.advance_to(timestamp)
+        self.last_sync = timestamp
+        self.slope_prev = np.where(self.enabled, (self.scale.q(self.p_cur) - self.scale.q(self.p_prev)) / self.period,
+                                   0.0)
+        self.p_prev, self.p_cur = self.p_cur.copy(), self.p_next.copy()
+        self.t_act = timestamp
+        averaged = self.current_sum / max(self.current_ticks, 1)
+        meas = self._tick()
+        self.current_sum[:], self.current_ticks = 0.0, 0
+        enabled = np.array([d.state in ("operation enabled", "quick stop active", "fault") for d in self.drives])
+        current = np.where(enabled, meas.current, 0.0)
+        averaged = np.where(enabled, averaged, 0.0)
+        values = {(0x6064, 0): self.scale.counts(meas.q), (0x606C, 0): self.scale.velocity(meas.dq),
+                  (0x30D1, 2): self.scale.milliamps(current), (0x30D1, 1): self.scale.milliamps(averaged)}
+        for d in self.drives:
+            if not d.operational:
+                continue
+            i = d.index
+            for cob, objects, layout in d.tx:
+                out = []
+                for idx, sub in objects:
+                    if idx == 0x6041:
+                        out.append(d.statusword)
+                    elif (idx, sub) in values:
+                        out.append(int(values[(idx, sub)][i]))
+                    elif idx == 0x6061:
+                        out.append(self.spec.drives[i].mode_code)
+                    else:
+                        out.append(int.from_bytes(d.node.get_data(idx, sub), "little", signed=True))
+                self.network.send_message(cob, layout.pack(*out))

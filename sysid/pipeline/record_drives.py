@@ -1,0 +1,424 @@
+"""``sysid record ROBOT traj.csv --drives drives.yaml [--rehearse]``: a trajectory run on CiA 402 drives.
+
+The sequence (nothing moves that was not checked):
+
+1. the trajectory's envelope (:func:`~sysid.pipeline.drive_envelope.check_envelope`) and
+   the output path, before the bus is opened;
+2. every drive over SDO (:func:`~sysid.acquisition.canopen.master.configure`): identity,
+   modes, PDO mapping, limits, measured pose; the ramp from that pose to the trajectory's
+   start is planned and checked;
+3. NMT start, then the cycle on SYNC: shutdown → switch on → enable operation, the ramp,
+   the trajectory, a short hold at its end; disable voltage; NMT pre-operational.
+
+Each period the master waits for its deadline, sends SYNC, takes the drives' TPDOs, checks
+them (:class:`~sysid.pipeline.drive_session.Monitor`) and sends every drive its controlword
+and the target two periods ahead (the drives interpolate with one period of delay). A stop
+(fault bit, EMCY, lost heartbeat, following error, current beyond its limit, a run of missed
+SYNC deadlines, a silent drive, Ctrl-C) sends every drive a quick stop in the same period,
+keeps cycling until they are at rest, disables them and ends: the recording is kept, the
+summary says why, the command exits 3.
+
+Every frame goes to the dataset's ``/can/frames`` topic and every kept period (see
+:mod:`sysid.acquisition.canopen.decode`) to its JointState topics, through the crash-safe
+:class:`~sysid.dataset.DatasetWriter`; ``can_log`` also writes the frames as a python-can
+trace (``.asc``, ``.blf``, ``.log``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from sysid.acquisition.canopen import cia402 as c
+from sysid.acquisition.canopen.cia402 import JointScale
+from sysid.acquisition.canopen.decode import CycleDecoder
+from sysid.acquisition.canopen.emulator import EmulatedDrives, Injection, load_eds
+from sysid.acquisition.canopen.link import open_link
+from sysid.acquisition.canopen.master import DriveLimits, Master, NodeInfo, configure
+from sysid.acquisition.metadata import metadata_header, sim_metadata
+from sysid.acquisition.plant import SensorModel
+from sysid.acquisition.simulate import SimSettings, make_plant
+from sysid.dataset import DatasetWriter
+from sysid.dataset.can_frames import CAN_FRAME, CAN_FRAME_MSGDEF, CAN_TOPIC, encode_can_frames
+from sysid.errors import InputError
+from sysid.model.drives import torque_from_current
+from sysid.model.drives_yaml import DrivesSpec
+from sysid.model.robot import RobotSpec
+from sysid.model.trajectory import Trajectory
+from sysid.model.trajectory_csv import match_robot
+from sysid.pipeline.drive_envelope import Envelope, Ramp, check_envelope, plan_ramp
+from sysid.pipeline.drive_session import Monitor, TraceWriter
+
+__all__ = ["RehearsalOptions", "DriveRecordSummary", "record_drives"]
+
+_ENABLE_STEPS = ((c.CW_SHUTDOWN, "ready to switch on"), (c.CW_SWITCH_ON, "switched on"),
+                 (c.CW_ENABLE, "operation enabled"))
+_STEP_CYCLES = 50  # periods a drive gets to reach each state of the enable sequence
+_HOLD_END = 0.25  # [s] at the trajectory's last pose before disabling
+_STOP_WINDOW = 2.0  # [s] longest wait for the drives to come to rest after a quick stop
+
+
+@dataclass(frozen=True)
+class RehearsalOptions:
+    """The emulated drives of ``--rehearse``.
+
+    Attributes:
+        sim: the simulated plant (seeds, truth, sensors; its log rate is the SYNC rate).
+        start: the arm's pose before the run: ``home`` (0 rad, or the middle of a range
+            without 0) or ``trajectory`` (the trajectory's start: no ramp).
+        injections: faults to inject.
+    """
+
+    sim: SimSettings = field(default_factory=SimSettings)
+    start: str = "home"
+    injections: tuple[Injection, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.start not in ("home", "trajectory"):
+            raise InputError(f"--rehearse-start {self.start!r}: expected home or trajectory")
+
+
+@dataclass(frozen=True, eq=False)
+class DriveRecordSummary:
+    """What a drive recording produced.
+
+    Attributes:
+        path: the dataset written. joints: n names. rehearsal: emulated drives.
+        n_samples: kept periods. periods: SYNC periods run. duration: trajectory time covered [s].
+        wall_time: [s]. bus_time: bus time of the whole session [s].
+        stop: why the run stopped early ("" when it completed).
+        stop_time: trajectory time [s] of the stop (nan when none).
+        missed_sync: SYNC deadlines missed in all.
+        nodes: what each drive reported. envelope: the checked envelope.
+        frames: CAN frames logged. can_log: trace written, or None.
+    """
+
+    path: Path
+    joints: tuple[str, ...]
+    rehearsal: bool
+    n_samples: int
+    periods: int
+    duration: float
+    wall_time: float
+    bus_time: float
+    stop: str
+    stop_time: float
+    missed_sync: int
+    nodes: tuple[NodeInfo, ...]
+    envelope: Envelope
+    frames: int
+    can_log: Path | None
+
+    @property
+    def completed(self) -> bool:
+        """True when the trajectory ran to its end without a stop."""
+        return not self.stop
+
+    @property
+    def realtime_factor(self) -> float:
+        """Bus seconds per wall-clock second."""
+        return self.bus_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def as_dict(self) -> dict:
+        """JSON-friendly form (``--json``)."""
+        return {"output": str(self.path), "source": "canopen-rehearsal" if self.rehearsal else "canopen",
+                "joints": list(self.joints), "completed": self.completed, "stop": self.stop or None,
+                "stop_time_s": None if math.isnan(self.stop_time) else self.stop_time,
+                "n_samples": self.n_samples, "sync_periods": self.periods, "missed_sync": self.missed_sync,
+                "duration_s": self.duration, "bus_time_s": self.bus_time, "wall_time_s": self.wall_time,
+                "realtime_factor": self.realtime_factor, "can_frames": self.frames,
+                "can_log": None if self.can_log is None else str(self.can_log),
+                "nodes": [n.as_dict() for n in self.nodes], "envelope": self.envelope.as_dict()}
+
+    def text(self) -> str:
+        """Human summary."""
+        kind = "emulated drives" if self.rehearsal else "drives"
+        lines = [f"wrote {self.path}: {self.n_samples} samples, {len(self.joints)} joints on {kind}, "
+                 f"{self.periods} SYNC periods ({self.missed_sync} missed), {self.frames} CAN frames",
+                 f"bus time {self.bus_time:.2f} s in {self.wall_time:.2f} s wall ({self.realtime_factor:.1f}x real time)"]
+        if self.can_log is not None:
+            lines.append(f"CAN trace: {self.can_log}")
+        if self.stop:
+            lines.append(f"STOPPED at t = {self.stop_time:.3f} s: {self.stop}; every drive got a quick stop, the "
+                         f"recording up to the stop is kept")
+        return "\n".join(lines)
+
+
+def _limits(robot: RobotSpec) -> DriveLimits:
+    lim = robot.limit_arrays()
+    return DriveLimits(lim["lower"], lim["upper"], lim["velocity"], lim["acceleration"])
+
+
+def _home(robot: RobotSpec) -> np.ndarray:
+    lim = robot.limit_arrays()
+    zero_inside = (lim["lower"] <= 0.0) & (lim["upper"] >= 0.0)
+    middle = np.where(np.isfinite(lim["lower"] + lim["upper"]), 0.5 * (lim["lower"] + lim["upper"]), 0.0)
+    return np.where(zero_inside, 0.0, middle)
+
+
+def _emulate(link, robot: RobotSpec, trajectory: Trajectory, drives: DrivesSpec, scale: JointScale,
+             options: RehearsalOptions):
+    """The emulated drives of a rehearsal, attached to the link; returns (drives, plant, settings)."""
+    counts = {d.counts_per_rev for d in drives.drives}
+    sensors = options.sim.plant.sensors
+    if len(counts) == 1:
+        sensors = SensorModel(sensors.current_noise, sensors.current_resolution, counts.pop())
+    rate = 1.0 / drives.sync_period
+    settings = replace(options.sim, rate=rate, plant=replace(options.sim.plant, sensors=sensors))
+    plant = make_plant(robot, settings)
+    start = trajectory.q[0].copy() if options.start == "trajectory" else _home(robot)
+    emulated = EmulatedDrives(plant, drives, scale, start, options.injections)
+    emulated.attach(link.drive_network)
+    link.drives = emulated
+    return emulated, plant, settings
+
+
+def _metadata(robot, trajectory, drives, nodes, plant, settings, envelope, ramp) -> dict:
+    if plant is not None:
+        meta = sim_metadata(robot, plant, settings, trajectory)
+        meta["backend"] = "sysid.acquisition.canopen (rehearsal: emulated drives)"
+    else:
+        meta = metadata_header(robot, "canopen", "sysid.acquisition.canopen", drives.rate, drives.sync_period)
+        meta["trajectory"] = {"source": trajectory.source, "t0_s": float(trajectory.t[0]),
+                              "duration_s": trajectory.duration, "knots": int(trajectory.t.size)}
+    meta["canopen"] = {
+        "bus": {"interface": "virtual" if plant is not None else drives.bus.interface,
+                "channel": drives.bus.channel, "bitrate": drives.bus.bitrate},
+        "sync_period_s": drives.sync_period, "heartbeat_producer_s": drives.heartbeat_producer,
+        "heartbeat_consumer_s": drives.heartbeat_consumer, "max_missed_sync": drives.max_missed_sync,
+        "drives": [{"joint": d.joint, "node_id": d.node_id, "counts_per_rev": d.counts_per_rev, "sign": d.sign,
+                    "offset_rad": d.offset, "mode": d.mode, "current": d.current,
+                    "following_error_rad": d.following_error} for d in drives.drives],
+        "nodes": [n.as_dict() for n in nodes], "envelope": envelope.as_dict(),
+        "ramp_s": ramp.duration, "can_topic": CAN_TOPIC,
+        "reference": "the targets the drives interpolate (RPDO1 mirrored, one period of delay)",
+    }
+    meta["tau"] = "N*K*I (eq. 6) from the drives' current object (mA)"
+    return meta
+
+
+class _Plan:
+    """Targets over bus time once every drive is enabled: ramp, trajectory, hold."""
+
+    def __init__(self, ramp: Ramp, trajectory: Trajectory, t_motion: float) -> None:
+        self.ramp = ramp
+        self.trajectory = trajectory
+        self.t_zero = t_motion + ramp.duration  # bus time of trajectory time 0
+        self.t_end = self.t_zero + trajectory.duration
+        self.t0 = float(trajectory.t[0])
+
+    def q(self, t_bus: float) -> np.ndarray:
+        if t_bus < self.t_zero:
+            return self.ramp.sample(t_bus - (self.t_zero - self.ramp.duration))
+        s = min(t_bus - self.t_zero, self.trajectory.duration)
+        q, _, _ = self.trajectory.sample(np.array([self.t0 + s]))
+        return q[0]
+
+
+def record_drives(
+    robot: RobotSpec,
+    trajectory: Trajectory,
+    drives: DrivesSpec,
+    output: str | Path,
+    *,
+    rehearse: RehearsalOptions | None = None,
+    can_log: str | Path | None = None,
+) -> DriveRecordSummary:
+    """Run a trajectory on CiA 402 drives (or emulated ones) and record it.
+
+    Args:
+        robot: the robot; its identified joints are recorded.
+        trajectory: the reference (any joint order; matched to the robot).
+        drives: the drives file (every recorded joint needs a drive).
+        output: the ``.mcap`` dataset to write.
+        rehearse: emulated drives on the virtual interface; None for the drives file's bus.
+        can_log: a python-can trace to write as well (``.asc``, ``.blf``, ``.log``), or None.
+
+    Returns:
+        The summary; ``stop`` says why a run ended early (the CLI exits 3).
+
+    Raises:
+        LimitViolationError: the trajectory or the ramp is beyond a limit (no drive enabled).
+        InputError: a bad drives file, output, bus, or a drive that does not answer or lacks the mode.
+    """
+    from sysid.atomic import check_output
+
+    output = Path(output)
+    trajectory = match_robot(trajectory, robot)
+    drives = drives.for_joints(robot.joints)
+    if any(d.mode != "csp" for d in drives.drives):
+        raise InputError(f"{drives.source or 'drives'}: mode cst is mapped and checked, but recording runs in csp "
+                         "only; set mode: csp")
+    check_output(output, inputs=tuple(p for p in (trajectory.source,) if p), example="run.mcap")
+    envelope = check_envelope(robot, trajectory, drives)
+    scale = JointScale.of(drives.drives, robot.motors)
+    trace = TraceWriter.open(can_log) if can_log is not None else None
+    link = open_link(drives.bus, rehearse is not None)
+    start_wall = time.perf_counter()
+    try:
+        plant = settings = None
+        if rehearse is not None:
+            emulated, plant, settings = _emulate(link, robot, trajectory, drives, scale, rehearse)
+        nodes = configure(link.network, drives, scale, _limits(robot), load_eds())
+        measured = np.array([n.position for n in nodes])
+        ramp = plan_ramp(robot, measured, trajectory.q[0])
+        meta = _metadata(robot, trajectory, drives, nodes, plant, settings, envelope, ramp)
+        session = _Session(link, robot, trajectory, drives, scale, ramp, measured, rehearse, trace)
+        with DatasetWriter(output, robot.joints, meta) as writer:
+            session.run(writer)
+    finally:
+        link.close()
+        if trace is not None:
+            trace.close()
+    return DriveRecordSummary(
+        path=output, joints=tuple(robot.joints), rehearsal=rehearse is not None, n_samples=session.samples,
+        periods=session.cycle, duration=session.duration, wall_time=time.perf_counter() - start_wall,
+        bus_time=link.clock.t, stop=session.stop, stop_time=session.stop_time, missed_sync=session.missed_total,
+        nodes=tuple(nodes), envelope=envelope, frames=session.frames,
+        can_log=None if can_log is None else Path(can_log))
+
+
+class _Session:
+    """The cycle on SYNC of one run (see the module docstring)."""
+
+    def __init__(self, link, robot, trajectory, drives, scale, ramp, measured, rehearse, trace) -> None:
+        self.link, self.robot, self.trajectory, self.drives, self.scale = link, robot, trajectory, drives, scale
+        self.ramp, self.measured, self.trace = ramp, measured, trace
+        self.master = Master(link.network, drives)
+        self.monitor = Monitor(link.network, drives, scale, np.array([m.current_limit for m in robot.motors]))
+        self.decoder = CycleDecoder(drives, scale)
+        self.injections = rehearse.injections if rehearse is not None else ()
+        self.emulated = link.drives if rehearse is not None else None
+        self.torque_per_amp = robot.torque_per_amp()
+        self.period = drives.sync_period
+        self.cycle = 0
+        self.samples = 0
+        self.frames = 0
+        self.missed_total = 0
+        self.stop = ""
+        self.stop_time = math.nan
+        self.duration = 0.0
+        self.plan: _Plan | None = None
+        self.targets = scale.counts(measured)
+
+    # ------------------------------------------------------------------ output
+    def _drain(self, writer: DatasetWriter, handle: int) -> None:
+        frames = self.link.log.take()
+        if not len(frames):
+            return
+        self.frames += len(frames)
+        if self.decoder.t_origin is None:
+            self.decoder.t_origin = float(frames.t[0])
+        if self.trace is not None:
+            self.trace.write(frames)
+        writer.append_messages(handle, frames.t - self.decoder.t_origin, encode_can_frames(frames))
+        self._write(writer, self.decoder.feed(frames))
+
+    def _write(self, writer: DatasetWriter, s) -> None:
+        if len(s):
+            tau = torque_from_current(s.current, self.torque_per_amp)
+            writer.append(s.t, s.q, s.dq, s.current, tau, q_ref=s.q_ref, dq_ref=s.dq_ref)
+            self.samples += len(s)
+
+    # ------------------------------------------------------------------ the cycle
+    def _dropped(self, t_traj: float) -> bool:
+        """A rehearsal's injected SYNC drop covers this period."""
+        for inj in self.injections:
+            if inj.kind == "drop-sync" and inj.time <= t_traj + 1e-12 < inj.time + inj.count * self.period:
+                return True
+        return False
+
+    def _t_traj(self, t_bus: float) -> float:
+        return t_bus - self.plan.t_zero if self.plan is not None else -math.inf
+
+    def run(self, writer: DatasetWriter) -> None:
+        handle = writer.add_topic(CAN_TOPIC, CAN_FRAME, CAN_FRAME_MSGDEF)
+        link, master = self.link, self.master
+        link.auto_pump = False  # the cycle pumps at its waits (a rehearsal's frames move in bulk)
+        master.nmt(0x01)
+        t_first = link.now() + self.period
+        self.monitor.started(link.now())
+        phase, step, waited, missed_run, stop_cycles = "enable", 0, 0, 0, 0
+        next_heartbeat = 0.0
+        while True:
+            deadline = t_first + self.cycle * self.period
+            link.log.cycle = self.cycle
+            try:
+                late = link.wait_until(deadline)
+                if self._dropped(self._t_traj(deadline)):
+                    missed_run += 1
+                    self.missed_total += 1
+                    self.cycle += 1
+                    continue
+                skipped = int(late // self.period)
+                if skipped:  # the master woke past later deadlines: they are missed
+                    missed_run += skipped
+                    self.missed_total += skipped
+                    self.cycle += skipped
+                    deadline = t_first + self.cycle * self.period
+                    link.log.cycle = self.cycle
+                self.monitor.begin_cycle()
+                master.sync(self.cycle)
+                link.wait_replies(self.monitor.complete, 0.6 * self.period)
+                reason = self.monitor.check(deadline, phase != "enable")
+                if not reason and missed_run >= self.drives.max_missed_sync:
+                    reason = f"missed {missed_run} SYNC deadlines in a row (limit {self.drives.max_missed_sync})"
+                missed_run = 0
+            except KeyboardInterrupt:
+                reason = "interrupted (Ctrl-C)"
+            if reason and not self.stop:
+                self.stop = reason
+                self.stop_time = self._t_traj(deadline)
+                phase = "stopping"
+            if deadline >= next_heartbeat:
+                master.heartbeat()
+                next_heartbeat = deadline + self.drives.heartbeat_producer
+            cw, done = self._command(phase, step, deadline)
+            if phase == "enable":
+                want = _ENABLE_STEPS[step][1]
+                if self.monitor.all_in(want):
+                    step, waited = step + 1, 0
+                    if step == len(_ENABLE_STEPS):
+                        phase, self.plan = "motion", _Plan(self.ramp, self.trajectory, deadline)
+                        if self.emulated is not None:
+                            self.emulated.t_zero = self.plan.t_zero
+                else:
+                    waited += 1
+                    if waited > _STEP_CYCLES:
+                        self.stop = f"drives did not reach '{want}': {self.monitor.states()}"
+                        phase = "stopping"
+            elif phase == "stopping":
+                stop_cycles += 1
+                if self.monitor.at_rest() or stop_cycles * self.period > _STOP_WINDOW:
+                    phase = "disable"
+            elif phase == "disable":
+                break
+            elif done:
+                phase = "disable"
+            master.command(cw, self.targets)
+            self._drain(writer, handle)
+            self.cycle += 1
+        master.command(c.CW_DISABLE_VOLTAGE, self.targets)
+        master.nmt(0x80)
+        link.wait_replies(lambda: True, 0.0)
+        self._drain(writer, handle)
+        self._write(writer, self.decoder.finish())
+        if self.plan is not None:
+            end = self.stop_time if self.stop else self.trajectory.duration
+            self.duration = max(0.0, min(end, self.trajectory.duration))
+
+    def _command(self, phase: str, step: int, deadline: float) -> tuple[int, bool]:
+        """(controlword, trajectory finished) for this period; updates the targets."""
+        if phase == "enable":
+            return _ENABLE_STEPS[step][0], False
+        if phase == "stopping":
+            return c.CW_QUICK_STOP, False
+        if phase == "disable":
+            return c.CW_DISABLE_VOLTAGE, False
+        ahead = deadline + 2 * self.period  # the drives reach a target two periods after it is sent
+        self.targets = self.scale.counts(self.plan.q(ahead))
+        return c.CW_ENABLE, deadline >= self.plan.t_end + _HOLD_END
