@@ -78,6 +78,19 @@ TrueGainsOpt = Annotated[float, typer.Option(
     "(0: the motors file is exact, the default).")]
 # --- end issue 18 ---
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line on stderr.")]
+DrivesOpt = Annotated[Path | None, typer.Option(
+    "--drives", help="drives.yaml: record on CiA 402 drives over CANopen (bus, node ids, encoders; see "
+    "docs/record-real.md) instead of the simulated robot.")]
+RehearseOpt = Annotated[bool, typer.Option(
+    "--rehearse", help="With --drives: run against emulated drives (python-can virtual bus, the simulated robot's "
+    "physics and noise): the dry run before touching hardware.")]
+InjectOpt = Annotated[list[str] | None, typer.Option(
+    "--inject", help="With --rehearse: fault:JOINT@T, heartbeat-loss:JOINT@T or drop-sync:N[@T] (T [s] of "
+    "trajectory time; repeatable).")]
+CanLogOpt = Annotated[Path | None, typer.Option(
+    "--can-log", help="With --drives: also write every CAN frame as a python-can trace (.asc, .blf, .log).")]
+RehearseStartOpt = Annotated[str, typer.Option(
+    "--rehearse-start", help="With --rehearse: the arm's pose before the run, home (0 rad) or trajectory (its start).")]
 
 
 def _payload(text: str | None):
@@ -115,9 +128,15 @@ def record(
     payload: PayloadOpt = None,
     true_gains: TrueGainsOpt = 0.0,
     quiet: QuietOpt = False,
+    drives: DrivesOpt = None,
+    rehearse: RehearseOpt = False,
+    inject: InjectOpt = None,
+    can_log: CanLogOpt = None,
+    rehearse_start: RehearseStartOpt = "home",
     json_out: JsonOpt = False,
 ) -> None:
-    """Record a trajectory on the simulated robot into a dataset (τ = N·K·I from the motor current)."""
+    """Record a trajectory on the simulated robot into a dataset (τ = N·K·I from the motor current), or with
+    --drives on CiA 402 drives over CANopen (--rehearse: emulated drives)."""
     from sysid.acquisition import (
         DEFAULT_TRUTH_SEED,
         PlantConfig,
@@ -144,6 +163,12 @@ def record(
                           sensors=SensorModel(current_noise, current_resolution, encoder_counts)),
         payload=_payload(payload), true_gains=true_gains,  # issue 18
     )
+    if drives is None and (rehearse or inject or can_log is not None):
+        raise InputError("--rehearse, --inject and --can-log need --drives drives.yaml")
+    if drives is not None:
+        _record_drives(spec, trajectory, output, drives, settings if rehearse else None, inject, can_log,
+                       rehearse_start, json_out)
+        return
     external = parse_tau_ext(tau_ext, spec.joints)
     progress = Progress(enabled=not quiet and sys.stderr.isatty())
     try:
@@ -159,6 +184,32 @@ def record(
         print_json(summary.as_dict())
     else:
         typer.echo(summary.text())
+
+
+def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings, inject, can_log, start: str,
+                   json_out: bool) -> None:
+    """``record --drives``: the CANopen run (settings: the rehearsal's plant, or None for the bus)."""
+    from sysid.acquisition.canopen.emulator import parse_injections
+    from sysid.errors import InputError
+    from sysid.model.drives_yaml import load_drives
+    from sysid.model.trajectory import as_trajectory
+    from sysid.pipeline.record_drives import RehearsalOptions, record_drives
+
+    if inject and settings is None:
+        raise InputError("--inject: faults are injected into emulated drives only; add --rehearse")
+    spec_drives = load_drives(drives)
+    traj = as_trajectory(trajectory)
+    rehearsal = None
+    if settings is not None:
+        rehearsal = RehearsalOptions(settings, start, parse_injections(inject, spec.joints, traj.duration))
+    summary = record_drives(spec, traj, spec_drives, output, rehearse=rehearsal, can_log=can_log)
+    if json_out:
+        print_json(summary.as_dict())
+    else:
+        typer.echo(summary.text())
+    if summary.stop:
+        sys.stderr.write(f"sysid: stopped: {summary.stop}\n")
+        raise typer.Exit(3)
 
 
 def recover(

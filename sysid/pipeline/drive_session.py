@@ -127,7 +127,7 @@ class Monitor:
         current = np.abs(self.scale.current(self.ma))
         for k in np.flatnonzero(answered & (current > self.current_limit)):
             why.append(f"{self.joints[k]}: current {current[k]:.3f} A beyond its limit {self.current_limit[k]:.3f} A")
-        return "; ".join(why)
+        return _grouped(why)
 
     def all_in(self, state: str) -> bool:
         """Every drive reported ``state`` in this period."""
@@ -141,6 +141,16 @@ class Monitor:
         """Every answering drive is out of "operation enabled" and slower than 0.1 deg/s."""
         dq = np.abs(self.scale.dq(self.vel))
         return bool(all(not c.is_enabled(s) for s in self.sw) and (dq < math.radians(0.1)).all())
+
+
+def _grouped(reasons: list[str]) -> str:
+    """``joint: what`` reasons with one ``what`` for many joints said once: ``what (j1, j2)``."""
+    by: dict[str, list[str]] = {}
+    for r in reasons:
+        joint, _, what = r.partition(": ")
+        by.setdefault(what, []).append(joint)
+    return "; ".join(f"{what} ({', '.join(joints)})" if len(joints) > 1 else f"{joints[0]}: {what}"
+                     for what, joints in by.items())
 
 
 class TraceWriter:

@@ -48,7 +48,7 @@ from sysid.errors import InputError
 from sysid.model.drives import torque_from_current
 from sysid.model.drives_yaml import DrivesSpec
 from sysid.model.robot import RobotSpec
-from sysid.model.trajectory import Trajectory
+from sysid.model.trajectory import Trajectory, TrajectoryLike, as_trajectory
 from sysid.model.trajectory_csv import match_robot
 from sysid.pipeline.drive_envelope import Envelope, Ramp, check_envelope, plan_ramp
 from sysid.pipeline.drive_session import Monitor, TraceWriter
@@ -221,7 +221,7 @@ class _Plan:
 
 def record_drives(
     robot: RobotSpec,
-    trajectory: Trajectory,
+    trajectory: TrajectoryLike,
     drives: DrivesSpec,
     output: str | Path,
     *,
@@ -248,7 +248,7 @@ def record_drives(
     from sysid.atomic import check_output
 
     output = Path(output)
-    trajectory = match_robot(trajectory, robot)
+    trajectory = match_robot(as_trajectory(trajectory), robot)
     drives = drives.for_joints(robot.joints)
     if any(d.mode != "csp" for d in drives.drives):
         raise InputError(f"{drives.source or 'drives'}: mode cst is mapped and checked, but recording runs in csp "
@@ -364,9 +364,10 @@ class _Session:
                 self.monitor.begin_cycle()
                 master.sync(self.cycle)
                 link.wait_replies(self.monitor.complete, 0.6 * self.period)
-                reason = self.monitor.check(deadline, phase != "enable")
-                if not reason and missed_run >= self.drives.max_missed_sync:
-                    reason = f"missed {missed_run} SYNC deadlines in a row (limit {self.drives.max_missed_sync})"
+                reason = self.monitor.check(deadline, phase == "motion")
+                if missed_run >= self.drives.max_missed_sync:
+                    reason = "; ".join(r for r in (f"missed {missed_run} SYNC deadlines in a row (limit "
+                                                   f"{self.drives.max_missed_sync})", reason) if r)
                 missed_run = 0
             except KeyboardInterrupt:
                 reason = "interrupted (Ctrl-C)"

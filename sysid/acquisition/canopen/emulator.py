@@ -39,7 +39,7 @@ from sysid.acquisition.plant import SimulatedRobot
 from sysid.errors import InputError
 from sysid.model.drives_yaml import DrivesSpec
 
-__all__ = ["Injection", "EmulatedDrives", "eds_path", "load_eds"]
+__all__ = ["Injection", "EmulatedDrives", "eds_path", "load_eds", "parse_injections"]
 
 _FORMATS = {(8, True): "b", (8, False): "B", (16, True): "h", (16, False): "H", (32, True): "i", (32, False): "I"}
 
@@ -87,6 +87,38 @@ class Injection:
             raise InputError(f"--inject {self.kind}: expected a time T >= 0 s, got {self.time!r}")
         if self.kind == "drop-sync" and self.count < 1:
             raise InputError(f"--inject drop-sync:{self.count}: expected N >= 1 SYNC periods")
+
+
+def parse_injections(texts: list[str] | tuple[str, ...] | None, joints: tuple[str, ...],
+                     duration: float) -> tuple[Injection, ...]:
+    """``--inject`` values: ``fault:JOINT@T``, ``heartbeat-loss:JOINT@T``, ``drop-sync:N[@T]`` (T [s] of
+    trajectory time; drop-sync defaults to the trajectory's middle).
+
+    Raises:
+        InputError: a malformed value or an unknown joint.
+    """
+    out = []
+    for text in texts or ():
+        kind, _, rest = text.partition(":")
+        what, _, when = rest.partition("@")
+        try:
+            t = float(when) if when else (0.5 * duration if kind == "drop-sync" else math.nan)
+        except ValueError:
+            t = math.nan
+        if kind == "drop-sync":
+            try:
+                count = int(what)
+            except ValueError:
+                raise InputError(f"--inject {text}: expected drop-sync:N[@T] with N periods, e.g. drop-sync:5") from None
+            out.append(Injection(kind, t, "", count))
+            continue
+        if kind not in ("fault", "heartbeat-loss") or not what or math.isnan(t):
+            raise InputError(f"--inject {text}: expected fault:JOINT@T, heartbeat-loss:JOINT@T or drop-sync:N[@T] "
+                             "(T in seconds of trajectory time)")
+        if what not in joints:
+            raise InputError(f"--inject {text}: {what!r} is not a recorded joint; use one of {list(joints)}")
+        out.append(Injection(kind, t, what))
+    return tuple(out)
 
 
 class _Drive:
