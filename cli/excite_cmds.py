@@ -62,6 +62,10 @@ def excite(
         "chain move, the candidate with the best-conditioned payload columns is kept (--periods default 2).")]
     = None,
     # --- end issue 18 ---
+    fmt: Annotated[str, typer.Option(
+        "--format", help="csv (traj.csv + traj.json), or ros2: also a FollowJointTrajectory goal (STEM.goal.yaml "
+        "for ros2 action send_goal), a JointTrajectory MCAP (STEM.ros2.mcap) and a joint_trajectory_controller "
+        "snippet (STEM.controller.yaml).")] = "csv",
     json_out: JsonOpt = False,
 ) -> None:
     """Design an excitation trajectory that starts and ends at rest within the robot's limits."""
@@ -73,9 +77,19 @@ def excite(
 
     check_output(output, example="traj.csv")
     check_output(output.with_suffix(".json"))
+    if fmt not in ("csv", "ros2"):
+        from sysid.errors import InputError
+
+        raise InputError(f"--format {fmt!r}: expected csv or ros2")
+    for suffix in (".goal.yaml", ".ros2.mcap", ".controller.yaml") if fmt == "ros2" else ():
+        check_output(output.with_name(output.with_suffix("").name + suffix))
     if plot is not None:
         check_output(plot, option="--plot", example="traj.png")
     spec = load_robot_from_cli(robot, motors, joints, lock)
+    if payload is not None and fmt == "ros2":
+        from sysid.errors import InputError
+
+        raise InputError("--format ros2 writes a whole excitation; design the payload run as csv (no --format)")
     if payload is not None:  # issue 18
         from sysid.excitation.payload_excitation import excite_payload
 
@@ -105,12 +119,28 @@ def excite(
         sys.stderr.write(f"sysid: warning: written despite {line}\n")
     for line in result.clearance.lines() if result.clearance is not None else ():  # only with --force
         sys.stderr.write(f"sysid: warning: written despite collision {line}\n")
+    ros2 = _write_ros2(output) if fmt == "ros2" else None
     if json_out:
         print_json({**result.summary(), "output": str(output), "json": str(output.with_suffix(".json")),
-                    "plot": None if plot is None else str(plot)})
+                    "plot": None if plot is None else str(plot),
+                    **({"ros2": {"goal": str(ros2.goal), "mcap": str(ros2.mcap), "controller": str(ros2.controller),
+                                 "goal_points": ros2.goal_points, "goal_stride": ros2.goal_stride}} if ros2 else {})})
         return
     typer.echo(format_summary(result))
     typer.echo(f"wrote {output} and {output.with_suffix('.json')}" + (f" and {plot}" if plot else ""))
+    if ros2 is not None:
+        kept = "every knot" if ros2.goal_stride == 1 else f"one knot in {ros2.goal_stride}"
+        typer.echo(f"wrote {ros2.goal} ({ros2.goal_points} points, {kept}), {ros2.mcap} (every knot) and "
+                   f"{ros2.controller}")
+
+
+def _write_ros2(output: Path):
+    """The ROS 2 files of the trajectory just written (read back from its CSV)."""
+    from sysid.dataset.ros2_trajectory import write_ros2_trajectory
+    from sysid.model.trajectory import as_trajectory
+
+    traj = as_trajectory(output)
+    return write_ros2_trajectory(output.with_suffix(""), traj.joints, traj.t, traj.q, traj.dq, traj.ddq)
 
 
 def register(app: typer.Typer) -> None:
