@@ -49,6 +49,9 @@ def import_(
     effort_unit: EffortUnitOpt = None,
     stamp: StampOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No notes or summary on stderr.")] = False,
+    drives: Annotated[Path | None, typer.Option(
+        "--drives", help="drives.yaml: SRC is a CAN trace (.asc, .blf, candump .log) of CiA 402 drives mapped as "
+        "sysid record --drives maps them; its PDOs are decoded into the dataset.")] = None,
     json_out: JsonOpt = False,
 ) -> None:
     """Import a ROS 2 bag or a CSV log: match joints, check plausibility, drop repeats and stale rows, resample
@@ -58,6 +61,9 @@ def import_(
     from sysid.atomic import check_output
 
     check_output(output, inputs=(src,), example="dataset.mcap")
+    if drives is not None:
+        _import_trace(src, output, drives, load_robot_from_cli(robot, motors, joints, lock), quiet, json_out)
+        return
     log = log_mapping_from_cli(locals(), velocity_param="velocity")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     result = import_to_file(src, output, spec, mapping=log)
@@ -71,6 +77,20 @@ def import_(
     ds = result.dataset
     typer.echo(f"wrote {result.output}: {ds.n_samples} samples x {ds.n_joints} joints at "
                f"{ds.metadata['rate_hz']:.6g} Hz, {ds.metadata['measured']} measured")
+
+
+def _import_trace(src: Path, output: Path, drives: Path, spec, quiet: bool, json_out: bool) -> None:
+    """``import --drives``: decode a CAN trace."""
+    from sysid.acquisition.canopen.trace import import_trace
+    from sysid.model.drives_yaml import load_drives
+
+    result = import_trace(src, spec, load_drives(drives), output)
+    if json_out:
+        print_json(result.as_dict())
+        return
+    ds = result.dataset
+    typer.echo(f"wrote {result.output}: {ds.n_samples} samples x {ds.n_joints} joints from {result.frames} CAN "
+               f"frames ({result.syncs} SYNC)")
 
 
 def register(app: typer.Typer) -> None:

@@ -69,16 +69,16 @@ class RehearsalOptions:
     Attributes:
         sim: the simulated plant (seeds, truth, sensors; its log rate is the SYNC rate).
         start: the arm's pose before the run: ``home`` (0 rad, or the middle of a range
-            without 0) or ``trajectory`` (the trajectory's start: no ramp).
+            without 0), ``trajectory`` (the trajectory's start: no ramp), or an (n,) pose [rad].
         injections: faults to inject.
     """
 
     sim: SimSettings = field(default_factory=SimSettings)
-    start: str = "home"
+    start: str | tuple[float, ...] = "home"
     injections: tuple[Injection, ...] = ()
 
     def __post_init__(self) -> None:
-        if self.start not in ("home", "trajectory"):
+        if isinstance(self.start, str) and self.start not in ("home", "trajectory"):
             raise InputError(f"--rehearse-start {self.start!r}: expected home or trajectory")
 
 
@@ -95,6 +95,7 @@ class DriveRecordSummary:
         missed_sync: SYNC deadlines missed in all.
         nodes: what each drive reported. envelope: the checked envelope.
         frames: CAN frames logged. can_log: trace written, or None.
+        trajectory_start: dataset time [s] of the trajectory's first knot (nan if never reached).
     """
 
     path: Path
@@ -112,6 +113,7 @@ class DriveRecordSummary:
     envelope: Envelope
     frames: int
     can_log: Path | None
+    trajectory_start: float = math.nan
 
     @property
     def completed(self) -> bool:
@@ -132,6 +134,7 @@ class DriveRecordSummary:
                 "duration_s": self.duration, "bus_time_s": self.bus_time, "wall_time_s": self.wall_time,
                 "realtime_factor": self.realtime_factor, "can_frames": self.frames,
                 "can_log": None if self.can_log is None else str(self.can_log),
+                "trajectory_start_s": None if math.isnan(self.trajectory_start) else self.trajectory_start,
                 "nodes": [n.as_dict() for n in self.nodes], "envelope": self.envelope.as_dict()}
 
     def text(self) -> str:
@@ -170,7 +173,12 @@ def _emulate(link, robot: RobotSpec, trajectory: Trajectory, drives: DrivesSpec,
     rate = 1.0 / drives.sync_period
     settings = replace(options.sim, rate=rate, plant=replace(options.sim.plant, sensors=sensors))
     plant = make_plant(robot, settings)
-    start = trajectory.q[0].copy() if options.start == "trajectory" else _home(robot)
+    if isinstance(options.start, str):
+        start = trajectory.q[0].copy() if options.start == "trajectory" else _home(robot)
+    else:
+        start = np.asarray(options.start, dtype=float)
+        if start.shape != (robot.dof,):
+            raise InputError(f"rehearsal start pose: expected {robot.dof} angles, got {start.shape}")
     emulated = EmulatedDrives(plant, drives, scale, start, options.injections)
     emulated.attach(link.drive_network)
     link.drives = emulated
@@ -271,15 +279,16 @@ def record_drives(
         with DatasetWriter(output, robot.joints, meta) as writer:
             session.run(writer)
     finally:
-        link.close()
         if trace is not None:
+            trace.write(link.log.take())  # frames of a set-up that failed before the cycle
             trace.close()
+        link.close()
     return DriveRecordSummary(
         path=output, joints=tuple(robot.joints), rehearsal=rehearse is not None, n_samples=session.samples,
         periods=session.cycle, duration=session.duration, wall_time=time.perf_counter() - start_wall,
         bus_time=link.clock.t, stop=session.stop, stop_time=session.stop_time, missed_sync=session.missed_total,
         nodes=tuple(nodes), envelope=envelope, frames=session.frames,
-        can_log=None if can_log is None else Path(can_log))
+        can_log=None if can_log is None else Path(can_log), trajectory_start=session.trajectory_start)
 
 
 class _Session:
@@ -303,6 +312,7 @@ class _Session:
         self.stop_time = math.nan
         self.duration = 0.0
         self.plan: _Plan | None = None
+        self.trajectory_start = math.nan
         self.targets = scale.counts(measured)
 
     # ------------------------------------------------------------------ output
@@ -403,11 +413,14 @@ class _Session:
             master.command(cw, self.targets)
             self._drain(writer, handle)
             self.cycle += 1
+        self.cycle += 1  # SYNC periods run, the last one included
         master.command(c.CW_DISABLE_VOLTAGE, self.targets)
         master.nmt(0x80)
         link.wait_replies(lambda: True, 0.0)
         self._drain(writer, handle)
         self._write(writer, self.decoder.finish())
+        if self.plan is not None and self.decoder.t_origin is not None:
+            self.trajectory_start = self.plan.t_zero - self.decoder.t_origin
         if self.plan is not None:
             end = self.stop_time if self.stop else self.trajectory.duration
             self.duration = max(0.0, min(end, self.trajectory.duration))

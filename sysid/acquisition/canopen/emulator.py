@@ -197,6 +197,7 @@ class EmulatedDrives:
         for i, d in enumerate(drives.drives):
             node = canopen.LocalNode(d.node_id, od)
             node._write_callbacks.remove(node.nmt.on_write)  # heartbeats run on the bus clock, not a thread
+            node.add_read_callback(self._live(i))
             node.set_data(0x1018, 4, struct.pack("<I", 0x1000 + d.node_id))
             self.drives.append(_Drive(node, i))
         self.injections = tuple(i for i in injections if i.kind != "drop-sync")
@@ -222,6 +223,22 @@ class EmulatedDrives:
         # a drive watches SYNC with the drives file's max_missed_sync (a real drive: its SYNC/RPDO timeout)
         self.sync_timeout = drives.max_missed_sync * drives.sync_period + 0.5 * plant.dt
         self.network = None
+
+    def _live(self, i: int):
+        """SDO reads of the process values answer with the drive's state now."""
+        def read(index: int, subindex: int, od) -> int | None:
+            if index == 0x6041:
+                return self.drives[i].statusword
+            if index == 0x6064:
+                return int(self.scale.counts(self._measured_q())[i])
+            if index == 0x6061:
+                return self.spec.drives[i].mode_code
+            return None
+        return read
+
+    def _measured_q(self) -> np.ndarray:
+        """Encoder positions now [rad] (the plant's quantisation)."""
+        return self.plant._encoder(self.plant.state[0])
 
     # ------------------------------------------------------------------ wiring
     def attach(self, network) -> None:
