@@ -12,7 +12,10 @@ the previous current one the start of the period's line), so ``q_ref(t_k)`` is t
 activated at the previous SYNC and ``dq_ref(t_k)`` the slope to the one activated now. A
 period is kept when every drive answered and every drive is powered ("operation enabled"
 or "quick stop active"): samples with a drive off (before enabling, after a fault) carry no
-torque and are left out. Times are counted from the first frame seen.
+torque and are left out. The samples are the first unbroken run of kept periods: after a
+period that is not kept, or a SYNC that never came, nothing more is (a fit needs a uniform
+grid; every frame stays in the recording's ``/can/frames``). Times are counted from the
+first frame seen.
 """
 
 from __future__ import annotations
@@ -89,6 +92,8 @@ class CycleDecoder:
         self._cycle = -1
         self._last_counter: int | None = None
         self.syncs = 0
+        self.kept = 0
+        self.ended = False  # the run of kept periods is over
 
     def _activate(self) -> None:
         self._p_prev, self._p_cur = self._p_cur.copy(), self._p_next.copy()
@@ -96,11 +101,14 @@ class CycleDecoder:
     def _close(self) -> Samples | None:
         cyc = self._open
         self._open = None
-        if cyc is None or not (cyc["tp1"].all() and cyc["tp2"].all()):
+        if cyc is None:
             return None
         sw = cyc["sw"]
-        if not all(c.is_enabled(s) or c.is_quick_stop(s) for s in sw):
+        keep = bool(cyc["tp1"].all() and cyc["tp2"].all()) and all(c.is_enabled(s) or c.is_quick_stop(s) for s in sw)
+        if not keep or self.ended:
+            self.ended = self.ended or self.kept > 0
             return None
+        self.kept += 1
         q_prev, q_cur = self.scale.q(cyc["p_prev"]), self.scale.q(cyc["p_cur"])
         one = lambda a: a[None, :]  # noqa: E731
         return Samples(np.array([cyc["t"]]), np.array([cyc["cycle"]]), one(self.scale.q(cyc["pos"])),
@@ -111,9 +119,12 @@ class CycleDecoder:
         done = self._close()
         counter = data[0] if len(data) else None
         if counter is not None and self._last_counter is not None:
-            self._cycle += (counter - self._last_counter) % c.SYNC_OVERFLOW or c.SYNC_OVERFLOW
+            step = (counter - self._last_counter) % c.SYNC_OVERFLOW or c.SYNC_OVERFLOW
         else:
-            self._cycle += 1
+            step = 1
+        self._cycle += step
+        if step > 1 and self.kept:
+            self.ended = True  # a SYNC period was lost: the grid breaks here
         self._last_counter = counter
         self.syncs += 1
         self._activate()
