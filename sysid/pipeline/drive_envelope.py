@@ -9,7 +9,7 @@ run could not follow safely, before the bus is even opened:
   with friction and armature);
 - predicted current ``|τ| / (N·K)`` against each motor's current limit;
 - rest at both ends (the ramps in and out are rest-to-rest);
-- the bus load of one SYNC period at the drives file's bitrate.
+- the bus load of one SYNC period at the drives file's bitrate (SYNC, RPDO1-2, TPDO1-2).
 
 :func:`plan_ramp` is the bounded minimum-jerk move from the measured pose to the trajectory's
 start (:func:`sysid.kinematics.minjerk.minjerk_profile`): its duration keeps the peak speed
@@ -65,9 +65,9 @@ class Envelope:
 
 
 def bus_load(drives: DrivesSpec) -> float:
-    """Fraction of the bus one SYNC period needs: SYNC, RPDO1, TPDO1, TPDO2 of every drive (worst-case stuffing)."""
+    """Fraction of the bus one SYNC period needs: SYNC, RPDO1-2, TPDO1-2 of every drive (worst-case stuffing)."""
     n = len(drives.drives)
-    bits = frame_bits(1) + n * (2 * frame_bits(6) + frame_bits(8))
+    bits = frame_bits(1) + n * (2 * frame_bits(6) + frame_bits(8) + frame_bits(4))
     bits += n * frame_bits(1) * drives.sync_period / drives.heartbeat_producer
     return bits / (drives.bus.bitrate * drives.sync_period)
 
@@ -133,12 +133,12 @@ class Ramp:
     goal: np.ndarray
     duration: float
 
-    def sample(self, t: float) -> np.ndarray:
-        """(n,) position [rad] at time t [s] after the move's start (clamped)."""
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(position [rad], velocity [rad/s]), each (n,), at time t [s] after the move's start (clamped)."""
         if self.duration <= 0:
-            return self.goal.copy()
-        q, _, _ = minjerk_profile(self.start, self.goal, self.duration, np.array([t]))
-        return q[0]
+            return self.goal.copy(), np.zeros_like(self.goal)
+        q, dq, _ = minjerk_profile(self.start, self.goal, self.duration, np.array([t]))
+        return q[0], dq[0]
 
 
 def plan_ramp(robot: RobotSpec, start: np.ndarray, goal: np.ndarray, fraction: float = 0.25,

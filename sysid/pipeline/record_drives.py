@@ -219,12 +219,15 @@ class _Plan:
         self.t_end = self.t_zero + trajectory.duration
         self.t0 = float(trajectory.t[0])
 
-    def q(self, t_bus: float) -> np.ndarray:
+    def state(self, t_bus: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q [rad], dq [rad/s]) (n,) at bus time t_bus."""
         if t_bus < self.t_zero:
             return self.ramp.sample(t_bus - (self.t_zero - self.ramp.duration))
-        s = min(t_bus - self.t_zero, self.trajectory.duration)
-        q, _, _ = self.trajectory.sample(np.array([self.t0 + s]))
-        return q[0]
+        s = t_bus - self.t_zero
+        if s >= self.trajectory.duration:
+            return self.trajectory.q[-1].copy(), np.zeros(self.trajectory.q.shape[1])
+        q, dq, _ = self.trajectory.sample(np.array([self.t0 + s]))
+        return q[0], dq[0]
 
 
 def record_drives(
@@ -314,6 +317,7 @@ class _Session:
         self.plan: _Plan | None = None
         self.trajectory_start = math.nan
         self.targets = scale.counts(measured)
+        self.velocities = np.zeros(len(measured), dtype=np.int64)
 
     # ------------------------------------------------------------------ output
     def _drain(self, writer: DatasetWriter, handle: int) -> None:
@@ -410,11 +414,11 @@ class _Session:
                 break
             elif done:
                 phase = "disable"
-            master.command(cw, self.targets)
+            master.command(cw, self.targets, self.velocities)
             self._drain(writer, handle)
             self.cycle += 1
         self.cycle += 1  # SYNC periods run, the last one included
-        master.command(c.CW_DISABLE_VOLTAGE, self.targets)
+        master.command(c.CW_DISABLE_VOLTAGE, self.targets, np.zeros_like(self.targets))
         master.nmt(0x80)
         link.wait_replies(lambda: True, 0.0)
         self._drain(writer, handle)
@@ -427,6 +431,7 @@ class _Session:
 
     def _command(self, phase: str, step: int, deadline: float) -> tuple[int, bool]:
         """(controlword, trajectory finished) for this period; updates the targets."""
+        self.velocities = np.zeros(len(self.targets), dtype=np.int64)
         if phase == "enable":
             return _ENABLE_STEPS[step][0], False
         if phase == "stopping":
@@ -434,5 +439,6 @@ class _Session:
         if phase == "disable":
             return c.CW_DISABLE_VOLTAGE, False
         ahead = deadline + 2 * self.period  # the drives reach a target two periods after it is sent
-        self.targets = self.scale.counts(self.plan.q(ahead))
+        q, dq = self.plan.state(ahead)
+        self.targets, self.velocities = self.scale.counts(q), self.scale.velocity(dq)
         return c.CW_ENABLE, deadline >= self.plan.t_end + _HOLD_END

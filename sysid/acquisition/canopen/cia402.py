@@ -7,6 +7,8 @@ from their object dictionaries:
 RPDO1    0x6040 controlword (16), 0x607A target    COB-ID 0x200 + node, event-driven (255): the
          position (32)                             controlword acts on reception, the target at
                                                    the next SYNC
+RPDO2    0x60B1 velocity offset (32): the target's COB-ID 0x300 + node, event-driven (255), taken
+         velocity (feed-forward)                   with the target at the next SYNC
 TPDO1    0x6041 statusword (16), 0x6064 position   COB-ID 0x180 + node, on every SYNC (type 1)
          actual value (32)
 TPDO2    0x606C velocity actual value (32), the    COB-ID 0x280 + node, on every SYNC (type 1)
@@ -31,8 +33,8 @@ from sysid.model.drives_yaml import DriveSpec
 __all__ = [
     "CW_SHUTDOWN", "CW_SWITCH_ON", "CW_ENABLE", "CW_QUICK_STOP", "CW_DISABLE_VOLTAGE", "CW_FAULT_RESET",
     "SW_FOLLOWING_ERROR", "SW_FAULT", "SW_WARNING", "VELOCITY_MILLI_RPM", "SYNC_ID", "SYNC_OVERFLOW",
-    "RPDO1", "TPDO1", "TPDO2", "EMCY", "HEARTBEAT", "state_of", "is_quick_stop", "is_enabled",
-    "JointScale", "pack_rpdo", "unpack_rpdo", "pack_tpdo1", "unpack_tpdo1", "pack_tpdo2", "unpack_tpdo2",
+    "RPDO1", "RPDO2", "TPDO1", "TPDO2", "EMCY", "HEARTBEAT", "state_of", "is_quick_stop", "is_enabled",
+    "JointScale", "pack_rpdo", "unpack_rpdo", "pack_rpdo2", "unpack_rpdo2", "pack_tpdo1", "unpack_tpdo1", "pack_tpdo2", "unpack_tpdo2",
     "mapping_entry",
 ]
 
@@ -53,9 +55,10 @@ VELOCITY_MILLI_RPM = 0xFDB44700
 SYNC_ID = 0x080
 #: The SYNC counter runs 1..240 (CiA 301, 0x1019).
 SYNC_OVERFLOW = 240
-RPDO1, TPDO1, TPDO2, EMCY, HEARTBEAT = 0x200, 0x180, 0x280, 0x080, 0x700
+RPDO1, RPDO2, TPDO1, TPDO2, EMCY, HEARTBEAT = 0x200, 0x300, 0x180, 0x280, 0x080, 0x700
 
 _RPDO = struct.Struct("<Hi")
+_RPDO2 = struct.Struct("<i")
 _TPDO1 = struct.Struct("<Hi")
 _TPDO2 = struct.Struct("<ii")
 
@@ -98,6 +101,16 @@ def pack_rpdo(controlword: int, target: int) -> bytes:
 def unpack_rpdo(data: bytes) -> tuple[int, int]:
     """(controlword, target counts) of RPDO1 bytes."""
     return _RPDO.unpack(bytes(data[:6]))
+
+
+def pack_rpdo2(velocity: int) -> bytes:
+    """RPDO2 bytes (velocity offset, milli-rpm)."""
+    return _RPDO2.pack(velocity)
+
+
+def unpack_rpdo2(data: bytes) -> int:
+    """Velocity offset [milli-rpm] of RPDO2 bytes."""
+    return _RPDO2.unpack(bytes(data[:4]))[0]
 
 
 def pack_tpdo1(statusword: int, position: int) -> bytes:

@@ -6,10 +6,10 @@ so a trace of a run and the run's own recording hold the same samples.
 
 A SYNC frame opens a period; the TPDO1 (statusword, position) and TPDO2 (velocity,
 current) of every drive that follow it, before the next SYNC, are that period's sample,
-timed at the SYNC. The reference is what the drives interpolate: the RPDO1 targets mirrored
-as the drives activate them (at each SYNC the latest received target becomes current and
-the previous current one the start of the period's line), so ``q_ref(t_k)`` is the target
-activated at the previous SYNC and ``dq_ref(t_k)`` the slope to the one activated now. A
+timed at the SYNC. The reference is what the drives interpolate: the RPDO1 targets and
+RPDO2 velocity offsets mirrored as the drives activate them (at each SYNC the latest
+received pair becomes current and the previous current one the start of the period's
+curve), so ``q_ref(t_k)``, ``dq_ref(t_k)`` are the pair activated at the previous SYNC. A
 period is kept when every drive answered and every drive is powered ("operation enabled"
 or "quick stop active"): samples with a drive off (before enabling, after a fault) carry no
 torque and are left out. The samples are the first unbroken run of kept periods: after a
@@ -81,12 +81,16 @@ class CycleDecoder:
         self.period = drives.sync_period
         ids = [d.node_id for d in drives.drives]
         self._index = {**{c.TPDO1 + i: (1, k) for k, i in enumerate(ids)},
+                       **{c.RPDO2 + i: (3, k) for k, i in enumerate(ids)},
                        **{c.TPDO2 + i: (2, k) for k, i in enumerate(ids)},
                        **{c.RPDO1 + i: (0, k) for k, i in enumerate(ids)}}
         self.t_origin: float | None = None
         self._p_prev = np.zeros(self.n, dtype=np.int64)
         self._p_cur = np.zeros(self.n, dtype=np.int64)
         self._p_next = np.zeros(self.n, dtype=np.int64)
+        self._v_prev = np.zeros(self.n, dtype=np.int64)
+        self._v_cur = np.zeros(self.n, dtype=np.int64)
+        self._v_next = np.zeros(self.n, dtype=np.int64)
         self._seen_target = np.zeros(self.n, dtype=bool)
         self._open: dict | None = None
         self._cycle = -1
@@ -97,6 +101,7 @@ class CycleDecoder:
 
     def _activate(self) -> None:
         self._p_prev, self._p_cur = self._p_cur.copy(), self._p_next.copy()
+        self._v_prev, self._v_cur = self._v_cur.copy(), self._v_next.copy()
 
     def _close(self) -> Samples | None:
         cyc = self._open
@@ -109,11 +114,10 @@ class CycleDecoder:
             self.ended = self.ended or self.kept > 0
             return None
         self.kept += 1
-        q_prev, q_cur = self.scale.q(cyc["p_prev"]), self.scale.q(cyc["p_cur"])
         one = lambda a: a[None, :]  # noqa: E731
         return Samples(np.array([cyc["t"]]), np.array([cyc["cycle"]]), one(self.scale.q(cyc["pos"])),
-                       one(self.scale.dq(cyc["vel"])), one(self.scale.current(cyc["ma"])), one(q_prev),
-                       one((q_cur - q_prev) / self.period), one(sw.copy()))
+                       one(self.scale.dq(cyc["vel"])), one(self.scale.current(cyc["ma"])),
+                       one(self.scale.q(cyc["p_prev"])), one(self.scale.dq(cyc["v_prev"])), one(sw.copy()))
 
     def _sync(self, t: float, data: bytes) -> Samples | None:
         done = self._close()
@@ -132,7 +136,7 @@ class CycleDecoder:
         self._open = {"t": t - self.t_origin, "cycle": self._cycle, "tp1": np.zeros(n, dtype=bool),
                       "tp2": np.zeros(n, dtype=bool), "sw": np.zeros(n, dtype=np.int64),
                       "pos": np.zeros(n, dtype=np.int64), "vel": np.zeros(n, dtype=np.int64),
-                      "ma": np.zeros(n, dtype=np.int64), "p_prev": self._p_prev.copy(), "p_cur": self._p_cur.copy()}
+                      "ma": np.zeros(n, dtype=np.int64), "p_prev": self._p_prev.copy(), "v_prev": self._v_prev.copy()}
         return done
 
     def feed(self, frames: CanFrames) -> Samples:
@@ -154,6 +158,8 @@ class CycleDecoder:
             which, j = kind
             if which == 0 and len(data) >= 6:
                 self._p_next[j] = c.unpack_rpdo(data)[1]
+            elif which == 3 and len(data) >= 4:
+                self._v_next[j] = c.unpack_rpdo2(data)
             elif self._open is not None and which == 1 and len(data) >= 6:
                 self._open["sw"][j], self._open["pos"][j] = c.unpack_tpdo1(data)
                 self._open["tp1"][j] = True

@@ -9,9 +9,10 @@ are coupled), stepped at its driver rate on the bus's own clock:
 
 - at SYNC k (time t_k) the drive activates the target P_k received since SYNC k-1, runs its
   first tick of the period and sends TPDO1/TPDO2 with the values measured at t_k;
-- over [t_k, t_k+1) its position reference moves linearly from P_k-1 to P_k (cyclic
-  synchronous position with linear interpolation: one period of delay, the master sends
-  targets one period ahead), with velocity and acceleration feed-forward from the slopes;
+- over [t_k, t_k+1) its position reference follows the cubic Hermite curve from (P_k-1,
+  V_k-1) to (P_k, V_k), V the velocity offsets 0x60B1 sent with the targets (cyclic
+  synchronous position with one period of delay: the master sends targets ahead), with the
+  curve's velocity and acceleration as the position loop's feed-forward;
 - a quick stop (controlword 0x0002, acted on at reception) or a fault ramps the reference
   to rest at the quick-stop deceleration 0x6085 and holds it; a following error beyond
   0x6065 is a fault (statusword bit 13, EMCY 0x8611);
@@ -207,7 +208,6 @@ class EmulatedDrives:
         self.r = self.q_hold.copy()  # reference now [rad]
         self.v = np.zeros(self.n)  # reference velocity [rad/s]
         self.a = np.zeros(self.n)
-        self.slope_prev = np.zeros(self.n)
         self.decel = np.full(self.n, 1.0)  # [rad/s²] until the master writes 0x6085
         self.window = np.full(self.n, np.inf)  # [rad] until the master writes 0x6065
         self.enabled = np.zeros(self.n, dtype=bool)
@@ -215,6 +215,10 @@ class EmulatedDrives:
         self.p_prev = scale.counts(self.q_hold)
         self.p_cur = self.p_prev.copy()
         self.p_next = self.p_prev.copy()
+        self.v_prev = np.zeros(self.n, dtype=np.int64)  # velocity offsets [milli-rpm] of the targets
+        self.v_cur = np.zeros(self.n, dtype=np.int64)
+        self.v_next = np.zeros(self.n, dtype=np.int64)
+        self.by_node = {d.node_id: i for i, d in enumerate(drives.drives)}
         self.t_act = 0.0
         self.current_sum = np.zeros(self.n)
         self.current_ticks = 0
@@ -247,6 +251,7 @@ class EmulatedDrives:
         for d in self.drives:
             network.add_node(d.node)
             network.subscribe(c.RPDO1 + d.node.id, self._on_rpdo)
+            network.subscribe(c.RPDO2 + d.node.id, self._on_rpdo)
         network.subscribe(0, self._on_nmt)
         network.subscribe(c.SYNC_ID, self._on_sync)
         network.subscribe(c.HEARTBEAT + MASTER_ID, self._on_master_heartbeat)
@@ -293,8 +298,8 @@ class EmulatedDrives:
             i = d.index
             held = self.scale.counts(self.r)[i]  # the reference the drive holds: no jump on enable
             self.p_prev[i] = self.p_cur[i] = self.p_next[i] = held
+            self.v_prev[i] = self.v_cur[i] = self.v_next[i] = 0
             self.v[i], self.a[i] = 0.0, 0.0
-            self.slope_prev[i] = 0.0
             rpm_s = int.from_bytes(d.node.get_data(0x6085, 0), "little")
             self.decel[i] = rpm_s * 2.0 * math.pi / 60.0 * 1000.0 / self.scale.k_vel[i]
             self.window[i] = int.from_bytes(d.node.get_data(0x6065, 0), "little") / self.scale.k_pos[i]
@@ -315,7 +320,7 @@ class EmulatedDrives:
         d.node.emcy.send(code, 0x01)
 
     def _on_rpdo(self, can_id: int, data: bytes, timestamp: float) -> None:
-        d = self.drives[[x.node.id for x in self.drives].index(can_id - c.RPDO1)]
+        d = self.drives[self.by_node[(can_id & 0x7F)]]
         for cob, objects, layout in d.rx:
             if cob != can_id or len(data) < layout.size:
                 continue
@@ -324,20 +329,25 @@ class EmulatedDrives:
                     self._controlword(d, value)
                 elif idx == 0x607A:
                     self.p_next[d.index] = value
+                elif idx == 0x60B1:
+                    self.v_next[d.index] = value
 
     # ------------------------------------------------------------------ physics
     def _reference(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        dt = self.plant.dt
-        t = self.plant.time
-        q0, q1 = self.scale.q(self.p_prev), self.scale.q(self.p_cur)
-        slope = (q1 - q0) / self.period
+        dt, T = self.plant.dt, self.period
+        x = (self.plant.time - self.t_act) / T  # position in the period, 0..1
+        p0, p1 = self.scale.q(self.p_prev), self.scale.q(self.p_cur)
+        m0, m1 = self.scale.dq(self.v_prev) * T, self.scale.dq(self.v_cur) * T
+        x2, x3 = x * x, x * x * x
+        r = (2 * x3 - 3 * x2 + 1) * p0 + (x3 - 2 * x2 + x) * m0 + (3 * x2 - 2 * x3) * p1 + (x3 - x2) * m1
+        v = ((6 * x2 - 6 * x) * p0 + (3 * x2 - 4 * x + 1) * m0 + (6 * x - 6 * x2) * p1 + (3 * x2 - 2 * x) * m1) / T
+        a = ((12 * x - 6) * p0 + (6 * x - 4) * m0 + (6 - 12 * x) * p1 + (6 * x - 2) * m1) / T**2
         enabled, stopping = self.enabled, self.stopping
-        self.r = np.where(enabled, q0 + slope * (t - self.t_act), self.r)
-        self.a = np.where(enabled, (slope - self.slope_prev) / self.period, 0.0)
         speed = np.maximum(np.abs(self.v) - self.decel * dt, 0.0)
         v_stop = np.copysign(speed, self.v)
-        self.v = np.where(enabled, slope, np.where(stopping, v_stop, 0.0))
-        self.r = np.where(stopping, self.r + self.v * dt, self.r)
+        self.r = np.where(enabled, r, np.where(stopping, self.r + v_stop * dt, self.r))
+        self.v = np.where(enabled, v, np.where(stopping, v_stop, 0.0))
+        self.a = np.where(enabled, a, 0.0)
         return self.r.copy(), self.v.copy(), self.a.copy()
 
     def _refresh(self) -> None:
@@ -396,9 +406,8 @@ class EmulatedDrives:
     def _on_sync(self, can_id: int, data: bytes, timestamp: float) -> None:
         self.advance_to(timestamp)
         self.last_sync = timestamp
-        self.slope_prev = np.where(self.enabled, (self.scale.q(self.p_cur) - self.scale.q(self.p_prev)) / self.period,
-                                   0.0)
         self.p_prev, self.p_cur = self.p_cur.copy(), self.p_next.copy()
+        self.v_prev, self.v_cur = self.v_cur.copy(), self.v_next.copy()
         self.t_act = timestamp
         averaged = self.current_sum / max(self.current_ticks, 1)
         meas = self._tick()

@@ -5,7 +5,7 @@
 set the mode (0x6060), the velocity unit (0x60A9 = 10⁻³ rpm), the heartbeats (0x1017, and
 0x1016 watching the master) and the SYNC period (0x1006); map RPDO1, TPDO1 and TPDO2 (the
 layout of :mod:`.cia402`: each PDO disabled, its mapping cleared, written, counted, its
-transmission type set, then enabled); write the limits (software position limits 0x607D,
+transmission type set, then enabled; RPDO2 carries the velocity offset 0x60B1); write the limits (software position limits 0x607D,
 following-error window 0x6065, max motor speed 0x6080, quick-stop deceleration 0x6085);
 read the measured position (0x6064). :class:`Master` then sends SYNC (with the 1..240
 counter), RPDO1 (controlword and target), its heartbeat and NMT commands.
@@ -134,7 +134,7 @@ def configure(network, drives: DrivesSpec, scale: JointScale, limits: DriveLimit
         target = (0x6071, 0, 16) if d.mode == "cst" else (0x607A, 0, 32)
         _map(node, 0x1400, 0x1600, c.RPDO1 + d.node_id, [c.mapping_entry(0x6040, 0, 16), c.mapping_entry(*target)],
              255, d.joint)
-        _write(node, 0x1401, 1, "<I", 0x80000000 | (0x300 + d.node_id), d.joint)
+        _map(node, 0x1401, 0x1601, c.RPDO2 + d.node_id, [c.mapping_entry(0x60B1, 0, 32)], 255, d.joint)
         _map(node, 0x1800, 0x1A00, c.TPDO1 + d.node_id, [c.mapping_entry(0x6041, 0, 16), c.mapping_entry(0x6064, 0, 32)],
              1, d.joint)
         _map(node, 0x1801, 0x1A01, c.TPDO2 + d.node_id,
@@ -179,10 +179,12 @@ class Master:
         """SYNC with the counter byte of period ``cycle`` (1..240)."""
         self.network.send_message(c.SYNC_ID, bytes([cycle % c.SYNC_OVERFLOW + 1]))
 
-    def command(self, controlwords: np.ndarray | int, targets: np.ndarray) -> None:
-        """RPDO1 to every drive: controlword(s) and target counts (n,)."""
+    def command(self, controlwords: np.ndarray | int, targets: np.ndarray, velocities: np.ndarray) -> None:
+        """RPDO2 then RPDO1 to every drive: velocity offsets [milli-rpm], controlword(s) and target counts (n,)."""
         cws = np.broadcast_to(np.asarray(controlwords, dtype=np.int64), (len(self.ids),))
-        for node_id, cw, target in zip(self.ids, cws.tolist(), np.asarray(targets).tolist()):
+        for node_id, cw, target, velocity in zip(self.ids, cws.tolist(), np.asarray(targets).tolist(),
+                                                 np.asarray(velocities).tolist()):
+            self.network.send_message(c.RPDO2 + node_id, c.pack_rpdo2(velocity))
             self.network.send_message(c.RPDO1 + node_id, c.pack_rpdo(cw, target))
 
     def heartbeat(self) -> None:
