@@ -234,6 +234,14 @@ def _drive(joint: str, entry: Mapping[str, Any], where: str) -> DriveSpec:
               else _number(entry, "offset", where, 0.0))
     if "node_id" not in entry:
         raise _fail(where, "no node_id", "give the drive's CANopen node id (1..127)")
+    file = where.rsplit(": joints.", 1)[0]
+    try:
+        return _drive_spec(joint, entry, where, offset)
+    except InputError as exc:
+        raise InputError(f"{file}: {exc}") from None
+
+
+def _drive_spec(joint: str, entry: Mapping[str, Any], where: str, offset: float) -> DriveSpec:
     return DriveSpec(
         joint=str(joint), node_id=_integer(entry, "node_id", where, 0),
         counts_per_rev=_integer(entry, "counts_per_rev", where, 16384), sign=_integer(entry, "sign", where, 1),

@@ -202,7 +202,6 @@ class EmulatedDrives:
             node.set_data(0x1018, 4, struct.pack("<I", 0x1000 + d.node_id))
             self.drives.append(_Drive(node, i))
         self.injections = tuple(i for i in injections if i.kind != "drop-sync")
-        self.t_zero = math.inf
         plant.reset(np.asarray(q_start, dtype=float), hold=True)
         self.q_hold = np.asarray(q_start, dtype=float).copy()
         self.r = self.q_hold.copy()  # reference now [rad]
@@ -219,6 +218,10 @@ class EmulatedDrives:
         self.v_cur = np.zeros(self.n, dtype=np.int64)
         self.v_next = np.zeros(self.n, dtype=np.int64)
         self.by_node = {d.node_id: i for i, d in enumerate(drives.drives)}
+        self.cubic = np.zeros((4, self.n))
+        self._next_event = math.inf  # earliest heartbeat or watchdog deadline [s]
+        self._next_injection = math.inf
+        self._t_zero = math.inf
         self.t_act = 0.0
         self.current_sum = np.zeros(self.n)
         self.current_ticks = 0
@@ -267,11 +270,13 @@ class EmulatedDrives:
                 d.operational = True
                 producer = int.from_bytes(d.node.get_data(0x1017, 0), "little") * 1e-3
                 d.next_heartbeat = timestamp + producer if producer > 0 else math.inf
+                self._schedule()
             elif command in (0x02, 0x80, 0x81, 0x82):
                 d.operational = False
 
     def _on_master_heartbeat(self, can_id: int, data: bytes, timestamp: float) -> None:
         self.last_master_heartbeat = timestamp
+        self._schedule()
 
     # ------------------------------------------------------------------ state machine
     def _controlword(self, d: _Drive, cw: int) -> None:
@@ -304,6 +309,7 @@ class EmulatedDrives:
             self.decel[i] = rpm_s * 2.0 * math.pi / 60.0 * 1000.0 / self.scale.k_vel[i]
             self.window[i] = int.from_bytes(d.node.get_data(0x6065, 0), "little") / self.scale.k_pos[i]
             d.state = "operation enabled"
+            self._coefficients()
         self._refresh()
 
     def _begin_stop(self, d: _Drive, state: str) -> None:
@@ -333,30 +339,38 @@ class EmulatedDrives:
                     self.v_next[d.index] = value
 
     # ------------------------------------------------------------------ physics
+    def _coefficients(self) -> None:
+        """The period's Hermite curves as cubics in x = (t - t_act)/T: (4, n) [rad]."""
+        p0, p1 = self.scale.q(self.p_prev), self.scale.q(self.p_cur)
+        m0, m1 = self.scale.dq(self.v_prev) * self.period, self.scale.dq(self.v_cur) * self.period
+        self.cubic = np.stack([p0, m0, 3.0 * (p1 - p0) - 2.0 * m0 - m1, 2.0 * (p0 - p1) + m0 + m1])
+
     def _reference(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         dt, T = self.plant.dt, self.period
         x = (self.plant.time - self.t_act) / T  # position in the period, 0..1
-        p0, p1 = self.scale.q(self.p_prev), self.scale.q(self.p_cur)
-        m0, m1 = self.scale.dq(self.v_prev) * T, self.scale.dq(self.v_cur) * T
-        x2, x3 = x * x, x * x * x
-        r = (2 * x3 - 3 * x2 + 1) * p0 + (x3 - 2 * x2 + x) * m0 + (3 * x2 - 2 * x3) * p1 + (x3 - x2) * m1
-        v = ((6 * x2 - 6 * x) * p0 + (3 * x2 - 4 * x + 1) * m0 + (6 * x - 6 * x2) * p1 + (3 * x2 - 2 * x) * m1) / T
-        a = ((12 * x - 6) * p0 + (6 * x - 4) * m0 + (6 - 12 * x) * p1 + (6 * x - 2) * m1) / T**2
-        enabled, stopping = self.enabled, self.stopping
-        speed = np.maximum(np.abs(self.v) - self.decel * dt, 0.0)
-        v_stop = np.copysign(speed, self.v)
-        self.r = np.where(enabled, r, np.where(stopping, self.r + v_stop * dt, self.r))
-        self.v = np.where(enabled, v, np.where(stopping, v_stop, 0.0))
-        self.a = np.where(enabled, a, 0.0)
-        return self.r.copy(), self.v.copy(), self.a.copy()
+        c0, c1, c2, c3 = self.cubic
+        r = ((c3 * x + c2) * x + c1) * x + c0
+        v = ((3.0 * c3 * x + 2.0 * c2) * x + c1) / T
+        a = (6.0 * c3 * x + 2.0 * c2) / (T * T)
+        if self.stopping.any():
+            speed = np.maximum(np.abs(self.v) - self.decel * dt, 0.0)
+            v_stop = np.copysign(speed, self.v)
+            r = np.where(self.stopping, self.r + v_stop * dt, r)
+            v = np.where(self.stopping, v_stop, v)
+            a = np.where(self.stopping, 0.0, a)
+        held = ~(self.enabled | self.stopping)
+        if held.any():
+            r, v, a = np.where(held, self.r, r), np.where(held, 0.0, v), np.where(held, 0.0, a)
+        self.r, self.v = r, v
+        return r, v, a
 
     def _refresh(self) -> None:
         """The per-joint state masks after a state change."""
         self.enabled = np.array([d.state == "operation enabled" for d in self.drives])
         self.stopping = np.array([d.state in ("quick stop active", "fault") for d in self.drives])
+        self._schedule()
 
     def _tick(self):
-        self._inject(self.plant.time)
         q_ref, dq_ref, ddq_ref = self._reference()
         meas = self.plant.step(q_ref, dq_ref, ddq_ref)
         self.current_sum += meas.current
@@ -367,6 +381,8 @@ class EmulatedDrives:
         return meas
 
     def _inject(self, t: float) -> None:
+        pending = [self.t_zero + i.time for i in self.injections if t < self.t_zero + i.time - 1e-12]
+        self._next_injection = min(pending, default=math.inf)
         for inj in self.injections:
             if t < self.t_zero + inj.time - 1e-12:
                 continue
@@ -377,10 +393,31 @@ class EmulatedDrives:
             elif inj.kind == "heartbeat-loss":
                 d.heartbeat_lost = True
 
+    @property
+    def t_zero(self) -> float:
+        """Bus time [s] of trajectory time 0 (the injections' origin)."""
+        return self._t_zero
+
+    @t_zero.setter
+    def t_zero(self, value: float) -> None:
+        self._t_zero = value
+        self._next_injection = min((value + i.time for i in self.injections), default=math.inf)
+
+    def _schedule(self) -> None:
+        """The next time a heartbeat or a watchdog needs looking at."""
+        beats = [d.next_heartbeat for d in self.drives if d.operational and not d.heartbeat_lost]
+        watch = [self.last_master_heartbeat + self.spec.heartbeat_consumer, self.last_sync + self.sync_timeout] \
+            if self.enabled.any() else []
+        self._next_event = min(beats + watch, default=math.inf)
+
     def advance_to(self, t: float) -> None:
         """Run the ticks before bus time ``t`` and send the heartbeats due by then."""
         while self.plant.time < t - 1e-9:
-            self._heartbeats(self.plant.time)
+            now = self.plant.time
+            if now > self._next_event + 1e-9:
+                self._heartbeats(now)
+            if now >= self._next_injection - 1e-12:
+                self._inject(now)
             self._tick()
 
     def _heartbeats(self, t: float) -> None:
@@ -396,6 +433,7 @@ class EmulatedDrives:
                 self._own_stop(d, 0x8130)  # heartbeat of the master lost
             if d.state == "operation enabled" and t - self.last_sync > self.sync_timeout:
                 self._own_stop(d, 0x8100)  # SYNC lost: communication error
+        self._schedule()
 
     def _own_stop(self, d: _Drive, code: int) -> None:
         """The drive quick-stops by itself and says why (EMCY)."""
@@ -406,9 +444,11 @@ class EmulatedDrives:
     def _on_sync(self, can_id: int, data: bytes, timestamp: float) -> None:
         self.advance_to(timestamp)
         self.last_sync = timestamp
+        self._schedule()
         self.p_prev, self.p_cur = self.p_cur.copy(), self.p_next.copy()
         self.v_prev, self.v_cur = self.v_cur.copy(), self.v_next.copy()
         self.t_act = timestamp
+        self._coefficients()
         averaged = self.current_sum / max(self.current_ticks, 1)
         meas = self._tick()
         self.current_sum[:], self.current_ticks = 0.0, 0
