@@ -163,7 +163,7 @@ def goal_yaml(names: Sequence[str], t: np.ndarray, q: np.ndarray, dq: np.ndarray
 
 
 def _controller_yaml(names: Sequence[str], rate: float) -> str:
-    joints = "\n".join(f"        {j}: {{trajectory: 0.05, goal: 0.01}}" for j in names)
+    joints = "\n".join(f"      {j}: {{trajectory: 0.05, goal: 0.01}}  # [rad]" for j in names)
     return f"""\
 # joint_trajectory_controller parameters for the excitation (ros2_control); merge into your controllers.yaml.
 controller_manager:

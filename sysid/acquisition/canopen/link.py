@@ -266,4 +266,9 @@ def open_link(bus: BusSpec, rehearse: bool) -> RehearsalLink | HardwareLink:
         import canopen  # noqa: F401
     except ImportError:
         raise InputError("--drives needs python-can and canopen: pip install 'sysid[canopen]'") from None
+    import logging
+
+    # python-canopen logs SDO aborts as warnings; sysid reports them itself, in one line (no stray stderr output
+    # through logging's last-resort handler when the application configured none)
+    logging.getLogger("canopen").addHandler(logging.NullHandler())
     return RehearsalLink(bus) if rehearse else HardwareLink(bus)
