@@ -419,6 +419,8 @@ class EmulatedDrives:
             if now >= self._next_injection - 1e-12:
                 self._inject(now)
             self._tick()
+        if t > self._next_event + 1e-9:  # due between the last tick and t (a SYNC period of one tick)
+            self._heartbeats(t)
 
     def _heartbeats(self, t: float) -> None:
         consumer = self.spec.heartbeat_consumer
