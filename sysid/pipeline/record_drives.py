@@ -350,84 +350,104 @@ class _Session:
         return t_bus - self.plan.t_zero if self.plan is not None else -math.inf
 
     def run(self, writer: DatasetWriter) -> None:
-        handle = writer.add_topic(CAN_TOPIC, CAN_FRAME, CAN_FRAME_MSGDEF)
-        link, master = self.link, self.master
+        """Enable, move, stop or finish, disable: every period until the drives are disabled."""
+        self.handle = writer.add_topic(CAN_TOPIC, CAN_FRAME, CAN_FRAME_MSGDEF)
+        link = self.link
         link.auto_pump = False  # the cycle pumps at its waits (a rehearsal's frames move in bulk)
-        master.nmt(0x01)
-        t_first = link.now() + self.period
+        self.master.nmt(0x01)
+        self.t_first = link.now() + self.period
         self.monitor.started(link.now())
-        phase, step, waited, missed_run, stop_cycles = "enable", 0, 0, 0, 0
-        next_heartbeat = 0.0
-        while True:
-            deadline = t_first + self.cycle * self.period
-            link.log.cycle = self.cycle
+        self.phase, self.step, self.waited, self.missed_run, self.stop_cycles = "enable", 0, 0, 0, 0
+        self.next_heartbeat, self.synced = 0.0, -1
+        running = True
+        while running:
             try:
-                late = link.wait_until(deadline)
-                if self._dropped(self._t_traj(deadline)):
-                    missed_run += 1
-                    self.missed_total += 1
+                running = self._period(writer)
+            except KeyboardInterrupt:  # Ctrl-C anywhere in a period: quick stop from the next one
+                self._halt("interrupted (Ctrl-C)", self.t_first + self.cycle * self.period)
+                if self.synced == self.cycle:  # this period's SYNC went out: never send its number twice
                     self.cycle += 1
-                    continue
-                skipped = int(late // self.period)
-                if skipped:  # the master woke past later deadlines: they are missed
-                    missed_run += skipped
-                    self.missed_total += skipped
-                    self.cycle += skipped
-                    deadline = t_first + self.cycle * self.period
-                    link.log.cycle = self.cycle
-                self.monitor.begin_cycle()
-                master.sync(self.cycle)
-                link.wait_replies(self.monitor.complete, 0.6 * self.period)
-                reason = self.monitor.check(deadline, phase == "motion")
-                if missed_run >= self.drives.max_missed_sync:
-                    reason = "; ".join(r for r in (f"missed {missed_run} SYNC deadlines in a row (limit "
-                                                   f"{self.drives.max_missed_sync})", reason) if r)
-                missed_run = 0
-            except KeyboardInterrupt:
-                reason = "interrupted (Ctrl-C)"
-            if reason and not self.stop:
-                self.stop = reason
-                self.stop_time = self._t_traj(deadline)
-                phase = "stopping"
-            if deadline >= next_heartbeat:
-                master.heartbeat()
-                next_heartbeat = deadline + self.drives.heartbeat_producer
-            cw, done = self._command(phase, step, deadline)
-            if phase == "enable":
-                want = _ENABLE_STEPS[step][1]
-                if self.monitor.all_in(want):
-                    step, waited = step + 1, 0
-                    if step == len(_ENABLE_STEPS):
-                        phase, self.plan = "motion", _Plan(self.ramp, self.trajectory, deadline)
-                        if self.emulated is not None:
-                            self.emulated.t_zero = self.plan.t_zero
-                else:
-                    waited += 1
-                    if waited > _STEP_CYCLES:
-                        self.stop = f"drives did not reach '{want}': {self.monitor.states()}"
-                        phase = "stopping"
-            elif phase == "stopping":
-                stop_cycles += 1
-                if self.monitor.at_rest() or stop_cycles * self.period > _STOP_WINDOW:
-                    phase = "disable"
-            elif phase == "disable":
-                break
-            elif done:
-                phase = "disable"
-            master.command(cw, self.targets, self.velocities)
-            self._drain(writer, handle)
-            self.cycle += 1
-        self.cycle += 1  # SYNC periods run, the last one included
-        master.command(c.CW_DISABLE_VOLTAGE, self.targets, np.zeros_like(self.targets))
-        master.nmt(0x80)
+        self.master.command(c.CW_DISABLE_VOLTAGE, self.targets, np.zeros_like(self.targets))
+        self.master.nmt(0x80)
         link.wait_replies(lambda: True, 0.0)
-        self._drain(writer, handle)
+        self._drain(writer, self.handle)
         self._write(writer, self.decoder.finish())
         if self.plan is not None and self.decoder.t_origin is not None:
             self.trajectory_start = self.plan.t_zero - self.decoder.t_origin
         if self.plan is not None:
             end = self.stop_time if self.stop else self.trajectory.duration
             self.duration = max(0.0, min(end, self.trajectory.duration))
+
+    def _halt(self, reason: str, deadline: float) -> None:
+        """Stop for ``reason`` (the first one counts): quick stop from this period on."""
+        if not self.stop:
+            self.stop = reason
+            self.stop_time = self._t_traj(deadline)
+        if self.phase not in ("stopping", "disable"):
+            self.phase = "stopping"
+
+    def _period(self, writer: DatasetWriter) -> bool:
+        """One SYNC period; False once the drives are disabled."""
+        link, master = self.link, self.master
+        deadline = self.t_first + self.cycle * self.period
+        link.log.cycle = self.cycle
+        late = link.wait_until(deadline)
+        if self._dropped(self._t_traj(deadline)):
+            self.missed_run += 1
+            self.missed_total += 1
+            self.cycle += 1
+            return True
+        skipped = int(late // self.period)
+        if skipped:  # the master woke past later deadlines: they are missed
+            self.missed_run += skipped
+            self.missed_total += skipped
+            self.cycle += skipped
+            deadline = self.t_first + self.cycle * self.period
+            link.log.cycle = self.cycle
+        self.monitor.begin_cycle()
+        master.sync(self.cycle)
+        self.synced = self.cycle
+        link.wait_replies(self.monitor.complete, 0.6 * self.period)
+        reason = self.monitor.check(deadline, self.phase == "motion")
+        if self.missed_run >= self.drives.max_missed_sync:
+            reason = "; ".join(r for r in (f"missed {self.missed_run} SYNC deadlines in a row (limit "
+                                           f"{self.drives.max_missed_sync})", reason) if r)
+        self.missed_run = 0
+        if reason:
+            self._halt(reason, deadline)
+        if deadline >= self.next_heartbeat:
+            master.heartbeat()
+            self.next_heartbeat = deadline + self.drives.heartbeat_producer
+        cw, done = self._command(self.phase, self.step, deadline)
+        going = self._advance_phase(deadline, done)
+        master.command(cw, self.targets, self.velocities)
+        self._drain(writer, self.handle)
+        self.cycle += 1
+        return going
+
+    def _advance_phase(self, deadline: float, done: bool) -> bool:
+        """The next phase after this period's checks; False once disabling is done."""
+        if self.phase == "enable":
+            want = _ENABLE_STEPS[self.step][1]
+            if self.monitor.all_in(want):
+                self.step, self.waited = self.step + 1, 0
+                if self.step == len(_ENABLE_STEPS):
+                    self.phase, self.plan = "motion", _Plan(self.ramp, self.trajectory, deadline)
+                    if self.emulated is not None:
+                        self.emulated.t_zero = self.plan.t_zero
+            else:
+                self.waited += 1
+                if self.waited > _STEP_CYCLES:
+                    self._halt(f"drives did not reach '{want}': {self.monitor.states()}", deadline)
+        elif self.phase == "stopping":
+            self.stop_cycles += 1
+            if self.monitor.at_rest() or self.stop_cycles * self.period > _STOP_WINDOW:
+                self.phase = "disable"
+        elif self.phase == "disable":
+            return False
+        elif done:
+            self.phase = "disable"
+        return True
 
     def _command(self, phase: str, step: int, deadline: float) -> tuple[int, bool]:
         """(controlword, trajectory finished) for this period; updates the targets."""

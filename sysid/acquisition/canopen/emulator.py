@@ -35,6 +35,7 @@ import numpy as np
 
 from sysid.acquisition.canopen import cia402 as c
 from sysid.acquisition.canopen.cia402 import JointScale
+from sysid.acquisition.canopen.link import frame_bits
 from sysid.acquisition.canopen.master import MASTER_ID
 from sysid.acquisition.plant import SimulatedRobot
 from sysid.errors import InputError
@@ -424,8 +425,10 @@ class EmulatedDrives:
 
     def _heartbeats(self, t: float) -> None:
         consumer = self.spec.heartbeat_consumer
+        # a heartbeat that would still be on the wire at t waits for the SYNC at t (SYNC wins arbitration)
+        latest = t - 1e-9 - self.n * frame_bits(1) / self.spec.bus.bitrate
         for d in self.drives:
-            if d.operational and not d.heartbeat_lost and d.next_heartbeat < t - 1e-9:  # after a SYNC at t
+            if d.operational and not d.heartbeat_lost and d.next_heartbeat < latest:
                 self.network.clock.at_least(d.next_heartbeat)
                 self.network.send_message(c.HEARTBEAT + d.node.id, bytes([0x05]))
                 producer = int.from_bytes(d.node.get_data(0x1017, 0), "little") * 1e-3
