@@ -18,12 +18,12 @@ def drives_for(robot, **top) -> DrivesSpec:
 
 
 def controlwords(frames: CanFrames, node_ids) -> list[tuple[float, int, int]]:
-    """(t, node id, controlword) of every RPDO1 the master sent."""
+    """(t, node id, controlword) of every controlword (RPDO2) the master sent."""
     out = []
     for k in np.flatnonzero(frames.tx):
-        node = int(frames.can_id[k]) - c.RPDO1
+        node = int(frames.can_id[k]) - c.RPDO2
         if node in node_ids:
-            out.append((float(frames.t[k]), node, c.unpack_rpdo(frames.payload(k))[0]))
+            out.append((float(frames.t[k]), node, c.unpack_controlword(frames.payload(k))))
     return out
 
 

@@ -9,7 +9,7 @@ run could not follow safely, before the bus is even opened:
   with friction and armature);
 - predicted current ``|τ| / (N·K)`` against each motor's current limit;
 - rest at both ends (the ramps in and out are rest-to-rest);
-- the bus load of one SYNC period at the drives file's bitrate (SYNC, RPDO1-2, TPDO1-2).
+- the bus load of one SYNC period at the drives file's bitrate (SYNC, RPDO1, TPDO1-2; the controlword goes only when it changes).
 
 :func:`plan_ramp` is the bounded minimum-jerk move from the measured pose to the trajectory's
 start (:func:`sysid.kinematics.minjerk.minjerk_profile`): its duration keeps the peak speed
@@ -65,9 +65,9 @@ class Envelope:
 
 
 def bus_load(drives: DrivesSpec) -> float:
-    """Fraction of the bus one SYNC period needs: SYNC, RPDO1-2, TPDO1-2 of every drive (worst-case stuffing)."""
+    """Fraction of the bus one SYNC period needs: SYNC, RPDO1, TPDO1-2 of every drive (worst-case stuffing)."""
     n = len(drives.drives)
-    bits = frame_bits(1) + n * (2 * frame_bits(6) + frame_bits(8) + frame_bits(4))
+    bits = frame_bits(1) + n * (frame_bits(6) + 2 * frame_bits(8))
     bits += n * frame_bits(1) * drives.sync_period / drives.heartbeat_producer
     return bits / (drives.bus.bitrate * drives.sync_period)
 

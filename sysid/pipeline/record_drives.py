@@ -415,12 +415,13 @@ class _Session:
         self.missed_run = 0
         if reason:
             self._halt(reason, deadline)
-        if deadline >= self.next_heartbeat:
+        refresh = deadline >= self.next_heartbeat
+        if refresh:
             master.heartbeat()
             self.next_heartbeat = deadline + self.drives.heartbeat_producer
         cw, done = self._command(self.phase, self.step, deadline)
         going = self._advance_phase(deadline, done)
-        master.command(cw, self.targets, self.velocities)
+        master.command(cw, self.targets, self.velocities, refresh)
         self._drain(writer, self.handle)
         self.cycle += 1
         return going

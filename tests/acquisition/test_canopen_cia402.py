@@ -56,8 +56,8 @@ def _period(t, counter, sw=0x1227, pos=(100, 200), ma=(10, -20), target=(5, 6)):
     for k, node in enumerate((1, 2)):
         rows.append((t + 1e-4 * (k + 1), c.TPDO1 + node, c.pack_tpdo1(sw, pos[k])))
         rows.append((t + 2e-4 * (k + 1), c.TPDO2 + node, c.pack_tpdo2(1000, ma[k])))
-        rows.append((t + 5e-4 + 1e-4 * k, c.RPDO2 + node, c.pack_rpdo2(0)))
-        rows.append((t + 6e-4 + 1e-4 * k, c.RPDO1 + node, c.pack_rpdo(0x000F, target[k])))
+        rows.append((t + 5e-4 + 1e-4 * k, c.RPDO2 + node, c.pack_controlword(0x000F)))
+        rows.append((t + 6e-4 + 1e-4 * k, c.RPDO1 + node, c.pack_rpdo(target[k], 0)))
     return rows
 
 

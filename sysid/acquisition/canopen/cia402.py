@@ -4,11 +4,12 @@ One process data layout, written by the master over SDO and read back by the emu
 from their object dictionaries:
 
 ======== ========================================= ===========================================
-RPDO1    0x6040 controlword (16), 0x607A target    COB-ID 0x200 + node, event-driven (255): the
-         position (32)                             controlword acts on reception, the target at
-                                                   the next SYNC
-RPDO2    0x60B1 velocity offset (32): the target's COB-ID 0x300 + node, event-driven (255), taken
-         velocity (feed-forward)                   with the target at the next SYNC
+RPDO1    0x607A target position (32), 0x60B1      COB-ID 0x200 + node, event-driven (255): taken
+         velocity offset (32, the target's         at the next SYNC; sent every period
+         velocity: feed-forward)
+RPDO2    0x6040 controlword (16)                   COB-ID 0x300 + node, event-driven (255): acts
+                                                   on reception; sent when it changes and with
+                                                   every master heartbeat
 TPDO1    0x6041 statusword (16), 0x6064 position   COB-ID 0x180 + node, on every SYNC (type 1)
          actual value (32)
 TPDO2    0x606C velocity actual value (32), the    COB-ID 0x280 + node, on every SYNC (type 1)
@@ -34,7 +35,7 @@ __all__ = [
     "CW_SHUTDOWN", "CW_SWITCH_ON", "CW_ENABLE", "CW_QUICK_STOP", "CW_DISABLE_VOLTAGE", "CW_FAULT_RESET",
     "SW_FOLLOWING_ERROR", "SW_FAULT", "SW_WARNING", "VELOCITY_MILLI_RPM", "SYNC_ID", "SYNC_OVERFLOW",
     "RPDO1", "RPDO2", "TPDO1", "TPDO2", "EMCY", "HEARTBEAT", "state_of", "is_quick_stop", "is_enabled",
-    "JointScale", "pack_rpdo", "unpack_rpdo", "pack_rpdo2", "unpack_rpdo2", "pack_tpdo1", "unpack_tpdo1", "pack_tpdo2", "unpack_tpdo2",
+    "JointScale", "pack_rpdo", "unpack_rpdo", "pack_controlword", "unpack_controlword", "pack_tpdo1", "unpack_tpdo1", "pack_tpdo2", "unpack_tpdo2",
     "mapping_entry",
 ]
 
@@ -57,8 +58,8 @@ SYNC_ID = 0x080
 SYNC_OVERFLOW = 240
 RPDO1, RPDO2, TPDO1, TPDO2, EMCY, HEARTBEAT = 0x200, 0x300, 0x180, 0x280, 0x080, 0x700
 
-_RPDO = struct.Struct("<Hi")
-_RPDO2 = struct.Struct("<i")
+_RPDO = struct.Struct("<ii")
+_CONTROLWORD = struct.Struct("<H")
 _TPDO1 = struct.Struct("<Hi")
 _TPDO2 = struct.Struct("<ii")
 
@@ -93,24 +94,24 @@ def mapping_entry(index: int, subindex: int, bits: int) -> int:
     return (index << 16) | (subindex << 8) | bits
 
 
-def pack_rpdo(controlword: int, target: int) -> bytes:
-    """RPDO1 bytes."""
-    return _RPDO.pack(controlword, target)
+def pack_rpdo(target: int, velocity: int) -> bytes:
+    """RPDO1 bytes: target counts, velocity offset [milli-rpm]."""
+    return _RPDO.pack(target, velocity)
 
 
 def unpack_rpdo(data: bytes) -> tuple[int, int]:
-    """(controlword, target counts) of RPDO1 bytes."""
-    return _RPDO.unpack(bytes(data[:6]))
+    """(target counts, velocity offset milli-rpm) of RPDO1 bytes."""
+    return _RPDO.unpack(bytes(data[:8]))
 
 
-def pack_rpdo2(velocity: int) -> bytes:
-    """RPDO2 bytes (velocity offset, milli-rpm)."""
-    return _RPDO2.pack(velocity)
+def pack_controlword(controlword: int) -> bytes:
+    """RPDO2 bytes."""
+    return _CONTROLWORD.pack(controlword)
 
 
-def unpack_rpdo2(data: bytes) -> int:
-    """Velocity offset [milli-rpm] of RPDO2 bytes."""
-    return _RPDO2.unpack(bytes(data[:4]))[0]
+def unpack_controlword(data: bytes) -> int:
+    """The controlword of RPDO2 bytes."""
+    return _CONTROLWORD.unpack(bytes(data[:2]))[0]
 
 
 def pack_tpdo1(statusword: int, position: int) -> bytes:

@@ -7,7 +7,7 @@ so a trace of a run and the run's own recording hold the same samples.
 A SYNC frame opens a period; the TPDO1 (statusword, position) and TPDO2 (velocity,
 current) of every drive that follow it, before the next SYNC, are that period's sample,
 timed at the SYNC. The reference is what the drives interpolate: the RPDO1 targets and
-RPDO2 velocity offsets mirrored as the drives activate them (at each SYNC the latest
+velocity offsets mirrored as the drives activate them (at each SYNC the latest
 received pair becomes current and the previous current one the start of the period's
 curve), so ``q_ref(t_k)``, ``dq_ref(t_k)`` are the pair activated at the previous SYNC. A
 period is kept when every drive answered and every drive is powered ("operation enabled"
@@ -81,7 +81,6 @@ class CycleDecoder:
         self.period = drives.sync_period
         ids = [d.node_id for d in drives.drives]
         self._index = {**{c.TPDO1 + i: (1, k) for k, i in enumerate(ids)},
-                       **{c.RPDO2 + i: (3, k) for k, i in enumerate(ids)},
                        **{c.TPDO2 + i: (2, k) for k, i in enumerate(ids)},
                        **{c.RPDO1 + i: (0, k) for k, i in enumerate(ids)}}
         self.t_origin: float | None = None
@@ -156,10 +155,8 @@ class CycleDecoder:
             if kind is None:
                 continue
             which, j = kind
-            if which == 0 and len(data) >= 6:
-                self._p_next[j] = c.unpack_rpdo(data)[1]
-            elif which == 3 and len(data) >= 4:
-                self._v_next[j] = c.unpack_rpdo2(data)
+            if which == 0 and len(data) >= 8:
+                self._p_next[j], self._v_next[j] = c.unpack_rpdo(data)
             elif self._open is not None and which == 1 and len(data) >= 6:
                 self._open["sw"][j], self._open["pos"][j] = c.unpack_tpdo1(data)
                 self._open["tp1"][j] = True

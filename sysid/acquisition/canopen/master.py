@@ -5,10 +5,10 @@
 set the mode (0x6060), the velocity unit (0x60A9 = 10⁻³ rpm), the heartbeats (0x1017, and
 0x1016 watching the master) and the SYNC period (0x1006); map RPDO1, TPDO1 and TPDO2 (the
 layout of :mod:`.cia402`: each PDO disabled, its mapping cleared, written, counted, its
-transmission type set, then enabled; RPDO2 carries the velocity offset 0x60B1); write the limits (software position limits 0x607D,
+transmission type set, then enabled); write the limits (software position limits 0x607D,
 following-error window 0x6065, max motor speed 0x6080, quick-stop deceleration 0x6085);
 read the measured position (0x6064). :class:`Master` then sends SYNC (with the 1..240
-counter), RPDO1 (controlword and target), its heartbeat and NMT commands.
+counter), RPDO1 (target and velocity offset) and RPDO2 (controlword), its heartbeat and NMT commands.
 """
 
 from __future__ import annotations
@@ -132,9 +132,9 @@ def configure(network, drives: DrivesSpec, scale: JointScale, limits: DriveLimit
         _write(node, 0x1017, 0, "<H", int(round(drives.heartbeat_producer * 1e3)), d.joint)
         _write(node, 0x1016, 1, "<I", (MASTER_ID << 16) | int(round(drives.heartbeat_consumer * 1e3)), d.joint)
         target = (0x6071, 0, 16) if d.mode == "cst" else (0x607A, 0, 32)
-        _map(node, 0x1400, 0x1600, c.RPDO1 + d.node_id, [c.mapping_entry(0x6040, 0, 16), c.mapping_entry(*target)],
+        _map(node, 0x1400, 0x1600, c.RPDO1 + d.node_id, [c.mapping_entry(*target), c.mapping_entry(0x60B1, 0, 32)],
              255, d.joint)
-        _map(node, 0x1401, 0x1601, c.RPDO2 + d.node_id, [c.mapping_entry(0x60B1, 0, 32)], 255, d.joint)
+        _map(node, 0x1401, 0x1601, c.RPDO2 + d.node_id, [c.mapping_entry(0x6040, 0, 16)], 255, d.joint)
         _map(node, 0x1800, 0x1A00, c.TPDO1 + d.node_id, [c.mapping_entry(0x6041, 0, 16), c.mapping_entry(0x6064, 0, 32)],
              1, d.joint)
         _map(node, 0x1801, 0x1A01, c.TPDO2 + d.node_id,
@@ -170,6 +170,7 @@ class Master:
     def __init__(self, network, drives: DrivesSpec) -> None:
         self.network = network
         self.ids = [d.node_id for d in drives.drives]
+        self._sent: list[int | None] = [None] * len(self.ids)
 
     def nmt(self, command: int) -> None:
         """An NMT command to every node (0x01 start, 0x80 pre-operational)."""
@@ -179,13 +180,17 @@ class Master:
         """SYNC with the counter byte of period ``cycle`` (1..240)."""
         self.network.send_message(c.SYNC_ID, bytes([cycle % c.SYNC_OVERFLOW + 1]))
 
-    def command(self, controlwords: np.ndarray | int, targets: np.ndarray, velocities: np.ndarray) -> None:
-        """RPDO2 then RPDO1 to every drive: velocity offsets [milli-rpm], controlword(s) and target counts (n,)."""
+    def command(self, controlwords: np.ndarray | int, targets: np.ndarray, velocities: np.ndarray,
+                refresh: bool = False) -> None:
+        """To every drive: its controlword (RPDO2) when it changed or ``refresh``, then target counts and
+        velocity offset [milli-rpm] (RPDO1), each (n,)."""
         cws = np.broadcast_to(np.asarray(controlwords, dtype=np.int64), (len(self.ids),))
-        for node_id, cw, target, velocity in zip(self.ids, cws.tolist(), np.asarray(targets).tolist(),
-                                                 np.asarray(velocities).tolist()):
-            self.network.send_message(c.RPDO2 + node_id, c.pack_rpdo2(velocity))
-            self.network.send_message(c.RPDO1 + node_id, c.pack_rpdo(cw, target))
+        for k, (node_id, cw, target, velocity) in enumerate(zip(self.ids, cws.tolist(), np.asarray(targets).tolist(),
+                                                                np.asarray(velocities).tolist())):
+            if refresh or self._sent[k] != cw:
+                self.network.send_message(c.RPDO2 + node_id, c.pack_controlword(cw))
+                self._sent[k] = cw
+            self.network.send_message(c.RPDO1 + node_id, c.pack_rpdo(target, velocity))
 
     def heartbeat(self) -> None:
         """The master's heartbeat (operational)."""
