@@ -82,7 +82,7 @@ class DriveSpec:
 
     Attributes:
         joint: the joint name (the robot's).
-        node_id: CANopen node id, 1..127.
+        node_id: CANopen node id, 1..126 (127 is the master's heartbeat).
         counts_per_rev: motor encoder increments per motor revolution, > 0.
         sign: +1 or -1, the drive's positive direction against the joint's.
         offset: joint angle [rad] at drive position 0.
@@ -102,8 +102,9 @@ class DriveSpec:
 
     def __post_init__(self) -> None:
         where = f"joints.{self.joint}"
-        if isinstance(self.node_id, bool) or not isinstance(self.node_id, int) or not 1 <= self.node_id <= 127:
-            raise _fail(where, f"node_id must be an integer in 1..127, got {self.node_id!r}", "set the drive's node id")
+        if isinstance(self.node_id, bool) or not isinstance(self.node_id, int) or not 1 <= self.node_id <= 126:
+            raise _fail(where, f"node_id must be an integer in 1..126, got {self.node_id!r}",
+                        "set the drive's node id (127 is the master's heartbeat id)")
         if isinstance(self.counts_per_rev, bool) or not isinstance(self.counts_per_rev, int) or self.counts_per_rev <= 0:
             raise _fail(where, f"counts_per_rev must be a positive integer, got {self.counts_per_rev!r}",
                         "give the encoder increments per motor turn (e.g. 16384)")
@@ -233,7 +234,7 @@ def _drive(joint: str, entry: Mapping[str, Any], where: str) -> DriveSpec:
     offset = (math.radians(_number(entry, "offset_deg", where, 0.0)) if "offset_deg" in entry
               else _number(entry, "offset", where, 0.0))
     if "node_id" not in entry:
-        raise _fail(where, "no node_id", "give the drive's CANopen node id (1..127)")
+        raise _fail(where, "no node_id", "give the drive's CANopen node id (1..126)")
     file = where.rsplit(": joints.", 1)[0]
     try:
         return _drive_spec(joint, entry, where, offset)

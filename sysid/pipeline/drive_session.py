@@ -3,8 +3,9 @@
 :class:`Monitor` listens on the master's network (python-canopen subscriptions) to every
 drive's TPDO1/TPDO2, EMCY and heartbeat, and after each SYNC says whether the run must stop:
 an EMCY, a fault bit, a following error (statusword bit 13), a drive that left "operation
-enabled" during motion, a heartbeat older than the consumer time, a drive silent for
-``max_missed_sync`` periods, or a current beyond the motor's limit.
+enabled" during motion, a heartbeat older than the consumer time by the next SYNC, a drive
+silent for ``max_missed_sync`` periods, or a current beyond the motor's limit. An EMCY also
+calls :attr:`Monitor.on_emcy` as it arrives, so the quick stop need not wait for the next SYNC.
 
 :class:`TraceWriter` writes frames with python-can's writers (Vector ASC, BLF, candump log),
 into ``NAME.partial`` renamed at the end.
@@ -41,6 +42,8 @@ class Monitor:
 
     def __init__(self, network, drives: DrivesSpec, scale: JointScale, current_limit: np.ndarray) -> None:
         self.drives = drives
+        #: called on an EMCY as it arrives (the recorder quick-stops every drive there and then)
+        self.on_emcy = lambda: None
         self.scale = scale
         self.joints = drives.joints
         n = self.n = len(drives.drives)
@@ -77,6 +80,7 @@ class Monitor:
             code = int.from_bytes(bytes(data[:2]), "little")
             if code:  # 0x0000 is "error reset"
                 self.emcy.append((k, code))
+                self.on_emcy()
         return on
 
     def _heartbeat(self, k: int):
@@ -118,9 +122,12 @@ class Monitor:
                 why.append(f"{joint}: following error beyond {math.degrees(self.drives.drives[k].following_error):g} deg")
             if moving and answered[k] and not sw & c.SW_FAULT and not c.is_enabled(sw):
                 why.append(f"{joint}: left operation enabled ({c.state_of(sw)})")
+            # a heartbeat that expires before the next SYNC counts as lost now: the quick stop then goes out
+            # within one period of the consumer time, never a period after it
             age = t - self.last_heartbeat[k]
-            if age > self.drives.heartbeat_consumer:
-                why.append(f"{joint}: heartbeat lost ({1e3 * age:.0f} ms since the last, limit "
+            if age + self.drives.sync_period > self.drives.heartbeat_consumer:
+                why.append(f"{joint}: heartbeat lost ({1e3 * age:.0f} ms since the last by this SYNC, "
+                           f"{1e3 * (age + self.drives.sync_period):.0f} ms by the next; limit "
                            f"{1e3 * self.drives.heartbeat_consumer:g} ms)")
             if self.silent[k] >= self.drives.max_missed_sync:
                 why.append(f"{joint}: no PDO for {self.silent[k]} SYNC periods")

@@ -302,6 +302,7 @@ class _Session:
         self.ramp, self.measured, self.trace = ramp, measured, trace
         self.master = Master(link.network, drives)
         self.monitor = Monitor(link.network, drives, scale, np.array([m.current_limit for m in robot.motors]))
+        self.monitor.on_emcy = self._emcy
         self.decoder = CycleDecoder(drives, scale)
         self.injections = rehearse.injections if rehearse is not None else ()
         self.emulated = link.drives if rehearse is not None else None
@@ -355,7 +356,7 @@ class _Session:
         link = self.link
         link.auto_pump = False  # the cycle pumps at its waits (a rehearsal's frames move in bulk)
         self.master.nmt(0x01)
-        self.t_first = link.now() + self.period
+        self.t_first = link.align(link.now() + self.period)
         self.monitor.started(link.now())
         self.phase, self.step, self.waited, self.missed_run, self.stop_cycles = "enable", 0, 0, 0, 0
         self.next_heartbeat, self.synced = 0.0, -1
@@ -377,6 +378,12 @@ class _Session:
         if self.plan is not None:
             end = self.stop_time if self.stop else self.trajectory.duration
             self.duration = max(0.0, min(end, self.trajectory.duration))
+
+    def _emcy(self) -> None:
+        """An EMCY arrived: quick stop every drive now (from the receiving thread on hardware); the next
+        period's checks give the reason."""
+        if getattr(self, "handle", None) is not None and self.phase in ("motion", "enable"):
+            self.master.command(c.CW_QUICK_STOP, self.targets, np.zeros_like(self.targets))
 
     def _halt(self, reason: str, deadline: float) -> None:
         """Stop for ``reason`` (the first one counts): quick stop from this period on."""

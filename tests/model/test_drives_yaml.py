@@ -42,7 +42,7 @@ def test_defaults_are_csp_instantaneous_current_10_ms():
 
 @pytest.mark.parametrize("change, fragment", [
     ({"joints": {"a": {"node_id": 1}, "b": {"node_id": 1}}}, "node ids [1]"),
-    ({"joints": {"a": {"node_id": 200}}}, "node_id must be an integer in 1..127"),
+    ({"joints": {"a": {"node_id": 200}}}, "node_id must be an integer in 1..126"),
     ({"joints": {"a": {}}}, "no node_id"),
     ({"joints": {"a": {"node_id": 1, "sign": 2}}}, "sign must be 1 or -1"),
     ({"joints": {"a": {"node_id": 1, "mode": "pp"}}}, "mode must be one of"),

@@ -77,6 +77,7 @@ def test_a_drive_fault_quick_stops_every_drive_within_one_period(files, ever6):
     nodes = list(range(1, 7))
     qs = _quick_stops(frames, nodes)
     assert sorted(qs) == nodes
+    # the master quick-stops every drive as the EMCY arrives (its receive callback), within ~1 ms of the fault
     assert all(t_fault < t <= t_fault + PERIOD for t in qs.values()), (t_fault, qs)
     emcy = [t for t, i in zip(frames.t, frames.can_id) if i == c.EMCY + 5]
     assert emcy and abs(emcy[0] - t_fault) <= 1e-3 + 1e-9  # the drive's EMCY at the fault (1 ms ticks)
@@ -92,7 +93,10 @@ def test_a_lost_heartbeat_quick_stops_every_drive_within_one_period(files, ever6
     deadline = beats[-1] + 0.25  # the consumer time: the heartbeat counts as lost from here
     assert beats[-1] <= summary["trajectory_start_s"] + FAULT_AT
     qs = _quick_stops(frames, range(1, 7))
-    assert len(qs) == 6 and all(deadline < t <= deadline + PERIOD for t in qs.values()), (deadline, qs)
+    # the master looks at heartbeats on each SYNC and counts one that expires before the next SYNC as lost:
+    # the quick stops go out within one period of the consumer deadline (before it rather than after)
+    assert len(qs) == 6 and all(abs(t - deadline) <= PERIOD for t in qs.values()), (deadline, qs)
+    assert min(qs.values()) > beats[-1] + 0.25 - PERIOD  # never while the heartbeat could still come in time
     for node in range(1, 7):
         assert c.is_quick_stop(_first_status_after(frames, node, qs[node]))
     _reads_and_fits(files, "heartbeat", summary["stop_time_s"])
@@ -105,12 +109,42 @@ def test_missed_sync_deadlines_quick_stop_every_drive_within_one_period(files):
     assert np.diff(sync.cycle)[gap] == 6  # five periods without SYNC, seen in the counter
     assert np.diff(sync.cycle).max() == 6 and (np.delete(np.diff(sync.cycle), gap) == 1).all()
     limit_reached = sync.t[gap] + 3 * PERIOD  # the third missed deadline: max_missed_sync
+    # the drives watch SYNC: the first to see the third deadline pass quick-stops itself (EMCY 0x8100, 1 ms
+    # ticks), the master quick-stops every drive on that EMCY; every drive stops one way or the other
     emcy = {int(i) - c.EMCY: t for t, i in zip(frames.t, frames.can_id) if c.EMCY < i <= c.EMCY + 6}
-    assert sorted(emcy) == list(range(1, 7))  # every drive quick-stopped itself (EMCY 0x8100) ...
-    assert all(limit_reached < t <= limit_reached + PERIOD for t in emcy.values()), (limit_reached, emcy)
-    for node in range(1, 7):  # ... and reports it at the first SYNC after the gap
+    first = min(emcy.values())
+    assert limit_reached < first <= limit_reached + 1e-3 + 1e-9, (limit_reached, emcy)
+    qs = _quick_stops(frames, range(1, 7))
+    stopped = {n: min(t for t in (emcy.get(n), qs.get(n)) if t is not None) for n in range(1, 7)}
+    assert all(limit_reached < t <= limit_reached + PERIOD for t in stopped.values()), (limit_reached, stopped)
+    for node in range(1, 7):  # ... and each reports it at the first SYNC after the gap
         assert c.is_quick_stop(_first_status_after(frames, node, sync.t[gap + 1] - 1e-9))
     assert "missed 5 SYNC deadlines" in summary["stop"]
-    qs = _quick_stops(frames, range(1, 7))  # the master, awake again, quick-stops everyone in that period
-    assert all(sync.t[gap + 1] < t < sync.t[gap + 1] + PERIOD for t in qs.values())
     _reads_and_fits(files, "sync", summary["stop_time_s"])
+
+
+def test_ctrl_c_quick_stops_every_drive_in_the_next_period(ever6, tmp_path, monkeypatch):
+    from sysid.acquisition import sine_trajectory
+    from sysid.pipeline import drive_session
+    from sysid.pipeline.record_drives import RehearsalOptions, record_drives
+
+    check, seen = drive_session.Monitor.check, []
+
+    def interrupted(self, t, moving):  # Ctrl-C while the master looks at period 150's replies
+        seen.append(t)
+        if len(seen) == 150:
+            raise KeyboardInterrupt
+        return check(self, t, moving)
+
+    monkeypatch.setattr(drive_session.Monitor, "check", interrupted)
+    summary = record_drives(ever6, sine_trajectory(ever6, 3.0, rate=200.0), drives_for(ever6), tmp_path / "c.mcap",
+                            rehearse=RehearsalOptions(start="trajectory"))
+    assert summary.stop == "interrupted (Ctrl-C)"
+    frames = read_can_frames(tmp_path / "c.mcap")
+    sync = frames.select(frames.can_id == c.SYNC_ID)
+    assert (np.diff(sync.cycle) == 1).all() and len(np.unique(sync.cycle)) == len(sync)  # no SYNC number twice
+    t_int = seen[149]
+    next_sync = sync.t[np.searchsorted(sync.t, t_int + 1e-9)]
+    qs = _quick_stops(frames, range(1, 7))
+    assert len(qs) == 6 and all(next_sync < t < next_sync + PERIOD for t in qs.values()), (t_int, qs)
+    assert read_dataset(tmp_path / "c.mcap").n_samples > 100  # kept, complete, readable

@@ -231,6 +231,8 @@ class EmulatedDrives:
         # a drive watches SYNC with the drives file's max_missed_sync (a real drive: its SYNC/RPDO timeout)
         self.sync_timeout = drives.max_missed_sync * drives.sync_period + 0.5 * plant.dt
         self.network = None
+        #: called after a frame sent between SYNCs (EMCY, heartbeat): the link delivers it at once
+        self.deliver = lambda: None
 
     def _live(self, i: int):
         """SDO reads of the process values answer with the drive's state now."""
@@ -325,6 +327,7 @@ class EmulatedDrives:
         d.node.set_data(0x603F, 0, struct.pack("<H", code))
         self.network.clock.at_least(self.plant.time)
         d.node.emcy.send(code, 0x01)
+        self.deliver()
 
     def _on_rpdo(self, can_id: int, data: bytes, timestamp: float) -> None:
         d = self.drives[self.by_node[(can_id & 0x7F)]]
@@ -431,6 +434,7 @@ class EmulatedDrives:
             if d.operational and not d.heartbeat_lost and d.next_heartbeat < latest:
                 self.network.clock.at_least(d.next_heartbeat)
                 self.network.send_message(c.HEARTBEAT + d.node.id, bytes([0x05]))
+                self.deliver()
                 producer = int.from_bytes(d.node.get_data(0x1017, 0), "little") * 1e-3
                 d.next_heartbeat += producer
             if (d.state == "operation enabled" and math.isfinite(self.last_master_heartbeat)
@@ -445,6 +449,7 @@ class EmulatedDrives:
         self._begin_stop(d, "quick stop active")
         self.network.clock.at_least(self.plant.time)
         d.node.emcy.send(code, 0x11)
+        self.deliver()
 
     def _on_sync(self, can_id: int, data: bytes, timestamp: float) -> None:
         self.advance_to(timestamp)

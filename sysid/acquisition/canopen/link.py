@@ -18,6 +18,7 @@ Every frame the master sends or receives is logged with its bus time and SYNC pe
 from __future__ import annotations
 
 import itertools
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -160,10 +161,18 @@ class RehearsalLink:
         """Advance the bus (and the drives' physics) to ``deadline``; return 0 (never late)."""
         self.pump()
         if self.drives is not None:
+            self.drives.deliver = self.pump  # an EMCY reaches the master when it is sent
             self.drives.advance_to(deadline)
         self.clock.at_least(deadline)
         self.pump()
         return 0.0
+
+    def align(self, t: float) -> float:
+        """The first tick of the emulated drives at or after ``t`` (SYNC then samples the physics on its tick)."""
+        if self.drives is None:
+            return t
+        dt = self.drives.plant.dt
+        return math.ceil(t / dt - 1e-9) * dt
 
     def wait_replies(self, ready: Callable[[], bool], timeout: float) -> bool:
         """Whether the expected replies arrived (they have, or never will: everything is pumped)."""
@@ -238,6 +247,10 @@ class HardwareLink:
         late = self.now() - deadline
         self.clock.t = self.now()
         return max(late, 0.0)
+
+    def align(self, t: float) -> float:
+        """``t`` (a real bus has no tick grid to meet)."""
+        return t
 
     def wait_replies(self, ready: Callable[[], bool], timeout: float) -> bool:
         """Wait up to ``timeout`` [s] for ``ready()``."""
