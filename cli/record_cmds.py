@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
+from sysid_cli.common import GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli, print_json
 
 __all__ = ["register", "Progress"]
 
@@ -209,7 +209,7 @@ def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings,
         typer.echo(summary.text())
     if summary.stop:
         sys.stderr.write(f"sysid: stopped: {summary.stop}\n")
-        raise typer.Exit(3)
+        raise typer.Exit(GOAL_MISSED)
 
 
 def recover(

@@ -105,7 +105,8 @@ class DriveSpec:
         if isinstance(self.node_id, bool) or not isinstance(self.node_id, int) or not 1 <= self.node_id <= 126:
             raise _fail(where, f"node_id must be an integer in 1..126, got {self.node_id!r}",
                         "set the drive's node id (127 is the master's heartbeat id)")
-        if isinstance(self.counts_per_rev, bool) or not isinstance(self.counts_per_rev, int) or self.counts_per_rev <= 0:
+        cpr = self.counts_per_rev
+        if isinstance(cpr, bool) or not isinstance(cpr, int) or cpr <= 0:
             raise _fail(where, f"counts_per_rev must be a positive integer, got {self.counts_per_rev!r}",
                         "give the encoder increments per motor turn (e.g. 16384)")
         if self.sign not in (1, -1):
@@ -174,7 +175,8 @@ class DrivesSpec:
         if not (math.isfinite(self.heartbeat_consumer) and self.heartbeat_consumer > self.heartbeat_producer):
             raise _fail(where, f"heartbeat.consumer_ms ({1e3 * self.heartbeat_consumer:g}) must exceed producer_ms "
                         f"({1e3 * self.heartbeat_producer:g})", "use e.g. 2.5 times the producer time")
-        if isinstance(self.max_missed_sync, bool) or not isinstance(self.max_missed_sync, int) or self.max_missed_sync < 1:
+        missed = self.max_missed_sync
+        if isinstance(missed, bool) or not isinstance(missed, int) or missed < 1:
             raise _fail(where, f"max_missed_sync must be an integer >= 1, got {self.max_missed_sync!r}", "use e.g. 3")
 
     @property
@@ -217,7 +219,8 @@ def _integer(data: Mapping[str, Any], key: str, where: str, default: int) -> int
 
 def _mapping(value: Any, where: str) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        raise _fail(where, f"expected a mapping, got {type(value).__name__}", "see the drives.yaml format in docs/record-real.md")
+        raise _fail(where, f"expected a mapping, got {type(value).__name__}",
+                    "see the drives.yaml format in docs/record-real.md")
     return value
 
 

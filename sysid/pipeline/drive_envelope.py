@@ -9,7 +9,8 @@ run could not follow safely, before the bus is even opened:
   with friction and armature);
 - predicted current ``|τ| / (N·K)`` against each motor's current limit;
 - rest at both ends (the ramps in and out are rest-to-rest);
-- the bus load of one SYNC period at the drives file's bitrate (SYNC, RPDO1, TPDO1-2; the controlword goes only when it changes).
+- the bus load of one SYNC period at the drives file's bitrate (SYNC, RPDO1, TPDO1-2; the
+  controlword goes only when it changes).
 
 :func:`plan_ramp` is the bounded minimum-jerk move from the measured pose to the trajectory's
 start (:func:`sysid.kinematics.minjerk.minjerk_profile`): its duration keeps the peak speed

@@ -119,7 +119,8 @@ class Monitor:
             if answered[k] and sw & c.SW_FAULT:
                 why.append(f"{joint}: fault (statusword 0x{sw:04X})")
             if answered[k] and sw & c.SW_FOLLOWING_ERROR:
-                why.append(f"{joint}: following error beyond {math.degrees(self.drives.drives[k].following_error):g} deg")
+                window = math.degrees(self.drives.drives[k].following_error)
+                why.append(f"{joint}: following error beyond {window:g} deg")
             if moving and answered[k] and not sw & c.SW_FAULT and not c.is_enabled(sw):
                 why.append(f"{joint}: left operation enabled ({c.state_of(sw)})")
             # a heartbeat that expires before the next SYNC counts as lost now: the quick stop then goes out

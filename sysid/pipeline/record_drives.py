@@ -142,7 +142,8 @@ class DriveRecordSummary:
         kind = "emulated drives" if self.rehearsal else "drives"
         lines = [f"wrote {self.path}: {self.n_samples} samples, {len(self.joints)} joints on {kind}, "
                  f"{self.periods} SYNC periods ({self.missed_sync} missed), {self.frames} CAN frames",
-                 f"bus time {self.bus_time:.2f} s in {self.wall_time:.2f} s wall ({self.realtime_factor:.1f}x real time)"]
+                 f"bus time {self.bus_time:.2f} s in {self.wall_time:.2f} s wall "
+                 f"({self.realtime_factor:.1f}x real time)"]
         if self.can_log is not None:
             lines.append(f"CAN trace: {self.can_log}")
         if self.stop:

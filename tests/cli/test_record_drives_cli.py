@@ -61,5 +61,8 @@ def test_a_stopped_rehearsal_exits_3_and_its_trace_imports(files, ever6):
     assert imported.returncode == 0, imported.stderr
     a, b = read_dataset(files / "r.mcap"), read_dataset(files / "i.mcap")
     assert a.n_samples == b.n_samples == json.loads(imported.stdout)["n_samples"]
-    for name in ("t", *a.channels):
-        assert np.abs(getattr(a, name) - getattr(b, name)).max() <= 1e-9, name  # BLF keeps 1 ns stamps
+    for name in a.channels:
+        assert np.abs(getattr(a, name) - getattr(b, name)).max() <= 1e-9, name
+    # BLF stores whole nanoseconds and python-can's writer truncates: a stamp may come back 1 ns early (ASC and
+    # candump, with microseconds, come back exact: tests/pipeline/test_record_drives.py)
+    assert np.abs(a.t - b.t).max() <= 1e-9 + 1e-12

@@ -35,7 +35,8 @@ __all__ = [
     "CW_SHUTDOWN", "CW_SWITCH_ON", "CW_ENABLE", "CW_QUICK_STOP", "CW_DISABLE_VOLTAGE", "CW_FAULT_RESET",
     "SW_FOLLOWING_ERROR", "SW_FAULT", "SW_WARNING", "VELOCITY_MILLI_RPM", "SYNC_ID", "SYNC_OVERFLOW",
     "RPDO1", "RPDO2", "TPDO1", "TPDO2", "EMCY", "HEARTBEAT", "state_of", "is_quick_stop", "is_enabled",
-    "JointScale", "pack_rpdo", "unpack_rpdo", "pack_controlword", "unpack_controlword", "pack_tpdo1", "unpack_tpdo1", "pack_tpdo2", "unpack_tpdo2",
+    "JointScale", "pack_rpdo", "unpack_rpdo", "pack_controlword", "unpack_controlword", "pack_tpdo1", "unpack_tpdo1",
+    "pack_tpdo2", "unpack_tpdo2",
     "mapping_entry",
 ]
 

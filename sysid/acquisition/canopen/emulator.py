@@ -111,7 +111,8 @@ def parse_injections(texts: list[str] | tuple[str, ...] | None, joints: tuple[st
             try:
                 count = int(what)
             except ValueError:
-                raise InputError(f"--inject {text}: expected drop-sync:N[@T] with N periods, e.g. drop-sync:5") from None
+                raise InputError(f"--inject {text}: expected drop-sync:N[@T] with N periods, e.g. drop-sync:5"
+                                 ) from None
             out.append(Injection(kind, t, "", count))
             continue
         if kind not in ("fault", "heartbeat-loss") or not what or math.isnan(t):

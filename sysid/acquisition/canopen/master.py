@@ -135,8 +135,8 @@ def configure(network, drives: DrivesSpec, scale: JointScale, limits: DriveLimit
         _map(node, 0x1400, 0x1600, c.RPDO1 + d.node_id, [c.mapping_entry(*target), c.mapping_entry(0x60B1, 0, 32)],
              255, d.joint)
         _map(node, 0x1401, 0x1601, c.RPDO2 + d.node_id, [c.mapping_entry(0x6040, 0, 16)], 255, d.joint)
-        _map(node, 0x1800, 0x1A00, c.TPDO1 + d.node_id, [c.mapping_entry(0x6041, 0, 16), c.mapping_entry(0x6064, 0, 32)],
-             1, d.joint)
+        _map(node, 0x1800, 0x1A00, c.TPDO1 + d.node_id,
+             [c.mapping_entry(0x6041, 0, 16), c.mapping_entry(0x6064, 0, 32)], 1, d.joint)
         _map(node, 0x1801, 0x1A01, c.TPDO2 + d.node_id,
              [c.mapping_entry(0x606C, 0, 32), c.mapping_entry(*d.current_object, 32)], 1, d.joint)
         lo, hi = scale.counts(limits.lower)[i], scale.counts(limits.upper)[i]
