@@ -189,7 +189,7 @@ def record(
 def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings, inject, can_log, start: str,
                    json_out: bool) -> None:
     """``record --drives``: the CANopen run (settings: the rehearsal's plant, or None for the bus)."""
-    from sysid.acquisition.canopen.emulator import parse_injections
+    from sysid.acquisition.canopen.inject import parse_injections
     from sysid.errors import InputError
     from sysid.model.drives_yaml import load_drives
     from sysid.model.trajectory import as_trajectory

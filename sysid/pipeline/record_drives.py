@@ -36,10 +36,11 @@ import numpy as np
 from sysid.acquisition.canopen import cia402 as c
 from sysid.acquisition.canopen.cia402 import JointScale
 from sysid.acquisition.canopen.decode import CycleDecoder
-from sysid.acquisition.canopen.emulator import EmulatedDrives, Injection, load_eds
+from sysid.acquisition.canopen.emulator import EmulatedDrives
+from sysid.acquisition.canopen.inject import Injection
 from sysid.acquisition.canopen.link import open_link
-from sysid.acquisition.canopen.master import DriveLimits, Master, NodeInfo, configure
-from sysid.acquisition.metadata import metadata_header, sim_metadata
+from sysid.acquisition.canopen.master import DriveLimits, Master, configure
+from sysid.acquisition.canopen.node import load_eds
 from sysid.acquisition.plant import SensorModel
 from sysid.acquisition.simulate import SimSettings, make_plant
 from sysid.dataset import DatasetWriter
@@ -50,7 +51,8 @@ from sysid.model.drives_yaml import DrivesSpec
 from sysid.model.robot import RobotSpec
 from sysid.model.trajectory import Trajectory, TrajectoryLike, as_trajectory
 from sysid.model.trajectory_csv import match_robot
-from sysid.pipeline.drive_envelope import Envelope, Ramp, check_envelope, plan_ramp
+from sysid.pipeline.drive_envelope import Ramp, check_envelope, plan_ramp
+from sysid.pipeline.drive_summary import DriveRecordSummary, drive_metadata
 from sysid.pipeline.drive_session import Monitor, TraceWriter
 
 __all__ = ["RehearsalOptions", "DriveRecordSummary", "record_drives"]
@@ -80,76 +82,6 @@ class RehearsalOptions:
     def __post_init__(self) -> None:
         if isinstance(self.start, str) and self.start not in ("home", "trajectory"):
             raise InputError(f"--rehearse-start {self.start!r}: expected home or trajectory")
-
-
-@dataclass(frozen=True, eq=False)
-class DriveRecordSummary:
-    """What a drive recording produced.
-
-    Attributes:
-        path: the dataset written. joints: n names. rehearsal: emulated drives.
-        n_samples: kept periods. periods: SYNC periods run. duration: trajectory time covered [s].
-        wall_time: [s]. bus_time: bus time of the whole session [s].
-        stop: why the run stopped early ("" when it completed).
-        stop_time: trajectory time [s] of the stop (nan when none).
-        missed_sync: SYNC deadlines missed in all.
-        nodes: what each drive reported. envelope: the checked envelope.
-        frames: CAN frames logged. can_log: trace written, or None.
-        trajectory_start: dataset time [s] of the trajectory's first knot (nan if never reached).
-    """
-
-    path: Path
-    joints: tuple[str, ...]
-    rehearsal: bool
-    n_samples: int
-    periods: int
-    duration: float
-    wall_time: float
-    bus_time: float
-    stop: str
-    stop_time: float
-    missed_sync: int
-    nodes: tuple[NodeInfo, ...]
-    envelope: Envelope
-    frames: int
-    can_log: Path | None
-    trajectory_start: float = math.nan
-
-    @property
-    def completed(self) -> bool:
-        """True when the trajectory ran to its end without a stop."""
-        return not self.stop
-
-    @property
-    def realtime_factor(self) -> float:
-        """Bus seconds per wall-clock second."""
-        return self.bus_time / self.wall_time if self.wall_time > 0 else math.inf
-
-    def as_dict(self) -> dict:
-        """JSON-friendly form (``--json``)."""
-        return {"output": str(self.path), "source": "canopen-rehearsal" if self.rehearsal else "canopen",
-                "joints": list(self.joints), "completed": self.completed, "stop": self.stop or None,
-                "stop_time_s": None if math.isnan(self.stop_time) else self.stop_time,
-                "n_samples": self.n_samples, "sync_periods": self.periods, "missed_sync": self.missed_sync,
-                "duration_s": self.duration, "bus_time_s": self.bus_time, "wall_time_s": self.wall_time,
-                "realtime_factor": self.realtime_factor, "can_frames": self.frames,
-                "can_log": None if self.can_log is None else str(self.can_log),
-                "trajectory_start_s": None if math.isnan(self.trajectory_start) else self.trajectory_start,
-                "nodes": [n.as_dict() for n in self.nodes], "envelope": self.envelope.as_dict()}
-
-    def text(self) -> str:
-        """Human summary."""
-        kind = "emulated drives" if self.rehearsal else "drives"
-        lines = [f"wrote {self.path}: {self.n_samples} samples, {len(self.joints)} joints on {kind}, "
-                 f"{self.periods} SYNC periods ({self.missed_sync} missed), {self.frames} CAN frames",
-                 f"bus time {self.bus_time:.2f} s in {self.wall_time:.2f} s wall "
-                 f"({self.realtime_factor:.1f}x real time)"]
-        if self.can_log is not None:
-            lines.append(f"CAN trace: {self.can_log}")
-        if self.stop:
-            lines.append(f"STOPPED at t = {self.stop_time:.3f} s: {self.stop}; every drive got a quick stop, the "
-                         f"recording up to the stop is kept")
-        return "\n".join(lines)
 
 
 def _limits(robot: RobotSpec) -> DriveLimits:
@@ -184,30 +116,6 @@ def _emulate(link, robot: RobotSpec, trajectory: Trajectory, drives: DrivesSpec,
     emulated.attach(link.drive_network)
     link.drives = emulated
     return emulated, plant, settings
-
-
-def _metadata(robot, trajectory, drives, nodes, plant, settings, envelope, ramp) -> dict:
-    if plant is not None:
-        meta = sim_metadata(robot, plant, settings, trajectory)
-        meta["backend"] = "sysid.acquisition.canopen (rehearsal: emulated drives)"
-    else:
-        meta = metadata_header(robot, "canopen", "sysid.acquisition.canopen", drives.rate, drives.sync_period)
-        meta["trajectory"] = {"source": trajectory.source, "t0_s": float(trajectory.t[0]),
-                              "duration_s": trajectory.duration, "knots": int(trajectory.t.size)}
-    meta["canopen"] = {
-        "bus": {"interface": "virtual" if plant is not None else drives.bus.interface,
-                "channel": drives.bus.channel, "bitrate": drives.bus.bitrate},
-        "sync_period_s": drives.sync_period, "heartbeat_producer_s": drives.heartbeat_producer,
-        "heartbeat_consumer_s": drives.heartbeat_consumer, "max_missed_sync": drives.max_missed_sync,
-        "drives": [{"joint": d.joint, "node_id": d.node_id, "counts_per_rev": d.counts_per_rev, "sign": d.sign,
-                    "offset_rad": d.offset, "mode": d.mode, "current": d.current,
-                    "following_error_rad": d.following_error} for d in drives.drives],
-        "nodes": [n.as_dict() for n in nodes], "envelope": envelope.as_dict(),
-        "ramp_s": ramp.duration, "can_topic": CAN_TOPIC,
-        "reference": "the targets the drives interpolate (RPDO1 mirrored, one period of delay)",
-    }
-    meta["tau"] = "N*K*I (eq. 6) from the drives' current object (mA)"
-    return meta
 
 
 class _Plan:
@@ -278,7 +186,7 @@ def record_drives(
         nodes = configure(link.network, drives, scale, _limits(robot), load_eds())
         measured = np.array([n.position for n in nodes])
         ramp = plan_ramp(robot, measured, trajectory.q[0])
-        meta = _metadata(robot, trajectory, drives, nodes, plant, settings, envelope, ramp)
+        meta = drive_metadata(robot, trajectory, drives, nodes, plant, settings, envelope, ramp)
         session = _Session(link, robot, trajectory, drives, scale, ramp, measured, rehearse, trace)
         with DatasetWriter(output, robot.joints, meta) as writer:
             session.run(writer)

@@ -20,153 +20,29 @@ are coupled), stepped at its driver rate on the bus's own clock:
 - heartbeats (0x700 + id, period 0x1017) go out on the bus clock; a master heartbeat
   silent for longer than 0x1016 quick-stops the drive.
 
-Injected faults (:class:`Injection`): ``fault`` (the drive faults at T, EMCY 0xFF00),
-``heartbeat-loss`` (the drive's heartbeat stops at T).
+Injected faults (:class:`~sysid.acquisition.canopen.inject.Injection`): ``fault`` (the drive
+faults at T, EMCY 0xFF00), ``heartbeat-loss`` (the drive's heartbeat stops at T).
 """
 
 from __future__ import annotations
 
 import math
 import struct
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from sysid.acquisition.canopen import cia402 as c
 from sysid.acquisition.canopen.cia402 import JointScale
+from sysid.acquisition.canopen.inject import Injection
+from sysid.acquisition.canopen.node import DriveNode, load_eds
 from sysid.acquisition.canopen.link import frame_bits
 from sysid.acquisition.canopen.master import MASTER_ID
 from sysid.acquisition.plant import SimulatedRobot
 from sysid.errors import InputError
 from sysid.model.drives_yaml import DrivesSpec
 
-__all__ = ["Injection", "EmulatedDrives", "eds_path", "load_eds", "parse_injections"]
-
-_FORMATS = {(8, True): "b", (8, False): "B", (16, True): "h", (16, False): "H", (32, True): "i", (32, False): "I"}
-
-
-def eds_path() -> Path:
-    """The shipped EDS of the CiA 402 subset (``sysid_data/canopen/cia402_drive.eds``)."""
-    from importlib.resources import files
-
-    return Path(str(files("sysid_data"))) / "canopen" / "cia402_drive.eds"
-
-
-_EDS_CACHE: dict[str, object] = {}
-
-
-def load_eds():
-    """The shipped EDS parsed once per process (python-canopen's ObjectDictionary; treat as read-only)."""
-    import canopen
-
-    key = str(eds_path())
-    if key not in _EDS_CACHE:
-        _EDS_CACHE[key] = canopen.import_od(key)
-    return _EDS_CACHE[key]
-
-
-@dataclass(frozen=True)
-class Injection:
-    """A fault injected into a rehearsal.
-
-    Attributes:
-        kind: ``fault``, ``heartbeat-loss`` (at a drive) or ``drop-sync`` (at the master).
-        time: trajectory time [s] (0 at the first knot) where it happens.
-        joint: the drive's joint (``fault``, ``heartbeat-loss``), "" for ``drop-sync``.
-        count: SYNC periods dropped (``drop-sync``), else 0.
-    """
-
-    kind: str
-    time: float
-    joint: str = ""
-    count: int = 0
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("fault", "heartbeat-loss", "drop-sync"):
-            raise InputError(f"--inject {self.kind}: expected fault:JOINT@T, heartbeat-loss:JOINT@T or drop-sync:N[@T]")
-        if not (math.isfinite(self.time) and self.time >= 0):
-            raise InputError(f"--inject {self.kind}: expected a time T >= 0 s, got {self.time!r}")
-        if self.kind == "drop-sync" and self.count < 1:
-            raise InputError(f"--inject drop-sync:{self.count}: expected N >= 1 SYNC periods")
-
-
-def parse_injections(texts: list[str] | tuple[str, ...] | None, joints: tuple[str, ...],
-                     duration: float) -> tuple[Injection, ...]:
-    """``--inject`` values: ``fault:JOINT@T``, ``heartbeat-loss:JOINT@T``, ``drop-sync:N[@T]`` (T [s] of
-    trajectory time; drop-sync defaults to the trajectory's middle).
-
-    Raises:
-        InputError: a malformed value or an unknown joint.
-    """
-    out = []
-    for text in texts or ():
-        kind, _, rest = text.partition(":")
-        what, _, when = rest.partition("@")
-        try:
-            t = float(when) if when else (0.5 * duration if kind == "drop-sync" else math.nan)
-        except ValueError:
-            t = math.nan
-        if kind == "drop-sync":
-            try:
-                count = int(what)
-            except ValueError:
-                raise InputError(f"--inject {text}: expected drop-sync:N[@T] with N periods, e.g. drop-sync:5"
-                                 ) from None
-            out.append(Injection(kind, t, "", count))
-            continue
-        if kind not in ("fault", "heartbeat-loss") or not what or math.isnan(t):
-            raise InputError(f"--inject {text}: expected fault:JOINT@T, heartbeat-loss:JOINT@T or drop-sync:N[@T] "
-                             "(T in seconds of trajectory time)")
-        if what not in joints:
-            raise InputError(f"--inject {text}: {what!r} is not a recorded joint; use one of {list(joints)}")
-        out.append(Injection(kind, t, what))
-    return tuple(out)
-
-
-class _Drive:
-    """One node: its object dictionary, CiA 402 state and process-data layout."""
-
-    def __init__(self, node, index: int) -> None:
-        self.node = node
-        self.index = index
-        self.state = "switch on disabled"
-        self.following_error = False
-        self.rx: list[tuple[int, int, struct.Struct]] = []  # (cob id, [(index, sub)], struct)
-        self.tx: list[tuple[int, list[tuple[int, int]], struct.Struct]] = []
-        self.operational = False
-        self.heartbeat_lost = False
-        self.next_heartbeat = math.inf
-
-    @property
-    def statusword(self) -> int:
-        base = {"switch on disabled": 0x0040, "ready to switch on": 0x0021, "switched on": 0x0023,
-                "operation enabled": 0x1027, "quick stop active": 0x0007, "fault": 0x0008}[self.state]
-        return base | 0x0200 | (c.SW_FOLLOWING_ERROR if self.following_error else 0)
-
-    def u32(self, index: int, sub: int = 0) -> int:
-        return int.from_bytes(self.node.get_data(index, sub), "little", signed=False)
-
-    def layouts(self, comm: int, mapping: int) -> list[tuple[int, list[tuple[int, int]], struct.Struct]]:
-        """The enabled PDOs of a direction: (COB-ID, mapped objects, struct)."""
-        od = self.node.object_dictionary
-        out = []
-        for k in range(2):
-            cob = self.u32(comm + k, 1)
-            count = int.from_bytes(self.node.get_data(mapping + k, 0), "little")
-            if cob & 0x80000000 or count == 0:
-                continue
-            objects, fmt = [], "<"
-            for s in range(1, count + 1):
-                entry = self.u32(mapping + k, s)
-                idx, sub, bits = entry >> 16, (entry >> 8) & 0xFF, entry & 0xFF
-                var = od[idx] if not hasattr(od[idx], "subindices") else od[idx][sub]
-                signed = var.data_type in (0x2, 0x3, 0x4)
-                fmt += _FORMATS[(bits, signed)]
-                objects.append((idx, sub))
-            out.append((cob & 0x7FF, objects, struct.Struct(fmt)))
-        return out
-
+__all__ = ["EmulatedDrives"]
 
 class EmulatedDrives:
     """n emulated drives on one network, driven by the bus clock.
@@ -196,13 +72,13 @@ class EmulatedDrives:
                              f"driver period {1e3 * plant.dt:g} ms; change sync_period_ms")
         self.ticks_per_sync = int(round(ratio))
         od = load_eds()  # one dictionary for every node: each LocalNode keeps its own values (data_store)
-        self.drives: list[_Drive] = []
+        self.drives: list[DriveNode] = []
         for i, d in enumerate(drives.drives):
             node = canopen.LocalNode(d.node_id, od)
             node._write_callbacks.remove(node.nmt.on_write)  # heartbeats run on the bus clock, not a thread
             node.add_read_callback(self._live(i))
             node.set_data(0x1018, 4, struct.pack("<I", 0x1000 + d.node_id))
-            self.drives.append(_Drive(node, i))
+            self.drives.append(DriveNode(node, i))
         self.injections = tuple(i for i in injections if i.kind != "drop-sync")
         plant.reset(np.asarray(q_start, dtype=float), hold=True)
         self.q_hold = np.asarray(q_start, dtype=float).copy()
@@ -283,7 +159,7 @@ class EmulatedDrives:
         self._schedule()
 
     # ------------------------------------------------------------------ state machine
-    def _controlword(self, d: _Drive, cw: int) -> None:
+    def _controlword(self, d: DriveNode, cw: int) -> None:
         state = d.state
         if state == "fault":
             if cw & c.CW_FAULT_RESET:
@@ -316,11 +192,11 @@ class EmulatedDrives:
             self._coefficients()
         self._refresh()
 
-    def _begin_stop(self, d: _Drive, state: str) -> None:
+    def _begin_stop(self, d: DriveNode, state: str) -> None:
         d.state = state
         self._refresh()
 
-    def _fault(self, d: _Drive, code: int, following: bool = False) -> None:
+    def _fault(self, d: DriveNode, code: int, following: bool = False) -> None:
         if d.state == "fault":
             return
         d.state, d.following_error = "fault", following or d.following_error
@@ -445,7 +321,7 @@ class EmulatedDrives:
                 self._own_stop(d, 0x8100)  # SYNC lost: communication error
         self._schedule()
 
-    def _own_stop(self, d: _Drive, code: int) -> None:
+    def _own_stop(self, d: DriveNode, code: int) -> None:
         """The drive quick-stops by itself and says why (EMCY)."""
         self._begin_stop(d, "quick stop active")
         self.network.clock.at_least(self.plant.time)
