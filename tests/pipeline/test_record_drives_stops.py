@@ -148,3 +148,46 @@ def test_ctrl_c_quick_stops_every_drive_in_the_next_period(ever6, tmp_path, monk
     qs = _quick_stops(frames, range(1, 7))
     assert len(qs) == 6 and all(next_sync < t < next_sync + PERIOD for t in qs.values()), (t_int, qs)
     assert read_dataset(tmp_path / "c.mcap").n_samples > 100  # kept, complete, readable
+
+
+def test_a_following_error_and_a_current_beyond_its_limit_stop_the_run(ever6, tmp_path):
+    from importlib.resources import files as data_files
+
+    from sysid.acquisition import sine_trajectory
+    from sysid.model import load_robot
+    from sysid.pipeline.drive_envelope import check_envelope
+    from sysid.pipeline.record_drives import RehearsalOptions, record_drives
+
+    traj = sine_trajectory(ever6, 3.0, rate=200.0)
+    joint = ever6.joints[3]
+    tight = drives_for(ever6, joints={joint: {"following_error_deg": 0.005}})  # tighter than the loop tracks
+    summary = record_drives(ever6, traj, tight, tmp_path / "fe.mcap", rehearse=RehearsalOptions(start="trajectory"))
+    assert f"{joint}: following error beyond 0.005 deg" in summary.stop
+    assert f"{joint}: EMCY 0x8611" in summary.stop  # the drive's own report (CiA 402 following error)
+
+    # a current limit the nominal model clears by 2 %, on the joint whose true torque constant is the lowest of
+    # a truth drawn 50 % off the motors file: the real drive needs far more current than predicted
+    from sysid.acquisition.simulate import SimSettings, make_plant
+
+    sim = SimSettings(true_gains=0.5)
+    k = int(np.argmin(make_plant(ever6, sim).truth.gain_factor))
+    peak = check_envelope(ever6, traj, drives_for(ever6)).peak_current
+    text = (data_files("sysid_data") / "robots" / "ever6" / "motors.yaml").read_text()
+    motors = tmp_path / "motors.yaml"
+    motors.write_text(_with_limit(text, ever6.joints[k], 1.02 * peak[k]))
+    tight_robot = load_robot("ever6", motors=motors)
+    summary = record_drives(tight_robot, traj, drives_for(tight_robot), tmp_path / "cur.mcap",
+                            rehearse=RehearsalOptions(sim, start="trajectory"))
+    assert f"{ever6.joints[k]}: current" in summary.stop and "beyond its limit" in summary.stop, summary.stop
+    assert read_dataset(tmp_path / "cur.mcap").n_samples > 10
+
+
+def _with_limit(text: str, joint: str, limit: float) -> str:
+    """The motors file with one joint's current limit replaced (its anchor entry copied, then overridden)."""
+    import yaml
+
+    data = yaml.safe_load(text)
+    entry = dict(data["joints"][joint])
+    entry["current_limit"] = float(limit)
+    data["joints"][joint] = entry
+    return yaml.safe_dump(data)
