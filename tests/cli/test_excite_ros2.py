@@ -7,10 +7,13 @@ import json
 import numpy as np
 import yaml
 
+import pytest
+
 from sysid.model.trajectory import as_trajectory
 from tests.helpers import assert_one_line_error, run_cli
 
 
+@pytest.mark.slow  # a CLI subprocess designing the paper preset (~3 s); the files' content: tests/dataset
 def test_ros2_format_writes_a_goal_matching_the_csv(tmp_path):
     out = tmp_path / "traj.csv"
     result = run_cli("excite", "ever6", "--preset", "paper", "-o", str(out), "--format", "ros2", "--json")
@@ -26,6 +29,7 @@ def test_ros2_format_writes_a_goal_matching_the_csv(tmp_path):
         assert np.abs(np.array([p[key] for p in points]) - values[k]).max() <= 1e-9, key  # the issue's bar
 
 
+@pytest.mark.slow  # a CLI subprocess
 def test_unknown_format_is_refused(tmp_path):
     assert_one_line_error(run_cli("excite", "ever6", "-o", str(tmp_path / "t.csv"), "--format", "urdf"),
                           "--format 'urdf': expected csv or ros2")

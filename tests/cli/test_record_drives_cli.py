@@ -27,6 +27,7 @@ def files(ever6, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow  # five CLI subprocesses (~8 s); the library refusals run in the default suite
 def test_bad_drive_options_are_one_line_errors(files):
     base = ("record", "ever6", str(files / "traj.csv"), "-o", str(files / "x.mcap"))
     assert_one_line_error(run_cli(*base, "--rehearse"), "--rehearse, --inject and --can-log need --drives")
@@ -38,6 +39,7 @@ def test_bad_drive_options_are_one_line_errors(files):
     assert not (files / "x.mcap").exists()
 
 
+@pytest.mark.slow  # a CLI subprocess waiting out an SDO timeout (~3 s)
 def test_a_bus_where_no_drive_answers_is_refused_before_anything_moves(files):
     # the drives file's bus: python-can's virtual interface with nobody on it (the hardware code path)
     result = run_cli("record", "ever6", str(files / "traj.csv"), "-o", str(files / "x.mcap"), "--drives",

@@ -25,11 +25,12 @@ from tests.drives_helpers import controlwords, drives_for  # noqa: E402
 
 @pytest.fixture(scope="module")
 def run(ever6, tmp_path_factory):
-    """3 s of multi-sine on ever6's six default joints, from the home pose (so with a ramp), ASC trace beside."""
+    """2.5 s of multi-sine on ever6's six default joints from its start (the ramp from home runs in the slow
+    stop tests), ASC trace beside."""
     out = tmp_path_factory.mktemp("rehearsal")
-    traj = sine_trajectory(ever6, 3.0, rate=200.0)
+    traj = sine_trajectory(ever6, 2.5, rate=200.0)
     drives = drives_for(ever6)
-    summary = record_drives(ever6, traj, drives, out / "run.mcap", rehearse=RehearsalOptions(start="home"),
+    summary = record_drives(ever6, traj, drives, out / "run.mcap", rehearse=RehearsalOptions(start="trajectory"),
                             can_log=out / "run.asc")
     return summary, traj, drives, out
 
@@ -58,7 +59,7 @@ def test_every_period_of_the_run_is_a_sample_that_follows_its_reference(run):
     # 2π/(16384·100) rad ≈ 3.8e-6 rad)
     inside = (ds.t >= summary.trajectory_start) & (ds.t <= summary.trajectory_start + traj.duration)
     q, _, _ = traj.sample(ds.t[inside] - summary.trajectory_start + traj.t[0])
-    assert inside.sum() > 250
+    assert inside.sum() > 240
     assert np.abs(ds.q_ref[inside] - q).max() < 1e-5
     assert summary.nodes[0].vendor == 0xFB and len(summary.nodes) == 6
 
