@@ -176,10 +176,11 @@ def record_drives(
     check_output(output, inputs=tuple(p for p in (trajectory.source,) if p), example="run.mcap")
     envelope = check_envelope(robot, trajectory, drives)
     scale = JointScale.of(drives.drives, robot.motors)
-    trace = TraceWriter.open(can_log) if can_log is not None else None
     link = open_link(drives.bus, rehearse is not None)
+    trace = session = None
     start_wall = time.perf_counter()
     try:
+        trace = TraceWriter.open(can_log) if can_log is not None else None
         plant = settings = None
         if rehearse is not None:
             emulated, plant, settings = _emulate(link, robot, trajectory, drives, scale, rehearse)
@@ -190,6 +191,11 @@ def record_drives(
         session = _Session(link, robot, trajectory, drives, scale, ramp, measured, rehearse, trace)
         with DatasetWriter(output, robot.joints, meta) as writer:
             session.run(writer)
+    except Exception:
+        if session is not None:  # whatever failed, no drive stays enabled
+            session.master.command(c.CW_QUICK_STOP, session.targets, np.zeros_like(session.targets), True)
+            session.master.command(c.CW_DISABLE_VOLTAGE, session.targets, np.zeros_like(session.targets), True)
+        raise
     finally:
         if trace is not None:
             trace.write(link.log.take())  # frames of a set-up that failed before the cycle
