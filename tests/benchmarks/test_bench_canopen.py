@@ -75,7 +75,8 @@ def test_bench_rehearsal_12_drives(tmp_path):
     sim_wall, sim_cpu = max(_sim(robot, traj, tmp_path / "sim.mcap") for _ in range(2))
     runs = [_rehearse(robot, traj, tmp_path / f"r{k}.mcap", 100.0, 1_000_000) for k in range(2)]
     best, best_cpu = max(runs, key=lambda r: r[1])
-    # 1 kHz: 12 drives need ~5 Mbit/s with this mapping (a 1 Mbit/s bus carries two): the CPU figure only
+    # 1 kHz: 12 drives need ~6 Mbit/s at 80 % load with this mapping (a 1 Mbit/s bus carries one): the CPU
+    # figure only
     fast, fast_cpu = _rehearse(robot, traj, tmp_path / "k.mcap", 1000.0, 8_000_000)
     result = {
         "benchmark": "rehearsal_12_drives",
