@@ -64,6 +64,11 @@ def import_(
     if drives is not None:
         _import_trace(src, output, drives, load_robot_from_cli(robot, motors, joints, lock), quiet, json_out)
         return
+    if src.suffix.lower() in (".asc", ".blf", ".trc"):
+        from sysid.errors import InputError
+
+        raise InputError(f"{src}: a CAN trace is decoded with the drives file that maps its PDOs: add --drives "
+                         "drives.yaml")
     log = log_mapping_from_cli(locals(), velocity_param="velocity")
     spec = load_robot_from_cli(robot, motors, joints, lock)
     result = import_to_file(src, output, spec, mapping=log)

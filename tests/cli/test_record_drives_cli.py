@@ -36,6 +36,9 @@ def test_bad_drive_options_are_one_line_errors(files):
                           "add --rehearse")
     assert_one_line_error(run_cli(*base, "--drives", str(files / "drives.yaml"), "--rehearse", "--inject",
                                   "fault:nope@1"), "'nope' is not a recorded joint")
+    (files / "t.asc").write_text("date Mon Dec 21 19:14:20.469 2026\nbase hex  timestamps absolute\n")
+    assert_one_line_error(run_cli("import", str(files / "t.asc"), "--robot", "ever6", "-o", str(files / "x.mcap")),
+                          "a CAN trace is decoded with the drives file", "--drives")
     assert not (files / "x.mcap").exists()
 
 
