@@ -189,8 +189,15 @@ def record_drives(
         ramp = plan_ramp(robot, measured, trajectory.q[0])
         meta = drive_metadata(robot, trajectory, drives, nodes, plant, settings, envelope, ramp)
         session = _Session(link, robot, trajectory, drives, scale, ramp, measured, rehearse, trace)
-        with DatasetWriter(output, robot.joints, meta) as writer:
+        writer = DatasetWriter(output, robot.joints, meta)
+        try:
             session.run(writer)
+        except BaseException:
+            writer.close(keep_partial=True)  # a crash-safe recording keeps its .partial
+            raise
+        if session.samples == 0 and not session.stop:
+            session.stop = "no period had every drive answering and powered"
+        output = writer.close(keep_partial=session.samples == 0)  # frames only: kept as NAME.partial
     except Exception:
         if session is not None:  # whatever failed, no drive stays enabled
             session.master.command(c.CW_QUICK_STOP, session.targets, np.zeros_like(session.targets), True)
