@@ -69,6 +69,10 @@ def excite(
     = None,
     # --- end issue 18 ---
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
+    fmt: Annotated[Literal["csv", "ros2"], typer.Option(
+        "--format", help="csv (traj.csv + traj.json), or ros2: also a FollowJointTrajectory goal (STEM.goal.yaml "
+        "for ros2 action send_goal), a JointTrajectory MCAP (STEM.ros2.mcap) and a joint_trajectory_controller "
+        "snippet (STEM.controller.yaml).")] = "csv",
     json_out: JsonOpt = False,
 ) -> None:
     """Design an excitation trajectory that starts and ends at rest within the robot's limits."""
@@ -80,10 +84,16 @@ def excite(
 
     check_output(output, example="traj.csv")
     inputs = (Path(robot), motors, environment)
-    check_outputs({"-o": output, f"-o {output.name}'s sidecar": output.with_suffix(".json"), "--plot": plot},
-                  inputs=inputs)
+    ros2_outputs = {f"--format ros2 {suffix}": output.with_name(output.with_suffix("").name + suffix)
+                    for suffix in ((".goal.yaml", ".ros2.mcap", ".controller.yaml") if fmt == "ros2" else ())}
+    check_outputs({"-o": output, f"-o {output.name}'s sidecar": output.with_suffix(".json"), "--plot": plot,
+                   **ros2_outputs}, inputs=inputs)
     check_sidecar(output.with_suffix(".json"), "sysid.trajectory/1", written_for=f"-o {output}")
     spec = load_robot_from_cli(robot, motors, joints, lock)
+    if payload is not None and fmt == "ros2":
+        from sysid.errors import InputError
+
+        raise InputError("--format ros2 writes a whole excitation; design the payload run as csv (no --format)")
     if payload is not None:  # issue 18
         from sysid.excitation.payload_excitation import excite_payload
 
@@ -122,12 +132,19 @@ def excite(
     c = result.clearance
     for line in c.unchecked if c is not None else ():
         sys.stderr.write(f"sysid: warning: clearance: not checked: {line}\n")
+    ros2 = _write_ros2(output) if fmt == "ros2" else None
     if json_out:
         print_json({**result.summary(), "output": str(output), "json": str(output.with_suffix(".json")),
-                    "plot": None if plot is None else str(plot)})
+                    "plot": None if plot is None else str(plot),
+                    **({"ros2": {"goal": str(ros2.goal), "mcap": str(ros2.mcap), "controller": str(ros2.controller),
+                                 "goal_points": ros2.goal_points, "goal_stride": ros2.goal_stride}} if ros2 else {})})
     else:
         typer.echo(format_summary(result))
         typer.echo(f"wrote {output} and {output.with_suffix('.json')}" + (f" and {plot}" if plot else ""))
+        if ros2 is not None:
+            kept = "every knot" if ros2.goal_stride == 1 else f"one knot in {ros2.goal_stride}"
+            typer.echo(f"wrote {ros2.goal} ({ros2.goal_points} points, {kept}), {ros2.mcap} (every knot) and "
+                       f"{ros2.controller}")
     if c is not None and c.status == "missed":  # written (no contact), but closer than asked: the goal is missed
         fix = ("use --preset optimized (it keeps --clearance) or lower --clearance" if result.preset == "paper" else
                "lower --clearance (a pair the robot's structure holds closer cannot keep it), or try more --starts "
@@ -136,6 +153,15 @@ def excite(
                          f"against {1000 * c.threshold:.0f} mm required ({c.violations[0].line()}); written, but "
                          f"do not run it as a {1000 * c.threshold:.0f} mm design; {fix}\n")
         raise typer.Exit(GOAL_MISSED)
+
+
+def _write_ros2(output: Path):
+    """The ROS 2 files of the trajectory just written (read back from its CSV)."""
+    from sysid.dataset.ros2_trajectory import write_ros2_trajectory
+    from sysid.model.trajectory import as_trajectory
+
+    traj = as_trajectory(output)
+    return write_ros2_trajectory(output.with_suffix(""), traj.joints, traj.t, traj.q, traj.dq, traj.ddq)
 
 
 def register(app: typer.Typer) -> None:

@@ -268,7 +268,7 @@ PROBES: list[Probe] = [
     Probe("chain_1000_links", ("excite", "{tmp}/chain.urdf", "-o", "{tmp}/x.csv"), _write("chain.urdf", _urdf(1000)),
           stderr_has=("1,000 joints",), outputs=("x.csv",)),
     Probe("nanmass_urdf_check", ("check", "{tmp}/nanmass.urdf"), _write("nanmass.urdf", _urdf(mass="nan")),
-          stderr_has=("non-finite",)),
+          stderr_has=("l1", "mass", "nan")),  # the link, the field and the value
     Probe("params_xxe_export", ("export", "{tmp}/params.json", "--format", "urdf", "-o", "{tmp}/e.urdf"),
           lambda f: _params(f, _xxe_urdf), stderr_has=("entities",), outputs=("e.urdf",), check=_no_passwd,
           unchanged=("params.json",), slow=True),
