@@ -36,7 +36,7 @@ CV_BLOCKS = 4
 SCORE_SAMPLES = 6_000
 #: Residual of the filter's impulse response at a segment's edges: its margin is the trim of a record
 #: (the settling the record's own edges get; the whole log's windows: 1e-12).
-MARGIN_RESIDUAL = 1e-6
+MARGIN_RESIDUAL = 1e-6  # = signals.filtering.TRIM_RESIDUAL (1e-3 let edge transients decide the choice)
 
 
 def file_budgets(kept: list[int], budget: int = SCORE_SAMPLES) -> list[int | None]:

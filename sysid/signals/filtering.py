@@ -106,10 +106,11 @@ class Preprocessing:
             )
 
     def trim_samples(self, dt: float) -> int:
-        """Samples dropped at each end of a record."""
+        """Samples dropped at each end of a record: where the filter's transient is above
+        :data:`TRIM_RESIDUAL` of its impulse response (unless ``trim_s`` is given)."""
         if self.trim_s is not None:
             return int(math.ceil(self.trim_s / dt - 1e-9))
-        return settle_samples(self, dt, residual=1e-3)
+        return settle_samples(self, dt, residual=TRIM_RESIDUAL)
 
     def to_dict(self, dt: float | None = None) -> dict:
         """JSON-friendly settings; with dt, also the derived sample counts."""
@@ -123,6 +124,11 @@ class Preprocessing:
         return out
 
 
+#: Residual of the filter's impulse response at a record's trimmed edges. Measured on the noise-free
+#: MuJoCo UR5 at 1 kHz (tests/integration/test_mujoco_cross_engine.py): at 1e-3 the edge transients
+#: made the true parameters' held-out error 2.8e-3 N·m and the fit's 1.02x that; at 1e-6, 2.6e-4
+#: and 0.36x (the trim of a 40 Hz filter at 1 kHz: 74 -> 148 samples).
+TRIM_RESIDUAL = 1e-6
 #: The largest decimation factor (one regression sample per this many samples).
 MAX_DECIMATE = 1000
 #: Beyond this many samples for the filter to settle, a cut-off is refused (too low for the rate).
