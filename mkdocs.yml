@@ -43,6 +43,7 @@ nav:
   - Stages:
       - Excite: stages/excite.md
       - Record and import: stages/record-import.md
+      - Recording on a real arm (CANopen): stages/record-real.md
       - Fit: stages/fit.md
       - Payloads and drive gains: stages/payload-drive-gains.md
       - Export and check: stages/export-check.md

@@ -66,7 +66,7 @@ def check(
         raise typer.Exit(2)
     for line in implausible:  # allowed: still said
         sys.stderr.write(f"sysid: warning: implausible: {line}\n")
-    refused = [load for load in loads if not load.ok]
+    refused = [load for load in loads if not load.ok and not load.skipped]
     if refused:
         sys.stderr.write(f"sysid: error: {refused[0].line()}; fix the file (mesh paths are read from its folder)\n")
         raise typer.Exit(2)
@@ -78,12 +78,14 @@ def _verdict(result, implausible: list[str], allow_implausible: bool, loads) -> 
         return f"NOT physical ({len(result.problems)} problem(s))"
     if implausible and not allow_implausible:
         return f"physical, but IMPLAUSIBLE against its nominal ({len(implausible)} link(s))"
-    refused = [load.engine for load in loads if not load.ok]
+    refused = [load.engine for load in loads if not load.ok and not load.skipped]
     if refused:
         return f"physical, but does NOT load in {', '.join(refused)}"
-    engines = ", ".join(load.engine.split()[0] for load in loads)
+    engines = ", ".join(load.engine.split()[0] for load in loads if load.ok)
+    skipped = ", ".join(load.engine.split()[0] for load in loads if load.skipped)
     plausible = " (implausible allowed)" if implausible else ""
-    return f"physical{plausible}, loads in {engines}" if engines else f"physical{plausible}"
+    verdict = f"physical{plausible}, loads in {engines}" if engines else f"physical{plausible}"
+    return verdict + (f", NOT loaded in {skipped} (see above)" if skipped else "")
 
 
 def register(app: typer.Typer) -> None:

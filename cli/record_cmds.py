@@ -81,7 +81,7 @@ TrueGainsOpt = Annotated[float, typer.Option(
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line on stderr.")]
 DrivesOpt = Annotated[Path | None, typer.Option(
     "--drives", help="drives.yaml: record on CiA 402 drives over CANopen (bus, node ids, encoders; see "
-    "docs/record-real.md) instead of the simulated robot.")]
+    "docs/stages/record-real.md) instead of the simulated robot.")]
 RehearseOpt = Annotated[bool, typer.Option(
     "--rehearse", help="With --drives: run against emulated drives (python-can virtual bus, the simulated robot's "
     "physics and noise): the dry run before touching hardware.")]

@@ -220,7 +220,7 @@ def _integer(data: Mapping[str, Any], key: str, where: str, default: int) -> int
 def _mapping(value: Any, where: str) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
         raise _fail(where, f"expected a mapping, got {type(value).__name__}",
-                    "see the drives.yaml format in docs/record-real.md")
+                    "see the drives.yaml format in docs/stages/record-real.md")
     return value
 
 

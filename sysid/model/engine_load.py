@@ -27,6 +27,8 @@ class EngineLoad:
         error: MuJoCo's or pinocchio's reason, one line ("" when it loaded).
         counts: what it holds (bodies, joints, geoms, meshes; for pinocchio joints and collision objects).
         mesh_files: the mesh files it opened.
+        skipped: why the file was not loaded in this engine at all (not ok, and not a refusal
+            either: said as not checked), "" when it was.
     """
 
     engine: str
@@ -35,9 +37,12 @@ class EngineLoad:
     error: str = ""
     counts: dict[str, int] = field(default_factory=dict)
     mesh_files: tuple[str, ...] = ()
+    skipped: str = ""
 
     def line(self) -> str:
         """One line: what loaded, with its counts, or why not."""
+        if self.skipped:
+            return f"NOT loaded in {self.engine}: {self.skipped}"
         if not self.ok:
             return f"{self.path} does not load in {self.engine}: {self.error}"
         what = ", ".join(f"{v} {k}" for k, v in self.counts.items())
@@ -46,7 +51,8 @@ class EngineLoad:
     def to_dict(self) -> dict:
         """JSON-friendly."""
         return {"engine": self.engine, "ok": self.ok, "error": self.error or None, "counts": dict(self.counts),
-                "mesh_files": list(self.mesh_files)}
+                "mesh_files": list(self.mesh_files),
+                "skipped": self.skipped or None}
 
 
 def _first_line(exc: BaseException) -> str:
@@ -82,10 +88,11 @@ def mujoco_load(path: str | Path) -> EngineLoad:
     return EngineLoad(engine, str(path), True, "", counts, _mesh_files(path))
 
 
-def pinocchio_load(path: str | Path) -> EngineLoad:
+def pinocchio_load(path: str | Path, package_dirs: tuple[str | Path, ...] = ()) -> EngineLoad:
     """Build a URDF's pinocchio model and its collision geometry, meshes included (never raises).
 
-    Mesh file names must be absolute or relative to the URDF's folder (as ``sysid export`` writes them).
+    Mesh file names are absolute, relative to the URDF's folder (as ``sysid export`` writes them),
+    or ``package://`` URIs found under one of ``package_dirs``.
     """
     import pinocchio as pin
 
@@ -94,7 +101,7 @@ def pinocchio_load(path: str | Path) -> EngineLoad:
     try:
         model = pin.buildModelFromUrdf(str(path))
         geometry = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION,
-                                         package_dirs=[str(path.parent)])
+                                         package_dirs=[str(path.parent), *(str(d) for d in package_dirs)])
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with the parser's message
         return EngineLoad(engine, str(path), False, _first_line(exc))
     counts = {"joints": int(model.njoints) - 1, "collision objects": int(geometry.ngeoms)}
@@ -111,4 +118,18 @@ def load_everywhere(model: str | Path, fmt: str) -> list[EngineLoad]:
     path = Path(model)
     if not path.is_file():
         return []
-    return [mujoco_load(path)] + ([pinocchio_load(path)] if fmt.lower() == "urdf" else [])
+    if fmt.lower() != "urdf":
+        return [mujoco_load(path)]
+    from sysid.model.meshes import MeshResolver
+
+    roots = MeshResolver.for_source(str(path)).roots()  # package:// as sysid's collision check finds them
+    packaged = [m for m in _mesh_files(path) if m.startswith("package://")]
+    if packaged:  # MuJoCo resolves no package:// URI: loading the file as written says nothing of its meshes
+        import mujoco
+
+        mj = EngineLoad(f"mujoco {mujoco.__version__}", str(path.resolve()), False,
+                        skipped=f"{len(packaged)} mesh(es) are package:// URIs, which MuJoCo does not resolve; "
+                                "sysid export writes a copy with their paths resolved, which it loads")
+    else:
+        mj = mujoco_load(path)
+    return [mj, pinocchio_load(path, roots)]

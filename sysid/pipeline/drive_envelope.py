@@ -94,9 +94,9 @@ def check_envelope(robot: RobotSpec, trajectory: Trajectory, drives: DrivesSpec)
                                   "the limits (sysid excite checks them)")
     from sysid.excitation.limits import nominal_torque
 
-    tau = nominal_torque(robot, trajectory)
-    per_amp = robot.torque_per_amp()
-    current = np.abs(tau) / per_amp
+    from sysid.model.drives import current_from_torque
+
+    current = np.abs(current_from_torque(nominal_torque(robot, trajectory), robot.torque_per_amp()))
     limit = np.array([m.current_limit for m in robot.motors], dtype=float)
     beyond = current > limit
     if beyond.any():

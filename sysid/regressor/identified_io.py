@@ -111,6 +111,12 @@ def model_from_dict(content: Mapping[str, Any], where: str = "params") -> Identi
             tuple(p["name"] for p in params), _floats(p["value"] for p in params),
             _floats(p["nominal"] for p in params), _floats((p.get("lower") for p in params), -math.inf),
             _floats((p.get("upper") for p in params), math.inf), _floats(p.get("std") for p in params))
+        bad = [(n, v) for n, v in zip(standard.names, standard.values) if not math.isfinite(v)]
+        if bad:  # sysid fit writes a finite value for every parameter: the file was edited or damaged
+            name, value = bad[0]
+            raise InputError(f"{where}: parameter {name} has value {shown(value)} (a finite number expected"
+                             f"{f'; {len(bad) - 1} more' if len(bad) > 1 else ''}); the file was edited or damaged: "
+                             "fit again")
         b = content["base_parameters"]
         values, std = _floats(b["values"]), _floats(b["std"])
         rel = (_floats(b["rel_std_percent"]) if "rel_std_percent" in b

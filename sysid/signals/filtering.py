@@ -36,7 +36,7 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.signals.iir import butter_lowpass_sos, cached_filter, sos_poles
 
-__all__ = ["MAX_DECIMATE", "MAX_SETTLE_SAMPLES", "Preprocessing", "lowpass", "differentiate", "noise_pass_fraction",
+__all__ = ["MAX_DECIMATE", "MAX_SETTLE_SAMPLES", "TRIM_RESIDUAL", "Preprocessing", "lowpass", "differentiate", "noise_pass_fraction",
            "settle_samples"]
 
 #: Samples per block of :func:`lowpass`'s block recursion (:mod:`sysid.signals.iir`): as fast as

@@ -277,6 +277,10 @@ PROBES: list[Probe] = [
           slow=True),
     Probe("params_nan_mass_export", ("export", "{tmp}/params.json", "--format", "urdf", "-o", "{tmp}/e.urdf"),
           lambda f: _params(f, _mass(float("nan"))), stderr_has=("mass",), outputs=("e.urdf",), slow=True),
+    Probe("params_nan_mass_export_json", ("export", "{tmp}/params.json", "--format", "json", "-o", "{tmp}/e.json"),
+          lambda f: _params(f, _mass(float("nan"))), stderr_has=("m", "nan"), outputs=("e.json",), slow=True),
+    Probe("params_null_mass_export_yaml", ("export", "{tmp}/params.json", "--format", "yaml", "-o", "{tmp}/e.yaml"),
+          lambda f: _params(f, _mass(None)), stderr_has=("finite",), outputs=("e.yaml",), slow=True),
     Probe("params_null_mass_export", ("export", "{tmp}/params.json", "--format", "mjcf", "-o", "{tmp}/e.xml"),
           lambda f: _params(f, _mass(None)), stderr_has=("mass",), outputs=("e.xml",), slow=True),
     # paths inside inputs stay inside them
