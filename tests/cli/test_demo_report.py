@@ -113,7 +113,10 @@ def test_demo_writes_every_output(demo):
 # each end, not the longest candidate's 145: 1138 samples fitted instead of 912; same choice, 40 Hz and
 # prior 1e-3; training RMSE 0.08678 against 0.08744 N·m, validation 0.08390 against 0.08386 N·m) and
 # fit.selection says which samples scored the candidates (scored_samples, segments, tie_tolerance).
-DEMO_PARAMS_DIGEST = "a8a5d44c749c34545922c0e789d143cd9670c8e69f05da3d5878ab1e880ada7c"
+# a8393d37… a record's edges trimmed to a 1e-6 filter residual (was 1e-3), the CV segments' margins the
+# same, with the motors (drives) and the noise floor estimate in params.json: 40 Hz as before, prior 0.01
+# (was 1e-3), 1078 samples fitted, training RMSE 0.08737 N·m, validation 0.08383 N·m (landed: 0.08386).
+DEMO_PARAMS_DIGEST = "a8393d37c2777a625eaf3c66a2347f1a064ab95a15a34c63e88a511abaeb7abd"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
