@@ -4,7 +4,7 @@ files, random option values.
 The property, for every input: exit 0 with a valid output, or exit 2 with one line and no output
 (:mod:`tests.fuzz.harness`). The default run tries a few dozen derandomised inputs (a few seconds);
 ``-m slow`` runs the same properties on many more random ones. Failing inputs found are kept in
-``tests/fuzz/corpus/`` and replayed by ``test_corpus.py``.
+``tests/fuzz/corpus/`` and replayed by ``test_hostile.py``.
 """
 
 from __future__ import annotations
