@@ -128,10 +128,14 @@ def fit(
         source=source, allow_other_robot=allow_other_robot,
         **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
-    summary = run_fit_job(spec, datasets, validate or [], settings, output, motors_file=motors_file_of(robot, motors),
-                          payload=payload, arm_params=arm_params, drive_gains=drive_gains, loaded=loaded or [],
-                          known_payload=known_payload, motors_out=motors_out, progress=not (json_out or quiet),
-                          motors_given=motors is not None)
+    from sysid.progress import command_progress
+
+    stages = command_progress("fit", quiet=json_out or quiet or sys.stderr.isatty())  # a terminal: redrawn lines
+    with stages.stage("fit", f"fit {output.name} on {len(datasets)} input(s)"):
+        summary = run_fit_job(spec, datasets, validate or [], settings, output,
+                              motors_file=motors_file_of(robot, motors), payload=payload, arm_params=arm_params,
+                              drive_gains=drive_gains, loaded=loaded or [], known_payload=known_payload,
+                              motors_out=motors_out, progress=not (json_out or quiet), motors_given=motors is not None)
     if json_out:
         # the arm fit's JSON keeps its text (as before); the payload and drive-gain summaries do not
         plain = payload is None and arm_params is None and drive_gains is None

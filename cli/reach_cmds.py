@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 import typer
 
-from sysid_cli.common import GOAL_MISSED, CollisionOpt, JsonOpt, MotorsOpt, RobotArg, print_json
+from sysid_cli.common import GOAL_MISSED, CollisionOpt, JsonOpt, MotorsOpt, QuietOpt, RobotArg, print_json
 
 __all__ = ["register", "format_reach"]
 
@@ -75,6 +75,7 @@ def reach(
     seed: Annotated[int, typer.Option(help="Seed of the measurement noise.")] = 0,
     motors: MotorsOpt = None,
     collision: CollisionOpt = None,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Reach a target with one arm in simulation: minimum-jerk plan, joint PID at 8 ms, gravity compensation."""
@@ -91,7 +92,10 @@ def reach(
         truth_seed=DEFAULT_TRUTH_SEED if truth_seed is None else truth_seed, seed=seed,
         collision=None if collision is None else str(collision),
     )
-    result = run(robot, spec, params=params, nominal_gravity=nominal_gravity, motors=motors)
+    from sysid.progress import command_progress
+
+    with command_progress("reach", quiet=quiet or json_out).stage("reach", f"simulate the {arm} arm's reach"):
+        result = run(robot, spec, params=params, nominal_gravity=nominal_gravity, motors=motors)
     summary = result.summary()
     summary["params"] = None if params is None else str(params)
     if json_out:

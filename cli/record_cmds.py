@@ -78,7 +78,8 @@ TrueGainsOpt = Annotated[float, typer.Option(
     "--true-gains", help="True torque constants drawn ±this fraction off the motors file from the truth seed "
     "(0: the motors file is exact, the default).")]
 # --- end issue 18 ---
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line on stderr.")]
+QuietOpt = Annotated[bool, typer.Option(
+    "--quiet", "-q", help="No progress on stderr (the live line on a terminal, the stage line otherwise).")]
 DrivesOpt = Annotated[Path | None, typer.Option(
     "--drives", help="drives.yaml: record on CiA 402 drives over CANopen (bus, node ids, encoders; see "
     "docs/stages/record-real.md) instead of the simulated robot.")]
@@ -175,10 +176,15 @@ def record(
                        rehearse_start, json_out)
         return
     external = parse_tau_ext(tau_ext, spec.joints)
-    progress = Progress(enabled=not quiet and sys.stderr.isatty())
+    from sysid.progress import command_progress
+
+    tty = sys.stderr.isatty()
+    progress = Progress(enabled=not quiet and tty)
+    stages = command_progress("record", quiet=quiet or json_out or tty)  # a terminal has the live line instead
     try:
-        summary = record_sim(spec, trajectory, output, settings, external, progress=progress, environment=environment,
-                             collision=collision, package_dirs=tuple(package_dir or ()))
+        with stages.stage("record", f"simulate {trajectory.name} into {output.name}"):
+            summary = record_sim(spec, trajectory, output, settings, external, progress=progress,
+                                 environment=environment, collision=collision, package_dirs=tuple(package_dir or ()))
     except KeyboardInterrupt:
         progress.close()
         partial = output.with_name(output.name + ".partial")

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from sysid_cli.common import JsonOpt, print_json
+from sysid_cli.common import JsonOpt, QuietOpt, print_json
 
 __all__ = ["register"]
 
@@ -32,7 +32,7 @@ def demo(
     """Run the whole pipeline on the bundled ever6: excite, record, fit, export, replay, scenarios, report."""
     from sysid.atomic import check_output
     from sysid.pipeline.demo import DemoSpec, run_demo
-    from sysid.report import StageProgress
+    from sysid.progress import StageProgress
 
     check_output(output, folder=True)
     spec = DemoSpec(output=output, time_limit_s=time_limit, max_iter=max_iter, periods=periods, quick=quick, observer_gain=gain, pdf=pdf)
@@ -49,6 +49,7 @@ def report(
     output: Annotated[Path, typer.Option("-o", "--output", help="HTML file to write.")] = Path("report.html"),
     pdf: Annotated[bool, typer.Option("--pdf", help="Also write the figures as a PDF beside the HTML "
                                                     "(same name, .pdf).")] = False,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Write one self-contained HTML report (figures embedded) of a run folder."""
@@ -58,7 +59,10 @@ def report(
     check_output(output, example="report.html")
     if pdf:
         check_output(output.with_suffix(".pdf"))
-    written = write_report(folder, output, pdf=output.with_suffix(".pdf") if pdf else None)
+    from sysid.progress import command_progress
+
+    with command_progress("report", quiet=quiet or json_out).stage("report", f"write {output.name} of {folder}"):
+        written = write_report(folder, output, pdf=output.with_suffix(".pdf") if pdf else None)
     for line in written.warnings:
         sys.stderr.write(f"sysid: warning: {line}\n")
     if json_out:

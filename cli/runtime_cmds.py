@@ -8,8 +8,8 @@ from typing import Annotated, Literal
 
 import typer
 
-from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, RobotArg, load_robot_from_cli,
-                              print_json)
+from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, QuietOpt, RobotArg,
+                              load_robot_from_cli, print_json)
 from sysid_cli.scenario_command import ScenarioCommand
 
 __all__ = ["format_figures", "register"]
@@ -61,6 +61,7 @@ def replay(
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Replay the momentum observer (eq. 11-16) over a log: residual on free motion, tracking of known torque."""
@@ -78,7 +79,10 @@ def replay(
         raise InputError(f"--model {chosen!r}: a replay's observer model is params or nominal (truth exists only "
                          "for simulated scenarios)")
     spec = load_robot_from_cli(robot, motors, joints, lock)
-    summary = run_replay(spec, log, params, output, gain, chosen == "nominal", motors_given=motors is not None)
+    from sysid.progress import command_progress
+
+    with command_progress("replay", quiet=quiet or json_out).stage("replay", f"replay the observer over {log.name}"):
+        summary = run_replay(spec, log, params, output, gain, chosen == "nominal", motors_given=motors is not None)
     if json_out:
         print_json(summary)
         return
@@ -102,6 +106,7 @@ def scenario(
     duration: Annotated[float | None, typer.Option(help="Run time in seconds (default: the scenario's).")] = None,
     seed: Annotated[int, typer.Option(help="Measurement-noise seed.")] = 0,
     force: Annotated[bool, typer.Option("--force", help="Write the run even if the arms collide.")] = False,
+    quiet: QuietOpt = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Simulate an interaction scenario of the registry (listed below) with the observer and the admittance.
@@ -117,7 +122,10 @@ def scenario(
         check_output(output, inputs=(params, Path(robot) if robot else None), example=f"{name}.mcap")
     spec = ScenarioSpec(name=name, robot=robot or DEMO_ROBOT, model=model or "params", params=str(params) if params else None,
                         observer_gain=gain, duration=duration, seed=seed, options=ctx.meta.get(OPTIONS_KEY, {}))
-    summary = run_scenario_command(spec, output, force=force)
+    from sysid.progress import command_progress
+
+    with command_progress("scenario", quiet=quiet or json_out).stage("scenario", f"simulate scenario {name}"):
+        summary = run_scenario_command(spec, output, force=force)
     if json_out:
         print_json(summary)
     else:

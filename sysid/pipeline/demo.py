@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from sysid.errors import InputError, OutputPathError
-from sysid.report.progress import StageProgress, StageTiming
+from sysid.progress import StageProgress, StageTiming
 from sysid.runtime.observer import MIN_OBSERVER_GAIN
 from sysid.scenarios.registry import demo_runs as _scenario_demo_runs
 

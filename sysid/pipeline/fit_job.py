@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -91,16 +92,45 @@ def fit_summary(result, extra: dict, output: Path) -> dict:
     return summary
 
 
+class _PassLines:
+    """Accumulation progress off a terminal: one ``sysid fit: accumulate NAME: 1.2 s (40 windows)`` line
+    per pass over a file, written when the pass ends (its time runs from its first window to its last)."""
+
+    def __init__(self) -> None:
+        self.label: str | None = None
+        self.done = 0
+        self.began = self.last = 0.0
+
+    def __call__(self, label: str, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if label != self.label or done < self.done:  # another file, or the same file's next pass
+            self.close()
+            self.label, self.began = label, now
+        self.done, self.last = done, now
+
+    def close(self) -> None:
+        """Write the open pass's line (once)."""
+        if self.label is not None:
+            sys.stderr.write(f"sysid fit: accumulate {self.label}: {self.last - self.began:.1f} s "
+                             f"({self.done} windows)\n")
+            sys.stderr.flush()
+        self.label, self.done = None, 0
+
+
 def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], settings: FitSettings,
             output: str | Path, progress: bool = True) -> dict:
     """Fit, write params.json atomically (nothing is written when anything fails), summarise."""
     from sysid.estimation.identified import identified_model
 
-    report = None
-    if progress:
+    report = _PassLines() if progress and not sys.stderr.isatty() else None
+    if progress and report is None:
         def report(label: str, done: int, total: int) -> None:
             stderr_progress(f"accumulating {label}")(done, total)
-    result, extra = identify(robot, train, validate, settings, report)
+    try:
+        result, extra = identify(robot, train, validate, settings, report)
+    finally:
+        if isinstance(report, _PassLines):
+            report.close()
     for line in result.warnings:  # in params.json and the summary, and said where a script sees it
         if line.startswith(("implausible:", "data: limits:")):
             sys.stderr.write(f"sysid: warning: {line}\n")

@@ -27,7 +27,7 @@ from sysid.scenarios.fig_hug import hand_paths, plot_hug, plot_hug_compare
 from sysid.scenarios.fig_interaction import plot_alpha, plot_handshake, plot_handshake_phase, plot_phase_change
 from sysid.report.fig_runtime import plot_observer_replay, plot_reach
 from sysid.report.inputs import ExcitationFile, RecordingFile, RunInputs, collect_run
-from sysid.report.progress import StageProgress, StageTiming
+from sysid.progress import StageProgress, StageTiming
 from sysid.report.report import FIGURE_IDS, Report, ReportWritten, build_report, write_pdf, write_report
 from sysid.report.scenario_runs import (CHATTER_LIMIT_DEG_S, ScenarioRun, admittance_csv_path, chatter,
                                         load_scenario_run, scenario_key, scenario_run_from_result,

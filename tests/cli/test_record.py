@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -38,7 +39,8 @@ def _record(capsys, *args: str) -> tuple[int, str, str]:
 def test_record_default_backend(tmp_path, capsys, traj):
     out = tmp_path / "run.mcap"
     rc, stdout, stderr = _record(capsys, "ever6", str(traj), "-o", str(out))
-    assert rc == 0 and stderr == ""  # progress only on a terminal
+    # off a terminal the progress is one finished stage line (the live line is for terminals)
+    assert rc == 0 and re.fullmatch(r"sysid record: simulate traj\.csv into run\.mcap: \d+\.\d s\n", stderr), stderr
     assert f"wrote {out}" in stdout and "401 samples at 100 Hz" in stdout
     ds = read_dataset(out)
     assert ds.n_samples == 401 and ds.metadata["source"] == "sim" and ds.tau_motor_true is not None

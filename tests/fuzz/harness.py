@@ -32,8 +32,11 @@ class Outcome:
         self.rc, self.out, self.err = rc, out, err
 
     def error_lines(self) -> list[str]:
+        """stderr without warnings, notes and progress lines (:data:`sysid.progress.PROGRESS_LINE`)."""
+        from sysid.progress import PROGRESS_LINE
+
         return [line for line in self.err.splitlines() if line.strip() and not line.startswith(
-            ("sysid: warning:", "sysid: note:")) and not re.match(r"sysid \w+ \[ *\d+/\d+\]", line)]  # progress
+            ("sysid: warning:", "sysid: note:")) and not PROGRESS_LINE.match(line)]
 
 
 def _run(argv: Sequence[str]) -> Outcome:

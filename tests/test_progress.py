@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from sysid.report import StageProgress
+from sysid.progress import StageProgress
 
 
 class _Tty(io.StringIO):
