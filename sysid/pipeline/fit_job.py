@@ -112,7 +112,7 @@ class _PassLines:
         """Write the open pass's line (once)."""
         if self.label is not None:
             sys.stderr.write(f"sysid fit: accumulate {self.label}: {self.last - self.began:.1f} s "
-                             f"({self.done} windows)\n")
+                             f"({self.done} window{'' if self.done == 1 else 's'})\n")
             sys.stderr.flush()
         self.label, self.done = None, 0
 
