@@ -112,14 +112,15 @@ def excite(
         from sysid.excitation.presets import default_preset
 
         preset = default_preset(spec)
-    if preset == "optimized" and not quiet:  # stderr: --json keeps stdout one object
-        sys.stderr.write(f"sysid: optimizing the excitation (time limit {time_limit:g} s)...\n")
+    from sysid.progress import command_progress
+
+    stages = command_progress("excite", quiet=quiet or json_out or preset != "optimized")  # the others take < 1 s
     try:
-        result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
-                            window_s=window, seed=seed, time_limit_s=time_limit, max_iter=max_iter, starts=starts,
-                            workers=workers, force=force,
-                            plot=plot, clearance=clearance, environment=environment, collision=collision,
-                            package_dirs=tuple(package_dir or ()))
+        with stages.stage("excite", f"optimize the excitation (time limit {time_limit:g} s)"):
+            result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,
+                                window_s=window, seed=seed, time_limit_s=time_limit, max_iter=max_iter,
+                                starts=starts, workers=workers, force=force, plot=plot, clearance=clearance,
+                                environment=environment, collision=collision, package_dirs=tuple(package_dir or ()))
     except LimitViolationError as exc:  # one line per violation, then the error line (exit 2)
         for line in getattr(exc, "violations", ()):
             sys.stderr.write(f"sysid: warning: {getattr(exc, 'kind', 'limit violation')}: {line}\n")

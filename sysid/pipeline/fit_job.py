@@ -122,15 +122,20 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
     """Fit, write params.json atomically (nothing is written when anything fails), summarise."""
     from sysid.estimation.identified import identified_model
 
+    drawn = False
     report = _PassLines() if progress and not sys.stderr.isatty() else None
     if progress and report is None:
         def report(label: str, done: int, total: int) -> None:
+            nonlocal drawn
             stderr_progress(f"accumulating {label}")(done, total)
+            drawn = True
     try:
         result, extra = identify(robot, train, validate, settings, report)
     finally:
         if isinstance(report, _PassLines):
             report.close()
+        elif drawn:  # end the redrawn terminal line
+            sys.stderr.write("\n")
     for line in result.warnings:  # in params.json and the summary, and said where a script sees it
         if line.startswith(("implausible:", "data: limits:")):
             sys.stderr.write(f"sysid: warning: {line}\n")
