@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from sysid.progress import StageProgress
+from sysid.progress import PROGRESS_LINE, StageProgress, command_progress
 
 
 class _Tty(io.StringIO):
@@ -50,3 +50,42 @@ def test_silent_progress_still_times_stages():
     progress = StageProgress(total=1, stream=None)
     progress.start("a", "work")
     assert progress.finish().name == "a"
+
+
+def test_a_command_stage_is_one_finished_line_on_a_pipe_and_nothing_when_it_fails():
+    stream = io.StringIO()
+    stages = command_progress("record", stream=stream)
+    with stages.stage("record", "simulate traj.csv"):
+        pass
+    with pytest.raises(ValueError), stages.stage("again", "simulate more"):
+        raise ValueError("bad input")
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sysid record: simulate traj.csv: ") and lines[0].endswith(" s")
+    assert [t.name for t in stages.timings] == ["record"]
+
+
+def test_a_failed_command_stage_ends_its_terminal_line():
+    stream = _Tty()
+    with pytest.raises(KeyboardInterrupt), command_progress("fit", stream=stream).stage("fit", "fit"):
+        raise KeyboardInterrupt
+    assert stream.getvalue() == "sysid fit: fit ... failed\n"
+
+
+def test_quiet_command_progress_writes_nothing(capsys):
+    with command_progress("reach", quiet=True).stage("reach", "reach"):
+        pass
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("line, progress", [
+    ("sysid demo [ 3/15] record train.mcap: 2.0 s", True),
+    ("sysid demo [12/15] scenario hug: 4.1 s (met)", True),
+    ("sysid record: simulate traj.csv into run.mcap: 1.9 s", True),
+    ("sysid fit: accumulate run.mcap: 0.4 s (12 windows)", True),
+    ("sysid: error: run.mcap: no /joint_states samples", False),
+    ("sysid: warning: implausible: l_link1.m", False),
+    ("sysid: note: 3 samples dropped", False),
+    ("sysid record", False),
+])
+def test_progress_line_pattern_tells_progress_from_errors_warnings_and_notes(line, progress):
+    assert bool(PROGRESS_LINE.match(line)) is progress
