@@ -172,8 +172,13 @@ def record(
     if drives is None and (rehearse or inject or can_log is not None):
         raise InputError("--rehearse, --inject and --can-log need --drives drives.yaml")
     if drives is not None:
-        _record_drives(spec, trajectory, output, drives, settings if rehearse else None, inject, can_log,
-                       rehearse_start, json_out)
+        from sysid.progress import command_progress
+
+        where = "emulated drives" if rehearse else f"the drives of {drives.name}"
+        with command_progress("record", quiet=quiet or json_out).stage("record", f"run {trajectory.name} on {where}"):
+            summary = _record_drives(spec, trajectory, output, drives, settings if rehearse else None, inject, can_log,
+                                     rehearse_start)
+        _say_drives(summary, json_out)
         return
     external = parse_tau_ext(tau_ext, spec.joints)
     from sysid.progress import command_progress
@@ -207,9 +212,8 @@ def record(
         raise typer.Exit(GOAL_MISSED)
 
 
-def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings, inject, can_log, start: str,
-                   json_out: bool) -> None:
-    """``record --drives``: the CANopen run (settings: the rehearsal's plant, or None for the bus)."""
+def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings, inject, can_log, start: str):
+    """``record --drives``: the CANopen run (settings: the rehearsal's plant, or None for the bus); its summary."""
     from sysid.acquisition.canopen.inject import parse_injections
     from sysid.errors import InputError
     from sysid.model.drives_yaml import load_drives
@@ -223,7 +227,11 @@ def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings,
     rehearsal = None
     if settings is not None:
         rehearsal = RehearsalOptions(settings, start, parse_injections(inject, spec.joints, traj.duration))
-    summary = record_drives(spec, traj, spec_drives, output, rehearse=rehearsal, can_log=can_log)
+    return record_drives(spec, traj, spec_drives, output, rehearse=rehearsal, can_log=can_log)
+
+
+def _say_drives(summary, json_out: bool) -> None:
+    """Print a drives run's summary; a run the drives stopped is exit 3."""
     if json_out:
         print_json(summary.as_dict())
     else:
