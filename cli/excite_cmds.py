@@ -114,7 +114,8 @@ def excite(
         preset = default_preset(spec)
     from sysid.progress import command_progress
 
-    stages = command_progress("excite", quiet=quiet or json_out or preset != "optimized")  # the others take < 1 s
+    # the other presets take < 1 s; --json keeps stdout one object and its stage line on stderr
+    stages = command_progress("excite", quiet=quiet or preset != "optimized")
     try:
         with stages.stage("excite", f"optimize the excitation (time limit {time_limit:g} s)"):
             result = run_excite(spec, output, preset, periods=periods, rate=rate, harmonics=harmonics, omega_f=omega_f,

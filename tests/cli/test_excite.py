@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -136,4 +137,5 @@ def test_optimized_preset_from_the_cli(tmp_path):
     assert opt["total_s"] <= 6 + 2  # the budget, plus the last iteration and the final check
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["optimization"]["kappa_surrogate_per_iteration"]  # how far it got, iteration by iteration
-    assert "optimizing" in result.stderr  # progress on stderr, stdout stays JSON
+    # progress on stderr (one stage line off a terminal), stdout stays JSON
+    assert re.search(r"^sysid excite: optimize the excitation \(time limit 6 s\): \d+\.\d s$", result.stderr, re.M)
