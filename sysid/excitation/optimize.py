@@ -254,6 +254,15 @@ def _run_start(index: int) -> StartResult:
         return solve_start(task["problem"], task["starts"][index], *task["settings"])
 
 
+def _worker_signals() -> None:
+    """In a start's pool worker: SIGTERM ends it silently (the pool's shutdown sends it; the CLI's
+    handler, inherited by the fork, would print a KeyboardInterrupt traceback), Ctrl-C is the parent's."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run_starts(problem: GridProblem, starts: list[np.ndarray], settings: tuple, workers: int) -> list[StartResult]:
     """Every start, in ``workers`` forked processes where the platform forks, else one after the other.
 
@@ -268,7 +277,8 @@ def _run_starts(problem: GridProblem, starts: list[np.ndarray], settings: tuple,
         if workers > 1 and len(starts) > 1 and "fork" in mp.get_all_start_methods():
             from sysid.threads import usable_cores
 
-            with mp.get_context("fork").Pool(min(workers, len(starts), usable_cores())) as pool:
+            with mp.get_context("fork").Pool(min(workers, len(starts), usable_cores()),
+                                             initializer=_worker_signals) as pool:
                 return pool.map(_run_start, range(len(starts)), chunksize=1)
         return [_run_start(i) for i in range(len(starts))]
     finally:

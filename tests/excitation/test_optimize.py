@@ -121,3 +121,24 @@ def test_default_iterations_shrink_with_the_number_of_joints():
     from sysid.excitation.optimize import default_max_iter
 
     assert [default_max_iter(n) for n in (1, 6, 7, 12, 24, 100)] == [60, 60, 51, 30, 15, 15]
+
+
+def _handlers(_: int) -> tuple[object, object]:
+    import signal
+
+    return signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+
+
+def test_start_workers_die_silently_on_the_pools_sigterm():
+    """The pool's shutdown SIGTERMs its workers; with the CLI's handler inherited they printed a traceback."""
+    import multiprocessing as mp
+    import signal
+
+    from sysid.excitation.optimize import _worker_signals
+
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)  # a handler the fork would inherit, like the CLI's
+    try:
+        with mp.get_context("fork").Pool(1, initializer=_worker_signals) as pool:
+            assert pool.map(_handlers, [0]) == [(signal.SIG_DFL, signal.SIG_IGN)]
+    finally:
+        signal.signal(signal.SIGTERM, previous)
