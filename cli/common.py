@@ -14,8 +14,8 @@ from typing import Annotated, Any
 
 import typer
 
-__all__ = ["GOAL_MISSED", "STOP", "CollisionOpt", "PackageDirOpt", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt", "JsonOpt", "QuietOpt",
-           "load_robot_from_cli", "print_json", "fail", "stop_code"]
+__all__ = ["GOAL_MISSED", "STOP", "CollisionOpt", "PackageDirOpt", "RobotArg", "MotorsOpt", "JointsOpt", "LockOpt",
+           "JsonOpt", "QuietOpt", "load_robot_from_cli", "print_json", "fail", "stop_code"]
 
 # Exit code of a command that ran but whose result misses its own goal (a reach that never
 # settled, ...): its figures are printed, then one error line; 2 stays bad input, 1 a bug.
@@ -47,7 +47,8 @@ LockOpt = Annotated[
     typer.Option("--lock", help="Lock a non-identified joint: NAME=DEGREES (repeatable)."),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of text.")]
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")]
+QuietOpt = Annotated[bool, typer.Option(
+    "--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")]
 CollisionOpt = Annotated[
     Path | None,
     typer.Option("--collision", help="Collision YAML (links: {LINK: [shapes]}, allow, mode: replace|extend) "
