@@ -78,7 +78,8 @@ TrueGainsOpt = Annotated[float, typer.Option(
     "--true-gains", help="True torque constants drawn ±this fraction off the motors file from the truth seed "
     "(0: the motors file is exact, the default).")]
 # --- end issue 18 ---
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line on stderr.")]
+QuietOpt = Annotated[bool, typer.Option(
+    "--quiet", "-q", help="No progress on stderr (the live line on a terminal, the stage line otherwise).")]
 DrivesOpt = Annotated[Path | None, typer.Option(
     "--drives", help="drives.yaml: record on CiA 402 drives over CANopen (bus, node ids, encoders; see "
     "docs/stages/record-real.md) instead of the simulated robot.")]
@@ -171,14 +172,24 @@ def record(
     if drives is None and (rehearse or inject or can_log is not None):
         raise InputError("--rehearse, --inject and --can-log need --drives drives.yaml")
     if drives is not None:
-        _record_drives(spec, trajectory, output, drives, settings if rehearse else None, inject, can_log,
-                       rehearse_start, json_out)
+        from sysid.progress import command_progress
+
+        where = "emulated drives" if rehearse else f"the drives of {drives.name}"
+        with command_progress("record", quiet=quiet or json_out).stage("record", f"run {trajectory.name} on {where}"):
+            summary = _record_drives(spec, trajectory, output, drives, settings if rehearse else None, inject, can_log,
+                                     rehearse_start)
+        _say_drives(summary, json_out)
         return
     external = parse_tau_ext(tau_ext, spec.joints)
-    progress = Progress(enabled=not quiet and sys.stderr.isatty())
+    from sysid.progress import command_progress
+
+    tty = sys.stderr.isatty()
+    progress = Progress(enabled=not quiet and tty)
+    stages = command_progress("record", quiet=quiet or json_out or tty)  # a terminal has the live line instead
     try:
-        summary = record_sim(spec, trajectory, output, settings, external, progress=progress, environment=environment,
-                             collision=collision, package_dirs=tuple(package_dir or ()))
+        with stages.stage("record", f"simulate {trajectory.name} into {output.name}"):
+            summary = record_sim(spec, trajectory, output, settings, external, progress=progress,
+                                 environment=environment, collision=collision, package_dirs=tuple(package_dir or ()))
     except KeyboardInterrupt:
         progress.close()
         partial = output.with_name(output.name + ".partial")
@@ -201,9 +212,8 @@ def record(
         raise typer.Exit(GOAL_MISSED)
 
 
-def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings, inject, can_log, start: str,
-                   json_out: bool) -> None:
-    """``record --drives``: the CANopen run (settings: the rehearsal's plant, or None for the bus)."""
+def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings, inject, can_log, start: str):
+    """``record --drives``: the CANopen run (settings: the rehearsal's plant, or None for the bus); its summary."""
     from sysid.acquisition.canopen.inject import parse_injections
     from sysid.errors import InputError
     from sysid.model.drives_yaml import load_drives
@@ -217,7 +227,11 @@ def _record_drives(spec, trajectory: Path, output: Path, drives: Path, settings,
     rehearsal = None
     if settings is not None:
         rehearsal = RehearsalOptions(settings, start, parse_injections(inject, spec.joints, traj.duration))
-    summary = record_drives(spec, traj, spec_drives, output, rehearse=rehearsal, can_log=can_log)
+    return record_drives(spec, traj, spec_drives, output, rehearse=rehearsal, can_log=can_log)
+
+
+def _say_drives(summary, json_out: bool) -> None:
+    """Print a drives run's summary; a run the drives stopped is exit 3."""
     if json_out:
         print_json(summary.as_dict())
     else:
