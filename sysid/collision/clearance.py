@@ -28,7 +28,7 @@ from sysid.collision.gradient import ClearanceModel
 from sysid.errors import InputError, LimitViolationError
 
 __all__ = ["ClearanceReport", "ClearanceViolation", "check_clearance", "clearance_refusal", "refuse_collisions",
-           "MAX_REFINE"]
+           "MAX_REFINE", "REFUSE_BLOCK"]
 
 #: Sub-samples per refined interval, at most.
 MAX_REFINE: int = 32
@@ -290,10 +290,19 @@ def clearance_refusal(report: ClearanceReport, what: str, fix: str) -> LimitViol
     return error
 
 
+#: Samples per block of :func:`refuse_collisions` (its memory does not grow with the trajectory's length).
+REFUSE_BLOCK: int = 4096
+
+
 def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None, ddq: np.ndarray | None,
                       what: str, fix: str, environment=None, collision=None,
-                      package_dirs=()) -> ClearanceReport:
+                      package_dirs=(), *, block: int = REFUSE_BLOCK) -> tuple[ClearanceViolation, ...]:
     """Check a trajectory of ``robot`` (its own collision geometry) and raise when it collides.
+
+    The trajectory is checked in blocks of ``block`` samples that share their end samples, so
+    every sample and every interval between two samples is checked once and the memory held
+    is that of one block, whatever the trajectory's length. A run of touching samples that
+    crosses a block edge is one violation, as in :func:`check_clearance`.
 
     Args:
         robot: the :class:`sysid.model.RobotSpec`.
@@ -302,9 +311,11 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
         environment: path of an ``env.yaml`` (:func:`sysid.collision.load_environment`), or None.
         collision: a collision YAML replacing or extending the robot's shapes (``--collision``), or None.
         package_dirs: folders holding the packages of ``package://`` mesh URIs (``--package-dir``).
+        block: samples per block (>= 2).
 
     Returns:
-        The report, when nothing collides (a warning names the elements it could not check).
+        The intended contacts (reported, not refused), when nothing collides (a warning names the
+        elements it could not check).
 
     Raises:
         LimitViolationError: a checked pair comes into contact; ``violations`` holds one line each.
@@ -312,14 +323,67 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
     from sysid.collision.environment import load_environment
     from sysid.collision.geometry import collision_geometry
 
+    if block < 2:
+        raise InputError(f"clearance block: expected at least 2 samples, got {block}")
     shapes, intended = load_environment(environment) if environment is not None else ([], [])
     geometry = collision_geometry(robot, shapes, collision, intended=intended, package_dirs=package_dirs)
-    report = check_clearance(geometry, t, q, dq, ddq, 0.0)
-    if report.collides:
+    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    if dq is None:  # the differences of the whole trajectory, not of each block
+        dq = np.gradient(q, t, axis=0) if t.size > 1 else np.zeros_like(q)
+    if ddq is None:
+        ddq = np.gradient(dq, t, axis=0) if t.size > 1 else np.zeros_like(q)
+    violations, contacts = _blocked_violations(geometry, t, q, dq, ddq, block)
+    if any(v.distance < 0 for v in violations):
+        report = ClearanceReport(tuple(geometry.pair_names()), t[:0], np.zeros((0, geometry.n_pairs)), 0.0,
+                                 violations, contacts, geometry.intended_mask())
         raise clearance_refusal(report, what, fix)
-    if report.unchecked:  # never silently "clear": what was not checked is said
+    if geometry.unchecked:  # never silently "clear": what was not checked is said
         import warnings
 
-        warnings.warn(f"clearance of {what}: {len(report.unchecked)} collision element(s) not checked, first "
-                      f"{report.unchecked[0]}", stacklevel=2)
-    return report
+        warnings.warn(f"clearance of {what}: {len(geometry.unchecked)} collision element(s) not checked, first "
+                      f"{geometry.unchecked[0]}", stacklevel=2)
+    return contacts
+
+
+def _blocked_violations(geometry: CollisionGeometry, t: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                        block: int) -> tuple[tuple[ClearanceViolation, ...], tuple[ClearanceViolation, ...]]:
+    """Contact violations and intended contacts of :func:`check_clearance` at threshold 0, one block at a time.
+
+    Sampled runs are rebuilt from each block's distances and joined across block edges; the
+    between-samples findings are each block's own (every interval lies in exactly one block).
+    """
+    cm = ClearanceModel(geometry)
+    names, intended = tuple(geometry.pair_names()), geometry.intended_mask()
+    found: dict[int, list[ClearanceViolation]] = {}
+    open_runs: dict[int, tuple[int, float, float]] = {}  # pair -> (samples, worst distance, its time)
+    lo = 0
+    while True:
+        hi = min(lo + block - 1, t.size - 1)
+        rep = check_clearance(geometry, t[lo:hi + 1], q[lo:hi + 1], dq[lo:hi + 1], ddq[lo:hi + 1], 0.0, cm)
+        for v in rep.violations + rep.contacts:
+            if v.n_samples == 0:
+                found.setdefault(names.index(v.pair), []).append(v)
+        skip = 1 if lo > 0 else 0  # the shared first sample was scanned with the previous block
+        d, tb = rep.distances[skip:], rep.t[skip:]
+        for p in range(geometry.n_pairs):
+            if p in open_runs and not (d.shape[0] and d[0, p] < 0.0):  # the run ended on the shared sample
+                n0, d0, t0 = open_runs.pop(p)
+                found.setdefault(p, []).append(ClearanceViolation(names[p], t0, d0, 0.0, n0))
+            for start, stop in _runs(d[:, p] < 0.0):
+                k = start + int(np.argmin(d[start:stop, p]))
+                count, dist, when = int(stop - start), float(d[k, p]), float(tb[k])
+                if start == 0 and p in open_runs:
+                    n0, d0, t0 = open_runs.pop(p)
+                    count, (dist, when) = count + n0, min((d0, t0), (dist, when))
+                if stop == d.shape[0] and hi < t.size - 1:
+                    open_runs[p] = (count, dist, when)
+                else:
+                    found.setdefault(p, []).append(ClearanceViolation(names[p], when, dist, 0.0, count))
+        if hi >= t.size - 1:
+            break
+        lo = hi
+    violations, contacts = [], []
+    for p in sorted(found):
+        (contacts if intended[p] else violations).extend(sorted(found[p], key=lambda v: v.time))
+    violations.sort(key=lambda v: (v.distance, v.time))
+    return tuple(violations), tuple(contacts)

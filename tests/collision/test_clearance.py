@@ -82,3 +82,30 @@ def test_violation_reports_time_pair_and_depth(ever6):
     assert not report.ok and v.time == 1.0 and v.distance < 0 and "torso/chest" in v.pair
     assert "penetration" in v.line() and "t=1.000 s" in v.line()
     assert report.to_dict()["min_clearance_pair"] == report.closest[0]
+
+
+def _chest_dips(robot, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth motion whose right forearm enters the chest twice (two runs of touching samples)."""
+    t = np.linspace(0.0, 4.0, n_samples)
+    q = np.zeros((t.size, robot.dof))
+    dip = np.clip(np.sin(np.pi * t / 2.0) ** 2, 0.0, 1.0)  # 0 -> 1 -> 0 -> 1 -> 0
+    q[:, robot.joints.index("r_joint3")] = np.radians(-90.0) * dip
+    q[:, robot.joints.index("r_joint4")] = np.radians(110.0) * dip
+    return t, q
+
+
+@pytest.mark.parametrize("block", [2, 7])  # every sample a block edge; edges inside runs
+def test_blocked_refusal_finds_the_whole_checks_contacts(ever6, block):
+    from sysid.collision.clearance import refuse_collisions
+    from sysid.errors import LimitViolationError
+
+    geometry, model = ever6
+    robot = geometry.robot
+    t, q = _chest_dips(robot, 41)
+    whole = check_clearance(geometry, t, q, model=model)
+    expected = [v.line() for v in whole.violations if v.distance < 0]
+    assert len({v.time for v in whole.violations if v.n_samples > 1}) >= 2  # runs longer than one sample
+    with pytest.raises(LimitViolationError) as refused:
+        refuse_collisions(robot, t, q, None, None, "the dips", "move the arm away", block=block)
+    # a run crossing a block edge is one violation, with the whole check's worst sample and length
+    assert list(refused.value.violations) == expected
