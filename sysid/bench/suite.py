@@ -22,6 +22,8 @@ fit_default_over_explicit       the largest over 12 s, 60 s and 300 s logs (12 s
 fit_1h_peak_rss_mb              peak RSS of ``sysid fit`` in a child process on a 1 h log (not with quick)
 fit_rss_growth_ratio            the same on a 4 h log over the 1 h figure, both in this run (not with
                                 quick); the details give the growth in MB per hour of log
+record_rss_ratio                peak RSS of ``sysid record --rate 1000`` (child process) of a 600 s design
+                                over that of a 60 s one (not with quick; :mod:`.record_memory`)
 clearance_ratio                 ``check_clearance`` per sample (12-joint ever6, 100 Hz) over the bare
                                 ``coal.distance`` calls of its pairs (:mod:`.clearance`)
 =============================== =====================================================================
@@ -63,12 +65,13 @@ SCHEMA = "sysid.bench/1"
 #: The headline figures, in report order.
 KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
                          "sim_realtime_factor", "fit_60s_seconds", "fit_default_over_explicit", "clearance_ratio",
-                         "fit_1h_peak_rss_mb", "fit_rss_growth_ratio")
+                         "fit_1h_peak_rss_mb", "fit_rss_growth_ratio", "record_rss_ratio")
 #: The targets for ever6 on a 2-core machine: key -> (comparison, value).
 TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
                                          "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 3.0),
                                          "fit_default_over_explicit": ("<=", 1.3),
                                          "fit_1h_peak_rss_mb": ("<=", 300.0), "fit_rss_growth_ratio": ("<=", 1.1),
+                                         "record_rss_ratio": ("<=", 1.1),
                                          "clearance_ratio": ("<=", 1.5)}
 _RATE = 1000.0  # Hz, every benchmark log
 
@@ -85,6 +88,7 @@ class BenchSizes:
         memory_s: log for the peak-memory fit (1 h at scale 1).
         memory_long_s: the longer log its growth is measured on (4 h at scale 1).
         choice_s: logs the defaults' cost is measured on (the first one only with quick).
+        record_s: the short and the long design recorded for the recorder's peak RSS (not with quick).
         repeats: timings per measurement (the minimum is kept).
         scale: the factor these sizes were scaled by (1 = the documented sizes).
     """
@@ -96,6 +100,7 @@ class BenchSizes:
     memory_s: float = 3600.0
     memory_long_s: float = 14400.0
     choice_s: tuple[float, ...] = (12.0, 60.0, 300.0)
+    record_s: tuple[float, float] = (60.0, 600.0)
     repeats: int = 3
     scale: float = 1.0
 
@@ -105,6 +110,8 @@ class BenchSizes:
                 raise InputError(f"bench size {name} must be >= 1 s, got {getattr(self, name)!r}")
         if not self.sim_s >= 2.5:
             raise InputError(f"bench size sim_s must be >= 2.5 s, got {self.sim_s!r}")
+        if not (len(self.record_s) == 2 and 0.0 < self.record_s[0] < self.record_s[1]):
+            raise InputError(f"bench size record_s must be (short, long) seconds with 0 < short < long, got {self.record_s!r}")
         if not self.memory_long_s > self.memory_s:
             raise InputError(f"bench size memory_long_s ({self.memory_long_s!r}) must exceed memory_s ({self.memory_s!r})")
         if int(self.repeats) < 1:
@@ -118,7 +125,9 @@ class BenchSizes:
                        sim_s=max(2.5, self.sim_s * factor), fit_s=max(1.0, self.fit_s * factor),
                        memory_s=max(1.0, self.memory_s * factor),
                        memory_long_s=max(4.0, self.memory_long_s * factor),
-                       choice_s=tuple(max(2.0, s * factor) for s in self.choice_s), scale=self.scale * factor)
+                       choice_s=tuple(max(2.0, s * factor) for s in self.choice_s),
+                       record_s=(max(4.0, self.record_s[0] * factor), max(8.0, self.record_s[1] * factor)),
+                       scale=self.scale * factor)
 
 
 def sizes_from_env(repeats: int = 3) -> BenchSizes:
@@ -167,7 +176,7 @@ class BenchReport:
     def to_dict(self) -> dict:
         """The ``--json`` object: every key always present."""
         sizes = {k: getattr(self.sizes, k) for k in ("accumulate_s", "replay_s", "sim_s", "fit_s", "memory_s",
-                                                       "memory_long_s", "choice_s", "repeats", "scale")}
+                                                       "memory_long_s", "choice_s", "record_s", "repeats", "scale")}
         from sysid.model.registry import DEMO_ROBOT
 
         return {"schema": SCHEMA, "sysid_version": __version__, "created": self.created, "robot": DEMO_ROBOT,
@@ -410,7 +419,7 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
     """Run every measurement and return the report.
 
     Args:
-        quick: skip the peak-memory fits of the long logs.
+        quick: skip the peak-memory fits of the long logs and the recordings of the long designs.
         sizes: data sizes and repeats (default :func:`sizes_from_env`).
         workdir: folder for the generated logs (a temporary folder, removed after, when None).
         progress: called with the name of each step as it starts.
@@ -457,5 +466,10 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         if not quick:
             say(f"peak memory of the fits of a {sizes.memory_s / 3600:g} h and a {sizes.memory_long_s / 3600:g} h log")
             found, details["memory"] = fit_peak_memory(robot, sizes.memory_s, sizes.memory_long_s, folder)
+            results.update(found)
+            say(f"peak memory of the 1 kHz recordings of a {sizes.record_s[0]:g} s and a {sizes.record_s[1]:g} s design")
+            from sysid.bench.record_memory import record_rss_pair
+
+            found, details["record_memory"] = record_rss_pair(robot.name, *sizes.record_s, folder)
             results.update(found)
     return BenchReport(results, details, machine, sizes, quick)

@@ -22,7 +22,8 @@ from sysid.errors import InputError
 from sysid.model import load_robot
 from sysid.regressor.regressor import Regressor
 
-TINY = BenchSizes(accumulate_s=1.0, replay_s=1.0, sim_s=2.5, fit_s=2.0, memory_s=4.0, memory_long_s=8.0, repeats=1, scale=1e-3)
+TINY = BenchSizes(accumulate_s=1.0, replay_s=1.0, sim_s=2.5, fit_s=2.0, memory_s=4.0, memory_long_s=8.0,
+                  record_s=(4.0, 8.0), repeats=1, scale=1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -47,8 +48,9 @@ def test_quick_run_prints_every_key_as_text_and_json(tmp_path):
     assert report["schema"] == SCHEMA and report["quick"] is True
     for key in KEYS:
         assert key in report, key
-    assert report["fit_1h_peak_rss_mb"] is None and report["fit_rss_growth_ratio"] is None  # skipped with --quick
-    for key in KEYS[:-2]:
+    skipped = ("fit_1h_peak_rss_mb", "fit_rss_growth_ratio", "record_rss_ratio")  # skipped with --quick
+    assert KEYS[-3:] == skipped and all(report[key] is None for key in skipped)
+    for key in KEYS[:-3]:
         assert isinstance(report[key], float) and math.isfinite(report[key]) and report[key] > 0, (key, report[key])
     assert report["sizes"]["scale"] == pytest.approx(0.03)
     assert set(report["targets"]) <= set(KEYS)
@@ -73,6 +75,9 @@ def test_full_run_measures_peak_memory_of_a_child(tmp_path):
     assert report["fit_rss_growth_ratio"] == pytest.approx(memory["long"]["peak_rss_mb"] / memory["peak_rss_mb"])
     assert (tmp_path / "longer.mcap").is_file() and (tmp_path / "long.json").is_file()
     assert not (tmp_path / "long.mcap").exists()  # the shorter log is removed before the longer one is written
+    recorded = report["details"]["record_memory"]  # 1 kHz recordings of a short and a longer design
+    assert recorded["long"]["design_s"] > recorded["short"]["design_s"] and recorded["short"]["peak_rss_mb"] > 50.0
+    assert report["record_rss_ratio"] == pytest.approx(recorded["long"]["peak_rss_mb"] / recorded["short"]["peak_rss_mb"])
 
 
 def test_run_child_reports_that_childs_peak():
