@@ -32,6 +32,10 @@ __all__ = ["Trajectory", "TrajectoryDesign", "TrajectoryLike", "as_trajectory"]
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
+    """A read-only float64 copy; a read-only float64 array that owns its data is kept as it is."""
+    if isinstance(array, np.ndarray) and array.dtype == np.float64 and array.base is None \
+            and not array.flags.writeable:
+        return array
     array = np.array(array, dtype=float, copy=True)
     array.setflags(write=False)
     return array
@@ -105,6 +109,8 @@ class Trajectory:
 
     def reorder(self, joints: Sequence[str]) -> Trajectory:
         """The same trajectory with columns in the given order (a permutation of ``joints``)."""
+        if tuple(joints) == self.joints:
+            return self
         cols = [self.joints.index(x) for x in joints]
         return Trajectory(self.t, self.q[:, cols], self.dq[:, cols], self.ddq[:, cols], tuple(joints), self.source)
 

@@ -75,8 +75,8 @@ def _columns(path: Path, header: list[str]) -> tuple[list[str], dict[tuple[str, 
     return names, cols
 
 
-def _values(path: Path, rows, width: int) -> np.ndarray:
-    """The data rows as floats (R, width), parsed row by row into blocks (no row kept as text)."""
+def _values(path: Path, rows, width: int) -> list[np.ndarray]:
+    """The data rows as floats, blocks of (<= 4096, width), parsed row by row (no row kept as text)."""
     blocks, block, filled, r = [], np.empty((4096, width)), 0, -1
     for r, row in enumerate(rows):
         if len(row) != width:
@@ -90,7 +90,24 @@ def _values(path: Path, rows, width: int) -> np.ndarray:
             blocks.append(block)
             block, filled = np.empty((len(block), width)), 0
     blocks.append(block[:filled])
-    return blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
+    return blocks
+
+
+def _split(blocks: list[np.ndarray], columns: dict[str, list[int]]) -> dict[str, np.ndarray]:
+    """Per name, the given columns of the stacked blocks (R, C), read-only; the blocks are
+    consumed (emptied) as they are copied, so the values are held about once."""
+    rows = sum(len(b) for b in blocks)
+    out = {name: np.empty((rows, len(cols))) for name, cols in columns.items()}
+    r = 0
+    blocks.reverse()
+    while blocks:
+        b = blocks.pop()
+        for name, cols in columns.items():
+            out[name][r:r + len(b)] = b[:, cols]
+        r += len(b)
+    for array in out.values():
+        array.setflags(write=False)  # Trajectory keeps a read-only array that owns its data as it is
+    return out
 
 
 def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
@@ -116,16 +133,20 @@ def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
                 raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
             header = [h.strip() for h in first]
             names, cols = _columns(path, header)
-            values = _values(path, rows, len(header))
+            blocks = _values(path, rows, len(header))
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
-    if len(values) < 2:
-        raise InputError(f"{path}: {len(values)} data row(s); a trajectory needs at least 2 (sysid excite writes one)")
-    if not np.isfinite(values).all():
-        r, c = np.argwhere(~np.isfinite(values))[0]
-        raise InputError(f"{path}: non-finite value in column {header[c]!r} at line {r + 2}; repair the trajectory")
-    pick = {kind: values[:, [cols[(j, kind)] for j in names]] for kind in _KINDS}
-    t = values[:, header.index("t")]
+    n_rows = sum(len(b) for b in blocks)
+    if n_rows < 2:
+        raise InputError(f"{path}: {n_rows} data row(s); a trajectory needs at least 2 (sysid excite writes one)")
+    for k, b in enumerate(blocks):
+        if not np.isfinite(b).all():
+            r, c = np.argwhere(~np.isfinite(b))[0]
+            line = sum(len(x) for x in blocks[:k]) + r + 2
+            raise InputError(f"{path}: non-finite value in column {header[c]!r} at line {line}; repair the trajectory")
+    # one copy of the values at a time besides the blocks (a 600 s, 100 Hz, 12-joint file is 18 MB)
+    pick = _split(blocks, {"t": [header.index("t")], **{kind: [cols[(j, kind)] for j in names] for kind in _KINDS}})
+    t = pick["t"].reshape(-1)  # a view: Trajectory copies it once
     if (np.diff(t) <= 0.0).any():
         r = int(np.argmax(np.diff(t) <= 0.0))
         raise InputError(
