@@ -193,3 +193,18 @@ def test_writing_into_a_missing_folder_is_one_line(tmp_path, traj6):
     with pytest.raises(OutputPathError, match="does not exist"):
         write_trajectory(tmp_path / "no" / "traj.csv", traj6)
     assert not (tmp_path / "no").exists()
+
+
+def test_arrays_are_kept_once_and_never_shared_with_a_writer(tmp_path, traj6):
+    # a read-only array owning its data (what read_trajectory builds) is kept as it is: the file's
+    # values are held once; a writeable one is copied, so the caller's later writes cannot reach it
+    path = write_trajectory(tmp_path / "traj.csv", traj6)
+    loaded = read_trajectory(path)
+    again = Trajectory(loaded.t, loaded.q, loaded.dq, loaded.ddq, loaded.joints)
+    assert again.q is loaded.q and not loaded.q.flags.writeable
+    assert np.array_equal(loaded.q, traj6.q) and np.array_equal(loaded.t, traj6.t)
+    q = np.array(traj6.q)
+    mine = Trajectory(traj6.t, q, traj6.dq, traj6.ddq, traj6.joints)
+    q[0, 0] += 1.0
+    assert mine.q[0, 0] == traj6.q[0, 0]
+    assert loaded.reorder(loaded.joints) is loaded
