@@ -126,7 +126,7 @@ class BenchSizes:
                        memory_s=max(1.0, self.memory_s * factor),
                        memory_long_s=max(4.0, self.memory_long_s * factor),
                        choice_s=tuple(max(2.0, s * factor) for s in self.choice_s),
-                       record_s=(max(4.0, self.record_s[0] * factor), max(8.0, self.record_s[1] * factor)),
+                       record_s=(max(8.0, self.record_s[0] * factor), max(16.0, self.record_s[1] * factor)),
                        scale=self.scale * factor)
 
 
