@@ -18,7 +18,7 @@ def ever6():
     return geometry, ClearanceModel(geometry)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_gradient_matches_finite_differences_and_respects_the_rate_bound(ever6, seed):
     geometry, model = ever6
@@ -26,14 +26,17 @@ def test_gradient_matches_finite_differences_and_respects_the_rate_bound(ever6, 
     rng = np.random.default_rng(seed)
     q = full.lowerPositionLimit + (full.upperPositionLimit - full.lowerPositionLimit) * rng.random(full.nq)
     d, grad = model.gradients(q)
-    eps = 1e-6
+    eps = 1e-4
     fd = np.column_stack([(model.distances(q + eps * e) - model.distances(q - eps * e)) / (2 * eps)
                           for e in np.eye(full.nv)])
-    # separated pairs (the closest points are unique there; in penetration EPA's normal may jump):
-    # central differences have O(eps^2) truncation plus ~1e-10 round-off; coal's GJK on the chest
-    # box is run to 1e-9 m (geometry.create_data), so 1e-6 m/rad separates a wrong gradient (O(0.1)) from noise
+    # separated pairs (the closest points are unique there; in penetration EPA's normal may jump).
+    # Central differences: O(eps^2) truncation (~1e-7 m/rad here) plus the distances' own noise over
+    # 2 eps. coal's GJK on the chest box stops at 1e-9 m (geometry.create_data) and was seen to jump
+    # 6e-11 m between neighbouring poses (seed 1866: 3e-5 m/rad of pure noise at eps = 1e-6), so eps is
+    # 1e-4 (noise <= 1e-5 m/rad; measured worst 4.1e-6 over 151 seeds) and 2e-5 m/rad still separates a
+    # wrong gradient (O(0.1) m/rad) from noise
     apart = d > 1e-3
-    assert np.max(np.abs(fd - grad)[apart], initial=0.0) < 1e-6
+    assert np.max(np.abs(fd - grad)[apart], initial=0.0) < 2e-5
     assert np.all(np.abs(grad) <= model.rate_bound + 1e-12)
 
 
