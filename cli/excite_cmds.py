@@ -62,12 +62,11 @@ def excite(
     motors: MotorsOpt = None,
     joints: JointsOpt = None,
     lock: LockOpt = None,
-    # --- issue 18: a short wrist excitation for a payload ---
+    # --- a short wrist excitation for a payload ---
     payload: Annotated[str | None, typer.Option(
         "--payload", help="Design the short excitation of a load on this LINK: only the last three joints of its "
         "chain move, the candidate with the best-conditioned payload columns is kept (--periods default 2).")]
     = None,
-    # --- end issue 18 ---
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
     fmt: Annotated[Literal["csv", "ros2"], typer.Option(
         "--format", help="csv (traj.csv + traj.json), or ros2: also a FollowJointTrajectory goal (STEM.goal.yaml "
@@ -94,7 +93,7 @@ def excite(
         from sysid.errors import InputError
 
         raise InputError("--format ros2 writes a whole excitation; design the payload run as csv (no --format)")
-    if payload is not None:  # issue 18
+    if payload is not None:
         from sysid.excitation.payload_excitation import excite_payload
 
         design = excite_payload(spec, payload, output, periods=2 if periods is None else periods, rate=rate,

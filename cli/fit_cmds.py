@@ -83,7 +83,7 @@ def fit(
     effort_unit: EffortUnitOpt = None,
     stamp: StampOpt = None,
     # --- end of the input options ---
-    # --- issue 18: payload on an identified arm ---
+    # --- payload on an identified arm ---
     payload: Annotated[str | None, typer.Option(
         "--payload", help="Identify a rigid load on this LINK instead of the arm; needs --params.")] = None,
     arm_params: Annotated[Path | None, typer.Option(
@@ -97,7 +97,6 @@ def fit(
         "--known-payload", help="The known load of the --loaded runs: MASS@LINK[:CX,CY,CZ] (kg, m).")] = None,
     motors_out: Annotated[Path | None, typer.Option(
         "--motors-out", help="Also write the motors YAML with the identified torque constants.")] = None,
-    # --- end issue 18 ---
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines on stderr (warnings and errors stay).")] = False,
     allow_other_robot: Annotated[bool, typer.Option(
         "--allow-other-robot", help="Fit recordings whose metadata names another robot or other motors (refused "

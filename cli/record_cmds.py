@@ -71,13 +71,12 @@ TauExtOpt = Annotated[
     typer.Option("--tau-ext", help="External torque [N·m]: step:JOINT:AMP:T0, pulse:JOINT:AMP:T0:WIDTH, or a CSV "
                  "t,<joint>,... (repeatable, summed; + pushes towards +q)."),
 ]
-# --- issue 18: payload and true drive gains (kept in one block) ---
+# --- payload and true drive gains (kept in one block) ---
 PayloadOpt = Annotated[str | None, typer.Option(
     "--payload", help="Attach a known load MASS@LINK[:CX,CY,CZ] (kg, m in the link frame; a 3 cm sphere).")]
 TrueGainsOpt = Annotated[float, typer.Option(
     "--true-gains", help="True torque constants drawn ±this fraction off the motors file from the truth seed "
     "(0: the motors file is exact, the default).")]
-# --- end issue 18 ---
 QuietOpt = Annotated[bool, typer.Option(
     "--quiet", "-q", help="No progress on stderr (the live line on a terminal, the stage line otherwise).")]
 DrivesOpt = Annotated[Path | None, typer.Option(
@@ -167,7 +166,7 @@ def record(
         perturbation=TruthPerturbation(truth_inertial, truth_axis_deg, truth_friction),
         plant=PlantConfig(driver_rate=driver_rate, bandwidth_hz=bandwidth, substeps=substeps,
                           sensors=SensorModel(current_noise, current_resolution, encoder_counts)),
-        payload=_payload(payload), true_gains=true_gains,  # issue 18
+        payload=_payload(payload), true_gains=true_gains,
     )
     if drives is None and (rehearse or inject or can_log is not None):
         raise InputError("--rehearse, --inject and --can-log need --drives drives.yaml")

@@ -1,7 +1,7 @@
 """The median of a 1-D float array, equal to ``np.median`` bit for bit, without importing numpy.ma.
 
 ``np.median`` checks its input for masked arrays through ``np.ma``, whose first import costs
-15-40 ms on the project's machine: a tenth of a CSV fit's whole start-up (issue 16). Every
+15-40 ms on the project's machine: a tenth of a CSV fit's whole start-up. Every
 fit and import takes the median of its time steps, so sysid's own uses go through this.
 """
 

@@ -130,7 +130,7 @@ def _env_pins_one_thread() -> bool:
     The pools are sized when numpy loads, so a value changed later does not count; a process that
     sets these after importing numpy is capped as if they were unset only if it also unsets them.
     Importing ``threadpoolctl`` and its first scan of the loaded libraries cost 30-40 ms, in each
-    forked worker too: 8 % of a whole 30 s CSV fit (issue 16), for a cap that changes nothing here.
+    forked worker too: 8 % of a whole 30 s CSV fit, for a cap that changes nothing here.
     """
     omp = os.environ.get("OMP_NUM_THREADS")
     return all(os.environ.get(name, omp) == "1" for name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"))

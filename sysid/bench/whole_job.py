@@ -1,6 +1,6 @@
 """``sysid bench --whole-job``: what a user waits for, from a CSV log to params.json.
 
-The job (issue 16): a 7-DOF arm of example-robot-data (the Panda, fingers locked), 30 s of
+The job: a 7-DOF arm of example-robot-data (the Panda, fingers locked), 30 s of
 synthetic log at 100 Hz (:mod:`sysid.bench.data`: the nominal model's torque on a random
 Fourier excitation, with noise) as a CSV file for training and another for validation.
 
@@ -42,7 +42,7 @@ __all__ = ["FIGAROH_OLS", "OLS_FLOOR", "figaroh_python", "WHOLE_JOB_SCHEMA", "WH
 
 WHOLE_JOB_SCHEMA = "sysid.bench.whole_job/1"
 WHOLE_JOB_TARGET = 2.0
-"""sysid's whole job over the OLS floor, at most (issue 16)."""
+"""sysid's whole job over the OLS floor, at most."""
 _ARM = tuple(f"panda_joint{k}" for k in range(1, 8))
 
 OLS_FLOOR = r'''

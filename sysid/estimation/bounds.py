@@ -1,7 +1,7 @@
 """Bounds of the standard parameters for the QP of eq. 7.
 
 The paper bounds every parameter around values from CAD and weighed links. CAD values of real
-arms are not within 30 % (issue 12: 37 of 72 parameters of a real arm ended at such a bound), so
+arms are not within 30 % (37 of 72 parameters of a real arm ended at such a bound), so
 sysid's default is ``--bounds none`` (:func:`physical_bounds`): friction and armature
 non-negative, everything else free, physical consistency from ``--consistency lmi`` and CAD
 knowledge entering as a prior (:func:`prior_sigma`). A box on request (``--bounds 30%``) is, for

@@ -110,7 +110,7 @@ def metrics_of(ne: NormalEquations, phi: np.ndarray) -> Metrics:
     rmse = ne.rmse(phi, raw=True)
     std = ne.raw_std()
     # constant torque: its std is round-off of E[τ²] − E[τ]² (~sqrt(M·eps)·|mean|, 1e-6 for 10^4
-    # samples), and RMSE/std a ratio of two round-offs (issue 14: 15.6); 1e-5 of the mean is below
+    # samples), and RMSE/std a ratio of two round-offs (15.6); 1e-5 of the mean is below
     # any current sensor's resolution
     mean = np.abs(ne.sum_raw / ne.n_samples)
     constant = std <= 1e-5 * mean + 1e-12

@@ -283,7 +283,7 @@ def design_excitation(
             initial = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing, regressor)[0]
             started_from = "random"
         # the time limit covers the whole design, set-up included; one BLAS thread: small
-        # matrices, several processes (the starts), a shared machine (issue 16: never over-subscribed)
+        # matrices, several processes (the starts), a shared machine (never over-subscribed)
         with blas_threads(1):
             base = base_parameters(regressor)
             series, optimization = optimize_series(robot, timing, initial, regressor, base,

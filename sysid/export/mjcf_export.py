@@ -185,7 +185,7 @@ def identified_mjcf(robot, params: IdentifiedModel, allow_inconsistent: bool = F
             for geom in _geometry(urdf_links[frame.name], frame.placement, placer, assets, skipped):
                 bodies[frame.parentJoint].append(geom)
     payload = payload_from_params(params)
-    if payload is not None:  # issue 18: a fitted load as its own body, fixed to its link
+    if payload is not None:  # a fitted load as its own body, fixed to its link
         _payload_body(model, bodies, payload_link(payload))
     if len(assets) == 0:
         root.remove(assets)

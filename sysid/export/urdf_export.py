@@ -256,7 +256,7 @@ def write_identified_urdf(robot, params: IdentifiedModel, path: str | Path, allo
         ModelError: MuJoCo or pinocchio do not load it and ``force`` is False (nothing written).
     """
     from sysid.export.loadable import write_loadable
-    from sysid.export.payload_export import merged_urdf_of  # issue 18: a fitted payload as a fixed link
+    from sysid.export.payload_export import merged_urdf_of  # a fitted payload as a fixed link
 
     placer = placer or MeshPlacer(MeshResolver.for_source(params.robot_source or ""), Path(path))
     text, dynamics = identified_urdf(robot, params, allow_inconsistent, placer)

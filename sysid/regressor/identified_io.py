@@ -62,7 +62,7 @@ def model_to_dict(model: IdentifiedModel) -> dict[str, Any]:
                   for n, v, nom, lo, hi, sd in zip(s.names, s.values, s.nominal, s.lower, s.upper, s.std)]
     base = {"names": list(b.names), "combinations": list(b.combinations), "values": b.values.tolist(),
             "std": b.std.tolist(),
-            **_optional("cov", None if b.cov is None else b.cov.tolist()),  # a payload fit propagates it (issue 18)
+            **_optional("cov", None if b.cov is None else b.cov.tolist()),  # a payload fit propagates it
             **rel_std_or_null(b.values, b.rel_std_percent),
             "base_index": list(b.base_index), "E": b.E.tolist()}
     return {

@@ -1,5 +1,5 @@
 """The evidence for the fit's preprocessing: where the motion and the torque noise lie, and what
-cross-validation scored (issue 12: the cut-off is chosen from the data, and the report shows why).
+cross-validation scored (the cut-off is chosen from the data, and the report shows why).
 
 Left: the amplitude spectra of a training recording — each joint's position [deg] and its
 measured torque [N·m], the largest over joints at each frequency — on log axes. The excitation

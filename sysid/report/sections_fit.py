@@ -27,7 +27,7 @@ def _richer(used_presets: set[str]) -> str:
 
 def table_warnings(at_bound: list, base: list, inconsistent: list[str], used_presets: set[str] = frozenset()) -> list[str]:
     """One warning per kind of flag the parameter tables raise, so the warnings box never says
-    'none' beside a red row (issue 14: 4 rows off by > 3σ and ~10 with std > 100 % under 'none').
+    'none' beside a red row (4 rows off by > 3σ and ~10 with std > 100 % under 'none').
 
     Args:
         at_bound: standard-parameter rows at a bound. base: every base-parameter row.
