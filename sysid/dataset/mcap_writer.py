@@ -201,12 +201,7 @@ class ChunkedMcapWriter:
             offsets = self._pending + layout.record_offsets[k] + layout.size * np.arange(m, dtype=np.uint64)
             self._index.setdefault(cid, []).append(np.column_stack([stamps.astype(np.uint64), offsets]))
             self._counts[cid] = self._counts.get(cid, 0) + m
-        self._blocks.append(buf)
-        self._pending += len(buf)
-        lo, hi = int(stamps[0]), int(stamps[-1])
-        if self._time_range is not None:
-            lo, hi = min(lo, self._time_range[0]), max(hi, self._time_range[1])
-        self._time_range = (lo, hi)
+        self._queue(buf, stamps)
 
     def add_messages(self, channel_id: int, stamps: np.ndarray, payloads: np.ndarray) -> None:
         """Queue M messages of one fixed size on a channel for the current chunk.
@@ -233,6 +228,10 @@ class ChunkedMcapWriter:
         self._index.setdefault(channel_id, []).append(np.column_stack([stamps.astype(np.uint64), offsets]))
         self._counts[channel_id] = seen + m
         buf = rec.tobytes()
+        self._queue(buf, stamps)
+
+    def _queue(self, buf: bytes, stamps: np.ndarray) -> None:
+        """Append encoded messages to the current chunk and widen its time range to their (M,) stamps [ns]."""
         self._blocks.append(buf)
         self._pending += len(buf)
         lo, hi = int(stamps[0]), int(stamps[-1])
