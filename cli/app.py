@@ -92,11 +92,18 @@ def _stopped() -> int:
     return code
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, exiting: bool = False) -> int:
     """Run the CLI; a :class:`sysid.errors.SysidError` becomes one stderr line and exit code 2.
 
     Ctrl-C (SIGINT) and SIGTERM stop a command with one line and exit code 130 or 143; outputs
     are only ever renamed into place complete, so a stopped command leaves the old ones as they were.
+
+    Args:
+        argv: the arguments (default ``sys.argv[1:]``).
+        exiting: the process ends once this returns (the console script): a signal arriving
+            after the command has finished is then ignored, so its exit code stays the command's
+            (restoring the default SIGTERM action would let a late SIGTERM kill the finished
+            process). Otherwise (a caller in-process) the previous handlers are restored.
     """
     import signal
     import warnings
@@ -153,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         app.registered_commands = everything
         for signum, handler in previous.items():
-            signal.signal(signum, handler)
+            signal.signal(signum, signal.SIG_IGN if exiting else handler)
     if STOP["signal"] is not None:  # typer turns a KeyboardInterrupt into a silent exit code 130
         return _stopped()
     return rc if isinstance(rc, int) else 0
@@ -179,7 +186,7 @@ def run() -> None:
     keeps a KeyboardInterrupt raised inside a nested evaluation (an extension module's) as
     "unhandled" and, at interpreter exit, would replace exit code 130/143 by death by SIGINT.
     """
-    code = main()
+    code = main(exiting=True)
     if STOP["signal"] is not None:
         import os
 

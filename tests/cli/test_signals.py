@@ -137,3 +137,14 @@ def test_sigterm_and_sigkill_at_20_random_instants_of_a_fit(logs: Path) -> None:
             (signal.SIGTERM, signal.SIGKILL)[k % 2]
         rc, err = stop_fit(logs, signum, rng.uniform(0.0, 2.0))  # start-up, reading, workers, writing
         expect_stopped(signum, rc, err)
+
+
+def test_a_signal_after_the_command_finished_leaves_its_exit_code() -> None:
+    """The console script's process ends once main returns: a SIGTERM arriving in that window (a
+    ``timeout`` firing just as the fit ends) is ignored, not given its default action, which would
+    kill the finished process and turn its exit code into -15."""
+    code = ("import os, signal; from sysid_cli.app import main; "
+            "rc = main(['models'], exiting=True); os.kill(os.getpid(), signal.SIGTERM); "
+            "raise SystemExit(rc)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=60)
+    assert done.returncode == 0, done.stderr.decode()
