@@ -24,6 +24,8 @@ fit_rss_growth_ratio            the same on a 4 h log over the 1 h figure, both 
                                 quick); the details give the growth in MB per hour of log
 record_rss_ratio                peak RSS of ``sysid record --rate 1000`` (child process) of a 600 s design
                                 over that of a 60 s one (not with quick; :mod:`.record_memory`)
+excite_1khz_over_100hz          wall time of ``sysid excite --rate 1000`` of a 300 s design over the same
+                                design at 100 Hz (child processes; :mod:`.excite_rate`)
 clearance_ratio                 ``check_clearance`` per sample (12-joint ever6, 100 Hz) over the bare
                                 ``coal.distance`` calls of its pairs (:mod:`.clearance`)
 =============================== =====================================================================
@@ -65,13 +67,13 @@ SCHEMA = "sysid.bench/1"
 #: The headline figures, in report order.
 KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
                          "sim_realtime_factor", "fit_60s_seconds", "fit_default_over_explicit", "clearance_ratio",
-                         "fit_1h_peak_rss_mb", "fit_rss_growth_ratio", "record_rss_ratio")
+                         "excite_1khz_over_100hz", "fit_1h_peak_rss_mb", "fit_rss_growth_ratio", "record_rss_ratio")
 #: The targets for ever6 on a 2-core machine: key -> (comparison, value).
 TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
                                          "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 3.0),
                                          "fit_default_over_explicit": ("<=", 1.3),
                                          "fit_1h_peak_rss_mb": ("<=", 300.0), "fit_rss_growth_ratio": ("<=", 1.1),
-                                         "record_rss_ratio": ("<=", 1.1),
+                                         "record_rss_ratio": ("<=", 1.1), "excite_1khz_over_100hz": ("<=", 2.0),
                                          "clearance_ratio": ("<=", 1.5)}
 _RATE = 1000.0  # Hz, every benchmark log
 
@@ -89,6 +91,7 @@ class BenchSizes:
         memory_long_s: the longer log its growth is measured on (4 h at scale 1).
         choice_s: logs the defaults' cost is measured on (the first one only with quick).
         record_s: the short and the long design recorded for the recorder's peak RSS (not with quick).
+        excite_s: the design written at 1 kHz and at 100 Hz (300 s at scale 1).
         repeats: timings per measurement (the minimum is kept).
         scale: the factor these sizes were scaled by (1 = the documented sizes).
     """
@@ -101,11 +104,12 @@ class BenchSizes:
     memory_long_s: float = 14400.0
     choice_s: tuple[float, ...] = (12.0, 60.0, 300.0)
     record_s: tuple[float, float] = (60.0, 600.0)
+    excite_s: float = 300.0
     repeats: int = 3
     scale: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("accumulate_s", "replay_s", "fit_s", "memory_s", "memory_long_s"):
+        for name in ("accumulate_s", "replay_s", "fit_s", "memory_s", "memory_long_s", "excite_s"):
             if not (getattr(self, name) >= 1.0):
                 raise InputError(f"bench size {name} must be >= 1 s, got {getattr(self, name)!r}")
         if not self.sim_s >= 2.5:
@@ -127,6 +131,7 @@ class BenchSizes:
                        memory_long_s=max(4.0, self.memory_long_s * factor),
                        choice_s=tuple(max(2.0, s * factor) for s in self.choice_s),
                        record_s=(max(8.0, self.record_s[0] * factor), max(16.0, self.record_s[1] * factor)),
+                       excite_s=max(8.0, self.excite_s * factor),
                        scale=self.scale * factor)
 
 
@@ -462,6 +467,11 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         from sysid.bench.clearance import clearance_bench
 
         found, details["clearance"] = clearance_bench(max(1.0, 20.0 * sizes.scale), sizes.repeats)
+        results.update(found)
+        say(f"excite of a {sizes.excite_s:g} s design at 1 kHz against 100 Hz")
+        from sysid.bench.excite_rate import excite_rate_ratio
+
+        found, details["excite_rate"] = excite_rate_ratio(robot.name, sizes.excite_s, folder, sizes.repeats)
         results.update(found)
         if not quick:
             say(f"peak memory of the fits of a {sizes.memory_s / 3600:g} h and a {sizes.memory_long_s / 3600:g} h log")

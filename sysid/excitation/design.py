@@ -25,6 +25,8 @@ import time
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from sysid.errors import InputError
 from sysid.collision.clearance import ClearanceReport, check_clearance
 from sysid.collision.geometry import CollisionGeometry, collision_geometry
@@ -37,9 +39,9 @@ from sysid.excitation.optimize import OptimizationOptions, OptimizationReport, d
 from sysid.excitation.presets import (
     DEFAULT_HARMONICS, DEFAULT_OMEGA_F, PAPER_HARMONICS, PAPER_OMEGA_F, paper_series, random_series, shrink_to_limits,
 )
-from sysid.excitation.trajectory import build_trajectory
+from sysid.excitation.trajectory import at_rows, build_trajectory
 from sysid.model.trajectory import Trajectory
-from sysid.excitation.window import Timing
+from sysid.excitation.window import Timing, check_rows
 from sysid.model.robot import RobotSpec
 from sysid.regressor.base import base_parameters
 from sysid.regressor.regressor import Regressor
@@ -158,7 +160,8 @@ SHRINK_FACTOR, SHRINK_STEPS = 0.97, 60
 
 
 def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing, regressor: Regressor,
-                         geometry: CollisionGeometry, model: ClearanceModel, threshold: float):
+                         geometry: CollisionGeometry, model: ClearanceModel, threshold: float,
+                         rows: np.ndarray | None):
     """Scale the amplitudes by :data:`SHRINK_FACTOR` per step until every pair keeps ``threshold`` [m] (offsets kept).
 
     Small steps: the optimiser keeps the margin on its grid, so a design that misses it between
@@ -172,8 +175,8 @@ def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing
     for _ in range(SHRINK_STEPS):
         series = series.scaled(SHRINK_FACTOR)
         trajectory = build_trajectory(series, timing, robot.joints)
-        collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, threshold,
-                                     model)
+        grid = at_rows(trajectory, rows)
+        collisions = check_clearance(geometry, grid.t, grid.q, grid.dq, grid.ddq, threshold, model)
         if not collisions.violations:
             break
         if fallback is None and not collisions.collides:
@@ -181,7 +184,7 @@ def _shrink_to_clearance(robot: RobotSpec, series: FourierSeries, timing: Timing
     else:
         if fallback is not None:
             series, trajectory, collisions = fallback
-    return series, trajectory, check_limits(robot, trajectory, regressor), collisions
+    return series, trajectory, check_limits(robot, trajectory, regressor, torque_rows=rows), collisions
 
 
 def _paper_available(robot: RobotSpec) -> bool:
@@ -267,20 +270,23 @@ def design_excitation(
     regressor = Regressor(robot)
     optimization, started_from = None, None
 
+    rows = check_rows(timing, int(n_h))  # torque, clearance and quality: on the check grid
     if preset == "paper":
         series = paper_series(robot)
         trajectory = build_trajectory(series, timing, robot.joints)
-        report = check_limits(robot, trajectory, regressor)
+        report = check_limits(robot, trajectory, regressor, torque_rows=rows)
     elif preset == "random":
         series, trajectory, report, _ = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing,
-                                                         regressor)
+                                                         regressor, rows=rows)
     else:
         if _paper_available(robot) and int(n_h) == PAPER_HARMONICS and w_f == PAPER_OMEGA_F:
             initial, started_from = paper_series(robot), "paper"
-            if not check_limits(robot, build_trajectory(initial, timing, robot.joints), regressor).ok:
-                initial = shrink_to_limits(robot, initial, timing, regressor)[0]
+            if not check_limits(robot, build_trajectory(initial, timing, robot.joints), regressor,
+                                torque_rows=rows).ok:
+                initial = shrink_to_limits(robot, initial, timing, regressor, rows=rows)[0]
         else:
-            initial = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing, regressor)[0]
+            initial = shrink_to_limits(robot, random_series(robot, int(n_h), w_f, seed), timing, regressor,
+                                       rows=rows)[0]
             started_from = "random"
         # the time limit covers the whole design, set-up included; one BLAS thread: small
         # matrices, several processes (the starts), a shared machine (never over-subscribed)
@@ -289,20 +295,20 @@ def design_excitation(
             series, optimization = optimize_series(robot, timing, initial, regressor, base,
                                                    options, started_at=started, clearance=constraint)
         trajectory = build_trajectory(series, timing, robot.joints)
-        report = check_limits(robot, trajectory, regressor)
+        report = check_limits(robot, trajectory, regressor, torque_rows=rows)
     # optimization.final is excitation_quality() of this very trajectory: one function for every preset
     quality = (optimization.final if optimization is not None
-               else excitation_quality(regressor, base_parameters(regressor), trajectory))
+               else excitation_quality(regressor, base_parameters(regressor), at_rows(trajectory, rows)))
     # every preset's samples are checked against the clearance asked for (the optimiser's margin:
     # one number); random and optimised series (not the paper's) are shrunk towards their offsets
     # until they keep it. Contact is refused at writing; a clearance missed is reported as missed.
     threshold = 0.0 if clearance is None else float(clearance)
-    collisions = check_clearance(geometry, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq, threshold,
-                                 cmodel)
+    grid = at_rows(trajectory, rows)
+    collisions = check_clearance(geometry, grid.t, grid.q, grid.dq, grid.ddq, threshold, cmodel)
     if collisions.violations and preset != "paper" and clearance is not None:
         series, trajectory, report, collisions = _shrink_to_clearance(robot, series, timing, regressor, geometry,
-                                                                      cmodel, threshold)
-        quality = excitation_quality(regressor, base_parameters(regressor), trajectory)
+                                                                      cmodel, threshold, rows)
+        quality = excitation_quality(regressor, base_parameters(regressor), at_rows(trajectory, rows))
         if optimization is not None:
             optimization = replace(optimization, final=quality)
     return ExcitationResult(robot.name, robot.source, preset, int(seed), series, timing, trajectory, report, quality,

@@ -20,7 +20,7 @@ from sysid.model.robot import RobotSpec
 from sysid.regressor.friction import TERM_BY_NAME, JointSamples
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["Violation", "LimitReport", "check_limits", "nominal_torque", "nominal_torque_partials", "QUANTITIES"]
+__all__ = ["Violation", "LimitReport", "check_limits", "nominal_torque", "nominal_torque_at", "nominal_torque_partials", "QUANTITIES"]
 
 #: The checked quantities and their units.
 QUANTITIES: dict[str, str] = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "torque": "N·m"}
@@ -113,10 +113,16 @@ class LimitReport:
 
 def nominal_torque(robot: RobotSpec, trajectory: Trajectory, regressor: Regressor | None = None) -> np.ndarray:
     """Inverse dynamics of the nominal model with friction and armature [N·m], shape (M, n)."""
+    return nominal_torque_at(robot, trajectory, slice(None), regressor)
+
+
+def nominal_torque_at(robot: RobotSpec, trajectory: Trajectory, rows: np.ndarray | slice,
+                      regressor: Regressor | None = None) -> np.ndarray:
+    """:func:`nominal_torque` at the samples ``rows`` only [N·m], shape (len(rows), n)."""
     if tuple(trajectory.joints) != tuple(robot.joints):
         raise JointMismatchError(f"trajectory joints {list(trajectory.joints)} differ from the robot's {list(robot.joints)}")
     reg = regressor or Regressor(robot)
-    return reg.torque(trajectory.q, trajectory.dq, trajectory.ddq, reg.nominal())
+    return reg.torque(trajectory.q[rows], trajectory.dq[rows], trajectory.ddq[rows], reg.nominal())
 
 
 def nominal_torque_partials(regressor: Regressor, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
@@ -176,7 +182,7 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def check_limits(robot: RobotSpec, trajectory: Trajectory, regressor: Regressor | None = None,
-                 tolerance: float = 1e-9) -> LimitReport:
+                 tolerance: float = 1e-9, torque_rows: np.ndarray | None = None) -> LimitReport:
     """Compare a trajectory with the robot's limits.
 
     Args:
@@ -185,11 +191,17 @@ def check_limits(robot: RobotSpec, trajectory: Trajectory, regressor: Regressor 
         regressor: the regressor whose nominal parameters give the torque (default: viscous +
             Coulomb friction, as :class:`Regressor` builds it).
         tolerance: relative slack before a sample counts as beyond a limit (round-off).
+        torque_rows: the samples whose nominal torque is checked (a design's check grid,
+            :func:`sysid.excitation.window.check_rows`; a torque violation's ``n_samples``
+            counts them); None: every sample. Positions, velocities and accelerations are
+            checked at every sample either way.
 
     Returns:
         The report: peaks, limits and one :class:`Violation` per run of offending samples.
     """
-    tau = nominal_torque(robot, trajectory, regressor)
+    rows = slice(None) if torque_rows is None else np.asarray(torque_rows)
+    sampled = trajectory.t[rows]
+    tau = nominal_torque_at(robot, trajectory, rows, regressor)
     lim = robot.limit_arrays()
     t = trajectory.t
     violations: list[Violation] = []
@@ -201,18 +213,17 @@ def check_limits(robot: RobotSpec, trajectory: Trajectory, regressor: Regressor 
         limits[joint] = {k: float(lim[k][i]) for k in ("lower", "upper", "velocity", "acceleration", "torque")}
         span = lim["upper"][i] - lim["lower"][i]
         slack = tolerance * (span if math.isfinite(span) else 1.0)
-        # (quantity, signed badness per sample: > 0 beyond the bound, bound per sample)
-        checks = [("position", q - lim["upper"][i], np.full_like(q, lim["upper"][i]), slack),
-                  ("position", lim["lower"][i] - q, np.full_like(q, lim["lower"][i]), slack)]
-        for name, values, key in (("velocity", dq, "velocity"), ("acceleration", ddq, "acceleration"),
-                                  ("torque", tq, "torque")):
+        # (quantity, values, signed badness per sample: > 0 beyond the bound, bound per sample, slack, times)
+        checks = [("position", q, q - lim["upper"][i], np.full_like(q, lim["upper"][i]), slack, t),
+                  ("position", q, lim["lower"][i] - q, np.full_like(q, lim["lower"][i]), slack, t)]
+        for name, values, key, times in (("velocity", dq, "velocity", t), ("acceleration", ddq, "acceleration", t),
+                                         ("torque", tq, "torque", sampled)):
             bound = lim[key][i]
-            checks.append((name, np.abs(values) - bound, np.copysign(bound, values), tolerance * bound))
-        values_of = {"position": q, "velocity": dq, "acceleration": ddq, "torque": tq}
-        for name, excess, bound, allowed in checks:
+            checks.append((name, values, np.abs(values) - bound, np.copysign(bound, values), tolerance * bound, times))
+        for name, values, excess, bound, allowed, times in checks:
             for start, stop in _runs(excess > allowed):
                 k = start + int(np.argmax(excess[start:stop]))
-                violations.append(Violation(joint, name, float(t[k]), float(values_of[name][k]), float(bound[k]),
+                violations.append(Violation(joint, name, float(times[k]), float(values[k]), float(bound[k]),
                                             int(stop - start)))
     order = {j: i for i, j in enumerate(trajectory.joints)}
     quantity = {q: i for i, q in enumerate(QUANTITIES)}

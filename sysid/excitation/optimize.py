@@ -55,8 +55,8 @@ from sysid.excitation.criteria import ExcitationQuality, excitation_quality
 from sysid.excitation.fourier import FourierSeries
 from sysid.excitation.nlp import GridProblem, StartResult, solve_start
 from sysid.excitation.presets import random_series, shrink_to_limits
-from sysid.excitation.trajectory import build_trajectory
-from sysid.excitation.window import Timing, trajectory_basis
+from sysid.excitation.trajectory import at_rows, build_trajectory
+from sysid.excitation.window import Timing, check_rows, trajectory_basis
 from sysid.model.robot import RobotSpec
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.regressor import Regressor
@@ -241,7 +241,8 @@ def _starts(robot: RobotSpec, timing: Timing, initial: FourierSeries, regressor:
     for k in range(1, count):
         other = random_series(robot, initial.n_harmonics, initial.omega_f, seed=seed + k)
         mixed = FourierSeries(initial.omega_f, 0.5 * (initial.a + other.a), 0.5 * (initial.b + other.b), initial.q0)
-        out.append(shrink_to_limits(robot, mixed, timing, regressor)[0].vector().reshape(-1))
+        rows = check_rows(timing, initial.n_harmonics)
+        out.append(shrink_to_limits(robot, mixed, timing, regressor, rows=rows)[0].vector().reshape(-1))
     return out
 
 
@@ -317,7 +318,8 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
     if initial.n_joints != n or abs(initial.omega_f - timing.omega_f) > 1e-12 * timing.omega_f:
         raise InputError(f"initial series has {initial.n_joints} joints at {initial.omega_f:g} rad/s; the robot has "
                          f"{n} joints and the timing {timing.omega_f:g} rad/s")
-    initial_quality = excitation_quality(regressor, base, build_trajectory(initial, timing, robot.joints))
+    rows = check_rows(timing, n_h)  # torque and quality on the design's check grid
+    initial_quality = excitation_quality(regressor, base, build_trajectory(initial, timing, robot.joints, rows))
 
     t, weight = optimization_grid(timing, n_h, int(options.samples_per_harmonic))
     lim = robot.limit_arrays()
@@ -352,17 +354,17 @@ def optimize_series(robot: RobotSpec, timing: Timing, initial: FourierSeries, re
 
     best_series = (FourierSeries.from_vector(timing.omega_f, chosen.x.reshape(n, 2 * n_h + 1)) if chosen.feasible
                    else initial)
-    safe, trajectory, report, scale = shrink_to_limits(robot, best_series, timing, regressor)
-    final_quality = excitation_quality(regressor, base, trajectory) if report.ok else None
+    safe, trajectory, report, scale = shrink_to_limits(robot, best_series, timing, regressor, rows=rows)
+    final_quality = excitation_quality(regressor, base, at_rows(trajectory, rows)) if report.ok else None
     kept_initial = final_quality is None or not (final_quality.condition_number < initial_quality.condition_number)
     if kept_initial:
-        safe, trajectory, report, scale = shrink_to_limits(robot, initial, timing, regressor)
+        safe, trajectory, report, scale = shrink_to_limits(robot, initial, timing, regressor, rows=rows)
         if not report.ok:
             raise SolverError(
                 f"no safe excitation found for {robot.name!r}: even the initial series scaled by {scale:.3g} violates "
                 f"{report.lines()[0]}; relax the limits or lower the amplitudes"
             )
-        final_quality = excitation_quality(regressor, base, trajectory)
+        final_quality = excitation_quality(regressor, base, at_rows(trajectory, rows))
     total_s = time.perf_counter() - start
     if status == "time limit reached":
         warnings.warn(f"excitation optimisation cut short by the {options.time_limit_s:g} s time limit after {n_iter} "

@@ -138,7 +138,8 @@ def random_series(robot: RobotSpec, n_harmonics: int = DEFAULT_HARMONICS, omega_
 
 
 def shrink_to_limits(robot: RobotSpec, series: FourierSeries, timing: Timing, regressor: Regressor | None = None,
-                     max_steps: int = 60) -> tuple[FourierSeries, Trajectory, LimitReport, float]:
+                     max_steps: int = 60, rows: np.ndarray | None = None
+                     ) -> tuple[FourierSeries, Trajectory, LimitReport, float]:
     """Scale the amplitudes down until the windowed trajectory respects every limit.
 
     Velocity and acceleration scale linearly with the amplitudes; position about the offsets
@@ -151,6 +152,8 @@ def shrink_to_limits(robot: RobotSpec, series: FourierSeries, timing: Timing, re
         timing: the time layout.
         regressor: regressor for the nominal torque (default :class:`Regressor` of the robot).
         max_steps: give up after this many checks.
+        rows: the samples whose torque is checked (the design's check grid,
+            :func:`sysid.excitation.window.check_rows`; None: all).
 
     Returns:
         (series, trajectory, report, scale): the last tried series and its check; ``report.ok``
@@ -162,7 +165,7 @@ def shrink_to_limits(robot: RobotSpec, series: FourierSeries, timing: Timing, re
     for _ in range(max_steps):
         candidate = series.scaled(scale)
         trajectory = build_trajectory(candidate, timing, robot.joints)
-        report = check_limits(robot, trajectory, regressor)
+        report = check_limits(robot, trajectory, regressor, torque_rows=rows)
         if report.ok:
             break
         index = {j: i for i, j in enumerate(robot.joints)}

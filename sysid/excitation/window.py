@@ -29,10 +29,17 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.excitation.fourier import fourier_basis
 
-__all__ = ["Timing", "quintic_from_rest", "trajectory_basis", "MAX_RATE_HZ"]
+__all__ = ["Timing", "quintic_from_rest", "trajectory_basis", "MAX_RATE_HZ", "CHECK_STEP_S", "check_rows"]
 
 #: Highest sample rate accepted [Hz] (DESIGN.md: any rate up to 1 kHz).
 MAX_RATE_HZ: float = 1000.0
+
+#: Longest step [s] of the grid the costly checks of a design run on (torque limits, clearance,
+#: excitation quality, the optimiser's shrinking): every sample of a design at <= 100 Hz.
+CHECK_STEP_S: float = 0.01
+#: The check grid keeps at least this many samples per blend window and per period of the
+#: highest harmonic: a smooth peak falls within (π/80)²/2 < 0.08 % of its height between them.
+CHECK_SAMPLES_PER_FEATURE: int = 80
 
 
 def quintic_from_rest(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -176,3 +183,29 @@ def trajectory_basis(timing: Timing, n_harmonics: int, t: np.ndarray) -> tuple[n
         bdq[mask] = sign * (dh @ rows) / duration  # dr/dt = sign
         bddq[mask] = (ddh @ rows) / duration**2
     return bq, bdq, bddq
+
+
+def check_rows(timing: Timing, n_harmonics: int) -> np.ndarray | None:
+    """The output samples a design's costly checks run on, or None for every sample.
+
+    A design is the continuous windowed series; its output rate only says where it is sampled.
+    Limits of position, velocity and acceleration are checked at every output sample (cheap),
+    torque, clearance and the excitation's quality on every ``k``-th one (and the last), the
+    stride ``k`` making the step at most :data:`CHECK_STEP_S` and keeping
+    :data:`CHECK_SAMPLES_PER_FEATURE` samples per blend window and per period of harmonic N.
+    At 100 Hz and below (the paper's loop) that is every sample; at 1 kHz, one in ten.
+
+    Args:
+        timing: the time layout (rate, windows, ω_f).
+        n_harmonics: N, the highest harmonic of the series.
+
+    Returns:
+        Increasing sample indices into ``timing.times()`` (first and last included), or None.
+    """
+    shortest = min(timing.series_offset, timing.end_window_s, 2.0 * math.pi / (timing.omega_f * n_harmonics))
+    step = min(CHECK_STEP_S, shortest / CHECK_SAMPLES_PER_FEATURE)
+    stride = int(math.floor(step * timing.rate + 1e-9))
+    if stride <= 1:
+        return None
+    rows = np.arange(0, timing.n_samples, stride)
+    return rows if rows[-1] == timing.n_samples - 1 else np.append(rows, timing.n_samples - 1)

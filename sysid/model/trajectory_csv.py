@@ -190,9 +190,24 @@ def trajectory_csv_text(trajectory: Trajectory) -> str:
     data = np.empty((trajectory.n_samples, len(header)))
     data[:, 0] = trajectory.t
     data[:, 1::3], data[:, 2::3], data[:, 3::3] = trajectory.q, trajectory.dq, trajectory.ddq
-    rows = [",".join(header)]
-    rows.extend(",".join(f"{v:.17g}" for v in row) for row in data.tolist())
-    return "\n".join(rows) + "\n"
+    if data.size < PARALLEL_VALUES:
+        return ",".join(header) + "\n" + _rows_text(data)
+    from sysid.threads import fork_map, usable_cores
+
+    # formatting 17-digit floats is most of writing a long 1 kHz design: its blocks on every core
+    workers = usable_cores()
+    blocks = np.array_split(data, 4 * workers)
+    return ",".join(header) + "\n" + "".join(fork_map(_rows_text, blocks, workers))
+
+
+#: Values above which a trajectory's text is formatted by every usable core (a 12-joint design
+#: of 50 s at 1 kHz; below, forking costs more than it saves).
+PARALLEL_VALUES = 2_000_000
+
+
+def _rows_text(block: np.ndarray) -> str:
+    """Rows of a (K, columns) block as CSV lines, each value with 17 significant digits."""
+    return "".join(",".join(f"{v:.17g}" for v in row) + "\n" for row in block.tolist())
 
 
 def write_trajectory(path: str | os.PathLike[str], trajectory: Trajectory) -> Path:

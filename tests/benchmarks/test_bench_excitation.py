@@ -178,3 +178,19 @@ def test_bench_ever6_all_joints_beats_the_paper_preset():
     assert not report.hit_time_limit and not again.optimization.hit_time_limit
     assert np.array_equal(result.series.vector(), again.series.vector())  # bit-identical
     assert max(wall, wall_2) <= 60.0
+
+
+@pytest.mark.benchmark
+def test_a_long_design_at_1khz_costs_at_most_twice_the_100hz_one(tmp_path):
+    """``sysid excite`` of a 300 s design (12 joints) at 1 kHz in <= 2x its time at 100 Hz: the costly
+    checks run on the design's 10 ms check grid, so only building, the cheap checks and writing
+    the ten times more samples scale with the rate (:mod:`sysid.bench.excite_rate`)."""
+    from sysid.bench.excite_rate import excite_rate_ratio
+    from sysid.bench.suite import sizes_from_env
+
+    sizes = sizes_from_env(2)
+    found, detail = excite_rate_ratio("ever6", sizes.excite_s, tmp_path, sizes.repeats)
+    print(found, detail, "load", os.getloadavg())
+    if sizes.scale != 1.0:  # shrunk designs: start-up dominates, the target applies at scale 1
+        return
+    assert found["excite_1khz_over_100hz"] <= 2.0

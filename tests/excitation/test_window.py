@@ -91,3 +91,42 @@ def test_trajectory_is_at_rest_at_first_and_last_sample():
 def test_timing_validation(kwargs, match):
     with pytest.raises(InputError, match=match):
         Timing(**kwargs)
+
+
+def test_check_rows_are_every_sample_at_100_hz_and_a_10_ms_grid_at_1_khz():
+    from sysid.excitation.window import CHECK_STEP_S, check_rows
+
+    assert check_rows(Timing(1.57, 2, None, 100.0), 5) is None  # the paper's loop: every sample is checked
+    timing = Timing(1.57, 2, None, 1000.0)
+    rows = check_rows(timing, 5)
+    assert rows[0] == 0 and rows[-1] == timing.n_samples - 1  # both rests checked
+    steps = np.diff(timing.times()[rows])
+    assert steps.max() <= CHECK_STEP_S + 1e-12 and steps[:-1].min() >= CHECK_STEP_S - 1e-12
+
+
+def test_check_rows_keep_80_samples_per_short_window_and_fast_harmonic():
+    from sysid.excitation.window import CHECK_SAMPLES_PER_FEATURE, check_rows
+
+    short = Timing(1.57, 2, 0.2, 1000.0)  # a 0.2 s start window: 80 samples need a 2.5 ms step
+    steps = np.diff(short.times()[check_rows(short, 5)])
+    assert steps.max() <= 0.2 / CHECK_SAMPLES_PER_FEATURE + 1e-12
+    fast = Timing(2 * math.pi, 2, None, 1000.0)  # harmonic 40 of 1 Hz: a 25 ms period, every sample
+    assert check_rows(fast, 40) is None
+
+
+def test_a_1_khz_design_checks_torque_on_its_grid_within_its_smoothness():
+    """The grid's torque peak is the dense one's to within the (π/80)²/2 < 0.08 % bound of a
+    smooth peak sampled 80 times per period of its fastest harmonic (check_rows)."""
+    from sysid.excitation import check_limits, design_excitation
+    from sysid.excitation.window import check_rows
+    from sysid.model import load_robot
+
+    robot = load_robot("ever6")
+    result = design_excitation(robot, "paper", periods=1, rate=1000.0)
+    dense = check_limits(robot, result.trajectory)
+    rows = check_rows(result.timing, result.series.n_harmonics)
+    assert rows is not None and result.limits.ok == dense.ok
+    for joint in robot.joints:
+        grid, every = result.limits.peaks[joint], dense.peaks[joint]
+        assert grid["tau"] <= every["tau"] and grid["tau"] >= every["tau"] * (1 - 8e-4), joint
+        assert {k: grid[k] for k in ("q_min", "q_max", "dq", "ddq")} == {k: every[k] for k in ("q_min", "q_max", "dq", "ddq")}
