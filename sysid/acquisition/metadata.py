@@ -139,9 +139,9 @@ def sim_metadata(
         "trajectory": {
             "source": trajectory.source,
             "sha256": _trajectory_sha256(trajectory),
-            "t0_s": float(trajectory.t[0]),
+            "t0_s": trajectory.t0,
             "duration_s": trajectory.duration,
-            "knots": int(trajectory.t.size),
+            "knots": int(trajectory.n_samples),
         },
         "tau_ext": [] if tau_ext is None else tau_ext.describe(),
     }

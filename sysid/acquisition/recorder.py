@@ -179,13 +179,19 @@ def record_sim(
     """
     settings = settings or SimSettings()
     output = Path(output)
-    trajectory = check_trajectory(as_trajectory(trajectory), robot, settings)
-    _check_output(output, trajectory, tau_ext)
-    from sysid.collision.clearance import refuse_collisions  # the links must not hit each other
+    if isinstance(trajectory, (str, os.PathLike)):  # a file: read block by block, never held whole
+        from sysid.model.trajectory_stream import scan_trajectory
 
-    refuse_collisions(robot, trajectory.t, trajectory.q, trajectory.dq, trajectory.ddq,
-                      f"{trajectory.source or 'trajectory'}", "regenerate it with `sysid excite` (it checks clearance)",
-                      environment, collision, package_dirs)
+        trajectory = check_trajectory(scan_trajectory(trajectory), robot, settings)
+    else:
+        trajectory = check_trajectory(as_trajectory(trajectory), robot, settings)
+    blocks = ((b.t, b.q, b.dq, b.ddq) for b in trajectory.blocks())
+    _check_output(output, trajectory, tau_ext)
+    from sysid.collision.clearance import refuse_collisions_in_blocks  # the links must not hit each other
+
+    refuse_collisions_in_blocks(robot, blocks, f"{trajectory.source or 'trajectory'}",
+                                "regenerate it with `sysid excite` (it checks clearance)", environment, collision,
+                                package_dirs)
     plant = make_plant(robot, settings)
     meta = sim_metadata(robot, plant, settings, trajectory, tau_ext)
     total = n_samples(trajectory, settings)

@@ -26,6 +26,7 @@ from sysid.acquisition.metadata import sim_metadata
 from sysid.acquisition.plant import PlantConfig, SimulatedRobot
 from sysid.model.trajectory import Trajectory
 from sysid.model.trajectory_csv import match_robot
+from sysid.model.trajectory_stream import TrajectoryStream
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TruthPerturbation, draw_true_robot
 from sysid.dataset import Dataset
 from sysid.errors import InputError, LimitViolationError
@@ -123,8 +124,10 @@ class SimBlock:
     )
 
 
-def check_trajectory(trajectory: Trajectory, robot: RobotSpec, settings: SimSettings) -> Trajectory:
-    """Check a trajectory against the robot and settings; return it in the robot's joint order.
+def check_trajectory(trajectory: Trajectory | TrajectoryStream, robot: RobotSpec,
+                     settings: SimSettings) -> Trajectory | TrajectoryStream:
+    """Check a trajectory (in memory, or a file read block by block) against the robot and settings;
+    return it in the robot's joint order.
 
     Raises:
         JointMismatchError: joints differ from the robot's identified joints.
@@ -137,6 +140,13 @@ def check_trajectory(trajectory: Trajectory, robot: RobotSpec, settings: SimSett
             f"{trajectory.source or 'trajectory'}: lasts {trajectory.duration:g} s, shorter than one log period "
             f"{settings.sample_time:g} s; give a longer trajectory or a higher --rate"
         )
+    for block in trajectory.blocks():
+        _check_positions(block, robot)
+    return trajectory
+
+
+def _check_positions(trajectory: Trajectory, robot: RobotSpec) -> None:
+    """Raise LimitViolationError at the first knot outside a joint's range."""
     lim = robot.limit_arrays()
     tol = 1e-6  # rad: rounding of limits written in degrees
     low = trajectory.q < lim["lower"] - tol
@@ -149,7 +159,6 @@ def check_trajectory(trajectory: Trajectory, robot: RobotSpec, settings: SimSett
             f"(t = {trajectory.t[row]:g} s) is outside its range [{math.degrees(lim['lower'][col]):.2f}, "
             f"{math.degrees(lim['upper'][col]):.2f}] deg; regenerate the trajectory within the limits"
         )
-    return trajectory
 
 
 def make_plant(robot: RobotSpec, settings: SimSettings) -> SimulatedRobot:
@@ -188,8 +197,9 @@ def iter_simulation(
     """
     m = settings.ticks_per_sample
     total = n_samples(trajectory, settings)
-    t_start = float(trajectory.t[0])
-    q0, dq0, _ = trajectory.sample(np.array([t_start]))
+    t_start = trajectory.t0
+    reference = trajectory.sampler()  # a file read block by block is sampled holding a few blocks
+    q0, dq0, _ = reference.sample(np.array([t_start]))
     plant.reset(q0[0], dq0[0])
     n = plant.n
     last_tick = (total - 1) * m
@@ -198,7 +208,7 @@ def iter_simulation(
         # the block's samples and the ticks between them, up to the next block's first sample
         ticks = np.arange(first * m, min((first + count) * m, last_tick + 1))
         t_run = ticks / settings.plant.driver_rate
-        q_ref, dq_ref, ddq_ref = trajectory.sample(t_start + t_run)
+        q_ref, dq_ref, ddq_ref = reference.sample(t_start + t_run)
         ext = tau_ext.sample(t_run) if tau_ext is not None and not tau_ext.is_zero else np.zeros((ticks.size, n))
         out = {k: np.empty((count, n)) for k in ("q", "dq", "current", "q_true", "dq_true", "ddq_true",
                                                   "tau_motor_true", "tau_ext_true")}

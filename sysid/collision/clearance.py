@@ -19,6 +19,7 @@ shape (the hug's body) are reported as contacts, never as violations.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +29,7 @@ from sysid.collision.gradient import ClearanceModel
 from sysid.errors import InputError, LimitViolationError
 
 __all__ = ["ClearanceReport", "ClearanceViolation", "check_clearance", "clearance_refusal", "refuse_collisions",
-           "MAX_REFINE", "REFUSE_BLOCK"]
+           "refuse_collisions_in_blocks", "MAX_REFINE", "REFUSE_BLOCK"]
 
 #: Sub-samples per refined interval, at most.
 MAX_REFINE: int = 32
@@ -320,21 +321,40 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
     Raises:
         LimitViolationError: a checked pair comes into contact; ``violations`` holds one line each.
     """
-    from sysid.collision.environment import load_environment
-    from sysid.collision.geometry import collision_geometry
-
     if block < 2:
         raise InputError(f"clearance block: expected at least 2 samples, got {block}")
-    shapes, intended = load_environment(environment) if environment is not None else ([], [])
-    geometry = collision_geometry(robot, shapes, collision, intended=intended, package_dirs=package_dirs)
     t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
     if dq is None:  # the differences of the whole trajectory, not of each block
         dq = np.gradient(q, t, axis=0) if t.size > 1 else np.zeros_like(q)
     if ddq is None:
         ddq = np.gradient(dq, t, axis=0) if t.size > 1 else np.zeros_like(q)
-    violations, contacts = _blocked_violations(geometry, t, q, dq, ddq, block)
+    return refuse_collisions_in_blocks(robot, _array_blocks(t, q, dq, ddq, block), what, fix, environment, collision,
+                                       package_dirs)
+
+
+def refuse_collisions_in_blocks(robot, blocks: Iterable[tuple], what: str, fix: str, environment=None,
+                                collision=None, package_dirs=()) -> tuple[ClearanceViolation, ...]:
+    """:func:`refuse_collisions` of a trajectory given block by block (a file never held whole).
+
+    Args:
+        robot, what, fix, environment, collision, package_dirs: as for :func:`refuse_collisions`.
+        blocks: (t, q, dq, ddq) per block, as for :func:`check_clearance`, each block after the
+            first starting at the previous one's last sample.
+
+    Returns:
+        The intended contacts, when nothing collides.
+
+    Raises:
+        LimitViolationError: a checked pair comes into contact.
+    """
+    from sysid.collision.environment import load_environment
+    from sysid.collision.geometry import collision_geometry
+
+    shapes, intended = load_environment(environment) if environment is not None else ([], [])
+    geometry = collision_geometry(robot, shapes, collision, intended=intended, package_dirs=package_dirs)
+    violations, contacts = _blocked_violations(geometry, blocks)
     if any(v.distance < 0 for v in violations):
-        report = ClearanceReport(tuple(geometry.pair_names()), t[:0], np.zeros((0, geometry.n_pairs)), 0.0,
+        report = ClearanceReport(tuple(geometry.pair_names()), np.zeros(0), np.zeros((0, geometry.n_pairs)), 0.0,
                                  violations, contacts, geometry.intended_mask())
         raise clearance_refusal(report, what, fix)
     if geometry.unchecked:  # never silently "clear": what was not checked is said
@@ -345,25 +365,40 @@ def refuse_collisions(robot, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None
     return contacts
 
 
-def _blocked_violations(geometry: CollisionGeometry, t: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
-                        block: int) -> tuple[tuple[ClearanceViolation, ...], tuple[ClearanceViolation, ...]]:
+def _array_blocks(t: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, block: int) -> Iterator[tuple]:
+    """(t, q, dq, ddq) blocks of ``block`` samples, each after the first starting at the previous one's last."""
+    lo = 0
+    while True:
+        hi = min(lo + block - 1, t.size - 1)
+        yield t[lo:hi + 1], q[lo:hi + 1], dq[lo:hi + 1], ddq[lo:hi + 1]
+        if hi >= t.size - 1:
+            return
+        lo = hi
+
+
+def _blocked_violations(geometry: CollisionGeometry, blocks: Iterable[tuple]
+                        ) -> tuple[tuple[ClearanceViolation, ...], tuple[ClearanceViolation, ...]]:
     """Contact violations and intended contacts of :func:`check_clearance` at threshold 0, one block at a time.
 
-    Sampled runs are rebuilt from each block's distances and joined across block edges; the
-    between-samples findings are each block's own (every interval lies in exactly one block).
+    ``blocks`` yields (t, q, dq, ddq), each block after the first starting at the previous one's
+    last sample. Sampled runs are rebuilt from each block's distances and joined across block
+    edges; the between-samples findings are each block's own (every interval lies in exactly one block).
     """
     cm = ClearanceModel(geometry)
     names, intended = tuple(geometry.pair_names()), geometry.intended_mask()
     found: dict[int, list[ClearanceViolation]] = {}
     open_runs: dict[int, tuple[int, float, float]] = {}  # pair -> (samples, worst distance, its time)
-    lo = 0
-    while True:
-        hi = min(lo + block - 1, t.size - 1)
-        rep = check_clearance(geometry, t[lo:hi + 1], q[lo:hi + 1], dq[lo:hi + 1], ddq[lo:hi + 1], 0.0, cm)
+    blocks = iter(blocks)
+    current = next(blocks, None)
+    first = True
+    while current is not None:
+        following = next(blocks, None)
+        t, q, dq, ddq = current
+        rep = check_clearance(geometry, t, q, dq, ddq, 0.0, cm)
         for v in rep.violations + rep.contacts:
             if v.n_samples == 0:
                 found.setdefault(names.index(v.pair), []).append(v)
-        skip = 1 if lo > 0 else 0  # the shared first sample was scanned with the previous block
+        skip = 0 if first else 1  # the shared first sample was scanned with the previous block
         d, tb = rep.distances[skip:], rep.t[skip:]
         for p in range(geometry.n_pairs):
             if p in open_runs and not (d.shape[0] and d[0, p] < 0.0):  # the run ended on the shared sample
@@ -375,13 +410,11 @@ def _blocked_violations(geometry: CollisionGeometry, t: np.ndarray, q: np.ndarra
                 if start == 0 and p in open_runs:
                     n0, d0, t0 = open_runs.pop(p)
                     count, (dist, when) = count + n0, min((d0, t0), (dist, when))
-                if stop == d.shape[0] and hi < t.size - 1:
+                if stop == d.shape[0] and following is not None:
                     open_runs[p] = (count, dist, when)
                 else:
                     found.setdefault(p, []).append(ClearanceViolation(names[p], when, dist, 0.0, count))
-        if hi >= t.size - 1:
-            break
-        lo = hi
+        current, first = following, False
     violations, contacts = [], []
     for p in sorted(found):
         (contacts if intended[p] else violations).extend(sorted(found[p], key=lambda v: v.time))

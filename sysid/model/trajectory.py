@@ -19,7 +19,7 @@ record, so a design made in memory need not pass through a file.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, Union, runtime_checkable
@@ -106,6 +106,27 @@ class Trajectory:
     def duration(self) -> float:
         """``t[-1] - t[0]`` [s]."""
         return float(self.t[-1] - self.t[0])
+
+    @property
+    def t0(self) -> float:
+        """The first knot's time [s]."""
+        return float(self.t[0])
+
+    def blocks(self, knots: int = 4096) -> Iterator[Trajectory]:
+        """The trajectory in blocks of at most ``knots + 1`` knots, each block after the first starting at
+        the previous one's last knot (the interface of a file read block by block,
+        :meth:`sysid.model.trajectory_stream.TrajectoryStream.blocks`)."""
+        lo, last = 0, self.n_samples - 1
+        while lo < last:
+            hi = min(lo + max(1, int(knots)), last)
+            yield Trajectory(self.t[lo:hi + 1], self.q[lo:hi + 1], self.dq[lo:hi + 1], self.ddq[lo:hi + 1],
+                             self.joints, self.source)
+            lo = hi
+
+    def sampler(self) -> Trajectory:
+        """What samples the trajectory at increasing times (:meth:`sample`): the trajectory itself, in
+        memory (a file read block by block has its own, :meth:`sysid.model.trajectory_stream.TrajectoryStream.sampler`)."""
+        return self
 
     def reorder(self, joints: Sequence[str]) -> Trajectory:
         """The same trajectory with columns in the given order (a permutation of ``joints``)."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,11 @@ from sysid.model.robot import RobotSpec
 from sysid.model.trajectory import Trajectory
 from sysid.paths import check_input, max_input_bytes
 
-__all__ = ["match_robot", "read_trajectory", "trajectory_csv_text", "write_trajectory"]
+__all__ = ["BLOCK_KNOTS", "iter_trajectory_blocks", "match_robot", "read_trajectory", "trajectory_csv_text",
+           "write_trajectory"]
+
+#: Knots per block of :func:`iter_trajectory_blocks` (41 s of a 100 Hz design; 1.2 MB for 12 joints).
+BLOCK_KNOTS = 4096
 
 _KINDS = ("q", "dq", "ddq")
 
@@ -153,6 +158,81 @@ def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
             f"{path}: t must be strictly increasing, got {t[r]!r} then {t[r + 1]!r} s at line {r + 3}; sort the rows"
         )
     return Trajectory(t, pick["q"], pick["dq"], pick["ddq"], tuple(names), source=str(path))
+
+
+def iter_trajectory_blocks(path: str | os.PathLike[str], knots: int = BLOCK_KNOTS) -> Iterator[Trajectory]:
+    """A trajectory CSV read block by block: what :func:`read_trajectory` reads, never held whole.
+
+    Every block after the first starts with the previous block's last knot, so each interval
+    between two knots lies in exactly one block, and a block's :meth:`Trajectory.sample` inside
+    it is the whole trajectory's (the same two knots). The file is checked as
+    :func:`read_trajectory` checks it, line numbers counted over the whole file; an error is
+    raised when its block is reached (read the file through once before acting on it).
+
+    Args:
+        path: the CSV file.
+        knots: new knots per block (>= 1); a block holds at most ``knots + 1``.
+
+    Yields:
+        Blocks of at least 2 knots, joints in the order of their first column in the file.
+
+    Raises:
+        InputError: as :func:`read_trajectory`.
+    """
+    path = Path(path)
+    if int(knots) < 1:
+        raise InputError(f"trajectory blocks: expected at least 1 knot per block, got {knots!r}")
+    with _open(path) as stream:
+        rows = (row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#"))
+        try:
+            first = next(rows, None)
+            if first is None:
+                raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
+            header = [h.strip() for h in first]
+            names, cols = _columns(path, header)
+            picks = [header.index("t")], *([cols[(j, kind)] for j in names] for kind in _KINDS)
+            last, line = None, 2  # the previous block's last row, the file line of the block's first new row
+            for block in _value_blocks(path, rows, len(header), int(knots)):
+                if not np.isfinite(block).all():
+                    r, c = np.argwhere(~np.isfinite(block))[0]
+                    raise InputError(f"{path}: non-finite value in column {header[c]!r} at line {line + r}; "
+                                     "repair the trajectory")
+                values = block if last is None else np.vstack([last, block])
+                t = values[:, picks[0][0]]
+                bad = np.diff(t) <= 0.0
+                if bad.any():
+                    r = int(np.argmax(bad))
+                    at = line + r - (0 if last is None else 1)
+                    raise InputError(f"{path}: t must be strictly increasing, got {t[r]!r} then {t[r + 1]!r} s at "
+                                     f"line {at + 1}; sort the rows")
+                line += len(block)
+                if len(values) < 2:  # a one-row file: read on, the count check below says so
+                    last = values[-1]
+                    continue
+                yield Trajectory(t, *(values[:, p] for p in picks[1:]), tuple(names), source=str(path))
+                last = values[-1]
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
+    if last is None or line - 2 < 2:
+        raise InputError(f"{path}: {line - 2} data row(s); a trajectory needs at least 2 (sysid excite writes one)")
+
+
+def _value_blocks(path: Path, rows, width: int, size: int) -> Iterator[np.ndarray]:
+    """The data rows as floats, (<= size, width) blocks as they are parsed (:func:`_values`, streamed)."""
+    block, filled = np.empty((size, width)), 0
+    for r, row in enumerate(rows):
+        if len(row) != width:
+            raise InputError(f"{path}: line {r + 2} has {len(row)} fields, the header has {width}; fix the row")
+        try:
+            block[filled] = [float(x) for x in row]
+        except ValueError:
+            raise InputError(f"{path}: line {r + 2} holds a non-numeric value; expected numbers in SI units") from None
+        filled += 1
+        if filled == size:
+            yield block
+            block, filled = np.empty((size, width)), 0
+    if filled:
+        yield block[:filled]
 
 
 def match_robot(trajectory: Trajectory, robot: RobotSpec) -> Trajectory:

@@ -80,3 +80,19 @@ def test_a_design_in_memory_records_what_its_file_records(tmp_path, ever6):
     assert runs["trajectory"].metadata["trajectory"]["source"] == ""
     with pytest.raises(InputError, match="expected a trajectory"):
         record_sim(ever6, object(), tmp_path / "x.mcap")
+
+
+def test_a_file_read_block_by_block_records_what_the_file_read_whole_records(tmp_path, ever6, traj6, monkeypatch):
+    """record_sim of a traj.csv path reads it in blocks (here of 50 knots: 24 blocks of the 200 Hz knots); the recording
+    is the one of the same trajectory in memory, bit for bit."""
+    from sysid.model import trajectory_csv
+
+    path = write_trajectory(tmp_path / "traj.csv", traj6)
+    record_sim(ever6, trajectory_csv.read_trajectory(path), tmp_path / "whole.mcap", SimSettings(seed=2))
+    monkeypatch.setattr(trajectory_csv, "BLOCK_KNOTS", 50)
+    record_sim(ever6, path, tmp_path / "blocks.mcap", SimSettings(seed=2))
+    whole, blocks = read_dataset(tmp_path / "whole.mcap"), read_dataset(tmp_path / "blocks.mcap")
+    assert whole.n_samples == blocks.n_samples > 500  # 6 s at the 100 Hz log rate
+    for ch in whole.channels:
+        assert np.array_equal(getattr(whole, ch), getattr(blocks, ch)), ch
+    assert whole.metadata["trajectory"] == blocks.metadata["trajectory"]
