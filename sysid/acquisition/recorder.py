@@ -187,7 +187,7 @@ def record_sim(
         trajectory = check_trajectory(as_trajectory(trajectory), robot, settings)
     blocks = ((b.t, b.q, b.dq, b.ddq) for b in trajectory.blocks())
     _check_output(output, trajectory, tau_ext)
-    from sysid.collision.clearance import refuse_collisions_in_blocks  # the links must not hit each other
+    from sysid.collision.refusal import refuse_collisions_in_blocks  # the links must not hit each other
 
     refuse_collisions_in_blocks(robot, blocks, f"{trajectory.source or 'trajectory'}",
                                 "regenerate it with `sysid excite` (it checks clearance)", environment, collision,

@@ -274,7 +274,7 @@ def run_reach(robot: RobotSpec, spec: ReachSpec, gravity: GravityCompensation | 
             f"the plan needs {plan.peak_velocity()[k]:.2f} rad/s at {chain.joints[k]}, its limit is "
             f"{lim['velocity'][arm_idx][k]:.2f} rad/s; {advice}"
         )
-    from sysid.collision.clearance import refuse_collisions  # the reaching arm must not hit the torso or other arm
+    from sysid.collision.refusal import refuse_collisions  # the reaching arm must not hit the torso or other arm
 
     q_plan = np.tile(q0, (plan.t.size, 1))
     q_plan[:, arm_idx] = plan.q

@@ -99,7 +99,7 @@ def _chest_dips(robot, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("block", [2, 7])  # every sample a block edge; edges inside runs
 def test_blocked_refusal_finds_the_whole_checks_contacts(ever6, block):
-    from sysid.collision.clearance import refuse_collisions
+    from sysid.collision.refusal import refuse_collisions
     from sysid.errors import LimitViolationError
 
     geometry, model = ever6
