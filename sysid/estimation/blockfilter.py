@@ -56,7 +56,7 @@ def parallel_lowpass(x: np.ndarray, spec: Preprocessing, dt: float, keep: np.nda
     """
     x = np.asarray(x, dtype=float)
     bf = _block_filter(spec, float(dt))
-    if x.shape[0] <= bf.padlen:
+    if x.shape[0] <= bf.min_padlen:
         lowpass(x, spec, dt)  # raises the "too few samples" error
     if keep is None or len(keep) == 0:
         out = bf.filtfilt(x)
@@ -65,7 +65,7 @@ def parallel_lowpass(x: np.ndarray, spec: Preprocessing, dt: float, keep: np.nda
     if bf.P % step or np.any(np.diff(keep) != step):
         return bf.filtfilt(x)[keep]
     columns = x.shape[1]
-    width = COLUMN_GROUP * max(1, GROUP_ELEMENTS // (COLUMN_GROUP * (x.shape[0] + 2 * bf.padlen)))
+    width = COLUMN_GROUP * max(1, GROUP_ELEMENTS // (COLUMN_GROUP * (x.shape[0] + 2 * bf.pad(x.shape[0]))))
     if columns <= width:
         return bf.filtfilt(x, int(keep[0]), step)[: len(keep)]
     out = np.empty((len(keep), columns))

@@ -124,11 +124,12 @@ class Preprocessing:
         return out
 
 
-#: Residual of the filter's impulse response at a record's trimmed edges. Measured on the noise-free
-#: MuJoCo UR5 at 1 kHz (tests/integration/test_mujoco_cross_engine.py): at 1e-3 the edge transients
-#: made the true parameters' held-out error 2.8e-3 N·m and the fit's 1.02x that; at 1e-6, 2.6e-4
-#: and 0.36x (the trim of a 40 Hz filter at 1 kHz: 74 -> 148 samples).
-TRIM_RESIDUAL = 1e-6
+#: Residual of the filter's impulse response at a record's trimmed edges (the odd extension beyond them
+#: lasts a 1e-3 decay too, :data:`sysid.signals.iir.PAD_RESIDUAL`). A 1e-6 trim made the noise-free MuJoCo
+#: UR5 at 1 kHz 0.36x the truth's error (0.67x with this trim and that padding) but cost the Kinova
+#: Gen3's short real logs (2-5 s) their data: held-out 34.0 % (current) and 22.4 % (torque sensors)
+#: against 30.1 % and 20.4 %.
+TRIM_RESIDUAL = 1e-3
 #: The largest decimation factor (one regression sample per this many samples).
 MAX_DECIMATE = 1000
 #: Beyond this many samples for the filter to settle, a cut-off is refused (too low for the rate).
@@ -190,8 +191,8 @@ def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
     """
     x = np.asarray(x, dtype=float)
     bf = cached_filter(_sos(spec, dt), _LOWPASS_BLOCK)
-    if x.shape[0] <= bf.padlen:
-        raise InputError(f"{x.shape[0]} samples are too few to filter (need more than {bf.padlen}); record longer")
+    if x.shape[0] <= bf.min_padlen:
+        raise InputError(f"{x.shape[0]} samples are too few to filter (need more than {bf.min_padlen}); record longer")
     return bf.filtfilt(x.reshape(x.shape[0], -1)).reshape(x.shape)
 
 

@@ -81,9 +81,24 @@ def sos_poles(sos: np.ndarray) -> np.ndarray:
     return np.concatenate(roots) if roots else np.zeros(0, dtype=complex)
 
 
-def _padlen(sos: np.ndarray) -> int:
+#: The odd extension at each end of a record lasts until the filter's impulse response has decayed to
+#: this (and never less than ``sosfiltfilt``'s default): the transient of the filter's initial state is
+#: then gone before the first sample. With scipy's default (15 samples for 4th order) it was not: on
+#: the noise-free MuJoCo UR5 at 1 kHz, a record's edges trimmed at a 1e-3 residual left the true
+#: parameters a held-out error of 2.8e-3 N·m and the fit 1.02x that; with this padding 3.4e-4 and 0.67x.
+PAD_RESIDUAL = 1e-3
+
+
+def _min_padlen(sos: np.ndarray) -> int:
     """``sosfiltfilt``'s default padding: 3 × (2·sections + 1 − trailing-zero coefficients)."""
     return 3 * (2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum())))
+
+
+def _padlen(sos: np.ndarray) -> int:
+    """The odd extension's length: the samples for the slowest pole to decay to :data:`PAD_RESIDUAL`."""
+    radius = float(np.max(np.abs(sos_poles(sos)))) if len(sos) else 0.0
+    settle = math.ceil(math.log(PAD_RESIDUAL) / math.log(radius)) + 1 if 0.0 < radius < 1.0 else 0
+    return max(_min_padlen(sos), int(settle))
 
 
 @dataclass(frozen=True)
@@ -96,7 +111,9 @@ class SosFilter:
         R: (S, P) block-end state from each block input.
         AP: (S, S) the state transition over one block.
         zi: (S,) the steady state of a unit step input (``sosfilt_zi``, flattened).
-        padlen: the odd extension's length in :meth:`filtfilt`.
+        padlen: the odd extension's length in :meth:`filtfilt` (:data:`PAD_RESIDUAL`; a record of
+            W samples gets ``min(padlen, W - 1)``, :meth:`pad`).
+        min_padlen: ``sosfiltfilt``'s default padding; a record must be longer than it.
         P: samples per block.
     """
 
@@ -107,6 +124,11 @@ class SosFilter:
     zi: np.ndarray
     padlen: int
     P: int
+    min_padlen: int = 0
+
+    def pad(self, w: int) -> int:
+        """The odd extension's length for a record of ``w`` samples (> min_padlen)."""
+        return min(self.padlen, int(w) - 1)
 
     @classmethod
     def build(cls, sos: np.ndarray, block: int = _BLOCK) -> SosFilter:
@@ -138,7 +160,7 @@ class SosFilter:
         o_mat = np.stack([c_vec @ powers[i] for i in range(block)])
         r_mat = np.stack([powers[block - 1 - j] @ b_vec for j in range(block)], axis=1)
         zi = np.linalg.solve(np.eye(size) - a_mat, b_vec)  # s = A s + b: the state under a constant 1
-        return cls(t_mat, o_mat, r_mat, powers[block], zi, _padlen(sos), block)
+        return cls(t_mat, o_mat, r_mat, powers[block], zi, _padlen(sos), block, _min_padlen(sos))
 
     def lfilter(self, x: np.ndarray, initial: np.ndarray | None = None) -> np.ndarray:
         """``sosfilt`` along axis 0: x (W, C) through the cascade from state ``initial`` (S, C), zero if None."""
@@ -159,9 +181,9 @@ class SosFilter:
             out[b0 * p:b1 * p] = y.reshape(-1, c)
         return out[:w]
 
-    def _ext_rows(self, x: np.ndarray, a: int, b: int, out: np.ndarray) -> np.ndarray:
-        """Rows [a, b) of x's odd extension by padlen (zeros past its end) into out[: b - a]."""
-        w, pl = x.shape[0], self.padlen
+    def _ext_rows(self, x: np.ndarray, a: int, b: int, out: np.ndarray, pl: int) -> np.ndarray:
+        """Rows [a, b) of x's odd extension by ``pl`` (zeros past its end) into out[: b - a]."""
+        w = x.shape[0]
         e = np.arange(a, b)
         seg = out[: b - a]
         lo, hi = max(a, pl), min(b, pl + w)
@@ -178,15 +200,15 @@ class SosFilter:
         return seg
 
     def filtfilt(self, x: np.ndarray, start: int = 0, step: int = 1) -> np.ndarray:
-        """``sosfiltfilt(sos, x, axis=0)[start::step]`` for x (W, C), with ``step`` dividing P.
+        """``sosfiltfilt(sos, x, axis=0, padlen=self.pad(W))[start::step]`` for x (W, C), with ``step`` dividing P.
 
         Both passes stream over segments of _SEGMENT blocks, so each segment's data stays in
         cache across its products; the backward pass runs on the forward output in place,
         the time reversal folded into the matrices (``J T J = Tᵀ``, ``J O``, ``R J``).
-        Needs W > padlen.
+        Needs W > min_padlen.
         """
         w, c = x.shape
-        p, pl, seg = self.P, self.padlen, _SEGMENT
+        p, pl, seg = self.P, self.pad(x.shape[0]), _SEGMENT
         length = w + 2 * pl
         nb = -(-length // p)
         off = nb * p - length  # the forward output sits at rows [off, nb·P): block grid aligned at its end
@@ -196,7 +218,7 @@ class SosFilter:
         state = np.outer(self.zi, 2.0 * x[0] - x[pl])
         for b0 in range(0, nb, seg):
             b1 = min(nb, b0 + seg)
-            u3 = self._ext_rows(x, b0 * p, b1 * p, buf).reshape(b1 - b0, p, c)
+            u3 = self._ext_rows(x, b0 * p, b1 * p, buf, pl).reshape(b1 - b0, p, c)
             states, state = self._states(np.matmul(self.R, u3), state, forward=True)
             out = np.matmul(self.T, u3)
             out += np.matmul(self.O, states)
@@ -246,13 +268,14 @@ def cached_filter(sos: np.ndarray, block: int = _BLOCK) -> SosFilter:
 def sosfiltfilt(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Zero-phase filtering of x (N, ...) along axis 0 with ``sos``'s cascade, run forward and back.
 
-    Equal to ``scipy.signal.sosfiltfilt(sos, x, axis=0)`` to rounding; N must exceed the
-    padding (3 × (2·sections + 1) for Butterworth sections).
+    Equal to ``scipy.signal.sosfiltfilt(sos, x, axis=0, padlen=min(N - 1, L))`` to rounding, L the
+    padding to a :data:`PAD_RESIDUAL` decay; N must exceed scipy's default padding (3 × (2·sections
+    + 1) for Butterworth sections).
     """
     x = np.asarray(x, dtype=float)
     shape = x.shape
     flat = x.reshape(shape[0], -1)
     bf = cached_filter(sos)
-    if shape[0] <= bf.padlen:
-        raise ValueError(f"{shape[0]} samples are too few to filter (need more than {bf.padlen})")
+    if shape[0] <= bf.min_padlen:
+        raise ValueError(f"{shape[0]} samples are too few to filter (need more than {bf.min_padlen})")
     return bf.filtfilt(flat).reshape(shape)

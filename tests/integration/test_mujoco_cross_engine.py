@@ -125,7 +125,7 @@ def _check_same_processing(out: dict) -> None:
 
 
 def test_ur5_from_mujoco_defaults_within_1_3x_of_truth(tmp_path):
-    """100 Hz, 30 s training. Measured: 0.0222 N·m (defaults) against 0.0264 (truth), ratio 0.84 (2026-12-21); 0.76-0.96
+    """100 Hz, 30 s training. Measured: 0.0220 N·m (defaults) against 0.0261 (truth), ratio 0.84 (2026-12-21); 0.76-0.96
     over five noise seeds. The truth's error here is the processing (differentiation at 100 Hz of
     a 0.7 Hz motion), the identified parameters absorb part of it."""
     out = _cross_engine(tmp_path, 100.0, 30.0)
@@ -135,7 +135,8 @@ def test_ur5_from_mujoco_defaults_within_1_3x_of_truth(tmp_path):
 
 def test_ur5_from_mujoco_1khz_noise_free_processing_loses_nothing(tmp_path):
     """1 kHz, 10 s noise-free training: no estimation variance, so what is left is what the processing
-    and the fit lose. Measured: defaults 9.3e-5 N·m against the truth's 2.6e-4 (ratio 0.36; 1.02 when a record's edges were trimmed at a 1e-3 filter residual); at 100 Hz,
+    and the fit lose. Measured: defaults 2.2e-4 N·m against the truth's 3.4e-4 (ratio 0.67; 1.02 with a record's
+    edges trimmed at a 1e-3 filter residual and scipy's 15-sample odd extension, 0.36 trimmed at 1e-6); at 100 Hz,
     30 s, 0.0085 against 0.0266 (0.32)."""
     out = _cross_engine(tmp_path, 1000.0, 10.0, noise=0.0)
     _check_same_processing(out)
