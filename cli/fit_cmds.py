@@ -101,6 +101,10 @@ def fit(
     allow_other_robot: Annotated[bool, typer.Option(
         "--allow-other-robot", help="Fit recordings whose metadata names another robot or other motors (refused "
                                     "by default).")] = False,
+    check_only: Annotated[bool, typer.Option(
+        "--check-only", help="Only check what the training data can identify (informed share per base parameter, "
+                             "directions the prior decides, friction not separable) and print it; no fit, nothing "
+                             "written, exit 0.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -112,10 +116,17 @@ def fit(
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
 
     warn_partials(list(datasets) + list(validate or ()))
-    check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
-    check_outputs({"-o": output, "--motors-out": motors_out},
-                  inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
-                          columns, Path(bounds)))
+    if check_only:  # --- a check writes nothing: no output to vet, no fit-only option ---
+        from sysid.pipeline.fit_check import refuse_with_check_only
+
+        refuse_with_check_only({"--validate": validate, "--payload": payload, "--params": arm_params,
+                                "--drive-gains": drive_gains, "--loaded": loaded, "--known-payload": known_payload,
+                                "--motors-out": motors_out})
+    else:
+        check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
+        check_outputs({"-o": output, "--motors-out": motors_out},
+                      inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
+                              columns, Path(bounds)))
     log = log_mapping_from_cli(locals())
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
@@ -127,6 +138,15 @@ def fit(
         source=source, allow_other_robot=allow_other_robot,
         **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
+    if check_only:
+        from sysid.pipeline.fit_check import run_check
+
+        summary = run_check(spec, datasets, settings, progress=not (json_out or quiet))
+        if json_out:
+            print_json({k: v for k, v in summary.items() if k != "text"})
+        else:
+            typer.echo(summary["text"])
+        return
     from sysid.progress import command_progress
 
     stages = command_progress("fit", quiet=json_out or quiet or sys.stderr.isatty())  # a terminal: redrawn lines

@@ -33,7 +33,7 @@ from sysid.errors import InputError
 from sysid.model.motion_limits import motion_violations
 from sysid.regressor.friction import TERM_BY_NAME
 
-__all__ = ["LogStats", "diagnose", "implausible_warnings", "one_way_joints",
+__all__ = ["LogStats", "diagnose", "implausible_warnings", "one_way_joints", "still_joints",
            "ONE_WAY_FRACTION", "MOVE_VELOCITY", "STILL_RANGE",
            "FRICTION_VELOCITY_FACTOR"]
 
@@ -112,6 +112,16 @@ def one_way_joints(stats: Sequence[LogStats], joints: Sequence[str]) -> set[str]
     for joint in joints:
         n, pos, neg, _, _ = _combined(stats, joint)
         if n and min(pos, neg) < ONE_WAY_FRACTION * n:
+            out.add(joint)
+    return out
+
+
+def still_joints(stats: Sequence[LogStats], joints: Sequence[str]) -> set[str]:
+    """The joints whose position spans less than :data:`STILL_RANGE` in the training data (the ``still`` warning's test)."""
+    out = set()
+    for joint in joints:
+        n, _, _, _, span = _combined(stats, joint)
+        if n and span < STILL_RANGE:
             out.add(joint)
     return out
 

@@ -16,9 +16,10 @@ import numpy as np
 from sysid.errors import DatasetWarning, InputError, SolverError
 from sysid.estimation.cv_subset import CV_BLOCKS
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
-from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints
+from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints, still_joints
 from sysid.estimation.fit_inputs import check_recordings, dataset_warnings, snapshot_inputs
 from sysid.estimation.fit import MAX_PRIOR, FitOptions, FitResult, fit_normal_equations, metrics_of
+from sysid.estimation.identifiability import identifiability
 from sysid.estimation.option_choice import Choice, choose_options
 from sysid.estimation.passes import BLOCK_SAMPLES, Passes, sha256_of
 from sysid.model.robot import RobotSpec
@@ -28,7 +29,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
+__all__ = ["FitSettings", "check_identifiability", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
 
 #: Next-best prior weights tried when the cross-validated one's fit fails (see ``_fit_with_fallbacks``).
 MAX_PRIOR_FALLBACKS = 2
@@ -64,6 +65,8 @@ class FitSettings:
             bags directly (``chunks(path, n)`` and ``describe(path)``).
         allow_other_robot: fit recordings whose metadata names another robot, or other motors
             (:func:`sysid.estimation.fit_inputs.check_recording`), instead of refusing them.
+        check_only: stop before the solve: :func:`check_identifiability` (the same reading,
+            choices and sums as the fit, then :mod:`sysid.estimation.identifiability`).
     """
 
     options: FitOptions = FitOptions(consistency="lmi")
@@ -82,6 +85,7 @@ class FitSettings:
     scheduler: str | None = None
     source: object | None = None
     allow_other_robot: bool = False
+    check_only: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
@@ -182,6 +186,9 @@ def identify(
         result, extra = _identify(robot, regressor, train_files, validate_files, settings, progress, executor, stack,
                                   dict(snapshot.sha256))
     snapshot.verify()  # nothing replaced meanwhile: the hashes are of the bytes the fit read
+    if result is None:  # --- identifiability check only (settings.check_only): no fit ---
+        extra["warnings"] = [f"data: {w}" for w in said] + extra["warnings"]
+        return result, extra  # type: ignore[return-value]
     if said:  # a truncated input, samples dropped: in params.json too, not only on stderr
         result = replace(result, warnings=tuple(f"data: {w}" for w in said) + result.warnings)
     result = replace(result, warnings=result.warnings + tuple(implausible_warnings(result)))
@@ -190,6 +197,21 @@ def identify(
     extra["accumulation"] = (executor.describe() if executor is not None
                              else {"backend": "local", "workers": cap_workers(settings.workers)})
     return result, extra
+
+
+def check_identifiability(robot: RobotSpec, train: Sequence[str | Path], settings: FitSettings = FitSettings(),
+                          progress: Callable[[str, int, int], None] | None = None) -> dict:
+    """``sysid fit --check-only``: what the training data can identify, without fitting.
+
+    The same reading, preprocessing, cross-validated choices (cut-off, prior weight, friction
+    when ``auto``) and sums as :func:`identify`, then :func:`sysid.estimation.identifiability.identifiability`
+    at the chosen prior weight; no QP, no consistency step.
+
+    Returns:
+        ``{"identifiability": ..., "inputs", "preprocessing", "selection", "warnings", "n_samples"}``.
+    """
+    _, extra = identify(robot, train, (), replace(settings, check_only=True), progress)
+    return extra
 
 
 def _bounds(regressor: Regressor, text: str):
@@ -258,6 +280,21 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
               for path, store, stat in zip(train_files, stores, stats)]
     diagnostics = diagnose(stats, robot, regressor.friction)
 
+    # --- identifiability check (sysid.estimation.identifiability): before the solve ---
+    def check(weight: float) -> dict:
+        total = fitted[0][0]
+        for ne, _ in fitted[1:]:
+            total = total + ne
+        return identifiability(regressor, view(total), base, weight, one_way_joints(stats, robot.joints),
+                               still_joints(stats, robot.joints)).to_dict()
+
+    if settings.check_only:
+        inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in fitted]
+        return None, {"identifiability": check(prior), "inputs": inputs, "preprocessing": inputs[0]["preprocessing"],
+                      "selection": selection, "warnings": [f"data: {w}" for w in diagnostics],
+                      "n_samples": sum(ne.n_samples for ne, _ in fitted)}
+    # --- end of the check-only hook ---
+
     def validation_passes() -> tuple[list, list]:
         # the warnings raised on the way (a truncated file: DatasetWarning) come back with the sums,
         # to be said by this process, into params.json too, when the passes ran in a forked worker
@@ -281,7 +318,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in validated]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
-             "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
+             "selection": selection, "diagnostics": diagnostics, "prior": result.prior,
+             "identifiability": check(prior)}  # at the prior the fit used (after any fallback)
     return result, extra
 
 
