@@ -26,6 +26,7 @@ from sysid.report.sections import (FIGURE_IDS, Context, excitation_section, prov
                                    warnings_summary)
 from sysid.report.sections_collision import collision_section
 from sysid.report.sections_fit import identification_sections
+from sysid.report.sections_identifiability import identifiability_section
 from sysid.report.sections_runtime import observer_section, scenario_sections
 
 __all__ = ["FIGURE_IDS", "Report", "ReportWritten", "build_report", "write_pdf", "write_report"]
@@ -94,7 +95,7 @@ def build_report(folder: str | Path) -> Report:
     ctx = Context(inputs)
     generated = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     sections = [summary_section(ctx), excitation_section(ctx), collision_section(ctx), *identification_sections(ctx),
-                observer_section(ctx), *scenario_sections(ctx), provenance_section(ctx, generated)]
+                *identifiability_section(ctx), observer_section(ctx), *scenario_sections(ctx), provenance_section(ctx, generated)]
     # the warnings at the top, once every section has added its own
     sections[0] = replace(sections[0], parts=(warnings_summary(ctx), *sections[0].parts))
     robot = (inputs.params or {}).get("robot") or next((r.spec.get("robot") for r in inputs.scenarios.values()), "run")

@@ -30,7 +30,7 @@ __all__ = ["FIGURE_IDS", "Context", "all_warnings", "cards_html", "excitation_se
 #: scenario's (:func:`sysid.scenarios.figure_ids`, the built-in scenarios at import).
 FIGURE_IDS: tuple[str, ...] = (
     "fig-excitation", "fig-excitation-spectrum", "fig-clearance", "fig-closest-pose", "fig-preprocessing", "fig-torque-train", "fig-torque-validation", "fig-residuals",
-    "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-observer-replay",
+    "fig-rmse-noise", "fig-parameters", "fig-base-parameters", "fig-identifiability", "fig-observer-replay",
 ) + scenario_figure_ids()
 
 
