@@ -25,9 +25,9 @@ With no prior (weight 0) the shares are measured against :data:`REFERENCE_PRIOR`
 weight ``--prior auto`` tries, and the check says so: it then tells what the data leave to the
 regularisation rather than to a prior.
 
-**Friction separability** per joint: its friction columns' collinearity, the largest
-R² = 1 − 1/(C⁻¹)_kk of one column on the joint's other friction columns (C: their Gram scaled
-to unit diagonal; 1: collinear). Slow motion makes Coulomb's tanh(q̇/ε) a multiple of q̇;
+**Friction separability** per joint: its friction columns' collinearity, the largest R² of
+one column regressed on the joint's other friction columns (uncentred, as the regressor has
+no intercept: from their Gram scaled to unit diagonal; 1: collinear). Slow motion makes Coulomb's tanh(q̇/ε) a multiple of q̇;
 one-way motion makes it a constant, equal to the offset and indistinguishable from a constant
 torque (:func:`sysid.estimation.diagnostics.one_way_joints`). A joint is not separable when
 it moves one way only or its R² exceeds :data:`COLLINEAR_R2`.
@@ -251,6 +251,13 @@ def _shares(a_base: np.ndarray, c0: np.ndarray, flat: np.ndarray) -> tuple[np.nd
     return 1.0 - (v**2) @ (1.0 / (1.0 + mu)), mu, v
 
 
+def _r2(corr: np.ndarray, k: int) -> float:
+    """R² of column k regressed on the others, from their correlation matrix (exact collinearity gives 1)."""
+    others = [i for i in range(len(corr)) if i != k]
+    c = corr[k, others]
+    return float(np.clip(c @ np.linalg.pinv(corr[np.ix_(others, others)], rcond=1e-12, hermitian=True) @ c, 0.0, 1.0))
+
+
 def _friction(regressor: Regressor, a: np.ndarray, one_way: set[str], still: set[str]) -> tuple[FrictionSeparability, ...]:
     out = []
     names = regressor.names
@@ -266,8 +273,7 @@ def _friction(regressor: Regressor, a: np.ndarray, one_way: set[str], still: set
                 r2, pair = 1.0, (kept[k], kept[(k + 1) % len(kept)])
             else:
                 corr = g / np.outer(d, d)
-                inv_diag = np.diag(np.linalg.pinv(corr, rcond=1e-15, hermitian=True))
-                each = np.clip(1.0 - 1.0 / np.maximum(inv_diag, 1.0), 0.0, 1.0)
+                each = np.array([_r2(corr, k) for k in range(len(idx))])
                 k = int(np.argmax(each))
                 others = np.abs(corr[k]).copy()
                 others[k] = -1.0
