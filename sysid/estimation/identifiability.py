@@ -6,20 +6,26 @@ check comes before any WLS pass) and the prior the fit adds, ``P = diag(λ/σ_i�
 ``½‖Yφ − τ‖² + ½ (φ − φ0)ᵀ P (φ − φ0)``: read as a Gaussian posterior, A is the data's
 information and P the prior's, in the same (the fit's) units.
 
-**Base parameters** β = Eφ (:mod:`sysid.regressor.base`). The prior on φ gives β the prior
-covariance C0 = E P⁻¹ Eᵀ; a base parameter that involves a standard parameter without a prior
-(friction with no nominal in the motors file) has a flat prior: the data alone set it (it is
-then ``informed_share: null``, and its information is eliminated from the others' by the Schur
-complement, as a free parameter would be). In prior-scaled coordinates z_k = β_k / √C0_kk the
-prior covariance is the correlation matrix R = LLᵀ and the data information Ã; the generalised
-eigen-directions of Ã against R⁻¹ (LᵀÃL = U diag(μ) Uᵀ, directions V = LU, each a one-σ prior
-move) carry μ_i = data information / prior information along them. Then:
+**Informed share** of base parameter k (β = Eφ, :mod:`sysid.regressor.base`): the prior on φ
+gives β the prior covariance C0 = E P⁻¹ Eᵀ, the data the information A_b (A on the base
+columns), so ``share_k = 1 − var_post(β_k) / var_prior(β_k)`` with var_post from
+(A_b + C0⁻¹)⁻¹: in [0, 1], free of units, and along a single direction the data's share of the
+information μ/(1 + μ), μ = data information / prior information. It is also the shrinkage of
+the fit: 1, the estimate follows the data; 0, it stays at nominal. Above :data:`INFORMED_SHARE`:
+informed. A base parameter that involves a standard parameter without a prior (friction with
+no nominal in the motors file) has a flat prior: the data alone set it (``informed_share:
+null``), and its information is eliminated from the others' by the Schur complement, as a free
+parameter's would be. (Computed in prior-scaled base coordinates z_k = β_k/√C0_kk, prior
+correlation R = LLᵀ: LᵀÃL = U diag(μ) Uᵀ, V = LU, share_k = 1 − Σ_i V_ki²/(1 + μ_i).)
 
-* **informed share** of base parameter k: ``1 − var_post(β_k) / var_prior(β_k)
-  = 1 − Σ_i V_ki² / (1 + μ_i)``, in [0, 1] and free of units; along one direction it is the
-  data's share of the information, μ/(1 + μ). Above :data:`INFORMED_SHARE`: informed.
-* **prior-decided directions**: μ_i < :data:`PRIOR_DECIDES` (the data inform them less than the
-  prior does), each named by its dominant base parameters (their share of ‖V_i‖²).
+**Prior-decided directions**: in prior-whitened standard coordinates y = √P φ (the prior is
+the identity there), the data information D⁻¹AD⁻¹ (D = √P) restricted to the identifiable
+subspace (the range of (ED⁻¹)ᵀ: the p − r structurally unidentifiable directions are the
+regularisation's, not counted here) has eigenvalues μ_i, the same as the base coordinates'
+generalised ones, and orthonormal eigenvectors y_i, each a one-σ prior move of the standard
+parameters. μ_i < :data:`PRIOR_DECIDES` (the data inform it less than the prior does): the
+prior decides it; it is named by the standard parameters holding the largest shares of
+‖y_i‖² = 1 (at least :data:`_DOMINANT`, at most four).
 
 With no prior (weight 0) the shares are measured against :data:`REFERENCE_PRIOR`, the smallest
 weight ``--prior auto`` tries, and the check says so: it then tells what the data leave to the
@@ -233,8 +239,8 @@ def _scaled_pinv(m: np.ndarray) -> np.ndarray:
     return np.linalg.pinv(m * np.outer(s, s), rcond=1e-12, hermitian=True) * np.outer(s, s)
 
 
-def _shares(a_base: np.ndarray, c0: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Informed share per prior'd base parameter, μ and V (see the module docstring)."""
+def _shares(a_base: np.ndarray, c0: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """Informed share of each base parameter with a prior (see the module docstring)."""
     q, f = np.flatnonzero(~flat), np.flatnonzero(flat)
     a_qq = a_base[np.ix_(q, q)]
     if len(f):  # the flat-prior parameters are free: their information is eliminated (Schur complement)
@@ -242,13 +248,10 @@ def _shares(a_base: np.ndarray, c0: np.ndarray, flat: np.ndarray) -> tuple[np.nd
         a_qq = a_qq - a_qf @ _scaled_pinv(a_base[np.ix_(f, f)]) @ a_qf.T
     c = c0[np.ix_(q, q)]
     d = np.sqrt(np.diag(c))
-    r = c / np.outer(d, d)
-    a_tilde = a_qq * np.outer(d, d)
-    lower = np.linalg.cholesky(r + 1e-14 * np.eye(len(q)))
-    mu, u = np.linalg.eigh(lower.T @ a_tilde @ lower)
-    mu = np.maximum(mu, 0.0)  # round-off below zero on an uninformed direction
+    lower = np.linalg.cholesky(c / np.outer(d, d) + 1e-14 * np.eye(len(q)))  # prior correlation R = LLᵀ
+    mu, u = np.linalg.eigh(lower.T @ (a_qq * np.outer(d, d)) @ lower)
     v = lower @ u
-    return 1.0 - (v**2) @ (1.0 / (1.0 + mu)), mu, v
+    return 1.0 - (v**2) @ (1.0 / (1.0 + np.maximum(mu, 0.0)))  # round-off below zero on an uninformed direction
 
 
 def _r2(corr: np.ndarray, k: int) -> float:
@@ -282,15 +285,38 @@ def _friction(regressor: Regressor, a: np.ndarray, one_way: set[str], still: set
     return tuple(out)
 
 
-def _directions(names: Sequence[str], mu: np.ndarray, v: np.ndarray) -> tuple[PriorDirection, ...]:
+def _orth(m: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of the range of m, singular values below 1e-10 of the largest dropped."""
+    if m.size == 0:
+        return np.zeros((m.shape[0], 0))
+    u, sv, _ = np.linalg.svd(m, full_matrices=False)
+    return u[:, sv > 1e-10 * max(float(sv[0]), 1e-300)]
+
+
+def _directions(a: np.ndarray, p_diag: np.ndarray, has: np.ndarray, base: BaseParameters,
+                names: Sequence[str]) -> tuple[PriorDirection, ...]:
+    """The prior-decided directions in prior-whitened standard coordinates (see the module docstring)."""
+    h, f = np.flatnonzero(has), np.flatnonzero(~has)
+    a_hh = a[np.ix_(h, h)]
+    e_h = base.E[:, h]
+    if len(f):  # parameters without a prior are free: eliminate their information, keep the functionals free of them
+        a_hh = a_hh - a[np.ix_(h, f)] @ _scaled_pinv(a[np.ix_(f, f)]) @ a[np.ix_(f, h)]
+        u, sv, _ = np.linalg.svd(base.E[:, f], full_matrices=True)
+        rank = int(np.sum(sv > 1e-10 * max(float(sv[0]) if sv.size else 0.0, 1e-300)))
+        e_h = u[:, rank:].T @ e_h
+    root = np.sqrt(p_diag[h])
+    q = _orth((e_h / root).T)  # the identifiable subspace of y = √P φ (identity prior)
+    if q.shape[1] == 0:
+        return ()
+    mu, vec = np.linalg.eigh(q.T @ (a_hh / np.outer(root, root)) @ q)
+    y = q @ vec  # orthonormal: each column a one-σ prior move of the standard parameters
     out = []
     for i in np.argsort(mu):
         if mu[i] >= PRIOR_DECIDES:
             break
-        w = v[:, i] ** 2
-        w = w / max(float(w.sum()), 1e-300)
+        w = y[:, i] ** 2
         order = [k for k in np.argsort(-w)[:_MOST] if w[k] >= _DOMINANT] or [int(np.argmax(w))]
-        out.append(PriorDirection(float(mu[i]), tuple((names[k], float(w[k])) for k in order)))
+        out.append(PriorDirection(float(max(mu[i], 0.0)), tuple((names[h[k]], float(w[k])) for k in order)))
     return tuple(out)
 
 
@@ -327,7 +353,6 @@ def identifiability(regressor: Regressor, ne: NormalEquations, base: BaseParamet
     share = np.full(base.rank, np.nan)
     directions: tuple[PriorDirection, ...] = ()
     if np.any(~flat):
-        share_q, mu, v = _shares(a[np.ix_(idx, idx)], c0, flat)
-        share[~flat] = np.clip(share_q, 0.0, 1.0)
-        directions = _directions([n for n, fl in zip(base.names, flat) if not fl], mu, v)
+        share[~flat] = np.clip(_shares(a[np.ix_(idx, idx)], c0, flat), 0.0, 1.0)
+        directions = _directions(a, p_diag, has, base, regressor.names)
     return Identifiability(base.names, share, weight, reference, directions, _friction(regressor, a, set(one_way), set(still)))

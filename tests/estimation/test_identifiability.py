@@ -85,6 +85,16 @@ def test_informed_share_is_the_posterior_variance_ratio_of_the_fit(reg, rich):
     check = identifiability(reg, rich, reg.base, weight)
     # two routes through matrices of condition ~1e8 (standard) and ~1e4 (base, prior-scaled): 1e-6 absolute
     np.testing.assert_allclose(check.informed_share, 1.0 - post / prior, atol=1e-6)
+    # the directions' data/prior ratios are the generalised eigenvalues of (A_b, C0⁻¹) below 1, the
+    # base coordinates' spectrum, though found on the standard parameters (relative 1e-6: two eigen-solvers)
+    a_b = a[np.ix_(reg.base.base_index, reg.base.base_index)]
+    c0 = e @ np.diag(1.0 / np.diag(p)) @ e.T
+    mu = np.sort(np.linalg.eigvals(c0 @ a_b).real)
+    ratios = [d.data_to_prior for d in check.directions]
+    assert len(ratios) == int(np.sum(mu < 1.0)) > 0
+    np.testing.assert_allclose(ratios, mu[:len(ratios)], rtol=1e-6)
+    for d in check.directions:  # shares of a unit vector: at most 1 in total
+        assert 0 < sum(share for _, share in d.dominant) <= 1 + 1e-12
     # more prior weight never increases the data's share
     heavier = identifiability(reg, rich, reg.base, 10 * weight)
     assert np.all(heavier.informed_share <= check.informed_share + 1e-12)
