@@ -221,9 +221,12 @@ def text_lines(block: dict, most: int = 6) -> list[str]:
                      + ", ".join(f"{c['name']} ({c['share']:.2f})" for c in d["dominant"]))
     if len(decided) > most:
         lines.append(f"    ... {len(decided) - most} more")
-    bad = [f for f in block["friction"] if not f["separable"]]
-    lines.append("  friction the data cannot separate: " + ("none" if not bad else
-                 "; ".join(f"{f['joint']} ({f['reason']})" for f in bad)))
+    by_reason: dict[str, list[str]] = {}
+    for f in block["friction"]:
+        if not f["separable"]:
+            by_reason.setdefault(f["reason"], []).append(f["joint"])
+    lines.append("  friction the data cannot separate: " + ("none" if not by_reason else
+                 "; ".join(f"{', '.join(joints)} ({reason})" for reason, joints in by_reason.items())))
     return lines
 
 
@@ -276,7 +279,8 @@ def _friction(regressor: Regressor, a: np.ndarray, one_way: set[str], still: set
                 r2, pair = 1.0, (kept[k], kept[(k + 1) % len(kept)])
             else:
                 corr = g / np.outer(d, d)
-                each = np.array([_r2(corr, k) for k in range(len(idx))])
+                each = (np.full(2, min(corr[0, 1] ** 2, 1.0)) if len(idx) == 2 else  # two columns: R² = r²
+                        np.array([_r2(corr, k) for k in range(len(idx))]))
                 k = int(np.argmax(each))
                 others = np.abs(corr[k]).copy()
                 others[k] = -1.0
