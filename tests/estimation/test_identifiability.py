@@ -134,3 +134,27 @@ def test_refuses_sums_of_another_regressor(reg, rich):
     other = rich.select(reg.names[:-1])
     with pytest.raises(InputError, match="columns"):
         identifiability(reg, other, reg.base, 1e-3)
+
+
+def test_kinova_one_joint_trapezoid_run_leaves_friction_and_inertia_undetermined(tmp_path):
+    """The real Kinova Gen3 joint_2_trapez log: joint 2 one way at a trapezoidal velocity, the others still."""
+    from sysid.estimation.pipeline import FitSettings, check_identifiability
+    from sysid.model import load_robot
+
+    from tests.kinova import load_csv, motors_yaml, real_dir
+
+    src = real_dir()
+    if src is None:
+        pytest.skip("the Kinova Gen3 real logs are not in ../shared/real (set SYSID_REAL_DIR)")
+    from sysid.dataset import write_dataset
+
+    write_dataset(load_csv(src / "joint_2_trapez.csv.gz", "current"), tmp_path / "trapez.mcap")
+    robot = load_robot(src / "gen3_7dof.urdf", motors=motors_yaml(tmp_path), joints=[])
+    block = check_identifiability(robot, [tmp_path / "trapez.mcap"],
+                                  FitSettings(prior=1e-4, cutoff_hz=12.0))["identifiability"]
+    friction = {f["joint"]: f for f in block["friction"]}
+    assert friction["joint_2"]["one_way"] and friction["joint_2"]["collinearity_r2"] > COLLINEAR_R2
+    assert set(block["friction_not_separable"]) == set(friction)  # joint 2 one-way, the others still
+    assert all(friction[j]["still"] for j in friction if j != "joint_2")
+    # one joint moving shows little of seven links' inertia: most directions are the prior's
+    assert len(block["prior_decided"]) >= 25 and block["n_informed"] <= 10
