@@ -162,7 +162,9 @@ def identify(
         progress: called with (label, done, total) as windows are processed.
 
     Returns:
-        The fit, and the extra ``fit`` block of params.json (preprocessing, inputs, validation).
+        The fit, and the extra ``fit`` block of params.json (preprocessing, inputs, validation,
+        identifiability). With ``settings.check_only`` nothing is fitted and the fit is None:
+        :func:`check_identifiability` is that call.
     """
     regressor = _regressor(robot, settings.friction, settings.stribeck_velocity)
     train_files = expand_inputs(train)
