@@ -116,7 +116,9 @@ def test_demo_writes_every_output(demo):
 # a8393d37… a record's edges trimmed to a 1e-6 filter residual (was 1e-3), the CV segments' margins the
 # same, with the motors (drives) and the noise floor estimate in params.json: 40 Hz as before, prior 0.01
 # (was 1e-3), 1078 samples fitted, training RMSE 0.08737 N·m, validation 0.08383 N·m (landed: 0.08386).
-DEMO_PARAMS_DIGEST = "a8393d37c2777a625eaf3c66a2347f1a064ab95a15a34c63e88a511abaeb7abd"
+# 984a079c… fit.identifiability (the check before the solve: 27 of 46 base parameters informed at the
+# chosen prior 0.01, 3 prior-decided directions): without that key the file hashes to a8393d37… exactly.
+DEMO_PARAMS_DIGEST = "984a079cdc0fd80e5fae6e5b992b4a6b357c05f052d958a89f1402c73e84f1ae"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
