@@ -63,7 +63,8 @@ INFORMED_SHARE: float = 0.9
 PRIOR_DECIDES: float = 1.0
 #: R² of a friction column on the joint's other friction columns above which they are not separable
 #: (variance inflation 1/(1 − R²) above 50: the pair's estimates swap error freely). Two-way motion
-#: of a rich excitation gives ~0.8 for viscous against Coulomb (E|q̇|/√E[q̇²] = 0.9 for a sine).
+#: keeps viscous against Coulomb well below: 0.56-0.63 on ever6's optimized excitation, at most 0.81
+#: for a pure sine (E|q̇|/√E[q̇²] = 0.9); constant-speed or slow motion reaches 0.9998-1.
 COLLINEAR_R2: float = 0.98
 #: The prior weight the shares are measured against when the fit has no prior (the smallest
 #: non-zero weight of :data:`sysid.estimation.select.PRIOR_CANDIDATES`).
@@ -75,12 +76,12 @@ _MOST: int = 4
 
 @dataclass(frozen=True)
 class PriorDirection:
-    """A direction of the base parameters that the prior decides.
+    """A direction of the identifiable parameters that the prior decides.
 
     Attributes:
         data_to_prior: μ, the data's information along it over the prior's (< 1).
-        dominant: (base parameter name, share of the direction) of its largest components,
-            shares in (0, 1] summing to at most 1.
+        dominant: (standard parameter name, share of the direction) of its largest components in
+            prior-whitened coordinates, shares in (0, 1] summing to at most 1.
     """
 
     data_to_prior: float
