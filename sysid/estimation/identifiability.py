@@ -33,9 +33,9 @@ regularisation rather than to a prior.
 
 **Friction separability** per joint: its friction columns' collinearity, the largest R² of
 one column regressed on the joint's other friction columns (uncentred, as the regressor has
-no intercept: from their Gram scaled to unit diagonal; 1: collinear). Slow motion makes Coulomb's tanh(q̇/ε) a multiple of q̇;
-one-way motion makes it a constant, equal to the offset and indistinguishable from a constant
-torque (:func:`sysid.estimation.diagnostics.one_way_joints`). A joint is not separable when
+no intercept: from their Gram scaled to unit diagonal; 1: collinear). Slow motion makes
+Coulomb's tanh(q̇/ε) a multiple of q̇; one-way motion makes it a constant, equal to the offset
+and indistinguishable from a constant torque (:func:`sysid.estimation.diagnostics.one_way_joints`). A joint is not separable when
 it moves one way only or its R² exceeds :data:`COLLINEAR_R2`.
 """
 
@@ -211,7 +211,8 @@ def text_lines(block: dict, most: int = 6) -> list[str]:
     lines = [f"identifiability ({weight}): {block['n_informed']} of {block['n_with_prior']} base parameters with a "
              f"prior informed by the data (> {100 * block['informed_threshold']:g} % of their prior variance "
              f"removed); {len(block['no_prior'])} without a prior (the data alone set them)"]
-    weak = sorted((s, n) for n, s in block["informed_share"].items() if s is not None and s <= block["informed_threshold"])
+    weak = sorted((s, n) for n, s in block["informed_share"].items()
+                  if s is not None and s <= block["informed_threshold"])
     if weak:
         lines.append("  least informed: " + ", ".join(f"{n} {s:.2f}" for s, n in weak[:most])
                      + (f" and {len(weak) - most} more" if len(weak) > most else ""))
@@ -265,7 +266,8 @@ def _r2(corr: np.ndarray, k: int) -> float:
     return float(np.clip(c @ np.linalg.pinv(corr[np.ix_(others, others)], rcond=1e-12, hermitian=True) @ c, 0.0, 1.0))
 
 
-def _friction(regressor: Regressor, a: np.ndarray, one_way: set[str], still: set[str]) -> tuple[FrictionSeparability, ...]:
+def _friction(regressor: Regressor, a: np.ndarray, one_way: set[str],
+              still: set[str]) -> tuple[FrictionSeparability, ...]:
     out = []
     names = regressor.names
     for joint, terms in zip(regressor.robot.joints, regressor.friction.terms):
@@ -360,4 +362,5 @@ def identifiability(regressor: Regressor, ne: NormalEquations, base: BaseParamet
     if np.any(~flat):
         share[~flat] = np.clip(_shares(a[np.ix_(idx, idx)], c0, flat), 0.0, 1.0)
         directions = _directions(a, p_diag, has, base, regressor.names)
-    return Identifiability(base.names, share, weight, reference, directions, _friction(regressor, a, set(one_way), set(still)))
+    friction = _friction(regressor, a, set(one_way), set(still))
+    return Identifiability(base.names, share, weight, reference, directions, friction)

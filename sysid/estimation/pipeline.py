@@ -29,7 +29,8 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["FitSettings", "check_identifiability", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES", "CV_BLOCKS"]
+__all__ = ["FitSettings", "check_identifiability", "identify", "expand_inputs", "sha256_of", "BLOCK_SAMPLES",
+           "CV_BLOCKS"]
 
 #: Next-best prior weights tried when the cross-validated one's fit fails (see ``_fit_with_fallbacks``).
 MAX_PRIOR_FALLBACKS = 2

@@ -59,9 +59,9 @@ def _directions_table(block: dict) -> str:
             for d in block["prior_decided"]]
     if not rows:
         return "<p class='ok'>No direction is decided by the prior: the data inform every direction more than it.</p>"
-    return ("<h3>Directions the prior decides</h3><p>Eigen-directions of the identifiable parameters (in units of the prior) whose data "
-            "information is below the prior's, least informed first, named by the standard parameters holding the "
-            "most of each.</p><div class='scroll'>"
+    return ("<h3>Directions the prior decides</h3><p>Eigen-directions of the identifiable parameters (in units "
+            "of the prior) whose data information is below the prior's, least informed first, named by the "
+            "standard parameters holding the most of each.</p><div class='scroll'>"
             + table(["data / prior information", "data's share", "dominant standard parameters"], rows) + "</div>")
 
 
