@@ -11,7 +11,7 @@ from sysid.dataset import write_dataset
 from sysid.model import load_robot
 from sysid.regressor import Regressor
 
-from tests.helpers import assert_one_line_error, run_cli, synthetic_dataset
+from tests.helpers import assert_one_line_error, synthetic_dataset
 
 #: The keys of the ``identifiability`` block (docs/stages/fit.md lists them).
 BLOCK_KEYS = {"prior_weight", "reference_prior", "informed_threshold", "prior_decides_below", "collinear_r2_above",
@@ -27,9 +27,13 @@ def log(tmp_path_factory):
     return folder
 
 
-def test_check_only_prints_the_check_and_writes_nothing(log):
+def test_check_only_prints_the_check_and_writes_nothing(log, capsys):
+    from sysid_cli.app import main  # in this process: the console script `sysid` is this main
+
     before = sorted(p.name for p in log.iterdir())
-    result = run_cli("fit", "ever6", str(log / "train.mcap"), "--check-only", "-o", str(log / "params.json"))
+    code = main(["fit", "ever6", str(log / "train.mcap"), "--check-only", "-o", str(log / "params.json")])
+    out = capsys.readouterr()
+    result = subprocess.CompletedProcess([], code, out.out, out.err)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("check only (no fit, nothing written)")
     assert "identifiability (prior weight" in result.stdout and "directions the prior decides" in result.stdout
@@ -39,7 +43,7 @@ def test_check_only_prints_the_check_and_writes_nothing(log):
 
 
 def test_check_only_json_is_the_documented_block(log, capsys):
-    from sysid_cli.app import main  # in this process: the subprocess start-up is tested above
+    from sysid_cli.app import main
 
     assert main(["fit", "ever6", str(log / "train.mcap"), "--check-only", "--json", "--prior", "0.01",
                  "--cutoff", "10"]) == 0
@@ -52,6 +56,12 @@ def test_check_only_json_is_the_documented_block(log, capsys):
     assert all(0.0 <= v <= 1.0 for v in block["informed_share"].values())
     assert {f["joint"] for f in block["friction"]} == set(load_robot("ever6").joints)
     assert not (log / "params.json").exists()
+    # the fit of the same options writes the same block into params.json (JSON numbers: exact)
+    params = log.parent / f"{log.name}_params.json"
+    assert main(["fit", "ever6", str(log / "train.mcap"), "-o", str(params), "--prior", "0.01", "--cutoff", "10",
+                 "--json"]) == 0
+    capsys.readouterr()
+    assert json.loads(params.read_text())["fit"]["identifiability"] == block
 
 
 def test_check_only_refuses_fit_options_and_missing_logs(log, tmp_path, capsys):
