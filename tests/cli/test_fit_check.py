@@ -28,7 +28,7 @@ def log(tmp_path_factory):
 
 
 def test_check_only_prints_the_check_and_writes_nothing(log, capsys):
-    from sysid_cli.app import main  # in this process: the console script `sysid` is this main
+    from sysid_cli.app import main  # in this process: the console script `sysid` runs this main
 
     before = sorted(p.name for p in log.iterdir())
     code = main(["fit", "ever6", str(log / "train.mcap"), "--check-only", "-o", str(log / "params.json")])
