@@ -19,7 +19,7 @@ __all__ = ["PANELS", "SUMMARIES", "PanelCommand"]
 #: Command -> panel -> parameter names (Python names) shown under that panel, in this order.
 PANELS: dict[str, dict[str, tuple[str, ...]]] = {
     "fit": {
-        "Data": ("output", "validate"),
+        "Data": ("output", "validate", "check_only"),
         "Model": ("motors", "joints", "lock", "friction", "stribeck_velocity"),
         "Preprocessing": ("cutoff", "decimate", "velocity", "torque_filter"),
         "Solver": ("bounds", "prior", "solver", "weighting", "consistency", "regularization", "workers", "scheduler"),
