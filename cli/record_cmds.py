@@ -61,6 +61,12 @@ TruthSeedOpt = Annotated[
 CurrentNoiseOpt = Annotated[float, typer.Option(help="Current noise standard deviation [A].")]
 CurrentResOpt = Annotated[float, typer.Option(help="Current quantum [A] (0: none).")]
 EncoderOpt = Annotated[int, typer.Option(help="Encoder counts per motor turn, after quadrature (0: perfect).")]
+CurrentLagOpt = Annotated[float, typer.Option(
+    "--current-lag-ms", help="Time constant τ [ms] of the first-order low-pass the drive reports its current through "
+    "(cut-off 1/(2πτ): 2 ms is 80 Hz; it delays slow signals by ≈ τ); 0: none.")]
+NoiseColorOpt = Annotated[float, typer.Option(
+    "--noise-color", help="AR(1) coefficient in [0, 1) of the current noise per driver tick (0: white); "
+    "--current-noise stays its stationary std, so the noise floor keeps its value.")]
 BandwidthOpt = Annotated[float, typer.Option(help="Position-loop bandwidth the driver gains are tuned for [Hz].")]
 SubstepsOpt = Annotated[int | None, typer.Option(help="RK4 steps per driver tick (default: automatic).")]
 InertialOpt = Annotated[float, typer.Option(help="True robot: relative range of masses, first moments, inertias.")]
@@ -118,6 +124,8 @@ def record(
     current_noise: CurrentNoiseOpt = 0.025,
     current_resolution: CurrentResOpt = 0.001,
     encoder_counts: EncoderOpt = 16384,
+    current_lag_ms: CurrentLagOpt = 0.0,
+    noise_color: NoiseColorOpt = 0.0,
     bandwidth: BandwidthOpt = 5.0,
     substeps: SubstepsOpt = None,
     truth_inertial: InertialOpt = 0.2,
@@ -165,7 +173,8 @@ def record(
         rate=rate, seed=seed, truth_seed=DEFAULT_TRUTH_SEED if truth_seed is None else truth_seed,
         perturbation=TruthPerturbation(truth_inertial, truth_axis_deg, truth_friction),
         plant=PlantConfig(driver_rate=driver_rate, bandwidth_hz=bandwidth, substeps=substeps,
-                          sensors=SensorModel(current_noise, current_resolution, encoder_counts)),
+                          sensors=SensorModel(current_noise, current_resolution, encoder_counts,
+                                              current_lag_s=current_lag_ms * 1e-3, noise_color=noise_color)),
         payload=_payload(payload), true_gains=true_gains,
     )
     if drives is None and (rehearse or inject or can_log is not None):

@@ -131,7 +131,7 @@ def sim_metadata(
         **metadata_header(robot, "sim", "sysid.acquisition.sim", settings.rate, settings.sample_time),
         "seed": settings.seed,
         "truth_seed": settings.truth_seed,
-        "noise": sensors.as_dict(robot),
+        "noise": {**sensors.as_dict(robot), "current_lag_delay_s": sensors.current_lag_delay(plant.dt)},
         "torque_noise_floor_Nm": floor.tolist(),
         "tau": "N*K*I (eq. 6) from the measured (noisy, rounded) current",
         "sim": {k: v for k, v in plant.describe().items() if k != "sensors"},

@@ -14,8 +14,9 @@ One :meth:`SimulatedRobot.step` is one driver tick of ``dt = 1/driver_rate``:
    backward difference of two readings;
 2. the position loop (:class:`~sysid.acquisition.controller.PositionController`) computes the
    saturated motor torque from the reference and these measurements;
-3. the measured current is ``τ_motor/(N·K_true)`` plus noise (K_true = K of the motors
-   file unless the truth has gain factors, :mod:`sysid.acquisition.loads`), rounded (:class:`SensorModel`);
+3. the measured current is ``τ_motor/(N·K_true)`` (K_true = K of the motors file unless the
+   truth has gain factors, :mod:`sysid.acquisition.loads`), through the drive's current lag
+   if any, plus noise (white or AR(1)), rounded (:class:`SensorModel`);
 4. the state is integrated over the tick with τ_motor and τ_ext held constant (zero-order
    hold), by classical RK4 with ``substeps`` steps per tick.
 
@@ -36,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from sysid.acquisition.controller import ControllerGains, PositionController
-from sysid.acquisition.sensors import SensorModel
+from sysid.acquisition.sensors import CurrentLag, SensorModel
 from sysid.acquisition.truth import DEFAULT_TRUTH_SEED, TrueRobot, draw_true_robot
 from sysid.errors import InputError, ModelError
 from sysid.model.drives import current_from_torque
@@ -222,13 +223,20 @@ class SimulatedRobot:
         self._rng = np.random.default_rng(self.seed)
         self._noise = np.empty((0, self.n))
         self._noise_row = 0
+        self._colored: np.ndarray | None = None  # the AR(1) noise's last value
+        self._lag = CurrentLag(self.config.sensors.current_lag_s, self.dt)
 
     def _next_noise(self) -> np.ndarray:
+        sensors = self.config.sensors
         if self._noise_row >= self._noise.shape[0]:
-            self._noise = self._rng.standard_normal((_NOISE_BLOCK, self.n)) * self.config.sensors.current_noise
+            self._noise = self._rng.standard_normal((_NOISE_BLOCK, self.n)) * sensors.current_noise
             self._noise_row = 0
         row = self._noise[self._noise_row]
         self._noise_row += 1
+        rho = sensors.noise_color
+        if rho > 0.0:  # AR(1) of stationary std sigma: the first value is drawn from the stationary law
+            row = row if self._colored is None else rho * self._colored + math.sqrt(1.0 - rho * rho) * row
+            self._colored = row
         return row
 
     def friction(self, dq: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
@@ -314,7 +322,7 @@ class SimulatedRobot:
         dq_meas = (enc - self._enc_prev) / self.dt
         self._enc_prev = enc
         tau_m, saturated = self._controller.command(q_ref, dq_ref, ddq_ref, enc, dq_meas)
-        current = current_from_torque(tau_m, self._true_torque_per_amp) + self._next_noise()
+        current = self._lag(current_from_torque(tau_m, self._true_torque_per_amp)) + self._next_noise()
         res = self.config.sensors.current_resolution
         if res > 0.0:
             current = np.round(current / res) * res
@@ -348,5 +356,6 @@ class SimulatedRobot:
                            "hold": "tau_motor and tau_ext constant over each driver tick"},
             "friction_model": "fv*dq + fc*tanh(dq/eps) + fo (sysid.regressor.coulomb_shape)",
             "coulomb_eps_rad_s": self._eps,
-            "sensors": self.config.sensors.as_dict(self.robot),
+            "sensors": {**self.config.sensors.as_dict(self.robot),
+                        "current_lag_delay_s": self.config.sensors.current_lag_delay(self.dt)},
         }

@@ -41,7 +41,6 @@ from sysid.acquisition.canopen.inject import Injection
 from sysid.acquisition.canopen.link import open_link
 from sysid.acquisition.canopen.master import DriveLimits, Master, configure
 from sysid.acquisition.canopen.node import load_eds
-from sysid.acquisition.plant import SensorModel
 from sysid.acquisition.simulate import SimSettings, make_plant
 from sysid.dataset import DatasetWriter
 from sysid.dataset.can_frames import CAN_FRAME, CAN_FRAME_MSGDEF, CAN_TOPIC, encode_can_frames
@@ -102,7 +101,7 @@ def _emulate(link, robot: RobotSpec, trajectory: Trajectory, drives: DrivesSpec,
     counts = {d.counts_per_rev for d in drives.drives}
     sensors = options.sim.plant.sensors
     if len(counts) == 1:
-        sensors = SensorModel(sensors.current_noise, sensors.current_resolution, counts.pop())
+        sensors = replace(sensors, encoder_counts=counts.pop())
     rate = 1.0 / drives.sync_period
     settings = replace(options.sim, rate=rate, plant=replace(options.sim.plant, sensors=sensors))
     plant = make_plant(robot, settings)

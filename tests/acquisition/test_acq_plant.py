@@ -192,3 +192,21 @@ def test_derivative_filter_removes_encoder_count_jitter(ever6):
     assert jitter[50.0] < 0.5 * jitter[None]
     with pytest.raises(InputError):
         ControllerGains.tuned(np.ones(2), np.ones(2), 5.0, derivative_filter_hz=0.0)
+
+
+def test_coloured_noise_keeps_its_std_and_the_lag_is_applied_before_it(ever6):
+    """AR(1) noise: stationary std σ and lag-1 correlation ρ; the current lag acts on the true current."""
+    from sysid.acquisition.sensors import CurrentLag
+
+    sensors = SensorModel(current_noise=0.03, current_resolution=0.0, current_lag_s=2e-3, noise_color=0.9)
+    plant = SimulatedRobot(ever6, config=PlantConfig(sensors=sensors), seed=4)
+    mid = _mid(ever6)
+    rows = _run(plant, mid, 3000, q_ref=lambda t: mid + 0.05 * np.sin(2 * np.pi * 0.5 * t))
+    current = np.array([r[0].current for r in rows])
+    true = np.array([r[1].tau_motor for r in rows]) / ever6.torque_per_amp()
+    lag = CurrentLag(2e-3, plant.dt)
+    err = current - np.array([lag(row) for row in true])
+    # 12 joints x 3000 ticks at rho 0.9: ~1900 independent samples, std within ±1.6 % (1σ); 8 % is 5σ
+    assert err.std() == pytest.approx(0.03, rel=0.08)
+    corr = np.sum(err[1:] * err[:-1]) / np.sum(err[:-1] ** 2)
+    assert corr == pytest.approx(0.9, abs=0.03)  # the lag-1 estimate's std is ~0.005 here
