@@ -44,6 +44,9 @@ def fit(
     cutoff: Annotated[str, typer.Option(help="Low-pass cut-off [Hz], auto (chosen by cross-validation over time "
                                              "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
                                              "1 kHz).")] = "auto",
+    delay: Annotated[str, typer.Option(help="Delay of the torque (current) channel behind the kinematics: off "
+                                           "(none), auto (one delay for the logs, kept when it improves the "
+                                           "cross-validated fit) or seconds, e.g. 0.002.")] = "off",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[Literal["differentiate", "measured"] | None, typer.Option(help="differentiate (from position, default) or measured.")] = None,
     torque_filter: Annotated[Literal["parallel", "direct", "none"] | None, typer.Option(
@@ -109,6 +112,7 @@ def fit(
     from sysid.acquisition.import_source import LogSource
     from sysid.atomic import check_output, check_outputs
     from sysid.estimation import FitOptions, FitSettings
+    from sysid.estimation.delay_choice import parse_delay
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
 
     warn_partials(list(datasets) + list(validate or ()))
@@ -124,7 +128,7 @@ def fit(
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,
-        source=source, allow_other_robot=allow_other_robot,
+        source=source, allow_other_robot=allow_other_robot, delay=parse_delay(delay),
         **({} if stribeck_velocity is None else {"stribeck_velocity": stribeck_velocity}),
     )
     from sysid.progress import command_progress

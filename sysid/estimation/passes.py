@@ -108,6 +108,7 @@ class Passes:
         self.hashes: dict[Path, str] = {}
         self.raw_samples: dict[Path, int] = {}
         self.dts: dict[Path, float] = {}
+        self.delay_s: float | None = None  # the torque's delay behind the kinematics [s], None: the settings'
 
     def read(self, path: Path) -> Iterator:
         """The file's blocks as read (a dataset MCAP, or what the settings' source reads)."""
@@ -160,6 +161,8 @@ class Passes:
     def spec(self, path: Path, cutoff: float | None, trim_s: float | None = None) -> Preprocessing:
         """The preprocessing of a pass over ``path`` (decoded already) at ``cutoff`` (None: the settings')."""
         spec = self.settings.preprocessing(self.dts[path], cutoff)
+        if self.delay_s is not None:  # a delay candidate, or the one chosen (sysid.estimation.delay_choice)
+            spec = replace(spec, delay_s=self.delay_s)
         return replace(spec, trim_s=trim_s) if trim_s is not None else spec
 
     def normal_equations(self, path: Path, cutoff: float | None = None, store: RawStore | None = None,

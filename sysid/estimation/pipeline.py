@@ -64,6 +64,9 @@ class FitSettings:
             bags directly (``chunks(path, n)`` and ``describe(path)``).
         allow_other_robot: fit recordings whose metadata names another robot, or other motors
             (:func:`sysid.estimation.fit_inputs.check_recording`), instead of refusing them.
+        delay: the torque channel's delay behind the kinematics: ``"off"`` (default: none),
+            ``"auto"`` (chosen by cross-validation, :mod:`sysid.estimation.delay_choice`) or
+            seconds [s].
     """
 
     options: FitOptions = FitOptions(consistency="lmi")
@@ -82,8 +85,12 @@ class FitSettings:
     scheduler: str | None = None
     source: object | None = None
     allow_other_robot: bool = False
+    delay: float | str = "off"
 
     def __post_init__(self) -> None:
+        from sysid.estimation.delay_choice import parse_delay
+
+        parse_delay(self.delay)  # raises the one-line --delay error
         if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
             raise InputError(f"--cutoff must be auto or a frequency in Hz, got {self.cutoff_hz!r}")
         if isinstance(self.prior, str) and self.prior != "auto":
@@ -98,7 +105,9 @@ class FitSettings:
         cutoff = cutoff_hz if cutoff_hz is not None else (None if self.cutoff_hz == "auto" else self.cutoff_hz)
         overrides = {k: v for k, v in (("cutoff_hz", cutoff), ("order", self.order),
                                        ("decimate", self.decimate), ("velocity", self.velocity),
-                                       ("torque", self.torque), ("trim_s", self.trim_s)) if v is not None}
+                                       ("torque", self.torque), ("trim_s", self.trim_s),
+                                       ("delay_s", None if isinstance(self.delay, str) else float(self.delay)))
+                     if v is not None}
         spec = replace(spec, **overrides)
         spec.check_rate(dt)
         return spec
@@ -229,7 +238,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     bounds = _bounds(regressor, settings.bounds)
     base = regressor.base
     stats = [LogStats(str(path)) for path in train_files]
-    chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+    chooses = (settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+               or settings.delay == "auto")
     if chooses:  # each file decoded once; every later pass reads the decoded samples back
         stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
         choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
@@ -252,6 +262,17 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
               "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
              progress)
+    # --- the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
+    from sysid.estimation.delay_choice import choose_delay, given_delay
+
+    delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, cutoff, prior,
+                          selection) if settings.delay == "auto" else given_delay(settings.delay))
+    passes.delay_s = delay.delay_s  # the fit's and the validation files' passes
+    selection["delay"] = delay.record
+    if settings.delay == "auto":
+        _say(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; {delay.record['reason']}",
+             progress)
+    # --- end of the delay
     # the fit: one pass over each whole file with the chosen options, the pass a fit given those
     # options makes (same preprocessing, trim and windows: the same samples and sums)
     fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if chooses else stat)
@@ -281,7 +302,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in validated]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
-             "selection": selection, "diagnostics": diagnostics, "prior": result.prior}
+             "selection": selection, "diagnostics": diagnostics, "prior": result.prior, "delay": selection["delay"]}
     return result, extra
 
 

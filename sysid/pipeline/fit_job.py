@@ -74,12 +74,19 @@ def fit_summary(result, extra: dict, output: Path) -> dict:
         "physically_consistent": result.physically_consistent,
         "consistency_cost": result.consistency_cost,
         "warnings": list(result.warnings),
+        "delay": extra.get("delay"),
     }
     lines = [f"fit {summary['robot']}: {len(joints)} joints, {summary['n_base']} base parameters, "
              f"{summary['n_samples']} samples, condition number {summary['condition_number']:.1f}",
              f"  solver {summary['solver']}: {summary['solver_status']} (KKT residual {summary['kkt_residual']:.1e})",
              f"  train RMSE {summary['rmse_total']:.4f} N·m: " +
              ", ".join(f"{j} {v:.4f}" for j, v in summary["rmse_per_joint"].items())]
+    delay = summary["delay"] or {}
+    if delay.get("how") in ("auto", "given"):  # the torque channel's delay behind the kinematics
+        scores = (f" (cross-validated RMSE {delay['score_with_rmse_Nm']:.4g} N·m with, "
+                  f"{delay['score_without_rmse_Nm']:.4g} without)" if delay.get("score_without_rmse_Nm") else "")
+        lines.append(f"  delay of the torque behind the kinematics: {1e3 * delay['delay_s']:.3g} ms, "
+                     f"{delay['how']}{scores}")
     for v in summary["validation"]:
         lines.append(f"  validation {Path(v['dataset']).name}: RMSE {v['rmse_total']:.4f} N·m "
                      f"({100 * v['relative_error']:.1f} % relative)")

@@ -64,7 +64,8 @@ def fitted_model(params) -> FittedModel:
         raise InputError("params.json parameter names differ from the robot's regressor; was it fitted on another "
                          "model? re-run sysid fit")
     pre = identified.fit["preprocessing"]
-    spec = Preprocessing(**{k: pre[k] for k in ("cutoff_hz", "order", "decimate", "velocity", "trim_s", "torque")})
+    spec = Preprocessing(**{k: pre[k] for k in ("cutoff_hz", "order", "decimate", "velocity", "trim_s", "torque")},
+                         delay_s=float(pre.get("delay_s", 0.0)))  # a fit's delay of the torque behind the kinematics
     return FittedModel(robot, regressor, np.array(identified.values), spec, identified)
 
 

@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.signals.delay import MAX_DELAY_S
 from sysid.signals.iir import butter_lowpass_sos, cached_filter, sos_poles
 
 __all__ = ["MAX_DECIMATE", "MAX_SETTLE_SAMPLES", "TRIM_RESIDUAL", "Preprocessing", "lowpass", "differentiate", "noise_pass_fraction",
@@ -61,6 +62,9 @@ class Preprocessing:
             exactly even where the Coulomb term switches sign faster than the filter;
             ``"direct"``: the torque is filtered, the regressor is not (the paper's way; it
             biases the fit near velocity reversals); ``"none"``: the raw torque is fitted.
+        delay_s: delay [s] of the torque channel behind the kinematics, |delay| <= 0.1 s (0:
+            none): positions and velocities are delayed by it before filtering
+            (:mod:`sysid.signals.delay`), so the regressor at ``q(t − delay)`` meets the torque at t.
     """
 
     cutoff_hz: float
@@ -69,6 +73,7 @@ class Preprocessing:
     velocity: str = "differentiate"
     trim_s: float | None = None
     torque: str = "parallel"
+    delay_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.cutoff_hz) and self.cutoff_hz > 0):
@@ -85,6 +90,10 @@ class Preprocessing:
             raise InputError(f"torque filtering must be parallel, direct or none, got {self.torque!r}")
         if self.trim_s is not None and not (self.trim_s >= 0):
             raise InputError(f"trim must be >= 0 s, got {self.trim_s!r}")
+        if isinstance(self.delay_s, bool) or not (isinstance(self.delay_s, (int, float)) and
+                                                  abs(self.delay_s) <= MAX_DELAY_S):
+            raise InputError(f"--delay: expected a delay of at most {MAX_DELAY_S:g} s either way, got {str(self.delay_s)[:24]}; "
+                             "use e.g. --delay 0.002, auto or off")
 
     @classmethod
     def default_for(cls, dt: float) -> Preprocessing:

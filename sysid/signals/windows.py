@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
+from sysid.signals.delay import delay_signal
 from sysid.signals.filtering import Preprocessing, differentiate, lowpass, settle_samples
 
 __all__ = ["RegressionSamples", "Window", "plan_windows", "process_window"]
@@ -113,12 +114,17 @@ def process_window(
         t: (W,) times [s] of the window's samples ``[lo, hi)``.
         q: (W, n) measured positions [rad].
         dq: (W, n) measured velocities [rad/s] (used when ``spec.velocity == "measured"``).
+            With ``spec.delay_s``, q and dq are delayed by it first (the window's edge samples
+            are held, within its margins).
         tau: (W, n) measured torque [N·m].
         spec: preprocessing settings.
         dt: sample time [s].
         window: which of the samples to keep.
         trim: the record's trim (first kept global index), for the decimation phase.
     """
+    if spec.delay_s:  # the torque lags: the kinematics are delayed to meet it (the torque, and its noise, untouched)
+        q = delay_signal(q, spec.delay_s / dt)
+        dq = None if dq is None else delay_signal(dq, spec.delay_s / dt)
     qf = lowpass(q, spec, dt)
     if spec.velocity == "measured":
         if dq is None:

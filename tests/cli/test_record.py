@@ -62,7 +62,6 @@ def test_json_summary_and_options(tmp_path, capsys, traj):
     ds = read_dataset(out)
     assert ds.metadata["noise"]["current_noise_std_A"] == 0.02
     assert ds.metadata["noise"]["current_lag_time_constant_s"] == 0.0 and ds.metadata["noise"]["noise_color_ar1"] == 0.0
-
     j = ds.names.index("r_joint2")
     assert ds.tau_ext_true[ds.t >= 1.0, j].min() == 1.5 and ds.tau_ext_true[ds.t < 1.0, j].max() == 0.0
 

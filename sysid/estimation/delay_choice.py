@@ -1,0 +1,225 @@
+"""The delay of the torque channel behind the kinematics, chosen from the training data (``sysid fit --delay``).
+
+Drives report averaged current (an EPOS's first-order low-pass delays slow signals by its time
+constant) and logs stamp channels at different points of the loop, so the torque at t may
+belong to the state at ``t − d``. ``--delay auto`` estimates one delay ``d`` for the training
+logs (one sensor chain) by maximising the cross-validated fit:
+
+* each candidate delay is scored like a (cut-off, prior) candidate of
+  :mod:`sysid.estimation.option_choice`, on the same kept samples and folds, at the chosen
+  cut-off and prior: the kinematics delayed by d before filtering
+  (:class:`~sysid.signals.filtering.Preprocessing`'s ``delay_s``, sub-sample by cubic
+  interpolation), the folds' QP fits and the held-out RMSE against the raw measured torque
+  (never shifted, so every candidate is judged on the same measurement and its noise);
+* the search (:func:`search_delay`): 0 and ±h (h = max(sample time, 2 ms)), stepping outward
+  by h while an end point is best (to :data:`SEARCH_LIMIT_S`), then parabolic refinement of the
+  mean squared score around the best point, at most :data:`MAX_EVALUATIONS` passes in all
+  (each a pass over the scoring subset, at most 6 000 kept samples);
+* the best delay is kept only when its score beats that of no delay by more than the choice's
+  tie tolerance (:data:`sysid.estimation.select.TIE_TOLERANCE`); else the fit uses 0 and
+  params.json says why. The fit, the validation files and the report then use that delay.
+
+Assumptions: one constant delay for every joint and every training and validation log, the
+torque channel lagging (d > 0) or leading (d < 0) positions and velocities alike.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from sysid.errors import InputError
+from sysid.estimation.cv_subset import segment_parts
+from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
+from sysid.estimation.select import TIE_TOLERANCE, cv_scores
+from sysid.regressor.regressor import Regressor
+from sysid.signals.delay import MAX_DELAY_S
+
+__all__ = ["DelayChoice", "MAX_EVALUATIONS", "SEARCH_LIMIT_S", "choose_delay", "given_delay", "parse_delay",
+           "search_delay", "vertex"]
+
+#: The largest delay [s] ``--delay auto`` tries, either way.
+SEARCH_LIMIT_S = 0.02
+#: The shortest first step [s] of the search (the sample time when longer).
+MIN_STEP_S = 0.002
+#: Scoring passes the search makes at most (each over the scoring subset of the training data).
+MAX_EVALUATIONS = 7
+#: Refinement stops when the parabola's vertex moves less than this [s] from the best point.
+RESOLUTION_S = 2e-5
+
+
+def parse_delay(text: str | float) -> float | str:
+    """``auto``, ``off`` (0) or a delay in seconds [s], |delay| <= MAX_DELAY_S.
+
+    Raises:
+        InputError: anything else.
+    """
+    if isinstance(text, str):
+        word = text.strip().lower()
+        if word in ("auto", "off"):
+            return word
+        try:
+            value = float(word)
+        except ValueError:
+            value = math.nan
+    else:
+        value = float(text)
+    if not (math.isfinite(value) and abs(value) <= MAX_DELAY_S):
+        raise InputError(f"--delay {str(text)[:24]}: expected auto, off or a delay in seconds within "
+                         f"±{MAX_DELAY_S:g} s (the torque behind the kinematics); e.g. --delay 0.002")
+    return value
+
+
+@dataclass(frozen=True)
+class DelayChoice:
+    """A delay [s] to fit with and its record for params.json (``fit.delay``)."""
+
+    delay_s: float
+    record: dict
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.delay_s) and abs(self.delay_s) <= MAX_DELAY_S):
+            raise InputError(f"delay {self.delay_s!r} s: expected a finite delay within ±{MAX_DELAY_S:g} s")
+
+
+def vertex(points: list[tuple[float, float]]) -> float | None:
+    """Abscissa of the minimum of the parabola through three (x, y) points, x0 < x1 < x2 (None: not convex)."""
+    (x0, y0), (x1, y1), (x2, y2) = points
+    if not x0 < x1 < x2:
+        raise InputError(f"vertex: expected increasing abscissae, got {x0!r}, {x1!r}, {x2!r}")
+    slope_left, slope_right = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
+    if not slope_right > slope_left:  # a line or a maximum: no minimum to go to
+        return None
+    # the parabola's slope is slope_left at (x0 + x1)/2 and slope_right at (x1 + x2)/2: zero in between
+    return 0.5 * (x0 + x1) - slope_left * 0.5 * (x2 - x0) / (slope_right - slope_left)
+
+
+def search_delay(score: Callable[[float], float | None], step: float, limit: float = SEARCH_LIMIT_S,
+                 budget: int = MAX_EVALUATIONS, resolution: float = RESOLUTION_S) -> dict[float, float | None]:
+    """The 1-D search of the delay minimising ``score`` (a cross-validated RMSE; None: it failed).
+
+    Args:
+        score: delay [s] -> score (smaller is better) or None.
+        step: first bracket and outward step h [s], > 0.
+        limit: largest |delay| tried [s].
+        budget: most calls of ``score`` (>= 3).
+        resolution: refinement stops when the next point is closer than this [s] to one tried.
+
+    Returns:
+        Every delay tried -> its score, in the order tried (0 first).
+    """
+    tried: dict[float, float | None] = {}
+
+    def value(d: float) -> float:
+        got = tried.get(d)
+        return math.inf if got is None else got
+
+    def run(d: float) -> None:
+        if len(tried) < budget and d not in tried and abs(d) <= limit + 1e-12:
+            tried[d] = score(d)
+
+    for d in (0.0, -step, step):
+        run(d)
+    while len(tried) < budget:  # walk outward while the best point is an end of the bracket
+        xs = sorted(tried)
+        best = min(xs, key=value)
+        nxt = xs[0] - step if best == xs[0] else (xs[-1] + step if best == xs[-1] else None)
+        if nxt is None or abs(nxt) > limit + 1e-12 or not math.isfinite(value(best)):
+            break
+        run(nxt)
+    while len(tried) < budget:  # parabolic refinement of the mean square around the best point
+        xs = sorted(d for d in tried if tried[d] is not None)
+        best = min(xs, key=value)
+        k = xs.index(best)
+        if k == 0 or k == len(xs) - 1:
+            break
+        x = vertex([(xs[i], value(xs[i]) ** 2) for i in (k - 1, k, k + 1)])
+        if x is None or not xs[k - 1] < x < xs[k + 1] or min(abs(x - d) for d in tried) < resolution:
+            break
+        run(float(x))
+    return tried
+
+
+def _fold_list(parts_by_file: list[list]) -> list:
+    """The folds of :mod:`sysid.estimation.option_choice`: whole files when there are several, else time blocks."""
+    if len(parts_by_file) >= 2:
+        out = []
+        for parts in parts_by_file:
+            total = parts[0]
+            for part in parts[1:]:
+                total = total + part
+            out.append(total)
+        return out
+    return list(parts_by_file[0])
+
+
+def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
+                 cutoff: float | None, prior: float, selection: dict) -> DelayChoice:
+    """``--delay auto``: the delay of the best cross-validated score, if it beats no delay (see the module).
+
+    Args:
+        regressor, view, bounds, base: the fit's regressor, its view of the accumulated sums, bounds, base.
+        files, stores: the training files and their decoded copies.
+        settings: the fit's settings; passes: its passes (their delay is left at the choice).
+        cutoff, prior: the chosen cut-off (None: the settings') and prior weight.
+        selection: the cut-off and prior choice's record (its scoring trim and segments).
+    """
+    common_trim = selection.get("common_trim_s")
+    plans = selection.get("segments") or [None] * len(files)
+    options = replace(settings.options, prior=prior, weighting="none")
+    n_folds = 0
+
+    def score(delay: float) -> float | None:
+        nonlocal n_folds
+        passes.delay_s = delay
+        parts_by_file = []
+        for path, store, plan in zip(files, stores, plans):
+            spec, dt = passes.spec(path, cutoff, common_trim), passes.dts[path]
+            if plan is None:
+                parts = FoldGroups()
+                passes.normal_equations(path, cutoff, store=store, trim_s=common_trim, parts=parts, report=False,
+                                        pool=False, part_size=cv_chunk(store.n_samples, spec, dt)
+                                        if settings.chunk is None else None)
+            else:
+                parts = segment_parts(passes.accumulated, store, spec, dt, [tuple(ab) for ab in plan],
+                                      spec.trim_samples(dt))
+            parts_by_file.append(parts)
+        folds = [f.pooled() for f in _fold_list(parts_by_file)]
+        n_folds = len(folds)
+        if n_folds < 2:
+            return None
+        return cv_scores(regressor, [view(f) for f in folds], bounds, options, base, (prior,))[float(prior)]
+
+    dt = min(passes.dts[path] for path in files)
+    step = max(dt, MIN_STEP_S)
+    try:
+        tried = search_delay(score, step)
+    finally:
+        passes.delay_s = None
+    base_score = tried.get(0.0)
+    record: dict = {"how": "auto", "step_s": step, "search_limit_s": SEARCH_LIMIT_S, "folds": n_folds,
+                    "scores_rmse_Nm": {f"{d:.6g}": v for d, v in sorted(tried.items())},
+                    "score_without_rmse_Nm": base_score, "tie_tolerance": TIE_TOLERANCE}
+    ok = {d: v for d, v in tried.items() if v is not None}
+    if n_folds < 2 or base_score is None or not ok:
+        return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
+                                 "reason": "too few folds (or failed fits) to cross-validate a delay: none used"})
+    best = min(ok, key=lambda d: ok[d])
+    record["best_delay_s"], record["best_score_rmse_Nm"] = best, ok[best]
+    if best != 0.0 and ok[best] < base_score * (1.0 - TIE_TOLERANCE):
+        edge = " (at the search limit: the delay may be longer)" if abs(best) >= SEARCH_LIMIT_S - 1e-12 else ""
+        return DelayChoice(best, {**record, "delay_s": best, "score_with_rmse_Nm": ok[best],
+                                  "reason": f"cross-validated RMSE {ok[best]:.4g} N·m with a delay of "
+                                            f"{1e3 * best:.3g} ms against {base_score:.4g} N·m without{edge}"})
+    return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
+                             "reason": f"the best delay tried ({1e3 * best:.3g} ms, {ok[best]:.4g} N·m) does not beat "
+                                       f"none ({base_score:.4g} N·m) by {100 * TIE_TOLERANCE:g} %: none used"})
+
+
+def given_delay(delay: float | str) -> DelayChoice:
+    """The record of a delay the user gave (a number, or ``off``)."""
+    value = 0.0 if delay == "off" else float(delay)
+    return DelayChoice(value, {"how": "off" if delay == "off" else "given", "delay_s": value,
+                               "reason": "--delay off: none" if delay == "off" else "given with --delay"})
