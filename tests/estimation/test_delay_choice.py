@@ -1,0 +1,118 @@
+"""The torque channel's delay: the 1-D search, its parsing, and ``--delay auto`` on a delayed synthetic log."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sysid.dataset import Dataset, write_dataset
+from sysid.errors import InputError
+from sysid.estimation import FitOptions, FitSettings, identify
+from sysid.estimation.delay_choice import parse_delay, search_delay, vertex
+from sysid.regressor import Regressor
+
+from tests.helpers import consistent_truth
+
+NOISE = 0.05  # N·m, white torque noise of the synthetic logs
+DELAY = 0.003  # s, the synthetic torque's delay behind the kinematics (0.3 of a 100 Hz sample)
+
+
+def _rmse_of(delay_true: float, floor: float = 0.085, slope: float = 12.0):
+    """A cross-validated RMSE's shape in the delay: sqrt(floor² + (slope·(d − d_true))²)."""
+    calls = []
+
+    def score(d: float) -> float:
+        calls.append(d)
+        return math.sqrt(floor**2 + (slope * (d - delay_true)) ** 2)
+
+    return score, calls
+
+
+@pytest.mark.parametrize("delay_true", [0.00204, -0.0031, 0.0, 0.0147])
+def test_search_finds_the_minimum_of_a_quadratic_mean_square(delay_true):
+    """The mean square is a parabola in d here, so the refinement lands on it (to 1e-9 s) within the budget;
+    a minimum beyond the first bracket (14.7 ms with a 10 ms step) is reached by stepping outward."""
+    score, calls = _rmse_of(delay_true)
+    tried = search_delay(score, 0.01)
+    best = min(tried, key=tried.get)
+    assert abs(best - delay_true) < 1e-9
+    assert len(calls) <= 7 and list(tried)[0] == 0.0
+
+
+def test_search_stays_within_its_limit_and_handles_failures():
+    score, _ = _rmse_of(0.05)  # beyond the 20 ms limit: the limit's end is the best tried
+    tried = search_delay(score, 0.01, limit=0.02)
+    assert max(tried) == pytest.approx(0.02) and min(tried, key=tried.get) == pytest.approx(0.02)
+    failed = search_delay(lambda d: None if d != 0.0 else 1.0, 0.01)  # every other fit failed: 0 stays best
+    assert min(failed, key=lambda d: math.inf if failed[d] is None else failed[d]) == 0.0
+
+
+def test_vertex():
+    assert vertex([(-1.0, 4.0), (0.0, 1.0), (2.0, 1.0)]) == pytest.approx(1.0)  # (x - 1)^2 scaled: through them
+    assert vertex([(-1.0, 1.0), (0.0, 2.0), (1.0, 1.0)]) is None  # a maximum
+    assert vertex([(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)]) is None  # a line
+    with pytest.raises(InputError):
+        vertex([(1.0, 0.0), (0.0, 0.0), (2.0, 0.0)])
+
+
+def test_parse_delay():
+    assert parse_delay("auto") == "auto" and parse_delay("OFF") == "off" and parse_delay("0.002") == 0.002
+    for bad in ("soon", "nan", "0.5", "-1"):
+        with pytest.raises(InputError, match="--delay"):
+            parse_delay(bad)
+    with pytest.raises(InputError, match="--delay"):
+        FitSettings(delay="later")
+
+
+def _motion(robot, t: np.ndarray, seed: int):
+    """tests.helpers.smooth_motion's multi-sine, evaluated at the times t [s]."""
+    rng = np.random.default_rng(seed)
+    lim = robot.limit_arrays()
+    lo = np.where(np.isfinite(lim["lower"]), lim["lower"], -1.0)
+    hi = np.where(np.isfinite(lim["upper"]), lim["upper"], 1.0)
+    mid, amp = (lo + hi) / 2, (hi - lo) * 0.3
+    q, dq, ddq = (np.zeros((t.size, robot.dof)) for _ in range(3))
+    for f in (0.2, 0.45, 0.7, 1.3):
+        w = 2 * np.pi * f
+        phase = rng.uniform(0, 2 * np.pi, robot.dof)
+        q += amp / 4 * np.sin(w * t[:, None] + phase)
+        dq += amp / 4 * w * np.cos(w * t[:, None] + phase)
+        ddq -= amp / 4 * w * w * np.sin(w * t[:, None] + phase)
+    return q + mid, dq, ddq
+
+
+@pytest.fixture(scope="module")
+def delayed_log(ever6, tmp_path_factory):
+    """A 30 s, 100 Hz ever6 log whose torque is that of the state DELAY earlier, plus white noise."""
+    reg = Regressor(ever6)
+    truth = consistent_truth(reg, seed=21)
+    t = np.arange(0.0, 30.0, 0.01)
+    q, dq, _ = _motion(ever6, t, seed=22)
+    tau = reg.torque(*_motion(ever6, t - DELAY, seed=22), truth)
+    tau = tau + NOISE * np.random.default_rng(23).standard_normal(tau.shape)
+    path = tmp_path_factory.mktemp("delay") / "delayed.mcap"
+    write_dataset(Dataset(t=t, q=q, dq=dq, current=tau / ever6.torque_per_amp(), tau=tau, names=ever6.joints,
+                          metadata={"robot": ever6.name}), path)
+    return path
+
+
+def test_auto_delay_is_found_and_kept(ever6, delayed_log):
+    """--delay auto on a log delayed by 3 ms: found to 0.2 ms (the bracket is ±10 ms, the CV score's noise
+    moves its minimum by ~0.05 ms here), kept, recorded with both scores; the fit reaches the noise."""
+    settings = FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0, delay="auto")
+    result, extra = identify(ever6, [delayed_log], [], settings)
+    record = extra["delay"]
+    assert record["how"] == "auto" and abs(record["delay_s"] - DELAY) < 2e-4, record
+    assert record["score_with_rmse_Nm"] < record["score_without_rmse_Nm"] * (1 - record["tie_tolerance"])
+    assert extra["preprocessing"]["delay_s"] == record["delay_s"] and extra["selection"]["delay"] == record
+    # train RMSE² = noise² + what 46 parameters fit of it; 3 % above the noise leaves model error below 0.25·noise
+    assert result.train.rmse_total < 1.03 * NOISE
+    given, extra_given = identify(ever6, [delayed_log], [], FitSettings(
+        options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0, delay=DELAY))
+    assert extra_given["delay"]["how"] == "given" and extra_given["preprocessing"]["delay_s"] == DELAY
+    off, _ = identify(ever6, [delayed_log], [], FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0,
+                                                            prior=0.0))
+    # the 3 ms delay costs the undelayed fit: its RMSE is well above the noise
+    assert off.train.rmse_total > 1.1 * given.train.rmse_total
