@@ -96,41 +96,47 @@ def vertex(points: list[tuple[float, float]]) -> float | None:
     return 0.5 * (x0 + x1) - slope_left * 0.5 * (x2 - x0) / (slope_right - slope_left)
 
 
-def search_delay(score: Callable[[float], float | None], step: float, limit: float = SEARCH_LIMIT_S,
-                 budget: int = MAX_EVALUATIONS, resolution: float = RESOLUTION_S) -> dict[float, float | None]:
-    """The 1-D search of the delay minimising ``score`` (a cross-validated RMSE; None: it failed).
+def search_delay(score: Callable[[list[float]], list[float | None]], step: float, limit: float = SEARCH_LIMIT_S,
+                 budget: int = MAX_EVALUATIONS, resolution: float = RESOLUTION_S,
+                 known: dict[float, float | None] | None = None) -> dict[float, float | None]:
+    """The 1-D search of the delay minimising a score (a cross-validated RMSE; None: it failed).
 
     Args:
-        score: delay [s] -> score (smaller is better) or None.
+        score: delays [s] -> their scores (smaller is better) or None; called with both ends of
+            the first bracket at once (they can be computed in parallel), then one delay at a time.
         step: first bracket and outward step h [s], > 0.
         limit: largest |delay| tried [s].
-        budget: most calls of ``score`` (>= 3).
+        budget: most delays scored (>= 3), those in ``known`` included.
         resolution: refinement stops when the next point is closer than this [s] to one tried.
+        known: delays already scored (e.g. 0, by the cut-off and prior choice).
 
     Returns:
-        Every delay tried -> its score, in the order tried (0 first).
+        Every delay tried -> its score (0 first).
     """
-    tried: dict[float, float | None] = {}
+    tried: dict[float, float | None] = dict(known or {})
 
     def value(d: float) -> float:
         got = tried.get(d)
         return math.inf if got is None else got
 
-    def run(d: float) -> None:
-        if len(tried) < budget and d not in tried and abs(d) <= limit + 1e-12:
-            tried[d] = score(d)
+    def run(delays: list[float]) -> None:
+        new = [d for d in dict.fromkeys(delays) if abs(d) <= limit + 1e-12 and d not in tried]
+        new = new[:max(budget - len(tried), 0)]
+        if new:
+            tried.update(zip(new, score(new)))
 
-    for d in (0.0, -step, step):
-        run(d)
+    run([0.0, -step, step])
     while len(tried) < budget:  # walk outward while the best point is an end of the bracket
         xs = sorted(tried)
         best = min(xs, key=value)
         nxt = xs[0] - step if best == xs[0] else (xs[-1] + step if best == xs[-1] else None)
         if nxt is None or abs(nxt) > limit + 1e-12 or not math.isfinite(value(best)):
             break
-        run(nxt)
+        run([nxt])
     while len(tried) < budget:  # parabolic refinement of the mean square around the best point
         xs = sorted(d for d in tried if tried[d] is not None)
+        if not xs:
+            break
         best = min(xs, key=value)
         k = xs.index(best)
         if k == 0 or k == len(xs) - 1:
@@ -138,7 +144,7 @@ def search_delay(score: Callable[[float], float | None], step: float, limit: flo
         x = vertex([(xs[i], value(xs[i]) ** 2) for i in (k - 1, k, k + 1)])
         if x is None or not xs[k - 1] < x < xs[k + 1] or min(abs(x - d) for d in tried) < resolution:
             break
-        run(float(x))
+        run([float(x)])
     return tried
 
 
@@ -156,7 +162,8 @@ def _fold_list(parts_by_file: list[list]) -> list:
 
 
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
-                 cutoff: float | None, prior: float, selection: dict) -> DelayChoice:
+                 cutoff: float | None, prior: float, selection: dict, workers: int = 1,
+                 score_without: float | None = None) -> DelayChoice:
     """``--delay auto``: the delay of the best cross-validated score, if it beats no delay (see the module).
 
     Args:
@@ -165,14 +172,18 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         settings: the fit's settings; passes: its passes (their delay is left at the choice).
         cutoff, prior: the chosen cut-off (None: the settings') and prior weight.
         selection: the cut-off and prior choice's record (its scoring trim and segments).
+        workers: processes for the first bracket's two passes (forked, :func:`sysid.threads.fork_map`).
+        score_without: the score of no delay when the cut-off and prior choice made it already
+            (the same samples, folds and fits), else None (then scored here).
     """
+    from sysid.threads import fork_map
+
     common_trim = selection.get("common_trim_s")
     plans = selection.get("segments") or [None] * len(files)
     options = replace(settings.options, prior=prior, weighting="none")
     n_folds = 0
 
-    def score(delay: float) -> float | None:
-        nonlocal n_folds
+    def score(delay: float) -> tuple[float | None, int]:
         passes.delay_s = delay
         parts_by_file = []
         for path, store, plan in zip(files, stores, plans):
@@ -187,17 +198,27 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
                                       spec.trim_samples(dt))
             parts_by_file.append(parts)
         folds = [f.pooled() for f in _fold_list(parts_by_file)]
-        n_folds = len(folds)
-        if n_folds < 2:
-            return None
-        return cv_scores(regressor, [view(f) for f in folds], bounds, options, base, (prior,))[float(prior)]
+        if len(folds) < 2:
+            return None, len(folds)
+        return cv_scores(regressor, [view(f) for f in folds], bounds, options, base, (prior,))[float(prior)], len(folds)
+
+    def scores(delays: list[float]) -> list[float | None]:
+        nonlocal n_folds
+        if len(delays) > 1 and workers > 1 and passes.executor is None:
+            got = fork_map(score, delays, workers, in_child=passes.quiet.set)
+        else:
+            got = [score(d) for d in delays]
+        n_folds = max([n_folds] + [k for _, k in got])
+        return [v for v, _ in got]
 
     dt = min(passes.dts[path] for path in files)
     step = max(dt, MIN_STEP_S)
     try:
-        tried = search_delay(score, step)
+        tried = search_delay(scores, step, known=None if score_without is None else {0.0: score_without})
     finally:
         passes.delay_s = None
+    if score_without is not None:  # the folds counted by the passes made here
+        n_folds = max(n_folds, int(selection.get("folds", 0)))
     base_score = tried.get(0.0)
     record: dict = {"how": "auto", "step_s": step, "search_limit_s": SEARCH_LIMIT_S, "folds": n_folds,
                     "scores_rmse_Nm": {f"{d:.6g}": v for d, v in sorted(tried.items())},

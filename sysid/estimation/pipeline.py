@@ -265,8 +265,10 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # --- the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
     from sysid.estimation.delay_choice import choose_delay, given_delay
 
+    # no delay's score is the chosen pair's, when its folds were scored with this regressor
+    without = choice.table.get((choice.cutoff, prior)) if choice.scoring and regressor is accumulated else None
     delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, cutoff, prior,
-                          selection) if settings.delay == "auto" else given_delay(settings.delay))
+                          selection, workers, without) if settings.delay == "auto" else given_delay(settings.delay))
     passes.delay_s = delay.delay_s  # the fit's and the validation files' passes
     selection["delay"] = delay.record
     if settings.delay == "auto":

@@ -23,9 +23,9 @@ def _rmse_of(delay_true: float, floor: float = 0.085, slope: float = 12.0):
     """A cross-validated RMSE's shape in the delay: sqrt(floor² + (slope·(d − d_true))²)."""
     calls = []
 
-    def score(d: float) -> float:
-        calls.append(d)
-        return math.sqrt(floor**2 + (slope * (d - delay_true)) ** 2)
+    def score(delays: list[float]) -> list[float]:
+        calls.extend(delays)
+        return [math.sqrt(floor**2 + (slope * (d - delay_true)) ** 2) for d in delays]
 
     return score, calls
 
@@ -45,8 +45,11 @@ def test_search_stays_within_its_limit_and_handles_failures():
     score, _ = _rmse_of(0.05)  # beyond the 20 ms limit: the limit's end is the best tried
     tried = search_delay(score, 0.01, limit=0.02)
     assert max(tried) == pytest.approx(0.02) and min(tried, key=tried.get) == pytest.approx(0.02)
-    failed = search_delay(lambda d: None if d != 0.0 else 1.0, 0.01)  # every other fit failed: 0 stays best
+    failed = search_delay(lambda ds: [None if d != 0.0 else 1.0 for d in ds], 0.01)  # every other fit failed
     assert min(failed, key=lambda d: math.inf if failed[d] is None else failed[d]) == 0.0
+    score, calls = _rmse_of(0.002)
+    reused = search_delay(score, 0.01, known={0.0: score([0.0])[0]})  # a score of 0 given: not computed again
+    assert calls.count(0.0) == 1 and list(reused)[0] == 0.0 and calls[1:3] == [-0.01, 0.01]
 
 
 def test_vertex():
