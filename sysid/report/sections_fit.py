@@ -3,6 +3,7 @@ the noise floor, physical consistency and the parameter tables."""
 
 from __future__ import annotations
 
+import html
 import math
 from typing import Any
 
@@ -77,6 +78,24 @@ def _parameter_figure(ctx: Context, rows: list, flagged: list) -> ReportFigure |
     return ReportFigure("fig-parameters", "Standard parameters within their bounds", caption, figure)
 
 
+def _delay_text(delay: dict | None, pre: dict) -> str:
+    """The delay row of the fit's settings: its value [ms] and how it was chosen."""
+    if not delay:  # a params.json from before the delay existed
+        return f"{fmt(1e3 * float(pre.get('delay_s', 0.0)), 3)} ms"
+    return f"{fmt(1e3 * float(delay.get('delay_s', 0.0)), 3)} ms ({delay.get('how')}: {delay.get('reason', '')})"
+
+
+def _delay_parts(delay: dict | None) -> list[str]:
+    """``--delay auto``: every delay tried and its cross-validated score, as in params.json's fit.delay."""
+    if not delay or not delay.get("scores_rmse_Nm"):
+        return []
+    rows = [[f"{1e3 * float(d):.3f}", math.nan if v is None else v,
+             "chosen" if float(d) == float(delay.get("delay_s", 0.0)) else ""]
+            for d, v in sorted(delay["scores_rmse_Nm"].items(), key=lambda kv: float(kv[0]))]
+    return [f"<h3>Delay of the torque chosen by cross-validation ({delay.get('folds')} folds)</h3>"
+            f"<p>{html.escape(str(delay.get('reason', '')))}</p>", table(["delay [ms]", "CV RMSE [N·m]", ""], rows)]
+
+
 def identification_sections(ctx: Context) -> list[Section]:
     """The fit: settings, Fig. 2 per recording, residuals, RMSE against noise, the parameter tables."""
     from sysid.report.fig_fit import plot_base_parameters, plot_residuals, plot_rmse_noise, plot_torque_fit
@@ -100,8 +119,9 @@ def identification_sections(ctx: Context) -> list[Section]:
         ("preprocessing", f"{pre.get('filter')}, cut-off {fmt(pre.get('cutoff_hz'))} Hz, velocity "
                           f"{pre.get('velocity')}, torque filtering {pre.get('torque')}, decimate {pre.get('decimate')}, "
                           f"trim {pre.get('trim_samples_each_end')} samples each end"),
+        ("delay of the torque behind the kinematics", _delay_text(fit.get("delay"), pre)),
     ])
-    parts: list[str | ReportFigure] = [settings]
+    parts: list[str | ReportFigure] = [settings, *_delay_parts(fit.get("delay"))]
     choice = fit.get("selection", {}).get("friction")
     if choice and "scores_rmse_Nm" in choice:  # --friction auto: the set per joint and every candidate's score
         sets = list(next(iter(choice["scores_rmse_Nm"].values())))
