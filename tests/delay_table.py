@@ -29,9 +29,13 @@ def record_lagged(folder: Path, lag_ms: float, color: float) -> tuple[Path, Path
     """(train, validation) ever6 recordings of the paper's excitation with the given sensor faults."""
     from sysid_cli.app import main
 
+    import contextlib
+    import io
+
     traj = folder / "traj.csv"
     if not traj.exists():
-        assert main(["excite", "ever6", "--preset", "paper", "-o", str(traj), "--json"]) == 0
+        with contextlib.redirect_stdout(io.StringIO()):
+            assert main(["excite", "ever6", "--preset", "paper", "-o", str(traj), "--json"]) == 0
     out = []
     for name, seed in (("train", "0"), ("val", "1")):
         path = folder / f"{name}_lag{lag_ms:g}_ar{color:g}.mcap"

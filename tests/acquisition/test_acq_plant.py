@@ -206,7 +206,7 @@ def test_coloured_noise_keeps_its_std_and_the_lag_is_applied_before_it(ever6):
     true = np.array([r[1].tau_motor for r in rows]) / ever6.torque_per_amp()
     lag = CurrentLag(2e-3, plant.dt)
     err = current - np.array([lag(row) for row in true])
-    # 12 joints x 3000 ticks at rho 0.9: ~1900 independent samples, std within ±1.6 % (1σ); 8 % is 5σ
+    # 6 joints x 3000 ticks at rho 0.9: ~950 independent samples, std within ±2.3 % (1σ); 8 % is 3.5σ
     assert err.std() == pytest.approx(0.03, rel=0.08)
     corr = np.sum(err[1:] * err[:-1]) / np.sum(err[:-1] ** 2)
-    assert corr == pytest.approx(0.9, abs=0.03)  # the lag-1 estimate's std is ~0.005 here
+    assert corr == pytest.approx(0.9, abs=0.03)  # the lag-1 estimate's std is sqrt((1 - rho²)/N) ~ 0.003 here

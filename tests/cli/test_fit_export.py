@@ -76,9 +76,15 @@ def test_fit_accepts_a_directory(recordings, tmp_path):
     assert json.loads((tmp_path / "p.json").read_text())["fit"]["n_datasets"] == 2
 
 
-def test_bad_inputs_leave_no_params_file(recordings, tmp_path):
+def test_bad_inputs_leave_no_params_file(recordings, tmp_path, capsys):
     folder, robot, truth = recordings
     out = tmp_path / "params.json"
+    from sysid_cli.app import main
+
+    # a bad --delay: refused before anything is read, in one line
+    assert main(["fit", "ever6", str(folder / "train.mcap"), "--delay", "soon", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert not out.exists() and err.count("\n") == 1 and err.startswith("sysid: error: --delay soon")
     # joints that do not match the robot
     assert_one_line_error(run_cli("fit", "ever6", str(folder / "train.mcap"), "--joints", "r_joint3", "-o", str(out)),
                           "r_joint3", "not in the dataset")

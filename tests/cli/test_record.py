@@ -55,25 +55,19 @@ def test_record_default_backend(tmp_path, capsys, traj):
 def test_json_summary_and_options(tmp_path, capsys, traj):
     out = tmp_path / "fast.mcap"
     rc, stdout, _ = _record(capsys, "ever6", str(traj), "-o", str(out), "--rate", "1000", "--json",
-                            "--current-noise", "0.02", "--tau-ext", "step:r_joint2:1.5:1.0", "--seed", "5")
+                            "--current-noise", "0.02", "--tau-ext", "step:r_joint2:1.5:1.0", "--seed", "5",
+                            "--current-lag-ms", "2", "--noise-color", "0.9")
     assert rc == 0
     summary = json.loads(stdout)
     assert summary["n_samples"] == 4001 and summary["rate_hz"] == 1000.0 and summary["seed"] == 5
     ds = read_dataset(out)
     assert ds.metadata["noise"]["current_noise_std_A"] == 0.02
-    assert ds.metadata["noise"]["current_lag_time_constant_s"] == 0.0 and ds.metadata["noise"]["noise_color_ar1"] == 0.0
-    j = ds.names.index("r_joint2")
-    assert ds.tau_ext_true[ds.t >= 1.0, j].min() == 1.5 and ds.tau_ext_true[ds.t < 1.0, j].max() == 0.0
-
-
-def test_simulated_faults_in_the_metadata(tmp_path, capsys, traj):
-    out = tmp_path / "faults.mcap"
-    rc, _, _ = _record(capsys, "ever6", str(traj), "-o", str(out), "-q", "--current-lag-ms", "2", "--noise-color", "0.9")
-    assert rc == 0
-    noise = read_dataset(out).metadata["noise"]
+    noise = ds.metadata["noise"]  # the simulated faults, as recorded
     assert noise["current_lag_time_constant_s"] == pytest.approx(2e-3) and noise["noise_color_ar1"] == 0.9
     # 1 kHz driver: dt/2 + a/(1-a) ticks with a = exp(-1/2)
     assert noise["current_lag_delay_s"] == pytest.approx(1e-3 * (0.5 + 1 / (np.exp(0.5) - 1)), rel=1e-12)
+    j = ds.names.index("r_joint2")
+    assert ds.tau_ext_true[ds.t >= 1.0, j].min() == 1.5 and ds.tau_ext_true[ds.t < 1.0, j].max() == 0.0
 
 
 def test_seeds(tmp_path, capsys, traj):
