@@ -45,8 +45,9 @@ def fit(
                                              "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
                                              "1 kHz).")] = "auto",
     delay: Annotated[str, typer.Option(help="Delay of the torque (current) channel behind the kinematics: off "
-                                           "(none), auto (one delay for the logs, kept when it improves the "
-                                           "cross-validated fit) or seconds, e.g. 0.002.")] = "off",
+                                           "(none, the default), auto (one delay for the logs, searched to ±20 ms "
+                                           "and kept when it improves the cross-validated fit; costs about a "
+                                           "fifth more time) or seconds, e.g. 0.002.")] = "off",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[Literal["differentiate", "measured"] | None, typer.Option(help="differentiate (from position, default) or measured.")] = None,
     torque_filter: Annotated[Literal["parallel", "direct", "none"] | None, typer.Option(

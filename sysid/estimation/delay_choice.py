@@ -21,6 +21,13 @@ logs (one sensor chain) by maximising the cross-validated fit:
 
 Assumptions: one constant delay for every joint and every training and validation log, the
 torque channel lagging (d > 0) or leading (d < 0) positions and velocities alike.
+
+Why ``off`` is the default (measured with ``python -m tests.delay_table``): on ever6 without a
+lag ``auto`` keeps no delay and the validation RMSE is unchanged (0.0850 N·m, 1.01× the noise
+floor), but the search's passes make the default fit of the bench's 60 s, 1 kHz log 1.22×
+slower (8.4 → 10.3 s on a loaded 2-core machine), more than the whole-job bar leaves. With a
+2 ms current lag ``auto`` finds 2.06–2.09 ms (the lag's delay: 2.04 ms) and reaches the true
+parameters' held-out error.
 """
 
 from __future__ import annotations

@@ -64,8 +64,8 @@ class FitSettings:
             bags directly (``chunks(path, n)`` and ``describe(path)``).
         allow_other_robot: fit recordings whose metadata names another robot, or other motors
             (:func:`sysid.estimation.fit_inputs.check_recording`), instead of refusing them.
-        delay: the torque channel's delay behind the kinematics: ``"off"`` (default: none),
-            ``"auto"`` (chosen by cross-validation, :mod:`sysid.estimation.delay_choice`) or
+        delay: the torque channel's delay behind the kinematics: ``"off"`` (default: none; why,
+            :mod:`sysid.estimation.delay_choice`), ``"auto"`` (chosen by cross-validation) or
             seconds [s].
     """
 
