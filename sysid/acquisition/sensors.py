@@ -146,7 +146,9 @@ class SensorModel:
             gear = np.array([m.gear_ratio for m in robot.motors])
             out["encoder_resolution_rad"] = dict(zip(robot.joints, self.encoder_resolution(gear).tolist()))
             out["torque_noise_floor_Nm"] = dict(zip(robot.joints, self.torque_noise_floor(nk).tolist()))
-            out["torque_noise_floor_note"] = "N*K*sqrt(sigma_I^2 + resolution^2/12) per joint"
+            out["torque_noise_floor_note"] = ("N*K*sqrt(sigma_I^2 + resolution^2/12) per joint: the true parameters' "
+                                              "RMSE against the raw torque, white or coloured (coloured noise "
+                                              "keeps its std but more of it passes the fit's low-pass)")
         return out
 
 
