@@ -7,7 +7,8 @@ with ``--delay off`` and ``--delay auto`` (every other option the defaults) and 
 validation RMSE of each fit, of the true parameters on each fit's own processed validation
 samples, and the noise floor. ``kinova current|sensor``: the defaults with ``--delay off`` and
 ``auto`` on the real Kinova Gen3 logs (held-out relative error as in :mod:`tests.kinova_grid`).
-``cost``: the wall time of the default fit of the bench's 60 s Panda log with each setting.
+``mujoco``: the cross-engine UR5 of ``tests/integration/test_mujoco_cross_engine.py`` (no lag) with each
+setting. ``cost``: the wall time of the default fit of the bench's 60 s, 1 kHz log with each setting.
 The slow test ``tests/integration/test_delay_lag.py`` asserts the simulated case.
 """
 
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["record_lagged", "fit_and_truth", "kinova", "cost"]
+__all__ = ["record_lagged", "fit_and_truth", "kinova", "mujoco", "cost"]
 
 
 def record_lagged(folder: Path, lag_ms: float, color: float) -> tuple[Path, Path]:
@@ -86,7 +87,8 @@ def fit_and_truth(train: Path, val: Path, delay: str, folder: Path) -> dict:
             "truth_rmse": metrics_of(ne, np.array(truth["values"])).rmse_total,
             "truth_at_lag_rmse": metrics_of(ne_lag, np.array(truth["values"])).rmse_total,
             "fit_rmse_here": metrics_of(ne, np.array([p["value"] for p in params["parameters"]])).rmse_total,
-            "floor": float(np.sqrt(np.mean(floor**2))), "cutoff_hz": pre["cutoff_hz"], "prior": fit["selection"]["prior"]}
+            "floor": float(np.sqrt(np.mean(floor**2))), "cutoff_hz": pre["cutoff_hz"],
+            "prior": fit["selection"]["prior"]}
 
 
 def sim(lag_ms: float = 2.0, color: float = 0.9) -> list[dict]:  # pragma: no cover - a script
@@ -124,11 +126,29 @@ def kinova(kind: str) -> list[dict]:  # pragma: no cover - a script
                          "wall_s": wall, "record": record, "cutoff_hz": extra["preprocessing"]["cutoff_hz"],
                          "prior": result.options.prior})
             print(f"kinova {kind}: --delay {delay:<4}: delay {1e3 * record['delay_s']:.3f} ms, cut-off "
-                  f"{rows[-1]['cutoff_hz']:g} Hz, prior {rows[-1]['prior']:g}: held-out {100 * rows[-1]['error']:.2f} % "
+                  f"{rows[-1]['cutoff_hz']:g} Hz, prior {rows[-1]['prior']:g}: held-out "
+                  f"{100 * rows[-1]['error']:.2f} % "
                   f"({wall:.1f} s); {record['reason']}", flush=True)
             if delay == "auto":
                 print("  scores tried [s -> N·m]: " + ", ".join(f"{k}: {v:.5g}" for k, v in
                                                                record.get("scores_rmse_Nm", {}).items()), flush=True)
+    return rows
+
+
+def mujoco() -> list[dict]:  # pragma: no cover - a script
+    """The MuJoCo cross-engine UR5 (100 Hz, 30 s, no lag) with --delay off and auto: held-out RMSE, truth's."""
+    from sysid.estimation import FitSettings
+    from tests.integration.test_mujoco_cross_engine import _cross_engine
+
+    rows = []
+    for delay in ("off", "auto"):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = _cross_engine(Path(tmp), 100.0, 30.0, settings=FitSettings(delay=delay))
+        rows.append({"delay": delay, "delay_s": out["delay"]["delay_s"], "rmse": out["identified"].rmse_total,
+                     "truth_rmse": out["reference"].rmse_total})
+        print(f"UR5 from MuJoCo: --delay {delay:<4}: delay {1e3 * rows[-1]['delay_s']:.3f} ms, held-out RMSE "
+              f"{rows[-1]['rmse']:.4g} N·m, truth {rows[-1]['truth_rmse']:.4g} N·m; {out['delay']['reason']}",
+              flush=True)
     return rows
 
 
@@ -185,6 +205,8 @@ if __name__ == "__main__":  # pragma: no cover
         kinova(sys.argv[2] if len(sys.argv) > 2 else "current")
     elif what == "cost":
         cost()
+    elif what == "mujoco":
+        mujoco()
     else:
-        raise SystemExit(f"usage: python -m tests.delay_table sim [LAG_MS] [AR1] | kinova current|sensor | cost "
-                         f"(got {what!r})")
+        raise SystemExit("usage: python -m tests.delay_table sim [LAG_MS] [AR1] | kinova current|sensor | mujoco "
+                         f"| cost (got {what!r})")

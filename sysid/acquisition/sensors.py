@@ -87,8 +87,9 @@ class SensorModel:
         lag = self.current_lag_s
         if isinstance(lag, bool) or not (isinstance(lag, (int, float)) and math.isfinite(lag)
                                          and 0.0 <= lag <= MAX_CURRENT_LAG_S):
+            shown = str(lag * 1e3 if isinstance(lag, (int, float)) else lag)[:24]
             raise InputError(f"current lag: expected a time constant in [0, {1e3 * MAX_CURRENT_LAG_S:g}] ms, got "
-                             f"{str(lag * 1e3 if isinstance(lag, (int, float)) else lag)[:24]} ms; use e.g. --current-lag-ms 2 (0: none)")
+                             f"{shown} ms; use e.g. --current-lag-ms 2 (0: none)")
         rho = self.noise_color
         if isinstance(rho, bool) or not (isinstance(rho, (int, float)) and math.isfinite(rho) and 0.0 <= rho < 1.0):
             raise InputError(f"noise colour: expected an AR(1) coefficient in [0, 1), got {str(rho)[:24]}; use e.g. "

@@ -10,8 +10,8 @@ and the measured torque, hence the noise the fit is scored on, is left untouched
 :func:`delay_signal` shifts by the whole samples exactly and by the fraction with 4-point
 (cubic) Lagrange interpolation, whose relative error on a sinusoid is at most
 ``u(1−u)(1+u)(2−u)/24 · (ωΔt)⁴`` (``u`` the fraction): 6e-6 for a 2 Hz motion sampled at
-100 Hz, against ``u(1−u)/2 · (ωΔt)²`` = 2e-3 for linear interpolation. Samples past either end take the end value (the edges fall in
-the windows' settling margins, which are never kept).
+100 Hz, against ``u(1−u)/2 · (ωΔt)²`` = 2e-3 for linear interpolation. Samples past either end
+take the end value (the edges fall in the windows' settling margins, which are never kept).
 """
 
 from __future__ import annotations

@@ -73,8 +73,8 @@ def _mujoco_torque(model, joints, q, dq, ddq, eps: float) -> np.ndarray:
 
 
 def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, noise: float = NOISE_NM,
-                  heldout_s: float = 20.0) -> dict:
-    """Generate, fit with defaults, evaluate; the numbers of the comparison."""
+                  heldout_s: float = 20.0, settings: FitSettings | None = None) -> dict:
+    """Generate, fit with defaults (or ``settings``), evaluate; the numbers of the comparison."""
     robot = robot_from_urdf(erd_robots() / ERD_ARMS["ur5"], VENDOR_MOTORS)
     regressor = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc")))
     model = _mujoco_model(erd_robots() / ERD_ARMS["ur5"], robot.joints)
@@ -98,11 +98,12 @@ def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, noise: float =
         truth[regressor.names.index(f"{joint}.fc")] = COULOMB[i]
     train = run("train", train_s, 1, noise)
     heldout = run("heldout_noise_free", heldout_s, 2, 0.0)
-    result, extra = identify(robot, [train], [heldout], FitSettings())
+    result, extra = identify(robot, [train], [heldout], settings or FitSettings())
     # the held-out file's processing exactly as the fit applied it, to evaluate the truth on the same samples
     pre = extra["validation_inputs"][0]["preprocessing"]
     spec = Preprocessing(cutoff_hz=pre["cutoff_hz"], order=pre["order"], decimate=pre["decimate"],
-                         velocity=pre["velocity"], trim_s=pre["trim_s"], torque=pre["torque"])
+                         velocity=pre["velocity"], trim_s=pre["trim_s"], torque=pre["torque"],
+                         delay_s=pre.get("delay_s", 0.0))
     ne = dataset_normal_equations(regressor, iter_dataset_chunks(heldout, BLOCK_SAMPLES), spec,
                                   pre["sample_time_s"])
     identified, reference = metrics_of(ne, result.phi), metrics_of(ne, truth)
@@ -111,7 +112,7 @@ def _cross_engine(tmp_path: Path, rate_hz: float, train_s: float, noise: float =
           f"the noise-free torque: sysid defaults {identified.rmse_total:.4g} N·m, true parameters "
           f"{reference.rmse_total:.4g} N·m, ratio {identified.rmse_total / reference.rmse_total:.3f}")
     return {"identified": identified, "reference": reference, "validation": result.validation[0][1],
-            "agreement": agreement}
+            "agreement": agreement, "delay": extra["delay"]}
 
 
 def _check_same_processing(out: dict) -> None:
