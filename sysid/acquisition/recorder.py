@@ -51,6 +51,7 @@ class RecordSummary:
         seed: noise seed. truth_seed: truth seed.
         limit_violations: one line per joint whose measured motion left its limits
             (:func:`sysid.model.motion_limits.motion_violations`); empty for a good run.
+        faults: the simulated sensor faults in words (current lag, coloured noise); empty for none.
     """
 
     path: Path
@@ -65,6 +66,7 @@ class RecordSummary:
     seed: int
     truth_seed: int
     limit_violations: tuple[str, ...] = ()
+    faults: str = ""
 
     def __post_init__(self) -> None:
         if self.n_samples < 1 or not self.rate > 0:
@@ -93,6 +95,7 @@ class RecordSummary:
             "torque_noise_floor_Nm": dict(zip(self.joints, self.torque_noise_floor.tolist())),
             "limit_violations": list(self.limit_violations),
             "within_limits": not self.limit_violations,
+            "faults": self.faults,
         }
 
     def text(self) -> str:
@@ -106,6 +109,8 @@ class RecordSummary:
             "torque noise floor N·K·σ [N·m]: "
             + ", ".join(f"{j} {v:.3f}" for j, v in zip(self.joints, self.torque_noise_floor)),
         ]
+        if self.faults:
+            lines.append(f"simulated faults: {self.faults}")
         if self.limit_violations:
             lines.append("outside the limits: " + "; ".join(self.limit_violations))
         sat = self.saturated_fraction
@@ -216,4 +221,17 @@ def record_sim(
         torque_noise_floor=plant.config.sensors.torque_noise_floor(plant.torque_per_amp),
         seed=settings.seed, truth_seed=settings.truth_seed,
         limit_violations=tuple(motion_violations(robot.joints, robot.limits, q_min, q_max, speed)),
+        faults=_faults(plant),
     )
+
+
+def _faults(plant) -> str:
+    """The plant's simulated sensor faults in words ("" for none)."""
+    sensors, out = plant.config.sensors, []
+    if sensors.current_lag_s > 0:
+        cutoff, delay = 1 / (2 * math.pi * sensors.current_lag_s), sensors.current_lag_delay(plant.dt)
+        out.append(f"current lag time constant {1e3 * sensors.current_lag_s:g} ms (cut-off {cutoff:.3g} Hz, delay "
+                   f"{1e3 * delay:.3f} ms)")
+    if sensors.noise_color > 0:
+        out.append(f"AR(1) current noise, coefficient {sensors.noise_color:g} per driver tick")
+    return "; ".join(out)

@@ -60,6 +60,7 @@ def test_json_summary_and_options(tmp_path, capsys, traj):
     assert rc == 0
     summary = json.loads(stdout)
     assert summary["n_samples"] == 4001 and summary["rate_hz"] == 1000.0 and summary["seed"] == 5
+    assert "current lag time constant 2 ms" in summary["faults"] and "AR(1)" in summary["faults"]
     ds = read_dataset(out)
     assert ds.metadata["noise"]["current_noise_std_A"] == 0.02
     noise = ds.metadata["noise"]  # the simulated faults, as recorded
