@@ -306,7 +306,7 @@ def option_values(draw) -> list[str]:
         return ["demo", "--quick", f"{opt}={value}"]
     if command == "fit":
         opt = draw(st.sampled_from(["--bounds", "--solver", "--weighting", "--consistency", "--friction", "--cutoff",
-                                    "--decimate", "--regularization", "--workers", "--velocity"]))
+                                    "--decimate", "--regularization", "--workers", "--velocity", "--delay"]))
         return ["fit", "ever6", "missing.mcap", f"{opt}={draw(NUMBER_TEXT)}"]
     return ["inspect", "ever6", f"--friction={draw(st.sampled_from(['viscous', 'x', '', 'coulomb,,', 'armature']))}",
             f"--joints={draw(st.sampled_from(['all', '', 'r_joint1', 'r_joint1,r_joint1', ',']))}"]
