@@ -38,7 +38,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from sysid.errors import InputError
-from sysid.estimation.cv_subset import segment_parts
+from sysid.estimation.cv_subset import SCORE_SAMPLES, file_budgets, plan_segments, segment_parts
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import TIE_TOLERANCE, cv_scores
 from sysid.regressor.regressor import Regressor
@@ -168,6 +168,17 @@ def _fold_list(parts_by_file: list[list]) -> list:
     return list(parts_by_file[0])
 
 
+def _plans(files: list[Path], stores: list, passes: Passes, cutoff: float | None) -> list:
+    """The scoring subset when no cut-off or prior was chosen (:mod:`sysid.estimation.cv_subset`, as
+    :func:`sysid.estimation.option_choice.choose_options` plans it for one cut-off): per file None
+    (scored whole) or its spread segments."""
+    specs = [passes.spec(path, cutoff) for path in files]
+    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(specs, files)]
+    shares = file_budgets([store.n_samples - 2 * trim for store, trim in zip(stores, trims)], SCORE_SAMPLES)
+    return [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
+            for share, store, trim, spec in zip(shares, stores, trims, specs)]
+
+
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
                  cutoff: float | None, prior: float, selection: dict, workers: int = 1,
                  score_without: float | None = None) -> DelayChoice:
@@ -186,7 +197,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
     from sysid.threads import fork_map
 
     common_trim = selection.get("common_trim_s")
-    plans = selection.get("segments") or [None] * len(files)
+    plans = selection["segments"] if "segments" in selection else _plans(files, stores, passes, cutoff)
     options = replace(settings.options, prior=prior, weighting="none")
     n_folds = 0
 

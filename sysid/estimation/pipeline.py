@@ -90,7 +90,7 @@ class FitSettings:
     def __post_init__(self) -> None:
         from sysid.estimation.delay_choice import parse_delay
 
-        parse_delay(self.delay)  # raises the one-line --delay error
+        object.__setattr__(self, "delay", parse_delay(self.delay))  # "auto", "off" or seconds; else one line
         if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
             raise InputError(f"--cutoff must be auto or a frequency in Hz, got {self.cutoff_hz!r}")
         if isinstance(self.prior, str) and self.prior != "auto":
@@ -238,13 +238,14 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     bounds = _bounds(regressor, settings.bounds)
     base = regressor.base
     stats = [LogStats(str(path)) for path in train_files]
-    chooses = (settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
-               or settings.delay == "auto")
-    if chooses:  # each file decoded once; every later pass reads the decoded samples back
+    chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+    if chooses or settings.delay == "auto":  # each file decoded once; every later pass reads the decoded samples back
         stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
-        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
     else:
         stores = [None] * len(train_files)
+    if chooses:
+        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
+    else:
         fixed = float(settings.prior)  # type: ignore[arg-type]
         choice = Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
                                        "reason": "cut-off and prior given"}, {}, False, [])
@@ -277,7 +278,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     # --- end of the delay
     # the fit: one pass over each whole file with the chosen options, the pass a fit given those
     # options makes (same preprocessing, trim and windows: the same samples and sums)
-    fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if chooses else stat)
+    fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
               for path, store, stat in zip(train_files, stores, stats)]
     diagnostics = diagnose(stats, robot, regressor.friction)
 

@@ -110,6 +110,7 @@ def test_auto_delay_is_found_and_kept(ever6, delayed_log):
     assert record["how"] == "auto" and abs(record["delay_s"] - DELAY) < 2e-4, record
     assert record["score_with_rmse_Nm"] < record["score_without_rmse_Nm"] * (1 - record["tie_tolerance"])
     assert extra["preprocessing"]["delay_s"] == record["delay_s"] and extra["selection"]["delay"] == record
+    assert extra["selection"]["reason"] == "cut-off and prior given"  # only the delay was chosen
     # train RMSE² = noise² + what 46 parameters fit of it; 3 % above the noise leaves model error below 0.25·noise
     assert result.train.rmse_total < 1.03 * NOISE
     given, extra_given = identify(ever6, [delayed_log], [], FitSettings(
