@@ -22,6 +22,14 @@ logs (one sensor chain) by maximising the cross-validated fit:
 Assumptions: one constant delay for every joint and every training and validation log, the
 torque channel lagging (d > 0) or leading (d < 0) positions and velocities alike.
 
+What the estimate includes: every lag between the torque and the kinematics the fit sees, not only
+the sensor's. Measured on simulated ever6 without a current lag: at 1 kHz logging the best delay
+is −0.6 ms (the drives hold the torque over each 1 ms tick, so the motion follows the sampled
+torque half a tick late), kept out by the tie tolerance; at 100 Hz logging with a 10 kHz driver it
+is +0.65 ms (model error of the 100 Hz processing near velocity reversals that a delay partly
+absorbs; kept, 0.3 % better). With a 2 ms lag (0 Hz group delay 2.04 ms) the default simulation
+(1 kHz driver, 100 Hz log) gives 2.06 ms and a 1 kHz log 1.53 ms: the lag's delay plus those offsets.
+
 Why ``off`` is the default (measured with ``python -m tests.delay_table``): on ever6 without a
 lag ``auto`` keeps no delay and the validation RMSE is unchanged (0.0850 N·m, 1.01× the noise
 floor), but the search's passes make the default fit of the bench's 60 s, 1 kHz log 1.22×
