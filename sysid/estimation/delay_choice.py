@@ -26,8 +26,8 @@ What the estimate includes: every lag between the torque and the kinematics the 
 the sensor's. Measured on simulated ever6 without a current lag: at 1 kHz logging the best delay
 is −0.6 ms (the drives hold the torque over each 1 ms tick, so the motion follows the sampled
 torque half a tick late), kept out by the tie tolerance; at 100 Hz logging with a 10 kHz driver it
-is +0.65 ms (model error of the 100 Hz processing near velocity reversals that a delay partly
-absorbs; kept, 0.3 % better). With a 2 ms lag (0 Hz group delay 2.04 ms) the default simulation
+is +0.65 ms (kept, 0.3 % better: not a delay of the data but model error of the 100 Hz
+processing that a delay partly absorbs, likely the velocity reversals 100 Hz samples do not resolve). With a 2 ms lag (0 Hz group delay 2.04 ms) the default simulation
 (1 kHz driver, 100 Hz log) gives 2.06 ms and a 1 kHz log 1.53 ms: the lag's delay plus those offsets.
 
 Why ``off`` is the default (measured with ``python -m tests.delay_table``): on ever6 without a
