@@ -46,8 +46,8 @@ def fit(
                                              "1 kHz).")] = "auto",
     delay: Annotated[str, typer.Option(help="Delay of the torque (current) channel behind the kinematics: off "
                                            "(none, the default), auto (one delay for the logs, searched to ±20 ms "
-                                           "and kept when it improves the cross-validated fit; costs about a "
-                                           "fifth more time) or seconds, e.g. 0.002.")] = "off",
+                                           "and kept when it improves the cross-validated fit; 3 to 6 more "
+                                           "scoring passes) or seconds, e.g. 0.002.")] = "off",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[Literal["differentiate", "measured"] | None, typer.Option(help="differentiate (from position, default) or measured.")] = None,
     torque_filter: Annotated[Literal["parallel", "direct", "none"] | None, typer.Option(

@@ -47,9 +47,10 @@ def record_lagged(folder: Path, lag_ms: float, color: float) -> tuple[Path, Path
     return out[0], out[1]
 
 
-def fit_and_truth(train: Path, val: Path, delay: str, folder: Path) -> dict:
-    """The default fit with ``--delay delay``: its validation RMSE, the truth's on the same processed
-    samples (the fit's cut-off and delay), the delay found and the noise floor [N·m]."""
+def fit_and_truth(train: Path, val: Path, delay: str, folder: Path, extra: tuple[str, ...] = ()) -> dict:
+    """The default fit with ``--delay delay`` (and the ``sysid fit`` options ``extra``, e.g. another
+    method's): its validation RMSE, the truth's on the same processed samples (the fit's cut-off
+    and delay), the delay found and the noise floor [N·m]."""
     from sysid.dataset import read_dataset
     from sysid.estimation import dataset_normal_equations, uniform_dt
     from sysid.estimation.fit import metrics_of
@@ -59,10 +60,10 @@ def fit_and_truth(train: Path, val: Path, delay: str, folder: Path) -> dict:
     import contextlib
     import io
 
-    out = folder / f"params_{train.stem}_{delay}.json"
+    out = folder / f"params_{train.stem}_{delay}{'_'.join(('',) + extra).replace('-', '')}.json"
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(["fit", "ever6", str(train), "--validate", str(val), "-o", str(out), "--delay", delay, "-q",
-                     "--json"]) == 0
+                     "--json", *extra]) == 0
     params = json.loads(out.read_text())
     fit = params["fit"]
     ds = read_dataset(val)
@@ -180,21 +181,35 @@ def cost(repeats: int = 3) -> dict:  # pragma: no cover - a script
 
     robot = load_robot(DEMO_ROBOT, joints=[])  # the bench's robot, all joints (sysid.bench.suite)
     times: dict[str, list[float]] = {"off": [], "auto": []}
+    cpu: dict[str, list[float]] = {"off": [], "auto": []}  # this process's and its forked workers' CPU [s]
     with tempfile.TemporaryDirectory() as tmp:
         path = write_synthetic_log(robot, SyntheticLog(60.0, 1000.0, seed=1), Path(tmp) / "fit.mcap")
         for _ in range(repeats):
             for delay in ("off", "auto"):
-                start = time.perf_counter()
+                start, used = time.perf_counter(), _cpu()
                 summary = run_fit(robot, [path], [], FitSettings(workers=usable_cores(), delay=delay),
                                   Path(tmp) / f"p_{delay}.json", progress=False)
                 times[delay].append(time.perf_counter() - start)
+                cpu[delay].append(_cpu() - used)
                 if _ == 0:
+                    tried = summary["delay"].get("scores_rmse_Nm", {})
                     print(f"  {delay}: delay {1e3 * summary['delay']['delay_s']:.3f} ms, train RMSE "
-                          f"{summary['rmse_total']:.5f} N·m", flush=True)
+                          f"{summary['rmse_total']:.5f} N·m" + (f", delays scored {len(tried)}" if tried else ""),
+                          flush=True)
     best = {k: min(v) for k, v in times.items()}
+    used = {k: min(v) for k, v in cpu.items()}
     print(f"{robot.name} 60 s at 1 kHz, default fit: --delay off {best['off']:.2f} s, auto {best['auto']:.2f} s "
-          f"(ratio {best['auto'] / best['off']:.2f}; min of {repeats}, interleaved)")
-    return best
+          f"(ratio {best['auto'] / best['off']:.2f}; min of {repeats}, interleaved); CPU {used['off']:.2f} s against "
+          f"{used['auto']:.2f} s (ratio {used['auto'] / used['off']:.2f})")
+    return {**best, "cpu_off": used["off"], "cpu_auto": used["auto"]}
+
+
+def _cpu() -> float:
+    """User + system CPU time [s] of this process and its waited-for children (the forked workers)."""
+    import resource
+
+    return sum(resource.getrusage(who).ru_utime + resource.getrusage(who).ru_stime
+               for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -32,10 +32,12 @@ processing that a delay partly absorbs, likely the velocity reversals 100 Hz sam
 
 Why ``off`` is the default (measured with ``python -m tests.delay_table``): on ever6 without a
 lag ``auto`` keeps no delay and the validation RMSE is unchanged (0.0850 N·m, 1.01× the noise
-floor), but the search's passes make the default fit of the bench's 60 s, 1 kHz log 1.22×
-slower (8.4 → 10.3 s on a loaded 2-core machine), more than the whole-job bar leaves. With a
-2 ms current lag ``auto`` finds 2.06–2.09 ms (the lag's delay: 2.04 ms) and reaches the true
-parameters' held-out error.
+floor), but the search adds 3 to 6 passes over the scoring subset (the bracket's two in parallel)
+to the cut-off choice's 8: on the bench's 60 s, 1 kHz log the default fit took 0.89–1.41× as long
+with ``auto`` (minimum of 3 interleaved runs each, three runs on a 2-core machine at load average
+4, too noisy to say more), about +10–20 % from the pass count, where the whole-job bar leaves
+none. With a 2 ms current lag ``auto`` finds 2.06–2.09 ms (the lag's delay: 2.04 ms) and reaches
+the true parameters' held-out error.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.benchmark
 
 def test_auto_delay_costs_at_most_half_a_default_fit():
     best = cost(repeats=2)
-    # measured 1.22 (ever6, 60 s at 1 kHz): the bracket's two passes in parallel, then up to 4 refinements
+    # measured 0.89-1.41 (ever6, 60 s at 1 kHz, a 2-core machine at load average 4): 3 more scoring passes here
     assert best["auto"] <= 1.5 * best["off"]
 
 
