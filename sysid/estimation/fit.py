@@ -35,7 +35,7 @@ MAX_PRIOR = 1e12
 
 __all__ = ["MAX_PRIOR", "FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix",
            "qp_estimate",
-           "qp_estimates"]
+           "qp_estimates", "n_links_of"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,10 @@ class FitOptions:
         prior: weight of the prior toward nominal on every parameter that has one (see the
             module docstring; 0: none). ``sysid fit --prior auto`` chooses it by
             cross-validation (:mod:`sysid.estimation.select`) and passes the number here.
+        prior_metric: ``"euclidean"`` (the diagonal prior of the module docstring) or
+            ``"entropic"``: the links' log-det divergence from their nominal pseudo-inertia
+            (:mod:`sysid.estimation.entropic`, weight ``prior`` × the same λ scale), the Euclidean
+            prior on friction and armature only; its fit is consistent without the LMI step.
     """
 
     solver: str = "qpoases"
@@ -60,8 +64,11 @@ class FitOptions:
     consistency: str = "none"
     regularization: float = 1e-6
     prior: float = 0.0
+    prior_metric: str = "euclidean"
 
     def __post_init__(self) -> None:
+        if self.prior_metric not in ("euclidean", "entropic"):
+            raise InputError(f"--prior-metric must be euclidean or entropic, got {self.prior_metric!r}")
         if self.weighting not in ("none", "wls"):
             raise InputError(f"--weighting must be none or wls, got {self.weighting!r}")
         if self.consistency not in ("none", "lmi"):
@@ -227,6 +234,9 @@ def _problem(ne, weights, nominal, bounds, options, scale, proj) -> tuple[QPProb
     lam = options.regularization * float(np.max(np.diag(a_s))) if options.regularization > 0 else 0.0
     reg = lam * proj / np.outer(scale, scale)  # back to φ coordinates
     prior, _ = prior_matrix(ne.names, nominal, a, options.prior)
+    if options.prior_metric == "entropic":  # the links' prior is the divergence (solve_entropic), not this
+        n_in = 10 * n_links_of(ne.names)
+        prior[:n_in, :n_in] = 0.0
     h = a + reg + prior
     g = -(b + (reg + prior) @ nominal)
     return QPProblem(h, g, bounds.lower.copy(), bounds.upper.copy(), scale), lam
@@ -234,7 +244,18 @@ def _problem(ne, weights, nominal, bounds, options, scale, proj) -> tuple[QPProb
 
 def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
     problem, lam = _problem(ne, weights, nominal, bounds, options, scale, proj)
+    if options.prior_metric == "entropic" and options.prior > 0:
+        # --- entropic prior: Newton's method on the smooth objective (sysid.estimation.entropic) ---
+        from sysid.estimation.entropic import entropic_solution
+
+        weight = options.prior * prior_matrix(ne.names, nominal, ne.weighted(weights)[0], 1.0)[1]
+        return problem, entropic_solution(problem, nominal, n_links_of(ne.names), weight), lam
     return problem, solve_verified(problem, options.solver), lam
+
+
+def n_links_of(names: tuple[str, ...]) -> int:
+    """The number of links of a parameter vector: its leading ``link.m`` ... blocks of ten."""
+    return sum(1 for n in names if n.rsplit(".", 1)[-1] == "m")
 
 
 def _consistent(problem, bounds, links, start, scale, phi_qp, qp_consistency):
@@ -265,6 +286,8 @@ def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, optio
     scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
     problem, _ = _problem(ne, np.ones(len(ne.joints)), nominal, bounds, options, scale, proj)  # rows: n, or 1 pooled
+    if options.prior_metric == "entropic" and options.prior > 0:
+        return _solve(ne, np.ones(len(ne.joints)), base, nominal, bounds, options, scale, proj)[1].x
     return solve_inside_bounds(problem, options.solver)
 
 

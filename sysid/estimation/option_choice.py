@@ -68,7 +68,9 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     candidates, common_trim = _candidates(settings, passes, files, stores)
     auto_cutoff = bool(candidates)  # too short to compare cut-offs: the rate's fixed default (params.json says so)
     fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
-    cv_options = replace(settings.options, prior=fixed_prior, weighting="none")
+    # scored with the Euclidean prior (one eigen-decomposition per fold for every weight); the entropic
+    # prior's weight is chosen after, at the chosen cut-off (sysid.estimation.evidence)
+    cv_options = replace(settings.options, prior=fixed_prior, weighting="none", prior_metric="euclidean")
     priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
     cutoffs = candidates or (None,)
     pairs = [(c, w) for c in cutoffs for w in priors]

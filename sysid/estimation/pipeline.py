@@ -313,6 +313,13 @@ def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bo
     for part in flat[1:]:
         total = total + part
     total = view(total)
+    if settings.options.prior_metric == "entropic" and settings.prior == "auto":
+        # --- the entropic prior's weight: by evidence on the whole training sums at the chosen cut-off ---
+        from sysid.estimation.evidence import evidence_weight
+
+        prior, record = evidence_weight(regressor, total, bounds, settings.options, base)
+        selection = {**selection, "prior": prior, "prior_metric": "entropic", "prior_rule": record}
+        scoring = False  # the cross-validated weights were Euclidean ones: none is a fallback for this one
     # a prior the user left to cross-validation whose fit fails (the LMI step runs out of
     # iterations: met on the Kinova current logs at 12 Hz without a prior) falls back to the
     # next-best weights at the same cut-off, said in a named warning; a given prior fails as asked
