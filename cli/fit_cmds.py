@@ -30,6 +30,11 @@ def fit(
                                              "(30%) or a YAML/JSON bounds file.")] = "none",
     prior: Annotated[str, typer.Option(help="Prior toward the nominal model: auto (weight by cross-validation on "
                                             "the training data), 0 (none) or a weight.")] = "auto",
+    prior_metric: Annotated[Literal["euclidean", "entropic"], typer.Option(
+        "--prior-metric", help="Distance of the prior: euclidean (per parameter, one scale per kind) or entropic "
+                               "(each link's log-det divergence from its nominal pseudo-inertia: frame-invariant, "
+                               "physically consistent without the LMI step; --prior auto then chooses its weight by "
+                               "evidence).")] = "euclidean",
     solver: Annotated[Literal["qpoases", "osqp", "proxqp", "daqp", "highs"], typer.Option(help="QP solver.")] = "qpoases",
     weighting: Annotated[Literal["none", "wls"], typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
     consistency: Annotated[Literal["lmi", "none"], typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
@@ -120,7 +125,8 @@ def fit(
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
-        options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
+        options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization,
+                           prior_metric=prior_metric),
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,

@@ -1,0 +1,118 @@
+"""Kinova Gen3 real logs: the Euclidean and the entropic prior compared (``python -m tests.kinova_priors
+sensor|current`` prints the table; the logs of ``shared/real/kinova_gen3``, see tests/kinova.py).
+
+Every number is the held-out relative torque error of tests/kinova_grid.py (the two validation
+runs, which no choice sees). Per cut-off:
+
+- each prior metric at each weight of a fixed list (consistency: LMI for the Euclidean fit, as the
+  defaults; none needed for the entropic one), with its leave-one-file-out score on the training
+  files (the rule ``--prior auto`` uses for the Euclidean weight);
+- the entropic weight chosen by evidence (:mod:`sysid.estimation.evidence`) and by that
+  cross-validation;
+- the comparison of Lee et al. at equal training error: the entropic weight whose training
+  least-squares cost equals that of the Euclidean fit at the cross-validated Euclidean weight
+  (the training cost rises monotonically with the weight: bisection on log w), so the held-out
+  difference comes from the prior's shape alone.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from tests.kinova_grid import VALIDATION_TRIM_S, _normal_equations, _relative, _sum, setup
+
+__all__ = ["WEIGHTS", "compare"]
+
+WEIGHTS = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
+CUTOFFS = (8.0, 12.0, 20.0, 40.0)
+
+
+def _fit(reg, ne, bounds, metric: str, weight: float):
+    from sysid.estimation import FitOptions, fit_normal_equations
+
+    consistency = "lmi" if metric == "euclidean" else "none"
+    return fit_normal_equations(reg, ne, bounds, FitOptions(consistency=consistency, prior=weight,
+                                                            prior_metric=metric), base=reg.base).phi
+
+
+def _cv(reg, parts, bounds, metric, weight) -> float:
+    """Leave-one-file-out relative error on the training files."""
+    errs = []
+    for k, held in enumerate(parts):
+        rest = _sum([p for i, p in enumerate(parts) if i != k])
+        errs.append(_relative([held], _fit(reg, rest, bounds, metric, weight)))
+    return float(np.mean(errs))
+
+
+def _equal_training_weight(reg, ne, bounds, target_ssr: float) -> float:
+    """The entropic weight whose training cost equals ``target_ssr`` (bisection on log w)."""
+    lo, hi = -8.0, 4.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        ssr = float(np.sum(ne.ssr(_fit(reg, ne, bounds, "entropic", 10.0 ** mid))))
+        lo, hi = (mid, hi) if ssr < target_ssr else (lo, mid)
+    return 10.0 ** lo
+
+
+def compare(kind: str, say=print) -> list[dict]:
+    """Rows of {cutoff, metric, weight, rule, cv, heldout, train_ssr} for ``kind`` = sensor or current."""
+    from sysid.errors import SysidError
+    from sysid.estimation import FitOptions
+    from sysid.estimation.evidence import evidence_weight
+    from sysid.estimation.pipeline import _bounds
+    from sysid.regressor.friction import DEFAULT_TERMS, FrictionModel
+    from sysid.regressor.regressor import Regressor
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        robot, train, validate = setup(kind, Path(tmp))
+        reg = Regressor(robot, FrictionModel.uniform(robot.joints, DEFAULT_TERMS))
+        bounds = _bounds(reg, "none")
+        for cutoff in CUTOFFS:
+            try:
+                parts = _normal_equations(reg, train, cutoff)
+            except SysidError as exc:
+                say(f"{cutoff:g} Hz: {exc}")
+                continue
+            tr, va = _sum(parts), _normal_equations(reg, validate, cutoff, VALIDATION_TRIM_S)
+
+            def row(metric, weight, rule, cv=math.nan):
+                try:
+                    phi = _fit(reg, tr, bounds, metric, weight)
+                    r = {"cutoff": cutoff, "metric": metric, "weight": weight, "rule": rule, "cv": cv,
+                         "heldout": _relative(va, phi), "train_ssr": float(np.sum(tr.ssr(phi)))}
+                except SysidError as exc:
+                    r = {"cutoff": cutoff, "metric": metric, "weight": weight, "rule": rule, "cv": cv,
+                         "heldout": math.inf, "train_ssr": math.inf, "failed": str(exc)[:80]}
+                rows.append(r)
+                say(f"{cutoff:5g} Hz {metric:9} w {weight:10.3g} {rule:14} cv {100 * cv:6.2f} %  held-out "
+                    f"{100 * r['heldout']:6.2f} %")
+                return r
+
+            cvs = {}
+            for metric in ("euclidean", "entropic"):
+                for w in WEIGHTS:
+                    try:
+                        cvs[metric, w] = _cv(reg, parts, bounds, metric, w)
+                    except SysidError:
+                        cvs[metric, w] = math.inf
+                    row(metric, w, "fixed", cvs[metric, w])
+            for metric in ("euclidean", "entropic"):
+                best = min(WEIGHTS, key=lambda w: cvs[metric, w])
+                row(metric, best, "cv", cvs[metric, best])
+            w_ev, _ = evidence_weight(reg, tr, bounds, FitOptions(), reg.base)
+            row("entropic", w_ev, "evidence")
+            best_e = min(WEIGHTS, key=lambda w: cvs["euclidean", w])
+            target = float(np.sum(tr.ssr(_fit(reg, tr, bounds, "euclidean", best_e))))
+            row("entropic", _equal_training_weight(reg, tr, bounds, target), "equal-train")
+    return rows
+
+
+if __name__ == "__main__":  # pragma: no cover - a script
+    compare(sys.argv[1] if len(sys.argv) > 1 else "sensor", lambda line: print(line, flush=True))
