@@ -189,8 +189,10 @@ def solve_entropic(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.nd
     t = 1.0 / w  # first the links' log det and the bounds' barrier share one weight, both falling
     steps, last = 0, None
     while steps < _MAX_TOTAL:
+        # the rounding floor of t·f: Newton's decrement cannot be resolved below ~1e-12 of it
+        stall = max(_STALLED, 1e-12 * t * (1.0 + abs(f0)))
         found, used = _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs,
-                              min(_MAX_INNER, _MAX_TOTAL - steps))
+                              min(_MAX_INNER, _MAX_TOTAL - steps), stall)
         steps += used
         if found is None:
             if last is not None and last[1] == weight and m / last[0] <= _ACCEPTABLE_RTOL * (1.0 + abs(f0)):
@@ -209,7 +211,7 @@ def solve_entropic(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.nd
                       "use --prior-metric euclidean or give a larger --prior")
 
 
-def _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs, budget):
+def _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs, budget, stall=_STALLED):
     """Damped Newton's method on ``t·(½yᵀHy + gᵀy + w·D) − Σ log(slacks)`` from y: (the centred point or None, steps)."""
     previous = math.inf
     n_in = 10 * n_links
@@ -234,7 +236,7 @@ def _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs, bu
         decrement = float(-grad @ step)
         if not np.isfinite(decrement):
             return None, used
-        if decrement <= _CENTRED or (decrement <= _STALLED and decrement > 0.5 * previous):
+        if decrement <= _CENTRED or (decrement <= stall and decrement > 0.5 * previous):
             return y, used
         previous = decrement
         slope, curve = float(step @ (hs @ y + gs)), float(step @ hs @ step)
@@ -256,7 +258,7 @@ def _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs, bu
                         break
             alpha *= 0.5
         if alpha < 1e-12:
-            return (y if decrement <= _STALLED else None), used
+            return (y if decrement <= stall else None), used
         y = y + alpha * step
     return None, budget
 
