@@ -6,8 +6,9 @@ runs, which no choice sees). Per cut-off:
 
 - each prior metric at each weight of a fixed list (consistency: LMI for the Euclidean fit, as the
   defaults; none needed for the entropic one), with its leave-one-file-out score on the training
-  files (the rule ``--prior auto`` uses for the Euclidean weight);
-- the entropic weight chosen by evidence (:mod:`sysid.estimation.evidence`) and by that
+  files (the rule ``--prior auto`` uses for the Euclidean weight), and of each of
+  :data:`BLOCKS_PER_FILE` time blocks per file (``cv-blocks``: more, shorter folds);
+- the entropic weight chosen by evidence (:mod:`sysid.estimation.evidence`) and by either
   cross-validation;
 - the comparison of Lee et al. at equal training error: the entropic weight whose training
   least-squares cost equals that of the Euclidean fit at the cross-validated Euclidean weight
@@ -31,6 +32,8 @@ __all__ = ["WEIGHTS", "compare"]
 
 WEIGHTS = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
 CUTOFFS = (8.0, 12.0, 20.0, 40.0)
+#: Time blocks per training file for the leave-one-block-out rule (more folds than the files alone).
+BLOCKS_PER_FILE = 3
 
 
 def _fit(reg, ne, bounds, metric: str, weight: float):
@@ -50,12 +53,36 @@ def _cv(reg, parts, bounds, metric, weight) -> float:
     return float(np.mean(errs))
 
 
+def _blocks(reg, files, cutoff, per_file: int = BLOCKS_PER_FILE) -> list:
+    """Each training file's normal equations cut into ``per_file`` contiguous time blocks (all files' blocks)."""
+    from sysid.dataset import read_dataset
+    from sysid.estimation import dataset_normal_equations, uniform_dt
+    from sysid.estimation.pipeline import FitSettings
+
+    out = []
+    for path, whole in zip(files, _normal_equations(reg, files, cutoff)):
+        ds = read_dataset(path)
+        dt = uniform_dt(ds.t, str(path))
+        parts: list = []
+        spec = FitSettings(cutoff_hz=cutoff).preprocessing(dt)
+        dataset_normal_equations(reg, ds, spec, dt, parts=parts,
+                                 part_size=-(-whole.n_samples // per_file) * spec.decimate)  # in raw samples
+        out.extend(parts)
+    return out
+
+
 def _equal_training_weight(reg, ne, bounds, target_ssr: float) -> float:
     """The entropic weight whose training cost equals ``target_ssr`` (bisection on log w)."""
-    lo, hi = -8.0, 4.0
+    from sysid.errors import SysidError
+
+    lo, hi = -8.0, 3.0
     for _ in range(30):
         mid = 0.5 * (lo + hi)
-        ssr = float(np.sum(ne.ssr(_fit(reg, ne, bounds, "entropic", 10.0 ** mid))))
+        try:
+            ssr = float(np.sum(ne.ssr(_fit(reg, ne, bounds, "entropic", 10.0 ** mid))))
+        except SysidError:  # a weight whose fit fails: treated as too far from the target, on the side of hi
+            hi = mid
+            continue
         lo, hi = (mid, hi) if ssr < target_ssr else (lo, mid)
     return 10.0 ** lo
 
@@ -106,6 +133,16 @@ def compare(kind: str, say=print) -> list[dict]:
             for metric in ("euclidean", "entropic"):
                 best = min(WEIGHTS, key=lambda w: cvs[metric, w])
                 row(metric, best, "cv", cvs[metric, best])
+            blocks = _blocks(reg, train, cutoff)
+            for metric in ("euclidean", "entropic"):
+                scores = {}
+                for w in WEIGHTS:
+                    try:
+                        scores[w] = _cv(reg, blocks, bounds, metric, w)
+                    except SysidError:
+                        scores[w] = math.inf
+                best = min(WEIGHTS, key=lambda w: scores[w])
+                row(metric, best, "cv-blocks", scores[best])
             w_ev, _ = evidence_weight(reg, tr, bounds, FitOptions(), reg.base)
             row("entropic", w_ev, "evidence")
             best_e = min(WEIGHTS, key=lambda w: cvs["euclidean", w])

@@ -38,7 +38,8 @@ from sysid.errors import SolverError
 from sysid.estimation.consistency import nearest_consistent
 from sysid.model.physical import pseudo_inertia
 
-__all__ = ["NOMINAL_FLOOR", "consistent_nominal", "divergence", "divergence_terms", "entropic_solution", "solve_entropic"]
+__all__ = ["NOMINAL_FLOOR", "consistent_nominal", "divergence", "divergence_terms", "entropic_record",
+           "entropic_solution", "n_links_of", "projection_warning", "solve_entropic"]
 
 #: A nominal link whose pseudo-inertia has an eigenvalue below this fraction of its largest
 #: second-moment eigenvalue (the three smallest of P: kg·m², against the mass in kg) is raised to
@@ -60,6 +61,11 @@ _MU, _MU_BOUNDS, GAP_RTOL, _ACCEPTABLE_RTOL = 10.0, 50.0, 1e-13, 1e-10
 #: The path's first weight of the divergence, relative to the mean diagonal of the scaled data
 #: Hessian: there the prior outweighs the data and the nominal is close to the answer.
 _START_WEIGHT = 1e2
+
+
+def n_links_of(names: tuple[str, ...]) -> int:
+    """The number of links of a parameter vector: its leading ``link.m`` ... blocks of ten."""
+    return sum(1 for n in names if n.rsplit(".", 1)[-1] == "m")
 
 
 def _cholesky_logdet(p: np.ndarray) -> np.ndarray | None:
@@ -291,3 +297,24 @@ def entropic_solution(problem, nominal: np.ndarray, n_links: int, weight: float)
     kkt = float(np.max(np.abs(grad + lam), initial=0.0) / max(1.0, float(np.max(np.abs(problem.g * s), initial=0.0))))
     objective = float(0.5 * x @ problem.H @ x + problem.g @ x + weight * value)
     return QPSolution(x, lam / s, "entropic-newton", "certified barrier gap", kkt, 0.0, objective)
+
+
+def entropic_record(phi: np.ndarray, nominal: np.ndarray, n_links: int) -> dict:
+    """The entropic prior's part of params.json: each link's divergence from its (consistent) nominal."""
+    centre, projected = consistent_nominal(nominal, n_links)
+    per_link = [divergence(phi[10 * k:10 * k + 10], centre[10 * k:10 * k + 10], 1) for k in range(n_links)]
+    return {"divergence": float(sum(per_link)), "divergence_per_link": per_link,
+            "nominal_projected_links": projected,
+            "meaning_entropic": "links: lambda x (-log det P + log det P0 + tr(P0^-1 P) - 4) per link, P its "
+                                "pseudo-inertia, P0 the nominal's (inconsistent nominal links projected); friction "
+                                "and armature: the Euclidean prior (move_sigma)"}
+
+
+def projection_warning(bad_links) -> str:
+    """The fit's warning when the entropic prior's centre had to be projected (``bad_links``:
+    :class:`sysid.model.physical.LinkConsistency` of the inconsistent nominal links)."""
+    return ("prior-inconsistent: nominal inertias of " + ", ".join(
+        f"{c.link} (pseudo-inertia eigenvalue {c.min_eigenvalue:.3g})" for c in bad_links)
+        + f" are not physically consistent; the entropic prior is centred on their nearest consistent "
+          f"pseudo-inertia (eigenvalues raised to {NOMINAL_FLOOR:g} of the largest second moment; fix the URDF "
+          "to trust it as a prior)")

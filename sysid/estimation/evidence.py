@@ -33,8 +33,8 @@ import numpy as np
 
 from sysid.errors import SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
-from sysid.estimation.entropic import consistent_nominal, divergence_terms
-from sysid.estimation.fit import MAX_PRIOR, FitOptions, n_links_of, prior_matrix, qp_estimate
+from sysid.estimation.entropic import consistent_nominal, divergence_terms, n_links_of
+from sysid.estimation.fit import MAX_PRIOR, FitOptions, prior_matrix, qp_estimate
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor

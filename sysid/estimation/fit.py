@@ -21,6 +21,7 @@ from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.poor_fit import noise_floor_estimate, poor_fit_warnings
 from sysid.estimation.consistency import solve_lmi
+from sysid.estimation.entropic import entropic_record, entropic_solution, n_links_of, projection_warning
 from sysid.estimation.prior_path import solve_prior_path
 from sysid.estimation.qp import QPProblem, QPSolution, active_bounds, solve_inside_bounds, solve_verified
 from sysid.median import median
@@ -35,7 +36,7 @@ MAX_PRIOR = 1e12
 
 __all__ = ["MAX_PRIOR", "FitOptions", "FitResult", "Metrics", "fit_normal_equations", "metrics_of", "prior_matrix",
            "qp_estimate",
-           "qp_estimates", "n_links_of"]
+           "qp_estimates"]
 
 
 @dataclass(frozen=True)
@@ -246,16 +247,9 @@ def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
     problem, lam = _problem(ne, weights, nominal, bounds, options, scale, proj)
     if options.prior_metric == "entropic" and options.prior > 0:
         # --- entropic prior: Newton's method on the smooth objective (sysid.estimation.entropic) ---
-        from sysid.estimation.entropic import entropic_solution
-
         weight = options.prior * prior_matrix(ne.names, nominal, ne.weighted(weights)[0], 1.0)[1]
         return problem, entropic_solution(problem, nominal, n_links_of(ne.names), weight), lam
     return problem, solve_verified(problem, options.solver), lam
-
-
-def n_links_of(names: tuple[str, ...]) -> int:
-    """The number of links of a parameter vector: its leading ``link.m`` ... blocks of ten."""
-    return sum(1 for n in names if n.rsplit(".", 1)[-1] == "m")
 
 
 def _consistent(problem, bounds, links, start, scale, phi_qp, qp_consistency):
@@ -372,7 +366,9 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
     warnings = [qp.warning] if qp.warning else []
     links = regressor.robot.link_names
     bad_prior = [c for c in link_consistency(links, nominal) if not c.consistent]
-    if bad_prior:
+    if bad_prior and options.prior_metric == "entropic" and options.prior > 0:
+        warnings.append(projection_warning(bad_prior))
+    elif bad_prior:
         warnings.append(
             "prior-inconsistent: nominal inertias of " + ", ".join(
                 f"{c.link} (pseudo-inertia eigenvalue {c.min_eigenvalue:.3g})" for c in bad_prior)
@@ -433,7 +429,9 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
              "sigma": {n: float(sg) for n, sg in zip(regressor.names, sigma_p) if np.isfinite(sg)},
              "move_sigma": moves,
              "meaning": "sigma: the half-width of a 100 % box (mass; mass x radius of gyration; largest inertia); "
-                        "move_sigma = (value - nominal) / sigma"}
+                        "move_sigma = (value - nominal) / sigma", "metric": options.prior_metric}
+    if options.prior_metric == "entropic" and options.prior > 0:
+        prior.update(entropic_record(phi, nominal, n_links_of(regressor.names)))
     return FitResult(
         regressor=regressor, phi=phi, nominal=nominal, bounds=bounds, base=base, beta=beta, beta_std=beta_std,
         beta_cov=cov,
