@@ -50,7 +50,10 @@ NOMINAL_FLOOR: float = 0.05
 
 _BASIS = np.stack([pseudo_inertia(np.eye(10)[i]) for i in range(10)])  # (10, 4, 4): P is linear in φ
 #: Newton steps per centring and in all, at most; centred when the Newton decrement λ² is below
-#: _CENTRED, or below _STALLED and no longer halving (the rounding floor of t·f at large t).
+#: _CENTRED, or below _STALLED and no longer halving (the rounding floor of t·f at large t). A small
+#: weight puts the answer far from the nominal, near the cone's boundary, where damped Newton's
+#: method crawls (a small eigenvalue of P roughly doubling per step): 300–700 steps per centring on
+#: the Kinova torque-sensor logs at relative weights of 1e-6, 20–120 steps in all at 1e-2 and above.
 _MAX_INNER, _MAX_TOTAL = 5000, 20000
 _CENTRED, _STALLED = 1e-10, 1e-6
 #: Per centring, the divergence's weight falls (until it is the caller's) and the bound barrier's
@@ -153,13 +156,12 @@ def solve_entropic(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.nd
                    nominal: np.ndarray, weight: float, scale: np.ndarray) -> np.ndarray:
     """Minimise ``½ φᵀHφ + gᵀφ + weight · Σ_k D(P_k ‖ P₀_k)`` with ``lower ≤ φ ≤ upper``.
 
-    A path from the nominal: the divergence's weight starts at :data:`_START_WEIGHT` × the data's
-    scale (where the nominal is nearly the answer) and falls by :data:`_MU` per centring to
-    ``weight``, while the bound barrier's weight t rises; each centring starts from the last one's
-    answer, and ``t · W ≥ 1`` keeps ``t·W·(−log det)`` self-concordant, so damped Newton's method
-    needs few steps even where a small weight puts the answer near the cone's boundary (a link
-    the data pull toward flat). The loop ends at ``W = weight`` with a certified bound gap
-    ``m / t`` below :data:`GAP_RTOL` of the objective's scale.
+    A path from the nominal: the divergence's weight W starts at :data:`_START_WEIGHT` × the
+    data's scale (where the nominal is nearly the answer) and falls by :data:`_MU` per centring
+    to ``weight``, with the bounds' barrier at the same weight (t = 1/W: the links' −log det and
+    the bounds' −log are one self-concordant barrier, and each centring starts from the last
+    one's answer); then t alone rises until the bounds' gap ``m / t`` is below
+    :data:`GAP_RTOL` of the objective's scale.
 
     Args:
         H: (p, p) symmetric positive semi-definite Hessian (data, regularisation and any

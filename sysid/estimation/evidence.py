@@ -21,7 +21,11 @@ What the approximation ignores: active bounds (a friction parameter held at zero
 data-determined), and the residuals' colour: the filtered torque's residuals are correlated over
 the filter's impulse response and the model's own error is not noise, so N overstates the
 independent rows and the evidence trusts the data more than cross-validation over whole files
-would. :mod:`tests.kinova_priors` measures both rules on real logs.
+would. :mod:`tests.kinova_priors` measures both rules on real logs: on the Kinova Gen3 logs the
+evidence settles at relative weights of 1e-6–1e-5 where the held-out error is worse than
+cross-validation's choice, so ``--prior auto`` uses the leave-one-block-out rule of
+:mod:`sysid.estimation.entropic_choice` and this one only when the training data are too short
+to cut into two blocks.
 """
 
 from __future__ import annotations

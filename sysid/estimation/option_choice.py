@@ -13,7 +13,7 @@ from __future__ import annotations
 import contextlib
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from sysid.errors import SolverError
@@ -36,8 +36,9 @@ def _say(line: str, progress) -> None:
 @dataclass
 class Choice:
     """What the cross-validation chose: cut-off (None: the settings'), prior, the record of it,
-    every (cut-off, prior) score, whether scores decided, and the chosen cut-off's folds (for
-    ``--friction auto``, else empty)."""
+    every (cut-off, prior) score, whether scores decided, the chosen cut-off's folds (for
+    ``--friction auto``, else empty) and its time blocks of every file (for the entropic prior's
+    weight, else empty)."""
 
     cutoff: float | None
     prior: float
@@ -45,6 +46,7 @@ class Choice:
     table: dict
     scoring: bool
     folds: list
+    blocks: list = field(default_factory=list)
 
 
 def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tuple[tuple, float | None]:
@@ -81,7 +83,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
              for share, store, trim, spec in zip(shares, stores, trims, first_spec)]
     keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
 
-    def candidate(c) -> tuple[dict, list, int]:
+    def blocks_of(c) -> list:
         parts_by_file = []
         for path, store, plan in zip(files, stores, plans):
             spec, dt = passes.spec(path, c, common_trim), passes.dts[path]
@@ -93,7 +95,10 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
             else:  # CV_BLOCKS segments spread over the whole file
                 parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt))
             parts_by_file.append(parts)
-        folds = _folds(parts_by_file)
+        return parts_by_file
+
+    def candidate(c) -> tuple[dict, list, int]:
+        folds = _folds(blocks_of(c))
         if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
             folds = [f.pooled() for f in folds]
         scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
@@ -122,7 +127,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
         cutoff, prior = pairs[0]
         return Choice(cutoff, prior, {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior, **how,
                                        "reason": "too few files or samples for cross-validation: the first candidate"},
-                       table, False, kept["folds"])
+                       table, False, kept["folds"], _entropic_blocks(settings, blocks_of, cutoff))
     ok = {k: v for k, v in table.items() if v is not None}
     if not ok:
         raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
@@ -139,7 +144,17 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                            f"smallest ({smallest:.4g} N·m)"}
     _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}:\n"
          + selection_table(table, (cutoff, prior)), passes.progress)
-    return Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"])
+    return Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"],
+                  _entropic_blocks(settings, blocks_of, cutoff))
+
+
+def _entropic_blocks(settings, blocks_of, cutoff) -> list:
+    """Under ``--prior-metric entropic --prior auto``: every time block of every training file at the
+    chosen cut-off, pooled over joints (the folds of :func:`sysid.estimation.entropic_choice.entropic_cv`);
+    else empty."""
+    if not (settings.options.prior_metric == "entropic" and settings.prior == "auto"):
+        return []
+    return [part.pooled() for parts in blocks_of(cutoff) for part in parts]
 
 
 def selection_table(scores: dict[tuple[float | None, float], float | None], chosen: tuple[float | None, float],

@@ -270,7 +270,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     with fork_background(validation_passes, workers if validate_files else 1, in_child=passes.quiet.set) as later:
         result, selection, prior = _fit_with_fallbacks(regressor, [[ne] for ne, _ in fitted], view, bounds, base,
                                                        settings, choice.table, cutoff, prior, choice.scoring,
-                                                       selection, _noise_kept([info for _, info in fitted]))
+                                                       selection, _noise_kept([info for _, info in fitted]),
+                                                       choice.blocks)
         validated, caught = later.result()
     for message, category in caught:
         warnings.warn(message, category, stacklevel=2)
@@ -302,7 +303,7 @@ def _noise_kept(inputs: list[dict]) -> float | None:
 
 def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bounds, base, settings: FitSettings,
                         table: dict, cutoff, prior: float, scoring: bool, selection: dict,
-                        noise_kept: float | None = None):
+                        noise_kept: float | None = None, blocks: Sequence = ()):
     """The fit of the chosen candidate's sums, and (selection, prior) as updated by a fallback.
 
     Raises:
@@ -314,10 +315,16 @@ def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bo
         total = total + part
     total = view(total)
     if settings.options.prior_metric == "entropic" and settings.prior == "auto":
-        # --- the entropic prior's weight: by evidence on the whole training sums at the chosen cut-off ---
-        from sysid.estimation.evidence import evidence_weight
+        # --- the entropic prior's weight at the chosen cut-off: leave-one-block-out cross-validation
+        # (sysid.estimation.entropic_choice), or by evidence when there are too few blocks ---
+        if len(blocks) >= 2:
+            from sysid.estimation.entropic_choice import entropic_cv
 
-        prior, record = evidence_weight(regressor, total, bounds, settings.options, base)
+            prior, record = entropic_cv(regressor, [view(b) for b in blocks], bounds, settings.options, base)
+        else:
+            from sysid.estimation.evidence import evidence_weight
+
+            prior, record = evidence_weight(regressor, total, bounds, settings.options, base)
         selection = {**selection, "prior": prior, "prior_metric": "entropic", "prior_rule": record}
         scoring = False  # the cross-validated weights were Euclidean ones: none is a fallback for this one
     # a prior the user left to cross-validation whose fit fails (the LMI step runs out of
