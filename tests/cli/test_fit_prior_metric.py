@@ -51,3 +51,15 @@ def test_the_entropic_fit_exports_to_an_mjcf_mujoco_loads(entropic_fit):
 def test_an_unknown_prior_metric_is_one_line(tmp_path):
     result = run_cli("fit", "ever6", str(tmp_path / "none.mcap"), "--prior-metric", "riemann")
     assert result.returncode == 2 and "Traceback" not in result.stderr and "riemann" in result.stderr
+
+
+def test_prior_auto_chooses_the_entropic_weight_by_block_cross_validation(entropic_fit, tmp_path):
+    folder, _, _ = entropic_fit
+    out = tmp_path / "auto.json"
+    result = run_cli("fit", "ever6", str(folder / "train.mcap"), "-o", str(out), "--json", "--prior-metric",
+                     "entropic")
+    assert result.returncode == 0, result.stderr
+    fit = json.loads(out.read_text())["fit"]
+    rule = fit["selection"]["prior_rule"]
+    assert rule["rule"].startswith("leave-one-block-out") and rule["folds"] >= 2
+    assert fit["selection"]["prior"] == rule["weight"] and fit["physically_consistent"] is True
