@@ -220,7 +220,11 @@ def solve_entropic(H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.nd
 
 
 def _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs, budget, stall=_STALLED):
-    """Damped Newton's method on ``t·(½yᵀHy + gᵀy + w·D) − Σ log(slacks)`` from y: (the centred point or None, steps)."""
+    """Damped Newton's method on ``t·(½yᵀHy + gᵀy + w·D) − Σ log(slacks)`` from y.
+
+    Returns:
+        (the centred point, or None when a step or the line search fails; the steps used).
+    """
     previous = math.inf
     n_in = 10 * n_links
     p0_inv = np.linalg.inv(np.einsum("kj,jab->kab", np.reshape(nominal[:n_in], (n_links, 10)), _BASIS))
@@ -247,28 +251,37 @@ def _centre(y, t, w, lo, hi, has_lo, has_hi, scale, nominal, n_links, hs, gs, bu
         if decrement <= _CENTRED or (decrement <= stall and decrement > 0.5 * previous):
             return y, used
         previous = decrement
-        slope, curve = float(step @ (hs @ y + gs)), float(step @ hs @ step)
-        p_now = np.einsum("kj,jab->kab", np.reshape((y * scale)[:n_in], (n_links, 10)), _BASIS)
-        p_step = np.einsum("kj,jab->kab", np.reshape((step * scale)[:n_in], (n_links, 10)), _BASIS)
-        lin = float(np.einsum("kab,kba->", p0_inv, p_step))
-        logdet_now = _cholesky_logdet(p_now)
-        alpha = 1.0
-        while alpha >= 1e-12:
-            trial = y + alpha * step
-            if not (np.any(has_lo & (trial <= lo)) or np.any(has_hi & (trial >= hi))):
-                logdet = _cholesky_logdet(p_now + alpha * p_step)
-                if logdet is not None:  # the change of the barrier, from differences (no cancellation)
-                    value = t * (alpha * slope + 0.5 * alpha**2 * curve
-                                 + w * (alpha * lin - float(np.sum(logdet - logdet_now))))
-                    value -= float(np.sum(np.log1p(alpha * step[has_lo] / (y[has_lo] - lo[has_lo]))))
-                    value -= float(np.sum(np.log1p(-alpha * step[has_hi] / (hi[has_hi] - y[has_hi]))))
-                    if value <= -0.25 * alpha * decrement:
-                        break
-            alpha *= 0.5
-        if alpha < 1e-12:
+        alpha = _line_search(y, step, t, w, decrement, lo, hi, has_lo, has_hi, scale, n_links, hs, gs, p0_inv)
+        if alpha is None:
             return (y if decrement <= stall else None), used
         y = y + alpha * step
     return None, budget
+
+
+def _line_search(y, step, t, w, decrement, lo, hi, has_lo, has_hi, scale, n_links, hs, gs, p0_inv) -> float | None:
+    """Backtracking (Armijo, 1/4 of the decrement) along ``step``, every link kept positive definite and
+    every bound slack positive; the barrier's change is computed from differences (no cancellation
+    of t·f at large t). None when no step of at least 1e-12 decreases it."""
+    n_in = 10 * n_links
+    slope, curve = float(step @ (hs @ y + gs)), float(step @ hs @ step)
+    p_now = np.einsum("kj,jab->kab", np.reshape((y * scale)[:n_in], (n_links, 10)), _BASIS)
+    p_step = np.einsum("kj,jab->kab", np.reshape((step * scale)[:n_in], (n_links, 10)), _BASIS)
+    lin = float(np.einsum("kab,kba->", p0_inv, p_step))
+    logdet_now = _cholesky_logdet(p_now)
+    alpha = 1.0
+    while alpha >= 1e-12:
+        trial = y + alpha * step
+        if not (np.any(has_lo & (trial <= lo)) or np.any(has_hi & (trial >= hi))):
+            logdet = _cholesky_logdet(p_now + alpha * p_step)
+            if logdet is not None:
+                value = t * (alpha * slope + 0.5 * alpha**2 * curve
+                             + w * (alpha * lin - float(np.sum(logdet - logdet_now))))
+                value -= float(np.sum(np.log1p(alpha * step[has_lo] / (y[has_lo] - lo[has_lo]))))
+                value -= float(np.sum(np.log1p(-alpha * step[has_hi] / (hi[has_hi] - y[has_hi]))))
+                if value <= -0.25 * alpha * decrement:
+                    return alpha
+        alpha *= 0.5
+    return None
 
 
 def entropic_solution(problem, nominal: np.ndarray, n_links: int, weight: float):
