@@ -53,14 +53,17 @@ _BASIS = np.stack([pseudo_inertia(np.eye(10)[i]) for i in range(10)])  # (10, 4,
 #: _CENTRED, or below _STALLED and no longer halving (the rounding floor of t·f at large t). A small
 #: weight puts the answer far from the nominal, near the cone's boundary, where damped Newton's
 #: method crawls (a small eigenvalue of P roughly doubling per step): 300–700 steps per centring on
-#: the Kinova torque-sensor logs at relative weights of 1e-6, 20–120 steps in all at 1e-2 and above.
+#: the Kinova torque-sensor logs at relative weights of 1e-6, ~100 steps in all at 1e-2 and above.
 _MAX_INNER, _MAX_TOTAL = 5000, 20000
 _CENTRED, _STALLED = 1e-10, 1e-6
 #: Per centring, the divergence's weight falls (until it is the caller's) and the bound barrier's
 #: t grows by this factor; the loop stops at a certified gap m / t below GAP_RTOL × (1 + |f(start)|)
 #: (f's scale: half the data's sum of squares), or, when Newton's method meets the rounding floor
 #: of a large t first, at the last centred point whose gap is below _ACCEPTABLE_RTOL of it.
-_MU, _MU_BOUNDS, GAP_RTOL, _ACCEPTABLE_RTOL = 10.0, 50.0, 1e-13, 1e-10
+#: Newton steps for the six relative weights 1e-4 ... 10 on the Kinova torque-sensor sums at 12
+#: and 20 Hz, by factor: 2: 949 and 997; 3: 890 and 991; 5: 878 and 1128; 10: 1186 and 1831 (the
+#: smallest weight's path crawls more with larger factors: 620 and 1252 steps at 10, 277 and 385 at 3).
+_MU, _MU_BOUNDS, GAP_RTOL, _ACCEPTABLE_RTOL = 3.0, 50.0, 1e-13, 1e-10
 #: The path's first weight of the divergence, relative to the mean diagonal of the scaled data
 #: Hessian: there the prior outweighs the data and the nominal is close to the answer.
 _START_WEIGHT = 1e2
