@@ -14,6 +14,14 @@ runs, which no choice sees). Per cut-off:
   least-squares cost equals that of the Euclidean fit at the cross-validated Euclidean weight
   (the training cost rises monotonically with the weight: bisection on log w), so the held-out
   difference comes from the prior's shape alone.
+
+Measured 2026-12-21 (held-out %, Euclidean at its leave-one-file-out weight against the entropic
+prior at the same training cost): torque sensors 22.07/22.23 (8 Hz), 17.72/20.51 (12 Hz),
+22.37/22.28 (20 Hz), 44.50/44.42 (40 Hz); current 29.80/29.22, 49.11/48.99, 32.29/30.73,
+43.98/43.01. At equal training error the shape of the prior changes the held-out error by
+-1.6 to +2.8 points: no consistent gain on these logs. The best fixed weights are the
+entropic prior's (14.05 % sensor at 8 Hz, w 10; 27.03 % current at 12 Hz, w 0.1; Euclidean
+17.72 % and 28.73 %), but no rule on the training data finds them.
 """
 
 from __future__ import annotations
