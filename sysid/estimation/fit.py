@@ -21,6 +21,7 @@ from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds, prior_sigma
 from sysid.estimation.poor_fit import noise_floor_estimate, poor_fit_warnings
 from sysid.estimation.consistency import solve_lmi
+from sysid.estimation.entropic import entropic_record, entropic_solution, n_links_of, projection_warning
 from sysid.estimation.prior_path import solve_prior_path
 from sysid.estimation.qp import QPProblem, QPSolution, active_bounds, solve_inside_bounds, solve_verified
 from sysid.median import median
@@ -53,6 +54,10 @@ class FitOptions:
         prior: weight of the prior toward nominal on every parameter that has one (see the
             module docstring; 0: none). ``sysid fit --prior auto`` chooses it by
             cross-validation (:mod:`sysid.estimation.select`) and passes the number here.
+        prior_metric: ``"euclidean"`` (the diagonal prior of the module docstring) or
+            ``"entropic"``: the links' log-det divergence from their nominal pseudo-inertia
+            (:mod:`sysid.estimation.entropic`, weight ``prior`` × the same λ scale), the Euclidean
+            prior on friction and armature only; its fit is consistent without the LMI step.
     """
 
     solver: str = "qpoases"
@@ -60,8 +65,11 @@ class FitOptions:
     consistency: str = "none"
     regularization: float = 1e-6
     prior: float = 0.0
+    prior_metric: str = "euclidean"
 
     def __post_init__(self) -> None:
+        if self.prior_metric not in ("euclidean", "entropic"):
+            raise InputError(f"--prior-metric must be euclidean or entropic, got {self.prior_metric!r}")
         if self.weighting not in ("none", "wls"):
             raise InputError(f"--weighting must be none or wls, got {self.weighting!r}")
         if self.consistency not in ("none", "lmi"):
@@ -227,6 +235,9 @@ def _problem(ne, weights, nominal, bounds, options, scale, proj) -> tuple[QPProb
     lam = options.regularization * float(np.max(np.diag(a_s))) if options.regularization > 0 else 0.0
     reg = lam * proj / np.outer(scale, scale)  # back to φ coordinates
     prior, _ = prior_matrix(ne.names, nominal, a, options.prior)
+    if options.prior_metric == "entropic":  # the links' prior is the divergence (solve_entropic), not this
+        n_in = 10 * n_links_of(ne.names)
+        prior[:n_in, :n_in] = 0.0
     h = a + reg + prior
     g = -(b + (reg + prior) @ nominal)
     return QPProblem(h, g, bounds.lower.copy(), bounds.upper.copy(), scale), lam
@@ -234,6 +245,10 @@ def _problem(ne, weights, nominal, bounds, options, scale, proj) -> tuple[QPProb
 
 def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
     problem, lam = _problem(ne, weights, nominal, bounds, options, scale, proj)
+    if options.prior_metric == "entropic" and options.prior > 0:
+        # --- entropic prior: Newton's method on the smooth objective (sysid.estimation.entropic) ---
+        weight = options.prior * prior_matrix(ne.names, nominal, ne.weighted(weights)[0], 1.0)[1]
+        return problem, entropic_solution(problem, nominal, n_links_of(ne.names), weight), lam
     return problem, solve_verified(problem, options.solver), lam
 
 
@@ -265,6 +280,8 @@ def qp_estimate(regressor: Regressor, ne: NormalEquations, bounds: Bounds, optio
     scale = _scales(regressor.names, nominal, bounds, ne.weighted()[0])
     proj = _null_projector(base, scale)
     problem, _ = _problem(ne, np.ones(len(ne.joints)), nominal, bounds, options, scale, proj)  # rows: n, or 1 pooled
+    if options.prior_metric == "entropic" and options.prior > 0:
+        return _solve(ne, np.ones(len(ne.joints)), base, nominal, bounds, options, scale, proj)[1].x
     return solve_inside_bounds(problem, options.solver)
 
 
@@ -349,7 +366,9 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
     warnings = [qp.warning] if qp.warning else []
     links = regressor.robot.link_names
     bad_prior = [c for c in link_consistency(links, nominal) if not c.consistent]
-    if bad_prior:
+    if bad_prior and options.prior_metric == "entropic" and options.prior > 0:
+        warnings.append(projection_warning(bad_prior))
+    elif bad_prior:
         warnings.append(
             "prior-inconsistent: nominal inertias of " + ", ".join(
                 f"{c.link} (pseudo-inertia eigenvalue {c.min_eigenvalue:.3g})" for c in bad_prior)
@@ -410,7 +429,9 @@ def fit_normal_equations(regressor: Regressor, ne: NormalEquations, bounds: Boun
              "sigma": {n: float(sg) for n, sg in zip(regressor.names, sigma_p) if np.isfinite(sg)},
              "move_sigma": moves,
              "meaning": "sigma: the half-width of a 100 % box (mass; mass x radius of gyration; largest inertia); "
-                        "move_sigma = (value - nominal) / sigma"}
+                        "move_sigma = (value - nominal) / sigma", "metric": options.prior_metric}
+    if options.prior_metric == "entropic" and options.prior > 0:
+        prior.update(entropic_record(phi, nominal, n_links_of(regressor.names)))
     return FitResult(
         regressor=regressor, phi=phi, nominal=nominal, bounds=bounds, base=base, beta=beta, beta_std=beta_std,
         beta_cov=cov,
