@@ -16,12 +16,11 @@ runs, which no choice sees). Per cut-off:
   difference comes from the prior's shape alone.
 
 Measured 2026-12-21 (held-out %, Euclidean at its leave-one-file-out weight against the entropic
-prior at the same training cost): torque sensors 22.07/22.23 (8 Hz), 17.72/20.51 (12 Hz),
-22.37/22.28 (20 Hz), 44.50/44.42 (40 Hz); current 29.80/29.22, 49.11/48.99, 32.29/30.73,
-43.98/43.01. At equal training error the shape of the prior changes the held-out error by
--1.6 to +2.8 points: no consistent gain on these logs. The best fixed weights are the
-entropic prior's (14.05 % sensor at 8 Hz, w 10; 27.03 % current at 12 Hz, w 0.1; Euclidean
-17.72 % and 28.73 %), but no rule on the training data finds them.
+prior at the same training cost): torque sensors 17.17/17.18 (8 Hz), 16.80/16.59 (12 Hz),
+23.19/22.69 (20 Hz), 45.03/44.89 (40 Hz); current 31.56/29.34, 28.31/27.99, 29.32/28.57,
+50.71/50.54. At equal training error the entropic prior is as good or better at every cut-off
+(by up to 2.2 points). The best fixed weights are the entropic prior's (12.63 % sensor at 12 Hz,
+w 1; 27.07 % current at 12 Hz, w 1), but no rule on the training data finds them.
 """
 
 from __future__ import annotations
