@@ -34,7 +34,7 @@ def fit(
         "--prior-metric", help="Distance of the prior: euclidean (per parameter, one scale per kind) or entropic "
                                "(each link's log-det divergence from its nominal pseudo-inertia: frame-invariant, "
                                "physically consistent without the LMI step; --prior auto then chooses its weight by "
-                               "evidence).")] = "euclidean",
+                               "cross-validation over time blocks).")] = "euclidean",
     solver: Annotated[Literal["qpoases", "osqp", "proxqp", "daqp", "highs"], typer.Option(help="QP solver.")] = "qpoases",
     weighting: Annotated[Literal["none", "wls"], typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
     consistency: Annotated[Literal["lmi", "none"], typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
