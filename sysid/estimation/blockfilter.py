@@ -24,7 +24,7 @@ import functools
 
 import numpy as np
 
-from sysid.signals.filtering import Preprocessing, lowpass
+from sysid.signals.filtering import Preprocessing, edge_pad, lowpass
 from sysid.signals.iir import SosFilter
 
 __all__ = ["COLUMN_GROUP", "GROUP_ELEMENTS", "parallel_lowpass"]
@@ -61,15 +61,18 @@ def parallel_lowpass(x: np.ndarray, spec: Preprocessing, dt: float, keep: np.nda
     if keep is None or len(keep) == 0:
         out = bf.filtfilt(x)
         return out if keep is None else out[keep]
+    # the odd extension lowpass gives the same window (sysid.signals.filtering.edge_pad)
+    pad = edge_pad(spec, dt, int(keep[0]), x.shape[0] - 1 - int(keep[-1]))
     step = int(keep[1] - keep[0]) if len(keep) > 1 else bf.P
     if bf.P % step or np.any(np.diff(keep) != step):
-        return bf.filtfilt(x)[keep]
+        return bf.filtfilt(x, pad=pad)[keep]
     columns = x.shape[1]
-    width = COLUMN_GROUP * max(1, GROUP_ELEMENTS // (COLUMN_GROUP * (x.shape[0] + 2 * bf.pad(x.shape[0]))))
+    used = bf.pad(x.shape[0]) if pad is None else min(pad, x.shape[0] - 1)
+    width = COLUMN_GROUP * max(1, GROUP_ELEMENTS // (COLUMN_GROUP * (x.shape[0] + 2 * used)))
     if columns <= width:
-        return bf.filtfilt(x, int(keep[0]), step)[: len(keep)]
+        return bf.filtfilt(x, int(keep[0]), step, pad)[: len(keep)]
     out = np.empty((len(keep), columns))
     for lo in range(0, columns, width):  # the forward pass's (W + 2·padlen, group) at a time
         hi = min(lo + width, columns)
-        out[:, lo:hi] = bf.filtfilt(x[:, lo:hi], int(keep[0]), step)[: len(keep)]
+        out[:, lo:hi] = bf.filtfilt(x[:, lo:hi], int(keep[0]), step, pad)[: len(keep)]
     return out

@@ -37,7 +37,7 @@ from sysid.errors import InputError
 from sysid.signals.delay import MAX_DELAY_S
 from sysid.signals.iir import butter_lowpass_sos, cached_filter, sos_poles
 
-__all__ = ["MAX_DECIMATE", "MAX_SETTLE_SAMPLES", "TRIM_RESIDUAL", "Preprocessing", "lowpass", "differentiate", "noise_pass_fraction",
+__all__ = ["MAX_DECIMATE", "MAX_SETTLE_SAMPLES", "TRIM_RESIDUAL", "Preprocessing", "edge_pad", "lowpass", "differentiate", "noise_pass_fraction",
            "settle_samples"]
 
 #: Samples per block of :func:`lowpass`'s block recursion (:mod:`sysid.signals.iir`): as fast as
@@ -186,13 +186,15 @@ def noise_pass_fraction(spec: Preprocessing, dt: float, points: int = 4096) -> f
     return float(np.mean(gain**2))
 
 
-def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
+def lowpass(x: np.ndarray, spec: Preprocessing, dt: float, pad: int | None = None) -> np.ndarray:
     """Zero-phase Butterworth low-pass along axis 0.
 
     Args:
         x: (N, ...) samples.
         spec: filter settings.
         dt: sample time [s].
+        pad: the odd extension's length at each end (None: the filter's decay to
+            :data:`sysid.signals.iir.PAD_RESIDUAL`, what a record's own edges need; see :func:`edge_pad`).
 
     Returns:
         Filtered samples, same shape. Records too short for the filter's padding raise
@@ -202,7 +204,22 @@ def lowpass(x: np.ndarray, spec: Preprocessing, dt: float) -> np.ndarray:
     bf = cached_filter(_sos(spec, dt), _LOWPASS_BLOCK)
     if x.shape[0] <= bf.min_padlen:
         raise InputError(f"{x.shape[0]} samples are too few to filter (need more than {bf.min_padlen}); record longer")
-    return bf.filtfilt(x.reshape(x.shape[0], -1)).reshape(x.shape)
+    return bf.filtfilt(x.reshape(x.shape[0], -1), pad=pad).reshape(x.shape)
+
+
+def edge_pad(spec: Preprocessing, dt: float, front: int, back: int) -> int | None:
+    """The odd extension a window needs: None (the long one, :func:`lowpass`'s default) when a kept
+    sample lies within a 1e-6 settling of the window's edge (a record's own edge, trimmed at
+    :data:`TRIM_RESIDUAL`), else ``sosfiltfilt``'s short default: beyond such margins the
+    extension's transient is below 1e-6 at every kept sample whatever its length, so an interior
+    window of a chunked record costs no padding.
+
+    Args:
+        front, back: samples between the window's edges and its first and last kept sample.
+    """
+    if min(front, back) < settle_samples(spec, dt, residual=1e-6):
+        return None
+    return cached_filter(_sos(spec, dt), _LOWPASS_BLOCK).min_padlen
 
 
 def differentiate(x: np.ndarray, dt: float) -> np.ndarray:

@@ -199,8 +199,9 @@ class SosFilter:
             seg[max(w + 2 * pl, a) - a:] = 0.0
         return seg
 
-    def filtfilt(self, x: np.ndarray, start: int = 0, step: int = 1) -> np.ndarray:
-        """``sosfiltfilt(sos, x, axis=0, padlen=self.pad(W))[start::step]`` for x (W, C), with ``step`` dividing P.
+    def filtfilt(self, x: np.ndarray, start: int = 0, step: int = 1, pad: int | None = None) -> np.ndarray:
+        """``sosfiltfilt(sos, x, axis=0, padlen=L)[start::step]`` for x (W, C), with ``step`` dividing P;
+        L = ``self.pad(W)``, or ``min(pad, W - 1)`` when ``pad`` is given.
 
         Both passes stream over segments of _SEGMENT blocks, so each segment's data stays in
         cache across its products; the backward pass runs on the forward output in place,
@@ -208,7 +209,8 @@ class SosFilter:
         Needs W > min_padlen.
         """
         w, c = x.shape
-        p, pl, seg = self.P, self.pad(x.shape[0]), _SEGMENT
+        p, seg = self.P, _SEGMENT
+        pl = self.pad(w) if pad is None else min(int(pad), w - 1)
         length = w + 2 * pl
         nb = -(-length // p)
         off = nb * p - length  # the forward output sits at rows [off, nb·P): block grid aligned at its end

@@ -19,7 +19,7 @@ import numpy as np
 
 from sysid.errors import InputError
 from sysid.signals.delay import delay_signal
-from sysid.signals.filtering import Preprocessing, differentiate, lowpass, settle_samples
+from sysid.signals.filtering import Preprocessing, differentiate, edge_pad, lowpass, settle_samples
 
 __all__ = ["RegressionSamples", "Window", "plan_windows", "process_window"]
 
@@ -125,16 +125,17 @@ def process_window(
     if spec.delay_s:  # the torque lags: the kinematics are delayed to meet it (the torque, and its noise, untouched)
         q = delay_signal(q, spec.delay_s / dt)
         dq = None if dq is None else delay_signal(dq, spec.delay_s / dt)
-    qf = lowpass(q, spec, dt)
+    pad = edge_pad(spec, dt, window.keep_lo - window.lo, window.hi - window.keep_hi)
+    qf = lowpass(q, spec, dt, pad)
     if spec.velocity == "measured":
         if dq is None:
             raise InputError("velocity 'measured' needs measured velocities; use velocity 'differentiate'")
-        dqf = lowpass(dq, spec, dt)
+        dqf = lowpass(dq, spec, dt, pad)
     else:
         dqf = differentiate(qf, dt)
     ddqf = differentiate(dqf, dt)
     tau = np.asarray(tau, dtype=float)
-    tauf = tau if spec.torque == "none" else lowpass(tau, spec, dt)
+    tauf = tau if spec.torque == "none" else lowpass(tau, spec, dt, pad)
     start = window.keep_lo + (-(window.keep_lo - trim)) % spec.decimate
     keep = np.arange(start, window.keep_hi, spec.decimate) - window.lo
     return RegressionSamples(np.asarray(t, dtype=float), qf, dqf, ddqf, tauf, tau, keep)

@@ -18,6 +18,7 @@ from sysid.model import load_robot
 from sysid.regressor import FrictionModel, Regressor
 from sysid.regressor.normal_equations import NormalEquations, normal_equations_of
 from sysid.signals import Preprocessing, lowpass
+from sysid.signals.filtering import edge_pad
 from sysid.signals.windows import plan_windows, process_window
 
 from tests.helpers import synthetic_dataset
@@ -75,17 +76,21 @@ def test_block_filter_in_column_groups_is_one_product_over_all_columns(monkeypat
     columns = 2 * COLUMN_GROUP + 22  # two whole groups and a narrow last one, like 310 = 4·64 + 54
     x = np.cumsum(np.random.default_rng(5).standard_normal((3000, columns)), axis=0)
     # this window as if it were long: groups of groups_of·64 columns
-    monkeypatch.setattr(blockfilter, "GROUP_ELEMENTS", groups_of * COLUMN_GROUP * (3000 + 2 * _block_filter(spec, dt).padlen))
+    # the kept samples lie 400 samples inside the window (an interior window of a chunked record):
+    # its odd extension is the short one (sysid.signals.filtering.edge_pad), and so is the reference's
+    pad = _block_filter(spec, dt).min_padlen
+    assert edge_pad(spec, dt, 400, 3000 - 1 - 2595) == pad
+    monkeypatch.setattr(blockfilter, "GROUP_ELEMENTS", groups_of * COLUMN_GROUP * (3000 + 2 * pad))
     calls = []
     real = blockfilter.SosFilter.filtfilt
-    monkeypatch.setattr(blockfilter.SosFilter, "filtfilt", lambda self, v, *a: calls.append(v.shape[1]) or real(self, v, *a))
+    monkeypatch.setattr(blockfilter.SosFilter, "filtfilt", lambda self, v, *a, **kw: calls.append(v.shape[1]) or real(self, v, *a, **kw))
     keep = np.arange(400, 2600, spec.decimate)
     with blas_threads(1):
         grouped = parallel_lowpass(x, spec, dt, keep)
         assert calls == [groups_of * COLUMN_GROUP] * (2 // groups_of) + [columns % (groups_of * COLUMN_GROUP)]
-        whole = _block_filter(spec, dt).filtfilt(x, int(keep[0]), spec.decimate)[: len(keep)]
+        whole = _block_filter(spec, dt).filtfilt(x, int(keep[0]), spec.decimate, pad)[: len(keep)]
     assert np.array_equal(grouped, whole)
-    ref = lowpass(x, spec, dt)[keep]
+    ref = lowpass(x, spec, dt, pad)[keep]
     np.testing.assert_allclose(grouped, ref, rtol=0, atol=1e-13 * np.max(np.abs(ref)))  # as the test above
 
 
