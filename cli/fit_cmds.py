@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 
 import typer
 
-from sysid_cli.common import (JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg, load_robot_from_cli,
+from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg, load_robot_from_cli,
                               print_json)
 from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
                                    DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
@@ -101,6 +101,16 @@ def fit(
     allow_other_robot: Annotated[bool, typer.Option(
         "--allow-other-robot", help="Fit recordings whose metadata names another robot or other motors (refused "
                                     "by default).")] = False,
+    method: Annotated[Literal["ols", "idim-iv", "didim"], typer.Option(
+        "--method", help="Estimation method: ols (least squares, default), idim-iv (instrumental variables from "
+                         "closed-loop simulations) or didim (Gauss-Newton on the closed-loop torque error); see "
+                         "docs/methods.md.")] = "ols",
+    controller_gains: Annotated[str | None, typer.Option(
+        "--controller-gains", help="idim-iv/didim on logs that state no controller: KP,KD (a PD for every joint, "
+                                   "N·m/rad, N·m·s/rad), JOINT=KP,KD;... or bandwidth=HZ (the built-in drives' "
+                                   "PID tuned on the nominal model).")] = None,
+    method_iterations: Annotated[int, typer.Option(
+        "--method-iterations", help="idim-iv/didim: iterations at most; not converged by then: exit 3.")] = 20,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -110,6 +120,7 @@ def fit(
     from sysid.atomic import check_output, check_outputs
     from sysid.estimation import FitOptions, FitSettings
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
+    from sysid.pipeline.refine import MethodOptions
 
     warn_partials(list(datasets) + list(validate or ()))
     check_output(output, inputs=tuple(datasets) + tuple(validate or ()), example="params.json")
@@ -117,6 +128,7 @@ def fit(
                   inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
                           columns, Path(bounds)))
     log = log_mapping_from_cli(locals())
+    method_options = MethodOptions(method, controller_gains, method_iterations)
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
@@ -134,13 +146,19 @@ def fit(
         summary = run_fit_job(spec, datasets, validate or [], settings, output,
                               motors_file=motors_file_of(robot, motors), payload=payload, arm_params=arm_params,
                               drive_gains=drive_gains, loaded=loaded or [], known_payload=known_payload,
-                              motors_out=motors_out, progress=not (json_out or quiet), motors_given=motors is not None)
+                              motors_out=motors_out, progress=not (json_out or quiet), motors_given=motors is not None,
+                              method=method_options)
     if json_out:
         # the arm fit's JSON keeps its text (as before); the payload and drive-gain summaries do not
         plain = payload is None and arm_params is None and drive_gains is None
         print_json(summary if plain else {k: v for k, v in summary.items() if k != "text"})
     else:
         typer.echo(summary["text"])
+    missed = summary.get("method", {})
+    if missed.get("converged") is False:  # written and shown, but a method that did not converge is no success
+        sys.stderr.write(f"sysid: error: --method {missed['name']} did not converge: {missed['reason']}; params.json "
+                         "holds its last iterate (raise --method-iterations, or fit with --method ols)\n")
+        raise typer.Exit(GOAL_MISSED)
 
 
 def _workers(text: str, scheduler: str | None) -> int:

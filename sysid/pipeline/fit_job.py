@@ -74,6 +74,7 @@ def fit_summary(result, extra: dict, output: Path) -> dict:
         "physically_consistent": result.physically_consistent,
         "consistency_cost": result.consistency_cost,
         "warnings": list(result.warnings),
+        "method": extra.get("method", {"name": "ols"}),
     }
     lines = [f"fit {summary['robot']}: {len(joints)} joints, {summary['n_base']} base parameters, "
              f"{summary['n_samples']} samples, condition number {summary['condition_number']:.1f}",
@@ -84,6 +85,10 @@ def fit_summary(result, extra: dict, output: Path) -> dict:
         lines.append(f"  validation {Path(v['dataset']).name}: RMSE {v['rmse_total']:.4f} N·m "
                      f"({100 * v['relative_error']:.1f} % relative)")
     lines.append(f"  physically consistent: {'yes' if summary['physically_consistent'] else 'no'}")
+    method = summary["method"]
+    if method.get("name", "ols") != "ols":
+        lines.append(f"  method {method['name']}: {'converged' if method['converged'] else 'NOT CONVERGED'} after "
+                     f"{method['iterations']} iteration(s) ({method['reason']})")
     lines.extend(f"  warning: {w}" for w in summary["warnings"][:10])
     if len(summary["warnings"]) > 10:
         lines.append(f"  ... {len(summary['warnings']) - 10} more warnings in {output}")
@@ -118,8 +123,11 @@ class _PassLines:
 
 
 def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], settings: FitSettings,
-            output: str | Path, progress: bool = True) -> dict:
-    """Fit, write params.json atomically (nothing is written when anything fails), summarise."""
+            output: str | Path, progress: bool = True, method=None) -> dict:
+    """Fit, write params.json atomically (nothing is written when anything fails), summarise.
+
+    ``method``: a :class:`sysid.pipeline.refine.MethodOptions` (None: least squares alone); IDIM-IV
+    and DIDIM refine the least-squares fit (:func:`sysid.pipeline.refine.refine_fit`)."""
     from sysid.estimation.identified import identified_model
 
     drawn = False
@@ -136,6 +144,16 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
             report.close()
         elif drawn:  # end the redrawn terminal line
             sys.stderr.write("\n")
+    # --- estimation method hook: IDIM-IV / DIDIM refine the least-squares fit (sysid.pipeline.refine)
+    if method is not None and method.method != "ols":
+        from sysid.estimation.pipeline import expand_inputs
+        from sysid.pipeline.refine import refine_fit
+
+        result, extra = refine_fit(result, extra, expand_inputs(train), expand_inputs(validate) if validate else [],
+                                   settings, method, progress)
+    else:
+        extra = {**extra, "method": {"name": "ols"}}
+    # --- end of the method hook
     for line in result.warnings:  # in params.json and the summary, and said where a script sees it
         if line.startswith(("implausible:", "data: limits:")):
             sys.stderr.write(f"sysid: warning: {line}\n")
@@ -172,7 +190,8 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
                 output: str | Path, *, motors_file: Path | None = None, payload: str | None = None,
                 arm_params: str | Path | None = None, drive_gains: str | None = None,
                 loaded: Sequence[str | Path] = (), known_payload: str | None = None,
-                motors_out: str | Path | None = None, progress: bool = True, motors_given: bool = True) -> dict:
+                motors_out: str | Path | None = None, progress: bool = True, motors_given: bool = True,
+                method=None) -> dict:
     """What ``sysid fit`` runs, one of three jobs, and its summary (human text under ``"text"``):
 
     * the arm (:func:`run_fit`);
@@ -192,6 +211,9 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
     if motors_out is not None and drive_gains is None:
         raise InputError(f"--motors-out {motors_out}: only --drive-gains identifies torque constants to write; add "
                          "--drive-gains global|sensor, or drop --motors-out")
+    if method is not None and method.method != "ols" and (payload or arm_params or drive_gains):
+        raise InputError(f"--method {method.method} refines the arm's fit; a payload or drive-gain fit is least squares "
+                         "only: drop --method")
     if payload is not None or arm_params is not None:
         from sysid.estimation.payload_run import run_payload_fit
         from sysid.regressor.identified import IdentifiedModel
@@ -217,4 +239,4 @@ def run_fit_job(robot, train: Sequence[str | Path], validate: Sequence[str | Pat
             raise InputError("--drive-gains global: give the load of the --loaded runs as --known-payload MASS@LINK")
         return run_drive_gain_fit(robot, train, list(loaded), parse_payload(known_payload), output, settings,
                                   motors_file, motors_out)
-    return run_fit(robot, train, validate, settings, output, progress=progress)
+    return run_fit(robot, train, validate, settings, output, progress=progress, method=method)
