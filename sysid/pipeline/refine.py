@@ -67,20 +67,22 @@ class MethodOptions:
             for the loop the logs' metadata records.
         max_iterations: iterations at most (>= 1).
         tol: convergence threshold on the relative RMS change of the predicted torque, in (0, 1).
+        cost_tol: DIDIM: convergence threshold on the relative decrease of the output error, in (0, 1).
     """
 
     method: str = "ols"
     controller_gains: str | None = None
     max_iterations: int = 20
-    tol: float = 1e-3
+    tol: float = 1e-2
+    cost_tol: float = 1e-3
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise InputError(f"--method {self.method!r}: expected one of {', '.join(METHODS)}")
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or self.max_iterations < 1:
             raise InputError(f"--method-iterations {self.max_iterations!r}: expected an integer >= 1, e.g. 20")
-        if not (0.0 < self.tol < 1.0):
-            raise InputError(f"method tolerance {self.tol!r}: expected a fraction in (0, 1), e.g. 1e-3")
+        if not (0.0 < self.tol < 1.0 and 0.0 < self.cost_tol < 1.0):
+            raise InputError(f"method tolerances {self.tol!r}, {self.cost_tol!r}: expected fractions in (0, 1), e.g. 1e-2")
         if self.method == "ols" and self.controller_gains is not None:
             raise InputError("--controller-gains is for --method idim-iv or didim (the closed-loop methods); drop it "
                              "or choose a method")
@@ -185,6 +187,21 @@ def _iv(result: FitResult, runs: list[_Run], options: MethodOptions, total, prog
                                           else f"{options.max_iterations} iterations without converging")
 
 
+def _line_search(reg: Regressor, runs: list[_Run], measured: list[Processed], phi: np.ndarray, cost: float,
+                 candidate: np.ndarray):
+    """The longest of the steps 1, 1/2, ... 1/2^_HALVINGS toward ``candidate`` that decreases the output
+    error: (φ, its simulation, its cost, step), or (None, None, the last trial's cost, 0) when none does."""
+    step, trial_cost = 1.0, cost
+    for _ in range(_HALVINGS + 1):
+        trial = phi + step * (candidate - phi)
+        trial_sim = _simulate(reg, runs, trial)
+        trial_cost = output_error(reg, measured, trial_sim, trial)
+        if trial_cost < cost:
+            return trial, trial_sim, trial_cost, step
+        step *= 0.5
+    return None, None, trial_cost, 0.0
+
+
 def _didim(result: FitResult, runs: list[_Run], options: MethodOptions, total, progress: bool):
     reg = result.regressor
     measured = [r.measured for r in runs]
@@ -197,30 +214,25 @@ def _didim(result: FitResult, runs: list[_Run], options: MethodOptions, total, p
     for k in range(1, options.max_iterations + 1):
         began = time.perf_counter()
         candidate = _fit(result, simulated_normal_equations(reg, measured, sim))
-        full = torque_change(total, candidate.phi, phi)
-        step, accepted = 1.0, None
-        for _ in range(_HALVINGS + 1):
-            trial = phi + step * (candidate.phi - phi)
-            trial_sim = _simulate(reg, runs, trial)
-            trial_cost = output_error(reg, measured, trial_sim, trial)
-            if trial_cost < cost:
-                accepted = (trial, trial_sim, trial_cost)
-                break
-            step *= 0.5
-        if accepted is None:
-            converged = full < options.tol
-            reason = ("no step along the Gauss-Newton direction decreases the output error; the full step changes "
-                      f"the torque by {100 * full:.3g} %" + (" (below tolerance: converged)" if converged else ""))
+        new_phi, new_sim, new_cost, step = _line_search(reg, runs, measured, phi, cost, candidate.phi)
+        if new_phi is None:  # no decrease: stationary when even the shortest step leaves the cost flat
+            flat = abs(new_cost - cost) <= options.cost_tol * cost
+            converged = flat
+            reason = ("output error stationary along the Gauss-Newton direction" if flat else
+                      "no step along the Gauss-Newton direction decreases the output error")
             _say(f"didim iteration {k}: {reason}", progress)
             break
-        change = torque_change(total, accepted[0], phi)
-        phi, sim, cost = accepted
-        fit = candidate if step == 1.0 else candidate
-        history.append({"iteration": k, "cost": cost, "step": step, "torque_change": change})
-        _say(f"didim iteration {k}: output error {cost:.6g} N²·m² (step {step:g}), predicted torque changed "
-             f"{100 * change:.3g} % ({time.perf_counter() - began:.1f} s)", progress)
-        if change < options.tol:
-            converged, reason = True, "torque change below tolerance"
+        change = torque_change(total, new_phi, phi)
+        decrease = (cost - new_cost) / max(cost, 1e-300)
+        phi, sim, cost, fit = new_phi, new_sim, new_cost, candidate
+        history.append({"iteration": k, "cost": cost, "step": step, "torque_change": change,
+                        "relative_decrease": decrease})
+        _say(f"didim iteration {k}: output error {cost:.6g} N²·m² (step {step:g}, {100 * decrease:.3g} % lower), "
+             f"predicted torque changed {100 * change:.3g} % ({time.perf_counter() - began:.1f} s)", progress)
+        if change < options.tol or decrease < options.cost_tol:
+            converged = True
+            reason = ("torque change below tolerance" if change < options.tol
+                      else "output error decrease below tolerance")
             break
     return fit, phi, history, converged, reason
 
@@ -276,6 +288,7 @@ def refine_fit(result: FitResult, extra: dict, train: Sequence[Path], validate: 
             "iterations": len(history) - (1 if options.method == "didim" else 0),
             "max_iterations": options.max_iterations, "tolerance": options.tol,
             "tolerance_meaning": "relative RMS change of the predicted torque between iterates",
+            **({"cost_tolerance": options.cost_tol} if options.method == "didim" else {}),
             "history": history, "seconds": time.perf_counter() - began,
             "loop": [{"log": run.where, **run.loop.describe(tuple(reg.robot.joints))} for run in runs],
             "start": {"method": "ols", "rmse_total": result.train.rmse_total, "validation": start_validation}}
