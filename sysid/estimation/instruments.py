@@ -37,15 +37,12 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.estimation.blockfilter import parallel_lowpass
 from sysid.regressor.normal_equations import NormalEquations
-from sysid.regressor.regressor import Regressor
+from sysid.regressor.regressor import Regressor, RegressorLayout  # noqa: F401 (named in docstrings)
 from sysid.signals.filtering import Preprocessing
 from sysid.signals.windows import Window, process_window
 
 __all__ = ["Processed", "cross_sums", "iv_normal_equations", "measured_normal_equations", "output_error",
            "processed", "simulated_normal_equations", "torque_change"]
-
-_ROWS = 2048  # samples expanded to the full (rows, n, p) regressor at a time
-
 
 @dataclass(frozen=True, eq=False)
 class Processed:
@@ -111,14 +108,19 @@ def processed(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray
 
 
 def cross_sums(regressor: Regressor, za: np.ndarray, zb: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per joint ``Σ A_jᵀ B_j`` (n, p, p) and ``Σ A_jᵀ τ_j`` (n, p) of two compact regressors (M, nnz)."""
+    """Per joint ``Σ A_jᵀ B_j`` (n, p, p) and ``Σ A_jᵀ τ_j`` (n, p) of two compact regressors (M, nnz)
+    (each joint's block of compact columns, mapped onto its support: :class:`RegressorLayout`)."""
     n, p = regressor.n_joints, regressor.n_params
+    lay = regressor.layout
     ab, at = np.zeros((n, p, p)), np.zeros((n, p))
-    for lo in range(0, za.shape[0], _ROWS):
-        a = np.swapaxes(regressor.expand(za[lo:lo + _ROWS]), 0, 1)  # (n, rows, p)
-        b = a if zb is za else np.swapaxes(regressor.expand(zb[lo:lo + _ROWS]), 0, 1)
-        ab += np.matmul(np.swapaxes(a, 1, 2), b)
-        at += np.einsum("jkp,kj->jp", a, tau[lo:lo + _ROWS])
+    for j in range(n):
+        cols = slice(lay.offsets[j], lay.offsets[j + 1])
+        a = np.ascontiguousarray(za[:, cols])
+        b = a if zb is za else np.ascontiguousarray(zb[:, cols])
+        m = lay.maps[j]
+        sup = lay.support[j]
+        ab[j][np.ix_(sup, sup)] = m.T @ (a.T @ b) @ m
+        at[j, sup] = m.T @ (a.T @ tau[:, j])
     return ab, at
 
 
@@ -166,7 +168,7 @@ def iv_normal_equations(regressor: Regressor, measured: list[Processed], simulat
     c = d[:, None] * (np.linalg.pinv(zz_all * np.outer(d, d), rcond=1e-12, hermitian=True) @ (d[:, None] * zy_all))
     out = None
     for (zz, _, zt, target), m in zip(parts, measured):
-        yty = np.einsum("pa,jpq,qb->jab", c, zz, c)  # (Z C)ᵀ (Z C) per joint
+        yty = np.matmul(c.T, np.matmul(zz, c))  # (Z C)ᵀ (Z C) per joint
         ytt = zt @ c  # (n, p): Cᵀ Zᵀ τ per joint
         ne = _sums(regressor, m, yty, ytt, target)
         out = ne if out is None else out + ne
@@ -191,11 +193,14 @@ def simulated_normal_equations(regressor: Regressor, measured: list[Processed],
 def output_error(regressor: Regressor, measured: list[Processed], simulated: list[Processed], phi: np.ndarray) -> float:
     """DIDIM's cost ``Σ ‖τ − τ_s(φ)‖²`` [N²·m²] over the kept samples, τ_s(φ) = Z(φ)φ + τ_known of
     the simulation made with φ itself (both as fitted: filtered alike)."""
+    lay = regressor.layout
+    phi = np.asarray(phi, dtype=float)
     total = 0.0
     for m, s in zip(measured, simulated):
-        for lo in range(0, s.n_samples, _ROWS):
-            tau_s = regressor.expand(s.z_fit[lo:lo + _ROWS]) @ phi + s.known_fit[lo:lo + _ROWS]
-            total += float(np.sum((m.tau_fit[lo:lo + _ROWS] - tau_s) ** 2))
+        for j in range(regressor.n_joints):
+            coef = lay.maps[j] @ phi[lay.support[j]]  # row j of Y·φ from its compact columns
+            tau_s = s.z_fit[:, lay.offsets[j]:lay.offsets[j + 1]] @ coef + s.known_fit[:, j]
+            total += float(np.sum((m.tau_fit[:, j] - tau_s) ** 2))
     return total
 
 

@@ -147,9 +147,10 @@ def loop_of(metadata: dict, dt: float, given: ControllerGains | float | None, wh
     gains = ControllerGains(**{k: np.array([float(law[k][j]) for j in joints]) for k in
                                ("kp", "ki", "kd", "kff_vel", "kff_acc")},
                             bandwidth_hz=law.get("bandwidth_hz"), derivative_filter_hz=law.get("derivative_filter_hz"))
-    counts = int((metadata.get("noise") or {}).get("encoder_counts_per_motor_turn", 0) or 0)
+    # the replay's encoder is exact: a quantised one would put its steps into the simulated states
+    # (noise in the instruments, and an output error that is not smooth in φ)
     return LoopSpec(gains, float(law.get("bandwidth_hz") or 5.0), float(sim.get("driver_rate_hz", ratio / dt)),
-                    counts, "recorded")
+                    0, "recorded")
 
 
 def model_of(regressor: Regressor, phi: np.ndarray) -> TrueRobot:
