@@ -111,6 +111,9 @@ def fit(
                                    "PID tuned on the nominal model).")] = None,
     method_iterations: Annotated[int, typer.Option(
         "--method-iterations", help="idim-iv/didim: iterations at most; not converged by then: exit 3.")] = 20,
+    method_tolerance: Annotated[float, typer.Option(
+        "--method-tolerance", help="idim-iv/didim: converged when an iterate changes the predicted torque by less "
+                                   "than this fraction (relative RMS).")] = 0.01,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -128,7 +131,7 @@ def fit(
                   inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
                           columns, Path(bounds)))
     log = log_mapping_from_cli(locals())
-    method_options = MethodOptions(method, controller_gains, method_iterations)
+    method_options = MethodOptions(method, controller_gains, method_iterations, method_tolerance)
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(

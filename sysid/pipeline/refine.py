@@ -81,8 +81,10 @@ class MethodOptions:
             raise InputError(f"--method {self.method!r}: expected one of {', '.join(METHODS)}")
         if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or self.max_iterations < 1:
             raise InputError(f"--method-iterations {self.max_iterations!r}: expected an integer >= 1, e.g. 20")
-        if not (0.0 < self.tol < 1.0 and 0.0 < self.cost_tol < 1.0):
-            raise InputError(f"method tolerances {self.tol!r}, {self.cost_tol!r}: expected fractions in (0, 1), e.g. 1e-2")
+        if not (0.0 < self.tol < 1.0):
+            raise InputError(f"--method-tolerance {self.tol!r}: expected a fraction in (0, 1), e.g. 0.01")
+        if not (0.0 < self.cost_tol < 1.0):
+            raise InputError(f"DIDIM cost tolerance {self.cost_tol!r}: expected a fraction in (0, 1), e.g. 0.001")
         if self.method == "ols" and self.controller_gains is not None:
             raise InputError("--controller-gains is for --method idim-iv or didim (the closed-loop methods); drop it "
                              "or choose a method")
