@@ -26,6 +26,9 @@ record_rss_ratio                peak RSS of ``sysid record --rate 1000`` (child 
                                 over that of a 60 s one (not with quick; :mod:`.record_memory`)
 clearance_ratio                 ``check_clearance`` per sample (12-joint ever6, 100 Hz) over the bare
                                 ``coal.distance`` calls of its pairs (:mod:`.clearance`)
+idim_iv_over_ols                ``sysid fit --method idim-iv`` over ``--method ols`` on the same simulated
+                                recording (default joints, 100 Hz, ``methods_s``; :mod:`.methods`)
+didim_over_ols                  the same for ``--method didim``
 =============================== =====================================================================
 
 Each timing is the minimum over ``repeats`` runs, the measured path and its floor alternating,
@@ -65,7 +68,7 @@ SCHEMA = "sysid.bench/1"
 #: The headline figures, in report order.
 KEYS: tuple[str, ...] = ("regressor_ratio", "replay_ratio", "replay_realtime_factor_1khz", "qp_speedup_vs_bvls",
                          "sim_realtime_factor", "fit_60s_seconds", "fit_default_over_explicit", "clearance_ratio",
-                         "fit_1h_peak_rss_mb", "fit_rss_growth_ratio", "record_rss_ratio")
+                         "idim_iv_over_ols", "didim_over_ols", "fit_1h_peak_rss_mb", "fit_rss_growth_ratio", "record_rss_ratio")
 #: The targets for ever6 on a 2-core machine: key -> (comparison, value).
 TARGETS: dict[str, tuple[str, float]] = {"regressor_ratio": ("<=", 1.5), "replay_ratio": ("<=", 1.5),
                                          "replay_realtime_factor_1khz": (">=", 200.0), "fit_60s_seconds": ("<=", 3.0),
@@ -89,6 +92,7 @@ class BenchSizes:
         memory_long_s: the longer log its growth is measured on (4 h at scale 1).
         choice_s: logs the defaults' cost is measured on (the first one only with quick).
         record_s: the short and the long design recorded for the recorder's peak RSS (not with quick).
+        methods_s: the simulated recording the estimation methods are timed on (100 Hz log).
         repeats: timings per measurement (the minimum is kept).
         scale: the factor these sizes were scaled by (1 = the documented sizes).
     """
@@ -101,6 +105,7 @@ class BenchSizes:
     memory_long_s: float = 14400.0
     choice_s: tuple[float, ...] = (12.0, 60.0, 300.0)
     record_s: tuple[float, float] = (60.0, 600.0)
+    methods_s: float = 24.0
     repeats: int = 3
     scale: float = 1.0
 
@@ -127,7 +132,7 @@ class BenchSizes:
                        memory_long_s=max(4.0, self.memory_long_s * factor),
                        choice_s=tuple(max(2.0, s * factor) for s in self.choice_s),
                        record_s=(max(8.0, self.record_s[0] * factor), max(16.0, self.record_s[1] * factor)),
-                       scale=self.scale * factor)
+                       methods_s=max(4.0, self.methods_s * factor), scale=self.scale * factor)
 
 
 def sizes_from_env(repeats: int = 3) -> BenchSizes:
@@ -462,6 +467,11 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
         from sysid.bench.clearance import clearance_bench
 
         found, details["clearance"] = clearance_bench(max(1.0, 20.0 * sizes.scale), sizes.repeats)
+        results.update(found)
+        say("estimation methods: IDIM-IV and DIDIM against least squares")
+        from sysid.bench.methods import methods_bench
+
+        found, details["methods"] = methods_bench(load_robot(DEMO_ROBOT), sizes.methods_s, folder, sizes.repeats)
         results.update(found)
         if not quick:
             say(f"peak memory of the fits of a {sizes.memory_s / 3600:g} h and a {sizes.memory_long_s / 3600:g} h log")

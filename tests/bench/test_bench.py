@@ -23,7 +23,7 @@ from sysid.model import load_robot
 from sysid.regressor.regressor import Regressor
 
 TINY = BenchSizes(accumulate_s=1.0, replay_s=1.0, sim_s=2.5, fit_s=2.0, memory_s=4.0, memory_long_s=8.0,
-                  record_s=(8.0, 16.0), repeats=1, scale=1e-3)
+                  record_s=(8.0, 16.0), methods_s=4.0, repeats=1, scale=1e-3)
 
 
 @pytest.fixture(scope="module")
