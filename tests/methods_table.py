@@ -1,7 +1,8 @@
 """Held-out error of ``sysid fit --method ols|idim-iv|didim``: the numbers of the methods table.
 
     python -m tests.methods_table sim [--encoder-counts 256] [--current-noise 0.05]
-    python -m tests.methods_table kinova
+    python -m tests.methods_table kinova        (SYSID_REAL_DIR=<folder holding kinova_gen3>)
+    python -m tests.methods_table ur5
 
 ``sim``: ever6 recorded by the built-in simulator (its drives' PID, recorded in the metadata),
 one excitation, training run seed 0 and held-out run seed 1 (same trajectory, independent noise)
@@ -118,15 +119,64 @@ def kinova_table(bandwidth: float) -> list[dict]:
     return rows
 
 
+def ur5_table(bandwidth: float) -> list[dict]:
+    """The MuJoCo cross-engine UR5 (tests/integration/test_mujoco_cross_engine.py): 100 Hz, 30 s training
+    with 0.5 N·m torque noise, a noise-free 20 s held-out motion; an open-loop log (MuJoCo's inverse
+    dynamics of a given motion), so IDIM-IV tracks the recorded positions with the built-in PID."""
+    from sysid.estimation import metrics_of
+    from sysid.estimation.instruments import measured_normal_equations
+    from sysid.model import robot_from_urdf
+    from sysid.pipeline.refine import MethodOptions as Options
+    from sysid.pipeline.refine import _runs
+    from sysid.estimation import FitSettings
+    from sysid.regressor import FrictionModel, Regressor
+    from tests.export.engines import ERD_ARMS, VENDOR_MOTORS, erd_robots
+    from tests.integration import test_mujoco_cross_engine as cross
+    from tests.helpers import smooth_motion
+    from sysid.dataset import Dataset, write_dataset
+
+    robot = robot_from_urdf(erd_robots() / ERD_ARMS["ur5"], VENDOR_MOTORS)
+    regressor = Regressor(robot, FrictionModel.uniform(robot.joints, ("fv", "fc")))
+    model = cross._mujoco_model(erd_robots() / ERD_ARMS["ur5"], robot.joints)
+    truth = regressor.nominal().copy()
+    for i, joint in enumerate(robot.joints):
+        truth[regressor.names.index(f"{joint}.fv")] = cross.VISCOUS[i]
+        truth[regressor.names.index(f"{joint}.fc")] = cross.COULOMB[i]
+    rng = np.random.default_rng(7)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        def run(name: str, seconds: float, seed: int, noise: float) -> Path:
+            t, q, dq, ddq = smooth_motion(robot, seconds, 0.01, seed)
+            tau = cross._mujoco_torque(model, robot.joints, q, dq, ddq, regressor.friction.coulomb_eps)
+            tau = tau + noise * rng.standard_normal(tau.shape)
+            ds = Dataset(t=t, q=q, dq=dq, current=tau / robot.torque_per_amp(), tau=tau, names=robot.joints,
+                         metadata={"robot": robot.name})
+            return write_dataset(ds, Path(tmp) / f"{name}.mcap")
+
+        train, held = run("train", 30.0, 1, cross.NOISE_NM), run("heldout", 20.0, 2, 0.0)
+        for method in ("ols", "idim-iv"):
+            gains = None if method == "ols" else f"bandwidth={bandwidth:g}"
+            result, extra, seconds = _fit(robot, [train], [held], method, gains)
+            info = extra["validation_inputs"][0]
+            checked = _runs(result.regressor, [held], [info], FitSettings(), Options(), closed_loop=False)[0]
+            ne = measured_normal_equations(result.regressor, checked.measured)
+            rows.append({"robot": "ur5 (MuJoCo)", "method": method, "rmse": metrics_of(ne, result.phi).rmse_total,
+                         "truth_rmse": metrics_of(ne, truth).rmse_total, "seconds": seconds,
+                         "converged": extra["method"].get("converged", True),
+                         "iterations": extra["method"].get("iterations", 0)})
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("which", choices=("sim", "kinova"))
+    parser.add_argument("which", choices=("sim", "kinova", "ur5"))
     parser.add_argument("--encoder-counts", type=int, default=256)
     parser.add_argument("--current-noise", type=float, default=0.05)
     parser.add_argument("--bandwidth", type=float, default=10.0)
     args = parser.parse_args(argv)
-    rows = (sim_table(args.encoder_counts, args.current_noise) if args.which == "sim"
-            else kinova_table(args.bandwidth))
+    tables = {"sim": lambda: sim_table(args.encoder_counts, args.current_noise),
+              "kinova": lambda: kinova_table(args.bandwidth), "ur5": lambda: ur5_table(args.bandwidth)}
+    rows = tables[args.which]()
     for row in rows:
         print(json.dumps(row))
 

@@ -22,7 +22,8 @@ loop ``sysid record`` runs) with φ as the true robot and noise-free sensors:
 The model: each link's ten standard parameters of φ (physically consistent links; one on the
 boundary of the cone is moved just inside, :func:`sysid.estimation.consistency.nearest_consistent`),
 the regressor's friction terms with φ's values, the known armature plus a fitted ``Ia``, the
-fitted offset ``fo`` (none when not fitted).
+fitted offset ``fo`` (none when not fitted). A joint without a motor gets a unit drive (the replay
+commands joint torques; a motor only converts and limits them).
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ from sysid.acquisition.sensors import SensorModel
 from sysid.acquisition.simulate import SimSettings, iter_simulation
 from sysid.acquisition.truth import TrueRobot, physically_consistent
 from sysid.errors import InputError
+from sysid.model.drives import MotorSpec
+from sysid.model.robot import RobotSpec
 from sysid.model.trajectory import Trajectory
 from sysid.regressor.friction import TERM_BY_NAME, FrictionModel
 from sysid.regressor.regressor import Regressor
@@ -153,11 +156,23 @@ def loop_of(metadata: dict, dt: float, given: ControllerGains | float | None, wh
                     0, "recorded")
 
 
+def _driven(robot: RobotSpec) -> RobotSpec:
+    """The robot with a unit drive (N = 1, K = 1 N·m/A, no rotor, no current limit) on every joint
+    that has no motor: the replay commands joint torques, a motor only converts and limits them."""
+    missing = [j for j in robot.joints if robot.drives[j].motor is None]
+    if not missing:
+        return robot
+    drives = dict(robot.drives)
+    for joint in missing:
+        drives[joint] = replace(drives[joint], motor=MotorSpec(gear_ratio=1.0, torque_constant=1.0, joint=joint))
+    return replace(robot, drives=drives)
+
+
 def model_of(regressor: Regressor, phi: np.ndarray) -> TrueRobot:
     """The robot of parameters φ (p,) as the simulator integrates it (module docstring)."""
     from sysid.estimation.consistency import nearest_consistent
 
-    robot = regressor.robot
+    robot = _driven(regressor.robot)
     phi = np.asarray(phi, dtype=float).copy()
     for k in range(regressor.n_inertial // 10):
         if not physically_consistent(phi[10 * k:10 * k + 10]):
@@ -196,14 +211,15 @@ def simulate_run(regressor: Regressor, phi: np.ndarray, t: np.ndarray, q_ref: np
     Returns:
         Encoder positions (N, n) [rad] and driver velocities (N, n) [rad/s] of the replay.
     """
-    robot = regressor.robot
     dt = float(t[1] - t[0])
     ticks = max(1, int(round(loop.driver_rate * dt)))
     config = PlantConfig(driver_rate=ticks / dt, bandwidth_hz=loop.bandwidth_hz,
                          sensors=SensorModel(current_noise=0.0, current_resolution=0.0,
                                              encoder_counts=loop.encoder_counts),
                          coulomb_eps=regressor.friction.coulomb_eps or PlantConfig().coulomb_eps)
-    plant = SimulatedRobot(robot, model_of(regressor, phi), config, gains=loop.gains)
+    truth = model_of(regressor, phi)
+    robot = truth.robot
+    plant = SimulatedRobot(robot, truth, config, gains=loop.gains)
     settings = SimSettings(rate=1.0 / dt, plant=config)
     settings = replace(settings, rate=config.driver_rate / ticks)
     reference = _reference(np.asarray(t, dtype=float), q_ref, dq_ref, tuple(robot.joints))
