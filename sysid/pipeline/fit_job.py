@@ -151,8 +151,8 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
 
         result, extra = refine_fit(result, extra, expand_inputs(train), expand_inputs(validate) if validate else [],
                                    settings, method, progress)
-    else:
-        extra = {**extra, "method": {"name": "ols"}}
+    # (least squares writes no fit.method block: a default params.json stays as it was; a missing
+    # block means ols, as the summary says)
     # --- end of the method hook
     for line in result.warnings:  # in params.json and the summary, and said where a script sees it
         if line.startswith(("implausible:", "data: limits:")):
