@@ -46,7 +46,7 @@ def _fit(robot, train, validate, method: str, gains: str | None = None, settings
     began = time.perf_counter()
     result, extra = identify(robot, train, validate, settings)
     result, extra = refine_fit(result, extra, expand_inputs(train), expand_inputs(validate), settings,
-                               MethodOptions(method, gains), progress=False)
+                               MethodOptions(method, gains), progress=True)
     return result, extra, time.perf_counter() - began
 
 

@@ -92,3 +92,13 @@ def test_closed_loop_methods_match_ols_on_noise_free_data(ever6, tmp_path):
     # which the other methods share; 1.1x allows their fixed points to sit a little apart
     for method in ("idim-iv", "didim"):
         assert errors[method] <= 1.1 * errors["ols"] + 1e-4, errors
+
+
+@pytest.mark.parametrize("kwargs, fragment", [({"method": "gn"}, "--method"), ({"max_iterations": 0}, "--method-iterations"),
+                                              ({"method": "idim-iv", "tol": 0.0}, "--method-tolerance"),
+                                              ({"controller_gains": "400,20"}, "--controller-gains")])
+def test_bad_method_options_say_what_to_give(kwargs, fragment):
+    from sysid.errors import InputError
+
+    with pytest.raises(InputError, match=fragment):
+        MethodOptions(**kwargs)
