@@ -7,8 +7,8 @@ from typing import Annotated, Literal
 
 import typer
 
-from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg, load_robot_from_cli,
-                              print_json)
+from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg,
+                              load_robot_from_cli, print_json)
 from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
                                    DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,

@@ -101,7 +101,8 @@ def processed(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray
     keep = s.keep
     if spec.torque == "parallel":
         z_fit = parallel_lowpass(z, spec, dt, keep)
-        known_fit = parallel_lowpass(known, spec, dt, keep) if np.any(known != 0.0) else np.zeros((keep.size, known.shape[1]))
+        known_fit = (parallel_lowpass(known, spec, dt, keep) if np.any(known != 0.0)
+                     else np.zeros((keep.size, known.shape[1])))
     else:
         z_fit, known_fit = z[keep], known[keep]
     return Processed(z_fit, known_fit, s.tau[keep], z[keep], known[keep], s.tau_raw[keep])

@@ -283,11 +283,12 @@ def refine_fit(result: FitResult, extra: dict, train: Sequence[Path], validate: 
         validation.append((str(path), metrics_of(ne, phi)))
         start_validation.append({"dataset": str(path), "relative_error": metrics_of(ne, result.phi).relative_error})
     data_notes = tuple(w for w in result.warnings if w.startswith("data:"))
-    note = () if converged else (f"method-not-converged: {options.method} stopped after {len(history) - (options.method == 'didim')} "
-                                 f"iteration(s): {reason}; the parameters are its last iterate",)
+    iterations = len(history) - (1 if options.method == "didim" else 0)  # DIDIM's history starts at the OLS point
+    note = () if converged else (f"method-not-converged: {options.method} stopped after {iterations} iteration(s): "
+                                 f"{reason}; the parameters are its last iterate",)
     fit = replace(fit, validation=tuple(validation), warnings=data_notes + note + fit.warnings)
     info = {"name": options.method, "converged": converged, "reason": reason,
-            "iterations": len(history) - (1 if options.method == "didim" else 0),
+            "iterations": iterations,
             "max_iterations": options.max_iterations, "tolerance": options.tol,
             "tolerance_meaning": "relative RMS change of the predicted torque between iterates",
             **({"cost_tolerance": options.cost_tol} if options.method == "didim" else {}),

@@ -94,7 +94,8 @@ def test_closed_loop_methods_match_ols_on_noise_free_data(ever6, tmp_path):
         assert errors[method] <= 1.1 * errors["ols"] + 1e-4, errors
 
 
-@pytest.mark.parametrize("kwargs, fragment", [({"method": "gn"}, "--method"), ({"max_iterations": 0}, "--method-iterations"),
+@pytest.mark.parametrize("kwargs, fragment", [({"method": "gn"}, "--method"),
+                                              ({"max_iterations": 0}, "--method-iterations"),
                                               ({"method": "idim-iv", "tol": 0.0}, "--method-tolerance"),
                                               ({"controller_gains": "400,20"}, "--controller-gains")])
 def test_bad_method_options_say_what_to_give(kwargs, fragment):
