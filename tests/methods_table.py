@@ -37,7 +37,7 @@ def _run(*args: str) -> None:
     subprocess.run([SYSID, *args], check=True, capture_output=True, text=True)
 
 
-def _fit(robot, train, validate, method: str, gains: str | None = None, settings=None):
+def _fit(robot, train, validate, method: str, gains: str | None = None, settings=None, iterations: int = 20):
     from sysid.estimation import FitSettings, identify
     from sysid.estimation.pipeline import expand_inputs
     from sysid.pipeline.refine import MethodOptions, refine_fit
@@ -46,7 +46,7 @@ def _fit(robot, train, validate, method: str, gains: str | None = None, settings
     began = time.perf_counter()
     result, extra = identify(robot, train, validate, settings)
     result, extra = refine_fit(result, extra, expand_inputs(train), expand_inputs(validate), settings,
-                               MethodOptions(method, gains), progress=True)
+                               MethodOptions(method, gains, iterations), progress=True)
     return result, extra, time.perf_counter() - began
 
 
@@ -99,7 +99,7 @@ def sim_table(encoder_counts: int, current_noise: float) -> list[dict]:
     return rows
 
 
-def kinova_table(bandwidth: float) -> list[dict]:
+def kinova_table(bandwidth: float, iterations: int) -> list[dict]:
     from tests.kinova import real_dir
     from tests.kinova_grid import setup
 
@@ -111,7 +111,7 @@ def kinova_table(bandwidth: float) -> list[dict]:
             robot, train, validate = setup(channel, Path(tmp))
             for method in ("ols", "idim-iv"):
                 gains = None if method == "ols" else f"bandwidth={bandwidth:g}"
-                result, extra, seconds = _fit(robot, train, validate, method, gains)
+                result, extra, seconds = _fit(robot, train, validate, method, gains, iterations=iterations)
                 errors = [m.relative_error for _, m in result.validation]
                 rows.append({"channel": channel, "method": method, "relative_error": float(np.mean(errors)),
                              "seconds": seconds, "converged": extra["method"].get("converged", True),
@@ -173,9 +173,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--encoder-counts", type=int, default=256)
     parser.add_argument("--current-noise", type=float, default=0.05)
     parser.add_argument("--bandwidth", type=float, default=10.0)
+    parser.add_argument("--iterations", type=int, default=20, help="kinova: --method-iterations")
     args = parser.parse_args(argv)
     tables = {"sim": lambda: sim_table(args.encoder_counts, args.current_noise),
-              "kinova": lambda: kinova_table(args.bandwidth), "ur5": lambda: ur5_table(args.bandwidth)}
+              "kinova": lambda: kinova_table(args.bandwidth, args.iterations), "ur5": lambda: ur5_table(args.bandwidth)}
     rows = tables[args.which]()
     for row in rows:
         print(json.dumps(row))
