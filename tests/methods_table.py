@@ -115,7 +115,9 @@ def kinova_table(bandwidth: float, iterations: int) -> list[dict]:
                 errors = [m.relative_error for _, m in result.validation]
                 rows.append({"channel": channel, "method": method, "relative_error": float(np.mean(errors)),
                              "seconds": seconds, "converged": extra["method"].get("converged", True),
-                             "iterations": extra["method"].get("iterations", 0)})
+                             "iterations": extra["method"].get("iterations", 0),
+                             "reason": extra["method"].get("reason"), "loop": gains})
+                print(json.dumps(rows[-1]), file=sys.stderr, flush=True)  # a long run: each row as it comes
     return rows
 
 

@@ -38,7 +38,7 @@ from sysid.acquisition.plant import PlantConfig, SimulatedRobot
 from sysid.acquisition.sensors import SensorModel
 from sysid.acquisition.simulate import SimSettings, iter_simulation
 from sysid.acquisition.truth import TrueRobot, physically_consistent
-from sysid.errors import InputError
+from sysid.errors import InputError, SolverError
 from sysid.model.drives import MotorSpec
 from sysid.model.robot import RobotSpec
 from sysid.model.trajectory import Trajectory
@@ -210,6 +210,9 @@ def simulate_run(regressor: Regressor, phi: np.ndarray, t: np.ndarray, q_ref: np
 
     Returns:
         Encoder positions (N, n) [rad] and driver velocities (N, n) [rad/s] of the replay.
+
+    Raises:
+        SolverError: the replay diverged (non-finite states).
     """
     dt = float(t[1] - t[0])
     ticks = max(1, int(round(loop.driver_rate * dt)))
@@ -228,6 +231,10 @@ def simulate_run(regressor: Regressor, phi: np.ndarray, t: np.ndarray, q_ref: np
         q.append(block.q)
         dq.append(block.dq)
     q_s, dq_s = np.concatenate(q), np.concatenate(dq)
+    if not (np.isfinite(q_s).all() and np.isfinite(dq_s).all()):
+        bad = int(np.argwhere(~np.isfinite(q_s) | ~np.isfinite(dq_s))[0][0])
+        raise SolverError(f"the closed-loop replay diverged at t = {bad * dt:.3g} s (the loop does not hold this "
+                          "model: give other --controller-gains, e.g. a lower bandwidth)")
     n = len(t)
     if q_s.shape[0] < n:  # rounding of the duration: the last sample held
         pad = n - q_s.shape[0]

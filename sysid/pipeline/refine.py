@@ -31,6 +31,7 @@ while the step is still large) says so in params.json (``fit.method.converged`` 
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -39,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, SolverError
 from sysid.estimation.accumulate import check_dataset, uniform_dt
 from sysid.estimation.fit import FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.instruments import (Processed, iv_normal_equations, measured_normal_equations, output_error,
@@ -176,7 +177,12 @@ def _iv(result: FitResult, runs: list[_Run], options: MethodOptions, total, prog
     phi, fit, history, converged = result.phi, result, [], False
     for k in range(1, options.max_iterations + 1):
         began = time.perf_counter()
-        fit = _fit(result, iv_normal_equations(reg, measured, _simulate(reg, runs, phi)))
+        try:
+            simulated = _simulate(reg, runs, phi)
+        except SolverError as exc:  # the last finite iterate is kept, and said not converged
+            _say(f"idim-iv iteration {k}: {exc}", progress)
+            return fit, phi, history, False, str(exc)
+        fit = _fit(result, iv_normal_equations(reg, measured, simulated))
         change = torque_change(total, fit.phi, phi)
         history.append({"iteration": k, "torque_change": change, "rmse_total": metrics_of(total, fit.phi).rmse_total})
         _say(f"idim-iv iteration {k}: predicted torque changed {100 * change:.3g} %, train RMSE "
@@ -196,7 +202,11 @@ def _line_search(reg: Regressor, runs: list[_Run], measured: list[Processed], ph
     step, trial_cost = 1.0, cost
     for _ in range(_HALVINGS + 1):
         trial = phi + step * (candidate - phi)
-        trial_sim = _simulate(reg, runs, trial)
+        try:
+            trial_sim = _simulate(reg, runs, trial)
+        except SolverError:  # a diverging replay: a step too long
+            step, trial_cost = 0.5 * step, math.inf
+            continue
         trial_cost = output_error(reg, measured, trial_sim, trial)
         if trial_cost < cost:
             return trial, trial_sim, trial_cost, step
@@ -208,7 +218,7 @@ def _didim(result: FitResult, runs: list[_Run], options: MethodOptions, total, p
     reg = result.regressor
     measured = [r.measured for r in runs]
     phi, fit = result.phi, result
-    sim = _simulate(reg, runs, phi)
+    sim = _simulate(reg, runs, phi)  # a replay diverging from the start: the method cannot begin (exit 2)
     cost = output_error(reg, measured, sim, phi)
     history = [{"iteration": 0, "cost": cost, "step": 0.0, "torque_change": 0.0}]
     _say(f"didim start: output error {cost:.6g} N²·m²", progress)
