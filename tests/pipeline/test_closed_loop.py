@@ -53,3 +53,22 @@ def test_a_log_without_a_controller_needs_the_gains(ever6):
 def test_bad_controller_gains_say_what_to_give(ever6, text, fragment):
     with pytest.raises(InputError, match=fragment):
         parse_controller_gains(text, tuple(ever6.joints))
+
+
+def test_a_replay_that_diverges_is_a_solver_error(ever6, recorded, monkeypatch):
+    from types import SimpleNamespace
+
+    import sysid.pipeline.closed_loop as closed_loop
+    from sysid.errors import SolverError
+
+    path, ds = recorded
+    reg = Regressor(ever6)
+    loop = loop_of(ds.metadata, 0.01, None, str(path), "idim-iv")
+
+    def blown_up(plant, reference, settings, block_samples):  # what an unstable loop's RK4 returns
+        q = np.full((len(ds.t), ever6.dof), np.nan)
+        yield SimpleNamespace(q=q, dq=q)
+
+    monkeypatch.setattr(closed_loop, "iter_simulation", blown_up)
+    with pytest.raises(SolverError, match="diverged at t = 0 s"):
+        simulate_run(reg, reg.nominal(), ds.t, ds.q_ref, ds.dq_ref, loop)

@@ -82,6 +82,22 @@ def test_a_method_out_of_iterations_says_it_did_not_converge(noisy):
     assert any(w.startswith("method-not-converged:") for w in result.warnings)
 
 
+def test_a_diverging_replay_stops_the_method_unconverged(noisy, monkeypatch):
+    import sysid.pipeline.refine as refine
+    from sysid.errors import SolverError
+
+    train, held, fits = noisy
+    ols, extra = fits["ols"]
+
+    def diverges(*args, **kwargs):
+        raise SolverError("the closed-loop replay diverged at t = 1 s")
+
+    monkeypatch.setattr(refine, "simulate_run", diverges)
+    result, info = refine_fit(ols, extra, [train], [held], SETTINGS, MethodOptions("idim-iv"), progress=False)
+    assert info["method"]["converged"] is False and "diverged" in info["method"]["reason"]
+    np.testing.assert_array_equal(result.phi, ols.phi)  # nothing better was found: the start is kept
+
+
 @pytest.mark.slow
 def test_closed_loop_methods_match_ols_on_noise_free_data(ever6, tmp_path):
     train = record(ever6, tmp_path / "train.mcap")
