@@ -18,15 +18,16 @@ physically consistent when the least-squares one was asked to be.
 * **DIDIM**: Gauss-Newton on the output error ``J(φ) = Σ‖τ − τ_s(φ)‖²`` between the measured
   torque and the simulated motor torque, with the Jacobian approximated by the simulated
   regressor; a step that does not decrease J is halved (at most ``_HALVINGS`` times; the
-  convex combination of two consistent estimates is consistent). Stops when the step changes
-  the predicted torque by less than ``tol``, or when no halving decreases J.
+  convex combination of two consistent estimates is consistent). Stops when a step changes the
+  predicted torque by less than ``tol`` or lowers J by less than ``cost_tol``, or when even the
+  shortest step leaves J flat (within ``cost_tol``): stationary.
   Assumes: the controller is the one the robot ran (else J measures the assumed loop), the
   measurement noise is on the torque (output error), and the start is in the basin of the
   optimum (the least-squares fit is).
 
-A method that stops without converging (iterations exhausted, or DIDIM's line search failing
-while the step is still large) says so in params.json (``fit.method.converged`` false) and
-``sysid fit`` exits 3.
+A method that stops without converging (iterations exhausted, a replay that diverged, or DIDIM's
+line search finding no decrease where J is not flat) keeps its last iterate, says so in
+params.json (``fit.method.converged`` false) and ``sysid fit`` exits 3.
 """
 
 from __future__ import annotations
