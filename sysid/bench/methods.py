@@ -50,7 +50,7 @@ def methods_bench(robot, seconds: float, workdir: Path, repeats: int) -> tuple[d
             start = time.perf_counter()
             run_fit(robot, [log], [], _SETTINGS, out, progress=False, method=MethodOptions(method))
             times[method].append(time.perf_counter() - start)
-            info[method] = json.loads(out.read_text())["fit"]["method"]
+            info[method] = json.loads(out.read_text())["fit"].get("method", {"name": "ols"})
     best = {m: min(t) for m, t in times.items()}
     detail = {"log_s": seconds, "rate_hz": 100.0, "joints": len(robot.joints), "record_wall_s": record_s,
               "fit_s": best, **{f"{m}_iterations": info[m].get("iterations") for m in ("idim-iv", "didim")},
