@@ -7,8 +7,8 @@ from typing import Annotated, Literal
 
 import typer
 
-from sysid_cli.common import (JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg, load_robot_from_cli,
-                              print_json)
+from sysid_cli.common import (GOAL_MISSED, JointsOpt, JsonOpt, LockOpt, MotorsOpt, PackageDirOpt, RobotArg,
+                              load_robot_from_cli, print_json)
 from sysid_cli.log_options import (AngleUnitOpt, ColumnsOpt, CurrentFromOpt, CurrentOpt, CurrentUnitOpt, DelimiterOpt,
                                    DropNonfiniteOpt, EffortUnitOpt, FormatOpt, InterpOpt, JointMapOpt, MappingOpt,
                                    MaxGapOpt, NoHeaderOpt, PositionOpt, RateOpt, StampOpt, StrictOpt, TimeColOpt,
@@ -114,6 +114,19 @@ def fit(
         "--check-only", help="Only check what the training data can identify (informed share per base parameter, "
                              "directions the prior decides, friction not separable) and print it; no fit, nothing "
                              "written, exit 0.")] = False,
+    method: Annotated[Literal["ols", "idim-iv", "didim"], typer.Option(
+        "--method", help="Estimation method: ols (least squares, default), idim-iv (instrumental variables from "
+                         "closed-loop simulations) or didim (Gauss-Newton on the closed-loop torque error); see "
+                         "docs/methods.md.")] = "ols",
+    controller_gains: Annotated[str | None, typer.Option(
+        "--controller-gains", help="idim-iv/didim on logs that state no controller: KP,KD (a PD for every joint, "
+                                   "N·m/rad, N·m·s/rad), JOINT=KP,KD;... or bandwidth=HZ (the built-in drives' "
+                                   "PID tuned on the nominal model).")] = None,
+    method_iterations: Annotated[int, typer.Option(
+        "--method-iterations", help="idim-iv/didim: iterations at most; not converged by then: exit 3.")] = 20,
+    method_tolerance: Annotated[float, typer.Option(
+        "--method-tolerance", help="idim-iv/didim: converged when an iterate changes the predicted torque by less "
+                                   "than this fraction (relative RMS).")] = 0.01,
     json_out: JsonOpt = False,
 ) -> None:
     """Identify inertial and friction parameters with the bounded QP of eq. 7 and write params.json."""
@@ -124,6 +137,7 @@ def fit(
     from sysid.estimation import FitOptions, FitSettings
     from sysid.estimation.delay_choice import parse_delay
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
+    from sysid.pipeline.refine import MethodOptions
 
     warn_partials(list(datasets) + list(validate or ()))
     if check_only:  # --- a check writes nothing: no output to vet, no fit-only option ---
@@ -138,6 +152,7 @@ def fit(
                       inputs=(*datasets, *(validate or ()), *(loaded or ()), Path(robot), motors, arm_params, mapping,
                               columns, Path(bounds)))
     log = log_mapping_from_cli(locals())
+    method_options = MethodOptions(method, controller_gains, method_iterations, method_tolerance)
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
@@ -165,13 +180,19 @@ def fit(
         summary = run_fit_job(spec, datasets, validate or [], settings, output,
                               motors_file=motors_file_of(robot, motors), payload=payload, arm_params=arm_params,
                               drive_gains=drive_gains, loaded=loaded or [], known_payload=known_payload,
-                              motors_out=motors_out, progress=not (json_out or quiet), motors_given=motors is not None)
+                              motors_out=motors_out, progress=not (json_out or quiet), motors_given=motors is not None,
+                              method=method_options)
     if json_out:
         # the arm fit's JSON keeps its text (as before); the payload and drive-gain summaries do not
         plain = payload is None and arm_params is None and drive_gains is None
         print_json(summary if plain else {k: v for k, v in summary.items() if k != "text"})
     else:
         typer.echo(summary["text"])
+    missed = summary.get("method", {})
+    if missed.get("converged") is False:  # written and shown, but a method that did not converge is no success
+        sys.stderr.write(f"sysid: error: --method {missed['name']} did not converge: {missed['reason']}; params.json "
+                         "holds its last iterate (raise --method-iterations, or fit with --method ols)\n")
+        raise typer.Exit(GOAL_MISSED)
 
 
 def _workers(text: str, scheduler: str | None) -> int:
