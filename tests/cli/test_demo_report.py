@@ -118,7 +118,11 @@ def test_demo_writes_every_output(demo):
 # (was 1e-3), 1078 samples fitted, training RMSE 0.08737 N·m, validation 0.08383 N·m (landed: 0.08386).
 # 984a079c… fit.identifiability (the check before the solve: 27 of 46 base parameters informed at the
 # chosen prior 0.01, 3 prior-decided directions): without that key the file hashes to a8393d37… exactly.
-DEMO_PARAMS_DIGEST = "984a079cdc0fd80e5fae6e5b992b4a6b357c05f052d958a89f1402c73e84f1ae"
+# 590761b9… a record's edges trimmed at a 1e-3 residual again (the 1e-6 trim cost the short real Kinova
+# logs 4 points of held-out error), with the odd extension at a record's own edges lasting the filter's
+# decay to 1e-3 (sysid.signals.iir.PAD_RESIDUAL); fit.delay and fit.identifiability present: 40 Hz, prior
+# 1e-3, 1138 samples, training RMSE 0.08678 N·m, validation 0.08390 N·m (as a8a5d44c… to 4 digits).
+DEMO_PARAMS_DIGEST = "590761b9aeb7d03698fde008981979b2da5bd14ee5ba1db1df8b4a73633c5d00"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
