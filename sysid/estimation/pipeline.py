@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,13 +17,14 @@ from sysid.estimation.cv_subset import CV_BLOCKS
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints, still_joints
 from sysid.estimation.fit_inputs import check_recordings, dataset_warnings, snapshot_inputs
-from sysid.estimation.fit import MAX_PRIOR, FitOptions, FitResult, fit_normal_equations, metrics_of
+from sysid.estimation.fit import FitResult, fit_normal_equations, metrics_of
 from sysid.estimation.identifiability import identifiability
 from sysid.estimation.option_choice import Choice, choose_options
 from sysid.estimation.passes import BLOCK_SAMPLES, Passes, sha256_of
+from sysid.estimation.settings import FitSettings
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
-from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, DEFAULT_TERMS, FrictionModel
+from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, FrictionModel
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
@@ -34,88 +34,6 @@ __all__ = ["FitSettings", "check_identifiability", "identify", "expand_inputs", 
 
 #: Next-best prior weights tried when the cross-validated one's fit fails (see ``_fit_with_fallbacks``).
 MAX_PRIOR_FALLBACKS = 2
-
-
-@dataclass(frozen=True)
-class FitSettings:
-    """Everything ``sysid fit`` lets a user choose.
-
-    Attributes:
-        options: estimation settings (solver, weighting, consistency, regularisation); the
-            default is physically consistent links (``consistency="lmi"``).
-        bounds: ``"none"`` (default: friction and armature >= 0, nothing else boxed),
-            ``"30%"``-style fraction around nominal, or a path to a bounds file (YAML/JSON)
-            applied over the ``none`` default.
-        prior: ``"auto"`` (default: the weight of the prior toward nominal chosen by
-            cross-validation over time blocks of the training data) or a weight >= 0.
-        friction: per-joint terms; a tuple of terms for every joint, or a dict joint -> terms; a
-            tuple holding ``"auto"`` chooses each joint's set by cross-validation
-            (:mod:`sysid.estimation.friction_select`; other terms in it, e.g. Ia, go into every set).
-        stribeck_velocity: Stribeck velocity of the ``fs`` term [rad/s].
-        cutoff_hz: ``"auto"`` (default: chosen by cross-validation, :mod:`sysid.estimation.select`),
-            a frequency [Hz], or None (the rate's fixed default, :meth:`Preprocessing.default_for`).
-        order, decimate, velocity, torque, trim_s: preprocessing overrides (None keeps the
-            default for the dataset's rate).
-        chunk: kept samples per processing window (None: sized for ~40 MB of regressor);
-            workers: processes (with ``scheduler="local"``: the local Dask cluster's).
-        scheduler: None (this machine, ``workers`` processes), ``"local"`` (a Dask
-            LocalCluster) or a Dask scheduler address (``tcp://host:8786``): where the
-            windows are accumulated (:mod:`sysid.estimation.distributed`, the ``[dask]`` extra).
-        source: what reads the inputs: None reads dataset MCAP files only; a
-            :class:`sysid.acquisition.import_source.LogSource` also takes CSV logs and ROS 2
-            bags directly (``chunks(path, n)`` and ``describe(path)``).
-        allow_other_robot: fit recordings whose metadata names another robot, or other motors
-            (:func:`sysid.estimation.fit_inputs.check_recording`), instead of refusing them.
-        check_only: stop before the solve: :func:`check_identifiability` (the same reading,
-            choices and sums as the fit, then :mod:`sysid.estimation.identifiability`).
-        delay: the torque channel's delay behind the kinematics: ``"off"`` (default: none; why,
-            :mod:`sysid.estimation.delay_choice`), ``"auto"`` (chosen by cross-validation) or
-            seconds [s].
-    """
-
-    options: FitOptions = FitOptions(consistency="lmi")
-    bounds: str = "none"
-    friction: tuple[str, ...] | dict[str, tuple[str, ...]] = DEFAULT_TERMS
-    cutoff_hz: float | str | None = "auto"
-    prior: float | str = "auto"
-    stribeck_velocity: float = DEFAULT_STRIBECK_VELOCITY
-    order: int | None = None
-    decimate: int | None = None
-    velocity: str | None = None
-    torque: str | None = None
-    trim_s: float | None = None
-    chunk: int | None = None
-    workers: int = 1
-    scheduler: str | None = None
-    source: object | None = None
-    allow_other_robot: bool = False
-    check_only: bool = False
-    delay: float | str = "off"
-
-    def __post_init__(self) -> None:
-        from sysid.estimation.delay_choice import parse_delay
-
-        object.__setattr__(self, "delay", parse_delay(self.delay))  # "auto", "off" or seconds; else one line
-        if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
-            raise InputError(f"--cutoff must be auto or a frequency in Hz, got {self.cutoff_hz!r}")
-        if isinstance(self.prior, str) and self.prior != "auto":
-            raise InputError(f"--prior must be auto, 0 or a weight, got {self.prior!r}")
-        if not isinstance(self.prior, str) and not (0 <= self.prior <= MAX_PRIOR):
-            raise InputError(f"--prior {self.prior:.6g}: expected auto or a weight in [0, {MAX_PRIOR:g}] (relative to "
-                             "the data: 1e6 already means the nominal model); e.g. --prior 0.01")
-
-    def preprocessing(self, dt: float, cutoff_hz: float | None = None) -> Preprocessing:
-        """The preprocessing for data sampled every dt [s] (with ``cutoff_hz`` when given)."""
-        spec = Preprocessing.default_for(dt)
-        cutoff = cutoff_hz if cutoff_hz is not None else (None if self.cutoff_hz == "auto" else self.cutoff_hz)
-        overrides = {k: v for k, v in (("cutoff_hz", cutoff), ("order", self.order),
-                                       ("decimate", self.decimate), ("velocity", self.velocity),
-                                       ("torque", self.torque), ("trim_s", self.trim_s),
-                                       ("delay_s", None if isinstance(self.delay, str) else float(self.delay)))
-                     if v is not None}
-        spec = replace(spec, **overrides)
-        spec.check_rate(dt)
-        return spec
 
 
 def expand_inputs(paths: Sequence[str | Path]) -> list[Path]:
@@ -245,7 +163,7 @@ def _say(line: str, progress) -> None:
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
               settings: FitSettings, progress, executor, stack: contextlib.ExitStack,
               hashes: dict[Path, str]) -> tuple[FitResult, dict]:
-    from sysid.threads import cap_workers, fork_background
+    from sysid.threads import cap_workers
 
     # processes never outnumber the cores this process may run on, whatever --workers says
     workers = 1 if executor is not None else cap_workers(int(settings.workers))
@@ -277,30 +195,12 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     cutoff, prior, selection = choice.cutoff, choice.prior, choice.selection
     if is_auto(settings.friction):
         default = regressor
-        n_folds = len(choice.folds)
-        regressor, friction = auto_friction(
-            robot, default, accumulated.friction, choice.folds if n_folds >= 2 else [],
-            lambda reg: _bounds(reg, settings.bounds), replace(settings.options, prior=prior, weighting="none"),
-            auto_extras(settings.friction), one_way_joints(stats, robot.joints))
+        regressor = _choose_friction(robot, regressor, accumulated, choice, stats, settings, progress)
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-        selection["friction"] = friction
-        _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
-              "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
-             progress)
-    # --- the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
-    from sysid.estimation.delay_choice import choose_delay, given_delay
-
-    # no delay's score is the chosen pair's, when its folds were scored with this regressor
-    without = choice.table.get((choice.cutoff, prior)) if choice.scoring and regressor is accumulated else None
-    delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, cutoff, prior,
-                          selection, workers, without) if settings.delay == "auto" else given_delay(settings.delay))
-    passes.delay_s = delay.delay_s  # the fit's and the validation files' passes
-    selection["delay"] = delay.record
-    if settings.delay == "auto":
-        _say(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; {delay.record['reason']}",
-             progress)
-    # --- end of the delay
+    # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
+    _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice, workers,
+                  regressor is accumulated, progress)
     # the fit: one pass over each whole file with the chosen options, the pass a fit given those
     # options makes (same preprocessing, trim and windows: the same samples and sums)
     fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
@@ -321,6 +221,22 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
                       "selection": selection, "warnings": [f"data: {w}" for w in diagnostics],
                       "n_samples": sum(ne.n_samples for ne, _ in fitted)}
     # --- end of the check-only hook ---
+
+    result, extra, prior = _fit_and_validate(regressor, view, bounds, base, settings, passes, choice, fitted,
+                                             validate_files, workers, diagnostics)
+    extra["identifiability"] = check(prior)  # at the prior the fit used (after any fallback)
+    return result, extra
+
+
+def _fit_and_validate(regressor: Regressor, view, bounds, base, settings: FitSettings, passes: Passes, choice: Choice,
+                      fitted: list, validate_files: list[Path], workers: int,
+                      diagnostics: list[str]) -> tuple[FitResult, dict, float]:
+    """The solve on the training sums (:func:`_fit_with_fallbacks`) while a forked worker makes the
+    validation files' passes; the fit with its validation metrics and warnings, the ``fit`` block's
+    extra keys, and the prior weight the fit used."""
+    from sysid.threads import fork_background
+
+    cutoff, prior, selection = choice.cutoff, choice.prior, choice.selection
 
     def validation_passes() -> tuple[list, list]:
         # the warnings raised on the way (a truncated file: DatasetWarning) come back with the sums,
@@ -346,9 +262,45 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     validation_inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in validated]
     extra = {"inputs": inputs, "validation_inputs": validation_inputs,
              "preprocessing": inputs[0]["preprocessing"], "n_datasets": len(inputs),
-             "selection": selection, "diagnostics": diagnostics, "prior": result.prior, "delay": selection["delay"],
-             "identifiability": check(prior)}  # at the prior the fit used (after any fallback)
-    return result, extra
+             "selection": selection, "diagnostics": diagnostics, "prior": result.prior, "delay": selection["delay"]}
+    return result, extra, prior
+
+
+def _choose_friction(robot: RobotSpec, regressor: Regressor, accumulated: Regressor, choice: Choice,
+                     stats: list[LogStats], settings: FitSettings, progress) -> Regressor:
+    """``--friction auto``: each joint's terms by cross-validation on the chosen cut-off's folds
+    (:func:`sysid.estimation.friction_select.auto_friction`), recorded in ``choice.selection``;
+    the regressor of the chosen terms."""
+    n_folds = len(choice.folds)
+    chosen, friction = auto_friction(
+        robot, regressor, accumulated.friction, choice.folds if n_folds >= 2 else [],
+        lambda reg: _bounds(reg, settings.bounds), replace(settings.options, prior=choice.prior, weighting="none"),
+        auto_extras(settings.friction), one_way_joints(stats, robot.joints))
+    choice.selection["friction"] = friction
+    _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
+          "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
+         progress)
+    return chosen
+
+
+def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Path], stores: list,
+                  settings: FitSettings, passes: Passes, choice: Choice, workers: int, same_columns: bool,
+                  progress) -> None:
+    """The torque channel's delay (:mod:`sysid.estimation.delay_choice`): searched under ``--delay auto``
+    at the chosen cut-off and prior, else the one given; set on ``passes`` (the fit's and the
+    validation files' passes) and recorded in ``choice.selection["delay"]``."""
+    from sysid.estimation.delay_choice import choose_delay, given_delay
+
+    # no delay's score is the chosen pair's, when its folds were scored with these columns
+    without = choice.table.get((choice.cutoff, choice.prior)) if choice.scoring and same_columns else None
+    delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice.cutoff,
+                          choice.prior, choice.selection, workers, without) if settings.delay == "auto"
+             else given_delay(settings.delay))
+    passes.delay_s = delay.delay_s
+    choice.selection["delay"] = delay.record
+    if settings.delay == "auto":
+        _say(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; {delay.record['reason']}",
+             progress)
 
 
 def _noise_kept(inputs: list[dict]) -> float | None:
