@@ -137,7 +137,7 @@ def fit(
     from sysid.estimation import FitOptions, FitSettings
     from sysid.estimation.delay_choice import parse_delay
     from sysid.pipeline.fit_job import motors_file_of, parse_friction_option, parse_number_or, run_fit_job
-    from sysid.pipeline.refine import MethodOptions
+    from sysid.pipeline.method_options import MethodOptions
 
     warn_partials(list(datasets) + list(validate or ()))
     if check_only:  # --- a check writes nothing: no output to vet, no fit-only option ---

@@ -38,7 +38,7 @@ def methods_bench(robot, seconds: float, workdir: Path, repeats: int) -> tuple[d
         The two ratios, and the details (times [s], iterations, convergence, replay time).
     """
     from sysid.pipeline.fit_job import run_fit
-    from sysid.pipeline.refine import MethodOptions
+    from sysid.pipeline.method_options import MethodOptions
 
     log = workdir / "methods.mcap"
     record_s = _record(robot, seconds, log)

@@ -133,7 +133,7 @@ def run_fit(robot, train: Sequence[str | Path], validate: Sequence[str | Path], 
             output: str | Path, progress: bool = True, method=None) -> dict:
     """Fit, write params.json atomically (nothing is written when anything fails), summarise.
 
-    ``method``: a :class:`sysid.pipeline.refine.MethodOptions` (None: least squares alone); IDIM-IV
+    ``method``: a :class:`sysid.pipeline.method_options.MethodOptions` (None: least squares alone); IDIM-IV
     and DIDIM refine the least-squares fit (:func:`sysid.pipeline.refine.refine_fit`)."""
     from sysid.estimation.identified import identified_model
 
