@@ -300,6 +300,9 @@ def check_model(model: str | Path) -> ModelCheck:
             return _check_urdf(parse_xml(load_robot(label).urdf, label), f"bundled:{label}")
         raise ModelError(f"{model}: no such file or bundled robot; give a URDF or MJCF path or one of "
                          f"{', '.join(bundled_names())}")
+    if path.suffix.lower() in (".json", ".yaml", ".yml"):  # identified parameters: exported to a model first
+        raise ModelError(f"{path}: a parameters file, not a model; check takes a URDF or MJCF: export it first, e.g. "
+                         f"sysid export {path} --format urdf -o identified.urdf, then sysid check identified.urdf")
     root = parse_xml(read_xml_text(path, "model"), str(path))  # a regular file, no entities; errors in one line
     if root.tag == "robot":
         from sysid.model.urdf_checks import check_inertials

@@ -75,3 +75,11 @@ def test_export_mjcf_json_names_what_mujoco_cannot_express(tmp_path):
     assert_merge_needs_mjcf = run_cli("export", str(path), "--format", "urdf", "--merge", str(out), "-o",
                                       str(tmp_path / "x.urdf"))
     assert assert_merge_needs_mjcf.returncode == 2 and "--format mjcf" in assert_merge_needs_mjcf.stderr
+
+
+def test_check_of_a_params_json_says_to_export_it_first(tmp_path):
+    from tests.helpers import assert_one_line_error
+
+    params = tmp_path / "params.json"
+    params.write_text('{"schema": "sysid.params/2"}\n')
+    assert_one_line_error(run_cli("check", str(params)), "a parameters file, not a model", "sysid export")
