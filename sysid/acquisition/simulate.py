@@ -177,7 +177,7 @@ def n_samples(trajectory: Trajectory, settings: SimSettings) -> int:
 
 def iter_simulation(
     plant: SimulatedRobot,
-    trajectory: Trajectory,
+    trajectory: Trajectory | TrajectoryStream,
     settings: SimSettings,
     tau_ext: ExternalTorque | None = None,
     *,
@@ -187,7 +187,8 @@ def iter_simulation(
 
     Args:
         plant: the simulated robot (reset here to the trajectory's start).
-        trajectory: reference, in the robot's joint order (see :func:`check_trajectory`).
+        trajectory: reference, in the robot's joint order (see :func:`check_trajectory`): in memory, or a
+            file sampled block by block (:class:`sysid.model.trajectory_stream.TrajectoryStream`).
         settings: log rate and the rest.
         tau_ext: external torque, or None.
         block_samples: samples per block (>= 1).

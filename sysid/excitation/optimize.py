@@ -238,10 +238,10 @@ def _starts(robot: RobotSpec, timing: Timing, initial: FourierSeries, regressor:
     into the limits, so every start is safe and the set is the same on every run.
     """
     out = [initial.vector().reshape(-1)]
+    rows = check_rows(timing, initial.n_harmonics)  # torque on the design's check grid
     for k in range(1, count):
         other = random_series(robot, initial.n_harmonics, initial.omega_f, seed=seed + k)
         mixed = FourierSeries(initial.omega_f, 0.5 * (initial.a + other.a), 0.5 * (initial.b + other.b), initial.q0)
-        rows = check_rows(timing, initial.n_harmonics)
         out.append(shrink_to_limits(robot, mixed, timing, regressor, rows=rows)[0].vector().reshape(-1))
     return out
 
