@@ -32,5 +32,5 @@ def test_ros2_format_writes_a_goal_matching_the_csv(tmp_path):
 @pytest.mark.slow  # a CLI subprocess
 def test_unknown_format_is_refused(tmp_path):
     assert_one_line_error(run_cli("excite", "ever6", "-o", str(tmp_path / "t.csv"), "--format", "urdf"),
-                          "--format 'urdf': expected csv or ros2")
+                          "'urdf' is not one of 'csv', 'ros2'")  # click's choice check: one line, exit 2
     assert not list(tmp_path.iterdir())

@@ -80,10 +80,12 @@ def _csv_property(tmp_path: Path, log: tuple[str, list[str]]) -> None:
     folder = fresh(tmp_path / "csv")
     src = folder / "log.csv"
     src.write_text(log[0])
+    written = src.read_bytes()
     out = folder / "out.mcap"
     check_cli("import csv", ["import", str(src), "--robot", "ever6", "-o", str(out), "--current", "{joint}.i",
                              "-q", *log[1]], [out], valid=lambda p: read_dataset(p))
-    assert src.read_text() == log[0]  # inputs are never modified
+    # inputs are never modified: the bytes (read_text would turn a drawn lone "\r" into "\n")
+    assert src.read_bytes() == written
 
 
 @QUICK
