@@ -2,7 +2,7 @@
 
 Each notebook runs in a fresh kernel in a temporary working folder; a failing cell fails the
 test with the cell's traceback. The notebooks keep their own settings short (3-4 excitation
-periods, a 10 s optimisation) so both run in about two minutes on two cores.
+periods, a 10 s optimisation); the end-to-end ever6 one (39 s) runs with ``-m slow``.
 """
 
 from __future__ import annotations
@@ -30,7 +30,13 @@ def test_notebook_is_stored_without_outputs(path):
             assert not cell.outputs and cell.execution_count is None, f"{path.name}: strip outputs before committing"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+#: Notebooks that take more than ~30 s to run (the project's `slow` mark): the end-to-end ever6 notebook
+#: (excite, record, fit, report: 39 s on two cores). The others run in the default suite.
+SLOW_NOTEBOOKS = {"01_ever6_identification_to_observer"}
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem in SLOW_NOTEBOOKS else p
+                                  for p in NOTEBOOKS], ids=lambda p: p.stem)
 def test_notebook_runs_top_to_bottom(path, tmp_path):
     import ipykernel  # noqa: F401  (the kernel the notebooks run in)
 
