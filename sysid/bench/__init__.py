@@ -5,6 +5,10 @@
 * :mod:`~sysid.bench.memory` — peak RSS and wall time of a command in a child process (and the
   summed PSS of its process tree);
 * :mod:`~sysid.bench.default_cost` — ``sysid fit`` with defaults against the fit given the options they chose;
+* :mod:`~sysid.bench.sizes` — how much data each measurement uses (``SYSID_BENCH_SCALE``);
+* :mod:`~sysid.bench.excite_rate`, :mod:`~sysid.bench.record_memory`, :mod:`~sysid.bench.methods`,
+  :mod:`~sysid.bench.clearance` — excite at 1 kHz against 100 Hz, the recorder's peak RSS, IDIM-IV
+  and DIDIM against least squares, the clearance check against bare coal;
 * :mod:`~sysid.bench.suite` — the measurements, the report and its stable JSON form;
 * :mod:`~sysid.bench.whole_job` — CSV to params.json in one process against the bare OLS floor.
 """
