@@ -24,7 +24,7 @@ from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing, settle_samples
 from sysid.signals.windows import Window, plan_windows, process_window
 
-__all__ = ["check_dataset", "chunk_normal_equations", "chunk_parts", "dataset_normal_equations", "default_chunk",
+__all__ = ["check_dataset", "chunk_normal_equations", "chunk_parts", "dataset_normal_equations", "default_chunk", "kept_arrays",
            "iter_window_tasks", "stderr_progress", "uniform_dt"]
 
 
@@ -82,6 +82,30 @@ def chunk_normal_equations(regressor: Regressor, t: np.ndarray, q: np.ndarray, d
     return chunk_parts(regressor, t, q, dq, tau, spec, dt, window, trim)[0][1]
 
 
+def kept_arrays(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None, tau: np.ndarray,
+                spec: Preprocessing, dt: float, window: Window, trim: int) -> tuple:
+    """One window processed as the fit does it, at its kept samples (M of them).
+
+    Returns:
+        (z_fit, known_fit, tau_fit, z_raw, known_raw, tau_raw, keep): the compact regressor (M, nnz)
+        and the known armature torque (M, n) [N·m] filtered like the torque (parallel filtering) and
+        at the filtered states unfiltered, the torque to fit and the raw measured torque (M, n)
+        [N·m], and the kept samples' indices into the window (M,).
+    """
+    s = process_window(t, q, dq, tau, spec, dt, window, trim)
+    z = regressor.compact(s.q, s.dq, s.ddq)  # (W, nnz)
+    known = regressor.known_torque(s.ddq)
+    keep = s.keep
+    z_raw, known_raw = z[keep], known[keep]
+    if spec.torque == "parallel":
+        z_fit = parallel_lowpass(z, spec, dt, keep)
+        del z
+        known_fit = parallel_lowpass(known, spec, dt, keep) if np.any(known != 0.0) else np.zeros_like(known_raw)
+    else:
+        z_fit, known_fit = z_raw, known_raw
+    return z_fit, known_fit, s.tau[keep], z_raw, known_raw, s.tau_raw[keep], keep
+
+
 def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
                 spec: Preprocessing, dt: float, window: Window, trim: int,
                 part_size: int | None = None) -> list[tuple[int, NormalEquations]]:
@@ -95,20 +119,9 @@ def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
     Returns:
         ``[(k, normal equations of the window's kept samples in block k), ...]`` in time order.
     """
-    s = process_window(t, q, dq, tau, spec, dt, window, trim)
-    z = regressor.compact(s.q, s.dq, s.ddq)  # (W, nnz)
-    known = regressor.known_torque(s.ddq)
-    keep = s.keep
-    z_raw = z[keep]
-    raw = s.tau_raw[keep] - known[keep]
-    if spec.torque == "parallel":
-        z_fit = parallel_lowpass(z, spec, dt, keep)
-        del z
-        known_fit = parallel_lowpass(known, spec, dt, keep) if np.any(known != 0.0) else 0.0
-        fit = s.tau[keep] - known_fit
-    else:
-        z_fit = z_raw
-        fit = s.tau[keep] - known[keep]
+    z_fit, known_fit, tau_fit, z_raw, known_raw, tau_raw, keep = kept_arrays(regressor, t, q, dq, tau, spec, dt,
+                                                                             window, trim)
+    fit, raw = tau_fit - known_fit, tau_raw - known_raw
     names, joints = tuple(regressor.names), tuple(regressor.robot.joints)
     if part_size is None:
         return [(0, compact_normal_equations(names, joints, regressor.layout, z_fit, fit, z_raw, raw))]

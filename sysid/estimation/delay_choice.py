@@ -48,7 +48,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from sysid.errors import InputError
-from sysid.estimation.cv_subset import SCORE_SAMPLES, file_budgets, plan_segments, segment_parts
+from sysid.estimation.cv_subset import segment_parts
+from sysid.estimation.option_choice import cv_folds, scoring_plans
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import TIE_TOLERANCE, cv_scores
 from sysid.regressor.regressor import Regressor
@@ -165,30 +166,6 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
     return tried
 
 
-def _fold_list(parts_by_file: list[list]) -> list:
-    """The folds of :mod:`sysid.estimation.option_choice`: whole files when there are several, else time blocks."""
-    if len(parts_by_file) >= 2:
-        out = []
-        for parts in parts_by_file:
-            total = parts[0]
-            for part in parts[1:]:
-                total = total + part
-            out.append(total)
-        return out
-    return list(parts_by_file[0])
-
-
-def _plans(files: list[Path], stores: list, passes: Passes, cutoff: float | None) -> list:
-    """The scoring subset when no cut-off or prior was chosen (:mod:`sysid.estimation.cv_subset`, as
-    :func:`sysid.estimation.option_choice.choose_options` plans it for one cut-off): per file None
-    (scored whole) or its spread segments."""
-    specs = [passes.spec(path, cutoff) for path in files]
-    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(specs, files)]
-    shares = file_budgets([store.n_samples - 2 * trim for store, trim in zip(stores, trims)], SCORE_SAMPLES)
-    return [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
-            for share, store, trim, spec in zip(shares, stores, trims, specs)]
-
-
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
                  cutoff: float | None, prior: float, selection: dict, workers: int = 1,
                  score_without: float | None = None) -> DelayChoice:
@@ -207,7 +184,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
     from sysid.threads import fork_map
 
     common_trim = selection.get("common_trim_s")
-    plans = selection["segments"] if "segments" in selection else _plans(files, stores, passes, cutoff)
+    plans = selection["segments"] if "segments" in selection else scoring_plans(files, stores, passes, cutoff)[0]
     options = replace(settings.options, prior=prior, weighting="none")
     n_folds = 0
 
@@ -225,7 +202,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
                 parts = segment_parts(passes.accumulated, store, spec, dt, [tuple(ab) for ab in plan],
                                       spec.trim_samples(dt))
             parts_by_file.append(parts)
-        folds = [f.pooled() for f in _fold_list(parts_by_file)]
+        folds = [f.pooled() for f in cv_folds(parts_by_file)]
         if len(folds) < 2:
             return None, len(folds)
         return cv_scores(regressor, [view(f) for f in folds], bounds, options, base, (prior,))[float(prior)], len(folds)

@@ -32,7 +32,7 @@ import numpy as np
 from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds
 from sysid.estimation.fit import FitOptions, qp_estimate
-from sysid.estimation.select import TIE_TOLERANCE
+from sysid.estimation.select import TIE_TOLERANCE, held_out_folds
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
@@ -65,13 +65,7 @@ def entropic_cv(regressor: Regressor, blocks: Sequence[NormalEquations], bounds:
     ssr = np.zeros(len(candidates))
     failed = np.zeros(len(candidates), dtype=bool)
     count, folds = 0, 0
-    for k, held in enumerate(blocks):
-        train = None
-        for i, part in enumerate(blocks):
-            if i != k:
-                train = part if train is None else train + part
-        if train.n_samples * regressor.n_joints <= base.rank:
-            continue
+    for held, train in held_out_folds(regressor, blocks, base):  # folds too small to fit skipped
         folds += 1
         for j, weight in enumerate(candidates):
             if failed[j]:

@@ -35,11 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from sysid.errors import InputError
-from sysid.estimation.blockfilter import parallel_lowpass
+from sysid.estimation.accumulate import kept_arrays
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor, RegressorLayout  # noqa: F401 (named in docstrings)
 from sysid.signals.filtering import Preprocessing
-from sysid.signals.windows import Window, process_window
+from sysid.signals.windows import Window
 
 __all__ = ["Processed", "cross_sums", "iv_normal_equations", "measured_normal_equations", "output_error",
            "processed", "simulated_normal_equations", "torque_change"]
@@ -95,17 +95,7 @@ def processed(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray
     if n_total - 2 * trim < 2:
         raise InputError(f"{n_total} samples: fewer than the {2 * trim} the preprocessing trims; record longer")
     window = Window(0, n_total, trim, n_total - trim)
-    s = process_window(t, q, dq, tau, spec, dt, window, trim)
-    z = regressor.compact(s.q, s.dq, s.ddq)
-    known = regressor.known_torque(s.ddq)
-    keep = s.keep
-    if spec.torque == "parallel":
-        z_fit = parallel_lowpass(z, spec, dt, keep)
-        known_fit = (parallel_lowpass(known, spec, dt, keep) if np.any(known != 0.0)
-                     else np.zeros((keep.size, known.shape[1])))
-    else:
-        z_fit, known_fit = z[keep], known[keep]
-    return Processed(z_fit, known_fit, s.tau[keep], z[keep], known[keep], s.tau_raw[keep])
+    return Processed(*kept_arrays(regressor, t, q, dq, tau, spec, dt, window, trim)[:6])
 
 
 def cross_sums(regressor: Regressor, za: np.ndarray, zb: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

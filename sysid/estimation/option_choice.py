@@ -25,7 +25,7 @@ from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cut
 from sysid.heap import reuse_freed_arrays
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["Choice", "choose_options", "selection_table"]
+__all__ = ["Choice", "choose_options", "cv_folds", "scoring_plans", "selection_table"]
 
 
 def _say(line: str, progress) -> None:
@@ -76,11 +76,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
     cutoffs = candidates or (None,)
     pairs = [(c, w) for c in cutoffs for w in priors]
-    first_spec = [passes.spec(path, cutoffs[0], common_trim) for path in files]
-    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(first_spec, files)]
-    shares = file_budgets([s.n_samples - 2 * t for s, t in zip(stores, trims)], cv_subset.SCORE_SAMPLES)
-    plans = [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
-             for share, store, trim, spec in zip(shares, stores, trims, first_spec)]
+    plans, trims = scoring_plans(files, stores, passes, cutoffs[0], common_trim)
     keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
 
     def blocks_of(c) -> list:
@@ -98,7 +94,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
         return parts_by_file
 
     def candidate(c) -> tuple[dict, list, int]:
-        folds = _folds(blocks_of(c))
+        folds = cv_folds(blocks_of(c))
         if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
             folds = [f.pooled() for f in folds]
         scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
@@ -175,7 +171,20 @@ def selection_table(scores: dict[tuple[float | None, float], float | None], chos
     return "\n".join(lines)
 
 
-def _folds(parts_by_file: list[list]) -> list:
+def scoring_plans(files: list[Path], stores: list, passes: Passes, cutoff: float | None,
+                  trim_s: float | None = None) -> tuple[list, list[int]]:
+    """The samples the candidates are scored on (:mod:`sysid.estimation.cv_subset`): per file None
+    (scored whole) or its spread segments, and each file's trim [samples] at ``cutoff`` (with the
+    common trim ``trim_s`` [s] when given)."""
+    specs = [passes.spec(path, cutoff, trim_s) for path in files]
+    trims = [spec.trim_samples(passes.dts[path]) for spec, path in zip(specs, files)]
+    shares = file_budgets([store.n_samples - 2 * trim for store, trim in zip(stores, trims)], cv_subset.SCORE_SAMPLES)
+    plans = [None if share is None else plan_segments(store.n_samples, trim, spec.decimate, share)
+             for share, store, trim, spec in zip(shares, stores, trims, specs)]
+    return plans, trims
+
+
+def cv_folds(parts_by_file: list[list]) -> list:
     """Whole files are the folds when there are several (different trajectories: the honest test of
     what the fit must do, predict motion it was not fitted on), else the one file's time blocks."""
     if len(parts_by_file) >= 2:

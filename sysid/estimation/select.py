@@ -35,7 +35,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "TIE_TOLERANCE", "choose", "cv_score", "cv_scores",
-           "cv_joint_rmse", "cutoff_candidates"]
+           "cv_joint_rmse", "cutoff_candidates", "held_out_folds"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
@@ -102,7 +102,7 @@ def cv_scores(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bo
     failed = np.zeros(len(priors), dtype=bool)
     count = 0
     active: dict[int, np.ndarray] = {}  # each weight's active bounds, from one fold to the next
-    for held, train in _folds(regressor, parts, base):
+    for held, train in held_out_folds(regressor, parts, base):
         estimates = qp_estimates(regressor, train, bounds, options, base, priors, active)
         done = [k for k, phi in enumerate(estimates) if phi is not None]
         failed[[k for k in range(len(priors)) if estimates[k] is None]] = True
@@ -114,7 +114,7 @@ def cv_scores(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bo
     return {float(w): None if failed[k] else math.sqrt(ssr[k] / count) for k, w in enumerate(priors)}
 
 
-def _folds(regressor: Regressor, parts: Sequence[NormalEquations], base: BaseParameters):
+def held_out_folds(regressor: Regressor, parts: Sequence[NormalEquations], base: BaseParameters):
     """Each held-out block with the sum of the others (folds too small to fit skipped)."""
     if len(parts) < 2:
         raise InputError("cross-validation needs at least 2 time blocks")
@@ -131,7 +131,7 @@ def _folds(regressor: Regressor, parts: Sequence[NormalEquations], base: BasePar
 def _fold_fits(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
                base: BaseParameters):
     """Each held-out block with the parameters fitted on the others (folds too small to fit skipped)."""
-    for held, train in _folds(regressor, parts, base):
+    for held, train in held_out_folds(regressor, parts, base):
         yield held, qp_estimate(regressor, train, bounds, options, base)
 
 

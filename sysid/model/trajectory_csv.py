@@ -80,22 +80,14 @@ def _columns(path: Path, header: list[str]) -> tuple[list[str], dict[tuple[str, 
     return names, cols
 
 
-def _values(path: Path, rows, width: int) -> list[np.ndarray]:
-    """The data rows as floats, blocks of (<= 4096, width), parsed row by row (no row kept as text)."""
-    blocks, block, filled, r = [], np.empty((4096, width)), 0, -1
-    for r, row in enumerate(rows):
-        if len(row) != width:
-            raise InputError(f"{path}: line {r + 2} has {len(row)} fields, the header has {width}; fix the row")
-        try:
-            block[filled] = [float(x) for x in row]
-        except ValueError:
-            raise InputError(f"{path}: line {r + 2} holds a non-numeric value; expected numbers in SI units") from None
-        filled += 1
-        if filled == len(block):
-            blocks.append(block)
-            block, filled = np.empty((len(block), width)), 0
-    blocks.append(block[:filled])
-    return blocks
+def _header(path: Path, rows) -> tuple[list[str], list[str], dict[tuple[str, str], int]]:
+    """The header row of ``rows`` (consumed from it), its joints and each (joint, kind)'s column index."""
+    first = next(rows, None)
+    if first is None:
+        raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
+    header = [h.strip() for h in first]
+    names, cols = _columns(path, header)
+    return header, names, cols
 
 
 def _split(blocks: list[np.ndarray], columns: dict[str, list[int]]) -> dict[str, np.ndarray]:
@@ -133,12 +125,8 @@ def read_trajectory(path: str | os.PathLike[str]) -> Trajectory:
     with _open(path) as stream:
         rows = (row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#"))
         try:
-            first = next(rows, None)
-            if first is None:
-                raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
-            header = [h.strip() for h in first]
-            names, cols = _columns(path, header)
-            blocks = _values(path, rows, len(header))
+            header, names, cols = _header(path, rows)
+            blocks = list(_value_blocks(path, rows, len(header), 4096))
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"{path}: cannot read the trajectory ({exc}); give a readable UTF-8 CSV file") from None
     n_rows = sum(len(b) for b in blocks)
@@ -185,11 +173,7 @@ def iter_trajectory_blocks(path: str | os.PathLike[str], knots: int = BLOCK_KNOT
     with _open(path) as stream:
         rows = (row for row in csv.reader(stream) if row and not row[0].lstrip().startswith("#"))
         try:
-            first = next(rows, None)
-            if first is None:
-                raise InputError(f"{path}: empty trajectory file; expected a header t,<joint>.q,<joint>.dq,<joint>.ddq,...")
-            header = [h.strip() for h in first]
-            names, cols = _columns(path, header)
+            header, names, cols = _header(path, rows)
             picks = [header.index("t")], *([cols[(j, kind)] for j in names] for kind in _KINDS)
             last, line = None, 2  # the previous block's last row, the file line of the block's first new row
             for block in _value_blocks(path, rows, len(header), int(knots)):
@@ -218,7 +202,7 @@ def iter_trajectory_blocks(path: str | os.PathLike[str], knots: int = BLOCK_KNOT
 
 
 def _value_blocks(path: Path, rows, width: int, size: int) -> Iterator[np.ndarray]:
-    """The data rows as floats, (<= size, width) blocks as they are parsed (:func:`_values`, streamed)."""
+    """The data rows as floats, (<= size, width) blocks as they are parsed (no row kept as text)."""
     block, filled = np.empty((size, width)), 0
     for r, row in enumerate(rows):
         if len(row) != width:
