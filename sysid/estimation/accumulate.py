@@ -18,6 +18,7 @@ import numpy as np
 
 from sysid.errors import DatasetError, InputError, JointMismatchError
 from sysid.estimation.blockfilter import parallel_lowpass
+from sysid.estimation.kept_rate import kept_arrays_at
 from sysid.median import median
 from sysid.regressor.normal_equations import NormalEquations, compact_normal_equations
 from sysid.regressor.regressor import Regressor
@@ -83,8 +84,12 @@ def chunk_normal_equations(regressor: Regressor, t: np.ndarray, q: np.ndarray, d
 
 
 def kept_arrays(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray | None, tau: np.ndarray,
-                spec: Preprocessing, dt: float, window: Window, trim: int) -> tuple:
+                spec: Preprocessing, dt: float, window: Window, trim: int, step: int = 1) -> tuple:
     """One window processed as the fit does it, at its kept samples (M of them).
+
+    ``step`` > 1 (a divisor of the decimation, parallel filtering only): the rigid-body entries
+    evaluated and filtered every ``step``-th sample, the candidates' scoring passes
+    (:mod:`sysid.estimation.kept_rate`); 1 is the fit's processing.
 
     Returns:
         (z_fit, known_fit, tau_fit, z_raw, known_raw, tau_raw, keep): the compact regressor (M, nnz)
@@ -92,6 +97,8 @@ def kept_arrays(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
         at the filtered states unfiltered, the torque to fit and the raw measured torque (M, n)
         [N·m], and the kept samples' indices into the window (M,).
     """
+    if step > 1:
+        return kept_arrays_at(regressor, t, q, dq, tau, spec, dt, window, trim, step)
     s = process_window(t, q, dq, tau, spec, dt, window, trim)
     z = regressor.compact(s.q, s.dq, s.ddq)  # (W, nnz)
     known = regressor.known_torque(s.ddq)
@@ -108,30 +115,39 @@ def kept_arrays(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
 
 def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
                 spec: Preprocessing, dt: float, window: Window, trim: int,
-                part_size: int | None = None) -> list[tuple[int, NormalEquations]]:
+                part_size: int | None = None, step: int = 1,
+                ranges: list[tuple[int, int]] | None = None) -> list[tuple[int, NormalEquations]]:
     """:func:`chunk_normal_equations` cut into the time blocks the window's kept samples fall in.
 
     Block ``k`` holds the record's samples ``[trim + k·part_size, trim + (k+1)·part_size)``
     (global indices): cross-validation's folds, cut from the very samples the fit sums, so
     the sum of the blocks is the fit's data (to rounding). Without ``part_size`` the window
-    is one block, numbered 0.
+    is one block, numbered 0. ``step``: see :func:`kept_arrays`. With ``ranges`` (ascending,
+    disjoint global ``[a, b)`` within the window's kept span), block ``k`` holds the kept samples
+    of range ``k`` instead, and kept samples between the ranges are dropped.
 
     Returns:
         ``[(k, normal equations of the window's kept samples in block k), ...]`` in time order.
     """
     z_fit, known_fit, tau_fit, z_raw, known_raw, tau_raw, keep = kept_arrays(regressor, t, q, dq, tau, spec, dt,
-                                                                             window, trim)
+                                                                             window, trim, step)
     fit, raw = tau_fit - known_fit, tau_raw - known_raw
     names, joints = tuple(regressor.names), tuple(regressor.robot.joints)
-    if part_size is None:
+    if ranges is not None:
+        at = window.lo + keep  # (M,) global indices, ascending
+        spans = [(int(np.searchsorted(at, a)), int(np.searchsorted(at, b))) for a, b in ranges]
+    elif part_size is None:
         return [(0, compact_normal_equations(names, joints, regressor.layout, z_fit, fit, z_raw, raw))]
-    block = (window.lo + keep - trim) // int(part_size)  # (M,) the block of each kept sample, non-decreasing
-    cuts = np.flatnonzero(np.diff(block)) + 1
+    else:
+        block = (window.lo + keep - trim) // int(part_size)  # (M,) the block of each kept sample, non-decreasing
+        cuts = np.flatnonzero(np.diff(block)) + 1
+        spans = [(int(lo), int(hi)) for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, len(keep)])]
     out = []
-    for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, len(keep)]):
-        rows = slice(int(lo), int(hi))
-        out.append((int(block[lo]), compact_normal_equations(names, joints, regressor.layout, z_fit[rows], fit[rows],
-                                                             z_raw[rows], raw[rows])))
+    for k, (lo, hi) in enumerate(spans):
+        rows = slice(lo, hi)
+        out.append((k if ranges is not None else int(block[lo]),
+                    compact_normal_equations(names, joints, regressor.layout, z_fit[rows], fit[rows], z_raw[rows],
+                                             raw[rows])))
     return out
 
 
@@ -243,6 +259,7 @@ def dataset_normal_equations(
     executor=None,
     parts: list | None = None,
     part_size: int | None = None,
+    step: int = 1,
 ) -> NormalEquations:
     """Normal equations of a whole record, window by window, in bounded memory.
 
@@ -265,6 +282,7 @@ def dataset_normal_equations(
             that many samples (:func:`chunk_parts`: the windows stay those of ``chunk``, so the
             blocks are cut from the fit's own processing); their sum is the return value.
         part_size: samples per block of ``parts`` (a multiple of the decimation step), or None.
+        step: the rigid-body regressor's sample step (:func:`kept_arrays`; 1: the fit's processing).
 
     Window results are added in window order whatever runs them, so every backend gives the
     same sums.
@@ -283,7 +301,7 @@ def dataset_normal_equations(
 
     def tasks(shared) -> Iterator[tuple]:
         for t, q, dq, tau, w in iter_window_tasks(blocks, regressor.robot.joints, spec, dt, chunk, where):
-            yield (shared, t, q, dq, tau, spec, dt, w, trim, part_size)
+            yield (shared, t, q, dq, tau, spec, dt, w, trim, part_size, step)
 
     total = NormalEquations.zeros(tuple(regressor.names), tuple(regressor.robot.joints))
     done = 0

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from sysid.errors import InputError
 from sysid.estimation.accumulate import chunk_parts
+from sysid.estimation.kept_rate import scoring_step
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing, settle_samples
@@ -90,19 +91,32 @@ def segment_parts(regressor: Regressor, store, spec: Preprocessing, dt: float, s
         segments: kept ranges from :func:`plan_segments`; trim: the record's first kept index.
 
     Returns:
-        One :class:`NormalEquations` per segment, in time order.
+        One :class:`NormalEquations` per segment, in time order. Segments whose margins overlap
+        are processed as one window (their samples within 1e-6 of the whole log's processing
+        either way).
     """
     margin = settle_samples(spec, dt, residual=MARGIN_RESIDUAL)
     joints = tuple(regressor.robot.joints)
     out = []
-    for a, b in segments:
-        lo, hi = max(0, a - margin), min(store.n_samples, b + margin)
+    for group in _overlapping(segments, margin):
+        lo, hi = max(0, group[0][0] - margin), min(store.n_samples, group[-1][1] + margin)
         block = store.rows(lo, hi)
         if block.names != joints:
             raise InputError(f"segment_parts: the store holds {block.names}, the regressor {joints}")
-        pieces = chunk_parts(regressor, block.t, block.q, block.dq, block.tau, spec, dt, Window(lo, hi, a, b), trim)
-        total = pieces[0][1]
-        for _, part in pieces[1:]:
-            total = total + part
-        out.append(total)
+        pieces = chunk_parts(regressor, block.t, block.q, block.dq, block.tau, spec, dt,
+                             Window(lo, hi, group[0][0], group[-1][1]), trim, step=scoring_step(spec, dt),
+                             ranges=group)
+        out.extend(part for _, part in pieces)
     return out
+
+
+def _overlapping(segments: list[tuple[int, int]], margin: int) -> list[list[tuple[int, int]]]:
+    """The segments in groups whose windows (``margin`` either side, within the record) overlap:
+    each group is processed as one window, its samples between the segments left out of the sums."""
+    groups: list[list[tuple[int, int]]] = []
+    for a, b in segments:
+        if groups and a - margin < groups[-1][-1][1] + margin:
+            groups[-1].append((a, b))
+        else:
+            groups.append([(a, b)])
+    return groups

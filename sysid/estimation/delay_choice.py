@@ -195,7 +195,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
             spec, dt = passes.spec(path, cutoff, common_trim), passes.dts[path]
             if plan is None:
                 parts = FoldGroups()
-                passes.normal_equations(path, cutoff, store=store, trim_s=common_trim, parts=parts, report=False,
+                passes.normal_equations(path, cutoff, store=store, trim_s=common_trim, parts=parts, report=False, scoring=True,
                                         pool=False, part_size=cv_chunk(store.n_samples, spec, dt)
                                         if settings.chunk is None else None)
             else:

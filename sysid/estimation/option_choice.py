@@ -85,7 +85,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
             spec, dt = passes.spec(path, c, common_trim), passes.dts[path]
             if plan is None:  # the whole file, in CV_BLOCKS time blocks cut from the fit's own windows
                 parts = FoldGroups()
-                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False, pool=False,
+                passes.normal_equations(path, c, store=store, trim_s=common_trim, parts=parts, report=False, scoring=True, pool=False,
                                         part_size=cv_chunk(store.n_samples, spec, dt) if settings.chunk is None
                                         else None)
             else:  # CV_BLOCKS segments spread over the whole file

@@ -20,6 +20,7 @@ from sysid.errors import DatasetError, InputError
 from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
 from sysid.estimation.cv_subset import CV_BLOCKS
 from sysid.estimation.diagnostics import LogStats
+from sysid.estimation.kept_rate import scoring_step
 from sysid.estimation.raw_store import RawStore
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
@@ -168,10 +169,12 @@ class Passes:
     def normal_equations(self, path: Path, cutoff: float | None = None, store: RawStore | None = None,
                          stats: LogStats | None = None, trim_s: float | None = None, parts: list | None = None,
                          part_size: int | None = None, report: bool = True,
-                         pool: bool = True) -> tuple[NormalEquations, dict]:
+                         pool: bool = True, scoring: bool = False) -> tuple[NormalEquations, dict]:
         """One pass over ``path`` (from ``store`` when given): its normal equations and its ``inputs`` entry.
 
-        ``pool=False`` keeps the pass in this process (a candidate's, in a forked worker already).
+        ``pool=False`` keeps the pass in this process (a candidate's, in a forked worker already);
+        ``scoring=True`` is a candidate's scoring pass (the regressor filtered at the kept rate,
+        :mod:`sysid.estimation.kept_rate`), not the fit's.
 
         Raises:
             InputError: fewer than 2 samples.
@@ -200,7 +203,7 @@ class Passes:
         workers = 1 if self.executor is not None or n_first < BLOCK_SAMPLES or not pool else self.workers
         ne = dataset_normal_equations(self.accumulated, counted.wrap(stream), spec, dt, settings.chunk, workers,
                                       progress, where=str(path), executor=self.executor, parts=parts,
-                                      part_size=part_size)
+                                      part_size=part_size, step=scoring_step(spec, dt) if scoring else 1)
         if path not in self.hashes:  # once per file, not per pass (a 1 h, 1 kHz log is gigabytes)
             self.hashes[path] = sha256_of(path)
         raw = self.raw_samples.get(path, counted.samples) if store is not None else counted.samples

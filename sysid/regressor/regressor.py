@@ -235,6 +235,26 @@ class Regressor:
         """Per friction column c, its value on its own joint's row, (N, n_f) (see FrictionModel.columns)."""
         return self.friction.values(dq, ddq, self._load(q))
 
+    @cached_property
+    def friction_entries(self) -> tuple[np.ndarray, np.ndarray]:
+        """The compact entries that are friction values: their indices into :meth:`compact`'s columns,
+        and each one's column of :meth:`friction_compact`'s friction values (both (n_fe,))."""
+        index = self._gather_index
+        n_y = self.n_joints * self.n_inertial
+        entries = np.flatnonzero(index >= n_y)
+        return entries, index[entries] - n_y
+
+    def friction_compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """The friction entries of :meth:`compact` alone (no rigid-body algebra): (N, n_fe), the
+        columns ``friction_entries[0]`` of ``compact(q, dq, ddq)``, the same numbers.
+
+        Args:
+            q, dq, ddq: (N, n) positions [rad], velocities [rad/s], accelerations [rad/s²].
+        """
+        n = self.n_joints
+        q, dq, ddq = _as_samples("q", q, n), _as_samples("dq", dq, n), _as_samples("ddq", ddq, n)
+        return self._friction_values(q, dq, ddq)[:, self.friction_entries[1]]
+
     def compact(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, backend: str | None = None) -> np.ndarray:
         """The layout's entries of the regressor for a batch of samples (see :attr:`layout`).
 
