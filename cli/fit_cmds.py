@@ -35,7 +35,9 @@ def fit(
                                "(each link's log-det divergence from its nominal pseudo-inertia: frame-invariant, "
                                "physically consistent without the LMI step; --prior auto then chooses its weight by "
                                "cross-validation over time blocks).")] = "euclidean",
-    solver: Annotated[Literal["qpoases", "osqp", "proxqp", "daqp", "highs"], typer.Option(help="QP solver.")] = "qpoases",
+    solver: Annotated[Literal["active-set", "qpoases", "osqp", "proxqp", "daqp", "highs"], typer.Option(
+        help="QP solver: active-set (numpy, exact on the box; qpOASES where it cannot decide) or a CasADi "
+             "conic solver.")] = "active-set",
     weighting: Annotated[Literal["none", "wls"], typer.Option(help="none (OLS, eq. 7) or wls (per-joint noise weighting).")] = "none",
     consistency: Annotated[Literal["lmi", "none"], typer.Option(help="lmi (every link physically consistent) or none.")] = "lmi",
     friction: Annotated[str, typer.Option(help="Friction terms per joint: viscous,coulomb[,offset][,armature]"

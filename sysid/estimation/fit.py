@@ -23,7 +23,8 @@ from sysid.estimation.poor_fit import noise_floor_estimate, poor_fit_warnings
 from sysid.estimation.consistency import solve_lmi
 from sysid.estimation.entropic import entropic_record, entropic_solution, n_links_of, projection_warning
 from sysid.estimation.prior_path import solve_prior_path
-from sysid.estimation.qp import QPProblem, QPSolution, active_bounds, solve_inside_bounds, solve_verified
+from sysid.estimation.box_qp import ACTIVE_SET, active_bounds, solve, solve_inside_bounds
+from sysid.estimation.qp import QPProblem, QPSolution
 from sysid.median import median
 from sysid.model.physical import LinkConsistency, link_consistency
 from sysid.regressor.base import BaseParameters, base_parameters
@@ -44,7 +45,8 @@ class FitOptions:
     """Settings of the estimation itself (preprocessing is separate).
 
     Attributes:
-        solver: CasADi conic solver (qpoases, osqp, proxqp, daqp, highs).
+        solver: ``active-set`` (numpy, exact on the box, qpOASES where it cannot decide:
+            :mod:`sysid.estimation.box_qp`) or a CasADi conic solver (qpoases, osqp, proxqp, daqp, highs).
         weighting: ``"none"`` (ordinary least squares, the paper's eq. 7) or ``"wls"`` (each
             joint's rows weighted by the inverse of its residual variance from a first OLS pass).
         consistency: ``"none"`` (box bounds only) or ``"lmi"`` (every link's pseudo-inertia
@@ -60,7 +62,7 @@ class FitOptions:
             prior on friction and armature only; its fit is consistent without the LMI step.
     """
 
-    solver: str = "qpoases"
+    solver: str = ACTIVE_SET
     weighting: str = "none"
     consistency: str = "none"
     regularization: float = 1e-6
@@ -249,7 +251,7 @@ def _solve(ne, weights, base, nominal, bounds, options, scale, proj):
         # --- entropic prior: Newton's method on the smooth objective (sysid.estimation.entropic) ---
         weight = options.prior * prior_matrix(ne.names, nominal, ne.weighted(weights)[0], 1.0)[1]
         return problem, entropic_solution(problem, nominal, n_links_of(ne.names), weight), lam
-    return problem, solve_verified(problem, options.solver), lam
+    return problem, solve(problem, options.solver), lam
 
 
 def _consistent(problem, bounds, links, start, scale, phi_qp, qp_consistency):

@@ -15,7 +15,7 @@ M = P⁻¹ H₀,uu P⁻¹ = Q Λ Qᵀ, so with W = P⁻¹ Q::
 and every weight's reduced problem on the bounded variables b is a few products with
 C = Wᵀ H₀,ub (the off-diagonal block does not depend on w, D being diagonal):
 ``H_red(w) = H_bb(w) − Cᵀ (Λ + w)⁻¹ C``, ``g_red(w) = g_b(w) − Cᵀ (Λ + w)⁻¹ (c₀ + w·c₁)``.
-The box QP on b is the same active set as before (:func:`sysid.estimation.qp.box_minimiser`),
+The box QP on b is the same active set as before (:func:`sysid.estimation.box_qp.box_minimiser`),
 the same minimiser to rounding (a test compares them weight by weight).
 """
 
@@ -25,7 +25,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sysid.estimation.qp import UNBOUNDED_FACTOR, box_minimiser
+from sysid.estimation.box_qp import box_minimiser
+from sysid.estimation.qp import UNBOUNDED_FACTOR
 
 __all__ = ["solve_prior_path"]
 

@@ -7,7 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sysid.estimation.prior_path import solve_prior_path
-from sysid.estimation.qp import QPProblem, solve_inside_bounds
+from sysid.estimation.box_qp import solve_inside_bounds
+from sysid.estimation.qp import QPProblem
 
 WEIGHTS = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 
