@@ -10,10 +10,11 @@ training files. A file whose kept samples fit its share is scored whole, in
 (not its head: a log whose motion changes is judged on all of it). Each segment is a time block
 of the cross-validation, processed as one window with :data:`MARGIN_RESIDUAL` settling at each
 side (or what the log holds there), so its samples are those of the whole log's processing to
-that residual. Every candidate is scored on the same kept samples. The cost of choosing is then
-bounded (eight passes over at most 6 000 kept samples and their margins), whatever the log's
-length; the fit itself is one pass over the whole log with the chosen options, the same pass an
-explicit fit makes.
+that residual (segments whose margins overlap are one window). Every candidate is scored on the
+same kept samples, a low cut-off's regressor filtered at the kept rate
+(:mod:`sysid.estimation.kept_rate`). The cost of choosing is then bounded (eight passes over at
+most 6 000 kept samples and their margins), whatever the log's length; the fit itself is one pass
+over the whole log with the chosen options, the same pass an explicit fit makes.
 """
 
 from __future__ import annotations

@@ -43,7 +43,9 @@ CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40
 PRIOR_CANDIDATES: tuple[float, ...] = (0.0, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
 #: Relative score difference below which two candidates tie. Which held-out samples score the
 #: candidates moves their scores by about 5e-4 relative (a 300 s, 1 kHz ever6 log: 12 000 kept
-#: samples spread over it against all 300 000), so a closer difference says nothing; on the
+#: samples spread over it against all 300 000), so a closer difference says nothing; so does the
+#: low cut-offs' scoring at the kept rate (:mod:`sysid.estimation.kept_rate`): by at most 6e-6 on
+#: synthetic 1 kHz ever6 logs, up to 1.1e-3 on the Kinova Gen3's real ones (current, 12 Hz). On the
 #: Kinova logs the best candidate leads the next by 0.9 % (current) and 2.8 % (torque sensor).
 TIE_TOLERANCE = 2e-3
 

@@ -125,3 +125,29 @@ def test_kinova_choice_on_spread_segments_is_the_choice_on_the_whole_logs(monkey
         a, b = whole["selection"], subset["selection"]
         assert all(s is None for s in a["segments"]) and all(s is not None for s in b["segments"])
         assert (a["cutoff_hz"], a["prior"]) == (b["cutoff_hz"], b["prior"]), kind
+
+
+@pytest.mark.slow
+def test_kinova_choice_scored_at_the_kept_rate_is_the_log_rate_choice(monkeypatch, tmp_path):
+    """The Kinova Gen3 real logs (about 1 kHz, decimated to 200 Hz): the low cut-offs' scoring at the
+    kept rate (sysid.estimation.kept_rate) gives the cut-off and prior of scoring at the log's rate,
+    and moves no score by more than the tie tolerance (measured: 1.1e-3 at most, 12 Hz, current)."""
+    from sysid.estimation.select import TIE_TOLERANCE
+
+    from tests.kinova import real_dir
+    from tests.kinova_grid import setup
+
+    if real_dir() is None:
+        pytest.skip("Kinova Gen3 real logs not found (set SYSID_REAL_DIR to the folder holding kinova_gen3/)")
+    for kind in ("current", "sensor"):
+        (tmp_path / kind).mkdir()
+        robot, train, _ = setup(kind, tmp_path / kind)
+        _, kept = identify(robot, train, [], FitSettings())
+        monkeypatch.setattr(cv_subset, "scoring_step", lambda spec, dt: 1)
+        monkeypatch.setattr(passes, "scoring_step", lambda spec, dt: 1)
+        _, logged = identify(robot, train, [], FitSettings())
+        monkeypatch.undo()
+        a, b = kept["selection"], logged["selection"]
+        assert (a["cutoff_hz"], a["prior"]) == (b["cutoff_hz"], b["prior"]), kind
+        moved = max(abs(a["scores_rmse_Nm"][k] / v - 1.0) for k, v in b["scores_rmse_Nm"].items() if v)
+        assert moved < TIE_TOLERANCE, (kind, moved)
