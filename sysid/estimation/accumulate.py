@@ -87,9 +87,9 @@ def kept_arrays(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
                 spec: Preprocessing, dt: float, window: Window, trim: int, step: int = 1) -> tuple:
     """One window processed as the fit does it, at its kept samples (M of them).
 
-    ``step`` > 1 (a divisor of the decimation, parallel filtering only): the rigid-body entries
-    evaluated and filtered every ``step``-th sample, the candidates' scoring passes
-    (:mod:`sysid.estimation.kept_rate`); 1 is the fit's processing.
+    ``step`` > 1 (a divisor of the decimation, parallel filtering only): the parallel filter run
+    every ``step``-th sample, for the candidates' scoring passes (:mod:`sysid.estimation.kept_rate`);
+    1 is the fit's processing.
 
     Returns:
         (z_fit, known_fit, tau_fit, z_raw, known_raw, tau_raw, keep): the compact regressor (M, nnz)

@@ -151,3 +151,31 @@ def test_kinova_choice_scored_at_the_kept_rate_is_the_log_rate_choice(monkeypatc
         assert (a["cutoff_hz"], a["prior"]) == (b["cutoff_hz"], b["prior"]), kind
         moved = max(abs(a["scores_rmse_Nm"][k] / v - 1.0) for k, v in b["scores_rmse_Nm"].items() if v)
         assert moved < TIE_TOLERANCE, (kind, moved)
+
+
+def test_segments_whose_margins_overlap_are_one_window_with_the_same_sums(ever6, monkeypatch):
+    """At a low cut-off the segments' margins cover the gaps between them: one window for them all
+    gives each segment's sums as its own window does, to the margins' 1e-6 settling."""
+    from sysid.estimation.raw_store import RawStore
+    from sysid.signals.filtering import Preprocessing
+
+    reg = Regressor(ever6)
+    ds = synthetic_dataset(ever6, reg.nominal(), seconds=8.0, dt=1e-3, noise=0.05, seed=4)
+    spec, dt = Preprocessing(3.0, decimate=5), 1e-3
+    trim = spec.trim_samples(dt)
+    segments = cv_subset.plan_segments(ds.n_samples, trim, spec.decimate, 4000)
+    with RawStore(ever6.joints) as store:
+        store.fill([ds])
+        windows = []
+        real = cv_subset.chunk_parts
+        monkeypatch.setattr(cv_subset, "chunk_parts", lambda *a, **k: windows.append(a[7]) or real(*a, **k))
+        merged = cv_subset.segment_parts(reg, store, spec, dt, segments, trim)
+        assert len(windows) == 1 and len(merged) == len(segments)  # one window, a part per segment
+        monkeypatch.setattr(cv_subset, "_overlapping", lambda segs, margin: [[s] for s in segs])
+        alone = cv_subset.segment_parts(reg, store, spec, dt, segments, trim)
+    assert len(windows) == 1 + len(segments)
+    for m, a in zip(merged, alone):
+        assert m.n_samples == a.n_samples
+        # the same kept samples, filtered with more of the log around them: within the margins' 1e-6
+        np.testing.assert_allclose(m.ytt, a.ytt, rtol=1e-5, atol=1e-6 * np.abs(a.ytt).max())
+        np.testing.assert_allclose(m.ttt, a.ttt, rtol=1e-5)
