@@ -180,21 +180,23 @@ def _invoked(commands: list, argv: list[str]) -> list:
 
 
 def run() -> None:
-    """Console-script entry point.
+    """Console-script entry point: the command's exit code, by ``os._exit`` once stdout and stderr are flushed.
 
-    A command stopped by a signal ends with ``os._exit`` once its streams are flushed: CPython
-    keeps a KeyboardInterrupt raised inside a nested evaluation (an extension module's) as
-    "unhandled" and, at interpreter exit, would replace exit code 130/143 by death by SIGINT.
+    Every output is complete and renamed into place, and every worker joined, before ``main``
+    returns, so nothing is left for the interpreter's teardown but freeing the modules
+    (pinocchio's, numpy's, the command's arrays: 0.04-0.05 s of a 0.7 s fit). And a command
+    stopped by a signal must end so: CPython keeps a KeyboardInterrupt raised inside a nested
+    evaluation (an extension module's) as "unhandled" and, at interpreter exit, would replace exit
+    code 130/143 by death by SIGINT. A stream that cannot be flushed (a closed pipe) makes the
+    exit code 120, as the interpreter's own exit would.
     """
     code = main(exiting=True)
-    if STOP["signal"] is not None:
-        import os
-
-        for stream in (sys.stdout, sys.stderr):
-            with contextlib.suppress(Exception):
-                stream.flush()
-        os._exit(code)
-    raise SystemExit(code)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:  # noqa: BLE001 - the interpreter's own rule at exit
+            code = code or 120
+    os._exit(code)
 
 
 if __name__ == "__main__":

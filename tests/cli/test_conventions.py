@@ -43,7 +43,7 @@ def test_root_summaries_fit_one_line(capsys) -> None:
 
 @pytest.mark.parametrize("command, option, choices", [
     ("excite", "--preset", "paper|optimized|random"),
-    ("fit", "--solver", "qpoases|osqp|proxqp|daqp|highs"),
+    ("fit", "--solver", "active-set|qpoases|osqp|proxqp|daqp|highs"),
     ("fit", "--consistency", "lmi|none"),
     ("fit", "--weighting", "none|wls"),
     ("fit", "--torque-filter", "parallel|direct|none"),
