@@ -186,6 +186,31 @@ def test_table_warnings_name_each_kind_of_flag():
     assert table_warnings([], [rows[2]], []) == []
 
 
+def test_report_command_reports_the_figures_a_partial_folder_holds(demo, tmp_path):
+    """`sysid report` on a folder holding only the demo's two excitations: their figures, every
+    other figure named as missing with a warning saying why, exit 0. The same command on the whole
+    demo folder (23 figures, ~20 s of drawing, which the demo's own report already draws through the
+    same ``write_report``: ``test_report_holds_every_figure_self_contained``) is ``-m slow`` below."""
+    folder, _, _, _ = demo
+    partial = tmp_path / "partial"
+    partial.mkdir()
+    names = ["traj_optimized.csv", "traj_optimized.json", "traj_paper.csv", "traj_paper.json"]
+    for name in names:
+        shutil.copy(folder / name, partial / name)
+    out = tmp_path / "again.html"
+    result = run_cli("report", str(partial), "-o", str(out), "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    drawn, missing = summary["figures"], summary["missing_figures"]
+    assert "fig-excitation" in drawn and "fig-parameters" in missing and "fig-hug-compare" in missing
+    assert set(FIGURE_IDS) <= set(drawn) | set(missing) and not set(drawn) & set(missing)
+    assert summary["n_figures"] == len(drawn)
+    assert any("no params.json" in w for w in summary["warnings"]) and "no params.json" in result.stderr
+    assert out.is_file() and summary["pdf"] is None
+    assert sorted(p.name for p in partial.iterdir()) == names  # nothing written into the folder read
+
+
+@pytest.mark.slow  # the default suite: the partial-folder test above and the demo's own report
 def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
     folder, _, _, _ = demo
     out = tmp_path / "again.html"
