@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 
 __all__ = ["assert_one_line_error", "consistent_truth", "random_chain_urdf", "random_rotation", "run_cli",
-           "smooth_motion", "synthetic_dataset"]
+           "run_in_process", "smooth_motion", "synthetic_dataset"]
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -64,6 +64,30 @@ def run_cli(*args: str, cwd: str | None = None, timeout: float = 300) -> "subpro
 
     return subprocess.run([sys.executable, "-m", "sysid_cli.app", *args], capture_output=True, text=True,
                           cwd=cwd, timeout=timeout)
+
+
+def run_in_process(*args: str, cwd: str | None = None) -> "subprocess.CompletedProcess[str]":
+    """``sysid ARGS`` through :func:`sysid_cli.app.main` in this process, its exit code and two
+    streams returned as :func:`run_cli` returns them.
+
+    The same command, parsing and error handling as the console script (``sysid`` runs this
+    ``main``), without a new interpreter importing numpy, pinocchio and the CLI (0.5-0.8 s a run).
+    Use :func:`run_cli` where the process is what is tested: signals, the console script's exit
+    code, import time, a killed run. A Python warning repeated within one test is shown once.
+    """
+    import contextlib
+    import io
+
+    from sysid_cli.app import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.ExitStack() as stack:
+        if cwd is not None:
+            stack.enter_context(contextlib.chdir(cwd))
+        stack.enter_context(contextlib.redirect_stdout(out))
+        stack.enter_context(contextlib.redirect_stderr(err))
+        code = main(list(args))
+    return subprocess.CompletedProcess(["sysid", *args], code, out.getvalue(), err.getvalue())
 
 
 def assert_one_line_error(result: "subprocess.CompletedProcess[str]", *fragments: str) -> None:
