@@ -73,7 +73,9 @@ def run_in_process(*args: str, cwd: str | None = None) -> "subprocess.CompletedP
     The same command, parsing and error handling as the console script (``sysid`` runs this
     ``main``), without a new interpreter importing numpy, pinocchio and the CLI (0.5-0.8 s a run).
     Use :func:`run_cli` where the process is what is tested: signals, the console script's exit
-    code, import time, a killed run. A Python warning repeated within one test is shown once.
+    code, import time, a killed run, and stdout holding nothing but the output (a C library's
+    banner, qpOASES' the first time it solves in a process, reaches an in-process run's stdout
+    through casadi's Python stream). A Python warning repeated within one test is shown once.
     """
     import contextlib
     import io
