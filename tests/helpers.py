@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 
 __all__ = ["assert_one_line_error", "consistent_truth", "random_chain_urdf", "random_rotation", "run_cli",
-           "run_in_process", "smooth_motion", "synthetic_dataset"]
+           "run_main", "smooth_motion", "synthetic_dataset"]
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
@@ -66,7 +66,7 @@ def run_cli(*args: str, cwd: str | None = None, timeout: float = 300) -> "subpro
                           cwd=cwd, timeout=timeout)
 
 
-def run_in_process(*args: str, cwd: str | None = None) -> "subprocess.CompletedProcess[str]":
+def run_main(*args: str, cwd: str | None = None) -> "subprocess.CompletedProcess[str]":
     """``sysid ARGS`` through :func:`sysid_cli.app.main` in this process, its exit code and two
     streams returned as :func:`run_cli` returns them.
 

@@ -22,7 +22,7 @@ import pytest
 from sysid.pipeline.demo import MANIFEST
 from sysid.report import FIGURE_IDS
 
-from tests.helpers import assert_one_line_error, run_cli, run_in_process
+from tests.helpers import assert_one_line_error, run_cli, run_main
 from tests.params_digest import params_digest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -224,18 +224,18 @@ def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
 def test_report_errors_are_one_line_and_write_nothing(demo, tmp_path):
     folder, _, _, _ = demo
     html = str(tmp_path / "r.html")
-    assert_one_line_error(run_in_process("report", str(tmp_path / "nope"), "-o", html), "no such folder")
-    assert_one_line_error(run_in_process("report", str(folder), "-o", str(tmp_path / "r.txt")), "expected a .html")
-    assert_one_line_error(run_in_process("report", str(tmp_path), "-o", html), "holds no sysid output")
+    assert_one_line_error(run_main("report", str(tmp_path / "nope"), "-o", html), "no such folder")
+    assert_one_line_error(run_main("report", str(folder), "-o", str(tmp_path / "r.txt")), "expected a .html")
+    assert_one_line_error(run_main("report", str(tmp_path), "-o", html), "holds no sysid output")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_demo_refuses_a_folder_it_did_not_write(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
-    assert_one_line_error(run_in_process("demo", "-o", str(tmp_path), "--quick"), "not a sysid demo")
-    assert_one_line_error(run_in_process("demo", "-o", str(tmp_path / "notes.txt"), "--quick"), "not a folder")
-    assert_one_line_error(run_in_process("demo", "-o", str(tmp_path / "a" / "b"), "--quick"), "does not exist")
-    assert_one_line_error(run_in_process("demo", "-o", str(tmp_path / "x"), "--time-limit", "0"), "--time-limit")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path), "--quick"), "not a sysid demo")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path / "notes.txt"), "--quick"), "not a folder")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path / "a" / "b"), "--quick"), "does not exist")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path / "x"), "--time-limit", "0"), "--time-limit")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
 
 

@@ -1,7 +1,7 @@
 """`sysid excite` from the command line (cli/excite_cmds.py).
 
 One run goes through the console script's own process (stdout exactly one JSON object, whatever a
-library prints); the others call the same ``main`` in this process (``run_in_process``).
+library prints); the others call the same ``main`` in this process (``run_main``).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import pytest
 
 from sysid.model.trajectory_csv import read_trajectory
 
-from tests.helpers import assert_one_line_error, random_chain_urdf, run_cli, run_in_process
+from tests.helpers import assert_one_line_error, random_chain_urdf, run_cli, run_main
 
 SUMMARY_KEYS = {"condition_number", "duration_s", "peaks", "limits_ok", "log_det_information", "usage", "robot",
                 "preset", "joints", "series_offset_s"}
@@ -36,8 +36,8 @@ def test_paper_preset_json_and_files(tmp_path):
 
 
 def test_text_output_and_plot(tmp_path):
-    result = run_in_process("excite", "ever6", "-o", str(tmp_path / "t.csv"), "--periods", "1", "--rate", "50",
-                     "--plot", str(tmp_path / "t.png"))
+    result = run_main("excite", "ever6", "-o", str(tmp_path / "t.csv"), "--periods", "1", "--rate", "50",
+                      "--plot", str(tmp_path / "t.png"))
     assert result.returncode == 0, result.stderr
     assert "condition number" in result.stdout and "limits: ok" in result.stdout and "wrote" in result.stdout
     assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
@@ -45,7 +45,7 @@ def test_text_output_and_plot(tmp_path):
 
 
 def test_paper_preset_not_available_on_vsa_torso(tmp_path):
-    result = run_in_process("excite", "vsa_torso", "--preset", "paper", "-o", str(tmp_path / "t.csv"))
+    result = run_main("excite", "vsa_torso", "--preset", "paper", "-o", str(tmp_path / "t.csv"))
     assert_one_line_error(result, "preset 'paper'", "--preset optimized")
     assert list(tmp_path.iterdir()) == []
 
@@ -53,8 +53,8 @@ def test_paper_preset_not_available_on_vsa_torso(tmp_path):
 def test_random_preset_on_vsa_torso(tmp_path):
     # this random design comes 27.8 mm close to the torso box (r_link4) however far it is shrunk
     # towards its offsets: it cannot keep the default 30 mm, so this run asks for 20 mm
-    result = run_in_process("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
-                     str(tmp_path / "t.csv"), "--json", "--clearance", "0.02")
+    result = run_main("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
+                      str(tmp_path / "t.csv"), "--json", "--clearance", "0.02")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["limits_ok"] and len(summary["joints"]) == 8
@@ -63,8 +63,8 @@ def test_random_preset_on_vsa_torso(tmp_path):
 
 def test_random_preset_missing_its_clearance_is_written_and_exits_3(tmp_path):
     # the same design against the default 30 mm: written (nothing touches), reported as missed, exit 3
-    result = run_in_process("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
-                     str(tmp_path / "t.csv"), "--json")
+    result = run_main("excite", "vsa_torso", "--preset", "random", "--seed", "4", "--periods", "1", "-o",
+                      str(tmp_path / "t.csv"), "--json")
     assert result.returncode == 3, result.stderr
     summary = json.loads(result.stdout)
     assert summary["clearance_status"] == "missed" and summary["clearance_ok"] is False
@@ -79,9 +79,9 @@ def test_urdf_with_motors_and_joints(tmp_path):
     motors = tmp_path / "motors.yaml"
     motors.write_text("defaults: {gear_ratio: 100, torque_constant: 0.05, limits: {acceleration: 10.0}}\n")
     out = tmp_path / "t.csv"
-    result = run_in_process("excite", str(urdf), "--motors", str(motors), "--joints", "j1,j2,j4", "--lock", "j3=20",
-                     "--preset", "random", "--harmonics", "3", "--omega-f", "1.0", "--periods", "1", "-o", str(out),
-                     "--json")
+    result = run_main("excite", str(urdf), "--motors", str(motors), "--joints", "j1,j2,j4", "--lock", "j3=20",
+                      "--preset", "random", "--harmonics", "3", "--omega-f", "1.0", "--periods", "1", "-o", str(out),
+                      "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["joints"] == ["j1", "j2", "j4"] and summary["n_harmonics"] == 3 and summary["omega_f"] == 1.0
@@ -95,13 +95,13 @@ def test_violation_is_refused_line_by_line_unless_forced(tmp_path):
                       "acceleration: 15.0}}\n")
     out = tmp_path / "out" / "t.csv"
     out.parent.mkdir()
-    result = run_in_process("excite", "ever6", "--motors", str(motors), "--periods", "1", "-o", str(out))
+    result = run_main("excite", "ever6", "--motors", str(motors), "--periods", "1", "-o", str(out))
     assert_one_line_error(result, "violates", "nothing written", "--force")
     warnings = [line for line in result.stderr.splitlines() if line.startswith("sysid: warning: limit violation:")]
     assert len(warnings) >= 6 and all("velocity" in w and "t=" in w and "limit ±0.5" in w for w in warnings)
     assert list(out.parent.iterdir()) == []  # nothing written
-    forced = run_in_process("excite", "ever6", "--motors", str(motors), "--periods", "1", "-o", str(out), "--force",
-                     "--json")
+    forced = run_main("excite", "ever6", "--motors", str(motors), "--periods", "1", "-o", str(out), "--force",
+                      "--json")
     assert forced.returncode == 0, forced.stderr
     assert json.loads(forced.stdout)["limits_ok"] is False and out.is_file()
     assert "written despite" in forced.stderr
@@ -115,22 +115,22 @@ def test_violation_is_refused_line_by_line_unless_forced(tmp_path):
     (["--joints", "r_joint9"], ["r_joint9"]),
 ])
 def test_bad_options_are_one_line(tmp_path, args, fragments):
-    result = run_in_process("excite", "ever6", "-o", str(tmp_path / "t.csv"), *args)
+    result = run_main("excite", "ever6", "-o", str(tmp_path / "t.csv"), *args)
     assert_one_line_error(result, *fragments)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_bad_output_paths(tmp_path):
-    assert_one_line_error(run_in_process("excite", "ever6", "-o", str(tmp_path / "t.txt")), ".csv")
-    assert_one_line_error(run_in_process("excite", "ever6", "-o", str(tmp_path / "no" / "t.csv")), "does not exist")
-    assert_one_line_error(run_in_process("excite", "ever6", "-o", str(tmp_path / "t.csv"), "--plot",
-                                  str(tmp_path / "t.jpg")), ".png")
+    assert_one_line_error(run_main("excite", "ever6", "-o", str(tmp_path / "t.txt")), ".csv")
+    assert_one_line_error(run_main("excite", "ever6", "-o", str(tmp_path / "no" / "t.csv")), "does not exist")
+    assert_one_line_error(run_main("excite", "ever6", "-o", str(tmp_path / "t.csv"), "--plot",
+                                   str(tmp_path / "t.jpg")), ".png")
 
 
 def test_optimized_preset_from_the_cli(tmp_path):
     out = tmp_path / "opt.csv"
-    result = run_in_process("excite", "ever6", "--joints", "r_joint1,r_joint2,r_joint4", "--preset", "optimized",
-                     "--time-limit", "6", "--periods", "2", "-o", str(out), "--json")
+    result = run_main("excite", "ever6", "--joints", "r_joint1,r_joint2,r_joint4", "--preset", "optimized",
+                      "--time-limit", "6", "--periods", "2", "-o", str(out), "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     opt = summary["optimization"]

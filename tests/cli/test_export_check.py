@@ -9,7 +9,7 @@ import sys
 import mujoco
 import pytest
 
-from tests.helpers import run_cli, run_in_process
+from tests.helpers import run_cli, run_main
 
 
 def _by_hand_commands(readme: str) -> list[str]:
@@ -44,11 +44,11 @@ def test_readme_by_hand_pipeline_never_writes_negative_inertia(tmp_path):
 
 
 def test_check_json_and_exit_codes():
-    ok = run_in_process("check", "ever6", "--json")
+    ok = run_main("check", "ever6", "--json")
     assert ok.returncode == 0, ok.stderr
     report = json.loads(ok.stdout)
     assert report["physical"] and report["format"] == "urdf" and len(report["links"]) == 13
-    text = run_in_process("check", "vsa_torso")
+    text = run_main("check", "vsa_torso")
     assert text.returncode == 0 and "principal moments" in text.stdout
 
 
@@ -63,17 +63,17 @@ def test_export_mjcf_json_names_what_mujoco_cannot_express(tmp_path):
     robot = robot_from_urdf(urdf, {"defaults": {"gear_ratio": 10, "torque_constant": 0.1, "current_limit": 3.0}})
     path, _ = fit_params(robot, tmp_path, "lmi", seconds=6.0, terms=("fv", "fc", "fo"))
     out = tmp_path / "chain.xml"
-    result = run_in_process("export", str(path), "--format", "mjcf", "-o", str(out), "--json")
+    result = run_main("export", str(path), "--format", "mjcf", "-o", str(out), "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert any(line.startswith("torque offset fo") for line in summary["not_expressible"])
     assert any(line.startswith("Coulomb friction") for line in summary["not_expressible"])
     mj = mujoco.MjModel.from_xml_path(str(out))
     assert mj.actuator("j1_motor").ctrlrange[1] == pytest.approx(3.0 * 10 * 0.1, rel=1e-15)
-    checked = run_in_process("check", str(out), "--json")
+    checked = run_main("check", str(out), "--json")
     assert checked.returncode == 0 and json.loads(checked.stdout)["format"] == "mjcf"
-    assert_merge_needs_mjcf = run_in_process("export", str(path), "--format", "urdf", "--merge", str(out), "-o",
-                                             str(tmp_path / "x.urdf"))
+    assert_merge_needs_mjcf = run_main("export", str(path), "--format", "urdf", "--merge", str(out), "-o",
+                                       str(tmp_path / "x.urdf"))
     assert assert_merge_needs_mjcf.returncode == 2 and "--format mjcf" in assert_merge_needs_mjcf.stderr
 
 
@@ -82,4 +82,4 @@ def test_check_of_a_params_json_says_to_export_it_first(tmp_path):
 
     params = tmp_path / "params.json"
     params.write_text('{"schema": "sysid.params/2"}\n')
-    assert_one_line_error(run_in_process("check", str(params)), "a parameters file, not a model", "sysid export")
+    assert_one_line_error(run_main("check", str(params)), "a parameters file, not a model", "sysid export")

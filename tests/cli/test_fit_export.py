@@ -10,7 +10,7 @@ from sysid.dataset import write_dataset
 from sysid.model import load_robot
 from sysid.regressor import Regressor
 
-from tests.helpers import assert_one_line_error, consistent_truth, run_cli, run_in_process, synthetic_dataset
+from tests.helpers import assert_one_line_error, consistent_truth, run_cli, run_main, synthetic_dataset
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +61,7 @@ def test_fit_json_summary_and_export(recordings, tmp_path):
     assert set(params["fit"]["train"]["rmse_per_joint"]) == set(params["joints"])
     for fmt in ("yaml", "urdf"):
         exported = tmp_path / f"out.{fmt}"
-        result = run_in_process("export", str(out), "--format", fmt, "-o", str(exported))
+        result = run_main("export", str(out), "--format", fmt, "-o", str(exported))
         if fmt == "urdf" and not params["fit"]["physically_consistent"]:  # refused in one line, nothing written
             assert_one_line_error(result, "--consistency lmi")
             assert not exported.exists()
@@ -72,8 +72,8 @@ def test_fit_json_summary_and_export(recordings, tmp_path):
 
 def test_fit_accepts_a_directory(recordings, tmp_path):
     folder, _, _ = recordings
-    result = run_in_process("fit", "ever6", str(folder), "-o", str(tmp_path / "p.json"), "--json", "--solver", "daqp",
-                     "--weighting", "wls")
+    result = run_main("fit", "ever6", str(folder), "-o", str(tmp_path / "p.json"), "--json", "--solver", "daqp",
+                      "--weighting", "wls")
     assert result.returncode == 0, result.stderr
     assert json.loads((tmp_path / "p.json").read_text())["fit"]["n_datasets"] == 2
 
@@ -89,7 +89,7 @@ def test_bad_inputs_leave_no_params_file(recordings, tmp_path, capsys):
     assert not out.exists() and err.count("\n") == 1 and err.startswith("sysid: error: --delay soon")
     # joints that do not match the robot
     train = str(folder / "train.mcap")
-    assert_one_line_error(run_in_process("fit", "ever6", train, "--joints", "r_joint3", "-o", str(out)),
+    assert_one_line_error(run_main("fit", "ever6", train, "--joints", "r_joint3", "-o", str(out)),
                           "r_joint3", "not in the dataset")
     # fewer samples than base parameters
     from sysid.signals import Preprocessing
@@ -97,17 +97,17 @@ def test_bad_inputs_leave_no_params_file(recordings, tmp_path, capsys):
     trim = Preprocessing.default_for(0.01).trim_samples(0.01)
     seconds = (2 * trim + 7) * 0.01  # 7 kept samples x 6 joints = 42 equations < 46 base parameters
     write_dataset(synthetic_dataset(robot, truth, seconds=seconds, seed=1), tmp_path / "short.mcap")
-    assert_one_line_error(run_in_process("fit", "ever6", str(tmp_path / "short.mcap"), "-o", str(out)),
+    assert_one_line_error(run_main("fit", "ever6", str(tmp_path / "short.mcap"), "-o", str(out)),
                           "base parameters")
     # NaN in a file written by another tool (mcap_ros2's writer, which does not validate)
     write_foreign_bag(tmp_path / "nan.mcap", robot.joints, nan_at=100)
-    assert_one_line_error(run_in_process("fit", "ever6", str(tmp_path / "nan.mcap"), "-o", str(out)), "nan.mcap")
+    assert_one_line_error(run_main("fit", "ever6", str(tmp_path / "nan.mcap"), "-o", str(out)), "nan.mcap")
     # contradictory bounds
     bounds = tmp_path / "bounds.yaml"
     bounds.write_text("r_link1.m: [2.0, 1.0]\n")
-    assert_one_line_error(run_in_process("fit", "ever6", train, "--bounds", str(bounds), "-o", str(out)),
+    assert_one_line_error(run_main("fit", "ever6", train, "--bounds", str(bounds), "-o", str(out)),
                           "contradictory bounds", "r_link1.m")
-    assert_one_line_error(run_in_process("fit", "ever6", str(tmp_path / "missing.mcap"), "-o", str(out)),
+    assert_one_line_error(run_main("fit", "ever6", str(tmp_path / "missing.mcap"), "-o", str(out)),
                           "missing.mcap")
     assert not out.exists()
     assert not list(tmp_path.glob(".params.json*"))  # no temporary left behind either

@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from tests.helpers import assert_one_line_error, run_cli, synthetic_dataset
+from tests.helpers import assert_one_line_error, run_cli, run_main, synthetic_dataset
 from tests.pipeline.closed_loop_data import record
 
 FAST = ("--cutoff", "rate", "--prior", "0", "--quiet")
@@ -41,6 +41,6 @@ def test_a_log_without_a_controller_is_refused_for_the_closed_loop_methods(ever6
 
 
 def test_controller_gains_without_a_closed_loop_method_is_refused(ever6, tmp_path):
-    result = run_cli("fit", "ever6", str(tmp_path / "missing.mcap"), "-o", str(tmp_path / "p.json"),
-                     "--controller-gains", "400,20")
+    result = run_main("fit", "ever6", str(tmp_path / "missing.mcap"), "-o", str(tmp_path / "p.json"),
+                      "--controller-gains", "400,20")
     assert_one_line_error(result, "--controller-gains")

@@ -8,7 +8,7 @@ import pytest
 
 from sysid_cli.app import main
 
-from tests.helpers import assert_one_line_error, random_chain_urdf, run_cli, run_in_process
+from tests.helpers import assert_one_line_error, random_chain_urdf, run_cli, run_main
 
 KEYS = {"robot", "dof", "joints", "identified_joints", "n_standard", "n_base"}
 
@@ -53,7 +53,7 @@ def test_inspect_any_urdf_with_motors(tmp_path, capsys):
     (["inspect", "ever6", "--lock", "r_joint3"], ["NAME=DEGREES"]),
 ])
 def test_bad_input_is_one_line_exit_2(args, fragments):
-    assert_one_line_error(run_in_process(*args), *fragments)
+    assert_one_line_error(run_main(*args), *fragments)
 
 
 def test_bad_motors_files(tmp_path):
@@ -61,16 +61,16 @@ def test_bad_motors_files(tmp_path):
     urdf.write_text(random_chain_urdf(2, seed=5))
     unknown = tmp_path / "unknown.yaml"
     unknown.write_text("joints: {elbow: {gear_ratio: 100, torque_constant: 0.05}}\n")
-    assert_one_line_error(run_in_process("inspect", str(urdf), "--motors", str(unknown)), "unknown.yaml", "'elbow'")
+    assert_one_line_error(run_main("inspect", str(urdf), "--motors", str(unknown)), "unknown.yaml", "'elbow'")
     zero = tmp_path / "zero.yaml"
     zero.write_text("joints: {j1: {gear_ratio: 0, torque_constant: 0.05}}\n")
-    assert_one_line_error(run_in_process("inspect", str(urdf), "--motors", str(zero)), "zero.yaml", "gear_ratio")
+    assert_one_line_error(run_main("inspect", str(urdf), "--motors", str(zero)), "zero.yaml", "gear_ratio")
     k = tmp_path / "k.yaml"
     k.write_text("joints: {j2: {gear_ratio: 100, torque_constant: -1}}\n")
-    assert_one_line_error(run_in_process("inspect", str(urdf), "--motors", str(k)), "k.yaml", "torque_constant")
+    assert_one_line_error(run_main("inspect", str(urdf), "--motors", str(k)), "k.yaml", "torque_constant")
     malformed = tmp_path / "broken.urdf"
     malformed.write_text("<robot name='x'><link name='a'/><link")
-    assert_one_line_error(run_in_process("inspect", str(malformed)), "broken.urdf", "malformed URDF")
+    assert_one_line_error(run_main("inspect", str(malformed)), "broken.urdf", "malformed URDF")
 
 
 def test_prepare_builds_a_kernel_once_and_a_fit_then_finds_it(tmp_path, monkeypatch):
@@ -95,5 +95,5 @@ def test_prepare_builds_a_kernel_once_and_a_fit_then_finds_it(tmp_path, monkeypa
 
 def test_prepare_refuses_an_unknown_robot_or_term_in_one_line(tmp_path, monkeypatch):
     monkeypatch.setenv("SYSID_CACHE_DIR", str(tmp_path / "cache"))
-    assert_one_line_error(run_in_process("models", "--prepare", "nosuch"), "nosuch")
-    assert_one_line_error(run_in_process("models", "--prepare", "ever6", "--friction", "viscous,bogus"), "bogus")
+    assert_one_line_error(run_main("models", "--prepare", "nosuch"), "nosuch")
+    assert_one_line_error(run_main("models", "--prepare", "ever6", "--friction", "viscous,bogus"), "bogus")

@@ -9,18 +9,18 @@ import pytest
 
 from sysid.errors import LimitViolationError
 from sysid.model import load_robot, parse_joint_list
-from tests.helpers import assert_one_line_error, run_in_process
+from tests.helpers import assert_one_line_error, run_main
 
 
 def test_excite_refuses_a_paper_trajectory_that_hits_the_table_and_force_writes_it(tmp_path):
     env = tmp_path / "env.yaml"
     env.write_text("environment:\n  - {name: table, plane: {normal: [0, 0, 1], offset: -0.15}}\n")
     out = tmp_path / "traj.csv"
-    refused = run_in_process("excite", "ever6", "-o", str(out), "--environment", str(env))
+    refused = run_main("excite", "ever6", "-o", str(out), "--environment", str(env))
     assert_one_line_error(refused, "collides", "| table: penetration", "nothing written", "--force")
     assert any(line.startswith("sysid: warning: collision: ") for line in refused.stderr.splitlines())
     assert not out.exists() and not out.with_suffix(".json").exists()
-    forced = run_in_process("excite", "ever6", "-o", str(out), "--environment", str(env), "--force", "--json")
+    forced = run_main("excite", "ever6", "-o", str(out), "--environment", str(env), "--force", "--json")
     assert forced.returncode == 0, forced.stderr
     summary = json.loads(forced.stdout)
     assert summary["clearance_ok"] is False and summary["min_clearance_m"] < 0
@@ -29,7 +29,7 @@ def test_excite_refuses_a_paper_trajectory_that_hits_the_table_and_force_writes_
     assert meta["forced"] is True and meta["clearance_check"]["violations"]
     # the forced file is refused by the recorder with the same environment (nothing written)
     run = tmp_path / "run.mcap"
-    recorded = run_in_process("record", "ever6", str(out), "-o", str(run), "--environment", str(env), "-q")
+    recorded = run_main("record", "ever6", str(out), "-o", str(run), "--environment", str(env), "-q")
     assert_one_line_error(recorded, "collides", "| table: penetration")
     assert not run.exists() and not run.with_suffix(".mcap.partial").exists()
 

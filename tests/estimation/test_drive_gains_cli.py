@@ -11,7 +11,7 @@ from sysid.estimation.drive_gains import DriveGains, JointGain, motors_yaml_text
 from sysid.model import load_robot
 from sysid.model.bundled import robot_dir
 
-from tests.helpers import assert_one_line_error, run_cli
+from tests.helpers import assert_one_line_error, run_cli, run_main
 
 
 def test_motors_yaml_keeps_anchored_joints_apart(tmp_path):
@@ -30,9 +30,10 @@ def test_motors_yaml_keeps_anchored_joints_apart(tmp_path):
 
 
 def test_drive_gains_needs_known_payload(tmp_path):
-    result = run_cli("fit", "ever6", str(tmp_path / "x.mcap"), "--drive-gains", "global", "-o", str(tmp_path / "o.json"))
+    out = str(tmp_path / "o.json")
+    result = run_main("fit", "ever6", str(tmp_path / "x.mcap"), "--drive-gains", "global", "-o", out)
     assert_one_line_error(result, "--known-payload")
-    result = run_cli("fit", "ever6", str(tmp_path / "x.mcap"), "--drive-gains", "magic", "-o", str(tmp_path / "o.json"))
+    result = run_main("fit", "ever6", str(tmp_path / "x.mcap"), "--drive-gains", "magic", "-o", out)
     assert_one_line_error(result, "--drive-gains")
 
 

@@ -25,7 +25,7 @@ from sysid.model.bundled import robot_dir
 from sysid.regressor.friction import DEFAULT_COULOMB_EPS, coulomb_shape
 
 from tests.estimation.kinova_logs import require_kinova
-from tests.helpers import assert_one_line_error, run_cli
+from tests.helpers import assert_one_line_error, run_main
 
 JOINTS = ("l_joint1", "l_joint2", "l_joint4")
 SPREAD, TRUTH_SEED = 0.15, 7
@@ -59,8 +59,8 @@ def test_sensor_channel_round_trip(sensor_log):
 def test_sensor_drive_gains_cli(sensor_log, tmp_path):
     robot, path, _ = sensor_log
     out, motors_out = tmp_path / "p.json", tmp_path / "m.yaml"
-    result = run_cli("fit", "ever6", str(path), "--joints", ",".join(JOINTS), "--drive-gains", "sensor",
-                     "-o", str(out), "--motors-out", str(motors_out), "--json")
+    result = run_main("fit", "ever6", str(path), "--joints", ",".join(JOINTS), "--drive-gains", "sensor",
+                      "-o", str(out), "--motors-out", str(motors_out), "--json")
     assert result.returncode == 0, result.stderr
     params = json.loads(out.read_text())
     true = robot.torque_per_amp() * draw_gain_factors(robot, TRUTH_SEED, SPREAD)
@@ -80,8 +80,8 @@ def test_sensor_drive_gains_cli(sensor_log, tmp_path):
 
 def test_sensor_drive_gains_need_the_channel(sensor_log, tmp_path):
     _, _, plain = sensor_log
-    result = run_cli("fit", "ever6", str(plain), "--joints", ",".join(JOINTS), "--drive-gains", "sensor",
-                     "-o", str(tmp_path / "p.json"))
+    result = run_main("fit", "ever6", str(plain), "--joints", ",".join(JOINTS), "--drive-gains", "sensor",
+                      "-o", str(tmp_path / "p.json"))
     assert_one_line_error(result, "--joint-torque")
     assert not (tmp_path / "p.json").exists()
 
@@ -90,9 +90,10 @@ def test_kinova_dead_joint_7_refused_through_the_cli(tmp_path):
     folder = require_kinova()
     data = Path(__file__).resolve().parents[1] / "data"  # tests/data: the Kinova mapping and motors files
     out = tmp_path / "p.json"
-    result = run_cli("fit", str(folder / "gen3_7dof.urdf"), str(folder / "joint_7_trapez.csv.gz"),
-                     "--motors", str(data / "kinova_gen3_motors.yaml"), "--mapping", str(data / "kinova_gen3_current.yaml"),
-                     "--joint-torque", "Torque{joint}", "--drive-gains", "sensor", "--joints", "joint_7", "-o", str(out),
-                     "--json")  # --json: no import notes on stderr, the error line alone
+    result = run_main("fit", str(folder / "gen3_7dof.urdf"), str(folder / "joint_7_trapez.csv.gz"),
+                      "--motors", str(data / "kinova_gen3_motors.yaml"),
+                      "--mapping", str(data / "kinova_gen3_current.yaml"), "--joint-torque", "Torque{joint}",
+                      "--drive-gains", "sensor", "--joints", "joint_7", "-o", str(out),
+                      "--json")  # --json: no import notes on stderr, the error line alone
     assert_one_line_error(result, "dead channel")
     assert "joint_7" in result.stderr and not out.exists()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.helpers import assert_one_line_error, run_cli
+from tests.helpers import assert_one_line_error, run_cli, run_main
 
 
 def test_record_payload_on_unknown_link_is_one_line(tmp_path):
@@ -12,15 +12,16 @@ def test_record_payload_on_unknown_link_is_one_line(tmp_path):
     cols = [f"{j}.{c}" for j in ("l_joint1", "l_joint2", "l_joint4", "r_joint1", "r_joint2", "r_joint4")
             for c in ("q", "dq", "ddq")]
     traj.write_text("t," + ",".join(cols) + "\n" + "".join(f"{t}," + ",".join(["0"] * 18) + "\n" for t in (0, 1)))
-    result = run_cli("record", "ever6", str(traj), "-o", str(tmp_path / "r.mcap"), "--payload", "1@nope")
+    result = run_main("record", "ever6", str(traj), "-o", str(tmp_path / "r.mcap"), "--payload", "1@nope")
     assert_one_line_error(result, "--payload", "not a link")
     assert not (tmp_path / "r.mcap").exists() and not (tmp_path / "r.mcap.partial").exists()
-    result = run_cli("record", "ever6", str(traj), "-o", str(tmp_path / "r.mcap"), "--payload", "heavy")
+    result = run_main("record", "ever6", str(traj), "-o", str(tmp_path / "r.mcap"), "--payload", "heavy")
     assert_one_line_error(result, "MASS@LINK")
 
 
 def test_fit_payload_needs_params(tmp_path):
-    result = run_cli("fit", "ever6", str(tmp_path / "none.mcap"), "--payload", "l_link4", "-o", str(tmp_path / "o.json"))
+    result = run_main("fit", "ever6", str(tmp_path / "none.mcap"), "--payload", "l_link4", "-o",
+                      str(tmp_path / "o.json"))
     assert_one_line_error(result, "--params")
 
 

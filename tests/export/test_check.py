@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from sysid.model.physical import check_model, link_check
 
 from tests.export.engines import ERD_ARMS, erd_robots
-from tests.helpers import assert_one_line_error, random_chain_urdf, random_rotation, run_in_process
+from tests.helpers import assert_one_line_error, random_chain_urdf, random_rotation, run_main
 
 #: What `sysid check` finds in example-robot-data 6.0.0 (the table of docs/stages/export-check.md): every arm's URDF is physical.
 NOT_PHYSICAL_ARMS: set[str] = set()
@@ -47,19 +47,19 @@ def test_hand_broken_urdf_exits_2(tmp_path):
     text = random_chain_urdf(3, seed=4)
     good = tmp_path / "good.urdf"
     good.write_text(text)
-    ok = run_in_process("check", str(good), "--json")
+    ok = run_main("check", str(good), "--json")
     assert ok.returncode == 0 and json.loads(ok.stdout)["physical"] is True
     broken = tmp_path / "broken.urdf"
     start = text.index('<link name="l2">')
     izz_at = text.index('izz="', start) + len('izz="')
     end = text.index('"', izz_at)
     broken.write_text(text[:izz_at] + "-0.0114" + text[end:])  # a by-hand run's r_link2 (negative izz)
-    result = run_in_process("check", str(broken), "--json")
+    result = run_main("check", str(broken), "--json")
     assert result.returncode == 2
     report = json.loads(result.stdout)
     assert report["physical"] is False and any(p.startswith("l2:") for p in report["problems"])
     assert result.stderr.count("\n") == 1 and "l2" in result.stderr
-    assert_one_line_error(run_in_process("check", str(tmp_path / "missing.urdf")), "missing.urdf")
+    assert_one_line_error(run_main("check", str(tmp_path / "missing.urdf")), "missing.urdf")
 
 
 def test_mjcf_refused_by_mujoco_is_not_physical(tmp_path):

@@ -14,7 +14,7 @@ from sysid.regressor.identified import IdentifiedModel
 from sysid.model import robot_from_urdf
 
 from tests.export.engines import fit_params
-from tests.helpers import assert_one_line_error, random_chain_urdf, run_in_process
+from tests.helpers import assert_one_line_error, random_chain_urdf, run_main
 
 
 @pytest.fixture(scope="module")
@@ -45,10 +45,10 @@ def test_negative_inertia_is_refused_in_one_line(chain, tmp_path):
     _, path, _ = chain
     bad = _edited(path, tmp_path, lambda c: _set(c, "l2.Izz", -0.0114))
     out = tmp_path / "x.urdf"
-    assert_one_line_error(run_in_process("export", str(bad), "--format", "urdf", "-o", str(out)), "l2",
+    assert_one_line_error(run_main("export", str(bad), "--format", "urdf", "-o", str(out)), "l2",
                           "--consistency lmi")
     assert not out.exists()
-    result = run_in_process("export", str(bad), "--format", "urdf", "-o", str(out), "--allow-inconsistent")
+    result = run_main("export", str(bad), "--format", "urdf", "-o", str(out), "--allow-inconsistent")
     assert result.returncode == 0 and "warning" in result.stderr and "l2" in result.stderr
     assert 'izz="-0.0114"' not in out.read_text()  # about the COM it differs, but it is negative and written
     with pytest.raises(ValueError):
@@ -133,5 +133,5 @@ def test_merge_keeps_geometry_and_replaces_dynamics(chain, tmp_path):
     # a model of another robot is refused, not mis-merged
     other = tmp_path / "other.xml"
     other.write_text(text.replace('<joint name="j2"', '<joint name="j2" pos="0.1 0 0"', 1))
-    assert_one_line_error(run_in_process("export", str(path), "--format", "mjcf", "--merge", str(other), "-o",
-                                         str(tmp_path / "o.xml")), "j2", "same URDF")
+    assert_one_line_error(run_main("export", str(path), "--format", "mjcf", "--merge", str(other), "-o",
+                                   str(tmp_path / "o.xml")), "j2", "same URDF")
