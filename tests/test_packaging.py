@@ -18,10 +18,30 @@ def test_every_subpackage_is_listed_in_pyproject():
     assert on_disk <= listed, f"add {sorted(on_disk - listed)} to [tool.setuptools] packages"
 
 
+def _build_isolation_flags() -> list[str]:
+    """``--no-build-isolation`` when this environment's packages satisfy ``[build-system] requires``
+    (the test extra installs its setuptools): the same backend then builds the same wheel without pip
+    first installing setuptools into a fresh environment (~4 s of CPU, and an index query, per build).
+    Otherwise pip's isolated build. ``pip install '.[test]'`` itself is an isolated non-editable build."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from packaging.requirements import Requirement
+
+    for text in tomllib.loads((ROOT / "pyproject.toml").read_text())["build-system"]["requires"]:
+        requirement = Requirement(text)
+        try:
+            if version(requirement.name) not in requirement.specifier:
+                return []
+        except PackageNotFoundError:
+            return []
+    return ["--no-build-isolation"]
+
+
 def test_non_editable_install_runs_from_another_directory(tmp_path):
     target = tmp_path / "site"
     build = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target), str(ROOT)],
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", *_build_isolation_flags(), "--target",
+         str(target), str(ROOT)],
         capture_output=True, text=True, timeout=600,
     )
     assert build.returncode == 0, build.stderr[-2000:]
