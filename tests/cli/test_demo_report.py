@@ -2,8 +2,9 @@
 
 The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, 5
 optimiser iterations, short scenarios) and checks the folder, the progress lines, the report's figures and the report
-command on the same folder. The full-length demo and the
-headless-Chromium rendering are ``-m slow``.
+command on part of the same folder, with its PDF (drawing the demo's 23 figures into a PDF as well would
+double the demo's ~25 s of figures; ``--pdf`` reaching the demo is checked without running it). The
+full-length demo (with ``--pdf``) and the headless-Chromium rendering are ``-m slow``.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ MCAPS = ["train", "validation", "observer_test", "replay", "scenario_alpha_on", 
 def demo(tmp_path_factory):
     folder = tmp_path_factory.mktemp("demo") / "run"
     started = time.perf_counter()
-    result = run_cli("demo", "-o", str(folder), "--quick", "--pdf", "--json", timeout=600)
+    result = run_cli("demo", "-o", str(folder), "--quick", "--json", timeout=600)
     assert result.returncode == 0, result.stderr
     return folder, json.loads(result.stdout), result.stderr, time.perf_counter() - started
 
@@ -68,7 +69,7 @@ class _Figures(HTMLParser):
 
 def test_demo_writes_every_output(demo):
     folder, summary, stderr, _ = demo
-    for name in ["report.html", "report.pdf", "params.json", "params.yaml", "ever6_identified.urdf", MANIFEST,
+    for name in ["report.html", "params.json", "params.yaml", "ever6_identified.urdf", MANIFEST,
                  "traj_paper.csv", "traj_optimized.json", *[f"{m}.mcap" for m in MCAPS]]:
         assert (folder / name).is_file(), name
     for stem in MCAPS[4:]:
@@ -155,7 +156,6 @@ def test_report_holds_every_figure_self_contained(demo):
     for table in ("Physical consistency per link", "Standard parameters", "Base parameters", "Inputs of the fit",
                   "Stage wall times", "Tick-to-tick roughness check"):
         assert table in text, table
-    assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
 
 
 def test_the_warnings_box_lists_every_flag_of_the_tables(demo):
@@ -187,18 +187,19 @@ def test_table_warnings_name_each_kind_of_flag():
 
 
 def test_report_command_reports_the_figures_a_partial_folder_holds(demo, tmp_path):
-    """`sysid report` on a folder holding only the demo's two excitations: their figures, every
-    other figure named as missing with a warning saying why, exit 0. The same command on the whole
+    """`sysid report --pdf` on a folder holding only the demo's optimized excitation: its figures in the
+    HTML and the PDF, every other figure named as missing with a warning saying why, exit 0. The same
+    command on the whole
     demo folder (23 figures, ~20 s of drawing, which the demo's own report already draws through the
     same ``write_report``: ``test_report_holds_every_figure_self_contained``) is ``-m slow`` below."""
     folder, _, _, _ = demo
     partial = tmp_path / "partial"
     partial.mkdir()
-    names = ["traj_optimized.csv", "traj_optimized.json", "traj_paper.csv", "traj_paper.json"]
+    names = ["traj_optimized.csv", "traj_optimized.json"]
     for name in names:
         shutil.copy(folder / name, partial / name)
     out = tmp_path / "again.html"
-    result = run_cli("report", str(partial), "-o", str(out), "--json")
+    result = run_cli("report", str(partial), "-o", str(out), "--pdf", "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     drawn, missing = summary["figures"], summary["missing_figures"]
@@ -206,8 +207,27 @@ def test_report_command_reports_the_figures_a_partial_folder_holds(demo, tmp_pat
     assert set(FIGURE_IDS) <= set(drawn) | set(missing) and not set(drawn) & set(missing)
     assert summary["n_figures"] == len(drawn)
     assert any("no params.json" in w for w in summary["warnings"]) and "no params.json" in result.stderr
-    assert out.is_file() and summary["pdf"] is None
+    assert out.is_file() and summary["pdf"] == str(out.with_suffix(".pdf"))
+    assert out.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-"
     assert sorted(p.name for p in partial.iterdir()) == names  # nothing written into the folder read
+
+
+def test_demo_pdf_flag_reaches_the_demo(tmp_path, monkeypatch):
+    """``sysid demo --pdf`` asks the demo for report.pdf (the demo writes it with the report's own
+    ``write_report``, checked above; the whole demo with --pdf: ``-m slow``)."""
+    import sysid.pipeline.demo as demo_module
+    from sysid.errors import InputError
+
+    asked = []
+
+    def record(spec, progress=None):
+        asked.append(spec)
+        raise InputError("stopped by the test")
+
+    monkeypatch.setattr(demo_module, "run_demo", record)
+    for flags, pdf in (([], False), (["--pdf"], True)):
+        assert_one_line_error(run_main("demo", "-o", str(tmp_path / "run"), "--quick", *flags), "stopped by the test")
+        assert asked[-1].pdf is pdf and asked[-1].quick and asked[-1].output == tmp_path / "run"
 
 
 @pytest.mark.slow  # the default suite: the partial-folder test above and the demo's own report
@@ -261,6 +281,17 @@ def test_a_failed_demo_removes_its_folder_and_restores_the_previous_one(tmp_path
     with pytest.raises(SolverError):
         run_demo(DemoSpec(output=fresh, quick=True))
     assert not fresh.exists()
+
+
+@pytest.mark.slow  # the default suite: the report command's --pdf and the flag reaching the demo, above
+def test_quick_demo_with_pdf_writes_the_report_pdf(tmp_path):
+    folder = tmp_path / "run"
+    result = run_cli("demo", "-o", str(folder), "--quick", "--pdf", "--json", timeout=900)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["files"]["pdf"] == str(folder / "report.pdf")
+    assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
+    assert re.search(r"^sysid demo \[15/15\] report.html and report.pdf: ", result.stderr, re.M)
 
 
 @pytest.mark.slow
