@@ -1,4 +1,4 @@
-"""Shared fixtures: the bundled robots."""
+"""Shared fixtures (the bundled robots, a folder every worker sees) and the order files run in."""
 
 from __future__ import annotations
 
@@ -21,28 +21,44 @@ def ever6():
 
 
 @pytest.fixture(scope="session")
+def shared_root(tmp_path_factory):
+    """A folder both xdist workers of this session see (where tests/shared_runs.py computes once)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+@pytest.fixture(scope="session")
 def vsa_torso():
     """The bundled vsa_torso, all 8 joints identified."""
     return load_robot("vsa_torso")
 
 
-#: The default suite's longest files, longest first (seconds per file measured with
-#: ``--durations`` in the two-process run, 2026-12-22: 74, 56, 52, 31, 26, 19, 19, 17, 16, 13).
-#: ``--dist loadfile`` hands whole files to the two workers in collection order
-#: (``--no-loadscope-reorder``); starting with these leaves only short files for the end, so
-#: neither worker idles while the other finishes a long one (xdist's own order, most tests
-#: first, put these few-test files last).
+#: The default suite's longest files, longest first (seconds per file, one process, 2026-12-22: 40,
+#: 28, 19, 17, 16, 12, 14, 12, then 12-6). ``--dist loadfile`` hands whole files to the two workers in
+#: collection order (``--no-loadscope-reorder``); starting with these leaves only short files for the
+#: end, so neither worker idles while the other finishes a long one (xdist's own order, most tests
+#: first, put these few-test files last). test_scenarios.py computes the run it shares with
+#: test_identification.py (tests/shared_runs.py); the latter comes a few files later, when it is ready.
 LONGEST_FIRST = (
     "tests/cli/test_demo_report.py",
-    "tests/integration/test_identification.py",
-    "tests/excitation/test_safety_property.py",
     "tests/validation/test_scenarios.py",
-    "tests/test_packaging.py",
     "tests/test_notebooks.py",
-    "tests/cli/test_excite.py",
     "tests/integration/test_vsa_torso_loop.py",
     "tests/bench/test_bench.py",
+    "tests/integration/test_identification.py",
+    "tests/excitation/test_safety_property.py",
     "tests/report/test_figures.py",
+    "tests/estimation/test_load_friction.py",
+    "tests/estimation/test_payload.py",
+    "tests/dataset/test_chunks.py",
+    "tests/estimation/test_drive_gains.py",
+    "tests/integration/test_mujoco_cross_engine.py",
+    "tests/acquisition/test_acq_simulate.py",
+    "tests/foreign/test_own_arm.py",
+    "tests/cli/test_record.py",
+    "tests/cli/test_excite.py",
+    "tests/model/test_third_robot.py",
+    "tests/test_packaging.py",
 )
 
 

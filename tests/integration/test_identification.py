@@ -26,15 +26,17 @@ from sysid.estimation import FitOptions, FitSettings, identify
 from sysid.model import load_robot
 from sysid_cli.app import main
 
+from tests.shared_runs import ever6_paper_run
+
 
 @pytest.fixture(scope="module")
-def recordings(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("ident")
-    # the paper preset with sysid excite's defaults (5 periods, 24 s)
-    assert main(["excite", "ever6", "--preset", "paper", "-o", str(folder / "traj.csv"), "--json"]) == 0
-    for name, seed, rate in (("train", "0", "100"), ("val", "1", "100"), ("train_1khz", "0", "1000")):
-        assert main(["record", "ever6", str(folder / "traj.csv"), "-o", str(folder / f"{name}.mcap"), "-q",
-                     "--seed", seed, "--rate", rate]) == 0
+def recordings(tmp_path_factory, shared_root):
+    """The paper preset with sysid excite's defaults (5 periods, 24 s), recorded at 100 Hz with noise
+    seeds 0 and 1 (shared with tests/validation/test_scenarios.py) and at 1 kHz with seed 0."""
+    folder = ever6_paper_run(shared_root, tmp_path_factory.mktemp("ident"))
+    (folder / "params.json").unlink()  # the test below writes its own
+    assert main(["record", "ever6", str(folder / "traj.csv"), "-o", str(folder / "train_1khz.mcap"), "-q",
+                 "--seed", "0", "--rate", "1000"]) == 0
     return folder
 
 

@@ -19,17 +19,17 @@ from sysid.scenarios import ScenarioSpec, run_scenario
 from sysid.validation import run_replay
 from sysid_cli.app import main
 
+from tests.shared_runs import ever6_paper_run
+
 
 @pytest.fixture(scope="module")
-def identified(tmp_path_factory):
-    """excite (paper preset) -> record (train, validation, and one with a pulse of external torque) -> fit."""
-    folder = tmp_path_factory.mktemp("loop")
-    assert main(["excite", "ever6", "-o", str(folder / "traj.csv"), "--json"]) == 0
-    for name, extra in (("train", []), ("free", ["--seed", "1"]),
-                        ("pushed", ["--seed", "2", "--tau-ext", "pulse:r_joint4:2.0:8.0:3.0"])):
-        assert main(["record", "ever6", str(folder / "traj.csv"), "-o", str(folder / f"{name}.mcap"), "-q",
-                     *extra]) == 0
-    assert main(["fit", "ever6", str(folder / "train.mcap"), "-o", str(folder / "params.json"), "--json"]) == 0
+def identified(tmp_path_factory, shared_root):
+    """excite (paper preset) -> record (train, free motion: the validation log, and one with a pulse of
+    external torque) -> fit; all but the pushed log shared with tests/integration/test_identification.py."""
+    folder = ever6_paper_run(shared_root, tmp_path_factory.mktemp("loop"))
+    (folder / "val.mcap").rename(folder / "free.mcap")
+    assert main(["record", "ever6", str(folder / "traj.csv"), "-o", str(folder / "pushed.mcap"), "-q",
+                 "--seed", "2", "--tau-ext", "pulse:r_joint4:2.0:8.0:3.0"]) == 0
     return folder
 
 
