@@ -2,8 +2,9 @@
 
 The default test runs ``sysid demo --quick`` once (~30 s on two cores: 2-period excitations, 5
 optimiser iterations, short scenarios) and checks the folder, the progress lines, the report's figures and the report
-command on the same folder. The full-length demo and the
-headless-Chromium rendering are ``-m slow``.
+command on part of the same folder, with its PDF (drawing the demo's 23 figures into a PDF as well would
+double the demo's ~25 s of figures; ``--pdf`` reaching the demo is checked without running it). The
+full-length demo (with ``--pdf``) and the headless-Chromium rendering are ``-m slow``.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import pytest
 from sysid.pipeline.demo import MANIFEST
 from sysid.report import FIGURE_IDS
 
-from tests.helpers import assert_one_line_error, run_cli
+from tests.helpers import assert_one_line_error, run_cli, run_main
 from tests.params_digest import params_digest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,7 +35,7 @@ MCAPS = ["train", "validation", "observer_test", "replay", "scenario_alpha_on", 
 def demo(tmp_path_factory):
     folder = tmp_path_factory.mktemp("demo") / "run"
     started = time.perf_counter()
-    result = run_cli("demo", "-o", str(folder), "--quick", "--pdf", "--json", timeout=600)
+    result = run_cli("demo", "-o", str(folder), "--quick", "--json", timeout=600)
     assert result.returncode == 0, result.stderr
     return folder, json.loads(result.stdout), result.stderr, time.perf_counter() - started
 
@@ -68,7 +69,7 @@ class _Figures(HTMLParser):
 
 def test_demo_writes_every_output(demo):
     folder, summary, stderr, _ = demo
-    for name in ["report.html", "report.pdf", "params.json", "params.yaml", "ever6_identified.urdf", MANIFEST,
+    for name in ["report.html", "params.json", "params.yaml", "ever6_identified.urdf", MANIFEST,
                  "traj_paper.csv", "traj_optimized.json", *[f"{m}.mcap" for m in MCAPS]]:
         assert (folder / name).is_file(), name
     for stem in MCAPS[4:]:
@@ -155,7 +156,6 @@ def test_report_holds_every_figure_self_contained(demo):
     for table in ("Physical consistency per link", "Standard parameters", "Base parameters", "Inputs of the fit",
                   "Stage wall times", "Tick-to-tick roughness check"):
         assert table in text, table
-    assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
 
 
 def test_the_warnings_box_lists_every_flag_of_the_tables(demo):
@@ -186,6 +186,51 @@ def test_table_warnings_name_each_kind_of_flag():
     assert table_warnings([], [rows[2]], []) == []
 
 
+def test_report_command_reports_the_figures_a_partial_folder_holds(demo, tmp_path):
+    """`sysid report --pdf` on a folder holding only the demo's optimized excitation: its figures in the
+    HTML and the PDF, every other figure named as missing with a warning saying why, exit 0. The same
+    command on the whole
+    demo folder (23 figures, ~20 s of drawing, which the demo's own report already draws through the
+    same ``write_report``: ``test_report_holds_every_figure_self_contained``) is ``-m slow`` below."""
+    folder, _, _, _ = demo
+    partial = tmp_path / "partial"
+    partial.mkdir()
+    names = ["traj_optimized.csv", "traj_optimized.json"]
+    for name in names:
+        shutil.copy(folder / name, partial / name)
+    out = tmp_path / "again.html"
+    result = run_cli("report", str(partial), "-o", str(out), "--pdf", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    drawn, missing = summary["figures"], summary["missing_figures"]
+    assert "fig-excitation" in drawn and "fig-parameters" in missing and "fig-hug-compare" in missing
+    assert set(FIGURE_IDS) <= set(drawn) | set(missing) and not set(drawn) & set(missing)
+    assert summary["n_figures"] == len(drawn)
+    assert any("no params.json" in w for w in summary["warnings"]) and "no params.json" in result.stderr
+    assert out.is_file() and summary["pdf"] == str(out.with_suffix(".pdf"))
+    assert out.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-"
+    assert sorted(p.name for p in partial.iterdir()) == names  # nothing written into the folder read
+
+
+def test_demo_pdf_flag_reaches_the_demo(tmp_path, monkeypatch):
+    """``sysid demo --pdf`` asks the demo for report.pdf (the demo writes it with the report's own
+    ``write_report``, checked above; the whole demo with --pdf: ``-m slow``)."""
+    import sysid.pipeline.demo as demo_module
+    from sysid.errors import InputError
+
+    asked = []
+
+    def record(spec, progress=None):
+        asked.append(spec)
+        raise InputError("stopped by the test")
+
+    monkeypatch.setattr(demo_module, "run_demo", record)
+    for flags, pdf in (([], False), (["--pdf"], True)):
+        assert_one_line_error(run_main("demo", "-o", str(tmp_path / "run"), "--quick", *flags), "stopped by the test")
+        assert asked[-1].pdf is pdf and asked[-1].quick and asked[-1].output == tmp_path / "run"
+
+
+@pytest.mark.slow  # the default suite: the partial-folder test above and the demo's own report
 def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
     folder, _, _, _ = demo
     out = tmp_path / "again.html"
@@ -198,18 +243,19 @@ def test_report_command_rebuilds_the_report_of_the_folder(demo, tmp_path):
 
 def test_report_errors_are_one_line_and_write_nothing(demo, tmp_path):
     folder, _, _, _ = demo
-    assert_one_line_error(run_cli("report", str(tmp_path / "nope"), "-o", str(tmp_path / "r.html")), "no such folder")
-    assert_one_line_error(run_cli("report", str(folder), "-o", str(tmp_path / "r.txt")), "expected a .html")
-    assert_one_line_error(run_cli("report", str(tmp_path), "-o", str(tmp_path / "r.html")), "holds no sysid output")
+    html = str(tmp_path / "r.html")
+    assert_one_line_error(run_main("report", str(tmp_path / "nope"), "-o", html), "no such folder")
+    assert_one_line_error(run_main("report", str(folder), "-o", str(tmp_path / "r.txt")), "expected a .html")
+    assert_one_line_error(run_main("report", str(tmp_path), "-o", html), "holds no sysid output")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_demo_refuses_a_folder_it_did_not_write(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
-    assert_one_line_error(run_cli("demo", "-o", str(tmp_path), "--quick"), "not a sysid demo")
-    assert_one_line_error(run_cli("demo", "-o", str(tmp_path / "notes.txt"), "--quick"), "not a folder")
-    assert_one_line_error(run_cli("demo", "-o", str(tmp_path / "a" / "b"), "--quick"), "does not exist")
-    assert_one_line_error(run_cli("demo", "-o", str(tmp_path / "x"), "--time-limit", "0"), "--time-limit")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path), "--quick"), "not a sysid demo")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path / "notes.txt"), "--quick"), "not a folder")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path / "a" / "b"), "--quick"), "does not exist")
+    assert_one_line_error(run_main("demo", "-o", str(tmp_path / "x"), "--time-limit", "0"), "--time-limit")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
 
 
@@ -235,6 +281,17 @@ def test_a_failed_demo_removes_its_folder_and_restores_the_previous_one(tmp_path
     with pytest.raises(SolverError):
         run_demo(DemoSpec(output=fresh, quick=True))
     assert not fresh.exists()
+
+
+@pytest.mark.slow  # the default suite: the report command's --pdf and the flag reaching the demo, above
+def test_quick_demo_with_pdf_writes_the_report_pdf(tmp_path):
+    folder = tmp_path / "run"
+    result = run_cli("demo", "-o", str(folder), "--quick", "--pdf", "--json", timeout=900)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["files"]["pdf"] == str(folder / "report.pdf")
+    assert (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
+    assert re.search(r"^sysid demo \[15/15\] report.html and report.pdf: ", result.stderr, re.M)
 
 
 @pytest.mark.slow
