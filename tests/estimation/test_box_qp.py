@@ -134,10 +134,9 @@ def test_a_default_fit_names_the_active_set_and_loads_no_casadi(tmp_path):
     path = tmp_path / "log.mcap"
     write_dataset(synthetic_dataset(robot, Regressor(robot).nominal(), seconds=8.0, seed=2), path)
     out = tmp_path / "params.json"
-    code = ("import sys, runpy; sys.argv = ['sysid', 'fit', 'ever6', %r, '--cutoff', '20', '--prior', '0.001', "
-            "'-o', %r, '--json']\ntry:\n    runpy.run_module('sysid_cli.app', run_name='__main__')\n"
-            "except SystemExit as e:\n    assert not e.code, e.code\n"
-            "print('casadi' in sys.modules, file=sys.stderr)") % (str(path), str(out))
+    code = ("import sys\nfrom sysid_cli.app import main\n"
+            "code = main(['fit', 'ever6', %r, '--cutoff', '20', '--prior', '0.001', '-o', %r, '--json'])\n"
+            "assert code == 0, code\nprint('casadi' in sys.modules, file=sys.stderr)") % (str(path), str(out))
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stderr.strip().splitlines()[-1] == "False"

@@ -52,7 +52,9 @@ def test_a_registered_robot_runs_excite_record_fit(ur3, tmp_path):
     rec = record_sim(ur3, design, tmp_path / "run.mcap", SimSettings(seed=0))  # the design in memory
     fit = run_fit(ur3, [tmp_path / "run.mcap"], [], FitSettings(), tmp_path / "params.json", progress=False)
 
-    assert fit["solver_status"].startswith("Successful") and fit["physically_consistent"]  # IPOPT's words
+    # the QP answered by the active set with a verified KKT point, no solver warning; consistent links
+    assert (fit["solver"], fit["solver_status"]) == ("active-set", "KKT point") and fit["kkt_residual"] <= 1e-7
+    assert not [w for w in fit["warnings"] if w.startswith("qp-status")] and fit["physically_consistent"]
     assert fit["robot"] == NAME and tuple(fit["joints"]) == JOINTS and (tmp_path / "params.json").is_file()
     floor = float(rec.torque_noise_floor.max())  # N·K·σ of the simulated current noise [N·m]
     # a fit that explains everything but the sensor noise leaves a residual at the noise floor;
