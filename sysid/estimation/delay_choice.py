@@ -51,12 +51,12 @@ from sysid.errors import InputError
 from sysid.estimation.cv_subset import segment_parts
 from sysid.estimation.option_choice import cv_folds, scoring_plans
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
-from sysid.estimation.select import TIE_TOLERANCE, cv_scores
+from sysid.estimation.select import TIE_TOLERANCE, cv_fold_ssr, pooled_rmse
 from sysid.regressor.regressor import Regressor
 from sysid.signals.delay import MAX_DELAY_S
 
-__all__ = ["DelayChoice", "MAX_EVALUATIONS", "SEARCH_LIMIT_S", "choose_delay", "given_delay", "parse_delay",
-           "search_delay", "vertex"]
+__all__ = ["DelayChoice", "MAX_EVALUATIONS", "SEARCH_LIMIT_S", "choose_delay", "given_delay", "keep_delay",
+           "parse_delay", "search_delay", "vertex"]
 
 #: The largest delay [s] ``--delay auto`` tries, either way.
 SEARCH_LIMIT_S = 0.02
@@ -166,10 +166,38 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
     return tried
 
 
+def keep_delay(without: list[tuple[float, int]], with_delay: list[tuple[float, int]],
+               tolerance: float = TIE_TOLERANCE) -> tuple[bool, str]:
+    """Whether a delay's cross-validated fit beats no delay's on every fold (the module's rule).
+
+    Args:
+        without, with_delay: each held-out fold's (residual sum of squares [N²·m²], equations)
+            without the delay and with it, folds in the same order, on the same samples.
+        tolerance: the pooled RMSE must be below ``(1 − tolerance)`` times no delay's.
+
+    Returns:
+        (keep, why): why in words, for params.json.
+
+    Raises:
+        InputError: the two lists hold different folds.
+    """
+    if len(without) != len(with_delay) or any(n0 != n1 for (_, n0), (_, n1) in zip(without, with_delay)):
+        raise InputError(f"keep_delay: expected the same folds with and without the delay, got {len(without)} "
+                         f"and {len(with_delay)} folds of {[n for _, n in without]} and {[n for _, n in with_delay]} "
+                         "equations")
+    better = sum(s1 < s0 for (s0, _), (s1, _) in zip(without, with_delay))
+    gain = 1.0 - pooled_rmse(with_delay) / pooled_rmse(without)
+    if gain <= tolerance:
+        return False, f"{100 * gain:.3g} % better over all folds, within the {100 * tolerance:g} % tie tolerance"
+    if better < len(without):
+        return False, (f"{100 * gain:.3g} % better over all folds but better on {better} of {len(without)} "
+                       "held-out folds only: not a delay of every part of the data")
+    return True, f"{100 * gain:.3g} % better over all folds and better on each of the {len(without)} held-out folds"
+
+
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
-                 cutoff: float | None, prior: float, selection: dict, workers: int = 1,
-                 score_without: float | None = None) -> DelayChoice:
-    """``--delay auto``: the delay of the best cross-validated score, if it beats no delay (see the module).
+                 cutoff: float | None, prior: float, selection: dict, workers: int = 1) -> DelayChoice:
+    """``--delay auto``: the delay of the best cross-validated score, kept by :func:`keep_delay` (see the module).
 
     Args:
         regressor, view, bounds, base: the fit's regressor, its view of the accumulated sums, bounds, base.
@@ -177,18 +205,60 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         settings: the fit's settings; passes: its passes (their delay is left at the choice).
         cutoff, prior: the chosen cut-off (None: the settings') and prior weight.
         selection: the cut-off and prior choice's record (its scoring trim and segments).
-        workers: processes for the first bracket's two passes (forked, :func:`sysid.threads.fork_map`).
-        score_without: the score of no delay when the cut-off and prior choice made it already
-            (the same samples, folds and fits), else None (then scored here).
+        workers: processes for the first bracket's passes (forked, :func:`sysid.threads.fork_map`).
     """
     from sysid.threads import fork_map
 
+    score = _fold_scorer(regressor, view, bounds, base, files, stores, settings, passes, cutoff, prior, selection)
+    n_folds = 0
+    per_fold: dict[float, list[tuple[float, int]]] = {}
+
+    def scores(delays: list[float]) -> list[float | None]:
+        nonlocal n_folds
+        if len(delays) > 1 and workers > 1 and passes.executor is None:
+            got = fork_map(score, delays, workers, in_child=passes.quiet.set)
+        else:
+            got = [score(d) for d in delays]
+        n_folds = max([n_folds] + [k for k, _ in got])
+        per_fold.update((d, f) for d, (_, f) in zip(delays, got) if f is not None)
+        return [None if f is None else pooled_rmse(f) for _, f in got]
+
+    step = max(min(passes.dts[path] for path in files), MIN_STEP_S)
+    try:
+        tried = search_delay(scores, step)
+    finally:
+        passes.delay_s = None
+    base_score = tried.get(0.0)
+    record: dict = {"how": "auto", "step_s": step, "search_limit_s": SEARCH_LIMIT_S, "folds": n_folds,
+                    "scores_rmse_Nm": {f"{d:.6g}": v for d, v in sorted(tried.items())},
+                    "fold_rmse_Nm": {f"{d:.6g}": [math.sqrt(s / n) for s, n in f] for d, f in sorted(per_fold.items())},
+                    "score_without_rmse_Nm": base_score, "tie_tolerance": TIE_TOLERANCE}
+    ok = {d: v for d, v in tried.items() if v is not None}
+    if n_folds < 2 or 0.0 not in per_fold or not ok:
+        return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
+                                 "reason": "too few folds (or failed fits) to cross-validate a delay: none used"})
+    best = min(ok, key=lambda d: ok[d])
+    record["best_delay_s"], record["best_score_rmse_Nm"] = best, ok[best]
+    keep, why = (False, "no delay scores best") if best == 0.0 else keep_delay(per_fold[0.0], per_fold[best])
+    if keep:
+        edge = " (at the search limit: the delay may be longer)" if abs(best) >= SEARCH_LIMIT_S - 1e-12 else ""
+        return DelayChoice(best, {**record, "delay_s": best, "score_with_rmse_Nm": ok[best],
+                                  "reason": f"cross-validated RMSE {ok[best]:.4g} N·m with a delay of "
+                                            f"{1e3 * best:.3g} ms against {base_score:.4g} N·m without{edge}: {why}"})
+    return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
+                             "reason": f"the best delay tried ({1e3 * best:.3g} ms, {ok[best]:.4g} N·m against "
+                                       f"{base_score:.4g} N·m without): {why}; none used"})
+
+
+def _fold_scorer(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings,
+                 passes: Passes, cutoff: float | None, prior: float, selection: dict):
+    """delay [s] -> (folds, each held-out fold's (residual sum of squares, equations) or None when a
+    fit failed or there are fewer than 2 folds): one pass over the choice's scoring samples."""
     common_trim = selection.get("common_trim_s")
     plans = selection["segments"] if "segments" in selection else scoring_plans(files, stores, passes, cutoff)[0]
     options = replace(settings.options, prior=prior, weighting="none")
-    n_folds = 0
 
-    def score(delay: float) -> tuple[float | None, int]:
+    def score(delay: float) -> tuple[int, list[tuple[float, int]] | None]:
         passes.delay_s = delay
         parts_by_file = []
         for path, store, plan in zip(files, stores, plans):
@@ -204,44 +274,10 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
             parts_by_file.append(parts)
         folds = [f.pooled() for f in cv_folds(parts_by_file)]
         if len(folds) < 2:
-            return None, len(folds)
-        return cv_scores(regressor, [view(f) for f in folds], bounds, options, base, (prior,))[float(prior)], len(folds)
+            return len(folds), None
+        return len(folds), cv_fold_ssr(regressor, [view(f) for f in folds], bounds, options, base, prior)
 
-    def scores(delays: list[float]) -> list[float | None]:
-        nonlocal n_folds
-        if len(delays) > 1 and workers > 1 and passes.executor is None:
-            got = fork_map(score, delays, workers, in_child=passes.quiet.set)
-        else:
-            got = [score(d) for d in delays]
-        n_folds = max([n_folds] + [k for _, k in got])
-        return [v for v, _ in got]
-
-    dt = min(passes.dts[path] for path in files)
-    step = max(dt, MIN_STEP_S)
-    try:
-        tried = search_delay(scores, step, known=None if score_without is None else {0.0: score_without})
-    finally:
-        passes.delay_s = None
-    if score_without is not None:  # the folds counted by the passes made here
-        n_folds = max(n_folds, int(selection.get("folds", 0)))
-    base_score = tried.get(0.0)
-    record: dict = {"how": "auto", "step_s": step, "search_limit_s": SEARCH_LIMIT_S, "folds": n_folds,
-                    "scores_rmse_Nm": {f"{d:.6g}": v for d, v in sorted(tried.items())},
-                    "score_without_rmse_Nm": base_score, "tie_tolerance": TIE_TOLERANCE}
-    ok = {d: v for d, v in tried.items() if v is not None}
-    if n_folds < 2 or base_score is None or not ok:
-        return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
-                                 "reason": "too few folds (or failed fits) to cross-validate a delay: none used"})
-    best = min(ok, key=lambda d: ok[d])
-    record["best_delay_s"], record["best_score_rmse_Nm"] = best, ok[best]
-    if best != 0.0 and ok[best] < base_score * (1.0 - TIE_TOLERANCE):
-        edge = " (at the search limit: the delay may be longer)" if abs(best) >= SEARCH_LIMIT_S - 1e-12 else ""
-        return DelayChoice(best, {**record, "delay_s": best, "score_with_rmse_Nm": ok[best],
-                                  "reason": f"cross-validated RMSE {ok[best]:.4g} N·m with a delay of "
-                                            f"{1e3 * best:.3g} ms against {base_score:.4g} N·m without{edge}"})
-    return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
-                             "reason": f"the best delay tried ({1e3 * best:.3g} ms, {ok[best]:.4g} N·m) does not beat "
-                                       f"none ({base_score:.4g} N·m) by {100 * TIE_TOLERANCE:g} %: none used"})
+    return score
 
 
 def given_delay(delay: float | str) -> DelayChoice:

@@ -24,10 +24,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
-from sysid.errors import InputError
+from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds
 from sysid.estimation.fit import FitOptions, qp_estimate, qp_estimates
 from sysid.regressor.base import BaseParameters
@@ -35,7 +36,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["CUTOFF_CANDIDATES", "PRIOR_CANDIDATES", "TIE_TOLERANCE", "choose", "cv_score", "cv_scores",
-           "cv_joint_rmse", "cutoff_candidates", "held_out_folds"]
+           "cv_fold_ssr", "cv_joint_rmse", "pooled_rmse", "cutoff_candidates", "held_out_folds"]
 
 #: Low-pass cut-offs tried by ``--cutoff auto`` [Hz] (those below 0.4 × the sample rate).
 CUTOFF_CANDIDATES: tuple[float, ...] = (2.0, 3.0, 5.0, 8.0, 12.0, 20.0, 30.0, 40.0)
@@ -112,6 +113,34 @@ def cv_scores(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bo
     if count == 0:
         raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
     return {float(w): None if failed[k] else math.sqrt(ssr[k] / count) for k, w in enumerate(priors)}
+
+
+def cv_fold_ssr(regressor: Regressor, parts: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+                base: BaseParameters, prior: float) -> list[tuple[float, int]] | None:
+    """:func:`cv_scores` of one prior weight, fold by fold: each held-out fold's residual sum of squares
+    against the raw torque [N²·m²] and its number of equations (samples × joints); None: a fold's QP failed.
+
+    ``pooled_rmse`` of the list is the weight's :func:`cv_scores` score (a test compares them).
+
+    Raises:
+        InputError: fewer than 2 blocks, or no fold with enough equations.
+    """
+    out: list[tuple[float, int]] = []
+    options = replace(options, prior=float(prior), prior_metric="euclidean")  # the choice's scores are Euclidean
+    for held, train in held_out_folds(regressor, parts, base):
+        try:
+            phi = qp_estimate(regressor, train, bounds, options, base)
+        except SolverError:
+            return None
+        out.append((float(np.sum(held.ssr(phi, raw=True))), held.n_samples * regressor.n_joints))
+    if not out or sum(n for _, n in out) == 0:
+        raise InputError("every cross-validation fold has fewer equations than base parameters; record longer")
+    return out
+
+
+def pooled_rmse(folds: Sequence[tuple[float, int]]) -> float:
+    """The RMSE [N·m] over every fold of (residual sum of squares [N²·m²], equations) pairs."""
+    return math.sqrt(sum(s for s, _ in folds) / sum(n for _, n in folds))
 
 
 def held_out_folds(regressor: Regressor, parts: Sequence[NormalEquations], base: BaseParameters):
