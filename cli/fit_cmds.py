@@ -49,10 +49,10 @@ def fit(
     cutoff: Annotated[str, typer.Option(help="Low-pass cut-off [Hz], auto (chosen by cross-validation over time "
                                              "blocks of the training data) or rate (20 Hz at 100 Hz, 40 Hz at "
                                              "1 kHz).")] = "auto",
-    delay: Annotated[str, typer.Option(help="Delay of the torque (current) channel behind the kinematics: off "
-                                           "(none, the default), auto (one delay for the logs, searched to ±20 ms "
-                                           "and kept when it improves the cross-validated fit; 3 to 6 more "
-                                           "scoring passes) or seconds, e.g. 0.002.")] = "off",
+    delay: Annotated[str, typer.Option(help="Delay of the torque (current) channel behind the kinematics: auto "
+                                           "(one delay for the logs, searched to ±20 ms and kept only when it "
+                                           "improves the cross-validated fit on every held-out fold), off (none) "
+                                           "or seconds, e.g. 0.002.")] = "auto",
     decimate: Annotated[int | None, typer.Option(help="Keep every k-th sample after filtering.")] = None,
     velocity: Annotated[Literal["differentiate", "measured"] | None, typer.Option(help="differentiate (from position, default) or measured.")] = None,
     torque_filter: Annotated[Literal["parallel", "direct", "none"] | None, typer.Option(

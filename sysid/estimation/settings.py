@@ -44,9 +44,9 @@ class FitSettings:
             (:func:`sysid.estimation.fit_inputs.check_recording`), instead of refusing them.
         check_only: stop before the solve: :func:`check_identifiability` (the same reading,
             choices and sums as the fit, then :mod:`sysid.estimation.identifiability`).
-        delay: the torque channel's delay behind the kinematics: ``"off"`` (default: none; why,
-            :mod:`sysid.estimation.delay_choice`), ``"auto"`` (chosen by cross-validation) or
-            seconds [s].
+        delay: the torque channel's delay behind the kinematics: ``"auto"`` (default: chosen by
+            cross-validation, kept only when it beats none on every held-out fold,
+            :mod:`sysid.estimation.delay_choice`), ``"off"`` (none) or seconds [s].
     """
 
     options: FitOptions = FitOptions(consistency="lmi")
@@ -66,7 +66,7 @@ class FitSettings:
     source: object | None = None
     allow_other_robot: bool = False
     check_only: bool = False
-    delay: float | str = "off"
+    delay: float | str = "auto"
 
     def __post_init__(self) -> None:
         from sysid.estimation.delay_choice import parse_delay

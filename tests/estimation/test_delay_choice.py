@@ -10,7 +10,7 @@ import pytest
 from sysid.dataset import Dataset, write_dataset
 from sysid.errors import InputError
 from sysid.estimation import FitOptions, FitSettings, identify
-from sysid.estimation.delay_choice import parse_delay, search_delay, vertex
+from sysid.estimation.delay_choice import keep_delay, parse_delay, search_delay, vertex
 from sysid.regressor import Regressor
 
 from tests.helpers import consistent_truth
@@ -60,6 +60,25 @@ def test_vertex():
         vertex([(1.0, 0.0), (0.0, 0.0), (2.0, 0.0)])
 
 
+def test_keep_delay_asks_every_fold():
+    """Kept: 2.5 % better pooled and on every fold (ever6's 2 ms lag, 4 folds). Not kept: 0.8 % better pooled
+    from one fold, the other two worse (as the Kinova current logs at -10 ms), or within the tie tolerance."""
+    n = 1000
+    without = [(0.0876**2 * n, n), (0.0878**2 * n, n), (0.0874**2 * n, n), (0.0889**2 * n, n)]
+    lagged = [(0.0856**2 * n, n), (0.0852**2 * n, n), (0.0848**2 * n, n), (0.0868**2 * n, n)]
+    keep, why = keep_delay(without, lagged)
+    assert keep and "each of the 4" in why
+    one_fold = [(3.277**2 * n, n), (3.544**2 * n, n), (1.914**2 * n, n)]
+    skewed = [(3.280**2 * n, n), (3.546**2 * n, n), (1.854**2 * n, n)]  # pooled 1 % better, 1 fold of 3
+    keep, why = keep_delay(one_fold, skewed)
+    assert not keep and "1 of 3" in why
+    tie = [(s * (1 - 1e-3), k) for s, k in without]  # every fold 0.05 % better in RMSE: within 0.2 %
+    keep, why = keep_delay(without, tie)
+    assert not keep and "tie tolerance" in why
+    with pytest.raises(InputError, match="same folds"):
+        keep_delay(without, lagged[:3])
+
+
 def test_parse_delay():
     assert parse_delay("auto") == "auto" and parse_delay("OFF") == "off" and parse_delay("0.002") == 0.002
     for bad in ("soon", "nan", "0.5", "-1"):
@@ -86,19 +105,34 @@ def _motion(robot, t: np.ndarray, seed: int):
     return q + mid, dq, ddq
 
 
-@pytest.fixture(scope="module")
-def delayed_log(ever6, tmp_path_factory):
-    """A 30 s, 100 Hz ever6 log whose torque is that of the state DELAY earlier, plus white noise."""
-    reg = Regressor(ever6)
+def _log(robot, folder, delay: float):
+    """A 30 s, 100 Hz ever6 log whose torque is that of the state ``delay`` earlier, plus white noise."""
+    reg = Regressor(robot)
     truth = consistent_truth(reg, seed=21)
     t = np.arange(0.0, 30.0, 0.01)
-    q, dq, _ = _motion(ever6, t, seed=22)
-    tau = reg.torque(*_motion(ever6, t - DELAY, seed=22), truth)
+    q, dq, _ = _motion(robot, t, seed=22)
+    tau = reg.torque(*_motion(robot, t - delay, seed=22), truth)
     tau = tau + NOISE * np.random.default_rng(23).standard_normal(tau.shape)
-    path = tmp_path_factory.mktemp("delay") / "delayed.mcap"
-    write_dataset(Dataset(t=t, q=q, dq=dq, current=tau / ever6.torque_per_amp(), tau=tau, names=ever6.joints,
-                          metadata={"robot": ever6.name}), path)
+    path = folder / f"delayed_{1e3 * delay:g}ms.mcap"
+    write_dataset(Dataset(t=t, q=q, dq=dq, current=tau / robot.torque_per_amp(), tau=tau, names=robot.joints,
+                          metadata={"robot": robot.name}), path)
     return path
+
+
+@pytest.fixture(scope="module")
+def delayed_log(ever6, tmp_path_factory):
+    return _log(ever6, tmp_path_factory.mktemp("delay"), DELAY)
+
+
+def test_auto_delay_keeps_none_without_a_delay(ever6, tmp_path):
+    """The same log without a delay: the search's best point (a few microseconds) does not beat none."""
+    settings = FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0)
+    assert settings.delay == "auto"  # the default
+    _, extra = identify(ever6, [_log(ever6, tmp_path, 0.0)], [], settings)
+    record = extra["delay"]
+    assert record["how"] == "auto" and record["delay_s"] == 0.0 and extra["preprocessing"]["delay_s"] == 0.0, record
+    assert abs(record["best_delay_s"]) < 2e-4 and "none used" in record["reason"]
+    assert len(record["fold_rmse_Nm"]["0"]) == record["folds"] >= 2
 
 
 def test_auto_delay_is_found_and_kept(ever6, delayed_log):
@@ -117,6 +151,6 @@ def test_auto_delay_is_found_and_kept(ever6, delayed_log):
         options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0, delay=DELAY))
     assert extra_given["delay"]["how"] == "given" and extra_given["preprocessing"]["delay_s"] == DELAY
     off, _ = identify(ever6, [delayed_log], [], FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0,
-                                                            prior=0.0))
+                                                            prior=0.0, delay="off"))
     # the 3 ms delay costs the undelayed fit: its RMSE is well above the noise
     assert off.train.rmse_total > 1.1 * given.train.rmse_total

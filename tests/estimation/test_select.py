@@ -7,7 +7,7 @@ import pytest
 
 from sysid.estimation.bounds import physical_bounds
 from sysid.estimation.fit import FitOptions
-from sysid.estimation.select import PRIOR_CANDIDATES, cv_score, cv_scores
+from sysid.estimation.select import PRIOR_CANDIDATES, cv_fold_ssr, cv_score, cv_scores, pooled_rmse
 from sysid.regressor import Regressor
 from sysid.regressor.normal_equations import normal_equations_of
 
@@ -43,6 +43,22 @@ def test_all_priors_at_once_score_as_one_by_one(ever6, seed):
         assert together[w] == pytest.approx(alone, rel=1e-12), w
     # and the weights matter: the scores are not all one number
     assert max(together.values()) > 1.01 * min(together.values())
+
+
+def test_fold_by_fold_scores_pool_to_the_choice_score(ever6):
+    """cv_fold_ssr (the delay choice's per-fold scores) pools to cv_scores' number for the same weight,
+    under the entropic metric too (the choice scores Euclidean fits)."""
+    reg, folds = _folds(ever6, 2)
+    bounds = physical_bounds(reg.names)
+    for metric in ("euclidean", "entropic"):
+        options = FitOptions(consistency="none", weighting="none", prior_metric=metric)
+        together = cv_scores(reg, folds, bounds, options, reg.base, (0.0, 1e-2))
+        for w in (0.0, 1e-2):
+            per_fold = cv_fold_ssr(reg, folds, bounds, options, reg.base, w)
+            assert [n for _, n in per_fold] == [f.n_samples * reg.n_joints for f in folds]
+            # the same QP per fold, solved by one Cholesky instead of the prior path's eigen-decomposition:
+            # equal to rounding (1e-10 relative on an RMSE of ~0.5-1 N·m)
+            assert pooled_rmse(per_fold) == pytest.approx(together[w], rel=1e-10), (metric, w)
 
 
 def test_too_few_blocks_is_one_clear_error(ever6):
