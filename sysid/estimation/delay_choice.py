@@ -55,8 +55,8 @@ from sysid.estimation.select import TIE_TOLERANCE, cv_fold_ssr, pooled_rmse
 from sysid.regressor.regressor import Regressor
 from sysid.signals.delay import MAX_DELAY_S
 
-__all__ = ["DelayChoice", "MAX_EVALUATIONS", "SEARCH_LIMIT_S", "choose_delay", "given_delay", "keep_delay",
-           "parse_delay", "search_delay", "vertex"]
+__all__ = ["DelayChoice", "EARLY_STOP_GAIN", "MAX_EVALUATIONS", "SEARCH_LIMIT_S", "choose_delay", "given_delay",
+           "keep_delay", "parabola_at", "parse_delay", "predicted_gain", "search_delay", "vertex"]
 
 #: The largest delay [s] ``--delay auto`` tries, either way.
 SEARCH_LIMIT_S = 0.02
@@ -66,6 +66,10 @@ MIN_STEP_S = 0.002
 MAX_EVALUATIONS = 7
 #: Refinement stops when the parabola's vertex moves less than this [s] from the best point.
 RESOLUTION_S = 2e-5
+#: The search stops after its first bracket (0, ±h) when the parabola through their mean squares
+#: predicts a gain below this at its minimum: half the tie tolerance, a margin for the parabola's
+#: model error over a bracket as wide as ±10 ms.
+EARLY_STOP_GAIN = 0.5 * TIE_TOLERANCE
 
 
 def parse_delay(text: str | float) -> float | str:
@@ -114,9 +118,32 @@ def vertex(points: list[tuple[float, float]]) -> float | None:
     return 0.5 * (x0 + x1) - slope_left * 0.5 * (x2 - x0) / (slope_right - slope_left)
 
 
+def parabola_at(points: list[tuple[float, float]], x: float) -> float:
+    """The value at x of the parabola through three (x, y) points of distinct abscissae (Lagrange's form)."""
+    total = 0.0
+    for i, (xi, yi) in enumerate(points):
+        term = yi
+        for j, (xj, _) in enumerate(points):
+            if j != i:
+                term *= (x - xj) / (xi - xj)
+        total += term
+    return total
+
+
+def predicted_gain(points: list[tuple[float, float]]) -> float | None:
+    """Relative RMSE gain over the middle point that the parabola of the mean squares through three
+    (delay, RMSE) points, x0 < x1 < x2, predicts at its minimum (None: no minimum between them)."""
+    squares = [(x, y * y) for x, y in points]
+    x = vertex(squares)
+    if x is None or not points[0][0] < x < points[2][0]:
+        return None
+    low = parabola_at(squares, x)
+    return 1.0 - math.sqrt(max(low, 0.0)) / points[1][1]
+
+
 def search_delay(score: Callable[[list[float]], list[float | None]], step: float, limit: float = SEARCH_LIMIT_S,
                  budget: int = MAX_EVALUATIONS, resolution: float = RESOLUTION_S,
-                 known: dict[float, float | None] | None = None) -> dict[float, float | None]:
+                 known: dict[float, float | None] | None = None, min_gain: float = 0.0) -> dict[float, float | None]:
     """The 1-D search of the delay minimising a score (a cross-validated RMSE; None: it failed).
 
     Args:
@@ -127,6 +154,8 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
         budget: most delays scored (>= 3), those in ``known`` included.
         resolution: refinement stops when the next point is closer than this [s] to one tried.
         known: delays already scored (e.g. 0, by the cut-off and prior choice).
+        min_gain: stop after the first bracket when 0 scores best of the three and the parabola
+            through them predicts less than this relative gain at its minimum (0: never stop there).
 
     Returns:
         Every delay tried -> its score (0 first).
@@ -144,6 +173,11 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
             tried.update(zip(new, score(new)))
 
     run([0.0, -step, step])
+    bracket = [(d, tried.get(d)) for d in (-step, 0.0, step)]
+    if min_gain > 0 and all(v is not None for _, v in bracket) and bracket[1][1] <= min(bracket[0][1], bracket[2][1]):
+        gain = predicted_gain(bracket)  # type: ignore[arg-type]
+        if gain is not None and gain < min_gain:
+            return tried
     while len(tried) < budget:  # walk outward while the best point is an end of the bracket
         xs = sorted(tried)
         best = min(xs, key=value)
@@ -225,7 +259,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
 
     step = max(min(passes.dts[path] for path in files), MIN_STEP_S)
     try:
-        tried = search_delay(scores, step)
+        tried = search_delay(scores, step, min_gain=EARLY_STOP_GAIN)
     finally:
         passes.delay_s = None
     base_score = tried.get(0.0)
@@ -239,7 +273,13 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
                                  "reason": "too few folds (or failed fits) to cross-validate a delay: none used"})
     best = min(ok, key=lambda d: ok[d])
     record["best_delay_s"], record["best_score_rmse_Nm"] = best, ok[best]
-    keep, why = (False, "no delay scores best") if best == 0.0 else keep_delay(per_fold[0.0], per_fold[best])
+    if best == 0.0:
+        gain = predicted_gain([(d, tried[d]) for d in (-step, 0.0, step)]) if len(ok) == 3 == len(tried) else None
+        keep, why = False, "no delay scores best" + ("" if gain is None else (
+            f" (the parabola through 0 and ±{1e3 * step:.3g} ms predicts {100 * gain:.2g} % at most, below "
+            f"{100 * EARLY_STOP_GAIN:g} %: the search stopped there)"))
+    else:
+        keep, why = keep_delay(per_fold[0.0], per_fold[best])
     if keep:
         edge = " (at the search limit: the delay may be longer)" if abs(best) >= SEARCH_LIMIT_S - 1e-12 else ""
         return DelayChoice(best, {**record, "delay_s": best, "score_with_rmse_Nm": ok[best],

@@ -10,7 +10,7 @@ import pytest
 from sysid.dataset import Dataset, write_dataset
 from sysid.errors import InputError
 from sysid.estimation import FitOptions, FitSettings, identify
-from sysid.estimation.delay_choice import keep_delay, parse_delay, search_delay, vertex
+from sysid.estimation.delay_choice import keep_delay, parabola_at, parse_delay, predicted_gain, search_delay, vertex
 from sysid.regressor import Regressor
 
 from tests.helpers import consistent_truth
@@ -50,6 +50,21 @@ def test_search_stays_within_its_limit_and_handles_failures():
     score, calls = _rmse_of(0.002)
     reused = search_delay(score, 0.01, known={0.0: score([0.0])[0]})  # a score of 0 given: not computed again
     assert calls.count(0.0) == 1 and list(reused)[0] == 0.0 and calls[1:3] == [-0.01, 0.01]
+
+
+def test_search_stops_after_the_bracket_when_the_parabola_promises_nothing():
+    """No delay (0.04 ms, a 1e-5 gain): three scores, then stop; a 2 ms delay (a 2.4 % gain): the search goes on."""
+    score, calls = _rmse_of(0.00004)
+    tried = search_delay(score, 0.01, min_gain=1e-3)
+    assert len(calls) == 3 and sorted(tried) == [-0.01, 0.0, 0.01]
+    score, calls = _rmse_of(0.002)
+    tried = search_delay(score, 0.01, min_gain=1e-3)
+    assert len(calls) > 3 and abs(min(tried, key=tried.get) - 0.002) < 1e-9
+    points = [(-0.01, score([-0.01])[0]), (0.0, score([0.0])[0]), (0.01, score([0.01])[0])]
+    # the mean square is exactly a parabola here: its minimum is the floor, 0.085 N·m
+    assert predicted_gain(points) == pytest.approx(1.0 - 0.085 / points[1][1], rel=1e-9)
+    assert parabola_at([(0.0, 1.0), (1.0, 0.0), (2.0, 1.0)], 3.0) == pytest.approx(4.0)
+    assert predicted_gain([(-1.0, 1.0), (0.0, 2.0), (1.0, 1.0)]) is None  # a maximum
 
 
 def test_vertex():
