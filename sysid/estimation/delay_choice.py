@@ -147,8 +147,8 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
     """The 1-D search of the delay minimising a score (a cross-validated RMSE; None: it failed).
 
     Args:
-        score: delays [s] -> their scores (smaller is better) or None; called with both ends of
-            the first bracket at once (they can be computed in parallel), then one delay at a time.
+        score: delays [s] -> their scores (smaller is better) or None; called with the first
+            bracket's delays at once (they can be computed in parallel), then one delay at a time.
         step: first bracket and outward step h [s], > 0.
         limit: largest |delay| tried [s].
         budget: most delays scored (>= 3), those in ``known`` included.
@@ -230,7 +230,7 @@ def keep_delay(without: list[tuple[float, int]], with_delay: list[tuple[float, i
 
 
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
-                 cutoff: float | None, prior: float, selection: dict, workers: int = 1) -> DelayChoice:
+                 cutoff: float | None, prior: float, selection: dict) -> DelayChoice:
     """``--delay auto``: the delay of the best cross-validated score, kept by :func:`keep_delay` (see the module).
 
     Args:
@@ -239,20 +239,17 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         settings: the fit's settings; passes: its passes (their delay is left at the choice).
         cutoff, prior: the chosen cut-off (None: the settings') and prior weight.
         selection: the cut-off and prior choice's record (its scoring trim and segments).
-        workers: processes for the first bracket's passes (forked, :func:`sysid.threads.fork_map`).
-    """
-    from sysid.threads import fork_map
 
+    The passes run one after the other in this process: each is a tenth of a second or so on the
+    60 s, 1 kHz bench log, less than forking a worker and sending its sums back costs.
+    """
     score = _fold_scorer(regressor, view, bounds, base, files, stores, settings, passes, cutoff, prior, selection)
     n_folds = 0
     per_fold: dict[float, list[tuple[float, int]]] = {}
 
     def scores(delays: list[float]) -> list[float | None]:
         nonlocal n_folds
-        if len(delays) > 1 and workers > 1 and passes.executor is None:
-            got = fork_map(score, delays, workers, in_child=passes.quiet.set)
-        else:
-            got = [score(d) for d in delays]
+        got = [score(d) for d in delays]
         n_folds = max([n_folds] + [k for k, _ in got])
         per_fold.update((d, f) for d, (_, f) in zip(delays, got) if f is not None)
         return [None if f is None else pooled_rmse(f) for _, f in got]
