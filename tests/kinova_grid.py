@@ -47,15 +47,17 @@ def setup(kind: str, folder: Path):
 
 
 def defaults(robot, train, validate):
-    """sysid's defaults: (held-out relative error, result, extra)."""
+    """sysid's defaults: (held-out relative error, result, extra); the validation runs processed with
+    the fit's cut-off and delay."""
     from sysid.estimation import FitSettings, identify
 
     result, extra = identify(robot, train, validate, FitSettings())
-    va = _normal_equations(result.regressor, validate, extra["preprocessing"]["cutoff_hz"], VALIDATION_TRIM_S)
+    pre = extra["preprocessing"]
+    va = _normal_equations(result.regressor, validate, pre["cutoff_hz"], VALIDATION_TRIM_S, pre.get("delay_s", 0.0))
     return _relative(va, result.phi), result, extra
 
 
-def _normal_equations(regressor, files, cutoff, trim_s=None):
+def _normal_equations(regressor, files, cutoff, trim_s=None, delay_s: float = 0.0):
     from sysid.dataset import read_dataset
     from sysid.estimation import dataset_normal_equations, uniform_dt
     from sysid.estimation.pipeline import FitSettings
@@ -64,7 +66,7 @@ def _normal_equations(regressor, files, cutoff, trim_s=None):
     for path in files:
         ds = read_dataset(path)
         dt = uniform_dt(ds.t, str(path))
-        spec = FitSettings(cutoff_hz=cutoff, trim_s=trim_s).preprocessing(dt)
+        spec = FitSettings(cutoff_hz=cutoff, trim_s=trim_s, delay=delay_s).preprocessing(dt)
         out.append(dataset_normal_equations(regressor, ds, spec, dt))
     return out
 
@@ -127,7 +129,8 @@ def main(kind: str) -> None:  # pragma: no cover - a script
         robot, train, validate = setup(kind, Path(tmp))
         err, result, extra = defaults(robot, train, validate)
         cutoff = extra["preprocessing"]["cutoff_hz"]
-        print(f"{kind}: defaults {100 * err:.2f} % (cut-off {cutoff} Hz, prior {result.options.prior})", flush=True)
+        print(f"{kind}: defaults {100 * err:.2f} % (cut-off {cutoff} Hz, prior {result.options.prior}, delay "
+              f"{1e3 * extra['delay']['delay_s']:.3g} ms)", flush=True)
         ref = cad_and_ols(robot, train, validate, cutoff)
         ref20 = cad_and_ols(robot, train, validate, 20.0)
         print(f"{kind}: CAD {100 * ref['cad']:.2f} %, OLS {100 * ref['ols']:.2f} % (at {cutoff} Hz), "

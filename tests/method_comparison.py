@@ -2,9 +2,10 @@
 
 One row per case, one column per setting, every other option the defaults:
 
-- ``defaults``: least squares, Euclidean prior, no delay;
+- ``defaults``: least squares, Euclidean prior, ``--delay auto`` (kept only when it beats none
+  on every held-out fold of the training data);
 - ``entropic``: ``--prior-metric entropic``;
-- ``delay``: ``--delay auto``;
+- ``no-delay``: ``--delay off``;
 - ``idim-iv`` and ``didim``: ``--method idim-iv|didim`` (the simulator's recorded controller; not
   on the Kinova logs, which state none: ``python -m tests.methods_table kinova`` runs IDIM-IV with
   an assumed loop).
@@ -28,7 +29,7 @@ __all__ = ["SETTINGS", "sim", "ur5", "kinova"]
 
 #: Column -> the ``sysid fit`` options it adds to the defaults.
 SETTINGS: dict[str, tuple[str, ...]] = {
-    "defaults": (), "entropic": ("--prior-metric", "entropic"), "delay": ("--delay", "auto"),
+    "defaults": (), "entropic": ("--prior-metric", "entropic"), "no-delay": ("--delay", "off"),
     "idim-iv": ("--method", "idim-iv"), "didim": ("--method", "didim"),
 }
 
@@ -40,8 +41,8 @@ def sim() -> None:  # pragma: no cover - a script
         folder = Path(tmp)
         train, val = record_lagged(folder, 2.0, 0.9)
         for name, extra in SETTINGS.items():
-            delay = "auto" if name == "delay" else "off"
-            extra = () if name == "delay" else extra
+            delay = "off" if name == "no-delay" else "auto"
+            extra = () if name == "no-delay" else extra
             try:
                 r = fit_and_truth(train, val, delay, folder, extra)
             except AssertionError:  # the command exited non-zero (a method that did not converge: 3)
@@ -57,13 +58,13 @@ def _settings(name: str):
 
     if name == "entropic":
         return FitSettings(options=FitOptions(consistency="lmi", prior_metric="entropic"))
-    return FitSettings(delay="auto") if name == "delay" else FitSettings()
+    return FitSettings(delay="off") if name == "no-delay" else FitSettings()
 
 
 def ur5() -> None:  # pragma: no cover - a script
     from tests.integration.test_mujoco_cross_engine import _cross_engine
 
-    for name in ("defaults", "entropic", "delay"):
+    for name in ("defaults", "entropic", "no-delay"):
         with tempfile.TemporaryDirectory() as tmp:
             out = _cross_engine(Path(tmp), 100.0, 30.0, settings=_settings(name))
         print(f"ur5 {name}: held-out RMSE {out['identified'].rmse_total:.4f} N·m, truth "
@@ -79,11 +80,12 @@ def kinova() -> None:  # pragma: no cover - a script
     for kind in ("current", "sensor"):
         with tempfile.TemporaryDirectory() as tmp:
             robot, train, validate = setup(kind, Path(tmp))
-            for name in ("defaults", "entropic", "delay"):
+            for name in ("defaults", "entropic", "no-delay"):
                 result, extra = identify(robot, train, validate, _settings(name))
                 va = _validation(result.regressor, validate, extra, VALIDATION_TRIM_S)  # with the fit's delay
                 print(f"kinova {kind} {name}: held-out {100 * _relative(va, result.phi):.2f} % (cut-off "
-                      f"{extra['preprocessing']['cutoff_hz']:g} Hz, prior {result.options.prior:g})", flush=True)
+                      f"{extra['preprocessing']['cutoff_hz']:g} Hz, prior {result.options.prior:g}, delay "
+                      f"{1e3 * extra['delay']['delay_s']:.3g} ms)", flush=True)
 
 
 if __name__ == "__main__":  # pragma: no cover
