@@ -272,11 +272,12 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
     record["best_delay_s"], record["best_score_rmse_Nm"] = best, ok[best]
     if best == 0.0:
         gain = predicted_gain([(d, tried[d]) for d in (-step, 0.0, step)]) if len(ok) == 3 == len(tried) else None
-        keep, why = False, "no delay scores best" + ("" if gain is None else (
-            f" (the parabola through 0 and ±{1e3 * step:.3g} ms predicts {100 * gain:.2g} % at most, below "
-            f"{100 * EARLY_STOP_GAIN:g} %: the search stopped there)"))
-    else:
-        keep, why = keep_delay(per_fold[0.0], per_fold[best])
+        return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
+                                 "reason": f"no delay scores best of the {len(ok)} tried ({base_score:.4g} N·m)" + (
+                                     "" if gain is None else f"; the parabola through 0 and ±{1e3 * step:.3g} ms "
+                                     f"predicts {100 * gain:.2g} % better at most, below {100 * EARLY_STOP_GAIN:g} %: "
+                                     "the search stopped there") + "; none used"})
+    keep, why = keep_delay(per_fold[0.0], per_fold[best])
     if keep:
         edge = " (at the search limit: the delay may be longer)" if abs(best) >= SEARCH_LIMIT_S - 1e-12 else ""
         return DelayChoice(best, {**record, "delay_s": best, "score_with_rmse_Nm": ok[best],
