@@ -243,13 +243,16 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
     The passes run one after the other in this process: each is a tenth of a second or so on the
     60 s, 1 kHz bench log, less than forking a worker and sending its sums back costs.
     """
+    from sysid.threads import blas_threads
+
     score = _fold_scorer(regressor, view, bounds, base, files, stores, settings, passes, cutoff, prior, selection)
     n_folds = 0
     per_fold: dict[float, list[tuple[float, int]]] = {}
 
     def scores(delays: list[float]) -> list[float | None]:
         nonlocal n_folds
-        got = [score(d) for d in delays]
+        with blas_threads(1):  # ~100-parameter QPs: one BLAS thread is faster, and never spins against the others
+            got = [score(d) for d in delays]
         n_folds = max([n_folds] + [k for k, _ in got])
         per_fold.update((d, f) for d, (_, f) in zip(delays, got) if f is not None)
         return [None if f is None else pooled_rmse(f) for _, f in got]
