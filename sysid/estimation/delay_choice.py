@@ -230,7 +230,8 @@ def keep_delay(without: list[tuple[float, int]], with_delay: list[tuple[float, i
 
 
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
-                 cutoff: float | None, prior: float, selection: dict) -> DelayChoice:
+                 cutoff: float | None, prior: float, selection: dict,
+                 score_without: float | None = None) -> DelayChoice:
     """``--delay auto``: the delay of the best cross-validated score, kept by :func:`keep_delay` (see the module).
 
     Args:
@@ -239,6 +240,9 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         settings: the fit's settings; passes: its passes (their delay is left at the choice).
         cutoff, prior: the chosen cut-off (None: the settings') and prior weight.
         selection: the cut-off and prior choice's record (its scoring trim and segments).
+        score_without: no delay's pooled score when the cut-off and prior choice made it (the same
+            samples, folds and fits), else None. Given, the first bracket scores ±h only, and no
+            delay's folds are scored only if a delay is to be tested against them.
 
     The passes run one after the other in this process: each is a tenth of a second or so on the
     60 s, 1 kHz bench log, less than forking a worker and sending its sums back costs.
@@ -259,7 +263,11 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
 
     step = max(min(passes.dts[path] for path in files), MIN_STEP_S)
     try:
-        tried = search_delay(scores, step, min_gain=EARLY_STOP_GAIN)
+        tried = search_delay(scores, step, known=None if score_without is None else {0.0: score_without},
+                             min_gain=EARLY_STOP_GAIN)
+        ok = {d: v for d, v in tried.items() if v is not None}
+        if ok and min(ok, key=lambda d: ok[d]) != 0.0 and 0.0 not in per_fold:
+            scores([0.0])  # no delay's folds, for the test of the best delay against them
     finally:
         passes.delay_s = None
     base_score = tried.get(0.0)
@@ -267,8 +275,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
                     "scores_rmse_Nm": {f"{d:.6g}": v for d, v in sorted(tried.items())},
                     "fold_rmse_Nm": {f"{d:.6g}": [math.sqrt(s / n) for s, n in f] for d, f in sorted(per_fold.items())},
                     "score_without_rmse_Nm": base_score, "tie_tolerance": TIE_TOLERANCE}
-    ok = {d: v for d, v in tried.items() if v is not None}
-    if n_folds < 2 or 0.0 not in per_fold or not ok:
+    if n_folds < 2 or base_score is None or not ok:
         return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
                                  "reason": "too few folds (or failed fits) to cross-validate a delay: none used"})
     best = min(ok, key=lambda d: ok[d])
@@ -280,6 +287,9 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
                                      "" if gain is None else f"; the parabola through 0 and ±{1e3 * step:.3g} ms "
                                      f"predicts {100 * gain:.2g} % better at most, below {100 * EARLY_STOP_GAIN:g} %: "
                                      "the search stopped there") + "; none used"})
+    if 0.0 not in per_fold:
+        return DelayChoice(0.0, {**record, "delay_s": 0.0, "score_with_rmse_Nm": base_score,
+                                 "reason": "the fits without a delay failed on a fold: none used"})
     keep, why = keep_delay(per_fold[0.0], per_fold[best])
     if keep:
         edge = " (at the search limit: the delay may be longer)" if abs(best) >= SEARCH_LIMIT_S - 1e-12 else ""

@@ -199,7 +199,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
     # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
-    _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice, progress)
+    _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
+                  regressor is accumulated, progress)
     # the fit: one pass over each whole file with the chosen options, the pass a fit given those
     # options makes (same preprocessing, trim and windows: the same samples and sums)
     fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
@@ -283,14 +284,16 @@ def _choose_friction(robot: RobotSpec, regressor: Regressor, accumulated: Regres
 
 
 def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Path], stores: list,
-                  settings: FitSettings, passes: Passes, choice: Choice, progress) -> None:
+                  settings: FitSettings, passes: Passes, choice: Choice, same_columns: bool, progress) -> None:
     """The torque channel's delay (:mod:`sysid.estimation.delay_choice`): searched under ``--delay auto``
     at the chosen cut-off and prior, else the one given; set on ``passes`` (the fit's and the
     validation files' passes) and recorded in ``choice.selection["delay"]``."""
     from sysid.estimation.delay_choice import choose_delay, given_delay
 
+    # no delay's pooled score is the chosen pair's, when its folds were scored with these columns
+    without = choice.table.get((choice.cutoff, choice.prior)) if choice.scoring and same_columns else None
     delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice.cutoff,
-                          choice.prior, choice.selection) if settings.delay == "auto"
+                          choice.prior, choice.selection, without) if settings.delay == "auto"
              else given_delay(settings.delay))
     passes.delay_s = delay.delay_s
     choice.selection["delay"] = delay.record

@@ -147,7 +147,7 @@ def test_auto_delay_keeps_none_without_a_delay(ever6, tmp_path):
     record = extra["delay"]
     assert record["how"] == "auto" and record["delay_s"] == 0.0 and extra["preprocessing"]["delay_s"] == 0.0, record
     assert abs(record["best_delay_s"]) < 2e-4 and "none used" in record["reason"]
-    assert len(record["fold_rmse_Nm"]["0"]) == record["folds"] >= 2
+    assert all(len(v) == record["folds"] >= 2 for v in record["fold_rmse_Nm"].values()) and record["fold_rmse_Nm"]
 
 
 def test_auto_delay_is_found_and_kept(ever6, delayed_log):
