@@ -85,6 +85,15 @@ def test_help_has_no_markup_escapes(capsys) -> None:
     assert "\\[" not in out and "[dask] extra" in out
 
 
+def test_fit_help_shows_the_delay_default(capsys) -> None:
+    """--delay auto is the default, said in the help with the rule that keeps a delay."""
+    from sysid.estimation import FitSettings
+
+    out = " ".join(_run(capsys, "fit", "--help")[1].split())
+    delay = out.split("--delay", 1)[1].split(" --", 1)[0]
+    assert "[default: auto]" in delay and "every held-out fold" in delay and FitSettings().delay == "auto"
+
+
 @pytest.mark.parametrize("command", ["fit", "excite", "import", "record", "demo", "bench"])
 def test_commands_that_print_progress_take_quiet(capsys, command: str) -> None:
     assert re.search(r"-q, --quiet|--quiet, -q", _run(capsys, command, "--help")[1])
