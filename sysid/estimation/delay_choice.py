@@ -2,42 +2,61 @@
 
 Drives report averaged current (an EPOS's first-order low-pass delays slow signals by its time
 constant) and logs stamp channels at different points of the loop, so the torque at t may
-belong to the state at ``t − d``. ``--delay auto`` estimates one delay ``d`` for the training
-logs (one sensor chain) by maximising the cross-validated fit:
+belong to the state at ``t − d``. ``--delay auto`` (the default) estimates one delay ``d`` for
+the training logs (one sensor chain) by maximising the cross-validated fit:
 
 * each candidate delay is scored like a (cut-off, prior) candidate of
   :mod:`sysid.estimation.option_choice`, on the same kept samples and folds, at the chosen
   cut-off and prior: the kinematics delayed by d before filtering
   (:class:`~sysid.signals.filtering.Preprocessing`'s ``delay_s``, sub-sample by cubic
   interpolation), the folds' QP fits and the held-out RMSE against the raw measured torque
-  (never shifted, so every candidate is judged on the same measurement and its noise);
-* the search (:func:`search_delay`): 0 and ±h (h = max(sample time, 2 ms)), stepping outward
-  by h while an end point is best (to :data:`SEARCH_LIMIT_S`), then parabolic refinement of the
-  mean squared score around the best point, at most :data:`MAX_EVALUATIONS` passes in all
-  (each a pass over the scoring subset, at most 6 000 kept samples);
-* the best delay is kept only when its score beats that of no delay by more than the choice's
-  tie tolerance (:data:`sysid.estimation.select.TIE_TOLERANCE`); else the fit uses 0 and
-  params.json says why. The fit, the validation files and the report then use that delay.
+  (never shifted, so every candidate is judged on the same measurement and its noise), fold by
+  fold (:func:`sysid.estimation.select.cv_fold_ssr`);
+* the search (:func:`search_delay`): 0 (its pooled score is the cut-off choice's) and ±h
+  (h = max(sample time, 2 ms)); it stops there when 0 is best and the parabola through the three
+  mean squares promises less than :data:`EARLY_STOP_GAIN` (0.1 %); else it steps outward by h
+  while an end point is best (to :data:`SEARCH_LIMIT_S`), then refines the parabola around the
+  best point, at most :data:`MAX_EVALUATIONS` scores in all (each a pass over the scoring
+  subset, at most 6 000 kept samples);
+* the best delay is kept only when (:func:`keep_delay`) its pooled score beats no delay's by more
+  than the choice's tie tolerance (:data:`sysid.estimation.select.TIE_TOLERANCE`) **and** it
+  scores better than no delay on every held-out fold (no delay's folds scored for that test); else
+  the fit uses 0 and params.json says why. The fit, the validation files and the report then use
+  that delay.
+
+Why every fold (measured, ``python -m tests.delay_table sim|kinova current|kinova sensor``): a
+lag of the sensor chain delays every part of the data alike, so each held-out fold gains. On
+simulated ever6 with a 2 ms current lag (100 Hz log, AR(1) noise 0.9) the best delay, 2.079 ms,
+gains 2.0–3.0 % on each of the 4 folds (1 kHz log: 1.425 ms, 0.3–2.5 % on each of 4). On the
+Kinova Gen3 logs the search runs to −10 ms (the current leading) on a pooled gain of 1.1 %
+(current) and 3.7 % (sensors) that comes from one training file: the other files score worse
+(2 of 3 folds better; 1 of 2), and the held-out runs agree with them (30.57 % against 30.13 %
+with no delay, 20.50 % against 20.38 %). A paired significance test (the mean per-fold gain of the mean
+square over k standard errors) separates these cases too (t = 10.8 and 3.0 for the lags, 1.2 and
+0.8 on the Kinova logs), but with 2 to 4 folds its k is a guess; every fold better is a rule one
+can state. Undelayed ever6 logged at 1 kHz is the one measured case where the fold test decides
+alone: its best delay, −0.58 ms, gains 0.24 % pooled, above the tie tolerance, but on 3 of 4
+folds (t = 1.5): not kept; validation 0.08471 N·m without it against 0.08468 N·m with it.
+A physical bound (d ≥ 0: averaged current lags) was not used: logging at 1 kHz puts the best
+delay of an undelayed simulation at −0.6 ms (the drives hold the torque over each 1 ms tick, so
+the motion follows the sampled torque half a tick late), a misalignment the fit sees as well.
 
 Assumptions: one constant delay for every joint and every training and validation log, the
 torque channel lagging (d > 0) or leading (d < 0) positions and velocities alike.
 
 What the estimate includes: every lag between the torque and the kinematics the fit sees, not only
-the sensor's. Measured on simulated ever6 without a current lag: at 1 kHz logging the best delay
-is −0.6 ms (the drives hold the torque over each 1 ms tick, so the motion follows the sampled
-torque half a tick late), kept out by the tie tolerance; at 100 Hz logging with a 10 kHz driver it
-is +0.65 ms (kept, 0.3 % better: not a delay of the data but model error of the 100 Hz
-processing that a delay partly absorbs, likely the velocity reversals 100 Hz samples do not resolve). With a 2 ms lag (0 Hz group delay 2.04 ms) the default simulation
-(1 kHz driver, 100 Hz log) gives 2.06 ms and a 1 kHz log 1.53 ms: the lag's delay plus those offsets.
+the sensor's (with a 2 ms lag, whose 0 Hz group delay is 2.041 ms, a 1 kHz log gives 1.425 ms: the
+lag's delay plus that half tick). At 100 Hz logging with a 10 kHz driver the undelayed best delay
+was +0.65 ms, 0.3 % better (model error of the 100 Hz processing that a delay partly absorbs).
 
-Why ``off`` is the default (measured with ``python -m tests.delay_table``): on ever6 without a
-lag ``auto`` keeps no delay and the validation RMSE is unchanged (0.0850 N·m, 1.01× the noise
-floor), but the search adds 3 to 6 passes over the scoring subset (the bracket's two in parallel)
-to the cut-off choice's 8: on the bench's 60 s, 1 kHz log the default fit took 0.89–1.41× as long
-with ``auto`` (minimum of 3 interleaved runs each, three runs on a 2-core machine at load average
-4, too noisy to say more), about +10–20 % from the pass count, where the whole-job bar leaves
-none. With a 2 ms current lag ``auto`` finds 2.06–2.09 ms (the lag's delay: 2.04 ms) and reaches
-the true parameters' held-out error.
+Why ``auto`` is the default (measured 2026-12-22, ``python -m tests.delay_table sim [0]``, ``kinova
+current|sensor``, ``mujoco``, ``cost``): with a 2 ms current lag it finds 2.079 ms (0.04 ms from the
+lag's delay) and validates at 0.0852 N·m, the true parameters' error on the same samples (0.0878 N·m
+without a delay); without a lag it keeps none and the fit is the one ``off`` gives (0.0856 N·m, 1.02×
+the noise floor, with AR(1) noise; 1.01× with white noise); on both Kinova logs and the MuJoCo UR5 it
+keeps none (held-out 30.13 % and 20.38 %, UR5 0.02197 N·m, as ``off``). Its cost on the bench's
+60 s, 1 kHz, 12-joint ever6 log: 2 scoring passes (±h), 0.21–0.25 s of a 3.6–3.9 s default fit in
+the same run (+6–7 %; one BLAS thread, load average 4 on 2 cores).
 """
 
 from __future__ import annotations
