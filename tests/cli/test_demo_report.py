@@ -122,7 +122,10 @@ def test_demo_writes_every_output(demo):
 # logs 4 points of held-out error), with the odd extension at a record's own edges lasting the filter's
 # decay to 1e-3 (sysid.signals.iir.PAD_RESIDUAL); fit.delay and fit.identifiability present: 40 Hz, prior
 # 1e-3, 1138 samples, training RMSE 0.08678 N·m, validation 0.08390 N·m (as a8a5d44c… to 4 digits).
-DEMO_PARAMS_DIGEST = "590761b9aeb7d03698fde008981979b2da5bd14ee5ba1db1df8b4a73633c5d00"
+# b2aadfad… --delay auto the default: the search scores ±10 ms, stops (its parabola promises 1e-7) and keeps
+# no delay, recorded in fit.delay (and fit.selection.delay); with that record replaced by the --delay off
+# one the file hashes to 590761b9… exactly (every parameter, score and warning the same).
+DEMO_PARAMS_DIGEST = "b2aadfadb60d2ee7dfe33dda0e97933587945d481d7ffba1fb3c480b778fcdf6"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),
