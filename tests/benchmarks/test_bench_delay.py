@@ -1,7 +1,7 @@
-"""Benchmark: what ``sysid fit --delay auto`` costs and gives (``python -m pytest -m benchmark -s
+"""Benchmark: what ``sysid fit --delay auto`` (the default) costs and gives (``python -m pytest -m benchmark -s
 tests/benchmarks/test_bench_delay.py``; ``python -m tests.delay_table cost|kinova KIND`` prints the same).
 
-The cost is a ratio against the default fit (``--delay off``) of the same log in the same run,
+The cost is a ratio against the fit with ``--delay off`` of the same log in the same run,
 interleaved, the smaller of two each; the real logs' held-out errors are those of
 :mod:`tests.kinova_grid` (validation runs never seen by either choice).
 """
@@ -16,9 +16,11 @@ from tests.kinova import real_dir
 pytestmark = pytest.mark.benchmark
 
 
-def test_auto_delay_costs_at_most_half_a_default_fit():
+def test_auto_delay_costs_at_most_half_a_fit_without_it():
     best = cost(repeats=2)
-    # measured 0.89-1.41 (ever6, 60 s at 1 kHz, a 2-core machine at load average 4): 3 more scoring passes here
+    # 2 more scoring passes here, 0.21-0.25 s of a 3.6-3.9 s fit in the same run (+6-7 %); the ratio of
+    # interleaved runs measured 0.54-1.48 wall, 1.01-1.12 CPU with one BLAS thread (ever6, 60 s at 1 kHz,
+    # a 2-core machine at load average 2-7): the bar is for a search that runs away, not for the +15 % budget
     assert best["auto"] <= 1.5 * best["off"]
 
 
@@ -27,6 +29,7 @@ def test_auto_delay_costs_at_most_half_a_default_fit():
 @pytest.mark.parametrize("kind", ["current", "sensor"])
 def test_auto_delay_never_worsens_the_kinova_held_out_error(kind):
     off, auto = kinova(kind)
-    # measured: current 34.04 % -> 33.65 % (-6 ms kept), sensor 22.37 % both (no delay kept); a kept
-    # delay beat no delay on held-out training folds, so it may not lose more than 0.5 % relative
+    # measured: current 30.13 %, sensor 20.38 %, both without a delay kept (the best, -10 ms, is better on
+    # 2 of 3 and 1 of 2 training folds only); a kept delay would have beaten no delay on every held-out
+    # training fold, so it may not lose more than 0.5 % relative
     assert auto["error"] <= 1.005 * off["error"]
