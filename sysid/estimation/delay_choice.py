@@ -345,7 +345,10 @@ def _fold_scorer(regressor: Regressor, view, bounds, base, files: list[Path], st
         folds = [f.pooled() for f in cv_folds(parts_by_file)]
         if len(folds) < 2:
             return len(folds), None
-        return len(folds), cv_fold_ssr(regressor, [view(f) for f in folds], bounds, options, base, prior)
+        try:
+            return len(folds), cv_fold_ssr(regressor, [view(f) for f in folds], bounds, options, base, prior)
+        except InputError:  # folds too short to fit: no delay can be cross-validated (the fit itself goes on)
+            return len(folds), None
 
     return score
 
