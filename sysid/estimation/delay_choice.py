@@ -46,8 +46,13 @@ torque channel lagging (d > 0) or leading (d < 0) positions and velocities alike
 
 What the estimate includes: every lag between the torque and the kinematics the fit sees, not only
 the sensor's (with a 2 ms lag, whose 0 Hz group delay is 2.041 ms, a 1 kHz log gives 1.425 ms: the
-lag's delay plus that half tick). At 100 Hz logging with a 10 kHz driver the undelayed best delay
-was +0.65 ms, 0.3 % better (model error of the 100 Hz processing that a delay partly absorbs).
+lag's delay plus that half tick). At 100 Hz logging with a 10 kHz driver and no lag, the parabola
+through 0 and ±10 ms puts a minimum at +0.37 ms worth 0.08 % (model error of the 100 Hz
+processing that a delay would partly absorb): the search stops there and keeps none (validation
+0.08534 N·m, the truth's 0.08522 N·m). The early stop's price: the parabola over ±h
+underestimates a real gain (2 ms at 100 Hz: 1.9 % predicted, 2.6 % found), and a gain grows with
+the square of the delay, so lags under about 0.5 ms at 100 Hz are not searched for: within the
+half millisecond the estimate is asked to reach anyway.
 
 Why ``auto`` is the default (measured 2026-12-22, ``python -m tests.delay_table sim [0]``, ``kinova
 current|sensor``, ``mujoco``, ``cost``): with a 2 ms current lag it finds 2.079 ms (0.04 ms from the
