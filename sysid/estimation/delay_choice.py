@@ -60,8 +60,9 @@ lag's delay) and validates at 0.0852 N·m, the true parameters' error on the sam
 without a delay); without a lag it keeps none and the fit is the one ``off`` gives (0.0856 N·m, 1.02×
 the noise floor, with AR(1) noise; 1.01× with white noise); on both Kinova logs and the MuJoCo UR5 it
 keeps none (held-out 30.13 % and 20.38 %, UR5 0.02197 N·m, as ``off``). Its cost on the bench's
-60 s, 1 kHz, 12-joint ever6 log: 2 scoring passes (±h), 0.21–0.25 s of a 3.6–3.9 s default fit in
-the same run (+6–7 %; one BLAS thread, load average 4 on 2 cores).
+60 s, 1 kHz, 12-joint ever6 log: 2 scoring passes (±h), 0.18–0.25 s of a 2.0–3.9 s default fit in
+the same run (+6–11 %; one BLAS thread, 2 cores at load average 2.5–4); interleaved runs of the
+fit with ``auto`` and ``off``, best of 3 each, range from 0.97× to 1.3× (the machine's load).
 """
 
 from __future__ import annotations

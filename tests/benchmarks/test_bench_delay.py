@@ -18,8 +18,8 @@ pytestmark = pytest.mark.benchmark
 
 def test_auto_delay_costs_at_most_half_a_fit_without_it():
     best = cost(repeats=2)
-    # 2 more scoring passes here, 0.21-0.25 s of a 3.6-3.9 s fit in the same run (+6-7 %); the ratio of
-    # interleaved runs measured 0.54-1.48 wall, 1.01-1.12 CPU with one BLAS thread (ever6, 60 s at 1 kHz,
+    # 2 more scoring passes here, 0.18-0.25 s of a 2.0-3.9 s fit in the same run (+6-11 %); the ratio of
+    # interleaved runs measured 0.54-1.48 wall, 0.97-1.12 CPU with one BLAS thread (ever6, 60 s at 1 kHz,
     # a 2-core machine at load average 2-7): the bar is for a search that runs away, not for the +15 % budget
     assert best["auto"] <= 1.5 * best["off"]
 
