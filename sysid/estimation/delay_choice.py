@@ -62,7 +62,8 @@ the noise floor, with AR(1) noise; 1.01× with white noise); on both Kinova logs
 keeps none (held-out 30.13 % and 20.38 %, UR5 0.02197 N·m, as ``off``). Its cost on the bench's
 60 s, 1 kHz, 12-joint ever6 log: 2 scoring passes (±h), 0.18–0.25 s of a 2.0–3.9 s default fit in
 the same run (+6–11 %; one BLAS thread, 2 cores at load average 2.5–4); interleaved runs of the
-fit with ``auto`` and ``off``, best of 3 each, range from 0.97× to 1.3× (the machine's load).
+fit with ``auto`` and ``off``, best of 3 each, ranged from 0.54× to 1.48× in wall time (the
+machine's other load decides) and 0.97× to 1.12× in CPU time with one BLAS thread.
 """
 
 from __future__ import annotations
