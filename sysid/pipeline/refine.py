@@ -95,8 +95,9 @@ def _read(path: Path, settings, joints: tuple[str, ...]):
 
 
 def _spec(info: dict) -> Preprocessing:
+    """The fit's preprocessing, its delay of the torque behind the kinematics included."""
     pre = info["preprocessing"]
-    return Preprocessing(**{k: pre[k] for k in _PRE_KEYS})
+    return Preprocessing(**{k: pre[k] for k in _PRE_KEYS}, delay_s=float(pre.get("delay_s", 0.0)))
 
 
 def _runs(regressor: Regressor, files: Sequence[Path], infos: Sequence[dict], settings, options: MethodOptions,

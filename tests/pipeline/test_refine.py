@@ -15,10 +15,10 @@ import pytest
 
 from sysid.estimation import FitSettings, identify
 from sysid.estimation.instruments import measured_normal_equations
-from sysid.pipeline.refine import MethodOptions, _runs, refine_fit
+from sysid.pipeline.refine import MethodOptions, _runs, _spec, refine_fit
 from tests.pipeline.closed_loop_data import record, truth_of
 
-SETTINGS = FitSettings(cutoff_hz=None, prior=0.0)  # fixed choices: no cross-validation to pay for
+SETTINGS = FitSettings(cutoff_hz=None, prior=0.0, delay="off")  # fixed choices: no cross-validation to pay for
 
 
 def _model_error(result, extra, path) -> float:
@@ -119,3 +119,12 @@ def test_bad_method_options_say_what_to_give(kwargs, fragment):
 
     with pytest.raises(InputError, match=fragment):
         MethodOptions(**kwargs)
+
+
+def test_the_methods_process_the_data_with_the_fits_delay():
+    """The closed-loop methods read the fit's preprocessing back, its delay of the torque included (a
+    params.json from before the delay existed: none)."""
+    pre = {"cutoff_hz": 20.0, "order": 4, "decimate": 1, "velocity": "differentiate", "trim_s": None,
+           "torque": "parallel"}
+    assert _spec({"preprocessing": {**pre, "delay_s": 0.002}}).delay_s == 0.002
+    assert _spec({"preprocessing": pre}).delay_s == 0.0
