@@ -188,9 +188,12 @@ def run() -> None:
     stopped by a signal must end so: CPython keeps a KeyboardInterrupt raised inside a nested
     evaluation (an extension module's) as "unhandled" and, at interpreter exit, would replace exit
     code 130/143 by death by SIGINT. A stream that cannot be flushed (a closed pipe) makes the
-    exit code 120, as the interpreter's own exit would.
+    exit code 120, as the interpreter's own exit would. Under a profiler or a tracer (cProfile,
+    coverage: they write their results at exit) a command that was not stopped exits normally.
     """
     code = main(exiting=True)
+    if STOP["signal"] is None and (sys.getprofile() is not None or sys.gettrace() is not None):
+        raise SystemExit(code)
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -1,9 +1,9 @@
 """What the data-chosen defaults cost: ``sysid fit`` with defaults against the fit given the options they chose.
 
 For each log length, in child processes as a user runs them (``python -m sysid_cli.app fit ever6
-LOG --joints all``, ``--workers auto``): the defaults (cut-off and prior chosen by
-cross-validation), then the same fit given ``--cutoff C --prior W`` read from the defaults'
-params.json, alternating ``repeats`` times; the best time of each. The two params.json must
+LOG --joints all``, ``--workers auto``): the defaults (cut-off, prior and delay chosen by
+cross-validation), then the same fit given ``--cutoff C --prior W --delay D`` read from the
+defaults' params.json, alternating ``repeats`` times; the best time of each. The two params.json must
 hold the same fitted samples and the same parameters to :data:`PARAMETER_RTOL` relative, else
 the run fails (a ratio of two different fits would mean nothing). The defaults' process tree
 is watched meanwhile: its most processes at once and its largest summed PSS
@@ -35,6 +35,12 @@ def _params(path: Path) -> tuple[int, np.ndarray, dict]:
     return int(data["fit"]["n_samples"]), values, data["fit"]
 
 
+def _given_delay(fit: dict) -> str:
+    """The ``--delay`` value that gives the delay the defaults chose (``off`` for none)."""
+    delay = float((fit.get("delay") or {}).get("delay_s") or 0.0)
+    return "off" if delay == 0.0 else f"{delay!r}"
+
+
 def _load() -> float:
     return round(os.getloadavg()[0], 2)
 
@@ -58,7 +64,9 @@ def default_over_explicit(robot, seconds: float, workdir: Path, repeats: int, ra
     first = run_child_sampled(sysid_command(*base, "-o", str(default_out)), timeout_s=max(600.0, 2 * seconds))
     n_default, phi_default, fit = _params(default_out)
     cutoff, prior = fit["preprocessing"]["cutoff_hz"], fit["selection"]["prior"]
-    explicit = sysid_command(*base, "--cutoff", f"{cutoff!r}", "--prior", f"{prior!r}", "-o", str(explicit_out))
+    delay = _given_delay(fit)
+    explicit = sysid_command(*base, "--cutoff", f"{cutoff!r}", "--prior", f"{prior!r}", "--delay", delay, "-o",
+                             str(explicit_out))
     times: dict[str, list[float]] = {"default": [first.run.seconds], "explicit": []}
     peak_pss, peak_procs = first.peak_tree_pss_mb, first.peak_processes
     for k in range(repeats):
@@ -75,7 +83,7 @@ def default_over_explicit(robot, seconds: float, workdir: Path, repeats: int, ra
     path.unlink()
     best_default, best_explicit = min(times["default"]), min(times["explicit"])
     return {"log_s": seconds, "samples_raw": log.n_samples, "samples_fitted": n_default, "cutoff_hz": cutoff,
-            "prior": prior, "default_s": best_default, "explicit_s": best_explicit,
+            "prior": prior, "delay": delay, "default_s": best_default, "explicit_s": best_explicit,
             "ratio": best_default / best_explicit, "max_parameter_rel_diff": diff, "times_s": times,
             "scored_samples": fit["selection"].get("scored_samples"),
             "default_peak_processes": peak_procs, "default_peak_tree_pss_mb": peak_pss,

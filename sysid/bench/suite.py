@@ -300,8 +300,9 @@ def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
         summary = run_fit(robot, [path], [], FitSettings(workers=workers), params, progress=False)
         times.append(time.perf_counter() - start)
         fit = json.loads(params.read_text())["fit"]
+        delay = float((fit.get("delay") or {}).get("delay_s") or 0.0)
         chosen = FitSettings(cutoff_hz=fit["preprocessing"]["cutoff_hz"], prior=fit["selection"]["prior"],
-                             workers=workers)
+                             delay="off" if delay == 0.0 else delay, workers=workers)
         start = time.perf_counter()
         run_fit(robot, [path], [], chosen, workdir / "fit_explicit.json", progress=False)
         explicit_times.append(time.perf_counter() - start)

@@ -13,11 +13,13 @@ the training logs (one sensor chain) by maximising the cross-validated fit:
   (never shifted, so every candidate is judged on the same measurement and its noise), fold by
   fold (:func:`sysid.estimation.select.cv_fold_ssr`);
 * the search (:func:`search_delay`): 0 (its pooled score is the cut-off choice's) and ±h
-  (h = max(sample time, 2 ms)); it stops there when 0 is best and the parabola through the three
+  (h = 2 ms, a fifth of a sample at 100 Hz); it stops there when 0 is best and the parabola through the three
   mean squares promises less than :data:`EARLY_STOP_GAIN` (0.1 %); else it steps outward by h
   while an end point is best (to :data:`SEARCH_LIMIT_S`), then refines the parabola around the
-  best point, at most :data:`MAX_EVALUATIONS` scores in all (each a pass over the scoring
-  subset, at most 6 000 kept samples);
+  best point (and stops when 0 is best and the parabola's minimum scores worse than it: the
+  curve is not the parabola there, and the next points would only close in on 0), at most
+  :data:`MAX_EVALUATIONS` scores in all (each a pass over the scoring subset, at most 6 000 kept
+  samples);
 * the best delay is kept only when (:func:`keep_delay`) its pooled score beats no delay's by more
   than the choice's tie tolerance (:data:`sysid.estimation.select.TIE_TOLERANCE`) **and** it
   scores better than no delay on every held-out fold (no delay's folds scored for that test); else
@@ -46,16 +48,18 @@ torque channel lagging (d > 0) or leading (d < 0) positions and velocities alike
 
 What the estimate includes: every lag between the torque and the kinematics the fit sees, not only
 the sensor's (with a 2 ms lag, whose 0 Hz group delay is 2.041 ms, a 1 kHz log gives 1.425 ms: the
-lag's delay plus that half tick). At 100 Hz logging with a 10 kHz driver and no lag, the parabola
-through 0 and ±10 ms puts a minimum at +0.37 ms worth 0.08 % (model error of the 100 Hz
-processing that a delay would partly absorb): the search stops there and keeps none (validation
-0.08534 N·m, the truth's 0.08522 N·m). The early stop's price: the parabola over ±h
-underestimates a real gain (2 ms at 100 Hz: 1.9 % predicted, 2.6 % found), and a gain grows with
-the square of the delay, so lags under about 0.5 ms at 100 Hz are not searched for: within the
-half millisecond the estimate is asked to reach anyway.
+lag's delay plus that half tick). The first step h is 2 ms at any rate: at 100 Hz a sample's
+10 ms bracket scored 4 to 5 times worse than 0 and its parabola put a minimum at −1.2 ms worth
+16 % that scored worse than none, then refined twice more towards 0 (the Panda bench's log, no
+lag). Measured with h = 2 ms (100 Hz logs): the MuJoCo UR5 stops after the bracket (0.0015 %
+predicted); the Panda bench log refines once (−0.24 ms, worse than none) and stops; ever6 with the
+2 ms lag finds 2.073 ms (2.079 ms with h = 10 ms), without it keeps none. The early stop's price:
+the parabola over ±h underestimates a real gain, and a gain grows with the square of the delay,
+so lags well under h are not searched for: within the half millisecond the estimate is asked to
+reach anyway.
 
 Why ``auto`` is the default (measured 2026-12-22, ``python -m tests.delay_table sim [0]``, ``kinova
-current|sensor``, ``mujoco``, ``cost``): with a 2 ms current lag it finds 2.079 ms (0.04 ms from the
+current|sensor``, ``mujoco``, ``cost``): with a 2 ms current lag it finds 2.073 ms (0.03 ms from the
 lag's delay) and validates at 0.0852 N·m, the true parameters' error on the same samples (0.0878 N·m
 without a delay); without a lag it keeps none and the fit is the one ``off`` gives (0.0856 N·m, 1.02×
 the noise floor, with AR(1) noise; 1.01× with white noise); on both Kinova logs and the MuJoCo UR5 it
@@ -86,7 +90,8 @@ __all__ = ["DelayChoice", "EARLY_STOP_GAIN", "MAX_EVALUATIONS", "SEARCH_LIMIT_S"
 
 #: The largest delay [s] ``--delay auto`` tries, either way.
 SEARCH_LIMIT_S = 0.02
-#: The shortest first step [s] of the search (the sample time when longer).
+#: The first step [s] of the search, whatever the sample time (the shift is sub-sample: at 100 Hz a
+#: sample's 10 ms bracket is so wide that its parabola misjudges the curve near 0).
 MIN_STEP_S = 0.002
 #: Scoring passes the search makes at most (each over the scoring subset of the training data).
 MAX_EVALUATIONS = 7
@@ -94,7 +99,7 @@ MAX_EVALUATIONS = 7
 RESOLUTION_S = 2e-5
 #: The search stops after its first bracket (0, ±h) when the parabola through their mean squares
 #: predicts a gain below this at its minimum: half the tie tolerance, a margin for the parabola's
-#: model error over a bracket as wide as ±10 ms.
+#: model error over the bracket.
 EARLY_STOP_GAIN = 0.5 * TIE_TOLERANCE
 
 
@@ -183,6 +188,8 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
         min_gain: stop after the first bracket when 0 scores best of the three and the parabola
             through them predicts less than this relative gain at its minimum (0: never stop there).
 
+    The refinement also stops when 0 is the best point and the parabola's minimum scores worse.
+
     Returns:
         Every delay tried -> its score (0 first).
     """
@@ -223,6 +230,8 @@ def search_delay(score: Callable[[list[float]], list[float | None]], step: float
         if x is None or not xs[k - 1] < x < xs[k + 1] or min(abs(x - d) for d in tried) < resolution:
             break
         run([float(x)])
+        if best == 0.0 and not value(float(x)) < value(0.0):
+            break  # the parabola's minimum scores worse than no delay: the next would only close in on 0
     return tried
 
 
@@ -287,7 +296,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         per_fold.update((d, f) for d, (_, f) in zip(delays, got) if f is not None)
         return [None if f is None else pooled_rmse(f) for _, f in got]
 
-    step = max(min(passes.dts[path] for path in files), MIN_STEP_S)
+    step = MIN_STEP_S
     try:
         tried = search_delay(scores, step, known=None if score_without is None else {0.0: score_without},
                              min_gain=EARLY_STOP_GAIN)

@@ -126,7 +126,11 @@ def test_demo_writes_every_output(demo):
 # b2aadfad… --delay auto the default: the search scores ±10 ms, stops (its parabola promises 1e-7) and keeps
 # no delay, recorded in fit.delay (and fit.selection.delay); with that record replaced by the --delay off
 # one the file hashes to 590761b9… exactly (every parameter, score and warning the same).
-DEMO_PARAMS_DIGEST = "b2aadfadb60d2ee7dfe33dda0e97933587945d481d7ffba1fb3c480b778fcdf6"
+# a698bf37… the QP answered by the numpy active set (fit.solver: active-set, "KKT point", residual 4.4e-16,
+# where qpOASES said "Successful return.") and the delay search's first step 2 ms at any rate (±2 ms, then
+# two refinements, 0.294 ms best at 0.12 %, within the tie tolerance: none kept): 40 Hz, prior 1e-3, 1138
+# samples, validation 0.083898 N·m, as 590761b9… to the digits printed.
+DEMO_PARAMS_DIGEST = "a698bf3708a5f1cc4b5b0eb87d81a4503a2599940304771a76f0a87f2cfeaa2e"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),

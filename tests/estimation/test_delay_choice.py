@@ -169,3 +169,20 @@ def test_auto_delay_is_found_and_kept(ever6, delayed_log):
                                                             prior=0.0, delay="off"))
     # the 3 ms delay costs the undelayed fit: its RMSE is well above the noise
     assert off.train.rmse_total > 1.1 * given.train.rmse_total
+
+
+def test_the_refinement_stops_when_the_parabola_misleads_and_none_is_best():
+    """A score sharper than a parabola at 0 (|d|-like): the bracket's parabola puts its minimum off
+    0, that point scores worse than none, and the search stops there (one refinement, not a walk
+    of refinements closing in on 0)."""
+    from sysid.estimation.delay_choice import search_delay
+
+    calls = []
+
+    def score(delays):
+        calls.append(list(delays))
+        return [1.0 + 40.0 * abs(d) + (3e3 * d if d > 0 else 0.0) for d in delays]
+
+    tried = search_delay(score, 0.01)
+    assert min(tried, key=tried.get) == 0.0
+    assert len(calls) == 2 and len(calls[1]) == 1  # the bracket, then one refinement
