@@ -238,7 +238,7 @@ class Regressor:
     @cached_property
     def friction_entries(self) -> tuple[np.ndarray, np.ndarray]:
         """The compact entries that are friction values: their indices into :meth:`compact`'s columns,
-        and each one's column of :meth:`friction_compact`'s friction values (both (n_fe,))."""
+        and each one's friction column (of :meth:`FrictionModel.values`), both (n_fe,)."""
         index = self._gather_index
         n_y = self.n_joints * self.n_inertial
         entries = np.flatnonzero(index >= n_y)

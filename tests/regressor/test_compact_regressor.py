@@ -39,6 +39,12 @@ def test_compact_entries_are_the_regressor_entries_and_rebuild_it(case):
         assert np.all(y[:, j, off] == 0.0)
     # rows rebuilt from base columns: rounding of the fixed combinations only (~1e-15 relative)
     np.testing.assert_allclose(reg.expand(z), y, rtol=0, atol=1e-12 * np.max(np.abs(y)))
+    # the friction entries alone (the kept-rate scoring evaluates them at every sample): the same
+    # numbers; exactly the entries of friction parameters (the layout keeps those the base needs)
+    entries, columns = reg.friction_entries
+    assert np.array_equal(reg.friction_compact(q, dq, ddq), z[:, entries])
+    is_friction = lay.flat % reg.n_params >= reg.n_inertial
+    assert np.array_equal(entries, np.flatnonzero(is_friction)) and len(set(columns)) == len(columns)
 
 
 def test_ever6_layout_is_reduced_to_base_columns():
