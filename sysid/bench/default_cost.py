@@ -22,7 +22,7 @@ from sysid.bench.data import SyntheticLog, write_synthetic_log
 from sysid.bench.memory import run_child_sampled, sysid_command
 from sysid.errors import BenchError
 
-__all__ = ["PARAMETER_RTOL", "default_over_explicit"]
+__all__ = ["PARAMETER_RTOL", "default_over_explicit", "given_delay"]
 
 #: Largest relative difference of any parameter between the two fits (the same sums and QP:
 #: rounding only; a different sample set moves parameters by 1e-4 and more).
@@ -35,7 +35,7 @@ def _params(path: Path) -> tuple[int, np.ndarray, dict]:
     return int(data["fit"]["n_samples"]), values, data["fit"]
 
 
-def _given_delay(fit: dict) -> str:
+def given_delay(fit: dict) -> str:
     """The ``--delay`` value that gives the delay the defaults chose (``off`` for none)."""
     delay = float((fit.get("delay") or {}).get("delay_s") or 0.0)
     return "off" if delay == 0.0 else f"{delay!r}"
@@ -64,7 +64,7 @@ def default_over_explicit(robot, seconds: float, workdir: Path, repeats: int, ra
     first = run_child_sampled(sysid_command(*base, "-o", str(default_out)), timeout_s=max(600.0, 2 * seconds))
     n_default, phi_default, fit = _params(default_out)
     cutoff, prior = fit["preprocessing"]["cutoff_hz"], fit["selection"]["prior"]
-    delay = _given_delay(fit)
+    delay = given_delay(fit)
     explicit = sysid_command(*base, "--cutoff", f"{cutoff!r}", "--prior", f"{prior!r}", "--delay", delay, "-o",
                              str(explicit_out))
     times: dict[str, list[float]] = {"default": [first.run.seconds], "explicit": []}

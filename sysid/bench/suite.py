@@ -281,6 +281,7 @@ def _sim(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
 
 
 def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict]:
+    from sysid.bench.default_cost import given_delay
     from sysid.estimation import FitSettings
     from sysid.pipeline import run_fit
 
@@ -300,9 +301,8 @@ def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
         summary = run_fit(robot, [path], [], FitSettings(workers=workers), params, progress=False)
         times.append(time.perf_counter() - start)
         fit = json.loads(params.read_text())["fit"]
-        delay = float((fit.get("delay") or {}).get("delay_s") or 0.0)
         chosen = FitSettings(cutoff_hz=fit["preprocessing"]["cutoff_hz"], prior=fit["selection"]["prior"],
-                             delay="off" if delay == 0.0 else delay, workers=workers)
+                             delay=given_delay(fit), workers=workers)
         start = time.perf_counter()
         run_fit(robot, [path], [], chosen, workdir / "fit_explicit.json", progress=False)
         explicit_times.append(time.perf_counter() - start)

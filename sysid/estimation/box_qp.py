@@ -185,13 +185,14 @@ def solve_inside_bounds(problem: QPProblem, solver: str = ACTIVE_SET, guess: np.
     the QP solver finds (to rounding: a test compares them), in a few Cholesky solves of at
     most p × p instead of a conic solver's set-up and iterations. For the many small QPs of
     cross-validation, whose answers are scored, not reported; when H is not positive definite
-    or the iterations run out, :func:`solve` with ``solver`` solves it. ``guess`` (p,), an active set
+    or the iterations run out, ``solver`` solves it (qpOASES for the active set's own name). ``guess`` (p,), an active set
     from :func:`active_bounds` of a neighbouring problem, is tried first (checked by KKT).
     """
     h, g, lo, hi = scaled_arrays(problem)
     y = _reduced_active_set(h, g, lo, hi, max_iter=4 * len(g) + 10, guess=guess)
     if y is None or not np.all(np.isfinite(y)) or np.max(np.abs(y), initial=0.0) > UNBOUNDED_FACTOR:
-        return solve(problem, solver).x
+        # the active set has just failed on this very problem: straight to a conic solver
+        return solve_verified(problem, "qpoases" if solver == ACTIVE_SET else solver).x
     return y * problem.scale
 
 

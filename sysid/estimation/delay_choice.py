@@ -92,7 +92,7 @@ __all__ = ["DelayChoice", "EARLY_STOP_GAIN", "MAX_EVALUATIONS", "SEARCH_LIMIT_S"
 SEARCH_LIMIT_S = 0.02
 #: The first step [s] of the search, whatever the sample time (the shift is sub-sample: at 100 Hz a
 #: sample's 10 ms bracket is so wide that its parabola misjudges the curve near 0).
-MIN_STEP_S = 0.002
+STEP_S = 0.002
 #: Scoring passes the search makes at most (each over the scoring subset of the training data).
 MAX_EVALUATIONS = 7
 #: Refinement stops when the parabola's vertex moves less than this [s] from the best point.
@@ -296,7 +296,7 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         per_fold.update((d, f) for d, (_, f) in zip(delays, got) if f is not None)
         return [None if f is None else pooled_rmse(f) for _, f in got]
 
-    step = MIN_STEP_S
+    step = STEP_S
     try:
         tried = search_delay(scores, step, known=None if score_without is None else {0.0: score_without},
                              min_gain=EARLY_STOP_GAIN)
