@@ -159,6 +159,13 @@ class Passes:
         self.raw_samples[path] = counted.samples
         return store
 
+    @staticmethod
+    def one_process(n_first: int) -> bool:
+        """Whether a pass over a log whose first block holds ``n_first`` samples runs in this process alone:
+        processes only for a log longer than one block (a shorter one accumulates in well under a
+        second here, less than starting a pool costs)."""
+        return n_first < BLOCK_SAMPLES
+
     def spec(self, path: Path, cutoff: float | None, trim_s: float | None = None) -> Preprocessing:
         """The preprocessing of a pass over ``path`` (decoded already) at ``cutoff`` (None: the settings')."""
         spec = self.settings.preprocessing(self.dts[path], cutoff)
@@ -198,9 +205,7 @@ class Passes:
         spec = self.spec(path, cutoff, trim_s)
         shown = report and self.progress is not None and not self.quiet.is_set()
         progress = (lambda d, t: self.progress(path.name, d, t)) if shown else None  # type: ignore[misc]
-        # processes only for a log longer than one block: a shorter one accumulates in well under
-        # a second here, less than starting a pool costs
-        workers = 1 if self.executor is not None or n_first < BLOCK_SAMPLES or not pool else self.workers
+        workers = 1 if self.executor is not None or self.one_process(n_first) or not pool else self.workers
         ne = dataset_normal_equations(self.accumulated, counted.wrap(stream), spec, dt, settings.chunk, workers,
                                       progress, where=str(path), executor=self.executor, parts=parts,
                                       part_size=part_size, step=scoring_step(spec, dt) if scoring else 1)

@@ -198,13 +198,23 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         regressor = _choose_friction(robot, regressor, accumulated, choice, stats, settings, progress)
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-    # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
-    _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
-                  regressor is accumulated, progress)
     # the fit: one pass over each whole file with the chosen options, the pass a fit given those
-    # options makes (same preprocessing, trim and windows: the same samples and sums)
-    fitted = [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
-              for path, store, stat in zip(train_files, stores, stats)]
+    # options makes (same preprocessing, trim and windows: the same samples and sums); without a
+    # delay, it runs in a forked worker while the delay is chosen, and is used if none is kept
+    def fit_passes() -> list:
+        return [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
+                for path, store, stat in zip(train_files, stores, stats)]
+
+    with _without_delay_meanwhile(fit_passes, passes, settings, workers, stores) as undelayed:
+        # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
+        _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
+                      regressor is accumulated, progress)
+        if undelayed is not None and passes.delay_s == 0.0:
+            fitted = undelayed.result()
+        else:
+            if undelayed is not None:
+                undelayed.close()  # a delay was kept: its passes, not these
+            fitted = fit_passes()
     diagnostics = diagnose(stats, robot, regressor.friction)
 
     # --- identifiability check (sysid.estimation.identifiability): before the solve ---
@@ -300,6 +310,30 @@ def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Pa
     if settings.delay == "auto":
         _say(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; {delay.record['reason']}",
              progress)
+
+
+@contextlib.contextmanager
+def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, settings: FitSettings, workers: int,
+                             stores: list):
+    """Under ``--delay auto``, with a core to spare and every file decoded already into one block of
+    ``stores`` (its pass is one process): ``fit_passes`` at no delay in a forked worker
+    (:func:`sysid.threads.fork_background`) while the delay is chosen; else None. The choice keeps no
+    delay on most logs, and the fit's pass then takes no wall time beyond the delay's passes. The
+    worker reports the pass's progress as the parent would; it is ended, unused, when a delay is
+    kept. A longer file's pass spreads over the cores itself, so it waits for the delay."""
+    from sysid.threads import fork_background
+
+    if (settings.delay != "auto" or workers < 2 or passes.executor is not None
+            or not all(store is not None and passes.one_process(store.n_samples) for store in stores)):
+        yield None
+        return
+
+    def undelayed() -> list:
+        passes.delay_s = 0.0
+        return fit_passes()
+
+    with fork_background(undelayed, workers) as background:
+        yield background
 
 
 def _noise_kept(inputs: list[dict]) -> float | None:

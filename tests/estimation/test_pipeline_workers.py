@@ -72,3 +72,34 @@ def test_workers_never_outnumber_the_usable_cores(ever6, tmp_path, monkeypatch):
     write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=9.0, seed=4), train)
     identify(ever6, [train], [], FitSettings(options=FitOptions(consistency="none"), chunk=300, workers=64))
     assert asked["fork_map"] == [2] and asked["pool"] == [2]
+
+
+def test_the_fit_pass_runs_beside_the_delay_choice_and_is_dropped_when_a_delay_is_kept(ever6, tmp_path,
+                                                                                         monkeypatch):
+    """``--delay auto`` with two workers: the fit's pass at no delay starts in a forked worker before the
+    delay's choice. Where no delay is kept its sums are the fit's; where one is, the worker is ended
+    unused and the parent makes the delayed pass. Either way the same fit as one process makes."""
+    import sysid.threads as threads
+    from tests.estimation.test_delay_choice import DELAY, _log
+
+    started: list[object] = []  # the forked ones (a call with one worker is deferred, in this process)
+    real = threads.fork_background
+
+    def recording(fn, workers, in_child=None):
+        background = real(fn, workers, in_child)
+        if background._process is not None:
+            started.append(background)
+        return background
+
+    monkeypatch.setattr(threads, "fork_background", recording)
+    settings = FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0)
+    for delay, kept in ((0.0, False), (DELAY, True)):
+        path = _log(ever6, tmp_path, delay)
+        started.clear()
+        one, extra_one = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 1}))
+        assert not started  # one process: nothing forked
+        two, extra_two = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 2}))
+        assert len(started) == 1 and started[0]._process is None  # forked, and gone after
+        assert (extra_two["delay"]["delay_s"] != 0.0) is kept
+        assert extra_one["delay"] == extra_two["delay"] and extra_one["inputs"] == extra_two["inputs"]
+        assert np.array_equal(one.phi, two.phi)
