@@ -15,8 +15,11 @@ again, and a freshly mapped block faults its pages in on every pass (a 30 s, 100
 with these thresholds set through glibc's own variables for the whole process: a worker's
 second pass 18 ms against 38 ms; set by this module from the candidates on, the whole job's
 gain is within the bench's noise, ~1 %). :func:`reuse_freed_arrays` lets such work keep its freed blocks in the heap
-for the next pass, and gives them back when it ends (``malloc_trim``); the fit uses it only
-when every training file is short (one block), where the heap holds a few passes' arrays at most.
+for the next pass, and gives them back when it ends (``malloc_trim``). The fit uses it for the
+cut-off, prior and delay candidates' scoring passes, whose windows are bounded whatever the log
+(a 12 s, 1 kHz, 12-joint log: 209 000 page faults and 0.84 s of system time without it, 76 000
+and 0.48 s with it), and through the fit's own pass when every training file is short (one
+block): the heap then holds a few bounded passes' arrays at most.
 """
 
 from __future__ import annotations

@@ -10,7 +10,6 @@ the pass an explicit fit of that pair makes.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import sys
 from dataclasses import dataclass, field, replace
@@ -22,7 +21,6 @@ from sysid.estimation.cv_subset import file_budgets, plan_segments, segment_part
 from sysid.estimation.friction_select import is_auto
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
-from sysid.heap import reuse_freed_arrays
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["Choice", "choose_options", "cv_folds", "scoring_plans", "selection_table"]
@@ -63,7 +61,7 @@ def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tu
 
 
 def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings,
-                   passes: Passes, workers: int, stack: contextlib.ExitStack) -> Choice:
+                   passes: Passes, workers: int) -> Choice:
     """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`)."""
     from sysid.threads import fork_map
 
@@ -101,8 +99,6 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                   if len(folds) >= 2 and len(pairs) > 1 else {})
         return scores, folds if keep_parts else [], len(folds)
 
-    if all(plan is None for plan in plans):  # short files only: each pass reuses the last one's freed arrays
-        stack.enter_context(reuse_freed_arrays())
     # the candidates are independent passes: one per forked worker, each returning its scores (and
     # folds under --friction auto); the same numbers as one after the other
     go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None

@@ -22,6 +22,7 @@ from sysid.estimation.identifiability import identifiability
 from sysid.estimation.option_choice import Choice, choose_options
 from sysid.estimation.passes import BLOCK_SAMPLES, Passes, sha256_of
 from sysid.estimation.settings import FitSettings
+from sysid.heap import reuse_freed_arrays
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, FrictionModel
@@ -186,8 +187,14 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
     else:
         stores = [None] * len(train_files)
+    # the scoring passes (bounded windows: spread segments, or a short file whole) reuse the last one's
+    # freed arrays (sysid.heap); so does the fit's pass of one-block files, not that of a longer one
+    one_block = all(store is not None and passes.one_process(store.n_samples) for store in stores)
+    scoring_heap = stack.enter_context(contextlib.ExitStack())
+    if stores[0] is not None:
+        scoring_heap.enter_context(reuse_freed_arrays())
     if chooses:
-        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
+        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers)
     else:
         fixed = float(settings.prior)  # type: ignore[arg-type]
         choice = Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
@@ -209,6 +216,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
         _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
                       regressor is accumulated, progress)
+        if not one_block:
+            scoring_heap.close()
         if undelayed is not None and passes.delay_s == 0.0:
             fitted = undelayed.result()
         else:
