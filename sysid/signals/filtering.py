@@ -28,6 +28,7 @@ Every setting, and how many samples were trimmed, goes into params.json.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 
@@ -147,7 +148,19 @@ MAX_SETTLE_SAMPLES = 10**8
 
 def _sos(spec: Preprocessing, dt: float) -> np.ndarray:
     spec.check_rate(dt)
-    return butter_lowpass_sos(spec.order, spec.cutoff_hz, 1.0 / dt)
+    return _designed(int(spec.order), float(spec.cutoff_hz), float(dt)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _designed(order: int, cutoff_hz: float, dt: float) -> np.ndarray:
+    """The sections of one Butterworth, designed once per process (a pass filters with a few
+    designs many times: each design and its poles' roots cost ~0.3 ms)."""
+    return butter_lowpass_sos(order, cutoff_hz, 1.0 / dt)
+
+
+@functools.lru_cache(maxsize=64)
+def _slowest_pole(order: int, cutoff_hz: float, dt: float) -> float:
+    return float(np.max(np.abs(sos_poles(_designed(order, cutoff_hz, dt)))))
 
 
 def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> int:
@@ -157,8 +170,8 @@ def settle_samples(spec: Preprocessing, dt: float, residual: float = 1e-12) -> i
     samples beyond the samples it keeps gives the same filtered values as the whole record,
     to ``residual`` relative (used for chunked processing).
     """
-    sos = _sos(spec, dt)
-    radius = float(np.max(np.abs(sos_poles(sos))))
+    spec.check_rate(dt)
+    radius = _slowest_pole(int(spec.order), float(spec.cutoff_hz), float(dt))
     samples = math.log(residual) / math.log(radius) if radius < 1.0 else math.inf
     if not samples <= MAX_SETTLE_SAMPLES:  # a cut-off so low the filter never settles within any log
         raise InputError(f"filter cut-off {spec.cutoff_hz:.3g} Hz is too low for {1 / dt:g} Hz data: the filter "
