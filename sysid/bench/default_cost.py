@@ -2,12 +2,15 @@
 
 For each log length, in child processes as a user runs them (``python -m sysid_cli.app fit ever6
 LOG --joints all``, ``--workers auto``): the defaults (cut-off, prior and delay chosen by
-cross-validation), then the same fit given ``--cutoff C --prior W --delay D`` read from the
-defaults' params.json, alternating ``repeats`` times; the best time of each. The two params.json must
-hold the same fitted samples and the same parameters to :data:`PARAMETER_RTOL` relative, else
-the run fails (a ratio of two different fits would mean nothing). The defaults' process tree
-is watched meanwhile: its most processes at once and its largest summed PSS
-(:func:`sysid.bench.memory.tree_pss_mb`).
+cross-validation) once, their process tree watched (its most processes at once and its largest
+summed PSS, :func:`sysid.bench.memory.tree_pss_mb`); then the same fit given ``--cutoff C --prior W
+--delay D`` read from the defaults' params.json and the defaults again, alternating ``repeats``
+times, unwatched; the best time of each. The timed runs are not watched because reading a
+process's ``smaps_rollup`` walks its page tables under its memory map's lock, every 50 ms: work on
+the cores the defaults' workers use, and a wait for their ``mmap`` calls, which a one-process
+explicit fit on a 2-core machine does not meet. The two params.json must hold the same fitted
+samples and the same parameters to :data:`PARAMETER_RTOL` relative, else the run fails (a ratio
+of two different fits would mean nothing).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.bench.data import SyntheticLog, write_synthetic_log
-from sysid.bench.memory import run_child_sampled, sysid_command
+from sysid.bench.memory import run_child, run_child_sampled, sysid_command
 from sysid.errors import BenchError
 
 __all__ = ["PARAMETER_RTOL", "default_over_explicit", "given_delay"]
@@ -61,21 +64,22 @@ def default_over_explicit(robot, seconds: float, workdir: Path, repeats: int, ra
     base = ["fit", robot.name, str(path), "--joints", "all", "--json"]
     default_out, explicit_out = workdir / f"default_{seconds:g}s.json", workdir / f"explicit_{seconds:g}s.json"
     load_before = _load()
-    first = run_child_sampled(sysid_command(*base, "-o", str(default_out)), timeout_s=max(600.0, 2 * seconds))
+    timeout = max(600.0, 2 * seconds)
+    watched = run_child_sampled(sysid_command(*base, "-o", str(default_out)), timeout_s=timeout)
     n_default, phi_default, fit = _params(default_out)
     cutoff, prior = fit["preprocessing"]["cutoff_hz"], fit["selection"]["prior"]
     delay = given_delay(fit)
     explicit = sysid_command(*base, "--cutoff", f"{cutoff!r}", "--prior", f"{prior!r}", "--delay", delay, "-o",
                              str(explicit_out))
-    times: dict[str, list[float]] = {"default": [first.run.seconds], "explicit": []}
-    peak_pss, peak_procs = first.peak_tree_pss_mb, first.peak_processes
-    for k in range(repeats):
-        times["explicit"].append(run_child_sampled(explicit, timeout_s=max(600.0, 2 * seconds)).run.seconds)
-        if k + 1 < repeats:
-            again = run_child_sampled(sysid_command(*base, "-o", str(default_out)), timeout_s=max(600.0, 2 * seconds))
-            times["default"].append(again.run.seconds)
-            peak_pss, peak_procs = max(peak_pss, again.peak_tree_pss_mb), max(peak_procs, again.peak_processes)
+    times: dict[str, list[float]] = {"default": [], "explicit": []}
+    for _ in range(repeats):
+        times["explicit"].append(run_child(explicit, timeout_s=timeout).seconds)
+        times["default"].append(run_child(sysid_command(*base, "-o", str(default_out)), timeout_s=timeout).seconds)
     n_explicit, phi_explicit, _ = _params(explicit_out)
+    n_again, phi_again, _ = _params(default_out)
+    if n_again != n_default or not np.array_equal(phi_again, phi_default):
+        raise BenchError(f"{seconds:g} s log: two runs of the defaults fitted {n_default} and {n_again} samples, or "
+                         "different parameters: the choice is not deterministic")
     diff = float(np.max(np.abs(phi_default - phi_explicit) / np.maximum(np.abs(phi_explicit), 1e-300)))
     if n_default != n_explicit or diff > PARAMETER_RTOL:
         raise BenchError(f"{seconds:g} s log: the defaults fitted {n_default} samples and --cutoff {cutoff} --prior "
@@ -86,5 +90,5 @@ def default_over_explicit(robot, seconds: float, workdir: Path, repeats: int, ra
             "prior": prior, "delay": delay, "default_s": best_default, "explicit_s": best_explicit,
             "ratio": best_default / best_explicit, "max_parameter_rel_diff": diff, "times_s": times,
             "scored_samples": fit["selection"].get("scored_samples"),
-            "default_peak_processes": peak_procs, "default_peak_tree_pss_mb": peak_pss,
+            "default_peak_processes": watched.peak_processes, "default_peak_tree_pss_mb": watched.peak_tree_pss_mb,
             "load_average_before": load_before, "load_average_after": _load()}

@@ -152,3 +152,25 @@ def test_targets_are_judged_at_full_scale_only():
 def test_memory_long_log_must_be_longer():
     with pytest.raises(InputError, match="memory_long_s"):
         BenchSizes(memory_s=3600.0, memory_long_s=3600.0)
+
+
+@pytest.mark.slow
+def test_default_over_explicit_times_unwatched_runs_of_the_same_fit(ever6_all, tmp_path, monkeypatch):
+    """The defaults once under the PSS watch (its processes and PSS reported), then ``repeats`` unwatched
+    runs of each fit timed: the same samples and parameters in both, and in both runs of the defaults."""
+    import sysid.bench.default_cost as cost
+
+    watched: list[list[str]] = []
+    real = cost.run_child_sampled
+
+    def counting(argv, **kwargs):
+        watched.append(list(argv))
+        return real(argv, **kwargs)
+
+    monkeypatch.setattr(cost, "run_child_sampled", counting)
+    out = cost.default_over_explicit(ever6_all, 3.0, tmp_path, repeats=2, rate_hz=200.0)
+    assert len(watched) == 1 and "--cutoff" not in watched[0]  # the defaults' first run only
+    assert len(out["times_s"]["default"]) == len(out["times_s"]["explicit"]) == 2
+    assert out["ratio"] == min(out["times_s"]["default"]) / min(out["times_s"]["explicit"]) > 0
+    assert out["max_parameter_rel_diff"] <= cost.PARAMETER_RTOL
+    assert out["default_peak_processes"] >= 1 and out["default_peak_tree_pss_mb"] > 0
