@@ -57,6 +57,9 @@ class _Pending:
 
     def take(self, t_ns: np.ndarray) -> list[np.ndarray]:
         """Remove the rows stamped ``t_ns`` (all present) and return their arrays."""
+        if np.array_equal(self.stamps, t_ns):  # every row, in order (sysid's files: each chunk whole)
+            out, self.stamps, self.arrays = self.arrays, self.stamps[:0], [a[:0] for a in self.arrays]
+            return out
         order = np.argsort(self.stamps, kind="stable")
         rows = order[np.searchsorted(self.stamps, t_ns, sorter=order)]
         out = [a[rows] for a in self.arrays]
@@ -198,12 +201,14 @@ def _emit(state: _State, required: set[str]) -> None:
             )
     whole = js.stamps
     for topic in required:
-        whole = whole[np.isin(whole, state.pending[topic].stamps)]
+        stamps = state.pending[topic].stamps
+        if not np.array_equal(stamps, whole):  # a topic's samples all on /joint_states': nothing to match
+            whole = whole[np.isin(whole, stamps)]
     if not len(whole):
         return
     for topic in required:
         stamps = state.pending[topic].stamps
-        if len(np.unique(stamps)) != len(stamps):
+        if not np.all(stamps[1:] > stamps[:-1]) and len(np.unique(stamps)) != len(stamps):
             raise DatasetError(
                 f"{state.path}: topic {topic} has several messages with the same stamp; the file is "
                 "inconsistent, re-record or re-import it"

@@ -35,6 +35,9 @@ __all__ = ["read_dataset"]
 
 _MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_CHANNEL_ID = struct.Struct("<H")
+#: Most records in one period of a chunk's message pattern (one per topic of a sample).
+_MAX_PERIOD = 16
 
 
 @dataclass
@@ -43,7 +46,7 @@ class _Scan:
 
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
-    messages: dict[int, list[memoryview]] = field(default_factory=dict)
+    messages: dict[int, list[memoryview | np.ndarray]] = field(default_factory=dict)  # payloads, or (M, bytes) rows
     metadata: dict[str, str] | None = None
     complete: bool = False
     end: int = 0  # offset just after the last whole record
@@ -51,6 +54,8 @@ class _Scan:
     def add_records(self, data: memoryview, pos: int, top: bool) -> int:
         """Parse the records in ``data[pos:]``; return the end of the last whole one."""
         size = len(data)
+        if not top and pos == 0 and self._add_message_rows(data):
+            return size
         while pos + 9 <= size:
             opcode, length = struct.unpack_from("<BQ", data, pos)
             start, stop = pos + 9, pos + 9 + length
@@ -79,6 +84,36 @@ class _Scan:
                 return stop
             pos = stop
         return pos
+
+
+    def _add_message_rows(self, data: memoryview) -> bool:
+        """A chunk of message records only, their channels and lengths repeating with a period
+        (what sysid writes: one message per topic per sample): each channel's messages added as one
+        (messages, bytes) uint8 array, without a record-by-record walk. False, with nothing added,
+        for any other chunk (the record-by-record parse then reads it)."""
+        size = len(data)
+        pattern: list[tuple[int, int, int]] = []  # (offset in the period, channel id, record length)
+        pos = 0
+        while pos + 9 + _MESSAGE_HEAD.size <= size and len(pattern) <= _MAX_PERIOD:
+            opcode, length = struct.unpack_from("<BQ", data, pos)
+            if opcode != Opcode.MESSAGE or length < _MESSAGE_HEAD.size:
+                return False
+            cid = _CHANNEL_ID.unpack_from(data, pos + 9)[0]
+            if pattern and cid == pattern[0][1]:
+                break
+            pattern.append((pos, cid, length))
+            pos += 9 + length
+        period = pos
+        if not pattern or period > size or size % period or len({c for _, c, _ in pattern}) != len(pattern):
+            return False
+        rows = np.frombuffer(data, dtype=np.uint8).reshape(-1, period)  # (periods, bytes of one)
+        for off, cid, length in pattern:  # every period holds the same records: opcode, length, channel
+            head = np.frombuffer(struct.pack("<BQ", Opcode.MESSAGE, length) + _CHANNEL_ID.pack(cid), dtype=np.uint8)
+            if not np.array_equal(rows[:, off:off + head.size], np.broadcast_to(head, (len(rows), head.size))):
+                return False
+        for off, cid, length in pattern:
+            self.messages.setdefault(cid, []).append(rows[:, off + 9 + _MESSAGE_HEAD.size:off + 9 + length])
+        return True
 
 
 def _scan(path: Path, data: bytes) -> _Scan:

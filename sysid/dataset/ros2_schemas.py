@@ -16,6 +16,7 @@ decoder (either endianness, any frame_id) used when the fast path does not apply
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -194,6 +195,22 @@ def encode_joint_states(
     return bytes(buf)
 
 
+@functools.lru_cache(maxsize=32)
+def _cached_layout(names: tuple[str, ...], counts: tuple[int, int, int], frame_id: str) -> JointStateLayout:
+    return joint_state_layout(names, counts, frame_id)  # once per topic, not per MCAP chunk
+
+
+def _stacked(messages: Sequence[bytes | np.ndarray]) -> np.ndarray | None:
+    """The payloads as one contiguous (M, bytes) uint8 array when they all have one length, else None."""
+    widths = {item.shape[1] if isinstance(item, np.ndarray) else len(item) for item in messages}
+    if len(widths) != 1:
+        return None
+    width = widths.pop()
+    pieces = [item if isinstance(item, np.ndarray) else np.frombuffer(item, dtype=np.uint8).reshape(1, width)
+              for item in messages]
+    return np.ascontiguousarray(np.concatenate(pieces) if len(pieces) > 1 else pieces[0])
+
+
 def _read_string(buf: memoryview, off: int, end: str) -> tuple[str, int]:
     off += _pad(off, 4)
     (length,) = struct.unpack_from(end + "I", buf, off)
@@ -246,7 +263,7 @@ def decode_joint_state(data: bytes) -> DecodedJointState:
 
 
 def decode_joint_states(
-    messages: Sequence[bytes],
+    messages: Sequence[bytes | np.ndarray],
 ) -> tuple[np.ndarray, tuple[str, ...], list[np.ndarray]]:
     """Decode the JointState messages of one topic, which must all name the same joints.
 
@@ -254,7 +271,9 @@ def decode_joint_states(
     one (what sysid writes), else decodes message by message.
 
     Args:
-        messages: M >= 1 message payloads.
+        messages: M >= 1 message payloads, each bytes-like or a (k, bytes) uint8 array of k
+            payloads of one length (the rows an MCAP chunk of sysid's gives,
+            :class:`sysid.dataset.mcap_reader._Scan`), in order.
 
     Returns:
         (stamps, names, [position, velocity, effort]): stamps (M,) int64 [ns]; each array
@@ -264,22 +283,24 @@ def decode_joint_states(
         ValueError: a malformed message, or messages naming different joints or carrying
             different array lengths (the text says which message).
     """
-    first = decode_joint_state(messages[0])
+    rows = _stacked(messages)  # (M, bytes) when every payload has one length, else None
+    if rows is None:
+        messages = [m for item in messages for m in (item if isinstance(item, np.ndarray) else [item])]
+    first = decode_joint_state(bytes(rows[0]) if rows is not None else messages[0])
     counts = (len(first.position), len(first.velocity), len(first.effort))
-    layout = joint_state_layout(first.names, counts, first.frame_id)
-    size = layout.size
-    if messages[0][1] == 1 and all(len(m) == size for m in messages):
-        joined = b"".join(messages)
-        raw = np.frombuffer(joined, dtype=np.uint8).reshape(len(messages), size)
+    layout = _cached_layout(tuple(first.names), counts, first.frame_id)
+    if rows is not None and rows.shape[1] == layout.size and rows[0, 1] == 1:
         template = np.frombuffer(layout.template, dtype=np.uint8)
-        if (raw[:, layout.fixed] == template[layout.fixed]).all():
-            rec = np.frombuffer(joined, dtype=layout.dtype)
+        if (rows[:, layout.fixed] == template[layout.fixed]).all():
+            rec = rows.view(layout.dtype)[:, 0]
             stamps = rec["sec"].astype(np.int64) * _NS + rec["nanosec"].astype(np.int64)
             arrays = [
-                rec[f].astype(np.float64) if c else np.zeros((len(messages), 0))
+                rec[f].astype(np.float64) if c else np.zeros((len(rows), 0))
                 for f, c in zip(_FIELDS, counts)
             ]
             return stamps, first.names, arrays
+    if rows is not None:
+        messages = [memoryview(row) for row in rows]
     stamps = np.empty(len(messages), dtype=np.int64)
     columns: list[list[np.ndarray]] = [[], [], []]
     for i, data in enumerate(messages):
