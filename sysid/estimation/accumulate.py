@@ -116,7 +116,7 @@ def kept_arrays(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
 def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray,
                 spec: Preprocessing, dt: float, window: Window, trim: int,
                 part_size: int | None = None, step: int = 1,
-                ranges: list[tuple[int, int]] | None = None) -> list[tuple[int, NormalEquations]]:
+                ranges: list[tuple[int, int]] | None = None, pooled: bool = False) -> list[tuple[int, NormalEquations]]:
     """:func:`chunk_normal_equations` cut into the time blocks the window's kept samples fall in.
 
     Block ``k`` holds the record's samples ``[trim + k·part_size, trim + (k+1)·part_size)``
@@ -124,7 +124,8 @@ def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
     the sum of the blocks is the fit's data (to rounding). Without ``part_size`` the window
     is one block, numbered 0. ``step``: see :func:`kept_arrays`. With ``ranges`` (ascending,
     disjoint global ``[a, b)`` within the window's kept span), block ``k`` holds the kept samples
-    of range ``k`` instead, and kept samples between the ranges are dropped.
+    of range ``k`` instead, and kept samples between the ranges are dropped. ``pooled``: each
+    block's sums over all joints as one row (:meth:`NormalEquations.pooled`), for scoring.
 
     Returns:
         ``[(k, normal equations of the window's kept samples in block k), ...]`` in time order.
@@ -137,7 +138,7 @@ def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
         at = window.lo + keep  # (M,) global indices, ascending
         spans = [(int(np.searchsorted(at, a)), int(np.searchsorted(at, b))) for a, b in ranges]
     elif part_size is None:
-        return [(0, compact_normal_equations(names, joints, regressor.layout, z_fit, fit, z_raw, raw))]
+        return [(0, compact_normal_equations(names, joints, regressor.layout, z_fit, fit, z_raw, raw, pooled))]
     else:
         block = (window.lo + keep - trim) // int(part_size)  # (M,) the block of each kept sample, non-decreasing
         cuts = np.flatnonzero(np.diff(block)) + 1
@@ -147,7 +148,7 @@ def chunk_parts(regressor: Regressor, t: np.ndarray, q: np.ndarray, dq: np.ndarr
         rows = slice(lo, hi)
         out.append((k if ranges is not None else int(block[lo]),
                     compact_normal_equations(names, joints, regressor.layout, z_fit[rows], fit[rows], z_raw[rows],
-                                             raw[rows])))
+                                             raw[rows], pooled)))
     return out
 
 

@@ -84,12 +84,13 @@ def plan_segments(n_samples: int, trim: int, decimate: int, budget: int,
 
 
 def segment_parts(regressor: Regressor, store, spec: Preprocessing, dt: float, segments: list[tuple[int, int]],
-                  trim: int) -> list[NormalEquations]:
+                  trim: int, pooled: bool = False) -> list[NormalEquations]:
     """The normal equations of each segment of ``store`` (:class:`sysid.estimation.raw_store.RawStore`).
 
     Args:
         regressor: the columns summed; spec, dt: the candidate's preprocessing and sample time [s].
         segments: kept ranges from :func:`plan_segments`; trim: the record's first kept index.
+        pooled: each segment's sums over all joints as one row (what a total score needs).
 
     Returns:
         One :class:`NormalEquations` per segment, in time order. Segments whose margins overlap
@@ -106,7 +107,7 @@ def segment_parts(regressor: Regressor, store, spec: Preprocessing, dt: float, s
             raise InputError(f"segment_parts: the store holds {block.names}, the regressor {joints}")
         pieces = chunk_parts(regressor, block.t, block.q, block.dq, block.tau, spec, dt,
                              Window(lo, hi, group[0][0], group[-1][1]), trim, step=scoring_step(spec, dt),
-                             ranges=group)
+                             ranges=group, pooled=pooled)
         out.extend(part for _, part in pieces)
     return out
 

@@ -82,6 +82,7 @@ from sysid.estimation.cv_subset import segment_parts
 from sysid.estimation.option_choice import cv_folds, scoring_plans
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import TIE_TOLERANCE, cv_fold_ssr, pooled_rmse
+from sysid.regressor.normal_equations import POOLED
 from sysid.regressor.regressor import Regressor
 from sysid.signals.delay import MAX_DELAY_S
 
@@ -356,9 +357,9 @@ def _fold_scorer(regressor: Regressor, view, bounds, base, files: list[Path], st
                                         if settings.chunk is None else None)
             else:
                 parts = segment_parts(passes.accumulated, store, spec, dt, [tuple(ab) for ab in plan],
-                                      spec.trim_samples(dt))
+                                      spec.trim_samples(dt), pooled=True)
             parts_by_file.append(parts)
-        folds = [f.pooled() for f in cv_folds(parts_by_file)]
+        folds = [f if f.joints == (POOLED,) else f.pooled() for f in cv_folds(parts_by_file)]
         if len(folds) < 2:
             return len(folds), None
         try:

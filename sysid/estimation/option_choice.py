@@ -21,6 +21,7 @@ from sysid.estimation.cv_subset import file_budgets, plan_segments, segment_part
 from sysid.estimation.friction_select import is_auto
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
+from sysid.regressor.normal_equations import POOLED
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["Choice", "choose_options", "cv_folds", "scoring_plans", "selection_table"]
@@ -87,14 +88,15 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                                         part_size=cv_chunk(store.n_samples, spec, dt) if settings.chunk is None
                                         else None)
             else:  # CV_BLOCKS segments spread over the whole file
-                parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt))
+                parts = segment_parts(passes.accumulated, store, spec, dt, plan, spec.trim_samples(dt),
+                                      pooled=not keep_parts)
             parts_by_file.append(parts)
         return parts_by_file
 
     def candidate(c) -> tuple[dict, list, int]:
         folds = cv_folds(blocks_of(c))
         if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
-            folds = [f.pooled() for f in folds]
+            folds = [f if f.joints == (POOLED,) else f.pooled() for f in folds]
         scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
                   if len(folds) >= 2 and len(pairs) > 1 else {})
         return scores, folds if keep_parts else [], len(folds)

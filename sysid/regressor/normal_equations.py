@@ -195,9 +195,28 @@ def _compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray, p: in
     return yty, ytt
 
 
+def _pooled_compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_compact_sums` summed over the joints: shapes (1, p, p) and (1, p), each joint's
+    product added on its own support (no (n, p, p) array to fill and sum)."""
+    yty, ytt = np.zeros((1, p, p)), np.zeros((1, p))
+    for j in range(len(layout.columns)):
+        lo, hi = int(layout.offsets[j]), int(layout.offsets[j + 1])
+        r = hi - lo
+        gram, rhs = np.zeros((r, r)), np.zeros(r)
+        step = max(16, _SINGLE_THREAD_MACS // max(r * r, 1))
+        for k in range(0, z.shape[0], step):
+            block = z[k:k + step, lo:hi]
+            gram += block.T @ block
+            rhs += block.T @ tau[k:k + step, j]
+        m, cols = layout.maps[j], layout.support[j]
+        yty[0][np.ix_(cols, cols)] += gram if not layout.reduced else m.T @ gram @ m
+        ytt[0, cols] += rhs if not layout.reduced else m.T @ rhs
+    return yty, ytt
+
+
 def compact_normal_equations(names: tuple[str, ...], joints: tuple[str, ...], layout: RegressorLayout,
                              z_fit: np.ndarray, tau_fit: np.ndarray, z_raw: np.ndarray,
-                             tau_raw: np.ndarray) -> NormalEquations:
+                             tau_raw: np.ndarray, pooled: bool = False) -> NormalEquations:
     """:func:`normal_equations_of` from compact regressors (:meth:`Regressor.compact`).
 
     Each joint's Gram product runs over its own r_j compact columns only and is mapped back
@@ -210,12 +229,21 @@ def compact_normal_equations(names: tuple[str, ...], joints: tuple[str, ...], la
         z_fit: (M, nnz) compact regressor as fitted; tau_fit: (M, n) torque as fitted [N·m].
         z_raw: (M, nnz) compact regressor at the states, unfiltered (may be ``z_fit``);
             tau_raw: (M, n) raw measured torque [N·m]. Known torques already subtracted.
+        pooled: the sums over all joints as one row (joint ``POOLED``), as
+            :meth:`NormalEquations.pooled` gives them (to rounding), built so directly.
     """
     p = len(names)
-    yty, ytt = _compact_sums(layout, z_fit, tau_fit, p)
+    sums = _pooled_compact_sums if pooled else _compact_sums
+    yty, ytt = sums(layout, z_fit, tau_fit, p)
     if z_raw is z_fit:
-        yty_raw, ytt_raw = yty, (ytt if tau_raw is tau_fit else _compact_sums(layout, z_raw, tau_raw, p)[1])
+        yty_raw, ytt_raw = yty, (ytt if tau_raw is tau_fit else sums(layout, z_raw, tau_raw, p)[1])
     else:
-        yty_raw, ytt_raw = _compact_sums(layout, z_raw, tau_raw, p)
+        yty_raw, ytt_raw = sums(layout, z_raw, tau_raw, p)
+    if pooled:
+        def total(x: np.ndarray) -> np.ndarray:  # (M, n) -> (1,): the joints' sums, summed
+            return np.sum(x, axis=0).sum(keepdims=True)
+
+        return NormalEquations(tuple(names), (POOLED,), yty, ytt, total(tau_fit**2), yty_raw, ytt_raw,
+                               total(tau_raw**2), total(tau_raw), int(tau_fit.shape[0]))
     return NormalEquations(tuple(names), tuple(joints), yty, ytt, np.sum(tau_fit**2, axis=0), yty_raw, ytt_raw,
                            np.sum(tau_raw**2, axis=0), np.sum(tau_raw, axis=0), int(tau_fit.shape[0]))

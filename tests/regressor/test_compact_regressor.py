@@ -70,3 +70,25 @@ def test_compact_checks_shapes(ever6):
         reg.compact(np.zeros((3, ever6.dof)), np.zeros((2, ever6.dof)), np.zeros((3, ever6.dof)))
     with pytest.raises(ValueError, match="backend"):
         reg.compact(np.zeros((3, ever6.dof)), np.zeros((3, ever6.dof)), np.zeros((3, ever6.dof)), backend="fast")
+
+
+@pytest.mark.parametrize("shared_raw", [False, True])
+def test_pooled_compact_sums_are_the_per_joint_sums_pooled(ever6, shared_raw):
+    """``compact_normal_equations(..., pooled=True)`` gives what ``.pooled()`` of the per-joint sums
+    gives, to rounding (1e-12 relative: the same products, summed in another order)."""
+    from sysid.regressor.normal_equations import POOLED, compact_normal_equations
+
+    reg = Regressor(ever6)
+    q, dq, ddq = random_states(reg, 40, seed=3)
+    z = reg.compact(q, dq, ddq)
+    rng = np.random.default_rng(4)
+    tau, tau_raw = rng.standard_normal((40, ever6.dof)), rng.standard_normal((40, ever6.dof))
+    z_raw = z if shared_raw else reg.compact(q + 0.01, dq, ddq)
+    args = (tuple(reg.names), tuple(ever6.joints), reg.layout, z, tau, z_raw, tau_raw)
+    want, got = compact_normal_equations(*args).pooled(), compact_normal_equations(*args, pooled=True)
+    assert got.joints == (POOLED,) and got.n_samples == want.n_samples == 40
+    assert (got.yty_raw is got.yty) is shared_raw
+    for key in ("yty", "ytt", "ttt", "yty_raw", "ytt_raw", "ttt_raw", "sum_raw"):
+        a, b = getattr(got, key), getattr(want, key)
+        assert a.shape == b.shape
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * float(np.max(np.abs(b))), err_msg=key)
