@@ -219,7 +219,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if not one_block:
             scoring_heap.close()
         if undelayed is not None and passes.delay_s == 0.0:
-            fitted = undelayed.result()
+            fitted, said = undelayed.result()
+            for call in said:  # the worker's progress, said here in its order (stage lines count the passes)
+                passes.progress(*call)  # type: ignore[misc]
         else:
             if undelayed is not None:
                 undelayed.close()  # a delay was kept: its passes, not these
@@ -327,8 +329,9 @@ def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, set
     """Under ``--delay auto``, with a core to spare and every file decoded already into one block of
     ``stores`` (its pass is one process): ``fit_passes`` at no delay in a forked worker
     (:func:`sysid.threads.fork_background`) while the delay is chosen; else None. The choice keeps no
-    delay on most logs, and the fit's pass then takes no wall time beyond the delay's passes. The
-    worker reports the pass's progress as the parent would; it is ended, unused, when a delay is
+    delay on most logs, and the fit's pass then takes no wall time beyond the delay's passes. Its
+    result is (the passes' sums, the progress calls they made, for the parent to make: the
+    worker's own would go to its copy of the progress state). It is ended, unused, when a delay is
     kept. A longer file's pass spreads over the cores itself, so it waits for the delay."""
     from sysid.threads import fork_background
 
@@ -337,9 +340,12 @@ def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, set
         yield None
         return
 
-    def undelayed() -> list:
+    def undelayed() -> tuple[list, list]:
         passes.delay_s = 0.0
-        return fit_passes()
+        said: list[tuple] = []
+        if passes.progress is not None:
+            passes.progress = lambda *call: said.append(call)
+        return fit_passes(), said
 
     with fork_background(undelayed, workers) as background:
         yield background
