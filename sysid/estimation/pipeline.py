@@ -212,7 +212,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         return [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
                 for path, store, stat in zip(train_files, stores, stats)]
 
-    with _without_delay_meanwhile(fit_passes, passes, settings, workers, stores) as undelayed:
+    with _without_delay_meanwhile(fit_passes, passes, settings, workers, one_block) as undelayed:
         # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
         _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
                       regressor is accumulated, progress)
@@ -325,9 +325,9 @@ def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Pa
 
 @contextlib.contextmanager
 def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, settings: FitSettings, workers: int,
-                             stores: list):
-    """Under ``--delay auto``, with a core to spare and every file decoded already into one block of
-    ``stores`` (its pass is one process): ``fit_passes`` at no delay in a forked worker
+                             one_block: bool):
+    """Under ``--delay auto``, with a core to spare and every file decoded already into one block
+    (``one_block``: its pass is one process): ``fit_passes`` at no delay in a forked worker
     (:func:`sysid.threads.fork_background`) while the delay is chosen; else None. The choice keeps no
     delay on most logs, and the fit's pass then takes no wall time beyond the delay's passes. Its
     result is (the passes' sums, the progress calls they made, for the parent to make: the
@@ -335,8 +335,7 @@ def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, set
     kept. A longer file's pass spreads over the cores itself, so it waits for the delay."""
     from sysid.threads import fork_background
 
-    if (settings.delay != "auto" or workers < 2 or passes.executor is not None
-            or not all(store is not None and passes.one_process(store.n_samples) for store in stores)):
+    if settings.delay != "auto" or workers < 2 or passes.executor is not None or not one_block:
         yield None
         return
 
