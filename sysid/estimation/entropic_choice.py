@@ -1,24 +1,40 @@
-"""The entropic prior's weight under ``--prior auto``: leave-one-block-out cross-validation.
+"""The entropic prior under ``--prior auto``: when it is used, and its cut-off and weight chosen together.
 
-``sysid fit --prior-metric entropic --prior auto`` first chooses the cut-off as the Euclidean
-prior does (:mod:`sysid.estimation.option_choice`: every (cut-off, weight) pair scored with the
-Euclidean prior, whose weights share one eigen-decomposition per fold), then the entropic
-weight at that cut-off from :data:`ENTROPIC_CANDIDATES`. The folds are every time block of every
-training file (:data:`sysid.estimation.cv_subset.CV_BLOCKS` per file), not the files alone:
-each block in turn is held out, the others fitted with the entropic prior (Newton's method,
-:mod:`sysid.estimation.entropic`; no LMI step is needed), and the held-out raw torque predicted.
-The score is the RMSE over all held-out samples; scores within
-:data:`sysid.estimation.select.TIE_TOLERANCE` of the smallest tie, and of those the largest
-weight is kept (the most regularised), as for the Euclidean weight.
+**When.** ``--prior-metric auto`` (the default) keeps the Euclidean prior and its fast
+cross-validation (:mod:`sysid.estimation.option_choice`) unless the training data move some
+identified joint in one direction only (:func:`sysid.estimation.diagnostics.one_way_joints`).
+Such data cannot separate that joint's Coulomb friction from its offset and gravity, and they
+sample only one side of each motion the fit must later predict: many directions are then left
+to the prior, so the prior's shape decides them, and the frame-invariant entropic divergence of
+Lee, Wensing & Park (:mod:`sysid.estimation.entropic`) is the one whose shape follows each
+link's own geometry. Data that move every joint both ways (the simulated and bench excitations)
+keep the Euclidean path unchanged. ``--prior-metric entropic`` uses this rule on any data;
+``--prior-metric euclidean`` never does.
 
-Why this rule and not the evidence (:mod:`sysid.estimation.evidence`), measured on the Kinova
-Gen3 logs (2026-12-21; ``sysid fit`` defaults but ``--prior-metric entropic``, the cut-off rule
-picks 20 Hz for both; held-out error on the two validation runs, which no rule sees): this rule
-gives 22.9 % (torque sensors, weight 1e-4) and 32.5 % (current, 1e-2); the evidence, at the same
-cut-off, 23.5 % and 38.3 % (``python -m tests.kinova_priors sensor|current``): it settles at
-weights of 3e-6 and 2e-5, trusting the data too much, because the residual is model error and
-coloured, not the white noise its likelihood assumes. The evidence is kept for a log too short
-to cut into two blocks.
+**How.** Every (cut-off, weight) pair of the cut-off candidates and :data:`ENTROPIC_CANDIDATES`
+is scored on the training data with two kinds of folds at once, on the same kept samples the
+Euclidean choice scores: the training files (each held out in turn, the others fitted: a
+trajectory the fit has not seen) and the time blocks of every file (each block held out, all
+the others fitted: more, shorter folds). Each held-out fold's error is its relative squared
+error against the raw measured torque, ``‖τ̂ − τ‖² / ‖τ‖²`` summed over the joints, so every
+fold counts alike whatever its torque scale; a kind's score is the mean over its folds, and
+the pair's score is the root of the mean over the kinds (one kind when the other has fewer
+than two folds). :func:`sysid.estimation.select.choose` then picks the pair as for the
+Euclidean prior: within :data:`sysid.estimation.select.TIE_TOLERANCE` of the smallest score,
+the highest cut-off, then its largest weight.
+
+Why this score (measured on the Kinova Gen3 logs of ``shared/real``, held-out error on the two
+validation runs, which no rule sees; the table in docs/methods.md): the pooled RMSE in N·m that
+the Euclidean choice uses is dominated by the folds of largest torque or largest error, one
+block of one file on the torque-sensor logs, and it puts the entropic weight at 1e-4–1e-3
+(23–42 %); the files alone or the blocks alone rank the pairs of one kind of log well and of the
+other badly (17.2 % sensor / 37.7 % current, 14.7 % / 41.7 %); both kinds together give 14.7 %
+(8 Hz, weight 1) and 27.1 % (12 Hz, weight 0.1) against grid bests of 12.4 % and 27.4 %.
+The current logs' best pairs lie within 0.3 % of each other: there the tie rule decides.
+
+Cost: one Newton fit (:func:`sysid.estimation.entropic.solve_entropic`) per fold, weight and
+cut-off, about 100 times the Euclidean choice (whose weights share one eigen-decomposition
+per fold): tens of seconds on the Kinova logs, paid only where the gate opens.
 """
 
 from __future__ import annotations
@@ -29,44 +45,73 @@ from dataclasses import replace
 
 import numpy as np
 
-from sysid.errors import InputError, SolverError
+from sysid.errors import SolverError
 from sysid.estimation.bounds import Bounds
 from sysid.estimation.fit import FitOptions, qp_estimate
-from sysid.estimation.select import TIE_TOLERANCE, held_out_folds
+from sysid.estimation.select import held_out_folds
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["ENTROPIC_CANDIDATES", "entropic_cv"]
+__all__ = ["ENTROPIC_CANDIDATES", "METRICS", "entropic_gate", "entropic_scores", "fold_kinds"]
 
 #: Relative weights of the entropic prior tried by ``--prior auto`` (the Euclidean list without 0:
 #: the entropic fit needs a weight > 0, and a weight of 1e-4 already leaves the links to the data).
 ENTROPIC_CANDIDATES: tuple[float, ...] = (1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)
+#: Values of ``--prior-metric``.
+METRICS: tuple[str, ...] = ("auto", "euclidean", "entropic")
 
 
-def entropic_cv(regressor: Regressor, blocks: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
-                base: BaseParameters, candidates: Sequence[float] = ENTROPIC_CANDIDATES) -> tuple[float, dict]:
-    """The entropic weight of ``candidates`` with the smallest leave-one-block-out RMSE (ties: the largest).
+def entropic_gate(metric: str, prior: float | str, one_way: set[str] | frozenset[str]) -> tuple[bool, str]:
+    """Whether ``--prior auto`` chooses the entropic prior's cut-off and weight, and why.
 
     Args:
-        blocks: the training data's time blocks (any joints' rows: pooled sums are enough).
-        options: the fit's options (the metric is set to entropic, weighting to none).
+        metric: ``--prior-metric`` (one of :data:`METRICS`).
+        prior: ``--prior`` (``"auto"`` or a weight: a given weight is never chosen).
+        one_way: the identified joints that move one way only in the training data.
 
     Returns:
-        The weight, and the record for params.json (rule, folds, every weight's score [N·m]).
-
-    Raises:
-        InputError: fewer than 2 blocks with enough equations.
-        SolverError: every candidate's fit failed on some fold.
+        (used, reason for params.json).
     """
-    if len(blocks) < 2:
-        raise InputError("the entropic prior's weight needs at least 2 time blocks of training data; give --prior")
-    options = replace(options, prior_metric="entropic", weighting="none")
-    ssr = np.zeros(len(candidates))
+    if prior != "auto" or metric == "euclidean":
+        return False, "Euclidean prior" + (" (given)" if metric == "euclidean" else "")
+    if metric == "entropic":
+        return True, "--prior-metric entropic"
+    if one_way:
+        return True, (f"joints moving one way only in the training data ({', '.join(sorted(one_way))}): the prior "
+                      "decides what they leave open, so the geometric prior and its cross-validation are used")
+    return False, "every joint moves both ways in the training data: the Euclidean prior"
+
+
+def fold_kinds(parts_by_file: Sequence[Sequence[NormalEquations]]) -> dict[str, list[NormalEquations]]:
+    """The two kinds of folds of :func:`entropic_scores`: ``files`` (each file's parts summed, when
+    there are at least two files) and ``blocks`` (every part of every file, when at least two)."""
+    kinds: dict[str, list[NormalEquations]] = {}
+    if len(parts_by_file) >= 2:
+        sums = []
+        for parts in parts_by_file:
+            total = parts[0]
+            for part in parts[1:]:
+                total = total + part
+            sums.append(total)
+        kinds["files"] = sums
+    blocks = [p for parts in parts_by_file for p in parts]
+    if len(blocks) >= 2:
+        kinds["blocks"] = blocks
+    return kinds
+
+
+def _kind_errors(regressor: Regressor, folds: Sequence[NormalEquations], bounds: Bounds, options: FitOptions,
+                 base: BaseParameters, candidates: Sequence[float]) -> list[float | None]:
+    """Per weight, the mean over held-out folds of the relative squared error (None: a fold's fit failed)."""
+    sums = np.zeros(len(candidates))
     failed = np.zeros(len(candidates), dtype=bool)
-    count, folds = 0, 0
-    for held, train in held_out_folds(regressor, blocks, base):  # folds too small to fit skipped
-        folds += 1
+    count = 0
+    for held, train in held_out_folds(regressor, folds, base):  # folds too small to fit skipped
+        energy = float(np.sum(held.ttt_raw))
+        if energy <= 0.0:
+            continue
+        count += 1
         for j, weight in enumerate(candidates):
             if failed[j]:
                 continue
@@ -75,15 +120,34 @@ def entropic_cv(regressor: Regressor, blocks: Sequence[NormalEquations], bounds:
             except SolverError:
                 failed[j] = True
                 continue
-            ssr[j] += float(np.sum(held.ssr(phi, raw=True)))
-        count += held.n_samples * regressor.n_joints
-    if folds < 2 or count == 0:
-        raise InputError("the entropic prior's weight: fewer than 2 time blocks hold enough equations; give --prior")
-    scores = {float(w): None if failed[j] else math.sqrt(ssr[j] / count) for j, w in enumerate(candidates)}
-    ok = {w: v for w, v in scores.items() if v is not None}
-    if not ok:
-        raise SolverError("--prior-metric entropic --prior auto: every candidate weight's fit failed; give --prior")
-    limit = min(ok.values()) * (1.0 + TIE_TOLERANCE)
-    weight = max(w for w, v in ok.items() if v <= limit)
-    return weight, {"rule": "leave-one-block-out cross-validation at the chosen cut-off", "folds": folds,
-                    "scores_rmse_Nm": {f"{w:g}": v for w, v in scores.items()}, "weight": weight}
+            sums[j] += float(np.sum(held.ssr(phi, raw=True))) / energy
+    if count < 2:
+        return [None] * len(candidates)
+    return [None if failed[j] else float(sums[j] / count) for j in range(len(candidates))]
+
+
+def entropic_scores(regressor: Regressor, parts_by_file: Sequence[Sequence[NormalEquations]], bounds: Bounds,
+                    options: FitOptions, base: BaseParameters,
+                    candidates: Sequence[float] = ENTROPIC_CANDIDATES) -> dict[float, float | None]:
+    """Every candidate weight's score at one cut-off: the root of the mean over the fold kinds
+    (:func:`fold_kinds`) of the mean held-out relative squared error of the raw torque.
+
+    Args:
+        parts_by_file: each training file's parts at this cut-off (any joints' rows: pooled sums suffice).
+        options: the fit's options (the metric is set to entropic, weighting to none).
+
+    Returns:
+        weight -> relative RMS error (dimensionless), None where a fold's fit failed; empty when
+        no kind has two folds with enough equations.
+    """
+    options = replace(options, prior_metric="entropic", weighting="none")
+    per_kind = [_kind_errors(regressor, folds, bounds, options, base, candidates)
+                for folds in fold_kinds(parts_by_file).values()]
+    per_kind = [errs for errs in per_kind if any(e is not None for e in errs)]
+    if not per_kind:
+        return {}
+    out: dict[float, float | None] = {}
+    for j, weight in enumerate(candidates):
+        errs = [kind[j] for kind in per_kind]
+        out[float(weight)] = None if any(e is None for e in errs) else math.sqrt(sum(errs) / len(errs))  # type: ignore[arg-type]
+    return out

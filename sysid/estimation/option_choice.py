@@ -4,8 +4,11 @@ Every (cut-off, prior) candidate is scored on the same kept samples of the train
 (:mod:`sysid.estimation.cv_subset`: the whole file, or segments spread over a long one; the
 longest candidate's settling trimmed), each cut-off in one pass over the decoded copy of each
 file (:class:`sysid.estimation.raw_store.RawStore`), the cut-offs in forked workers when there are
-cores to spare; :func:`sysid.estimation.select.choose` picks the pair. The fit that follows is
-the pass an explicit fit of that pair makes.
+cores to spare; :func:`sysid.estimation.select.choose` picks the pair. Where the entropic prior
+is used (:func:`sysid.estimation.entropic_choice.entropic_gate`: ``--prior-metric entropic``, or
+training data with one-way joints), its (cut-off, weight) pairs are scored in the same passes on
+the same samples (:func:`sysid.estimation.entropic_choice.entropic_scores`) and chosen by the same
+rule instead. The fit that follows is the pass an explicit fit of that pair makes.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 import contextlib
 import math
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from sysid.errors import SolverError
@@ -36,9 +39,9 @@ def _say(line: str, progress) -> None:
 @dataclass
 class Choice:
     """What the cross-validation chose: cut-off (None: the settings'), prior, the record of it,
-    every (cut-off, prior) score, whether scores decided, the chosen cut-off's folds (for
-    ``--friction auto``, else empty) and its time blocks of every file (for the entropic prior's
-    weight, else empty)."""
+    every Euclidean (cut-off, prior) score, whether those scores decided, the chosen cut-off's
+    folds (for ``--friction auto``, else empty), the prior's metric, and the Euclidean weight the
+    delay search scores with (the prior, unless the entropic prior was chosen)."""
 
     cutoff: float | None
     prior: float
@@ -46,7 +49,8 @@ class Choice:
     table: dict
     scoring: bool
     folds: list
-    blocks: list = field(default_factory=list)
+    metric: str = "euclidean"
+    delay_prior: float | None = None
 
 
 def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tuple[tuple, float | None]:
@@ -63,8 +67,11 @@ def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tu
 
 
 def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings,
-                   passes: Passes, workers: int, stack: contextlib.ExitStack) -> Choice:
-    """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`)."""
+                   passes: Passes, workers: int, stack: contextlib.ExitStack,
+                   one_way: frozenset[str] = frozenset()) -> Choice:
+    """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`);
+    ``one_way``: the identified joints moving one way only in the training data (the entropic gate)."""
+    from sysid.estimation.entropic_choice import entropic_gate, entropic_scores
     from sysid.threads import fork_map
 
     candidates, common_trim = _candidates(settings, passes, files, stores)
@@ -78,6 +85,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     pairs = [(c, w) for c in cutoffs for w in priors]
     plans, trims = scoring_plans(files, stores, passes, cutoffs[0], common_trim)
     keep_parts = is_auto(settings.friction)  # only --friction auto uses the chosen cut-off's folds
+    entropic, why = entropic_gate(settings.prior_metric, settings.prior, one_way)
 
     def blocks_of(c) -> list:
         parts_by_file = []
@@ -93,13 +101,16 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
             parts_by_file.append(parts)
         return parts_by_file
 
-    def candidate(c) -> tuple[dict, list, int]:
-        folds = cv_folds(blocks_of(c))
+    def candidate(c) -> tuple[dict, list, int, dict, int]:
+        parts_by_file = blocks_of(c)
+        folds = cv_folds(parts_by_file)
         if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
             folds = [f.pooled() for f in folds]
         scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
                   if len(folds) >= 2 and len(pairs) > 1 else {})
-        return scores, folds if keep_parts else [], len(folds)
+        geometric = (entropic_scores(regressor, [[view(p.pooled()) for p in ps] for ps in parts_by_file], bounds,
+                                     settings.options, base) if entropic else {})
+        return scores, folds if keep_parts else [], len(folds), geometric, sum(len(ps) for ps in parts_by_file)
 
     if all(plan is None for plan in plans):  # short files only: each pass reuses the last one's freed arrays
         stack.enter_context(reuse_freed_arrays())
@@ -109,21 +120,27 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
         else (candidate(c) for c in cutoffs)
     table: dict[tuple, float | None] = {}
+    geometric: dict[tuple, float | None] = {}
     kept: dict = {}
     n_folds = 0
-    for c, (scores, folds, n_folds) in zip(cutoffs, results):
+    n_blocks = 0
+    for c, (scores, folds, n_folds, geo, n_blocks) in zip(cutoffs, results):
         table.update({(c, w): v for w, v in scores.items()})
+        geometric.update({(c, w): v for w, v in geo.items()})
         if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
             kept.update(cutoff=c, folds=folds)
     scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
                  for s, t, p in zip(stores, trims, plans))
     how = {"common_trim_s": common_trim, "scored_samples": int(scored),
            "segments": [None if p is None else [list(ab) for ab in p] for p in plans]}
+    if entropic and any(v is not None for v in geometric.values()):
+        return _entropic_choice(geometric, table, auto_cutoff, how, why, len(files), n_blocks, kept["folds"],
+                                passes.progress)
     if not (n_folds >= 2 and len(pairs) > 1):
         cutoff, prior = pairs[0]
         return Choice(cutoff, prior, {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior, **how,
                                        "reason": "too few files or samples for cross-validation: the first candidate"},
-                       table, False, kept["folds"], _entropic_blocks(settings, blocks_of, cutoff))
+                       table, False, kept["folds"], "entropic" if entropic else "euclidean", prior)
     ok = {k: v for k, v in table.items() if v is not None}
     if not ok:
         raise SolverError("--cutoff/--prior auto: every candidate's fit failed; give values")
@@ -141,30 +158,49 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}:\n"
          + selection_table(table, (cutoff, prior)), passes.progress)
     return Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"],
-                  _entropic_blocks(settings, blocks_of, cutoff))
+                  "entropic" if entropic else "euclidean", prior)
 
 
-def _entropic_blocks(settings, blocks_of, cutoff) -> list:
-    """Under ``--prior-metric entropic --prior auto``: every time block of every training file at the
-    chosen cut-off, pooled over joints (the folds of :func:`sysid.estimation.entropic_choice.entropic_cv`);
-    else empty."""
-    if not (settings.options.prior_metric == "entropic" and settings.prior == "auto"):
-        return []
-    return [part.pooled() for parts in blocks_of(cutoff) for part in parts]
+def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict, why: str, n_files: int,
+                     n_blocks: int, folds: list, progress) -> Choice:
+    """The entropic prior's (cut-off, weight) of the scores ``geometric`` (:func:`choose`), recorded; the
+    delay search scores with the Euclidean table's best weight at that cut-off."""
+    cutoff, prior = choose(geometric)
+    ok = {k: v for k, v in geometric.items() if v is not None}
+    best, smallest = ok[(cutoff, prior)], min(ok.values())
+    kinds = (f"{n_files} held-out files and " if n_files >= 2 else "") + f"{n_blocks} held-out time blocks"
+
+    def labels(scores: dict) -> dict:
+        return {f"{c:g} Hz, prior {w:g}" if c is not None else f"prior {w:g}": v for (c, w), v in scores.items()}
+
+    selection = {"folds": (n_files if n_files >= 2 else 0) + n_blocks,
+                 "fold_kind": "files and time blocks" if n_files >= 2 else "time blocks",
+                 "prior_metric": "entropic", "gate": why, "scores_relative": labels(geometric),
+                 "euclidean_scores_rmse_Nm": labels(table), "cutoff_hz": cutoff,
+                 "prior": prior, "tie_tolerance": TIE_TOLERANCE, **how,
+                 "reason": f"relative RMS error {best:.4g} over {kinds} (the mean of each kind's mean relative "
+                           f"squared error) with the entropic prior: the highest cut-off, then the largest prior, "
+                           f"within {100 * TIE_TOLERANCE:g} % of the smallest ({smallest:.4g})"}
+    _say(f"entropic prior ({why}); cut-off and weight chosen by cross-validation over {kinds}:\n"
+         + selection_table(geometric, (cutoff, prior), score="CV rel. error"), progress)
+    euclid = sorted((v, w) for (c, w), v in table.items() if c == cutoff and v is not None)
+    return Choice(cutoff if auto_cutoff else None, prior, selection, table, False, folds, "entropic",
+                  euclid[0][1] if euclid else None)
 
 
 def selection_table(scores: dict[tuple[float | None, float], float | None], chosen: tuple[float | None, float],
-                    rows: int = 6) -> str:
+                    rows: int = 6, score: str = "CV RMSE [N·m]") -> str:
     """The best candidates of a cross-validated choice as a small aligned table, the chosen one marked.
 
     Args:
         scores: (cut-off [Hz] or None, prior weight) -> cross-validated torque RMSE [N·m] (None: failed).
         chosen: the (cut-off, prior) pair kept.
         rows: how many candidates to list, best first (the chosen one is always listed).
+        score: the score column's heading.
     """
     ranked = sorted(((k, v) for k, v in scores.items() if v is not None), key=lambda kv: kv[1])
     shown = ranked[:rows] + [kv for kv in ranked[rows:] if kv[0] == chosen]
-    lines = [f"  {'cut-off [Hz]':>12} {'prior':>10} {'CV RMSE [N·m]':>14}"]
+    lines = [f"  {'cut-off [Hz]':>12} {'prior':>10} {score:>14}"]
     for (c, w), v in shown:
         cut = "-" if c is None else f"{c:g}"
         lines.append(f"  {cut:>12} {w:>10.4g} {v:>14.4g}" + ("  <- chosen" if (c, w) == chosen else ""))

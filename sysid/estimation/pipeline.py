@@ -187,7 +187,10 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     else:
         stores = [None] * len(train_files)
     if chooses:
-        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack)
+        choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers, stack,
+                                frozenset(one_way_joints(stats, robot.joints)))
+        if choice.metric == "entropic":  # the fit, its fallbacks and the check use the chosen metric
+            settings = replace(settings, prior_metric="entropic")
     else:
         fixed = float(settings.prior)  # type: ignore[arg-type]
         choice = Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
@@ -250,8 +253,7 @@ def _fit_and_validate(regressor: Regressor, view, bounds, base, settings: FitSet
     with fork_background(validation_passes, workers if validate_files else 1, in_child=passes.quiet.set) as later:
         result, selection, prior = _fit_with_fallbacks(regressor, [[ne] for ne, _ in fitted], view, bounds, base,
                                                        settings, choice.table, cutoff, prior, choice.scoring,
-                                                       selection, _noise_kept([info for _, info in fitted]),
-                                                       choice.blocks)
+                                                       selection, _noise_kept([info for _, info in fitted]))
         validated, caught = later.result()
     for message, category in caught:
         warnings.warn(message, category, stacklevel=2)
@@ -291,9 +293,12 @@ def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Pa
     from sysid.estimation.delay_choice import choose_delay, given_delay
 
     # no delay's pooled score is the chosen pair's, when its folds were scored with these columns
-    without = choice.table.get((choice.cutoff, choice.prior)) if choice.scoring and same_columns else None
+    # the delay is scored with the Euclidean prior (its weights share one eigen-decomposition per fold):
+    # at the chosen weight, or, when the entropic prior was chosen, the Euclidean table's best at that cut-off
+    weight = choice.prior if choice.delay_prior is None else choice.delay_prior
+    without = choice.table.get((choice.cutoff, weight)) if same_columns else None
     delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice.cutoff,
-                          choice.prior, choice.selection, without) if settings.delay == "auto"
+                          weight, choice.selection, without) if settings.delay == "auto"
              else given_delay(settings.delay))
     passes.delay_s = delay.delay_s
     choice.selection["delay"] = delay.record
@@ -319,7 +324,7 @@ def _noise_kept(inputs: list[dict]) -> float | None:
 
 def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bounds, base, settings: FitSettings,
                         table: dict, cutoff, prior: float, scoring: bool, selection: dict,
-                        noise_kept: float | None = None, blocks: Sequence = ()):
+                        noise_kept: float | None = None):
     """The fit of the chosen candidate's sums, and (selection, prior) as updated by a fallback.
 
     Raises:
@@ -331,18 +336,14 @@ def _fit_with_fallbacks(regressor: Regressor, chosen_parts: list[list], view, bo
         total = total + part
     total = view(total)
     if settings.options.prior_metric == "entropic" and settings.prior == "auto":
-        # --- the entropic prior's weight at the chosen cut-off: leave-one-block-out cross-validation
-        # (sysid.estimation.entropic_choice), or by evidence when there are too few blocks ---
-        if len(blocks) >= 2:
-            from sysid.estimation.entropic_choice import entropic_cv
-
-            prior, record = entropic_cv(regressor, [view(b) for b in blocks], bounds, settings.options, base)
-        else:
+        scoring = False  # the cross-validated weights were Euclidean ones: none is a fallback for this one
+        if selection.get("prior_metric") != "entropic":
+            # --- too few folds for the entropic choice (sysid.estimation.entropic_choice): the weight by
+            # evidence at the chosen cut-off ---
             from sysid.estimation.evidence import evidence_weight
 
             prior, record = evidence_weight(regressor, total, bounds, settings.options, base)
-        selection = {**selection, "prior": prior, "prior_metric": "entropic", "prior_rule": record}
-        scoring = False  # the cross-validated weights were Euclidean ones: none is a fallback for this one
+            selection = {**selection, "prior": prior, "prior_metric": "entropic", "prior_rule": record}
     # a prior the user left to cross-validation whose fit fails (the LMI step runs out of
     # iterations: met on the Kinova current logs at 12 Hz without a prior) falls back to the
     # next-best weights at the same cut-off, said in a named warning; a given prior fails as asked

@@ -24,6 +24,10 @@ class FitSettings:
             applied over the ``none`` default.
         prior: ``"auto"`` (default: the weight of the prior toward nominal chosen by
             cross-validation over time blocks of the training data) or a weight >= 0.
+        prior_metric: ``"auto"`` (default: the Euclidean prior, or the entropic one with its
+            cut-off and weight chosen together where the training data move a joint one way
+            only, :mod:`sysid.estimation.entropic_choice`), ``"euclidean"`` or ``"entropic"``.
+            ``options.prior_metric = "entropic"`` means ``"entropic"``.
         friction: per-joint terms; a tuple of terms for every joint, or a dict joint -> terms; a
             tuple holding ``"auto"`` chooses each joint's set by cross-validation
             (:mod:`sysid.estimation.friction_select`; other terms in it, e.g. Ia, go into every set).
@@ -67,9 +71,20 @@ class FitSettings:
     allow_other_robot: bool = False
     check_only: bool = False
     delay: float | str = "auto"
+    prior_metric: str = "auto"
 
     def __post_init__(self) -> None:
         from sysid.estimation.delay_choice import parse_delay
+        from sysid.estimation.entropic_choice import METRICS
+
+        if self.prior_metric not in METRICS:
+            raise InputError(f"--prior-metric must be one of {', '.join(METRICS)}, got {self.prior_metric!r}")
+        if self.options.prior_metric == "entropic" and self.prior_metric == "euclidean":
+            raise InputError("prior metric: the options say entropic and the settings euclidean; give one of them")
+        if self.options.prior_metric == "entropic":
+            object.__setattr__(self, "prior_metric", "entropic")
+        elif self.prior_metric == "entropic":
+            object.__setattr__(self, "options", replace(self.options, prior_metric="entropic"))
 
         object.__setattr__(self, "delay", parse_delay(self.delay))  # "auto", "off" or seconds; else one line
         if isinstance(self.cutoff_hz, str) and self.cutoff_hz != "auto":
