@@ -30,11 +30,13 @@ def fit(
                                              "(30%) or a YAML/JSON bounds file.")] = "none",
     prior: Annotated[str, typer.Option(help="Prior toward the nominal model: auto (weight by cross-validation on "
                                             "the training data), 0 (none) or a weight.")] = "auto",
-    prior_metric: Annotated[Literal["euclidean", "entropic"], typer.Option(
-        "--prior-metric", help="Distance of the prior: euclidean (per parameter, one scale per kind) or entropic "
+    prior_metric: Annotated[Literal["auto", "euclidean", "entropic"], typer.Option(
+        "--prior-metric", help="Distance of the prior: euclidean (per parameter, one scale per kind), entropic "
                                "(each link's log-det divergence from its nominal pseudo-inertia: frame-invariant, "
-                               "physically consistent without the LMI step; --prior auto then chooses its weight by "
-                               "cross-validation over time blocks).")] = "euclidean",
+                               "physically consistent without the LMI step; --prior auto then chooses its weight "
+                               "and the cut-off together by cross-validation over held-out files and time blocks) "
+                               "or auto (entropic where the training data move a joint one way only, else "
+                               "euclidean).")] = "auto",
     solver: Annotated[Literal["active-set", "qpoases", "osqp", "proxqp", "daqp", "highs"], typer.Option(
         help="QP solver: active-set (numpy, exact on the box; qpOASES where it cannot decide) or a CasADi "
              "conic solver.")] = "active-set",
@@ -158,8 +160,8 @@ def fit(
     spec = load_robot_from_cli(robot, motors, joints, lock)
     source = LogSource(spec, log, None if json_out or quiet else (lambda line: sys.stderr.write(f"sysid: {line}\n")))
     settings = FitSettings(
-        options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization,
-                           prior_metric=prior_metric),
+        options=FitOptions(solver=solver, weighting=weighting, consistency=consistency, regularization=regularization),
+        prior_metric=prior_metric,
         bounds=bounds, prior=parse_number_or("--prior", prior, "auto"), friction=parse_friction_option(friction, spec.joints),
         cutoff_hz=None if cutoff == "rate" else parse_number_or("--cutoff", cutoff, "auto"), decimate=decimate,
         velocity=velocity, torque=torque_filter, workers=_workers(workers, scheduler), scheduler=scheduler,

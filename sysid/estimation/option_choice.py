@@ -101,11 +101,14 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
             parts_by_file.append(parts)
         return parts_by_file
 
+    def folds_of(parts_by_file: list) -> list:
+        folds = cv_folds(parts_by_file)
+        # scored in total only unless --friction auto needs them: the sums over all joints (1/n of the work per fold)
+        return folds if keep_parts else [f.pooled() for f in folds]
+
     def candidate(c) -> tuple[dict, list, int, dict, int]:
         parts_by_file = blocks_of(c)
-        folds = cv_folds(parts_by_file)
-        if not keep_parts:  # scored in total only: the sums over all joints (1/n of the work per fold)
-            folds = [f.pooled() for f in folds]
+        folds = folds_of(parts_by_file)
         scores = (cv_scores(regressor, [view(f) for f in folds], bounds, cv_options, base, priors)
                   if len(folds) >= 2 and len(pairs) > 1 else {})
         geometric = (entropic_scores(regressor, [[view(p.pooled()) for p in ps] for ps in parts_by_file], bounds,
@@ -134,8 +137,11 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     how = {"common_trim_s": common_trim, "scored_samples": int(scored),
            "segments": [None if p is None else [list(ab) for ab in p] for p in plans]}
     if entropic and any(v is not None for v in geometric.values()):
-        return _entropic_choice(geometric, table, auto_cutoff, how, why, len(files), n_blocks, kept["folds"],
-                                passes.progress)
+        choice = _entropic_choice(geometric, table, auto_cutoff, how, why, len(files), n_blocks, passes.progress)
+        if keep_parts:  # --friction auto: the chosen cut-off's folds
+            choice.folds = kept["folds"] if choice.selection["cutoff_hz"] == kept["cutoff"] else \
+                folds_of(blocks_of(choice.selection["cutoff_hz"]))
+        return choice
     if not (n_folds >= 2 and len(pairs) > 1):
         cutoff, prior = pairs[0]
         return Choice(cutoff, prior, {"folds": n_folds, "cutoff_hz": cutoff, "prior": prior, **how,
@@ -162,7 +168,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
 
 
 def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict, why: str, n_files: int,
-                     n_blocks: int, folds: list, progress) -> Choice:
+                     n_blocks: int, progress) -> Choice:
     """The entropic prior's (cut-off, weight) of the scores ``geometric`` (:func:`choose`), recorded; the
     delay search scores with the Euclidean table's best weight at that cut-off."""
     cutoff, prior = choose(geometric)
@@ -184,7 +190,7 @@ def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict,
     _say(f"entropic prior ({why}); cut-off and weight chosen by cross-validation over {kinds}:\n"
          + selection_table(geometric, (cutoff, prior), score="CV rel. error"), progress)
     euclid = sorted((v, w) for (c, w), v in table.items() if c == cutoff and v is not None)
-    return Choice(cutoff if auto_cutoff else None, prior, selection, table, False, folds, "entropic",
+    return Choice(cutoff if auto_cutoff else None, prior, selection, table, False, [], "entropic",
                   euclid[0][1] if euclid else None)
 
 
