@@ -72,3 +72,28 @@ def test_friction_auto_is_safe_on_one_way_logs(tmp_path, kind):
     assert choice["not_offered"]  # the training runs are one-way: the rule is exercised
     # no blow-up: within 5 % (relative) of the default's held-out error
     assert out["auto"]["heldout_relative"] < 1.05 * out["default"]["heldout_relative"]
+
+
+#: The best held-out relative error of the 120-fit option grid (``python -m tests.kinova_grid sensor|current``,
+#: 2026-12-21: 5 cut-offs × 3 friction sets × 4 bounds × LMI or not, a fixed prior of 0), and the
+#: factor of it the defaults must stay within (the torque-sensor logs: 1.25; current: 1.05).
+GRID_BEST = {"sensor": (0.1237, 1.25), "current": (0.2742, 1.05)}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["sensor", "current"])
+def test_defaults_are_near_the_grid_best_without_seeing_the_validation_runs(tmp_path, kind):
+    """The one-way training runs open the entropic gate: its cut-off and weight chosen on the training
+    files alone (held-out files and time blocks) land within the factor of the grid's best.
+
+    Measured 2026-12-22: sensor 13.51 % (8 Hz, weight 1, delay −10 ms), current 27.93 % (12 Hz, 0.1).
+    """
+    err, result, extra = defaults(*setup(kind, tmp_path))
+    selection = extra["selection"]
+    best, factor = GRID_BEST[kind]
+    print(f"{kind}: defaults {100 * err:.2f} % (cut-off {selection['cutoff_hz']:g} Hz, entropic weight "
+          f"{selection['prior']:g}) against {factor:g} × the grid's best {100 * best:.2f} %")
+    assert selection["prior_metric"] == "entropic" and "one way" in selection["gate"]
+    assert result.options.prior_metric == "entropic" and result.physically_consistent
+    assert selection["fold_kind"] == "files and time blocks" and selection["scores_relative"]
+    assert err <= factor * best
