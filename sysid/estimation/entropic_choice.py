@@ -24,13 +24,13 @@ Euclidean prior: within :data:`sysid.estimation.select.TIE_TOLERANCE` of the sma
 the highest cut-off, then its largest weight.
 
 Why this score (measured on the Kinova Gen3 logs of ``shared/real``, held-out error on the two
-validation runs, which no rule sees; the table in docs/methods.md): the pooled RMSE in N·m that
-the Euclidean choice uses is dominated by the folds of largest torque or largest error, one
-block of one file on the torque-sensor logs, and it puts the entropic weight at 1e-4–1e-3
-(23–42 %); the files alone or the blocks alone rank the pairs of one kind of log well and of the
-other badly (17.2 % sensor / 37.7 % current, 14.7 % / 41.7 %); both kinds together give 14.7 %
-(8 Hz, weight 1) and 27.1 % (12 Hz, weight 0.1) against grid bests of 12.4 % and 27.4 %.
-The current logs' best pairs lie within 0.3 % of each other: there the tie rule decides.
+validation runs, which no rule sees; every rule tried is in docs/methods.md): the pooled RMSE in
+N·m that the Euclidean choice uses is dominated by the folds of largest torque or error (one
+block of one torque-sensor file has up to 13 times the median block's relative error); the files
+alone or the blocks alone miss on one kind of log (17.2 % sensor / 37.7 % current, 14.7 % /
+41.7 %); both kinds together give 13.5 % (8 Hz, weight 1) and 27.9 % (12 Hz, weight 0.1) against
+grid bests of 12.4 % and 27.4 %. On the current logs the best pairs score within 0.3 % of each
+other: the choice there is close.
 
 Cost: one Newton fit (:func:`sysid.estimation.entropic.solve_entropic`) per fold, weight and
 cut-off, about 100 times the Euclidean choice (whose weights share one eigen-decomposition

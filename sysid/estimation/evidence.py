@@ -23,7 +23,7 @@ the filter's impulse response and the model's own error is not noise, so N overs
 independent rows and the evidence trusts the data more than cross-validation over whole files
 would. :mod:`tests.kinova_priors` measures both rules on real logs: on the Kinova Gen3 logs the
 evidence settles at relative weights of 1e-6–1e-5 where the held-out error is worse than
-cross-validation's choice, so ``--prior auto`` uses the leave-one-block-out rule of
+cross-validation's choice, so ``--prior auto`` uses the cross-validation of
 :mod:`sysid.estimation.entropic_choice` and this one only when the training data are too short
 to cut into two blocks.
 """
