@@ -53,13 +53,18 @@ def test_an_unknown_prior_metric_is_one_line(tmp_path):
     assert result.returncode == 2 and "Traceback" not in result.stderr and "riemann" in result.stderr
 
 
-def test_prior_auto_chooses_the_entropic_weight_by_block_cross_validation(entropic_fit, tmp_path):
+def test_prior_auto_chooses_the_entropic_cutoff_and_weight_by_cross_validation(entropic_fit, tmp_path):
     folder, _, _ = entropic_fit
     out = tmp_path / "auto.json"
     result = run_cli("fit", "ever6", str(folder / "train.mcap"), "-o", str(out), "--json", "--prior-metric",
                      "entropic")
     assert result.returncode == 0, result.stderr
     fit = json.loads(out.read_text())["fit"]
-    rule = fit["selection"]["prior_rule"]
-    assert rule["rule"].startswith("leave-one-block-out") and rule["folds"] >= 2
-    assert fit["selection"]["prior"] == rule["weight"] and fit["physically_consistent"] is True
+    selection = fit["selection"]
+    # one training file: its time blocks are the folds; every (cut-off, weight) pair scored, the chosen one listed
+    assert selection["prior_metric"] == "entropic" and selection["fold_kind"] == "time blocks"
+    assert selection["folds"] >= 2 and selection["gate"] == "--prior-metric entropic"
+    chosen = f"{selection['cutoff_hz']:g} Hz, prior {selection['prior']:g}"
+    # the tie rule: the chosen pair within the tie tolerance (2e-3 relative) of the smallest score
+    assert selection["scores_relative"][chosen] <= (1 + 2e-3) * min(v for v in selection["scores_relative"].values() if v)
+    assert fit["prior"]["metric"] == "entropic" and fit["physically_consistent"] is True
