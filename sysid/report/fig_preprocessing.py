@@ -43,14 +43,16 @@ def cutoff_scores(scores: Mapping[str, float | None]) -> dict[float, float]:
 
 
 def plot_preprocessing(t: np.ndarray, q: np.ndarray, tau: np.ndarray, chosen_hz: float | None,
-                       scores: Mapping[str, float | None] | None = None) -> Any:
+                       scores: Mapping[str, float | None] | None = None,
+                       score_label: str = "cross-validated RMSE [N·m]") -> Any:
     """Spectra of a training recording with the cut-offs, and the cut-offs' cross-validated RMSE.
 
     Args:
         t: (M,) uniformly spaced times [s]; q: (M, n) joint positions [rad]; tau: (M, n)
             measured joint torque [N·m].
         chosen_hz: the fit's cut-off [Hz] (None: not known).
-        scores: ``fit.selection.scores_rmse_Nm`` or None (then one panel).
+        scores: ``fit.selection.scores_rmse_Nm`` (or ``scores_relative``) or None (then one panel).
+        score_label: the scores' axis label.
 
     Returns:
         A Figure: spectra (left) and, with scores over several cut-offs, RMSE against cut-off (right).
@@ -85,6 +87,6 @@ def plot_preprocessing(t: np.ndarray, q: np.ndarray, tau: np.ndarray, chosen_hz:
         ax.set_xticklabels([f"{c:g}" for c in cutoffs])
         ax.minorticks_off()
         ax.set_xlabel("cut-off [Hz]")
-        ax.set_ylabel("cross-validated RMSE [N·m]")
+        ax.set_ylabel(score_label)
         panel_label(ax, "b")
     return fig

@@ -137,17 +137,21 @@ def identification_sections(ctx: Context) -> list[Section]:
         selection = fit.get("selection", {})
         from sysid.report.fig_preprocessing import cutoff_scores
 
-        compared = len(cutoff_scores(selection.get("scores_rmse_Nm") or {})) > 1
+        relative = "scores_relative" in selection  # the entropic prior's choice: relative errors
+        scores = selection.get("scores_relative" if relative else "scores_rmse_Nm") or {}
+        what = "relative error" if relative else "RMSE"
+        compared = len(cutoff_scores(scores)) > 1
         caption = (f"(a) Amplitude spectra of {train[0].path.name}: joint positions [deg] and measured torque "
                    "[N·m], the largest over joints; the excitation is the band where the positions stand "
                    "above their floor, the torque's flat tail is noise. Solid: the cut-off of the fit")
-        caption += ("; dotted: the other candidates. (b) Each candidate's cross-validated RMSE on held-out "
+        caption += (f"; dotted: the other candidates. (b) Each candidate's cross-validated {what} on held-out "
                     f"{selection.get('fold_kind', 'folds')} of the training data (its best prior), as in "
                     "params.json's fit.selection." if compared else
                     " (given, not chosen: no candidate cut-offs were compared).")
         parts.append(ReportFigure(
             "fig-preprocessing", "Preprocessing chosen from the data" if compared else "Preprocessing", caption,
-            plot_preprocessing(ds.t, ds.q, ds.tau, pre.get("cutoff_hz"), selection.get("scores_rmse_Nm"))))
+            plot_preprocessing(ds.t, ds.q, ds.tau, pre.get("cutoff_hz"), scores,
+                               "cross-validated relative error" if relative else "cross-validated RMSE [N·m]")))
     comps = ctx.comparisons
     joints = tuple(p["joints"])
     if comps:

@@ -126,4 +126,7 @@ def test_preprocessing_figure_marks_the_chosen_cutoff():
     chosen = scores.lines[-1]
     assert list(chosen.get_xdata()) == [12.0] and list(chosen.get_ydata()) == [0.2]
     assert len(plot_preprocessing(t, q, tau, None, None).axes) == 1  # no candidates: the spectra alone
+    assert scores.get_ylabel() == "cross-validated RMSE [N·m]"
+    relative = plot_preprocessing(t, q, tau, 12.0, {"5 Hz, prior 1": 0.3, "12 Hz, prior 1": 0.2}, "relative error")
+    assert relative.axes[1].get_ylabel() == "relative error"  # the entropic choice's scores say what they are
     assert figure_png(fig)[:8] == b"\x89PNG\r\n\x1a\n"
