@@ -19,9 +19,12 @@ the others fitted: more, shorter folds). Each held-out fold's error is its relat
 error against the raw measured torque, ``‖τ̂ − τ‖² / ‖τ‖²`` summed over the joints, so every
 fold counts alike whatever its torque scale; a kind's score is the mean over its folds, and
 the pair's score is the root of the mean over the kinds (one kind when the other has fewer
-than two folds). :func:`sysid.estimation.select.choose` then picks the pair as for the
-Euclidean prior: within :data:`sysid.estimation.select.TIE_TOLERANCE` of the smallest score,
-the highest cut-off, then its largest weight.
+than two folds). :func:`choose_entropic` picks the pair: of the scores within
+:data:`sysid.estimation.select.TIE_TOLERANCE` of the smallest, the largest weight, then the
+highest cut-off at it. The Euclidean rule breaks ties the other way round (cut-off first); here
+the data leave directions to the prior, and of candidates they cannot tell apart the more
+regularised one is kept: on the one 2 s Kinova run of the tutorial, 8 Hz with weight 0.1 ties
+with 20 Hz and 1e-3 (0.03 % apart), and the latter puts one link's mass at 9× its nominal.
 
 Why this score (measured on the Kinova Gen3 logs of ``shared/real``, held-out error on the two
 validation runs, which no rule sees; every rule tried is in docs/methods.md): the pooled RMSE in
@@ -45,15 +48,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from sysid.errors import SolverError
+from sysid.errors import InputError, SolverError
 from sysid.estimation.bounds import Bounds
 from sysid.estimation.fit import FitOptions, qp_estimate
-from sysid.estimation.select import held_out_folds
+from sysid.estimation.select import TIE_TOLERANCE, held_out_folds
 from sysid.regressor.base import BaseParameters
 from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 
-__all__ = ["ENTROPIC_CANDIDATES", "METRICS", "entropic_gate", "entropic_scores", "fold_kinds"]
+__all__ = ["ENTROPIC_CANDIDATES", "METRICS", "choose_entropic", "entropic_gate", "entropic_scores", "fold_kinds"]
 
 #: Relative weights of the entropic prior tried by ``--prior auto`` (the Euclidean list without 0:
 #: the entropic fit needs a weight > 0, and a weight of 1e-4 already leaves the links to the data).
@@ -151,3 +154,19 @@ def entropic_scores(regressor: Regressor, parts_by_file: Sequence[Sequence[Norma
         errs = [kind[j] for kind in per_kind]
         out[float(weight)] = None if any(e is None for e in errs) else math.sqrt(sum(errs) / len(errs))  # type: ignore[arg-type]
     return out
+
+
+def choose_entropic(table: dict[tuple, float | None], tolerance: float = TIE_TOLERANCE) -> tuple:
+    """The (cut-off, weight) of ``table`` to fit with: among the scores within ``tolerance`` (relative)
+    of the smallest, the largest weight, then the highest cut-off at it (a cut-off of None ranks lowest).
+
+    Raises:
+        InputError: no candidate has a score.
+    """
+    ok = {k: v for k, v in table.items() if v is not None}
+    if not ok:
+        raise InputError("no cross-validation candidate of the entropic prior has a score")
+    limit = min(ok.values()) * (1.0 + tolerance)
+    tied = [k for k, v in ok.items() if v <= limit]
+    weight = max(w for _, w in tied)
+    return max((c for c, w in tied if w == weight), key=lambda c: -math.inf if c is None else c), weight

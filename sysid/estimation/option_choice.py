@@ -169,9 +169,12 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
 
 def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict, why: str, n_files: int,
                      n_blocks: int, progress) -> Choice:
-    """The entropic prior's (cut-off, weight) of the scores ``geometric`` (:func:`choose`), recorded; the
-    delay search scores with the Euclidean table's best weight at that cut-off."""
-    cutoff, prior = choose(geometric)
+    """The entropic prior's (cut-off, weight) of the scores ``geometric``
+    (:func:`sysid.estimation.entropic_choice.choose_entropic`), recorded; the delay search scores with
+    the Euclidean table's best weight at that cut-off."""
+    from sysid.estimation.entropic_choice import choose_entropic
+
+    cutoff, prior = choose_entropic(geometric)
     ok = {k: v for k, v in geometric.items() if v is not None}
     best, smallest = ok[(cutoff, prior)], min(ok.values())
     kinds = (f"{n_files} held-out files and " if n_files >= 2 else "") + f"{n_blocks} held-out time blocks"
@@ -185,7 +188,7 @@ def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict,
                  "euclidean_scores_rmse_Nm": labels(table), "cutoff_hz": cutoff,
                  "prior": prior, "tie_tolerance": TIE_TOLERANCE, **how,
                  "reason": f"relative RMS error {best:.4g} over {kinds} (the mean of each kind's mean relative "
-                           f"squared error) with the entropic prior: the highest cut-off, then the largest prior, "
+                           f"squared error) with the entropic prior: the largest prior, then the highest cut-off, "
                            f"within {100 * TIE_TOLERANCE:g} % of the smallest ({smallest:.4g})"}
     _say(f"entropic prior ({why}); cut-off and weight chosen by cross-validation over {kinds}:\n"
          + selection_table(geometric, (cutoff, prior), score="CV rel. error"), progress)

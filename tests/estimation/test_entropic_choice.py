@@ -85,3 +85,15 @@ def test_the_score_is_the_root_of_the_mean_over_kinds_of_the_mean_relative_error
         means.append(np.mean(errs))
     # the same fits in the same order: equal to rounding
     assert scores[WEIGHTS[1]] == pytest.approx(math.sqrt(np.mean(means)), rel=1e-12)
+
+
+def test_of_tied_pairs_the_largest_weight_is_kept_then_the_highest_cutoff():
+    from sysid.estimation.entropic_choice import choose_entropic
+
+    # 20 Hz / 1e-3 ties with 8 Hz / 0.1 (within 0.2 %): the larger weight wins; 12 Hz / 1 is 0.3 % off
+    table = {(8.0, 0.1): 0.3979, (20.0, 1e-3): 0.3980, (12.0, 1.0): 0.3991, (30.0, 1e-4): None}
+    assert choose_entropic(table) == (8.0, 0.1)
+    assert choose_entropic({**table, (12.0, 0.1): 0.3983}) == (12.0, 0.1)  # same weight: the higher cut-off
+    assert choose_entropic({(None, 1.0): 0.2, (None, 0.1): 0.1}) == (None, 0.1)  # a given cut-off
+    with pytest.raises(InputError, match="no cross-validation candidate"):
+        choose_entropic({(8.0, 0.1): None})
