@@ -81,8 +81,8 @@ def entropic_gate(metric: str, prior: float | str, one_way: set[str] | frozenset
     if metric == "entropic":
         return True, "--prior-metric entropic"
     if one_way:
-        return True, (f"joints moving one way only in the training data ({', '.join(sorted(one_way))}): the prior "
-                      "decides what they leave open, so the geometric prior and its cross-validation are used")
+        return True, (f"{', '.join(sorted(one_way))} move one way only in the training data: the prior decides "
+                      "what they leave open")
     return False, "every joint moves both ways in the training data: the Euclidean prior"
 
 
