@@ -63,7 +63,10 @@ current|sensor``, ``mujoco``, ``cost``): with a 2 ms current lag it finds 2.073 
 lag's delay) and validates at 0.0852 N·m, the true parameters' error on the same samples (0.0878 N·m
 without a delay); without a lag it keeps none and the fit is the one ``off`` gives (0.0856 N·m, 1.02×
 the noise floor, with AR(1) noise; 1.01× with white noise); on both Kinova logs and the MuJoCo UR5 it
-keeps none (held-out 30.13 % and 20.38 %, UR5 0.02197 N·m, as ``off``). Its cost on the bench's
+keeps none with the Euclidean prior (held-out 30.13 % and 20.38 %, UR5 0.02197 N·m, as ``off``);
+with the entropic prior the one-way Kinova runs call for (:mod:`sysid.estimation.entropic_choice`:
+8 Hz on the torque-sensor logs) it keeps −10 ms there, better on both held-out files, and the
+validation runs agree (13.51 % against 14.74 % without); none on the current logs. Its cost on the bench's
 60 s, 1 kHz, 12-joint ever6 log: 2 scoring passes (±h), 0.18–0.25 s of a 2.0–3.9 s default fit in
 the same run (+6–11 %; one BLAS thread, 2 cores at load average 2.5–4); interleaved runs of the
 fit with ``auto`` and ``off``, best of 3 each, ranged from 0.54× to 1.48× in wall time (the
