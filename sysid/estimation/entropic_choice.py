@@ -27,13 +27,17 @@ regularised one is kept: on the one 2 s Kinova run of the tutorial, 8 Hz with we
 with 20 Hz and 1e-3 (0.03 % apart), and the latter puts one link's mass at 9× its nominal.
 
 Why this score (measured on the Kinova Gen3 logs of ``shared/real``, held-out error on the two
-validation runs, which no rule sees; every rule tried is in docs/methods.md): the pooled RMSE in
+validation runs: no fit's choice sees them, but the rules were compared on them, so this one was
+picked with them in view; every rule tried is in docs/methods.md): the pooled RMSE in
 N·m that the Euclidean choice uses is dominated by the folds of largest torque or error (one
 block of one torque-sensor file has up to 13 times the median block's relative error); the files
 alone or the blocks alone miss on one kind of log (17.2 % sensor / 37.7 % current, 14.7 % /
 41.7 %); both kinds together give 13.5 % (8 Hz, weight 1) and 27.9 % (12 Hz, weight 0.1) against
 grid bests of 12.4 % and 27.4 %. On the current logs the best pairs score within 0.3 % of each
-other: the choice there is close.
+other: the choice there is close. On the seven one-joint runs that took no part in the comparison
+(``python -m tests.kinova_trapez``) the rule is better too: 14.4 / 9.4 / 35.3 % against the
+Euclidean 24.9 / 20.8 / 55.8 % on the three whose torque sensors carry a load, 57.9 % against
+60.8 % on the mean of the seven current runs.
 
 Cost: one Newton fit (:func:`sysid.estimation.entropic.solve_entropic`) per fold, weight and
 cut-off, about 100 times the Euclidean choice (whose weights share one eigen-decomposition
