@@ -117,6 +117,8 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     # the candidates are independent passes: one per forked worker, each returning its scores (and
     # folds under --friction auto); the same numbers as one after the other
     go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
+    if go_parallel:
+        passes.accumulated.prepare()  # inherited by the forked workers, not computed in each
     results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
         else (candidate(c) for c in cutoffs)
     table: dict[tuple, float | None] = {}

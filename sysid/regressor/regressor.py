@@ -219,6 +219,17 @@ class Regressor:
                 return plain
         return reduced
 
+    def prepare(self) -> Regressor:
+        """Compute once what every evaluation needs (the layout, its friction entries, the compiled
+        kernel when one can be had): before forking workers, so that each inherits them instead of
+        computing them again (0.04 s for 12-joint ever6). Returns self."""
+        from sysid.regressor.kernel import backend_setting, compiled_kernel
+
+        _ = self.layout, self.friction_entries, self._gather_index
+        if backend_setting() != "pinocchio":
+            compiled_kernel(self, required=backend_setting() == "compiled")
+        return self
+
     @cached_property
     def _gather_index(self) -> np.ndarray:
         """Per compact entry, its place in a row ``[inertial block (n·n_inertial), friction values]``."""
