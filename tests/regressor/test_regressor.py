@@ -98,3 +98,17 @@ def test_shape_errors(ever6):
         reg.matrix(np.zeros((4, 5)), np.zeros((4, 5)), np.zeros((4, 5)))
     with pytest.raises(InputError, match="phi must have shape"):
         reg.torque(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(3))
+
+
+def test_prepare_computes_what_a_forked_worker_would_otherwise_compute():
+    """After ``prepare()`` the layout, the friction entries and the gather index are the object's own
+    (a fork inherits them), and its entries are those of a fresh regressor."""
+    from sysid.model import load_robot
+
+    robot = load_robot("ever6", joints=[])
+    reg = Regressor(robot)
+    assert reg.prepare() is reg
+    assert {"layout", "friction_entries", "_gather_index"} <= set(vars(reg))
+    fresh = Regressor(robot)
+    q = np.zeros((3, robot.dof)) + 0.1
+    np.testing.assert_array_equal(reg.compact(q, q, q), fresh.compact(q, q, q))
