@@ -345,11 +345,16 @@ def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, set
         return
 
     def undelayed() -> tuple[list, list]:
-        passes.delay_s = 0.0
+        # in the worker; where the platform cannot fork, in this process at result(): both restore what they set
         said: list[tuple] = []
-        if passes.progress is not None:
+        delay, progress = passes.delay_s, passes.progress
+        passes.delay_s = 0.0
+        if progress is not None:
             passes.progress = lambda *call: said.append(call)
-        return fit_passes(), said
+        try:
+            return fit_passes(), said
+        finally:
+            passes.delay_s, passes.progress = delay, progress
 
     with fork_background(undelayed, workers) as background:
         yield background

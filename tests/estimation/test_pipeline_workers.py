@@ -103,3 +103,21 @@ def test_the_fit_pass_runs_beside_the_delay_choice_and_is_dropped_when_a_delay_i
         assert (extra_two["delay"]["delay_s"] != 0.0) is kept
         assert extra_one["delay"] == extra_two["delay"] and extra_one["inputs"] == extra_two["inputs"]
         assert np.array_equal(one.phi, two.phi)
+
+
+def test_without_fork_the_fit_pass_beside_the_delay_runs_here_and_leaves_the_passes_as_they_were(
+        ever6, short_log, monkeypatch):
+    """Where the platform cannot fork, the deferred pass runs in this process at result(): the same fit
+    as one process makes, with the same progress calls, once each, in the same order (the recorder it
+    puts in place for a worker taken away again)."""
+    import multiprocessing
+
+    settings = FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0)
+    said: dict[int, list[tuple]] = {1: [], 2: []}
+    one, extra_one = identify(ever6, [short_log], [], FitSettings(**{**settings.__dict__, "workers": 1}),
+                              progress=lambda *call: said[1].append(call))
+    monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
+    two, extra_two = identify(ever6, [short_log], [], FitSettings(**{**settings.__dict__, "workers": 2}),
+                              progress=lambda *call: said[2].append(call))
+    assert np.array_equal(one.phi, two.phi) and extra_one["delay"] == extra_two["delay"]
+    assert said[2] == said[1] and said[1]
