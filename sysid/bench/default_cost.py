@@ -3,9 +3,9 @@
 For each log length, in child processes as a user runs them (``python -m sysid_cli.app fit ever6
 LOG --joints all``, ``--workers auto``): the defaults (cut-off, prior and delay chosen by
 cross-validation) once, their process tree watched (its most processes at once and its largest
-summed PSS, :func:`sysid.bench.memory.tree_pss_mb`); then the same fit given ``--cutoff C --prior W
---delay D`` read from the defaults' params.json and the defaults again, alternating ``repeats``
-times, unwatched; the best time of each. The timed runs are not watched because reading a
+summed PSS, :func:`sysid.bench.memory.tree_pss_mb`); then the same fit given ``--cutoff C --prior
+W --delay D --prior-metric M`` read from the defaults' params.json and the defaults again,
+alternating ``repeats`` times, unwatched; the best time of each. The timed runs are not watched because reading a
 process's ``smaps_rollup`` walks its page tables under its memory map's lock, every 50 ms: work on
 the cores the defaults' workers use, and a wait for their ``mmap`` calls, which a one-process
 explicit fit on a 2-core machine does not meet. The two params.json must hold the same fitted
@@ -25,7 +25,7 @@ from sysid.bench.data import SyntheticLog, write_synthetic_log
 from sysid.bench.memory import run_child, run_child_sampled, sysid_command
 from sysid.errors import BenchError
 
-__all__ = ["PARAMETER_RTOL", "default_over_explicit", "given_delay"]
+__all__ = ["PARAMETER_RTOL", "default_over_explicit", "given_delay", "given_prior_metric"]
 
 #: Largest relative difference of any parameter between the two fits (the same sums and QP:
 #: rounding only; a different sample set moves parameters by 1e-4 and more).
@@ -42,6 +42,12 @@ def given_delay(fit: dict) -> str:
     """The ``--delay`` value that gives the delay the defaults chose (``off`` for none)."""
     delay = float((fit.get("delay") or {}).get("delay_s") or 0.0)
     return "off" if delay == 0.0 else f"{delay!r}"
+
+
+def given_prior_metric(fit: dict) -> str:
+    """The ``--prior-metric`` that gives the prior the defaults chose: ``entropic`` where their gate
+    opened (one-way training data, ``fit.selection.prior_metric``), else ``euclidean``."""
+    return "entropic" if (fit.get("selection") or {}).get("prior_metric") == "entropic" else "euclidean"
 
 
 def _load() -> float:
@@ -69,8 +75,8 @@ def default_over_explicit(robot, seconds: float, workdir: Path, repeats: int, ra
     n_default, phi_default, fit = _params(default_out)
     cutoff, prior = fit["preprocessing"]["cutoff_hz"], fit["selection"]["prior"]
     delay = given_delay(fit)
-    explicit = sysid_command(*base, "--cutoff", f"{cutoff!r}", "--prior", f"{prior!r}", "--delay", delay, "-o",
-                             str(explicit_out))
+    explicit = sysid_command(*base, "--cutoff", f"{cutoff!r}", "--prior", f"{prior!r}", "--delay", delay,
+                             "--prior-metric", given_prior_metric(fit), "-o", str(explicit_out))
     times: dict[str, list[float]] = {"default": [], "explicit": []}
     for _ in range(repeats):
         times["explicit"].append(run_child(explicit, timeout_s=timeout).seconds)

@@ -281,7 +281,7 @@ def _sim(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
 
 
 def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict]:
-    from sysid.bench.default_cost import given_delay
+    from sysid.bench.default_cost import given_delay, given_prior_metric
     from sysid.estimation import FitSettings
     from sysid.pipeline import run_fit
 
@@ -302,7 +302,7 @@ def _fit(robot, seconds: float, workdir: Path, repeats: int) -> tuple[dict, dict
         times.append(time.perf_counter() - start)
         fit = json.loads(params.read_text())["fit"]
         chosen = FitSettings(cutoff_hz=fit["preprocessing"]["cutoff_hz"], prior=fit["selection"]["prior"],
-                             delay=given_delay(fit), workers=workers)
+                             delay=given_delay(fit), prior_metric=given_prior_metric(fit), workers=workers)
         start = time.perf_counter()
         run_fit(robot, [path], [], chosen, workdir / "fit_explicit.json", progress=False)
         explicit_times.append(time.perf_counter() - start)
