@@ -236,8 +236,16 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         total = fitted[0][0]
         for ne, _ in fitted[1:]:
             total = total + ne
-        return identifiability(regressor, view(total), base, weight, one_way_joints(stats, robot.joints),
-                               still_joints(stats, robot.joints)).to_dict()
+        # the check's prior is the diagonal Euclidean one: an entropic fit's weight does not scale it, so
+        # such a fit is measured against the reference prior, and the record says so
+        entropic = settings.options.prior_metric == "entropic"
+        record = identifiability(regressor, view(total), base, 0.0 if entropic else weight,
+                                 one_way_joints(stats, robot.joints), still_joints(stats, robot.joints)).to_dict()
+        if entropic:
+            record["fit_prior_metric"] = "entropic"
+            record["measured_against"] = ("the Euclidean reference prior (the fit's entropic prior couples each "
+                                          "link's parameters and has no diagonal weight to measure against)")
+        return record
 
     if settings.check_only:
         inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in fitted]

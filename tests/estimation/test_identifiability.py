@@ -158,3 +158,16 @@ def test_kinova_one_joint_trapezoid_run_leaves_friction_and_inertia_undetermined
     assert all(friction[j]["still"] for j in friction if j != "joint_2")
     # one joint moving shows little of seven links' inertia: most directions are the prior's
     assert len(block["prior_decided"]) >= 25 and block["n_informed"] <= 10
+
+
+def test_an_entropic_fit_is_checked_against_the_reference_prior_and_says_so(ever6, short_log):
+    """The check's prior is the diagonal Euclidean one. A fit under the entropic prior records the check
+    against the reference prior, and names its own metric; a Euclidean fit is checked at its weight."""
+    from sysid.estimation import FitOptions, FitSettings, identify
+
+    base = dict(options=FitOptions(consistency="none"), cutoff_hz=None, prior=0.01, delay="off", check_only=True)
+    _, entropic = identify(ever6, [short_log], [], FitSettings(prior_metric="entropic", **base))
+    _, euclidean = identify(ever6, [short_log], [], FitSettings(prior_metric="euclidean", **base))
+    record, plain = entropic["identifiability"], euclidean["identifiability"]
+    assert record["fit_prior_metric"] == "entropic" and record["reference_prior"] and "measured_against" in record
+    assert "fit_prior_metric" not in plain and not plain["reference_prior"] and plain["prior_weight"] == 0.01
