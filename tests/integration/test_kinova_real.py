@@ -58,8 +58,8 @@ def test_defaults_beat_cad_and_plain_least_squares(tmp_path, kind):
 def test_friction_auto_is_safe_on_one_way_logs(tmp_path, kind):
     """``--friction auto`` on the real logs (every joint moves one way in the training runs).
 
-    Measured (docs/stages/fit.md, `python -m tests.kinova_friction`): current default 30.13 %, auto 30.45 %;
-    sensor default 21.94 %, auto 22.07 %. Before one-way joints were denied the sets with two dry
+    Measured (docs/stages/fit.md, `python -m tests.kinova_friction`, entropic defaults): current default
+    27.93 %, auto 28.36 %; sensor default and auto 14.87 %. Before one-way joints were denied the sets with two dry
     terms, auto chose asymmetric Coulomb on two sensor joints and the held-out error was 1e7.
     """
     from tests.kinova_friction import compare
