@@ -85,7 +85,6 @@ class _Scan:
             pos = stop
         return pos
 
-
     def _add_message_rows(self, data: memoryview) -> bool:
         """A chunk of message records only, their channels and lengths repeating with a period
         (what sysid writes: one message per topic per sample): each channel's messages added as one

@@ -175,23 +175,31 @@ def normal_equations_of(names: tuple[str, ...], joints: tuple[str, ...], y_fit: 
 _SINGLE_THREAD_MACS = 200_000
 
 
+def _joint_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint j's (Σ YᵀY, Σ Yᵀτ) on its support ``layout.support[j]``: its own compact columns only,
+    in single-threaded slices, mapped back to the standard parameters; and that support."""
+    lo, hi = int(layout.offsets[j]), int(layout.offsets[j + 1])
+    r = hi - lo
+    gram, rhs = np.zeros((r, r)), np.zeros(r)
+    step = max(16, _SINGLE_THREAD_MACS // max(r * r, 1))
+    for k in range(0, z.shape[0], step):
+        block = z[k:k + step, lo:hi]
+        gram += block.T @ block
+        rhs += block.T @ tau[k:k + step, j]
+    m = layout.maps[j]  # Y_j[:, support] = Z_j @ m
+    if layout.reduced:
+        gram, rhs = m.T @ gram @ m, m.T @ rhs
+    return gram, rhs, layout.support[j]
+
+
 def _compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray, p: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-joint (Σ YᵀY, Σ Yᵀτ) of a compact regressor z (M, nnz), shapes (n, p, p) and (n, p)."""
     n = len(layout.columns)
     yty, ytt = np.zeros((n, p, p)), np.zeros((n, p))
     for j in range(n):
-        lo, hi = int(layout.offsets[j]), int(layout.offsets[j + 1])
-        r = hi - lo
-        gram, rhs = np.zeros((r, r)), np.zeros(r)
-        step = max(16, _SINGLE_THREAD_MACS // max(r * r, 1))
-        for k in range(0, z.shape[0], step):  # only the row's own columns, in single-threaded slices
-            block = z[k:k + step, lo:hi]
-            gram += block.T @ block
-            rhs += block.T @ tau[k:k + step, j]
-        m = layout.maps[j]  # Y_j[:, support] = Z_j @ m
-        cols = layout.support[j]
-        yty[j][np.ix_(cols, cols)] = gram if not layout.reduced else m.T @ gram @ m
-        ytt[j, cols] = rhs if not layout.reduced else m.T @ rhs
+        gram, rhs, cols = _joint_sums(layout, z, tau, j)
+        yty[j][np.ix_(cols, cols)] = gram
+        ytt[j, cols] = rhs
     return yty, ytt
 
 
@@ -200,17 +208,9 @@ def _pooled_compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray
     product added on its own support (no (n, p, p) array to fill and sum)."""
     yty, ytt = np.zeros((1, p, p)), np.zeros((1, p))
     for j in range(len(layout.columns)):
-        lo, hi = int(layout.offsets[j]), int(layout.offsets[j + 1])
-        r = hi - lo
-        gram, rhs = np.zeros((r, r)), np.zeros(r)
-        step = max(16, _SINGLE_THREAD_MACS // max(r * r, 1))
-        for k in range(0, z.shape[0], step):
-            block = z[k:k + step, lo:hi]
-            gram += block.T @ block
-            rhs += block.T @ tau[k:k + step, j]
-        m, cols = layout.maps[j], layout.support[j]
-        yty[0][np.ix_(cols, cols)] += gram if not layout.reduced else m.T @ gram @ m
-        ytt[0, cols] += rhs if not layout.reduced else m.T @ rhs
+        gram, rhs, cols = _joint_sums(layout, z, tau, j)
+        yty[0][np.ix_(cols, cols)] += gram
+        ytt[0, cols] += rhs
     return yty, ytt
 
 
