@@ -70,13 +70,12 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
     """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`);
     ``one_way``: the identified joints moving one way only in the training data (the entropic gate)."""
     from sysid.estimation.entropic_choice import entropic_gate, entropic_scores
-    from sysid.threads import fork_map
 
     candidates, common_trim = _candidates(settings, passes, files, stores)
     auto_cutoff = bool(candidates)  # too short to compare cut-offs: the rate's fixed default (params.json says so)
     fixed_prior = 0.0 if settings.prior == "auto" else float(settings.prior)
-    # scored with the Euclidean prior (one eigen-decomposition per fold for every weight); the entropic
-    # prior's weight is chosen after, at the chosen cut-off (sysid.estimation.evidence)
+    # scored with the Euclidean prior (one eigen-decomposition per fold for every weight); where the
+    # entropic gate opens, its (cut-off, weight) pairs are scored in the same passes as well
     cv_options = replace(settings.options, prior=fixed_prior, weighting="none", prior_metric="euclidean")
     priors = PRIOR_CANDIDATES if settings.prior == "auto" else (fixed_prior,)
     cutoffs = candidates or (None,)
@@ -114,23 +113,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                                      settings.options, base) if entropic else {})
         return scores, folds if keep_parts else [], len(folds), geometric, sum(len(ps) for ps in parts_by_file)
 
-    # the candidates are independent passes: one per forked worker, each returning its scores (and
-    # folds under --friction auto); the same numbers as one after the other
-    go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
-    if go_parallel:
-        passes.accumulated.prepare()  # inherited by the forked workers, not computed in each
-    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
-        else (candidate(c) for c in cutoffs)
-    table: dict[tuple, float | None] = {}
-    geometric: dict[tuple, float | None] = {}
-    kept: dict = {}
-    n_folds = 0
-    n_blocks = 0
-    for c, (scores, folds, n_folds, geo, n_blocks) in zip(cutoffs, results):
-        table.update({(c, w): v for w, v in scores.items()})
-        geometric.update({(c, w): v for w, v in geo.items()})
-        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
-            kept.update(cutoff=c, folds=folds)
+    table, geometric, kept, n_folds, n_blocks = _scored(candidate, cutoffs, workers, passes)
     scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
                  for s, t, p in zip(stores, trims, plans))
     how = {"common_trim_s": common_trim, "scored_samples": int(scored),
@@ -164,6 +147,34 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
          + selection_table(table, (cutoff, prior)), passes.progress)
     return Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"],
                   "entropic" if entropic else "euclidean", prior)
+
+
+def _scored(candidate, cutoffs: tuple, workers: int, passes: Passes) -> tuple[dict, dict, dict, int, int]:
+    """Every cut-off's ``candidate`` results gathered: the Euclidean (cut-off, prior) scores, the
+    entropic ones, the best cut-off's folds (``kept``: cut-off and folds), the folds and time blocks
+    counted.
+
+    The candidates are independent passes: with ``workers`` > 1, spread over forked workers (the
+    regressor prepared first, so that they inherit it), each returning its scores (and folds under
+    ``--friction auto``); the same numbers as one after the other.
+    """
+    from sysid.threads import fork_map
+
+    go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
+    if go_parallel:
+        passes.accumulated.prepare()
+    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
+        else (candidate(c) for c in cutoffs)
+    table: dict[tuple, float | None] = {}
+    geometric: dict[tuple, float | None] = {}
+    kept: dict = {}
+    n_folds = n_blocks = 0
+    for c, (scores, folds, n_folds, geo, n_blocks) in zip(cutoffs, results):
+        table.update({(c, w): v for w, v in scores.items()})
+        geometric.update({(c, w): v for w, v in geo.items()})
+        if not kept or _best_of(table, c) < _best_of(table, kept["cutoff"]):
+            kept.update(cutoff=c, folds=folds)
+    return table, geometric, kept, n_folds, n_blocks
 
 
 def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict, why: str, n_files: int,
