@@ -270,7 +270,7 @@ def keep_delay(without: list[tuple[float, int]], with_delay: list[tuple[float, i
 
 def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings, passes: Passes,
                  cutoff: float | None, prior: float, selection: dict,
-                 score_without: float | None = None) -> DelayChoice:
+                 score_without: float | None = None, workers: int = 1) -> DelayChoice:
     """``--delay auto``: the delay of the best cross-validated score, kept by :func:`keep_delay` (see the module).
 
     Args:
@@ -282,9 +282,10 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
         score_without: no delay's pooled score when the cut-off and prior choice made it (the same
             samples, folds and fits), else None. Given, the first bracket scores ±h only, and no
             delay's folds are scored only if a delay is to be tested against them.
-
-    The passes run one after the other in this process: each is a tenth of a second or so on the
-    60 s, 1 kHz bench log, less than forking a worker and sending its sums back costs.
+        workers: processes for the first bracket's passes (±h at once: this process and one forked
+            worker, whose folds' residuals come back); the later passes run one at a time here.
+            1 where another process uses the other core (the fit's pass beside the delay's
+            choice, :mod:`sysid.estimation.pipeline`).
     """
     from sysid.threads import blas_threads
 
@@ -295,7 +296,12 @@ def choose_delay(regressor: Regressor, view, bounds, base, files: list[Path], st
     def scores(delays: list[float]) -> list[float | None]:
         nonlocal n_folds
         with blas_threads(1):  # ~100-parameter QPs: one BLAS thread is faster, and never spins against the others
-            got = [score(d) for d in delays]
+            if workers > 1 and len(delays) > 1 and passes.executor is None:
+                from sysid.threads import fork_map
+
+                got = fork_map(score, delays, workers, in_child=passes.quiet.set)
+            else:
+                got = [score(d) for d in delays]
         n_folds = max([n_folds] + [k for k, _ in got])
         per_fold.update((d, f) for d, (_, f) in zip(delays, got) if f is not None)
         return [None if f is None else pooled_rmse(f) for _, f in got]

@@ -218,7 +218,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     with _without_delay_meanwhile(fit_passes, passes, settings, workers, one_block) as undelayed:
         # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
         _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
-                      regressor is accumulated, progress)
+                      regressor is accumulated, progress, 1 if undelayed is not None else workers)
         if not one_block:
             scoring_heap.close()
         if undelayed is not None and passes.delay_s == 0.0:
@@ -315,10 +315,12 @@ def _choose_friction(robot: RobotSpec, regressor: Regressor, accumulated: Regres
 
 
 def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Path], stores: list,
-                  settings: FitSettings, passes: Passes, choice: Choice, same_columns: bool, progress) -> None:
+                  settings: FitSettings, passes: Passes, choice: Choice, same_columns: bool, progress,
+                  workers: int = 1) -> None:
     """The torque channel's delay (:mod:`sysid.estimation.delay_choice`): searched under ``--delay auto``
-    at the chosen cut-off and prior, else the one given; set on ``passes`` (the fit's and the
-    validation files' passes) and recorded in ``choice.selection["delay"]``."""
+    at the chosen cut-off and prior (its first bracket over ``workers`` processes), else the one
+    given; set on ``passes`` (the fit's and the validation files' passes) and recorded in
+    ``choice.selection["delay"]``."""
     from sysid.estimation.delay_choice import choose_delay, given_delay
 
     # no delay's pooled score is the chosen pair's, when its folds were scored with these columns
@@ -327,7 +329,7 @@ def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Pa
     weight = choice.prior if choice.delay_prior is None else choice.delay_prior
     without = choice.table.get((choice.cutoff, weight)) if same_columns else None
     delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice.cutoff,
-                          weight, choice.selection, without) if settings.delay == "auto"
+                          weight, choice.selection, without, workers) if settings.delay == "auto"
              else given_delay(settings.delay))
     passes.delay_s = delay.delay_s
     choice.selection["delay"] = delay.record

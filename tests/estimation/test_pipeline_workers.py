@@ -46,8 +46,8 @@ def test_a_long_validation_file_beside_the_fit_may_start_its_own_workers(ever6, 
 
 
 def test_workers_never_outnumber_the_usable_cores(ever6, tmp_path, monkeypatch):
-    """``--workers 64`` on a machine with 2 usable cores: the candidates' forked workers and the
-    fit pass's process pool are both capped at 2 (a long log's pass starts a pool)."""
+    """``--workers 64`` on a machine with 2 usable cores: the candidates' forked workers, the delay
+    bracket's and the fit pass's process pool are all capped at 2 (a long log's pass starts a pool)."""
     import concurrent.futures
 
     import sysid.estimation.passes as passes
@@ -71,7 +71,8 @@ def test_workers_never_outnumber_the_usable_cores(ever6, tmp_path, monkeypatch):
     train = tmp_path / "train.mcap"
     write_dataset(synthetic_dataset(ever6, Regressor(ever6).nominal(), seconds=9.0, seed=4), train)
     identify(ever6, [train], [], FitSettings(options=FitOptions(consistency="none"), chunk=300, workers=64))
-    assert asked["fork_map"] == [2] and asked["pool"] == [2]
+    # the cut-off candidates' workers, then the delay bracket's (the fit pass's pool runs after it)
+    assert asked["fork_map"] == [2, 2] and asked["pool"] == [2]
 
 
 def test_the_fit_pass_runs_beside_the_delay_choice_and_is_dropped_when_a_delay_is_kept(ever6, tmp_path,
@@ -121,3 +122,25 @@ def test_without_fork_the_fit_pass_beside_the_delay_runs_here_and_leaves_the_pas
                               progress=lambda *call: said[2].append(call))
     assert np.array_equal(one.phi, two.phi) and extra_one["delay"] == extra_two["delay"]
     assert said[2] == said[1] and said[1]
+
+
+def test_the_delay_bracket_in_two_processes_gives_the_serial_choice(ever6, tmp_path, monkeypatch):
+    """A log longer than a block (shrunk to 1000 samples): no fit pass beside the delay, so the first
+    bracket's ±h passes run in two processes. The same delay record and fit as one process gives."""
+    import sysid.estimation.passes as passes
+    import sysid.threads as threads
+    from tests.estimation.test_delay_choice import DELAY, _log
+
+    monkeypatch.setattr(passes, "BLOCK_SAMPLES", 1000)
+    mapped: list[int] = []
+    real = threads.fork_map
+    monkeypatch.setattr(threads, "fork_map", lambda fn, items, workers, in_child=None: (
+        mapped.append(len(list(items))), real(fn, items, workers, in_child))[1])
+    path = _log(ever6, tmp_path, DELAY)
+    settings = FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0)
+    one, extra_one = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 1}))
+    assert not mapped
+    two, extra_two = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 2}))
+    assert mapped == [3]  # the bracket's delays at once: 0 and ±h (the cut-off was given: no choice scored 0)
+    assert extra_one["delay"] == extra_two["delay"] and extra_two["delay"]["delay_s"] != 0.0
+    assert np.array_equal(one.phi, two.phi)
