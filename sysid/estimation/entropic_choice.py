@@ -57,7 +57,7 @@ from sysid.estimation.bounds import Bounds
 from sysid.estimation.fit import FitOptions, qp_estimate
 from sysid.estimation.select import TIE_TOLERANCE, held_out_folds
 from sysid.regressor.base import BaseParameters
-from sysid.regressor.normal_equations import NormalEquations
+from sysid.regressor.normal_equations import NormalEquations, summed
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["ENTROPIC_CANDIDATES", "METRICS", "choose_entropic", "entropic_gate", "entropic_scores", "fold_kinds"]
@@ -95,13 +95,7 @@ def fold_kinds(parts_by_file: Sequence[Sequence[NormalEquations]]) -> dict[str, 
     there are at least two files) and ``blocks`` (every part of every file, when at least two)."""
     kinds: dict[str, list[NormalEquations]] = {}
     if len(parts_by_file) >= 2:
-        sums = []
-        for parts in parts_by_file:
-            total = parts[0]
-            for part in parts[1:]:
-                total = total + part
-            sums.append(total)
-        kinds["files"] = sums
+        kinds["files"] = [summed(parts) for parts in parts_by_file]
     blocks = [p for parts in parts_by_file for p in parts]
     if len(blocks) >= 2:
         kinds["blocks"] = blocks

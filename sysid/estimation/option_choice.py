@@ -24,7 +24,7 @@ from sysid.estimation.cv_subset import file_budgets, plan_segments, segment_part
 from sysid.estimation.friction_select import is_auto
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
-from sysid.regressor.normal_equations import POOLED
+from sysid.regressor.normal_equations import POOLED, summed
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["Choice", "choose_options", "cv_folds", "scoring_plans", "selection_table"]
@@ -243,13 +243,7 @@ def cv_folds(parts_by_file: list[list]) -> list:
     """Whole files are the folds when there are several (different trajectories: the honest test of
     what the fit must do, predict motion it was not fitted on), else the one file's time blocks."""
     if len(parts_by_file) >= 2:
-        out = []
-        for ps in parts_by_file:
-            total = ps[0]
-            for p in ps[1:]:
-                total = total + p
-            out.append(total)
-        return out
+        return [summed(ps) for ps in parts_by_file]
     return list(parts_by_file[0])
 
 

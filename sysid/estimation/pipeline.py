@@ -26,7 +26,7 @@ from sysid.heap import reuse_freed_arrays
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, FrictionModel
-from sysid.regressor.normal_equations import NormalEquations
+from sysid.regressor.normal_equations import NormalEquations, summed
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
@@ -233,9 +233,7 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     # --- identifiability check (sysid.estimation.identifiability): before the solve ---
     def check(weight: float) -> dict:
-        total = fitted[0][0]
-        for ne, _ in fitted[1:]:
-            total = total + ne
+        total = summed([ne for ne, _ in fitted])
         # the check's prior is the diagonal Euclidean one: an entropic fit's weight does not scale it, so
         # such a fit is measured against the reference prior, and the record says so
         entropic = settings.options.prior_metric == "entropic"

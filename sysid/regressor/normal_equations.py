@@ -15,6 +15,7 @@ or on a distributed engine and be added with ``+``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +23,7 @@ import numpy as np
 from sysid.errors import InputError
 from sysid.regressor.regressor import RegressorLayout
 
-__all__ = ["POOLED", "NormalEquations", "compact_normal_equations", "normal_equations_of"]
+__all__ = ["POOLED", "NormalEquations", "compact_normal_equations", "normal_equations_of", "summed"]
 
 #: The joint name of :meth:`NormalEquations.pooled` sums.
 POOLED = "(all joints)"
@@ -139,6 +140,20 @@ class NormalEquations:
         """Standard deviation of each joint's raw torque (minus known torque) [N·m], shape (n,)."""
         mean = self.sum_raw / self.n_samples
         return np.sqrt(np.maximum(self.ttt_raw / self.n_samples - mean**2, 0.0))
+
+
+def summed(parts: Sequence[NormalEquations]) -> NormalEquations:
+    """The sum of one or more normal equations of the same columns and joints, in order.
+
+    Raises:
+        InputError: no parts.
+    """
+    if not parts:
+        raise InputError("summed: expected at least one set of normal equations, got none")
+    total = parts[0]
+    for part in parts[1:]:
+        total = total + part
+    return total
 
 
 def _gram(y: np.ndarray) -> np.ndarray:

@@ -92,3 +92,22 @@ def test_pooled_compact_sums_are_the_per_joint_sums_pooled(ever6, shared_raw):
         a, b = getattr(got, key), getattr(want, key)
         assert a.shape == b.shape
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * float(np.max(np.abs(b))), err_msg=key)
+
+
+def test_summed_adds_parts_in_order_and_refuses_none(ever6):
+    """``summed`` is the parts added one after the other (the same numbers as ``a + b + c``)."""
+    from sysid.errors import InputError
+    from sysid.regressor.normal_equations import compact_normal_equations, summed
+
+    reg = Regressor(ever6)
+    parts = []
+    for seed in range(3):
+        q, dq, ddq = random_states(reg, 20, seed=seed)
+        z = reg.compact(q, dq, ddq)
+        tau = np.random.default_rng(seed).standard_normal((20, ever6.dof))
+        parts.append(compact_normal_equations(tuple(reg.names), tuple(ever6.joints), reg.layout, z, tau, z, tau))
+    total, by_hand = summed(parts), parts[0] + parts[1] + parts[2]
+    assert total.n_samples == 60 and np.array_equal(total.yty, by_hand.yty) and np.array_equal(total.ytt, by_hand.ytt)
+    assert summed(parts[:1]) is parts[0]
+    with pytest.raises(InputError, match="at least one"):
+        summed([])
