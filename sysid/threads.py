@@ -24,8 +24,8 @@ import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
 
-__all__ = ["BLAS_ENV", "Background", "blas_threads", "cap_workers", "die_with_parent", "fork_background", "fork_map",
-           "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
+__all__ = ["BLAS_ENV", "Background", "Spare", "blas_threads", "cap_workers", "die_with_parent", "fork_background",
+           "fork_map", "one_blas_thread_by_default", "resolve_workers", "usable_cores"]
 
 #: The variables that size the BLAS/OpenMP pools numpy and scipy start when they load.
 BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -190,7 +190,7 @@ def _take_items(fn: Callable, items: list, counter) -> list[tuple[int, bool, obj
 
 
 def _child_loop(fn: Callable, items: list, counter, conn, in_child: Callable[[], None] | None,
-                parent_pid: int, others: list) -> None:
+                parent_pid: int, others: list, later: Callable | None = None) -> None:
     try:
         _as_worker(parent_pid, others)
         if in_child is not None:
@@ -198,11 +198,22 @@ def _child_loop(fn: Callable, items: list, counter, conn, in_child: Callable[[],
         conn.send(_take_items(fn, items, counter))
     except BaseException as exc:  # the initialiser, or a result that does not pickle
         conn.send([(-1, False, exc)])
+        later = None
+    try:
+        if later is not None:  # kept as a Spare: one more call, when the parent sends its argument
+            arg = conn.recv()
+            try:
+                conn.send((True, later(arg)))
+            except BaseException as exc:  # raised by result() in the parent
+                conn.send((False, exc))
+    except (EOFError, OSError):  # closed unused: nothing to do
+        pass
     finally:
         conn.close()
 
 
-def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[], None] | None = None) -> list:
+def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[], None] | None = None,
+             spare: Spare | None = None) -> list:
     """``[fn(x) for x in items]`` over ``workers`` processes, this one among them, where the platform forks.
 
     ``workers - 1`` children are forked; they and this process take the items one at a time
@@ -213,7 +224,8 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     interpreter re-imports sysid (0.7 s). One item, one worker or no ``fork`` (Windows,
     macOS's default) runs in this process, in order. The order of the results is the items',
     whoever computed each; an exception in any is raised here. ``in_child`` runs first in each
-    child (e.g. to silence progress lines this process prints).
+    child (e.g. to silence progress lines this process prints). With ``spare``, the first child is
+    not ended after its items but handed to it (:class:`Spare`) for one later call.
     """
     import multiprocessing as mp
 
@@ -232,11 +244,13 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
     # share: every page written on either side is copied (copy-on-write)
     gc.freeze()
     try:
-        for _ in range(min(workers, len(items)) - 1):
-            receive, send = ctx.Pipe(duplex=False)
-            others = [r for _, r in children]
-            child = ctx.Process(target=_child_loop, args=(fn, items, counter, send, in_child, parent_pid, others),
-                                daemon=True)
+        for k in range(min(workers, len(items)) - 1):
+            kept = spare is not None and k == 0
+            receive, send = ctx.Pipe(duplex=kept)
+            others = [r for _, r in children] + [receive]  # its own copy of this end too: a kept child reads
+            child = ctx.Process(target=_child_loop, daemon=True,
+                                args=(fn, items, counter, send, in_child, parent_pid, others,
+                                      spare.call if kept else None))  # type: ignore[union-attr]
             child.start()
             send.close()
             children.append((child, receive))
@@ -250,6 +264,8 @@ def fork_map(fn: Callable, items: Iterable, workers: int, in_child: Callable[[],
                                    "results") from None
         finished = True
     finally:  # normally every child has sent and is ending; after an error or a signal here, none is
+        if finished and spare is not None and children and all(ok for _, ok, _ in done):
+            spare._keep(*children.pop(0))
         for child, receive in children:  # left behind, and none is waited for
             receive.close()
             _end(child, 5.0 if finished else 0.0)
@@ -329,3 +345,53 @@ def fork_background(fn: Callable[[], object], workers: int, in_child: Callable[[
     process.start()
     send.close()
     return Background(fn, process, receive)
+
+
+class Spare:
+    """A :func:`fork_map` worker kept, its items done, for one more call ``fn(arg)`` whose argument
+    the map's results decide (e.g. the fit's pass at the options the candidates chose).
+
+    A worker's first pass over new memory faults every page in (a 12 s, 1 kHz, 12-joint fit's pass:
+    116 ms in a new fork against 80 ms in a worker that has made passes); the kept one has made
+    them. ``fn`` is given before the map forks (the child inherits it). Where no child was forked
+    (one worker, one item, no ``fork``) or a map's item failed, :meth:`start` defers the call to
+    ``result()``, in this process. A context manager: the worker is ended on leaving, if unused.
+    """
+
+    def __init__(self, fn: Callable[[object], object]) -> None:
+        self.call = fn
+        self._process, self._conn = None, None
+
+    @property
+    def forked(self) -> bool:
+        """Whether a worker is kept for the call."""
+        return self._process is not None
+
+    def _keep(self, process, conn) -> None:
+        self.close()
+        self._process, self._conn = process, conn
+
+    def start(self, arg: object) -> Background:
+        """``fn(arg)`` in the kept worker (its result from the returned :class:`Background`), else deferred."""
+        if self._process is None:
+            return Background(lambda: self.call(arg))
+        process, conn = self._process, self._conn
+        self._process, self._conn = None, None
+        try:
+            conn.send(arg)
+        except OSError:  # the worker is gone: its death is said by result()
+            pass
+        return Background(lambda: self.call(arg), process, conn)
+
+    def close(self) -> None:
+        """End the kept worker, unused (it leaves on its pipe's end)."""
+        if self._process is not None:
+            self._conn.close()
+            _end(self._process, 5.0)
+            self._process, self._conn = None, None
+
+    def __enter__(self) -> Spare:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -186,6 +186,62 @@ def test_fork_map_raises_a_childs_error_here() -> None:
         fork_map(bad, range(4), 2)
 
 
+def test_a_spare_keeps_the_maps_worker_for_one_call_whose_argument_the_results_decide() -> None:
+    """The call runs in the child that took items (its pid among theirs), with what the map's results
+    decided; its error is raised here; unused, the worker is ended on leaving; with one worker, or
+    when an item failed, the call runs here at result()."""
+    import multiprocessing as mp
+    import os
+    import time
+
+    from sysid.errors import InputError
+    from sysid.threads import Spare, fork_map
+
+    here = os.getpid()
+
+    def slow(x: int) -> tuple[int, int]:
+        time.sleep(0.05)  # long enough that both processes take items
+        return os.getpid(), x * x
+
+    def later(arg):
+        if arg == "fail":
+            raise InputError("the later call failed")
+        return os.getpid(), arg
+
+    with Spare(later) as spare:
+        out = fork_map(slow, range(6), 2, spare=spare)
+        best = max(x for _, x in out)
+        forks = "fork" in mp.get_all_start_methods()
+        assert spare.forked == forks
+        with spare.start(best) as call:
+            pid, got = call.result()
+        assert got == 25 and not spare.forked
+        if forks:  # the child that took items made the call
+            assert pid != here and pid in {p for p, _ in out}
+    with Spare(later) as spare:
+        fork_map(slow, range(4), 2, spare=spare)
+        process = spare._process
+        with pytest.raises(InputError, match="later call failed"), spare.start("fail") as call:
+            call.result()
+    with Spare(later) as spare:  # never started: ended on leaving
+        fork_map(slow, range(4), 2, spare=spare)
+        process = spare._process
+    assert process is None or not process.is_alive()
+    with Spare(later) as spare:  # one worker: nothing forked, the call deferred to this process
+        fork_map(slow, range(3), 1, spare=spare)
+        assert not spare.forked and spare.start(3).result() == (here, 3)
+
+    def bad(x: int) -> int:
+        if x == 2:
+            raise InputError("item 2 is bad")
+        return x
+
+    with Spare(later) as spare:
+        with pytest.raises(InputError, match="item 2"):
+            fork_map(bad, range(4), 2, spare=spare)
+        assert not spare.forked  # a failed map keeps no worker
+
+
 def test_fork_background_runs_a_closure_beside_the_caller_and_raises_its_error() -> None:
     import os
 

@@ -66,9 +66,10 @@ def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tu
 
 
 def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], stores: list, settings,
-                   passes: Passes, workers: int, one_way: frozenset[str] = frozenset()) -> Choice:
+                   passes: Passes, workers: int, one_way: frozenset[str] = frozenset(), spare=None) -> Choice:
     """Score every (cut-off, prior) candidate on the scoring subset (:mod:`sysid.estimation.cv_subset`);
-    ``one_way``: the identified joints moving one way only in the training data (the entropic gate)."""
+    ``one_way``: the identified joints moving one way only in the training data (the entropic gate);
+    ``spare``: a :class:`sysid.threads.Spare` the candidates' worker is kept for (when one is forked)."""
     from sysid.estimation.entropic_choice import entropic_gate, entropic_scores
 
     candidates, common_trim = _candidates(settings, passes, files, stores)
@@ -113,7 +114,7 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                                      settings.options, base) if entropic else {})
         return scores, folds if keep_parts else [], len(folds), geometric, sum(len(ps) for ps in parts_by_file)
 
-    table, geometric, kept, n_folds, n_blocks = _scored(candidate, cutoffs, workers, passes)
+    table, geometric, kept, n_folds, n_blocks = _scored(candidate, cutoffs, workers, passes, spare)
     scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
                  for s, t, p in zip(stores, trims, plans))
     how = {"common_trim_s": common_trim, "scored_samples": int(scored),
@@ -149,21 +150,21 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                   "entropic" if entropic else "euclidean", prior)
 
 
-def _scored(candidate, cutoffs: tuple, workers: int, passes: Passes) -> tuple[dict, dict, dict, int, int]:
+def _scored(candidate, cutoffs: tuple, workers: int, passes: Passes, spare=None) -> tuple[dict, dict, dict, int, int]:
     """Every cut-off's ``candidate`` results gathered: the Euclidean (cut-off, prior) scores, the
     entropic ones, the best cut-off's folds (``kept``: cut-off and folds), the folds and time blocks
     counted.
 
     The candidates are independent passes: with ``workers`` > 1, spread over forked workers (the
     regressor prepared first, so that they inherit it), each returning its scores (and folds under
-    ``--friction auto``); the same numbers as one after the other.
+    ``--friction auto``); the same numbers as one after the other. A worker is kept for ``spare``.
     """
     from sysid.threads import fork_map
 
     go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
     if go_parallel:
         passes.accumulated.prepare()
-    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set) if go_parallel \
+    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set, spare=spare) if go_parallel \
         else (candidate(c) for c in cutoffs)
     table: dict[tuple, float | None] = {}
     geometric: dict[tuple, float | None] = {}

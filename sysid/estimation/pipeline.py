@@ -193,9 +193,22 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     scoring_heap = stack.enter_context(contextlib.ExitStack())
     if stores[0] is not None:
         scoring_heap.enter_context(reuse_freed_arrays())
+    # the fit: one pass over each whole file with the chosen options, the pass a fit given those
+    # options makes (same preprocessing, trim and windows: the same samples and sums); without a
+    # delay, it runs in a worker while the delay is chosen, and is used if none is kept
+    def fit_passes(cutoff: float | None) -> list:
+        return [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
+                for path, store, stat in zip(train_files, stores, stats)]
+
+    undelayed = _undelayed(fit_passes, passes)
+    spare = None  # the candidates' worker, kept for that pass (sysid.threads.Spare: its heap is warm)
+    if _beside_the_delay(settings, workers, passes, one_block):
+        from sysid.threads import Spare
+
+        spare = stack.enter_context(Spare(undelayed))
     if chooses:
         choice = choose_options(regressor, view, bounds, base, train_files, stores, settings, passes, workers,
-                                frozenset(one_way_joints(stats, robot.joints)))
+                                frozenset(one_way_joints(stats, robot.joints)), spare)
         if choice.metric == "entropic":  # the fit, its fallbacks and the check use the chosen metric
             settings = replace(settings, prior_metric="entropic")
     else:
@@ -208,27 +221,20 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         regressor = _choose_friction(robot, regressor, accumulated, choice, stats, settings, progress)
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-    # the fit: one pass over each whole file with the chosen options, the pass a fit given those
-    # options makes (same preprocessing, trim and windows: the same samples and sums); without a
-    # delay, it runs in a forked worker while the delay is chosen, and is used if none is kept
-    def fit_passes() -> list:
-        return [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
-                for path, store, stat in zip(train_files, stores, stats)]
-
-    with _without_delay_meanwhile(fit_passes, passes, settings, workers, one_block) as undelayed:
+    with _without_delay_meanwhile(undelayed, cutoff, spare, workers) as beside:
         # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
         _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
-                      regressor is accumulated, progress, 1 if undelayed is not None else workers)
+                      regressor is accumulated, progress, 1 if beside is not None else workers)
         if not one_block:
             scoring_heap.close()
-        if undelayed is not None and passes.delay_s == 0.0:
-            fitted, said = undelayed.result()
+        if beside is not None and passes.delay_s == 0.0:
+            fitted, said = beside.result()
             for call in said:  # the worker's progress, said here in its order (stage lines count the passes)
                 passes.progress(*call)  # type: ignore[misc]
         else:
-            if undelayed is not None:
-                undelayed.close()  # a delay was kept: its passes, not these
-            fitted = fit_passes()
+            if beside is not None:
+                beside.close()  # a delay was kept: its passes, not these
+            fitted = fit_passes(cutoff)
     diagnostics = diagnose(stats, robot, regressor.friction)
 
     # --- identifiability check (sysid.estimation.identifiability): before the solve ---
@@ -336,35 +342,51 @@ def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Pa
              progress)
 
 
-@contextlib.contextmanager
-def _without_delay_meanwhile(fit_passes: Callable[[], list], passes: Passes, settings: FitSettings, workers: int,
-                             one_block: bool):
-    """Under ``--delay auto``, with a core to spare and every file decoded already into one block
-    (``one_block``: its pass is one process): ``fit_passes`` at no delay in a forked worker
-    (:func:`sysid.threads.fork_background`) while the delay is chosen; else None. The choice keeps no
-    delay on most logs, and the fit's pass then takes no wall time beyond the delay's passes. Its
-    result is (the passes' sums, the progress calls they made, for the parent to make: the
-    worker's own would go to its copy of the progress state). It is ended, unused, when a delay is
-    kept. A longer file's pass spreads over the cores itself, so it waits for the delay."""
-    from sysid.threads import fork_background
+def _beside_the_delay(settings: FitSettings, workers: int, passes: Passes, one_block: bool) -> bool:
+    """Whether the fit's pass runs beside the delay's choice: under ``--delay auto``, with a core to
+    spare and every file decoded already into one block (``one_block``: its pass is one process). The
+    choice keeps no delay on most logs, and the fit's pass then takes no wall time beyond the
+    delay's passes. A longer file's pass spreads over the cores itself, so it waits for the delay."""
+    return settings.delay == "auto" and workers >= 2 and passes.executor is None and one_block
 
-    if settings.delay != "auto" or workers < 2 or passes.executor is not None or not one_block:
-        yield None
-        return
 
-    def undelayed() -> tuple[list, list]:
-        # in the worker; where the platform cannot fork, in this process at result(): both restore what they set
+def _undelayed(fit_passes: Callable[[float | None], list], passes: Passes) -> Callable[[float | None], tuple]:
+    """``fit_passes`` at no delay, for a worker (or, where the platform cannot fork, this process at
+    ``result()``): its result is (the passes' sums, the progress calls they made, for the parent to
+    make: the worker's own would go to its copy of the progress state). What it sets on ``passes``
+    (the delay, the progress, a candidate worker's silence) it restores."""
+
+    def undelayed(cutoff: float | None) -> tuple[list, list]:
         said: list[tuple] = []
-        delay, progress = passes.delay_s, passes.progress
+        delay, progress, quiet = passes.delay_s, passes.progress, passes.quiet.is_set()
         passes.delay_s = 0.0
+        passes.quiet.clear()
         if progress is not None:
             passes.progress = lambda *call: said.append(call)
         try:
-            return fit_passes(), said
+            return fit_passes(cutoff), said
         finally:
             passes.delay_s, passes.progress = delay, progress
+            if quiet:
+                passes.quiet.set()
 
-    with fork_background(undelayed, workers) as background:
+    return undelayed
+
+
+@contextlib.contextmanager
+def _without_delay_meanwhile(undelayed: Callable[[float | None], tuple], cutoff: float | None, spare,
+                             workers: int):
+    """``undelayed(cutoff)`` beside the delay's choice (:func:`_beside_the_delay`: where ``spare`` is
+    given), yielded as a :class:`sysid.threads.Background`: in the candidates' kept worker
+    (:class:`sysid.threads.Spare`), else in a new fork (:func:`sysid.threads.fork_background`);
+    None where it does not run beside. It is ended, unused, when a delay is kept."""
+    from sysid.threads import fork_background
+
+    if spare is None:
+        yield None
+        return
+    background = spare.start(cutoff) if spare.forked else fork_background(lambda: undelayed(cutoff), workers)
+    with background:
         yield background
 
 

@@ -58,9 +58,9 @@ def test_workers_never_outnumber_the_usable_cores(ever6, tmp_path, monkeypatch):
     asked: dict[str, list[int]] = {"fork_map": [], "pool": []}
     real_fork_map, real_pool = threads.fork_map, concurrent.futures.ProcessPoolExecutor
 
-    def fork_map(fn, items, workers, in_child=None):
+    def fork_map(fn, items, workers, in_child=None, spare=None):
         asked["fork_map"].append(workers)
-        return real_fork_map(fn, items, workers, in_child)
+        return real_fork_map(fn, items, workers, in_child, spare)
 
     def pool(max_workers=None, **kwargs):
         asked["pool"].append(max_workers)
@@ -106,6 +106,44 @@ def test_the_fit_pass_runs_beside_the_delay_choice_and_is_dropped_when_a_delay_i
         assert np.array_equal(one.phi, two.phi)
 
 
+def test_with_candidates_the_fit_pass_beside_the_delay_runs_in_their_kept_worker(ever6, tmp_path, monkeypatch):
+    """Cut-off chosen (its candidates in two processes) and ``--delay auto``: the fit's pass at no delay
+    runs in the candidates' worker, kept for it (:class:`sysid.threads.Spare`), not in a new fork; the
+    same fit as one process makes, whether no delay is kept (its sums used) or one is (ended unused)."""
+    import os
+
+    import sysid.threads as threads
+    from tests.estimation.test_delay_choice import DELAY, _log
+
+    forked: list[object] = []
+    started: list[int] = []  # the pid each kept worker's call ran in
+    real_background, real_start = threads.fork_background, threads.Spare.start
+
+    def background(fn, workers, in_child=None):
+        made = real_background(fn, workers, in_child)
+        if made._process is not None:
+            forked.append(made)
+        return made
+
+    def start(self, arg):
+        started.append(self._process.pid if self._process is not None else os.getpid())
+        return real_start(self, arg)
+
+    monkeypatch.setattr(threads, "fork_background", background)
+    monkeypatch.setattr(threads.Spare, "start", start)
+    settings = FitSettings(options=FitOptions(consistency="none"), prior=0.0)  # cut-off auto
+    for delay, kept in ((0.0, False), (DELAY, True)):
+        path = _log(ever6, tmp_path, delay)
+        started.clear()
+        one, extra_one = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 1}))
+        assert not started  # one process: no worker beside the delay
+        two, extra_two = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 2}))
+        assert len(started) == 1 and started[0] != os.getpid() and not forked  # the kept worker, no new fork
+        assert (extra_two["delay"]["delay_s"] != 0.0) is kept
+        assert extra_one["delay"] == extra_two["delay"] and extra_one["selection"] == extra_two["selection"]
+        assert extra_one["inputs"] == extra_two["inputs"] and np.array_equal(one.phi, two.phi)
+
+
 def test_without_fork_the_fit_pass_beside_the_delay_runs_here_and_leaves_the_passes_as_they_were(
         ever6, short_log, monkeypatch):
     """Where the platform cannot fork, the deferred pass runs in this process at result(): the same fit
@@ -134,8 +172,8 @@ def test_the_delay_bracket_in_two_processes_gives_the_serial_choice(ever6, tmp_p
     monkeypatch.setattr(passes, "BLOCK_SAMPLES", 1000)
     mapped: list[int] = []
     real = threads.fork_map
-    monkeypatch.setattr(threads, "fork_map", lambda fn, items, workers, in_child=None: (
-        mapped.append(len(list(items))), real(fn, items, workers, in_child))[1])
+    monkeypatch.setattr(threads, "fork_map", lambda fn, items, workers, in_child=None, spare=None: (
+        mapped.append(len(list(items))), real(fn, items, workers, in_child, spare))[1])
     path = _log(ever6, tmp_path, DELAY)
     settings = FitSettings(options=FitOptions(consistency="none"), cutoff_hz=20.0, prior=0.0)
     one, extra_one = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 1}))
