@@ -20,6 +20,13 @@ cut-off, prior and delay candidates' scoring passes, whose windows are bounded w
 (a 12 s, 1 kHz, 12-joint log: 209 000 page faults and 0.84 s of system time without it, 76 000
 and 0.48 s with it), and through the fit's own pass when every training file is short (one
 block): the heap then holds a few bounded passes' arrays at most.
+
+The first pass still faults in every page it touches, 4 KB at a time (numpy advises only arrays
+of 4 MB and up as huge pages), and so does each forked worker's. Entering the block therefore
+extends the heap by :data:`HUGE_TOP_BYTES`, untouched, advised as transparent huge pages: the
+passes' arrays are carved from it and fault in 2 MB at a time (32 MB of 4 KB faults: 16 ms here,
+3.8 ms in huge pages; the 12 s log's first scoring pass 49 → 36 ms, in the parent and in each
+worker; a whole default fit 25-35 ms faster).
 """
 
 from __future__ import annotations
@@ -37,7 +44,10 @@ MMAP_THRESHOLD_BYTES = 1 << 20
 #: Inside :func:`reuse_freed_arrays`: blocks up to this size come from the heap, and the heap is
 #: trimmed only past twice as much free at its top [bytes] (glibc's own dynamic limit).
 REUSE_THRESHOLD_BYTES = 32 << 20
+#: Heap advised as transparent huge pages on entering :func:`reuse_freed_arrays` [bytes].
+HUGE_TOP_BYTES = 48 << 20
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameter numbers
+_MADV_HUGEPAGE, _HUGE_PAGE = 14, 2 << 20
 _STATE: dict = {"threshold": None}  # the threshold release_large_arrays fixed (None: not this process's)
 
 
@@ -76,6 +86,7 @@ def reuse_freed_arrays(threshold: int = REUSE_THRESHOLD_BYTES) -> Iterator[bool]
     libc = _glibc()  # not None: release_large_arrays found it
     libc.mallopt(_M_TRIM_THRESHOLD, 2 * int(threshold))
     libc.mallopt(_M_MMAP_THRESHOLD, int(threshold))
+    _huge_top(libc, min(int(threshold), HUGE_TOP_BYTES // 2))
     try:
         yield True
     finally:
@@ -84,12 +95,51 @@ def reuse_freed_arrays(threshold: int = REUSE_THRESHOLD_BYTES) -> Iterator[bool]
         libc.malloc_trim(0)
 
 
+def _huge_top(libc, block: int, blocks: int = 2) -> bool:
+    """Extend the heap by ``blocks`` × ``block`` bytes, untouched, advised as transparent huge pages
+    (``madvise(MADV_HUGEPAGE)``), and leave them free at its top, where the next allocations are
+    carved from: their first writes fault in 2 MB pages, not 4 KB ones.
+
+    A forked worker inherits the advice and, the pages being untouched, none of them shared:
+    its own first writes are huge-page faults too. Returns whether the advice took (False where
+    the kernel has no transparent huge pages, or the blocks did not come from the heap's top).
+    """
+    if not _thp_advisable():
+        return False
+    pointers = [libc.malloc(block) for _ in range(blocks)]
+    try:
+        if not all(pointers):
+            return False
+        lo, hi = min(pointers), max(pointers) + block
+        if hi - lo > blocks * block + (1 << 16):  # not one stretch of the heap
+            return False
+        start, stop = -(-lo // _HUGE_PAGE) * _HUGE_PAGE, hi // _HUGE_PAGE * _HUGE_PAGE
+        return stop > start and libc.madvise(start, stop - start, _MADV_HUGEPAGE) == 0
+    finally:
+        for pointer in pointers:
+            if pointer:
+                libc.free(pointer)
+
+
+def _thp_advisable() -> bool:
+    """Whether transparent huge pages serve ``madvise`` d memory on this kernel."""
+    try:
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as handle:
+            mode = handle.read()
+    except OSError:
+        return False
+    return "[never]" not in mode
+
+
 def _glibc():
     """This process's C library with ``mallopt`` and ``malloc_trim`` typed, or None (not glibc)."""
     try:
         libc = ctypes.CDLL(None)
         libc.mallopt.argtypes, libc.mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
         libc.malloc_trim.argtypes, libc.malloc_trim.restype = (ctypes.c_size_t,), ctypes.c_int
+        libc.malloc.argtypes, libc.malloc.restype = (ctypes.c_size_t,), ctypes.c_size_t
+        libc.free.argtypes, libc.free.restype = (ctypes.c_size_t,), None
+        libc.madvise.argtypes, libc.madvise.restype = (ctypes.c_size_t, ctypes.c_size_t, ctypes.c_int), ctypes.c_int
     except (OSError, AttributeError):
         return None
     return libc

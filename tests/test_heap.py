@@ -79,3 +79,51 @@ def test_reused_arrays_stay_inside_the_block_and_leave_after():
     # mapped again: three passes hold one pass's worth); malloc_trim returns them after it
     assert 30.0 < inside < 60.0, inside
     assert outside < inside - 25.0, (inside, outside)
+
+
+_HUGE = """
+import numpy as np
+from sysid.heap import HUGE_TOP_BYTES, release_large_arrays, reuse_freed_arrays
+def advised_heap():
+    # the heap's stretches advised as huge pages (VmFlags "hg"), in MB
+    total, current = 0, None
+    with open("/proc/self/smaps") as f:
+        for line in f:
+            head = line.split()
+            if "-" in head[0] and len(head) >= 5:
+                lo, hi = (int(x, 16) for x in head[0].split("-"))
+                current = (hi - lo) if (len(head) > 5 and head[5] == "[heap]") else None
+            elif head[0] == "VmFlags:" and current is not None and "hg" in head[1:]:
+                total += current
+    return total / 2**20
+release_large_arrays()
+before = advised_heap()
+with reuse_freed_arrays():
+    inside = advised_heap()
+    # arrays below numpy's own advice (4 MB and up), carved from the advised top: their first
+    # writes fault in 2 MB pages
+    arrays = [np.ones(2**17) for _ in range(8)]
+    with open("/proc/self/smaps_rollup") as f:
+        huge = next(int(l.split()[1]) for l in f if l.startswith("AnonHugePages")) / 1024
+print(before, inside, HUGE_TOP_BYTES / 2**20, huge)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's heap, Linux's huge pages")
+def test_the_reused_heaps_top_is_advised_as_huge_pages():
+    """Entering the block advises the heap's free top as transparent huge pages (untouched: a forked
+    worker's first writes there are huge-page faults of its own), and an array carved from it is
+    backed by them."""
+    try:
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as handle:
+            if "[never]" in handle.read():
+                pytest.skip("transparent huge pages are off on this kernel")
+    except OSError:
+        pytest.skip("no transparent huge pages on this kernel")
+    out = subprocess.run([sys.executable, "-c", _HUGE], capture_output=True, text=True, check=True,
+                         env={"PATH": "/usr/bin:/bin"}).stdout.split()
+    before, inside, size, huge = (float(x) for x in out)
+    assert before == 0.0
+    # the two blocks' 2 MB-aligned interior: all of it but at most one page at each end
+    assert size - 4.0 <= inside <= size + 4.0, (inside, size)
+    assert huge >= 4.0, huge  # 8 MB written in 1 MB arrays, most of it in huge pages

@@ -16,6 +16,7 @@ file: the figure is the command's own, whatever size the caller has.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -71,14 +72,9 @@ def run_child(argv: Sequence[str], timeout_s: float = 3600.0) -> ChildRun:
         start = time.perf_counter()
         proc = subprocess.Popen([sys.executable, "-c", _LAUNCHER, peak_file, *argv], stdout=out, stderr=err,
                                 start_new_session=True)
-        try:
-            proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, 9)
-            proc.wait()
-            raise BenchError(f"{' '.join(argv[2:4])}: no answer within {timeout_s:.0f} s; run it by hand to see why") \
-                from None
-        seconds = time.perf_counter() - start
+        seconds, timed_out = _waited(proc, start, timeout_s)
+        if timed_out:
+            raise BenchError(f"{' '.join(argv[2:4])}: no answer within {timeout_s:.0f} s; run it by hand to see why")
         out.seek(0)
         err.seek(0)
         stdout = out.read().decode(errors="replace")
@@ -89,6 +85,34 @@ def run_child(argv: Sequence[str], timeout_s: float = 3600.0) -> ChildRun:
         with open(peak_file) as handle:
             peak_kib = float(handle.read())
     return ChildRun(peak_kib / 1024.0, seconds, stdout)
+
+
+def _waited(proc: subprocess.Popen, start: float, timeout_s: float) -> tuple[float, bool]:
+    """Wait for ``proc`` (its process group killed after ``timeout_s``): the seconds from ``start``
+    to its exit, and whether it was killed.
+
+    A blocking wait, the timeout kept by a timer: ``Popen.wait(timeout)`` polls with sleeps that
+    grow to 50 ms, so it saw a 0.55 s command end up to 50 ms late, and every time it measured was
+    rounded up to that grain.
+    """
+    import threading
+
+    killed = threading.Event()
+
+    def kill() -> None:
+        killed.set()
+        with contextlib.suppress(OSError):
+            os.killpg(proc.pid, 9)
+
+    timer = threading.Timer(timeout_s, kill)
+    timer.daemon = True
+    timer.start()
+    try:
+        proc.wait()
+        seconds = time.perf_counter() - start
+    finally:
+        timer.cancel()
+    return seconds, killed.is_set()
 
 
 def _children(pid: int) -> list[int]:

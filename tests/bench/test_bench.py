@@ -101,6 +101,18 @@ def test_run_child_failure_is_bench_error():
         run_child([sys.executable, "-c", "import sys; sys.stderr.write('boom\\n'); sys.exit(3)"])
 
 
+def test_run_child_kills_a_command_past_its_timeout():
+    """The timeout is a timer beside a blocking wait (a polling wait rounded every time up to its
+    50 ms sleeps): a command past it is killed, its process group with it, and said as such."""
+    import time
+
+    started = time.perf_counter()
+    with pytest.raises(BenchError, match="no answer within"):
+        run_child([sys.executable, "-c", "import time; time.sleep(30)"], timeout_s=0.5)
+    assert time.perf_counter() - started < 10.0  # killed at 0.5 s, not left to sleep its 30 s
+    assert run_child([sys.executable, "-c", "import time; time.sleep(0.3)"]).seconds >= 0.3  # waited to its end
+
+
 def test_sizes_from_env(monkeypatch):
     monkeypatch.setenv("SYSID_BENCH_SCALE", "0.5")
     sizes = sizes_from_env(2)
