@@ -27,7 +27,8 @@ from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing, settle_samples
 from sysid.signals.windows import Window
 
-__all__ = ["CV_BLOCKS", "MARGIN_RESIDUAL", "SCORE_SAMPLES", "file_budgets", "plan_segments", "segment_parts"]
+__all__ = ["CV_BLOCKS", "MARGIN_RESIDUAL", "SCORE_SAMPLES", "file_budgets", "plan_segments", "segment_parts",
+           "segment_span"]
 
 #: Contiguous time blocks (or spread segments) per training file for cross-validation.
 CV_BLOCKS = 4
@@ -110,6 +111,14 @@ def segment_parts(regressor: Regressor, store, spec: Preprocessing, dt: float, s
                              ranges=group, pooled=pooled)
         out.extend(part for _, part in pieces)
     return out
+
+
+def segment_span(n_samples: int, spec: Preprocessing, dt: float, segments: list[tuple[int, int]]) -> int:
+    """The samples the windows of :func:`segment_parts` over ``segments`` hold: each group of
+    overlapping segments once, with its margins (what the log holds of them)."""
+    margin = settle_samples(spec, dt, residual=MARGIN_RESIDUAL)
+    return sum(min(int(n_samples), group[-1][1] + margin) - max(0, group[0][0] - margin)
+               for group in _overlapping(segments, margin))
 
 
 def _overlapping(segments: list[tuple[int, int]], margin: int) -> list[list[tuple[int, int]]]:

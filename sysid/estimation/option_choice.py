@@ -20,7 +20,8 @@ from pathlib import Path
 
 from sysid.errors import SolverError
 from sysid.estimation import cv_subset
-from sysid.estimation.cv_subset import file_budgets, plan_segments, segment_parts
+from sysid.estimation.cv_subset import file_budgets, plan_segments, segment_parts, segment_span
+from sysid.estimation.kept_rate import scoring_step
 from sysid.estimation.friction_select import is_auto
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
@@ -114,7 +115,8 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                                      settings.options, base) if entropic else {})
         return scores, folds if keep_parts else [], len(folds), geometric, sum(len(ps) for ps in parts_by_file)
 
-    table, geometric, kept, n_folds, n_blocks = _scored(candidate, cutoffs, workers, passes, spare)
+    costs = [_pass_cost(files, stores, plans, passes, c, common_trim) for c in cutoffs]
+    table, geometric, kept, n_folds, n_blocks = _scored(candidate, cutoffs, workers, passes, spare, costs)
     scored = sum(s.n_samples - 2 * t if p is None else sum(b - a for a, b in p)
                  for s, t, p in zip(stores, trims, plans))
     how = {"common_trim_s": common_trim, "scored_samples": int(scored),
@@ -150,22 +152,41 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                   "entropic" if entropic else "euclidean", prior)
 
 
-def _scored(candidate, cutoffs: tuple, workers: int, passes: Passes, spare=None) -> tuple[dict, dict, dict, int, int]:
+def _pass_cost(files: list[Path], stores: list, plans: list, passes: Passes, cutoff: float | None,
+               trim_s: float | None) -> float:
+    """A candidate's scoring passes' cost, in samples: those their windows hold, counted twice where
+    the regressor is filtered at the log's rate (measured: 4.7 against 2.3 µs per sample on a 12 s,
+    1 kHz, 12-joint log); what orders the candidates over workers."""
+    total = 0.0
+    for path, store, plan in zip(files, stores, plans):
+        spec, dt = passes.spec(path, cutoff, trim_s), passes.dts[path]
+        samples = store.n_samples if plan is None else segment_span(store.n_samples, spec, dt, plan)
+        total += samples * (2.0 if scoring_step(spec, dt) == 1 else 1.0)
+    return total
+
+
+def _scored(candidate, cutoffs: tuple, workers: int, passes: Passes, spare=None,
+            costs: list[float] | None = None) -> tuple[dict, dict, dict, int, int]:
     """Every cut-off's ``candidate`` results gathered: the Euclidean (cut-off, prior) scores, the
     entropic ones, the best cut-off's folds (``kept``: cut-off and folds), the folds and time blocks
     counted.
 
     The candidates are independent passes: with ``workers`` > 1, spread over forked workers (the
     regressor prepared first, so that they inherit it), each returning its scores (and folds under
-    ``--friction auto``); the same numbers as one after the other. A worker is kept for ``spare``.
+    ``--friction auto``); the same numbers as one after the other. The workers take the costliest
+    first (``costs``, :func:`_pass_cost`), so that the last ones taken are short and the workers end
+    together. A worker is kept for ``spare``.
     """
     from sysid.threads import fork_map
 
     go_parallel = workers > 1 and len(cutoffs) > 1 and passes.executor is None
     if go_parallel:
         passes.accumulated.prepare()
-    results = fork_map(candidate, cutoffs, workers, in_child=passes.quiet.set, spare=spare) if go_parallel \
-        else (candidate(c) for c in cutoffs)
+        order = sorted(range(len(cutoffs)), key=lambda k: -costs[k]) if costs else list(range(len(cutoffs)))
+        done = fork_map(candidate, [cutoffs[k] for k in order], workers, in_child=passes.quiet.set, spare=spare)
+        results = [done[order.index(k)] for k in range(len(cutoffs))]
+    else:
+        results = (candidate(c) for c in cutoffs)
     table: dict[tuple, float | None] = {}
     geometric: dict[tuple, float | None] = {}
     kept: dict = {}

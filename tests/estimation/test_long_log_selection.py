@@ -179,3 +179,26 @@ def test_segments_whose_margins_overlap_are_one_window_with_the_same_sums(ever6,
         # the same kept samples, filtered with more of the log around them: within the margins' 1e-6
         np.testing.assert_allclose(m.ytt, a.ytt, rtol=1e-5, atol=1e-6 * np.abs(a.ytt).max())
         np.testing.assert_allclose(m.ttt, a.ttt, rtol=1e-5)
+
+
+def test_a_segment_span_is_the_samples_its_windows_hold(ever6, monkeypatch):
+    """segment_span counts what segment_parts' windows hold: overlapping segments once, their margins
+    clipped to the log; the candidates' order over workers (costliest first) is by it."""
+    from sysid.estimation.raw_store import RawStore
+    from sysid.signals.filtering import Preprocessing
+
+    reg = Regressor(ever6)
+    ds = synthetic_dataset(ever6, reg.nominal(), seconds=12.0, dt=1e-3, noise=0.05, seed=4)
+    with RawStore(ever6.joints) as store:
+        store.fill([ds])
+        windows: list = []
+        real = cv_subset.chunk_parts
+        monkeypatch.setattr(cv_subset, "chunk_parts", lambda *a, **k: windows.append(a[7]) or real(*a, **k))
+        for cutoff in (3.0, 12.0, 40.0):  # one window over all, some merged, four apart
+            spec, dt = Preprocessing(cutoff, decimate=5), 1e-3
+            segments = cv_subset.plan_segments(ds.n_samples, 1438, spec.decimate, 6000)
+            windows.clear()
+            cv_subset.segment_parts(reg, store, spec, dt, segments, 1438)
+            assert cv_subset.segment_span(ds.n_samples, spec, dt, segments) == sum(w.hi - w.lo for w in windows)
+            if cutoff == 3.0:
+                assert len(windows) == 1 and windows[0].hi - windows[0].lo == ds.n_samples  # the whole log
