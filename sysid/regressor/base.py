@@ -84,6 +84,14 @@ class BaseParameters:
             out.append(" ".join(terms))
         return tuple(out)
 
+    def null_space(self) -> np.ndarray:
+        """(p, p - r) a basis of the directions the data cannot see (``E @ N = 0``): each dependent
+        parameter's unit vector, with ``-K``'s column on the base parameters."""
+        out = np.zeros((len(self.standard_names), len(self.dependent_index)))
+        out[self.base_index] = -self.K
+        out[self.dependent_index] = np.eye(len(self.dependent_index))
+        return out
+
     def to_base(self, phi: np.ndarray) -> np.ndarray:
         """Base parameters beta (r,) of standard parameters phi (p,)."""
         return self.E @ np.asarray(phi, dtype=float)

@@ -135,7 +135,12 @@ class Regressor:
         return len(self.names)
 
     def nominal(self) -> np.ndarray:
-        """Standard parameters of the nominal model, shape (p,), SI units."""
+        """Standard parameters of the nominal model, shape (p,), SI units (a copy of those computed once:
+        cross-validation asks for them per fold)."""
+        return self._nominal.copy()
+
+    @cached_property
+    def _nominal(self) -> np.ndarray:
         model = self.robot.model
         inertial = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
         fr = [TERM_BY_NAME[t].nominal(self.robot.friction[i], model.armature[i])

@@ -130,7 +130,11 @@ def test_demo_writes_every_output(demo):
 # where qpOASES said "Successful return.") and the delay search's first step 2 ms at any rate (±2 ms, then
 # two refinements, 0.294 ms best at 0.12 %, within the tie tolerance: none kept): 40 Hz, prior 1e-3, 1138
 # samples, validation 0.083898 N·m, as 590761b9… to the digits printed.
-DEMO_PARAMS_DIGEST = "a698bf3708a5f1cc4b5b0eb87d81a4503a2599940304771a76f0a87f2cfeaa2e"
+# 7e817aca… the fit's null-space projector from the closed-form basis of the unidentifiable directions
+# (a QR of p × (p − r) instead of the identifiable p × r, the same projector to 4e-15): against a698bf37…
+# the parameters moved by at most 4.2e-13 of their std, the CV scores by 2.5e-13 relative, the RMSEs by
+# 2.5e-13 (same choice, 40 Hz and prior 1e-3, no delay kept, same warnings).
+DEMO_PARAMS_DIGEST = "7e817aca4b9d83b1d1c29cdd8b63ce60aafc914813664701193b90b0557374bc"
 
 
 @pytest.mark.skipif(not (os.environ.get("CI") or os.environ.get("SYSID_PIN_DIGEST")),

@@ -94,3 +94,19 @@ def test_cached_pivots_give_the_same_base_parameters_and_survive_a_bad_entry(tmp
     third = base_parameters(reg)
     assert np.array_equal(third.E, first.E)
     assert entries[0].read_text(encoding="utf-8").startswith("{\"diag\"")  # rewritten
+
+
+def test_null_space_spans_what_the_base_parameters_cannot_see(ever6):
+    """E N = 0 with N of full column rank p − r; the fit's projector built on it (scaled coordinates)
+    is the projector onto the null space of E·diag(s) that a QR of its p × r transpose gives."""
+    from sysid.estimation.fit import _null_projector
+
+    base = Regressor(ever6).base
+    null = base.null_space()
+    p, r = len(base.standard_names), base.rank
+    assert null.shape == (p, p - r) and np.linalg.matrix_rank(null) == p - r
+    np.testing.assert_array_equal(base.E @ null, 0.0)  # -K then I: cancels exactly
+    scale = np.exp(np.random.default_rng(3).uniform(-5.0, 3.0, p))  # spread like a fit's scales
+    rows = np.linalg.qr((base.E * scale).T)[0]  # orthonormal identifiable directions, y = φ / s
+    # two orthonormalisations of complementary spaces: equal to rounding (1e-15 on unit-norm entries)
+    np.testing.assert_allclose(_null_projector(base, scale), np.eye(p) - rows @ rows.T, atol=1e-13)

@@ -112,3 +112,16 @@ def test_prepare_computes_what_a_forked_worker_would_otherwise_compute():
     fresh = Regressor(robot)
     q = np.zeros((3, robot.dof)) + 0.1
     np.testing.assert_array_equal(reg.compact(q, q, q), fresh.compact(q, q, q))
+
+
+def test_nominal_is_computed_once_and_handed_out_as_a_copy(ever6):
+    """Cross-validation asks for the nominal parameters per fold: computed once, and a caller
+    writing into its copy changes no later answer."""
+    reg = Regressor(ever6)
+    first = reg.nominal()
+    first[:] = -1.0
+    again = reg.nominal()
+    assert np.all(again != -1.0) and again is not reg.nominal()
+    model = ever6.model
+    inertial = np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+    np.testing.assert_array_equal(again[:len(inertial)], inertial)
