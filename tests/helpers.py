@@ -152,3 +152,21 @@ def consistent_truth(regressor, seed: int, spread: float = 0.15):
         phi[10 * k:10 * k + 10] = pin.Inertia(mass, com, ic).toDynamicParameters()
     phi[regressor.n_inertial:] *= 1 + rng.uniform(-0.3, 0.3, regressor.n_params - regressor.n_inertial)
     return phi
+
+
+def recorded_log(robot, path, seconds: float = 4.0, dt: float = 1e-3, seed: int = 5, tamper=None):
+    """A synthetic log written as a recorder writes it (:class:`sysid.dataset.DatasetWriter`, 0.1 s
+    appended at a time: a chunk every 0.25 s of log time, 16 for 4 s); ``tamper(ds)`` returns the
+    dataset written instead. Returns ``path``."""
+    from sysid.dataset import DatasetWriter
+    from sysid.regressor import Regressor
+
+    ds = synthetic_dataset(robot, Regressor(robot).nominal(), seconds=seconds, dt=dt, seed=seed)
+    if tamper is not None:
+        ds = tamper(ds)
+    step = max(1, int(round(0.1 / dt)))
+    with DatasetWriter(path, ds.names, ds.metadata) as writer:
+        for start in range(0, ds.n_samples, step):
+            rows = slice(start, start + step)
+            writer.append(ds.t[rows], ds.q[rows], ds.dq[rows], ds.current[rows], ds.tau[rows])
+    return path

@@ -68,6 +68,11 @@ class LogSource:
     imported: dict[str, dict[str, Any]] = field(default_factory=dict)
     _datasets: dict[str, Any] = field(default_factory=dict, repr=False)
 
+    def reads_dataset(self, path: str | os.PathLike[str]) -> bool:
+        """Whether :meth:`chunks` streams ``path`` as a sysid dataset MCAP file (not through an importer)."""
+        as_bag = self.mapping.fmt == "bag" or any(self.mapping.values.get(k) is not None for k in BAG_KEYS)
+        return not as_bag and is_dataset_file(Path(path))
+
     def chunks(self, path: str | os.PathLike[str], max_samples: int) -> Iterator:
         """Consecutive :class:`sysid.dataset.Dataset` blocks of at most ``max_samples`` samples.
 
@@ -75,8 +80,7 @@ class LogSource:
             DatasetError, InputError, JointMismatchError: what the reader or importer raises.
         """
         path = Path(path)
-        as_bag = self.mapping.fmt == "bag" or any(self.mapping.values.get(k) is not None for k in BAG_KEYS)
-        if not as_bag and is_dataset_file(path):
+        if self.reads_dataset(path):
             from sysid.dataset import iter_dataset_chunks
 
             yield from iter_dataset_chunks(path, max_samples)

@@ -37,7 +37,7 @@ from sysid.paths import check_input
 __all__ = ["iter_dataset_chunks"]
 
 _HEAD = struct.Struct("<BQ")  # opcode, record length
-_FOOTER = 0x02
+_FOOTER, _CHUNK = 0x02, 0x06
 
 
 @dataclass
@@ -93,8 +93,13 @@ class _State:
                             f"writes with `sysid recover {self.path} -o {fixed}` and give that file")
 
 
-def _read_records(path: Path, stream: IO[bytes], state: _State) -> Iterator[None]:
-    """Parse the file one top-level record at a time; yield after each one."""
+def _read_records(path: Path, stream: IO[bytes], state: _State, start: int | None = None,
+                  stop: int | None = None) -> Iterator[None]:
+    """Parse the file one top-level record at a time; yield after each one.
+
+    With ``start``, the records before the first chunk are parsed (the header, metadata, schemas
+    and channels sysid writes first), then the ones from byte ``start`` on; with ``stop``, none
+    from byte ``stop`` on (:mod:`sysid.dataset.mcap_spans`)."""
     head = stream.read(len(_MAGIC))
     if not head:
         raise DatasetError(f"{path}: the file is empty (0 bytes); re-record or re-import the dataset")
@@ -108,10 +113,16 @@ def _read_records(path: Path, stream: IO[bytes], state: _State) -> Iterator[None
     state.scan.end = len(_MAGIC)
     size = os.fstat(stream.fileno()).st_size
     while True:
+        if stop is not None and stream.tell() >= stop:
+            return
         raw = stream.read(_HEAD.size)
         if len(raw) < _HEAD.size:
             return
         opcode, length = _HEAD.unpack(raw)
+        if start is not None and opcode == _CHUNK and stream.tell() - _HEAD.size < start:
+            stream.seek(start)  # the head is read: on to the span
+            state.scan.end, start = start, None
+            continue
         if length > size - stream.tell():  # a length past the end: truncation or garbage, never a read of it
             return
         body = stream.read(length)

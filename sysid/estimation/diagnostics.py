@@ -93,6 +93,26 @@ class LogStats:
         self.tmin, self.tmax = np.minimum(self.tmin, tau.min(axis=0)), np.maximum(self.tmax, tau.max(axis=0))
 
 
+    def merge(self, other: LogStats) -> None:
+        """Add the statistics of ``other``, gathered on another part of the same log (the same columns)."""
+        if other.pos is None:
+            return
+        if self.pos is None:
+            self.names, self.n = other.names, other.n
+            self.pos, self.neg, self.vmax = other.pos.copy(), other.neg.copy(), other.vmax.copy()
+            self.qmin, self.qmax, self.tmin, self.tmax = (x.copy() for x in (other.qmin, other.qmax, other.tmin,
+                                                                              other.tmax))
+            return
+        if other.names != self.names:
+            raise InputError(f"{self.where}: a part of the log holds columns {list(other.names)}, another "
+                             f"{list(self.names)}; the file is inconsistent, re-record or re-import it")
+        self.n += other.n
+        self.pos, self.neg = self.pos + other.pos, self.neg + other.neg
+        self.vmax = np.maximum(self.vmax, other.vmax)
+        self.qmin, self.qmax = np.minimum(self.qmin, other.qmin), np.maximum(self.qmax, other.qmax)
+        self.tmin, self.tmax = np.minimum(self.tmin, other.tmin), np.maximum(self.tmax, other.tmax)
+
+
 def _combined(stats: Sequence[LogStats], joint: str) -> tuple[float, float, float, float, float]:
     n = pos = neg = vmax = 0.0
     span = 0.0

@@ -12,11 +12,12 @@ from __future__ import annotations
 import hashlib
 import math
 import threading
+import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 
-from sysid.errors import DatasetError, InputError
+from sysid.errors import DatasetError, DatasetWarning, InputError
 from sysid.estimation.accumulate import check_dataset, dataset_normal_equations, uniform_dt
 from sysid.estimation.cv_subset import CV_BLOCKS
 from sysid.estimation.diagnostics import LogStats
@@ -123,41 +124,91 @@ class Passes:
     def store(self, path: Path, stats: LogStats) -> RawStore:
         """Decode the file once into a :class:`RawStore` of the identified joints (``stats`` watch it).
 
+        A dataset MCAP file is decoded in byte spans, one per worker (:mod:`sysid.dataset.mcap_spans`),
+        each into a store of its own, the parts then joined in order: the same rows and statistics.
+        A file the spans cannot take (truncated, another layout, a reading error) is decoded whole,
+        and says there what it says; so is another source's log.
+
         Raises:
             InputError: fewer than 2 samples. DatasetError: non-uniform or non-finite samples.
         """
         joints = tuple(self.accumulated.robot.joints)
-        counted = _Counter()
-        where = str(path)
+        source = self.settings.source
+        reads = source is None or bool(getattr(source, "reads_dataset", lambda _: False)(path))
+        if self.workers >= 2 and self.executor is None and reads:
+            from sysid.dataset.mcap_spans import NotSplittable, spans
 
-        def checked():
-            last_t = None
-            for block in stats.watch(counted.wrap(self.read(path))):
-                if block.n_samples == 0:
-                    continue
-                ds = check_dataset(block, joints, where)
-                if last_t is None and ds.n_samples >= 2:
-                    self.dts[path] = uniform_dt(ds.t, where)
-                dt = self.dts.get(path)
-                if dt is not None and last_t is not None and abs(float(ds.t[0]) - last_t - dt) > 0.01 * dt:
-                    raise DatasetError(f"{where}: sample times jump from {last_t:.6g} s to {ds.t[0]:.6g} s; "
-                                       "resample on import")
-                if ds.n_samples > 1:
-                    uniform_dt(ds.t, where)
-                last_t = float(ds.t[-1])
-                yield ds
-
+            cut = spans(path, self.workers)
+            if cut:
+                try:
+                    return self._stored(path, *self._decoded_in_spans(path, stats, joints, cut))
+                except NotSplittable:
+                    pass
         store = RawStore(joints)
         try:
-            store.fill(checked())
+            raw, dt, _, _ = _fill(store, self.read(path), stats, joints, str(path))
         except BaseException:
             store.close()
             raise
-        if store.n_samples < 2 or path not in self.dts:
+        return self._stored(path, store, raw, dt)
+
+    def _stored(self, path: Path, store: RawStore, raw: int, dt: float | None) -> RawStore:
+        """The filled ``store`` of ``path``, its sample time and raw samples noted (``raw``, ``dt`` [s])."""
+        if store.n_samples < 2 or dt is None:
             store.close()
             raise InputError(f"{path}: fewer than 2 samples; record longer")
-        self.raw_samples[path] = counted.samples
+        self.dts[path], self.raw_samples[path] = dt, raw
         return store
+
+    def _decoded_in_spans(self, path: Path, stats: LogStats, joints: tuple[str, ...],
+                          cut: list) -> tuple[RawStore, int, float]:
+        """The spans ``cut`` of ``path`` decoded each into its own store by a forked worker (or this
+        process), joined in order: (the store, its raw samples, the sample time [s]); the parts'
+        statistics merged into ``stats``.
+
+        Raises:
+            NotSplittable: a part failed or warned, or the parts do not follow on (the whole reading
+                says what).
+        """
+        from sysid.dataset.mcap_spans import NotSplittable, iter_span
+        from sysid.threads import fork_map
+
+        parts = [RawStore(joints) for _ in cut]  # made before the fork: each worker fills its own file
+
+        def decode(k: int) -> tuple:
+            seen = LogStats(stats.where)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", DatasetWarning)  # what the whole reading warns about: not split
+                try:
+                    got = _fill(parts[k], iter_span(path, BLOCK_SAMPLES, *cut[k]), seen, joints, str(path))
+                except (DatasetError, DatasetWarning) as exc:
+                    raise NotSplittable(str(exc)) from None
+            return parts[k].n_samples, seen, got
+
+        try:
+            done = fork_map(decode, range(len(cut)), self.workers, in_child=self.quiet.set)
+            store, raw, step, last = parts[0], 0, None, None
+            for k, (n, seen, (got, dt_k, first, end)) in enumerate(done):
+                parts[k].n_samples = n  # filled in a worker: its count came back
+                if k == 0:
+                    step = dt_k
+                elif step is None or dt_k is None or abs(dt_k - step) > 1e-9 * step or \
+                        abs(first - last - step) > 0.01 * step:
+                    raise NotSplittable(f"{path}: span {k} does not follow on from span {k - 1}")
+                else:
+                    store.extend(parts[k])
+                stats.merge(seen)
+                raw, last = raw + got, end
+            # the sample time as the whole reading takes it: from its first block (its own rounding)
+            head = store.rows(0, BLOCK_SAMPLES).t
+            dt = uniform_dt(head, str(path)) if len(head) >= 2 else None
+        except BaseException:
+            for part in parts:
+                part.close()
+            raise
+        for part in parts[1:]:
+            part.close()
+        return store, raw, dt
 
     @staticmethod
     def one_process(n_first: int) -> bool:
@@ -216,6 +267,36 @@ class Passes:
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
                 **(settings.source.describe(path) if settings.source is not None else {})}  # type: ignore[attr-defined]
         return ne, info
+
+
+def _fill(store: RawStore, blocks: Iterator, stats: LogStats, joints: tuple[str, ...],
+          where: str) -> tuple[int, float | None, float, float]:
+    """Check each block (joints, finite values, uniform times that follow on) into ``store``, ``stats``
+    watching them: (raw samples read, the sample time of the first block [s] (None: it holds fewer
+    than 2 samples), the first and last sample's times [s] (NaN: none))."""
+    counted = _Counter()
+    state: dict = {"dt": None, "first": math.nan, "last": None}
+
+    def checked():
+        for block in stats.watch(counted.wrap(blocks)):
+            if block.n_samples == 0:
+                continue
+            ds = check_dataset(block, joints, where)
+            last, dt = state["last"], state["dt"]
+            if last is None and ds.n_samples >= 2:  # the first block's, as the passes' own reading takes it
+                dt = state["dt"] = uniform_dt(ds.t, where)
+            if dt is not None and last is not None and abs(float(ds.t[0]) - last - dt) > 0.01 * dt:
+                raise DatasetError(f"{where}: sample times jump from {last:.6g} s to {ds.t[0]:.6g} s; "
+                                   "resample on import")
+            if ds.n_samples > 1:
+                uniform_dt(ds.t, where)
+            if last is None:
+                state["first"] = float(ds.t[0])
+            state["last"] = float(ds.t[-1])
+            yield ds
+
+    store.fill(checked())
+    return counted.samples, state["dt"], state["first"], state["last"] if state["last"] is not None else math.nan
 
 
 def _chain(first, rest: Iterator) -> Iterator:

@@ -90,6 +90,31 @@ class RawStore:
                                f"{tempfile.gettempdir()} (or set TMPDIR) and fit again") from None
         return self
 
+    def extend(self, other: RawStore) -> None:
+        """Append ``other``'s rows (the same joints) after this store's, copied file to file.
+
+        Raises:
+            InputError: ``other`` holds other joints.
+            DatasetError: the copy failed (a full disk).
+        """
+        if other.names != self.names:
+            raise InputError(f"RawStore.extend: this store holds {self.names}, the other {other.names}")
+        size, done = other.n_samples * self.width * 8, 0
+        try:
+            self._file.flush()
+            out = self._file.fileno()
+            os.lseek(out, 0, os.SEEK_END)
+            while done < size:
+                chunk = os.pread(other._file.fileno(), min(size - done, 1 << 23), done)
+                if not chunk:
+                    raise OSError(0, "the other store's file ended early")
+                os.write(out, chunk)
+                done += len(chunk)
+        except OSError as exc:
+            raise DatasetError(f"temporary copy of the log: {exc.strerror}; free disk space in "
+                               f"{tempfile.gettempdir()} (or set TMPDIR) and fit again") from None
+        self.n_samples += other.n_samples
+
     def rows(self, lo: int, hi: int) -> RawBlock:
         """Samples ``[lo, hi)`` (clipped to the log).
 

@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sysid.errors import InputError
+from sysid.errors import DatasetError, InputError
 from sysid.estimation.raw_store import RawBlock, RawStore
+
+from tests.helpers import recorded_log
 
 
 def _block(rng, lo: int, m: int, n: int = 3) -> RawBlock:
@@ -34,3 +36,74 @@ def test_rows_read_back_are_the_appended_bits_across_block_edges():
 def test_a_block_of_the_wrong_shape_is_refused():
     with pytest.raises(InputError, match="RawBlock.q"):
         RawBlock(np.zeros(3), np.zeros((3, 2)), np.zeros((3, 3)), np.zeros((3, 3)), ("a", "b", "c"))
+
+
+def test_extend_appends_the_other_stores_rows_after_these():
+    rng = np.random.default_rng(1)
+    first, second = [_block(rng, 0, 500)], [_block(rng, 500, 333)]
+    with RawStore(("a", "b", "c")).fill(first) as store, RawStore(("a", "b", "c")).fill(second) as more:
+        store.extend(more)
+        assert store.n_samples == 833
+        got = store.rows(0, 833)
+        for key in ("t", "q", "dq", "tau"):
+            want = np.concatenate([getattr(first[0], key), getattr(second[0], key)])
+            assert np.array_equal(getattr(got, key), want)
+        with RawStore(("x",)) as other, pytest.raises(InputError, match="holds"):
+            store.extend(other)
+
+
+def _split_and_whole(robot, path, monkeypatch) -> list:
+    """[(passes, statistics, store or the error raised)] of Passes.store of ``path`` with two workers,
+    decoded in spans, then whole."""
+    import sysid.dataset.mcap_spans as mcap_spans
+    from sysid.estimation import FitSettings
+    from sysid.estimation.diagnostics import LogStats
+    from sysid.estimation.passes import Passes
+    from sysid.regressor import Regressor
+
+    reg = Regressor(robot)
+    out = []
+    for split in (True, False):
+        if not split:
+            monkeypatch.setattr(mcap_spans, "spans", lambda path, parts: [])
+        passes, stats = Passes(FitSettings(), reg, 2), LogStats(str(path))
+        try:
+            out.append((passes, stats, passes.store(path, stats)))
+        except DatasetError as exc:
+            out.append((passes, stats, exc))
+    return out
+
+
+def test_a_log_decoded_in_spans_is_the_log_decoded_whole(ever6, tmp_path, monkeypatch):
+    """Two workers decode a recorder's 1 kHz log in two spans: the same rows, sample time, raw count
+    and statistics (the diagnostics' input) as one reading from start to end, bit for bit."""
+    from sysid.dataset.mcap_spans import spans
+
+    path = recorded_log(ever6, tmp_path / "log.mcap")
+    assert len(spans(path, 2)) == 2
+    (split, seen_split, one), (whole, seen_whole, other) = _split_and_whole(ever6, path, monkeypatch)
+    with one, other:
+        assert one.n_samples == other.n_samples == 4000
+        a, b = one.rows(0, 4000), other.rows(0, 4000)
+        for key in ("t", "q", "dq", "tau"):
+            assert np.array_equal(getattr(a, key), getattr(b, key))
+    assert split.dts == whole.dts and split.raw_samples == whole.raw_samples
+    for key in ("n", "pos", "neg", "vmax", "qmin", "qmax", "tmin", "tmax"):
+        assert np.array_equal(getattr(seen_split, key), getattr(seen_whole, key)), key
+
+
+def test_a_span_that_fails_leaves_the_error_to_the_whole_reading(ever6, tmp_path, monkeypatch):
+    """A gap in the sample times of the log's second half fails its span: the file is decoded whole
+    and the error is the whole reading's, word for word."""
+
+    def spoil(ds):
+        import dataclasses
+
+        t = ds.t.copy()
+        t[3100:] += 0.005  # 5 samples missing
+        return dataclasses.replace(ds, t=t)
+
+    path = recorded_log(ever6, tmp_path / "bad.mcap", tamper=spoil)
+    (_, _, split), (_, _, whole) = _split_and_whole(ever6, path, monkeypatch)
+    assert isinstance(split, DatasetError) and isinstance(whole, DatasetError)
+    assert str(split) == str(whole) and "not uniform" in str(split), str(split)
