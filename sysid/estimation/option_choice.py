@@ -52,6 +52,12 @@ class Choice:
     metric: str = "euclidean"
     delay_prior: float | None = None
 
+    @classmethod
+    def given(cls, prior: float) -> Choice:
+        """What a fit given its cut-off and prior weight ``prior`` records: nothing chosen."""
+        return cls(None, prior, {"folds": 0, "cutoff_hz": None, "prior": prior, "reason": "cut-off and prior given"},
+                   {}, False, [])
+
 
 def _candidates(settings, passes: Passes, files: list[Path], stores: list) -> tuple[tuple, float | None]:
     """The cut-off candidates every file can take (empty: the settings' cut-off) and the common trim [s]."""

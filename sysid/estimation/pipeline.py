@@ -14,6 +14,7 @@ import numpy as np
 
 from sysid.errors import DatasetWarning, InputError, SolverError
 from sysid.estimation.cv_subset import CV_BLOCKS
+from sysid.estimation.delay_stage import beside_the_delay, choose_delay_at, undelayed_passes, without_delay_meanwhile
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints, still_joints
 from sysid.estimation.fit_inputs import check_recordings, dataset_warnings, snapshot_inputs
@@ -183,16 +184,16 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     base = regressor.base
     stats = [LogStats(str(path)) for path in train_files]
     chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+    # the decoding, block after block of the same sizes, and the scoring passes (bounded windows: spread
+    # segments, or a short file whole) reuse the last one's freed arrays (sysid.heap); so does the fit's
+    # pass of one-block files, not that of a longer one
+    scoring_heap = stack.enter_context(contextlib.ExitStack())
     if chooses or settings.delay == "auto":  # each file decoded once; every later pass reads the decoded samples back
+        scoring_heap.enter_context(reuse_freed_arrays())
         stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
     else:
         stores = [None] * len(train_files)
-    # the scoring passes (bounded windows: spread segments, or a short file whole) reuse the last one's
-    # freed arrays (sysid.heap); so does the fit's pass of one-block files, not that of a longer one
     one_block = all(store is not None and passes.one_process(store.n_samples) for store in stores)
-    scoring_heap = stack.enter_context(contextlib.ExitStack())
-    if stores[0] is not None:
-        scoring_heap.enter_context(reuse_freed_arrays())
     # the fit: one pass over each whole file with the chosen options, the pass a fit given those
     # options makes (same preprocessing, trim and windows: the same samples and sums); without a
     # delay, it runs in a worker while the delay is chosen, and is used if none is kept
@@ -200,9 +201,9 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         return [passes.normal_equations(path, cutoff, store=store, stats=None if store is not None else stat)
                 for path, store, stat in zip(train_files, stores, stats)]
 
-    undelayed = _undelayed(fit_passes, passes)
+    undelayed = undelayed_passes(fit_passes, passes)
     spare = None  # the candidates' worker, kept for that pass (sysid.threads.Spare: its heap is warm)
-    if _beside_the_delay(settings, workers, passes, one_block):
+    if beside_the_delay(settings, workers, passes, one_block):
         from sysid.threads import Spare
 
         spare = stack.enter_context(Spare(undelayed))
@@ -212,19 +213,17 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
         if choice.metric == "entropic":  # the fit, its fallbacks and the check use the chosen metric
             settings = replace(settings, prior_metric="entropic")
     else:
-        fixed = float(settings.prior)  # type: ignore[arg-type]
-        choice = Choice(None, fixed, {"folds": 0, "cutoff_hz": None, "prior": fixed,
-                                       "reason": "cut-off and prior given"}, {}, False, [])
+        choice = Choice.given(float(settings.prior))  # type: ignore[arg-type]
     cutoff, prior, selection = choice.cutoff, choice.prior, choice.selection
     if is_auto(settings.friction):
         default = regressor
         regressor = _choose_friction(robot, regressor, accumulated, choice, stats, settings, progress)
         if regressor is not default:
             bounds, base = _bounds(regressor, settings.bounds), regressor.base
-    with _without_delay_meanwhile(undelayed, cutoff, spare, workers) as beside:
+    with without_delay_meanwhile(undelayed, cutoff, spare, workers) as beside:
         # the torque channel's delay (sysid.estimation.delay_choice): chosen at the chosen options
-        _choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
-                      regressor is accumulated, progress, 1 if beside is not None else workers)
+        choose_delay_at(regressor, view, bounds, base, train_files, stores, settings, passes, choice,
+                        regressor is accumulated, progress, 1 if beside is not None else workers)
         if not one_block:
             scoring_heap.close()
         if beside is not None and passes.delay_s == 0.0:
@@ -239,17 +238,8 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     # --- identifiability check (sysid.estimation.identifiability): before the solve ---
     def check(weight: float) -> dict:
-        total = summed([ne for ne, _ in fitted])
-        # the check's prior is the diagonal Euclidean one: an entropic fit's weight does not scale it, so
-        # such a fit is measured against the reference prior, and the record says so
-        entropic = settings.options.prior_metric == "entropic"
-        record = identifiability(regressor, view(total), base, 0.0 if entropic else weight,
-                                 one_way_joints(stats, robot.joints), still_joints(stats, robot.joints)).to_dict()
-        if entropic:
-            record["fit_prior_metric"] = "entropic"
-            record["measured_against"] = ("the Euclidean reference prior (the fit's entropic prior couples each "
-                                          "link's parameters and has no diagonal weight to measure against)")
-        return record
+        return _identifiability_record(regressor, view(summed([ne for ne, _ in fitted])), base, weight,
+                                       settings, stats, robot)
 
     if settings.check_only:
         inputs = [{k: v for k, v in info.items() if k != "dt"} for _, info in fitted]
@@ -262,6 +252,22 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
                                              validate_files, workers, diagnostics)
     extra["identifiability"] = check(prior)  # at the prior the fit used (after any fallback)
     return result, extra
+
+
+def _identifiability_record(regressor: Regressor, total: NormalEquations, base, weight: float,
+                            settings: FitSettings, stats: list[LogStats], robot: RobotSpec) -> dict:
+    """The identifiability check's record of the training sums ``total`` at the prior ``weight``.
+
+    The check's prior is the diagonal Euclidean one: an entropic fit's weight does not scale it, so
+    such a fit is measured against the reference prior, and the record says so."""
+    entropic = settings.options.prior_metric == "entropic"
+    record = identifiability(regressor, total, base, 0.0 if entropic else weight,
+                             one_way_joints(stats, robot.joints), still_joints(stats, robot.joints)).to_dict()
+    if entropic:
+        record["fit_prior_metric"] = "entropic"
+        record["measured_against"] = ("the Euclidean reference prior (the fit's entropic prior couples each "
+                                      "link's parameters and has no diagonal weight to measure against)")
+    return record
 
 
 def _fit_and_validate(regressor: Regressor, view, bounds, base, settings: FitSettings, passes: Passes, choice: Choice,
@@ -316,78 +322,6 @@ def _choose_friction(robot: RobotSpec, regressor: Regressor, accumulated: Regres
           "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
          progress)
     return chosen
-
-
-def _choose_delay(regressor: Regressor, view, bounds, base, train_files: list[Path], stores: list,
-                  settings: FitSettings, passes: Passes, choice: Choice, same_columns: bool, progress,
-                  workers: int = 1) -> None:
-    """The torque channel's delay (:mod:`sysid.estimation.delay_choice`): searched under ``--delay auto``
-    at the chosen cut-off and prior (its first bracket over ``workers`` processes), else the one
-    given; set on ``passes`` (the fit's and the validation files' passes) and recorded in
-    ``choice.selection["delay"]``."""
-    from sysid.estimation.delay_choice import choose_delay, given_delay
-
-    # no delay's pooled score is the chosen pair's, when its folds were scored with these columns
-    # the delay is scored with the Euclidean prior (its weights share one eigen-decomposition per fold):
-    # at the chosen weight, or, when the entropic prior was chosen, the Euclidean table's best at that cut-off
-    weight = choice.prior if choice.delay_prior is None else choice.delay_prior
-    without = choice.table.get((choice.cutoff, weight)) if same_columns else None
-    delay = (choose_delay(regressor, view, bounds, base, train_files, stores, settings, passes, choice.cutoff,
-                          weight, choice.selection, without, workers) if settings.delay == "auto"
-             else given_delay(settings.delay))
-    passes.delay_s = delay.delay_s
-    choice.selection["delay"] = delay.record
-    if settings.delay == "auto":
-        _say(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; {delay.record['reason']}",
-             progress)
-
-
-def _beside_the_delay(settings: FitSettings, workers: int, passes: Passes, one_block: bool) -> bool:
-    """Whether the fit's pass runs beside the delay's choice: under ``--delay auto``, with a core to
-    spare and every file decoded already into one block (``one_block``: its pass is one process). The
-    choice keeps no delay on most logs, and the fit's pass then takes no wall time beyond the
-    delay's passes. A longer file's pass spreads over the cores itself, so it waits for the delay."""
-    return settings.delay == "auto" and workers >= 2 and passes.executor is None and one_block
-
-
-def _undelayed(fit_passes: Callable[[float | None], list], passes: Passes) -> Callable[[float | None], tuple]:
-    """``fit_passes`` at no delay, for a worker (or, where the platform cannot fork, this process at
-    ``result()``): its result is (the passes' sums, the progress calls they made, for the parent to
-    make: the worker's own would go to its copy of the progress state). What it sets on ``passes``
-    (the delay, the progress, a candidate worker's silence) it restores."""
-
-    def undelayed(cutoff: float | None) -> tuple[list, list]:
-        said: list[tuple] = []
-        delay, progress, quiet = passes.delay_s, passes.progress, passes.quiet.is_set()
-        passes.delay_s = 0.0
-        passes.quiet.clear()
-        if progress is not None:
-            passes.progress = lambda *call: said.append(call)
-        try:
-            return fit_passes(cutoff), said
-        finally:
-            passes.delay_s, passes.progress = delay, progress
-            if quiet:
-                passes.quiet.set()
-
-    return undelayed
-
-
-@contextlib.contextmanager
-def _without_delay_meanwhile(undelayed: Callable[[float | None], tuple], cutoff: float | None, spare,
-                             workers: int):
-    """``undelayed(cutoff)`` beside the delay's choice (:func:`_beside_the_delay`: where ``spare`` is
-    given), yielded as a :class:`sysid.threads.Background`: in the candidates' kept worker
-    (:class:`sysid.threads.Spare`), else in a new fork (:func:`sysid.threads.fork_background`);
-    None where it does not run beside. It is ended, unused, when a delay is kept."""
-    from sysid.threads import fork_background
-
-    if spare is None:
-        yield None
-        return
-    background = spare.start(cutoff) if spare.forked else fork_background(lambda: undelayed(cutoff), workers)
-    with background:
-        yield background
 
 
 def _noise_kept(inputs: list[dict]) -> float | None:
