@@ -11,7 +11,7 @@ first. The parts' samples, one after the other, are the whole file's, bit for bi
 
 Only a complete file is split (its footer's magic at its end): a truncated one, whose reading
 ends with a warning about what was recovered, is decoded whole. A part whose samples do not end
-with its last chunk, or whose reading would warn or fail, raises :class:`NotSplittable`: the
+with its last chunk, or whose reading fails, raises a :class:`~sysid.errors.DatasetError`: the
 caller decodes the file whole instead, and says what the whole reading says.
 """
 
@@ -27,15 +27,15 @@ from sysid.dataset.mcap_reader import _MAGIC
 from sysid.dataset.record import Dataset
 from sysid.errors import DatasetError
 
-__all__ = ["MIN_CHUNKS_PER_SPAN", "NotSplittable", "chunk_offsets", "iter_span", "spans"]
+__all__ = ["MIN_CHUNKS_PER_SPAN", "chunk_offsets", "iter_span", "spans"]
 
 #: A file is cut into no more parts than it has chunks over this (a part decodes at least as many).
 MIN_CHUNKS_PER_SPAN = 4
 _HEAD = struct.Struct("<BQ")
 
 
-class NotSplittable(DatasetError):
-    """The file cannot be decoded in parts: decode it whole."""
+class _NotSplittable(DatasetError):
+    """A span that does not decode alone (control flow: the caller decodes the file whole)."""
 
 
 def chunk_offsets(path: str | os.PathLike[str]) -> list[int]:
@@ -93,9 +93,8 @@ def iter_span(path: str | os.PathLike[str], max_samples: int, start: int, stop: 
     :func:`~sysid.dataset.mcap_chunks.iter_dataset_chunks` gives them: blocks of ``max_samples``.
 
     Raises:
-        NotSplittable: the span's samples do not end with its last chunk, the file ends early or
-            drops samples (what a whole reading warns about), or a reading error (said again, as
-            it is, when the file is decoded whole).
+        DatasetError: the span's samples do not end with its last chunk, the file ends early, or a
+            reading error (said again, as it is, when the file is decoded whole).
     """
     path = Path(path)
     state = _State(path)
@@ -105,13 +104,13 @@ def iter_span(path: str | os.PathLike[str], max_samples: int, start: int, stop: 
                 _absorb(state)
                 _emit(state, state.declared | {"/joint_states", "/motor_current"})
                 yield from _blocks(state, int(max_samples), final=False)
-    except NotSplittable:
+    except _NotSplittable:
         raise
     except DatasetError as exc:
-        raise NotSplittable(str(exc)) from None
+        raise _NotSplittable(str(exc)) from None
     if stop is None and not state.scan.complete:
-        raise NotSplittable(f"{path}: the file ends early")
+        raise _NotSplittable(f"{path}: the file ends early")
     left = sum(len(p.stamps) for p in state.pending.values())
     if not state.emitted or left:
-        raise NotSplittable(f"{path}: bytes [{start}, {stop}) do not hold whole samples only")
+        raise _NotSplittable(f"{path}: bytes [{start}, {stop}) do not hold whole samples only")
     yield from _blocks(state, int(max_samples), final=True)

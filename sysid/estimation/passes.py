@@ -136,14 +136,14 @@ class Passes:
         source = self.settings.source
         reads = source is None or bool(getattr(source, "reads_dataset", lambda _: False)(path))
         if self.workers >= 2 and self.executor is None and reads:
-            from sysid.dataset.mcap_spans import NotSplittable, spans
+            from sysid.dataset.mcap_spans import spans
 
             cut = spans(path, self.workers)
             if cut:
                 try:
                     return self._stored(path, *self._decoded_in_spans(path, stats, joints, cut))
-                except NotSplittable:
-                    pass
+                except (DatasetError, InputError):
+                    pass  # decoded whole below, which says what it says
         store = RawStore(joints)
         try:
             raw, dt, _, _ = _fill(store, self.read(path), stats, joints, str(path))
@@ -164,13 +164,13 @@ class Passes:
                           cut: list) -> tuple[RawStore, int, float]:
         """The spans ``cut`` of ``path`` decoded each into its own store by a forked worker (or this
         process), joined in order: (the store, its raw samples, the sample time [s]); the parts'
-        statistics merged into ``stats``.
+        statistics merged into ``stats`` once every part is taken (left alone otherwise).
 
         Raises:
-            NotSplittable: a part failed or warned, or the parts do not follow on (the whole reading
-                says what).
+            DatasetError, InputError: a part failed or warned, or the parts do not follow on (the
+                whole reading says what).
         """
-        from sysid.dataset.mcap_spans import NotSplittable, iter_span
+        from sysid.dataset.mcap_spans import iter_span
         from sysid.threads import fork_map
 
         parts = [RawStore(joints) for _ in cut]  # made before the fork: each worker fills its own file
@@ -181,8 +181,8 @@ class Passes:
                 warnings.simplefilter("error", DatasetWarning)  # what the whole reading warns about: not split
                 try:
                     got = _fill(parts[k], iter_span(path, BLOCK_SAMPLES, *cut[k]), seen, joints, str(path))
-                except (DatasetError, DatasetWarning) as exc:
-                    raise NotSplittable(str(exc)) from None
+                except DatasetWarning as exc:
+                    raise DatasetError(f"{path}: span {k} warns: {exc}") from None
             return parts[k].n_samples, seen, got
 
         try:
@@ -194,14 +194,15 @@ class Passes:
                     step = dt_k
                 elif step is None or dt_k is None or abs(dt_k - step) > 1e-9 * step or \
                         abs(first - last - step) > 0.01 * step:
-                    raise NotSplittable(f"{path}: span {k} does not follow on from span {k - 1}")
+                    raise DatasetError(f"{path}: span {k} does not follow on from span {k - 1}")
                 else:
                     store.extend(parts[k])
-                stats.merge(seen)
                 raw, last = raw + got, end
             # the sample time as the whole reading takes it: from its first block (its own rounding)
             head = store.rows(0, BLOCK_SAMPLES).t
             dt = uniform_dt(head, str(path)) if len(head) >= 2 else None
+            for _, seen, _ in done:  # all parts taken: their statistics are the log's
+                stats.merge(seen)
         except BaseException:
             for part in parts:
                 part.close()

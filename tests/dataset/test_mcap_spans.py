@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from sysid.dataset import iter_dataset_chunks
-from sysid.dataset.mcap_spans import MIN_CHUNKS_PER_SPAN, NotSplittable, chunk_offsets, iter_span, spans
+from sysid.dataset.mcap_spans import MIN_CHUNKS_PER_SPAN, chunk_offsets, iter_span, spans
+from sysid.errors import DatasetError
 
 from tests.helpers import recorded_log
 
@@ -51,7 +52,7 @@ def test_a_truncated_or_short_file_is_not_cut(log_1khz, tmp_path):
     assert chunk_offsets(not_mcap) == []
 
 
-def test_a_span_without_whole_samples_is_not_splittable(log_1khz):
+def test_a_span_without_whole_samples_is_refused(log_1khz):
     offsets = chunk_offsets(log_1khz)
-    with pytest.raises(NotSplittable, match="whole samples"):
+    with pytest.raises(DatasetError, match="whole samples"):
         list(iter_span(log_1khz, 700, offsets[2], offsets[2]))  # an empty span
