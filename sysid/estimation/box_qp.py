@@ -98,23 +98,26 @@ def _kkt_at(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, guess:
     previous prior weight's answer). The free variables are solved for with the others at their
     bounds; the point is returned only where it is feasible and every multiplier has the right
     sign, with :func:`_box_active_set`'s own tolerance: the same KKT point that routine stops at.
+    Index arrays, not masks: cross-validation calls it for every fold and weight (28 times a cut-off).
     """
-    at_lo, at_hi = guess < 0, guess > 0
-    fixed = at_lo | at_hi
-    y = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
-    if not np.all(np.isfinite(y)):
+    at_lo, at_hi = np.flatnonzero(guess < 0), np.flatnonzero(guess > 0)
+    free = np.flatnonzero(guess == 0)
+    y = np.zeros(len(g))
+    y[at_lo], y[at_hi] = lo[at_lo], hi[at_hi]
+    if not np.isfinite(y).all():
         return None
-    free = ~fixed
-    if np.any(free):
+    if len(free):
+        fixed = np.flatnonzero(guess != 0)
         try:  # definite on the free set, as the active set requires (else the QP solver decides)
-            y[free] = _spd_solve(h[np.ix_(free, free)], -(g[free] + h[np.ix_(free, fixed)] @ y[fixed]))
+            y_f = _spd_solve(h[free[:, None], free], -(g[free] + h[free[:, None], fixed] @ y[fixed]))
         except np.linalg.LinAlgError:
             return None
-        if np.any(y[free] < lo[free]) or np.any(y[free] > hi[free]):
+        if (y_f < lo[free]).any() or (y_f > hi[free]).any():
             return None
+        y[free] = y_f
     grad = h @ y + g
-    tol = 1e-12 * max(1.0, float(np.max(np.abs(g), initial=0.0)))
-    if np.any(grad[at_lo] < -tol) or np.any(grad[at_hi] > tol):
+    tol = 1e-12 * max(1.0, float(np.abs(g).max(initial=0.0)))
+    if (grad[at_lo] < -tol).any() or (grad[at_hi] > tol).any():
         return None
     return y
 

@@ -67,22 +67,24 @@ def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarr
     w_mat = q / pu[:, None]  # W = P⁻¹ Q
     c = w_mat.T @ h[np.ix_(u, b)]
     c0, c1 = w_mat.T @ g0s[u], w_mat.T @ dgs[u]
-    h_bb = h[np.ix_(b, b)]
+    h_bb, c_t = h[np.ix_(b, b)], c.T
+    ds_b, g0s_b, dgs_b, lo_b, hi_b = ds[b], g0s[b], dgs[b], lo[b], hi[b]  # the weights' loop indexes none
+    diagonal = np.diag_indices(len(b))
     out: list[np.ndarray | None] = []
     guess = None
     for k, w in enumerate(weights):
         inv = 1.0 / (lam + w)
-        if not np.all(np.isfinite(inv)) or np.any(inv <= 0):
+        if not np.isfinite(inv).all() or (inv <= 0).any():
             out.append(None)
             continue
-        h_red = h_bb - c.T @ (inv[:, None] * c)
-        h_red[np.diag_indices(len(b))] += w * ds[b]
+        h_red = h_bb - c_t @ (inv[:, None] * c)
+        h_red[diagonal] += w * ds_b
         h_red = 0.5 * (h_red + h_red.T)
         rhs = c0 + w * c1
-        g_red = g0s[b] + w * dgs[b] - c.T @ (inv * rhs)
+        g_red = g0s_b + w * dgs_b - c_t @ (inv * rhs)
         hint = active.get(k) if active is not None else None
         hint = hint if hint is not None and hint.shape == (len(b),) else None
-        y_b = box_minimiser(h_red, g_red, lo[b], hi[b], 4 * len(b) + 10, (hint, guess))
+        y_b = box_minimiser(h_red, g_red, lo_b, hi_b, 4 * len(b) + 10, (hint, guess))
         if y_b is None:
             out.append(None)
             guess = None
@@ -90,13 +92,13 @@ def solve_prior_path(h0: np.ndarray, g0: np.ndarray, d: np.ndarray, dg: np.ndarr
         y = np.empty(len(s))
         y[b] = y_b
         y[u] = -(w_mat @ (inv * (rhs + c @ y_b)))
-        if not np.all(np.isfinite(y)) or np.max(np.abs(y), initial=0.0) > UNBOUNDED_FACTOR:
+        if not np.isfinite(y).all() or np.abs(y).max(initial=0.0) > UNBOUNDED_FACTOR:
             out.append(None)
             guess = None
             continue
         out.append(y * s)
         tol = 1e-12 * np.maximum(1.0, np.abs(y_b))
-        guess = np.where(y_b <= lo[b] + tol, -1, np.where(y_b >= hi[b] - tol, 1, 0)).astype(np.int8)
+        guess = np.where(y_b <= lo_b + tol, -1, np.where(y_b >= hi_b - tol, 1, 0)).astype(np.int8)
         if active is not None:
             active[k] = guess
     return out
