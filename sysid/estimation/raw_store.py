@@ -1,14 +1,16 @@
 """A training log's samples, decoded once, for the passes that choose the fit's options.
 
-Choosing the cut-off and prior passes over the data once per candidate, then once more for the
-fit itself. Decoding a dataset MCAP file costs about as much as the pass that follows it (a
-60 s, 1 kHz, 12-joint log: 1.25 s to decode, 0.85 s to accumulate), so every pass after the
-first reads the samples back from a :class:`RawStore`: the identified joints' time, position,
-velocity and torque, as float64 rows in an unnamed temporary file (removed by the kernel when
-it is closed, or when the process dies). Memory does not grow with the log (the file lives in
-the page cache and on disk, about 1 GB per hour of a 12-joint, 1 kHz log), rows are read back
-with ``pread`` (forked candidate workers share the file), and the values are the very bits the
-file held: a pass over the store gives the numbers a pass over the file gives.
+Choosing the cut-off and prior passes over the data once per candidate, then once more for the fit
+itself. Decoding a dataset MCAP file costs a good part of a pass (a 60 s, 1 kHz, 12-joint log:
+0.3 s of CPU), so the file is decoded once, in byte spans on every worker
+(:meth:`sysid.estimation.passes.Passes.store`, each span into a store of its own, joined with
+:meth:`RawStore.extend`), and every pass reads the samples back from a :class:`RawStore`: the
+identified joints' time, position, velocity and torque, as float64 rows in an unnamed temporary
+file (removed by the kernel when it is closed, or when the process dies). Memory does not grow
+with the log (the file lives in the page cache and on disk, about 1 GB per hour of a 12-joint,
+1 kHz log), rows are read back with ``pread`` (forked candidate workers share the file), and the
+values are the very bits the file held: a pass over the store gives the numbers a pass over the
+file gives.
 """
 
 from __future__ import annotations
