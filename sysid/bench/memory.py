@@ -23,11 +23,13 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from dataclasses import dataclass
 
 from sysid.errors import BenchError
 
-__all__ = ["ChildRun", "SampledRun", "run_child", "run_child_sampled", "sysid_command", "tree_pss_mb"]
+__all__ = ["ChildRun", "SampledRun", "compile_sysid", "run_child", "run_child_sampled", "sysid_command",
+           "tree_pss_mb"]
 
 
 @dataclass(frozen=True)
@@ -191,3 +193,27 @@ def run_child_sampled(argv: Sequence[str], timeout_s: float = 3600.0, every_s: f
         done.set()
         watcher.join()
     return SampledRun(run, peak["pss"], peak["procs"])
+
+
+def compile_sysid() -> bool:
+    """Byte-compile sysid and its CLI where they are installed, as ``pip install`` does.
+
+    An editable install on a machine that sets ``PYTHONDONTWRITEBYTECODE`` (this project's does)
+    recompiles every sysid module at each start: 0.2–0.3 s of a 1–2 s job that a user's install,
+    whose bytecode pip wrote, never pays; numpy, pinocchio and FIGAROH are compiled already.
+
+    Returns:
+        Whether every module compiled (False: some folder was not writable; the timing then
+        includes the compilation, as before).
+    """
+    import compileall
+    import importlib.util
+
+    ok = True
+    for name in ("sysid", "sysid_cli"):  # found, not imported (the CLI sits above the library)
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            ok = False
+            continue
+        ok &= bool(compileall.compile_dir(str(Path(spec.origin).parent), quiet=2))
+    return ok

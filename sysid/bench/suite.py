@@ -61,7 +61,7 @@ import numpy as np
 from sysid import __version__
 from sysid.bench.data import SyntheticLog, synthetic_dataset, write_synthetic_log
 from sysid.bench.floors import aba_floor, best_time, observer_floor, regressor_floor
-from sysid.bench.memory import run_child_sampled, sysid_command
+from sysid.bench.memory import compile_sysid, run_child_sampled, sysid_command
 from sysid.bench.sizes import BenchSizes, sizes_from_env
 
 __all__ = ["BenchSizes", "BenchReport", "KEYS", "SCHEMA", "TARGETS", "fit_peak_memory", "run_bench", "sizes_from_env"]
@@ -376,6 +376,11 @@ def run_bench(quick: bool = False, sizes: BenchSizes | None = None, workdir: str
     with tempfile.TemporaryDirectory(prefix="sysid-bench-") as tmp:
         folder = Path(workdir) if workdir is not None else Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
+        # the timed children import sysid as an installed copy does, from byte code: a source checkout
+        # under PYTHONDONTWRITEBYTECODE compiles every module it edited in each child otherwise, and
+        # the defaults import more of them than their explicit twin (measured: 0.97 s against 0.64 s)
+        say("byte-compiling sysid (as pip does at install)")
+        details["byte_compiled"] = {"all_modules": compile_sysid()}
         say("regressor accumulation")
         ds = synthetic_dataset(robot, SyntheticLog(sizes.accumulate_s, _RATE, seed=0))
         found, details["regressor"], (regressor, ne) = _accumulation(robot, ds, sizes.repeats)

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sysid.bench.memory import compile_sysid
 from sysid.errors import BenchError
 
 __all__ = ["FIGAROH_OLS", "OLS_FLOOR", "figaroh_python", "WHOLE_JOB_SCHEMA", "WHOLE_JOB_TARGET", "panda_urdf", "run_whole_job", "write_job_inputs"]
@@ -227,30 +228,6 @@ def _import_breakdown(cmd: list[str]) -> dict[str, float]:
             out[name] = cumulative
     out["all_imports"] = total
     return out
-
-
-def compile_sysid() -> bool:
-    """Byte-compile sysid and its CLI where they are installed, as ``pip install`` does.
-
-    An editable install on a machine that sets ``PYTHONDONTWRITEBYTECODE`` (this project's does)
-    recompiles every sysid module at each start: 0.2–0.3 s of a 1–2 s job that a user's install,
-    whose bytecode pip wrote, never pays; numpy, pinocchio and FIGAROH are compiled already.
-
-    Returns:
-        Whether every module compiled (False: some folder was not writable; the timing then
-        includes the compilation, as before).
-    """
-    import compileall
-    import importlib.util
-
-    ok = True
-    for name in ("sysid", "sysid_cli"):  # found, not imported (the CLI sits above the library)
-        spec = importlib.util.find_spec(name)
-        if spec is None or spec.origin is None:
-            ok = False
-            continue
-        ok &= bool(compileall.compile_dir(str(Path(spec.origin).parent), quiet=2))
-    return ok
 
 
 def run_whole_job(repeats: int = 3, workdir: str | Path | None = None, seconds: float = 30.0,
