@@ -27,10 +27,14 @@ from sysid.dataset.mcap_reader import _MAGIC
 from sysid.dataset.record import Dataset
 from sysid.errors import DatasetError
 
-__all__ = ["MIN_CHUNKS_PER_SPAN", "chunk_offsets", "iter_span", "spans"]
+__all__ = ["MIN_CHUNKS_PER_SPAN", "MIN_SPAN_BYTES", "chunk_offsets", "iter_span", "spans"]
 
 #: A file is cut into no more parts than it has chunks over this (a part decodes at least as many).
 MIN_CHUNKS_PER_SPAN = 4
+#: Nor into parts smaller than this [bytes]: a worker's start and its first touches of memory cost
+#: about what it saves on less (a 12 s, 1 kHz, 12-joint log, 5 MB: 45-48 ms in two spans against
+#: 42 ms whole; 60 s, 25 MB: 153-160 against 175-191 ms).
+MIN_SPAN_BYTES = 8 << 20
 _HEAD = struct.Struct("<BQ")
 
 
@@ -68,12 +72,16 @@ def chunk_offsets(path: str | os.PathLike[str]) -> list[int]:
     return []
 
 
-def spans(path: str | os.PathLike[str], parts: int) -> list[tuple[int, int | None]]:
+def spans(path: str | os.PathLike[str], parts: int, min_bytes: int | None = None) -> list[tuple[int, int | None]]:
     """The file cut at chunk records into at most ``parts`` byte spans ``(start, stop)`` of about equal
     size (the last one's stop None: to the end), each of at least :data:`MIN_CHUNKS_PER_SPAN`
-    chunks; [] where it is not cut (one part, or a file :func:`chunk_offsets` does not split)."""
+    chunks and about ``min_bytes`` (None: :data:`MIN_SPAN_BYTES`); [] where it is not cut (one part,
+    too small, or a file :func:`chunk_offsets` does not split)."""
+    least = MIN_SPAN_BYTES if min_bytes is None else int(min_bytes)
+    if os.path.getsize(path) < 2 * least:
+        return []
     offsets = chunk_offsets(path)
-    parts = min(int(parts), len(offsets) // MIN_CHUNKS_PER_SPAN)
+    parts = min(int(parts), len(offsets) // MIN_CHUNKS_PER_SPAN, os.path.getsize(path) // max(1, least))
     if parts < 2:
         return []
     first, end = offsets[0], os.path.getsize(path)

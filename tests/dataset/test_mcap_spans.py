@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sysid.dataset import iter_dataset_chunks
-from sysid.dataset.mcap_spans import MIN_CHUNKS_PER_SPAN, chunk_offsets, iter_span, spans
+from sysid.dataset.mcap_spans import MIN_CHUNKS_PER_SPAN, MIN_SPAN_BYTES, chunk_offsets, iter_span, spans
 from sysid.errors import DatasetError
 
 from tests.helpers import recorded_log
@@ -28,7 +28,7 @@ def _channels(blocks) -> dict[str, np.ndarray]:
 def test_the_spans_one_after_the_other_are_the_whole_file(log_1khz, parts):
     offsets = chunk_offsets(log_1khz)
     assert len(offsets) >= parts * MIN_CHUNKS_PER_SPAN
-    cut = spans(log_1khz, parts)
+    cut = spans(log_1khz, parts, min_bytes=0)
     assert len(cut) == parts and cut[-1][1] is None
     assert all(a in offsets for a, _ in cut) and all(b == a2 for (_, b), (a2, _) in zip(cut, cut[1:]))
     whole = list(iter_dataset_chunks(log_1khz, 700))
@@ -44,9 +44,12 @@ def test_a_truncated_or_short_file_is_not_cut(log_1khz, tmp_path):
     data = log_1khz.read_bytes()
     cut_file = tmp_path / "cut.mcap"
     cut_file.write_bytes(data[: len(data) * 2 // 3])  # no footer: its reading warns of what it recovered
-    assert chunk_offsets(cut_file) == [] and spans(cut_file, 2) == []
-    assert spans(log_1khz, 1) == []  # one part: nothing to cut
-    assert spans(log_1khz, 64) and len(spans(log_1khz, 64)) <= len(chunk_offsets(log_1khz)) // MIN_CHUNKS_PER_SPAN
+    assert chunk_offsets(cut_file) == [] and spans(cut_file, 2, min_bytes=0) == []
+    assert spans(log_1khz, 1, min_bytes=0) == []  # one part: nothing to cut
+    many = spans(log_1khz, 64, min_bytes=0)
+    assert many and len(many) <= len(chunk_offsets(log_1khz)) // MIN_CHUNKS_PER_SPAN
+    # 1.6 MB: parts of less than MIN_SPAN_BYTES would cost more to start than they save
+    assert log_1khz.stat().st_size < 2 * MIN_SPAN_BYTES and spans(log_1khz, 2) == []
     not_mcap = tmp_path / "x.mcap"
     not_mcap.write_bytes(b"not an mcap file at all")
     assert chunk_offsets(not_mcap) == []

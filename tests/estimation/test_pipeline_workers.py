@@ -182,3 +182,33 @@ def test_the_delay_bracket_in_two_processes_gives_the_serial_choice(ever6, tmp_p
     assert mapped == [3]  # the bracket's delays at once: 0 and ±h (the cut-off was given: no choice scored 0)
     assert extra_one["delay"] == extra_two["delay"] and extra_two["delay"]["delay_s"] != 0.0
     assert np.array_equal(one.phi, two.phi)
+
+
+def test_a_log_decoded_in_spans_gives_the_fit_of_one_reading(ever6, tmp_path, monkeypatch):
+    """Two workers decode the training log in two byte spans (sysid.dataset.mcap_spans; the size
+    floor lowered for a 4 s log): the same fit, selection and inputs record as one process makes."""
+    import multiprocessing
+    import os
+
+    import sysid.dataset.mcap_spans as mcap_spans
+    from tests.helpers import recorded_log
+
+    monkeypatch.setattr(mcap_spans, "MIN_SPAN_BYTES", 0)
+    path = recorded_log(ever6, tmp_path / "log.mcap")
+    marks = tmp_path / "spans.txt"  # each span decoded says so here, whichever process decodes it
+    real = mcap_spans.iter_span
+
+    def span(*args):
+        with open(marks, "a") as out:
+            out.write(f"{os.getpid()} {args[2]}\n")
+        return real(*args)
+
+    monkeypatch.setattr(mcap_spans, "iter_span", span)
+    settings = FitSettings(options=FitOptions(consistency="none"), prior=0.0)
+    one, extra_one = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 1}))
+    assert not marks.exists()  # one process: read whole
+    two, extra_two = identify(ever6, [path], [], FitSettings(**{**settings.__dict__, "workers": 2}))
+    if "fork" in multiprocessing.get_all_start_methods():
+        assert len(marks.read_text().splitlines()) == 2  # both spans, each once
+    assert extra_one["selection"] == extra_two["selection"] and extra_one["inputs"] == extra_two["inputs"]
+    assert np.array_equal(one.phi, two.phi) and one.warnings == two.warnings

@@ -77,10 +77,11 @@ def _split_and_whole(robot, path, monkeypatch) -> list:
 def test_a_log_decoded_in_spans_is_the_log_decoded_whole(ever6, tmp_path, monkeypatch):
     """Two workers decode a recorder's 1 kHz log in two spans: the same rows, sample time, raw count
     and statistics (the diagnostics' input) as one reading from start to end, bit for bit."""
-    from sysid.dataset.mcap_spans import spans
+    import sysid.dataset.mcap_spans as mcap_spans
 
+    monkeypatch.setattr(mcap_spans, "MIN_SPAN_BYTES", 0)  # a short log, cut all the same
     path = recorded_log(ever6, tmp_path / "log.mcap")
-    assert len(spans(path, 2)) == 2
+    assert len(mcap_spans.spans(path, 2)) == 2
     (split, seen_split, one), (whole, seen_whole, other) = _split_and_whole(ever6, path, monkeypatch)
     with one, other:
         assert one.n_samples == other.n_samples == 4000
@@ -103,7 +104,11 @@ def test_a_span_that_fails_leaves_the_error_to_the_whole_reading(ever6, tmp_path
         t[3100:] += 0.005  # 5 samples missing
         return dataclasses.replace(ds, t=t)
 
+    import sysid.dataset.mcap_spans as mcap_spans
+
+    monkeypatch.setattr(mcap_spans, "MIN_SPAN_BYTES", 0)
     path = recorded_log(ever6, tmp_path / "bad.mcap", tamper=spoil)
+    assert len(mcap_spans.spans(path, 2)) == 2
     (_, _, split), (_, _, whole) = _split_and_whole(ever6, path, monkeypatch)
     assert isinstance(split, DatasetError) and isinstance(whole, DatasetError)
     assert str(split) == str(whole) and "not uniform" in str(split), str(split)
