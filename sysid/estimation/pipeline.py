@@ -184,13 +184,14 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     base = regressor.base
     stats = [LogStats(str(path)) for path in train_files]
     chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
-    # the decoding, block after block of the same sizes, and the scoring passes (bounded windows: spread
-    # segments, or a short file whole) reuse the last one's freed arrays (sysid.heap); so does the fit's
-    # pass of one-block files, not that of a longer one
+    # the decoding, block after block of the same sizes, and then the scoring passes (bounded windows:
+    # spread segments, or a short file whole) reuse the last one's freed arrays (sysid.heap), each on a
+    # heap top of its own; so does the fit's pass of one-block files, not that of a longer one
     scoring_heap = stack.enter_context(contextlib.ExitStack())
     if chooses or settings.delay == "auto":  # each file decoded once; every later pass reads the decoded samples back
+        with reuse_freed_arrays():
+            stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
         scoring_heap.enter_context(reuse_freed_arrays())
-        stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
     else:
         stores = [None] * len(train_files)
     one_block = all(store is not None and passes.one_process(store.n_samples) for store in stores)
