@@ -211,9 +211,10 @@ def _compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray, p: in
     """Per-joint (Σ YᵀY, Σ Yᵀτ) of a compact regressor z (M, nnz), shapes (n, p, p) and (n, p)."""
     n = len(layout.columns)
     yty, ytt = np.zeros((n, p, p)), np.zeros((n, p))
+    square = layout.square_index(p)
     for j in range(n):
         gram, rhs, cols = _joint_sums(layout, z, tau, j)
-        yty[j][np.ix_(cols, cols)] = gram
+        yty[j].reshape(-1)[square[j]] = gram.reshape(-1)
         ytt[j, cols] = rhs
     return yty, ytt
 
@@ -222,9 +223,10 @@ def _pooled_compact_sums(layout: RegressorLayout, z: np.ndarray, tau: np.ndarray
     """:func:`_compact_sums` summed over the joints: shapes (1, p, p) and (1, p), each joint's
     product added on its own support (no (n, p, p) array to fill and sum)."""
     yty, ytt = np.zeros((1, p, p)), np.zeros((1, p))
+    square, flat = layout.square_index(p), yty.reshape(-1)  # a view: the sums land in yty
     for j in range(len(layout.columns)):
         gram, rhs, cols = _joint_sums(layout, z, tau, j)
-        yty[0][np.ix_(cols, cols)] += gram
+        flat[square[j]] += gram.reshape(-1)
         ytt[0, cols] += rhs
     return yty, ytt
 

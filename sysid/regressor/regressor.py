@@ -89,6 +89,14 @@ class RegressorLayout:
         """Number of compact columns."""
         return int(self.offsets[-1])
 
+    def square_index(self, n_params: int) -> tuple[np.ndarray, ...]:
+        """Per joint j, the flat indices of its support's block in a (p, p) matrix (row-major): where
+        its Gram product goes (built once per p: every window's sums place 2n such blocks)."""
+        cache = self.__dict__.setdefault("_square_index", {})
+        if n_params not in cache:
+            cache[n_params] = tuple((s[:, None] * n_params + s[None, :]).ravel() for s in self.support)
+        return cache[n_params]
+
     @classmethod
     def of(cls, n_params: int, columns: list[np.ndarray], support: list[np.ndarray], maps: list[np.ndarray],
            reduced: bool) -> RegressorLayout:
