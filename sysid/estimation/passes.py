@@ -27,7 +27,7 @@ from sysid.regressor.normal_equations import NormalEquations
 from sysid.regressor.regressor import Regressor
 from sysid.signals.filtering import Preprocessing
 
-__all__ = ["BLOCK_SAMPLES", "FoldGroups", "Passes", "cv_chunk", "sha256_of"]
+__all__ = ["BLOCK_SAMPLES", "Decoding", "FoldGroups", "Passes", "cv_chunk", "sha256_of"]
 
 #: Samples read from a log at a time: the fit's memory does not grow with the log's length.
 BLOCK_SAMPLES = 50_000
@@ -121,8 +121,9 @@ class Passes:
 
         return iter_dataset_chunks(path, BLOCK_SAMPLES)
 
-    def store(self, path: Path, stats: LogStats) -> RawStore:
-        """Decode the file once into a :class:`RawStore` of the identified joints (``stats`` watch it).
+    def store(self, path: Path, stats: LogStats, into: RawStore | None = None) -> RawStore:
+        """Decode the file once into a :class:`RawStore` of the identified joints (``into`` when given,
+        empty; ``stats`` watch it).
 
         A dataset MCAP file is decoded in byte spans, one per worker (:mod:`sysid.dataset.mcap_spans`),
         each into a store of its own, the parts then joined in order: the same rows and statistics.
@@ -133,24 +134,30 @@ class Passes:
             InputError: fewer than 2 samples. DatasetError: non-uniform or non-finite samples.
         """
         joints = tuple(self.accumulated.robot.joints)
+        store = into if into is not None else RawStore(joints)
         source = self.settings.source
         reads = source is None or bool(getattr(source, "reads_dataset", lambda _: False)(path))
-        if self.workers >= 2 and self.executor is None and reads:
-            from sysid.dataset.mcap_spans import spans
-
-            cut = spans(path, self.workers)
-            if cut:
-                try:
-                    return self._stored(path, *self._decoded_in_spans(path, stats, joints, cut))
-                except (DatasetError, InputError):
-                    pass  # decoded whole below, which says what it says
-        store = RawStore(joints)
         try:
+            if self.workers >= 2 and self.executor is None and reads:
+                from sysid.dataset.mcap_spans import spans
+
+                cut = spans(path, self.workers)
+                if cut:
+                    try:
+                        return self._stored(path, store, *self._decoded_in_spans(path, stats, joints, cut, store))
+                    except (DatasetError, InputError):
+                        store.clear()  # decoded whole below, which says what it says
             raw, dt, _, _ = _fill(store, self.read(path), stats, joints, str(path))
         except BaseException:
             store.close()
             raise
         return self._stored(path, store, raw, dt)
+
+    def decoding(self, paths: list[Path], stats: list[LogStats]) -> Decoding:
+        """:meth:`store` of every file of ``paths`` started in a forked worker (:class:`Decoding`), while
+        this process goes on (the fit's regressor, bounds and base parameters); each file's ``stats``
+        filled when its stores are taken."""
+        return Decoding(self, paths, stats)
 
     def _stored(self, path: Path, store: RawStore, raw: int, dt: float | None) -> RawStore:
         """The filled ``store`` of ``path``, its sample time and raw samples noted (``raw``, ``dt`` [s])."""
@@ -161,10 +168,11 @@ class Passes:
         return store
 
     def _decoded_in_spans(self, path: Path, stats: LogStats, joints: tuple[str, ...],
-                          cut: list) -> tuple[RawStore, int, float]:
+                          cut: list, store: RawStore) -> tuple[int, float]:
         """The spans ``cut`` of ``path`` decoded each into its own store by a forked worker (or this
-        process), joined in order: (the store, its raw samples, the sample time [s]); the parts'
-        statistics merged into ``stats`` once every part is taken (left alone otherwise).
+        process; the first into ``store``), joined in order into ``store``: (its raw samples, the
+        sample time [s]); the parts' statistics merged into ``stats`` once every part is taken (left
+        alone otherwise).
 
         Raises:
             DatasetError, InputError: a part failed or warned, or the parts do not follow on (the
@@ -173,7 +181,7 @@ class Passes:
         from sysid.dataset.mcap_spans import iter_span
         from sysid.threads import fork_map
 
-        parts = [RawStore(joints) for _ in cut]  # made before the fork: each worker fills its own file
+        parts = [store] + [RawStore(joints) for _ in cut[1:]]  # made before the fork: each worker fills its own
 
         def decode(k: int) -> tuple:
             seen = LogStats(stats.where)
@@ -187,7 +195,7 @@ class Passes:
 
         try:
             done = fork_map(decode, range(len(cut)), self.workers, in_child=self.quiet.set)
-            store, raw, step, last = parts[0], 0, None, None
+            raw, step, last = 0, None, None
             for k, (n, seen, (got, dt_k, first, end)) in enumerate(done):
                 parts[k].n_samples = n  # filled in a worker: its count came back
                 if k == 0:
@@ -203,13 +211,10 @@ class Passes:
             dt = uniform_dt(head, str(path)) if len(head) >= 2 else None
             for _, seen, _ in done:  # all parts taken: their statistics are the log's
                 stats.merge(seen)
-        except BaseException:
-            for part in parts:
+        finally:
+            for part in parts[1:]:
                 part.close()
-            raise
-        for part in parts[1:]:
-            part.close()
-        return store, raw, dt
+        return raw, dt
 
     @staticmethod
     def one_process(n_first: int) -> bool:
@@ -268,6 +273,60 @@ class Passes:
                 "samples_used": ne.n_samples, "preprocessing": spec.to_dict(dt), "dt": dt,
                 **(settings.source.describe(path) if settings.source is not None else {})}  # type: ignore[attr-defined]
         return ne, info
+
+
+class Decoding:
+    """The training files decoded into their stores (:meth:`Passes.store`) by a forked worker while the
+    caller goes on (:func:`sysid.threads.fork_background`; where it cannot fork, or with one worker,
+    at :meth:`result`, in this process). Its stores are made here, before the fork, so that their
+    files are this process's; the worker hands back their row counts, sample times, raw counts and
+    statistics, and the warnings it met, said again here. A context manager: leaving it ends the
+    worker, and closes the stores unless :meth:`result` took them.
+    """
+
+    def __init__(self, passes: Passes, paths: list[Path], stats: list[LogStats]) -> None:
+        from sysid.heap import reuse_freed_arrays
+        from sysid.threads import fork_background
+
+        joints = tuple(passes.accumulated.robot.joints)
+        self._passes, self._paths, self._stats = passes, list(paths), list(stats)
+        self._stores = [RawStore(joints) for _ in self._paths]
+        self._taken = False
+
+        def decode() -> tuple[list, list]:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", DatasetWarning)
+                with reuse_freed_arrays():  # block after block of the same sizes
+                    for path, store, stat in zip(self._paths, self._stores, self._stats):
+                        passes.store(path, stat, store)
+            got = [(store.n_samples, passes.dts[path], passes.raw_samples[path], stat)
+                   for path, store, stat in zip(self._paths, self._stores, self._stats)]
+            return got, [(str(w.message), w.category) for w in caught]
+
+        workers = passes.workers if passes.executor is None else 1
+        self._background = fork_background(decode, workers, in_child=passes.quiet.set)
+
+    def result(self) -> list[RawStore]:
+        """The filled stores, in the files' order (the worker's errors raised here)."""
+        got, said = self._background.result()
+        for message, category in said:
+            warnings.warn(message, category, stacklevel=2)
+        for path, store, stat, (n, dt, raw, seen) in zip(self._paths, self._stores, self._stats, got):
+            store.n_samples = n  # filled in the worker: its count came back
+            self._passes.dts[path], self._passes.raw_samples[path] = dt, raw
+            if seen is not stat:  # the worker's copy of the statistics
+                stat.merge(seen)
+        self._taken = True
+        return list(self._stores)
+
+    def __enter__(self) -> Decoding:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._background.close()
+        if not self._taken:
+            for store in self._stores:
+                store.close()
 
 
 def _fill(store: RawStore, blocks: Iterator, stats: LogStats, joints: tuple[str, ...],

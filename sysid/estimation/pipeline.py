@@ -171,6 +171,12 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
     workers = 1 if executor is not None else cap_workers(int(settings.workers))
     passes = Passes(settings, regressor, workers, executor, progress)
     passes.hashes.update(hashes)  # hashed before any read (sysid.estimation.fit_inputs.snapshot_inputs)
+    stats = [LogStats(str(path)) for path in train_files]
+    chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
+    # each file decoded once, every later pass reading the decoded samples back: in a forked worker
+    # while the regressor, bounds and base parameters are set up here
+    decoding = stack.enter_context(passes.decoding(train_files, stats)) \
+        if chooses or settings.delay == "auto" else None
     accumulated = regressor  # the columns the data are summed for (the wide model under --friction auto)
     if is_auto(settings.friction):
         regressor = Regressor(robot, FrictionModel.uniform(
@@ -182,15 +188,11 @@ def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], v
 
     bounds = _bounds(regressor, settings.bounds)
     base = regressor.base
-    stats = [LogStats(str(path)) for path in train_files]
-    chooses = settings.cutoff_hz == "auto" or settings.prior == "auto" or is_auto(settings.friction)
-    # the decoding, block after block of the same sizes, and then the scoring passes (bounded windows:
-    # spread segments, or a short file whole) reuse the last one's freed arrays (sysid.heap), each on a
-    # heap top of its own; so does the fit's pass of one-block files, not that of a longer one
+    # the scoring passes (bounded windows: spread segments, or a short file whole) reuse the last one's
+    # freed arrays (sysid.heap); so does the fit's pass of one-block files, not that of a longer one
     scoring_heap = stack.enter_context(contextlib.ExitStack())
-    if chooses or settings.delay == "auto":  # each file decoded once; every later pass reads the decoded samples back
-        with reuse_freed_arrays():
-            stores = [stack.enter_context(passes.store(path, stat)) for path, stat in zip(train_files, stats)]
+    if decoding is not None:
+        stores = [stack.enter_context(store) for store in decoding.result()]
         scoring_heap.enter_context(reuse_freed_arrays())
     else:
         stores = [None] * len(train_files)

@@ -92,6 +92,12 @@ class RawStore:
                                f"{tempfile.gettempdir()} (or set TMPDIR) and fit again") from None
         return self
 
+    def clear(self) -> None:
+        """Drop every row (the file emptied), for a fill that starts again."""
+        self._file.seek(0)
+        self._file.truncate()
+        self.n_samples = 0
+
     def extend(self, other: RawStore) -> None:
         """Append ``other``'s rows (the same joints) after this store's, copied file to file.
 

@@ -88,7 +88,7 @@ def test_the_fit_pass_runs_beside_the_delay_choice_and_is_dropped_when_a_delay_i
 
     def recording(fn, workers, in_child=None):
         background = real(fn, workers, in_child)
-        if background._process is not None:
+        if background._process is not None and "Decoding" not in fn.__qualname__:  # not the files' decoding
             started.append(background)
         return background
 
@@ -121,7 +121,7 @@ def test_with_candidates_the_fit_pass_beside_the_delay_runs_in_their_kept_worker
 
     def background(fn, workers, in_child=None):
         made = real_background(fn, workers, in_child)
-        if made._process is not None:
+        if made._process is not None and "Decoding" not in fn.__qualname__:  # not the files' decoding
             forked.append(made)
         return made
 

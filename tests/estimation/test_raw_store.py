@@ -112,3 +112,49 @@ def test_a_span_that_fails_leaves_the_error_to_the_whole_reading(ever6, tmp_path
     (_, _, split), (_, _, whole) = _split_and_whole(ever6, path, monkeypatch)
     assert isinstance(split, DatasetError) and isinstance(whole, DatasetError)
     assert str(split) == str(whole) and "not uniform" in str(split), str(split)
+
+
+def test_files_decoded_in_a_worker_meanwhile_are_the_files_decoded_here(ever6, tmp_path):
+    """Passes.decoding: the stores a forked worker fills (made here, before the fork) hold the rows,
+    sample time, raw count and statistics Passes.store gives in this process; the warning a
+    truncated file's reading raises in the worker is raised here; a file that fails raises at
+    result(), and leaving unread closes the stores."""
+    import warnings
+
+    from sysid.errors import DatasetWarning
+    from sysid.estimation import FitSettings
+    from sysid.estimation.diagnostics import LogStats
+    from sysid.estimation.passes import Passes
+    from sysid.regressor import Regressor
+
+    whole = recorded_log(ever6, tmp_path / "whole.mcap", seconds=2.0)
+    data = whole.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) * 3 // 4])  # truncated: its reading recovers a prefix, and warns
+    reg = Regressor(ever6)
+    here = Passes(FitSettings(), reg, 2)
+    stats_here = [LogStats(str(p)) for p in (whole, cut)]
+    with warnings.catch_warnings(record=True) as said_here:
+        warnings.simplefilter("always", DatasetWarning)
+        direct = [here.store(p, s) for p, s in zip((whole, cut), stats_here)]
+    there = Passes(FitSettings(), reg, 2)
+    stats_there = [LogStats(str(p)) for p in (whole, cut)]
+    with warnings.catch_warnings(record=True) as said_there:
+        warnings.simplefilter("always", DatasetWarning)
+        with there.decoding([whole, cut], stats_there) as decoding:
+            stores = decoding.result()
+    assert [str(w.message) for w in said_there] == [str(w.message) for w in said_here] and said_here
+    assert there.dts == here.dts and there.raw_samples == here.raw_samples
+    for a, b, sa, sb in zip(direct, stores, stats_here, stats_there):
+        assert a.n_samples == b.n_samples > 0
+        ra, rb = a.rows(0, a.n_samples), b.rows(0, b.n_samples)
+        assert all(np.array_equal(getattr(ra, k), getattr(rb, k)) for k in ("t", "q", "dq", "tau"))
+        assert all(np.array_equal(getattr(sa, k), getattr(sb, k)) for k in ("n", "pos", "neg", "vmax", "qmin"))
+        a.close()
+        b.close()
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"")
+    with there.decoding([whole, empty], [LogStats("a"), LogStats("b")]) as decoding:
+        with pytest.raises(DatasetError, match="empty"):
+            decoding.result()
+    assert all(store._file.closed for store in decoding._stores)  # closed on leaving: nothing was taken
