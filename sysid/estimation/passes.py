@@ -135,10 +135,8 @@ class Passes:
         """
         joints = tuple(self.accumulated.robot.joints)
         store = into if into is not None else RawStore(joints)
-        source = self.settings.source
-        reads = source is None or bool(getattr(source, "reads_dataset", lambda _: False)(path))
         try:
-            if self.workers >= 2 and self.executor is None and reads:
+            if self.workers >= 2 and self.executor is None and self.reads_dataset(path):
                 from sysid.dataset.mcap_spans import spans
 
                 cut = spans(path, self.workers)
@@ -152,6 +150,11 @@ class Passes:
             store.close()
             raise
         return self._stored(path, store, raw, dt)
+
+    def reads_dataset(self, path: Path) -> bool:
+        """Whether ``path`` is read as a sysid dataset MCAP file (not through another source's importer)."""
+        source = self.settings.source
+        return source is None or bool(getattr(source, "reads_dataset", lambda _: False)(path))
 
     def decoding(self, paths: list[Path], stats: list[LogStats]) -> Decoding:
         """:meth:`store` of every file of ``paths`` started in a forked worker (:class:`Decoding`), while
@@ -277,8 +280,8 @@ class Passes:
 
 class Decoding:
     """The training files decoded into their stores (:meth:`Passes.store`) by a forked worker while the
-    caller goes on (:func:`sysid.threads.fork_background`; where it cannot fork, or with one worker,
-    at :meth:`result`, in this process). Its stores are made here, before the fork, so that their
+    caller goes on (:func:`sysid.threads.fork_background`; where it cannot fork, with one worker, or
+    for logs another source imports, at :meth:`result`, in this process). Its stores are made here, before the fork, so that their
     files are this process's; the worker hands back their row counts, sample times, raw counts and
     statistics, and the warnings it met, said again here. A context manager: leaving it ends the
     worker, and closes the stores unless :meth:`result` took them.
@@ -303,7 +306,10 @@ class Decoding:
                    for path, store, stat in zip(self._paths, self._stores, self._stats)]
             return got, [(str(w.message), w.category) for w in caught]
 
-        workers = passes.workers if passes.executor is None else 1
+        # another source's import keeps what it learns (the grid of every later log, its summary) in
+        # this process's source object: such logs are read here, at result()
+        datasets = all(passes.reads_dataset(path) for path in self._paths)
+        workers = passes.workers if passes.executor is None and datasets else 1
         self._background = fork_background(decode, workers, in_child=passes.quiet.set)
 
     def result(self) -> list[RawStore]:

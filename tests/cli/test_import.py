@@ -244,6 +244,29 @@ def test_fit_reads_csv_logs_directly_like_imported_datasets(tmp_path: Path) -> N
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".mcap") == ["log0.mcap", "log1.mcap"]
 
 
+def test_a_csv_fit_on_two_workers_is_the_fit_on_one(tmp_path: Path) -> None:
+    """A CSV fit on two workers is the fit on one: the same parameters, inputs (their import summaries),
+    selection and validation records, the validation log imported on the training log's grid."""
+    from sysid.bench.data import SyntheticLog, synthetic_dataset
+
+    robot = load_robot("ever6")
+    header = ["t"] + [f"{j}.{k}" for k in ("q", "dq", "i") for j in robot.joints]
+    logs = []
+    for seed, rate in ((0, 100.0), (1, 200.0)):  # the validation log on another grid: imported on the training one
+        ds = synthetic_dataset(robot, SyntheticLog(6.0, rate, seed=seed))
+        logs.append(write_csv(tmp_path / f"log{seed}.csv", header, np.column_stack([ds.t, ds.q, ds.dq, ds.current])))
+    out = {}
+    for workers in ("1", "2"):
+        out[workers] = tmp_path / f"w{workers}.json"
+        assert main(["fit", "ever6", str(logs[0]), "--validate", str(logs[1]), "-o", str(out[workers]),
+                     "--workers", workers, "--json"]) == 0
+    a, b = (json.loads(out[w].read_text()) for w in ("1", "2"))
+    assert [p["value"] for p in a["parameters"]] == [p["value"] for p in b["parameters"]]
+    for key in ("inputs", "validation_inputs", "validation", "selection"):
+        assert a["fit"][key] == b["fit"][key], key
+    assert b["fit"]["inputs"][0]["imported"]["rate_hz"] == b["fit"]["validation_inputs"][0]["imported"]["rate_hz"] == 100.0
+
+
 def test_fit_reads_a_ros2_bag_directly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bag = bag_log(tmp_path / "bag")
     out = tmp_path / "params.json"
