@@ -80,8 +80,8 @@ def test_every_measured_figure_on_the_accuracy_page_has_its_date():
 def test_readme_figures_agree_with_the_docs():
     """A figure the README quotes is the one the docs page gives (the README is a summary of them)."""
     page = PAGES["accuracy-speed.md"] + PAGES["getting-started.md"] + PAGES["tutorials/kinova.md"]
-    for figure in ("0.0849 N·m", "0.0838 N·m", "3.652", "0.0220 N·m", "27.9 %", "3.49 N·m", "38.4 %", "190 MB",
-                   "329×", "1.00 s", "1.88 ×", "1.22"):
+    for figure in ("0.0849 N·m", "0.0838 N·m", "3.652", "0.0220 N·m", "27.9 %", "3.49 N·m", "38.4 %", "184 MB",
+                   "329×", "1.06 s", "1.83 ×", "1.26"):
         assert figure in README and figure in page, figure
 
 
