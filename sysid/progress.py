@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TextIO
 
-__all__ = ["PROGRESS_LINE", "StageProgress", "StageTiming", "command_progress"]
+__all__ = ["PROGRESS_LINE", "StageProgress", "StageTiming", "command_progress", "say_finding"]
 
 #: What every progress line starts with (a counted ``sysid demo [ k/n] `` or ``sysid COMMAND: ``).
 PROGRESS_LINE = re.compile(r"sysid [a-z][a-z-]*(?: \[ *\d+/\d+\]|:) ")
@@ -129,3 +129,11 @@ def command_progress(command: str, quiet: bool = False, stream: TextIO | None = 
     """
     return StageProgress(total=0, stream=None if quiet else (stream or sys.stderr), prefix=f"sysid {command}",
                          counted=False)
+
+
+def say_finding(line: str, progress: object) -> None:
+    """``line`` on stderr when the command shows progress (``progress`` not None): what a choice it made
+    found (a fit's cut-off, prior, delay, friction), after a line break on a terminal, where a stage
+    line may be in progress."""
+    if progress is not None:
+        sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")

@@ -38,10 +38,6 @@ MIN_SPAN_BYTES = 8 << 20
 _HEAD = struct.Struct("<BQ")
 
 
-class _NotSplittable(DatasetError):
-    """A span that does not decode alone (control flow: the caller decodes the file whole)."""
-
-
 def chunk_offsets(path: str | os.PathLike[str]) -> list[int]:
     """Byte offsets of the top-level chunk records of a complete MCAP file, in order (record
     headers only are read: a seek over each body); [] where the file is not a complete MCAP file
@@ -78,13 +74,14 @@ def spans(path: str | os.PathLike[str], parts: int, min_bytes: int | None = None
     chunks and about ``min_bytes`` (None: :data:`MIN_SPAN_BYTES`); [] where it is not cut (one part,
     too small, or a file :func:`chunk_offsets` does not split)."""
     least = MIN_SPAN_BYTES if min_bytes is None else int(min_bytes)
-    if os.path.getsize(path) < 2 * least:
+    end = os.path.getsize(path)
+    if end < 2 * least:
         return []
     offsets = chunk_offsets(path)
-    parts = min(int(parts), len(offsets) // MIN_CHUNKS_PER_SPAN, os.path.getsize(path) // max(1, least))
+    parts = min(int(parts), len(offsets) // MIN_CHUNKS_PER_SPAN, end // max(1, least))
     if parts < 2:
         return []
-    first, end = offsets[0], os.path.getsize(path)
+    first = offsets[0]
     starts = [first]
     for k in range(1, parts):
         target = first + (end - first) * k / parts
@@ -106,19 +103,14 @@ def iter_span(path: str | os.PathLike[str], max_samples: int, start: int, stop: 
     """
     path = Path(path)
     state = _State(path)
-    try:
-        with open(path, "rb") as stream:
-            for _ in _read_records(path, stream, state, start, stop):
-                _absorb(state)
-                _emit(state, state.declared | {"/joint_states", "/motor_current"})
-                yield from _blocks(state, int(max_samples), final=False)
-    except _NotSplittable:
-        raise
-    except DatasetError as exc:
-        raise _NotSplittable(str(exc)) from None
+    with open(path, "rb") as stream:
+        for _ in _read_records(path, stream, state, start, stop):
+            _absorb(state)
+            _emit(state, state.declared | {"/joint_states", "/motor_current"})
+            yield from _blocks(state, int(max_samples), final=False)
     if stop is None and not state.scan.complete:
-        raise _NotSplittable(f"{path}: the file ends early")
+        raise DatasetError(f"{path}: the file ends early")
     left = sum(len(p.stamps) for p in state.pending.values())
     if not state.emitted or left:
-        raise _NotSplittable(f"{path}: bytes [{start}, {stop}) do not hold whole samples only")
+        raise DatasetError(f"{path}: bytes [{start}, {stop}) do not hold whole samples only")
     yield from _blocks(state, int(max_samples), final=True)

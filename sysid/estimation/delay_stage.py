@@ -11,21 +11,16 @@ used when no delay is kept, ended unused when one is.
 from __future__ import annotations
 
 import contextlib
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
 from sysid.estimation.option_choice import Choice
 from sysid.estimation.passes import Passes
 from sysid.estimation.settings import FitSettings
+from sysid.progress import say_finding
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["beside_the_delay", "choose_delay_at", "undelayed_passes", "without_delay_meanwhile"]
-
-
-def _say(line: str, progress) -> None:
-    if progress is not None:
-        sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
 def choose_delay_at(regressor: Regressor, view, bounds, base, train_files: list[Path], stores: list,
@@ -48,8 +43,8 @@ def choose_delay_at(regressor: Regressor, view, bounds, base, train_files: list[
     passes.delay_s = delay.delay_s
     choice.selection["delay"] = delay.record
     if settings.delay == "auto":
-        _say(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; {delay.record['reason']}",
-             progress)
+        say_finding(f"delay of the torque behind the kinematics: {1e3 * delay.delay_s:.3g} ms; "
+                    f"{delay.record['reason']}", progress)
 
 
 def beside_the_delay(settings: FitSettings, workers: int, passes: Passes, one_block: bool) -> bool:

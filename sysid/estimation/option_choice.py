@@ -14,7 +14,6 @@ rule instead. The fit that follows is the pass an explicit fit of that pair make
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -25,15 +24,11 @@ from sysid.estimation.kept_rate import scoring_step
 from sysid.estimation.friction_select import is_auto
 from sysid.estimation.passes import FoldGroups, Passes, cv_chunk
 from sysid.estimation.select import PRIOR_CANDIDATES, TIE_TOLERANCE, choose, cutoff_candidates, cv_scores
+from sysid.progress import say_finding
 from sysid.regressor.normal_equations import POOLED, summed
 from sysid.regressor.regressor import Regressor
 
 __all__ = ["Choice", "choose_options", "cv_folds", "scoring_plans", "selection_table"]
-
-
-def _say(line: str, progress) -> None:
-    if progress is not None:
-        sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
 @dataclass
@@ -152,8 +147,8 @@ def choose_options(regressor: Regressor, view, bounds, base, files: list[Path], 
                  "reason": f"cross-validated RMSE {best:.4g} N·m over {n_folds} held-out {kind} of the training data: "
                            f"the highest cut-off, then the largest prior, within {100 * TIE_TOLERANCE:g} % of the "
                            f"smallest ({smallest:.4g} N·m)"}
-    _say(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}:\n"
-         + selection_table(table, (cutoff, prior)), passes.progress)
+    say_finding(f"preprocessing and prior chosen by cross-validation over {n_folds} held-out {kind}:\n"
+                + selection_table(table, (cutoff, prior)), passes.progress)
     return Choice(cutoff if auto_cutoff else None, prior, selection, table, True, kept["folds"],
                   "entropic" if entropic else "euclidean", prior)
 
@@ -228,8 +223,8 @@ def _entropic_choice(geometric: dict, table: dict, auto_cutoff: bool, how: dict,
                  "reason": f"relative RMS error {best:.4g} over {kinds} (the mean of each kind's mean relative "
                            f"squared error) with the entropic prior: the largest prior, then the highest cut-off, "
                            f"within {100 * TIE_TOLERANCE:g} % of the smallest ({smallest:.4g})"}
-    _say(f"entropic prior ({why}); cut-off and weight chosen by cross-validation over {kinds}:\n"
-         + selection_table(geometric, (cutoff, prior), score="CV rel. error"), progress)
+    say_finding(f"entropic prior ({why}); cut-off and weight chosen by cross-validation over {kinds}:\n"
+                + selection_table(geometric, (cutoff, prior), score="CV rel. error"), progress)
     euclid = sorted((v, w) for (c, w), v in table.items() if c == cutoff and v is not None)
     return Choice(cutoff if auto_cutoff else None, prior, selection, table, False, [], "entropic",
                   euclid[0][1] if euclid else None)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -14,7 +13,8 @@ import numpy as np
 
 from sysid.errors import DatasetWarning, InputError, SolverError
 from sysid.estimation.cv_subset import CV_BLOCKS
-from sysid.estimation.delay_stage import beside_the_delay, choose_delay_at, undelayed_passes, without_delay_meanwhile
+from sysid.estimation.delay_stage import (beside_the_delay, choose_delay_at, undelayed_passes,
+                                          without_delay_meanwhile)
 from sysid.estimation.bounds import apply_bounds_file, default_bounds, parse_fraction, physical_bounds
 from sysid.estimation.diagnostics import LogStats, diagnose, implausible_warnings, one_way_joints, still_joints
 from sysid.estimation.fit_inputs import check_recordings, dataset_warnings, snapshot_inputs
@@ -26,6 +26,7 @@ from sysid.estimation.settings import FitSettings
 from sysid.heap import reuse_freed_arrays
 from sysid.model.robot import RobotSpec
 from sysid.estimation.friction_select import FRICTION_CANDIDATES, auto_extras, auto_friction, is_auto, wide_model
+from sysid.progress import say_finding
 from sysid.regressor.friction import DEFAULT_STRIBECK_VELOCITY, FrictionModel
 from sysid.regressor.normal_equations import NormalEquations, summed
 from sysid.regressor.regressor import Regressor
@@ -155,11 +156,6 @@ def _bounds(regressor: Regressor, text: str):
         floor = physical_bounds(regressor.names).lower  # friction and armature stay >= 0 in any box
         return replace(box, lower=np.maximum(box.lower, floor))
     return apply_bounds_file(physical_bounds(regressor.names), text)
-
-
-def _say(line: str, progress) -> None:
-    if progress is not None:
-        sys.stderr.write(("\n" if sys.stderr.isatty() else "") + line + "\n")
 
 
 def _identify(robot: RobotSpec, regressor: Regressor, train_files: list[Path], validate_files: list[Path],
@@ -321,9 +317,9 @@ def _choose_friction(robot: RobotSpec, regressor: Regressor, accumulated: Regres
         lambda reg: _bounds(reg, settings.bounds), replace(settings.options, prior=choice.prior, weighting="none"),
         auto_extras(settings.friction), one_way_joints(stats, robot.joints))
     choice.selection["friction"] = friction
-    _say((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
-          "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items()) + f"; {friction['reason']}",
-         progress)
+    say_finding((f"friction chosen by cross-validation over {n_folds} held-out folds: " if n_folds >= 2 else
+                 "friction: ") + ", ".join(f"{j} {v}" for j, v in friction["chosen"].items())
+                + f"; {friction['reason']}", progress)
     return chosen
 
 
